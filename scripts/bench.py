@@ -1,0 +1,55 @@
+"""Benchmark harness: one subcommand per stage, each writing a JSON file of named keys.
+
+    python scripts/bench.py world  --preset small --out world.json
+    python scripts/bench.py vision --preset small --out vision.json
+    python scripts/bench.py topics --out topics.json
+    python scripts/bench.py fabmap --out fabmap.json
+    python scripts/bench.py env    --preset small --out env.json
+
+Each stage lives in ``scripts/benches/<stage>.py`` with ``add_arguments(parser)`` and
+``run(args) -> dict``. Timings on this shared machine are noisy: stages report medians and
+ratios against a reference measured in the same run. Keys, once published, stay stable.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import logging
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+STAGES = ("world", "vision", "topics", "fabmap", "env")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="stage", required=True)
+    for stage in STAGES:
+        p = sub.add_parser(stage)
+        p.add_argument("--out", required=True, help="JSON file to write")
+        p.add_argument("--cache-dir", default=None, help="artefact cache (default: the user cache)")
+        importlib.import_module(f"benches.{stage}").add_arguments(p)
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+    t0 = time.perf_counter()
+    result = importlib.import_module(f"benches.{args.stage}").run(args)
+    result.setdefault("machine", {"cpus": os.cpu_count(), "python": platform.python_version(), "platform": platform.platform()})
+    result.setdefault("bench_wall_s", round(time.perf_counter() - t0, 3))
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(result, indent=2, sort_keys=True) + "\n")
+    print(json.dumps(result, indent=2, sort_keys=True))
+    print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
