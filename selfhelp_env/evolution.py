@@ -1,0 +1,742 @@
+"""FAB-MAP sampling-set evolution (the paper's Algorithm 1, Sec. V-C) as a reusable object.
+
+The loop works on *plain arrays* (an :class:`EvolutionArrays` bundle), so it runs on any
+repository and any observed route, synthetic or rendered. :class:`selfhelp_env.scenario.Scenario`
+builds the bundle from the simulated worlds (``Scenario.evolution_arrays()``); tests and other
+policies can build one directly.
+
+The arrays (``N`` route images, ``D`` repository images):
+
+========================== =========== ============================================================
+field                      shape       meaning
+========================== =========== ============================================================
+route_repo_log_perplexity  (N, D)      ``-log P(d_q | d_j) / N_q`` (Eq. 6, 7 in log space): topic-model
+                                       log-perplexity of route image q under repository image j
+route_repo_loglik          (N, D)      FAB-MAP ``log p(Z_q | L_j)``: route image q against a location
+                                       model made from repository image j (the per-sample terms of the
+                                       sampled new-place term, Eq. 13)
+route_loc_loglik           (N, N)      FAB-MAP ``log p(Z_i | L_j)`` of route image i against the location
+                                       of route image j; only ``j < i - exclude_window`` is used
+route_sections             (N,)        route section (0..S-1) of each route image: the improvement
+                                       cycles observe them in order
+gt_pairs                   (M, 2)      ground truth ``(i, j)``, ``i > j``: route images of the same place
+exclude_window             int         FAB-MAP ignores the ``exclude_window`` images just before a query
+smoothing                  float       posterior smoothing ``s * p + (1 - s) / (n + 1)`` (openFABMAP: 0.99)
+repo_route_log_perplexity  (D, N) opt. ``-log P(d_j | d_q) / N_j``: repository image j under route image q
+                                       (needed only by the ``"most_perplexing"`` removal rule)
+========================== =========== ============================================================
+
+Algorithm 1 (one cycle ``t``, :meth:`SamplingSetEvolution.step`):
+
+1. *Operate*: observe route section ``t`` (``Obs[t]``).
+2. *Introspect*: redundancy ``R(d_i | SS) = max_{j in SS} -Perplexity(d_i | d_j)`` (Eq. 8, 9) of
+   every observed image; the ``k`` least redundant are the most novel (Eq. 10).
+3. *Retrieve*: for each novel image q draw ``n`` samples from the multinomial over the whole
+   repository ``p_j ∝ P(d_q | d_j)^(temperature / N_q) = exp(-temperature * log_perplexity[q, j])``
+   (temperature 1: weights ``1 / perplexity``, see DESIGN.md "Science notes").
+4. *Improve*: ``SS <- SS ∪ unique(samples)`` (new images appended in order of first draw). Under a
+   ``budget`` the rule ``removal`` then drops images until ``|SS| <= budget`` (the paper's
+   future-work remark); the newly added ones can be dropped too.
+5. *Evaluate*: FAB-MAP over the whole route with the new sampling set -> precision-recall.
+
+Cost: the FAB-MAP map part (every route image against earlier route locations) does not depend on
+the sampling set and is reduced once at construction to per-query ``(best location, its
+log-likelihood, logsumexp over all allowed locations)``. The sampling set enters only through the
+new-place term ``log mean_{s in SS} p(Z_q | L_s)``, kept as a running ``logsumexp`` over the
+selected columns of ``route_repo_loglik``. A cycle is therefore a handful of ``(N,)``/``(k, D)``
+vector operations.
+
+Loop-closure scoring (DESIGN.md): uniform prior over the ``n`` allowed earlier locations and the
+new place; posterior of the best location ``p = exp(ll_best - logaddexp(lse_map, ll_new))``,
+smoothed as ``smoothing * p + (1 - smoothing) / (n + 1)``; accepted when ``p >= threshold``; a true
+positive when ``(i, best)`` is in the ground truth; recall over the queries that have a true allowed
+earlier match. Curves are computed over distinct score values (ties are not split).
+
+Public API::
+
+    EvolutionConfig.from_preset("small", budget=100)        # k_novel, n_samples, n_cycles, ...
+    arrays = EvolutionArrays(route_repo_log_perplexity=..., route_repo_loglik=..., ...)
+    evo = SamplingSetEvolution(arrays, config)
+    evo.reset(rng)                      # SS = one random repository image; cycle = 0
+    res = evo.step(rng=rng)             # one whole cycle with the paper's policy -> CycleResult
+    res = evo.step(k=3, n=20, rng=rng, queries=None)   # other k, n or an explicit query choice
+    evo.candidates(k)                   # current section's k most novel images and their R
+    evo.improve(queries, n_samples, rng)  # retrieve + augment (+ budget removal) only
+    evo.evaluate()                      # Metrics of the current sampling set
+    evo.evaluate_sampling_set(indices)  # Metrics of any sampling set (controls)
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+from dataclasses import dataclass, field
+from typing import Any, ClassVar, Sequence
+
+import numpy as np
+
+from selfhelp_env import _config
+
+log = logging.getLogger(__name__)
+
+REMOVAL_RULES = ("least_needed", "most_perplexing", "oldest")
+
+__all__ = [
+    "REMOVAL_RULES",
+    "EvolutionConfig",
+    "EvolutionArrays",
+    "Metrics",
+    "CycleResult",
+    "SamplingSetEvolution",
+    "loop_closure_metrics",
+    "retrieval_distribution",
+    "logsumexp_rows",
+]
+
+
+# ----------------------------------------------------------------------------------------------
+# configuration
+
+
+@dataclass(frozen=True)
+class EvolutionConfig:
+    """Parameters of Algorithm 1.
+
+    Attributes:
+        k_novel: most novel images queried per cycle (paper: 25).
+        n_samples: draws from the retrieval multinomial per novel image (paper: 50).
+        n_cycles: improvement cycles = route sections observed in order (paper: 10).
+        temperature: exponent of the length-normalised likelihood in the retrieval multinomial,
+            ``p_j ∝ P(d_q|d_j)^(temperature/N_q)``; 1 gives ``1/perplexity`` weights, ``N_q`` the
+            literal Eq. 6 product (near-delta). Must be > 0.
+        budget: maximum sampling-set size, or ``None`` (unbounded, the paper's setting).
+        removal: rule that drops images when the budget is exceeded: ``"least_needed"`` (the images
+            that explain the fewest of the recent observations: soft responsibility of each SS image
+            for each recent observation under the retrieval weights), ``"most_perplexing"`` (the
+            paper's suggestion: SS images with the highest perplexity given the recent observations;
+            needs ``repo_route_log_perplexity``), ``"oldest"`` (first in, first out).
+        removal_memory: how many of the most recent sections count as "recent observations".
+    """
+
+    k_novel: int = 25
+    n_samples: int = 50
+    n_cycles: int = 10
+    temperature: float = 1.0
+    budget: int | None = None
+    removal: str = "least_needed"
+    removal_memory: int = 1
+
+    PRESETS: ClassVar[dict[str, dict[str, Any]]] = {
+        "paper": {"k_novel": 25, "n_samples": 50, "n_cycles": 10},
+        "small": {"k_novel": 25, "n_samples": 50, "n_cycles": 10},
+        "tiny": {"k_novel": 5, "n_samples": 10, "n_cycles": 3},
+    }
+
+    def __post_init__(self) -> None:
+        _config.check_int("k_novel", self.k_novel, 0)
+        _config.check_int("n_samples", self.n_samples, 0)
+        _config.check_int("n_cycles", self.n_cycles, 1)
+        _config.check_float("temperature", self.temperature, 0.0, lo_open=True)
+        if self.budget is not None:
+            _config.check_int("budget", self.budget, 1)
+        _config.check_choice("removal", self.removal, REMOVAL_RULES)
+        _config.check_int("removal_memory", self.removal_memory, 1)
+
+    @classmethod
+    def from_preset(cls, preset: str, **overrides: Any) -> "EvolutionConfig":
+        return _config.from_preset(cls, cls.PRESETS, preset, overrides)
+
+
+# module-level table, as every stage has one
+PRESETS = EvolutionConfig.PRESETS
+
+
+# ----------------------------------------------------------------------------------------------
+# the arrays bundle
+
+
+def _as_float_matrix(name: str, a: Any, shape: tuple[int | None, int | None], allow_neg_inf: bool) -> np.ndarray:
+    a = np.ascontiguousarray(a, dtype=np.float64)
+    if a.ndim != 2 or any(s is not None and s != d for s, d in zip(shape, a.shape)):
+        want = " x ".join("?" if s is None else str(s) for s in shape)
+        raise ValueError(f"{name} has shape {a.shape}; expected a 2-d array of shape {want}")
+    bad = np.isnan(a) | (a == np.inf)
+    if not allow_neg_inf:
+        bad |= ~np.isfinite(a)
+    if bad.any():
+        raise ValueError(
+            f"{name} has {int(bad.sum())} non-finite entries; allowed: finite values"
+            + (" or -inf" if allow_neg_inf else "")
+        )
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class EvolutionArrays:
+    """Everything Algorithm 1 needs, as plain arrays (see the module docstring for the table).
+
+    Validated on construction (shapes, dtypes, finiteness); arrays are stored read-only.
+    """
+
+    route_repo_log_perplexity: np.ndarray
+    route_repo_loglik: np.ndarray
+    route_loc_loglik: np.ndarray
+    route_sections: np.ndarray
+    gt_pairs: np.ndarray
+    exclude_window: int = 0
+    smoothing: float = 1.0
+    repo_route_log_perplexity: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        lp = _as_float_matrix("route_repo_log_perplexity", self.route_repo_log_perplexity, (None, None), False)
+        n, d = lp.shape
+        if n < 1 or d < 1:
+            raise ValueError(f"route_repo_log_perplexity has shape {lp.shape}; need at least one route and one repository image")
+        object.__setattr__(self, "route_repo_log_perplexity", lp)
+        object.__setattr__(
+            self, "route_repo_loglik", _as_float_matrix("route_repo_loglik", self.route_repo_loglik, (n, d), True)
+        )
+        object.__setattr__(
+            self, "route_loc_loglik", _as_float_matrix("route_loc_loglik", self.route_loc_loglik, (n, n), True)
+        )
+        sec = np.asarray(self.route_sections)
+        if sec.shape != (n,) or not np.issubdtype(sec.dtype, np.integer):
+            raise ValueError(f"route_sections has shape {sec.shape} dtype {sec.dtype}; expected ({n},) integers")
+        sec = sec.astype(np.int64)
+        if sec.min() < 0 or np.any(np.diff(sec) < 0):
+            raise ValueError("route_sections must be non-negative and non-decreasing along the route")
+        sec.setflags(write=False)
+        object.__setattr__(self, "route_sections", sec)
+        gt = np.asarray(self.gt_pairs)
+        if gt.size == 0:
+            gt = np.zeros((0, 2), dtype=np.int64)
+        if gt.ndim != 2 or gt.shape[1] != 2 or not np.issubdtype(gt.dtype, np.integer):
+            raise ValueError(f"gt_pairs has shape {gt.shape} dtype {gt.dtype}; expected (M, 2) integers")
+        gt = gt.astype(np.int64)
+        if gt.size and (gt.min() < 0 or gt.max() >= n or np.any(gt[:, 0] <= gt[:, 1])):
+            raise ValueError(f"gt_pairs must hold route indices (i, j) with {n} > i > j >= 0")
+        gt.setflags(write=False)
+        object.__setattr__(self, "gt_pairs", gt)
+        object.__setattr__(self, "exclude_window", _config.check_int("exclude_window", self.exclude_window, 0))
+        object.__setattr__(self, "smoothing", _config.check_float("smoothing", self.smoothing, 0.0, 1.0, lo_open=True))
+        if self.repo_route_log_perplexity is not None:
+            object.__setattr__(
+                self,
+                "repo_route_log_perplexity",
+                _as_float_matrix("repo_route_log_perplexity", self.repo_route_log_perplexity, (d, n), False),
+            )
+
+    @property
+    def n_route(self) -> int:
+        return int(self.route_repo_log_perplexity.shape[0])
+
+    @property
+    def n_repository(self) -> int:
+        return int(self.route_repo_log_perplexity.shape[1])
+
+    @property
+    def n_sections(self) -> int:
+        return int(self.route_sections.max()) + 1
+
+    def to_dict(self) -> dict[str, np.ndarray]:
+        """Arrays for ``Cache.save`` (scalars as 0-d arrays; the optional matrix only if present)."""
+        out = {
+            "route_repo_log_perplexity": self.route_repo_log_perplexity,
+            "route_repo_loglik": self.route_repo_loglik,
+            "route_loc_loglik": self.route_loc_loglik,
+            "route_sections": self.route_sections,
+            "gt_pairs": self.gt_pairs,
+            "exclude_window": np.asarray(self.exclude_window, dtype=np.int64),
+            "smoothing": np.asarray(self.smoothing, dtype=np.float64),
+        }
+        if self.repo_route_log_perplexity is not None:
+            out["repo_route_log_perplexity"] = self.repo_route_log_perplexity
+        return out
+
+    @classmethod
+    def from_dict(cls, d: dict[str, np.ndarray]) -> "EvolutionArrays":
+        return cls(
+            route_repo_log_perplexity=d["route_repo_log_perplexity"],
+            route_repo_loglik=d["route_repo_loglik"],
+            route_loc_loglik=d["route_loc_loglik"],
+            route_sections=d["route_sections"],
+            gt_pairs=d["gt_pairs"],
+            exclude_window=int(d["exclude_window"]),
+            smoothing=float(d["smoothing"]),
+            repo_route_log_perplexity=d.get("repo_route_log_perplexity"),
+        )
+
+    @classmethod
+    def synthetic(
+        cls,
+        n_route: int = 60,
+        n_repository: int = 80,
+        n_sections: int = 3,
+        n_themes: int = 4,
+        seed: int = 0,
+    ) -> "EvolutionArrays":
+        """A small random but structured bundle for tests and examples (no rendering needed).
+
+        Repository and route images get a theme; images of the same theme explain each other
+        (low perplexity, high FAB-MAP likelihood); the route revisits its first half.
+        """
+        _config.check_int("n_route", n_route, 2)
+        _config.check_int("n_repository", n_repository, 1)
+        _config.check_int("n_sections", n_sections, 1, n_route)
+        rng = np.random.default_rng(seed)
+        rt = rng.integers(0, n_themes, n_route)
+        dt = rng.integers(0, n_themes, n_repository)
+        same = rt[:, None] == dt[None, :]
+        lp = 5.0 + rng.normal(0, 0.3, (n_route, n_repository)) - 1.5 * same
+        ll_repo = -200.0 + rng.normal(0, 5, (n_route, n_repository)) + 20.0 * same
+        half = n_route // 2
+        place = np.concatenate([np.arange(half), np.arange(n_route - half)])
+        rt[half:] = rt[: n_route - half]
+        ll_loc = -200.0 + rng.normal(0, 5, (n_route, n_route)) + 10.0 * (rt[:, None] == rt[None, :])
+        ll_loc += 60.0 * (place[:, None] == place[None, :])
+        i = np.arange(n_route)
+        pairs = np.stack(np.nonzero((place[:, None] == place[None, :]) & (i[:, None] > i[None, :] + 1)), 1)
+        sections = (np.arange(n_route) * n_sections) // n_route
+        return cls(lp, ll_repo, ll_loc, sections, pairs.astype(np.int64), exclude_window=1, smoothing=0.99)
+
+
+# ----------------------------------------------------------------------------------------------
+# results
+
+
+@dataclass(frozen=True, eq=False)
+class Metrics:
+    """Loop-closure detection quality of one sampling set over the whole route.
+
+    ``precision``/``recall``/``thresholds`` are the PR curve over distinct score values in
+    decreasing threshold order; ``max_precision`` is the highest precision at non-zero recall (the
+    paper's number), ``average_precision`` the area under the step curve, ``recall_at_100`` the
+    highest recall at precision 1. ``best_match``/``best_prob`` per route image (-1 / 0 when no
+    earlier location is allowed).
+    """
+
+    max_precision: float
+    average_precision: float
+    recall_at_100: float
+    precision: np.ndarray
+    recall: np.ndarray
+    thresholds: np.ndarray
+    best_match: np.ndarray
+    best_prob: np.ndarray
+    sampling_set_size: int
+
+    def summary(self) -> dict[str, float]:
+        """The scalar metrics as plain floats (for JSON, logging and env info dicts)."""
+        return {
+            "max_precision": float(self.max_precision),
+            "average_precision": float(self.average_precision),
+            "recall_at_100": float(self.recall_at_100),
+            "sampling_set_size": int(self.sampling_set_size),
+        }
+
+
+@dataclass(frozen=True, eq=False)
+class CycleResult:
+    """What one call of :meth:`SamplingSetEvolution.step` did.
+
+    ``cycle`` is the index of the section observed in this step (0-based); ``queries`` the route
+    images queried and ``query_redundancy`` their redundancy against the sampling set *before*
+    the step; ``added``/``removed`` repository indices; ``metrics`` after the step.
+    """
+
+    cycle: int
+    queries: np.ndarray
+    query_redundancy: np.ndarray
+    added: np.ndarray
+    removed: np.ndarray
+    sampling_set_size: int
+    metrics: Metrics
+    seconds: float
+
+
+# ----------------------------------------------------------------------------------------------
+# vectorised helpers
+
+
+def logsumexp_rows(a: np.ndarray, axis: int = -1) -> np.ndarray:
+    """``log(sum(exp(a)))`` along ``axis``; ``-inf`` where every entry is ``-inf``."""
+    a = np.asarray(a, dtype=np.float64)
+    m = np.max(a, axis=axis, keepdims=True)
+    m_safe = np.where(np.isfinite(m), m, 0.0)
+    with np.errstate(divide="ignore"):
+        out = np.log(np.sum(np.exp(a - m_safe), axis=axis, keepdims=True)) + m_safe
+    return np.squeeze(out, axis=axis)
+
+
+def retrieval_distribution(log_perplexity_rows: np.ndarray, temperature: float = 1.0) -> np.ndarray:
+    """Rows of the retrieval multinomial ``p_j ∝ exp(-temperature * log_perplexity[q, j])``."""
+    z = -float(temperature) * np.atleast_2d(np.asarray(log_perplexity_rows, dtype=np.float64))
+    z -= z.max(axis=1, keepdims=True)
+    p = np.exp(z)
+    p /= p.sum(axis=1, keepdims=True)
+    return p
+
+
+def _allowed_mask_rows(n: int, exclude_window: int) -> np.ndarray:
+    i = np.arange(n)
+    return i[None, :] < (i[:, None] - exclude_window)
+
+
+def _has_true(n: int, gt_pairs: np.ndarray, exclude_window: int) -> np.ndarray:
+    has = np.zeros(n, dtype=bool)
+    if gt_pairs.size:
+        ok = gt_pairs[:, 1] < gt_pairs[:, 0] - exclude_window
+        has[gt_pairs[ok, 0]] = True
+    return has
+
+
+def loop_closure_metrics(
+    best_prob: np.ndarray,
+    best_match: np.ndarray,
+    gt_pairs: np.ndarray,
+    has_true: np.ndarray,
+    sampling_set_size: int = 0,
+) -> Metrics:
+    """Precision-recall of loop-closure hypotheses ``(i, best_match[i])`` scored by ``best_prob``.
+
+    A hypothesis is accepted at threshold ``t`` when ``best_prob >= t``; thresholds run over the
+    distinct score values of the valid hypotheses (``best_match >= 0``), so tied scores are accepted
+    together. True positive: the pair is in ``gt_pairs``. Recall denominator: ``has_true.sum()``.
+    """
+    best_prob = np.asarray(best_prob, dtype=np.float64)
+    best_match = np.asarray(best_match, dtype=np.int64)
+    n = best_prob.shape[0]
+    valid = best_match >= 0
+    q = np.nonzero(valid)[0]
+    if gt_pairs.size:
+        gt_code = np.unique(gt_pairs[:, 0] * np.int64(n) + gt_pairs[:, 1])
+        code = q * np.int64(n) + best_match[q]
+        tp = np.isin(code, gt_code)
+    else:
+        tp = np.zeros(q.shape[0], dtype=bool)
+    n_true = int(np.count_nonzero(has_true))
+    scores = best_prob[q]
+    if q.size == 0 or n_true == 0:
+        empty = np.zeros(0)
+        return Metrics(0.0, 0.0, 0.0, empty, empty, empty, best_match, best_prob, int(sampling_set_size))
+    order = np.argsort(-scores, kind="stable")
+    s = scores[order]
+    ctp = np.cumsum(tp[order])
+    last = np.nonzero(np.r_[s[1:] != s[:-1], True])[0]  # end of each group of equal scores
+    n_acc = last + 1
+    tp_at = ctp[last].astype(np.float64)
+    precision = tp_at / n_acc
+    recall = tp_at / n_true
+    thresholds = s[last]
+    nz = recall > 0
+    max_p = float(precision[nz].max()) if nz.any() else 0.0
+    drec = np.diff(np.r_[0.0, recall])
+    ap = float(np.sum(drec * precision))
+    perfect = precision >= 1.0
+    r100 = float(recall[perfect].max()) if perfect.any() else 0.0
+    return Metrics(max_p, ap, r100, precision, recall, thresholds, best_match, best_prob, int(sampling_set_size))
+
+
+# ----------------------------------------------------------------------------------------------
+# Algorithm 1
+
+
+class SamplingSetEvolution:
+    """Algorithm 1 over an :class:`EvolutionArrays` bundle (see the module docstring).
+
+    Construct, then :meth:`reset` (also done by the constructor when ``rng`` is given). State: the
+    sampling set (repository indices in the order they were added), the cycle counter (how many
+    sections have been observed) and running reductions over the sampling set's columns.
+    """
+
+    def __init__(
+        self,
+        arrays: EvolutionArrays,
+        config: EvolutionConfig | None = None,
+        rng: np.random.Generator | int | None = None,
+    ) -> None:
+        if not isinstance(arrays, EvolutionArrays):
+            raise ValueError(f"arrays={type(arrays).__name__} must be an EvolutionArrays bundle")
+        self.arrays = arrays
+        self.config = config if config is not None else EvolutionConfig()
+        if not isinstance(self.config, EvolutionConfig):
+            raise ValueError(f"config={self.config!r} must be an EvolutionConfig")
+        if self.config.n_cycles > arrays.n_sections:
+            raise ValueError(
+                f"n_cycles={self.config.n_cycles} exceeds the route's {arrays.n_sections} sections; "
+                f"allowed: 1..{arrays.n_sections}"
+            )
+        if self.config.removal == "most_perplexing" and self.config.budget is not None and arrays.repo_route_log_perplexity is None:
+            raise ValueError("removal='most_perplexing' needs arrays.repo_route_log_perplexity; use 'least_needed' or 'oldest'")
+        n = arrays.n_route
+        self._sections = [np.nonzero(arrays.route_sections == s)[0] for s in range(arrays.n_sections)]
+        # the map part of FAB-MAP does not depend on the sampling set: reduce it once
+        allowed = _allowed_mask_rows(n, arrays.exclude_window)
+        ll = np.where(allowed, arrays.route_loc_loglik, -np.inf)
+        self._n_allowed = allowed.sum(axis=1)
+        self._best_match = np.where(self._n_allowed > 0, np.argmax(ll, axis=1), -1).astype(np.int64)
+        self._best_ll = np.where(self._n_allowed > 0, np.max(ll, axis=1, initial=-np.inf), -np.inf)
+        self._map_lse = logsumexp_rows(ll, axis=1)
+        self._has_true = _has_true(n, arrays.gt_pairs, arrays.exclude_window)
+        self._ss: list[int] = []
+        self.last_removed = np.zeros(0, dtype=np.int64)  # removed by the last improve()
+        self._in_ss = np.zeros(arrays.n_repository, dtype=bool)
+        self._cycle = 0
+        self._min_lp = np.full(n, np.inf)  # min over SS of log-perplexity (-> redundancy)
+        self._np_lse = np.full(n, -np.inf)  # logsumexp over SS of route_repo_loglik
+        if rng is not None:
+            self.reset(rng)
+
+    # -- state -----------------------------------------------------------------------------
+
+    def reset(self, rng: np.random.Generator | int | None = None, initial: Sequence[int] | None = None) -> np.ndarray:
+        """Start over: SS = one random repository image (or ``initial``), cycle 0. Returns the SS."""
+        rng = np.random.default_rng(rng)
+        if initial is None:
+            initial = [int(rng.integers(self.arrays.n_repository))]
+        idx = self._check_repo_indices("initial", initial)
+        if idx.size == 0:
+            raise ValueError("initial must hold at least one repository index")
+        self._ss = []
+        self._in_ss[:] = False
+        self._cycle = 0
+        self._set_sampling_set(list(dict.fromkeys(idx.tolist())))
+        return self.sampling_set
+
+    @property
+    def sampling_set(self) -> np.ndarray:
+        """Repository indices of the sampling set, in the order they were added (int64 copy)."""
+        return np.asarray(self._ss, dtype=np.int64)
+
+    @property
+    def cycle(self) -> int:
+        """Number of sections observed so far (the index of the next section to observe)."""
+        return self._cycle
+
+    @property
+    def done(self) -> bool:
+        return self._cycle >= self.config.n_cycles
+
+    @property
+    def n_sections(self) -> int:
+        return self.arrays.n_sections
+
+    def section_indices(self, cycle: int | None = None) -> np.ndarray:
+        """Route indices of section ``cycle`` (default: the section the next step observes)."""
+        c = self._cycle if cycle is None else _config.check_int("cycle", cycle, 0, self.n_sections - 1)
+        if c >= self.n_sections:
+            raise ValueError(f"cycle={c} is past the last section {self.n_sections - 1}")
+        return self._sections[c].copy()
+
+    # -- introspection ---------------------------------------------------------------------
+
+    def redundancy(self, route_idx: Sequence[int] | np.ndarray | None = None) -> np.ndarray:
+        """``R(d_q | SS) = max_{j in SS} -Perplexity(d_q | d_j)`` (Eq. 9) of route images (all if None)."""
+        m = self._min_lp if route_idx is None else self._min_lp[self._check_route_indices("route_idx", route_idx)]
+        return -np.exp(m)
+
+    def log_perplexity_to_sampling_set(self, route_idx: Sequence[int] | np.ndarray | None = None) -> np.ndarray:
+        """``min_{j in SS} log Perplexity(d_q | d_j)`` (a finite, log-scale form of -R)."""
+        return self._min_lp.copy() if route_idx is None else self._min_lp[self._check_route_indices("route_idx", route_idx)]
+
+    def candidates(self, k: int | None = None, cycle: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """The ``k`` most novel images (Eq. 10) of section ``cycle`` (default: the next one).
+
+        Returns ``(route indices, redundancies)``, most novel first (ties: route order).
+        """
+        k = self.config.k_novel if k is None else _config.check_int("k", k, 0)
+        sec = self.section_indices(cycle)
+        r = self.redundancy(sec)
+        order = np.argsort(r, kind="stable")[:k]
+        return sec[order], r[order]
+
+    def new_place_loglik(self) -> np.ndarray:
+        """``log mean_{s in SS} p(Z_q | L_s)`` for every route image (Eq. 13's sampled term)."""
+        return self._np_lse - np.log(len(self._ss))
+
+    # -- retrieval and augmentation --------------------------------------------------------
+
+    def retrieval_distribution(self, query_route_idx: Sequence[int] | np.ndarray) -> np.ndarray:
+        """``(len(queries), D)`` rows of the retrieval multinomial over the repository."""
+        q = self._check_route_indices("query_route_idx", query_route_idx)
+        return retrieval_distribution(self.arrays.route_repo_log_perplexity[q], self.config.temperature)
+
+    def draw(self, query_route_idx: Sequence[int] | np.ndarray, n_samples: int, rng: np.random.Generator | int | None) -> np.ndarray:
+        """``(len(queries), n_samples)`` repository indices drawn from each query's multinomial."""
+        n_samples = _config.check_int("n_samples", n_samples, 0)
+        q = self._check_route_indices("query_route_idx", query_route_idx)
+        rng = np.random.default_rng(rng)
+        if q.size == 0 or n_samples == 0:
+            return np.zeros((q.size, n_samples), dtype=np.int64)
+        cdf = np.cumsum(self.retrieval_distribution(q), axis=1)
+        cdf /= cdf[:, -1:]
+        u = rng.random((q.size, n_samples))
+        # row-wise inverse CDF: offset each row so one searchsorted does all queries at once
+        offs = np.arange(q.size)[:, None]
+        flat = (cdf + offs).ravel()
+        idx = np.searchsorted(flat, (u + offs).ravel(), side="right").reshape(q.size, n_samples)
+        idx -= offs * cdf.shape[1]
+        return np.minimum(idx, cdf.shape[1] - 1).astype(np.int64)
+
+    def improve(
+        self,
+        query_route_idx: Sequence[int] | np.ndarray,
+        n_samples: int,
+        rng: np.random.Generator | int | None,
+    ) -> np.ndarray:
+        """Retrieve ``n_samples`` per query and add the unique draws not yet in the SS.
+
+        Under a budget, then remove images by the configured rule until ``|SS| <= budget``
+        (``last_removed`` holds them). Returns the added repository indices in order of first draw
+        (some may have been removed again under a tight budget).
+        """
+        draws = self.draw(query_route_idx, n_samples, rng).ravel()
+        self.last_removed = np.zeros(0, dtype=np.int64)
+        if draws.size == 0:
+            return np.zeros(0, dtype=np.int64)
+        uniq, first = np.unique(draws, return_index=True)
+        new = uniq[np.argsort(first, kind="stable")]
+        new = new[~self._in_ss[new]]
+        if new.size:
+            self._add(new)
+        if self.config.budget is not None and len(self._ss) > self.config.budget:
+            self.last_removed = self._remove(len(self._ss) - self.config.budget)
+        return new.astype(np.int64)
+
+    # -- evaluation ------------------------------------------------------------------------
+
+    def evaluate(self) -> Metrics:
+        """FAB-MAP loop-closure metrics over the whole route with the current sampling set."""
+        return self._metrics(self.new_place_loglik(), len(self._ss))
+
+    def evaluate_sampling_set(self, indices: Sequence[int] | np.ndarray) -> Metrics:
+        """Metrics of an arbitrary sampling set (controls: random set, whole repository)."""
+        idx = np.unique(self._check_repo_indices("indices", indices))
+        if idx.size == 0:
+            raise ValueError("indices must hold at least one repository index")
+        lse = logsumexp_rows(self.arrays.route_repo_loglik[:, idx], axis=1)
+        return self._metrics(lse - np.log(idx.size), int(idx.size))
+
+    def posterior(self, new_place_loglik: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """``(best_match, best_prob)`` per route image: its most probable earlier location and
+        that location's (smoothed) posterior probability."""
+        npl = self.new_place_loglik() if new_place_loglik is None else np.asarray(new_place_loglik, dtype=np.float64)
+        with np.errstate(invalid="ignore"):
+            denom = np.logaddexp(self._map_lse, npl)
+            p = np.exp(self._best_ll - denom)
+        p = np.where(np.isfinite(p), p, 0.0)
+        s = self.arrays.smoothing
+        p = s * p + (1.0 - s) / (self._n_allowed + 1.0)
+        p = np.where(self._best_match >= 0, p, 0.0)
+        return self._best_match.copy(), p
+
+    def _metrics(self, npl: np.ndarray, size: int) -> Metrics:
+        bm, bp = self.posterior(npl)
+        return loop_closure_metrics(bp, bm, self.arrays.gt_pairs, self._has_true, size)
+
+    # -- one whole cycle -------------------------------------------------------------------
+
+    def step(
+        self,
+        k: int | None = None,
+        n: int | None = None,
+        rng: np.random.Generator | int | None = None,
+        queries: Sequence[int] | np.ndarray | None = None,
+    ) -> CycleResult:
+        """One cycle of Algorithm 1: observe the next section, choose the ``k`` most novel (or use
+        ``queries``, route indices, typically from that section), retrieve ``n`` samples each,
+        augment, evaluate. ``k``/``n`` default to the config. Raises when all cycles are done."""
+        import time
+
+        t0 = time.perf_counter()
+        if self.done:
+            raise ValueError(f"all {self.config.n_cycles} cycles are done; call reset() to start over")
+        n = self.config.n_samples if n is None else _config.check_int("n", n, 0)
+        if queries is None:
+            q, r = self.candidates(k)
+        else:
+            q = self._check_route_indices("queries", queries)
+            r = self.redundancy(q)
+        added = self.improve(q, n, rng)
+        removed = self.last_removed
+        cycle = self._cycle
+        self._cycle += 1
+        m = self.evaluate()
+        res = CycleResult(cycle, q, r, added, removed, len(self._ss), m, time.perf_counter() - t0)
+        log.debug("cycle %d: %d queries, +%d -%d -> |SS|=%d, max precision %.3f",
+                  cycle, q.size, added.size, removed.size, len(self._ss), m.max_precision)
+        return res
+
+    def run(self, rng: np.random.Generator | int | None = None) -> list[CycleResult]:
+        """Run the remaining cycles with the paper's policy (config k, n)."""
+        rng = np.random.default_rng(rng)
+        out = []
+        while not self.done:
+            out.append(self.step(rng=rng))
+        return out
+
+    # -- internals -------------------------------------------------------------------------
+
+    def _check_route_indices(self, name: str, idx: Any) -> np.ndarray:
+        a = np.asarray(idx)
+        if a.size == 0:
+            return np.zeros(0, dtype=np.int64)
+        if a.ndim != 1 or not np.issubdtype(a.dtype, np.integer):
+            raise ValueError(f"{name} must be a 1-d array of integer route indices, got shape {a.shape} dtype {a.dtype}")
+        if a.min() < 0 or a.max() >= self.arrays.n_route:
+            raise ValueError(f"{name} holds {a.min()}..{a.max()}; allowed: route indices 0..{self.arrays.n_route - 1}")
+        return a.astype(np.int64)
+
+    def _check_repo_indices(self, name: str, idx: Any) -> np.ndarray:
+        a = np.asarray(idx)
+        if a.size == 0:
+            return np.zeros(0, dtype=np.int64)
+        if a.ndim != 1 or not np.issubdtype(a.dtype, np.integer):
+            raise ValueError(f"{name} must be a 1-d array of integer repository indices, got shape {a.shape} dtype {a.dtype}")
+        if a.min() < 0 or a.max() >= self.arrays.n_repository:
+            raise ValueError(f"{name} holds {a.min()}..{a.max()}; allowed: repository indices 0..{self.arrays.n_repository - 1}")
+        return a.astype(np.int64)
+
+    def _add(self, new: np.ndarray) -> None:
+        self._ss.extend(int(j) for j in new)
+        self._in_ss[new] = True
+        self._min_lp = np.minimum(self._min_lp, self.arrays.route_repo_log_perplexity[:, new].min(axis=1))
+        self._np_lse = np.logaddexp(self._np_lse, logsumexp_rows(self.arrays.route_repo_loglik[:, new], axis=1))
+
+    def _set_sampling_set(self, ss: list[int]) -> None:
+        self._ss = list(ss)
+        self._in_ss[:] = False
+        idx = np.asarray(self._ss, dtype=np.int64)
+        self._in_ss[idx] = True
+        self._min_lp = self.arrays.route_repo_log_perplexity[:, idx].min(axis=1)
+        self._np_lse = logsumexp_rows(self.arrays.route_repo_loglik[:, idx], axis=1)
+
+    def _recent_route(self) -> np.ndarray:
+        last = min(self._cycle, self.n_sections - 1)  # the section observed by the current step
+        first = max(0, last - self.config.removal_memory + 1)
+        return np.concatenate(self._sections[first : last + 1])
+
+    def _remove(self, n_drop: int) -> np.ndarray:
+        """Drop ``n_drop`` images by the configured rule; returns their repository indices."""
+        ss = np.asarray(self._ss, dtype=np.int64)
+        rule = self.config.removal
+        if rule == "oldest":
+            drop_pos = np.arange(n_drop)
+        else:
+            recent = self._recent_route()
+            if rule == "least_needed":
+                # soft responsibility of each SS image for each recent observation
+                w = retrieval_distribution(self.arrays.route_repo_log_perplexity[np.ix_(recent, ss)], self.config.temperature)
+                score = w.sum(axis=0)  # low = least needed
+            else:  # most_perplexing: perplexity of each SS image given its best recent observation
+                lp = self.arrays.repo_route_log_perplexity[np.ix_(ss, recent)].min(axis=1)  # type: ignore[index]
+                score = -lp  # low = most perplexing
+            # lowest score first; ties: oldest first
+            drop_pos = np.lexsort((np.arange(ss.size), score))[:n_drop]
+        keep = np.ones(ss.size, dtype=bool)
+        keep[drop_pos] = False
+        removed = ss[~keep]
+        # removed in the order they appear in the sampling set
+        self._set_sampling_set(ss[keep].tolist())
+        return removed
