@@ -1,0 +1,233 @@
+"""Algorithm 1 (sampling-set evolution) on small synthetic arrays: no rendering needed."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from selfhelp_env.evolution import (
+    REMOVAL_RULES,
+    EvolutionArrays,
+    EvolutionConfig,
+    SamplingSetEvolution,
+    logsumexp_rows,
+    loop_closure_metrics,
+    retrieval_distribution,
+)
+
+
+@pytest.fixture(scope="module")
+def arrays() -> EvolutionArrays:
+    a = EvolutionArrays.synthetic(n_route=60, n_repository=80, n_sections=3, seed=3)
+    # the "most_perplexing" rule needs the reverse matrix; any finite one will do here
+    rev = np.ascontiguousarray(a.route_repo_log_perplexity.T) + 0.1
+    return EvolutionArrays(**{**a.to_dict(), "exclude_window": int(a.exclude_window), "smoothing": float(a.smoothing),
+                              "repo_route_log_perplexity": rev})
+
+
+def _evo(arrays, **over) -> SamplingSetEvolution:
+    return SamplingSetEvolution(arrays, EvolutionConfig.from_preset("tiny", **over), rng=7)
+
+
+def test_config_validation_names_the_field():
+    with pytest.raises(ValueError, match="k_novel"):
+        EvolutionConfig(k_novel=-1)
+    with pytest.raises(ValueError, match="temperature"):
+        EvolutionConfig(temperature=0.0)
+    with pytest.raises(ValueError, match="removal"):
+        EvolutionConfig(removal="smallest")
+    with pytest.raises(ValueError, match="budget"):
+        EvolutionConfig(budget=0)
+    with pytest.raises(ValueError, match="nonsense"):
+        EvolutionConfig.from_preset("tiny", nonsense=1)
+    cfg = EvolutionConfig.from_preset("paper")
+    assert (cfg.k_novel, cfg.n_samples, cfg.n_cycles) == (25, 50, 10)
+
+
+def test_arrays_validation(arrays):
+    d = arrays.to_dict()
+    bad = d["route_repo_loglik"].copy()
+    bad[0, 0] = np.nan
+    with pytest.raises(ValueError, match="route_repo_loglik"):
+        EvolutionArrays(d["route_repo_log_perplexity"], bad, d["route_loc_loglik"], d["route_sections"], d["gt_pairs"])
+    with pytest.raises(ValueError, match="route_loc_loglik"):
+        EvolutionArrays(d["route_repo_log_perplexity"], d["route_repo_loglik"], d["route_loc_loglik"][:5],
+                        d["route_sections"], d["gt_pairs"])
+    with pytest.raises(ValueError, match="n_cycles"):
+        SamplingSetEvolution(arrays, EvolutionConfig(n_cycles=arrays.n_sections + 1))
+    back = EvolutionArrays.from_dict(arrays.to_dict())
+    assert np.array_equal(back.route_loc_loglik, arrays.route_loc_loglik)
+    assert back.repo_route_log_perplexity is not None
+
+
+def test_reset_starts_from_one_repository_image(arrays):
+    evo = _evo(arrays)
+    ss = evo.sampling_set
+    assert ss.shape == (1,) and 0 <= ss[0] < arrays.n_repository
+    assert evo.cycle == 0 and not evo.done
+    # redundancy is -perplexity against that one image
+    assert np.allclose(evo.redundancy(), -np.exp(arrays.route_repo_log_perplexity[:, ss[0]]))
+
+
+def test_one_cycle_adds_only_unique_new_repository_images(arrays):
+    evo = _evo(arrays)
+    before = evo.sampling_set
+    res = evo.step(rng=11)
+    after = evo.sampling_set
+    assert res.added.size > 0
+    assert np.unique(res.added).size == res.added.size  # unique
+    assert not np.isin(res.added, before).any()  # not already in the set
+    assert np.all((res.added >= 0) & (res.added < arrays.n_repository))
+    assert np.array_equal(after, np.concatenate([before, res.added]))  # appended in order
+    assert np.unique(after).size == after.size
+    assert res.cycle == 0 and evo.cycle == 1
+    # the queries were the k most novel images of section 0
+    sec = evo.section_indices(0)
+    assert np.all(np.isin(res.queries, sec)) and res.queries.size == 5
+    r_sec = -np.exp(arrays.route_repo_log_perplexity[np.ix_(sec, before)].min(axis=1))
+    assert res.query_redundancy.max() <= np.sort(r_sec)[4] + 1e-12
+
+
+def test_same_seed_same_sampling_sets_and_metrics(arrays):
+    runs = []
+    for _ in range(2):
+        evo = SamplingSetEvolution(arrays, EvolutionConfig.from_preset("tiny"), rng=5)
+        out = [(evo.sampling_set.copy(), None)]
+        rng = np.random.default_rng(9)
+        while not evo.done:
+            r = evo.step(rng=rng)
+            out.append((evo.sampling_set.copy(), r.metrics))
+        runs.append(out)
+    for (s1, m1), (s2, m2) in zip(*runs):
+        assert np.array_equal(s1, s2)
+        if m1 is not None:
+            assert m1.max_precision == m2.max_precision
+            assert np.array_equal(m1.precision, m2.precision) and np.array_equal(m1.recall, m2.recall)
+    other = SamplingSetEvolution(arrays, EvolutionConfig.from_preset("tiny"), rng=5)
+    other.run(rng=10)
+    assert not np.array_equal(other.sampling_set, runs[0][-1][0])  # a different seed differs
+
+
+@pytest.mark.parametrize("k,n", [(0, 10), (5, 0), (0, 0)])
+def test_k_or_n_zero_leaves_the_sampling_set_unchanged(arrays, k, n):
+    evo = _evo(arrays)
+    before = evo.sampling_set
+    m0 = evo.evaluate()
+    res = evo.step(k=k, n=n, rng=1)
+    assert np.array_equal(evo.sampling_set, before)
+    assert res.added.size == 0 and res.removed.size == 0
+    assert res.metrics.max_precision == m0.max_precision
+    assert evo.cycle == 1  # the section was still observed
+
+
+@pytest.mark.parametrize("rule", REMOVAL_RULES)
+@pytest.mark.parametrize("budget", [1, 4, 12])
+def test_budget_is_never_exceeded(arrays, rule, budget):
+    evo = _evo(arrays, budget=budget, removal=rule, k_novel=8, n_samples=30)
+    rng = np.random.default_rng(2)
+    sizes = []
+    while not evo.done:
+        before = set(evo.sampling_set.tolist())
+        r = evo.step(rng=rng)
+        ss = evo.sampling_set
+        sizes.append(ss.size)
+        assert ss.size <= budget and np.unique(ss).size == ss.size
+        assert set(ss.tolist()) == (before | set(r.added.tolist())) - set(r.removed.tolist())
+        # the cached reductions follow the removals exactly
+        assert np.allclose(evo.redundancy(), -np.exp(arrays.route_repo_log_perplexity[:, ss].min(axis=1)))
+        assert np.allclose(evo.new_place_loglik(), logsumexp_rows(arrays.route_repo_loglik[:, ss]) - np.log(ss.size))
+    assert max(sizes) == budget  # the budget was binding
+
+
+def test_oldest_rule_is_first_in_first_out(arrays):
+    evo = _evo(arrays, budget=6, removal="oldest", k_novel=8, n_samples=30)
+    before = evo.sampling_set
+    r = evo.step(rng=3)
+    combined = np.concatenate([before, r.added])
+    assert np.array_equal(evo.sampling_set, combined[-6:])
+
+
+def test_metrics_are_finite_and_consistent(arrays):
+    evo = _evo(arrays)
+    for m in [evo.evaluate(), *[r.metrics for r in evo.run(rng=4)], evo.evaluate_sampling_set(np.arange(arrays.n_repository))]:
+        for v in m.summary().values():
+            assert np.isfinite(v)
+        assert 0 <= m.max_precision <= 1 and 0 <= m.average_precision <= 1 and 0 <= m.recall_at_100 <= 1
+        assert np.all(np.isfinite(m.precision)) and np.all(np.diff(m.recall) >= 0)
+        assert np.all(np.diff(m.thresholds) < 0)
+        assert np.all((m.best_prob >= 0) & (m.best_prob <= 1))
+
+
+def test_posterior_matches_a_direct_computation(arrays):
+    evo = _evo(arrays)
+    evo.step(rng=0)
+    bm, bp = evo.posterior()
+    ss = evo.sampling_set
+    n, w, s = arrays.n_route, arrays.exclude_window, arrays.smoothing
+    for i in range(n):
+        allowed = np.arange(max(0, i - w))
+        if allowed.size == 0:
+            assert bm[i] == -1 and bp[i] == 0
+            continue
+        lik = np.exp(arrays.route_loc_loglik[i, allowed] - 0.0)
+        new = np.mean(np.exp(arrays.route_repo_loglik[i, ss]))
+        # uniform prior over the allowed locations and the new place
+        post = lik / (lik.sum() + new)
+        j = int(np.argmax(post))
+        assert bm[i] == allowed[j]
+        assert bp[i] == pytest.approx(s * post[j] + (1 - s) / (allowed.size + 1), rel=1e-9, abs=1e-300)
+
+
+def test_pr_curve_matches_brute_force():
+    rng = np.random.default_rng(0)
+    n = 40
+    best_match = np.array([-1] + [int(rng.integers(0, i)) for i in range(1, n)])
+    best_prob = np.round(rng.random(n), 1)  # many ties
+    hits = [(i, int(best_match[i])) for i in range(1, n) if rng.random() < 0.5]
+    misses = [(i, (int(best_match[i]) + 1) % i) for i in range(2, n) if rng.random() < 0.2]
+    gt = np.unique(np.array(hits + misses, dtype=np.int64), axis=0)
+    has = np.zeros(n, bool)
+    has[gt[:, 0]] = True
+    m = loop_closure_metrics(best_prob, best_match, gt, has)
+    pairs = {tuple(p) for p in gt.tolist()}
+    for t, p, r in zip(m.thresholds, m.precision, m.recall):
+        acc = [i for i in range(n) if best_match[i] >= 0 and best_prob[i] >= t]
+        tp = sum((i, int(best_match[i])) in pairs for i in acc)
+        assert p == pytest.approx(tp / len(acc)) and r == pytest.approx(tp / has.sum())
+    assert m.max_precision == pytest.approx(max(p for p, r in zip(m.precision, m.recall) if r > 0))
+
+
+def test_draws_follow_the_retrieval_multinomial(arrays):
+    evo = _evo(arrays, temperature=3.0)
+    q = np.array([0, 17])
+    p = evo.retrieval_distribution(q)
+    assert np.allclose(p.sum(axis=1), 1)
+    assert np.allclose(p, retrieval_distribution(arrays.route_repo_log_perplexity[q], 3.0))
+    d = evo.draw(q, 20000, np.random.default_rng(1))
+    for row in range(2):
+        freq = np.bincount(d[row], minlength=arrays.n_repository) / d.shape[1]
+        assert np.abs(freq - p[row]).max() < 0.02
+    # a peaked multinomial (high temperature) gives fewer unique draws than a flat one
+    flat = _evo(arrays, temperature=0.01).draw(q, 50, 1)
+    peaked = _evo(arrays, temperature=50.0).draw(q, 50, 1)
+    assert np.unique(flat).size > np.unique(peaked).size
+
+
+def test_controls_whole_repository_and_random_set(arrays):
+    evo = _evo(arrays)
+    whole = evo.evaluate_sampling_set(np.arange(arrays.n_repository))
+    assert whole.sampling_set_size == arrays.n_repository
+    evo.reset(initial=np.arange(arrays.n_repository))
+    assert evo.evaluate().max_precision == whole.max_precision
+    with pytest.raises(ValueError, match="indices"):
+        evo.evaluate_sampling_set([arrays.n_repository])
+    with pytest.raises(ValueError, match="queries"):
+        evo.step(queries=[arrays.n_route + 3], rng=0)
+
+
+def test_step_after_the_last_cycle_raises(arrays):
+    evo = _evo(arrays)
+    evo.run(rng=0)
+    assert evo.done
+    with pytest.raises(ValueError, match="cycles are done"):
+        evo.step(rng=0)
