@@ -294,7 +294,7 @@ class EvolutionArrays:
         place = np.concatenate([np.arange(half), np.arange(n_route - half)])
         rt[half:] = rt[: n_route - half]
         ll_loc = -200.0 + rng.normal(0, 5, (n_route, n_route)) + 10.0 * (rt[:, None] == rt[None, :])
-        ll_loc += 60.0 * (place[:, None] == place[None, :])
+        ll_loc += 14.0 * (place[:, None] == place[None, :])
         i = np.arange(n_route)
         pairs = np.stack(np.nonzero((place[:, None] == place[None, :]) & (i[:, None] > i[None, :] + 1)), 1)
         sections = (np.arange(n_route) * n_sections) // n_route

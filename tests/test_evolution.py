@@ -231,3 +231,21 @@ def test_step_after_the_last_cycle_raises(arrays):
     assert evo.done
     with pytest.raises(ValueError, match="cycles are done"):
         evo.step(rng=0)
+
+
+def test_agrees_with_the_fabmap_stage(arrays):
+    """The vectorised posterior and PR equal the FAB-MAP stage's sequential_posterior and
+    precision_recall on the same likelihoods (uniform prior, same window and smoothing)."""
+    fm = pytest.importorskip("selfhelp_env.fabmap")
+    evo = _evo(arrays)
+    evo.step(rng=0)
+    cfg = fm.FabmapConfig.from_preset("tiny", exclude_window=arrays.exclude_window, smoothing=arrays.smoothing)
+    post = fm.sequential_posterior(arrays.route_loc_loglik, evo.new_place_loglik(), cfg)
+    bm, bp = evo.posterior()
+    assert np.array_equal(post.best_match, bm)
+    assert np.allclose(post.best_prob, bp, rtol=1e-9, atol=1e-12)
+    ref = fm.loop_closure_pr(post, arrays.gt_pairs)
+    m = evo.evaluate()
+    assert m.max_precision == pytest.approx(ref.max_precision)
+    assert m.average_precision == pytest.approx(ref.average_precision)
+    assert m.recall_at_100 == pytest.approx(ref.recall_at_100)
