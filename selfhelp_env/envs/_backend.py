@@ -1,0 +1,164 @@
+"""What :class:`~selfhelp_env.envs.sampling_set_v0.SamplingSetEnv` needs from a scenario, loaded
+once per process.
+
+A :class:`EnvBackend` is the read-only part of an episode: the :class:`EvolutionArrays` bundle that
+drives Algorithm 1, the topic mixes of route and repository images (observations), the route's
+images (rendering only) and the vocabulary size (to normalise perplexities). Two sources:
+
+- ``"scenario"``: :meth:`selfhelp_env.scenario.Scenario.build` (everything cached on disk; the first
+  call in a process loads or builds it, later calls reuse the in-memory copy).
+- ``"synthetic"``: :meth:`EvolutionArrays.synthetic` with the preset's sizes plus seeded Dirichlet
+  topic mixes. No rendering, no LDA: for tests, smoke runs and benchmarks of the env machinery.
+
+Backends are keyed by ``(source, preset, scenario_seed, cache root)`` in a process-level dict, so
+environments created in spawned vector-env workers each load their own copy (from the disk cache)
+instead of receiving it by pickle.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import threading
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from selfhelp_env import _config
+from selfhelp_env.evolution import EvolutionArrays, retrieval_distribution
+
+log = logging.getLogger(__name__)
+
+SOURCES = ("scenario", "synthetic")
+
+# preset -> (route images, repository images, sections, topics, vocabulary) for source="synthetic";
+# the same sizes as NOTES.md's presets table
+SYNTHETIC_SIZES: dict[str, tuple[int, int, int, int, int]] = {
+    "paper": (2474, 2800, 10, 50, 11000),
+    "small": (400, 400, 10, 50, 2000),
+    "tiny": (60, 60, 3, 8, 200),
+}
+
+
+@dataclass(frozen=True, eq=False)
+class EnvBackend:
+    """Read-only arrays behind one environment (shared by every env of a process).
+
+    Attributes:
+        arrays: the Algorithm 1 bundle (route x repository log-perplexity and FAB-MAP likelihoods).
+        route_theta: ``(N, T)`` topic mix of each route image.
+        repo_theta: ``(D, T)`` topic mix of each repository image.
+        vocab_size: vocabulary size ``V`` (chance perplexity), used to normalise perplexities.
+        route_images: ``(N, H, W, 3)`` uint8 route images, or ``None`` (synthetic).
+        label: human-readable origin, for logs and renders.
+    """
+
+    arrays: EvolutionArrays
+    route_theta: np.ndarray
+    repo_theta: np.ndarray
+    vocab_size: int
+    route_images: np.ndarray | None
+    label: str
+
+    @property
+    def n_topics(self) -> int:
+        return int(self.route_theta.shape[1])
+
+    @property
+    def n_route(self) -> int:
+        return self.arrays.n_route
+
+    @property
+    def n_repository(self) -> int:
+        return self.arrays.n_repository
+
+    @property
+    def max_section_size(self) -> int:
+        return int(np.bincount(self.arrays.route_sections).max())
+
+
+_LOCK = threading.Lock()
+_BACKENDS: dict[tuple[Any, ...], EnvBackend] = {}
+
+
+def _cache_root(cache_dir: str | os.PathLike | None) -> str:
+    from selfhelp_env.cache import as_cache
+
+    return str(as_cache(cache_dir).root)
+
+
+def get_backend(
+    source: str,
+    preset: str,
+    scenario_seed: int,
+    cache_dir: str | os.PathLike | None = None,
+    progress: bool = False,
+) -> EnvBackend:
+    """The process-wide backend for these arguments (built or loaded on first use)."""
+    _config.check_choice("source", source, SOURCES)
+    _config.check_preset(preset)
+    _config.check_int("scenario_seed", scenario_seed, 0)
+    key = (source, preset, int(scenario_seed), _cache_root(cache_dir) if source == "scenario" else None)
+    with _LOCK:
+        hit = _BACKENDS.get(key)
+        if hit is None:
+            if source == "synthetic":
+                hit = synthetic_backend(preset, scenario_seed)
+            else:
+                hit = scenario_backend(preset, scenario_seed, cache_dir, progress=progress)
+            _BACKENDS[key] = hit
+    return hit
+
+
+def clear_backends() -> None:
+    """Forget every in-memory backend of this process (the disk cache is untouched)."""
+    with _LOCK:
+        _BACKENDS.clear()
+
+
+def synthetic_backend(preset: str, scenario_seed: int) -> EnvBackend:
+    """A structured random backend with the preset's sizes (see the module docstring)."""
+    n_route, n_repo, n_sections, n_topics, vocab = SYNTHETIC_SIZES[_config.check_preset(preset)]
+    arrays = EvolutionArrays.synthetic(
+        n_route=n_route, n_repository=n_repo, n_sections=n_sections, n_themes=4, seed=scenario_seed
+    )
+    rng = np.random.default_rng([scenario_seed, 7])
+    repo_theta = rng.dirichlet(np.full(n_topics, 0.3), size=n_repo)
+    # a route image's topic mix follows the repository images that explain it
+    route_theta = retrieval_distribution(arrays.route_repo_log_perplexity, 3.0) @ repo_theta
+    return EnvBackend(arrays, route_theta, repo_theta, vocab, None, f"synthetic/{preset}/seed{scenario_seed}")
+
+
+def scenario_backend(
+    preset: str, scenario_seed: int, cache_dir: str | os.PathLike | None = None, progress: bool = False
+) -> EnvBackend:
+    """Load (or build, on a cold cache) the full simulated scenario and take what the env needs."""
+    from selfhelp_env.scenario import Scenario, ScenarioConfig  # heavy: only when asked for
+
+    config = ScenarioConfig.from_preset(preset, seed=scenario_seed)
+    log.info("loading scenario %s seed %d (building on a cold cache)", preset, scenario_seed)
+    sc = Scenario.build(config, cache=cache_dir, progress=progress)
+    arrays = sc.evolution_arrays()
+    route_theta = np.asarray(sc.route_theta, dtype=np.float64)
+    repo_theta = np.asarray(sc.repo_theta, dtype=np.float64)
+    vocab = _vocab_size(sc, route_theta)
+    images = getattr(getattr(sc, "route", None), "images", None)
+    return EnvBackend(
+        arrays, route_theta, repo_theta, vocab,
+        None if images is None else np.asarray(images), f"scenario/{preset}/seed{scenario_seed}",
+    )
+
+
+def _vocab_size(sc: Any, route_theta: np.ndarray) -> int:
+    for path in (("route_bags", "vocab_size"), ("repo_bags", "vocab_size")):
+        obj = sc
+        for name in path:
+            obj = getattr(obj, name, None)
+        if obj is not None:
+            return int(obj)
+    voc = getattr(sc, "vocabulary", None)
+    cent = getattr(voc, "centroids", None)
+    if cent is not None:
+        return int(np.asarray(cent).shape[0])
+    raise ValueError("cannot find the vocabulary size of the scenario (route_bags.vocab_size)")

@@ -1,0 +1,454 @@
+"""``SelfHelp/SamplingSet-v0``: choose which perplexing images to query and how many repository
+samples to retrieve for each, one improvement cycle (route section) per step."""
+
+from __future__ import annotations
+
+import logging
+import os
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from selfhelp_env import _config
+from selfhelp_env.envs._backend import SOURCES, EnvBackend, get_backend
+from selfhelp_env.evolution import EvolutionConfig, Metrics, SamplingSetEvolution
+
+log = logging.getLogger(__name__)
+
+REWARDS = ("max_precision", "average_precision", "recall_at_100")
+ACTION_MODES = ("counts", "select")
+METRIC_NAMES = REWARDS  # order of obs["metrics"]
+
+
+class SamplingSetEnv(gym.Env):
+    r"""
+    ## Description
+    The robot of *Self Help: Seeking Out Perplexing Images for Ever Improving Navigation* improves
+    its own FAB-MAP loop-closure detection by growing the FAB-MAP *sampling set* (the images whose
+    location models form the "new place" term, Eq. 13) from a large image repository. Algorithm 1 of
+    the paper does it with a fixed policy: in each improvement cycle the robot observes one section
+    of its route, finds the `k = 25` observed images that are least explained by the sampling set
+    (lowest redundancy, Eq. 8-10: highest LDA topic perplexity), and for each draws `n = 50` samples
+    from the language-model retrieval multinomial over the repository (Eq. 6, 7), adding the unique
+    draws to the sampling set. After each cycle FAB-MAP is run over the whole route with the new
+    sampling set and scored by precision-recall against ground-truth loop closures.
+
+    This environment hands the choice to an agent: **one episode is a run of improvement cycles
+    over one cached scenario** (simulated urban repository, observed City-Centre-like route, topic
+    model, Chow-Liu tree and all likelihoods precomputed); **one step is one cycle**. The action
+    says which of the current section's most novel images to query and how many samples to draw
+    for each; the reward is the improvement of a loop-closure metric, minus an optional cost per
+    image added to the sampling set. A step only touches `(N,)`-sized running reductions over the
+    sampling set's columns, so it is cheap (milliseconds on the `small` preset).
+
+    The paper's policy is the action "query the `k` most novel candidates with `n` samples each"
+    (`agents/paper_policy.py`, `env.unwrapped.paper_action()`).
+
+    ## Action Space
+    `action_mode="counts"` (default): `MultiDiscrete([max_queries + 1, max_samples + 1])`.
+
+    | Num | Action                                                                 | Min | Max           |
+    |-----|------------------------------------------------------------------------|-----|---------------|
+    | 0   | number of the most novel candidates to query (taken most novel first)  | 0   | `max_queries` |
+    | 1   | number of samples drawn from each query's retrieval multinomial        | 0   | `max_samples` |
+
+    `action_mode="select"`: `MultiDiscrete([2] * n_candidates + [max_samples + 1])`.
+
+    | Num                | Action                                                            | Min | Max           |
+    |--------------------|-------------------------------------------------------------------|-----|---------------|
+    | 0 .. N-1           | 1 = query candidate `i` (candidates sorted most novel first)      | 0   | 1             |
+    | N                  | number of samples drawn for each selected candidate               | 0   | `max_samples` |
+
+    A query count above the number of candidates the section really has (sections smaller than
+    `n_candidates`), and selections of such padded candidates, are ignored (`info["ignored"]`);
+    `env.unwrapped.action_masks()` gives the flat boolean mask that sb3-contrib's `MaskablePPO`
+    expects. Anything that is not an element of the action space (wrong shape, non-integers, out of
+    range) raises `ValueError`. Querying nothing or drawing zero samples is a valid "wait" action.
+
+    ## Observation Space
+    A single-level `Dict` of `float32` `Box` arrays (`N = n_candidates`, `T` = LDA topics):
+
+    | Key                   | Shape  | Min | Max | Meaning                                                                                   |
+    |-----------------------|--------|-----|-----|-------------------------------------------------------------------------------------------|
+    | `candidate_redundancy`| `(N,)` | -1  | 1   | redundancy of the current section's `N` most novel images given the sampling set, most novel first, as `1 - log Perplexity(d_q \| SS) / log V` (1: perplexity 1, 0: chance perplexity `V`, clipped at -1); padding 0 |
+    | `candidate_mask`      | `(N,)` | 0   | 1   | 1 for a real candidate, 0 for padding (section smaller than `N`) or after the last cycle  |
+    | `section_topics`      | `(T,)` | 0   | 1   | mean LDA topic mix `θ` of the current section's images                                    |
+    | `sampling_set_topics` | `(T,)` | 0   | 1   | mean topic mix of the sampling set                                                        |
+    | `sampling_set_size`   | `(1,)` | 0   | 1   | sampling-set size / `budget` (or / repository size without a budget)                      |
+    | `cycle`               | `(1,)` | 0   | 1   | cycles done / `n_cycles`                                                                  |
+    | `metric`              | `(1,)` | 0   | 1   | current value of the reward metric                                                        |
+    | `metrics`             | `(3,)` | 0   | 1   | current maximum precision, average precision, recall at 100 % precision                   |
+
+    After the last cycle the candidate arrays and `section_topics` are zero.
+
+    ## Rewards
+    ***reward*** *=* *metric(SS after the cycle) - metric(SS before it) - sample_cost × (images added)*,
+    where *metric* is `reward`: `"max_precision"` (the paper's number: highest precision at non-zero
+    recall), `"average_precision"` (area under the PR step curve) or `"recall_at_100"` (highest recall
+    at precision 1), all computed by FAB-MAP over the whole route. The undiscounted return is
+    therefore the final metric minus the initial one minus the total sampling cost. `info` holds
+    `reward_metric` and `reward_cost` (the two terms), every metric, `sampling_set_size`, and
+    `queries` (route indices), `added`/`removed` (repository indices; these three as tuples of
+    `int`, so vector envs can batch them), `n_queries`, `n_added`, `n_samples`, `cycle` and `ignored`.
+
+    ## Starting State
+    The sampling set is one repository image drawn uniformly with `self.np_random` (Algorithm 1,
+    line 1); the cycle counter is 0, so the first observation shows route section 0. The scenario
+    itself (worlds, words, topics, likelihoods) is fixed by `scenario_seed`, not by the reset seed.
+
+    ## Episode End
+    ### Termination
+    After `n_cycles` steps (every improvement cycle done).
+    ### Truncation
+    None (no time limit beyond `n_cycles`).
+
+    ## Arguments
+    ```python
+    import gymnasium as gym
+    import selfhelp_env
+    env = gym.make("SelfHelp/SamplingSet-v0", preset="small", action_mode="select", sample_cost=1e-4)
+    ```
+
+    | Parameter       | Type            | Default            | Description |
+    |-----------------|-----------------|--------------------|-------------|
+    | `preset`        | **str**         | `"small"`          | scenario sizes: `"paper"`, `"small"`, `"tiny"` (NOTES.md) |
+    | `scenario_seed` | **int**         | `0`                | seed of the simulated scenario (worlds, vocabulary, topics); hold seeds out for evaluation |
+    | `n_cycles`      | **int \| None** | `None`             | improvement cycles per episode; `None`: the preset's (10; `tiny`: 3); at most the number of route sections |
+    | `reward`        | **str**         | `"max_precision"`  | metric whose improvement is rewarded: `"max_precision"`, `"average_precision"`, `"recall_at_100"` |
+    | `sample_cost`   | **float**       | `0.0`              | cost per image added to the sampling set |
+    | `budget`        | **int \| None** | `None`             | maximum sampling-set size; above it images are removed by `removal` (the paper: unbounded) |
+    | `removal`       | **str**         | `"least_needed"`   | removal rule under a budget (`selfhelp_env.evolution.REMOVAL_RULES`) |
+    | `action_mode`   | **str**         | `"counts"`         | `"counts"` or `"select"` (see Action Space) |
+    | `n_candidates`  | **int \| None** | `None`             | `N`, most novel images shown per section; `None`: `2 k` |
+    | `max_queries`   | **int \| None** | `None`             | largest query count (`"counts"`); `None`: `N`; at most `N` |
+    | `max_samples`   | **int \| None** | `None`             | largest sample count per query; `None`: `2 n` |
+    | `render_mode`   | **str \| None** | `None`             | `"rgb_array"`: section images, chosen queries and PR curve as a `uint8` frame |
+    | `cache_dir`     | **str \| None** | `None`             | artefact cache (default: `$SELFHELP_CACHE` or the user cache) |
+    | `source`        | **str**         | `"scenario"`       | `"scenario"` (the simulated worlds) or `"synthetic"` (structured random arrays of the preset's sizes, for tests and smoke runs) |
+
+    `k` and `n` are the preset's paper-policy values (`small`/`paper`: 25 and 50; `tiny`: 5 and 10).
+
+    ## Version History
+    * v0: Initial version.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 2}
+
+    def __init__(
+        self,
+        preset: str = "small",
+        scenario_seed: int = 0,
+        n_cycles: int | None = None,
+        reward: str = "max_precision",
+        sample_cost: float = 0.0,
+        budget: int | None = None,
+        removal: str = "least_needed",
+        action_mode: str = "counts",
+        n_candidates: int | None = None,
+        max_queries: int | None = None,
+        max_samples: int | None = None,
+        render_mode: str | None = None,
+        cache_dir: str | os.PathLike | None = None,
+        source: str = "scenario",
+    ) -> None:
+        super().__init__()
+        self.preset = _config.check_preset(preset)
+        self.scenario_seed = _config.check_int("scenario_seed", scenario_seed, 0)
+        self.reward_name = _config.check_choice("reward", reward, REWARDS)
+        self.sample_cost = _config.check_float("sample_cost", sample_cost, 0.0)
+        self.action_mode = _config.check_choice("action_mode", action_mode, ACTION_MODES)
+        self.source = _config.check_choice("source", source, SOURCES)
+        if render_mode is not None:
+            _config.check_choice("render_mode", render_mode, self.metadata["render_modes"])
+        self.render_mode = render_mode
+        self.cache_dir = None if cache_dir is None else os.fspath(cache_dir)
+
+        base = EvolutionConfig.from_preset(self.preset)
+        overrides: dict[str, Any] = {"budget": budget, "removal": removal}
+        if n_cycles is not None:
+            overrides["n_cycles"] = n_cycles
+        self.evolution_config = EvolutionConfig.from_preset(self.preset, **overrides)  # validates
+        self.k_novel = base.k_novel
+        self.n_samples = base.n_samples
+        self.n_cycles = self.evolution_config.n_cycles
+        self.budget = self.evolution_config.budget
+
+        self.n_candidates = (
+            max(1, 2 * self.k_novel) if n_candidates is None else _config.check_int("n_candidates", n_candidates, 1)
+        )
+        self.max_queries = (
+            self.n_candidates if max_queries is None
+            else _config.check_int("max_queries", max_queries, 0, self.n_candidates)
+        )
+        self.max_samples = (
+            max(1, 2 * self.n_samples) if max_samples is None else _config.check_int("max_samples", max_samples, 0)
+        )
+        self._init_args = dict(
+            preset=self.preset, scenario_seed=self.scenario_seed, n_cycles=n_cycles, reward=self.reward_name,
+            sample_cost=self.sample_cost, budget=budget, removal=removal, action_mode=self.action_mode,
+            n_candidates=n_candidates, max_queries=max_queries, max_samples=max_samples,
+            render_mode=render_mode, cache_dir=self.cache_dir, source=self.source,
+        )
+
+        self._attach()  # loads (or builds) the scenario once per process; validates n_cycles
+        T = self._backend.n_topics
+        N = self.n_candidates
+        f32 = np.float32
+        self.observation_space = spaces.Dict(
+            {
+                "candidate_redundancy": spaces.Box(-1.0, 1.0, (N,), f32),
+                "candidate_mask": spaces.Box(0.0, 1.0, (N,), f32),
+                "section_topics": spaces.Box(0.0, 1.0, (T,), f32),
+                "sampling_set_topics": spaces.Box(0.0, 1.0, (T,), f32),
+                "sampling_set_size": spaces.Box(0.0, 1.0, (1,), f32),
+                "cycle": spaces.Box(0.0, 1.0, (1,), f32),
+                "metric": spaces.Box(0.0, 1.0, (1,), f32),
+                "metrics": spaces.Box(0.0, 1.0, (len(METRIC_NAMES),), f32),
+            }
+        )
+        if self.action_mode == "counts":
+            self.action_space = spaces.MultiDiscrete(np.array([self.max_queries + 1, self.max_samples + 1], dtype=np.int64))
+        else:
+            self.action_space = spaces.MultiDiscrete(np.array([2] * N + [self.max_samples + 1], dtype=np.int64))
+
+        self._cand = np.zeros(0, dtype=np.int64)  # current candidates (route indices), most novel first
+        self._cand_r = np.zeros(0)
+        self._metrics: Metrics | None = None
+        self._initial_metrics: Metrics | None = None
+        self._last_queries = np.zeros(0, dtype=np.int64)
+        self._last_section = np.zeros(0, dtype=np.int64)
+        self._started = False
+
+    # -- scenario attachment (not pickled) --------------------------------------------------
+
+    def _attach(self) -> None:
+        self._backend: EnvBackend = get_backend(self.source, self.preset, self.scenario_seed, self.cache_dir)
+        n_sec = self._backend.arrays.n_sections
+        if self.n_cycles > n_sec:
+            raise ValueError(
+                f"n_cycles={self.n_cycles} exceeds the scenario's {n_sec} route sections; allowed: 1..{n_sec}"
+            )
+        self._evo = SamplingSetEvolution(self._backend.arrays, self.evolution_config)
+        self._log_v = float(np.log(max(self._backend.vocab_size, 2)))
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        for k in ("_backend", "_evo"):
+            state.pop(k, None)
+        evo = self.__dict__.get("_evo")
+        if evo is not None and self._started:
+            state["_evo_state"] = (evo.sampling_set, evo.cycle)
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        evo_state = state.pop("_evo_state", None)
+        self.__dict__.update(state)
+        self._attach()
+        if evo_state is not None:
+            ss, cycle = evo_state
+            self._evo.reset(initial=ss)
+            _restore_cycle(self._evo, int(cycle))
+
+    # -- Gymnasium API ---------------------------------------------------------------------
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        if options:
+            unknown = sorted(set(options) - {"initial_sampling_set"})
+            if unknown:
+                raise ValueError(f"options {unknown} are not understood; allowed: 'initial_sampling_set'")
+        initial = None if not options else options.get("initial_sampling_set")
+        if initial is None:
+            self._evo.reset(self.np_random)
+        else:
+            self._evo.reset(initial=np.asarray(initial, dtype=np.int64))
+        self._started = True
+        self._metrics = self._evo.evaluate()
+        self._initial_metrics = self._metrics
+        self._last_queries = np.zeros(0, dtype=np.int64)
+        self._refresh_candidates()
+        self._last_section = self._section_now()
+        info = self._info(np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0, np.int64), 0, 0.0, 0.0, 0)
+        return self._obs(), info
+
+    def step(self, action):
+        if not self._started:
+            raise RuntimeError("call reset() before step()")
+        if self._evo.done:
+            raise RuntimeError(f"the episode is over (all {self.n_cycles} cycles done); call reset()")
+        queries, n_samples, ignored = self._decode(action)
+        before = self._metrics
+        section = self._section_now()
+        res = self._evo.step(n=n_samples, rng=self.np_random, queries=queries)
+        self._metrics = res.metrics
+        gain = float(self._metric_value(res.metrics) - self._metric_value(before))
+        cost = float(self.sample_cost * res.added.size)
+        reward = gain - cost
+        self._last_queries = queries
+        self._last_section = section
+        self._refresh_candidates()
+        terminated = bool(self._evo.done)
+        info = self._info(queries, res.added, res.removed, n_samples, gain, cost, ignored)
+        return self._obs(), float(reward), terminated, False, info
+
+    def render(self):
+        if self.render_mode is None:
+            gym.logger.warn("render() called with render_mode=None; pass render_mode='rgb_array'")
+            return None
+        from selfhelp_env.envs._render import render_frame
+
+        return render_frame(self)
+
+    def close(self) -> None:
+        pass
+
+    # -- helpers for agents ----------------------------------------------------------------
+
+    def action_masks(self) -> np.ndarray:
+        """Flat boolean mask over every sub-action value (sb3-contrib ``MaskablePPO`` layout)."""
+        n_real = int(self._cand.size)
+        if self.action_mode == "counts":
+            q = np.arange(self.max_queries + 1) <= n_real
+            return np.concatenate([q, np.ones(self.max_samples + 1, dtype=bool)])
+        m = np.ones((self.n_candidates, 2), dtype=bool)
+        m[n_real:, 1] = False
+        return np.concatenate([m.ravel(), np.ones(self.max_samples + 1, dtype=bool)])
+
+    def paper_action(self, k: int | None = None, n: int | None = None) -> np.ndarray:
+        """The action of Algorithm 1's fixed policy: the ``k`` most novel, ``n`` samples each
+        (default: the preset's k and n, clipped to this action space)."""
+        k = self.k_novel if k is None else _config.check_int("k", k, 0)
+        n = self.n_samples if n is None else _config.check_int("n", n, 0)
+        n = min(n, self.max_samples)
+        if self.action_mode == "counts":
+            return np.array([min(k, self.max_queries), n], dtype=np.int64)
+        sel = np.zeros(self.n_candidates, dtype=np.int64)
+        sel[: min(k, self.n_candidates)] = 1
+        return np.concatenate([sel, [n]]).astype(np.int64)
+
+    @property
+    def metrics(self) -> Metrics | None:
+        """Metrics of the current sampling set (``None`` before the first reset)."""
+        return self._metrics
+
+    @property
+    def initial_metrics(self) -> Metrics | None:
+        return self._initial_metrics
+
+    @property
+    def evolution(self) -> SamplingSetEvolution:
+        """The underlying Algorithm 1 object (read it; stepping it directly desynchronises the env)."""
+        return self._evo
+
+    @property
+    def backend(self) -> EnvBackend:
+        return self._backend
+
+    # -- internals -------------------------------------------------------------------------
+
+    def _metric_value(self, m: Metrics) -> float:
+        return float(getattr(m, self.reward_name))
+
+    def _section_now(self) -> np.ndarray:
+        if self._evo.done or self._evo.cycle >= self._evo.n_sections:
+            return np.zeros(0, dtype=np.int64)
+        return self._evo.section_indices()
+
+    def _refresh_candidates(self) -> None:
+        if self._evo.done:
+            self._cand = np.zeros(0, dtype=np.int64)
+            self._cand_r = np.zeros(0)
+            return
+        self._cand, _ = self._evo.candidates(self.n_candidates)
+        self._cand_r = self._evo.log_perplexity_to_sampling_set(self._cand)
+
+    def _decode(self, action: Any) -> tuple[np.ndarray, int, int]:
+        a = np.asarray(action)
+        want = self.action_space.shape
+        if a.shape != want:
+            raise ValueError(
+                f"action has shape {a.shape}; expected {want} for action_mode={self.action_mode!r} "
+                f"(an element of {self.action_space})"
+            )
+        if not np.issubdtype(a.dtype, np.integer):
+            if np.issubdtype(a.dtype, np.floating) and np.all(np.isfinite(a)) and np.all(a == np.round(a)):
+                a = a.astype(np.int64)
+            else:
+                raise ValueError(f"action={a.tolist()!r} must hold integers (an element of {self.action_space})")
+        a = a.astype(np.int64)
+        hi = self.action_space.nvec - 1
+        bad = (a < 0) | (a > hi)
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise ValueError(
+                f"action[{i}]={int(a[i])} is out of range; allowed: 0..{int(hi[i])} "
+                f"(action_mode={self.action_mode!r}, {self.action_space})"
+            )
+        n_real = int(self._cand.size)
+        n_samples = int(a[-1])
+        if self.action_mode == "counts":
+            want_q = int(a[0])
+            queries = self._cand[: min(want_q, n_real)]
+            ignored = max(0, want_q - n_real)
+        else:
+            sel = a[:-1].astype(bool)
+            ignored = int(sel[n_real:].sum())
+            queries = self._cand[np.nonzero(sel[:n_real])[0]]
+        return queries.astype(np.int64), n_samples, ignored
+
+    def _obs(self) -> dict[str, np.ndarray]:
+        b = self._backend
+        N = self.n_candidates
+        red = np.zeros(N, dtype=np.float32)
+        mask = np.zeros(N, dtype=np.float32)
+        n = min(self._cand.size, N)
+        if n:
+            red[:n] = np.clip(1.0 - self._cand_r[:n] / self._log_v, -1.0, 1.0)
+            mask[:n] = 1.0
+        sec = self._section_now()
+        sec_topics = b.route_theta[sec].mean(axis=0) if sec.size else np.zeros(b.n_topics)
+        ss = self._evo.sampling_set
+        ss_topics = b.repo_theta[ss].mean(axis=0)
+        cap = self.budget if self.budget is not None else b.n_repository
+        m = self._metrics
+        metrics = np.array([getattr(m, k) for k in METRIC_NAMES], dtype=np.float64)
+        return {
+            "candidate_redundancy": red,
+            "candidate_mask": mask,
+            "section_topics": np.clip(sec_topics, 0.0, 1.0).astype(np.float32),
+            "sampling_set_topics": np.clip(ss_topics, 0.0, 1.0).astype(np.float32),
+            "sampling_set_size": np.array([min(1.0, ss.size / cap)], dtype=np.float32),
+            "cycle": np.array([self._evo.cycle / self.n_cycles], dtype=np.float32),
+            "metric": np.array([np.clip(self._metric_value(m), 0.0, 1.0)], dtype=np.float32),
+            "metrics": np.clip(metrics, 0.0, 1.0).astype(np.float32),
+        }
+
+    def _info(self, queries, added, removed, n_samples: int, gain: float, cost: float, ignored: int) -> dict[str, Any]:
+        m = self._metrics
+        return {
+            "max_precision": float(m.max_precision),
+            "average_precision": float(m.average_precision),
+            "recall_at_100": float(m.recall_at_100),
+            "sampling_set_size": int(self._evo.sampling_set.size),
+            "cycle": int(self._evo.cycle),
+            # variable-length index lists as tuples of ints: vector envs batch ndarray infos by shape
+            "queries": tuple(int(q) for q in queries),
+            "n_queries": int(len(queries)),
+            "n_samples": int(n_samples),
+            "added": tuple(int(j) for j in added),
+            "n_added": int(len(added)),
+            "removed": tuple(int(j) for j in removed),
+            "ignored": int(ignored),
+            "reward_metric": float(gain),
+            "reward_cost": float(cost),
+        }
+
+
+def _restore_cycle(evo: SamplingSetEvolution, cycle: int) -> None:
+    """Set the cycle counter of a freshly reset evolution (used when unpickling an env mid-episode).
+
+    ``SamplingSetEvolution`` has no public setter; this is the one place that touches its state.
+    """
+    evo._cycle = _config.check_int("cycle", cycle, 0, evo.config.n_cycles)
