@@ -1,0 +1,404 @@
+"""Tests of the FAB-MAP stage: openFABMAP conformance, Chow-Liu learning, likelihoods against a
+direct O(Q L V) re-derivation, degenerate inputs, new-place terms, posterior and precision-recall."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+from scipy.sparse.csgraph import minimum_spanning_tree
+
+from selfhelp_env.fabmap import (
+    OPENFABMAP_SETTINGS,
+    ChowLiuTree,
+    FabMap,
+    FabmapConfig,
+    PRCurve,
+    SampledNewPlace,
+    edge_mutual_information,
+    has_true_match,
+    loop_closure_pr,
+    mutual_information_matrix,
+    plot_pr,
+    precision_recall,
+    sequential_posterior,
+)
+
+CONFORMANCE = Path(__file__).resolve().parents[1].parent / "shared" / "reference" / "openfabmap" / "conformance.npz"
+
+RUNS = {
+    "fabmap1_chowliu_meanfield": dict(new_place="meanfield"),
+    "fabmap1_naive_meanfield": dict(new_place="meanfield", model="naive"),
+    "fabmap1_chowliu_meanfield_pzgne0_01": dict(new_place="meanfield", p_z_given_not_e=0.01),
+    "fabmap2_chowliu_sampled": dict(new_place="sampled"),
+    "fabmap1_chowliu_meanfield_motion": dict(new_place="meanfield", motion_model=True),
+}
+
+
+@pytest.fixture(scope="module")
+def conformance():
+    if not CONFORMANCE.exists():
+        pytest.skip(f"openFABMAP conformance data not found at {CONFORMANCE} (shared/ must sit beside the repo)")
+    with np.load(CONFORMANCE) as d:
+        return {k: d[k] for k in d.files}
+
+
+def synthetic_bags(rng, n, v, p_on=0.05, n_groups=None):
+    """Binary bags with correlated words: each image switches on a few word groups."""
+    n_groups = n_groups or max(v // 5, 1)
+    groups = rng.integers(0, n_groups, size=v)
+    active = rng.random((n, n_groups)) < 0.15
+    x = (active[:, groups] & (rng.random((n, v)) < 0.7)) | (rng.random((n, v)) < p_on)
+    return x.astype(np.uint8)
+
+
+# ------------------------------------------------------------------ direct re-derivation
+def direct_loglik(tree: ChowLiuTree, cfg: FabmapConfig, queries, locations, new_place=False):
+    """log p(Z | L) written out from openFABMAP's formulas, O(Q L V), no decomposition."""
+    z = np.asarray(queries, bool)
+    m = tree.p_marginal
+    pe, pne = cfg.p_z_given_e, cfg.p_z_given_not_e
+    parent = tree.parent if cfg.model == "chowliu" else np.arange(tree.n_words)
+    zp = z[:, parent]
+
+    def pzge(zz, e):  # p(z | e)
+        return np.where(zz, pe, 1 - pe) if e else np.where(zz, pne, 1 - pne)
+
+    def p_e1(lz):  # p(e = 1 | L)
+        a = np.where(lz, pe, 1 - pe) * m
+        b = np.where(lz, pne, 1 - pne) * (1 - m)
+        return a / (a + b)
+
+    def cond(zz, zpp):  # p(z_q = zz | z_parent = zpp)
+        c = np.where(zpp, tree.p_given_parent_present, tree.p_given_parent_absent)
+        return np.where(zz, c, 1 - c)
+
+    locs = [None] if new_place else list(np.asarray(locations, bool))
+    out = np.empty((z.shape[0], len(locs)))
+    for j, lz in enumerate(locs):
+        e1 = m[None, :] if new_place else p_e1(lz)[None, :]
+        if cfg.model == "naive":
+            p = (1 - e1) * pzge(z, False) + e1 * pzge(z, True)
+        else:
+            pz = np.where(z, m, 1 - m)
+            pnz = 1 - pz
+            p = 0.0
+            for e, w in ((False, 1 - e1), (True, e1)):
+                a = pz * pzge(~z, e) * cond(~z, zp)
+                b = pnz * pzge(z, e) * cond(z, zp)
+                p = p + w * b / (a + b)
+        out[:, j] = np.log(p).sum(axis=1)
+    return out[:, 0] if new_place else out
+
+
+@pytest.fixture(scope="module")
+def small_model():
+    rng = np.random.default_rng(7)
+    train = synthetic_bags(rng, 80, 40)
+    tree = ChowLiuTree.fit(train)
+    return rng, train, tree
+
+
+# ------------------------------------------------------------------ conformance
+@pytest.mark.parametrize("run", list(RUNS))
+def test_openfabmap_conformance(conformance, run):
+    d = conformance
+    tree = ChowLiuTree.from_openfabmap(d["chowliu_tree"])
+    kw = dict(OPENFABMAP_SETTINGS)
+    kw.update(RUNS[run])
+    cfg = FabmapConfig.from_preset("paper", **kw)
+    fm = FabMap(tree, cfg)
+    x = d["test_bow"]
+    relative = run.startswith("fabmap2")
+    ll = fm.loglik_matrix(x, x, relative=relative)
+    if cfg.new_place == "sampled":
+        new = fm.new_place_loglik(x, d["train_bow"], relative=True)
+    else:
+        new = fm.new_place_loglik(x)
+    post = sequential_posterior(ll, new, cfg)
+    q, loc, prob = post.rows()
+    np.testing.assert_array_equal(q, d[f"{run}__query"])
+    np.testing.assert_array_equal(loc, d[f"{run}__location"])
+    ours = np.where(loc < 0, new[q], ll[q, np.maximum(loc, 0)])
+    np.testing.assert_allclose(ours, d[f"{run}__loglik"], rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(prob, d[f"{run}__prob"], rtol=0, atol=1e-9)
+    # the whole-pipeline helper gives the same posterior
+    seq = fm.sequence(x, d["train_bow"] if relative else None)
+    np.testing.assert_allclose(seq.rows()[2], d[f"{run}__prob"], rtol=0, atol=1e-9)
+
+
+def test_chowliu_total_mi_matches_reference(conformance):
+    d = conformance
+    ref = ChowLiuTree.from_openfabmap(d["chowliu_tree"])
+    ours = ChowLiuTree.fit(d["train_bow"])
+    ref_mi = ref.mutual_information(d["train_bow"])
+    assert ours.total_mi == pytest.approx(ref_mi, rel=1e-6)
+    assert ours.root == ref.root
+    # the conditional tables of the shared edges agree with openFABMAP's
+    same = ours.parent == ref.parent
+    assert same.mean() > 0.9
+    np.testing.assert_allclose(ours.p_marginal, ref.p_marginal, atol=1e-12)
+    np.testing.assert_allclose(ours.p_given_parent_present[same], ref.p_given_parent_present[same], atol=1e-12)
+    np.testing.assert_allclose(ours.p_given_parent_absent[same], ref.p_given_parent_absent[same], atol=1e-12)
+
+
+# ------------------------------------------------------------------ Chow-Liu learning
+def test_chowliu_is_maximum_spanning_tree(small_model):
+    _, train, tree = small_model
+    mi = mutual_information_matrix(train)
+    v = mi.shape[0]
+    # brute force for one pair, straight from the README's definitions
+    a, b = 3, 17
+    n = train.shape[0]
+    pa1, pb1 = 0.98 * train[:, a].mean() + 0.01, 0.98 * train[:, b].mean() + 0.01
+    s = 0.0
+    for za in (0, 1):
+        for zb in (0, 1):
+            pj = np.mean((train[:, a] == za) & (train[:, b] == zb))
+            if pj:
+                s += pj * np.log(pj / ((pa1 if za else 1 - pa1) * (pb1 if zb else 1 - pb1)))
+    assert mi[a, b] == pytest.approx(s, rel=1e-12)
+    assert edge_mutual_information(train, [[a, b]])[0] == pytest.approx(s, rel=1e-12)
+    # scipy's MST on shifted negated weights is a maximum spanning tree
+    shift = mi.max() - mi.min() + 1.0
+    w = np.triu(shift - mi, 1)
+    best = -(minimum_spanning_tree(sp.csr_matrix(w)).sum() - shift * (v - 1))
+    assert tree.total_mi == pytest.approx(best, rel=1e-10)
+    assert tree.total_mi == pytest.approx(tree.mutual_information(train), rel=1e-12)
+    assert tree.edges().shape == (v - 1, 2)
+    # conditional tables follow the README's smoothing
+    c, p = tree.edges()[0]
+    tot = train[:, p].sum()
+    both = np.sum(train[:, c] & train[:, p])
+    assert tree.p_given_parent_present[c] == pytest.approx(0.98 * both / tot + 0.01)
+    assert tree.p_given_parent_absent[c] == pytest.approx(0.98 * (train[:, c].sum() - both) / (n - tot) + 0.01)
+
+
+def test_chowliu_deterministic_and_sparse_input(small_model):
+    _, train, tree = small_model
+    again = ChowLiuTree.fit(sp.csr_matrix(train * 3))  # counts > 0 are occurrences
+    np.testing.assert_array_equal(again.parent, tree.parent)
+    np.testing.assert_array_equal(again.to_openfabmap(), tree.to_openfabmap())
+    assert again.total_mi == tree.total_mi
+
+
+def test_chowliu_degenerate_words_and_validation(cache_dir):
+    x = np.zeros((10, 6), np.uint8)
+    x[:, 0] = 1  # always present
+    x[::2, 1] = 1  # word 5 never present
+    x[1::3, 2] = 1
+    tree = ChowLiuTree.fit(x)
+    arrs = tree.to_openfabmap()[1:]
+    assert np.all((arrs >= 0.01 - 1e-15) & (arrs <= 0.99 + 1e-15))
+    assert np.isfinite(tree.total_mi)
+    fm = FabMap(tree, FabmapConfig.from_preset("tiny"))
+    ll = fm.loglik_matrix(x, x)
+    assert np.all(np.isfinite(ll))
+    # probabilities of exactly 0 or 1 in a given tree are refused
+    bad = tree.to_openfabmap()
+    bad[1, 0] = 1.0
+    with pytest.raises(ValueError, match="p_marginal"):
+        ChowLiuTree.from_openfabmap(bad)
+    cyc = tree.to_openfabmap()
+    kids = np.flatnonzero(tree.parent != np.arange(6))
+    cyc[0, tree.root] = kids[0]  # root now has a parent: no root / a cycle
+    with pytest.raises(ValueError, match="root|cycle"):
+        ChowLiuTree.from_openfabmap(cyc)
+    with pytest.raises(ValueError, match="binary"):
+        ChowLiuTree.fit(np.zeros((0, 5)))
+    with pytest.raises(ValueError, match="non-negative"):
+        ChowLiuTree.fit(-np.ones((3, 3)))
+    # cached fit returns the same tree and rebuilds nothing the second time
+    t1 = ChowLiuTree.fit_cached(x, ("t",), cache=cache_dir)
+    t2 = ChowLiuTree.fit_cached(x, ("t",), cache=cache_dir)
+    np.testing.assert_array_equal(t1.to_openfabmap(), tree.to_openfabmap())
+    np.testing.assert_array_equal(t2.to_openfabmap(), tree.to_openfabmap())
+    assert t2.total_mi == tree.total_mi
+
+
+# ------------------------------------------------------------------ likelihoods
+@pytest.mark.parametrize("model", ["chowliu", "naive"])
+@pytest.mark.parametrize("pzge,pzgne", [(0.61, 0.0), (0.39, 0.05), (1.0, 0.01)])
+def test_loglik_matches_direct_formula(small_model, model, pzge, pzgne):
+    rng, train, tree = small_model
+    cfg = FabmapConfig.from_preset("tiny", model=model, p_z_given_e=pzge, p_z_given_not_e=pzgne)
+    fm = FabMap(tree, cfg)
+    q = synthetic_bags(rng, 12, 40)
+    q[0] = 0  # an empty observation
+    loc = synthetic_bags(rng, 9, 40)
+    loc[1] = 0  # an empty location
+    ref = direct_loglik(tree, cfg, q, loc)
+    ll = fm.loglik_matrix(q, loc)
+    assert np.all(np.isfinite(ll))
+    np.testing.assert_allclose(ll, ref, rtol=1e-12, atol=1e-10)
+    np.testing.assert_allclose(fm.loglik_matrix(q, loc, relative=True) + fm.base_loglik(q)[:, None], ll,
+                               rtol=1e-12, atol=1e-10)
+    np.testing.assert_allclose(fm.base_loglik(q), direct_loglik(tree, cfg, q, np.zeros((1, 40)))[:, 0],
+                               rtol=1e-12, atol=1e-10)
+    np.testing.assert_allclose(fm.meanfield_loglik(q), direct_loglik(tree, cfg, q, None, new_place=True),
+                               rtol=1e-12, atol=1e-10)
+    # sampled new place: log mean over samples
+    s = synthetic_bags(rng, 7, 40)
+    lse = np.log(np.mean(np.exp(direct_loglik(tree, cfg, q, s)), axis=1))
+    np.testing.assert_allclose(fm.new_place_loglik(q, s), lse, rtol=1e-12, atol=1e-10)
+
+
+def test_location_models(small_model):
+    _, train, tree = small_model
+    cfg = FabmapConfig.from_preset("tiny")
+    pe = FabMap(tree, cfg).location_models(train[:3])
+    m = tree.p_marginal
+    assert np.allclose(pe[train[:3] > 0], 1.0)  # p(z=1|e=0) = 0: a seen word exists
+    absent = (1 - 0.61) * m / ((1 - 0.61) * m + (1 - m))
+    np.testing.assert_allclose(pe[0][train[0] == 0], absent[train[0] == 0])
+
+
+def test_detector_model_validation():
+    with pytest.raises(ValueError, match="p_z_given_e"):
+        FabmapConfig(p_z_given_e=0.3, p_z_given_not_e=0.3)  # PzGe = PzGNe: uninformative
+    with pytest.raises(ValueError, match="p_z_given_e"):
+        FabmapConfig(p_z_given_e=0.2, p_z_given_not_e=0.3)
+    with pytest.raises(ValueError, match="perfectly reliable"):
+        FabmapConfig(p_z_given_e=1.0, p_z_given_not_e=0.0)
+    with pytest.raises(ValueError, match="p_z_given_not_e"):
+        FabmapConfig(p_z_given_not_e=-0.1)
+    with pytest.raises(ValueError, match="model"):
+        FabmapConfig(model="bayes")
+    with pytest.raises(ValueError, match="exclude_window"):
+        FabmapConfig(exclude_window=-1)
+    with pytest.raises(ValueError, match="unknown"):
+        FabmapConfig.from_preset("tiny", pzge=0.5)
+    c = FabmapConfig.from_preset("paper")
+    assert (c.PzGe, c.PzGNe) == (0.61, 0.0)
+
+
+def test_empty_inputs(small_model):
+    rng, train, tree = small_model
+    fm = FabMap(tree, FabmapConfig.from_preset("tiny"))
+    q = synthetic_bags(rng, 4, 40)
+    assert fm.loglik_matrix(q, np.zeros((0, 40))).shape == (4, 0)
+    assert fm.loglik_matrix(np.zeros((0, 40)), q).shape == (0, 4)
+    empty_obs = fm.loglik_matrix(np.zeros((1, 40)), q)
+    assert np.all(np.isfinite(empty_obs))
+    with pytest.raises(ValueError, match="samples is empty"):
+        fm.new_place_loglik(q, np.zeros((0, 40)))
+    snp = SampledNewPlace(fm, q)
+    with pytest.raises(ValueError, match="sampling set is empty"):
+        snp.loglik
+    with pytest.raises(ValueError, match="words"):
+        fm.loglik_matrix(q, np.zeros((2, 39)))
+    # localize against an empty map: everything is the new place
+    p = fm.localize(q, np.zeros((0, 40)))
+    np.testing.assert_allclose(p, 1.0)
+    # sequences of one and zero images
+    one = sequential_posterior(np.zeros((1, 1)), np.zeros(1), fm.config)
+    assert one.new_place_prob[0] == 1.0 and one.best_match[0] == -1
+    zero = sequential_posterior(np.zeros((0, 0)), np.zeros(0), fm.config)
+    assert len(zero) == 0
+    with pytest.raises(ValueError, match="samples"):
+        fm.sequence(q)  # sampled config needs a sampling set
+    with pytest.raises(ValueError, match="NaN"):
+        sequential_posterior(np.full((3, 3), np.nan), np.zeros(3), FabmapConfig(exclude_window=0))
+
+
+def test_revisit_scores_higher_than_unrelated(small_model):
+    rng, train, tree = small_model
+    cfg = FabmapConfig.from_preset("tiny", exclude_window=0)
+    fm = FabMap(tree, cfg)
+    places = train[:20]
+    # revisit of place 5: 60 % of its words re-detected, no spurious words
+    revisit = places[5] * (rng.random(40) < 0.6)
+    ll = fm.loglik_matrix(revisit[None], places)[0]
+    assert np.argmax(ll) == 5
+    unrelated = np.delete(ll, 5)
+    assert ll[5] > unrelated.max()
+    post = fm.localize(revisit[None], places, samples=train[20:])
+    assert np.argmax(post[0]) == 6  # column 0 is the new place
+
+
+def test_sampled_new_place_incremental(small_model):
+    rng, train, tree = small_model
+    fm = FabMap(tree, FabmapConfig.from_preset("tiny"))
+    q = synthetic_bags(rng, 15, 40)
+    s1, s2, s3 = train[:10], train[10:11], train[11:40]
+    inc = SampledNewPlace(fm, q).add(s1).add(s2).add(np.zeros((0, 40))).add(s3)
+    full = fm.new_place_loglik(q, np.concatenate([s1, s2, s3]))
+    assert inc.n_samples == 40
+    np.testing.assert_allclose(inc.loglik, full, rtol=1e-13, atol=1e-12)
+    pre = SampledNewPlace(fm, q).add_logliks(fm.loglik_matrix(q, s1)).add_logliks(fm.loglik_matrix(q, train[10:40]))
+    np.testing.assert_allclose(pre.loglik, full, rtol=1e-13, atol=1e-12)
+    c = inc.copy().add(train[40:41])
+    assert c.n_samples == 41 and inc.n_samples == 40
+
+
+def test_sequential_posterior_window_and_smoothing():
+    rng = np.random.default_rng(3)
+    n = 7
+    ll = rng.normal(size=(n, n)) * 3
+    new = rng.normal(size=n)
+    cfg = FabmapConfig(exclude_window=2, smoothing=0.9)
+    post = sequential_posterior(ll, new, cfg)
+    for i in range(n):
+        m = max(i - 2, 0)
+        x = np.r_[new[i], ll[i, :m]]
+        p = np.exp(x - x.max())
+        p = 0.9 * p / p.sum() + 0.1 / (m + 1)
+        assert post.n_candidates[i] == m
+        assert post.new_place_prob[i] == pytest.approx(p[0], rel=1e-12)
+        np.testing.assert_allclose(post.prob[i, :m], p[1:], rtol=1e-12)
+        assert np.all(post.prob[i, m:] == 0)
+        if m:
+            assert post.best_match[i] == np.argmax(p[1:])
+            assert post.best_prob[i] == pytest.approx(p[1:].max())
+        else:
+            assert post.best_match[i] == -1
+    assert np.allclose(post.prob.sum(1) + post.new_place_prob, 1.0)
+
+
+# ------------------------------------------------------------------ precision-recall
+def test_precision_recall_hand_case():
+    gt = np.array([[1, 0], [3, 2], [4, 2]])
+    match = np.array([-1, 0, 0, 1, 2, 0])
+    prob = np.array([0.0, 0.9, 0.2, 0.9, 0.5, 0.7])
+    c = precision_recall(prob, match, gt)
+    # thresholds 0.9 (queries 1, 3 tied: 1 TP), 0.7 (+5: F), 0.5 (+4: TP), 0.2 (+2: F); 3 positives
+    np.testing.assert_allclose(c.thresholds, [0.9, 0.7, 0.5, 0.2])
+    np.testing.assert_allclose(c.precision, [1 / 2, 1 / 3, 2 / 4, 2 / 5])
+    np.testing.assert_allclose(c.recall, [1 / 3, 1 / 3, 2 / 3, 2 / 3])
+    assert c.n_positive == 3
+    assert c.max_precision == pytest.approx(0.5)
+    assert c.average_precision == pytest.approx(1 / 3 * 1 / 2 + 1 / 3 * 1 / 2)
+    assert c.recall_at_100 == 0.0
+    # untie query 3: the first threshold now accepts only the true positive
+    prob2 = prob.copy()
+    prob2[3] = 0.8
+    c2 = precision_recall(prob2, match, gt)
+    np.testing.assert_allclose(c2.precision, [1, 1 / 2, 1 / 3, 2 / 4, 2 / 5])
+    assert c2.max_precision == 1.0
+    assert c2.recall_at_100 == pytest.approx(1 / 3)
+    assert c2.average_precision == pytest.approx(1 / 3 * 1 + 1 / 3 * 1 / 2)
+    # no positives at all: zeros, not NaN
+    c3 = precision_recall(prob, match, np.zeros((0, 2)))
+    assert c3.max_precision == 0.0 and c3.average_precision == 0.0 and not np.isnan(c3.recall).any()
+    # recall denominator respects the exclusion window
+    assert has_true_match(6, gt, exclude_window=1).tolist() == [False, False, False, False, True, False]
+
+
+def test_loop_closure_pr_and_plot(small_model):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    rng, train, tree = small_model
+    places = train[:15]
+    revisits = (places[:10] * (rng.random((10, 40)) < 0.7)).astype(np.uint8)
+    seq = np.concatenate([places, revisits])
+    gt = np.stack([np.arange(15, 25), np.arange(10)], axis=1)
+    fm = FabMap(tree, FabmapConfig.from_preset("tiny", exclude_window=1))
+    post = fm.sequence(seq, samples=train[40:])
+    c = loop_closure_pr(post, gt)
+    assert isinstance(c, PRCurve) and c.n_positive == 10
+    assert 0 < c.max_precision <= 1 and 0 <= c.recall_at_100 <= c.recall.max() <= 1
+    ax = plot_pr({"a": c, "b": c})
+    assert len(ax.get_lines()) == 2
