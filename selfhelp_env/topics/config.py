@@ -1,0 +1,68 @@
+"""Configuration of the topic stage (LDA, fold-in, retrieval smoothing)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Optional
+
+from .._config import check_float, check_int, from_preset
+
+#: One row per preset (NOTES.md). alpha None means the paper's 50 / T.
+PRESETS: dict[str, dict[str, Any]] = {
+    "paper": {"n_topics": 50, "n_iter": 600, "fold_in_iter": 100},
+    "small": {"n_topics": 50, "n_iter": 300, "fold_in_iter": 50},
+    "tiny": {"n_topics": 8, "n_iter": 50, "fold_in_iter": 20},
+}
+
+
+@dataclass(frozen=True)
+class TopicConfig:
+    """Settings of the topic model and of language-model retrieval.
+
+    Attributes:
+        n_topics: T, the number of topics (paper: 50).
+        n_iter: collapsed Gibbs sweeps over the corpus (paper: 600).
+        alpha: symmetric Dirichlet prior on topic proportions; ``None`` means 50 / T (paper).
+        beta: symmetric Dirichlet prior on topics (paper: 0.1).
+        fold_in_iter: Gibbs sweeps of the fold-in inference for new documents (Eq. 5).
+        lam: weight of the Dirichlet-smoothed maximum-likelihood document model in retrieval;
+            1 - lam goes to the topic model (Eq. 1). ``lam = 0`` is the pure topic model.
+            Wei & Croft used 0.7.
+        mu: Dirichlet smoothing mass towards the collection unigram (Wei & Croft used 1000 for
+            text; images here have a few hundred words, so the default is about one image).
+        temperature: exponent of the retrieval multinomial, p_j ∝ P(d_q|d_j)^(temperature/N_q);
+            1 gives 1 / perplexity weights (DESIGN.md).
+        seed: seed of the Gibbs chain.
+    """
+
+    n_topics: int = 50
+    n_iter: int = 600
+    alpha: Optional[float] = None
+    beta: float = 0.1
+    fold_in_iter: int = 100
+    lam: float = 0.7
+    mu: float = 400.0
+    temperature: float = 1.0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        check_int("n_topics", self.n_topics, 1)
+        check_int("n_iter", self.n_iter, 1)
+        if self.alpha is not None:
+            check_float("alpha", self.alpha, 0.0, lo_open=True)
+        check_float("beta", self.beta, 0.0, lo_open=True)
+        check_int("fold_in_iter", self.fold_in_iter, 1)
+        check_float("lam", self.lam, 0.0, 1.0)
+        check_float("mu", self.mu, 0.0)
+        check_float("temperature", self.temperature, 0.0, lo_open=True)
+        check_int("seed", self.seed, 0)
+
+    @property
+    def alpha_value(self) -> float:
+        """alpha, with ``None`` resolved to 50 / T."""
+        return 50.0 / self.n_topics if self.alpha is None else float(self.alpha)
+
+    @classmethod
+    def from_preset(cls, preset: str, **overrides: Any) -> "TopicConfig":
+        """The preset's settings (NOTES.md) with ``overrides`` applied."""
+        return from_preset(cls, PRESETS, preset, overrides)

@@ -1,0 +1,280 @@
+"""Latent Dirichlet Allocation by collapsed Gibbs sampling (Sec. III, Eq. 2-5; Griffiths & Steyvers).
+
+:class:`LDA` follows the scikit-learn estimator shape: parameters stored as given, learned state
+ending in ``_``. The sampler is the exact SparseLDA decomposition of Eq. 2 (see ``_kernels.py``)
+running in numba; its random numbers come from a xoshiro256+ state seeded from
+``numpy.random.default_rng(seed)``, so the same seed gives a bit-identical chain.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from typing import Iterable, Optional, Sequence
+
+import numpy as np
+import scipy.sparse as sp
+
+from .._config import check_float, check_int
+from . import _kernels as K
+from ._counts import as_counts, tokens_of
+from .config import TopicConfig
+
+log = logging.getLogger(__name__)
+
+__all__ = ["LDA", "GibbsChain", "select_n_topics"]
+
+
+def _topic_bits(n_topics: int) -> int:
+    return max(1, int(math.ceil(math.log2(max(n_topics, 2)))))
+
+
+class GibbsChain:
+    """The state of one collapsed Gibbs chain on a corpus (used by :class:`LDA` and the benchmark).
+
+    Words are relabelled internally by decreasing frequency (frequent words' lists sit together in
+    memory); every public output uses the caller's word ids.
+    """
+
+    def __init__(self, counts, n_topics: int, alpha: float, beta: float, rng: np.random.Generator) -> None:
+        m = as_counts(counts)
+        self.n_docs, self.n_words = m.shape
+        self.n_topics = int(n_topics)
+        self.alpha = float(alpha)
+        self.beta = float(beta)
+        freq = np.asarray(m.sum(axis=0), dtype=np.int64).ravel()
+        self.order = np.argsort(-freq, kind="stable")  # internal id -> caller's word id
+        rank = np.empty(self.n_words, np.int64)
+        rank[self.order] = np.arange(self.n_words)
+        self.doc_ptr, self.words = tokens_of(m, rank)
+        self.n_tokens = int(self.words.size)
+        if self.n_tokens == 0:
+            raise ValueError("counts has no tokens (every document is empty); LDA needs at least one word occurrence")
+        cw = freq[self.order]
+        self.tb = _topic_bits(self.n_topics)
+        wide = int(cw.max()) >= 2 ** (31 - self.tb)
+        probe = np.zeros(1, np.int64 if wide else np.int32)
+        self.z = rng.integers(0, self.n_topics, size=self.n_tokens, dtype=np.int32)
+        self.wl, self.wmeta, self.nt = K.init_state(
+            self.words, self.z, self.n_words, self.n_topics, np.minimum(cw, self.n_topics), self.tb, probe
+        )
+        self.state = K.seed_state(rng)
+        self._lg = np.array([math.lgamma(n + self.beta) for n in range(int(cw.max()) + 1)])
+        self.iterations = 0
+
+    def sweep(self, n: int = 1) -> None:
+        """Run ``n`` full Gibbs sweeps."""
+        K.gibbs_sweeps(
+            self.doc_ptr, self.words, self.z, self.wl, self.wmeta, self.nt, self.tb,
+            self.alpha, self.beta, self.n_words, self.state, int(n),
+        )
+        self.iterations += int(n)
+
+    def log_p_w_given_z(self) -> float:
+        """log P(w | z) of the current assignments (Griffiths & Steyvers 2004)."""
+        return float(K.log_p_w_given_z(self.wl, self.wmeta, self.nt, self.tb, self.beta, self.n_words, self._lg))
+
+    def word_topic_counts(self) -> np.ndarray:
+        """(W, T) int64 counts n_wt in the caller's word ids."""
+        dense = K.dense_word_topic(self.wl, self.wmeta, self.n_topics, self.tb)
+        out = np.empty_like(dense)
+        out[self.order] = dense
+        return out
+
+    def doc_topic_counts(self) -> np.ndarray:
+        """(D, T) int64 counts n_dt."""
+        return K.doc_topic_counts(self.doc_ptr, self.z, self.n_topics)
+
+    def conditional(self, i: int) -> np.ndarray:
+        """The sampler's normalised conditional (Eq. 2) for token ``i`` (doc-sorted token order)."""
+        return K.token_conditional(
+            self.doc_ptr, self.words, self.z, self.wl, self.wmeta, self.nt, self.tb,
+            self.alpha, self.beta, self.n_words, int(i),
+        )
+
+
+class LDA:
+    """LDA topic model fit by collapsed Gibbs sampling (Eq. 2).
+
+    Args:
+        n_topics: T.
+        alpha: symmetric prior on topic proportions; ``None`` gives 50 / T (the paper's choice).
+        beta: symmetric prior on topics (paper: 0.1).
+        n_iter: Gibbs sweeps (paper: 600).
+        seed: seed of the chain; the same seed gives bit-identical results.
+        progress: show a tqdm progress bar over sweeps.
+
+    Learned attributes (after :meth:`fit`):
+        topic_word_: (T, W) phi, Eq. 3.
+        doc_topic_: (D, T) theta, Eq. 4.
+        loglik_: (n_iter,) log P(w | z) after every sweep (Fig. 3).
+        topic_word_counts_: (T, W) int64 n_wt; doc_topic_counts_: (D, T) int64 n_dt;
+        topic_counts_: (T,) n_t; alpha_: the resolved alpha.
+    """
+
+    def __init__(
+        self,
+        n_topics: int,
+        alpha: Optional[float] = None,
+        beta: float = 0.1,
+        n_iter: int = 600,
+        seed: int = 0,
+        progress: bool = False,
+    ) -> None:
+        self.n_topics = check_int("n_topics", n_topics, 1)
+        if alpha is not None:
+            check_float("alpha", alpha, 0.0, lo_open=True)
+        self.alpha = alpha
+        self.beta = check_float("beta", beta, 0.0, lo_open=True)
+        self.n_iter = check_int("n_iter", n_iter, 1)
+        self.seed = check_int("seed", seed, 0)
+        self.progress = bool(progress)
+
+    @classmethod
+    def from_config(cls, config: TopicConfig, progress: bool = False) -> "LDA":
+        """An unfitted model with the settings of ``config``."""
+        return cls(config.n_topics, config.alpha, config.beta, config.n_iter, config.seed, progress)
+
+    def __repr__(self) -> str:
+        return f"LDA(n_topics={self.n_topics}, alpha={self.alpha}, beta={self.beta}, n_iter={self.n_iter}, seed={self.seed})"
+
+    @property
+    def alpha_(self) -> float:
+        return 50.0 / self.n_topics if self.alpha is None else float(self.alpha)
+
+    def fit(self, counts) -> "LDA":
+        """Fit topics to ``counts`` ((D, W) CSR or dense non-negative integers); returns self."""
+        rng = np.random.default_rng(self.seed)
+        chain = GibbsChain(counts, self.n_topics, self.alpha_, self.beta, rng)
+        loglik = np.empty(self.n_iter, np.float64)
+        bar = None
+        if self.progress:
+            from tqdm.auto import tqdm
+
+            bar = tqdm(total=self.n_iter, desc=f"LDA T={self.n_topics}", unit="sweep")
+        for it in range(self.n_iter):
+            chain.sweep(1)
+            loglik[it] = chain.log_p_w_given_z()
+            if bar is not None:
+                bar.update(1)
+                if it % 10 == 0:
+                    bar.set_postfix(loglik=f"{loglik[it]:.4g}")
+        if bar is not None:
+            bar.close()
+        log.info("LDA T=%d fit: %d tokens, %d sweeps, final log P(w|z) = %.6g",
+                 self.n_topics, chain.n_tokens, self.n_iter, loglik[-1])
+        self._set_counts(chain.word_topic_counts().T.copy(), chain.doc_topic_counts())
+        self.loglik_ = loglik
+        self.n_tokens_ = chain.n_tokens
+        return self
+
+    def _set_counts(self, nwt: np.ndarray, ndt: np.ndarray) -> None:
+        T, W = nwt.shape
+        a, b = self.alpha_, self.beta
+        self.topic_word_counts_ = nwt
+        self.doc_topic_counts_ = ndt
+        self.topic_counts_ = nwt.sum(axis=1)
+        self.topic_word_ = (nwt + b) / (self.topic_counts_[:, None] + W * b)
+        self.doc_topic_ = (ndt + a) / (ndt.sum(axis=1, keepdims=True) + T * a)
+        self.n_words_ = W
+
+    def _check_fitted(self) -> None:
+        if not hasattr(self, "topic_word_"):
+            raise ValueError("this LDA is not fitted yet; call fit(counts) first")
+
+    def transform(self, counts, n_iter: int = 100, seed: int = 0, burn_in: Optional[int] = None) -> np.ndarray:
+        """Topic proportions theta (D', T) of (new) documents by fold-in with the topics fixed (Eq. 5).
+
+        Each document runs ``n_iter`` sweeps of Eq. 5; theta is Eq. 4 applied to the document-topic
+        counts averaged over the sweeps after ``burn_in`` (default: half of ``n_iter``). Empty
+        documents get the prior mean 1 / T. All documents are processed in one kernel call.
+        """
+        self._check_fitted()
+        n_iter = check_int("n_iter", n_iter, 1)
+        seed = check_int("seed", seed, 0)
+        burn = n_iter // 2 if burn_in is None else check_int("burn_in", burn_in, 0, n_iter - 1)
+        m = as_counts(counts, n_words=self.n_words_)
+        doc_ptr, words = tokens_of(m)
+        state = K.seed_state(np.random.default_rng(seed))
+        phi_wt = np.ascontiguousarray(self.topic_word_.T)
+        nd = K.fold_in(doc_ptr, words, phi_wt, self.alpha_, n_iter, burn, state)
+        T, a = self.n_topics, self.alpha_
+        return (nd + a) / (nd.sum(axis=1, keepdims=True) + T * a)
+
+    def fit_transform(self, counts) -> np.ndarray:
+        """``fit(counts).doc_topic_``."""
+        return self.fit(counts).doc_topic_
+
+    def top_words(self, n: int = 5) -> np.ndarray:
+        """(T, n) word ids of each topic's ``n`` most probable words, most probable first (Fig. 5)."""
+        self._check_fitted()
+        n = check_int("n", n, 1, self.n_words_)
+        return np.argsort(-self.topic_word_, axis=1, kind="stable")[:, :n]
+
+    # ---- persistence (for selfhelp_env.cache)
+    def to_arrays(self) -> dict[str, np.ndarray]:
+        """The fitted state as arrays (for :class:`selfhelp_env.cache.Cache`)."""
+        self._check_fitted()
+        return {
+            "topic_word_counts": self.topic_word_counts_,
+            "doc_topic_counts": self.doc_topic_counts_,
+            "loglik": self.loglik_,
+            "params": np.array([self.n_topics, self.alpha_, self.beta, self.n_iter, self.seed], np.float64),
+        }
+
+    @classmethod
+    def from_arrays(cls, arrays) -> "LDA":
+        """Inverse of :meth:`to_arrays`."""
+        T, a, b, n_iter, seed = arrays["params"]
+        model = cls(int(T), float(a), float(b), int(n_iter), int(seed))
+        model._set_counts(np.asarray(arrays["topic_word_counts"]), np.asarray(arrays["doc_topic_counts"]))
+        model.loglik_ = np.asarray(arrays["loglik"])
+        model.n_tokens_ = int(model.topic_counts_.sum())
+        return model
+
+
+def fit_cached(counts, config: TopicConfig, cache=None, progress: bool = False, key_parts: Sequence = ()) -> LDA:
+    """Fit (or load from ``cache``) an LDA with ``config`` on ``counts``.
+
+    The key covers the configuration, the count matrix's content hash and ``key_parts``."""
+    import hashlib
+
+    from .._config import config_key
+    from ..cache import as_cache
+
+    m = as_counts(counts)
+    h = hashlib.sha256()
+    for arr in (np.asarray(m.shape), m.indptr, m.indices, m.data):
+        h.update(np.ascontiguousarray(arr).tobytes())
+    key = config_key("lda-v1", config, h.hexdigest(), *key_parts)
+    arrays, _ = as_cache(cache).get_or_build(
+        "lda", key, lambda: (LDA.from_config(config, progress=progress).fit(m).to_arrays(), {"config": repr(config)})
+    )
+    return LDA.from_arrays(arrays)
+
+
+def select_n_topics(
+    counts,
+    candidates: Iterable[int],
+    alpha: Optional[float] = None,
+    beta: float = 0.1,
+    n_iter: int = 600,
+    seed: int = 0,
+    tail: int = 1,
+    progress: bool = False,
+) -> tuple[int, dict[int, float]]:
+    """Fit one chain per T in ``candidates`` and pick the T with the highest data log-likelihood
+    log P(w | T) upon convergence (Fig. 4). ``alpha=None`` uses 50 / T for each T. The score is the
+    mean of log P(w | z) over the last ``tail`` sweeps. Returns (best T, {T: score})."""
+    cands = [check_int("candidates[]", t, 1) for t in candidates]
+    if not cands:
+        raise ValueError("candidates is empty; give at least one number of topics")
+    tail = check_int("tail", tail, 1, n_iter)
+    m = as_counts(counts)
+    scores: dict[int, float] = {}
+    for t in cands:
+        model = LDA(t, alpha, beta, n_iter, seed, progress).fit(m)
+        scores[t] = float(np.mean(model.loglik_[-tail:]))
+        log.info("select_n_topics: T=%d log P(w|T) = %.6g", t, scores[t])
+    best = max(scores, key=lambda t: (scores[t], -t))
+    return best, scores
