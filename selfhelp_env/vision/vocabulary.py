@@ -1,0 +1,233 @@
+"""Visual vocabulary: k-means centroids learnt with faiss, and nearest-word quantisation.
+
+Training (:func:`train_vocabulary`) runs faiss' Lloyd k-means (``faiss.Clustering``, the engine
+behind ``faiss.Kmeans``) on a seeded uniform sub-sample of the descriptors. For thousands of
+words the exact assignment step (every descriptor against every centroid) dominates, so by
+default from 1,000 words on the assignment during training uses a faiss HNSW graph over the
+current centroids (approximate nearest centroid; on SIFT it reaches a lower k-means objective in
+the same time budget than exact assignment, see ``scripts/benches/vision.py``). Quantisation after
+training is always exact (``faiss.IndexFlatL2``).
+
+Determinism: the sub-sample comes from ``numpy.random.default_rng(seed)``, the initial centroids
+from faiss' seeded sampler. faiss builds HNSW graphs with several threads in an order that may
+vary, so HNSW training runs on one faiss thread: the same seed gives the same centroids, bit for
+bit.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import os
+import time
+from dataclasses import dataclass, field
+from typing import Any, Iterator
+
+import faiss
+import numpy as np
+
+from selfhelp_env import _config
+
+log = logging.getLogger(__name__)
+
+#: Vocabulary size from which ``assign="auto"`` uses HNSW assignment during training.
+HNSW_FROM = 1_000
+HNSW_M = 16
+HNSW_EF_SEARCH = 16
+HNSW_EF_CONSTRUCTION = 40
+
+
+@contextlib.contextmanager
+def faiss_threads(n: int | None) -> Iterator[None]:
+    """Run the block with ``n`` faiss (OpenMP) threads, restoring the previous count; ``None``
+    leaves the setting alone."""
+    if n is None:
+        yield
+        return
+    _config.check_int("threads", n, 1)
+    before = faiss.omp_get_max_threads()
+    faiss.omp_set_num_threads(int(n))
+    try:
+        yield
+    finally:
+        faiss.omp_set_num_threads(before)
+
+
+@dataclass(frozen=True, eq=False)
+class Vocabulary:
+    """A visual vocabulary: ``centroids`` ``(K, D)`` float32, one row per word.
+
+    ``detector`` and ``rootsift`` record which descriptors the words describe, so
+    :meth:`quantise_raw` can convert stored uint8 descriptors the same way. ``meta`` holds
+    training facts (number of training descriptors, iterations, objective, seconds).
+    """
+
+    centroids: np.ndarray
+    detector: str = "sift"
+    rootsift: bool = False
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        c = np.ascontiguousarray(self.centroids, dtype=np.float32)
+        if c.ndim != 2 or c.shape[0] < 1:
+            raise ValueError(f"centroids must be a non-empty (K, D) array, got shape {c.shape}")
+        if not np.all(np.isfinite(c)):
+            raise ValueError("centroids contain NaN or inf")
+        object.__setattr__(self, "centroids", c)
+        object.__setattr__(self, "_index", None)
+
+    @property
+    def size(self) -> int:
+        """Number of words K."""
+        return int(self.centroids.shape[0])
+
+    def __len__(self) -> int:
+        return self.size
+
+    @property
+    def dim(self) -> int:
+        return int(self.centroids.shape[1])
+
+    def _flat_index(self) -> faiss.IndexFlatL2:
+        if self._index is None:  # type: ignore[attr-defined]
+            index = faiss.IndexFlatL2(self.dim)
+            index.add(self.centroids)
+            object.__setattr__(self, "_index", index)
+        return self._index  # type: ignore[attr-defined]
+
+    def quantise(self, descriptors: np.ndarray, return_distance: bool = False):
+        """Nearest word (exact squared L2, faiss ``IndexFlatL2``) of each float descriptor row.
+
+        Returns ``(n,)`` int64 word ids, and with ``return_distance`` also the ``(n,)`` float32
+        squared distances.
+        """
+        x = np.ascontiguousarray(descriptors, dtype=np.float32)
+        if x.ndim != 2 or x.shape[1] != self.dim:
+            raise ValueError(f"descriptors must be (n, {self.dim}), got shape {x.shape}")
+        if len(x) == 0:
+            ids, dist = np.zeros(0, np.int64), np.zeros(0, np.float32)
+        else:
+            dist, ids = self._flat_index().search(x, 1)
+            ids, dist = ids[:, 0].astype(np.int64), dist[:, 0]
+        return (ids, dist) if return_distance else ids
+
+    def quantise_raw(self, raw: np.ndarray) -> np.ndarray:
+        """Word ids of stored uint8 descriptors (converted as the vocabulary was trained)."""
+        from selfhelp_env.vision.features import to_float
+
+        return self.quantise(to_float(np.asarray(raw, np.uint8), self.detector, self.rootsift))
+
+    # persistence ---------------------------------------------------------------------------
+    def to_arrays(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        meta = {"detector": self.detector, "rootsift": bool(self.rootsift), **self.meta}
+        return {"centroids": self.centroids}, meta
+
+    @classmethod
+    def from_arrays(cls, arrays: dict[str, np.ndarray], meta: dict[str, Any]) -> "Vocabulary":
+        meta = dict(meta)
+        detector = meta.pop("detector", "sift")
+        rootsift = bool(meta.pop("rootsift", False))
+        return cls(arrays["centroids"], detector, rootsift, meta)
+
+    def save(self, path: str | os.PathLike) -> None:
+        """Write to an ``.npz`` file (exact round trip with :meth:`load`)."""
+        import json
+
+        arrays, meta = self.to_arrays()
+        np.savez(path, meta=np.array(json.dumps(meta, sort_keys=True)), **arrays)
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> "Vocabulary":
+        import json
+
+        with np.load(path, allow_pickle=False) as z:
+            return cls.from_arrays({"centroids": z["centroids"]}, json.loads(str(z["meta"])))
+
+
+def train_vocabulary(
+    descriptors: np.ndarray,
+    size: int,
+    seed: int = 0,
+    n_iter: int = 15,
+    max_points: int | None = None,
+    assign: str = "auto",
+    threads: int | None = None,
+    detector: str = "sift",
+    rootsift: bool = False,
+) -> Vocabulary:
+    """Learn ``size`` visual words from float descriptors ``(n, D)`` by k-means (faiss).
+
+    Parameters
+    ----------
+    descriptors:
+        ``(n, D)`` float32 training descriptors (e.g. ``Features.descriptors(rootsift)``).
+    size:
+        Number of words; must not exceed the number of descriptors (``ValueError``).
+    seed:
+        Seeds the sub-sample and the k-means initialisation.
+    n_iter:
+        Lloyd iterations.
+    max_points:
+        Train on at most this many descriptors (a seeded uniform sub-sample); ``None`` or 0:
+        all of them.
+    assign:
+        ``"flat"`` (exact), ``"hnsw"`` (approximate, fast for many words) or ``"auto"``
+        (HNSW from :data:`HNSW_FROM` words on).
+    threads:
+        faiss threads for the exact (flat) path (``None``: faiss' default). HNSW training always
+        uses one thread so that it is deterministic.
+    detector, rootsift:
+        Recorded in the vocabulary (how descriptors are converted before quantisation).
+    """
+    x = np.asarray(descriptors)
+    if x.ndim != 2 or x.shape[1] < 1:
+        raise ValueError(f"descriptors must be a (n, D) array, got shape {x.shape}")
+    size = _config.check_int("size", size, 1)
+    n_iter = _config.check_int("n_iter", n_iter, 1)
+    _config.check_choice("assign", assign, ("auto", "flat", "hnsw"))
+    _config.check_int("seed", seed, 0)
+    n, d = x.shape
+    if size > n:
+        raise ValueError(
+            f"size={size} visual words is larger than the number of descriptors ({n}); "
+            f"use a vocabulary of at most {n} words or more images"
+        )
+    rng = np.random.default_rng(seed)
+    if max_points and n > max_points:
+        rows = np.sort(rng.choice(n, size=int(max_points), replace=False))
+        x = x[rows]
+    x = np.ascontiguousarray(x, dtype=np.float32)
+    if not np.all(np.isfinite(x)):
+        raise ValueError("descriptors contain NaN or inf")
+    use_hnsw = assign == "hnsw" or (assign == "auto" and size >= HNSW_FROM)
+    if len(x) == size:  # nothing to cluster: every descriptor is a word
+        centroids = x.copy()
+        objective = 0.0
+        t0 = time.perf_counter()
+    else:
+        cp = faiss.ClusteringParameters()
+        cp.niter = n_iter
+        cp.seed = int(rng.integers(0, 2**31 - 1))
+        cp.max_points_per_centroid = 1 << 30  # we sub-sample ourselves
+        cp.min_points_per_centroid = 1
+        cp.verbose = False
+        clus = faiss.Clustering(d, size, cp)
+        if use_hnsw:
+            index = faiss.IndexHNSWFlat(d, HNSW_M)
+            index.hnsw.efSearch = HNSW_EF_SEARCH
+            index.hnsw.efConstruction = HNSW_EF_CONSTRUCTION
+            threads = 1
+        else:
+            index = faiss.IndexFlatL2(d)
+        t0 = time.perf_counter()
+        with faiss_threads(threads):
+            clus.train(x, index)
+        centroids = faiss.vector_to_array(clus.centroids).reshape(size, d)
+        stats = clus.iteration_stats
+        objective = float(stats.at(stats.size() - 1).obj) / len(x) if stats.size() else float("nan")
+    seconds = time.perf_counter() - t0
+    log.info("k-means: %d words from %d of %d descriptors (%s, %d iterations) in %.1f s",
+             size, len(x), n, "hnsw" if use_hnsw else "flat", n_iter, seconds)
+    meta = dict(n_train=int(len(x)), n_descriptors=int(n), n_iter=int(n_iter), seed=int(seed),
+                assign="hnsw" if use_hnsw else "flat", objective=objective, seconds=round(seconds, 3))
+    return Vocabulary(centroids, detector, rootsift, meta)
