@@ -402,3 +402,17 @@ def test_loop_closure_pr_and_plot(small_model):
     assert 0 < c.max_precision <= 1 and 0 <= c.recall_at_100 <= c.recall.max() <= 1
     ax = plot_pr({"a": c, "b": c})
     assert len(ax.get_lines()) == 2
+
+
+def test_location_index_reuse(small_model):
+    rng, train, tree = small_model
+    fm = FabMap(tree, FabmapConfig.from_preset("tiny"))
+    q = synthetic_bags(rng, 5, 40)
+    idx = fm.index(train[:30])
+    assert len(idx) == 30
+    np.testing.assert_array_equal(fm.loglik_matrix(q, idx), fm.loglik_matrix(q, train[:30]))
+    np.testing.assert_array_equal(fm.new_place_loglik(q, idx), fm.new_place_loglik(q, train[:30]))
+    np.testing.assert_array_equal(SampledNewPlace(fm, q).add(idx).loglik, SampledNewPlace(fm, q).add(train[:30]).loglik)
+    other = FabMap(tree, FabmapConfig.from_preset("tiny", model="naive"))
+    with pytest.raises(ValueError, match="another FabMap"):
+        other.loglik_matrix(q, idx)

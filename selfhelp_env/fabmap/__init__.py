@@ -12,12 +12,12 @@ Cummins & Newman; reference implementation openFABMAP).
 from selfhelp_env.fabmap.chowliu import ChowLiuTree, edge_mutual_information, mutual_information_matrix
 from selfhelp_env.fabmap.config import MODELS, NEW_PLACE, OPENFABMAP_SETTINGS, PRESETS, FabmapConfig
 from selfhelp_env.fabmap.evaluate import PRCurve, has_true_match, loop_closure_pr, plot_pr, precision_recall
-from selfhelp_env.fabmap.model import FabMap
+from selfhelp_env.fabmap.model import FabMap, LocationIndex
 from selfhelp_env.fabmap.newplace import SampledNewPlace
 from selfhelp_env.fabmap.posterior import SequentialPosterior, sequential_posterior
 
 __all__ = [
-    "ChowLiuTree", "FabMap", "FabmapConfig", "MODELS", "NEW_PLACE", "OPENFABMAP_SETTINGS", "PRCurve", "PRESETS",
+    "ChowLiuTree", "FabMap", "FabmapConfig", "LocationIndex", "MODELS", "NEW_PLACE", "OPENFABMAP_SETTINGS", "PRCurve", "PRESETS",
     "SampledNewPlace", "SequentialPosterior", "edge_mutual_information", "has_true_match", "loop_closure_pr",
     "mutual_information_matrix", "plot_pr", "precision_recall", "sequential_posterior",
 ]

@@ -40,8 +40,9 @@ class ChowLiuTree:
     p_given_parent_absent:
         (V,) p(z_q = 1 | z_parent = 0) (the marginal for the root).
     total_mi:
-        Sum of the mutual information of the V - 1 tree edges (NaN-free; 0 for V = 1). For a tree
-        loaded from arrays without training data it is ``nan``-free 0.0 unless given.
+        Sum of the openFABMAP mutual information of the V - 1 tree edges on the training data
+        (0 for V = 1, and 0 unless given for a tree loaded from arrays; recompute it with
+        :meth:`mutual_information`).
     n_train:
         Number of training images (0 when loaded from arrays).
     """

@@ -12,10 +12,12 @@ MODELS = ("chowliu", "naive")
 NEW_PLACE = ("sampled", "meanfield")
 
 #: Preset settings (NOTES.md): the paper's detector p(z=1|e=1) = 1 - 0.39 = 0.61, p(z=1|e=0) = 0.
+#: ``exclude_window`` equals the world presets' ``gt_window`` (ground-truth pairs are more than
+#: that many images apart), so no ground-truth pair is excluded from scoring.
 PRESETS: dict[str, dict[str, Any]] = {
-    "paper": dict(p_z_given_e=0.61, p_z_given_not_e=0.0, model="chowliu", new_place="sampled", exclude_window=20),
-    "small": dict(p_z_given_e=0.61, p_z_given_not_e=0.0, model="chowliu", new_place="sampled", exclude_window=10),
-    "tiny": dict(p_z_given_e=0.61, p_z_given_not_e=0.0, model="chowliu", new_place="sampled", exclude_window=2),
+    "paper": dict(p_z_given_e=0.61, p_z_given_not_e=0.0, model="chowliu", new_place="sampled", exclude_window=10),
+    "small": dict(p_z_given_e=0.61, p_z_given_not_e=0.0, model="chowliu", new_place="sampled", exclude_window=6),
+    "tiny": dict(p_z_given_e=0.61, p_z_given_not_e=0.0, model="chowliu", new_place="sampled", exclude_window=3),
 }
 
 #: openFABMAP's defaults (and the settings of ``reference/openfabmap/conformance.npz``): use as

@@ -31,6 +31,26 @@ from selfhelp_env.fabmap.config import FabmapConfig
 log = logging.getLogger(__name__)
 
 
+class LocationIndex:
+    """Inverted index of single-observation locations for one :class:`FabMap` (its posting
+    lists and FAB-MAP 2.0 ``defaults``), built by :meth:`FabMap.index`. Pass it wherever
+    ``locations`` or ``samples`` are accepted to avoid rebuilding the index on every call."""
+
+    __slots__ = ("fabmap", "n_locations", "post_ptr", "post_idx", "defaults")
+
+    def __init__(self, fabmap: "FabMap", locations: Any, name: str = "locations") -> None:
+        loc = as_binary_csr(locations, name, fabmap.n_words)
+        post = csc_of(loc)
+        self.fabmap = fabmap
+        self.n_locations = int(loc.shape[0])
+        self.post_ptr = post.indptr
+        self.post_idx = post.indices
+        self.defaults = _kernels.location_defaults(loc.indptr, loc.indices, fabmap._d1)
+
+    def __len__(self) -> int:
+        return self.n_locations
+
+
 class FabMap:
     """FAB-MAP likelihoods and posteriors for a Chow-Liu tree and a :class:`FabmapConfig`.
 
@@ -121,6 +141,17 @@ class FabMap:
     def _csr(self, x: Any, name: str):
         return as_binary_csr(x, name, self.n_words)
 
+    def index(self, locations: Any) -> LocationIndex:
+        """Prebuilt inverted index of ``locations`` (a map or a sampling set) for repeated calls."""
+        return LocationIndex(self, locations)
+
+    def _index(self, x: Any, name: str) -> LocationIndex:
+        if isinstance(x, LocationIndex):
+            if x.fabmap is not self:
+                raise ValueError(f"{name} is a LocationIndex of another FabMap (its tables differ); rebuild it")
+            return x
+        return LocationIndex(self, x, name)
+
     def location_models(self, locations: Any) -> np.ndarray:
         """(L, V) p(e_q = 1 | L) of locations made from single observations (dense; for
         inspection, the likelihood routines never form it)."""
@@ -144,11 +175,9 @@ class FabMap:
         inverted index (cost grows with the words present). ``relative=True`` drops B(Z_q),
         which is the same for every location of one query. Empty inputs give empty axes."""
         q = self._csr(queries, "queries")
-        loc = self._csr(locations, "locations")
-        post = csc_of(loc)
-        defaults = _kernels.location_defaults(loc.indptr, loc.indices, self._d1)
+        idx = self._index(locations, "locations")
         base = np.zeros(q.shape[0]) if relative else self.base_loglik(q)
-        return _kernels.index_loglik(q.indptr, q.indices, post.indptr, post.indices, defaults, base,
+        return _kernels.index_loglik(q.indptr, q.indices, idx.post_ptr, idx.post_idx, idx.defaults, base,
                                      self._parent, self._ch_ptr, self._ch_idx, self._d2, self._d3, self._d4,
                                      self.n_words)
 
@@ -168,8 +197,8 @@ class FabMap:
         term. An empty sampling set (S = 0) raises ``ValueError`` (the mean is undefined)."""
         if samples is None:
             return self.meanfield_loglik(queries, relative=relative)
-        s = self._csr(samples, "samples")
-        if s.shape[0] == 0:
+        s = self._index(samples, "samples")
+        if len(s) == 0:
             raise ValueError("samples is empty (0 images): the sampled new-place term needs at least one "
                              "sample; pass samples=None for the mean-field term")
         q = self._csr(queries, "queries")

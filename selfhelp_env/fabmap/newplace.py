@@ -45,13 +45,14 @@ class SampledNewPlace:
         return self._n
 
     def add(self, samples: Any) -> "SampledNewPlace":
-        """Add samples (S, V) binary to the sampling set; costs only their Q x S likelihoods."""
-        s = as_binary_csr(samples, "samples", self.fabmap.n_words)
-        if s.shape[0] == 0:
+        """Add samples (S, V) binary (or a :class:`LocationIndex` of them) to the sampling set;
+        costs only their Q x S likelihoods."""
+        s = self.fabmap._index(samples, "samples")
+        if len(s) == 0:
             return self
         rel = self.fabmap.loglik_matrix(self._queries, s, relative=True)
         self._accumulate(rel, self._base)
-        self._n += s.shape[0]
+        self._n += len(s)
         return self
 
     def add_logliks(self, ll: np.ndarray) -> "SampledNewPlace":
