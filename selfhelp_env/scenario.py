@@ -1,0 +1,292 @@
+"""One cached bundle of everything a run of the paper's experiment needs.
+
+:class:`Scenario` holds, for one preset and seed: the urban repository, the college set, the
+citycentre route (sections and ground truth), the visual vocabulary (learnt on the repository),
+the bags of words of all three sets, the LDA topic model learnt on the repository, the topic
+proportions of repository and route images (route: fold-in, Eq. 5), the language-model retrieval
+model on the repository (Eq. 6, 7), the Chow-Liu tree (learnt on the repository) and the FAB-MAP
+likelihood matrices the evolution loop needs:
+
+- ``route_repo_log_perplexity`` (N_route, D_repo): ``-log P(d_q | d_j) / N_q``
+- ``repo_route_log_perplexity`` (D_repo, N_route): the reverse (repository image under a route
+  image's document model, for the ``"most_perplexing"`` removal rule)
+- ``route_repo_loglik`` (N_route, D_repo): FAB-MAP ``log p(Z_q | L_j)``, L_j made from repository j
+- ``route_loc_loglik`` (N_route, N_route): FAB-MAP ``log p(Z_i | L_j)`` between route images
+
+:meth:`Scenario.evolution_arrays` packs them into the plain-array bundle of
+:mod:`selfhelp_env.evolution`; :meth:`Scenario.evolution` gives a ready
+:class:`~selfhelp_env.evolution.SamplingSetEvolution`.
+
+Caching: the stages cache their own artefacts (rendered images, features, vocabulary, bags); this
+module caches the topic model (kind ``scenario-lda``), the Chow-Liu tree (``scenario-tree``) and
+the matrices (``scenario-arrays``) under keys from ``config_key`` of every configuration that
+produced them, so a second :meth:`Scenario.build` only loads arrays.
+
+Usage::
+
+    cfg = ScenarioConfig.from_preset("small", seed=0)              # or overrides: vocab_size=500
+    scn = Scenario.build(cfg, cache=None, progress=True)
+    evo = scn.evolution(rng=0)                                      # Algorithm 1 on this scenario
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import time
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+
+from selfhelp_env import _config
+from selfhelp_env.cache import Cache, as_cache
+from selfhelp_env.evolution import EvolutionArrays, EvolutionConfig, SamplingSetEvolution
+
+log = logging.getLogger(__name__)
+
+SCENARIO_VERSION = "1"
+
+__all__ = ["ScenarioConfig", "Scenario", "SCENARIO_VERSION"]
+
+
+# ----------------------------------------------------------------------------------------------
+# configuration
+
+
+_PARTS = ("world", "vision", "topics", "fabmap", "evolution")
+
+
+def _part_classes() -> dict[str, type]:
+    from selfhelp_env.fabmap import FabmapConfig
+    from selfhelp_env.topics import TopicConfig
+    from selfhelp_env.vision import VisionConfig
+    from selfhelp_env.world import WorldConfig
+
+    return {
+        "world": WorldConfig,
+        "vision": VisionConfig,
+        "topics": TopicConfig,
+        "fabmap": FabmapConfig,
+        "evolution": EvolutionConfig,
+    }
+
+
+@dataclass(frozen=True)
+class ScenarioConfig:
+    """The configurations of every stage for one scenario, plus its seed.
+
+    Build with :meth:`from_preset`; ``seed`` seeds the three worlds (the world stage mixes in each
+    world's name) and, unless overridden, becomes ``vision.seed`` (vocabulary) and
+    ``topics.seed`` (Gibbs chain and fold-in).
+    """
+
+    preset: str
+    seed: int
+    world: Any
+    vision: Any
+    topics: Any
+    fabmap: Any
+    evolution: EvolutionConfig
+
+    def __post_init__(self) -> None:
+        _config.check_preset(self.preset)
+        _config.check_int("seed", self.seed, 0)
+        classes = _part_classes()
+        for name in _PARTS:
+            if not isinstance(getattr(self, name), classes[name]):
+                raise ValueError(f"{name}={getattr(self, name)!r} must be a {classes[name].__name__}")
+        if self.evolution.n_cycles > self.world.n_sections:
+            raise ValueError(
+                f"n_cycles={self.evolution.n_cycles} exceeds the route's n_sections={self.world.n_sections}; "
+                f"allowed: 1..{self.world.n_sections}"
+            )
+
+    @classmethod
+    def from_preset(cls, preset: str, seed: int = 0, **overrides: Any) -> "ScenarioConfig":
+        """Every stage's preset with ``overrides`` applied.
+
+        An override is either a whole part (``world=WorldConfig(...)``), a field name that exactly
+        one part has (``vocab_size=500``, ``k_novel=3``), or ``part__field`` for any field
+        (``vision__seed=3``).
+        """
+        _config.check_preset(preset)
+        classes = _part_classes()
+        per_part: dict[str, dict[str, Any]] = {p: {} for p in _PARTS}
+        whole: dict[str, Any] = {}
+        fields = {p: {f.name for f in dataclasses.fields(c)} for p, c in classes.items()}
+        for key, value in overrides.items():
+            if key in _PARTS:
+                whole[key] = value
+            elif "__" in key:
+                part, fname = key.split("__", 1)
+                if part not in _PARTS or fname not in fields[part]:
+                    raise ValueError(f"override {key}={value!r}: unknown part or field; parts: {', '.join(_PARTS)}")
+                per_part[part][fname] = value
+            else:
+                owners = [p for p in _PARTS if key in fields[p]]
+                if not owners:
+                    raise ValueError(f"override {key}={value!r} is not a field of any stage config ({', '.join(_PARTS)})")
+                if len(owners) > 1:
+                    raise ValueError(
+                        f"override {key}={value!r} is ambiguous (a field of {', '.join(owners)}); "
+                        f"write it as {owners[0]}__{key}=..."
+                    )
+                per_part[owners[0]][key] = value
+        # the scenario seed seeds the vocabulary and the Gibbs chain unless given explicitly
+        per_part["vision"].setdefault("seed", int(seed))
+        per_part["topics"].setdefault("seed", int(seed))
+        parts = {}
+        for p in _PARTS:
+            if p in whole:
+                if per_part[p]:
+                    raise ValueError(f"override {p}= and {p} fields {sorted(per_part[p])} together; give one")
+                parts[p] = whole[p]
+            else:
+                parts[p] = classes[p].from_preset(preset, **per_part[p])
+        return cls(preset=preset, seed=int(seed), **parts)
+
+
+
+# ----------------------------------------------------------------------------------------------
+# the bundle
+
+
+@dataclass(eq=False)
+class Scenario:
+    """Everything a run needs, built by :meth:`build` (see the module docstring)."""
+
+    config: ScenarioConfig
+    repository: Any
+    college: Any
+    route: Any
+    vocabulary: Any
+    repo_bags: Any
+    college_bags: Any
+    route_bags: Any
+    lda: Any
+    repo_theta: np.ndarray
+    route_theta: np.ndarray
+    retrieval: Any
+    tree: Any
+    fabmap: Any
+    route_repo_log_perplexity: np.ndarray
+    repo_route_log_perplexity: np.ndarray
+    route_repo_loglik: np.ndarray
+    route_loc_loglik: np.ndarray
+    timings: dict[str, float] = field(default_factory=dict)
+    cache: Cache | None = None
+
+    # -- the evolution loop ----------------------------------------------------------------
+
+    def evolution_arrays(self) -> EvolutionArrays:
+        """The plain-array bundle Algorithm 1 runs on."""
+        return EvolutionArrays(
+            route_repo_log_perplexity=self.route_repo_log_perplexity,
+            route_repo_loglik=self.route_repo_loglik,
+            route_loc_loglik=self.route_loc_loglik,
+            route_sections=np.asarray(self.route.sections, dtype=np.int64),
+            gt_pairs=np.asarray(self.route.gt_pairs, dtype=np.int64),
+            exclude_window=int(self.config.fabmap.exclude_window),
+            smoothing=float(self.config.fabmap.smoothing),
+            repo_route_log_perplexity=self.repo_route_log_perplexity,
+        )
+
+    def evolution(self, config: EvolutionConfig | None = None, rng: np.random.Generator | int | None = None) -> SamplingSetEvolution:
+        """A :class:`SamplingSetEvolution` on this scenario (config defaults to the scenario's)."""
+        if getattr(self, "_arrays", None) is None:
+            self._arrays = self.evolution_arrays()
+        return SamplingSetEvolution(self._arrays, config or self.config.evolution, rng=rng)
+
+    # -- building --------------------------------------------------------------------------
+
+    @classmethod
+    def build(cls, config: ScenarioConfig, cache: Cache | str | None = None, progress: bool = False) -> "Scenario":
+        """Render, describe, learn and precompute everything (each step cached)."""
+        from selfhelp_env import fabmap as fm
+        from selfhelp_env import topics as tp
+        from selfhelp_env import vision as vs
+        from selfhelp_env import world as wd
+
+        if not isinstance(config, ScenarioConfig):
+            raise ValueError(f"config={config!r} must be a ScenarioConfig")
+        cache = as_cache(cache)
+        timings: dict[str, float] = {}
+        t_all = time.perf_counter()
+
+        def timed(name, fn):
+            t = time.perf_counter()
+            out = fn()
+            timings[name] = timings.get(name, 0.0) + time.perf_counter() - t
+            return out
+
+        wc, vc, tc, fc, seed = config.world, config.vision, config.topics, config.fabmap, config.seed
+        # worlds (the world stage mixes the world name into the seed)
+        repo, college, route = (
+            timed("world", lambda n=n: wd.render_world(n, wc, seed, cache=cache, progress=progress))
+            for n in ("urban", "college", "citycentre")
+        )
+        sources = {n: vs.world_source_key(n, wc, seed) for n in ("urban", "college", "citycentre")}
+        # vocabulary learnt on the repository; bags of all three sets
+        vocab = timed("vision", lambda: vs.build_vocabulary(repo, vc, cache, sources["urban"], progress))
+        repo_bags, college_bags, route_bags = (
+            timed("vision", lambda im=im, n=n: vs.build_bags(im, vocab, vc, cache, sources[n], progress))
+            for im, n in ((repo, "urban"), (college, "college"), (route, "citycentre"))
+        )
+        # topic model on the repository (content-hashed cache), fold-in of the route, perplexities
+        lda = timed("topics", lambda: tp.fit_cached(repo_bags.counts, tc, cache, progress, key_parts=("repository",)))
+        retrieval = tp.RetrievalModel.from_lda(lda, repo_bags.counts, lam=tc.lam, mu=tc.mu)
+        base_key = (SCENARIO_VERSION, sources, vc)
+        key_topics = _config.config_key("scenario-topics", base_key, tc)
+
+        def build_topic_arrays():
+            route_theta = lda.transform(route_bags.counts, n_iter=tc.fold_in_iter, seed=tc.seed)
+            route_model = tp.RetrievalModel(lda.topic_word_, route_theta, route_bags.counts, lam=tc.lam, mu=tc.mu)
+            return {
+                "route_theta": route_theta,
+                "route_repo_log_perplexity": retrieval.log_perplexity(route_bags.counts),
+                "repo_route_log_perplexity": route_model.log_perplexity(repo_bags.counts),
+            }, {}
+
+        topic_arrays, _ = timed("topics", lambda: cache.get_or_build("scenario-arrays", key_topics, build_topic_arrays))
+
+        # FAB-MAP: Chow-Liu tree on the repository; likelihood matrices
+        repo_bin, route_bin = repo_bags.binary(), route_bags.binary()
+        tree = timed("fabmap", lambda: fm.ChowLiuTree.fit_cached(repo_bin, ("scenario-repository",) + tuple(sources.values()), cache))
+        fab = fm.FabMap(tree, fc)
+        key_fab = _config.config_key("scenario-fabmap", base_key, fc)
+
+        def build_fab_arrays():
+            return {
+                "route_repo_loglik": fab.loglik_matrix(route_bin, repo_bin),
+                "route_loc_loglik": fab.loglik_matrix(route_bin, route_bin),
+            }, {}
+
+        fab_arrays, _ = timed("fabmap", lambda: cache.get_or_build("scenario-arrays", key_fab, build_fab_arrays))
+        timings["total"] = time.perf_counter() - t_all
+        log.info("scenario %s seed %d built in %.1f s (%s)", config.preset, config.seed, timings["total"],
+                 ", ".join(f"{k} {v:.1f}s" for k, v in timings.items()))
+        scn = cls(
+            config=config,
+            repository=repo,
+            college=college,
+            route=route,
+            vocabulary=vocab,
+            repo_bags=repo_bags,
+            college_bags=college_bags,
+            route_bags=route_bags,
+            lda=lda,
+            repo_theta=np.asarray(lda.doc_topic_, dtype=np.float64),
+            route_theta=np.asarray(topic_arrays["route_theta"], dtype=np.float64),
+            retrieval=retrieval,
+            tree=tree,
+            route_repo_log_perplexity=np.asarray(topic_arrays["route_repo_log_perplexity"], dtype=np.float64),
+            repo_route_log_perplexity=np.asarray(topic_arrays["repo_route_log_perplexity"], dtype=np.float64),
+            route_repo_loglik=np.asarray(fab_arrays["route_repo_loglik"], dtype=np.float64),
+            route_loc_loglik=np.asarray(fab_arrays["route_loc_loglik"], dtype=np.float64),
+            fabmap=fab,
+            timings=timings,
+            cache=cache,
+        )
+        return scn
+
