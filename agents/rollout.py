@@ -1,0 +1,115 @@
+"""Roll agents out in ``SelfHelp/SamplingSet-v0`` and collect per-episode records."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import gymnasium as gym
+import numpy as np
+
+import selfhelp_env  # noqa: F401  (registers the environment)
+
+ENV_ID = "SelfHelp/SamplingSet-v0"
+
+
+@dataclass
+class EpisodeRecord:
+    """One episode: the return, the metric after every cycle (index 0: the initial sampling set),
+    the sampling-set size after every cycle, and how many images each cycle queried/added."""
+
+    agent: str
+    scenario_seed: int
+    reset_seed: int
+    episode_return: float
+    metric: list[float]
+    max_precision: list[float]
+    average_precision: list[float]
+    sampling_set_size: list[int]
+    n_queries: list[int] = field(default_factory=list)
+    n_samples: list[int] = field(default_factory=list)
+    n_added: list[int] = field(default_factory=list)
+
+    @property
+    def final_metric(self) -> float:
+        return self.metric[-1]
+
+    @property
+    def final_size(self) -> int:
+        return self.sampling_set_size[-1]
+
+    def to_dict(self) -> dict[str, Any]:
+        d = dict(self.__dict__)
+        d["final_metric"] = self.final_metric
+        d["final_size"] = self.final_size
+        return d
+
+
+def run_episode(env: gym.Env, policy: Any, reset_seed: int, agent: str = "agent", deterministic: bool = True) -> EpisodeRecord:
+    """One full episode of ``policy`` (anything with an SB3-style ``predict``) from ``reset(seed)``."""
+    obs, info = env.reset(seed=int(reset_seed))
+    u = env.unwrapped
+    rec = EpisodeRecord(
+        agent=agent, scenario_seed=int(getattr(u, "scenario_seed", -1)), reset_seed=int(reset_seed),
+        episode_return=0.0, metric=[float(info[u.reward_name])], max_precision=[info["max_precision"]],
+        average_precision=[info["average_precision"]], sampling_set_size=[info["sampling_set_size"]],
+    )
+    done = False
+    state = None
+    start = np.ones((1,), dtype=bool)
+    while not done:
+        if hasattr(policy, "action_masks_fn"):
+            action, state = policy.predict(obs, state=state, episode_start=start, deterministic=deterministic,
+                                           action_masks=u.action_masks())
+        else:
+            action, state = policy.predict(obs, state=state, episode_start=start, deterministic=deterministic)
+        start = np.zeros((1,), dtype=bool)
+        obs, reward, terminated, truncated, info = env.step(action)
+        done = terminated or truncated
+        rec.episode_return += float(reward)
+        rec.metric.append(float(info[u.reward_name]))
+        rec.max_precision.append(info["max_precision"])
+        rec.average_precision.append(info["average_precision"])
+        rec.sampling_set_size.append(info["sampling_set_size"])
+        rec.n_queries.append(info["n_queries"])
+        rec.n_samples.append(info["n_samples"])
+        rec.n_added.append(info["n_added"])
+    return rec
+
+
+class MaskedModel:
+    """Wraps an sb3-contrib ``MaskablePPO`` so :func:`run_episode` passes the env's action masks."""
+
+    action_masks_fn = True
+
+    def __init__(self, model: Any) -> None:
+        self.model = model
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True, action_masks=None):
+        return self.model.predict(observation, state=state, episode_start=episode_start,
+                                  deterministic=deterministic, action_masks=action_masks)
+
+
+def make_env(**env_kwargs: Any) -> gym.Env:
+    return gym.make(ENV_ID, **env_kwargs)
+
+
+def evaluate(
+    agent: str,
+    make_policy: Callable[[gym.Env], Any],
+    env_kwargs: dict[str, Any],
+    scenario_seeds: list[int],
+    reset_seeds: list[int],
+    progress: Any = None,
+) -> list[EpisodeRecord]:
+    """Every (scenario seed, reset seed) episode of one agent; ``progress`` is a tqdm bar or None."""
+    out = []
+    for s in scenario_seeds:
+        env = make_env(**{**env_kwargs, "scenario_seed": int(s)})
+        policy = make_policy(env)
+        for r in reset_seeds:
+            out.append(run_episode(env, policy, r, agent=agent))
+            if progress is not None:
+                progress.update(1)
+        env.close()
+    return out
