@@ -486,7 +486,7 @@ def render_report(res: dict[str, Any]) -> str:
              "repository subset of the same size as the evolved set; `random queries` runs Algorithm 1 with random "
              "instead of most novel images.")
     L.append("")
-    L.append("| cycle | |SS| | MP evolved | ± sd | AP evolved | MP random set | ± sd | AP random set | MP random queries |")
+    L.append("| cycle | SS size | MP evolved | ± sd | AP evolved | MP random set | ± sd | AP random set | MP random queries |")
     L.append("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
     for i in agg["cycles"]:
         L.append(f"| {i} | {agg['sampling_set_size'][i]:.0f} | {_pct(agg['evolved_max_precision'][i])} | "
@@ -530,7 +530,7 @@ def render_report(res: dict[str, Any]) -> str:
         L.append("")
         L.append("| T | " + " | ".join(fd["fig4_loglik_vs_T"]) + " |")
         L.append("| --- | " + " | ".join("---:" for _ in fd["fig4_loglik_vs_T"]) + " |")
-        L.append("| log P(w|z) | " + " | ".join(f"{v:.4g}" for v in fd["fig4_loglik_vs_T"].values()) + " |")
+        L.append("| log P(w\\|z) | " + " | ".join(f"{v:.4g}" for v in fd["fig4_loglik_vs_T"].values()) + " |")
         L.append("")
         L.append(f"Maximum at T = {fd['fig4_best_T']}.")
         L.append("")

@@ -111,7 +111,7 @@ def fig5_topic_patches(
                     s.set_visible(False)
                 if w < len(patches[t]) and i < len(patches[t][w]):
                     ax.imshow(patches[t][w][i])
-                if i == 0 and w < len(patches[t]):
+                if t == 0 and i == 0 and w < len(patches[t]):
                     ax.set_ylabel(f"word {w + 1}", fontsize=7)
         axes[0, t * n_inst + n_inst // 2].set_title(topic_labels[t], fontsize=9)
     fig.suptitle(title or "Fig. 5: most probable visual words of two topics (rows) and their instances (columns)", fontsize=10)

@@ -1,0 +1,120 @@
+"""The tiny scenario end to end: build (once per session), cache hits, Algorithm 1 on the real
+arrays, and the experiment writing its results, report and figures."""
+
+from __future__ import annotations
+
+import json
+import time
+
+import numpy as np
+import pytest
+
+from selfhelp_env.evolution import EvolutionConfig, SamplingSetEvolution
+from selfhelp_env.scenario import Scenario, ScenarioConfig
+
+
+class _Forbidden(Exception):
+    pass
+
+
+@pytest.fixture(scope="session")
+def built(tmp_path_factory):
+    """Build the tiny scenario cold, then again with the scenario's own expensive steps made to
+    fail: the second build must come entirely from the cache."""
+    root = tmp_path_factory.mktemp("scenario-cache")
+    cfg = ScenarioConfig.from_preset("tiny", seed=0)
+    t = time.perf_counter()
+    scn = Scenario.build(cfg, cache=root)
+    cold = time.perf_counter() - t
+
+    from selfhelp_env import fabmap, topics
+
+    def forbid(*a, **k):
+        raise _Forbidden("recomputed instead of loaded from the cache")
+
+    mp = pytest.MonkeyPatch()
+    mp.setattr(topics.LDA, "fit", forbid)
+    mp.setattr(topics.LDA, "transform", forbid)
+    mp.setattr(fabmap.ChowLiuTree, "fit", classmethod(lambda cls, *a, **k: forbid()))
+    mp.setattr(fabmap.FabMap, "loglik_matrix", forbid)
+    try:
+        t = time.perf_counter()
+        warm = Scenario.build(cfg, cache=root)
+        warm_s = time.perf_counter() - t
+    finally:
+        mp.undo()
+    return {"cfg": cfg, "root": root, "scn": scn, "warm": warm, "cold": cold, "warm_s": warm_s}
+
+
+def test_config_overrides_are_routed_and_validated():
+    cfg = ScenarioConfig.from_preset("tiny", seed=3, vocab_size=150, k_novel=2, fabmap__exclude_window=1)
+    assert cfg.vision.vocab_size == 150 and cfg.evolution.k_novel == 2 and cfg.fabmap.exclude_window == 1
+    assert cfg.seed == 3 and cfg.world.n_urban == 60
+    with pytest.raises(ValueError, match="no_such_field"):
+        ScenarioConfig.from_preset("tiny", no_such_field=1)
+    with pytest.raises(ValueError, match="preset"):
+        ScenarioConfig.from_preset("huge")
+    with pytest.raises(ValueError, match="n_cycles"):
+        ScenarioConfig.from_preset("tiny", n_cycles=5)  # more cycles than the route's 3 sections
+
+
+def test_second_build_hits_the_cache(built):
+    a, b = built["scn"], built["warm"]
+    for name in ("route_repo_log_perplexity", "repo_route_log_perplexity", "route_repo_loglik", "route_loc_loglik",
+                 "repo_theta", "route_theta"):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    assert built["warm_s"] < max(10.0, 0.5 * built["cold"])
+
+
+def test_scenario_arrays_are_consistent(built):
+    scn = built["scn"]
+    cfg = built["cfg"]
+    n, d = len(scn.route), len(scn.repository)
+    assert (n, d) == (cfg.world.n_citycentre, cfg.world.n_urban)
+    assert scn.route_repo_log_perplexity.shape == (n, d)
+    assert scn.repo_route_log_perplexity.shape == (d, n)
+    assert scn.route_repo_loglik.shape == (n, d) and scn.route_loc_loglik.shape == (n, n)
+    for m in (scn.route_repo_log_perplexity, scn.repo_route_log_perplexity):
+        assert np.all(np.isfinite(m))
+        # a perplexity is at least 1 and at most about the vocabulary size
+        assert m.min() >= 0 and m.max() < np.log(cfg.vision.vocab_size) + 2
+    assert not np.isnan(scn.route_repo_loglik).any() and not np.isnan(scn.route_loc_loglik).any()
+    assert scn.repo_theta.shape == (d, cfg.topics.n_topics)
+    assert np.allclose(scn.route_theta.sum(1), 1)
+    arrays = scn.evolution_arrays()
+    assert arrays.n_sections == cfg.world.n_sections
+
+
+def test_evolution_on_the_tiny_scenario(built):
+    scn = built["scn"]
+    runs = []
+    for _ in range(2):
+        evo = scn.evolution(rng=1)
+        start = evo.sampling_set
+        results = evo.run(rng=2)
+        runs.append((evo.sampling_set, [r.metrics.summary() for r in results]))
+        ss = evo.sampling_set
+        assert np.unique(ss).size == ss.size and ss[0] == start[0]
+        for r in results:
+            assert np.unique(r.added).size == r.added.size
+            for v in r.metrics.summary().values():
+                assert np.isfinite(v)
+    assert np.array_equal(runs[0][0], runs[1][0]) and runs[0][1] == runs[1][1]
+    budget = SamplingSetEvolution(scn.evolution_arrays(), EvolutionConfig.from_preset("tiny", budget=4), rng=1)
+    for r in budget.run(rng=2):
+        assert r.sampling_set_size <= 4
+
+
+def test_reproduce_writes_results_report_and_figures(built, tmp_path):
+    from selfhelp_env.experiment import run_experiment
+
+    out = tmp_path / "out"
+    res = run_experiment("tiny", seed=0, n_seeds=1, out=out, cache=built["root"], progress=False, random_repeats=2)
+    data = json.loads((out / "results.json").read_text())
+    report = (out / "report.md").read_text()
+    assert data["aggregate"]["cycles"] == [0, 1, 2, 3]
+    assert "Max precision" in report and "random set" in report
+    assert not res["figure_data"].get("errors"), res["figure_data"].get("errors")
+    for name in ("fig3_gibbs_convergence.png", "fig4_model_selection.png", "fig5_topic_patches.png",
+                 "fig6_retrieval.png", "fig7_novelty.png", "fig8_pr_curves.png"):
+        assert (out / name).stat().st_size > 1000, name
