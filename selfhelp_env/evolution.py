@@ -24,6 +24,7 @@ exclude_window             int         FAB-MAP ignores the ``exclude_window`` im
 smoothing                  float       posterior smoothing ``s * p + (1 - s) / (n + 1)`` (openFABMAP: 0.99)
 repo_route_log_perplexity  (D, N) opt. ``-log P(d_j | d_q) / N_j``: repository image j under route image q
                                        (needed only by the ``"most_perplexing"`` removal rule)
+route_lengths              (N,) opt.   words per route image ``N_q`` (needed only by ``length_scaled``)
 ========================== =========== ============================================================
 
 Algorithm 1 (one cycle ``t``, :meth:`SamplingSetEvolution.step`):
@@ -107,8 +108,11 @@ class EvolutionConfig:
         n_samples: draws from the retrieval multinomial per novel image (paper: 50).
         n_cycles: improvement cycles = route sections observed in order (paper: 10).
         temperature: exponent of the length-normalised likelihood in the retrieval multinomial,
-            ``p_j ∝ P(d_q|d_j)^(temperature/N_q)``; 1 gives ``1/perplexity`` weights, ``N_q`` the
-            literal Eq. 6 product (near-delta). Must be > 0.
+            ``p_j ∝ P(d_q|d_j)^(temperature/N_q) = Perplexity(d_q|d_j)^-temperature``; 1 gives
+            ``1/perplexity`` weights (DESIGN.md). Must be > 0.
+        length_scaled: multiply the temperature by the query's length ``N_q`` (needs
+            ``arrays.route_lengths``): with ``temperature=1`` this is the literal Eq. 6 product
+            ``p_j ∝ P(d_q|d_j)``, a near-delta over the repository.
         budget: maximum sampling-set size, or ``None`` (unbounded, the paper's setting).
         removal: rule that drops images when the budget is exceeded: ``"least_needed"`` (the images
             that explain the fewest of the recent observations: soft responsibility of each SS image
@@ -122,6 +126,7 @@ class EvolutionConfig:
     n_samples: int = 50
     n_cycles: int = 10
     temperature: float = 1.0
+    length_scaled: bool = False
     budget: int | None = None
     removal: str = "least_needed"
     removal_memory: int = 1
@@ -137,6 +142,7 @@ class EvolutionConfig:
         _config.check_int("n_samples", self.n_samples, 0)
         _config.check_int("n_cycles", self.n_cycles, 1)
         _config.check_float("temperature", self.temperature, 0.0, lo_open=True)
+        _config.check_choice("length_scaled", self.length_scaled, (True, False))
         if self.budget is not None:
             _config.check_int("budget", self.budget, 1)
         _config.check_choice("removal", self.removal, REMOVAL_RULES)
@@ -187,6 +193,7 @@ class EvolutionArrays:
     exclude_window: int = 0
     smoothing: float = 1.0
     repo_route_log_perplexity: np.ndarray | None = None
+    route_lengths: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         lp = _as_float_matrix("route_repo_log_perplexity", self.route_repo_log_perplexity, (None, None), False)
@@ -226,6 +233,13 @@ class EvolutionArrays:
                 "repo_route_log_perplexity",
                 _as_float_matrix("repo_route_log_perplexity", self.repo_route_log_perplexity, (d, n), False),
             )
+        if self.route_lengths is not None:
+            ln = np.asarray(self.route_lengths)
+            if ln.shape != (n,) or not np.issubdtype(ln.dtype, np.integer) or (ln.size and ln.min() < 0):
+                raise ValueError(f"route_lengths has shape {ln.shape} dtype {ln.dtype}; expected ({n},) non-negative integers")
+            ln = ln.astype(np.int64)
+            ln.setflags(write=False)
+            object.__setattr__(self, "route_lengths", ln)
 
     @property
     def n_route(self) -> int:
@@ -252,6 +266,8 @@ class EvolutionArrays:
         }
         if self.repo_route_log_perplexity is not None:
             out["repo_route_log_perplexity"] = self.repo_route_log_perplexity
+        if self.route_lengths is not None:
+            out["route_lengths"] = self.route_lengths
         return out
 
     @classmethod
@@ -265,6 +281,7 @@ class EvolutionArrays:
             exclude_window=int(d["exclude_window"]),
             smoothing=float(d["smoothing"]),
             repo_route_log_perplexity=d.get("repo_route_log_perplexity"),
+            route_lengths=d.get("route_lengths"),
         )
 
     @classmethod
@@ -298,7 +315,9 @@ class EvolutionArrays:
         i = np.arange(n_route)
         pairs = np.stack(np.nonzero((place[:, None] == place[None, :]) & (i[:, None] > i[None, :] + 1)), 1)
         sections = (np.arange(n_route) * n_sections) // n_route
-        return cls(lp, ll_repo, ll_loc, sections, pairs.astype(np.int64), exclude_window=1, smoothing=0.99)
+        lengths = rng.integers(50, 150, n_route)
+        return cls(lp, ll_repo, ll_loc, sections, pairs.astype(np.int64), exclude_window=1, smoothing=0.99,
+                   route_lengths=lengths)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -369,9 +388,13 @@ def logsumexp_rows(a: np.ndarray, axis: int = -1) -> np.ndarray:
     return np.squeeze(out, axis=axis)
 
 
-def retrieval_distribution(log_perplexity_rows: np.ndarray, temperature: float = 1.0) -> np.ndarray:
-    """Rows of the retrieval multinomial ``p_j ∝ exp(-temperature * log_perplexity[q, j])``."""
-    z = -float(temperature) * np.atleast_2d(np.asarray(log_perplexity_rows, dtype=np.float64))
+def retrieval_distribution(log_perplexity_rows: np.ndarray, temperature: float | np.ndarray = 1.0) -> np.ndarray:
+    """Rows of the retrieval multinomial ``p_j ∝ exp(-temperature * log_perplexity[q, j])``.
+
+    ``temperature`` is a scalar or one value per row (e.g. ``N_q`` for the literal Eq. 6)."""
+    lp = np.atleast_2d(np.asarray(log_perplexity_rows, dtype=np.float64))
+    t = np.asarray(temperature, dtype=np.float64)
+    z = -(t.reshape(-1, 1) if t.ndim else t) * lp
     z -= z.max(axis=1, keepdims=True)
     p = np.exp(z)
     p /= p.sum(axis=1, keepdims=True)
@@ -467,6 +490,8 @@ class SamplingSetEvolution:
                 f"n_cycles={self.config.n_cycles} exceeds the route's {arrays.n_sections} sections; "
                 f"allowed: 1..{arrays.n_sections}"
             )
+        if self.config.length_scaled and arrays.route_lengths is None:
+            raise ValueError("length_scaled=True needs arrays.route_lengths (words per route image)")
         if self.config.removal == "most_perplexing" and self.config.budget is not None and arrays.repo_route_log_perplexity is None:
             raise ValueError("removal='most_perplexing' needs arrays.repo_route_log_perplexity; use 'least_needed' or 'oldest'")
         n = arrays.n_route
@@ -560,7 +585,12 @@ class SamplingSetEvolution:
     def retrieval_distribution(self, query_route_idx: Sequence[int] | np.ndarray) -> np.ndarray:
         """``(len(queries), D)`` rows of the retrieval multinomial over the repository."""
         q = self._check_route_indices("query_route_idx", query_route_idx)
-        return retrieval_distribution(self.arrays.route_repo_log_perplexity[q], self.config.temperature)
+        return retrieval_distribution(self.arrays.route_repo_log_perplexity[q], self._temperature(q))
+
+    def _temperature(self, q: np.ndarray) -> float | np.ndarray:
+        if not self.config.length_scaled:
+            return self.config.temperature
+        return self.config.temperature * np.maximum(self.arrays.route_lengths[q], 1).astype(np.float64)
 
     def draw(self, query_route_idx: Sequence[int] | np.ndarray, n_samples: int, rng: np.random.Generator | int | None) -> np.ndarray:
         """``(len(queries), n_samples)`` repository indices drawn from each query's multinomial."""
@@ -727,7 +757,7 @@ class SamplingSetEvolution:
             recent = self._recent_route()
             if rule == "least_needed":
                 # soft responsibility of each SS image for each recent observation
-                w = retrieval_distribution(self.arrays.route_repo_log_perplexity[np.ix_(recent, ss)], self.config.temperature)
+                w = retrieval_distribution(self.arrays.route_repo_log_perplexity[np.ix_(recent, ss)], self._temperature(recent))
                 score = w.sum(axis=0)  # low = least needed
             else:  # most_perplexing: perplexity of each SS image given its best recent observation
                 lp = self.arrays.repo_route_log_perplexity[np.ix_(ss, recent)].min(axis=1)  # type: ignore[index]

@@ -99,20 +99,28 @@ def run_seed(scn, seed: int, random_repeats: int = 5, progress: bool = False) ->
     D = evo.arrays.n_repository
     rng = np.random.default_rng([seed, 1])
     rng_ctrl = np.random.default_rng([seed, 2])
+    lp = evo.arrays.route_repo_log_perplexity
     m0 = evo.evaluate()
     cycles = [_cycle_record(0, evo.sampling_set, m0, None)]
     curves = [(m0.recall, m0.precision)]
+    snapshots = [evo.sampling_set]
     step_times = []
     for _ in _tqdm(range(cfg.n_cycles), progress, desc=f"seed {seed}: cycles", unit="cycle", leave=False):
         r = evo.step(rng=rng)
         step_times.append(r.seconds)
         cycles.append(_cycle_record(r.cycle + 1, evo.sampling_set, r.metrics, r))
         curves.append((r.metrics.recall, r.metrics.precision))
+        snapshots.append(evo.sampling_set)
     final_ss = evo.sampling_set
     # control 1: random sets of the same size as the evolved set after each cycle
-    for rec in cycles:
+    for rec, ss in zip(cycles, snapshots):
         size = rec["sampling_set_size"]
-        ms = [evo.evaluate_sampling_set(rng_ctrl.choice(D, size=size, replace=False)) for _ in range(random_repeats)]
+        sets = [rng_ctrl.choice(D, size=size, replace=False) for _ in range(random_repeats)]
+        ms = [evo.evaluate_sampling_set(idx) for idx in sets]
+        # how well the sampling set explains the whole route: mean over route images of
+        # min_{j in SS} log perplexity (lower = less perplexed; the quantity Algorithm 1 targets)
+        rec["route_log_perplexity"] = float(lp[:, ss].min(axis=1).mean())
+        rec["random_route_log_perplexity"] = float(np.mean([lp[:, idx].min(axis=1).mean() for idx in sets]))
         rec["random_max_precision"] = float(np.mean([m.max_precision for m in ms]))
         rec["random_max_precision_std"] = float(np.std([m.max_precision for m in ms]))
         rec["random_average_precision"] = float(np.mean([m.average_precision for m in ms]))
@@ -128,8 +136,18 @@ def run_seed(scn, seed: int, random_repeats: int = 5, progress: bool = False) ->
     # control 3: the whole repository
     whole = evo.evaluate_sampling_set(np.arange(D))
     last_rand = evo.evaluate_sampling_set(np.random.default_rng([seed, 4]).choice(D, size=final_ss.size, replace=False))
+    repo_th, route_th = _themes(scn.repository), _themes(scn.route)
+    names = sorted(set(repo_th) | set(route_th))
+
+    def share(th):
+        return {t: float(np.mean(th == t)) for t in names}
+
     return {
         "seed": seed,
+        "theme_share": {"repository": share(repo_th), "route": share(route_th),
+                        "evolved_sampling_set": share(repo_th[final_ss]),
+                        "route_queries": share(route_th[np.concatenate([c["queries"] for c in cycles[1:]]).astype(int)])
+                        if len(cycles) > 1 else {}},
         "n_repository": D,
         "n_route": evo.arrays.n_route,
         "n_gt_pairs": int(evo.arrays.gt_pairs.shape[0]),
@@ -176,6 +194,8 @@ def aggregate(per_seed: list[dict[str, Any]]) -> dict[str, Any]:
         "random_average_precision": stack("random_average_precision").mean(0).tolist(),
         "random_queries_max_precision": rq.mean(0).tolist(),
         "sampling_set_size": stack("sampling_set_size").mean(0).tolist(),
+        "route_log_perplexity": stack("route_log_perplexity").mean(0).tolist(),
+        "random_route_log_perplexity": stack("random_route_log_perplexity").mean(0).tolist(),
         "whole_max_precision": float(np.mean([s["whole_repository"]["max_precision"] for s in per_seed])),
         "whole_average_precision": float(np.mean([s["whole_repository"]["average_precision"] for s in per_seed])),
     }
@@ -486,15 +506,17 @@ def render_report(res: dict[str, Any]) -> str:
              "repository subset of the same size as the evolved set; `random queries` runs Algorithm 1 with random "
              "instead of most novel images.")
     L.append("")
-    L.append("| cycle | SS size | MP evolved | ± sd | AP evolved | MP random set | ± sd | AP random set | MP random queries |")
-    L.append("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+    L.append("| cycle | SS size | MP evolved | ± sd | AP evolved | MP random set | ± sd | AP random set | MP random queries "
+             "| route log-ppl evolved | route log-ppl random |")
+    L.append("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
     for i in agg["cycles"]:
         L.append(f"| {i} | {agg['sampling_set_size'][i]:.0f} | {_pct(agg['evolved_max_precision'][i])} | "
                  f"{_pct(agg['evolved_max_precision_std'][i])} | {_pct(agg['evolved_average_precision'][i])} | "
                  f"{_pct(agg['random_max_precision'][i])} | {_pct(agg['random_max_precision_std'][i])} | "
-                 f"{_pct(agg['random_average_precision'][i])} | {_pct(agg['random_queries_max_precision'][i])} |")
+                 f"{_pct(agg['random_average_precision'][i])} | {_pct(agg['random_queries_max_precision'][i])} | "
+                 f"{agg['route_log_perplexity'][i]:.3f} | {agg['random_route_log_perplexity'][i]:.3f} |")
     L.append(f"| whole repository | {res['per_seed'][0]['n_repository']} | {_pct(agg['whole_max_precision'])} | | "
-             f"{_pct(agg['whole_average_precision'])} | | | | |")
+             f"{_pct(agg['whole_average_precision'])} | | | | | | |")
     L.append("")
     L.append(f"- Max precision, cycle 1 -> cycle {agg['cycles'][-1]}: {_pct(agg['evolved_max_precision'][1])} % -> "
              f"{_pct(agg['evolved_max_precision'][-1])} % (paper: 58.3 % -> 65.3 %).")
@@ -502,7 +524,20 @@ def render_report(res: dict[str, Any]) -> str:
              f"{100 * agg['evolved_minus_random_mean_over_cycles']:+.1f} points; per seed: "
              + ", ".join(f"{100 * d:+.1f}" for d in agg["evolved_minus_random_per_seed"])
              + f"; the evolved set is ahead in {agg['evolved_beats_random_cycles']} of {len(agg['cycles']) - 1} cycles.")
+    L.append("- `route log-ppl`: mean over all route images of min over the sampling set of log Perplexity(d_q | d_j) "
+             "(lower = the set explains the route better; what Algorithm 1's introspection targets).")
     L.append("")
+    ts = res["per_seed"][0].get("theme_share")
+    if ts:
+        L.append(f"Theme shares (seed {res['per_seed'][0]['seed']}, %):")
+        L.append("")
+        names = list(ts["repository"])
+        L.append("| set | " + " | ".join(names) + " |")
+        L.append("| --- | " + " | ".join("---:" for _ in names) + " |")
+        for k, v in ts.items():
+            if v:
+                L.append(f"| {k} | " + " | ".join(_pct(v.get(t, 0.0)) for t in names) + " |")
+        L.append("")
     if len(seeds) > 1:
         L.append("## Per seed: max precision per cycle (%)")
         L.append("")

@@ -190,6 +190,7 @@ class Scenario:
             exclude_window=int(self.config.fabmap.exclude_window),
             smoothing=float(self.config.fabmap.smoothing),
             repo_route_log_perplexity=self.repo_route_log_perplexity,
+            route_lengths=self.route_bags.words_per_image(),
         )
 
     def evolution(self, config: EvolutionConfig | None = None, rng: np.random.Generator | int | None = None) -> SamplingSetEvolution:

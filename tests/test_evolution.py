@@ -249,3 +249,17 @@ def test_agrees_with_the_fabmap_stage(arrays):
     assert m.max_precision == pytest.approx(ref.max_precision)
     assert m.average_precision == pytest.approx(ref.average_precision)
     assert m.recall_at_100 == pytest.approx(ref.recall_at_100)
+
+
+def test_length_scaled_temperature_is_the_literal_eq6(arrays):
+    evo = _evo(arrays, length_scaled=True)
+    q = np.array([3, 4])
+    p = evo.retrieval_distribution(q)
+    n_q = arrays.route_lengths[q].astype(float)
+    # p_j ∝ P(d_q|d_j) = exp(-N_q * log_perplexity)
+    ref = np.exp(-n_q[:, None] * arrays.route_repo_log_perplexity[q])
+    assert np.allclose(p, ref / ref.sum(1, keepdims=True))
+    assert np.unique(evo.draw(q, 50, 0)).size < np.unique(_evo(arrays).draw(q, 50, 0)).size
+    no_len = EvolutionArrays(**{**arrays.to_dict(), "exclude_window": 1, "smoothing": 0.99, "route_lengths": None})
+    with pytest.raises(ValueError, match="route_lengths"):
+        SamplingSetEvolution(no_len, EvolutionConfig(n_cycles=1, length_scaled=True))
