@@ -1,0 +1,89 @@
+"""World configuration: a frozen, validated dataclass with the presets of NOTES.md."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from selfhelp_env import _config
+
+WORLD_NAMES = ("urban", "college", "citycentre")
+THEMES = ("brick", "modern", "medieval", "plaster", "shops", "park", "plaza")
+
+PRESETS: dict[str, dict[str, Any]] = {
+    "paper": dict(width=320, height=240, n_urban=2800, n_college=564, n_citycentre=2474, n_sections=10,
+                  route_spacing=1.5, gt_window=10),
+    "small": dict(width=320, height=240, n_urban=400, n_college=120, n_citycentre=400, n_sections=10,
+                  route_spacing=3.0, gt_window=6),
+    "tiny": dict(width=160, height=120, n_urban=60, n_college=30, n_citycentre=60, n_sections=3,
+                 route_spacing=6.0, gt_window=3),
+}
+
+
+@dataclass(frozen=True)
+class WorldConfig:
+    """Sizes and camera of the simulated worlds.
+
+    Image counts: ``n_urban`` (repository, images ``repo_spacing`` apart along its streets),
+    ``n_college`` (same spacing), ``n_citycentre`` (the observed route, one image every
+    ``route_spacing`` metres, split into ``n_sections`` equal sections). Ground truth pairs are
+    route images within ``gt_radius`` metres looking at the same side, more than ``gt_window``
+    images apart. Revisits are driven ``revisit_lateral`` metres and ``revisit_yaw_deg`` degrees
+    off the first pass, in other light. Geoms farther than ``view_distance`` are culled.
+    """
+
+    width: int = 320
+    height: int = 240
+    n_urban: int = 400
+    n_college: int = 120
+    n_citycentre: int = 400
+    n_sections: int = 10
+    repo_spacing: float = 10.0
+    route_spacing: float = 3.0
+    gt_radius: float = 3.0
+    gt_window: int = 6
+    revisit_lateral: float = 0.3
+    revisit_yaw_deg: float = 3.0
+    camera_height: float = 1.6
+    fovy: float = 45.0
+    view_distance: float = 70.0
+    block: float = 32.0
+    street_width: float = 18.0
+
+    PRESETS = PRESETS  # type: ignore[misc]  (class attribute, not a field)
+
+    def __post_init__(self) -> None:
+        _config.check_int("width", self.width, 32, 2048)
+        _config.check_int("height", self.height, 24, 2048)
+        _config.check_int("n_urban", self.n_urban, 1, 100_000)
+        _config.check_int("n_college", self.n_college, 1, 100_000)
+        _config.check_int("n_sections", self.n_sections, 1, 1000)
+        _config.check_int("n_citycentre", self.n_citycentre, 2 * self.n_sections, 100_000)
+        _config.check_float("repo_spacing", self.repo_spacing, 1.0, 100.0)
+        _config.check_float("route_spacing", self.route_spacing, 0.25, 20.0)
+        _config.check_float("gt_radius", self.gt_radius, 0.0, 50.0, lo_open=True)
+        _config.check_int("gt_window", self.gt_window, 0, 10_000)
+        _config.check_float("revisit_lateral", self.revisit_lateral, 0.0, 3.0)
+        _config.check_float("revisit_yaw_deg", self.revisit_yaw_deg, 0.0, 30.0)
+        _config.check_float("camera_height", self.camera_height, 0.2, 10.0)
+        _config.check_float("fovy", self.fovy, 10.0, 120.0)
+        _config.check_float("view_distance", self.view_distance, 10.0, 1000.0)
+        _config.check_float("block", self.block, 16.0, 200.0)
+        _config.check_float("street_width", self.street_width, 8.0, 60.0)
+
+    @classmethod
+    def from_preset(cls, preset: str, **overrides: Any) -> "WorldConfig":
+        """The preset ``paper``, ``small`` or ``tiny`` with single fields overridden."""
+        return _config.from_preset(cls, PRESETS, preset, overrides)
+
+    def n_images(self, name: str) -> int:
+        """Number of images of world ``name``."""
+        check_world(name)
+        return {"urban": self.n_urban, "college": self.n_college, "citycentre": self.n_citycentre}[name]
+
+
+def check_world(name: str, arg: str = "name") -> str:
+    """Validate a world name; raise ``ValueError`` naming the argument otherwise."""
+    if name not in WORLD_NAMES:
+        raise ValueError(f"{arg}={name!r} is not a world; allowed: {', '.join(WORLD_NAMES)}")
+    return name

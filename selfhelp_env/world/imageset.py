@@ -1,0 +1,124 @@
+"""``ImageSet`` and ``render_world``: a named world rendered to images with poses and ground truth,
+cached on disk under a key of (config, name, seed, version)."""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from selfhelp_env import _config
+from selfhelp_env.cache import Cache, as_cache
+from selfhelp_env.world.config import THEMES, WORLD_NAMES, WorldConfig, check_world
+
+log = logging.getLogger(__name__)
+
+WORLD_VERSION = "world-v1"
+_WORLD_INDEX = {name: i for i, name in enumerate(WORLD_NAMES)}
+
+
+@dataclass(frozen=True)
+class ImageSet:
+    """Images of one world with their camera poses, passes, sections, themes and loop-closure
+    ground truth (see docs/INTERFACES.md)."""
+
+    name: str
+    images: np.ndarray      # (N, H, W, 3) uint8 RGB
+    positions: np.ndarray   # (N, 3) float64
+    headings: np.ndarray    # (N,) float64 view yaw
+    ids: np.ndarray         # (N,) int64
+    passes: np.ndarray      # (N,) int64
+    sections: np.ndarray    # (N,) int64
+    themes: np.ndarray      # (N,) str
+    gt_pairs: np.ndarray    # (M, 2) int64, i > j
+
+    def __len__(self) -> int:
+        return int(self.images.shape[0])
+
+    def __repr__(self) -> str:
+        return (f"ImageSet(name={self.name!r}, n={len(self)}, size={self.images.shape[2]}x{self.images.shape[1]}, "
+                f"sections={int(self.sections.max()) + 1 if len(self) else 0}, gt_pairs={len(self.gt_pairs)})")
+
+    def to_arrays(self) -> dict[str, np.ndarray]:
+        return {k: getattr(self, k) for k in ("images", "positions", "headings", "ids", "passes", "sections", "themes", "gt_pairs")}
+
+    @classmethod
+    def from_arrays(cls, name: str, arrays: dict[str, np.ndarray]) -> "ImageSet":
+        return cls(
+            name=name,
+            images=np.ascontiguousarray(arrays["images"], np.uint8),
+            positions=np.asarray(arrays["positions"], np.float64),
+            headings=np.asarray(arrays["headings"], np.float64),
+            ids=np.asarray(arrays["ids"], np.int64),
+            passes=np.asarray(arrays["passes"], np.int64),
+            sections=np.asarray(arrays["sections"], np.int64),
+            themes=np.asarray(arrays["themes"]).astype(str),
+            gt_pairs=np.asarray(arrays["gt_pairs"], np.int64).reshape(-1, 2),
+        )
+
+
+def world_key(name: str, config: WorldConfig, seed: int) -> str:
+    """The cache key of a rendered world."""
+    return _config.config_key(config, name, int(seed), WORLD_VERSION)
+
+
+def build_world(name: str, config: WorldConfig, seed: int, progress: bool = False,
+                stats: dict[str, Any] | None = None) -> ImageSet:
+    """Lay out, compile and render world ``name`` (no cache). ``stats`` receives timings."""
+    from selfhelp_env.world import textures
+    from selfhelp_env.world.layout import make_layout
+    from selfhelp_env.world.render import CityRenderer, compile_model
+    from selfhelp_env.world.scene import build_scene
+
+    t0 = time.perf_counter()
+    layout = make_layout(name, config, seed)
+    pool = textures.make_pool(int(np.random.default_rng([seed, 31, _WORLD_INDEX[name]]).integers(2**31)))
+    t1 = time.perf_counter()
+    spec = build_scene(layout, config, pool, seed * 7 + _WORLD_INDEX[name])
+    model = compile_model(spec)
+    t2 = time.perf_counter()
+    n = len(layout.positions)
+    images = np.empty((n, config.height, config.width, 3), np.uint8)
+    iterator = range(n)
+    if progress:
+        from tqdm.auto import tqdm
+
+        iterator = tqdm(iterator, desc=f"render {name}", unit="img")
+    with CityRenderer(spec, config, model) as r:
+        t3 = time.perf_counter()
+        for i in iterator:
+            images[i] = r.render(layout.positions[i], float(layout.headings[i]), int(layout.light[i]),
+                                 float(layout.light_jitter[i]), occluder=float(layout.occluder[i]))
+    t4 = time.perf_counter()
+    if stats is not None:
+        stats.update(layout_textures_s=t1 - t0, compile_s=t2 - t1, context_s=t3 - t2, render_s=t4 - t3,
+                     ngeom=int(model.ngeom), ntex=int(model.ntex), nmat=int(model.nmat), images=n)
+    log.info("world %s: %d images, %d geoms, %d textures, %d materials; compile %.2fs, render %.2fs (%.1f fps)",
+             name, n, model.ngeom, model.ntex, model.nmat, t2 - t1, t4 - t3, n / max(t4 - t3, 1e-9))
+    return ImageSet(
+        name=name, images=images, positions=layout.positions.astype(np.float64), headings=layout.headings.astype(np.float64),
+        ids=np.arange(n, dtype=np.int64), passes=layout.passes.astype(np.int64), sections=layout.sections.astype(np.int64),
+        themes=np.array([THEMES[int(t)] for t in layout.image_themes], dtype="<U8"), gt_pairs=layout.gt_pairs.astype(np.int64),
+    )
+
+
+def render_world(name: str, config: WorldConfig, seed: int, cache: Cache | str | None = None, progress: bool = False) -> ImageSet:
+    """The images of world ``name`` (``urban``, ``college`` or ``citycentre``) for ``config`` and
+    ``seed``, from the cache if present (``cache``: a :class:`Cache`, a directory or ``None`` for
+    the default cache directory; ``Cache(enabled=False)`` always renders)."""
+    check_world(name)
+    if not isinstance(config, WorldConfig):
+        raise ValueError(f"config={config!r} must be a WorldConfig (e.g. WorldConfig.from_preset('tiny'))")
+    seed = _config.check_int("seed", seed, 0, 2**32 - 1)
+    store = as_cache(cache)
+    key = world_key(name, config, seed)
+
+    def build():
+        s = build_world(name, config, seed, progress=progress)
+        return s.to_arrays(), {"name": name, "seed": seed, "version": WORLD_VERSION}
+
+    arrays, _ = store.get_or_build("world", key, build)
+    return ImageSet.from_arrays(name, arrays)

@@ -1,0 +1,170 @@
+"""Off-screen MuJoCo rendering of a compiled city from a side-facing camera, with distance and
+view-cone culling by geom groups, per-image light, and a guard against rendering after ``fork``.
+
+MuJoCo draws every enabled geom (it has no frustum culling); far geoms are hidden by moving them
+to a disabled geom group before each frame (``model.geom_group`` is read by ``mjv_updateScene``).
+The camera pose is written straight into ``data.cam_xpos`` / ``data.cam_xmat``: no ``mj_forward``
+is needed per frame.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+
+import selfhelp_env  # noqa: F401  (sets MUJOCO_GL=egl before mujoco is imported)
+
+import mujoco
+import numpy as np
+
+from selfhelp_env.world.config import WorldConfig
+from selfhelp_env.world.layout import LIGHTS, LIGHT_NAMES
+from selfhelp_env.world.scene import SceneSpec, backdrop_distance
+
+log = logging.getLogger(__name__)
+
+VISIBLE_GROUP = 0
+HIDDEN_GROUP = 5
+
+_GL_OWNER_PID: int | None = None  # pid of the process that created the first GL context
+
+
+def _check_gl_process() -> None:
+    """Raise instead of hanging: Mesa (llvmpipe/EGL) deadlocks when a forked child of a process
+    that already created a GL context creates or uses one."""
+    global _GL_OWNER_PID
+    pid = os.getpid()
+    if _GL_OWNER_PID is not None and _GL_OWNER_PID != pid:
+        raise RuntimeError(
+            f"selfhelp_env.world: this process (pid {pid}) was forked from pid {_GL_OWNER_PID}, which had already "
+            "created an OpenGL context; rendering here would hang Mesa forever. Start rendering workers with the "
+            "'spawn' or 'forkserver' start method, e.g. multiprocessing.get_context('spawn').Pool(...) or "
+            "concurrent.futures.ProcessPoolExecutor(mp_context=multiprocessing.get_context('spawn')).")
+    _GL_OWNER_PID = pid
+
+
+def compile_model(spec: SceneSpec) -> mujoco.MjModel:
+    """Compile the MJCF and write the procedural texture pixels into ``model.tex_data``."""
+    model = mujoco.MjModel.from_xml_string(spec.xml)
+    for k, (name, img, cube) in enumerate(spec.textures):
+        tid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TEXTURE, name)
+        w, h, c = int(model.tex_width[tid]), int(model.tex_height[tid]), int(model.tex_nchannel[tid])
+        adr = int(model.tex_adr[tid])
+        if cube:
+            face = img[: img.shape[1]] if img.shape[0] >= img.shape[1] else img
+            data = np.tile(face[:w, :w], (h // w, 1, 1))
+        else:
+            data = img
+        if data.shape[:2] != (h, w) or c != 3:
+            raise RuntimeError(f"texture {name}: model has {w}x{h}x{c}, data {data.shape}")
+        model.tex_data[adr:adr + w * h * 3] = np.ascontiguousarray(data, np.uint8).reshape(-1)
+    return model
+
+
+def camera_matrix(heading: float) -> np.ndarray:
+    """Camera frame (x right, y up, z backwards) of a level camera looking along ``heading``."""
+    f = np.array([math.cos(heading), math.sin(heading), 0.0])
+    up = np.array([0.0, 0.0, 1.0])
+    right = np.cross(f, up)
+    return np.stack([right, up, -f], 1)
+
+
+class CityRenderer:
+    """Renders one compiled city. ``cull=False`` draws everything (the bare reference)."""
+
+    def __init__(self, spec: SceneSpec, config: WorldConfig, model: mujoco.MjModel | None = None) -> None:
+        self.config = config
+        self.spec = spec
+        self.model = model if model is not None else compile_model(spec)
+        self.data = mujoco.MjData(self.model)
+        mujoco.mj_kinematics(self.model, self.data)
+        self.cam_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, "eye")
+        _check_gl_process()
+        self.renderer = mujoco.Renderer(self.model, config.height, config.width, max_geom=self.model.ngeom + 64)
+        self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_FOG] = 1
+        self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
+        self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
+        self.opt_cull = mujoco.MjvOption()
+        self.opt_cull.geomgroup[:] = 0
+        self.opt_cull.geomgroup[VISIBLE_GROUP] = 1
+        self.opt_all = mujoco.MjvOption()
+        self.opt_all.geomgroup[:] = 1
+        # geom centres from the model (world frame) and bounding radii of the spec
+        self.backdrop = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, "backdrop")
+        if self.model.ngeom != len(spec.radii) + 1 or self.backdrop != 0:
+            raise RuntimeError("scene spec and model disagree on the geoms")
+        self.centres = np.array(self.data.geom_xpos[:, :2])
+        self.radii = np.concatenate([[np.inf], np.asarray(spec.radii, np.float64)])
+        self.backdrop_dist = backdrop_distance(config)
+        self.always = ~np.isfinite(self.radii)
+        self.radii = np.where(self.always, 0.0, self.radii)
+        half_h = math.atan(math.tan(math.radians(config.fovy) / 2) * config.width / config.height)
+        self.tan_half = math.tan(min(half_h + math.radians(4.0), math.radians(85.0)))
+        self._groups = np.zeros(self.model.ngeom, np.int32)
+        self.last_visible = self.model.ngeom
+
+    def close(self) -> None:
+        if getattr(self, "renderer", None) is not None:
+            self.renderer.close()
+            self.renderer = None
+
+    def __enter__(self) -> "CityRenderer":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def set_light(self, light: int, jitter: float) -> None:
+        (az, el), diffuse, ambient, head = LIGHTS[LIGHT_NAMES[int(light)]]
+        az, el = math.radians(az + 8.0 * jitter), math.radians(el + 3.0 * jitter)
+        scale = 1.0 + 0.05 * jitter
+        d = -np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)])
+        self.data.light_xdir[0] = d
+        self.model.light_diffuse[0] = np.asarray(diffuse) * scale
+        self.model.light_ambient[0] = ambient
+        self.model.vis.headlight.diffuse[:] = head
+        self.model.vis.headlight.ambient[:] = 0.5 * head
+
+    def cull(self, position: np.ndarray, heading: float, occluder: float = math.inf) -> int:
+        """Hide geoms outside the view distance, behind or beside the camera, or wholly behind an
+        occluding facade ``occluder`` metres ahead; returns the number of visible geoms."""
+        f = np.array([math.cos(heading), math.sin(heading)])
+        rel = self.centres - np.asarray(position[:2])
+        fwd = rel @ f
+        lat = np.abs(rel[:, 0] * f[1] - rel[:, 1] * f[0])
+        r = self.radii
+        dist2 = fwd * fwd + lat * lat
+        reach = self.config.view_distance + r
+        vis = (dist2 < reach * reach) & (fwd > -r) & (lat < (fwd + r) * self.tan_half + r) & (fwd - r < occluder)
+        vis |= self.always
+        np.copyto(self._groups, np.where(vis, VISIBLE_GROUP, HIDDEN_GROUP).astype(np.int32))
+        self.model.geom_group[:] = self._groups
+        self.last_visible = int(vis.sum())
+        return self.last_visible
+
+    def place_camera(self, position, heading: float) -> None:
+        """Write the camera pose (and the sky backdrop in front of it) into ``data``."""
+        mat = camera_matrix(heading)
+        self.data.cam_xpos[self.cam_id] = position
+        self.data.cam_xmat[self.cam_id] = mat.reshape(-1)
+        f = np.array([math.cos(heading), math.sin(heading), 0.0])
+        self.data.geom_xpos[self.backdrop] = np.asarray(position) + f * self.backdrop_dist
+        # box frame: x right, y along the view, z up
+        self.data.geom_xmat[self.backdrop] = np.stack([mat[:, 0], f, mat[:, 1]], 1).reshape(-1)
+
+    def render(self, position, heading: float, light: int = 0, jitter: float = 0.0, cull: bool = True,
+               occluder: float = math.inf) -> np.ndarray:
+        """One RGB image (H, W, 3) uint8 from a camera at ``position`` looking along ``heading``."""
+        if self.renderer is None:
+            raise RuntimeError("renderer is closed")
+        _check_gl_process()
+        self.set_light(light, jitter)
+        self.place_camera(position, heading)
+        if cull:
+            self.cull(np.asarray(position), heading, occluder)
+            opt = self.opt_cull
+        else:
+            opt = self.opt_all
+        self.renderer.update_scene(self.data, camera=self.cam_id, scene_option=opt)
+        return self.renderer.render()
