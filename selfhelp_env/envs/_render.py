@@ -52,7 +52,7 @@ def render_frame(env: "SamplingSetEnv") -> np.ndarray:
         if b.route_images is not None:
             ax.imshow(b.route_images[q])
         else:
-            v = float(np.clip(1.0 - evo.log_perplexity_to_sampling_set([q])[0] / env._log_v, 0.0, 1.0))
+            v = float(np.clip((env._red_mid - evo.log_perplexity_to_sampling_set([q])[0]) / env._red_scale, 0.0, 1.0))
             ax.bar([0], [v], color="tab:blue")
             ax.set_ylim(0, 1)
         color, width = ("red", 3.0) if q in queried else ("0.6", 1.0)

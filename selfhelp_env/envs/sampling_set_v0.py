@@ -72,7 +72,7 @@ class SamplingSetEnv(gym.Env):
 
     | Key                   | Shape  | Min | Max | Meaning                                                                                   |
     |-----------------------|--------|-----|-----|-------------------------------------------------------------------------------------------|
-    | `candidate_redundancy`| `(N,)` | -1  | 1   | redundancy of the current section's `N` most novel images given the sampling set, most novel first, as `1 - log Perplexity(d_q \| SS) / log V` (1: perplexity 1, 0: chance perplexity `V`, clipped at -1); padding 0 |
+    | `candidate_redundancy`| `(N,)` | -1  | 1   | redundancy `R(d_q \| SS)` (Eq. 9) of the current section's `N` most novel images, most novel first, on a log scale normalised per scenario: `(m - log Perplexity(d_q \| SS)) / (m - l)` with `l` the lowest and `m` the median route-repository log-perplexity of the scenario (1: explained as well as any route image can be, 0: as well as a median pair, clipped at -1); padding 0 |
     | `candidate_mask`      | `(N,)` | 0   | 1   | 1 for a real candidate, 0 for padding (section smaller than `N`) or after the last cycle  |
     | `section_topics`      | `(T,)` | 0   | 1   | mean LDA topic mix `θ` of the current section's images                                    |
     | `sampling_set_topics` | `(T,)` | 0   | 1   | mean topic mix of the sampling set                                                        |
@@ -232,6 +232,10 @@ class SamplingSetEnv(gym.Env):
             )
         self._evo = SamplingSetEvolution(self._backend.arrays, self.evolution_config)
         self._log_v = float(np.log(max(self._backend.vocab_size, 2)))
+        lp = self._backend.arrays.route_repo_log_perplexity
+        self._red_lo = float(lp.min())
+        self._red_mid = float(np.median(lp))
+        self._red_scale = max(self._red_mid - self._red_lo, 1e-9)
 
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
@@ -405,7 +409,7 @@ class SamplingSetEnv(gym.Env):
         mask = np.zeros(N, dtype=np.float32)
         n = min(self._cand.size, N)
         if n:
-            red[:n] = np.clip(1.0 - self._cand_r[:n] / self._log_v, -1.0, 1.0)
+            red[:n] = np.clip((self._red_mid - self._cand_r[:n]) / self._red_scale, -1.0, 1.0)
             mask[:n] = 1.0
         sec = self._section_now()
         sec_topics = b.route_theta[sec].mean(axis=0) if sec.size else np.zeros(b.n_topics)

@@ -1,0 +1,131 @@
+"""Benchmark of ``SelfHelp/SamplingSet-v0``: scenario load, reset and step times.
+
+    python scripts/bench.py env --preset small --out env.json
+
+Keys: ``load_s`` (first backend load in this process: the cached scenario from disk, or a full
+build on a cold cache), ``make_s`` (``gym.make`` once the scenario is in memory), ``reset_s``
+(median), ``step_s`` (median over ``--steps`` steps of the paper policy, episodes restarted as
+needed), ``step_s_p90``, ``steps_per_s`` (steps / wall time of that loop, resets included),
+``evolution_step_s`` (median of a bare ``SamplingSetEvolution.step`` with the same k, n: the
+reference measured in the same run) and ``env_overhead_ratio`` = step_s / evolution_step_s,
+``render_s`` (median ``rgb_array`` frame), ``random_step_s`` (median step of uniformly random
+actions, which can query and sample far more than the paper policy), ``vec_async2_steps_per_s``
+(2-worker ``AsyncVectorEnv`` with spawn, env steps per second), ``peak_rss_mb``.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+
+import numpy as np
+
+from benches._common import peak_rss_mb
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("--preset", default="small", choices=("paper", "small", "tiny"))
+    parser.add_argument("--source", default="scenario", choices=("scenario", "synthetic"))
+    parser.add_argument("--scenario-seed", type=int, default=0)
+    parser.add_argument("--action-mode", default="counts", choices=("counts", "select"))
+    parser.add_argument("--steps", type=int, default=100)
+    parser.add_argument("--no-vec", action="store_true", help="skip the 2-worker vector-env measurement")
+
+
+def _median_times(fn, n: int) -> list[float]:
+    out = []
+    for _ in range(n):
+        t = time.perf_counter()
+        fn()
+        out.append(time.perf_counter() - t)
+    return out
+
+
+def run(args) -> dict:
+    import gymnasium as gym
+
+    import selfhelp_env  # noqa: F401
+    from selfhelp_env.envs._backend import get_backend
+    from selfhelp_env.evolution import SamplingSetEvolution
+
+    t = time.perf_counter()
+    backend = get_backend(args.source, args.preset, args.scenario_seed, args.cache_dir, progress=True)
+    load_s = time.perf_counter() - t
+    kw = dict(preset=args.preset, source=args.source, scenario_seed=args.scenario_seed,
+              action_mode=args.action_mode, cache_dir=args.cache_dir)
+    t = time.perf_counter()
+    env = gym.make("SelfHelp/SamplingSet-v0", **kw)
+    make_s = time.perf_counter() - t
+    u = env.unwrapped
+    resets = _median_times(lambda: env.reset(seed=0), 11)
+
+    # paper-policy steps, restarting episodes as needed
+    steps = []
+    env.reset(seed=1)
+    a = u.paper_action()
+    t_loop = time.perf_counter()
+    for i in range(args.steps):
+        t = time.perf_counter()
+        _, _, term, trunc, _ = env.step(a)
+        steps.append(time.perf_counter() - t)
+        if term or trunc:
+            env.reset(seed=2 + i)
+    loop_s = time.perf_counter() - t_loop
+
+    # reference: the bare Algorithm 1 step with the same k, n
+    evo = SamplingSetEvolution(backend.arrays, u.evolution_config)
+    rng = np.random.default_rng(0)
+    evo.reset(rng)
+    ref = []
+    for _ in range(args.steps):
+        if evo.done:
+            evo.reset(rng)
+        t = time.perf_counter()
+        evo.step(rng=rng)
+        ref.append(time.perf_counter() - t)
+
+    # random actions (many more queries and samples than the paper policy)
+    rnd = []
+    arng = np.random.default_rng(0)
+    env.reset(seed=3)
+    for _ in range(min(args.steps, 50)):
+        act = arng.integers(0, u.action_space.nvec)
+        t = time.perf_counter()
+        _, _, term, trunc, _ = env.step(act)
+        rnd.append(time.perf_counter() - t)
+        if term or trunc:
+            env.reset()
+
+    renv = gym.make("SelfHelp/SamplingSet-v0", render_mode="rgb_array", **kw)
+    renv.reset(seed=0)
+    renv.step(renv.unwrapped.paper_action())
+    renders = _median_times(renv.render, 5)
+    frame_shape = list(renv.render().shape)
+
+    out = {
+        "preset": args.preset, "source": args.source, "action_mode": args.action_mode,
+        "scenario": backend.label, "n_route": backend.n_route, "n_repository": backend.n_repository,
+        "n_topics": backend.n_topics, "vocab_size": backend.vocab_size, "n_cycles": u.n_cycles,
+        "paper_action": u.paper_action().tolist(),
+        "load_s": round(load_s, 4), "make_s": round(make_s, 4),
+        "reset_s": statistics.median(resets), "step_s": statistics.median(steps),
+        "step_s_p90": float(np.percentile(steps, 90)), "steps_per_s": args.steps / loop_s,
+        "evolution_step_s": statistics.median(ref),
+        "env_overhead_ratio": statistics.median(steps) / max(statistics.median(ref), 1e-12),
+        "random_step_s": statistics.median(rnd), "render_s": statistics.median(renders),
+        "frame_shape": frame_shape, "n_steps": args.steps,
+        "step_target_s": 0.2, "step_meets_target": statistics.median(steps) < 0.2,
+    }
+    if not args.no_vec:
+        venv = gym.make_vec("SelfHelp/SamplingSet-v0", num_envs=2, vectorization_mode="async",
+                            vector_kwargs={"context": "spawn"}, **kw)
+        venv.reset(seed=0)
+        acts = np.stack([u.paper_action()] * 2)
+        n = max(20, args.steps // 2)
+        t = time.perf_counter()
+        for _ in range(n):
+            venv.step(acts)  # autoreset handles episode ends
+        out["vec_async2_steps_per_s"] = 2 * n / (time.perf_counter() - t)
+        venv.close()
+    out["peak_rss_mb"] = peak_rss_mb()
+    return out
