@@ -24,7 +24,7 @@ STREET_THEMES = ("brick", "modern", "plaster", "shops")
 # light conditions: (sun azimuth deg, sun elevation deg, diffuse rgb, ambient rgb, headlight)
 LIGHTS = {
     "day": ((35.0, 55.0), (0.80, 0.78, 0.74), (0.36, 0.36, 0.38), 0.22),
-    "evening": ((250.0, 14.0), (0.62, 0.42, 0.26), (0.20, 0.18, 0.22), 0.12),
+    "evening": ((250.0, 14.0), (0.72, 0.50, 0.30), (0.30, 0.27, 0.30), 0.18),
     "overcast": ((120.0, 70.0), (0.38, 0.40, 0.44), (0.42, 0.43, 0.46), 0.20),
 }
 LIGHT_NAMES = tuple(LIGHTS)
