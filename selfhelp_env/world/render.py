@@ -81,7 +81,13 @@ class CityRenderer:
         mujoco.mj_kinematics(self.model, self.data)
         self.cam_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, "eye")
         _check_gl_process()
-        self.renderer = mujoco.Renderer(self.model, config.height, config.width, max_geom=self.model.ngeom + 64)
+        try:
+            self.renderer = mujoco.Renderer(self.model, config.height, config.width, max_geom=self.model.ngeom + 64)
+        except mujoco.FatalError as exc:
+            raise RuntimeError(
+                f"could not create an off-screen OpenGL context ({exc}); MUJOCO_GL={os.environ.get('MUJOCO_GL')!r}. "
+                "Import selfhelp_env before mujoco (it sets MUJOCO_GL=egl), or set MUJOCO_GL=egl (or osmesa) "
+                "in the environment.") from exc
         self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_FOG] = 1
         self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
         self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0

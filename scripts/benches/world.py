@@ -1,0 +1,166 @@
+"""World benchmark: compile and render the preset's worlds, against a bare MuJoCo renderer.
+
+    python scripts/bench.py world --preset small --out world.json
+    python scripts/bench.py world --preset paper --raw-poses 0 --out world_paper.json
+
+For each world (default all three) the city is laid out, textured and compiled (``compile_s``:
+scene building + MJCF compilation + texture upload into the model), then every image is rendered
+by the full pipeline (culling, light, camera pose; ``render_fps``). On ``--raw-poses`` evenly
+spread poses of the same world, the same compiled model is drawn by a bare ``mujoco.Renderer``
+with every geom visible (``raw_fps``) and by the pipeline, alternating in blocks so both see the
+same machine load (``render_fps_same_poses``); ``render_fps_over_raw`` is their ratio. The
+machine is shared: compare ratios, not absolute frame rates.
+
+Top-level keys: ``images``, ``render_fps`` (all images of all worlds / their render time),
+``raw_fps``, ``render_fps_same_poses``, ``render_fps_over_raw``, ``compile_s``, ``textures_s``,
+``total_s`` (layout to last image, all worlds, no cache), ``peak_rss_mb``,
+``sift_keypoints_median`` (OpenCV SIFT on a sample of images), ``worlds`` (per-world details).
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import math
+import statistics
+import time
+
+import numpy as np
+
+from benches._common import peak_rss_mb
+
+log = logging.getLogger("bench.world")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--preset", default="small", help="paper | small | tiny")
+    parser.add_argument("--seed", type=int, default=0, help="world seed")
+    parser.add_argument("--worlds", default="urban,college,citycentre", help="comma-separated world names")
+    parser.add_argument("--raw-poses", type=int, default=120, help="poses per world for the raw comparison (0: skip)")
+    parser.add_argument("--block", type=int, default=10, help="frames per alternating block in the comparison")
+    parser.add_argument("--sift-sample", type=int, default=48, help="images per world for the SIFT keypoint count (0: skip)")
+    parser.add_argument("--width", type=int, default=None, help="override the image width")
+    parser.add_argument("--height", type=int, default=None, help="override the image height")
+
+
+def _bare_render(renderer, data, model, cam_id, opt, pos, heading, place) -> None:
+    place(pos, heading)  # camera and sky backdrop pose into data (no culling, no light change)
+    renderer.update_scene(data, camera=cam_id, scene_option=opt)
+    renderer.render()
+
+
+def run(args: argparse.Namespace) -> dict:
+    import selfhelp_env  # noqa: F401  (sets MUJOCO_GL=egl before mujoco is imported)
+    import mujoco
+
+    from selfhelp_env.world import WorldConfig, check_world, textures
+    from selfhelp_env.world.imageset import _WORLD_INDEX
+    from selfhelp_env.world.layout import make_layout
+    from selfhelp_env.world.render import CityRenderer, compile_model
+    from selfhelp_env.world.scene import build_scene
+
+    overrides = {k: getattr(args, k) for k in ("width", "height") if getattr(args, k) is not None}
+    config = WorldConfig.from_preset(args.preset, **overrides)
+    names = [check_world(n.strip(), "--worlds") for n in args.worlds.split(",") if n.strip()]
+    result: dict = {"preset": args.preset, "width": config.width, "height": config.height, "worlds": {}}
+    tot_images, tot_render, tot_compile, tot_tex = 0, 0.0, 0.0, 0.0
+    raw_frames, raw_time, same_frames, same_time = 0, 0.0, 0, 0.0
+    keypoints: list[int] = []
+    t_all = time.perf_counter()
+    for name in names:
+        seed = args.seed
+        t0 = time.perf_counter()
+        layout = make_layout(name, config, seed)
+        textures.make_pool.cache_clear()
+        pool = textures.make_pool(int(np.random.default_rng([seed, 31, _WORLD_INDEX[name]]).integers(2**31)))
+        t1 = time.perf_counter()
+        spec = build_scene(layout, config, pool, seed * 7 + _WORLD_INDEX[name])
+        model = compile_model(spec)
+        t2 = time.perf_counter()
+        n = len(layout.positions)
+        r = CityRenderer(spec, config, model)
+        t3 = time.perf_counter()
+        visible = np.empty(n)
+        images = np.empty((n, config.height, config.width, 3), np.uint8)
+        for i in range(n):
+            images[i] = r.render(layout.positions[i], float(layout.headings[i]), int(layout.light[i]),
+                                 float(layout.light_jitter[i]), occluder=float(layout.occluder[i]))
+            visible[i] = r.last_visible
+        t4 = time.perf_counter()
+        w = {"images": n, "ngeom": int(model.ngeom), "ntex": int(model.ntex), "nmat": int(model.nmat),
+             "textures_s": round(t1 - t0, 3), "compile_s": round(t2 - t1, 3), "context_s": round(t3 - t2, 3),
+             "render_s": round(t4 - t3, 3), "render_fps": round(n / (t4 - t3), 2),
+             "visible_geoms_median": float(np.median(visible))}
+        tot_images += n
+        tot_render += t4 - t3
+        tot_compile += t2 - t1
+        tot_tex += t1 - t0
+        if args.raw_poses > 0:
+            # the same compiled city, a bare renderer, nothing culled, same poses, alternating blocks
+            model.geom_group[:] = 0
+            bare = mujoco.Renderer(model, config.height, config.width, max_geom=model.ngeom + 64)
+            opt = mujoco.MjvOption()
+            opt.geomgroup[:] = 1
+            idx = np.unique(np.linspace(0, n - 1, min(args.raw_poses, n)).round().astype(np.int64))
+            fr, fc = [], []
+            for b0 in range(0, len(idx), args.block):
+                blk = idx[b0:b0 + args.block]
+                model.geom_group[:] = 0
+                t = time.perf_counter()
+                for i in blk:
+                    _bare_render(bare, r.data, model, r.cam_id, opt, layout.positions[i], float(layout.headings[i]), r.place_camera)
+                dt_raw = time.perf_counter() - t
+                t = time.perf_counter()
+                for i in blk:
+                    r.render(layout.positions[i], float(layout.headings[i]), int(layout.light[i]),
+                             float(layout.light_jitter[i]), occluder=float(layout.occluder[i]))
+                dt_cull = time.perf_counter() - t
+                fr.append(len(blk) / dt_raw)
+                fc.append(len(blk) / dt_cull)
+                raw_frames += len(blk)
+                raw_time += dt_raw
+                same_frames += len(blk)
+                same_time += dt_cull
+            bare.close()
+            w.update(raw_fps=round(statistics.median(fr), 2), render_fps_same_poses=round(statistics.median(fc), 2),
+                     render_fps_over_raw=round(statistics.median(np.array(fc) / np.array(fr)), 3), raw_poses=int(len(idx)))
+        r.close()
+        if args.sift_sample > 0:
+            import cv2
+
+            sift = cv2.SIFT_create()
+            sample = np.unique(np.linspace(0, n - 1, min(args.sift_sample, n)).round().astype(np.int64))
+            kp = [len(sift.detect(cv2.cvtColor(images[i], cv2.COLOR_RGB2GRAY), None)) for i in sample]
+            keypoints.extend(kp)
+            w["sift_keypoints_median"] = float(np.median(kp))
+            w["sift_keypoints_min"] = int(np.min(kp))
+        w["image_mean_min"] = round(float(images.reshape(n, -1).mean(1).min()), 1)
+        w["image_std_min"] = round(float(images.reshape(n, -1).std(1).min()), 1)
+        themes, counts = np.unique(layout.image_themes, return_counts=True)
+        from selfhelp_env.world.config import THEMES
+
+        w["themes"] = {THEMES[int(t)]: int(c) for t, c in zip(themes, counts)}
+        if name == "citycentre":
+            w["gt_pairs"] = int(len(layout.gt_pairs))
+            w["revisit_images"] = int(len(np.unique(layout.gt_pairs[:, 0]))) if len(layout.gt_pairs) else 0
+            w["sections"] = int(config.n_sections)
+        result["worlds"][name] = w
+        log.info("%s: %s", name, w)
+        del images
+    total = time.perf_counter() - t_all
+    result.update(
+        images=tot_images,
+        render_fps=round(tot_images / tot_render, 2),
+        compile_s=round(tot_compile, 3),
+        textures_s=round(tot_tex, 3),
+        total_s=round(total, 2),
+        peak_rss_mb=round(peak_rss_mb(), 1),
+    )
+    if raw_frames:
+        result.update(raw_fps=round(raw_frames / raw_time, 2), render_fps_same_poses=round(same_frames / same_time, 2),
+                      render_fps_over_raw=round((same_frames / same_time) / (raw_frames / raw_time), 3))
+    if keypoints:
+        result["sift_keypoints_median"] = float(np.median(keypoints))
+    result["targets"] = {"render_fps_over_raw>=2.5": bool(result.get("render_fps_over_raw", math.nan) >= 2.5),
+                         "render_fps>=80 (idle machine)": bool(result["render_fps"] >= 80)}
+    return result
