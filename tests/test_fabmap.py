@@ -233,6 +233,7 @@ def test_loglik_matches_direct_formula(small_model, model, pzge, pzgne):
     ll = fm.loglik_matrix(q, loc)
     assert np.all(np.isfinite(ll))
     np.testing.assert_allclose(ll, ref, rtol=1e-12, atol=1e-10)
+    np.testing.assert_allclose(fm.loglik_matrix_dense(q, loc), ref, rtol=1e-12, atol=1e-10)
     np.testing.assert_allclose(fm.loglik_matrix(q, loc, relative=True) + fm.base_loglik(q)[:, None], ll,
                                rtol=1e-12, atol=1e-10)
     np.testing.assert_allclose(fm.base_loglik(q), direct_loglik(tree, cfg, q, np.zeros((1, 40)))[:, 0],
@@ -416,3 +417,16 @@ def test_location_index_reuse(small_model):
     other = FabMap(tree, FabmapConfig.from_preset("tiny", model="naive"))
     with pytest.raises(ValueError, match="another FabMap"):
         other.loglik_matrix(q, idx)
+
+
+@pytest.mark.slow
+def test_chowliu_paper_scale_under_a_minute():
+    """11,000 words from 2,800 images (the paper's vocabulary and repository) in < 60 s."""
+    import time
+
+    rng = np.random.default_rng(0)
+    x = sp.random(2800, 11_000, density=300 / 11_000, format="csr", random_state=rng, dtype=np.float64)
+    t = time.perf_counter()
+    tree = ChowLiuTree.fit(x)
+    assert time.perf_counter() - t < 60
+    assert tree.edges().shape == (10_999, 2) and np.isfinite(tree.total_mi)

@@ -56,18 +56,31 @@ def synthetic_bags(rng: np.random.Generator, n: int, v: int, words_per_image: fl
     return sp.csr_matrix((np.ones(r.size, np.int8), (r, c)), shape=(n, v))
 
 
+def _vm_hwm_mb() -> float:
+    """Peak resident memory of this process's address space (VmHWM), MiB. Unlike ru_maxrss it is
+    not inherited from the parent across fork/exec, so it measures the spawned worker alone."""
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("VmHWM:"):
+                    return float(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    return peak_rss_mb()
+
+
 def _tree_job(n_images: int, n_words: int, wpi: int, seed: int, out) -> None:
     from selfhelp_env.fabmap import ChowLiuTree
 
     rng = np.random.default_rng(seed)
     x = synthetic_bags(rng, n_images, n_words, wpi)
-    base = peak_rss_mb()
+    base = _vm_hwm_mb()
     # compile on a small problem first so the timing is the learning itself
     ChowLiuTree.fit(x[:50, :200])
     t = time.perf_counter()
     tree = ChowLiuTree.fit(x)
     dt = time.perf_counter() - t
-    out.put({"s": dt, "peak_mb": peak_rss_mb(), "data_peak_mb": base, "nnz_per_image": x.nnz / n_images,
+    out.put({"s": dt, "peak_mb": _vm_hwm_mb(), "data_peak_mb": base, "nnz_per_image": x.nnz / n_images,
              "total_mi": tree.total_mi})
 
 
@@ -91,6 +104,12 @@ def run(args: argparse.Namespace) -> dict:
         res[f"ms_per_query_{n}"] = round(ms, 5)
         res[f"openfabmap_ms_per_query_{n}"] = OPENFABMAP_MS[n]
         res[f"ratio_vs_openfabmap_{n}"] = round(ms / OPENFABMAP_MS[n], 3)
+        # same-run reference: FAB-MAP 1.0's O(Q L V) loop (openFABMAP FabMap1) on a few queries
+        few = queries[:10]
+        fm.loglik_matrix_dense(few[:1], m[:1])
+        td = median_time(lambda: fm.loglik_matrix_dense(few, m), repeats=3, warmup=0)
+        res[f"fabmap1_dense_ms_per_query_{n}"] = round(1000 * td / few.shape[0], 4)
+        res[f"speedup_vs_fabmap1_dense_{n}"] = round(td / few.shape[0] / (t / queries.shape[0]), 1)
         if n == 1000:
             one = queries[:1]
             t1 = median_time(lambda: fm.localize(one, m, samples=train), repeats=20)
@@ -114,7 +133,12 @@ def run(args: argparse.Namespace) -> dict:
     full = fm2.loglik_matrix(route, repo)
     res["route_repo_loglik_2474x2800_s"] = round(time.perf_counter() - t, 3)
     del full
+    t = time.perf_counter()
     base = SampledNewPlace(fm2, route).add(repo[:1000])
+    res["sampling_set_build1000_s"] = round(time.perf_counter() - t, 3)
+    t = time.perf_counter()
+    fm2.sequence(route, samples=repo[:1000])
+    res["sequence_2474_with_1000_samples_s"] = round(time.perf_counter() - t, 3)
     new50 = repo[1000:1050]
     times = []
     for _ in range(args.repeats):
@@ -131,7 +155,13 @@ def run(args: argparse.Namespace) -> dict:
         q = ctx.Queue()
         p = ctx.Process(target=_tree_job, args=(args.tree_images, args.tree_words, wpi, args.seed, q))
         p.start()
-        r = q.get()
+        r = None
+        while r is None:
+            try:
+                r = q.get(timeout=5)
+            except Exception:  # queue.Empty: is the worker still alive?
+                if not p.is_alive():
+                    raise RuntimeError(f"Chow-Liu benchmark worker died (exit code {p.exitcode})") from None
         p.join()
         res["chowliu_11000_s"] = round(r["s"], 3)
         res["chowliu_11000_peak_mb"] = round(r["peak_mb"], 1)

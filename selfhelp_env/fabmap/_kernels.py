@@ -315,3 +315,20 @@ def localize_kernel(loc_ll, new_ll, smoothing):
             vals[j + 1] = loc_ll[i, j]
         _normalise(vals, nl + 1, smoothing, out[i])
     return out
+
+
+@njit(cache=True)
+def dense_loglik_reference(zq, zl, parent, log_t):
+    """FAB-MAP 1.0 as openFABMAP's ``FabMap1::getLikelihoods`` loops: for every query, location
+    and word, ``log_t[q, z_q, z_parent(q), L_q]``. O(Q L V): a same-run timing reference and a
+    cross-check of the inverted index, not for production use."""
+    nq, v = zq.shape
+    nl = zl.shape[0]
+    out = np.empty((nq, nl))
+    for i in range(nq):
+        for j in range(nl):
+            s = 0.0
+            for q in range(v):
+                s += log_t[q, zq[i, q], zq[i, parent[q]], zl[j, q]]
+            out[i, j] = s
+    return out

@@ -208,6 +208,13 @@ class FabMap:
             out = out + self.base_loglik(q)
         return out
 
+    def loglik_matrix_dense(self, queries: Any, locations: Any) -> np.ndarray:
+        """(Q, L) log p(Z_q | L_l) by openFABMAP FabMap1's O(Q L V) loop over every word (a
+        reference for :meth:`loglik_matrix`; slow for large inputs)."""
+        q = self._csr(queries, "queries").toarray().astype(np.int64)
+        loc = self._csr(locations, "locations").toarray().astype(np.int64)
+        return _kernels.dense_loglik_reference(q, loc, self._parent, np.ascontiguousarray(self._log_t))
+
     # ------------------------------------------------------------------ posteriors
     def localize(self, queries: Any, locations: Any, samples: Any = None) -> np.ndarray:
         """(Q, L + 1) posterior of each query over a fixed map of ``locations`` (column j + 1)
