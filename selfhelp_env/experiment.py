@@ -19,6 +19,7 @@ seeds).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import logging
 import os
@@ -41,6 +42,16 @@ FIGURE_SETTINGS: dict[str, dict[str, Any]] = {
     "small": {"fig3_topics": (3, 50, 200), "fig4_topics": (3, 10, 25, 50, 100, 200), "n_iter": 300, "college_topics": 50},
     "tiny": {"fig3_topics": (3, 8), "fig4_topics": (3, 8), "n_iter": 50, "college_topics": 8},
 }
+
+
+#: retrieval-exponent variants run beside the default (label, EvolutionConfig overrides)
+TEMPERATURE_SWEEP: tuple[tuple[str, dict[str, Any]], ...] = (
+    ("1/perplexity (T=1)", {"temperature": 1.0, "length_scaled": False}),
+    ("perplexity^-10", {"temperature": 10.0, "length_scaled": False}),
+    ("perplexity^-30", {"temperature": 30.0, "length_scaled": False}),
+    ("perplexity^-100", {"temperature": 100.0, "length_scaled": False}),
+    ("literal Eq. 6 (T=N_q)", {"temperature": 1.0, "length_scaled": True}),
+)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -133,6 +144,32 @@ def run_seed(scn, seed: int, random_repeats: int = 5, progress: bool = False) ->
         sec = evo_rq.section_indices()
         q = rng_rq.choice(sec, size=min(cfg.k_novel, sec.size), replace=False)
         rq.append(evo_rq.step(rng=rng_rq, queries=q).metrics.summary())
+    # the retrieval exponent (DESIGN.md): 1/perplexity weights (temperature 1, the default) up to the
+    # literal Eq. 6 product (temperature N_q); each with a random equal-size control at the end
+    sweep = []
+    for label, over in TEMPERATURE_SWEEP:
+        if evo.arrays.route_lengths is None and over.get("length_scaled"):
+            continue
+        e = scn.evolution(config=dataclasses.replace(cfg, **over), rng=seed)
+        rng_e = np.random.default_rng([seed, 1])
+        rng_r = np.random.default_rng([seed, 5])
+        rows = [(e.evaluate(), e.sampling_set)]
+        while not e.done:
+            rows.append((e.step(rng=rng_e).metrics, e.sampling_set))
+        rec = {"label": label, **over, "sizes": [], "max_precision": [], "average_precision": [],
+               "random_max_precision": [], "random_average_precision": [], "route_log_perplexity": [],
+               "random_route_log_perplexity": []}
+        for m, ss in rows:
+            sets = [rng_r.choice(D, size=ss.size, replace=False) for _ in range(random_repeats)]
+            ms = [e.evaluate_sampling_set(idx) for idx in sets]
+            rec["sizes"].append(int(ss.size))
+            rec["max_precision"].append(float(m.max_precision))
+            rec["average_precision"].append(float(m.average_precision))
+            rec["random_max_precision"].append(float(np.mean([x.max_precision for x in ms])))
+            rec["random_average_precision"].append(float(np.mean([x.average_precision for x in ms])))
+            rec["route_log_perplexity"].append(float(lp[:, ss].min(axis=1).mean()))
+            rec["random_route_log_perplexity"].append(float(np.mean([lp[:, idx].min(axis=1).mean() for idx in sets])))
+        sweep.append(rec)
     # control 3: the whole repository
     whole = evo.evaluate_sampling_set(np.arange(D))
     last_rand = evo.evaluate_sampling_set(np.random.default_rng([seed, 4]).choice(D, size=final_ss.size, replace=False))
@@ -154,6 +191,7 @@ def run_seed(scn, seed: int, random_repeats: int = 5, progress: bool = False) ->
         "n_queries_with_true_match": int(evo._has_true.sum()),
         "cycles": cycles,
         "random_queries": rq,
+        "temperature_sweep": sweep,
         "whole_repository": whole.summary(),
         "final_sampling_set": final_ss.tolist(),
         "step_seconds_median": float(np.median(step_times)) if step_times else 0.0,
@@ -199,6 +237,27 @@ def aggregate(per_seed: list[dict[str, Any]]) -> dict[str, Any]:
         "whole_max_precision": float(np.mean([s["whole_repository"]["max_precision"] for s in per_seed])),
         "whole_average_precision": float(np.mean([s["whole_repository"]["average_precision"] for s in per_seed])),
     }
+    sw = [s["temperature_sweep"] for s in per_seed]
+    if sw and sw[0] and all(len(x) == len(sw[0]) for x in sw):
+        out["temperature_sweep"] = []
+        for i in range(len(sw[0])):
+            rec = {"label": sw[0][i]["label"]}
+            for key in ("sizes", "max_precision", "average_precision", "random_max_precision",
+                        "random_average_precision", "route_log_perplexity", "random_route_log_perplexity"):
+                a = np.array([x[i][key] for x in sw], dtype=float)
+                rec[key] = a.mean(0).tolist()
+                if key in ("max_precision", "random_max_precision"):
+                    rec[key + "_std"] = a.std(0).tolist()
+            mp = np.array([x[i]["max_precision"] for x in sw], dtype=float)[:, 1:]
+            rmp = np.array([x[i]["random_max_precision"] for x in sw], dtype=float)[:, 1:]
+            ap = np.array([x[i]["average_precision"] for x in sw], dtype=float)[:, 1:]
+            rap = np.array([x[i]["random_average_precision"] for x in sw], dtype=float)[:, 1:]
+            rec["mp_minus_random_mean"] = float((mp - rmp).mean())
+            rec["mp_minus_random_per_seed"] = (mp - rmp).mean(1).tolist()
+            rec["ap_minus_random_mean"] = float((ap - rap).mean())
+            rec["cycles_ahead"] = int((mp.mean(0) > rmp.mean(0)).sum())
+            rec["cycles_behind"] = int((mp.mean(0) < rmp.mean(0)).sum())
+            out["temperature_sweep"].append(rec)
     diff = ev[:, 1:] - rnd[:, 1:]
     out["evolved_minus_random_mean_over_cycles"] = float(diff.mean())
     out["evolved_minus_random_per_seed"] = diff.mean(1).tolist()
@@ -338,6 +397,9 @@ def make_figures(scn, per_seed, agg, out: Path, cache: Cache, progress: bool) ->
                 }
                 save("max_precision_per_cycle.png", F.fig_cycle_metrics, cyc, series, "maximum precision",
                      title=f"Max precision per cycle (mean ± sd over {len(per_seed)} seed(s))")
+                if agg.get("temperature_sweep"):
+                    save("temperature_sweep.png", F.fig_temperature_sweep, agg["temperature_sweep"],
+                         agg["whole_max_precision"], len(per_seed))
         except Exception as exc:
             log.exception("figure step %s failed", step)
             info.setdefault("errors", {})[step] = repr(exc)
@@ -527,6 +589,35 @@ def render_report(res: dict[str, Any]) -> str:
     L.append("- `route log-ppl`: mean over all route images of min over the sampling set of log Perplexity(d_q | d_j) "
              "(lower = the set explains the route better; what Algorithm 1's introspection targets).")
     L.append("")
+    if agg.get("temperature_sweep"):
+        L.append("## Retrieval exponent (DESIGN.md science note), mean over seeds")
+        L.append("")
+        L.append("Algorithm 1 with retrieval weights `Perplexity(d_q|d_j)^-T` (T = 1: the 1/perplexity reading; "
+                 "T = N_q: the literal Eq. 6 product). Each compared per cycle with random repository sets of the "
+                 "same size. Differences are in percentage points, mean over cycles 1..end.")
+        L.append("")
+        L.append("| retrieval weights | SS size after cycle 1 / end | MP cycle 1 -> end (%) | random set MP cycle 1 -> end (%) "
+                 "| MP evolved - random | per seed | cycles ahead / behind | AP evolved - random |")
+        L.append("| --- | ---: | ---: | ---: | ---: | --- | ---: | ---: |")
+        for r in agg["temperature_sweep"]:
+            L.append(f"| {r['label']} | {r['sizes'][1]:.0f} / {r['sizes'][-1]:.0f} | {_pct(r['max_precision'][1])} -> "
+                     f"{_pct(r['max_precision'][-1])} | {_pct(r['random_max_precision'][1])} -> "
+                     f"{_pct(r['random_max_precision'][-1])} | {100 * r['mp_minus_random_mean']:+.2f} | "
+                     + ", ".join(f"{100 * d:+.2f}" for d in r["mp_minus_random_per_seed"])
+                     + f" | {r['cycles_ahead']} / {r['cycles_behind']} | {100 * r['ap_minus_random_mean']:+.2f} |")
+        L.append("")
+        for r in agg["temperature_sweep"]:
+            L.append(f"<details><summary>{r['label']}: per cycle</summary>")
+            L.append("")
+            L.append("| cycle | SS size | MP evolved | MP random | AP evolved | AP random | route log-ppl evolved | random |")
+            L.append("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+            for i in range(len(r["sizes"])):
+                L.append(f"| {i} | {r['sizes'][i]:.0f} | {_pct(r['max_precision'][i])} | {_pct(r['random_max_precision'][i])} | "
+                         f"{_pct(r['average_precision'][i])} | {_pct(r['random_average_precision'][i])} | "
+                         f"{r['route_log_perplexity'][i]:.3f} | {r['random_route_log_perplexity'][i]:.3f} |")
+            L.append("")
+            L.append("</details>")
+            L.append("")
     ts = res["per_seed"][0].get("theme_share")
     if ts:
         L.append(f"Theme shares (seed {res['per_seed'][0]['seed']}, %):")

@@ -27,6 +27,7 @@ __all__ = [
     "fig7_novelty",
     "fig8_pr_curves",
     "fig_cycle_metrics",
+    "fig_temperature_sweep",
     "extract_patch",
 ]
 
@@ -251,4 +252,29 @@ def fig_cycle_metrics(
     ax.set_title(title or ylabel)
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
+    return _finish(fig, path)
+
+
+def fig_temperature_sweep(sweep: Sequence[Mapping], whole_max_precision: float, n_seeds: int = 1, path=None,
+                          title: str | None = None):
+    """Max precision and sampling-set size per cycle for each retrieval exponent: Algorithm 1
+    (solid) against random repository sets of the same size (dashed)."""
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(11, 4.2))
+    for i, r in enumerate(sweep):
+        cyc = np.arange(len(r["sizes"]))
+        ax.plot(cyc, r["max_precision"], "o-", color=f"C{i}", lw=1.4, ms=3, label=f"{r['label']}")
+        ax.plot(cyc, r["random_max_precision"], "--", color=f"C{i}", lw=1.0)
+        ax2.plot(cyc, r["sizes"], "o-", color=f"C{i}", lw=1.4, ms=3, label=r["label"])
+    ax.axhline(whole_max_precision, color="k", ls=":", lw=1, label="whole repository")
+    ax.set_xlabel("improvement cycle")
+    ax.set_ylabel("maximum precision")
+    ax.set_title(f"solid: Algorithm 1, dashed: random set of equal size ({n_seeds} seed(s))", fontsize=9)
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+    ax2.set_xlabel("improvement cycle")
+    ax2.set_ylabel("sampling-set size")
+    ax2.set_title("sampling-set size", fontsize=9)
+    ax2.grid(alpha=0.3)
+    fig.suptitle(title or "Retrieval exponent: Perplexity^-T weights", fontsize=10)
+    fig.tight_layout()
     return _finish(fig, path)
