@@ -44,6 +44,15 @@ FIGURE_SETTINGS: dict[str, dict[str, Any]] = {
 }
 
 
+#: the sweep variant also drawn as Fig. 8 (b) (a regime where the set grows gradually)
+FIG8B_TEMPERATURE = 30.0
+
+
+def _t_label(scn) -> str:
+    c = scn.config.evolution
+    return ("N_q (Eq. 6)" if c.temperature == 1 else f"{c.temperature:g} N_q") if c.length_scaled else f"{c.temperature:g}"
+
+
 #: retrieval-exponent variants run beside the default (label, EvolutionConfig overrides)
 TEMPERATURE_SWEEP: tuple[tuple[str, dict[str, Any]], ...] = (
     ("1/perplexity (T=1)", {"temperature": 1.0, "length_scaled": False}),
@@ -65,6 +74,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", default=None, help="output directory (default: results/<preset>)")
     parser.add_argument("--cache-dir", default=None, help="cache directory (default: $SELFHELP_CACHE or ~/.cache/selfhelp-env)")
     parser.add_argument("--random-repeats", type=int, default=5, help="random equal-size sets per cycle (default 5)")
+    parser.add_argument("--temperature", type=float, default=None,
+                        help="retrieval exponent of the main policy (default: the preset's, 1 = 1/perplexity weights)")
     parser.add_argument("--no-figures", action="store_true", help="skip the figures (tables only)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
 
@@ -81,6 +92,7 @@ def run(args: argparse.Namespace) -> int:
         progress=not args.no_progress,
         random_repeats=args.random_repeats,
         figures=not args.no_figures,
+        overrides=None if args.temperature is None else {"evolution__temperature": args.temperature},
     )
     agg = res["aggregate"]
     print(f"selfhelp reproduce: preset {args.preset}, seeds {res['seeds']}, {time.perf_counter() - t:.1f} s")
@@ -169,6 +181,7 @@ def run_seed(scn, seed: int, random_repeats: int = 5, progress: bool = False) ->
             rec["random_average_precision"].append(float(np.mean([x.average_precision for x in ms])))
             rec["route_log_perplexity"].append(float(lp[:, ss].min(axis=1).mean()))
             rec["random_route_log_perplexity"].append(float(np.mean([lp[:, idx].min(axis=1).mean() for idx in sets])))
+        rec["_curves"] = [(m.recall, m.precision) for m, _ in rows]
         sweep.append(rec)
     # control 3: the whole repository
     whole = evo.evaluate_sampling_set(np.arange(D))
@@ -315,7 +328,7 @@ def run_experiment(
         "seeds": seeds,
         "config": _config_summary(first_scn),
         "aggregate": agg,
-        "per_seed": [{k: v for k, v in s.items() if not k.startswith("_")} for s in per_seed],
+        "per_seed": [_public(s) for s in per_seed],
         "figures": fig_files,
         "figure_data": fig_info,
         "timings": timings,
@@ -324,6 +337,15 @@ def run_experiment(
     (out / "results.json").write_text(json.dumps(results, indent=1, default=_json_default))
     (out / "report.md").write_text(render_report(results))
     return results
+
+
+def _public(obj):
+    """Drop private (``_``-prefixed) keys, recursively, before writing JSON."""
+    if isinstance(obj, dict):
+        return {k: _public(v) for k, v in obj.items() if not str(k).startswith("_")}
+    if isinstance(obj, list):
+        return [_public(v) for v in obj]
+    return obj
 
 
 def _json_default(o):
@@ -387,7 +409,13 @@ def make_figures(scn, per_seed, agg, out: Path, cache: Cache, progress: bool) ->
                 s0 = per_seed[0]
                 curves = [(f"cycle {i}" + (" (1 image)" if i == 0 else f", |SS|={s0['cycles'][i]['sampling_set_size']}"), r, p)
                           for i, (r, p) in enumerate(s0["_curves"])]
-                save("fig8_pr_curves.png", F.fig8_pr_curves, curves, s0["_controls"])
+                save("fig8_pr_curves.png", F.fig8_pr_curves, curves, s0["_controls"],
+                     title=f"Fig. 8: precision-recall after each cycle (retrieval weights Perplexity^-{_t_label(scn)})")
+                for rec in s0.get("temperature_sweep", []):
+                    if rec.get("temperature") == FIG8B_TEMPERATURE and not rec.get("length_scaled"):
+                        curves_b = [(f"cycle {i}, SS size {rec['sizes'][i]}", r, p) for i, (r, p) in enumerate(rec["_curves"])]
+                        save("fig8b_pr_curves_T30.png", F.fig8_pr_curves, curves_b, s0["_controls"][1:],
+                             title=f"Fig. 8 (b): precision-recall per cycle, retrieval weights {rec['label']}")
                 cyc = np.array(agg["cycles"])
                 series = {
                     "evolved (Algorithm 1)": (agg["evolved_max_precision"], agg["evolved_max_precision_std"]),
@@ -560,7 +588,9 @@ def render_report(res: dict[str, Any]) -> str:
              f"images in {c['evolution']['n_cycles']} sections ({res['per_seed'][0]['n_gt_pairs']} ground-truth pairs, "
              f"{res['per_seed'][0]['n_queries_with_true_match']} queries with a true earlier match); "
              f"k = {c['evolution']['k_novel']} most novel, n = {c['evolution']['n_samples']} samples per cycle; "
-             f"vocabulary {c['vision']['vocab_size']} words; T = {c['topics']['n_topics']}.")
+             f"vocabulary {c['vision']['vocab_size']} words; {c['topics']['n_topics']} topics; main policy's retrieval "
+             f"weights Perplexity^-{c['evolution']['temperature']:g}" + (" x N_q" if c['evolution']['length_scaled'] else "")
+             + (f"; budget {c['evolution']['budget']} ({c['evolution']['removal']})" if c['evolution']['budget'] else "") + ".")
     L.append("")
     L.append("## Max precision (MP) and average precision (AP) per cycle, mean over seeds (%)")
     L.append("")

@@ -247,6 +247,9 @@ def fig_cycle_metrics(
         if std is not None:
             std = np.asarray(std, dtype=float)
             ax.fill_between(cycles, mean - std, mean + std, alpha=0.15, color=f"C{i}")
+    from matplotlib.ticker import MaxNLocator
+
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_xlabel("improvement cycle (0 = one random image)")
     ax.set_ylabel(ylabel)
     ax.set_title(title or ylabel)
@@ -271,6 +274,10 @@ def fig_temperature_sweep(sweep: Sequence[Mapping], whole_max_precision: float, 
     ax.set_title(f"solid: Algorithm 1, dashed: random set of equal size ({n_seeds} seed(s))", fontsize=9)
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
+    from matplotlib.ticker import MaxNLocator
+
+    for a in (ax, ax2):
+        a.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax2.set_xlabel("improvement cycle")
     ax2.set_ylabel("sampling-set size")
     ax2.set_title("sampling-set size", fontsize=9)
