@@ -430,3 +430,20 @@ def test_chowliu_paper_scale_under_a_minute():
     tree = ChowLiuTree.fit(x)
     assert time.perf_counter() - t < 60
     assert tree.edges().shape == (10_999, 2) and np.isfinite(tree.total_mi)
+
+
+@pytest.mark.parametrize("sampled", [True, False])
+def test_localize_equals_likelihoods_then_normalise(small_model, sampled):
+    rng, train, tree = small_model
+    fm = FabMap(tree, FabmapConfig.from_preset("tiny", smoothing=0.95))
+    q = synthetic_bags(rng, 6, 40)
+    places = train[:25]
+    samples = train[25:60] if sampled else None
+    ll = fm.loglik_matrix(q, places)
+    new = fm.new_place_loglik(q, samples)
+    x = np.concatenate([new[:, None], ll], axis=1)
+    p = np.exp(x - x.max(1, keepdims=True))
+    p = 0.95 * p / p.sum(1, keepdims=True) + 0.05 / 26
+    np.testing.assert_allclose(fm.localize(q, places, samples), p, rtol=1e-10, atol=1e-14)
+    np.testing.assert_allclose(fm.localize(q, fm.index(places), None if samples is None else fm.index(samples)),
+                               p, rtol=1e-10, atol=1e-14)

@@ -170,6 +170,24 @@ def location_defaults(l_ptr, l_idx, d1):
 
 
 @njit(cache=True)
+def _index_row(i, q_ptr, q_idx, z, post_ptr, post_idx, defaults, parent, ch_ptr, ch_idx, d2, d3, d4, row):
+    """One query's relative log-likelihoods into ``row`` (``z`` must mark query i's words)."""
+    for j in range(defaults.shape[0]):
+        row[j] = defaults[j]
+    for k in range(q_ptr[i], q_ptr[i + 1]):
+        q = q_idx[k]
+        e = d4[q] if z[parent[q]] else d3[q]
+        for p in range(post_ptr[q], post_ptr[q + 1]):
+            row[post_idx[p]] += e
+        for m in range(ch_ptr[q], ch_ptr[q + 1]):
+            c = ch_idx[m]
+            if not z[c]:
+                e2 = d2[c]
+                for p in range(post_ptr[c], post_ptr[c + 1]):
+                    row[post_idx[p]] += e2
+
+
+@njit(cache=True)
 def index_loglik(q_ptr, q_idx, post_ptr, post_idx, defaults, base, parent, ch_ptr, ch_idx, d2, d3, d4, v):
     """Inverted-index likelihoods (openFABMAP ``FabMap2::getIndexLikelihoods``):
     ``out[i, l] = base[i] + defaults[l] + sum over words q present in query i and location l of
@@ -182,25 +200,50 @@ def index_loglik(q_ptr, q_idx, post_ptr, post_idx, defaults, base, parent, ch_pt
     z = np.zeros(v, dtype=np.bool_)
     for i in range(nq):
         row = out[i]
-        for j in range(nl):
-            row[j] = defaults[j]
         for k in range(q_ptr[i], q_ptr[i + 1]):
             z[q_idx[k]] = True
-        for k in range(q_ptr[i], q_ptr[i + 1]):
-            q = q_idx[k]
-            e = d4[q] if z[parent[q]] else d3[q]
-            for p in range(post_ptr[q], post_ptr[q + 1]):
-                row[post_idx[p]] += e
-            for m in range(ch_ptr[q], ch_ptr[q + 1]):
-                c = ch_idx[m]
-                if not z[c]:
-                    e2 = d2[c]
-                    for p in range(post_ptr[c], post_ptr[c + 1]):
-                        row[post_idx[p]] += e2
+        _index_row(i, q_ptr, q_idx, z, post_ptr, post_idx, defaults, parent, ch_ptr, ch_idx, d2, d3, d4, row)
         b = base[i]
         if b != 0.0:
             for j in range(nl):
                 row[j] += b
+        for k in range(q_ptr[i], q_ptr[i + 1]):
+            z[q_idx[k]] = False
+    return out
+
+
+@njit(cache=True)
+def index_localize(q_ptr, q_idx, post_ptr, post_idx, defaults, s_ptr, s_idx, s_defaults, use_samples,
+                   new_rel, parent, ch_ptr, ch_idx, d2, d3, d4, v, smoothing):
+    """Fused FAB-MAP 2.0 localisation: per query, the relative log-likelihoods of the map, the
+    sampled new place (log mean over the sampling-set index) or ``new_rel[i]`` (mean field,
+    relative), and the smoothed posterior, without storing a (Q, L) likelihood matrix.
+    Returns (Q, L + 1), column 0 the new place."""
+    nq = q_ptr.shape[0] - 1
+    nl = defaults.shape[0]
+    ns = s_defaults.shape[0]
+    out = np.empty((nq, nl + 1))
+    vals = np.empty(nl + 1)
+    srow = np.empty(ns)
+    z = np.zeros(v, dtype=np.bool_)
+    for i in range(nq):
+        for k in range(q_ptr[i], q_ptr[i + 1]):
+            z[q_idx[k]] = True
+        _index_row(i, q_ptr, q_idx, z, post_ptr, post_idx, defaults, parent, ch_ptr, ch_idx, d2, d3, d4,
+                   vals[1:])
+        if use_samples:
+            _index_row(i, q_ptr, q_idx, z, s_ptr, s_idx, s_defaults, parent, ch_ptr, ch_idx, d2, d3, d4, srow)
+            mx = -np.inf
+            for j in range(ns):
+                if srow[j] > mx:
+                    mx = srow[j]
+            acc = 0.0
+            for j in range(ns):
+                acc += np.exp(srow[j] - mx)
+            vals[0] = mx + np.log(acc) - np.log(ns)
+        else:
+            vals[0] = new_rel[i]
+        _normalise(vals, nl + 1, smoothing, out[i])
         for k in range(q_ptr[i], q_ptr[i + 1]):
             z[q_idx[k]] = False
     return out

@@ -221,9 +221,19 @@ class FabMap:
         and the new place (column 0): uniform prior, openFABMAP smoothing. The new-place term is
         sampled from ``samples`` or, when ``samples`` is None, mean-field."""
         q = self._csr(queries, "queries")
-        ll = self.loglik_matrix(q, locations, relative=True)
-        new = self.new_place_loglik(q, samples, relative=True)
-        return _kernels.localize_kernel(ll, new, self.config.smoothing)
+        idx = self._index(locations, "locations")
+        if samples is None:
+            sidx, new = idx, self.meanfield_loglik(q, relative=True)
+        else:
+            sidx = self._index(samples, "samples")
+            if len(sidx) == 0:
+                raise ValueError("samples is empty (0 images): the sampled new-place term needs at least one "
+                                 "sample; pass samples=None for the mean-field term")
+            new = np.zeros(q.shape[0])
+        return _kernels.index_localize(q.indptr, q.indices, idx.post_ptr, idx.post_idx, idx.defaults,
+                                       sidx.post_ptr, sidx.post_idx, sidx.defaults, samples is not None, new,
+                                       self._parent, self._ch_ptr, self._ch_idx, self._d2, self._d3, self._d4,
+                                       self.n_words, self.config.smoothing)
 
     def sequence(self, observations: Any, samples: Any = None) -> "SequentialPosterior":
         """openFABMAP's "All" mode over a sequence: each image is scored against the earlier
