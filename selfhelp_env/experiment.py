@@ -63,6 +63,21 @@ TEMPERATURE_SWEEP: tuple[tuple[str, dict[str, Any]], ...] = (
 )
 
 
+#: sampling-set budget per preset for the removal-rule variants (the paper's future work)
+BUDGETS = {"paper": 500, "small": 100, "tiny": 15}
+
+
+def sweep_variants(preset: str) -> list[tuple[str, dict[str, Any]]]:
+    """The retrieval-exponent variants plus, at ``FIG8B_TEMPERATURE``, a size budget with each
+    removal rule."""
+    out = list(TEMPERATURE_SWEEP)
+    b = BUDGETS[preset]
+    for rule in ("least_needed", "most_perplexing", "oldest"):
+        out.append((f"perplexity^-{FIG8B_TEMPERATURE:g}, budget {b}, remove {rule}",
+                    {"temperature": FIG8B_TEMPERATURE, "length_scaled": False, "budget": b, "removal": rule}))
+    return out
+
+
 # ----------------------------------------------------------------------------------------------
 # CLI
 
@@ -159,7 +174,7 @@ def run_seed(scn, seed: int, random_repeats: int = 5, progress: bool = False) ->
     # the retrieval exponent (DESIGN.md): 1/perplexity weights (temperature 1, the default) up to the
     # literal Eq. 6 product (temperature N_q); each with a random equal-size control at the end
     sweep = []
-    for label, over in TEMPERATURE_SWEEP:
+    for label, over in sweep_variants(scn.config.preset):
         if evo.arrays.route_lengths is None and over.get("length_scaled"):
             continue
         e = scn.evolution(config=dataclasses.replace(cfg, **over), rng=seed)
@@ -412,7 +427,7 @@ def make_figures(scn, per_seed, agg, out: Path, cache: Cache, progress: bool) ->
                 save("fig8_pr_curves.png", F.fig8_pr_curves, curves, s0["_controls"],
                      title=f"Fig. 8: precision-recall after each cycle (retrieval weights Perplexity^-{_t_label(scn)})")
                 for rec in s0.get("temperature_sweep", []):
-                    if rec.get("temperature") == FIG8B_TEMPERATURE and not rec.get("length_scaled"):
+                    if rec.get("temperature") == FIG8B_TEMPERATURE and not rec.get("length_scaled") and not rec.get("budget"):
                         curves_b = [(f"cycle {i}, SS size {rec['sizes'][i]}", r, p) for i, (r, p) in enumerate(rec["_curves"])]
                         save("fig8b_pr_curves_T30.png", F.fig8_pr_curves, curves_b, s0["_controls"][1:],
                              title=f"Fig. 8 (b): precision-recall per cycle, retrieval weights {rec['label']}")
@@ -620,7 +635,7 @@ def render_report(res: dict[str, Any]) -> str:
              "(lower = the set explains the route better; what Algorithm 1's introspection targets).")
     L.append("")
     if agg.get("temperature_sweep"):
-        L.append("## Retrieval exponent (DESIGN.md science note), mean over seeds")
+        L.append("## Retrieval exponent (DESIGN.md science note) and size budget, mean over seeds")
         L.append("")
         L.append("Algorithm 1 with retrieval weights `Perplexity(d_q|d_j)^-T` (T = 1: the 1/perplexity reading; "
                  "T = N_q: the literal Eq. 6 product). Each compared per cycle with random repository sets of the "
