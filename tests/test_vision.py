@@ -70,6 +70,14 @@ def test_features_layout(features, images, cfg):
     assert np.array_equal(raw0.astype(np.float32), d[: len(raw0)])
 
 
+def test_parallel_extraction_is_identical(images, cfg, features):
+    par = extract_features(images[:8], cfg, workers=3)
+    one = extract_features(images[:8], cfg, workers=1)
+    for name in ("raw", "keypoints", "offsets"):
+        assert np.array_equal(getattr(par, name), getattr(one, name))
+    assert np.array_equal(one.raw, features.raw[: features.offsets[8]])
+
+
 def test_same_seed_same_vocabulary_and_bags(images, cfg):
     a = build_vocabulary(images, cfg, cache=Cache(enabled=False))
     b = build_vocabulary(images, cfg, cache=Cache(enabled=False))
@@ -125,10 +133,11 @@ def test_vocabulary_larger_than_descriptors_raises(features, cfg):
         build_vocabulary(np.zeros((3, 64, 64, 3), np.uint8), VisionConfig.from_preset("tiny"), cache=Cache(enabled=False))
 
 
-def test_quantise_is_nearest_centroid(features, cfg):
+@pytest.mark.parametrize("method", ["blas", "faiss"])
+def test_quantise_is_nearest_centroid(features, cfg, method):
     vocab = vocabulary_from_features(features, cfg)
     x = features.descriptors(rootsift=True)
-    ids, dist = vocab.quantise(x, return_distance=True)
+    ids, dist = vocab.quantise(x, return_distance=True, method=method)
     assert ids.dtype == np.int64 and ids.shape == (len(x),)
     c = vocab.centroids.astype(np.float64)
     xd = x.astype(np.float64)
@@ -140,10 +149,15 @@ def test_quantise_is_nearest_centroid(features, cfg):
     assert np.mean(ids == d2.argmin(axis=1)) > 0.99
     np.testing.assert_allclose(dist, chosen, rtol=1e-3, atol=1e-2)
     # bags count exactly these words
-    bags = quantise_features(features, vocab)
+    bags = quantise_features(features, vocab, method=method)
     rows = features.image_index
     expect = sp.coo_matrix((np.ones(len(ids)), (rows, ids)), shape=bags.shape).toarray()
     assert np.array_equal(bags.counts.toarray(), expect)
+    # blocks: more descriptors than one BLAS block give the same answer as one by one
+    many = np.repeat(x[:7], 5000, axis=0)
+    assert np.array_equal(vocab.quantise(many, method=method), np.repeat(ids[:7], 5000))
+    with pytest.raises(ValueError, match="method"):
+        vocab.quantise(x, method="annoy")
 
 
 def test_save_load_round_trip(tmp_path, features, cfg):
@@ -173,6 +187,15 @@ def test_binary_tfidf_subset_and_patches(features, cfg):
     t = tfidf(bags.counts)
     norms = np.sqrt(np.asarray(t.multiply(t).sum(axis=1)).ravel())
     np.testing.assert_allclose(norms[bags.words_per_image() > 0], 1.0)
+    # hand-computed tf-idf of one image, and the tf weightings
+    dense = bags.counts.toarray().astype(float)
+    idf = np.log(len(dense) / np.maximum((dense > 0).sum(0), 1))
+    for tf, f in (("raw", lambda n: n), ("log", lambda n: np.where(n > 0, 1 + np.log(np.maximum(n, 1)), 0)),
+                  ("binary", lambda n: (n > 0).astype(float))):
+        v = f(dense[4]) * idf
+        np.testing.assert_allclose(tfidf(bags.counts, tf=tf)[4].toarray().ravel(), v / np.linalg.norm(v), atol=1e-12)
+    with pytest.raises(ValueError, match="tf"):
+        tfidf(bags.counts, tf="bm25")
     sub = bags.subset(np.array([5, 2]))
     assert np.array_equal(sub.counts.toarray(), bags.counts[[5, 2]].toarray())
     assert np.array_equal(sub.words, np.concatenate([bags.words[bags.offsets[5]:bags.offsets[6]],

@@ -123,10 +123,10 @@ class BagOfWords:
         idx = np.repeat(starts - off[:-1], lengths) + np.arange(off[-1])
         return BagOfWords(counts, self.vocab_size, self.words[idx], self.keypoints[idx], off)
 
-    def tfidf(self, idf: np.ndarray | None = None) -> sp.csr_matrix:
-        """L2-normalised tf-idf rows (float64 CSR); ``idf`` defaults to this set's
-        ``log(N / df)``. Empty images give all-zero rows."""
-        return tfidf(self.counts, idf)
+    def tfidf(self, idf: np.ndarray | None = None, tf: str = "raw") -> sp.csr_matrix:
+        """L2-normalised tf-idf rows (float64 CSR), see :func:`tfidf`; ``idf`` defaults to this
+        set's ``log(N / df)``. Empty images give all-zero rows."""
+        return tfidf(self.counts, idf, tf)
 
     def idf(self) -> np.ndarray:
         """``(V,)`` float64 inverse document frequency ``log(N / df)`` (0 for unseen words)."""
@@ -197,19 +197,30 @@ def inverse_document_frequency(counts: sp.spmatrix) -> np.ndarray:
     return idf
 
 
-def tfidf(counts: sp.spmatrix, idf: np.ndarray | None = None) -> sp.csr_matrix:
-    """L2-normalised tf-idf rows of ``counts`` (float64 CSR); all-zero rows stay zero."""
+TF_WEIGHTS = ("raw", "log", "sqrt", "binary")
+
+
+def tfidf(counts: sp.spmatrix, idf: np.ndarray | None = None, tf: str = "raw") -> sp.csr_matrix:
+    """L2-normalised tf-idf rows of ``counts`` (float64 CSR); all-zero rows stay zero.
+
+    ``tf`` weights a word's count n in an image: ``"raw"`` n, ``"log"`` 1 + log n,
+    ``"sqrt"`` sqrt(n), ``"binary"`` 1 (damping the burstiness of repeated texture, e.g.
+    paving or windows). ``idf`` defaults to :func:`inverse_document_frequency` of ``counts``.
+    """
+    _config.check_choice("tf", tf, TF_WEIGHTS)
     c = sp.csr_matrix(counts, dtype=np.float64)
+    c.eliminate_zeros()
     if idf is None:
         idf = inverse_document_frequency(c)
     idf = np.asarray(idf, np.float64)
     if idf.shape != (c.shape[1],):
         raise ValueError(f"idf must have shape ({c.shape[1]},), got {idf.shape}")
-    nnz_per_row = np.diff(c.indptr)
-    len_ = np.maximum(np.repeat(np.asarray(c.sum(axis=1)).ravel(), nnz_per_row), 1.0)
-    data = c.data / len_ * idf[c.indices]
-    norms = np.sqrt(np.bincount(np.repeat(np.arange(c.shape[0]), nnz_per_row), weights=data * data, minlength=c.shape[0]))
-    data = data / np.where(norms > 0, norms, 1.0)[np.repeat(np.arange(c.shape[0]), nnz_per_row)]
+    weight = {"raw": lambda n: n, "log": lambda n: 1.0 + np.log(n), "sqrt": np.sqrt,
+              "binary": np.ones_like}[tf]
+    rows = np.repeat(np.arange(c.shape[0]), np.diff(c.indptr))
+    data = weight(c.data) * idf[c.indices]
+    norms = np.sqrt(np.bincount(rows, weights=data * data, minlength=c.shape[0]))
+    data = data / np.where(norms > 0, norms, 1.0)[rows]
     out = sp.csr_matrix((data, c.indices.copy(), c.indptr.copy()), shape=c.shape)
     out.eliminate_zeros()
     return out

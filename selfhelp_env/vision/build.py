@@ -60,11 +60,11 @@ def vocabulary_from_features(features: Features, config: VisionConfig, threads: 
 
 
 def quantise_features(features: Features, vocabulary: Vocabulary, keep_occurrences: bool = True,
-                      progress: bool = False) -> BagOfWords:
+                      progress: bool = False, method: str = "blas") -> BagOfWords:
     """Bags of words of ``features`` against ``vocabulary`` (exact nearest word), one row per image.
 
     With ``keep_occurrences`` the bags also keep every keypoint's word and ``(x, y, size)``
-    (see :meth:`BagOfWords.patches`).
+    (see :meth:`BagOfWords.patches`). ``method``: see :meth:`Vocabulary.quantise`.
     """
     if features.detector != vocabulary.detector:
         raise ValueError(f"features are {features.detector!r} but the vocabulary is for {vocabulary.detector!r}")
@@ -77,7 +77,7 @@ def quantise_features(features: Features, vocabulary: Vocabulary, keep_occurrenc
         starts = tqdm(starts, desc="quantise", unit="chunk")
     for a in starts:
         b = min(a + QUANTISE_CHUNK, n)
-        words[a:b] = vocabulary.quantise(to_float(features.raw[a:b], vocabulary.detector, vocabulary.rootsift))
+        words[a:b] = vocabulary.quantise(to_float(features.raw[a:b], vocabulary.detector, vocabulary.rootsift), method=method)
     return BagOfWords.from_words(words, features.offsets, vocabulary.size,
                                  features.keypoints if keep_occurrences else None)
 

@@ -11,7 +11,7 @@ DETECTORS = ("sift", "orb")
 
 #: Preset sizes (NOTES.md): vocabulary 11,000 / 2,000 / 200 words.
 PRESETS: dict[str, dict[str, Any]] = {
-    "paper": dict(vocab_size=11_000, max_keypoints=500, kmeans_iter=10, kmeans_points_per_word=24),
+    "paper": dict(vocab_size=11_000, max_keypoints=500, kmeans_iter=12, kmeans_points_per_word=24),
     "small": dict(vocab_size=2_000, max_keypoints=500, kmeans_iter=15, kmeans_points_per_word=64),
     "tiny": dict(vocab_size=200, max_keypoints=200, kmeans_iter=15, kmeans_points_per_word=64),
 }

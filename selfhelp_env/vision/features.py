@@ -11,12 +11,16 @@ unpacked to 256 values in {0, 1}, so squared L2 distance is the Hamming distance
 from __future__ import annotations
 
 import logging
+import os
+import threading
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Iterable
 
 import cv2
 import numpy as np
 
+from selfhelp_env import _config
 from selfhelp_env.vision.config import VisionConfig
 
 log = logging.getLogger(__name__)
@@ -146,29 +150,48 @@ def detect(image: np.ndarray, config: VisionConfig, detector=None) -> tuple[np.n
     return desc, np.ascontiguousarray(kp[:, :3])
 
 
-def extract_features(images: Iterable[np.ndarray] | np.ndarray, config: VisionConfig, progress: bool = False) -> Features:
+def extract_features(images: Iterable[np.ndarray] | np.ndarray, config: VisionConfig, progress: bool = False,
+                     workers: int | None = None) -> Features:
     """Keypoints and descriptors of every image in ``images`` (``(N, H, W, 3)`` RGB or ``(N, H, W)``).
 
     Images without keypoints (e.g. blank) contribute no rows; their bag of words is empty.
+    ``workers`` threads (default: the number of CPUs, at most 4) detect images in parallel, each
+    with its own OpenCV detector (OpenCV releases the GIL); every image is processed
+    independently, so the result does not depend on ``workers``.
     """
     if isinstance(images, np.ndarray) and images.ndim not in (3, 4):
         raise ValueError(f"images must be (N, H, W) or (N, H, W, 3), got shape {images.shape}")
-    detector = make_detector(config)
-    it = images
+    if workers is None:
+        workers = min(4, os.cpu_count() or 1)
+    _config.check_int("workers", workers, 1)
+    seq = images if isinstance(images, np.ndarray) else list(images)
+    bar = None
     if progress:
         from tqdm.auto import tqdm
 
-        it = tqdm(images, desc=f"{config.detector} features", unit="img")
-    descs, kps, counts = [], [], []
-    for image in it:
-        d, k = detect(image, config, detector)
-        descs.append(d)
-        kps.append(k)
-        counts.append(len(d))
+        bar = tqdm(total=len(seq), desc=f"{config.detector} features", unit="img")
+    local = threading.local()
+
+    def one(image):
+        det = getattr(local, "detector", None)
+        if det is None:
+            det = local.detector = make_detector(config)
+        out = detect(image, config, det)
+        if bar is not None:
+            bar.update(1)
+        return out
+
+    if workers == 1 or len(seq) < 2:
+        results = [one(image) for image in seq]
+    else:
+        with ThreadPoolExecutor(max_workers=workers) as pool:
+            results = list(pool.map(one, seq))
+    if bar is not None:
+        bar.close()
     width = 128 if config.detector == "sift" else 32
-    raw = np.concatenate(descs) if descs else np.zeros((0, width), np.uint8)
-    keypoints = np.concatenate(kps) if kps else np.zeros((0, 3), np.float32)
-    offsets = np.zeros(len(counts) + 1, np.int64)
-    np.cumsum(counts, out=offsets[1:])
-    log.info("extracted %d %s descriptors from %d images", len(raw), config.detector, len(counts))
+    raw = np.concatenate([d for d, _ in results]) if results else np.zeros((0, width), np.uint8)
+    keypoints = np.concatenate([k for _, k in results]) if results else np.zeros((0, 3), np.float32)
+    offsets = np.zeros(len(results) + 1, np.int64)
+    np.cumsum([len(d) for d, _ in results], out=offsets[1:])
+    log.info("extracted %d %s descriptors from %d images", len(raw), config.detector, len(results))
     return Features(config.detector, raw, keypoints, offsets)

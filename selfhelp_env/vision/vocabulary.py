@@ -6,7 +6,7 @@ words the exact assignment step (every descriptor against every centroid) domina
 default from 1,000 words on the assignment during training uses a faiss HNSW graph over the
 current centroids (approximate nearest centroid; on SIFT it reaches a lower k-means objective in
 the same time budget than exact assignment, see ``scripts/benches/vision.py``). Quantisation after
-training is always exact (``faiss.IndexFlatL2``).
+training is always exact (BLAS blocks + a numba argmin, or ``faiss.IndexFlatL2``).
 
 Determinism: the sub-sample comes from ``numpy.random.default_rng(seed)``, the initial centroids
 from faiss' seeded sampler. faiss builds HNSW graphs with several threads in an order that may
@@ -32,9 +32,9 @@ log = logging.getLogger(__name__)
 
 #: Vocabulary size from which ``assign="auto"`` uses HNSW assignment during training.
 HNSW_FROM = 1_000
-HNSW_M = 16
-HNSW_EF_SEARCH = 16
-HNSW_EF_CONSTRUCTION = 40
+HNSW_M = 8
+HNSW_EF_SEARCH = 8
+HNSW_EF_CONSTRUCTION = 20
 
 
 @contextlib.contextmanager
@@ -75,6 +75,7 @@ class Vocabulary:
             raise ValueError("centroids contain NaN or inf")
         object.__setattr__(self, "centroids", c)
         object.__setattr__(self, "_index", None)
+        object.__setattr__(self, "_norms", None)
 
     @property
     def size(self) -> int:
@@ -95,21 +96,44 @@ class Vocabulary:
             object.__setattr__(self, "_index", index)
         return self._index  # type: ignore[attr-defined]
 
-    def quantise(self, descriptors: np.ndarray, return_distance: bool = False):
-        """Nearest word (exact squared L2, faiss ``IndexFlatL2``) of each float descriptor row.
+    def quantise(self, descriptors: np.ndarray, return_distance: bool = False, method: str = "blas"):
+        """Nearest word (exact squared L2) of each float descriptor row.
 
-        Returns ``(n,)`` int64 word ids, and with ``return_distance`` also the ``(n,)`` float32
-        squared distances.
+        ``method="blas"`` (default) computes ``x @ centroids.T`` in blocks with numpy's BLAS and
+        takes the row minima in a numba kernel; ``method="faiss"`` searches a faiss
+        ``IndexFlatL2``. Both are exact up to float32 rounding of near-ties (they agree on
+        essentially every descriptor); the BLAS path is about twice as fast on this machine
+        (``scripts/benches/vision.py`` reports both). Returns ``(n,)`` int64 word ids, and with
+        ``return_distance`` also the ``(n,)`` float32 squared distances.
         """
+        _config.check_choice("method", method, ("blas", "faiss"))
         x = np.ascontiguousarray(descriptors, dtype=np.float32)
         if x.ndim != 2 or x.shape[1] != self.dim:
             raise ValueError(f"descriptors must be (n, {self.dim}), got shape {x.shape}")
         if len(x) == 0:
             ids, dist = np.zeros(0, np.int64), np.zeros(0, np.float32)
-        else:
+        elif method == "faiss":
             dist, ids = self._flat_index().search(x, 1)
             ids, dist = ids[:, 0].astype(np.int64), dist[:, 0]
+        else:
+            ids, dist = self._quantise_blas(x)
         return (ids, dist) if return_distance else ids
+
+    def _quantise_blas(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        from selfhelp_env.vision._kernels import nearest_from_dots
+
+        c = self.centroids
+        if self._norms is None:  # type: ignore[attr-defined]
+            object.__setattr__(self, "_norms", np.einsum("ij,ij->i", c, c))
+        c_norms = self._norms  # type: ignore[attr-defined]
+        x_norms = np.einsum("ij,ij->i", x, x)
+        ids = np.empty(len(x), np.int64)
+        dist = np.empty(len(x), np.float32)
+        block = max(256, (1 << 22) // self.size)  # ~16 MB of dot products per block
+        for a in range(0, len(x), block):
+            b = min(a + block, len(x))
+            nearest_from_dots(x[a:b] @ c.T, c_norms, x_norms[a:b], ids[a:b], dist[a:b])
+        return ids, dist
 
     def quantise_raw(self, raw: np.ndarray) -> np.ndarray:
         """Word ids of stored uint8 descriptors (converted as the vocabulary was trained)."""

@@ -1,0 +1,217 @@
+"""Vision benchmark: features, vocabulary training, quantisation and a retrieval sanity check.
+
+    python scripts/bench.py vision --preset small --out vision.json
+
+Keys (timings are single runs on ``--threads`` faiss/OpenCV threads, default 1 = the one-core target):
+- ``descriptors``: SIFT descriptors of the urban repository (the vocabulary's training set);
+  ``vocab_size``; ``kmeans_s`` (k-means on the preset's sub-sample); ``vocabulary_build_s``
+  (feature extraction of the repository + k-means, from pixels); ``extract_images_per_s``.
+- ``quantise_images_per_s``: citycentre images quantised per second given their descriptors
+  (exact nearest word); ``bag_images_per_s``: from pixels (extraction + quantisation).
+- ``words_per_image``: mean / median / min / max over citycentre (and ``urban_words_per_image``).
+- ``revisit_top1``: fraction of citycentre revisit images (at least one ground-truth pair to an
+  earlier image) whose most similar earlier image by tf-idf cosine, excluding the ``gt_window``
+  images just before it, is a ground-truth match; ``revisit_top5`` likewise within the top 5.
+  tf-idf uses ``--tf`` weighting (default ``log``: 1 + log n, damping repeated texture);
+  ``revisit_top1_by_tf`` gives all four weightings (raw, log, sqrt, binary).
+- ``quantise_images_per_s_faiss``: the same with faiss ``IndexFlatL2``; ``reference_sgemm_gflops``
+  (start and ``_end``): numpy sgemm speed measured in this run, to compare runs on a busy machine.
+- ``kmeans_5000_120k_s``: 5,000 words from 120,000 SIFT descriptors (the repository's, topped
+  up from citycentre, then synthetic images if needed), with the preset's iterations and the default
+  (HNSW) assignment; ``kmeans_5000_120k_objective`` its exact mean squared quantisation error;
+  ``kmeans_5000_120k_flat5_s`` / ``_objective``: exact-assignment faiss k-means with 5
+  iterations on the same data, the reference measured in the same run (``--no-reference`` skips it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import time
+
+import numpy as np
+
+log = logging.getLogger("bench.vision")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--preset", default="small", help="paper | small | tiny")
+    parser.add_argument("--seed", type=int, default=0, help="world seed")
+    parser.add_argument("--threads", type=int, default=1, help="faiss and OpenCV threads (default 1)")
+    parser.add_argument("--detector", default=None, help="override the detector (sift | orb)")
+    parser.add_argument("--tf", default="log", help="tf weighting of revisit_top1: raw | log | sqrt | binary (default log)")
+    parser.add_argument("--no-reference", action="store_true", help="skip the exact k-means reference run")
+    parser.add_argument("--no-120k", action="store_true", help="skip the 5,000-word / 120,000-descriptor timing")
+    parser.add_argument("--synthetic", action="store_true",
+                        help="use synthetic OpenCV images instead of the rendered worlds (no revisit_top1)")
+
+
+def _blas_threads(n: int | None) -> int | None:
+    """Set numpy's OpenBLAS thread count (best effort, via ctypes); returns the previous count."""
+    import ctypes
+    import glob
+    import os
+
+    libs = glob.glob(os.path.join(os.path.dirname(np.__file__), os.pardir, "numpy.libs", "libscipy_openblas*.so"))
+    if not libs:
+        return None
+    lib = ctypes.CDLL(libs[0])
+    try:
+        get, set_ = lib.scipy_openblas_get_num_threads64_, lib.scipy_openblas_set_num_threads64_
+    except AttributeError:
+        return None
+    before = int(get())
+    if n is not None:
+        set_(ctypes.c_int(int(n)))
+    return before
+
+
+def _sgemm_gflops() -> float:
+    """Reference speed of this machine right now: median single-call numpy sgemm GFLOP/s."""
+    from benches._common import median_time
+
+    rng = np.random.default_rng(0)
+    a, b = rng.random((4096, 128), dtype=np.float32), rng.random((2000, 128), dtype=np.float32)
+    return 2 * 4096 * 2000 * 128 / median_time(lambda: a @ b.T, repeats=7) / 1e9
+
+
+def _stats(x: np.ndarray) -> dict:
+    return {"mean": round(float(x.mean()), 2), "median": float(np.median(x)), "min": int(x.min()), "max": int(x.max())}
+
+
+def revisit_scores(counts, gt_pairs: np.ndarray, window: int, tf: str = "raw") -> dict:
+    """Top-1 / top-5 retrieval of an earlier ground-truth match by tf-idf cosine (see module doc)."""
+    from selfhelp_env.vision import tfidf
+
+    n = counts.shape[0]
+    gt_pairs = np.asarray(gt_pairs, np.int64).reshape(-1, 2)
+    gt_pairs = gt_pairs[gt_pairs[:, 0] - gt_pairs[:, 1] > window]
+    if len(gt_pairs) == 0:
+        return {"revisit_top1": None, "revisit_top5": None, "revisit_queries": 0}
+    t = tfidf(counts, tf=tf)
+    sim = (t @ t.T).toarray()
+    i, j = np.indices((n, n))
+    sim[j >= i - window] = -np.inf  # only earlier images outside the window
+    gt = np.zeros((n, n), bool)
+    gt[gt_pairs[:, 0], gt_pairs[:, 1]] = True
+    queries = np.unique(gt_pairs[:, 0])
+    s = sim[queries]
+    top1 = s.argmax(axis=1)
+    k = min(5, n)
+    top5 = np.argsort(-s, axis=1, kind="stable")[:, :k]
+    hit1 = gt[queries, top1]
+    hit5 = gt[queries[:, None], top5].any(axis=1)
+    return {"revisit_top1": round(float(hit1.mean()), 4), "revisit_top5": round(float(hit5.mean()), 4),
+            "revisit_queries": int(len(queries)), "gt_pairs": int(len(gt_pairs)), "exclude_window": int(window)}
+
+
+def run(args: argparse.Namespace) -> dict:
+    import cv2
+
+    from selfhelp_env.cache import Cache
+    from selfhelp_env.vision import (VisionConfig, extract_features, faiss_threads, quantise_features,
+                                     synthetic_images, train_vocabulary, vocabulary_from_features)
+    from selfhelp_env.vision.features import Features
+
+    cache = Cache(args.cache_dir)
+    overrides = {"detector": args.detector} if args.detector else {}
+    cfg = VisionConfig.from_preset(args.preset, **overrides)
+    cv2.setNumThreads(args.threads)
+    out: dict = {"preset": args.preset, "seed": args.seed, "threads": args.threads, "config": cfg.__dict__.copy()}
+
+    if args.synthetic:
+        h, w = (240, 320) if args.preset != "tiny" else (120, 160)
+        n = {"paper": 2800, "small": 400, "tiny": 60}[args.preset]
+        urban_px, city_px, gt_pairs, window = synthetic_images(n, h, w, 1), synthetic_images(n, h, w, 2), None, 0
+        out["source"] = "synthetic"
+    else:
+        from selfhelp_env.world import WorldConfig, render_world
+
+        wcfg = WorldConfig.from_preset(args.preset)
+        t = time.perf_counter()
+        urban = render_world("urban", wcfg, args.seed, cache=cache, progress=True)
+        city = render_world("citycentre", wcfg, args.seed, cache=cache, progress=True)
+        out["world_load_s"] = round(time.perf_counter() - t, 2)
+        urban_px, city_px = urban.images, city.images
+        gt_pairs, window = city.gt_pairs, int(getattr(wcfg, "gt_window", 0))
+        out["source"] = "world"
+    out["n_urban"], out["n_citycentre"] = int(len(urban_px)), int(len(city_px))
+
+    blas_before = _blas_threads(args.threads)
+    out["reference_sgemm_gflops"] = round(_sgemm_gflops(), 1)
+    with faiss_threads(args.threads):
+        # repository features and vocabulary, from pixels
+        t = time.perf_counter()
+        feats = extract_features(urban_px, cfg, progress=True, workers=args.threads)
+        t_extract = time.perf_counter() - t
+        t = time.perf_counter()
+        vocab = vocabulary_from_features(feats, cfg, threads=args.threads)
+        kmeans_s = time.perf_counter() - t
+        out.update(descriptors=feats.n_descriptors, vocab_size=vocab.size, kmeans_s=round(kmeans_s, 2),
+                   kmeans_train_descriptors=vocab.meta["n_train"], kmeans_assign=vocab.meta["assign"],
+                   vocabulary_build_s=round(t_extract + kmeans_s, 2),
+                   extract_images_per_s=round(len(urban_px) / t_extract, 1),
+                   urban_words_per_image=_stats(feats.counts))
+        log.info("vocabulary: %d words in %.1f s (+ %.1f s features)", vocab.size, kmeans_s, t_extract)
+
+        # citycentre bags
+        t = time.perf_counter()
+        city_feats = extract_features(city_px, cfg, progress=True, workers=args.threads)
+        t_city_extract = time.perf_counter() - t
+        quantise_features(city_feats, vocab)  # warm-up (index build)
+        times = []
+        for _ in range(3):
+            t = time.perf_counter()
+            bags = quantise_features(city_feats, vocab)
+            times.append(time.perf_counter() - t)
+        tq = float(np.median(times))
+        wpi = bags.words_per_image()
+        out.update(quantise_images_per_s=round(len(city_px) / tq, 1),
+                   quantise_descriptors_per_s=round(city_feats.n_descriptors / tq, 1),
+                   bag_images_per_s=round(len(city_px) / (t_city_extract + tq), 1),
+                   words_per_image=_stats(wpi), distinct_words_per_image=_stats(np.diff(bags.counts.indptr)),
+                   empty_images=int((wpi == 0).sum()))
+        times = []
+        for _ in range(3):
+            t = time.perf_counter()
+            quantise_features(city_feats, vocab, method="faiss")
+            times.append(time.perf_counter() - t)
+        out["quantise_images_per_s_faiss"] = round(len(city_px) / float(np.median(times)), 1)
+        out["quantise_blas_vs_faiss"] = round(float(np.median(times)) / tq, 2)
+        if gt_pairs is not None:
+            out.update(revisit_scores(bags.counts, gt_pairs, window, args.tf))
+            out["revisit_tf"] = args.tf
+            out["revisit_top1_by_tf"] = {tf: revisit_scores(bags.counts, gt_pairs, window, tf)["revisit_top1"]
+                                         for tf in ("raw", "log", "sqrt", "binary")}
+
+        # the one-core k-means target: 5,000 words from 120,000 SIFT descriptors
+        if not args.no_120k and cfg.detector == "sift":
+            need = 120_000
+            pools = [feats, city_feats]
+            have = sum(f.n_descriptors for f in pools)
+            if have < need:
+                extra = extract_features(synthetic_images(int((need - have) / 80) + 50, 240, 320, 7), cfg)
+                pools.append(extra)
+            raw = np.concatenate([f.raw for f in pools])
+            rows = np.sort(np.random.default_rng(0).choice(len(raw), need, replace=False))
+            x = Features("sift", raw[rows], np.zeros((need, 3), np.float32), np.array([0, need])).descriptors(cfg.rootsift)
+            out["kmeans_120k_source"] = "world" if len(pools) == 2 else "world+synthetic"
+            t = time.perf_counter()
+            v5 = train_vocabulary(x, 5000, seed=0, n_iter=cfg.kmeans_iter, assign=cfg.kmeans_assign, threads=1)
+            out["kmeans_5000_120k_s"] = round(time.perf_counter() - t, 2)
+            out["kmeans_5000_120k_assign"] = v5.meta["assign"]
+            out["kmeans_5000_120k_iter"] = cfg.kmeans_iter
+            out["kmeans_5000_120k_objective"] = round(float(v5.quantise(x, return_distance=True)[1].astype(np.float64).mean()), 2)
+            if not args.no_reference:
+                t = time.perf_counter()
+                ref = train_vocabulary(x, 5000, seed=0, n_iter=5, assign="flat", threads=1)
+                out["kmeans_5000_120k_flat5_s"] = round(time.perf_counter() - t, 2)
+                out["kmeans_5000_120k_flat5_objective"] = round(
+                    float(ref.quantise(x, return_distance=True)[1].astype(np.float64).mean()), 2)
+                out["kmeans_speedup_vs_flat5"] = round(out["kmeans_5000_120k_flat5_s"] / out["kmeans_5000_120k_s"], 2)
+    out["reference_sgemm_gflops_end"] = round(_sgemm_gflops(), 1)
+    _blas_threads(blas_before)
+    from benches._common import peak_rss_mb
+
+    out["peak_rss_mb"] = round(peak_rss_mb(), 1)
+    return out
