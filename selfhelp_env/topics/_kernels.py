@@ -6,18 +6,16 @@ array argument: the caller seeds it from the user's ``numpy.random.Generator`` (
 uses numba's global ``np.random`` state, so results do not depend on what else ran in the
 process or on which thread runs the kernel, and the same seed gives a bit-identical chain.
 
-Collapsed Gibbs sampler (Eq. 2) with the exact SparseLDA decomposition (Yao, Mimno & McCallum
-2009). For token i of word w in document d, with n counts excluding token i,
+Collapsed Gibbs sampler (Eq. 2) with an exact sparse decomposition in the spirit of SparseLDA
+(Yao, Mimno & McCallum 2009). For token i of word w in document d, with n counts excluding token i
+and the cached coefficient c_t = (alpha + n_dt) / (W beta + n_t),
 
-    p(z_i = t) ∝ (alpha + n_dt)(beta + n_wt) / (W beta + n_t)
-              =  alpha beta / (W beta + n_t)                       "s": smoothing, all topics
-              +  beta n_dt / (W beta + n_t)                        "r": the document's topics
-              +  n_wt (alpha + n_dt) / (W beta + n_t)              "q": the word's topics
+    p(z_i = t) ∝ (alpha + n_dt)(beta + n_wt) / (W beta + n_t) = n_wt c_t + beta c_t
 
-s is kept for the whole corpus and r per document, each updated in O(1) per token; q needs one
-pass over the word's non-zero topics using the cached coefficient c_t = (alpha + n_dt)/(W beta + n_t).
-The word-topic counts are stored as a sparse list per word (topic, count) of capacity
-min(T, occurrences of the word); no allocation happens inside the token loop.
+The first bucket needs one pass over the word's non-zero topics; the second (SparseLDA's s + r
+buckets together) has its total kept in O(1) per token and is scanned only when drawn. The
+word-topic counts are stored as a packed sparse list per word of capacity min(T, occurrences of
+the word); no allocation happens inside the token loop.
 """
 
 from __future__ import annotations
@@ -25,13 +23,35 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 _U17 = np.uint64(17)
 _U45 = np.uint64(45)
 _U19 = np.uint64(19)
 _U11 = np.uint64(11)
 _INV53 = 1.0 / 9007199254740992.0  # 2**-53
+
+
+@intrinsic
+def prefetch(typingctx, arr, idx):
+    """``llvm.prefetch`` of ``arr[idx]`` (read, keep in all cache levels); a hint, never a fault."""
+    sig = types.void(arr, idx)
+
+    def codegen(context, builder, signature, args):
+        aryty = signature.args[0]
+        ary = context.make_array(aryty)(context, builder, args[0])
+        ptr = cgutils.get_item_pointer(context, builder, aryty, ary, [args[1]])
+        i32 = ir.IntType(32)
+        i8p = ir.IntType(8).as_pointer()
+        fnty = ir.FunctionType(ir.VoidType(), [i8p, i32, i32, i32])
+        fn = cgutils.get_or_insert_function(builder.module, fnty, "llvm.prefetch.p0")
+        builder.call(fn, [builder.bitcast(ptr, i8p), ir.Constant(i32, 0), ir.Constant(i32, 3), ir.Constant(i32, 1)])
+        return context.get_dummy_value()
+
+    return sig, codegen
 
 
 def seed_state(rng: np.random.Generator) -> np.ndarray:
@@ -71,67 +91,74 @@ def uniform_draws(state, n):
 #
 # Word-topic lists are packed: one integer per non-zero (word, topic) pair, ``count << tb | topic``
 # with ``tb`` bits for the topic, so a list sorted in decreasing packed value is sorted by count and
-# one load gives both. ``wmeta[2 w]`` is the list offset of word w, ``wmeta[2 w + 1]`` its length.
+# one load gives both. Word w owns the block ``wl[wptr[w] : wptr[w + 1]]``: ``wl[wptr[w]]`` is the
+# list length K, entries follow. Blocks have room for min(T, occurrences of w) entries and are
+# rounded up to whole 64-byte cache lines (the caller aligns ``wl``). Each token carries its word's
+# block offset (``toff``), so the sampler touches one cache line per token, prefetched ahead.
+
+PREFETCH_DISTANCE = 8  # tokens ahead
+
+
+def block_offsets(word_counts: np.ndarray, n_topics: int, itemsize: int) -> np.ndarray:
+    """(W + 1,) block offsets for the packed lists (header + min(T, count) entries, cache-line rounded)."""
+    line = 64 // itemsize
+    size = np.minimum(word_counts, n_topics) + 1
+    size = (size + line - 1) // line * line
+    wptr = np.zeros(word_counts.shape[0] + 1, np.int64)
+    np.cumsum(size, out=wptr[1:])
+    return wptr
 
 
 @njit(cache=True)
-def init_state(words, z, n_words, n_topics, wcap, tb, wl_dtype_probe):
-    """Packed word-topic lists and topic totals from assignments ``z``.
-
-    ``wcap`` (W,) is each list's capacity (min(T, occurrences of w)). The list array has the
-    dtype of ``wl_dtype_probe`` (int32 or int64). Returns (wl, wmeta, nt)."""
-    wmeta = np.zeros(2 * n_words, np.int64)
-    tot = 0
-    for w in range(n_words):
-        wmeta[2 * w] = tot
-        tot += wcap[w]
-    wl = np.zeros(max(tot, 1), wl_dtype_probe.dtype)
-    one = wl_dtype_probe.dtype.type(1) << tb
+def init_lists(words, z, wptr, wl, n_topics, tb):
+    """Fill the packed lists ``wl`` (zeroed, laid out by ``wptr``) from assignments; returns nt."""
+    one = wl.dtype.type(1) << tb
     mask = (1 << tb) - 1
     nt = np.zeros(n_topics, np.int64)
     for i in range(words.shape[0]):
         w = words[i]
         t = z[i]
         nt[t] += 1
-        off = wmeta[2 * w]
-        end = off + wmeta[2 * w + 1]
-        k = off
+        h = wptr[w]
+        end = h + 1 + wl[h]
+        k = h + 1
         while k < end and (wl[k] & mask) != t:
             k += 1
         if k == end:
             wl[k] = one | t
-            wmeta[2 * w + 1] += 1
+            wl[h] += 1
         else:
             wl[k] += one
-    sort_word_lists(wl, wmeta)
-    return wl, wmeta, nt
+    sort_word_lists(wl, wptr)
+    return nt
 
 
 @njit(cache=True)
-def sort_word_lists(wl, wmeta):
-    """Sort each word's packed list by decreasing count (insertion sort; lists are short)."""
-    W = wmeta.shape[0] // 2
+def sort_word_lists(wl, wptr):
+    """Sort each word's packed list by decreasing count (insertion sort; lists are short and
+    nearly sorted after the first sweep)."""
+    W = wptr.shape[0] - 1
     for w in range(W):
-        off = wmeta[2 * w]
-        n = wmeta[2 * w + 1]
-        for a in range(off + 1, off + n):
+        h = wptr[w]
+        n = wl[h]
+        for a in range(h + 2, h + 1 + n):
             e = wl[a]
             b = a - 1
-            while b >= off and wl[b] < e:
+            while b > h and wl[b] < e:
                 wl[b + 1] = wl[b]
                 b -= 1
             wl[b + 1] = e
 
 
 @njit(cache=True)
-def dense_word_topic(wl, wmeta, n_topics, tb):
+def dense_word_topic(wl, wptr, n_topics, tb):
     """(W, T) int64 word-topic counts from the packed lists."""
-    W = wmeta.shape[0] // 2
+    W = wptr.shape[0] - 1
     mask = (1 << tb) - 1
     out = np.zeros((W, n_topics), np.int64)
     for w in range(W):
-        off = wmeta[2 * w]
-        for k in range(off, off + wmeta[2 * w + 1]):
+        h = wptr[w]
+        for k in range(h + 1, h + 1 + wl[h]):
             out[w, wl[k] & mask] = wl[k] >> tb
     return out
 
@@ -152,168 +179,138 @@ def doc_topic_counts(doc_ptr, z, n_topics):
 
 
 @njit(cache=True)
-def gibbs_sweeps(doc_ptr, words, z, wl, wmeta, nt, tb, alpha, beta, n_words, state, n_sweeps):
+def gibbs_sweeps(doc_ptr, toff, z, wl, wptr, nt, tb, alpha, beta, n_words, state, n_sweeps):
     """``n_sweeps`` full collapsed Gibbs sweeps (Eq. 2), documents in order, tokens in order.
 
-    Updates ``z``, the packed word lists ``wl``/``wmeta``, ``nt`` and ``state`` in place."""
+    Per token, with counts excluding the token and c_t = (alpha + n_dt) / (W beta + n_t):
+
+        p(t) ∝ n_wt c_t  (bucket q, over the word's non-zero topics)  +  beta c_t  (all topics)
+
+    which is Eq. 2 exactly ((alpha + n_dt)(beta + n_wt)/(W beta + n_t) = n_wt c_t + beta c_t).
+    The second bucket is SparseLDA's s + r; its total beta sum_t c_t is kept in O(1) per token and
+    it is scanned only when drawn (a few percent of tokens). The word's list is scanned once: the
+    token's own count is subtracted on the fly, so a token that keeps its topic changes no list.
+    Lists are re-sorted by count at the start of every sweep.
+
+    ``toff[i]`` is the list block offset of token i's word. Updates ``z``, ``wl``, ``nt`` and
+    ``state`` in place."""
     T = nt.shape[0]
     D = doc_ptr.shape[0] - 1
+    N = toff.shape[0]
     wbeta = n_words * beta
-    ab = alpha * beta
     mask = (1 << tb) - 1
     one = wl.dtype.type(1) << tb
-    inv = np.empty(T, np.float64)  # 1 / (W beta + n_t)
-    c = np.empty(T, np.float64)  # (alpha + n_dt) / (W beta + n_t)
+    c = np.empty(T, np.float64)
     nd = np.zeros(T, np.int64)
-    dlist = np.zeros(T, np.int64)
-    dpos = np.zeros(T, np.int64)
     qv = np.empty(T, np.float64)
     s0, s1, s2, s3 = state[0], state[1], state[2], state[3]
-    touch = 0
-    for t in range(T):
-        inv[t] = 1.0 / (wbeta + nt[t])
-        c[t] = alpha * inv[t]
-    N = words.shape[0]
     for _sweep in range(n_sweeps):
+        sort_word_lists(wl, wptr)
         for d in range(D):
             lo = doc_ptr[d]
             hi = doc_ptr[d + 1]
             if lo == hi:
                 continue
-            dn = 0
             for i in range(lo, hi):
-                t = z[i]
-                if nd[t] == 0:
-                    dpos[t] = dn
-                    dlist[dn] = t
-                    dn += 1
-                nd[t] += 1
-            s = 0.0
+                nd[z[i]] += 1
+            csum = 0.0
             for t in range(T):
-                s += inv[t]
-            s *= ab
-            r = 0.0
-            for k in range(dn):
-                t = dlist[k]
-                r += nd[t] * inv[t]
-                c[t] = (alpha + nd[t]) * inv[t]
-            r *= beta
+                ct = (alpha + nd[t]) / (wbeta + nt[t])
+                c[t] = ct
+                csum += ct
             for i in range(lo, hi):
-                w = words[i]
+                if i + PREFETCH_DISTANCE < N:
+                    pf = toff[i + PREFETCH_DISTANCE]
+                    prefetch(wl, pf)
+                    if T > 15:
+                        prefetch(wl, pf + 16)
+                h = toff[i]
                 old = z[i]
-                off = wmeta[2 * w]
-                K = wmeta[2 * w + 1]
-                if i + 1 < N:  # start the next token's list load early (software prefetch)
-                    touch += wl[wmeta[2 * words[i + 1]]]
-                # ---- remove token i from the counts
-                io = inv[old]
-                s -= ab * io
-                r -= beta * nd[old] * io
+                K = wl[h]
+                off = h + 1
+                # ---- remove token i from the document and topic counts
+                c_keep = c[old]
+                csum_keep = csum
                 nd[old] -= 1
                 nt[old] -= 1
-                io = 1.0 / (wbeta + nt[old])
-                inv[old] = io
-                s += ab * io
-                r += beta * nd[old] * io
-                c[old] = (alpha + nd[old]) * io
-                if nd[old] == 0:  # drop from the document's topic list
-                    p = dpos[old]
-                    dn -= 1
-                    last = dlist[dn]
-                    dlist[p] = last
-                    dpos[last] = p
-                k = off
-                while (wl[k] & mask) != old:
-                    k += 1
-                e = wl[k] - one
-                end = off + K
-                if e < one:  # count reached zero: remove (the list stays sorted)
-                    K -= 1
-                    end -= 1
-                    for j in range(k, end):
-                        wl[j] = wl[j + 1]
-                    wmeta[2 * w + 1] = K
-                else:
-                    while k + 1 < end and wl[k + 1] > e:
-                        wl[k] = wl[k + 1]
-                        k += 1
-                    wl[k] = e
-                # ---- q bucket over the word's topics (cumulative)
+                c_old = (alpha + nd[old]) / (wbeta + nt[old])
+                c[old] = c_old
+                csum += c_old - c_keep
+                # ---- q bucket over the word's topics, own count excluded on the fly
                 q = 0.0
+                kold = off
+                uo = np.uint64(off)  # unsigned indices: no negative-index wraparound code
+                uold = np.uint64(old)
                 for j in range(K):
-                    e = wl[off + j]
-                    q += c[e & mask] * (e >> tb)
-                    qv[j] = q
+                    jj = uo + np.uint64(j)
+                    e = wl[jj]
+                    t = np.uint64(e & mask)
+                    iso = t == uold  # branch-free: the token's own count
+                    cnt = (e >> tb) - iso
+                    kold = off + j if iso else kold
+                    q += c[t] * cnt
+                    qv[np.uint64(j)] = q
                 u, s0, s1, s2, s3 = _next(s0, s1, s2, s3)
-                u *= s + r + q
+                u *= q + beta * csum
+                kn = -1
                 if u < q:
-                    j = 0
-                    while j < K - 1 and qv[j] <= u:
-                        j += 1
+                    j = 0  # branch-free search: entries of the cumulative sum <= u
+                    for jj in range(K - 1):
+                        j += qv[np.uint64(jj)] <= u
                     kn = off + j
                     new = wl[kn] & mask
                 else:
-                    u -= q
-                    new = -1
-                    if u < r:
-                        for j in range(dn):
-                            t = dlist[j]
-                            u -= beta * nd[t] * inv[t]
-                            if u <= 0.0:
-                                new = t
-                                break
-                        if new < 0:
-                            u = 0.0  # rounding: fall through to the smoothing bucket
-                    else:
-                        u -= r
-                    if new < 0:
-                        new = T - 1
-                        for t in range(T):
-                            u -= ab * inv[t]
-                            if u <= 0.0:
-                                new = t
-                                break
+                    u = (u - q) / beta
+                    new = T - 1
+                    for t in range(T):
+                        u -= c[t]
+                        if u < 0.0:
+                            new = t
+                            break
+                if new == old:  # the token keeps its topic: restore the cached values
+                    nd[old] += 1
+                    nt[old] += 1
+                    c[old] = c_keep
+                    csum = csum_keep
+                    continue
+                # ---- move the token from `old` to `new` in the word's list
+                e = wl[kold] - one
+                if e < one:  # count reached zero: move the last entry into its place
+                    K -= 1
+                    last = off + K
+                    wl[kold] = wl[last]
+                    if kn == last:
+                        kn = kold
+                    wl[h] = K
+                else:
+                    wl[kold] = e
+                if kn < 0:
                     j = 0
                     while j < K and (wl[off + j] & mask) != new:
                         j += 1
                     kn = off + j
                     if j == K:
-                        wl[kn] = new  # count 0, bubbled up below
+                        wl[kn] = new  # count 0, incremented below
                         K += 1
-                        wmeta[2 * w + 1] = K
+                        wl[h] = K
+                wl[kn] += one
                 # ---- add token i with topic `new`
-                e = wl[kn] + one
-                while kn > off and wl[kn - 1] < e:
-                    wl[kn] = wl[kn - 1]
-                    kn -= 1
-                wl[kn] = e
-                io = inv[new]
-                s -= ab * io
-                r -= beta * nd[new] * io
-                if nd[new] == 0:
-                    dpos[new] = dn
-                    dlist[dn] = new
-                    dn += 1
                 nd[new] += 1
                 nt[new] += 1
-                io = 1.0 / (wbeta + nt[new])
-                inv[new] = io
-                s += ab * io
-                r += beta * nd[new] * io
-                c[new] = (alpha + nd[new]) * io
+                c_new = (alpha + nd[new]) / (wbeta + nt[new])
+                csum += c_new - c[new]
+                c[new] = c_new
                 z[i] = new
-            for k in range(dn):
-                t = dlist[k]
-                nd[t] = 0
-                c[t] = alpha * inv[t]
+            for i in range(lo, hi):
+                nd[z[i]] = 0
     state[0], state[1], state[2], state[3] = s0, s1, s2, s3
-    return touch
 
 
 @njit(cache=True)
-def token_conditional(doc_ptr, words, z, wl, wmeta, nt, tb, alpha, beta, n_words, i):
-    """The normalised conditional of token ``i`` as the sampler decomposes it (s + r + q buckets),
-    with token i excluded from the counts. State is not modified. For tests against Eq. 2."""
+def token_conditional(doc_ptr, toff, z, wl, nt, tb, alpha, beta, n_words, i):
+    """The normalised conditional of token ``i`` as the sampler decomposes it (n_wt c_t + beta c_t,
+    c_t = (alpha + n_dt)/(W beta + n_t)), token i excluded. State is not modified. For tests
+    against Eq. 2."""
     T = nt.shape[0]
     wbeta = n_words * beta
     mask = (1 << tb) - 1
@@ -324,23 +321,15 @@ def token_conditional(doc_ptr, words, z, wl, wmeta, nt, tb, alpha, beta, n_words
     for j in range(doc_ptr[d], doc_ptr[d + 1]):
         nd[z[j]] += 1
     old = z[i]
-    w = words[i]
     nd[old] -= 1
     ntx = nt.copy()
     ntx[old] -= 1
-    nw = np.zeros(T, np.int64)
-    off = wmeta[2 * w]
-    for k in range(off, off + wmeta[2 * w + 1]):
-        nw[wl[k] & mask] = wl[k] >> tb
-    nw[old] -= 1
-    p = np.zeros(T, np.float64)
-    for t in range(T):
-        inv = 1.0 / (wbeta + ntx[t])
-        p[t] += alpha * beta * inv  # s
-        if nd[t] > 0:
-            p[t] += beta * nd[t] * inv  # r
-        if nw[t] > 0:
-            p[t] += nw[t] * (alpha + nd[t]) * inv  # q
+    c = (alpha + nd) / (wbeta + ntx)
+    p = beta * c  # smoothing bucket (SparseLDA's s + r)
+    h = toff[i]
+    for k in range(h + 1, h + 1 + wl[h]):
+        t = wl[k] & mask
+        p[t] += ((wl[k] >> tb) - (t == old)) * c[t]  # q bucket
     return p / p.sum()
 
 
@@ -349,7 +338,7 @@ def token_conditional(doc_ptr, words, z, wl, wmeta, nt, tb, alpha, beta, n_words
 
 
 @njit(cache=True)
-def log_p_w_given_z(wl, wmeta, nt, tb, beta, n_words, lg_table):
+def log_p_w_given_z(wl, wptr, nt, tb, beta, n_words, lg_table):
     """log P(w | z) = T [lgamma(W b) - W lgamma(b)] + sum_t [sum_w lgamma(n_wt + b) - lgamma(n_t + W b)].
 
     ``lg_table[n] = lgamma(n + beta)`` for n up to the largest word-topic count."""
@@ -359,10 +348,10 @@ def log_p_w_given_z(wl, wmeta, nt, tb, beta, n_words, lg_table):
     lgb = lg_table[0]
     total = 0.0
     nnz = 0
-    for w in range(W):
-        off = wmeta[2 * w]
-        n = wmeta[2 * w + 1]
-        for k in range(off, off + n):
+    for w in range(wptr.shape[0] - 1):
+        h = wptr[w]
+        n = wl[h]
+        for k in range(h + 1, h + 1 + n):
             total += lg_table[wl[k] >> tb]
         nnz += n
     total += (W * T - nnz) * lgb

@@ -29,6 +29,14 @@ def _topic_bits(n_topics: int) -> int:
     return max(1, int(math.ceil(math.log2(max(n_topics, 2)))))
 
 
+def _aligned_zeros(n: int, dtype) -> np.ndarray:
+    """Zeroed 1-D array whose first element sits on a 64-byte boundary."""
+    itemsize = np.dtype(dtype).itemsize
+    raw = np.zeros(n + 64 // itemsize, dtype)
+    shift = (-raw.ctypes.data % 64) // itemsize
+    return raw[shift:shift + n]
+
+
 class GibbsChain:
     """The state of one collapsed Gibbs chain on a corpus (used by :class:`LDA` and the benchmark).
 
@@ -52,12 +60,12 @@ class GibbsChain:
             raise ValueError("counts has no tokens (every document is empty); LDA needs at least one word occurrence")
         cw = freq[self.order]
         self.tb = _topic_bits(self.n_topics)
-        wide = int(cw.max()) >= 2 ** (31 - self.tb)
-        probe = np.zeros(1, np.int64 if wide else np.int32)
+        dtype = np.int64 if int(cw.max()) >= 2 ** (31 - self.tb) else np.int32
+        self.wptr = K.block_offsets(cw, self.n_topics, np.dtype(dtype).itemsize)
+        self.wl = _aligned_zeros(int(self.wptr[-1]), dtype)
+        self.toff = self.wptr[self.words]
         self.z = rng.integers(0, self.n_topics, size=self.n_tokens, dtype=np.int32)
-        self.wl, self.wmeta, self.nt = K.init_state(
-            self.words, self.z, self.n_words, self.n_topics, np.minimum(cw, self.n_topics), self.tb, probe
-        )
+        self.nt = K.init_lists(self.words, self.z, self.wptr, self.wl, self.n_topics, self.tb)
         self.state = K.seed_state(rng)
         self._lg = np.array([math.lgamma(n + self.beta) for n in range(int(cw.max()) + 1)])
         self.iterations = 0
@@ -65,18 +73,18 @@ class GibbsChain:
     def sweep(self, n: int = 1) -> None:
         """Run ``n`` full Gibbs sweeps."""
         K.gibbs_sweeps(
-            self.doc_ptr, self.words, self.z, self.wl, self.wmeta, self.nt, self.tb,
+            self.doc_ptr, self.toff, self.z, self.wl, self.wptr, self.nt, self.tb,
             self.alpha, self.beta, self.n_words, self.state, int(n),
         )
         self.iterations += int(n)
 
     def log_p_w_given_z(self) -> float:
         """log P(w | z) of the current assignments (Griffiths & Steyvers 2004)."""
-        return float(K.log_p_w_given_z(self.wl, self.wmeta, self.nt, self.tb, self.beta, self.n_words, self._lg))
+        return float(K.log_p_w_given_z(self.wl, self.wptr, self.nt, self.tb, self.beta, self.n_words, self._lg))
 
     def word_topic_counts(self) -> np.ndarray:
         """(W, T) int64 counts n_wt in the caller's word ids."""
-        dense = K.dense_word_topic(self.wl, self.wmeta, self.n_topics, self.tb)
+        dense = K.dense_word_topic(self.wl, self.wptr, self.n_topics, self.tb)
         out = np.empty_like(dense)
         out[self.order] = dense
         return out
@@ -88,7 +96,7 @@ class GibbsChain:
     def conditional(self, i: int) -> np.ndarray:
         """The sampler's normalised conditional (Eq. 2) for token ``i`` (doc-sorted token order)."""
         return K.token_conditional(
-            self.doc_ptr, self.words, self.z, self.wl, self.wmeta, self.nt, self.tb,
+            self.doc_ptr, self.toff, self.z, self.wl, self.nt, self.tb,
             self.alpha, self.beta, self.n_words, int(i),
         )
 
