@@ -30,17 +30,20 @@ STAGES = ("world", "vision", "topics", "fabmap", "env")
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    sub = parser.add_subparsers(dest="stage", required=True)
-    for stage in STAGES:
-        p = sub.add_parser(stage)
-        p.add_argument("--out", required=True, help="JSON file to write")
-        p.add_argument("--cache-dir", default=None, help="artefact cache (default: the user cache)")
-        importlib.import_module(f"benches.{stage}").add_arguments(p)
-    args = parser.parse_args(argv)
+    parser.add_argument("stage", choices=STAGES)
+    stage = parser.parse_args(argv[:1]).stage
+    module = importlib.import_module(f"benches.{stage}")  # only the chosen stage is imported
+    sub = argparse.ArgumentParser(prog=f"bench.py {stage}")
+    sub.add_argument("--out", required=True, help="JSON file to write")
+    sub.add_argument("--cache-dir", default=None, help="artefact cache (default: the user cache)")
+    module.add_arguments(sub)
+    args = sub.parse_args(argv[1:])
+    args.stage = stage
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
     t0 = time.perf_counter()
-    result = importlib.import_module(f"benches.{args.stage}").run(args)
+    result = module.run(args)
     result.setdefault("machine", {"cpus": os.cpu_count(), "python": platform.python_version(), "platform": platform.platform()})
     result.setdefault("bench_wall_s", round(time.perf_counter() - t0, 3))
     out = Path(args.out)
