@@ -78,7 +78,7 @@ def fig4_model_selection(loglik_vs_t: Mapping[int, float], chosen: int | None = 
 def extract_patch(image: np.ndarray, x: float, y: float, size: float, out: int = 40) -> np.ndarray:
     """A square RGB patch of side ``~2 * size`` around keypoint ``(x, y)``, resized to ``out`` px."""
     h, w = image.shape[:2]
-    r = max(4, int(round(size)))
+    r = max(10, int(round(size)))
     x0, y0 = int(round(x)) - r, int(round(y)) - r
     pad = np.pad(image, ((r, r), (r, r), (0, 0)), mode="edge")
     crop = pad[y0 + r : y0 + 3 * r, x0 + r : x0 + 3 * r]
