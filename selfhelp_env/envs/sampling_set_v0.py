@@ -185,12 +185,6 @@ class SamplingSetEnv(gym.Env):
         self.max_samples = (
             max(1, 2 * self.n_samples) if max_samples is None else _config.check_int("max_samples", max_samples, 0)
         )
-        self._init_args = dict(
-            preset=self.preset, scenario_seed=self.scenario_seed, n_cycles=n_cycles, reward=self.reward_name,
-            sample_cost=self.sample_cost, budget=budget, removal=removal, action_mode=self.action_mode,
-            n_candidates=n_candidates, max_queries=max_queries, max_samples=max_samples,
-            render_mode=render_mode, cache_dir=self.cache_dir, source=self.source,
-        )
 
         self._attach()  # loads (or builds) the scenario once per process; validates n_cycles
         T = self._backend.n_topics
