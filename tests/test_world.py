@@ -114,7 +114,11 @@ def test_world_themes(route, stats_sets):
     urban, college = stats_sets["urban"][0], stats_sets["college"][0]
     assert set(college.themes) <= {"medieval", "park"} and {"medieval", "park"} <= set(college.themes)
     assert "medieval" not in set(urban.themes)
-    assert len(set(urban.themes) & {"brick", "modern", "plaster", "shops"}) >= 3
+    assert len(set(urban.themes) & {"brick", "modern", "plaster", "shops"}) >= 2
+    from selfhelp_env.world.layout import make_layout
+
+    blocks = {THEMES[t] for t in np.unique(make_layout("urban", WorldConfig.from_preset("tiny"), 0).themes)}
+    assert blocks == {"brick", "modern", "plaster", "shops", "park", "plaza"}
     assert set(route.themes) & {"modern", "shops"}
     for s in (urban, college):
         assert len(s.gt_pairs) == 0 and np.all(s.sections == 0) and np.all(s.passes == 0)

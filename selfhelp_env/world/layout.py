@@ -55,38 +55,64 @@ class Layout:
 
 
 # --------------------------------------------------------------------------- themes
+def _districts(n: int, size: int, rng: np.random.Generator) -> np.ndarray:
+    """District id of every block: squares of ``size`` x ``size`` blocks on a randomly offset grid."""
+    ox, oy = rng.integers(0, size, 2)
+    ii, jj = np.meshgrid(np.arange(n) + ox, np.arange(n) + oy, indexing="ij")
+    di, dj = ii // size, jj // size
+    return (di * (n // size + 2) + dj).astype(np.int64)
+
+
+def _balanced(kinds: list[int], weights: np.ndarray, count: int, rng: np.random.Generator) -> np.ndarray:
+    """``count`` draws from ``kinds`` in proportion to ``weights`` by quota (no theme left out when
+    ``count >= len(kinds)``), in random order."""
+    w = np.asarray(weights, np.float64) / np.sum(weights)
+    quota = np.floor(w * count).astype(np.int64)
+    rest = count - quota.sum()
+    if rest > 0:
+        quota[rng.choice(len(kinds), size=rest, replace=False, p=w)] += 1
+    return rng.permutation(np.repeat(np.asarray(kinds, np.int64), quota))
+
+
 def assign_themes(name: str, grid: int, rng: np.random.Generator) -> np.ndarray:
-    """Block themes: districts of one street theme (nearest district seed), with parks and plazas."""
+    """Block themes: districts of 2 x 2 blocks of one street theme, themes balanced by quota over
+    the districts; some blocks are parks and plazas. ``college``: medieval quads and parkland."""
     n = grid + 1
     idx = {t: THEMES.index(t) for t in THEMES}
-    ii, jj = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
-    cells = np.stack([ii.ravel(), jj.ravel()], 1).astype(np.float64)
+    dist = _districts(n, 2, rng)
+    ids, inv = np.unique(dist, return_inverse=True)
     if name == "college":
-        # medieval quads and parkland in patches
-        k = max(2, n * n // 4)
-        seeds = rng.random((k, 2)) * n
-        kinds = np.where(rng.random(k) < 0.45, idx["park"], idx["medieval"])
-        kinds[0], kinds[1] = idx["medieval"], idx["park"]
-        near = cKDTree(seeds).query(cells)[1]
-        return kinds[near].reshape(n, n).astype(np.int64)
+        kinds = _balanced([idx["medieval"], idx["park"]], np.array([0.58, 0.42]), len(ids), rng)
+        return kinds[inv].reshape(n, n).astype(np.int64)
     if name == "urban":
-        street_p = np.array([0.27, 0.25, 0.23, 0.25])
+        street_p = np.array([0.25, 0.25, 0.25, 0.25])
         p_park, p_plaza = 0.12, 0.06
-    else:  # citycentre: modern streets, shops, signs, cars
-        street_p = np.array([0.2, 0.33, 0.15, 0.32])
+    else:  # citycentre: more modern streets and shops (signs, cars)
+        street_p = np.array([0.2, 0.32, 0.16, 0.32])
         p_park, p_plaza = 0.09, 0.08
-    k = max(4, n * n // 6)
-    seeds = rng.random((k, 2)) * n
-    kinds = np.array([idx[t] for t in STREET_THEMES])[rng.choice(4, size=k, p=street_p / street_p.sum())]
-    kinds[:4] = [idx[t] for t in STREET_THEMES]  # every street theme occurs
-    near = cKDTree(seeds).query(cells)[1]
-    themes = kinds[near]
-    u = rng.random(n * n)
-    themes = np.where(u < p_park, idx["park"], np.where(u < p_park + p_plaza, idx["plaza"], themes))
-    # at least one park and one plaza near the middle
-    mid = (n // 2) * n + n // 2
-    themes[mid] = idx["park"]
-    themes[min(n * n - 1, mid + 1)] = idx["plaza"]
+    k_park = max(1, int(round(p_park * n * n)))
+    k_plaza = max(1, int(round(p_plaza * n * n)))
+    if name == "citycentre" and n <= 6:
+        # a small city: its drive circles the inner blocks, so hand out the themes from the centre
+        # outwards in full cycles (every street theme among the nearest blocks), a park and a plaza near the middle
+        ii, jj = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+        r = np.hypot(ii - (n - 1) / 2, jj - (n - 1) / 2).ravel() + 0.01 * rng.random(n * n)
+        order = np.argsort(r)
+        cycles = np.concatenate([rng.permutation([idx[t] for t in STREET_THEMES]) for _ in range(n * n // 4 + 1)])
+        themes = np.empty(n * n, np.int64)
+        themes[order] = cycles[: n * n]
+        near = order[: min(n * n, 12)]
+        pick = rng.choice(near, size=2, replace=False)
+        themes[pick[0]], themes[pick[1]] = idx["park"], idx["plaza"]
+        rest = rng.permutation(order[12:])
+        themes[rest[: max(0, k_park - 1)]] = idx["park"]
+        themes[rest[max(0, k_park - 1): max(0, k_park - 1) + max(0, k_plaza - 1)]] = idx["plaza"]
+        return themes.reshape(n, n)
+    kinds = _balanced([idx[t] for t in STREET_THEMES], street_p, len(ids), rng)
+    themes = kinds[inv].reshape(-1)
+    cells = rng.permutation(n * n)
+    themes[cells[:k_park]] = idx["park"]
+    themes[cells[k_park:k_park + k_plaza]] = idx["plaza"]
     return themes.reshape(n, n).astype(np.int64)
 
 
@@ -211,6 +237,11 @@ def _neighbours(node: tuple[int, int], grid: int) -> list[tuple[int, int]]:
     return [(a, b) for a, b in out if 0 <= a < grid and 0 <= b < grid]
 
 
+def _is_left(u: tuple, v: tuple, w: tuple) -> bool:
+    """Whether going u -> v -> w turns left."""
+    return (v[0] - u[0]) * (w[1] - v[1]) - (v[1] - u[1]) * (w[0] - v[0]) > 0
+
+
 def _bfs_to_old(cur: tuple, targets: set, grid: int, rng: np.random.Generator, max_len: int) -> list | None:
     """Shortest list of directed edges continuing from edge ``cur`` (no U-turns) whose last edge is
     in ``targets``; ``None`` if none within ``max_len`` edges."""
@@ -266,7 +297,9 @@ def _route_edges(grid: int, n_edges: int, n_sections: int, rng: np.random.Genera
                 last_revisit = len(route)
                 continue
         nbrs = [w for w in _neighbours(v, grid) if w != u]
-        weights = np.array([6.0 if frozenset((v, w)) not in visited_und else 1.0 for w in nbrs])
+        # prefer new streets; avoid left turns, which keep the (left-looking) camera on the same block
+        weights = np.array([(6.0 if frozenset((v, w)) not in visited_und else 1.0) * (0.1 if _is_left(u, v, w) else 1.0)
+                            for w in nbrs])
         w = nbrs[int(rng.choice(len(nbrs), p=weights / weights.sum()))]
         route.append((v, w))
         visited_und.add(frozenset((v, w)))
@@ -281,11 +314,13 @@ def route_layout(config: WorldConfig, seed: int) -> Layout:
     spacing = config.route_spacing
     length_needed = n * spacing + spacing
     n_edges = int(math.ceil(length_needed / pitch)) + 1
-    grid = 3
-    while 2 * grid * (grid - 1) < 0.75 * n_edges:
-        grid += 1
-    grid = min(max(grid, 3), 40)
+    big = 3
+    while 2 * big * (big - 1) < 1.2 * n_edges:
+        big += 1
+    big = min(big, 40)
     for attempt in range(64):
+        # the largest city (most exploration) in which every section gets a revisit
+        grid = max(3, big - attempt // 8)
         rng = np.random.default_rng([seed, 12, attempt])
         themes = assign_themes("citycentre", grid, rng)
         edges = _route_edges(grid, n_edges, S, rng)

@@ -26,7 +26,7 @@ DEPTH = 8.0
 PAVEMENT = 3.2
 MAX_TEXTURES = 1000
 MAX_MATERIALS = 1000
-CUBE_KINDS = ("foliage", "hedge", "bark")  # mapped on ellipsoids / cylinders: cube textures
+CUBE_KINDS = ("foliage", "bark")  # mapped on ellipsoids / cylinders: cube textures
 
 
 @dataclass
@@ -232,37 +232,57 @@ def _tree(bd: _Builder, base, scale: float = 1.0) -> None:
     h = float(rng.uniform(2.2, 3.5)) * scale + 1.0
     r = float(rng.uniform(2.0, 3.4)) * scale
     bd.add("cylinder", (0.18 * scale + 0.08, h / 2), (base[0], base[1], h / 2), 0.0, bd.material("bark"))
-    bd.add("ellipsoid", (r, r, r * float(rng.uniform(0.8, 1.2))), (base[0], base[1], h + r * 0.75), 0.0,
-           bd.material("foliage"), rgba=(*bd.tint(0.25), 1))
+    fm = bd.material("foliage")
+    tint = bd.tint(0.25)
+    bd.add("ellipsoid", (r, r, r * float(rng.uniform(0.8, 1.2))), (base[0], base[1], h + r * 0.75), 0.0, fm, rgba=(*tint, 1))
+    for _ in range(int(rng.integers(1, 4))):  # lobes: an irregular crown outline
+        a = float(rng.uniform(0, 2 * math.pi))
+        rr = r * float(rng.uniform(0.45, 0.7))
+        off = r * 0.7
+        bd.add("ellipsoid", (rr, rr, rr * 0.9), (base[0] + off * math.cos(a), base[1] + off * math.sin(a),
+               h + r * float(rng.uniform(0.3, 1.2))), 0.0, fm, rgba=(*(0.92 * np.asarray(tint)), 1))
 
 
 def _park_block(bd: _Builder, cx: float, cy: float, b: float, fronts: list[Frontage], college: bool) -> None:
     rng = bd.rng
-    bd.add("box", (b, b, 0.03), (cx, cy, 0.03), 0.0, bd.material("grass", (b / 4, b / 4)))
+    bd.add("box", (b, b, 0.03), (cx, cy, 0.03), 0.0, bd.material("grass", (b / 3, b / 3)))
     for f in fronts:
         # hedge along the frontage with a gap (entrance)
         gap = float(rng.uniform(-f.half * 0.5, f.half * 0.5))
+        hh = float(rng.uniform(0.8, 1.9))
         for a0, a1 in ((-f.half, gap - 1.5), (gap + 1.5, f.half)):
             if a1 - a0 > 1.0:
-                hh = float(rng.uniform(0.7, 1.3))
                 bd.add("box", ((a1 - a0) / 2, 0.45, hh / 2), f.point((a0 + a1) / 2, -0.6, hh / 2), f.yaw,
-                       bd.material("hedge", ((a1 - a0) / 3, 0.5)), rgba=(*bd.tint(0.2), 1))
-        # path and benches behind the hedge
-        bd.add("box", (f.half - 1.5, 1.0, 0.04), f.point(0.0, -2.5, 0.04), f.yaw, bd.material("gravel", (f.half / 2, 1)))
-        for _ in range(int(rng.integers(0, 3))):
+                       bd.material("hedge", ((a1 - a0) / 2, max(0.5, hh / 2))), rgba=(*bd.tint(0.2), 1))
+        # shrubs and flower beds in front of / behind the hedge, path and benches
+        for a in rng.uniform(-f.half + 1, f.half - 1, int(rng.integers(2, 6))):
+            r = float(rng.uniform(0.6, 1.3))
+            bd.add("ellipsoid", (r, r, r * 0.8), f.point(float(a), -1.8 - r, r * 0.7 + hh * 0.3), 0.0,
+                   bd.material("foliage"), rgba=(*bd.tint(0.3), 1))
+        if rng.random() < 0.6:
+            a = float(rng.uniform(-f.half + 4, f.half - 4))
+            bd.add("box", (2.5, 0.8, 0.12), f.point(a, -3.2, 0.12), f.yaw, bd.material("flowers", (2, 1)))
+        bd.add("box", (f.half - 1.5, 1.0, 0.04), f.point(0.0, -4.5, 0.04), f.yaw, bd.material("gravel", (f.half / 2, 1)))
+        for _ in range(int(rng.integers(1, 3))):
             a = float(rng.uniform(-f.half + 3, f.half - 3))
             wm = bd.material("wood")
-            bd.add("box", (0.9, 0.25, 0.04), f.point(a, -3.8, 0.45), f.yaw, wm)
-            bd.add("box", (0.9, 0.04, 0.25), f.point(a, -4.05, 0.75), f.yaw, wm)
+            bd.add("box", (0.9, 0.25, 0.04), f.point(a, -5.8, 0.45), f.yaw, wm)
+            bd.add("box", (0.9, 0.04, 0.25), f.point(a, -6.05, 0.75), f.yaw, wm)
         if not college:
-            # pavement
+            # pavement and a lamp post
             bd.add("box", (f.half, PAVEMENT / 2, 0.06), f.point(0.0, PAVEMENT / 2, 0.06), f.yaw,
                    bd.material("paving", (f.half / 2, PAVEMENT / 2)))
-    # trees: a loose grid over the park
-    for gx in np.arange(-b + 5, b - 3, 7.0):
-        for gy in np.arange(-b + 5, b - 3, 7.0):
+            a = float(rng.uniform(-f.half + 3, f.half - 3))
+            bd.add("cylinder", (0.07, 2.2), f.point(a, PAVEMENT - 0.3, 2.2), 0.0, bd.material("paving"), rgba=(0.15, 0.16, 0.18, 1))
+        # a first row of trees close to the frontage
+        for a in np.arange(-f.half + 3, f.half - 2, float(rng.uniform(6, 9))):
+            if rng.random() < 0.8:
+                _tree(bd, f.point(float(a + rng.uniform(-1, 1)), -float(rng.uniform(5.5, 8)), 0.0), scale=float(rng.uniform(0.9, 1.4)))
+    # trees: a loose grid over the interior
+    for gx in np.arange(-b + 12, b - 10, 8.0):
+        for gy in np.arange(-b + 12, b - 10, 8.0):
             if rng.random() < 0.7:
-                _tree(bd, (cx + gx + rng.uniform(-2, 2), cy + gy + rng.uniform(-2, 2), 0.0), scale=float(rng.uniform(0.9, 1.5)))
+                _tree(bd, (cx + gx + rng.uniform(-2, 2), cy + gy + rng.uniform(-2, 2), 0.0), scale=float(rng.uniform(1.0, 1.6)))
 
 
 def _plaza_block(bd: _Builder, cx: float, cy: float, b: float, fronts: list[Frontage]) -> None:

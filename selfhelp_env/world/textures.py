@@ -98,7 +98,7 @@ def brick_wall(rng: np.random.Generator, h: int, w: int, colour: str | None = No
     colour = colour or rng.choice(list(BRICK_COLOURS))
     bond = bond or rng.choice(["stretcher", "flemish", "english"])
     base = np.asarray(BRICK_COLOURS[colour], np.float32)
-    mortar = _jitter(rng, (185, 180, 168), 0.08)
+    mortar = 0.55 * _jitter(rng, (185, 180, 168), 0.08) + 0.45 * base * 1.1
     bl, bh = brick_px
     joint = 2
     img = np.empty((h, w, 3), np.float32)
@@ -119,14 +119,15 @@ def brick_wall(rng: np.random.Generator, h: int, w: int, colour: str | None = No
         for u in units:
             if x >= w:
                 break
-            c = base * (0.72 + 0.5 * rng.random()) + rng.normal(0, 6, 3)
+            c = base * (0.82 + 0.3 * rng.random()) + rng.normal(0, 5, 3)
             if rng.random() < 0.06:
                 c = c * 0.6  # burnt brick
             img[y0:y0 + bh, max(0, x):max(0, x + u - joint)] = c
             x += u
-    img = _shade(img, _noise(rng, h, w, 64), 0.12)
-    img = _shade(img, _noise(rng, h, w, 4, 2), 0.12)
-    return _clip(_grain(rng, img, 5))
+    img = _shade(img, _noise(rng, h, w, 64), 0.14)
+    img = _shade(img, _noise(rng, h, w, 4, 2), 0.08)
+    img = cv2.GaussianBlur(img, (3, 3), 0.7)
+    return _clip(_grain(rng, img, 4))
 
 
 def stone_wall(rng: np.random.Generator, h: int, w: int, kind: str | None = None) -> np.ndarray:
@@ -157,7 +158,7 @@ def stone_wall(rng: np.random.Generator, h: int, w: int, kind: str | None = None
     img = _shade(img, _noise(rng, h, w, 6, 3), 0.16)
     # lichen / weathering stains
     stain = _noise(rng, h, w, 32) > 0.68
-    img[stain] *= np.array([0.85, 0.88, 0.78], np.float32)
+    img[stain] *= np.array([0.92, 0.93, 0.87], np.float32)
     return _clip(_grain(rng, img, 7))
 
 
@@ -298,16 +299,25 @@ def plaster_facade(rng: np.random.Generator) -> np.ndarray:
 
 
 def modern_facade(rng: np.random.Generator) -> np.ndarray:
-    """Glass curtain wall or steel panels: a regular grid of mullions, reflections, spandrels."""
+    """Glass curtain wall, steel panels or ribbon windows: a regular grid of mullions and transoms,
+    reflections of the street opposite, office interiors, blinds."""
     s = FACADE
     kind = rng.choice(["curtain", "panel", "ribbon"])
     glass = _jitter(rng, rng.choice([(70, 110, 140), (40, 70, 90), (100, 130, 120), (60, 80, 110)]), 0.15)
     steel = _jitter(rng, rng.choice([(190, 195, 200), (60, 62, 66), (150, 155, 160), (220, 222, 224)]), 0.05)
     img = np.empty((s, s, 3), np.float32)
     img[:] = steel
-    # sky/building reflection gradient across the glass, diagonal
-    yy, xx = np.mgrid[0:s, 0:s].astype(np.float32) / s
-    refl = 0.55 + 0.6 * (0.5 + 0.5 * np.sin(6.0 * (xx * 0.7 + yy) + rng.uniform(0, 6)))
+    # reflection of a skyline: blocky silhouettes, bright sky above, blurred
+    refl = np.full((s, s), 1.25, np.float32)
+    x = 0
+    while x < s:
+        bw = int(rng.integers(30, 110))
+        top = int(rng.integers(s // 5, int(s * 0.75)))
+        refl[top:, x:x + bw] = 0.55 + 0.35 * rng.random()
+        for wy in range(top + 8, s, 18):  # reflected windows
+            refl[wy:wy + 7, x + 4:x + bw - 4:12] *= 0.7
+        x += bw
+    refl = cv2.GaussianBlur(refl, (0, 0), 2.0)
     nx = int(rng.choice([4, 6, 8]))
     ny = int(rng.choice([4, 6])) if kind != "ribbon" else 4
     cw, ch = s / nx, s / ny
@@ -317,19 +327,37 @@ def modern_facade(rng: np.random.Generator) -> np.ndarray:
             x0, y0 = i * cw + mull, j * ch + mull
             x1, y1 = (i + 1) * cw - mull, (j + 1) * ch - mull
             if kind == "ribbon" and j % 2 == 1:
-                y1 = y0 + ch * 0.35  # spandrel band
+                _rect(img, x0 - mull, y0 - mull, x1 + mull, y1 + mull, steel * (0.9 + 0.1 * rng.random()))
                 continue
             if kind == "panel" and (i + j) % 3 == 0:
                 _rect(img, x0, y0, x1, y1, steel * 0.85)
+                for b in range(int(y0) + 6, int(y1), 10):  # ribbed cladding
+                    cv2.line(img, (int(x0), b), (int(x1), b), tuple(float(c) for c in steel * 0.7), 1)
                 continue
-            cell = glass * (0.8 + 0.4 * rng.random())
             sl = (slice(int(y0), int(y1)), slice(int(x0), int(x1)))
+            cell = glass * (0.8 + 0.4 * rng.random())
             img[sl] = cell * refl[sl][..., None]
-            if rng.random() < 0.25:  # lit office / blinds
-                lim = int(y0 + (y1 - y0) * rng.uniform(0.2, 0.7))
-                img[int(y0):lim, int(x0):int(x1)] = _jitter(rng, (210, 210, 200), 0.05)
+            u = rng.random()
+            if u < 0.3:  # lit office: ceiling lights, desks, monitors, a plant
+                ix0, ix1, iy0, iy1 = int(x0), int(x1), int(y0), int(y1)
+                img[iy0:iy1, ix0:ix1] = img[iy0:iy1, ix0:ix1] * 0.4 + _jitter(rng, (200, 200, 190), 0.05) * 0.6
+                for lx in range(ix0 + 6, ix1 - 10, 22):
+                    _rect(img, lx, iy0 + 3, lx + 12, iy0 + 6, (250, 250, 240))
+                dy = iy0 + int((iy1 - iy0) * 0.62)
+                _rect(img, ix0, dy, ix1, dy + 4, (90, 80, 70))
+                for mx in rng.uniform(ix0, max(ix0 + 1, ix1 - 14), int(rng.integers(1, 4))):
+                    _rect(img, mx, dy - 14, mx + 12, dy - 2, (30, 30, 35))
+                if rng.random() < 0.5:
+                    px = int(rng.uniform(ix0 + 4, max(ix0 + 5, ix1 - 8)))
+                    cv2.circle(img, (px, dy - 10), 7, (50, 110, 50), -1)
+            elif u < 0.5:  # blinds
+                lim = int(y0 + (y1 - y0) * rng.uniform(0.3, 0.9))
+                img[int(y0):lim, int(x0):int(x1)] = _jitter(rng, (215, 212, 200), 0.05)
                 for b in range(int(y0), lim, 4):
-                    img[b, int(x0):int(x1)] *= 0.8
+                    img[b, int(x0):int(x1)] *= 0.75
+            if kind == "curtain":  # transom
+                ty = int(y0 + (y1 - y0) * 0.72)
+                cv2.line(img, (int(x0), ty), (int(x1), ty), tuple(float(c) for c in steel), 3)
     # bright mullion highlights for crisp straight edges
     for i in range(nx + 1):
         x = int(i * cw)
@@ -366,16 +394,48 @@ def ground_floor(rng: np.random.Generator, theme: str) -> np.ndarray:
         _door(img, rng, 300, 70, 380, h, surround=base * 1.1)
         _sash_window(img, rng, 80, 60, 190, 190, (245, 245, 240))
     elif theme == "modern":
-        img = modern_facade(rng)[:h].astype(np.float32)
-        # glass entrance doors with steel frame
-        _rect(img, 200, 60, 312, h, (40, 45, 50))
-        _rect(img, 206, 66, 254, h, (90, 120, 140))
-        _rect(img, 258, 66, 306, h, (90, 120, 140))
-        cv2.line(img, (230, 120), (230, 180), (200, 200, 200), 3)
-        cv2.line(img, (282, 120), (282, 180), (200, 200, 200), 3)
+        img = _modern_lobby(rng)
     else:  # shops
         img = shopfront(rng)
     return _clip(img)
+
+
+def _modern_lobby(rng: np.random.Generator) -> np.ndarray:
+    """A glazed modern ground floor: a lit lobby behind full-height glass (reception, people,
+    plants, posters), revolving door, a company sign and a bike rack."""
+    w, h = GROUND_W, GROUND_H
+    steel = _jitter(rng, rng.choice([(70, 72, 78), (180, 184, 190), (40, 42, 46)]), 0.05)
+    img = np.empty((h, w, 3), np.float32)
+    img[:] = _jitter(rng, (205, 205, 195), 0.05)  # lit interior
+    _rect(img, 0, 0, w, 24, steel)
+    for x in range(0, w, 20):  # ceiling lights
+        _rect(img, x + 4, 30, x + 14, 34, (250, 250, 240))
+    _rect(img, 0, h - 70, w, h - 60, (150, 140, 130))  # desk line
+    for _ in range(int(rng.integers(4, 9))):  # people: head and body
+        x = float(rng.uniform(10, w - 20))
+        c = rng.integers(20, 200, 3)
+        _rect(img, x, h - 120, x + 16, h - 30, c)
+        cv2.circle(img, (int(x + 8), h - 130), 8, (int(rng.integers(60, 200)), int(rng.integers(40, 150)), 90), -1)
+    for x in rng.uniform(10, w - 30, int(rng.integers(1, 3))):  # plants
+        cv2.circle(img, (int(x + 10), h - 60), 16, (40, 100, 40), -1)
+        _rect(img, x, h - 50, x + 20, h - 24, (120, 90, 60))
+    if rng.random() < 0.6:  # poster
+        x = float(rng.uniform(20, w - 90))
+        _rect(img, x, 60, x + 60, 140, rng.integers(40, 250, 3))
+        _fit_text(img, str(rng.choice(["OPEN", "SALE", "NEW", "24/7"])), x + 4, 80, x + 56, 120, (255, 255, 255), 2)
+    refl = cv2.GaussianBlur(rng.random((h, w), dtype=np.float32), (0, 0), 12)
+    img *= (0.8 + 0.5 * (refl - refl.min()) / (np.ptp(refl) + 1e-6))[..., None]
+    for x in range(0, w + 1, int(rng.choice([64, 128]))):  # mullions
+        _rect(img, x - 4, 0, x + 4, h, steel)
+    _rect(img, 0, h - 8, w, h, steel * 0.8)
+    cx = int(rng.choice([128, 384]))  # revolving door
+    cv2.circle(img, (cx, h - 60), 52, tuple(float(c) for c in steel), 4)
+    cv2.line(img, (cx, h - 112), (cx, h - 8), tuple(float(c) for c in steel), 4)
+    sign = _jitter(rng, rng.choice([(20, 60, 140), (200, 30, 40), (20, 20, 20), (240, 240, 240)]), 0.05)
+    fg = (255, 255, 255) if sign.mean() < 140 else (20, 20, 20)
+    _rect(img, 20, 2, 220, 22, sign)
+    _fit_text(img, str(rng.choice(["NOVA HOUSE", "ATLAS", "ZENITH PLC", "UNITY TOWER", "APEX", "VERTEX", "ORBIT"])), 24, 2, 216, 22, fg, 2)
+    return _clip(_grain(rng, img, 2))
 
 
 def shopfront(rng: np.random.Generator) -> np.ndarray:
@@ -521,24 +581,41 @@ def foliage(rng: np.random.Generator, s: int = 256) -> np.ndarray:
     """Leafy canopy: layered small leaves in greens over dark gaps."""
     base = _jitter(rng, rng.choice([(60, 100, 40), (80, 110, 50), (50, 85, 45), (100, 115, 45)]), 0.1)
     img = np.empty((s, s, 3), np.float32)
-    img[:] = base * 0.3
+    img[:] = base * 0.22
     for layer in range(3):
-        n = int(s * s / (40 - 8 * layer))
+        n = int(s * s / (70 - 15 * layer))
         xs, ys = rng.integers(0, s, n), rng.integers(0, s, n)
-        shade = 0.5 + 0.3 * layer
-        cols = base * (shade + 0.35 * rng.random((n, 1)))
+        shade = 0.55 + 0.45 * layer
+        cols = np.minimum(base * (shade + 0.5 * rng.random((n, 1))), 255)
         ang = rng.uniform(0, 180, n)
-        ax = rng.integers(3, 7, n)
+        ax = rng.integers(4, 10, n)
         for x, y, c, a, r in zip(xs, ys, cols, ang, ax):
             cv2.ellipse(img, (int(x), int(y)), (int(r), int(r) // 2 + 1), float(a), 0, 360, (float(c[0]), float(c[1]), float(c[2])), -1)
-    img = _shade(img, _noise(rng, s, s, 48), 0.2)
+    img = _shade(img, _noise(rng, s, s, 48), 0.3)
+    # dark gaps between leaf clusters
+    gaps = _noise(rng, s, s, 12, 2) < 0.33
+    img[gaps] *= 0.45
     return _clip(_grain(rng, img, 6))
 
 
 def hedge(rng: np.random.Generator, s: int = 256) -> np.ndarray:
     img = foliage(rng, s).astype(np.float32)
-    img = _shade(img, _noise(rng, s, s, 2, 1), 0.22)  # fine clipped twigs
-    return _clip(img * 0.85)
+    img = _shade(img, _noise(rng, s, s, 3, 1), 0.25)  # fine clipped twigs
+    return _clip(img * 1.05)
+
+
+def flowers(rng: np.random.Generator, s: int = 256) -> np.ndarray:
+    """A flower bed: dark soil, green leaves, bright petals."""
+    img = np.empty((s, s, 3), np.float32)
+    img[:] = _jitter(rng, (70, 50, 35), 0.1)
+    for col, n, r in (((50, 110, 40), s * s // 60, 5), (None, s * s // 90, 3)):
+        xs, ys = rng.integers(0, s, n), rng.integers(0, s, n)
+        palette = [(220, 40, 50), (240, 200, 40), (240, 240, 240), (150, 60, 170), (240, 120, 30)]
+        pal = palette[int(rng.integers(len(palette)))], palette[int(rng.integers(len(palette)))]
+        for x, y, k in zip(xs, ys, rng.random(n)):
+            c = col if col is not None else pal[int(k * 2) % 2]
+            cv2.circle(img, (int(x), int(y)), r, tuple(float(v) * (0.8 + 0.4 * k) for v in c), -1)
+    return _clip(_grain(rng, img, 5))
 
 
 def bark(rng: np.random.Generator, s: int = 128) -> np.ndarray:
@@ -554,10 +631,10 @@ def grass(rng: np.random.Generator, s: int = 256) -> np.ndarray:
     img = np.empty((s, s, 3), np.float32)
     img[:] = base
     img = _shade(img, _noise(rng, s, s, 64), 0.2)
-    n = s * s // 6
+    n = s * s // 4
     xs, ys = rng.integers(0, s, n), rng.integers(0, s, n)
     dx = rng.integers(-2, 3, n)
-    f = 0.6 + 0.7 * rng.random(n)
+    f = 0.5 + 0.9 * rng.random(n)
     for x, y, d, k in zip(xs, ys, dx, f):
         cv2.line(img, (int(x), int(y)), (int(x + d), int(y - 5)), tuple(float(c) for c in base * k), 1)
     return _clip(_grain(rng, img, 6))
@@ -566,8 +643,12 @@ def grass(rng: np.random.Generator, s: int = 256) -> np.ndarray:
 def asphalt(rng: np.random.Generator, s: int = 256) -> np.ndarray:
     g = 78 + 20 * rng.random()
     img = np.full((s, s, 3), g, np.float32)
-    img = _shade(img, _noise(rng, s, s, 64), 0.1)
-    img = _grain(rng, img, 14)
+    img = _shade(img, _noise(rng, s, s, 64), 0.12)
+    img = _grain(rng, img, 10)
+    n = s * s // 30
+    xs, ys = rng.integers(0, s, n), rng.integers(0, s, n)
+    for x, y, k in zip(xs, ys, rng.random(n)):
+        cv2.circle(img, (int(x), int(y)), 1 + int(k > 0.8), (g * (0.55 + 0.9 * k),) * 3, -1)
     img = cv2.GaussianBlur(img, (3, 3), 0.6)
     return _clip(img)
 
@@ -648,6 +729,7 @@ def _pool_spec() -> dict[str, tuple[Callable[[np.random.Generator], np.ndarray],
         "foliage": (foliage, 4),
         "hedge": (hedge, 2),
         "bark": (bark, 2),
+        "flowers": (flowers, 2),
         "grass": (grass, 2),
         "asphalt": (asphalt, 1),
         "paving": (lambda r: paving(r, "slabs"), 2),
