@@ -69,9 +69,9 @@ Public API::
 
 from __future__ import annotations
 
-import dataclasses
 import logging
-from dataclasses import dataclass, field
+import time
+from dataclasses import dataclass
 from typing import Any, ClassVar, Sequence
 
 import numpy as np
@@ -547,6 +547,12 @@ class SamplingSetEvolution:
     def n_sections(self) -> int:
         return self.arrays.n_sections
 
+    @property
+    def has_true_match(self) -> np.ndarray:
+        """(N,) bool: route images with a ground-truth earlier match outside the exclusion window
+        (the recall denominator)."""
+        return self._has_true.copy()
+
     def section_indices(self, cycle: int | None = None) -> np.ndarray:
         """Route indices of section ``cycle`` (default: the section the next step observes)."""
         c = self._cycle if cycle is None else _config.check_int("cycle", cycle, 0, self.n_sections - 1)
@@ -677,8 +683,6 @@ class SamplingSetEvolution:
         """One cycle of Algorithm 1: observe the next section, choose the ``k`` most novel (or use
         ``queries``, route indices, typically from that section), retrieve ``n`` samples each,
         augment, evaluate. ``k``/``n`` default to the config. Raises when all cycles are done."""
-        import time
-
         t0 = time.perf_counter()
         if self.done:
             raise ValueError(f"all {self.config.n_cycles} cycles are done; call reset() to start over")

@@ -217,7 +217,7 @@ def run_seed(scn, seed: int, random_repeats: int = 5, progress: bool = False) ->
         "n_repository": D,
         "n_route": evo.arrays.n_route,
         "n_gt_pairs": int(evo.arrays.gt_pairs.shape[0]),
-        "n_queries_with_true_match": int(evo._has_true.sum()),
+        "n_queries_with_true_match": int(evo.has_true_match.sum()),
         "cycles": cycles,
         "random_queries": rq,
         "temperature_sweep": sweep,
