@@ -17,10 +17,12 @@ likelihood matrices the evolution loop needs:
 :mod:`selfhelp_env.evolution`; :meth:`Scenario.evolution` gives a ready
 :class:`~selfhelp_env.evolution.SamplingSetEvolution`.
 
-Caching: the stages cache their own artefacts (rendered images, features, vocabulary, bags); this
-module caches the topic model (kind ``scenario-lda``), the Chow-Liu tree (``scenario-tree``) and
-the matrices (``scenario-arrays``) under keys from ``config_key`` of every configuration that
-produced them, so a second :meth:`Scenario.build` only loads arrays.
+Caching: every artefact goes through one :class:`~selfhelp_env.cache.Cache`: rendered worlds
+(kind ``world``), features, vocabulary and bags (``vision-*``), the topic model
+(``topics.fit_cached``, kind ``lda``, keyed on the count matrix's content), the Chow-Liu tree
+(``ChowLiuTree.fit_cached``, ``chowliu``), and this module's fold-in, perplexity and FAB-MAP
+matrices (``scenario-arrays``, keyed on the world sources and the vision, topic and FAB-MAP
+configs), so a second :meth:`Scenario.build` only loads arrays (about a second on ``small``).
 
 Usage::
 
