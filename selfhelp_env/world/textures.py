@@ -93,7 +93,7 @@ BRICK_COLOURS = {
 
 
 def brick_wall(rng: np.random.Generator, h: int, w: int, colour: str | None = None, bond: str | None = None,
-               brick_px: tuple[int, int] = (22, 8)) -> np.ndarray:
+               brick_px: tuple[int, int] = (30, 11)) -> np.ndarray:
     """A brick wall: stretcher, Flemish or English bond, mortar joints, per-brick colour variation."""
     colour = colour or rng.choice(list(BRICK_COLOURS))
     bond = bond or rng.choice(["stretcher", "flemish", "english"])
@@ -119,6 +119,7 @@ def brick_wall(rng: np.random.Generator, h: int, w: int, colour: str | None = No
         for u in units:
             if x >= w:
                 break
+            u = int(u + rng.integers(-2, 3))
             c = base * (0.82 + 0.3 * rng.random()) + rng.normal(0, 5, 3)
             if rng.random() < 0.06:
                 c = c * 0.6  # burnt brick
@@ -132,19 +133,19 @@ def brick_wall(rng: np.random.Generator, h: int, w: int, colour: str | None = No
 
 def stone_wall(rng: np.random.Generator, h: int, w: int, kind: str | None = None) -> np.ndarray:
     """Medieval stone: irregular ashlar courses or rubble, weathered honey/grey limestone."""
-    kind = kind or rng.choice(["ashlar", "rubble", "ashlar"])
+    kind = kind or rng.choice(["ashlar", "ashlar", "ashlar", "rubble"])
     base = _jitter(rng, rng.choice([(196, 174, 128), (170, 160, 140), (184, 160, 118), (150, 140, 128)]), 0.06)
     img = np.empty((h, w, 3), np.float32)
-    img[:] = base * 0.55
+    img[:] = np.minimum(base * 1.1 + 12, 255)  # lime mortar joints, lighter than the stone (as brick mortar)
     if kind == "ashlar":
         y = 0
         while y < h:
-            ch = int(rng.integers(18, 34))
+            ch = int(rng.integers(13, 22))
             x = -int(rng.integers(0, 40))
             while x < w:
-                cw = int(rng.integers(28, 70))
-                c = base * (0.78 + 0.32 * rng.random())
-                img[y + 2:y + ch - 1, max(0, x + 2):max(0, x + cw - 1)] = c
+                cw = int(rng.integers(24, 52))
+                c = base * (0.72 + 0.28 * rng.random())
+                img[y + 2:y + ch, max(0, x + 2):max(0, x + cw)] = c
                 x += cw
             y += ch
     else:
@@ -241,11 +242,16 @@ def brick_facade(rng: np.random.Generator) -> np.ndarray:
     frame = _jitter(rng, (236, 234, 228), 0.04)
     lintel = _jitter(rng, rng.choice([(200, 195, 185), (120, 50, 40), (170, 160, 150)]), 0.1)
     bay = s // 2
+    arched = rng.random() < 0.5
     for j in range(2):
         for i in range(2):
-            x0 = i * bay + bay * 0.28
-            y0 = j * bay + bay * 0.22
-            _sash_window(img, rng, x0, y0, x0 + bay * 0.44, y0 + bay * 0.58, frame, lintel)
+            x0 = i * bay + bay * 0.32
+            y0 = j * bay + bay * 0.26
+            x1, y1 = x0 + bay * 0.36, y0 + bay * 0.52
+            if arched:  # segmental brick arch over the window
+                cv2.ellipse(img, (int((x0 + x1) / 2), int(y0)), (int((x1 - x0) / 2 + 8), 22), 0, 180, 360,
+                            tuple(float(c) for c in lintel), -1, cv2.LINE_AA)
+            _sash_window(img, rng, x0, y0, x1, y1, frame, None if arched else lintel)
     if rng.random() < 0.6:  # string course / drainpipe
         _rect(img, 0, s // 2 - 6, s, s // 2 + 2, lintel)
     if rng.random() < 0.5:
@@ -338,7 +344,7 @@ def modern_facade(rng: np.random.Generator) -> np.ndarray:
             cell = glass * (0.8 + 0.4 * rng.random())
             img[sl] = cell * refl[sl][..., None]
             u = rng.random()
-            if u < 0.3:  # lit office: ceiling lights, desks, monitors, a plant
+            if u < 0.12:  # lit office: ceiling lights, desks, monitors, a plant
                 ix0, ix1, iy0, iy1 = int(x0), int(x1), int(y0), int(y1)
                 img[iy0:iy1, ix0:ix1] = img[iy0:iy1, ix0:ix1] * 0.4 + _jitter(rng, (200, 200, 190), 0.05) * 0.6
                 for lx in range(ix0 + 6, ix1 - 10, 22):
@@ -350,7 +356,7 @@ def modern_facade(rng: np.random.Generator) -> np.ndarray:
                 if rng.random() < 0.5:
                     px = int(rng.uniform(ix0 + 4, max(ix0 + 5, ix1 - 8)))
                     cv2.circle(img, (px, dy - 10), 7, (50, 110, 50), -1)
-            elif u < 0.5:  # blinds
+            elif u < 0.4:  # blinds
                 lim = int(y0 + (y1 - y0) * rng.uniform(0.3, 0.9))
                 img[int(y0):lim, int(x0):int(x1)] = _jitter(rng, (215, 212, 200), 0.05)
                 for b in range(int(y0), lim, 4):
@@ -358,14 +364,18 @@ def modern_facade(rng: np.random.Generator) -> np.ndarray:
             if kind == "curtain":  # transom
                 ty = int(y0 + (y1 - y0) * 0.72)
                 cv2.line(img, (int(x0), ty), (int(x1), ty), tuple(float(c) for c in steel), 3)
-    # bright mullion highlights for crisp straight edges
+    # bright mullion highlights and dark shadow lines: crisp, long straight edges
+    hi = tuple(float(c) for c in np.minimum(steel * 1.3 + 30, 255))
+    lo = tuple(float(c) for c in steel * 0.35)
     for i in range(nx + 1):
         x = int(i * cw)
-        cv2.line(img, (x, 0), (x, s), tuple(float(c) for c in np.minimum(steel * 1.25, 255)), 2)
+        cv2.line(img, (x - 2, 0), (x - 2, s), hi, 2)
+        cv2.line(img, (x + 2, 0), (x + 2, s), lo, 2)
     for j in range(ny + 1):
         y = int(j * ch)
-        cv2.line(img, (0, y), (s, y), tuple(float(c) for c in np.minimum(steel * 1.25, 255)), 2)
-    return _clip(_grain(rng, img, 1.5))
+        cv2.line(img, (0, y - 2), (s, y - 2), hi, 2)
+        cv2.line(img, (0, y + 2), (s, y + 2), lo, 2)
+    return _clip(img)
 
 
 # --------------------------------------------------------------------------- ground floors (2 bays x 1 storey)
