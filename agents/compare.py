@@ -226,9 +226,12 @@ def _verdict(paired: dict[str, dict[str, float]]) -> str:
     for n, p in paired.items():
         if n in ("paper", "random") or p["n"] == 0:
             continue
-        better = p["diff_mean"] > 0 and (np.isnan(p["diff_se"]) or p["diff_mean"] > 2 * p["diff_se"])
-        worse = p["diff_mean"] < 0 and (np.isnan(p["diff_se"]) or -p["diff_mean"] > 2 * p["diff_se"])
-        word = "beats" if better else ("is worse than" if worse else "is not distinguishable from")
+        tie = abs(p["diff_mean"]) <= 1e-9
+        se = 0.0 if np.isnan(p["diff_se"]) else p["diff_se"]
+        better = not tie and p["diff_mean"] > 2 * se
+        worse = not tie and -p["diff_mean"] > 2 * se
+        word = ("ties with" if tie else "beats" if better else "is worse than" if worse
+                else "is not distinguishable from")
         lines.append(f"- {n} {word} the paper policy on held-out seeds (paired return difference "
                      f"{p['diff_mean']:+.4f} ± {p['diff_se']:.4f} se, better in {p['wins']}/{p['n']} episodes).")
     return "\n".join(lines) if lines else "No learnt agent in this comparison."

@@ -47,9 +47,21 @@ def _make_env_fn(env_kwargs: dict[str, Any], scenario_seed: int):
     return _fn
 
 
-def make_vec_env(env_kwargs: dict[str, Any], train_seeds: list[int], n_envs: int, vec: str = "subproc", seed: int = 0):
-    """``n_envs`` training envs (``vec``: ``"subproc"`` with spawn, or ``"dummy"`` in-process)."""
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+def make_vec_env(
+    env_kwargs: dict[str, Any],
+    train_seeds: list[int],
+    n_envs: int,
+    vec: str = "subproc",
+    seed: int = 0,
+    norm_reward: bool = False,
+):
+    """``n_envs`` training envs (``vec``: ``"subproc"`` with spawn, or ``"dummy"`` in-process).
+
+    ``norm_reward`` wraps them in ``VecNormalize(norm_obs=False, norm_reward=True)``: per-cycle
+    metric gains are ~1e-2, so scaling the returns to unit variance speeds learning up. The
+    policy itself never sees rewards, so evaluation runs on the raw environment.
+    """
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
     if n_envs < 1:
         raise ValueError(f"n_envs={n_envs} must be >= 1")
@@ -58,6 +70,8 @@ def make_vec_env(env_kwargs: dict[str, Any], train_seeds: list[int], n_envs: int
     fns = [_make_env_fn(env_kwargs, train_seeds[i % len(train_seeds)]) for i in range(n_envs)]
     venv = SubprocVecEnv(fns, start_method="spawn") if (vec == "subproc" and n_envs > 1) else DummyVecEnv(fns)
     venv.seed(seed)
+    if norm_reward:
+        venv = VecNormalize(venv, norm_obs=False, norm_reward=True, gamma=HYPERPARAMS["ppo"]["gamma"])
     return venv
 
 
@@ -127,6 +141,7 @@ def train(
     out: str | Path | None = None,
     progress: bool = True,
     torch_threads: int = 1,
+    norm_reward: bool = True,
 ) -> tuple[Any, dict[str, Any]]:
     """Train ``algo`` for ``timesteps`` env steps; save ``<out>/<algo>_<mode>.{zip,json}`` if ``out``."""
     import torch
@@ -136,7 +151,7 @@ def train(
         raise ValueError(f"timesteps={timesteps} must be >= 1")
     if algo == "maskable_ppo" and env_kwargs.get("action_mode", "counts") != "select":
         log.info("maskable_ppo masks padded candidates; it is most useful with action_mode='select'")
-    venv = make_vec_env(env_kwargs, train_seeds, n_envs, vec=vec, seed=seed)
+    venv = make_vec_env(env_kwargs, train_seeds, n_envs, vec=vec, seed=seed, norm_reward=norm_reward)
     try:
         model = build_model(algo, venv, seed=seed)
         cb = TqdmCallback(timesteps, f"train {algo}") if progress else None
@@ -148,7 +163,8 @@ def train(
     meta = {
         "algo": algo, "env_kwargs": env_kwargs, "train_seeds": list(map(int, train_seeds)), "n_envs": n_envs,
         "timesteps": int(model.num_timesteps), "seed": seed, "wall_s": round(wall, 2),
-        "hyperparams": HYPERPARAMS[algo], "train_returns": [] if cb is None else cb.returns,
+        "hyperparams": HYPERPARAMS[algo], "norm_reward": bool(norm_reward),
+        "train_returns": [] if cb is None else cb.returns,
     }
     if out is not None:
         out = Path(out)

@@ -120,6 +120,7 @@ class SamplingSetEnv(gym.Env):
     | `sample_cost`   | **float**       | `0.0`              | cost per image added to the sampling set |
     | `budget`        | **int \| None** | `None`             | maximum sampling-set size; above it images are removed by `removal` (the paper: unbounded) |
     | `removal`       | **str**         | `"least_needed"`   | removal rule under a budget (`selfhelp_env.evolution.REMOVAL_RULES`) |
+    | `temperature`   | **float \| None** | `None`          | retrieval temperature: `p_j ∝ Perplexity(d_q \| d_j)^-temperature` (`None`: the preset's, 1) |
     | `action_mode`   | **str**         | `"counts"`         | `"counts"` or `"select"` (see Action Space) |
     | `n_candidates`  | **int \| None** | `None`             | `N`, most novel images shown per section; `None`: `2 k` |
     | `max_queries`   | **int \| None** | `None`             | largest query count (`"counts"`); `None`: `N`; at most `N` |
@@ -145,6 +146,7 @@ class SamplingSetEnv(gym.Env):
         sample_cost: float = 0.0,
         budget: int | None = None,
         removal: str = "least_needed",
+        temperature: float | None = None,
         action_mode: str = "counts",
         n_candidates: int | None = None,
         max_queries: int | None = None,
@@ -169,6 +171,8 @@ class SamplingSetEnv(gym.Env):
         overrides: dict[str, Any] = {"budget": budget, "removal": removal}
         if n_cycles is not None:
             overrides["n_cycles"] = n_cycles
+        if temperature is not None:
+            overrides["temperature"] = temperature
         self.evolution_config = EvolutionConfig.from_preset(self.preset, **overrides)  # validates
         self.k_novel = base.k_novel
         self.n_samples = base.n_samples
