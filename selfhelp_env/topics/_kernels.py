@@ -33,6 +33,7 @@ _U45 = np.uint64(45)
 _U19 = np.uint64(19)
 _U11 = np.uint64(11)
 _INV53 = 1.0 / 9007199254740992.0  # 2**-53
+_U = np.uint64
 
 
 @intrinsic
@@ -178,7 +179,7 @@ def doc_topic_counts(doc_ptr, z, n_topics):
 # the sampler
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def gibbs_sweeps(doc_ptr, toff, z, wl, wptr, nt, tb, alpha, beta, n_words, state, n_sweeps):
     """``n_sweeps`` full collapsed Gibbs sweeps (Eq. 2), documents in order, tokens in order.
 
@@ -192,106 +193,116 @@ def gibbs_sweeps(doc_ptr, toff, z, wl, wptr, nt, tb, alpha, beta, n_words, state
     token's own count is subtracted on the fly, so a token that keeps its topic changes no list.
     Lists are re-sorted by count at the start of every sweep.
 
+    Indices in the token loop are unsigned (``_U``): numba then emits no negative-index
+    wraparound code; ``error_model="numpy"`` drops the zero-division checks (denominators are
+    >= W beta > 0).
+
     ``toff[i]`` is the list block offset of token i's word. Updates ``z``, ``wl``, ``nt`` and
     ``state`` in place."""
     T = nt.shape[0]
     D = doc_ptr.shape[0] - 1
-    N = toff.shape[0]
+    N = _U(toff.shape[0])
     wbeta = n_words * beta
-    mask = (1 << tb) - 1
-    one = wl.dtype.type(1) << tb
+    mask = wl.dtype.type((1 << tb) - 1)
+    utb = wl.dtype.type(tb)
+    one = wl.dtype.type(1) << utb
     c = np.empty(T, np.float64)
     nd = np.zeros(T, np.int64)
     qv = np.empty(T, np.float64)
     s0, s1, s2, s3 = state[0], state[1], state[2], state[3]
+    u0 = _U(0)
+    u1 = _U(1)
+    upf = _U(PREFETCH_DISTANCE)
+    two_lines = T > 15
     for _sweep in range(n_sweeps):
         sort_word_lists(wl, wptr)
         for d in range(D):
-            lo = doc_ptr[d]
-            hi = doc_ptr[d + 1]
+            lo = _U(doc_ptr[d])
+            hi = _U(doc_ptr[d + 1])
             if lo == hi:
                 continue
             for i in range(lo, hi):
-                nd[z[i]] += 1
+                nd[_U(z[i])] += 1
             csum = 0.0
             for t in range(T):
                 ct = (alpha + nd[t]) / (wbeta + nt[t])
                 c[t] = ct
                 csum += ct
             for i in range(lo, hi):
-                if i + PREFETCH_DISTANCE < N:
-                    pf = toff[i + PREFETCH_DISTANCE]
+                if i + upf < N:
+                    pf = _U(toff[i + upf])
                     prefetch(wl, pf)
-                    if T > 15:
-                        prefetch(wl, pf + 16)
-                h = toff[i]
+                    if two_lines:
+                        prefetch(wl, pf + _U(16))
+                h = _U(toff[i])
                 old = z[i]
-                K = wl[h]
-                off = h + 1
+                uold = _U(old)
+                K = _U(wl[h])
+                off = h + u1
                 # ---- remove token i from the document and topic counts
-                c_keep = c[old]
+                c_keep = c[uold]
                 csum_keep = csum
-                nd[old] -= 1
-                nt[old] -= 1
-                c_old = (alpha + nd[old]) / (wbeta + nt[old])
-                c[old] = c_old
+                nd[uold] -= 1
+                nt[uold] -= 1
+                c_old = (alpha + nd[uold]) / (wbeta + nt[uold])
+                c[uold] = c_old
                 csum += c_old - c_keep
                 # ---- q bucket over the word's topics, own count excluded on the fly
                 q = 0.0
                 kold = off
-                uo = np.uint64(off)  # unsigned indices: no negative-index wraparound code
-                uold = np.uint64(old)
-                for j in range(K):
-                    jj = uo + np.uint64(j)
-                    e = wl[jj]
-                    t = np.uint64(e & mask)
+                for j in range(u0, K):
+                    e = wl[off + j]
+                    t = _U(e & mask)
                     iso = t == uold  # branch-free: the token's own count
-                    cnt = (e >> tb) - iso
+                    cnt = (e >> utb) - iso
                     kold = off + j if iso else kold
                     q += c[t] * cnt
-                    qv[np.uint64(j)] = q
+                    qv[j] = q
                 u, s0, s1, s2, s3 = _next(s0, s1, s2, s3)
                 u *= q + beta * csum
-                kn = -1
+                found = False
+                kn = u0
                 if u < q:
-                    j = 0  # branch-free search: entries of the cumulative sum <= u
-                    for jj in range(K - 1):
-                        j += qv[np.uint64(jj)] <= u
+                    j = u0  # branch-free search: entries of the cumulative sum <= u
+                    for jj in range(u0, K - u1):
+                        j += _U(qv[jj] <= u)
                     kn = off + j
-                    new = wl[kn] & mask
+                    new = _U(wl[kn] & mask)
+                    found = True
                 else:
                     u = (u - q) / beta
-                    new = T - 1
+                    new = _U(T - 1)
                     for t in range(T):
                         u -= c[t]
                         if u < 0.0:
-                            new = t
+                            new = _U(t)
                             break
-                if new == old:  # the token keeps its topic: restore the cached values
-                    nd[old] += 1
-                    nt[old] += 1
-                    c[old] = c_keep
+                if new == uold:  # the token keeps its topic: restore the cached values
+                    nd[uold] += 1
+                    nt[uold] += 1
+                    c[uold] = c_keep
                     csum = csum_keep
                     continue
                 # ---- move the token from `old` to `new` in the word's list
                 e = wl[kold] - one
                 if e < one:  # count reached zero: move the last entry into its place
-                    K -= 1
+                    K -= u1
                     last = off + K
                     wl[kold] = wl[last]
+                    wl[last] = 0
                     if kn == last:
                         kn = kold
                     wl[h] = K
                 else:
                     wl[kold] = e
-                if kn < 0:
-                    j = 0
-                    while j < K and (wl[off + j] & mask) != new:
-                        j += 1
+                if not found:
+                    j = u0
+                    while j < K and _U(wl[off + j] & mask) != new:
+                        j += u1
                     kn = off + j
                     if j == K:
                         wl[kn] = new  # count 0, incremented below
-                        K += 1
+                        K += u1
                         wl[h] = K
                 wl[kn] += one
                 # ---- add token i with topic `new`
@@ -302,7 +313,7 @@ def gibbs_sweeps(doc_ptr, toff, z, wl, wptr, nt, tb, alpha, beta, n_words, state
                 c[new] = c_new
                 z[i] = new
             for i in range(lo, hi):
-                nd[z[i]] = 0
+                nd[_U(z[i])] = 0
     state[0], state[1], state[2], state[3] = s0, s1, s2, s3
 
 
