@@ -36,16 +36,20 @@ from selfhelp_env.cache import Cache, as_cache
 log = logging.getLogger(__name__)
 
 #: per preset: Fig. 3 topic counts (curves per Gibbs iteration), Fig. 4 topic counts (model
-#: selection), Gibbs sweeps for both, and the topic count of the college model (Fig. 7).
+#: selection), Gibbs sweeps of the chains other than the scenario's own T (``extra_iter``; the
+#: scenario's model is reused from the cache), sweeps and topic count of the college model (Fig. 7).
 FIGURE_SETTINGS: dict[str, dict[str, Any]] = {
-    # paper scale: each extra T is a 600-sweep chain over ~1M tokens (minutes), so fewer T
-    "paper": {"fig3_topics": (3, 50, 100), "fig4_topics": (3, 50, 100), "n_iter": 600, "college_topics": 50},
-    "small": {"fig3_topics": (3, 50, 200), "fig4_topics": (3, 10, 25, 50, 100, 200), "n_iter": 300, "college_topics": 50},
-    "tiny": {"fig3_topics": (3, 8), "fig4_topics": (3, 8), "n_iter": 50, "college_topics": 8},
+    # paper scale: each extra chain is ~1M tokens per sweep (minutes), so fewer T and 200 sweeps
+    # (the paper's Fig. 3: T <= 200 converges within 200 sweeps)
+    "paper": {"fig3_topics": (3, 50, 100), "fig4_topics": (3, 50, 100), "extra_iter": 200, "n_iter": 600,
+              "college_topics": 50},
+    "small": {"fig3_topics": (3, 50, 200), "fig4_topics": (3, 10, 25, 50, 100, 200), "extra_iter": 300, "n_iter": 300,
+              "college_topics": 50},
+    "tiny": {"fig3_topics": (3, 8), "fig4_topics": (3, 8), "extra_iter": 50, "n_iter": 50, "college_topics": 8},
 }
 
 
-#: the sweep variant also drawn as Fig. 8 (b) (a regime where the set grows gradually)
+#: the exponent of the budget variants (a regime where the set grows gradually)
 FIG8B_TEMPERATURE = 30.0
 
 
@@ -61,6 +65,10 @@ TEMPERATURE_SWEEP: tuple[tuple[str, dict[str, Any]], ...] = (
     ("perplexity^-30", {"temperature": 30.0, "length_scaled": False}),
     ("perplexity^-100", {"temperature": 100.0, "length_scaled": False}),
     ("literal Eq. 6 (T=N_q)", {"temperature": 1.0, "length_scaled": True}),
+    ("literal Eq. 6, random queries instead of most novel", {"temperature": 1.0, "length_scaled": True,
+                                                              "random_queries": True}),
+    ("perplexity^-100, random queries instead of most novel", {"temperature": 100.0, "length_scaled": False,
+                                                                "random_queries": True}),
 )
 
 
@@ -178,12 +186,18 @@ def run_seed(scn, seed: int, random_repeats: int = 5, progress: bool = False) ->
     for label, over in sweep_variants(scn.config.preset):
         if evo.arrays.route_lengths is None and over.get("length_scaled"):
             continue
-        e = scn.evolution(config=dataclasses.replace(cfg, **over), rng=seed)
+        conf = {k: v for k, v in over.items() if k != "random_queries"}
+        e = scn.evolution(config=dataclasses.replace(cfg, **conf), rng=seed)
         rng_e = np.random.default_rng([seed, 1])
+        rng_q = np.random.default_rng([seed, 3])
         rng_r = np.random.default_rng([seed, 5])
         rows = [(e.evaluate(), e.sampling_set)]
         while not e.done:
-            rows.append((e.step(rng=rng_e).metrics, e.sampling_set))
+            q = None
+            if over.get("random_queries"):  # introspection switched off: k random images of the section
+                sec = e.section_indices()
+                q = rng_q.choice(sec, size=min(e.config.k_novel, sec.size), replace=False)
+            rows.append((e.step(rng=rng_e, queries=q).metrics, e.sampling_set))
         rec = {"label": label, **over, "sizes": [], "max_precision": [], "average_precision": [],
                "random_max_precision": [], "random_average_precision": [], "route_log_perplexity": [],
                "random_route_log_perplexity": []}
@@ -270,7 +284,8 @@ def aggregate(per_seed: list[dict[str, Any]]) -> dict[str, Any]:
     if sw and sw[0] and all(len(x) == len(sw[0]) for x in sw):
         out["temperature_sweep"] = []
         for i in range(len(sw[0])):
-            rec = {"label": sw[0][i]["label"]}
+            rec = {k: sw[0][i][k] for k in ("label", "temperature", "length_scaled", "budget", "removal", "random_queries")
+                   if k in sw[0][i]}
             for key in ("sizes", "max_precision", "average_precision", "random_max_precision",
                         "random_average_precision", "route_log_perplexity", "random_route_log_perplexity"):
                 a = np.array([x[i][key] for x in sw], dtype=float)
@@ -403,7 +418,8 @@ def make_figures(scn, per_seed, agg, out: Path, cache: Cache, progress: bool) ->
     for step in _tqdm(steps, progress, desc="figures", unit="fig"):
         try:
             if step == "fig3-4":
-                curves, final = topic_count_curves(scn, settings["fig4_topics"], settings["n_iter"], cache, progress)
+                curves, final = topic_count_curves(scn, settings["fig4_topics"], settings["extra_iter"], cache, progress)
+                info["fig34_sweeps"] = {str(t): int(curves[t].size) for t in curves}
                 fig3 = {t: curves[t] for t in settings["fig3_topics"] if t in curves}
                 info["fig4_loglik_vs_T"] = {str(t): v for t, v in final.items()}
                 info["fig4_best_T"] = int(max(final, key=final.get))
@@ -428,10 +444,11 @@ def make_figures(scn, per_seed, agg, out: Path, cache: Cache, progress: bool) ->
                 save("fig8_pr_curves.png", F.fig8_pr_curves, curves, s0["_controls"],
                      title=f"Fig. 8: precision-recall after each cycle (retrieval weights Perplexity^-{_t_label(scn)})")
                 for rec in s0.get("temperature_sweep", []):
-                    if rec.get("temperature") == FIG8B_TEMPERATURE and not rec.get("length_scaled") and not rec.get("budget"):
+                    # Fig. 8 (b): the literal Eq. 6 reading, where the set grows gradually
+                    if rec.get("length_scaled") and not rec.get("budget") and not rec.get("random_queries"):
                         curves_b = [(f"cycle {i}, SS size {rec['sizes'][i]}", r, p) for i, (r, p) in enumerate(rec["_curves"])]
-                        save("fig8b_pr_curves_T30.png", F.fig8_pr_curves, curves_b, s0["_controls"][1:],
-                             title=f"Fig. 8 (b): precision-recall per cycle, retrieval weights {rec['label']}")
+                        save("fig8b_pr_curves_eq6.png", F.fig8_pr_curves, curves_b, s0["_controls"][1:],
+                             title=f"Fig. 8 (b): precision-recall per cycle, {rec['label']}")
                 cyc = np.array(agg["cycles"])
                 series = {
                     "evolved (Algorithm 1)": (agg["evolved_max_precision"], agg["evolved_max_precision_std"]),
@@ -450,16 +467,16 @@ def make_figures(scn, per_seed, agg, out: Path, cache: Cache, progress: bool) ->
     return info, files
 
 
-def topic_count_curves(scn, topics, n_iter, cache, progress) -> tuple[dict[int, np.ndarray], dict[int, float]]:
+def topic_count_curves(scn, topics, extra_iter, cache, progress) -> tuple[dict[int, np.ndarray], dict[int, float]]:
     """LDA on the repository for each T: log-likelihood per sweep (Fig. 3) and at convergence
-    (mean of the last 10% of sweeps, Fig. 4)."""
-    import dataclasses
-
+    (mean of the last 10% of sweeps, Fig. 4). The scenario's own T reuses its cached model; other T
+    run ``extra_iter`` sweeps."""
     from selfhelp_env import topics as tp
 
     curves, final = {}, {}
+    main = scn.config.topics
     for t in _tqdm(list(topics), progress, desc="LDA for Fig. 3/4", unit="T", leave=False):
-        cfg = dataclasses.replace(scn.config.topics, n_topics=int(t), n_iter=int(n_iter), alpha=None)
+        cfg = main if int(t) == main.n_topics else dataclasses.replace(main, n_topics=int(t), n_iter=int(extra_iter), alpha=None)
         lda = tp.fit_cached(scn.repo_bags.counts, cfg, cache, progress, key_parts=("repository",))
         ll = np.asarray(lda.loglik_, dtype=float)
         curves[int(t)] = ll
@@ -547,8 +564,6 @@ def retrieval_examples(scn, n_queries: int = 3, n_ret: int = 5):
 def novelty_examples(scn, n_topics: int, n_iter: int, cache, progress, n_show: int = 5):
     """Fig. 7 data: topics learnt on college; redundancy of every urban image against the college
     corpus (Eq. 9); the most and least novel urban images and the theme shares."""
-    import dataclasses
-
     from selfhelp_env import topics as tp
 
     tc = scn.config.topics
@@ -577,7 +592,21 @@ def novelty_examples(scn, n_topics: int, n_iter: int, cache, progress, n_show: i
         theme_table=table,
     )
     mean_r = {t: float(red[themes == t].mean()) for t in all_t}
+    # what drives novelty: the share of an urban image's word occurrences that never occur in the
+    # college set (their probability comes only from smoothing)
+    seen = np.asarray((scn.college_bags.counts > 0).sum(axis=0)).ravel() > 0
+    rc = scn.repo_bags.counts.tocsr()
+    tot = np.maximum(np.asarray(rc.sum(axis=1)).ravel(), 1)
+    unseen = np.asarray(rc.multiply((~seen)[None, :].astype(np.int32)).sum(axis=1)).ravel() / tot
+    log_ppl = np.log(-red)
+    meta_extra = {
+        "mean_log_perplexity_by_theme": {t: float(log_ppl[themes == t].mean()) for t in all_t},
+        "unseen_word_share_by_theme": {t: float(unseen[themes == t].mean()) for t in all_t},
+        "corr_log_perplexity_unseen_share": float(np.corrcoef(log_ppl, unseen)[0, 1]) if red.size > 2 else 0.0,
+        "corr_log_perplexity_n_words": float(np.corrcoef(log_ppl, tot)[0, 1]) if red.size > 2 else 0.0,
+    }
     meta = {
+        **meta_extra,
         "most_novel": [{"index": int(i), "R": float(red[i]), "theme": themes[i]} for i in most],
         "least_novel": [{"index": int(i), "R": float(red[i]), "theme": themes[i]} for i in least],
         "theme_share_all_most10_least10": table,
@@ -607,6 +636,28 @@ def render_report(res: dict[str, Any]) -> str:
              f"vocabulary {c['vision']['vocab_size']} words; {c['topics']['n_topics']} topics; main policy's retrieval "
              f"weights Perplexity^-{c['evolution']['temperature']:g}" + (" x N_q" if c['evolution']['length_scaled'] else "")
              + (f"; budget {c['evolution']['budget']} ({c['evolution']['removal']})" if c['evolution']['budget'] else "") + ".")
+    L.append("")
+    L.append("## Summary")
+    L.append("")
+    sz = agg["sampling_set_size"]
+    L.append(f"- Main policy: max precision {_pct(agg['evolved_max_precision'][0])} % (one image) -> "
+             f"{_pct(agg['evolved_max_precision'][1])} % after cycle 1 -> {_pct(agg['evolved_max_precision'][-1])} % after "
+             f"cycle {agg['cycles'][-1]}; sampling set {sz[1]:.0f} -> {sz[-1]:.0f} of {res['per_seed'][0]['n_repository']} "
+             f"images; evolved minus random equal-size set {100 * agg['evolved_minus_random_mean_over_cycles']:+.2f} points "
+             f"(mean over cycles and seeds); whole repository {_pct(agg['whole_max_precision'])} %.")
+    for r in agg.get("temperature_sweep", []):
+        L.append(f"- {r['label']}: MP {_pct(r['max_precision'][1])} -> {_pct(r['max_precision'][-1])} %, set "
+                 f"{r['sizes'][1]:.0f} -> {r['sizes'][-1]:.0f}; evolved minus random {100 * r['mp_minus_random_mean']:+.2f} "
+                 f"points MP ({r['cycles_ahead']} cycles ahead, {r['cycles_behind']} behind), "
+                 f"{100 * r['ap_minus_random_mean']:+.2f} points AP.")
+    f7 = res.get("figure_data", {}).get("fig7")
+    if f7:
+        tab = f7["theme_share_all_most10_least10"]
+        most = sorted(tab, key=lambda t: -tab[t][1])
+        least = sorted(tab, key=lambda t: -tab[t][2])
+        L.append("- Fig. 7 (topics learnt on college): most novel 10 % of urban images: "
+                 + ", ".join(f"{t} {_pct(tab[t][1])} %" for t in most if tab[t][1] > 0)
+                 + "; least novel 10 %: " + ", ".join(f"{t} {_pct(tab[t][2])} %" for t in least if tab[t][2] > 0) + ".")
     L.append("")
     L.append("## Max precision (MP) and average precision (AP) per cycle, mean over seeds (%)")
     L.append("")
@@ -689,10 +740,16 @@ def render_report(res: dict[str, Any]) -> str:
         f7 = fd["fig7"]
         L.append("## Fig. 7: novelty of urban images under topics learnt on college")
         L.append("")
-        L.append("| theme | share of all | share of 10 % most novel | share of 10 % least novel | mean R |")
-        L.append("| --- | ---: | ---: | ---: | ---: |")
+        L.append("| theme | share of all | share of 10 % most novel | share of 10 % least novel | mean log Perplexity "
+                 "| share of words unseen in college (%) |")
+        L.append("| --- | ---: | ---: | ---: | ---: | ---: |")
         for t, (a, m, l) in f7["theme_share_all_most10_least10"].items():
-            L.append(f"| {t} | {_pct(a)} | {_pct(m)} | {_pct(l)} | {f7['mean_redundancy_by_theme'][t]:.1f} |")
+            L.append(f"| {t} | {_pct(a)} | {_pct(m)} | {_pct(l)} | {f7['mean_log_perplexity_by_theme'][t]:.2f} | "
+                     f"{_pct(f7['unseen_word_share_by_theme'][t])} |")
+        L.append("")
+        L.append(f"Correlation over urban images of log Perplexity (= log(-R)) with the share of their words never seen "
+                 f"in college: {f7['corr_log_perplexity_unseen_share']:.2f}; with their number of words: "
+                 f"{f7['corr_log_perplexity_n_words']:.2f}.")
         L.append("")
         L.append("Most novel: " + ", ".join(f"{e['theme']} (R={e['R']:.0f})" for e in f7["most_novel"]) + ".  ")
         L.append("Least novel: " + ", ".join(f"{e['theme']} (R={e['R']:.0f})" for e in f7["least_novel"]) + ".")

@@ -264,7 +264,7 @@ def fig_temperature_sweep(sweep: Sequence[Mapping], whole_max_precision: float, 
     (solid) against random repository sets of the same size (dashed)."""
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(11, 4.2))
     for i, r in enumerate(sweep):
-        if r.get("budget"):
+        if r.get("budget") or r.get("random_queries"):
             continue
         cyc = np.arange(len(r["sizes"]))
         ax.plot(cyc, r["max_precision"], "o-", color=f"C{i}", lw=1.4, ms=3, label=f"{r['label']}")
