@@ -61,6 +61,7 @@ Public API::
     evo.reset(rng)                      # SS = one random repository image; cycle = 0
     res = evo.step(rng=rng)             # one whole cycle with the paper's policy -> CycleResult
     res = evo.step(k=3, n=20, rng=rng, queries=None)   # other k, n or an explicit query choice
+    evo.observe()                       # the next section's images and their R (Eq. 9)
     evo.candidates(k)                   # current section's k most novel images and their R
     evo.improve(queries, n_samples, rng)  # retrieve + augment (+ budget removal) only
     evo.evaluate()                      # Metrics of the current sampling set
@@ -345,6 +346,10 @@ class Metrics:
     best_prob: np.ndarray
     sampling_set_size: int
 
+    def as_dict(self) -> dict[str, Any]:
+        """The scalar metrics plus the PR curve arrays (docs/INTERFACES.md's metrics dict)."""
+        return {**self.summary(), "precision": self.precision, "recall": self.recall, "thresholds": self.thresholds}
+
     def summary(self) -> dict[str, float]:
         """The scalar metrics as plain floats (for JSON, logging and env info dicts)."""
         return {
@@ -570,6 +575,13 @@ class SamplingSetEvolution:
     def log_perplexity_to_sampling_set(self, route_idx: Sequence[int] | np.ndarray | None = None) -> np.ndarray:
         """``min_{j in SS} log Perplexity(d_q | d_j)`` (a finite, log-scale form of -R)."""
         return self._min_lp.copy() if route_idx is None else self._min_lp[self._check_route_indices("route_idx", route_idx)]
+
+    def observe(self, section: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """All images of ``section`` (default: the next one) and their redundancy against the
+        current sampling set (Eq. 9), in route order (docs/INTERFACES.md's ``observe``). Does not
+        advance the cycle; :meth:`step` does."""
+        sec = self.section_indices(section)
+        return sec, self.redundancy(sec)
 
     def candidates(self, k: int | None = None, cycle: int | None = None) -> tuple[np.ndarray, np.ndarray]:
         """The ``k`` most novel images (Eq. 10) of section ``cycle`` (default: the next one).

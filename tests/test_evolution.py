@@ -263,3 +263,13 @@ def test_length_scaled_temperature_is_the_literal_eq6(arrays):
     no_len = EvolutionArrays(**{**arrays.to_dict(), "exclude_window": 1, "smoothing": 0.99, "route_lengths": None})
     with pytest.raises(ValueError, match="route_lengths"):
         SamplingSetEvolution(no_len, EvolutionConfig(n_cycles=1, length_scaled=True))
+
+
+def test_observe_and_metrics_dict(arrays):
+    evo = _evo(arrays)
+    idx, r = evo.observe()
+    assert np.array_equal(idx, evo.section_indices(0)) and r.shape == idx.shape
+    q, rq = evo.candidates(3)
+    assert np.allclose(np.sort(r)[:3], rq) and evo.cycle == 0
+    d = evo.evaluate().as_dict()
+    assert {"max_precision", "average_precision", "recall_at_100", "precision", "recall"} <= set(d)
