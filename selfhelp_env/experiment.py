@@ -450,12 +450,16 @@ def make_figures(scn, per_seed, agg, out: Path, cache: Cache, progress: bool) ->
                         save("fig8b_pr_curves_eq6.png", F.fig8_pr_curves, curves_b, s0["_controls"][1:],
                              title=f"Fig. 8 (b): precision-recall per cycle, {rec['label']}")
                 cyc = np.array(agg["cycles"])
+                t_main = _t_label(scn)
                 series = {
-                    "evolved (Algorithm 1)": (agg["evolved_max_precision"], agg["evolved_max_precision_std"]),
-                    "random set, same size": (agg["random_max_precision"], agg["random_max_precision_std"]),
-                    "Algorithm 1, random queries": (agg["random_queries_max_precision"], None),
-                    "whole repository": (np.full(cyc.size, agg["whole_max_precision"]), None),
+                    f"Algorithm 1, Perplexity^-{t_main}": (agg["evolved_max_precision"], agg["evolved_max_precision_std"]),
+                    f"random set, same size (Perplexity^-{t_main})": (agg["random_max_precision"], agg["random_max_precision_std"]),
                 }
+                for r in agg.get("temperature_sweep", []):
+                    if r.get("length_scaled") and not r.get("budget") and not r.get("random_queries"):
+                        series["Algorithm 1, literal Eq. 6"] = (r["max_precision"], r["max_precision_std"])
+                        series["random set, same size (Eq. 6)"] = (r["random_max_precision"], r["random_max_precision_std"])
+                series["whole repository"] = (np.full(cyc.size, agg["whole_max_precision"]), None)
                 save("max_precision_per_cycle.png", F.fig_cycle_metrics, cyc, series, "maximum precision",
                      title=f"Max precision per cycle (mean ± sd over {len(per_seed)} seed(s))")
                 if agg.get("temperature_sweep"):

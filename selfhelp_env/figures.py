@@ -243,7 +243,8 @@ def fig_cycle_metrics(
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     for i, (lab, (mean, std)) in enumerate(series.items()):
         mean = np.asarray(mean, dtype=float)
-        ax.plot(cycles, mean, "o-" if i < 2 else "--", lw=1.4, label=lab, color=f"C{i}")
+        style = "--" if (lab.startswith("random") or lab.startswith("whole")) else "o-"
+        ax.plot(cycles, mean, style, lw=1.4, ms=4, label=lab, color=f"C{i}")
         if std is not None:
             std = np.asarray(std, dtype=float)
             ax.fill_between(cycles, mean - std, mean + std, alpha=0.15, color=f"C{i}")
