@@ -534,6 +534,21 @@ class SamplingSetEvolution:
         self._set_sampling_set(list(dict.fromkeys(idx.tolist())))
         return self.sampling_set
 
+    def get_state(self) -> tuple[np.ndarray, int]:
+        """``(sampling set, cycle)``: everything that changes during a run (for pickling/restoring)."""
+        return self.sampling_set, self._cycle
+
+    def set_state(self, sampling_set: Sequence[int] | np.ndarray, cycle: int) -> None:
+        """Restore a state from :meth:`get_state` (sampling set in order added, cycles observed)."""
+        idx = self._check_repo_indices("sampling_set", sampling_set)
+        if idx.size == 0 or np.unique(idx).size != idx.size:
+            raise ValueError("sampling_set must hold at least one repository index and no duplicates")
+        if self.config.budget is not None and idx.size > self.config.budget:
+            raise ValueError(f"sampling_set has {idx.size} images; the budget allows {self.config.budget}")
+        self._cycle = _config.check_int("cycle", cycle, 0, self.config.n_cycles)
+        self._set_sampling_set(idx.tolist())
+        self.last_removed = np.zeros(0, dtype=np.int64)
+
     @property
     def sampling_set(self) -> np.ndarray:
         """Repository indices of the sampling set, in the order they were added (int64 copy)."""

@@ -273,3 +273,17 @@ def test_observe_and_metrics_dict(arrays):
     assert np.allclose(np.sort(r)[:3], rq) and evo.cycle == 0
     d = evo.evaluate().as_dict()
     assert {"max_precision", "average_precision", "recall_at_100", "precision", "recall"} <= set(d)
+
+
+def test_get_and_set_state_round_trip(arrays):
+    evo = _evo(arrays)
+    evo.step(rng=0)
+    ss, cycle = evo.get_state()
+    nxt = evo.step(rng=5)
+    other = _evo(arrays)
+    other.set_state(ss, cycle)
+    assert np.array_equal(other.sampling_set, ss) and other.cycle == cycle
+    again = other.step(rng=5)
+    assert np.array_equal(again.added, nxt.added) and again.metrics.max_precision == nxt.metrics.max_precision
+    with pytest.raises(ValueError, match="duplicates"):
+        other.set_state([1, 1], 0)
