@@ -1,10 +1,12 @@
 """Numba kernels of the topic stage: collapsed Gibbs sampling, fold-in and log-likelihood.
 
-Random numbers come from a xoshiro256+ generator whose four-word ``uint64`` state is an explicit
-array argument: the caller seeds it from the user's ``numpy.random.Generator`` (see
-:func:`seed_state`), the kernel loads it into registers, advances it and writes it back. Nothing
-uses numba's global ``np.random`` state, so results do not depend on what else ran in the
-process or on which thread runs the kernel, and the same seed gives a bit-identical chain.
+Random numbers come from a splitmix64 generator (one ``uint64`` word of state, top 53 bits per
+uniform) whose state is an explicit array argument: the caller seeds it from the user's
+``numpy.random.Generator`` (see :func:`seed_state`), the kernel keeps it in a register, advances
+it and writes it back. Nothing uses numba's global ``np.random`` state (which is per thread and
+only seedable by calling ``np.random.seed`` inside jitted code), so results do not depend on what
+else ran in the process or on which thread runs the kernel: the same seed gives a bit-identical
+chain.
 
 Collapsed Gibbs sampler (Eq. 2) with an exact sparse decomposition in the spirit of SparseLDA
 (Yao, Mimno & McCallum 2009). For token i of word w in document d, with n counts excluding token i
@@ -28,9 +30,6 @@ from numba import njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-_U17 = np.uint64(17)
-_U45 = np.uint64(45)
-_U19 = np.uint64(19)
 _U11 = np.uint64(11)
 _INV53 = 1.0 / 9007199254740992.0  # 2**-53
 _U = np.uint64
@@ -56,34 +55,38 @@ def prefetch(typingctx, arr, idx):
 
 
 def seed_state(rng: np.random.Generator) -> np.ndarray:
-    """A fresh xoshiro256+ state (4 x uint64, never all zero) drawn from ``rng``."""
-    state = rng.integers(1, np.iinfo(np.uint64).max, size=4, dtype=np.uint64, endpoint=True)
-    return state
+    """A fresh one-word splitmix64 state (uint64 array of length 1) drawn from ``rng``."""
+    return rng.integers(0, np.iinfo(np.uint64).max, size=1, dtype=np.uint64, endpoint=True)
+
+
+_SM_G = np.uint64(0x9E3779B97F4A7C15)
+_SM_M1 = np.uint64(0xBF58476D1CE4E5B9)
+_SM_M2 = np.uint64(0x94D049BB133111EB)
+_U30 = np.uint64(30)
+_U27 = np.uint64(27)
+_U31 = np.uint64(31)
 
 
 @njit(cache=True, inline="always")
-def _next(s0, s1, s2, s3):
-    """One xoshiro256+ step: returns (uniform in [0, 1), new state)."""
-    r = s0 + s3
-    t = s1 << _U17
-    s2 ^= s0
-    s3 ^= s1
-    s1 ^= s2
-    s0 ^= s3
-    s2 ^= t
-    s3 = (s3 << _U45) | (s3 >> _U19)
-    return (r >> _U11) * _INV53, s0, s1, s2, s3
+def _next1(x):
+    """One splitmix64 step (Steele, Lea & Flood 2014; one register of state): (uniform, new x)."""
+    x = x + _SM_G
+    z = x
+    z = (z ^ (z >> _U30)) * _SM_M1
+    z = (z ^ (z >> _U27)) * _SM_M2
+    z = z ^ (z >> _U31)
+    return (z >> _U11) * _INV53, x
 
 
 @njit(cache=True)
 def uniform_draws(state, n):
     """``n`` uniforms from the kernel generator (for tests of the generator itself)."""
-    s0, s1, s2, s3 = state[0], state[1], state[2], state[3]
+    x = state[0]
     out = np.empty(n, np.float64)
     for i in range(n):
-        u, s0, s1, s2, s3 = _next(s0, s1, s2, s3)
+        u, x = _next1(x)
         out[i] = u
-    state[0], state[1], state[2], state[3] = s0, s1, s2, s3
+    state[0] = x
     return out
 
 
@@ -189,9 +192,11 @@ def gibbs_sweeps(doc_ptr, toff, z, wl, wptr, nt, tb, alpha, beta, n_words, state
 
     which is Eq. 2 exactly ((alpha + n_dt)(beta + n_wt)/(W beta + n_t) = n_wt c_t + beta c_t).
     The second bucket is SparseLDA's s + r; its total beta sum_t c_t is kept in O(1) per token and
-    it is scanned only when drawn (a few percent of tokens). The word's list is scanned once: the
-    token's own count is subtracted on the fly, so a token that keeps its topic changes no list.
-    Lists are re-sorted by count at the start of every sweep.
+    it is scanned only when drawn (a few percent of tokens). The word's list is scanned once, with
+    the token's own count still in it: that one unit of mass (c_old on the token's current topic)
+    is excluded by rejection, i.e. a draw landing in it is redrawn, which samples the excluded
+    conditional exactly. A token that keeps its topic changes no list. Lists are re-sorted by
+    count at the start of every sweep.
 
     Indices in the token loop are unsigned (``_U``): numba then emits no negative-index
     wraparound code; ``error_model="numpy"`` drops the zero-division checks (denominators are
@@ -209,7 +214,7 @@ def gibbs_sweeps(doc_ptr, toff, z, wl, wptr, nt, tb, alpha, beta, n_words, state
     c = np.empty(T, np.float64)
     nd = np.zeros(T, np.int64)
     qv = np.empty(T, np.float64)
-    s0, s1, s2, s3 = state[0], state[1], state[2], state[3]
+    x = state[0]
     u0 = _U(0)
     u1 = _U(1)
     upf = _U(PREFETCH_DISTANCE)
@@ -249,34 +254,34 @@ def gibbs_sweeps(doc_ptr, toff, z, wl, wptr, nt, tb, alpha, beta, n_words, state
                 csum += c_old - c_keep
                 # ---- q bucket over the word's topics, own count excluded on the fly
                 q = 0.0
-                kold = off
                 for j in range(u0, K):
                     e = wl[off + j]
-                    t = _U(e & mask)
-                    iso = t == uold  # branch-free: the token's own count
-                    cnt = (e >> utb) - iso
-                    kold = off + j if iso else kold
-                    q += c[t] * cnt
+                    q += c[_U(e & mask)] * (e >> utb)
                     qv[j] = q
-                u, s0, s1, s2, s3 = _next(s0, s1, s2, s3)
-                u *= q + beta * csum
-                found = False
-                kn = u0
-                if u < q:
-                    j = u0  # branch-free search: entries of the cumulative sum <= u
-                    for jj in range(u0, K - u1):
-                        j += _U(qv[jj] <= u)
-                    kn = off + j
-                    new = _U(wl[kn] & mask)
-                    found = True
-                else:
-                    u = (u - q) / beta
-                    new = _U(T - 1)
-                    for t in range(T):
-                        u -= c[t]
-                        if u < 0.0:
-                            new = _U(t)
-                            break
+                tot = q + beta * csum
+                while True:
+                    u, x = _next1(x)
+                    u *= tot
+                    found = False
+                    kn = u0
+                    if u < q:
+                        j = u0  # branch-free search: entries of the cumulative sum <= u
+                        for jj in range(u0, K - u1):
+                            j += _U(qv[jj] <= u)
+                        kn = off + j
+                        new = _U(wl[kn] & mask)
+                        found = True
+                        if new == uold and u >= qv[j] - c_old:
+                            continue  # the token's own count (excluded mass): draw again
+                    else:
+                        u = (u - q) / beta
+                        new = _U(T - 1)
+                        for t in range(T):
+                            u -= c[t]
+                            if u < 0.0:
+                                new = _U(t)
+                                break
+                    break
                 if new == uold:  # the token keeps its topic: restore the cached values
                     nd[uold] += 1
                     nt[uold] += 1
@@ -284,6 +289,9 @@ def gibbs_sweeps(doc_ptr, toff, z, wl, wptr, nt, tb, alpha, beta, n_words, state
                     csum = csum_keep
                     continue
                 # ---- move the token from `old` to `new` in the word's list
+                kold = off
+                while _U(wl[kold] & mask) != uold:
+                    kold += u1
                 e = wl[kold] - one
                 if e < one:  # count reached zero: move the last entry into its place
                     K -= u1
@@ -314,7 +322,7 @@ def gibbs_sweeps(doc_ptr, toff, z, wl, wptr, nt, tb, alpha, beta, n_words, state
                 z[i] = new
             for i in range(lo, hi):
                 nd[_U(z[i])] = 0
-    state[0], state[1], state[2], state[3] = s0, s1, s2, s3
+    state[0] = x
 
 
 @njit(cache=True)
@@ -387,7 +395,7 @@ def fold_in(doc_ptr, words, phi_wt, alpha, n_iter, n_burn, state):
     T = phi_wt.shape[1]
     D = doc_ptr.shape[0] - 1
     out = np.zeros((D, T), np.float64)
-    s0, s1, s2, s3 = state[0], state[1], state[2], state[3]
+    x = state[0]
     nd = np.zeros(T, np.float64)
     acc = np.zeros(T, np.float64)
     p = np.empty(T, np.float64)
@@ -409,7 +417,7 @@ def fold_in(doc_ptr, words, phi_wt, alpha, n_iter, n_burn, state):
             for t in range(T):
                 tot += phi_wt[w, t]
                 p[t] = tot
-            u, s0, s1, s2, s3 = _next(s0, s1, s2, s3)
+            u, x = _next1(x)
             u *= tot
             k = 0
             while k < T - 1 and p[k] <= u:
@@ -426,7 +434,7 @@ def fold_in(doc_ptr, words, phi_wt, alpha, n_iter, n_burn, state):
                 for t in range(T):
                     tot += phi_wt[w, t] * (nd[t] + alpha)
                     p[t] = tot
-                u, s0, s1, s2, s3 = _next(s0, s1, s2, s3)
+                u, x = _next1(x)
                 u *= tot
                 k = 0
                 while k < T - 1 and p[k] <= u:
@@ -443,5 +451,5 @@ def fold_in(doc_ptr, words, phi_wt, alpha, n_iter, n_burn, state):
         else:
             for t in range(T):
                 out[d, t] = acc[t] / n_kept
-    state[0], state[1], state[2], state[3] = s0, s1, s2, s3
+    state[0] = x
     return out

@@ -2,8 +2,9 @@
 
 :class:`LDA` follows the scikit-learn estimator shape: parameters stored as given, learned state
 ending in ``_``. The sampler is the exact SparseLDA decomposition of Eq. 2 (see ``_kernels.py``)
-running in numba; its random numbers come from a xoshiro256+ state seeded from
-``numpy.random.default_rng(seed)``, so the same seed gives a bit-identical chain.
+running in numba; its random numbers come from a splitmix64 state kept in the kernel and seeded
+from ``numpy.random.default_rng(seed)`` (never numba's global ``np.random`` state), so the same
+seed gives a bit-identical chain.
 """
 
 from __future__ import annotations
@@ -254,7 +255,7 @@ def fit_cached(counts, config: TopicConfig, cache=None, progress: bool = False, 
     h = hashlib.sha256()
     for arr in (np.asarray(m.shape), m.indptr, m.indices, m.data):
         h.update(np.ascontiguousarray(arr).tobytes())
-    key = config_key("lda-v1", config, h.hexdigest(), *key_parts)
+    key = config_key("lda-v2", config, h.hexdigest(), *key_parts)
     arrays, _ = as_cache(cache).get_or_build(
         "lda", key, lambda: (LDA.from_config(config, progress=progress).fit(m).to_arrays(), {"config": repr(config)})
     )
