@@ -26,7 +26,11 @@ import numpy as np
 log = logging.getLogger(__name__)
 
 
-def _fixed_agents(names: list[str], seed: int) -> dict[str, Any]:
+FIXED = ("paper", "random", "tuned")
+
+
+def _fixed_agents(names: list[str], seed: int, env_kwargs: dict[str, Any], train_seeds: list[int],
+                  meta: dict[str, Any]) -> dict[str, Any]:
     from agents.paper_policy import PaperPolicy
     from agents.random_policy import RandomPolicy
 
@@ -36,8 +40,15 @@ def _fixed_agents(names: list[str], seed: int) -> dict[str, Any]:
             out[n] = lambda env: PaperPolicy(env)
         elif n == "random":
             out[n] = lambda env, s=seed: RandomPolicy(env, seed=s)
+        elif n == "tuned":
+            from agents.tuned_policy import tune_constant
+
+            k, ns, table = tune_constant(env_kwargs, train_seeds)
+            meta["tuned"] = {"k": k, "n": ns, "train_seeds": list(train_seeds),
+                             "grid_return": {f"{a},{b}": v for (a, b), v in table.items()}}
+            out[f"tuned(k={k},n={ns})"] = lambda env, k=k, ns=ns: PaperPolicy(env, k, ns)
         else:
-            raise ValueError(f"fixed agent {n!r} is not known; allowed: 'paper', 'random'")
+            raise ValueError(f"fixed agent {n!r} is not known; allowed: {', '.join(FIXED)}")
     return out
 
 
@@ -136,7 +147,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_env_arguments(parser)
     parser.add_argument("--heldout-seeds", type=int, nargs="+", default=[100, 101], help="evaluation scenario seeds")
     parser.add_argument("--episodes", type=int, default=3, help="episodes per held-out seed (reset seeds 0..E-1)")
-    parser.add_argument("--fixed", nargs="*", default=["paper", "random"], help="fixed agents: paper, random")
+    parser.add_argument("--fixed", nargs="*", default=["paper", "random", "tuned"], choices=FIXED,
+                        help="fixed agents: paper, random, tuned (best constant (k, n) on the training seeds)")
     parser.add_argument("--models", default=None, help="directory of models saved by agents.train (<algo>_<mode>.zip)")
     parser.add_argument("--train", nargs="*", default=["ppo", "a2c"], choices=ALGOS,
                         help="algorithms to train first when --train-timesteps > 0")
@@ -161,8 +173,10 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--episodes={args.episodes} must be >= 1")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    agents = _fixed_agents(list(args.fixed), args.seed)
     meta: dict[str, Any] = {}
+    if "tuned" in args.fixed:
+        prebuild(kw, args.train_seeds)
+    agents = _fixed_agents(list(args.fixed), args.seed, kw, list(args.train_seeds), meta)
     if args.train_timesteps > 0 and args.train:
         from agents.train import train
 
@@ -198,6 +212,9 @@ def run(args: argparse.Namespace) -> int:
     bar.close()
     summary = {n: summarise(r) for n, r in records.items()}
     paired = {n: paired_vs(r, records["paper"]) for n, r in records.items()} if "paper" in records else {}
+    tuned = next((n for n in records if n.startswith("tuned")), None)
+    paired_tuned = ({n: paired_vs(r, records[tuned]) for n, r in records.items() if n in meta and n != "tuned"}
+                    if tuned else {})
     table = markdown_table(summary, paired, args.reward)
     header = (
         f"# Agents on held-out scenario seeds {args.heldout_seeds} ({kw['source']}/{kw['preset']}, "
@@ -206,11 +223,13 @@ def run(args: argparse.Namespace) -> int:
         "episodes; the last column is the paired return difference to the paper policy (same scenario "
         "and reset seed), with its standard error and how many episodes the agent did strictly better.\n\n"
     )
-    verdict = _verdict(paired)
+    verdict = _verdict(paired, "the paper policy")
+    if paired_tuned:
+        verdict += "\n" + _verdict(paired_tuned, f"the tuned constant {tuned}", learnt_only=True)
     (out / "compare.md").write_text(header + table + "\n" + verdict + "\n")
     (out / "compare.json").write_text(json.dumps(
         {"env": kw, "heldout_seeds": args.heldout_seeds, "reset_seeds": reset_seeds, "summary": summary,
-         "paired_vs_paper": paired, "models": meta,
+         "paired_vs_paper": paired, "paired_vs_tuned": paired_tuned, "models": meta,
          "episodes": {n: [r.to_dict() for r in rs] for n, rs in records.items()}}, indent=2) + "\n")
     plot(records, args.reward, out / "compare.png", f"{kw['source']}/{kw['preset']} held-out seeds {args.heldout_seeds}")
     print(table)
@@ -219,12 +238,12 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _verdict(paired: dict[str, dict[str, float]]) -> str:
+def _verdict(paired: dict[str, dict[str, float]], ref: str, learnt_only: bool = False) -> str:
     if not paired:
-        return "No paper-policy reference in this comparison."
+        return f"No reference ({ref}) in this comparison."
     lines = []
     for n, p in paired.items():
-        if n in ("paper", "random") or p["n"] == 0:
+        if n == "paper" or p["n"] == 0 or (learnt_only and (n == "random" or n.startswith("tuned"))):
             continue
         tie = abs(p["diff_mean"]) <= 1e-9
         se = 0.0 if np.isnan(p["diff_se"]) else p["diff_se"]
@@ -232,9 +251,9 @@ def _verdict(paired: dict[str, dict[str, float]]) -> str:
         worse = not tie and -p["diff_mean"] > 2 * se
         word = ("ties with" if tie else "beats" if better else "is worse than" if worse
                 else "is not distinguishable from")
-        lines.append(f"- {n} {word} the paper policy on held-out seeds (paired return difference "
+        lines.append(f"- {n} {word} {ref} on held-out seeds (paired return difference "
                      f"{p['diff_mean']:+.4f} ± {p['diff_se']:.4f} se, better in {p['wins']}/{p['n']} episodes).")
-    return "\n".join(lines) if lines else "No learnt agent in this comparison."
+    return "\n".join(lines) if lines else f"No agent to compare with {ref}."
 
 
 def main(argv: list[str] | None = None) -> int:

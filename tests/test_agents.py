@@ -83,10 +83,12 @@ def test_compare_writes_table_plot_and_json(tmp_path):
     )
     assert compare.run(args) == 0
     md = (tmp_path / "compare.md").read_text()
-    for name in ("paper", "random", "a2c"):
-        assert f"| {name} | 4 |" in md
     data = json.loads((tmp_path / "compare.json").read_text())
-    assert set(data["summary"]) == {"paper", "random", "a2c"}
+    tuned = "tuned(k={k},n={n})".format(**data["models"]["tuned"])
+    for name in ("paper", "random", "a2c", tuned):
+        assert f"| {name} | 4 |" in md
+    assert set(data["summary"]) == {"paper", "random", "a2c", tuned}
+    assert "a2c" in data["paired_vs_tuned"] and "the tuned constant" in md
     assert all(np.isfinite(e["episode_return"]) for eps in data["episodes"].values() for e in eps)
     assert {e["scenario_seed"] for e in data["episodes"]["paper"]} == {5, 6}
     assert (tmp_path / "compare.png").stat().st_size > 10_000

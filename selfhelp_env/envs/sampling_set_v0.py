@@ -131,6 +131,12 @@ class SamplingSetEnv(gym.Env):
 
     `k` and `n` are the preset's paper-policy values (`small`/`paper`: 25 and 50; `tiny`: 5 and 10).
 
+    Each process loads the scenario once (from the disk cache; a cold cache builds it, which renders
+    MuJoCo scenes) and shares it between its envs; pickling an env keeps only its episode state. Start
+    vector-env workers with `spawn` or `forkserver`, never `fork` after rendering in the parent
+    (Mesa hangs): `gym.make_vec(..., vectorization_mode="async", vector_kwargs={"context": "spawn"})`
+    or `SubprocVecEnv(fns, start_method="spawn")`.
+
     ## Version History
     * v0: Initial version.
     """
