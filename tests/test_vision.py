@@ -50,6 +50,8 @@ def test_presets_and_validation():
         VisionConfig(vocab_size=0)
     with pytest.raises(ValueError, match="kmeans_iter"):
         VisionConfig(kmeans_iter=0)
+    with pytest.raises(ValueError, match="preprocess"):
+        VisionConfig(preprocess="gamma")
     with pytest.raises(ValueError, match="bogus"):
         VisionConfig.from_preset("tiny", bogus=1)
 
@@ -76,6 +78,15 @@ def test_parallel_extraction_is_identical(images, cfg, features):
     for name in ("raw", "keypoints", "offsets"):
         assert np.array_equal(getattr(par, name), getattr(one, name))
     assert np.array_equal(one.raw, features.raw[: features.offsets[8]])
+
+
+def test_clahe_preprocessing_changes_keypoints_deterministically(images):
+    cfg = VisionConfig.from_preset("tiny", preprocess="clahe")
+    a = extract_features(images[:4], cfg)
+    b = extract_features(images[:4], cfg, workers=2)
+    plain = extract_features(images[:4], VisionConfig.from_preset("tiny"))
+    assert np.array_equal(a.raw, b.raw) and a.n_descriptors > 0
+    assert not (a.raw.shape == plain.raw.shape and np.array_equal(a.raw, plain.raw))
 
 
 def test_same_seed_same_vocabulary_and_bags(images, cfg):

@@ -13,7 +13,8 @@ Keys (timings are single runs on ``--threads`` faiss/OpenCV threads, default 1 =
   earlier image) whose most similar earlier image by tf-idf cosine, excluding the ``gt_window``
   images just before it, is a ground-truth match; ``revisit_top5`` likewise within the top 5.
   tf-idf uses ``--tf`` weighting (default ``log``: 1 + log n, damping repeated texture);
-  ``revisit_top1_by_tf`` gives all four weightings (raw, log, sqrt, binary).
+  ``revisit_top1_by_tf`` gives all four weightings (raw, log, sqrt, binary);
+  ``revisit_top1_over_seeds``: values, mean and min over ``--revisit-seeds`` vocabulary seeds.
 - ``quantise_images_per_s_faiss``: the same with faiss ``IndexFlatL2``; ``reference_sgemm_gflops``
   (start and ``_end``): numpy sgemm speed measured in this run, to compare runs on a busy machine.
 - ``kmeans_5000_120k_s``: 5,000 words from 120,000 SIFT descriptors (the repository's, topped
@@ -40,6 +41,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--threads", type=int, default=1, help="faiss and OpenCV threads (default 1)")
     parser.add_argument("--detector", default=None, help="override the detector (sift | orb)")
     parser.add_argument("--tf", default="log", help="tf weighting of revisit_top1: raw | log | sqrt | binary (default log)")
+    parser.add_argument("--revisit-seeds", type=int, default=3,
+                        help="also score revisit_top1 with vocabularies of this many seeds (default 3; 1 = only the preset's)")
     parser.add_argument("--no-reference", action="store_true", help="skip the exact k-means reference run")
     parser.add_argument("--no-120k", action="store_true", help="skip the 5,000-word / 120,000-descriptor timing")
     parser.add_argument("--synthetic", action="store_true",
@@ -183,6 +186,15 @@ def run(args: argparse.Namespace) -> dict:
             out["revisit_tf"] = args.tf
             out["revisit_top1_by_tf"] = {tf: revisit_scores(bags.counts, gt_pairs, window, tf)["revisit_top1"]
                                          for tf in ("raw", "log", "sqrt", "binary")}
+            if args.revisit_seeds > 1:  # spread over vocabulary seeds (k-means is seeded)
+                per_seed = {tf: [out["revisit_top1_by_tf"][tf]] for tf in ("raw", args.tf)}
+                for s in range(1, args.revisit_seeds):
+                    scfg = VisionConfig.from_preset(args.preset, **{**overrides, "seed": cfg.seed + s})
+                    sb = quantise_features(city_feats, vocabulary_from_features(feats, scfg, threads=args.threads))
+                    for tf in per_seed:
+                        per_seed[tf].append(revisit_scores(sb.counts, gt_pairs, window, tf)["revisit_top1"])
+                out["revisit_top1_over_seeds"] = {
+                    tf: {"values": v, "mean": round(float(np.mean(v)), 4), "min": float(np.min(v))} for tf, v in per_seed.items()}
 
         # the one-core k-means target: 5,000 words from 120,000 SIFT descriptors
         if not args.no_120k and cfg.detector == "sift":

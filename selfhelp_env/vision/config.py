@@ -8,6 +8,7 @@ from typing import Any
 from selfhelp_env import _config
 
 DETECTORS = ("sift", "orb")
+PREPROCESS = ("none", "clahe", "equalize")
 
 #: Preset sizes (NOTES.md): vocabulary 11,000 / 2,000 / 200 words.
 PRESETS: dict[str, dict[str, Any]] = {
@@ -47,6 +48,10 @@ class VisionConfig:
         quantisation (Arandjelovic & Zisserman 2012); ignored for ORB.
     sift_contrast_threshold:
         OpenCV SIFT ``contrastThreshold`` (lower finds more keypoints in low-contrast renders).
+    preprocess:
+        Grey-level normalisation before detection: ``"none"``, ``"clahe"`` (contrast-limited
+        adaptive histogram equalisation, clip 2, 8 x 8 tiles) or ``"equalize"`` (global
+        histogram equalisation); both make words more stable under the revisits' other light.
     seed:
         Seed of the descriptor sub-sample and the k-means initialisation.
     """
@@ -59,6 +64,7 @@ class VisionConfig:
     kmeans_assign: str = "auto"
     rootsift: bool = True
     sift_contrast_threshold: float = 0.02
+    preprocess: str = "none"
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -70,6 +76,7 @@ class VisionConfig:
         _config.check_choice("kmeans_assign", self.kmeans_assign, ("auto", "flat", "hnsw"))
         _config.check_choice("rootsift", self.rootsift, (True, False))
         _config.check_float("sift_contrast_threshold", self.sift_contrast_threshold, 0.0, 1.0, lo_open=True)
+        _config.check_choice("preprocess", self.preprocess, PREPROCESS)
         _config.check_int("seed", self.seed, 0)
 
     @classmethod
@@ -84,5 +91,5 @@ class VisionConfig:
 
     def feature_part(self) -> dict[str, Any]:
         """The fields that determine keypoints and descriptors (for cache keys)."""
-        return dict(detector=self.detector, max_keypoints=self.max_keypoints,
+        return dict(detector=self.detector, max_keypoints=self.max_keypoints, preprocess=self.preprocess,
                     sift_contrast_threshold=self.sift_contrast_threshold if self.detector == "sift" else None)

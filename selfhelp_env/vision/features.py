@@ -135,7 +135,12 @@ def _gray(image: np.ndarray) -> np.ndarray:
 def detect(image: np.ndarray, config: VisionConfig, detector=None) -> tuple[np.ndarray, np.ndarray]:
     """Raw uint8 descriptors and ``(x, y, size)`` keypoints of one image (empty arrays if none)."""
     detector = detector if detector is not None else make_detector(config)
-    kps, desc = detector.detectAndCompute(_gray(image), None)
+    gray = _gray(image)
+    if config.preprocess == "clahe":
+        gray = cv2.createCLAHE(clipLimit=2.0, tileGridSize=(8, 8)).apply(gray)
+    elif config.preprocess == "equalize":
+        gray = cv2.equalizeHist(gray)
+    kps, desc = detector.detectAndCompute(gray, None)
     width = 128 if config.detector == "sift" else 32
     if desc is None or len(kps) == 0:
         return np.zeros((0, width), np.uint8), np.zeros((0, 3), np.float32)
