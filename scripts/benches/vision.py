@@ -39,6 +39,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--preset", default="small", help="paper | small | tiny")
     parser.add_argument("--seed", type=int, default=0, help="world seed")
     parser.add_argument("--threads", type=int, default=1, help="faiss and OpenCV threads (default 1)")
+    parser.add_argument("--workers", type=int, default=None, help="feature-extraction threads (default: --threads)")
     parser.add_argument("--detector", default=None, help="override the detector (sift | orb)")
     parser.add_argument("--tf", default="log", help="tf weighting of revisit_top1: raw | log | sqrt | binary (default log)")
     parser.add_argument("--revisit-seeds", type=int, default=3,
@@ -120,7 +121,8 @@ def run(args: argparse.Namespace) -> dict:
     overrides = {"detector": args.detector} if args.detector else {}
     cfg = VisionConfig.from_preset(args.preset, **overrides)
     cv2.setNumThreads(args.threads)
-    out: dict = {"preset": args.preset, "seed": args.seed, "threads": args.threads, "config": cfg.__dict__.copy()}
+    out: dict = {"preset": args.preset, "seed": args.seed, "threads": args.threads,
+                 "workers": args.workers or args.threads, "config": cfg.__dict__.copy()}
 
     if args.synthetic:
         h, w = (240, 320) if args.preset != "tiny" else (120, 160)
@@ -145,7 +147,7 @@ def run(args: argparse.Namespace) -> dict:
     with faiss_threads(args.threads):
         # repository features and vocabulary, from pixels
         t = time.perf_counter()
-        feats = extract_features(urban_px, cfg, progress=True, workers=args.threads)
+        feats = extract_features(urban_px, cfg, progress=True, workers=args.workers or args.threads)
         t_extract = time.perf_counter() - t
         t = time.perf_counter()
         vocab = vocabulary_from_features(feats, cfg, threads=args.threads)
@@ -156,10 +158,19 @@ def run(args: argparse.Namespace) -> dict:
                    extract_images_per_s=round(len(urban_px) / t_extract, 1),
                    urban_words_per_image=_stats(feats.counts))
         log.info("vocabulary: %d words in %.1f s (+ %.1f s features)", vocab.size, kmeans_s, t_extract)
+        if not args.synthetic:  # leave the artefacts in the cache for later builds (same keys as build_*)
+            from selfhelp_env.vision.build import features_key, vocabulary_key, world_source_key
+
+            src = world_source_key("urban", wcfg, args.seed)
+            if not cache.contains("vision-features", features_key(cfg, src)):
+                cache.save("vision-features", features_key(cfg, src), feats.to_arrays(),
+                           {"detector": feats.detector, "n_images": feats.n_images})
+            if not cache.contains("vision-vocabulary", vocabulary_key(cfg, src)):
+                cache.save("vision-vocabulary", vocabulary_key(cfg, src), *vocab.to_arrays())
 
         # citycentre bags
         t = time.perf_counter()
-        city_feats = extract_features(city_px, cfg, progress=True, workers=args.threads)
+        city_feats = extract_features(city_px, cfg, progress=True, workers=args.workers or args.threads)
         t_city_extract = time.perf_counter() - t
         quantise_features(city_feats, vocab)  # warm-up (index build)
         times = []

@@ -164,8 +164,9 @@ def extract_features(images: Iterable[np.ndarray] | np.ndarray, config: VisionCo
     with its own OpenCV detector (OpenCV releases the GIL); every image is processed
     independently, so the result does not depend on ``workers``.
     """
-    if isinstance(images, np.ndarray) and images.ndim not in (3, 4):
-        raise ValueError(f"images must be (N, H, W) or (N, H, W, 3), got shape {images.shape}")
+    if isinstance(images, np.ndarray) and (images.ndim not in (3, 4) or (images.ndim == 3 and images.shape[-1] == 3)):
+        raise ValueError(f"images must be a batch (N, H, W) or (N, H, W, 3), got shape {images.shape}"
+                         " (for one RGB image pass image[None])")
     if workers is None:
         workers = min(4, os.cpu_count() or 1)
     _config.check_int("workers", workers, 1)
