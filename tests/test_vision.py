@@ -137,6 +137,10 @@ def test_vocabulary_larger_than_descriptors_raises(features, cfg):
     with pytest.raises(ValueError, match="size=51.*50"):
         train_vocabulary(x, 51, seed=0)
     assert train_vocabulary(x, 50, seed=0).size == 50
+    with pytest.raises(ValueError, match="max_points"):
+        train_vocabulary(x, 20, seed=0, max_points=10)
+    sub = train_vocabulary(x, 20, seed=0, max_points=30)
+    assert sub.meta["n_train"] == 30 and sub.meta["n_descriptors"] == 50
     too_big = VisionConfig.from_preset("tiny", vocab_size=features.n_descriptors + 1)
     with pytest.raises(ValueError, match="vocab_size"):
         vocabulary_from_features(features, too_big)

@@ -216,6 +216,8 @@ def train_vocabulary(
             f"size={size} visual words is larger than the number of descriptors ({n}); "
             f"use a vocabulary of at most {n} words or more images"
         )
+    if max_points and max_points < size:
+        raise ValueError(f"max_points={max_points} must be at least size={size} (or 0/None for all descriptors)")
     rng = np.random.default_rng(seed)
     if max_points and n > max_points:
         rows = np.sort(rng.choice(n, size=int(max_points), replace=False))
