@@ -45,8 +45,26 @@ def _check_gl_process() -> None:
 
 
 def compile_model(spec: SceneSpec) -> mujoco.MjModel:
-    """Compile the MJCF and write the procedural texture pixels into ``model.tex_data``."""
+    """Compile the MJCF (assets and placeholder geoms), write the city's geoms into the model
+    arrays (type, size, pose, material, tint: no XML parsing per geom) and the procedural texture
+    pixels into ``model.tex_data``."""
     model = mujoco.MjModel.from_xml_string(spec.xml)
+    n = len(spec.radii)
+    if model.ngeom != n + 1:
+        raise RuntimeError(f"model has {model.ngeom} geoms, the scene {n} + backdrop")
+    sl = slice(1, n + 1)
+    model.geom_type[sl] = spec.geom_type
+    model.geom_size[sl] = spec.geom_size
+    model.geom_pos[sl] = spec.geom_pos
+    half = spec.geom_yaw / 2
+    model.geom_quat[sl] = np.stack([np.cos(half), np.zeros_like(half), np.zeros_like(half), np.sin(half)], 1)
+    names = {}
+    for name in set(spec.geom_material):
+        names[name] = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_MATERIAL, name) if name else -1
+    model.geom_matid[sl] = np.array([names[m] for m in spec.geom_material], np.int32)
+    model.geom_rgba[sl] = spec.geom_rgba
+    model.geom_rbound[sl] = np.where(np.isfinite(spec.radii), spec.radii, 0.0)
+    model.geom_dataid[sl] = -1
     for k, (name, img, cube) in enumerate(spec.textures):
         tid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TEXTURE, name)
         w, h, c = int(model.tex_width[tid]), int(model.tex_height[tid]), int(model.tex_nchannel[tid])
@@ -79,6 +97,12 @@ class CityRenderer:
         self.model = model if model is not None else compile_model(spec)
         self.data = mujoco.MjData(self.model)
         mujoco.mj_kinematics(self.model, self.data)
+        # the city's geoms are static world geoms: write their global poses once
+        n = len(spec.radii)
+        self.data.geom_xpos[1:n + 1] = spec.geom_pos
+        c, s_ = np.cos(spec.geom_yaw), np.sin(spec.geom_yaw)
+        z, o = np.zeros(n), np.ones(n)
+        self.data.geom_xmat[1:n + 1] = np.stack([c, -s_, z, s_, c, z, z, z, o], 1)
         self.cam_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, "eye")
         _check_gl_process()
         try:
@@ -100,7 +124,7 @@ class CityRenderer:
         self.backdrop = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, "backdrop")
         if self.model.ngeom != len(spec.radii) + 1 or self.backdrop != 0:
             raise RuntimeError("scene spec and model disagree on the geoms")
-        self.centres = np.array(self.data.geom_xpos[:, :2])
+        self.centres = np.array(self.data.geom_xpos[:, :2])  # backdrop (0): radius inf, never culled
         self.radii = np.concatenate([[np.inf], np.asarray(spec.radii, np.float64)])
         self.backdrop_dist = backdrop_distance(config)
         self.always = ~np.isfinite(self.radii)

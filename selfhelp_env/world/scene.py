@@ -26,17 +26,23 @@ DEPTH = 8.0
 PAVEMENT = 3.2
 MAX_TEXTURES = 1000
 MAX_MATERIALS = 1000
-CUBE_KINDS = ("foliage", "bark")  # mapped on ellipsoids / cylinders: cube textures
+CUBE_KINDS = ("foliage", "bark")
+GEOM_TYPES = {"plane": 0, "sphere": 2, "ellipsoid": 4, "cylinder": 5, "box": 6}  # mjtGeom  # mapped on ellipsoids / cylinders: cube textures
 
 
 @dataclass
 class SceneSpec:
     """Everything needed to compile the model and cull its geoms."""
 
-    xml: str
+    xml: str              # assets, light, camera, sky backdrop and ``len(radii)`` placeholder geoms
     textures: list[tuple[str, np.ndarray, bool]]  # (name, image, is_cube) in texture id order
-    centres: np.ndarray   # (ngeom, 3) geom centres, in MJCF order
-    radii: np.ndarray     # (ngeom,) bounding radii (inf: never culled)
+    geom_type: np.ndarray  # (G,) mjtGeom of the city geoms (model geoms 1..G; geom 0 is the backdrop)
+    geom_size: np.ndarray  # (G, 3)
+    geom_pos: np.ndarray   # (G, 3) centres
+    geom_yaw: np.ndarray   # (G,)
+    geom_material: list[str]
+    geom_rgba: np.ndarray  # (G, 4)
+    radii: np.ndarray      # (G,) bounding radii (inf: never culled)
     extent: float
 
 
@@ -47,8 +53,7 @@ class _Builder:
     tex_names: dict[tuple[str, int], int] = field(default_factory=dict)
     textures: list[tuple[str, np.ndarray, bool]] = field(default_factory=list)
     materials: dict[tuple, str] = field(default_factory=dict)
-    geoms: list[str] = field(default_factory=list)
-    centres: list[tuple[float, float, float]] = field(default_factory=list)
+    rows: list[tuple] = field(default_factory=list)  # (type, sx, sy, sz, x, y, z, yaw, material, r, g, b, a)
     radii: list[float] = field(default_factory=list)
 
     def texture(self, kind: str, index: int | None = None) -> tuple[str, int]:
@@ -72,29 +77,23 @@ class _Builder:
         return self.materials[key]
 
     def add(self, gtype: str, size, pos, yaw: float = 0.0, material: str | None = None, rgba=None,
-            radius: float | None = None, euler=None) -> None:
-        size = [float(s) for s in size]
-        attrs = [f'type="{gtype}"', f'size="{" ".join(f"{s:.4g}" for s in size)}"',
-                 f'pos="{pos[0]:.4f} {pos[1]:.4f} {pos[2]:.4f}"']
-        if euler is not None:
-            attrs.append(f'euler="{euler[0]:.5f} {euler[1]:.5f} {euler[2]:.5f}"')
-        elif yaw:
-            attrs.append(f'euler="0 0 {yaw:.5f}"')
-        if material:
-            attrs.append(f'material="{material}"')
-        if rgba is not None:
-            attrs.append(f'rgba="{rgba[0]:.3f} {rgba[1]:.3f} {rgba[2]:.3f} {rgba[3] if len(rgba) > 3 else 1:.3f}"')
-        self.geoms.append("<geom " + " ".join(attrs) + "/>")
-        self.centres.append((float(pos[0]), float(pos[1]), float(pos[2])))
+            radius: float | None = None) -> None:
+        """Queue a geom: ``size`` as in MJCF, ``pos`` its centre, rotated by ``yaw`` about z."""
+        sx = float(size[0])
+        sy = float(size[1]) if len(size) > 1 else 0.0
+        sz = float(size[2]) if len(size) > 2 else 0.0
+        c = rgba if rgba is not None else (1.0, 1.0, 1.0, 1.0)
+        self.rows.append((GEOM_TYPES[gtype], sx, sy, sz, float(pos[0]), float(pos[1]), float(pos[2]), float(yaw),
+                          material or "", float(c[0]), float(c[1]), float(c[2]), float(c[3]) if len(c) > 3 else 1.0))
         if radius is None:
             if gtype == "box":
-                radius = math.sqrt(sum(s * s for s in size))
+                radius = math.sqrt(sx * sx + sy * sy + sz * sz)
             elif gtype == "cylinder":
-                radius = math.hypot(size[0], size[1])
+                radius = math.hypot(sx, sy)
             elif gtype == "plane":
                 radius = math.inf
             else:
-                radius = max(size)
+                radius = max(sx, sy, sz)
         self.radii.append(float(radius))
 
     def tint(self, amount: float = 0.15) -> tuple[float, float, float]:
@@ -357,7 +356,29 @@ def build_scene(layout: Layout, config: WorldConfig, pool: dict[str, list[np.nda
         raise RuntimeError(f"scene needs {len(bd.textures)} textures / {len(bd.materials)} materials; MuJoCo allows {MAX_TEXTURES}")
     extent = float(span)
     xml = _mjcf(bd, config, layout, extent)
-    return SceneSpec(xml=xml, textures=bd.textures, centres=np.asarray(bd.centres), radii=np.asarray(bd.radii), extent=extent)
+    rows = bd.rows
+    num = np.array([r[:8] for r in rows], np.float64)
+    rgba = np.array([r[9:] for r in rows], np.float64)
+    return SceneSpec(xml=xml, textures=bd.textures, geom_type=num[:, 0].astype(np.int32), geom_size=num[:, 1:4],
+                     geom_pos=num[:, 4:7], geom_yaw=num[:, 7], geom_material=[r[8] for r in rows], geom_rgba=rgba,
+                     radii=np.asarray(bd.radii), extent=extent)
+
+
+def _placeholders(n: int, base: int = 24) -> str:
+    """MJCF for ``n`` placeholder box geoms as nested ``<replicate>`` blocks (one per base-``base``
+    digit of ``n``): compiling 50,000 explicit or flat-replicated geoms takes minutes, nested
+    replicates seconds. The city's geoms are written into the model arrays after compilation."""
+    parts, k = [], 0
+    while n:
+        d = n % base
+        if d:
+            x = '<geom type="box" size="1 1 1"/>'
+            for _ in range(k):
+                x = f'<replicate count="{base}" offset="0 0 0">{x}</replicate>'
+            parts.append(f'<replicate count="{d}" offset="0 0 0">{x}</replicate>' if d > 1 else x)
+        n //= base
+        k += 1
+    return "".join(parts)
 
 
 def _mjcf(bd: _Builder, config: WorldConfig, layout: Layout, extent: float) -> str:
@@ -400,7 +421,7 @@ def _mjcf(bd: _Builder, config: WorldConfig, layout: Layout, extent: float) -> s
     <light name="sun" directional="true" castshadow="false" pos="0 0 100" dir="0.3 0.4 -0.8" diffuse="0.8 0.8 0.8" ambient="0.3 0.3 0.3" specular="0.1 0.1 0.1"/>
     <camera name="eye" pos="0 0 1.6" fovy="{config.fovy}"/>
     <geom name="backdrop" type="box" size="{bw:.2f} 0.05 {bh:.2f}" pos="0 0 -50" material="sky"/>
-    {chr(10).join("    " + g for g in bd.geoms)}
+    {_placeholders(len(bd.rows))}
   </worldbody>
 </mujoco>
 """
