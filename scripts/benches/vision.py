@@ -172,9 +172,10 @@ def run(args: argparse.Namespace) -> dict:
         t = time.perf_counter()
         city_feats = extract_features(city_px, cfg, progress=True, workers=args.workers or args.threads)
         t_city_extract = time.perf_counter() - t
-        quantise_features(city_feats, vocab)  # warm-up (index build)
+        quantise_features(city_feats.head(10), vocab)  # warm-up (numba kernel)
+        work = city_feats.n_descriptors * vocab.size
         times = []
-        for _ in range(3):
+        for _ in range(3 if work < 2e9 else 1):
             t = time.perf_counter()
             bags = quantise_features(city_feats, vocab)
             times.append(time.perf_counter() - t)
@@ -185,13 +186,25 @@ def run(args: argparse.Namespace) -> dict:
                    bag_images_per_s=round(len(city_px) / (t_city_extract + tq), 1),
                    words_per_image=_stats(wpi), distinct_words_per_image=_stats(np.diff(bags.counts.indptr)),
                    empty_images=int((wpi == 0).sum()))
-        times = []
-        for _ in range(3):
+        if not args.synthetic:
+            from selfhelp_env.vision.build import bags_key
+
+            src = world_source_key("citycentre", wcfg, args.seed)
+            if not cache.contains("vision-features", features_key(cfg, src)):
+                cache.save("vision-features", features_key(cfg, src), city_feats.to_arrays(),
+                           {"detector": city_feats.detector, "n_images": city_feats.n_images})
+            if not cache.contains("vision-bags", bags_key(cfg, vocab, src)):
+                cache.save("vision-bags", bags_key(cfg, vocab, src), bags.to_arrays(), {})
+        # faiss IndexFlatL2 on (up to) the first 200 images, against the BLAS path on the same images
+        sub = city_feats.head(200)
+        quantise_features(sub.head(10), vocab, method="faiss")
+        rates = {}
+        for method in ("blas", "faiss"):
             t = time.perf_counter()
-            quantise_features(city_feats, vocab, method="faiss")
-            times.append(time.perf_counter() - t)
-        out["quantise_images_per_s_faiss"] = round(len(city_px) / float(np.median(times)), 1)
-        out["quantise_blas_vs_faiss"] = round(float(np.median(times)) / tq, 2)
+            quantise_features(sub, vocab, method=method)
+            rates[method] = sub.n_images / (time.perf_counter() - t)
+        out["quantise_images_per_s_faiss"] = round(rates["faiss"], 1)
+        out["quantise_blas_vs_faiss"] = round(rates["blas"] / rates["faiss"], 2)
         if gt_pairs is not None:
             out.update(revisit_scores(bags.counts, gt_pairs, window, args.tf))
             out["revisit_tf"] = args.tf

@@ -131,6 +131,10 @@ def vocabulary_key(config: VisionConfig, source: str) -> str:
     return _config.config_key("vocabulary", VERSION, config, source)
 
 
+def bags_key(config: VisionConfig, vocabulary: Vocabulary, source: str) -> str:
+    return _config.config_key("bags", VERSION, config.feature_part(), vocabulary_fingerprint(vocabulary), source)
+
+
 def build_features(images: Any, config: VisionConfig, cache: Cache | str | None = None,
                    source_key: str | None = None, progress: bool = False) -> Features:
     """Features of ``images`` (array or ``ImageSet``), cached under kind ``vision-features``."""
@@ -170,7 +174,7 @@ def build_bags(images: Any, vocabulary: Vocabulary, config: VisionConfig, cache:
     ``vision-bags``; features are cached too."""
     cache = as_cache(cache)
     source = _source(images, source_key)
-    key = _config.config_key("bags", VERSION, config.feature_part(), vocabulary_fingerprint(vocabulary), source)
+    key = bags_key(config, vocabulary, source)
 
     def build():
         features = build_features(images, config, cache, source, progress)

@@ -89,6 +89,12 @@ class Features:
         a, b = int(self.offsets[i]), int(self.offsets[i + 1])
         return self.raw[a:b], self.keypoints[a:b]
 
+    def head(self, m: int) -> "Features":
+        """The features of the first ``m`` images."""
+        m = min(max(int(m), 0), self.n_images)
+        end = int(self.offsets[m])
+        return Features(self.detector, self.raw[:end], self.keypoints[:end], self.offsets[: m + 1].copy())
+
     def to_arrays(self) -> dict[str, np.ndarray]:
         return {"raw": self.raw, "keypoints": self.keypoints, "offsets": self.offsets}
 
