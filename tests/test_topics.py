@@ -354,3 +354,19 @@ def test_redundancy_novelty_and_retrieval_distribution():
     with pytest.raises(ValueError, match="doc_index"):
         retr.redundancy(q, doc_index=[])
     del rng
+
+
+def test_chain_state_stays_consistent():
+    c = planted_corpus(80, 150, 4, 60, seed=9)
+    chain = GibbsChain(c.counts, 7, alpha=0.3, beta=0.05, rng=np.random.default_rng(2))
+    chain.sweep(25)
+    words = chain.order[chain.words]
+    ref = np.zeros((chain.n_words, 7), np.int64)
+    np.add.at(ref, (words, chain.z), 1)
+    np.testing.assert_array_equal(chain.word_topic_counts(), ref)
+    np.testing.assert_array_equal(chain.nt, ref.sum(0))
+    for w in range(chain.n_words):  # list length in the header, zero padding after it
+        h = chain.wptr[w]
+        n = chain.wl[h]
+        assert n == np.count_nonzero(ref[chain.order[w]])
+        assert not chain.wl[h + 1 + n: chain.wptr[w + 1]].any()

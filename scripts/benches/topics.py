@@ -4,7 +4,8 @@ sampler, the `lda` package and tomotopy (workers=1) on the same synthetic corpus
 Corpus: planted LDA at the paper's scale (2,800 documents, 11,000 words, about 400 tokens each;
 50 planted topics). Every sampler gets the same number of burn-in sweeps (not timed) and is then
 timed over a few runs of ``--sweeps`` sweeps each, ours and tomotopy's runs interleaved; medians are
-reported. numba compilation is excluded (one warm-up sweep before the burn-in). The `lda` package
+reported (wall clock; CPU-time medians and the median of paired run ratios are reported too,
+since the machine is shared). numba compilation is excluded (one warm-up sweep before the burn-in). The `lda` package
 cannot continue a chain, so it is timed on whole fits of ``--lda-sweeps`` sweeps from scratch (its
 dense sampler costs the same per token from the first sweep). ``ours_fit_tok_s`` is the public
 ``LDA.fit`` from scratch including initialisation and log P(w|z) after every sweep.
@@ -27,10 +28,10 @@ log = logging.getLogger("bench.topics")
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--quick", action="store_true", help="a quarter-size corpus and fewer sweeps")
     p.add_argument("--topics", default="50,200", help="comma-separated T values")
-    p.add_argument("--repeats", type=int, default=3, help="timed runs per sampler")
-    p.add_argument("--sweeps", type=int, default=10, help="sweeps per timed run")
+    p.add_argument("--repeats", type=int, default=9, help="timed runs per sampler (interleaved)")
+    p.add_argument("--sweeps", type=int, default=3, help="sweeps per timed run")
     p.add_argument("--burn", type=int, default=100, help="untimed burn-in sweeps before timing")
-    p.add_argument("--lda-sweeps", type=int, default=5, help="sweeps per timed `lda` fit")
+    p.add_argument("--lda-sweeps", type=int, default=3, help="sweeps per timed `lda` fit (at most 3 fits)")
     p.add_argument("--seed", type=int, default=0)
 
 
@@ -70,22 +71,29 @@ def _bench_T(X, T: int, args) -> dict:
         mdl.train(args.burn, workers=1)
         out["tomotopy_burn_tok_s"] = args.burn * n_tok / (time.perf_counter() - t)
 
-    ours, theirs = [], []
+    ours, theirs, ours_cpu, theirs_cpu, paired = [], [], [], [], []
     for _ in range(args.repeats):  # interleaved so both see the same machine load
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         chain.sweep(args.sweeps)
         ours.append(args.sweeps * n_tok / (time.perf_counter() - t))
+        ours_cpu.append(args.sweeps * n_tok / (time.process_time() - c))
         if mdl is not None:
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.process_time()
             mdl.train(args.sweeps, workers=1)
             theirs.append(args.sweeps * n_tok / (time.perf_counter() - t))
+            theirs_cpu.append(args.sweeps * n_tok / (time.process_time() - c))
+            paired.append(ours[-1] / theirs[-1])
     out["ours_tok_s"] = statistics.median(ours)
     out["ours_runs_tok_s"] = ours
+    out["ours_cpu_tok_s"] = statistics.median(ours_cpu)
     out["ours_final_loglik_per_token"] = chain.log_p_w_given_z() / n_tok
     if mdl is not None:
         out["tomotopy_tok_s"] = statistics.median(theirs)
         out["tomotopy_runs_tok_s"] = theirs
         out["ratio_vs_tomotopy"] = out["ours_tok_s"] / out["tomotopy_tok_s"]
+        out["tomotopy_cpu_tok_s"] = statistics.median(theirs_cpu)
+        out["ratio_vs_tomotopy_cpu"] = out["ours_cpu_tok_s"] / out["tomotopy_cpu_tok_s"]
+        out["ratio_vs_tomotopy_paired_median"] = statistics.median(paired)
     else:
         out["tomotopy_tok_s"] = None
         out["ratio_vs_tomotopy"] = None
@@ -98,7 +106,7 @@ def _bench_T(X, T: int, args) -> dict:
         logging.getLogger("lda").setLevel(logging.WARNING)
         Xd = X.toarray().astype(np.int64)
         runs = []
-        for r in range(args.repeats):
+        for r in range(min(args.repeats, 3)):
             model = lda_pkg.LDA(n_topics=T, n_iter=args.lda_sweeps, alpha=alpha, eta=beta, random_state=r + 1,
                                 refresh=10 ** 9)
             t = time.perf_counter()

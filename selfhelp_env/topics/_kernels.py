@@ -104,10 +104,12 @@ PREFETCH_DISTANCE = 8  # tokens ahead
 
 
 def block_offsets(word_counts: np.ndarray, n_topics: int, itemsize: int) -> np.ndarray:
-    """(W + 1,) block offsets for the packed lists (header + min(T, count) entries, cache-line rounded)."""
+    """(W + 1,) block offsets for the packed lists: header + room for min(T, count) entries rounded
+    up to a multiple of 4 (entries past the length are kept zero and read in fours), in whole
+    cache lines."""
     line = 64 // itemsize
-    size = np.minimum(word_counts, n_topics) + 1
-    size = (size + line - 1) // line * line
+    cap = (np.minimum(word_counts, n_topics) + 3) // 4 * 4  # the sampler reads lists in fours
+    size = (cap + 1 + line - 1) // line * line
     wptr = np.zeros(word_counts.shape[0] + 1, np.int64)
     np.cumsum(size, out=wptr[1:])
     return wptr
@@ -213,7 +215,7 @@ def gibbs_sweeps(doc_ptr, toff, z, wl, wptr, nt, tb, alpha, beta, n_words, state
     one = wl.dtype.type(1) << utb
     c = np.empty(T, np.float64)
     nd = np.zeros(T, np.int64)
-    qv = np.empty(T, np.float64)
+    qv = np.empty(T + 4, np.float64)
     x = state[0]
     u0 = _U(0)
     u1 = _U(1)
@@ -254,10 +256,20 @@ def gibbs_sweeps(doc_ptr, toff, z, wl, wptr, nt, tb, alpha, beta, n_words, state
                 csum += c_old - c_keep
                 # ---- q bucket over the word's topics, own count excluded on the fly
                 q = 0.0
-                for j in range(u0, K):
-                    e = wl[off + j]
-                    q += c[_U(e & mask)] * (e >> utb)
+                K4 = (K + _U(3)) & ~_U(3)  # entries past K are zero: pad to a multiple of 4
+                for j in range(u0, K4, _U(4)):
+                    e0 = wl[off + j]
+                    e1 = wl[off + j + u1]
+                    e2 = wl[off + j + _U(2)]
+                    e3 = wl[off + j + _U(3)]
+                    q += c[_U(e0 & mask)] * (e0 >> utb)
                     qv[j] = q
+                    q += c[_U(e1 & mask)] * (e1 >> utb)
+                    qv[j + u1] = q
+                    q += c[_U(e2 & mask)] * (e2 >> utb)
+                    qv[j + _U(2)] = q
+                    q += c[_U(e3 & mask)] * (e3 >> utb)
+                    qv[j + _U(3)] = q
                 tot = q + beta * csum
                 while True:
                     u, x = _next1(x)
@@ -266,8 +278,8 @@ def gibbs_sweeps(doc_ptr, toff, z, wl, wptr, nt, tb, alpha, beta, n_words, state
                     kn = u0
                     if u < q:
                         j = u0  # branch-free search: entries of the cumulative sum <= u
-                        for jj in range(u0, K - u1):
-                            j += _U(qv[jj] <= u)
+                        for jj in range(u0, K4, _U(4)):
+                            j += _U(qv[jj] <= u) + _U(qv[jj + u1] <= u) + _U(qv[jj + _U(2)] <= u) + _U(qv[jj + _U(3)] <= u)
                         kn = off + j
                         new = _U(wl[kn] & mask)
                         found = True

@@ -67,7 +67,9 @@ class RetrievalModel:
         if self.lam > 0:
             denom = n_d + self.mu
             w_col = np.where(denom > 0, self.mu / np.where(denom > 0, denom, 1.0), 1.0)  # empty doc and mu=0: collection
-            lt += self.lam * np.outer(p_c, w_col)
+            lw = self.lam * w_col
+            for a in range(0, W, 1024):  # in row blocks: no (W, D) temporary
+                lt[a:a + 1024] += np.outer(p_c[a:a + 1024], lw)
             coo = m.tocoo()
             lt[coo.col, coo.row] += self.lam * coo.data / denom[coo.row]
         np.maximum(lt, _FLOOR, out=lt)
