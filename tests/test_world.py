@@ -22,8 +22,13 @@ def tiny() -> WorldConfig:
 
 
 @pytest.fixture(scope="module")
-def route(tiny, tmp_path_factory) -> ImageSet:
-    return render_world("citycentre", tiny, 0, cache=Cache(tmp_path_factory.mktemp("route-cache")))
+def route_cache(tmp_path_factory):
+    return tmp_path_factory.mktemp("route-cache")
+
+
+@pytest.fixture(scope="module")
+def route(tiny, route_cache) -> ImageSet:
+    return render_world("citycentre", tiny, 0, cache=Cache(route_cache))
 
 
 @pytest.fixture(scope="module")
@@ -136,14 +141,14 @@ def test_model_limits(stats_sets):
 
 def test_cache_round_trip(tiny, tmp_path, monkeypatch):
     cache = Cache(tmp_path)
-    first = render_world("college", tiny.__class__.from_preset("tiny", n_college=4), 3, cache=cache)
+    first = render_world("college", tiny.__class__.from_preset("tiny", n_college=3), 0, cache=cache)
     import selfhelp_env.world.imageset as imageset
 
     def boom(*a, **k):
         raise AssertionError("rendered again instead of loading the cache")
 
     monkeypatch.setattr(imageset, "build_world", boom)
-    second = render_world("college", tiny.__class__.from_preset("tiny", n_college=4), 3, cache=cache)
+    second = render_world("college", tiny.__class__.from_preset("tiny", n_college=3), 0, cache=cache)
     for field in ("images", "positions", "headings", "ids", "passes", "sections", "themes", "gt_pairs"):
         a, b = getattr(first, field), getattr(second, field)
         assert a.dtype == b.dtype and np.array_equal(a, b), field
@@ -168,10 +173,14 @@ def test_bad_arguments_raise_value_error(tiny, call, arg):
 
 
 def test_spawn_worker_renders(route, tiny):
+    small = WorldConfig.from_preset("tiny", n_college=3)
+    here = render_world("college", small, 0, cache=Cache(enabled=False))
     ctx = multiprocessing.get_context("spawn")
     with ctx.Pool(1) as pool:
-        out = pool.apply(render_world, ("citycentre", tiny, 0), {"cache": Cache(enabled=False)})
-    assert np.array_equal(out.images, route.images)
+        out = pool.apply(render_world, ("college", small, 0), {"cache": Cache(enabled=False)})
+    assert out.images.shape == (3, small.height, small.width, 3)
+    assert out.images.std() > 15
+    assert np.array_equal(out.images, here.images)  # the same pixels in another process
 
 
 FORK_SCRIPT = textwrap.dedent(
@@ -179,7 +188,7 @@ FORK_SCRIPT = textwrap.dedent(
     import os, sys
     from selfhelp_env.cache import Cache
     from selfhelp_env.world import WorldConfig, render_world
-    cfg = WorldConfig.from_preset("tiny", n_college=2)
+    cfg = WorldConfig.from_preset("tiny", n_college=2, width=64, height=48)
     render_world("college", cfg, 0, cache=Cache(enabled=False))   # creates a GL context here
     pid = os.fork()
     if pid == 0:
@@ -203,14 +212,14 @@ def test_fork_after_render_raises_instead_of_hanging():
     assert proc.returncode == 0, proc.stderr[-2000:]
 
 
-def test_sheet_cli(tmp_path, route):
+def test_sheet_cli(tmp_path, route, route_cache):
     import cv2
 
     from selfhelp_env.cli import main
 
     out = tmp_path / "sheet.png"
     assert main(["sheet", "--world", "citycentre", "--preset", "tiny", "--seed", "0", "--out", str(out),
-                 "--cache-dir", str(tmp_path / "c")]) == 0
+                 "--cache-dir", str(route_cache)]) == 0  # the route fixture's cache: no re-render
     img = cv2.imread(str(out))
     assert img is not None and img.shape[0] > 4 * 120 and img.shape[1] > 4 * 160
     assert main(["sheet", "--world", "nowhere", "--out", str(out)]) == 2

@@ -70,9 +70,10 @@ def build_world(name: str, config: WorldConfig, seed: int, progress: bool = Fals
     """Lay out, compile and render world ``name`` (no cache). ``stats`` receives timings."""
     from selfhelp_env.world import textures
     from selfhelp_env.world.layout import make_layout
-    from selfhelp_env.world.render import CityRenderer, compile_model
+    from selfhelp_env.world.render import CityRenderer, check_gl_process, compile_model
     from selfhelp_env.world.scene import build_scene
 
+    check_gl_process()  # fail fast in a forked child, before any work
     t0 = time.perf_counter()
     layout = make_layout(name, config, seed)
     pool = textures.make_pool(int(np.random.default_rng([seed, 31, _WORLD_INDEX[name]]).integers(2**31)))

@@ -30,6 +30,14 @@ HIDDEN_GROUP = 5
 _GL_OWNER_PID: int | None = None  # pid of the process that created the first GL context
 
 
+def check_gl_process() -> None:
+    """Raise ``RuntimeError`` if this process is a forked child of a process that already created
+    a GL context (rendering here would hang Mesa llvmpipe/EGL forever)."""
+    pid = os.getpid()
+    if _GL_OWNER_PID is not None and _GL_OWNER_PID != pid:
+        _check_gl_process()
+
+
 def _check_gl_process() -> None:
     """Raise instead of hanging: Mesa (llvmpipe/EGL) deadlocks when a forked child of a process
     that already created a GL context creates or uses one."""
