@@ -157,6 +157,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--n-envs", type=int, default=2)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default="results/compare", help="directory for compare.md/.json/.png")
+    from agents.train import add_hp_argument
+
+    add_hp_argument(parser)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -182,8 +185,10 @@ def run(args: argparse.Namespace) -> int:
 
         prebuild(kw, args.train_seeds)
         for algo in args.train:
+            from agents.train import parse_hp
+
             model, m = train(algo, kw, args.train_timesteps, args.train_seeds, args.n_envs, "subproc", args.seed,
-                             out / "models")
+                             out / "models", hyperparams=parse_hp(args.hp))
             agents[algo] = _learnt_agent(model, algo)
             meta[algo] = {k: v for k, v in m.items() if k != "train_returns"}
     if args.models:

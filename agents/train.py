@@ -142,6 +142,7 @@ def train(
     progress: bool = True,
     torch_threads: int = 1,
     norm_reward: bool = True,
+    hyperparams: dict[str, Any] | None = None,
 ) -> tuple[Any, dict[str, Any]]:
     """Train ``algo`` for ``timesteps`` env steps; save ``<out>/<algo>_<mode>.{zip,json}`` if ``out``."""
     import torch
@@ -153,7 +154,7 @@ def train(
         log.info("maskable_ppo masks padded candidates; it is most useful with action_mode='select'")
     venv = make_vec_env(env_kwargs, train_seeds, n_envs, vec=vec, seed=seed, norm_reward=norm_reward)
     try:
-        model = build_model(algo, venv, seed=seed)
+        model = build_model(algo, venv, seed=seed, **(hyperparams or {}))
         cb = TqdmCallback(timesteps, f"train {algo}") if progress else None
         t0 = time.perf_counter()
         model.learn(total_timesteps=int(timesteps), callback=cb)
@@ -163,7 +164,7 @@ def train(
     meta = {
         "algo": algo, "env_kwargs": env_kwargs, "train_seeds": list(map(int, train_seeds)), "n_envs": n_envs,
         "timesteps": int(model.num_timesteps), "seed": seed, "wall_s": round(wall, 2),
-        "hyperparams": HYPERPARAMS[algo], "norm_reward": bool(norm_reward),
+        "hyperparams": {**HYPERPARAMS[algo], **(hyperparams or {})}, "norm_reward": bool(norm_reward),
         "train_returns": [] if cb is None else cb.returns,
     }
     if out is not None:
@@ -187,6 +188,29 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--vec", default="subproc", choices=("subproc", "dummy"))
     parser.add_argument("--seed", type=int, default=0, help="seed of the learner and the env resets")
     parser.add_argument("--out", default="models", help="directory for <algo>_<mode>.zip/.json")
+    add_hp_argument(parser)
+
+
+def add_hp_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--hp", nargs="*", default=[], metavar="KEY=VALUE",
+                        help="hyperparameter overrides, e.g. --hp ent_coef=0 learning_rate=1e-3")
+
+
+def parse_hp(items: list[str]) -> dict[str, Any]:
+    """``["ent_coef=0", "n_steps=64"]`` -> ``{"ent_coef": 0.0, "n_steps": 64}``."""
+    out: dict[str, Any] = {}
+    for it in items:
+        if "=" not in it:
+            raise ValueError(f"--hp {it!r} must be KEY=VALUE")
+        k, v = it.split("=", 1)
+        try:
+            out[k] = int(v)
+        except ValueError:
+            try:
+                out[k] = float(v)
+            except ValueError:
+                out[k] = v
+    return out
 
 
 def run(args: argparse.Namespace) -> int:
@@ -195,7 +219,8 @@ def run(args: argparse.Namespace) -> int:
     kw = env_kwargs_from_args(args)
     prebuild(kw, args.train_seeds)  # build once here so spawned workers only load from the disk cache
     for algo in args.algo:
-        _, meta = train(algo, kw, args.timesteps, args.train_seeds, args.n_envs, args.vec, args.seed, args.out)
+        _, meta = train(algo, kw, args.timesteps, args.train_seeds, args.n_envs, args.vec, args.seed, args.out,
+                        hyperparams=parse_hp(args.hp))
         r = meta["train_returns"]
         tail = f"{np.mean(r[-20:]):.4f}" if r else "n/a"
         print(f"{algo}: {meta['timesteps']} steps in {meta['wall_s']} s; mean return of the last 20 episodes {tail}; "
