@@ -26,11 +26,14 @@ log = logging.getLogger(__name__)
 
 ALGOS = ("ppo", "a2c", "maskable_ppo")
 
-# small-budget defaults: episodes are n_cycles (10) steps long
+# small-budget defaults: episodes are n_cycles (10) steps long. No entropy bonus and a larger
+# learning rate than SB3's defaults: with ent_coef=0.01 / lr=3e-4 PPO stayed near its uniform
+# initial policy over the 51 x 101 counts for 20k steps on `small` (sample_cost=3e-4); with
+# ent_coef=0 / lr=1e-3 it starts improving after ~12k steps.
 HYPERPARAMS: dict[str, dict[str, Any]] = {
-    "ppo": dict(n_steps=128, batch_size=64, n_epochs=10, gamma=0.99, gae_lambda=0.95, ent_coef=0.01, learning_rate=3e-4),
-    "maskable_ppo": dict(n_steps=128, batch_size=64, n_epochs=10, gamma=0.99, gae_lambda=0.95, ent_coef=0.01, learning_rate=3e-4),
-    "a2c": dict(n_steps=10, gamma=0.99, ent_coef=0.01, learning_rate=7e-4),
+    "ppo": dict(n_steps=128, batch_size=64, n_epochs=10, gamma=0.99, gae_lambda=0.95, ent_coef=0.0, learning_rate=1e-3),
+    "maskable_ppo": dict(n_steps=128, batch_size=64, n_epochs=10, gamma=0.99, gae_lambda=0.95, ent_coef=0.0, learning_rate=1e-3),
+    "a2c": dict(n_steps=10, gamma=0.99, ent_coef=0.0, learning_rate=1e-3),
 }
 
 
