@@ -14,7 +14,6 @@ import math
 from typing import Iterable, Optional, Sequence
 
 import numpy as np
-import scipy.sparse as sp
 
 from .._config import check_float, check_int
 from . import _kernels as K
