@@ -370,3 +370,15 @@ def test_chain_state_stays_consistent():
         n = chain.wl[h]
         assert n == np.count_nonzero(ref[chain.order[w]])
         assert not chain.wl[h + 1 + n: chain.wptr[w + 1]].any()
+
+
+def test_int64_packed_lists_give_the_same_chain():
+    # lists switch to int64 entries when a word's count could overflow count << tb in int32
+    c = planted_corpus(30, 40, 3, 30, seed=6)
+    a = GibbsChain(c.counts, 5, 0.5, 0.1, np.random.default_rng(4))
+    b = GibbsChain(c.counts, 5, 0.5, 0.1, np.random.default_rng(4))
+    b.wl = b.wl.astype(np.int64)
+    a.sweep(5)
+    b.sweep(5)
+    np.testing.assert_array_equal(a.z, b.z)
+    assert a.log_p_w_given_z() == b.log_p_w_given_z()
