@@ -139,7 +139,6 @@ class CityRenderer:
         self.radii = np.where(self.always, 0.0, self.radii)
         half_h = math.atan(math.tan(math.radians(config.fovy) / 2) * config.width / config.height)
         self.tan_half = math.tan(min(half_h + math.radians(4.0), math.radians(85.0)))
-        self._groups = np.zeros(self.model.ngeom, np.int32)
         self.last_visible = self.model.ngeom
 
     def close(self) -> None:
@@ -164,21 +163,59 @@ class CityRenderer:
         self.model.vis.headlight.diffuse[:] = head
         self.model.vis.headlight.ambient[:] = 0.5 * head
 
+    def _build_index(self, cell: float = 32.0) -> None:
+        """A coarse grid over geom centres, so a frame tests only the geoms of nearby cells.
+        Geoms with a radius above ``cell`` (and never-culled ones) are tested every frame."""
+        self._cell = cell
+        big = (self.radii > cell) | self.always
+        self._big = np.flatnonzero(big)
+        small = np.flatnonzero(~big)
+        ij = np.floor(self.centres[small] / cell).astype(np.int64)
+        self._ij0 = ij.min(0) if len(ij) else np.zeros(2, np.int64)
+        ij -= self._ij0
+        self._shape = (ij.max(0) + 1) if len(ij) else np.ones(2, np.int64)
+        key = ij[:, 0] * self._shape[1] + ij[:, 1]
+        order = np.argsort(key, kind="stable")
+        self._sorted = small[order]
+        self._starts = np.searchsorted(key[order], np.arange(self._shape[0] * self._shape[1] + 1))
+        self._visible = np.arange(self.model.ngeom)  # geoms currently in the visible group
+        self.model.geom_group[:] = VISIBLE_GROUP
+
+    def _candidates(self, position) -> np.ndarray:
+        reach = self.config.view_distance + self._cell
+        lo = np.floor((np.asarray(position[:2]) - reach) / self._cell).astype(np.int64) - self._ij0
+        hi = np.floor((np.asarray(position[:2]) + reach) / self._cell).astype(np.int64) - self._ij0
+        lo = np.maximum(lo, 0)
+        hi = np.minimum(hi, self._shape - 1)
+        parts = [self._big]
+        for i in range(int(lo[0]), int(hi[0]) + 1):  # a few rows of cells
+            a = self._starts[i * self._shape[1] + lo[1]]
+            b = self._starts[i * self._shape[1] + hi[1] + 1]
+            parts.append(self._sorted[a:b])
+        return np.concatenate(parts)
+
     def cull(self, position: np.ndarray, heading: float, occluder: float = math.inf) -> int:
         """Hide geoms outside the view distance, behind or beside the camera, or wholly behind an
-        occluding facade ``occluder`` metres ahead; returns the number of visible geoms."""
+        occluding facade ``occluder`` metres ahead; returns the number of visible geoms. Only the
+        geoms near the camera are tested, and only group changes are written to the model."""
+        if not hasattr(self, "_sorted"):
+            self._build_index()
+        cand = self._candidates(position)
         f = np.array([math.cos(heading), math.sin(heading)])
-        rel = self.centres - np.asarray(position[:2])
+        rel = self.centres[cand] - np.asarray(position[:2])
         fwd = rel @ f
         lat = np.abs(rel[:, 0] * f[1] - rel[:, 1] * f[0])
-        r = self.radii
+        r = self.radii[cand]
         dist2 = fwd * fwd + lat * lat
         reach = self.config.view_distance + r
         vis = (dist2 < reach * reach) & (fwd > -r) & (lat < (fwd + r) * self.tan_half + r) & (fwd - r < occluder)
-        vis |= self.always
-        np.copyto(self._groups, np.where(vis, VISIBLE_GROUP, HIDDEN_GROUP).astype(np.int32))
-        self.model.geom_group[:] = self._groups
-        self.last_visible = int(vis.sum())
+        vis |= self.always[cand]
+        now = cand[vis]
+        groups = self.model.geom_group
+        groups[self._visible] = HIDDEN_GROUP
+        groups[now] = VISIBLE_GROUP
+        self._visible = now
+        self.last_visible = int(len(now))
         return self.last_visible
 
     def place_camera(self, position, heading: float) -> None:
