@@ -16,7 +16,7 @@ from selfhelp_env.world.config import THEMES, WORLD_NAMES, WorldConfig, check_wo
 
 log = logging.getLogger(__name__)
 
-WORLD_VERSION = "world-v1"
+WORLD_VERSION = "world-v2"  # bump whenever rendered pixels, poses or ground truth change
 _WORLD_INDEX = {name: i for i, name in enumerate(WORLD_NAMES)}
 
 
