@@ -97,15 +97,13 @@ def run(args: argparse.Namespace) -> dict:
         tot_tex += t1 - t0
         if args.raw_poses > 0:
             # the same compiled city, a bare renderer, nothing culled, same poses, alternating blocks
-            model.geom_group[:] = 0
             bare = mujoco.Renderer(model, config.height, config.width, max_geom=model.ngeom + 64)
             opt = mujoco.MjvOption()
-            opt.geomgroup[:] = 1
+            opt.geomgroup[:] = 1  # every group drawn: the pipeline's culling groups have no effect here
             idx = np.unique(np.linspace(0, n - 1, min(args.raw_poses, n)).round().astype(np.int64))
             fr, fc = [], []
             for b0 in range(0, len(idx), args.block):
                 blk = idx[b0:b0 + args.block]
-                model.geom_group[:] = 0
                 t = time.perf_counter()
                 for i in blk:
                     _bare_render(bare, r.data, model, r.cam_id, opt, layout.positions[i], float(layout.headings[i]), r.place_camera)

@@ -181,6 +181,11 @@ class CityRenderer:
         self._visible = np.arange(self.model.ngeom)  # geoms currently in the visible group
         self.model.geom_group[:] = VISIBLE_GROUP
 
+    def reset_culling(self) -> None:
+        """Forget the culling state: every geom visible again (e.g. after editing ``geom_group``)."""
+        self.model.geom_group[:] = VISIBLE_GROUP
+        self._visible = np.arange(self.model.ngeom)
+
     def _candidates(self, position) -> np.ndarray:
         reach = self.config.view_distance + self._cell
         lo = np.floor((np.asarray(position[:2]) - reach) / self._cell).astype(np.int64) - self._ij0
@@ -197,7 +202,8 @@ class CityRenderer:
     def cull(self, position: np.ndarray, heading: float, occluder: float = math.inf) -> int:
         """Hide geoms outside the view distance, behind or beside the camera, or wholly behind an
         occluding facade ``occluder`` metres ahead; returns the number of visible geoms. Only the
-        geoms near the camera are tested, and only group changes are written to the model."""
+        geoms near the camera are tested, and only group changes are written to the model (call
+        :meth:`reset_culling` after writing ``model.geom_group`` yourself)."""
         if not hasattr(self, "_sorted"):
             self._build_index()
         cand = self._candidates(position)
