@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import argparse
 import logging
-import math
 import statistics
 import time
 
@@ -132,8 +131,11 @@ def run(args: argparse.Namespace) -> dict:
             keypoints.extend(kp)
             w["sift_keypoints_median"] = float(np.median(kp))
             w["sift_keypoints_min"] = int(np.min(kp))
-        w["image_mean_min"] = round(float(images.reshape(n, -1).mean(1).min()), 1)
-        w["image_std_min"] = round(float(images.reshape(n, -1).std(1).min()), 1)
+        flat = images.reshape(n, -1)
+        stats = np.array([(c.mean(1).min(), c.std(1).min()) for c in
+                          (flat[k:k + 64].astype(np.float32) for k in range(0, n, 64))])  # chunked: no 8x copy
+        w["image_mean_min"] = round(float(stats[:, 0].min()), 1)
+        w["image_std_min"] = round(float(stats[:, 1].min()), 1)
         themes, counts = np.unique(layout.image_themes, return_counts=True)
         from selfhelp_env.world.config import THEMES
 
@@ -159,6 +161,8 @@ def run(args: argparse.Namespace) -> dict:
                       render_fps_over_raw=round((same_frames / same_time) / (raw_frames / raw_time), 3))
     if keypoints:
         result["sift_keypoints_median"] = float(np.median(keypoints))
-    result["targets"] = {"render_fps_over_raw>=2.5": bool(result.get("render_fps_over_raw", math.nan) >= 2.5),
-                         "render_fps>=80 (idle machine)": bool(result["render_fps"] >= 80)}
+    ratio = result.get("render_fps_over_raw")
+    result["targets"] = {"render_fps_over_raw>=2.5": None if ratio is None else bool(ratio >= 2.5),
+                         "render_fps>=80 (idle machine)": bool(result["render_fps"] >= 80),
+                         "paper_three_worlds_total_s<180": (bool(total < 180) if args.preset == "paper" and len(names) == 3 else None)}
     return result
