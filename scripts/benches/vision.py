@@ -172,7 +172,7 @@ def run(args: argparse.Namespace) -> dict:
         t = time.perf_counter()
         city_feats = extract_features(city_px, cfg, progress=True, workers=args.workers or args.threads)
         t_city_extract = time.perf_counter() - t
-        quantise_features(city_feats.head(10), vocab)  # warm-up (numba kernel)
+        quantise_features(city_feats.head(10), vocab)  # warm-up
         work = city_feats.n_descriptors * vocab.size
         times = []
         for _ in range(3 if work < 2e9 else 1):

@@ -6,7 +6,7 @@ words the exact assignment step (every descriptor against every centroid) domina
 default from 1,000 words on the assignment during training uses a faiss HNSW graph over the
 current centroids (approximate nearest centroid; on SIFT it reaches a lower k-means objective in
 the same time budget than exact assignment, see ``scripts/benches/vision.py``). Quantisation after
-training is always exact (BLAS blocks + a numba argmin, or ``faiss.IndexFlatL2``).
+training is always exact (BLAS blocks + numpy argmax, or ``faiss.IndexFlatL2``).
 
 Determinism: the sub-sample comes from ``numpy.random.default_rng(seed)``, the initial centroids
 from faiss' seeded sampler. faiss builds HNSW graphs with several threads in an order that may
@@ -100,7 +100,7 @@ class Vocabulary:
         """Nearest word (exact squared L2) of each float descriptor row.
 
         ``method="blas"`` (default) computes ``x @ centroids.T`` in blocks with numpy's BLAS and
-        takes the row minima in a numba kernel; ``method="faiss"`` searches a faiss
+        takes the row maxima of ``x . c - |c|^2 / 2`` with numpy; ``method="faiss"`` searches a faiss
         ``IndexFlatL2``. Both are exact up to float32 rounding of near-ties (they agree on
         essentially every descriptor); the BLAS path is about twice as fast on this machine
         (``scripts/benches/vision.py`` reports both). Returns ``(n,)`` int64 word ids, and with
@@ -120,20 +120,25 @@ class Vocabulary:
         return (ids, dist) if return_distance else ids
 
     def _quantise_blas(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        from selfhelp_env.vision._kernels import nearest_from_dots
-
+        # argmin_j |x - c_j|^2 = argmax_j (x . c_j - |c_j|^2 / 2); scaling by 1/2 is exact in
+        # floating point, so the order (and the lowest-index tie rule) equals that of
+        # |c_j|^2 - 2 x . c_j. numpy's SIMD argmax keeps the pass over the block cheap.
         c = self.centroids
         if self._norms is None:  # type: ignore[attr-defined]
-            object.__setattr__(self, "_norms", np.einsum("ij,ij->i", c, c))
-        c_norms = self._norms  # type: ignore[attr-defined]
-        x_norms = np.einsum("ij,ij->i", x, x)
+            object.__setattr__(self, "_norms", 0.5 * np.einsum("ij,ij->i", c, c))
+        half_norms = self._norms  # type: ignore[attr-defined]
         ids = np.empty(len(x), np.int64)
-        dist = np.empty(len(x), np.float32)
+        best = np.empty(len(x), np.float32)
         block = max(256, (1 << 22) // self.size)  # ~16 MB of dot products per block
         for a in range(0, len(x), block):
             b = min(a + block, len(x))
-            nearest_from_dots(x[a:b] @ c.T, c_norms, x_norms[a:b], ids[a:b], dist[a:b])
-        return ids, dist
+            dots = x[a:b] @ c.T
+            dots -= half_norms
+            j = dots.argmax(axis=1)
+            ids[a:b] = j
+            best[a:b] = dots[np.arange(b - a), j]
+        dist = np.einsum("ij,ij->i", x, x) - 2.0 * best
+        return ids, np.maximum(dist, 0.0).astype(np.float32)
 
     def quantise_raw(self, raw: np.ndarray) -> np.ndarray:
         """Word ids of stored uint8 descriptors (converted as the vocabulary was trained)."""
