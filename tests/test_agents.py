@@ -56,16 +56,16 @@ def test_run_episode_record_is_consistent():
 def test_ppo_and_maskable_ppo_train_and_act(tmp_path):
     from agents.train import load_model, train
 
-    model, meta = train("ppo", dict(KW, action_mode="counts"), 256, [0], n_envs=1, vec="dummy", out=tmp_path,
-                        progress=False)
-    assert meta["timesteps"] >= 256 and (tmp_path / "ppo_counts.zip").exists()
+    model, meta = train("ppo", dict(KW, action_mode="counts"), 128, [0], n_envs=1, vec="dummy", out=tmp_path,
+                        progress=False, hyperparams={"n_steps": 64, "batch_size": 32})
+    assert meta["timesteps"] >= 128 and (tmp_path / "ppo_counts.zip").exists()
     loaded, meta2 = load_model(tmp_path / "ppo_counts.zip")
     env = gym.make(ENV_ID, **KW)
     obs, _ = env.reset(seed=0)
     a, _ = loaded.predict(obs, deterministic=True)
     assert env.action_space.contains(np.asarray(a)) and meta2["algo"] == "ppo"
-    m, _ = train("maskable_ppo", dict(KW, action_mode="select", n_candidates=25), 128, [0], n_envs=1,
-                 vec="dummy", progress=False)
+    m, _ = train("maskable_ppo", dict(KW, action_mode="select", n_candidates=25), 64, [0], n_envs=1,
+                 vec="dummy", progress=False, hyperparams={"n_steps": 64, "batch_size": 32})
     envs = gym.make(ENV_ID, action_mode="select", n_candidates=25, **KW)
     obs, _ = envs.reset(seed=0)
     a, _ = m.predict(obs, action_masks=envs.unwrapped.action_masks(), deterministic=False)

@@ -215,7 +215,8 @@ def test_render_frame(source):
     f1 = env.render()
     assert f0.dtype == np.uint8 and f0.ndim == 3 and f0.shape[2] == 3 and f0.shape == f1.shape
     assert not np.array_equal(f0, f1)  # the queries and the PR curve changed
-    assert make(source).render() is None  # no render mode: warns, returns nothing
+    with pytest.warns(UserWarning, match="render_mode=None"):
+        assert make(source).render() is None  # no render mode: warns, returns nothing
 
 
 def test_pickle_mid_episode(source):
@@ -248,8 +249,11 @@ def test_async_vector_env_spawn(source):
         venv.close()
 
 
-def test_sb3_subproc_vec_env_spawn(source):
+def test_sb3_subproc_vec_env_spawn(scenario_source):
+    """SB3 workers import torch (slow to spawn): run once, on the real tiny scenario."""
     from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    source = scenario_source
 
     def fn():
         import selfhelp_env  # noqa: F401
