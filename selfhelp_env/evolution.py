@@ -133,9 +133,13 @@ class EvolutionConfig:
     removal_memory: int = 1
 
     PRESETS: ClassVar[dict[str, dict[str, Any]]] = {
-        "paper": {"k_novel": 25, "n_samples": 50, "n_cycles": 10},
-        "small": {"k_novel": 25, "n_samples": 50, "n_cycles": 10},
-        "tiny": {"k_novel": 5, "n_samples": 10, "n_cycles": 3},
+        # The presets retrieve by the literal Eq. 6 product (length_scaled, temperature 1): with
+        # DESIGN.md's 1/perplexity weights (length_scaled=False) the 25 x 50 draws per cycle are
+        # almost uniform and fill the repository within 1-3 cycles (small: 381 of 400 images in
+        # cycle 1; paper: 1,006 then 2,764 of 2,800), so nothing evolves. See NOTES.md.
+        "paper": {"k_novel": 25, "n_samples": 50, "n_cycles": 10, "length_scaled": True},
+        "small": {"k_novel": 25, "n_samples": 50, "n_cycles": 10, "length_scaled": True},
+        "tiny": {"k_novel": 5, "n_samples": 10, "n_cycles": 3, "length_scaled": True},
     }
 
     def __post_init__(self) -> None:

@@ -99,7 +99,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--cache-dir", default=None, help="cache directory (default: $SELFHELP_CACHE or ~/.cache/selfhelp-env)")
     parser.add_argument("--random-repeats", type=int, default=5, help="random equal-size sets per cycle (default 5)")
     parser.add_argument("--temperature", type=float, default=None,
-                        help="retrieval exponent of the main policy (default: the preset's, 1 = 1/perplexity weights)")
+                        help="retrieval exponent of the main policy (default: the preset's, 1)")
+    parser.add_argument("--per-word", action="store_true",
+                        help="main policy retrieves by Perplexity^-temperature (DESIGN.md's 1/perplexity reading) "
+                             "instead of the presets' literal Eq. 6 product P(d_q|d_j)^temperature")
     parser.add_argument("--no-figures", action="store_true", help="skip the figures (tables only)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
 
@@ -116,7 +119,10 @@ def run(args: argparse.Namespace) -> int:
         progress=not args.no_progress,
         random_repeats=args.random_repeats,
         figures=not args.no_figures,
-        overrides=None if args.temperature is None else {"evolution__temperature": args.temperature},
+        overrides={
+            **({} if args.temperature is None else {"evolution__temperature": args.temperature}),
+            **({"evolution__length_scaled": False} if args.per_word else {}),
+        } or None,
     )
     agg = res["aggregate"]
     print(f"selfhelp reproduce: preset {args.preset}, seeds {res['seeds']}, {time.perf_counter() - t:.1f} s")
@@ -180,7 +186,7 @@ def run_seed(scn, seed: int, random_repeats: int = 5, progress: bool = False) ->
         sec = evo_rq.section_indices()
         q = rng_rq.choice(sec, size=min(cfg.k_novel, sec.size), replace=False)
         rq.append(evo_rq.step(rng=rng_rq, queries=q).metrics.summary())
-    # the retrieval exponent (DESIGN.md): 1/perplexity weights (temperature 1, the default) up to the
+    # the retrieval exponent (DESIGN.md): 1/perplexity weights (temperature 1) up to the
     # literal Eq. 6 product (temperature N_q); each with a random equal-size control at the end
     sweep = []
     for label, over in sweep_variants(scn.config.preset):

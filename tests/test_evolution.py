@@ -26,7 +26,9 @@ def arrays() -> EvolutionArrays:
 
 
 def _evo(arrays, **over) -> SamplingSetEvolution:
-    return SamplingSetEvolution(arrays, EvolutionConfig.from_preset("tiny", **over), rng=7)
+    # the per-word (1/perplexity) reading by default: its draws spread over the repository, which
+    # exercises uniqueness, budgets and seeds better than the presets' near-delta Eq. 6 product
+    return SamplingSetEvolution(arrays, EvolutionConfig.from_preset("tiny", **{"length_scaled": False, **over}), rng=7)
 
 
 def test_config_validation_names_the_field():
@@ -89,9 +91,10 @@ def test_one_cycle_adds_only_unique_new_repository_images(arrays):
 
 
 def test_same_seed_same_sampling_sets_and_metrics(arrays):
+    config = EvolutionConfig.from_preset("tiny", length_scaled=False)  # stochastic retrieval
     runs = []
     for _ in range(2):
-        evo = SamplingSetEvolution(arrays, EvolutionConfig.from_preset("tiny"), rng=5)
+        evo = SamplingSetEvolution(arrays, config, rng=5)
         out = [(evo.sampling_set.copy(), None)]
         rng = np.random.default_rng(9)
         while not evo.done:
@@ -103,7 +106,7 @@ def test_same_seed_same_sampling_sets_and_metrics(arrays):
         if m1 is not None:
             assert m1.max_precision == m2.max_precision
             assert np.array_equal(m1.precision, m2.precision) and np.array_equal(m1.recall, m2.recall)
-    other = SamplingSetEvolution(arrays, EvolutionConfig.from_preset("tiny"), rng=5)
+    other = SamplingSetEvolution(arrays, config, rng=5)
     other.run(rng=10)
     assert not np.array_equal(other.sampling_set, runs[0][-1][0])  # a different seed differs
 

@@ -120,7 +120,8 @@ class SamplingSetEnv(gym.Env):
     | `sample_cost`   | **float**       | `0.0`              | cost per image added to the sampling set |
     | `budget`        | **int \| None** | `None`             | maximum sampling-set size; above it images are removed by `removal` (the paper: unbounded) |
     | `removal`       | **str**         | `"least_needed"`   | removal rule under a budget (`selfhelp_env.evolution.REMOVAL_RULES`) |
-    | `temperature`   | **float \| None** | `None`          | retrieval temperature: `p_j ∝ Perplexity(d_q \| d_j)^-temperature` (`None`: the preset's, 1) |
+    | `temperature`   | **float \| None** | `None`          | retrieval temperature: `p_j ∝ P(d_q \| d_j)^temperature`, the literal Eq. 6 product (`None`: the preset's, 1) |
+    | `per_word`      | **bool**        | `False`            | retrieve by `Perplexity(d_q \| d_j)^-temperature` instead (DESIGN.md's 1/perplexity reading at temperature 1; it fills the repository within 1-3 cycles) |
     | `action_mode`   | **str**         | `"counts"`         | `"counts"` or `"select"` (see Action Space) |
     | `n_candidates`  | **int \| None** | `None`             | `N`, most novel images shown per section; `None`: `2 k` |
     | `max_queries`   | **int \| None** | `None`             | largest query count (`"counts"`); `None`: `N`; at most `N` |
@@ -153,6 +154,7 @@ class SamplingSetEnv(gym.Env):
         budget: int | None = None,
         removal: str = "least_needed",
         temperature: float | None = None,
+        per_word: bool = False,
         action_mode: str = "counts",
         n_candidates: int | None = None,
         max_queries: int | None = None,
@@ -179,6 +181,8 @@ class SamplingSetEnv(gym.Env):
             overrides["n_cycles"] = n_cycles
         if temperature is not None:
             overrides["temperature"] = temperature
+        if per_word:
+            overrides["length_scaled"] = False
         self.evolution_config = EvolutionConfig.from_preset(self.preset, **overrides)  # validates
         self.k_novel = base.k_novel
         self.n_samples = base.n_samples
@@ -247,7 +251,7 @@ class SamplingSetEnv(gym.Env):
             state.pop(k, None)
         evo = self.__dict__.get("_evo")
         if evo is not None and self._started:
-            state["_evo_state"] = (evo.sampling_set, evo.cycle)
+            state["_evo_state"] = evo.get_state()
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
@@ -257,7 +261,7 @@ class SamplingSetEnv(gym.Env):
         if evo_state is not None:
             ss, cycle = evo_state
             self._evo.reset(initial=ss)
-            _restore_cycle(self._evo, int(cycle))
+            self._evo.set_state(ss, int(cycle))
 
     # -- Gymnasium API ---------------------------------------------------------------------
 
@@ -452,11 +456,3 @@ class SamplingSetEnv(gym.Env):
             "reward_metric": float(gain),
             "reward_cost": float(cost),
         }
-
-
-def _restore_cycle(evo: SamplingSetEvolution, cycle: int) -> None:
-    """Set the cycle counter of a freshly reset evolution (used when unpickling an env mid-episode).
-
-    ``SamplingSetEvolution`` has no public setter; this is the one place that touches its state.
-    """
-    evo._cycle = _config.check_int("cycle", cycle, 0, evo.config.n_cycles)
