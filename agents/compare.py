@@ -23,6 +23,8 @@ from typing import Any
 
 import numpy as np
 
+from agents._cli import script_main
+
 log = logging.getLogger(__name__)
 
 
@@ -262,15 +264,7 @@ def _verdict(paired: dict[str, dict[str, float]], ref: str, learnt_only: bool = 
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    add_arguments(parser)
-    args = parser.parse_args(argv)
-    logging.basicConfig(level=logging.WARNING)
-    try:
-        return run(args)
-    except ValueError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    return script_main(__doc__, add_arguments, run, argv)
 
 
 if __name__ == "__main__":

@@ -474,6 +474,18 @@ def loop_closure_metrics(
 # Algorithm 1
 
 
+def _check_indices(name: str, idx: Any, kind: str, n: int) -> np.ndarray:
+    """``idx`` as int64 indices into ``n`` items of ``kind`` (route or repository), or a clear error."""
+    a = np.asarray(idx)
+    if a.size == 0:
+        return np.zeros(0, dtype=np.int64)
+    if a.ndim != 1 or not np.issubdtype(a.dtype, np.integer):
+        raise ValueError(f"{name} must be a 1-d array of integer {kind} indices, got shape {a.shape} dtype {a.dtype}")
+    if a.min() < 0 or a.max() >= n:
+        raise ValueError(f"{name} holds {a.min()}..{a.max()}; allowed: {kind} indices 0..{n - 1}")
+    return a.astype(np.int64)
+
+
 class SamplingSetEvolution:
     """Algorithm 1 over an :class:`EvolutionArrays` bundle (see the module docstring).
 
@@ -744,24 +756,10 @@ class SamplingSetEvolution:
     # -- internals -------------------------------------------------------------------------
 
     def _check_route_indices(self, name: str, idx: Any) -> np.ndarray:
-        a = np.asarray(idx)
-        if a.size == 0:
-            return np.zeros(0, dtype=np.int64)
-        if a.ndim != 1 or not np.issubdtype(a.dtype, np.integer):
-            raise ValueError(f"{name} must be a 1-d array of integer route indices, got shape {a.shape} dtype {a.dtype}")
-        if a.min() < 0 or a.max() >= self.arrays.n_route:
-            raise ValueError(f"{name} holds {a.min()}..{a.max()}; allowed: route indices 0..{self.arrays.n_route - 1}")
-        return a.astype(np.int64)
+        return _check_indices(name, idx, "route", self.arrays.n_route)
 
     def _check_repo_indices(self, name: str, idx: Any) -> np.ndarray:
-        a = np.asarray(idx)
-        if a.size == 0:
-            return np.zeros(0, dtype=np.int64)
-        if a.ndim != 1 or not np.issubdtype(a.dtype, np.integer):
-            raise ValueError(f"{name} must be a 1-d array of integer repository indices, got shape {a.shape} dtype {a.dtype}")
-        if a.min() < 0 or a.max() >= self.arrays.n_repository:
-            raise ValueError(f"{name} holds {a.min()}..{a.max()}; allowed: repository indices 0..{self.arrays.n_repository - 1}")
-        return a.astype(np.int64)
+        return _check_indices(name, idx, "repository", self.arrays.n_repository)
 
     def _add(self, new: np.ndarray) -> None:
         self._ss.extend(int(j) for j in new)
