@@ -20,12 +20,9 @@ ENV_ID = "SelfHelp/SamplingSet-v0"
 
 @pytest.fixture(scope="session")
 def scenario_source(tmp_path_factory):
-    """``"scenario"`` if the real tiny scenario builds (once per session, into the session cache)."""
+    """The real tiny scenario, built once per session into the session cache."""
     root = tmp_path_factory.getbasetemp() / "selfhelp-cache"  # the root conftest's autouse fixture uses
-    try:
-        get_backend("scenario", "tiny", 0, root)
-    except (ImportError, NotImplementedError, AttributeError) as exc:  # a stage not written yet
-        pytest.skip(f"the tiny scenario does not build yet: {type(exc).__name__}: {exc}")
+    get_backend("scenario", "tiny", 0, root)
     return "scenario"
 
 
