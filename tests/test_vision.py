@@ -264,3 +264,17 @@ def test_cached_builders(images, cfg, cache_dir):
     # a given source key is used instead of the pixel hash
     f = build_features(images[:2], cfg, cache, source_key="two-images")
     assert f.n_images == 2
+
+
+def test_world_source_key_follows_the_world_version(monkeypatch):
+    """Features and bags cached for one version of the world must not be reused for another."""
+    from selfhelp_env.vision import world_source_key
+    from selfhelp_env.world import WorldConfig, imageset
+
+    wc = WorldConfig.from_preset("tiny")
+    before = world_source_key("citycentre", wc, 0)
+    assert before == world_source_key("citycentre", wc, 0)
+    assert before != world_source_key("citycentre", wc, 1)
+    assert before != world_source_key("urban", wc, 0)
+    monkeypatch.setattr(imageset, "WORLD_VERSION", imageset.WORLD_VERSION + "-changed")
+    assert world_source_key("citycentre", wc, 0) != before

@@ -105,8 +105,11 @@ def images_key(images: Any) -> str:
 
 
 def world_source_key(name: str, world_config: Any, seed: int) -> str:
-    """Identity of a rendered world's images: world name, world config and seed."""
-    return _config.config_key("world-images", name, world_config, int(seed))
+    """Identity of a rendered world's images: the world's own cache key (world name, world config,
+    seed and ``WORLD_VERSION``), so features and bags are rebuilt whenever the world changes."""
+    from selfhelp_env.world import world_key
+
+    return _config.config_key("world-images", world_key(name, world_config, int(seed)))
 
 
 def _source(images: Any, source_key: str | None) -> str:
