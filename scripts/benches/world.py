@@ -53,7 +53,7 @@ def run(args: argparse.Namespace) -> dict:
     import mujoco
 
     from selfhelp_env.world import WorldConfig, check_world, textures
-    from selfhelp_env.world.imageset import _WORLD_INDEX
+    from selfhelp_env.world.imageset import scene_seed, texture_pool
     from selfhelp_env.world.layout import make_layout
     from selfhelp_env.world.render import CityRenderer, compile_model
     from selfhelp_env.world.scene import build_scene
@@ -71,9 +71,9 @@ def run(args: argparse.Namespace) -> dict:
         t0 = time.perf_counter()
         layout = make_layout(name, config, seed)
         textures.make_pool.cache_clear()
-        pool = textures.make_pool(int(np.random.default_rng([seed, 31, _WORLD_INDEX[name]]).integers(2**31)))
+        pool = texture_pool(name, seed)
         t1 = time.perf_counter()
-        spec = build_scene(layout, config, pool, seed * 7 + _WORLD_INDEX[name])
+        spec = build_scene(layout, config, pool, scene_seed(name, seed))
         model = compile_model(spec)
         t2 = time.perf_counter()
         n = len(layout.positions)

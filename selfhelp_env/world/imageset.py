@@ -20,6 +20,18 @@ WORLD_VERSION = "world-v2"  # bump whenever rendered pixels, poses or ground tru
 _WORLD_INDEX = {name: i for i, name in enumerate(WORLD_NAMES)}
 
 
+def texture_pool(name: str, seed: int):
+    """The seeded texture pool of world ``name`` (the same for the renderer and the benchmark)."""
+    from selfhelp_env.world import textures
+
+    return textures.make_pool(int(np.random.default_rng([seed, 31, _WORLD_INDEX[name]]).integers(2**31)))
+
+
+def scene_seed(name: str, seed: int) -> int:
+    """The seed of world ``name``'s scene instances (tints, placements)."""
+    return seed * 7 + _WORLD_INDEX[name]
+
+
 @dataclass(frozen=True)
 class ImageSet:
     """Images of one world with their camera poses, passes, sections, themes and loop-closure
@@ -68,7 +80,6 @@ def world_key(name: str, config: WorldConfig, seed: int) -> str:
 def build_world(name: str, config: WorldConfig, seed: int, progress: bool = False,
                 stats: dict[str, Any] | None = None) -> ImageSet:
     """Lay out, compile and render world ``name`` (no cache). ``stats`` receives timings."""
-    from selfhelp_env.world import textures
     from selfhelp_env.world.layout import make_layout
     from selfhelp_env.world.render import CityRenderer, check_gl_process, compile_model
     from selfhelp_env.world.scene import build_scene
@@ -76,9 +87,9 @@ def build_world(name: str, config: WorldConfig, seed: int, progress: bool = Fals
     check_gl_process()  # fail fast in a forked child, before any work
     t0 = time.perf_counter()
     layout = make_layout(name, config, seed)
-    pool = textures.make_pool(int(np.random.default_rng([seed, 31, _WORLD_INDEX[name]]).integers(2**31)))
+    pool = texture_pool(name, seed)
     t1 = time.perf_counter()
-    spec = build_scene(layout, config, pool, seed * 7 + _WORLD_INDEX[name])
+    spec = build_scene(layout, config, pool, scene_seed(name, seed))
     model = compile_model(spec)
     t2 = time.perf_counter()
     n = len(layout.positions)
