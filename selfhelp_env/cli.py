@@ -15,8 +15,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "sheet": ("selfhelp_env.world.cli", "render a labelled contact sheet of a world's images"),
     "words": ("selfhelp_env.vision.cli", "build (or load) the vocabulary and bags of words of a world"),
     "reproduce": ("selfhelp_env.experiment", "run the paper's experiment and write results, report and figures"),
-    "baseline": ("agents.paper_policy", "run the paper's fixed policy in the Gymnasium environment"),
-    "compare": ("agents.compare", "compare agents over held-out scenario seeds"),
+    "baseline": ("selfhelp_env.agents.paper_policy", "run the paper's fixed policy in the Gymnasium environment"),
+    "compare": ("selfhelp_env.agents.compare", "compare agents over held-out scenario seeds"),
 }
 
 

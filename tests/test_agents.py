@@ -1,9 +1,10 @@
-"""agents/: the paper and random policies, rollouts, SB3 training and the comparison (tiny, synthetic
+"""selfhelp_env.agents: the paper and random policies, rollouts, SB3 training and the comparison (tiny, synthetic
 backend: the agent machinery does not depend on the simulated worlds)."""
 
 from __future__ import annotations
 
 import json
+import subprocess
 import sys
 from pathlib import Path
 
@@ -11,13 +12,11 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
-if str(ROOT) not in sys.path:  # agents/ is a top-level folder beside the package
-    sys.path.insert(0, str(ROOT))
+import selfhelp_env  # noqa: F401
+from selfhelp_env.agents import PaperPolicy, RandomPolicy
+from selfhelp_env.agents.rollout import run_episode
 
-import selfhelp_env  # noqa: E402,F401
-from agents import PaperPolicy, RandomPolicy  # noqa: E402
-from agents.rollout import run_episode  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
 
 ENV_ID = "SelfHelp/SamplingSet-v0"
 KW = dict(preset="tiny", source="synthetic")
@@ -54,7 +53,7 @@ def test_run_episode_record_is_consistent():
 
 
 def test_ppo_and_maskable_ppo_train_and_act(tmp_path):
-    from agents.train import load_model, train
+    from selfhelp_env.agents.train import load_model, train
 
     model, meta = train("ppo", dict(KW, action_mode="counts"), 128, [0], n_envs=1, vec="dummy", out=tmp_path,
                         progress=False, hyperparams={"n_steps": 64, "batch_size": 32})
@@ -73,7 +72,7 @@ def test_ppo_and_maskable_ppo_train_and_act(tmp_path):
 
 
 def test_compare_writes_table_plot_and_json(tmp_path):
-    from agents import compare
+    from selfhelp_env.agents import compare
 
     parser = __import__("argparse").ArgumentParser()
     compare.add_arguments(parser)
@@ -99,7 +98,7 @@ def test_compare_writes_table_plot_and_json(tmp_path):
 
 
 def test_baseline_command(tmp_path, capsys):
-    from agents import paper_policy
+    from selfhelp_env.agents import paper_policy
 
     parser = __import__("argparse").ArgumentParser()
     paper_policy.add_arguments(parser)
@@ -109,3 +108,16 @@ def test_baseline_command(tmp_path, capsys):
     assert len(out["episodes"]) == 2 and len(out["episodes"][0]["cycles"]) == 4
     assert (tmp_path / "baseline_pr.png").exists()
     assert "| cycle | queries | added |" in capsys.readouterr().out
+
+
+def test_agents_scripts_are_thin_and_not_installed():
+    """``python -m agents.paper_policy`` runs from the checkout without runpy's RuntimeWarning, and
+    the installed distribution does not ship a top-level package named ``agents``."""
+    r = subprocess.run([sys.executable, "-W", "error::RuntimeWarning", "-m", "agents.paper_policy", "--help"],
+                       cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert "RuntimeWarning" not in r.stderr and "--preset" in r.stdout
+    import tomllib
+
+    include = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"]["find"]["include"]
+    assert include == ["selfhelp_env*"]

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.paper_policy import PaperPolicy
+from selfhelp_env.agents.paper_policy import PaperPolicy
 
 K_GRID = (0, 1, 2, 3, 5, 10, 25, 50)
 N_GRID = (1, 2, 5, 10, 25, 50, 100)
@@ -23,7 +23,7 @@ def tune_constant(
 ) -> tuple[int, int, dict[tuple[int, int], float]]:
     """Grid search of the mean return of ``paper_action(k, n)`` over training scenarios and reset
     seeds ``1000..1000+episodes-1`` (not the evaluation reset seeds). Returns ``(k, n, table)``."""
-    from agents.rollout import make_env, run_episode
+    from selfhelp_env.agents.rollout import make_env, run_episode
 
     table: dict[tuple[int, int], list[float]] = {}
     for s in train_seeds:

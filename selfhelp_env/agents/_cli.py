@@ -1,4 +1,4 @@
-"""The ``python -m agents.X`` entry point shared by the agent scripts."""
+"""The command-line entry point shared by the agent scripts (``selfhelp ...``, ``python -m agents.X``)."""
 
 from __future__ import annotations
 
