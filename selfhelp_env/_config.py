@@ -12,6 +12,10 @@ import dataclasses
 import hashlib
 import json
 import math
+import numbers
+import os
+import tempfile
+from pathlib import Path
 from typing import Any, Iterable, Mapping, TypeVar
 
 import numpy as np
@@ -34,9 +38,26 @@ def check_choice(name: str, value: Any, allowed: Iterable[Any]) -> Any:
     return value
 
 
+def _number(name: str, value: Any, what: str) -> Any:
+    """``value`` as a plain Python number if it is a real number (Python or numpy scalar, or a
+    0-d numeric array), else ``ValueError``. Strings and booleans are refused: a config must
+    hold real numbers, and ``"0.7"`` or ``True`` in a numeric field is a mistake, not a value."""
+    if isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "iuf":
+        value = value.item()
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise ValueError(f"{name}={value!r} is a {type(value).__name__}, not a number; {what} is required")
+    return value
+
+
 def check_int(name: str, value: Any, lo: int | None = None, hi: int | None = None) -> int:
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
-        raise ValueError(f"{name}={value!r} must be an integer{_range_text(lo, hi)}")
+    """``value`` as an ``int`` in ``[lo, hi]``, or ``ValueError`` naming ``name``.
+
+    Accepts Python and numpy integers (and 0-d integer arrays). Refuses booleans, strings and
+    every float, even an integral one such as ``2.0``: an unconverted float stored in a config
+    would change its cache key and fail later as an index."""
+    value = _number(name, value, f"an integer{_range_text(lo, hi)}")
+    if not isinstance(value, numbers.Integral):
+        raise ValueError(f"{name}={value!r} must be an integer{_range_text(lo, hi)}, not {type(value).__name__}")
     value = int(value)
     if (lo is not None and value < lo) or (hi is not None and value > hi):
         raise ValueError(f"{name}={value!r} is out of range; allowed: integer{_range_text(lo, hi)}")
@@ -52,21 +73,128 @@ def check_float(
     lo_open: bool = False,
     hi_open: bool = False,
 ) -> float:
+    """``value`` as a finite ``float`` in the given range, or ``ValueError`` naming ``name``.
+
+    Accepts Python and numpy integers and floats (and 0-d numeric arrays); refuses booleans,
+    strings, NaN and infinities. Store the returned value (``object.__setattr__`` in a frozen
+    dataclass) so that the config holds a real ``float``."""
+    rng = _range_text(lo, hi, lo_open, hi_open)
+    value = _number(name, value, f"a number{rng}")
     try:
         f = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}={value!r} must be a number{_range_text(lo, hi, lo_open, hi_open)}") from None
-    if isinstance(value, (bool, np.bool_)) or not math.isfinite(f):
-        raise ValueError(f"{name}={value!r} must be a finite number{_range_text(lo, hi, lo_open, hi_open)}")
+    except OverflowError:  # an int too large for a float
+        f = math.inf
+    if not math.isfinite(f):
+        raise ValueError(f"{name}={value!r} must be a finite number{rng}")
     bad_lo = lo is not None and (f <= lo if lo_open else f < lo)
     bad_hi = hi is not None and (f >= hi if hi_open else f > hi)
     if bad_lo or bad_hi:
-        raise ValueError(f"{name}={value!r} is out of range; allowed: a number{_range_text(lo, hi, lo_open, hi_open)}")
+        raise ValueError(f"{name}={value!r} is out of range; allowed: a number{rng}")
     return f
 
 
 def check_prob(name: str, value: Any) -> float:
+    """``value`` as a ``float`` probability in [0, 1] (see :func:`check_float`)."""
     return check_float(name, value, 0.0, 1.0)
+
+
+def set_checked(obj: Any, **values: Any) -> None:
+    """Store checked values on a frozen dataclass from its ``__post_init__``:
+    ``set_checked(self, n=check_int("n", self.n, 1), p=check_prob("p", self.p))``."""
+    for name, value in values.items():
+        object.__setattr__(obj, name, value)
+
+
+# ----------------------------------------------------------------------------------------------
+# locations (contract C6): checked before any work, creating nothing
+
+
+def _nearest_existing(path: Path) -> Path:
+    p = path
+    while not os.path.lexists(p):
+        if p.parent == p:
+            break
+        p = p.parent
+    return p
+
+
+def _probe_writable(directory: Path) -> str | None:
+    """``None`` if a file can be created (and is then deleted) in ``directory``, else why not."""
+    try:
+        fd, tmp = tempfile.mkstemp(dir=directory, prefix=".selfhelp-probe-")
+    except OSError as exc:
+        return exc.strerror or str(exc)
+    os.close(fd)
+    try:
+        os.unlink(tmp)
+    except OSError:
+        pass
+    return None
+
+
+def check_output_dir(arg: str, path: Any) -> Path:
+    """A directory the command may create and write into, checked before any work.
+
+    Refuses ``None`` or ``""``, a path that is an existing file (or lies under one), and a place
+    where no file can be created (read-only, permission denied, ``/proc``...). Writability is
+    probed by creating and deleting a temporary file in ``path`` or its nearest existing
+    ancestor, so nothing is left behind and no folder is created. Returns the path (expanded)."""
+    if path is None or (isinstance(path, (str, os.PathLike)) and not os.fspath(path)):
+        raise ValueError(f"{arg}={path!r} is empty; give a directory to write into")
+    if not isinstance(path, (str, os.PathLike)):
+        raise ValueError(f"{arg}={path!r} must be a directory path, not {type(path).__name__}")
+    p = Path(path).expanduser()
+    if p.exists() and not p.is_dir():
+        raise ValueError(f"{arg}={str(path)!r} is an existing file, not a directory")
+    base = _nearest_existing(p)
+    if not base.is_dir():
+        raise ValueError(f"{arg}={str(path)!r} cannot be created: {str(base)!r} is a file, not a directory")
+    why = _probe_writable(base)
+    if why is not None:
+        where = "" if base == p else f" (nearest existing folder {str(base)!r})"
+        raise ValueError(f"{arg}={str(path)!r} is not writable{where}: {why}")
+    return p
+
+
+def check_output_file(arg: str, path: Any, suffixes: Iterable[str] | None = None) -> Path:
+    """A file the command may write, checked before any work like :func:`check_output_dir`
+    (its folder must be creatable and writable; the file itself is not created). Refuses ``""``,
+    an existing directory and, if ``suffixes`` is given (e.g. ``(".png", ".jpg")``), any other
+    extension (case-insensitive)."""
+    if path is None or (isinstance(path, (str, os.PathLike)) and not os.fspath(path)):
+        raise ValueError(f"{arg}={path!r} is empty; give a file to write")
+    if not isinstance(path, (str, os.PathLike)):
+        raise ValueError(f"{arg}={path!r} must be a file path, not {type(path).__name__}")
+    p = Path(path).expanduser()
+    if suffixes is not None:
+        allowed = tuple(s.lower() for s in suffixes)
+        if p.suffix.lower() not in allowed:
+            has = f"extension {p.suffix!r}" if p.suffix else "no extension"
+            raise ValueError(f"{arg}={str(path)!r} has {has}; allowed: {', '.join(allowed)}")
+    if p.is_dir():
+        raise ValueError(f"{arg}={str(path)!r} is an existing directory, not a file")
+    if p.exists() and not os.access(p, os.W_OK):
+        raise ValueError(f"{arg}={str(path)!r} exists and is not writable")
+    try:
+        check_output_dir("folder", p.parent)
+    except ValueError as exc:
+        raise ValueError(f"{arg}={str(path)!r}: {exc}") from None
+    return p
+
+
+def check_cache_dir(arg: str, path: Any) -> Path:
+    """The cache root a command will use (``None``: the default, see
+    :func:`selfhelp_env.cache.default_cache_dir`), checked like :func:`check_output_dir`: a build
+    writes there, so an unwritable cache is refused before any work."""
+    if path is None:
+        from selfhelp_env.cache import default_cache_dir
+
+        default = default_cache_dir()
+        try:
+            return check_output_dir(f"{arg} (default {str(default)!r})", default)
+        except ValueError as exc:
+            raise ValueError(f"{exc}; set {arg} or $SELFHELP_CACHE") from None
+    return check_output_dir(arg, path)
 
 
 def _range_text(lo, hi, lo_open: bool = False, hi_open: bool = False) -> str:

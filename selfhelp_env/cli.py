@@ -1,6 +1,12 @@
 """The ``selfhelp`` command line. Each subcommand lives in the module of the stage it belongs
 to, which provides ``add_arguments(parser)`` and ``run(args) -> int``; this file only wires them.
 The CLI (unlike library code) prints and draws.
+
+Only the module of the chosen subcommand is imported (``selfhelp --help`` imports none), so an
+argument error costs no MuJoCo, torch or OpenCV start-up. A command checks all its arguments and
+its output and cache locations (``_config.check_output_dir`` / ``check_cache_dir``) before any
+work; a ``ValueError`` becomes a one-line message and exit status 2, an ``OSError`` during the
+work a one-line message and status 1 (``-vv`` shows the traceback).
 """
 
 from __future__ import annotations
@@ -9,6 +15,11 @@ import argparse
 import importlib
 import logging
 import sys
+
+DESCRIPTION = (
+    "selfhelp-env: a robot improves its FAB-MAP loop-closure detection by seeking out the images that "
+    "perplex it most and retrieving similar ones into its sampling set (Self Help, Algorithm 1)."
+)
 
 # subcommand -> (module, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {
@@ -20,33 +31,46 @@ COMMANDS: dict[str, tuple[str, str]] = {
 }
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="selfhelp", description=__doc__.splitlines()[0])
+def _chosen(argv: list[str]) -> str | None:
+    """The subcommand named in ``argv`` (the first non-option word; top-level options take no value)."""
+    return next((a for a in argv if not a.startswith("-")), None)
+
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The parser; only ``command``'s module is imported to add its arguments (``"*"``: all)."""
+    parser = argparse.ArgumentParser(prog="selfhelp", description=DESCRIPTION)
     parser.add_argument("-v", "--verbose", action="count", default=0, help="more logging (-v info, -vv debug)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     for name, (module, help_text) in COMMANDS.items():
         p = sub.add_parser(name, help=help_text, description=help_text)
         p.set_defaults(_module=module)
-        try:
+        if command in (name, "*"):
             importlib.import_module(module).add_arguments(p)
-        except ImportError as exc:  # a stage not installed in this build
-            p.set_defaults(_unavailable=str(exc))
     return parser
 
 
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split()) or type(exc).__name__
+
+
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    argv = list(sys.argv[1:] if argv is None else argv)
+    args = build_parser(_chosen(argv)).parse_args(argv)
     level = [logging.WARNING, logging.INFO, logging.DEBUG][min(args.verbose, 2)]
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
-    if getattr(args, "_unavailable", None):
-        print(f"selfhelp {args.command}: not available: {args._unavailable}", file=sys.stderr)
-        return 2
     try:
         return int(importlib.import_module(args._module).run(args) or 0)
     except ValueError as exc:
-        print(f"selfhelp {args.command}: error: {exc}", file=sys.stderr)
+        if args.verbose >= 2:
+            logging.exception("selfhelp %s", args.command)
+        print(f"selfhelp {args.command}: error: {_one_line(exc)}", file=sys.stderr)
         return 2
+    except OSError as exc:
+        if args.verbose >= 2:
+            logging.exception("selfhelp %s", args.command)
+        print(f"selfhelp {args.command}: error: {_one_line(exc)}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":
