@@ -13,6 +13,7 @@ import pytest
 
 from selfhelp_env.cache import Cache
 from selfhelp_env.world import THEMES, WORLD_NAMES, ImageSet, WorldConfig, build_world, render_world
+from selfhelp_env.world.groundtruth import pose_pairs
 from selfhelp_env.world.layout import ground_truth
 
 
@@ -22,8 +23,8 @@ def tiny() -> WorldConfig:
 
 
 @pytest.fixture(scope="module")
-def route_cache(tmp_path_factory):
-    return tmp_path_factory.mktemp("route-cache")
+def route_cache(tiny_cache):
+    return tiny_cache  # the session cache: the tiny scenario fixture renders the same route
 
 
 @pytest.fixture(scope="module")
@@ -105,6 +106,32 @@ def test_ground_truth_helper_excludes_other_side_and_window():
     assert gt.tolist() == [[3, 0], [3, 1]]
 
 
+def test_pose_pairs_heading_tolerance_and_window():
+    pos = np.array([[0.0, 0, 1.6], [0.5, 0, 1.6], [0.2, 0, 1.6], [0.1, 0, 1.6], [9.0, 0, 1.6]])
+    head = np.array([0.0, 0.0, math.radians(50.0), 0.1, 0.0])
+    assert pose_pairs(pos, head, 1.0, 45.0, window=1).tolist() == [[3, 0], [3, 1]]
+    # a wider heading tolerance takes the 50-degree view in; window 0 takes the consecutive pair
+    assert pose_pairs(pos, head, 1.0, 60.0, window=1).tolist() == [[2, 0], [3, 0], [3, 1]]
+    assert [1, 0] in pose_pairs(pos, head, 1.0, 45.0, window=0).tolist()
+    assert pose_pairs(pos, head, 10.0, 45.0).shape == (7, 2)  # the 6 pairs of views 0, 1, 3, 4 and (3, 2): 44.3 deg
+    with pytest.raises(ValueError, match="radius="):
+        pose_pairs(pos, head, 0.0)
+    with pytest.raises(ValueError, match="max_heading_deg="):
+        pose_pairs(pos, head, 1.0, 200.0)
+
+
+def test_tolerant_ground_truth_contains_the_strict_one(route, tiny):
+    strict = {tuple(p) for p in route.gt_pairs.tolist()}
+    tolerant = {tuple(p) for p in route.tolerant_pairs.tolist()}
+    assert strict < tolerant, "the tolerant ground truth must add the neighbours of true revisits"
+    assert tiny.gt_tolerance_radius >= tiny.gt_radius + tiny.route_spacing + tiny.revisit_lateral
+    expect = pose_pairs(route.positions, route.headings, tiny.gt_tolerance_radius, tiny.gt_tolerance_deg, tiny.gt_window)
+    assert np.array_equal(route.tolerant_pairs, expect)
+    assert route.styles.shape == (len(route),) and route.styles.dtype.kind == "U"
+    with pytest.raises(ValueError, match="gt_tolerance_radius="):
+        WorldConfig.from_preset("tiny", gt_tolerance_radius=1.0)
+
+
 def test_nothing_black_or_flat(route, stats_sets):
     for s in [route] + [v[0] for v in stats_sets.values()]:
         mean = s.images.reshape(len(s), -1).mean(1)
@@ -149,7 +176,7 @@ def test_cache_round_trip(tiny, tmp_path, monkeypatch):
 
     monkeypatch.setattr(imageset, "build_world", boom)
     second = render_world("college", tiny.__class__.from_preset("tiny", n_college=3), 0, cache=cache)
-    for field in ("images", "positions", "headings", "ids", "passes", "sections", "themes", "gt_pairs"):
+    for field in ("images", "positions", "headings", "ids", "passes", "sections", "themes", "gt_pairs", "tolerant_pairs", "styles"):
         a, b = getattr(first, field), getattr(second, field)
         assert a.dtype == b.dtype and np.array_equal(a, b), field
     assert second.themes.dtype.kind == "U"

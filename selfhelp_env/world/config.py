@@ -8,15 +8,16 @@ from typing import Any
 from selfhelp_env import _config
 
 WORLD_NAMES = ("urban", "college", "citycentre")
+STRICT_HEADING_DEG = 45.0  # view directions of a strict ground-truth pair differ by less than this
 THEMES = ("brick", "modern", "medieval", "plaster", "shops", "park", "plaza")
 
 PRESETS: dict[str, dict[str, Any]] = {
     "paper": dict(width=320, height=240, n_urban=2800, n_college=564, n_citycentre=2474, n_sections=10,
-                  route_spacing=1.5, gt_window=10),
+                  route_spacing=1.5, gt_window=10, gt_tolerance_radius=5.0),
     "small": dict(width=320, height=240, n_urban=400, n_college=120, n_citycentre=400, n_sections=10,
-                  route_spacing=3.0, gt_window=6),
+                  route_spacing=3.0, gt_window=6, gt_tolerance_radius=7.0),
     "tiny": dict(width=160, height=120, n_urban=60, n_college=30, n_citycentre=60, n_sections=3,
-                 route_spacing=6.0, gt_window=3),
+                 route_spacing=6.0, gt_window=3, gt_tolerance_radius=10.0),
 }
 
 
@@ -28,7 +29,10 @@ class WorldConfig:
     ``n_college`` (same spacing), ``n_citycentre`` (the observed route, one image every
     ``route_spacing`` metres, split into ``n_sections`` equal sections). Ground truth pairs are
     route images within ``gt_radius`` metres looking at the same side, more than ``gt_window``
-    images apart. Revisits are driven ``revisit_lateral`` metres and ``revisit_yaw_deg`` degrees
+    images apart. The tolerant ground truth (``ImageSet.tolerant_pairs``) widens this to
+    ``gt_tolerance_radius`` metres and ``gt_tolerance_deg`` degrees of heading (at least
+    ``gt_radius + route_spacing + revisit_lateral``, so the neighbouring frames of a true revisit
+    count; :func:`selfhelp_env.world.groundtruth.pose_pairs` is the rule). Revisits are driven ``revisit_lateral`` metres and ``revisit_yaw_deg`` degrees
     off the first pass, in other light. Geoms farther than ``view_distance`` are culled.
     """
 
@@ -42,6 +46,8 @@ class WorldConfig:
     route_spacing: float = 3.0
     gt_radius: float = 3.0
     gt_window: int = 6
+    gt_tolerance_radius: float = 7.0
+    gt_tolerance_deg: float = 60.0
     revisit_lateral: float = 0.3
     revisit_yaw_deg: float = 3.0
     camera_height: float = 1.6
@@ -53,23 +59,34 @@ class WorldConfig:
     PRESETS = PRESETS  # type: ignore[misc]  (class attribute, not a field)
 
     def __post_init__(self) -> None:
-        _config.check_int("width", self.width, 32, 2048)
-        _config.check_int("height", self.height, 24, 2048)
-        _config.check_int("n_urban", self.n_urban, 1, 100_000)
-        _config.check_int("n_college", self.n_college, 1, 100_000)
-        _config.check_int("n_sections", self.n_sections, 1, 1000)
-        _config.check_int("n_citycentre", self.n_citycentre, 2 * self.n_sections, 100_000)
-        _config.check_float("repo_spacing", self.repo_spacing, 1.0, 100.0)
-        _config.check_float("route_spacing", self.route_spacing, 0.25, 20.0)
-        _config.check_float("gt_radius", self.gt_radius, 0.0, 50.0, lo_open=True)
-        _config.check_int("gt_window", self.gt_window, 0, 10_000)
-        _config.check_float("revisit_lateral", self.revisit_lateral, 0.0, 3.0)
-        _config.check_float("revisit_yaw_deg", self.revisit_yaw_deg, 0.0, 30.0)
-        _config.check_float("camera_height", self.camera_height, 0.2, 10.0)
-        _config.check_float("fovy", self.fovy, 10.0, 120.0)
-        _config.check_float("view_distance", self.view_distance, 10.0, 1000.0)
-        _config.check_float("block", self.block, 16.0, 200.0)
-        _config.check_float("street_width", self.street_width, 8.0, 60.0)
+        c = _config
+        checked = dict(
+            width=c.check_int("width", self.width, 32, 2048),
+            height=c.check_int("height", self.height, 24, 2048),
+            n_urban=c.check_int("n_urban", self.n_urban, 1, 100_000),
+            n_college=c.check_int("n_college", self.n_college, 1, 100_000),
+            n_sections=c.check_int("n_sections", self.n_sections, 1, 1000),
+        )
+        checked.update(
+            n_citycentre=c.check_int("n_citycentre", self.n_citycentre, 2 * checked["n_sections"], 100_000),
+            repo_spacing=c.check_float("repo_spacing", self.repo_spacing, 1.0, 100.0),
+            route_spacing=c.check_float("route_spacing", self.route_spacing, 0.25, 20.0),
+            gt_radius=c.check_float("gt_radius", self.gt_radius, 0.0, 50.0, lo_open=True),
+            gt_window=c.check_int("gt_window", self.gt_window, 0, 10_000),
+            revisit_lateral=c.check_float("revisit_lateral", self.revisit_lateral, 0.0, 3.0),
+            revisit_yaw_deg=c.check_float("revisit_yaw_deg", self.revisit_yaw_deg, 0.0, 30.0),
+            camera_height=c.check_float("camera_height", self.camera_height, 0.2, 10.0),
+            fovy=c.check_float("fovy", self.fovy, 10.0, 120.0),
+            view_distance=c.check_float("view_distance", self.view_distance, 10.0, 1000.0),
+            block=c.check_float("block", self.block, 16.0, 200.0),
+            street_width=c.check_float("street_width", self.street_width, 8.0, 60.0),
+        )
+        checked.update(
+            gt_tolerance_radius=c.check_float("gt_tolerance_radius", self.gt_tolerance_radius, checked["gt_radius"], 100.0),
+            gt_tolerance_deg=c.check_float("gt_tolerance_deg", self.gt_tolerance_deg, STRICT_HEADING_DEG, 180.0),
+        )
+        for name, value in checked.items():  # store the checked (converted) values
+            object.__setattr__(self, name, value)
 
     @classmethod
     def from_preset(cls, preset: str, **overrides: Any) -> "WorldConfig":

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import logging
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -13,10 +13,11 @@ import numpy as np
 from selfhelp_env import _config
 from selfhelp_env.cache import Cache, as_cache
 from selfhelp_env.world.config import THEMES, WORLD_NAMES, WorldConfig, check_world
+from selfhelp_env.world.groundtruth import pose_pairs
 
 log = logging.getLogger(__name__)
 
-WORLD_VERSION = "world-v2"  # bump whenever rendered pixels, poses or ground truth change
+WORLD_VERSION = "world-v3"  # bump whenever rendered pixels, poses or ground truth change
 _WORLD_INDEX = {name: i for i, name in enumerate(WORLD_NAMES)}
 
 
@@ -32,10 +33,19 @@ def scene_seed(name: str, seed: int) -> int:
     return seed * 7 + _WORLD_INDEX[name]
 
 
+ARRAY_FIELDS = ("images", "positions", "headings", "ids", "passes", "sections", "themes", "gt_pairs",
+                "tolerant_pairs", "styles")
+
+
 @dataclass(frozen=True)
 class ImageSet:
-    """Images of one world with their camera poses, passes, sections, themes and loop-closure
-    ground truth (see docs/INTERFACES.md)."""
+    """Images of one world with their camera poses, passes, sections, themes, town styles and
+    loop-closure ground truth (see docs/INTERFACES.md).
+
+    ``gt_pairs`` is the strict ground truth, ``tolerant_pairs`` the tolerant one (a superset; see
+    :mod:`selfhelp_env.world.groundtruth`); ``styles`` is the town style of the district each
+    image is taken in. Both default when not given: ``tolerant_pairs`` to ``gt_pairs`` and
+    ``styles`` to ``themes`` (legacy worlds and image folders)."""
 
     name: str
     images: np.ndarray      # (N, H, W, 3) uint8 RGB
@@ -46,19 +56,30 @@ class ImageSet:
     sections: np.ndarray    # (N,) int64
     themes: np.ndarray      # (N,) str
     gt_pairs: np.ndarray    # (M, 2) int64, i > j
+    tolerant_pairs: np.ndarray | None = field(default=None)  # (M', 2) int64, i > j, a superset of gt_pairs
+    styles: np.ndarray | None = field(default=None)          # (N,) str
+
+    def __post_init__(self) -> None:
+        if self.tolerant_pairs is None:
+            object.__setattr__(self, "tolerant_pairs", self.gt_pairs)
+        if self.styles is None:
+            object.__setattr__(self, "styles", np.asarray(self.themes).astype(str))
 
     def __len__(self) -> int:
         return int(self.images.shape[0])
 
     def __repr__(self) -> str:
         return (f"ImageSet(name={self.name!r}, n={len(self)}, size={self.images.shape[2]}x{self.images.shape[1]}, "
-                f"sections={int(self.sections.max()) + 1 if len(self) else 0}, gt_pairs={len(self.gt_pairs)})")
+                f"sections={int(self.sections.max()) + 1 if len(self) else 0}, styles={len(set(self.styles.tolist()))}, "
+                f"gt_pairs={len(self.gt_pairs)}, tolerant_pairs={len(self.tolerant_pairs)})")
 
     def to_arrays(self) -> dict[str, np.ndarray]:
-        return {k: getattr(self, k) for k in ("images", "positions", "headings", "ids", "passes", "sections", "themes", "gt_pairs")}
+        return {k: getattr(self, k) for k in ARRAY_FIELDS}
 
     @classmethod
     def from_arrays(cls, name: str, arrays: dict[str, np.ndarray]) -> "ImageSet":
+        gt = np.asarray(arrays["gt_pairs"], np.int64).reshape(-1, 2)
+        themes = np.asarray(arrays["themes"]).astype(str)
         return cls(
             name=name,
             images=np.ascontiguousarray(arrays["images"], np.uint8),
@@ -67,9 +88,20 @@ class ImageSet:
             ids=np.asarray(arrays["ids"], np.int64),
             passes=np.asarray(arrays["passes"], np.int64),
             sections=np.asarray(arrays["sections"], np.int64),
-            themes=np.asarray(arrays["themes"]).astype(str),
-            gt_pairs=np.asarray(arrays["gt_pairs"], np.int64).reshape(-1, 2),
+            themes=themes,
+            gt_pairs=gt,
+            tolerant_pairs=np.asarray(arrays["tolerant_pairs"], np.int64).reshape(-1, 2) if "tolerant_pairs" in arrays else gt,
+            styles=np.asarray(arrays["styles"]).astype(str) if "styles" in arrays else themes,
         )
+
+    @classmethod
+    def from_folder(cls, path, poses=None, ground_truth=None, **options: Any) -> "ImageSet":
+        """The images of a folder on disk (a robot's own images with ``poses.csv``, or an Oxford
+        City Centre / New College collection with its ground-truth mask and GPS file); see
+        :func:`selfhelp_env.world.folder.load_folder` for the layouts and ``options``."""
+        from selfhelp_env.world.folder import load_folder
+
+        return load_folder(path, poses=poses, ground_truth=ground_truth, **options)
 
 
 def world_key(name: str, config: WorldConfig, seed: int) -> str:
@@ -108,12 +140,15 @@ def build_world(name: str, config: WorldConfig, seed: int, progress: bool = Fals
     if stats is not None:
         stats.update(layout_textures_s=t1 - t0, compile_s=t2 - t1, context_s=t3 - t2, render_s=t4 - t3,
                      ngeom=int(model.ngeom), ntex=int(model.ntex), nmat=int(model.nmat), images=n)
+    themes = np.array([THEMES[int(t)] for t in layout.image_themes], dtype="<U8")
+    tolerant = pose_pairs(layout.positions, layout.headings, config.gt_tolerance_radius, config.gt_tolerance_deg,
+                          config.gt_window) if name == "citycentre" else np.zeros((0, 2), np.int64)
     log.info("world %s: %d images, %d geoms, %d textures, %d materials; compile %.2fs, render %.2fs (%.1f fps)",
              name, n, model.ngeom, model.ntex, model.nmat, t2 - t1, t4 - t3, n / max(t4 - t3, 1e-9))
     return ImageSet(
         name=name, images=images, positions=layout.positions.astype(np.float64), headings=layout.headings.astype(np.float64),
         ids=np.arange(n, dtype=np.int64), passes=layout.passes.astype(np.int64), sections=layout.sections.astype(np.int64),
-        themes=np.array([THEMES[int(t)] for t in layout.image_themes], dtype="<U8"), gt_pairs=layout.gt_pairs.astype(np.int64),
+        themes=themes, gt_pairs=layout.gt_pairs.astype(np.int64), tolerant_pairs=tolerant, styles=themes,
     )
 
 

@@ -14,9 +14,9 @@ from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import cKDTree
 
-from selfhelp_env.world.config import THEMES, WorldConfig
+from selfhelp_env.world.config import STRICT_HEADING_DEG, THEMES, WorldConfig
+from selfhelp_env.world.groundtruth import pose_pairs
 
 LANE = 0.0  # camera lane offset left of the street centre line (m)
 STREET_THEMES = ("brick", "modern", "plaster", "shops")
@@ -155,19 +155,9 @@ DEPTH_INSET = 8.0  # building depth (scene.DEPTH): corner buildings belong to th
 
 # --------------------------------------------------------------------------- ground truth
 def ground_truth(positions: np.ndarray, headings: np.ndarray, radius: float, window: int) -> np.ndarray:
-    """Pairs (i, j), i > j + window, with camera positions closer than ``radius`` and view directions
-    within 45 degrees (the same side of the street)."""
-    if len(positions) < 2:
-        return np.zeros((0, 2), np.int64)
-    pairs = cKDTree(positions[:, :2]).query_pairs(radius * (1 - 1e-9), output_type="ndarray").astype(np.int64)
-    if len(pairs) == 0:
-        return np.zeros((0, 2), np.int64)
-    i, j = pairs.max(1), pairs.min(1)
-    same_side = np.cos(headings[i] - headings[j]) > math.cos(math.radians(45.0))
-    far_in_time = (i - j) > window
-    keep = same_side & far_in_time
-    out = np.stack([i[keep], j[keep]], 1)
-    return out[np.lexsort((out[:, 1], out[:, 0]))] if len(out) else np.zeros((0, 2), np.int64)
+    """The strict ground truth: :func:`~selfhelp_env.world.groundtruth.pose_pairs` within
+    ``radius`` and 45 degrees of heading, more than ``window`` images apart."""
+    return pose_pairs(positions, headings, radius, STRICT_HEADING_DEG, window)
 
 
 # --------------------------------------------------------------------------- repository-style sets
