@@ -4,7 +4,7 @@
     python scripts/reproduce.py --preset small --seeds 3 --out results/small
     python scripts/reproduce.py --preset paper --out results/paper
 
-See ``selfhelp_env/experiment.py`` for what is run and written.
+See ``selfhelp_env/experiment/`` for what is run and written.
 """
 
 from __future__ import annotations
