@@ -37,7 +37,7 @@ import dataclasses
 import logging
 import time
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
@@ -47,9 +47,55 @@ from selfhelp_env.evolution import EvolutionArrays, EvolutionConfig, SamplingSet
 
 log = logging.getLogger(__name__)
 
-SCENARIO_VERSION = "1"
+SCENARIO_VERSION = "2"
 
-__all__ = ["ScenarioConfig", "Scenario", "SCENARIO_VERSION"]
+__all__ = ["SCENARIO_VERSION", "SPLITS", "WORLD_ROLES", "Scenario", "ScenarioConfig", "resolve_seeds", "world_sources"]
+
+#: Named scenario seed ranges: agents and settings are tuned on ``train`` only; ``heldout`` is for
+#: the final comparisons and is never used for tuning.
+SPLITS: dict[str, tuple[int, ...]] = {"train": tuple(range(0, 16)), "heldout": tuple(range(1000, 1016))}
+
+#: The scenario's image sets (roles) and the simulated world that provides each.
+WORLD_ROLES: dict[str, str] = {"repository": "urban", "route": "citycentre", "college": "college"}
+
+
+def resolve_seeds(spec: Any) -> tuple[int, ...]:
+    """Scenario seeds from a split name (``"train"``, ``"heldout"``), a range ``"A-B"`` (both
+    ends included), a comma list ``"0,3,5"``, an int or a sequence of ints; order kept, no
+    duplicates allowed."""
+    if isinstance(spec, str):
+        text = spec.strip()
+        if text in SPLITS:
+            return SPLITS[text]
+        seeds: list[int] = []
+        for part in text.split(","):
+            part = part.strip()
+            a, sep, b = part.partition("-")
+            try:
+                if sep:
+                    lo, hi = int(a), int(b)
+                    if hi < lo:
+                        raise ValueError
+                    seeds.extend(range(lo, hi + 1))
+                else:
+                    seeds.append(int(part))
+            except ValueError:
+                raise ValueError(
+                    f"seeds={spec!r} is not a seed spec; allowed: a split name ({', '.join(SPLITS)}), "
+                    f"'A-B' with A <= B, a comma list '0,3,5', an int or a sequence of ints"
+                ) from None
+    elif isinstance(spec, (int, np.integer)) and not isinstance(spec, bool):
+        seeds = [int(spec)]
+    elif isinstance(spec, Sequence) or isinstance(spec, np.ndarray):
+        seeds = list(spec)
+    else:
+        raise ValueError(f"seeds={spec!r} must be a split name, 'A-B', an int or a sequence of ints")
+    out = tuple(_config.check_int("seed", s, 0) for s in seeds)
+    if not out:
+        raise ValueError(f"seeds={spec!r} gives no seeds")
+    if len(set(out)) != len(out):
+        raise ValueError(f"seeds={spec!r} repeats a seed; each scenario seed may appear once")
+    return out
 
 
 # ----------------------------------------------------------------------------------------------
@@ -149,6 +195,13 @@ class ScenarioConfig:
         return cls(preset=preset, seed=int(seed), **parts)
 
 
+def world_sources(config: ScenarioConfig) -> dict[str, str]:
+    """The cache names of the rendered images of each role (the worlds' own cache keys)."""
+    from selfhelp_env.vision import world_source_key
+
+    return {role: world_source_key(name, config.world, config.seed) for role, name in WORLD_ROLES.items()}
+
+
 
 # ----------------------------------------------------------------------------------------------
 # the bundle
@@ -156,7 +209,9 @@ class ScenarioConfig:
 
 @dataclass(eq=False)
 class Scenario:
-    """Everything a run needs, built by :meth:`build` (see the module docstring)."""
+    """Everything a run needs, built by :meth:`build` or :meth:`from_images` (see the module
+    docstring). ``college`` and ``college_bags`` are ``None`` when no college set was given;
+    ``sources`` holds the cache names of the image sets by role."""
 
     config: ScenarioConfig
     repository: Any
@@ -176,6 +231,7 @@ class Scenario:
     repo_route_log_perplexity: np.ndarray
     route_repo_loglik: np.ndarray
     route_loc_loglik: np.ndarray
+    sources: dict[str, str] = field(default_factory=dict)
     timings: dict[str, float] = field(default_factory=dict)
     cache: Cache | None = None
 
@@ -205,15 +261,61 @@ class Scenario:
 
     @classmethod
     def build(cls, config: ScenarioConfig, cache: Cache | str | None = None, progress: bool = False) -> "Scenario":
-        """Render, describe, learn and precompute everything (each step cached)."""
-        from selfhelp_env import fabmap as fm
-        from selfhelp_env import topics as tp
-        from selfhelp_env import vision as vs
+        """Render the three worlds (each cached) and :meth:`from_images` them."""
         from selfhelp_env import world as wd
 
         if not isinstance(config, ScenarioConfig):
             raise ValueError(f"config={config!r} must be a ScenarioConfig")
         cache = as_cache(cache)
+        t = time.perf_counter()
+        worlds = {name: wd.render_world(name, config.world, config.seed, cache=cache, progress=progress)
+                  for name in WORLD_ROLES.values()}
+        world_s = time.perf_counter() - t
+        scn = cls.from_images(config, worlds["urban"], worlds["citycentre"], college=worlds["college"],
+                              cache=cache, progress=progress, source_keys=world_sources(config))
+        scn.timings = {"world": world_s, **scn.timings}
+        scn.timings["total"] += world_s
+        return scn
+
+    @classmethod
+    def from_images(
+        cls,
+        config: ScenarioConfig,
+        repository: Any,
+        route: Any,
+        college: Any = None,
+        cache: Cache | str | None = None,
+        progress: bool = False,
+        source_keys: Mapping[str, str] | None = None,
+    ) -> "Scenario":
+        """Everything after rendering: vocabulary, bags, topics, fold-in, perplexities, Chow-Liu
+        tree and FAB-MAP matrices (each step cached) for given image sets.
+
+        ``repository`` (topics, vocabulary and Chow-Liu tree are learnt on it), ``route`` (the
+        observed images with ``sections`` and ``gt_pairs``) and the optional ``college`` set are
+        :class:`~selfhelp_env.world.ImageSet` s (rendered or from a folder). ``source_keys`` maps
+        ``"repository"``, ``"route"``, ``"college"`` to a string naming each set's images in the
+        cache keys; a set without one is named by its ``cache_key`` attribute or else the SHA-256
+        of its pixels (:func:`selfhelp_env.vision.images_key`), so different images never share
+        cached features. Only ``config``'s vision, topics and FAB-MAP parts are used here.
+        """
+        from selfhelp_env import fabmap as fm
+        from selfhelp_env import topics as tp
+        from selfhelp_env import vision as vs
+
+        if not isinstance(config, ScenarioConfig):
+            raise ValueError(f"config={config!r} must be a ScenarioConfig")
+        sets = {"repository": repository, "route": route, "college": college}
+        for role in ("repository", "route"):
+            if sets[role] is None or not len(sets[role]):
+                raise ValueError(f"{role}={sets[role]!r} must be a non-empty image set")
+        source_keys = dict(source_keys or {})
+        unknown = sorted(set(source_keys) - set(WORLD_ROLES))
+        if unknown:
+            raise ValueError(f"source_keys has unknown roles {unknown}; allowed: {', '.join(WORLD_ROLES)}")
+        sources = {role: vs.images_source(im, source_keys.get(role)) for role, im in sets.items() if im is not None}
+        cache = as_cache(cache)
+        vc, tc, fc = config.vision, config.topics, config.fabmap
         timings: dict[str, float] = {}
         t_all = time.perf_counter()
 
@@ -223,19 +325,11 @@ class Scenario:
             timings[name] = timings.get(name, 0.0) + time.perf_counter() - t
             return out
 
-        wc, vc, tc, fc, seed = config.world, config.vision, config.topics, config.fabmap, config.seed
-        # worlds (the world stage mixes the world name into the seed)
-        repo, college, route = (
-            timed("world", lambda n=n: wd.render_world(n, wc, seed, cache=cache, progress=progress))
-            for n in ("urban", "college", "citycentre")
-        )
-        sources = {n: vs.world_source_key(n, wc, seed) for n in ("urban", "college", "citycentre")}
-        # vocabulary learnt on the repository; bags of all three sets
-        vocab = timed("vision", lambda: vs.build_vocabulary(repo, vc, cache, sources["urban"], progress))
-        repo_bags, college_bags, route_bags = (
-            timed("vision", lambda im=im, n=n: vs.build_bags(im, vocab, vc, cache, sources[n], progress))
-            for im, n in ((repo, "urban"), (college, "college"), (route, "citycentre"))
-        )
+        # vocabulary learnt on the repository; bags of every set
+        vocab = timed("vision", lambda: vs.build_vocabulary(repository, vc, cache, sources["repository"], progress))
+        bags = {role: timed("vision", lambda im=im, role=role: vs.build_bags(im, vocab, vc, cache, sources[role], progress))
+                for role, im in sets.items() if im is not None}
+        repo_bags, route_bags = bags["repository"], bags["route"]
         # topic model on the repository (content-hashed cache), fold-in of the route, perplexities
         lda = timed("topics", lambda: tp.fit_cached(repo_bags.counts, tc, cache, progress, key_parts=("repository",)))
         retrieval = tp.RetrievalModel.from_lda(lda, repo_bags.counts, lam=tc.lam, mu=tc.mu)
@@ -255,7 +349,8 @@ class Scenario:
 
         # FAB-MAP: Chow-Liu tree on the repository; likelihood matrices
         repo_bin, route_bin = repo_bags.binary(), route_bags.binary()
-        tree = timed("fabmap", lambda: fm.ChowLiuTree.fit_cached(repo_bin, ("scenario-repository",) + tuple(sources.values()), cache))
+        tree = timed("fabmap", lambda: fm.ChowLiuTree.fit_cached(
+            repo_bin, ("scenario-repository",), cache))
         fab = fm.FabMap(tree, fc)
         key_fab = _config.config_key("scenario-fabmap", base_key, fc)
 
@@ -267,29 +362,29 @@ class Scenario:
 
         fab_arrays, _ = timed("fabmap", lambda: cache.get_or_build("scenario-arrays", key_fab, build_fab_arrays))
         timings["total"] = time.perf_counter() - t_all
-        log.info("scenario %s seed %d built in %.1f s (%s)", config.preset, config.seed, timings["total"],
+        log.info("scenario %s seed %d: %s", config.preset, config.seed,
                  ", ".join(f"{k} {v:.1f}s" for k, v in timings.items()))
-        scn = cls(
+        f64 = lambda a: np.asarray(a, dtype=np.float64)  # noqa: E731
+        return cls(
             config=config,
-            repository=repo,
+            repository=repository,
             college=college,
             route=route,
             vocabulary=vocab,
             repo_bags=repo_bags,
-            college_bags=college_bags,
+            college_bags=bags.get("college"),
             route_bags=route_bags,
             lda=lda,
-            repo_theta=np.asarray(lda.doc_topic_, dtype=np.float64),
-            route_theta=np.asarray(topic_arrays["route_theta"], dtype=np.float64),
+            repo_theta=f64(lda.doc_topic_),
+            route_theta=f64(topic_arrays["route_theta"]),
             retrieval=retrieval,
             tree=tree,
-            route_repo_log_perplexity=np.asarray(topic_arrays["route_repo_log_perplexity"], dtype=np.float64),
-            repo_route_log_perplexity=np.asarray(topic_arrays["repo_route_log_perplexity"], dtype=np.float64),
-            route_repo_loglik=np.asarray(fab_arrays["route_repo_loglik"], dtype=np.float64),
-            route_loc_loglik=np.asarray(fab_arrays["route_loc_loglik"], dtype=np.float64),
+            route_repo_log_perplexity=f64(topic_arrays["route_repo_log_perplexity"]),
+            repo_route_log_perplexity=f64(topic_arrays["repo_route_log_perplexity"]),
+            route_repo_loglik=f64(fab_arrays["route_repo_loglik"]),
+            route_loc_loglik=f64(fab_arrays["route_loc_loglik"]),
             fabmap=fab,
+            sources=sources,
             timings=timings,
             cache=cache,
         )
-        return scn
-

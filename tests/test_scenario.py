@@ -4,13 +4,12 @@ arrays, and the experiment writing its results, report and figures."""
 from __future__ import annotations
 
 import json
-import time
 
 import numpy as np
 import pytest
 
 from selfhelp_env.evolution import EvolutionConfig, SamplingSetEvolution
-from selfhelp_env.scenario import Scenario, ScenarioConfig
+from selfhelp_env.scenario import SPLITS, Scenario, ScenarioConfig, resolve_seeds
 
 
 class _Forbidden(Exception):
@@ -18,15 +17,10 @@ class _Forbidden(Exception):
 
 
 @pytest.fixture(scope="session")
-def built(tmp_path_factory):
-    """Build the tiny scenario cold, then again with the scenario's own expensive steps made to
-    fail: the second build must come entirely from the cache."""
-    root = tmp_path_factory.mktemp("scenario-cache")
-    cfg = ScenarioConfig.from_preset("tiny", seed=0)
-    t = time.perf_counter()
-    scn = Scenario.build(cfg, cache=root)
-    cold = time.perf_counter() - t
-
+def built(tiny_scenario, tiny_cache):
+    """The session's tiny scenario, then a second build with the scenario's own expensive steps
+    made to fail: it must come entirely from the cache."""
+    cfg = tiny_scenario.config
     from selfhelp_env import fabmap, topics
 
     def forbid(*a, **k):
@@ -37,13 +31,17 @@ def built(tmp_path_factory):
     mp.setattr(topics.LDA, "transform", forbid)
     mp.setattr(fabmap.ChowLiuTree, "fit", classmethod(lambda cls, *a, **k: forbid()))
     mp.setattr(fabmap.FabMap, "loglik_matrix", forbid)
+    mp.setattr("selfhelp_env.vision.build.extract_features", forbid)
+    mp.setattr("selfhelp_env.world.imageset.build_world", forbid)
     try:
-        t = time.perf_counter()
-        warm = Scenario.build(cfg, cache=root)
-        warm_s = time.perf_counter() - t
+        warm = Scenario.build(cfg, cache=tiny_cache)
     finally:
         mp.undo()
-    return {"cfg": cfg, "root": root, "scn": scn, "warm": warm, "cold": cold, "warm_s": warm_s}
+    return {"cfg": cfg, "root": tiny_cache, "scn": tiny_scenario, "warm": warm}
+
+
+ARRAYS = ("route_repo_log_perplexity", "repo_route_log_perplexity", "route_repo_loglik", "route_loc_loglik",
+          "repo_theta", "route_theta")
 
 
 def test_config_overrides_are_routed_and_validated():
@@ -60,10 +58,38 @@ def test_config_overrides_are_routed_and_validated():
 
 def test_second_build_hits_the_cache(built):
     a, b = built["scn"], built["warm"]
-    for name in ("route_repo_log_perplexity", "repo_route_log_perplexity", "route_repo_loglik", "route_loc_loglik",
-                 "repo_theta", "route_theta"):
+    for name in ARRAYS:
         assert np.array_equal(getattr(a, name), getattr(b, name)), name
-    assert built["warm_s"] < max(10.0, 0.5 * built["cold"])
+    assert a.sources == b.sources and set(a.sources) == {"repository", "route", "college"}
+    assert b.timings["world"] < 5 and b.timings["total"] >= b.timings["vision"]
+
+
+def test_from_images_equals_build_on_the_same_images(built):
+    scn = built["scn"]
+    # no source keys: the images are named by their pixels' hash, so vision and the scenario
+    # arrays are computed again under new keys (the LDA is keyed on the counts, so it is shared)
+    other = Scenario.from_images(scn.config, scn.repository, scn.route, cache=built["root"])
+    assert other.sources["repository"] != scn.sources["repository"] and "college" not in other.sources
+    assert other.college is None and other.college_bags is None
+    assert other.repo_bags == scn.repo_bags and other.route_bags == scn.route_bags
+    for name in ARRAYS:
+        assert np.array_equal(getattr(scn, name), getattr(other, name)), name
+    with pytest.raises(ValueError, match="source_keys"):
+        Scenario.from_images(scn.config, scn.repository, scn.route, source_keys={"urban": "x"})
+    with pytest.raises(ValueError, match="route"):
+        Scenario.from_images(scn.config, scn.repository, None)
+
+
+def test_splits_and_resolve_seeds():
+    assert SPLITS["train"] == tuple(range(16)) and SPLITS["heldout"] == tuple(range(1000, 1016))
+    assert not set(SPLITS["train"]) & set(SPLITS["heldout"])
+    assert resolve_seeds("train") == SPLITS["train"] and resolve_seeds("heldout") == SPLITS["heldout"]
+    assert resolve_seeds("3-6") == (3, 4, 5, 6) and resolve_seeds("7") == (7,) and resolve_seeds(" 2-2 ") == (2,)
+    assert resolve_seeds("0,5,9-10") == (0, 5, 9, 10)
+    assert resolve_seeds(4) == (4,) and resolve_seeds([9, 1]) == (9, 1) and resolve_seeds(np.arange(2)) == (0, 1)
+    for bad in ("trian", "5-3", "a-b", "", -1, [1, 1], [], 1.5, None, [0, -2]):
+        with pytest.raises(ValueError, match="seed"):
+            resolve_seeds(bad)
 
 
 def test_scenario_arrays_are_consistent(built):

@@ -18,6 +18,7 @@ from selfhelp_env.vision.build import (
     build_vocabulary,
     build_world_words,
     images_key,
+    images_source,
     quantise_features,
     vocabulary_fingerprint,
     vocabulary_from_features,
@@ -31,7 +32,7 @@ from selfhelp_env.vision.vocabulary import Vocabulary, faiss_threads, train_voca
 __all__ = [
     "BagOfWords", "DETECTORS", "Features", "PRESETS", "VisionConfig", "Vocabulary",
     "bag_images", "build_bags", "build_features", "build_vocabulary", "build_world_words",
-    "extract_features", "faiss_threads", "images_key", "inverse_document_frequency",
+    "extract_features", "faiss_threads", "images_key", "images_source", "inverse_document_frequency",
     "quantise_features", "synthetic_images", "tfidf", "to_float", "train_vocabulary",
     "vocabulary_fingerprint", "vocabulary_from_features", "world_source_key",
 ]

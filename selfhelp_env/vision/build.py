@@ -112,7 +112,9 @@ def world_source_key(name: str, world_config: Any, seed: int) -> str:
     return _config.config_key("world-images", world_key(name, world_config, int(seed)))
 
 
-def _source(images: Any, source_key: str | None) -> str:
+def images_source(images: Any, source_key: str | None = None) -> str:
+    """The name of ``images`` in cache keys: ``source_key`` if given, else the images'
+    ``cache_key`` attribute (e.g. a folder's content hash), else :func:`images_key`."""
     if source_key is not None:
         return str(source_key)
     key = getattr(images, "cache_key", None)
@@ -142,7 +144,7 @@ def build_features(images: Any, config: VisionConfig, cache: Cache | str | None 
                    source_key: str | None = None, progress: bool = False) -> Features:
     """Features of ``images`` (array or ``ImageSet``), cached under kind ``vision-features``."""
     cache = as_cache(cache)
-    key = features_key(config, _source(images, source_key))
+    key = features_key(config, images_source(images, source_key))
 
     def build():
         f = extract_features(_pixels(images), config, progress=progress)
@@ -160,7 +162,7 @@ def build_vocabulary(images: Any, config: VisionConfig, cache: Cache | str | Non
     Descriptors come from :func:`build_features` (also cached).
     """
     cache = as_cache(cache)
-    source = _source(images, source_key)
+    source = images_source(images, source_key)
     key = vocabulary_key(config, source)
 
     def build():
@@ -176,7 +178,7 @@ def build_bags(images: Any, vocabulary: Vocabulary, config: VisionConfig, cache:
     """Bags of words (with occurrences) of ``images`` against ``vocabulary``, cached under
     ``vision-bags``; features are cached too."""
     cache = as_cache(cache)
-    source = _source(images, source_key)
+    source = images_source(images, source_key)
     key = bags_key(config, vocabulary, source)
 
     def build():
