@@ -19,10 +19,9 @@ ENV_ID = "SelfHelp/SamplingSet-v0"
 
 
 @pytest.fixture(scope="session")
-def scenario_source(tmp_path_factory):
-    """The real tiny scenario, built once per session into the session cache."""
-    root = tmp_path_factory.getbasetemp() / "selfhelp-cache"  # the root conftest's autouse fixture uses
-    get_backend("scenario", "tiny", 0, root)
+def scenario_source(tiny_scenario, tiny_cache):
+    """The real tiny scenario (conftest's session fixture), loaded from the session cache."""
+    get_backend("scenario", "tiny", 0, tiny_cache)
     return "scenario"
 
 
