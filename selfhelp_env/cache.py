@@ -1,10 +1,34 @@
 """On-disk cache of expensive artefacts (rendered images, descriptors, vocabularies, topic
-models, trees, likelihood matrices).
+models, trees, likelihood matrices, scenario pools).
 
 An entry is a set of named numpy arrays plus a small JSON ``meta`` dict, stored under
-``<root>/<kind>/<key>.npz`` with a ``<key>.json`` manifest written *last* (atomically) that
-records the SHA-256 of the array file. An entry without a manifest, with a hash mismatch or
-that fails to load is treated as absent: it is logged, removed and rebuilt, never half-read.
+``<root>/<kind>/`` in one of two layouts:
+
+- ``<key>.npz`` (the default): one uncompressed npz archive;
+- ``<key>.d/<name>.npy`` (``save(..., mmap=True)``): one ``.npy`` file per array, which
+  ``load(..., mmap=True)`` opens memory-mapped (read-only, shared between processes).
+
+Either way a ``<key>.json`` manifest, written *last* and atomically, records the SHA-256 of every
+data file and is the commit marker. What the cache guarantees:
+
+- **Detection.** An entry without a manifest, with a checksum mismatch or that fails to load is
+  treated as absent: it is logged, removed and rebuilt, never half-read.
+- **Atomic writes, concurrent builders.** Data is written to temporary names and renamed into
+  place before the manifest; two processes building the same entry both succeed and the last
+  rename wins (builds are deterministic, and the checksums are verified on every load, so a mixed
+  entry is detected, not used). A process verifies an unchanged ``.npy`` file (same inode, size
+  and mtime) once.
+- **Read-only or blocked caches.** If the cache cannot be written (read-only file system, no
+  permission, a full disk), it warns once and works in memory: results are rebuilt, returned and
+  not stored, and a corrupt entry it cannot remove stays on disk (and is rebuilt again next time).
+  A directory where an entry file should be is not deleted (the cache deletes only what it
+  wrote): that entry is rebuilt in memory, with a warning. ``Cache.writable`` tells which case
+  applies. (The CLI refuses an unwritable ``--cache-dir`` up front, ``_config.check_cache_dir``.)
+- **Leaked temporaries.** A run killed mid-write leaves ``.<key>.<host>-<pid>.<random>.<ext>``
+  temporaries. The first use of a kind directory by a :class:`Cache` removes those that are
+  stale: written on this host by a process that is no longer running, or (any host, and legacy
+  names without a pid) not modified for ``STALE_SECONDS`` (1 hour). A live writer's temporary is
+  never removed: its pid is running, and an in-flight write is younger than an hour.
 
 The root is, in order: the ``root`` argument, ``$SELFHELP_CACHE``, ``$XDG_CACHE_HOME/selfhelp-env``,
 ``~/.cache/selfhelp-env``.
@@ -12,11 +36,16 @@ The root is, in order: the ``root`` argument, ``$SELFHELP_CACHE``, ``$XDG_CACHE_
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import json
 import logging
 import os
+import re
+import shutil
+import socket
 import tempfile
+import time
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
@@ -25,6 +54,12 @@ import numpy as np
 log = logging.getLogger(__name__)
 
 ArrayDict = dict[str, np.ndarray]
+
+#: a temporary not modified for this long is stale whoever wrote it
+STALE_SECONDS = 3600.0
+
+_HOST = hashlib.sha256(socket.gethostname().encode()).hexdigest()[:6]
+_TEMP_RE = re.compile(r"^\.(?P<key>.+?)\.(?:(?P<host>[0-9a-f]{6})-(?P<pid>\d+)\.)?[A-Za-z0-9_]+\.(?:npz|json|d)$")
 
 
 def default_cache_dir() -> Path:
@@ -44,6 +79,57 @@ def _sha256(path: Path) -> str:
     return h.hexdigest()
 
 
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # exists, owned by someone else
+        return True
+    return True
+
+
+def _is_stale(path: Path, now: float) -> bool:
+    m = _TEMP_RE.match(path.name)
+    if m is None:
+        return False
+    try:
+        age = now - path.lstat().st_mtime
+    except FileNotFoundError:
+        return False
+    if age > STALE_SECONDS:
+        return True
+    return m["host"] == _HOST and m["pid"] is not None and int(m["pid"]) != os.getpid() and not _pid_alive(int(m["pid"]))
+
+
+def _rm(path: Path, own_dir: bool = False) -> None:
+    """Remove a file, or (``own_dir``) one of the cache's own ``.d`` directories; absent is fine.
+    Any other directory raises ``IsADirectoryError``: the cache does not delete what it did not write."""
+    if own_dir and path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path)
+    elif path.is_dir() and not path.is_symlink():
+        raise IsADirectoryError(errno.EISDIR, "a directory where a cache file should be", str(path))
+    else:
+        path.unlink(missing_ok=True)
+
+
+#: errors that make the whole cache unwritable (rather than one entry blocked)
+_CACHE_WIDE = {errno.EROFS, errno.EACCES, errno.EPERM, errno.ENOSPC, errno.EDQUOT}
+
+# (path, inode, size, mtime_ns) of .npy files whose checksum this process has verified
+_verified: set[tuple[str, int, int, int]] = set()
+
+
+def _check_file(path: Path, digest: str) -> None:
+    st = path.stat()
+    stamp = (str(path), st.st_ino, st.st_size, st.st_mtime_ns)
+    if stamp in _verified:
+        return
+    if _sha256(path) != digest:
+        raise ValueError(f"checksum mismatch in {path.name}")
+    _verified.add(stamp)
+
+
 class Cache:
     """A directory of verified artefacts. ``Cache(None)`` uses :func:`default_cache_dir`.
 
@@ -53,81 +139,202 @@ class Cache:
     def __init__(self, root: str | os.PathLike | None = None, enabled: bool = True) -> None:
         self.root = Path(root).expanduser() if root is not None else default_cache_dir()
         self.enabled = bool(enabled)
+        self._swept: set[str] = set()
+        self._write_error: str | None = None  # set after the first failed store: work in memory
 
     def __repr__(self) -> str:
         return f"Cache({str(self.root)!r}, enabled={self.enabled})"
 
-    def _paths(self, kind: str, key: str) -> tuple[Path, Path]:
-        if not kind or "/" in kind or not key or "/" in key:
-            raise ValueError(f"cache kind={kind!r} and key={key!r} must be non-empty names without '/'")
+    @property
+    def writable(self) -> bool:
+        """False once a store or removal has failed (read-only or blocked cache)."""
+        return self._write_error is None
+
+    def _paths(self, kind: str, key: str) -> tuple[Path, Path, Path]:
+        if not kind or "/" in kind or kind.startswith(".") or not key or "/" in key or key.startswith("."):
+            raise ValueError(f"cache kind={kind!r} and key={key!r} must be non-empty names without '/' or a leading '.'")
         d = self.root / kind
-        return d / f"{key}.npz", d / f"{key}.json"
+        return d / f"{key}.npz", d / f"{key}.d", d / f"{key}.json"
+
+    def _sweep(self, kind: str) -> None:
+        """Remove stale temporaries of ``kind`` (once per Cache object and kind)."""
+        if kind in self._swept:
+            return
+        self._swept.add(kind)
+        d = self.root / kind
+        try:
+            names = [p for p in d.iterdir() if p.name.startswith(".")]
+        except OSError:
+            return
+        now = time.time()
+        for p in names:
+            if _is_stale(p, now):
+                try:
+                    _rm(p, own_dir=True)
+                    log.info("removed stale cache temporary %s", p)
+                except OSError as exc:
+                    log.debug("cannot remove stale cache temporary %s: %s", p, exc)
+
+    def _blocked(self, what: str, exc: OSError) -> None:
+        """A store or removal failed: warn; a cache-wide cause (read-only, no permission, full)
+        turns further stores off for this object, a blocked entry affects that entry only."""
+        text = f"{type(exc).__name__}: {exc}"
+        if exc.errno not in _CACHE_WIDE:
+            log.warning("cache %s: %s failed (%s); working in memory for this entry", self.root, what, text)
+        elif self._write_error is None:
+            self._write_error = text
+            state = "full" if exc.errno in (errno.ENOSPC, errno.EDQUOT) else "read-only"
+            log.warning("cache %s is %s (%s while %s); working in memory: results are rebuilt and not stored",
+                        self.root, state, text, what)
+        else:
+            log.debug("cache %s: %s failed (%s)", self.root, what, text)
 
     def contains(self, kind: str, key: str) -> bool:
-        return self.enabled and self._paths(kind, key)[1].exists()
+        return self.enabled and self._paths(kind, key)[2].is_file()
 
-    def load(self, kind: str, key: str) -> tuple[ArrayDict, dict[str, Any]] | None:
-        """The arrays and meta of a verified entry, or ``None`` (absent, partial or corrupt)."""
+    def load(self, kind: str, key: str, *, mmap: bool = False) -> tuple[ArrayDict, dict[str, Any]] | None:
+        """The arrays and meta of a verified entry, or ``None`` (absent, partial or corrupt).
+
+        ``mmap=True`` opens the arrays of an entry saved with ``mmap=True`` memory-mapped and
+        read-only; an ``.npz`` entry is loaded into memory either way."""
         if not self.enabled:
             return None
-        data_path, manifest_path = self._paths(kind, key)
-        if not manifest_path.exists():
-            if data_path.exists():
+        self._sweep(kind)
+        npz_path, dir_path, manifest_path = self._paths(kind, key)
+        if not os.path.lexists(manifest_path):
+            if os.path.lexists(npz_path) or os.path.lexists(dir_path):
                 log.warning("cache entry %s/%s has no manifest (partial write); rebuilding", kind, key)
                 self.remove(kind, key)
             return None
         try:
             manifest = json.loads(manifest_path.read_text())
-            if _sha256(data_path) != manifest["sha256"]:
-                raise ValueError("checksum mismatch")
-            with np.load(data_path, allow_pickle=False) as npz:
-                arrays = {name: npz[name] for name in npz.files}
+            if "files" in manifest:  # one .npy per array
+                arrays = {}
+                for name, digest in manifest["files"].items():
+                    path = dir_path / f"{name}.npy"
+                    _check_file(path, digest)
+                    arrays[name] = np.load(path, mmap_mode="r" if mmap else None, allow_pickle=False)
+            else:
+                if _sha256(npz_path) != manifest["sha256"]:
+                    raise ValueError("checksum mismatch")
+                with np.load(npz_path, allow_pickle=False) as npz:
+                    arrays = {name: npz[name] for name in npz.files}
         except Exception as exc:  # corrupt entry of any kind: rebuild
-            log.warning("cache entry %s/%s is corrupt (%s); rebuilding", kind, key, exc)
+            log.warning("cache entry %s/%s is corrupt (%s: %s); rebuilding", kind, key, type(exc).__name__, exc)
             self.remove(kind, key)
             return None
         log.debug("cache hit %s/%s", kind, key)
         return arrays, manifest.get("meta", {})
 
-    def save(self, kind: str, key: str, arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any] | None = None) -> None:
-        """Store an entry atomically: array file first, manifest (the commit marker) last."""
-        if not self.enabled:
-            return
-        data_path, manifest_path = self._paths(kind, key)
-        data_path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=data_path.parent, prefix=f".{key}.", suffix=".npz")
-        try:
-            with os.fdopen(fd, "wb") as f:
-                np.savez(f, **{k: np.asarray(v) for k, v in arrays.items()})
-            digest = _sha256(Path(tmp))
-            os.replace(tmp, data_path)
-            manifest = json.dumps({"sha256": digest, "meta": dict(meta or {})}, sort_keys=True, default=str)
-            fd2, tmp2 = tempfile.mkstemp(dir=data_path.parent, prefix=f".{key}.", suffix=".json")
-            with os.fdopen(fd2, "w") as f:
-                f.write(manifest)
-            os.replace(tmp2, manifest_path)
-        finally:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-        log.debug("cache store %s/%s", kind, key)
+    def save(
+        self,
+        kind: str,
+        key: str,
+        arrays: Mapping[str, np.ndarray],
+        meta: Mapping[str, Any] | None = None,
+        *,
+        mmap: bool = False,
+    ) -> bool:
+        """Store an entry atomically: data first, manifest (the commit marker) last.
 
-    def remove(self, kind: str, key: str) -> None:
-        for p in self._paths(kind, key):
-            p.unlink(missing_ok=True)
+        ``mmap=True`` stores one uncompressed ``.npy`` per array so that ``load(..., mmap=True)``
+        can memory-map them. Returns whether the entry was stored: ``False`` for a disabled cache
+        or when the cache cannot be written (warned once; see the module docstring)."""
+        if not self.enabled:
+            return False
+        npz_path, dir_path, manifest_path = self._paths(kind, key)
+        if mmap:
+            bad = [n for n in arrays if not isinstance(n, str) or not n or "/" in n or n.startswith(".")]
+            if bad:
+                raise ValueError(f"array names {bad!r} cannot be file names; use non-empty names without '/'")
+        if self._write_error is not None:
+            log.debug("cache %s not writable; %s/%s not stored", self.root, kind, key)
+            return False
+        self._sweep(kind)
+        prefix = f".{key}.{_HOST}-{os.getpid()}."
+        tmp: Path | None = None
+        try:
+            dir_path.parent.mkdir(parents=True, exist_ok=True)
+            if mmap:
+                tmp = Path(tempfile.mkdtemp(dir=dir_path.parent, prefix=prefix, suffix=".d"))
+                files = {}
+                for name, value in arrays.items():
+                    path = tmp / f"{name}.npy"
+                    np.save(path, np.asarray(value), allow_pickle=False)
+                    files[name] = _sha256(path)
+                if os.path.lexists(dir_path):  # an older copy (its manifest is gone): move aside, drop
+                    trash = Path(tempfile.mkdtemp(dir=dir_path.parent, prefix=prefix, suffix=".d"))
+                    os.replace(dir_path, trash / "old")
+                    shutil.rmtree(trash, ignore_errors=True)
+                try:
+                    os.replace(tmp, dir_path)
+                except OSError as exc:
+                    if exc.errno not in (errno.ENOTEMPTY, errno.EEXIST):
+                        raise
+                    log.info("cache %s/%s: a concurrent writer stored it first", kind, key)
+                    return False  # (the finally clause removes our copy)
+                npz_path.unlink(missing_ok=True)
+                record: dict[str, Any] = {"files": files}
+            else:
+                fd, name = tempfile.mkstemp(dir=dir_path.parent, prefix=prefix, suffix=".npz")
+                tmp = Path(name)
+                with os.fdopen(fd, "wb") as f:
+                    np.savez(f, **{k: np.asarray(v) for k, v in arrays.items()})
+                digest = _sha256(tmp)
+                os.replace(tmp, npz_path)
+                if os.path.lexists(dir_path):
+                    _rm(dir_path, own_dir=True)
+                record = {"sha256": digest}
+            tmp = None
+            text = json.dumps({**record, "meta": dict(meta or {})}, sort_keys=True, default=str)
+            fd2, name2 = tempfile.mkstemp(dir=dir_path.parent, prefix=prefix, suffix=".json")
+            tmp = Path(name2)
+            with os.fdopen(fd2, "w") as f:
+                f.write(text)
+            os.replace(tmp, manifest_path)
+            tmp = None
+        except OSError as exc:
+            self._blocked(f"storing {kind}/{key}", exc)
+            return False
+        finally:
+            if tmp is not None and os.path.lexists(tmp):
+                try:
+                    _rm(tmp, own_dir=True)
+                except OSError:
+                    pass
+        log.debug("cache store %s/%s", kind, key)
+        return True
+
+    def remove(self, kind: str, key: str) -> bool:
+        """Remove an entry (both layouts); ``False`` (warned once) if it cannot be removed."""
+        try:
+            npz_path, dir_path, manifest_path = self._paths(kind, key)
+            for p, own in ((manifest_path, False), (npz_path, False), (dir_path, True)):
+                if os.path.lexists(p):
+                    _rm(p, own_dir=own)
+        except OSError as exc:
+            self._blocked(f"removing {kind}/{key}", exc)
+            return False
+        return True
 
     def get_or_build(
         self,
         kind: str,
         key: str,
         build: Callable[[], tuple[Mapping[str, np.ndarray], Mapping[str, Any]]],
+        *,
+        mmap: bool = False,
     ) -> tuple[ArrayDict, dict[str, Any]]:
-        """Load ``kind/key`` or call ``build() -> (arrays, meta)``, store and return its result."""
-        hit = self.load(kind, key)
+        """Load ``kind/key`` or call ``build() -> (arrays, meta)``, store and return its result.
+
+        With ``mmap=True`` the entry is stored as ``.npy`` files and a hit is memory-mapped; a
+        fresh build returns the arrays it built, in memory."""
+        hit = self.load(kind, key, mmap=mmap)
         if hit is not None:
             return hit
         arrays, meta = build()
         arrays = {k: np.asarray(v) for k, v in arrays.items()}
-        self.save(kind, key, arrays, meta)
+        self.save(kind, key, arrays, meta, mmap=mmap)
         return arrays, dict(meta)
 
 

@@ -116,3 +116,193 @@ def test_env_is_registered():
 
     assert "SelfHelp/SamplingSet-v0" in gymnasium.registry
     assert json.dumps(selfhelp_env.PRESETS)
+
+
+# ----------------------------------------------------------------------------------------------
+# the cache: memory-mapped entries, read-only or blocked caches, leaked temporaries (issue 15)
+
+import errno
+import logging
+import os
+import subprocess
+import sys
+import textwrap
+import time
+
+from selfhelp_env import cache as cache_mod
+
+
+def _arrays():
+    return {"a": np.arange(24, dtype=np.float32).reshape(4, 6), "s": np.array(["x", "yz"]), "e": np.zeros((0, 3))}
+
+
+def test_mmap_entry_round_trip_is_memory_mapped_and_verified(tmp_path):
+    cache = Cache(tmp_path)
+    assert cache.save("pool", "k", _arrays(), {"n": 4}, mmap=True)
+    assert cache.contains("pool", "k")
+    assert (tmp_path / "pool" / "k.d" / "a.npy").is_file() and not (tmp_path / "pool" / "k.npz").exists()
+    got, meta = cache.load("pool", "k", mmap=True)
+    assert meta == {"n": 4}
+    assert isinstance(got["a"], np.memmap) and not got["a"].flags.writeable
+    for k, v in _arrays().items():
+        np.testing.assert_array_equal(got[k], v)
+        assert got[k].dtype == v.dtype and got[k].shape == v.shape
+    mem, _ = cache.load("pool", "k")  # the same entry, read into memory
+    assert not isinstance(mem["a"], np.memmap) and mem["a"].flags.writeable
+    # a flipped byte in one array file is detected (in a fresh process: no verification memo)
+    cache_mod._verified.clear()
+    f = tmp_path / "pool" / "k.d" / "a.npy"
+    raw = bytearray(f.read_bytes())
+    raw[-1] ^= 0xFF
+    f.write_bytes(bytes(raw))
+    assert Cache(tmp_path).load("pool", "k", mmap=True) is None
+    assert not (tmp_path / "pool" / "k.d").exists() and not (tmp_path / "pool" / "k.json").exists()
+
+
+def test_mmap_partial_entry_and_layout_switch(tmp_path):
+    cache = Cache(tmp_path)
+    cache.save("pool", "k", _arrays(), mmap=True)
+    (tmp_path / "pool" / "k.json").unlink()  # died before the manifest
+    assert cache.load("pool", "k", mmap=True) is None
+    assert not (tmp_path / "pool" / "k.d").exists()
+    # an old .npz entry stays readable with mmap=True (in memory), and re-saving switches layout
+    cache.save("pool", "k", {"a": np.arange(3)})
+    got, _ = cache.load("pool", "k", mmap=True)
+    np.testing.assert_array_equal(got["a"], np.arange(3))
+    cache.save("pool", "k", {"a": np.arange(4)}, mmap=True)
+    assert not (tmp_path / "pool" / "k.npz").exists()
+    np.testing.assert_array_equal(cache.load("pool", "k", mmap=True)[0]["a"], np.arange(4))
+    cache.save("pool", "k", {"a": np.arange(5)})
+    assert not (tmp_path / "pool" / "k.d").exists()
+    np.testing.assert_array_equal(cache.load("pool", "k")[0]["a"], np.arange(5))
+    calls = []
+    got, _ = cache.get_or_build("pool", "g", lambda: (calls.append(1) or {"b": np.ones(2)}, {}), mmap=True)
+    got, _ = cache.get_or_build("pool", "g", lambda: (calls.append(1) or {"b": np.ones(2)}, {}), mmap=True)
+    assert len(calls) == 1 and isinstance(got["b"], np.memmap)
+    with pytest.raises(ValueError, match="array names"):
+        cache.save("pool", "bad", {"x/y": np.ones(1)}, mmap=True)
+
+
+@pytest.fixture
+def read_only(monkeypatch):
+    """Make every write, rename, unlink or mkdir under ``root`` fail with EROFS, at the os level
+    (so the test works as root too, where chmod does not stop writes)."""
+
+    def install(root):
+        root = str(root)
+
+        def guard(fn, write_only=False):
+            def wrapped(path, *args, **kwargs):
+                flags = args[0] if args else kwargs.get("flags", 0)
+                if str(os.fspath(path)).startswith(root) and (not write_only or flags & (os.O_WRONLY | os.O_RDWR | os.O_CREAT)):
+                    raise OSError(errno.EROFS, "Read-only file system", os.fspath(path))
+                return fn(path, *args, **kwargs)
+            return wrapped
+
+        for name in ("unlink", "mkdir", "rmdir", "replace", "rename"):
+            monkeypatch.setattr(os, name, guard(getattr(os, name)))
+        monkeypatch.setattr(os, "open", guard(os.open, write_only=True))
+
+    return install
+
+
+def _corrupt(tmp_path, kind="demo", key="k"):
+    Cache(tmp_path).save(kind, key, {"a": np.arange(1000)}, {})
+    data = tmp_path / kind / f"{key}.npz"
+    raw = bytearray(data.read_bytes())
+    raw[-100] ^= 0xFF
+    data.write_bytes(bytes(raw))
+
+
+def test_read_only_cache_with_corrupt_entry_rebuilds_in_memory_and_warns(tmp_path, read_only, caplog):
+    _corrupt(tmp_path)
+    before = sorted(p.name for p in (tmp_path / "demo").iterdir())
+    read_only(tmp_path)
+    cache = Cache(tmp_path)
+    with caplog.at_level(logging.WARNING, logger="selfhelp_env.cache"):
+        arrays, _ = cache.get_or_build("demo", "k", lambda: ({"a": np.arange(7)}, {}))
+        arrays2, _ = cache.get_or_build("demo", "k2", lambda: ({"b": np.arange(2)}, {}))
+    np.testing.assert_array_equal(arrays["a"], np.arange(7))
+    np.testing.assert_array_equal(arrays2["b"], np.arange(2))
+    assert not cache.writable
+    assert any("read-only" in r.getMessage() for r in caplog.records)
+    assert len([r for r in caplog.records if "read-only" in r.getMessage()]) == 1  # warned once
+    assert sorted(p.name for p in (tmp_path / "demo").iterdir()) == before  # disk untouched
+
+
+def test_read_only_cache_for_real(tmp_path, caplog):
+    """The same through file permissions (not enforced for root: the monkeypatched test above
+    covers that case)."""
+    if os.geteuid() == 0:
+        pytest.skip("running as root: chmod does not make a directory read-only (see the EROFS test)")
+    _corrupt(tmp_path)
+    os.chmod(tmp_path / "demo", 0o555)
+    try:
+        cache = Cache(tmp_path)
+        with caplog.at_level(logging.WARNING, logger="selfhelp_env.cache"):
+            arrays, _ = cache.get_or_build("demo", "k", lambda: ({"a": np.arange(7)}, {}))
+        np.testing.assert_array_equal(arrays["a"], np.arange(7))
+        assert not cache.writable and any("read-only" in r.getMessage() for r in caplog.records)
+    finally:
+        os.chmod(tmp_path / "demo", 0o755)
+
+
+@pytest.mark.parametrize("which", ["npz", "json"])
+def test_directory_in_place_of_an_entry_file_is_left_alone_and_rebuilt(tmp_path, which, caplog):
+    cache = Cache(tmp_path)
+    cache.save("demo", "k", {"a": np.arange(3)}, {})
+    target = tmp_path / "demo" / f"k.{which}"
+    target.unlink()
+    (target / "inner").mkdir(parents=True)  # someone's directory, with content
+    with caplog.at_level(logging.WARNING, logger="selfhelp_env.cache"):
+        arrays, _ = cache.get_or_build("demo", "k", lambda: ({"a": np.arange(9)}, {}))
+    np.testing.assert_array_equal(arrays["a"], np.arange(9))
+    assert (target / "inner").is_dir()  # not deleted
+    assert any("directory" in r.getMessage() for r in caplog.records)
+    assert cache.writable  # one blocked entry does not turn the whole cache off
+    assert cache.save("demo", "other", {"a": np.arange(2)})
+
+
+def _temp_names(d):
+    return sorted(p.name for p in d.iterdir() if p.name.startswith("."))
+
+
+def test_temporaries_of_a_killed_writer_are_removed_on_next_open(tmp_path):
+    """Reproduce: SIGKILL during savez leaves a temporary; the next Cache removes it."""
+    code = textwrap.dedent(f"""
+        import os, signal
+        import numpy as np
+        from selfhelp_env.cache import Cache
+        def dying(f, **kw):
+            f.write(b"half an archive"); f.flush()
+            os.kill(os.getpid(), signal.SIGKILL)
+        np.savez = dying
+        Cache({str(tmp_path)!r}).save("demo", "k", {{"a": np.arange(10)}})
+    """)
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, timeout=120)
+    assert proc.returncode == -9, proc.stderr
+    leaked = _temp_names(tmp_path / "demo")
+    assert len(leaked) == 1 and leaked[0].startswith(".k.") and leaked[0].endswith(".npz")
+    assert Cache(tmp_path).load("demo", "k") is None
+    assert _temp_names(tmp_path / "demo") == []
+
+
+def test_stale_temporary_rule_never_touches_a_live_writer(tmp_path):
+    d = tmp_path / "demo"
+    d.mkdir()
+    host = cache_mod._HOST
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    dead_pid = int(dead.stdout)
+    live = [f".k.{host}-{os.getppid()}.abcd1234.npz",  # a running process
+            f".k.{host}-{os.getpid()}.efgh5678.json",  # this process
+            ".k.legacy12.npz",  # no pid, fresh
+            f".k.000000-{dead_pid}.zz99zz99.npz"]  # another host: pid unknown here, fresh
+    stale = [f".k.{host}-{dead_pid}.qrst9012.npz", f".k.{host}-{dead_pid}.uvwx3456.d", ".k.old12345.npz"]
+    for name in live + stale:
+        (d / name).mkdir() if name.endswith(".d") else (d / name).write_bytes(b"x")
+    old = time.time() - cache_mod.STALE_SECONDS - 60
+    os.utime(d / ".k.old12345.npz", (old, old))
+    (d / "keep.npz").write_bytes(b"x")  # not a temporary
+    Cache(tmp_path).load("demo", "anything")
+    assert _temp_names(d) == sorted(live)
+    assert (d / "keep.npz").exists()
