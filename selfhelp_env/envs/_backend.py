@@ -31,6 +31,8 @@ from selfhelp_env.evolution import EvolutionArrays, retrieval_distribution
 log = logging.getLogger(__name__)
 
 SOURCES = ("scenario", "synthetic")
+#: sources of SamplingSet-v1 (``"folder"``: the robot's own images, see :func:`folder_backend`)
+POOL_SOURCES = ("scenario", "synthetic", "folder")
 
 # preset -> (route images, repository images, sections, topics, vocabulary) for source="synthetic";
 # the same sizes as NOTES.md's presets table
@@ -139,15 +141,7 @@ def scenario_backend(
     config = ScenarioConfig.from_preset(preset, seed=scenario_seed)
     log.info("loading scenario %s seed %d (building on a cold cache)", preset, scenario_seed)
     sc = Scenario.build(config, cache=cache_dir, progress=progress)
-    arrays = sc.evolution_arrays()
-    route_theta = np.asarray(sc.route_theta, dtype=np.float64)
-    repo_theta = np.asarray(sc.repo_theta, dtype=np.float64)
-    vocab = _vocab_size(sc, route_theta)
-    images = getattr(getattr(sc, "route", None), "images", None)
-    return EnvBackend(
-        arrays, route_theta, repo_theta, vocab,
-        None if images is None else np.asarray(images), f"scenario/{preset}/seed{scenario_seed}",
-    )
+    return _from_scenario(sc, f"scenario/{preset}/seed{scenario_seed}")
 
 
 def _vocab_size(sc: Any, route_theta: np.ndarray) -> int:
@@ -162,3 +156,89 @@ def _vocab_size(sc: Any, route_theta: np.ndarray) -> int:
     if cent is not None:
         return int(np.asarray(cent).shape[0])
     raise ValueError("cannot find the vocabulary size of the scenario (route_bags.vocab_size)")
+
+
+# ----------------------------------------------------------------------------------------------
+# pools (SamplingSet-v1)
+
+
+def get_pool(
+    source: str,
+    preset: str,
+    seeds: Any,
+    cache_dir: str | os.PathLike | None = None,
+    progress: bool = False,
+    folders: dict[str, Any] | None = None,
+) -> dict[int, EnvBackend]:
+    """The backends of a scenario pool, ``{seed: backend}`` in the order of ``seeds``.
+
+    ``seeds`` is anything :func:`selfhelp_env.scenario.resolve_seeds` takes (``"train"``,
+    ``"heldout"``, ``"0-3"``, a sequence). ``source="folder"`` is a pool of one scenario (seed 0)
+    made from image folders (``folders``: ``repository``, ``route``, optional ``college``).
+    Every backend is loaded once per process and shared (see :func:`get_backend`).
+    """
+    from selfhelp_env.scenario import resolve_seeds
+
+    _config.check_choice("source", source, POOL_SOURCES)
+    if source == "folder":
+        return {0: folder_backend(preset, cache_dir=cache_dir, progress=progress, **(folders or {}))}
+    if folders:
+        raise ValueError(f"repository/route/college folders are only read with source='folder', not source={source!r}")
+    out = {}
+    for s in resolve_seeds(seeds):
+        out[s] = get_backend(source, preset, s, cache_dir, progress=progress)
+    return out
+
+
+def folder_backend(
+    preset: str,
+    repository: Any = None,
+    route: Any = None,
+    college: Any = None,
+    cache_dir: str | os.PathLike | None = None,
+    progress: bool = False,
+) -> EnvBackend:
+    """A backend from the robot's own images (issue 14, contract C3): ``repository`` and ``route``
+    are folders (or ready :class:`~selfhelp_env.world.imageset.ImageSet` objects) read with
+    ``ImageSet.from_folder``; the route folder carries its ground truth (mask or poses). Everything
+    after reading is :meth:`Scenario.from_images` (cached by the folders' content)."""
+    from selfhelp_env.scenario import Scenario, ScenarioConfig
+    from selfhelp_env.world.imageset import ImageSet
+
+    _config.check_preset(preset)
+    if repository is None or route is None:
+        raise ValueError("source='folder' needs repository=<folder> and route=<folder> (college=<folder> optional)")
+
+    def images(name: str, value: Any) -> Any:
+        if value is None or isinstance(value, ImageSet):
+            return value
+        if not isinstance(value, (str, os.PathLike)):
+            raise ValueError(f"{name}={value!r} must be a folder path or an ImageSet")
+        return ImageSet.from_folder(value)
+
+    given = (repository, route, college)
+    key = None
+    if all(v is None or isinstance(v, (str, os.PathLike)) for v in given):  # folders: one load per process
+        key = ("folder", preset, *(None if v is None else os.path.abspath(os.fspath(v)) for v in given),
+               _cache_root(cache_dir))
+        with _LOCK:
+            hit = _BACKENDS.get(key)
+        if hit is not None:
+            return hit
+    repo_set, route_set, college_set = (images(n, v) for n, v in zip(("repository", "route", "college"), given))
+    config = ScenarioConfig.from_preset(preset, seed=0)
+    sc = Scenario.from_images(config, repo_set, route_set, college=college_set, cache=cache_dir, progress=progress)
+    hit = _from_scenario(sc, f"folder/{preset}/{getattr(route_set, 'name', 'route')}")
+    if key is not None:
+        with _LOCK:
+            _BACKENDS[key] = hit
+    return hit
+
+
+def _from_scenario(sc: Any, label: str) -> EnvBackend:
+    arrays = sc.evolution_arrays()
+    route_theta = np.asarray(sc.route_theta, dtype=np.float64)
+    repo_theta = np.asarray(sc.repo_theta, dtype=np.float64)
+    images = getattr(getattr(sc, "route", None), "images", None)
+    return EnvBackend(arrays, route_theta, repo_theta, _vocab_size(sc, route_theta),
+                      None if images is None else np.asarray(images), label)

@@ -1,83 +1,128 @@
-"""``rgb_array`` frames of :class:`SamplingSetEnv` (matplotlib, Agg canvas, no display needed).
+"""``rgb_array`` frames of the SamplingSet environments (matplotlib, Agg canvas, no display needed).
 
-Top: the observed section's most novel images (most novel first; thumbnails when the scenario has
-images, otherwise bars of their redundancy), the ones queried this cycle framed in red. Bottom:
-the precision-recall curve of the current sampling set against the initial one, with the metrics.
+The env builds a frozen :class:`RenderRecord` from its own state (``env.render_record()``); the
+pure function :func:`draw_frame` draws it. Nothing here reads an env or normalises its numbers.
+
+Top: the observed section's images (queried ones first, framed in red, then the rest by the
+env's bar value); thumbnails when the scenario has images, otherwise bars of that value. Bottom:
+the precision-recall curve of the current sampling set against the initial one.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
-
-if TYPE_CHECKING:
-    from selfhelp_env.envs.sampling_set_v0 import SamplingSetEnv
 
 N_THUMBS = 8
 FIG_SIZE = (8.0, 6.0)
 DPI = 80
 
 
-def render_frame(env: "SamplingSetEnv") -> np.ndarray:
-    """The current frame as an ``(H, W, 3)`` uint8 array."""
+@dataclass(frozen=True)
+class Thumb:
+    index: int  # route image index
+    image: Any  # (H, W, 3) uint8 or None
+    bar: float  # value in [0, 1] drawn when there is no image
+    queried: bool
+
+
+@dataclass(frozen=True)
+class RenderRecord:
+    """Everything one frame shows (built by the env, drawn by :func:`draw_frame`)."""
+
+    title: str
+    thumbs: tuple[Thumb, ...]
+    bar_label: str
+    initial: tuple[np.ndarray, np.ndarray]  # (recall, precision)
+    current: tuple[np.ndarray, np.ndarray]
+    curve_label: str
+
+    @classmethod
+    def build(
+        cls,
+        *,
+        label: str,
+        cycle: int,
+        n_cycles: int,
+        sampling_set_size: int,
+        budget: int | None,
+        section: np.ndarray,
+        bar_values: np.ndarray,
+        queries: np.ndarray,
+        route_images: np.ndarray | None,
+        initial: tuple[np.ndarray, np.ndarray],
+        current: tuple[np.ndarray, np.ndarray],
+        metric_name: str,
+        metric: float,
+        bar_label: str = "novelty",
+        curve_label: str = "strict ground truth",
+    ) -> "RenderRecord":
+        """Choose the thumbnails: the queried images first, then the section by ``bar_values``
+        (highest first), at most :data:`N_THUMBS`."""
+        section = np.asarray(section, dtype=np.int64)
+        bars = dict(zip(section.tolist(), np.asarray(bar_values, dtype=np.float64).tolist()))
+        queried = [int(q) for q in queries]
+        rest = [int(section[i]) for i in np.argsort(-np.asarray(bar_values, dtype=np.float64), kind="stable")]
+        shown = list(dict.fromkeys(queried + rest))[:N_THUMBS]
+        qset = set(queried)
+        thumbs = tuple(
+            Thumb(q, None if route_images is None else route_images[q], float(np.clip(bars.get(q, 0.0), 0.0, 1.0)), q in qset)
+            for q in shown
+        )
+        cap = "" if budget is None else f"/{budget}"
+        title = (f"{label}  cycle {cycle}/{n_cycles}  |SS|={sampling_set_size}{cap}  queried {len(queried)}  "
+                 f"{metric_name} {metric:.3f}")
+        return cls(title, thumbs, bar_label, _curve(initial), _curve(current), curve_label)
+
+
+def _curve(c: tuple[np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    r, p = (np.array(x, dtype=np.float64) for x in c)
+    r.setflags(write=False)
+    p.setflags(write=False)
+    return r, p
+
+
+def draw_frame(record: RenderRecord) -> np.ndarray:
+    """The frame of ``record`` as an ``(H, W, 3)`` uint8 array (a pure function of the record)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=FIG_SIZE, dpi=DPI)
     FigureCanvasAgg(fig)
     gs = fig.add_gridspec(2, N_THUMBS, height_ratios=[1.0, 2.2], hspace=0.35, wspace=0.08)
-    b = env.backend
-    evo = env.evolution
-    section = env._last_section
-    queried = set(int(q) for q in env._last_queries)
-    # the section's images in novelty order w.r.t. the sampling set *now*
-    if section.size:
-        r = evo.log_perplexity_to_sampling_set(section)
-        shown = section[np.argsort(-r, kind="stable")][:N_THUMBS]
-        # queried images first so the chosen ones are visible
-        shown = np.array(sorted(shown, key=lambda q: (q not in queried,)), dtype=np.int64)
-        extra = [q for q in env._last_queries if q not in set(shown.tolist())]
-        shown = np.concatenate([np.asarray(extra, dtype=np.int64), shown])[:N_THUMBS]
-    else:
-        shown = np.zeros(0, dtype=np.int64)
     for i in range(N_THUMBS):
         ax = fig.add_subplot(gs[0, i])
         ax.set_xticks([])
         ax.set_yticks([])
-        if i >= shown.size:
+        if i >= len(record.thumbs):
             ax.set_axis_off()
             continue
-        q = int(shown[i])
-        if b.route_images is not None:
-            ax.imshow(b.route_images[q])
+        t = record.thumbs[i]
+        if t.image is not None:
+            ax.imshow(t.image)
         else:
-            v = float(np.clip((env._red_mid - evo.log_perplexity_to_sampling_set([q])[0]) / env._red_scale, 0.0, 1.0))
-            ax.bar([0], [v], color="tab:blue")
+            ax.bar([0], [t.bar], color="tab:blue")
             ax.set_ylim(0, 1)
-        color, width = ("red", 3.0) if q in queried else ("0.6", 1.0)
+            if i == 0:
+                ax.set_ylabel(record.bar_label, fontsize=7)
+        color, width = ("red", 3.0) if t.queried else ("0.6", 1.0)
         for s in ax.spines.values():
             s.set_edgecolor(color)
             s.set_linewidth(width)
-        ax.set_title(f"#{q}", fontsize=7, color=color)
+        ax.set_title(f"#{t.index}", fontsize=7, color=color)
     ax = fig.add_subplot(gs[1, :])
-    m0, m = env.initial_metrics, env.metrics
-    if m0 is not None and m0.recall.size:
-        ax.step(m0.recall, m0.precision, where="post", color="0.6", label=f"initial (max P {m0.max_precision:.3f})")
-    if m is not None and m.recall.size:
-        ax.step(m.recall, m.precision, where="post", color="tab:red", label=f"now (max P {m.max_precision:.3f})")
+    for (rec, prec), color, name in ((record.initial, "0.6", "initial"), (record.current, "tab:red", "now")):
+        if rec.size:
+            ax.step(rec, prec, where="post", color=color, label=name)
     ax.set_xlim(0, 1)
     ax.set_ylim(0, 1.02)
-    ax.set_xlabel("recall")
+    ax.set_xlabel(f"recall ({record.curve_label})")
     ax.set_ylabel("precision")
     ax.grid(alpha=0.3)
-    ax.legend(loc="lower left", fontsize=8)
-    ss = evo.sampling_set.size
-    ap = 0.0 if m is None else m.average_precision
-    fig.suptitle(
-        f"{b.label}  cycle {evo.cycle}/{env.n_cycles}  |SS|={ss}  queried {len(queried)}  AP {ap:.3f}",
-        fontsize=9,
-    )
+    if record.initial[0].size or record.current[0].size:
+        ax.legend(loc="lower left", fontsize=8)
+    fig.suptitle(record.title, fontsize=9)
     fig.canvas.draw()
-    frame = np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
-    return frame
+    return np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()

@@ -13,7 +13,7 @@ from gymnasium import spaces
 
 from selfhelp_env import _config
 from selfhelp_env.envs._backend import SOURCES, EnvBackend, get_backend
-from selfhelp_env.evolution import EvolutionConfig, Metrics, SamplingSetEvolution
+from selfhelp_env.evolution import EvolutionConfig, SamplingSetEvolution
 
 log = logging.getLogger(__name__)
 
@@ -139,7 +139,10 @@ class SamplingSetEnv(gym.Env):
     or `SubprocVecEnv(fns, start_method="spawn")`.
 
     ## Version History
-    * v0: Initial version.
+    * v0: Initial version. Later fixes that keep its API: a non-integer `initial_sampling_set`
+      (e.g. `[1.5]`) and a non-number `temperature` (e.g. `"2"`) raise `ValueError` naming them
+      (they were truncated / failed at `step`); rendering draws a frozen record built by the env
+      (`render_record()`). `SamplingSet-v1` is the version with scenario pools, a budget and drops.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 2}
@@ -180,7 +183,7 @@ class SamplingSetEnv(gym.Env):
         if n_cycles is not None:
             overrides["n_cycles"] = n_cycles
         if temperature is not None:
-            overrides["temperature"] = temperature
+            overrides["temperature"] = _config.check_float("temperature", temperature, 0.0, lo_open=True)
         if per_word:
             overrides["length_scaled"] = False
         self.evolution_config = EvolutionConfig.from_preset(self.preset, **overrides)  # validates
@@ -223,8 +226,8 @@ class SamplingSetEnv(gym.Env):
 
         self._cand = np.zeros(0, dtype=np.int64)  # current candidates (route indices), most novel first
         self._cand_r = np.zeros(0)
-        self._metrics: Metrics | None = None
-        self._initial_metrics: Metrics | None = None
+        self._metrics: Any = None
+        self._initial_metrics: Any = None
         self._last_queries = np.zeros(0, dtype=np.int64)
         self._last_section = np.zeros(0, dtype=np.int64)
         self._started = False
@@ -275,7 +278,9 @@ class SamplingSetEnv(gym.Env):
         if initial is None:
             self._evo.reset(self.np_random)
         else:
-            self._evo.reset(initial=np.asarray(initial, dtype=np.int64))
+            from selfhelp_env.envs.sampling_set_v1 import _index_list
+
+            self._evo.reset(initial=_index_list("initial_sampling_set", initial, self._backend.n_repository))
         self._started = True
         self._metrics = self._evo.evaluate()
         self._initial_metrics = self._metrics
@@ -309,9 +314,26 @@ class SamplingSetEnv(gym.Env):
         if self.render_mode is None:
             gym.logger.warn("render() called with render_mode=None; pass render_mode='rgb_array'")
             return None
-        from selfhelp_env.envs._render import render_frame
+        from selfhelp_env.envs._render import draw_frame
 
-        return render_frame(self)
+        return draw_frame(self.render_record())
+
+    def render_record(self):
+        """The frozen record :func:`selfhelp_env.envs._render.draw_frame` draws (bars: the
+        section's log-perplexity under the sampling set, 0 = lowest of the scenario, 0.5 = median)."""
+        from selfhelp_env.envs._metrics import pr_curve
+        from selfhelp_env.envs._render import RenderRecord
+
+        sec = self._last_section
+        lp = self._evo.log_perplexity_to_sampling_set(sec) if sec.size else np.zeros(0)
+        return RenderRecord.build(
+            label=self._backend.label, cycle=self._evo.cycle, n_cycles=self.n_cycles,
+            sampling_set_size=int(self._evo.sampling_set.size), budget=self.budget, section=sec,
+            bar_values=np.clip((lp - self._red_lo) / (2.0 * self._red_scale), 0.0, 1.0), queries=self._last_queries,
+            route_images=self._backend.route_images, initial=pr_curve(self._initial_metrics, tolerant=False),
+            current=pr_curve(self._metrics, tolerant=False), metric_name=self.reward_name,
+            metric=self._metric_value(self._metrics), bar_label="novelty",
+        )
 
     def close(self) -> None:
         pass
@@ -341,12 +363,12 @@ class SamplingSetEnv(gym.Env):
         return np.concatenate([sel, [n]]).astype(np.int64)
 
     @property
-    def metrics(self) -> Metrics | None:
+    def metrics(self) -> Any:
         """Metrics of the current sampling set (``None`` before the first reset)."""
         return self._metrics
 
     @property
-    def initial_metrics(self) -> Metrics | None:
+    def initial_metrics(self) -> Any:
         return self._initial_metrics
 
     @property
@@ -360,7 +382,7 @@ class SamplingSetEnv(gym.Env):
 
     # -- internals -------------------------------------------------------------------------
 
-    def _metric_value(self, m: Metrics) -> float:
+    def _metric_value(self, m: Any) -> float:
         return float(getattr(m, self.reward_name))
 
     def _section_now(self) -> np.ndarray:

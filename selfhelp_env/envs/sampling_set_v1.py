@@ -1,0 +1,592 @@
+"""``SelfHelp/SamplingSet-v1``: improve FAB-MAP's sampling set under an on-board memory budget, on
+a new scenario of a pool at every reset."""
+
+from __future__ import annotations
+
+import copy
+import logging
+import os
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from selfhelp_env import _config
+from selfhelp_env.envs import _metrics
+from selfhelp_env.envs._backend import POOL_SOURCES, EnvBackend, get_pool
+from selfhelp_env.evolution import EvolutionConfig, SamplingSetEvolution
+
+log = logging.getLogger(__name__)
+
+ACTION_MODES = ("counts", "select")
+REWARDS = _metrics.FRACTION_KEYS
+DEFAULT_REWARD = "tolerant_average_precision"
+
+#: Default sampling-set budget per preset (images the robot may hold on board). Measured with
+#: ``scripts/measure_budget.py`` on the TRAINING pool: see ``BUDGET_MEASUREMENT`` and the env card.
+BUDGETS: dict[str, int] = {"tiny": 20, "small": 100, "paper": 700}
+BUDGET_MEASUREMENT = (
+    "provisional: a quarter of the repository, until scripts/measure_budget.py has run on the "
+    "training pool"
+)
+#: Default cost of one image added to the sampling set: filling the whole budget once costs
+#: ``FILL_COST`` of the reward metric (0.02 = two points of tolerant average precision).
+FILL_COST = 0.02
+_PRESET = "preset"
+
+
+@dataclass
+class _Scenario:
+    """What the env keeps per pool entry (built once at construction, reused by every reset)."""
+
+    backend: EnvBackend
+    evolution: SamplingSetEvolution
+    observed: _metrics.ObservedRoute
+    lp_lo: float  # lowest route-repository log-perplexity of the scenario
+    lp_mid: float  # its median
+
+
+class SamplingSetV1Env(gym.Env):
+    r"""
+    ## Description
+    The robot of *Self Help* (Algorithm 1) improves its FAB-MAP loop-closure detection by adding
+    repository images to its FAB-MAP *sampling set*, the images whose location models form the
+    new-place term (Eq. 13). This version poses the problem a robot really has:
+
+    - **a new world every episode**: each `reset` draws a scenario (repository, route, topic model,
+      FAB-MAP likelihoods, all cached) from a pool, `scenario_seeds` (a split name such as `"train"`
+      or `"heldout"`, a range `"0-3"` or a sequence of seeds). The observation carries no scenario
+      identity; `info["scenario_seed"]` says which one it was (for analysis, not for the agent).
+      `reset(options={"scenario_seed": s})` pins one.
+    - **an on-board memory budget** (`budget`, default `BUDGETS[preset]`) and a cost per image added
+      (`sample_cost`, default `FILL_COST / budget`): more is not always better.
+    - **removal is part of the policy**: in `select` mode the agent names which sampling-set images
+      to drop, among the `n_drop_slots` the removal rule would drop first (shown in the
+      observation). Whatever still exceeds the budget is removed by the fixed rule `removal`
+      (`"least_needed"`, `"most_perplexing"`, `"oldest"`).
+    - **observations are what the robot knows**; the metric it observes is measured only on the
+      route images it has seen so far.
+
+    One episode = `n_cycles` improvement cycles; one step = one cycle (observe a section, query,
+    retrieve, add, drop). The reward is the gain of the **whole-route** tolerant average precision
+    (`reward`, contract C1's `tolerant_average_precision`), the quantity the paper evaluates after
+    each cycle, minus `sample_cost` per image added.
+
+    ## Action Space
+    `action_mode="counts"` (default): `MultiDiscrete([max_queries + 1, max_samples + 1])`.
+
+    | Num | Action                                                            | Min | Max           |
+    |-----|-------------------------------------------------------------------|-----|---------------|
+    | 0   | number of the most novel candidates to query (most novel first)   | 0   | `max_queries` |
+    | 1   | samples drawn from each query's retrieval multinomial (Eq. 6, 7)  | 0   | `max_samples` |
+
+    Removal in this mode is the fixed rule only (when the budget is exceeded).
+
+    `action_mode="select"`: `MultiDiscrete([2] * N + [2] * K + [max_samples + 1])`, `N = n_candidates`,
+    `K = n_drop_slots`.
+
+    | Num           | Action                                                                 | Min | Max           |
+    |---------------|------------------------------------------------------------------------|-----|---------------|
+    | 0 .. N-1      | 1 = query candidate `i` (candidates sorted most novel first)           | 0   | 1             |
+    | N .. N+K-1    | 1 = drop sampling-set slot `j` (slots: the images the rule drops first) | 0   | 1             |
+    | N+K           | samples drawn for each selected candidate                              | 0   | `max_samples` |
+
+    Order within a step: the named drops first, then retrieval and augmentation, then the fixed
+    rule trims to the budget; an image dropped in a step is not re-added by that step's draws.
+    Drops that would empty the sampling set keep its most needed named image. Padded candidates
+    and slots (fewer real ones than `N`/`K`) are ignored (`info["ignored"]`);
+    `action_masks()` gives sb3-contrib's flat mask. Anything outside the action space raises
+    `ValueError`.
+
+    ## Observation Space
+    A `Dict` of `float32` `Box` arrays (`T` = LDA topics of the preset):
+
+    | Key                   | Shape  | Min | Max | Meaning |
+    |-----------------------|--------|-----|-----|---------|
+    | `candidate_novelty`   | `(N,)` | 0   | 1   | novelty of the current section's `N` most novel images (most novel first): their log-perplexity under the sampling set, `(log P - l) / (2 (m - l))` clipped, with `l` the lowest and `m` the median route-repository log-perplexity of the scenario (0: explained as well as any route image can be, 0.5: as a median pair); padding 0 |
+    | `candidate_mask`      | `(N,)` | 0   | 1   | 1 for a real candidate, 0 for padding |
+    | `section_topics`      | `(T,)` | 0   | 1   | mean LDA topic mix of the current section (zeros after the last cycle) |
+    | `sampling_set_topics` | `(T,)` | 0   | 1   | mean topic mix of the sampling set |
+    | `drop_need`           | `(K,)` | 0   | 1   | need of the `K` slots (the sampling-set images the removal rule would drop first, in that order): the share of the observed route images' retrieval mass that each one holds within the sampling set |
+    | `drop_mask`           | `(K,)` | 0   | 1   | 1 for a real slot |
+    | `sampling_set_size`   | `(1,)` | 0   | 1   | `|SS| / budget` (no budget: `/ repository size`) |
+    | `cycle`               | `(1,)` | 0   | 1   | cycles done / `n_cycles` |
+    | `metric`              | `(1,)` | 0   | 1   | the reward metric measured on the route images observed so far (sections `0..cycle`, the current one included), against the ground truth among them; 0 while they hold no loop closure |
+
+    The topic indices are those of each scenario's own LDA model (a pool's scenarios share the
+    number of topics, not their meaning).
+
+    ## Rewards
+    `reward_t = M(SS_t) - M(SS_{t-1}) - sample_cost * |added_t|`, `M` the whole-route metric
+    `reward` (default `"tolerant_average_precision"`; any fraction key of
+    `LoopClosureMetrics.summary()`). The return telescopes to the final minus the initial metric
+    minus the cost. `info` holds the whole-route `summary()` keys, `observed_<reward>`, the
+    queries, the images added, dropped (by the agent) and removed (by the rule), the cost, and the
+    scenario seed.
+
+    ## Starting State
+    A scenario drawn uniformly from the pool with the env's `np_random`, its sampling set one
+    uniformly random repository image, cycle 0. `options`: `scenario_seed` (pin a pool entry),
+    `initial_sampling_set` (repository indices, at most `budget`).
+
+    ## Episode End
+    Terminates after `n_cycles` cycles (default: the preset's). No truncation.
+
+    ## Arguments
+    `preset`, `scenario_seeds` (default `"train"`), `n_cycles`, `reward`, `sample_cost`, `budget`
+    (`None`: unbounded), `removal`, `temperature`, `per_word`, `action_mode`, `n_candidates`
+    (default `2 k`), `n_drop_slots` (default `n_candidates`), `max_queries`, `max_samples`
+    (default `2 n`), `render_mode` (`"rgb_array"`), `cache_dir`, `source` (`"scenario"`,
+    `"synthetic"`, or `"folder"` with `repository=`, `route=` and optional `college=` image folders:
+    a pool of one scenario made by `ImageSet.from_folder` and `Scenario.from_images`).
+
+    The whole pool is loaded at construction (from the disk cache; build it first with
+    `selfhelp build --preset P --seeds train`), so a reset that switches scenario only resets the
+    running reductions. Start vector-env workers with `spawn`.
+
+    ## Version History
+    * v1: scenario pool per reset, default budget and cost per image, agent-chosen drops in
+      `select` mode, observations limited to what the robot observed (prefix metric, no scenario
+      identity, no whole-route metrics), tolerant average precision as the default reward.
+    * v0: one scenario per env, no default budget, whole-route metrics observed.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 2}
+
+    def __init__(
+        self,
+        preset: str = "small",
+        scenario_seeds: Any = "train",
+        n_cycles: int | None = None,
+        reward: str = DEFAULT_REWARD,
+        sample_cost: float | None = None,
+        budget: int | None | str = _PRESET,
+        removal: str = "least_needed",
+        temperature: float | None = None,
+        per_word: bool = False,
+        action_mode: str = "counts",
+        n_candidates: int | None = None,
+        n_drop_slots: int | None = None,
+        max_queries: int | None = None,
+        max_samples: int | None = None,
+        render_mode: str | None = None,
+        cache_dir: str | os.PathLike | None = None,
+        source: str = "scenario",
+        repository: Any = None,
+        route: Any = None,
+        college: Any = None,
+    ) -> None:
+        super().__init__()
+        self.preset = _config.check_preset(preset)
+        self.reward_name = _config.check_choice("reward", reward, REWARDS)
+        self.action_mode = _config.check_choice("action_mode", action_mode, ACTION_MODES)
+        self.source = _config.check_choice("source", source, POOL_SOURCES)
+        if render_mode is not None:
+            _config.check_choice("render_mode", render_mode, self.metadata["render_modes"])
+        self.render_mode = render_mode
+        self.cache_dir = None if cache_dir is None else os.fspath(cache_dir)
+        self.budget = BUDGETS[self.preset] if budget == _PRESET else (
+            None if budget is None else _config.check_int("budget", budget, 1))
+        self._sample_cost_arg = None if sample_cost is None else _config.check_float("sample_cost", sample_cost, 0.0)
+
+        base = EvolutionConfig.from_preset(self.preset)
+        overrides: dict[str, Any] = {"budget": self.budget, "removal": removal}
+        if n_cycles is not None:
+            overrides["n_cycles"] = _config.check_int("n_cycles", n_cycles, 1)
+        if temperature is not None:
+            overrides["temperature"] = _config.check_float("temperature", temperature, 0.0, lo_open=True)
+        if _config.check_choice("per_word", per_word, (True, False)):
+            overrides["length_scaled"] = False
+        self.evolution_config = EvolutionConfig.from_preset(self.preset, **overrides)
+        self.k_novel, self.n_samples = base.k_novel, base.n_samples
+        self.n_cycles = self.evolution_config.n_cycles
+        self.n_candidates = (max(1, 2 * self.k_novel) if n_candidates is None
+                             else _config.check_int("n_candidates", n_candidates, 1))
+        self.n_drop_slots = (self.n_candidates if n_drop_slots is None
+                             else _config.check_int("n_drop_slots", n_drop_slots, 1))
+        self.max_queries = (self.n_candidates if max_queries is None
+                            else _config.check_int("max_queries", max_queries, 0, self.n_candidates))
+        self.max_samples = (max(1, 2 * self.n_samples) if max_samples is None
+                            else _config.check_int("max_samples", max_samples, 0))
+        self._folders = {k: v for k, v in (("repository", repository), ("route", route), ("college", college))
+                         if v is not None}
+        if self.source == "folder":
+            self.scenario_seeds: tuple[int, ...] = (0,)
+        else:
+            from selfhelp_env.scenario import resolve_seeds
+
+            self.scenario_seeds = resolve_seeds(scenario_seeds)
+
+        self._attach()
+        #: reward cost per image added (default: filling the budget, or the repository, costs FILL_COST)
+        self.sample_cost = (FILL_COST / (self.budget or min(b.backend.n_repository for b in self._pool.values()))
+                            if self._sample_cost_arg is None else self._sample_cost_arg)
+        T, N, K = self.n_topics, self.n_candidates, self.n_drop_slots
+        f32 = np.float32
+        self.observation_space = spaces.Dict({
+            "candidate_novelty": spaces.Box(0.0, 1.0, (N,), f32),
+            "candidate_mask": spaces.Box(0.0, 1.0, (N,), f32),
+            "section_topics": spaces.Box(0.0, 1.0, (T,), f32),
+            "sampling_set_topics": spaces.Box(0.0, 1.0, (T,), f32),
+            "drop_need": spaces.Box(0.0, 1.0, (K,), f32),
+            "drop_mask": spaces.Box(0.0, 1.0, (K,), f32),
+            "sampling_set_size": spaces.Box(0.0, 1.0, (1,), f32),
+            "cycle": spaces.Box(0.0, 1.0, (1,), f32),
+            "metric": spaces.Box(0.0, 1.0, (1,), f32),
+        })
+        if self.action_mode == "counts":
+            nvec = [self.max_queries + 1, self.max_samples + 1]
+        else:
+            nvec = [2] * N + [2] * K + [self.max_samples + 1]
+        self.action_space = spaces.MultiDiscrete(np.array(nvec, dtype=np.int64))
+        self._seed: int | None = None
+        self._started = False
+
+    # -- pool attachment (not pickled) -----------------------------------------------------
+
+    def _attach(self) -> None:
+        pool = get_pool(self.source, self.preset, self.scenario_seeds, self.cache_dir, folders=self._folders)
+        self._pool: dict[int, _Scenario] = {}
+        topics = set()
+        for s, b in pool.items():
+            if self.n_cycles > b.arrays.n_sections:
+                raise ValueError(f"n_cycles={self.n_cycles} exceeds the {b.arrays.n_sections} route sections of "
+                                 f"{b.label}; allowed: 1..{b.arrays.n_sections}")
+            lp = b.arrays.route_repo_log_perplexity
+            self._pool[s] = _Scenario(b, SamplingSetEvolution(b.arrays, self.evolution_config),
+                                      _metrics.ObservedRoute(b.arrays), float(lp.min()), float(np.median(lp)))
+            topics.add(b.n_topics)
+        if len(topics) != 1:
+            raise ValueError(f"the scenarios of scenario_seeds={self.scenario_seeds} have different numbers of "
+                             f"topics {sorted(topics)}; a pool must share one preset")
+        self.n_topics = topics.pop()
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        for k in ("_pool", "_sc"):
+            state.pop(k, None)
+        if self._started:
+            state["_evo_state"] = self._sc.evolution.get_state()
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        evo_state = state.pop("_evo_state", None)
+        self.__dict__.update(state)
+        self._attach()
+        if evo_state is not None:
+            self._sc = self._pool[self._seed]
+            self._sc.evolution.set_state(*evo_state)
+
+    # -- Gymnasium API ---------------------------------------------------------------------
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        options = dict(options or {})
+        unknown = sorted(set(options) - {"scenario_seed", "initial_sampling_set"})
+        if unknown:
+            raise ValueError(f"options {unknown} are not understood; allowed: 'scenario_seed', 'initial_sampling_set'")
+        pinned = options.get("scenario_seed")
+        if pinned is None:
+            s = self.scenario_seeds[int(self.np_random.integers(len(self.scenario_seeds)))]
+        else:
+            s = _config.check_int("scenario_seed", pinned, 0)
+            if s not in self._pool:
+                raise ValueError(f"scenario_seed={s} is not in the pool; allowed: {list(self.scenario_seeds)}")
+        sc = self._pool[s]
+        initial = options.get("initial_sampling_set")
+        if initial is None:
+            sc.evolution.reset(self.np_random)
+        else:
+            idx = _index_list("initial_sampling_set", initial, sc.backend.n_repository)
+            if self.budget is not None and np.unique(idx).size > self.budget:
+                raise ValueError(f"initial_sampling_set has {np.unique(idx).size} images; the budget allows {self.budget}")
+            sc.evolution.reset(initial=idx)
+        self._seed, self._sc, self._started = s, sc, True
+        self._metrics = sc.evolution.evaluate()
+        self._initial_metrics = self._metrics
+        self._last = _StepRecord.empty()
+        self._refresh()
+        return self._obs(), self._info(0.0, 0.0)
+
+    def step(self, action):
+        if not self._started:
+            raise RuntimeError("call reset() before step()")
+        evo = self._sc.evolution
+        if evo.done:
+            raise RuntimeError(f"the episode is over (all {self.n_cycles} cycles done); call reset()")
+        queries, drops, n_samples, ignored = self._decode(action)
+        before = self._value(self._metrics)
+        section = evo.section_indices()
+        if drops.size:
+            evo.set_state(evo.sampling_set[~np.isin(evo.sampling_set, drops)], evo.cycle)
+        res = evo.step(n=n_samples, rng=self.np_random, queries=queries)
+        metrics = res.metrics
+        back = np.intersect1d(evo.sampling_set, drops)
+        if back.size:  # a dropped image drawn again in the same step stays dropped
+            evo.set_state(evo.sampling_set[~np.isin(evo.sampling_set, back)], evo.cycle)
+            metrics = evo.evaluate()
+        self._metrics = metrics
+        gain = self._value(metrics) - before
+        added = res.added[~np.isin(res.added, back)]
+        cost = self.sample_cost * added.size
+        self._last = _StepRecord(section, queries, added, drops, res.removed, n_samples, ignored)
+        self._refresh()
+        return self._obs(), float(gain - cost), bool(evo.done), False, self._info(gain, cost)
+
+    def render(self):
+        if self.render_mode is None:
+            gym.logger.warn("render() called with render_mode=None; pass render_mode='rgb_array'")
+            return None
+        from selfhelp_env.envs._render import draw_frame
+
+        return draw_frame(self.render_record())
+
+    # -- helpers for agents ----------------------------------------------------------------
+
+    def action_masks(self) -> np.ndarray:
+        """Flat boolean mask over every sub-action value (sb3-contrib ``MaskablePPO`` layout)."""
+        n_real, k_real = int(self._cand.size), int(self._slots.size)
+        if self.action_mode == "counts":
+            q = np.arange(self.max_queries + 1) <= n_real
+            return np.concatenate([q, np.ones(self.max_samples + 1, dtype=bool)])
+        c = np.ones((self.n_candidates, 2), dtype=bool)
+        c[n_real:, 1] = False
+        d = np.ones((self.n_drop_slots, 2), dtype=bool)
+        d[k_real:, 1] = False
+        return np.concatenate([c.ravel(), d.ravel(), np.ones(self.max_samples + 1, dtype=bool)])
+
+    def paper_action(self, k: int | None = None, n: int | None = None, n_drop: int = 0) -> np.ndarray:
+        """Algorithm 1's action: the ``k`` most novel candidates, ``n`` samples each (default: the
+        preset's k and n, clipped to this action space); in ``select`` mode optionally also drop
+        the first ``n_drop`` slots."""
+        k = self.k_novel if k is None else _config.check_int("k", k, 0)
+        n = min(self.n_samples if n is None else _config.check_int("n", n, 0), self.max_samples)
+        n_drop = _config.check_int("n_drop", n_drop, 0)
+        if self.action_mode == "counts":
+            return np.array([min(k, self.max_queries), n], dtype=np.int64)
+        sel = np.zeros(self.n_candidates + self.n_drop_slots + 1, dtype=np.int64)
+        sel[: min(k, self.n_candidates)] = 1
+        sel[self.n_candidates: self.n_candidates + min(n_drop, self.n_drop_slots)] = 1
+        sel[-1] = n
+        return sel
+
+    def lookahead(self, action: Any) -> float:
+        """PRIVILEGED (the oracle's): the reward ``step(action)`` would return now, with the same
+        random draws, leaving the env exactly as it was (the step runs on a copy of the
+        evolution state; the scenario arrays are shared, not copied)."""
+        if not self._started or self._sc.evolution.done:
+            raise RuntimeError("lookahead() needs a running episode (call reset(); the episode must not be over)")
+        sc = self._sc
+        original = sc.evolution
+        saved = dict(self.__dict__)
+        rng_state = self.np_random.bit_generator.state
+        sc.evolution = copy.deepcopy(original, {id(original.arrays): original.arrays})
+        try:
+            return float(self.step(action)[1])
+        finally:
+            sc.evolution = original
+            self.__dict__.clear()
+            self.__dict__.update(saved)
+            self.np_random.bit_generator.state = rng_state
+
+    @property
+    def metrics(self) -> Any:
+        """Whole-route metrics of the current sampling set (C1 ``LoopClosureMetrics``; privileged)."""
+        return self._metrics
+
+    @property
+    def initial_metrics(self) -> Any:
+        return self._initial_metrics
+
+    @property
+    def evolution(self) -> SamplingSetEvolution:
+        """The current scenario's Algorithm 1 object (read it; stepping it desynchronises the env)."""
+        return self._sc.evolution
+
+    @property
+    def backend(self) -> EnvBackend:
+        return self._sc.backend
+
+    @property
+    def scenario_seed(self) -> int | None:
+        """The current episode's scenario seed (not part of the observation)."""
+        return self._seed
+
+    def render_record(self):
+        """The frozen record :func:`selfhelp_env.envs._render.draw_frame` draws."""
+        from selfhelp_env.envs._render import RenderRecord
+
+        b, evo = self._sc.backend, self._sc.evolution
+        last = self._last
+        lp = evo.log_perplexity_to_sampling_set(last.section) if last.section.size else np.zeros(0)
+        tolerant = self.reward_name.startswith("tolerant_")
+        return RenderRecord.build(
+            label=b.label, cycle=evo.cycle, n_cycles=self.n_cycles, sampling_set_size=int(evo.sampling_set.size),
+            budget=self.budget, section=last.section, bar_values=self._novelty(lp), queries=last.queries,
+            route_images=b.route_images, initial=_metrics.pr_curve(self._initial_metrics, tolerant),
+            current=_metrics.pr_curve(self._metrics, tolerant), metric_name=self.reward_name,
+            metric=self._value(self._metrics), curve_label="tolerant ground truth" if tolerant else "strict ground truth",
+        )
+
+    # -- internals -------------------------------------------------------------------------
+
+    def _value(self, m: Any) -> float:
+        return float(_metrics.summary(m)[self.reward_name])
+
+    def _novelty(self, lp: np.ndarray) -> np.ndarray:
+        sc = self._sc
+        return np.clip((lp - sc.lp_lo) / (2.0 * max(sc.lp_mid - sc.lp_lo, 1e-9)), 0.0, 1.0)
+
+    def _n_observed(self) -> int:
+        """Route sections the robot has observed: those done plus the current one."""
+        return min(self._sc.evolution.cycle + 1, self.n_cycles)
+
+    def _refresh(self) -> None:
+        """Candidates (next section, most novel first) and drop slots (rule's order) of the state."""
+        evo = self._sc.evolution
+        if evo.done:
+            self._cand, self._cand_lp = np.zeros(0, np.int64), np.zeros(0)
+        else:
+            self._cand, _ = evo.candidates(self.n_candidates)
+            self._cand_lp = evo.log_perplexity_to_sampling_set(self._cand)
+        ss = evo.sampling_set
+        order, need = _drop_order(evo, self._observed_route())
+        self._slots = ss[order][: self.n_drop_slots]
+        self._need = need[order][: self.n_drop_slots]
+        self._observed = self._sc.observed.summary(self._metrics, self._n_observed())[self.reward_name]
+
+    def _observed_route(self) -> np.ndarray:
+        return np.arange(self._sc.observed.prefix_length(self._n_observed()))
+
+    def _decode(self, action: Any) -> tuple[np.ndarray, np.ndarray, int, int]:
+        a = np.asarray(action)
+        if a.shape != self.action_space.shape:
+            raise ValueError(f"action has shape {a.shape}; expected {self.action_space.shape} for "
+                             f"action_mode={self.action_mode!r} (an element of {self.action_space})")
+        if not np.issubdtype(a.dtype, np.integer) or a.dtype == np.bool_:
+            if np.issubdtype(a.dtype, np.floating) and np.all(np.isfinite(a)) and np.all(a == np.round(a)):
+                a = a.astype(np.int64)
+            else:
+                raise ValueError(f"action={a.tolist()!r} must hold integers (an element of {self.action_space})")
+        a = a.astype(np.int64)
+        hi = self.action_space.nvec - 1
+        bad = (a < 0) | (a > hi)
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise ValueError(f"action[{i}]={int(a[i])} is out of range; allowed: 0..{int(hi[i])} "
+                             f"(action_mode={self.action_mode!r}, {self.action_space})")
+        n_real, n_samples = int(self._cand.size), int(a[-1])
+        if self.action_mode == "counts":
+            want = int(a[0])
+            return self._cand[: min(want, n_real)].copy(), np.zeros(0, np.int64), n_samples, max(0, want - n_real)
+        N, K = self.n_candidates, self.n_drop_slots
+        sel, drop = a[:N].astype(bool), a[N: N + K].astype(bool)
+        k_real = int(self._slots.size)
+        ignored = int(sel[n_real:].sum() + drop[k_real:].sum())
+        drops = self._slots[np.nonzero(drop[:k_real])[0]]
+        ss_size = int(self._sc.evolution.sampling_set.size)
+        if drops.size >= ss_size:  # keep the most needed named image: the set may not become empty
+            drops = drops[:-1]
+            ignored += 1
+        return self._cand[np.nonzero(sel[:n_real])[0]], drops.astype(np.int64), n_samples, ignored
+
+    def _obs(self) -> dict[str, np.ndarray]:
+        sc, evo = self._sc, self._sc.evolution
+        N, K, T = self.n_candidates, self.n_drop_slots, self.n_topics
+        nov, cmask = np.zeros(N, np.float32), np.zeros(N, np.float32)
+        n = self._cand.size
+        nov[:n], cmask[:n] = self._novelty(self._cand_lp), 1.0
+        need, dmask = np.zeros(K, np.float32), np.zeros(K, np.float32)
+        k = self._slots.size
+        need[:k], dmask[:k] = np.clip(self._need, 0.0, 1.0), 1.0
+        sec_topics = sc.backend.route_theta[evo.section_indices()].mean(axis=0) if not evo.done else np.zeros(T)
+        ss = evo.sampling_set
+        cap = self.budget if self.budget is not None else sc.backend.n_repository
+        f = np.float32
+        return {
+            "candidate_novelty": nov,
+            "candidate_mask": cmask,
+            "section_topics": np.clip(sec_topics, 0.0, 1.0).astype(f),
+            "sampling_set_topics": np.clip(sc.backend.repo_theta[ss].mean(axis=0), 0.0, 1.0).astype(f),
+            "drop_need": need,
+            "drop_mask": dmask,
+            "sampling_set_size": np.array([min(1.0, ss.size / cap)], dtype=f),
+            "cycle": np.array([evo.cycle / self.n_cycles], dtype=f),
+            "metric": np.array([np.clip(self._observed, 0.0, 1.0)], dtype=f),
+        }
+
+    def _info(self, gain: float, cost: float) -> dict[str, Any]:
+        evo, last = self._sc.evolution, self._last
+        info: dict[str, Any] = dict(_metrics.summary(self._metrics))
+        info.update({
+            "sampling_set_size": int(evo.sampling_set.size),
+            "budget": -1 if self.budget is None else int(self.budget),
+            "cycle": int(evo.cycle),
+            "scenario_seed": int(self._seed),
+            # variable-length index lists as tuples of ints: vector envs batch ndarray infos by shape
+            "queries": tuple(int(q) for q in last.queries),
+            "n_queries": int(last.queries.size),
+            "n_samples": int(last.n_samples),
+            "added": tuple(int(j) for j in last.added),
+            "n_added": int(last.added.size),
+            "dropped": tuple(int(j) for j in last.dropped),
+            "removed": tuple(int(j) for j in last.removed),
+            "ignored": int(last.ignored),
+            "reward_metric": float(gain),
+            "reward_cost": float(cost),
+        })
+        info[f"observed_{self.reward_name}"] = float(self._observed)
+        return info
+
+
+@dataclass(frozen=True)
+class _StepRecord:
+    """What the last step did (for info and rendering)."""
+
+    section: np.ndarray
+    queries: np.ndarray
+    added: np.ndarray
+    dropped: np.ndarray
+    removed: np.ndarray
+    n_samples: int
+    ignored: int
+
+    @classmethod
+    def empty(cls) -> "_StepRecord":
+        z = np.zeros(0, dtype=np.int64)
+        return cls(z, z, z, z, z, 0, 0)
+
+
+def _index_list(name: str, value: Any, n: int) -> np.ndarray:
+    """Repository indices given exactly as integers (``1.5``, ``True`` or ``"3"`` are refused)."""
+    a = np.asarray(value)
+    if a.ndim != 1 or a.size == 0 or not (np.issubdtype(a.dtype, np.integer) and a.dtype != np.bool_):
+        raise ValueError(f"{name}={value!r} must be a non-empty 1-d sequence of integer repository indices 0..{n - 1}")
+    if a.min() < 0 or a.max() >= n:
+        raise ValueError(f"{name} holds {a.min()}..{a.max()}; allowed: repository indices 0..{n - 1}")
+    return a.astype(np.int64)
+
+
+def _drop_order(evo: SamplingSetEvolution, observed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(order, need)`` over the sampling set: the positions in the order the configured removal
+    rule would drop them, and each image's need (share of the observed route images' retrieval
+    mass within the sampling set; 0 before anything was observed)."""
+    from selfhelp_env.evolution import retrieval_distribution
+
+    ss = evo.sampling_set
+    if observed.size:
+        lp = evo.arrays.route_repo_log_perplexity[np.ix_(observed, ss)]
+        need = retrieval_distribution(lp, evo._temperature(observed)).mean(axis=0)  # TRANSITIONAL: see H1
+    else:
+        need = np.zeros(ss.size)
+    rule = evo.config.removal
+    if rule == "oldest":
+        order = np.arange(ss.size)
+    elif rule == "most_perplexing" and evo.arrays.repo_route_log_perplexity is not None and observed.size:
+        score = -evo.arrays.repo_route_log_perplexity[np.ix_(ss, observed)].min(axis=1)
+        order = np.lexsort((np.arange(ss.size), score))
+    else:
+        order = np.lexsort((np.arange(ss.size), need))
+    return order, need

@@ -1,0 +1,245 @@
+"""SelfHelp/SamplingSet-v1: checkers in both modes, scenario pools per reset, the budget and the
+agent's drops, what the robot observes, the oracle's lookahead, bad inputs, determinism.
+
+Pools of several scenarios use the synthetic backend (no rendering); the real tiny scenario comes
+from the session fixture ``tiny_scenario`` (one build per test run)."""
+
+from __future__ import annotations
+
+import pickle
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import selfhelp_env  # noqa: F401  (registers the envs)
+from selfhelp_env.envs.sampling_set_v1 import BUDGETS, SamplingSetV1Env
+
+ENV_ID = "SelfHelp/SamplingSet-v1"
+SYN = dict(preset="tiny", source="synthetic")
+
+
+def make(**kw) -> SamplingSetV1Env:
+    return gym.make(ENV_ID, **{**SYN, **kw}).unwrapped
+
+
+def episode(env, seed=0, policy="random", rng=0, options=None):
+    obs, info = env.reset(seed=seed, options=options)
+    out = [(obs, 0.0, info)]
+    r = np.random.default_rng(rng)
+    done = False
+    while not done:
+        a = env.paper_action() if policy == "paper" else r.integers(0, env.action_space.nvec)
+        obs, rew, term, trunc, info = env.step(a)
+        out.append((obs, rew, info))
+        done = term or trunc
+    return out
+
+
+@pytest.mark.parametrize("mode", ["counts", "select"])
+def test_checkers(mode):
+    from gymnasium.utils.env_checker import check_env
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    check_env(gym.make(ENV_ID, action_mode=mode, render_mode="rgb_array", **SYN).unwrapped, skip_render_check=False)
+    sb3_check_env(gym.make(ENV_ID, action_mode=mode, **SYN).unwrapped, warn=True)
+
+
+def test_each_reset_draws_from_the_pool_and_pinning_works():
+    env = make(scenario_seeds="0-3")
+    seen = [env.reset(seed=s)[1]["scenario_seed"] for s in range(40)]
+    assert set(seen) == {0, 1, 2, 3}  # every pool entry drawn, nothing outside it
+    # one env, seeded once, keeps drawing (the draw uses the env's np_random)
+    env.reset(seed=0)
+    draws = [env.reset()[1]["scenario_seed"] for _ in range(30)]
+    assert len(set(draws)) > 1
+    for s in (2, 3):
+        obs, info = env.reset(seed=7, options={"scenario_seed": s})
+        assert info["scenario_seed"] == s == env.scenario_seed
+        assert env.backend.label.endswith(f"seed{s}")
+    with pytest.raises(ValueError, match=r"scenario_seed=9 is not in the pool; allowed: \[0, 1, 2, 3\]"):
+        env.reset(options={"scenario_seed": 9})
+
+
+def test_the_observation_has_no_scenario_identity():
+    env = make(scenario_seeds="0-1")
+    o0, _ = env.reset(seed=1, options={"scenario_seed": 0, "initial_sampling_set": [3]})
+    o1, _ = env.reset(seed=1, options={"scenario_seed": 1, "initial_sampling_set": [3]})
+    assert set(o0) == set(env.observation_space.spaces)
+    assert not any("seed" in k or "scenario" in k for k in o0)
+    assert not all(np.array_equal(o0[k], o1[k]) for k in o0)  # the worlds differ, the keys do not tell which
+
+
+def test_default_budget_and_cost():
+    env = make()
+    assert env.budget == BUDGETS["tiny"] and env.evolution_config.budget == BUDGETS["tiny"]
+    assert env.sample_cost > 0
+    assert make(budget=None).budget is None
+
+
+@pytest.mark.parametrize("mode", ["counts", "select"])
+def test_budget_is_respected_and_the_return_telescopes(mode):
+    env = make(action_mode=mode, budget=6, scenario_seeds="0-2")
+    steps = episode(env, seed=3, rng=5)
+    infos = [i for _, _, i in steps]
+    assert all(i["sampling_set_size"] <= 6 for i in infos)
+    assert any(i["removed"] or i["dropped"] for i in infos[1:])
+    for o, _, _ in steps:
+        assert env.observation_space.contains(o)
+    total = sum(r for _, r, _ in steps)
+    added = sum(i["n_added"] for i in infos[1:])
+    key = env.reward_name
+    expect = infos[-1][key] - infos[0][key]
+    assert np.isclose(total, expect - env.sample_cost * added, atol=1e-9)
+    assert np.isclose(sum(i["reward_cost"] for i in infos[1:]), env.sample_cost * added)
+
+
+def test_drops_are_obeyed():
+    env = make(action_mode="select", budget=None, n_drop_slots=4)
+    env.reset(seed=0)
+    env.step(env.paper_action())  # grow the set
+    obs = env._obs()
+    ss = env.evolution.sampling_set
+    assert ss.size >= 3 and obs["drop_mask"].sum() == min(4, ss.size)
+    slots = env._slots.copy()
+    # the slots are the images the rule drops first: need ascending
+    need = obs["drop_need"][: slots.size]
+    assert np.all(np.diff(need) >= -1e-6)
+    a = env.paper_action(n_drop=2)
+    _, _, _, _, info = env.step(a)
+    assert info["dropped"] == tuple(slots[:2].tolist())
+    assert not np.isin(slots[:2], env.evolution.sampling_set).any()  # gone, and not re-added this step
+    assert not set(info["added"]) & set(info["dropped"])
+
+
+def test_dropping_every_slot_keeps_one_image():
+    env = make(action_mode="select", budget=None)
+    env.reset(seed=0)  # one image in the set
+    a = np.zeros(env.action_space.shape, dtype=np.int64)
+    a[env.n_candidates] = 1  # drop the only image, query nothing
+    _, _, _, _, info = env.step(a)
+    assert info["dropped"] == () and info["ignored"] == 1 and info["sampling_set_size"] == 1
+
+
+def test_metric_observed_only_on_seen_frames():
+    env = make(n_cycles=3)
+    obs, info = env.reset(seed=0, options={"initial_sampling_set": [0, 1, 2]})
+    sc = env._sc
+    p = sc.observed.prefix_length(1)
+    assert 0 < p < env.backend.n_route
+    # the whole-route metric is not what the agent sees before the route is observed
+    assert info["tolerant_average_precision"] != pytest.approx(float(obs["metric"][0]))
+    assert info["observed_tolerant_average_precision"] == pytest.approx(float(obs["metric"][0]), abs=1e-6)
+    # changing the ground truth after the prefix does not change the observed metric
+    gt = env.backend.arrays.gt_pairs
+    assert gt[:, 0].max() >= p  # there are loop closures the robot has not seen yet
+    while not env.evolution.done:
+        obs, _, _, _, info = env.step(env.paper_action())
+    assert info["observed_tolerant_average_precision"] == pytest.approx(info["tolerant_average_precision"])
+
+
+def test_lookahead_is_the_step_reward_and_changes_nothing():
+    env = make(action_mode="select", scenario_seeds="0-1")
+    env.reset(seed=4)
+    rng = np.random.default_rng(0)
+    for _ in range(2):
+        acts = [rng.integers(0, env.action_space.nvec) for _ in range(5)]
+        before = env.evolution.sampling_set.copy()
+        gains = [env.lookahead(a) for a in acts]
+        assert np.array_equal(env.evolution.sampling_set, before)
+        _, r, *_ = env.step(acts[2])
+        assert r == gains[2]
+
+
+@pytest.mark.parametrize(
+    "kw,match",
+    [
+        ({"temperature": "2"}, "temperature='2'"),
+        ({"budget": 0}, "budget=0"),
+        ({"budget": 2.5}, "budget=2.5"),
+        ({"sample_cost": float("nan")}, "sample_cost=nan"),
+        ({"reward": "precision"}, "reward='precision'"),
+        ({"action_mode": "pick"}, "action_mode='pick'"),
+        ({"n_cycles": 4}, "n_cycles=4 exceeds"),
+        ({"n_cycles": 0}, "n_cycles=0"),
+        ({"n_drop_slots": 0}, "n_drop_slots=0"),
+        ({"scenario_seeds": "train-ish"}, "seeds='train-ish'"),
+        ({"source": "disk"}, "source='disk'"),
+        ({"source": "folder"}, "repository=<folder> and route=<folder>"),
+        ({"repository": "/tmp"}, "only read with source='folder'"),
+    ],
+)
+def test_bad_arguments_raise(kw, match):
+    with pytest.raises(ValueError, match=match):
+        SamplingSetV1Env(**{**SYN, **kw})
+
+
+@pytest.mark.parametrize(
+    "options,match",
+    [
+        ({"initial_sampling_set": [1.5]}, "initial_sampling_set"),
+        ({"initial_sampling_set": ["1"]}, "initial_sampling_set"),
+        ({"initial_sampling_set": [True]}, "initial_sampling_set"),
+        ({"initial_sampling_set": [999]}, "repository indices 0..59"),
+        ({"initial_sampling_set": list(range(21))}, "budget allows 20"),
+        ({"scenario_seed": 1.0}, "scenario_seed=1.0"),
+        ({"seed": 3}, "options \\['seed'\\] are not understood"),
+    ],
+)
+def test_bad_reset_options_raise(options, match):
+    with pytest.raises(ValueError, match=match):
+        make().reset(seed=0, options=options)
+
+
+@pytest.mark.parametrize("mode", ["counts", "select"])
+def test_invalid_actions_raise(mode):
+    env = make(action_mode=mode)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="shape"):
+        env.step(np.zeros(3, dtype=np.int64))
+    bad = np.zeros(env.action_space.shape, dtype=np.int64)
+    bad[-1] = env.max_samples + 1
+    with pytest.raises(ValueError, match=rf"action\[{bad.size - 1}\]={env.max_samples + 1} is out of range"):
+        env.step(bad)
+    with pytest.raises(ValueError, match="must hold integers"):
+        env.step(np.full(env.action_space.shape, 0.5))
+
+
+def test_same_seed_same_episode():
+    a = episode(make(action_mode="select", scenario_seeds="0-3"), seed=11, rng=3)
+    b = episode(make(action_mode="select", scenario_seeds="0-3"), seed=11, rng=3)
+    assert [r for _, r, _ in a] == [r for _, r, _ in b]
+    assert [i["scenario_seed"] for _, _, i in a] == [i["scenario_seed"] for _, _, i in b]
+    for (oa, _, _), (ob, _, _) in zip(a, b):
+        assert all(np.array_equal(oa[k], ob[k]) for k in oa)
+    c = episode(make(action_mode="select", scenario_seeds="0-3"), seed=12, rng=3)
+    assert [i["added"] for _, _, i in c] != [i["added"] for _, _, i in a]
+
+
+def test_pickle_mid_episode():
+    env = make(action_mode="select", scenario_seeds="0-2")
+    env.reset(seed=5)
+    env.step(env.paper_action())
+    clone = pickle.loads(pickle.dumps(env))
+    a = env.paper_action(n_drop=1)
+    o1, r1, *_, i1 = env.step(a)
+    o2, r2, *_, i2 = clone.step(a)
+    assert i1["scenario_seed"] == i2["scenario_seed"] and i1["added"] == i2["added"]
+    assert np.isclose(r1, r2, atol=1e-12)
+
+
+def test_render_record_is_frozen_and_drawn():
+    from dataclasses import FrozenInstanceError
+
+    from selfhelp_env.envs._render import draw_frame
+
+    env = make(render_mode="rgb_array")
+    env.reset(seed=0)
+    env.step(env.paper_action())
+    rec = env.render_record()
+    with pytest.raises(FrozenInstanceError):
+        rec.title = "x"
+    f = draw_frame(rec)
+    assert f.dtype == np.uint8 and f.shape[2] == 3
+    assert np.array_equal(f, env.render())
+    assert any(t.queried for t in rec.thumbs)
