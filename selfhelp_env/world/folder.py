@@ -78,7 +78,8 @@ POSES_FILE = "poses.csv"
 GROUND_TRUTH_TAGS = ("groundtruth",)
 COORDINATE_TAGS = ("coordinates", "gps")
 
-__all__ = ["CAMERAS", "FolderFiles", "IMAGE_EXTENSIONS", "find_files", "load_folder", "read_mask",
+__all__ = ["CAMERAS", "FolderFiles", "FolderPlan", "IMAGE_EXTENSIONS", "find_files", "load_collections", "load_folder",
+           "prepare_folder", "read_mask",
            "read_coordinates", "read_poses", "mask_pairs", "natural_key"]
 
 
@@ -259,7 +260,7 @@ def read_coordinates(path: str | os.PathLike, columns: tuple[int, int] | None = 
     bad = ~np.isfinite(xy).all(axis=1)
     if bad.any():
         k = int(np.flatnonzero(bad)[0])
-        raise ValueError(f"{path}: coordinates of image {k} (row {k + 1}) are {tuple(xy[k])}, not finite "
+        raise ValueError(f"{path}: coordinates of image {k} (row {k + 1}) are ({xy[k, 0].item()!r}, {xy[k, 1].item()!r}), not finite "
                          f"({int(bad.sum())} rows like it); allowed: finite numbers for every image")
     return np.ascontiguousarray(xy, np.float64)
 
@@ -310,7 +311,7 @@ def mask_pairs(mask: np.ndarray, window: int = 0, asymmetric: str = "union", sou
             bad = ~((m == 0) | (m == 1))
         if bad.any():
             i, j = (int(v) for v in np.argwhere(bad)[0])
-            raise ValueError(f"{source}: the ground-truth mask has value {m[i, j]!r} at ({i}, {j}) "
+            raise ValueError(f"{source}: the ground-truth mask has value {m[i, j].item()!r} at ({i}, {j}) "
                              f"({int(bad.sum())} entries not 0 or 1); allowed: 0 and 1 only")
         m = m == 1
     lower, upper = np.tril(m, -1), np.triu(m, 1).T
@@ -446,16 +447,54 @@ def _check_size(size: Any) -> tuple[int, int]:
     return _config.check_int("size width", w, 32, 4096), _config.check_int("size height", h, 24, 4096)
 
 
-def load_folder(path: str | os.PathLike, poses: Any = None, ground_truth: Any = None, *,
+@dataclass(frozen=True)
+class FolderPlan:
+    """A checked collection, everything but its pixels: :meth:`load` decodes the images."""
+
+    files: FolderFiles
+    decode: tuple[Path, ...]      # the files to decode, in order
+    size: tuple[int, int]
+    aspect: str
+    pair_order: tuple[int, int] | None   # cameras="pair": (left, right) offsets within each decoded pair
+    fields: dict                  # every other ImageSet field
+
+    def __len__(self) -> int:
+        return len(self.fields["ids"])
+
+    def load(self, workers: int | None = None, progress: bool = False):
+        """Decode the images (``workers`` threads, a progress bar if ``progress``) into an ImageSet."""
+        from selfhelp_env.world.imageset import ImageSet
+
+        if workers is not None:
+            workers = _config.check_int("workers", workers, 1, 256)
+        imgs = decode_images(self.decode, self.size, self.aspect, workers, progress)
+        if self.pair_order is not None:
+            a, b = self.pair_order
+            imgs = np.concatenate([imgs[a::2], imgs[b::2]], axis=2)
+        out = ImageSet(images=imgs, **self.fields)
+        log.info("folder %s: %d images of %dx%d, %d ground-truth pairs (%d tolerant), %d sections", self.files.root,
+                 len(out), imgs.shape[2], imgs.shape[1], len(out.gt_pairs), len(out.tolerant_pairs),
+                 int(out.sections.max()) + 1)
+        return out
+
+
+def load_folder(path: str | os.PathLike, poses: Any = None, ground_truth: Any = None, *, workers: int | None = None,
+                progress: bool = False, **options: Any):
+    """The :class:`~selfhelp_env.world.ImageSet` of collection folder ``path`` (see the module
+    docstring; ``options`` are those of :func:`prepare_folder`): every file and table is checked
+    before any image is decoded (``workers`` threads, a progress bar if ``progress``)."""
+    return prepare_folder(path, poses, ground_truth, **options).load(workers, progress)
+
+
+def prepare_folder(path: str | os.PathLike, poses: Any = None, ground_truth: Any = None, *,
                 coordinates: Any = None, images: Any = None, name: str | None = None, config: Any = None,
                 size: tuple[int, int] | None = None, aspect: str = "crop", cameras: str = "both",
                 first_camera: str = "left", n_sections: int = 1, min_section_images: int = 2,
                 require_ground_truth: bool = False, gt_window: int | None = None, gt_radius: float | None = None,
                 gt_heading_deg: float | None = None, gt_tolerance_radius: float | None = None,
                 gt_tolerance_deg: float | None = None, tolerant_dilation: int = 0, asymmetric: str = "union",
-                coordinate_columns: tuple[int, int] | None = None, workers: int | None = None,
-                progress: bool = False):
-    """The :class:`~selfhelp_env.world.ImageSet` of collection folder ``path`` (module docstring).
+                coordinate_columns: tuple[int, int] | None = None) -> FolderPlan:
+    """Find and check everything of collection folder ``path`` except its pixels (module docstring).
 
     ``poses``, ``ground_truth`` (a file, or an N x N array), ``coordinates``, ``images`` (a folder)
     override what :func:`find_files` finds. ``config``: a ``WorldConfig`` whose ``width``/``height``
@@ -464,7 +503,6 @@ def load_folder(path: str | os.PathLike, poses: Any = None, ground_truth: Any = 
     """
     from selfhelp_env.world.config import STRICT_HEADING_DEG, WorldConfig
     from selfhelp_env.world.groundtruth import pose_pairs
-    from selfhelp_env.world.imageset import ImageSet
 
     # -- arguments (before touching any file) --
     if config is None:
@@ -481,8 +519,6 @@ def load_folder(path: str | os.PathLike, poses: Any = None, ground_truth: Any = 
     _config.check_choice("asymmetric", asymmetric, ASYMMETRIC)
     gt_heading_deg = _config.check_float("gt_heading_deg", STRICT_HEADING_DEG if gt_heading_deg is None else gt_heading_deg,
                                          0.0, 180.0)
-    if workers is not None:
-        workers = _config.check_int("workers", workers, 1, 256)
 
     # -- files and tables (cheap; every check before decoding) --
     files = find_files(path, images=images, ground_truth=ground_truth, coordinates=coordinates, poses=poses)
@@ -545,20 +581,31 @@ def load_folder(path: str | os.PathLike, poses: Any = None, ground_truth: Any = 
                          f"{max(1, n // min_section_images)} or more images")
     sections = np.minimum(np.arange(n) * n_sections // n, n_sections - 1).astype(np.int64)
 
-    # -- pixels --
-    if cameras == "pair":
-        both = decode_images(files.images, size, aspect, workers, progress)
-        first, second = both[0::2], both[1::2]
-        imgs = np.concatenate([first, second] if first_camera == "left" else [second, first], axis=2)
-    else:
-        imgs = decode_images(tuple(files.images[k] for k in keep), size, aspect, workers, progress)
-
     fields = dict(
-        name=name or files.root.name, images=imgs, positions=positions, headings=headings,
-        ids=np.arange(n, dtype=np.int64), passes=np.zeros(n, np.int64), sections=sections,
-        themes=np.full(n, "unknown"), gt_pairs=strict, tolerant_pairs=tolerant, styles=np.full(n, "unknown"),
+        name=name or files.root.name, positions=positions, headings=headings, ids=np.arange(n, dtype=np.int64),
+        passes=np.zeros(n, np.int64), sections=sections, themes=np.full(n, "unknown"), gt_pairs=strict,
+        tolerant_pairs=tolerant, styles=np.full(n, "unknown"),
     )
-    out = ImageSet(**fields)
-    log.info("folder %s: %d images (%s) of %dx%d, %d ground-truth pairs (%d tolerant), %d sections",
-             files.root, n, cameras, imgs.shape[2], imgs.shape[1], len(strict), len(tolerant), n_sections)
-    return out
+    if cameras == "pair":
+        return FolderPlan(files, files.images, size, aspect, (0, 1) if first_camera == "left" else (1, 0), fields)
+    return FolderPlan(files, tuple(files.images[k] for k in keep), size, aspect, None, fields)
+
+
+def load_collections(config: Any, repository: str | os.PathLike, route: str | os.PathLike,
+                     college: str | os.PathLike | None = None, *, workers: int | None = None, progress: bool = False,
+                     **options: Any) -> dict[str, Any]:
+    """The image sets of :meth:`selfhelp_env.scenario.Scenario.from_images` from folders, keyed
+    ``repository``, ``route``, ``college`` (``None`` without a ``college`` folder). ``config``: the
+    ``WorldConfig`` giving the image size, the ground-truth rule and the route's ``n_sections``; the
+    route must have ground truth. ``options`` (of :func:`prepare_folder`) apply to every folder.
+    All three folders are checked before any image is decoded."""
+    plans = {
+        "repository": prepare_folder(repository, config=config, **options),
+        "route": prepare_folder(route, config=config, n_sections=config.n_sections, require_ground_truth=True,
+                                **options),
+    }
+    if college is not None:
+        plans["college"] = prepare_folder(college, config=config, **options)
+    sets = {role: plan.load(workers, progress) for role, plan in plans.items()}
+    sets.setdefault("college", None)
+    return sets

@@ -1,0 +1,343 @@
+"""Image folders (issue 14): a collection written in exactly the Oxford City Centre / New College
+format (and in our images + poses.csv format) from the session's ``tiny`` route, read back with
+``ImageSet.from_folder``; and every bad input, on small synthetic folders (nothing downloads,
+nothing renders again).
+
+The written Oxford collection: ``Images/0001.jpg ...`` with left and right cameras interleaved
+(left = the simulated route image, right = its mirror image, both at the same pose), a GPS text
+file with one (x, y) per file, and an N x N ground-truth mask over the files, lower-triangular as
+in the Oxford ``.mat`` files, and symmetric as text.
+"""
+
+from __future__ import annotations
+
+import os
+import warnings
+
+import numpy as np
+import pytest
+
+cv2 = pytest.importorskip("cv2")
+scipy_io = pytest.importorskip("scipy.io")
+
+from selfhelp_env.vision import synthetic_images  # noqa: E402
+from selfhelp_env.world import ImageSet, WorldConfig  # noqa: E402
+from selfhelp_env.world import folder as fd  # noqa: E402
+
+# JPEG tolerance, fixed before looking at any result: cv2 writes quality 95, which gives 38-45 dB
+# on natural images; 30 dB per image is a floor that a JPEG of the right image passes and any
+# other image of the route fails (two different frames are ~10-20 dB apart).
+MIN_PSNR_DB = 30.0
+
+
+def _write_jpeg(path, rgb):
+    assert cv2.imwrite(str(path), cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2BGR))
+
+
+def _psnr(a, b):
+    mse = np.mean((a.astype(np.float64) - b.astype(np.float64)) ** 2, axis=(1, 2, 3))
+    return 10 * np.log10(255.0 ** 2 / np.maximum(mse, 1e-12))
+
+
+def _file_mask(gt_pairs, n_route):
+    """The mask over the interleaved files: left (2i, 2j) and right (2i+1, 2j+1) for each pair."""
+    m = np.zeros((2 * n_route, 2 * n_route), np.uint8)
+    for i, j in gt_pairs:
+        m[2 * i, 2 * j] = m[2 * i + 1, 2 * j + 1] = 1
+    return m  # lower-triangular, as the Oxford masks
+
+
+@pytest.fixture(scope="module")
+def collection(tiny_scenario, tmp_path_factory):
+    """Folders written from the tiny route: ``cc`` (Oxford, .mat mask), ``nc`` (Oxford, text mask
+    and .csv GPS, images in ``cc/Images``), ``ours`` (img1.jpg ... + poses.csv)."""
+    route = tiny_scenario.route
+    n = len(route)
+    root = tmp_path_factory.mktemp("collections")
+    cc, nc, ours = root / "CityCentre", root / "NewCollege", root / "ours"
+    for d in (cc / "Images", nc, ours):
+        d.mkdir(parents=True)
+    for k in range(n):
+        _write_jpeg(cc / "Images" / f"{2 * k + 1:04d}.jpg", route.images[k])
+        _write_jpeg(cc / "Images" / f"{2 * k + 2:04d}.jpg", route.images[k][:, ::-1])
+        _write_jpeg(ours / f"img{k + 1}.jpg", route.images[k])
+    xy = np.repeat(route.positions[:, :2], 2, axis=0)
+    mask = _file_mask(route.gt_pairs, n)
+    np.savetxt(cc / "ImageCollectionCoordinates.txt", xy, fmt="%.17g")
+    scipy_io.savemat(cc / "CityCentreGroundTruth.mat", {"truth": mask})
+    np.savetxt(nc / "NewCollegeGPS.csv", xy, fmt="%.17g", delimiter=",")
+    np.savetxt(nc / "NewCollegeGroundTruth.txt", np.maximum(mask, mask.T), fmt="%d")
+    with open(ours / "poses.csv", "w") as f:
+        f.write("file,x,y,yaw\n")
+        for k in range(n):
+            x, y = (float(v) for v in route.positions[k, :2])
+            f.write(f"img{k + 1}.jpg,{x!r},{y!r},{float(route.headings[k])!r}\n")
+    return {"cc": cc, "nc": nc, "ours": ours, "route": route, "config": tiny_scenario.config.world}
+
+
+def _load(path, config, **kw):
+    kw.setdefault("n_sections", config.n_sections)
+    return ImageSet.from_folder(path, config=config, **kw)
+
+
+# ---------------------------------------------------------------------------------------------
+# the folder path gives the simulator's ground truth and (within JPEG noise) its images
+
+
+def test_oxford_left_camera_is_the_simulated_route(collection):
+    route, wc = collection["route"], collection["config"]
+    s = _load(collection["cc"], wc, cameras="left")
+    assert len(s) == len(route) and s.images.shape == route.images.shape and s.images.dtype == np.uint8
+    np.testing.assert_array_equal(s.gt_pairs, route.gt_pairs)
+    np.testing.assert_array_equal(s.tolerant_pairs, s.gt_pairs)   # a mask is already tolerant
+    np.testing.assert_array_equal(s.positions[:, :2], route.positions[:, :2])
+    assert (s.positions[:, 2] == 0).all() and (s.headings == 0).all() and (s.passes == 0).all()
+    np.testing.assert_array_equal(s.sections, route.sections)
+    np.testing.assert_array_equal(s.ids, np.arange(len(route)))
+    assert set(s.themes) == {"unknown"} and set(s.styles) == {"unknown"} and s.name == "CityCentre"
+    psnr = _psnr(s.images, route.images)
+    assert psnr.min() >= MIN_PSNR_DB, psnr.min()
+    assert _psnr(s.images[1:], route.images[:-1]).max() < MIN_PSNR_DB  # the floor tells frames apart
+
+
+@pytest.mark.parametrize("cameras", ["left", "right", "pair"])
+def test_text_mask_and_csv_gps_equal_the_mat_files(collection, cameras):
+    wc = collection["config"]
+    a = _load(collection["cc"], wc, cameras=cameras)
+    b = _load(collection["nc"], wc, cameras=cameras, images=collection["cc"] / "Images")
+    np.testing.assert_array_equal(a.gt_pairs, collection["route"].gt_pairs)
+    np.testing.assert_array_equal(a.gt_pairs, b.gt_pairs)
+    np.testing.assert_array_equal(a.positions, b.positions)
+    np.testing.assert_array_equal(a.images, b.images)
+
+
+def test_right_camera_and_pairs(collection):
+    route, wc = collection["route"], collection["config"]
+    right = _load(collection["cc"], wc, cameras="right")
+    assert _psnr(right.images, route.images[:, :, ::-1]).min() >= MIN_PSNR_DB
+    pair = _load(collection["cc"], wc, cameras="pair")
+    h, w = route.images.shape[1:3]
+    assert pair.images.shape == (len(route), h, 2 * w, 3)
+    assert _psnr(pair.images[:, :, :w], route.images).min() >= MIN_PSNR_DB
+    assert _psnr(pair.images[:, :, w:], route.images[:, :, ::-1]).min() >= MIN_PSNR_DB
+    np.testing.assert_array_equal(pair.gt_pairs, route.gt_pairs)
+    # the first file a right image: pairs still come out left | right
+    swapped = _load(collection["cc"], wc, cameras="pair", first_camera="right", n_sections=1)
+    assert _psnr(swapped.images[:, :, :w], route.images[:, :, ::-1]).min() >= MIN_PSNR_DB
+
+
+def test_both_cameras_keep_every_file(collection):
+    route, wc = collection["route"], collection["config"]
+    s = _load(collection["cc"], wc)
+    assert len(s) == 2 * len(route)
+    g = route.gt_pairs
+    want = np.concatenate([2 * g, 2 * g + 1])
+    np.testing.assert_array_equal(s.gt_pairs, want[np.lexsort((want[:, 1], want[:, 0]))])
+    # a mask over the kept images (not the files) is taken as is
+    kept = fd.prepare_folder(collection["cc"], config=wc, cameras="left",
+                             ground_truth=_file_mask(g, len(route))[::2, ::2])
+    np.testing.assert_array_equal(kept.fields["gt_pairs"], g)
+
+
+def test_poses_layout_gives_the_simulators_strict_and_tolerant_ground_truth(collection):
+    route, wc = collection["route"], collection["config"]
+    s = _load(collection["ours"], wc)   # img1 ... img60: natural order, img10 after img9
+    assert len(route.gt_pairs) > 0 and len(route.tolerant_pairs) > len(route.gt_pairs)
+    np.testing.assert_array_equal(s.gt_pairs, route.gt_pairs)
+    np.testing.assert_array_equal(s.tolerant_pairs, route.tolerant_pairs)
+    np.testing.assert_array_equal(s.headings, route.headings)
+    assert _psnr(s.images, route.images).min() >= MIN_PSNR_DB
+
+
+def test_pipeline_results_agree_within_jpeg_noise(collection, tiny_scenario, tiny_cache):
+    """Criterion fixed before looking: the folder route (JPEG) through Scenario.from_images with
+    the simulated repository gives, with the whole repository as the sampling set, FAB-MAP
+    average precision (strict and tolerant) within 0.15 of the simulator path (tiny has ~15-30
+    true loop closures, so one rank swap moves AP by ~0.05: allow about two swaps), and bags of
+    words whose per-image cosine similarity has median >= 0.8."""
+    from selfhelp_env.scenario import Scenario
+
+    route = _load(collection["ours"], collection["config"])
+    scn = Scenario.from_images(tiny_scenario.config, tiny_scenario.repository, route, cache=tiny_cache)
+    a = tiny_scenario.route_bags.counts.toarray().astype(np.float64)
+    b = scn.route_bags.counts.toarray().astype(np.float64)
+    cos = (a * b).sum(1) / np.maximum(np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1), 1e-12)
+    assert np.median(cos) >= 0.8, np.median(cos)
+    whole = np.arange(len(tiny_scenario.repository))
+    sim = tiny_scenario.evolution(rng=0).evaluate_sampling_set(whole).summary()
+    got = scn.evolution(rng=0).evaluate_sampling_set(whole).summary()
+    for key in ("average_precision", "tolerant_average_precision"):
+        assert abs(got[key] - sim[key]) <= 0.15, (key, got[key], sim[key])
+
+
+# ---------------------------------------------------------------------------------------------
+# small pieces
+
+
+def test_natural_order_and_mask_pairs():
+    names = ["img10.jpg", "img9.jpg", "img1.jpg", "IMG2.png"]
+    assert sorted(names, key=fd.natural_key) == ["img1.jpg", "IMG2.png", "img9.jpg", "img10.jpg"]
+    m = np.zeros((6, 6))
+    m[4, 1] = m[5, 4] = 1
+    np.testing.assert_array_equal(fd.mask_pairs(m), [[4, 1], [5, 4]])
+    np.testing.assert_array_equal(fd.mask_pairs(m.T), [[4, 1], [5, 4]])      # upper triangle alone
+    np.testing.assert_array_equal(fd.mask_pairs(m, window=1), [[4, 1]])      # exclusion window
+    np.testing.assert_array_equal(fd.dilate_pairs([[4, 1]], 6, 1),
+                                  [[3, 0], [3, 1], [3, 2], [4, 0], [4, 1], [4, 2], [5, 0], [5, 1], [5, 2]])
+
+
+def _synthetic(tmp_path, n=12, name="set", mask=None, gps=None):
+    d = tmp_path / name
+    d.mkdir()
+    for k, im in enumerate(synthetic_images(n, 48, 64, seed=1)):
+        _write_jpeg(d / f"{k:03d}.jpg", im)
+    if mask is not None:
+        np.savetxt(d / "GroundTruth.txt", mask, fmt="%g")
+    if gps is not None:
+        np.savetxt(d / "GPS.txt", gps, fmt="%g")
+    return d
+
+
+def _pairs_mask(n, pairs):
+    m = np.zeros((n, n))
+    for i, j in pairs:
+        m[i, j] = 1
+    return m
+
+
+def test_asymmetric_mask_union_warns_or_refuses(tmp_path):
+    m = _pairs_mask(12, [(8, 2), (9, 3)])
+    m[5, 10] = 1   # one pair in the upper triangle only, while the lower one has others
+    d = _synthetic(tmp_path, mask=m)
+    with pytest.warns(UserWarning, match="not symmetric"):
+        s = ImageSet.from_folder(d, size=(64, 48))
+    np.testing.assert_array_equal(s.gt_pairs, [[8, 2], [9, 3], [10, 5]])
+    with pytest.raises(ValueError, match=r"GroundTruth.txt.*not symmetric.*asymmetric='union'"):
+        ImageSet.from_folder(d, size=(64, 48), asymmetric="refuse")
+    with warnings.catch_warnings():   # a symmetric mask gives no warning
+        warnings.simplefilter("error")
+        ImageSet.from_folder(d, size=(64, 48), ground_truth=np.maximum(m, m.T))
+
+
+def test_aspect_crop_and_stretch(tmp_path):
+    d = tmp_path / "wide"
+    d.mkdir()
+    img = np.zeros((40, 120, 3), np.uint8)
+    img[:, :40] = (255, 0, 0)    # red left third, green middle, blue right
+    img[:, 40:80] = (0, 255, 0)
+    img[:, 80:] = (0, 0, 255)
+    for k in range(2):
+        _write_jpeg(d / f"{k}.png", img)  # PNG: lossless
+    crop = ImageSet.from_folder(d, size=(40, 40)).images[0]
+    stretch = ImageSet.from_folder(d, size=(40, 40), aspect="stretch").images[0]
+    assert crop[:, 5:35, 1].min() > 200            # centre crop: green only
+    assert stretch[:, :10, 0].min() > 200 and stretch[:, 30:, 2].min() > 200   # every colour, squeezed
+
+
+# ---------------------------------------------------------------------------------------------
+# bad inputs: each names the file, the value and what is allowed; nothing is written
+
+
+BAD = {
+    "missing folder": (lambda t: (t / "nope", {}), r"nope.*is not a folder"),
+    "a file": (lambda t: (_touch(t / "f.jpg"), {}), r"f\.jpg.*is not a folder"),
+    "empty folder": (lambda t: (_mkdir(t / "empty"), {}), r"empty: no images found; allowed: \.jpg"),
+    "corrupt image": (lambda t: (_garbage(_synthetic(t), "005.jpg", b"not a jpeg" * 20), {}),
+                      r"005\.jpg: image is not a decodable JPEG/PNG"),
+    "empty image": (lambda t: (_garbage(_synthetic(t), "003.jpg", b""), {}), r"003\.jpg: image is empty"),
+    "mask not square": (lambda t: (_synthetic(t, mask=np.zeros((12, 11))), {}), r"GroundTruth\.txt.*12 x 11, not square"),
+    "mask size": (lambda t: (_synthetic(t, mask=np.zeros((10, 10))), {}),
+                  r"GroundTruth\.txt.*10 x 10 but there are 12 images; allowed: 12 x 12"),
+    "mask size, one camera": (lambda t: (_synthetic(t, mask=np.zeros((10, 10))), {"cameras": "left"}),
+                              r"10 x 10 but there are 12 image files \(6 with cameras='left'\); allowed: 12 x 12 or 6 x 6"),
+    "mask non-binary": (lambda t: (_synthetic(t, mask=_pairs_mask(12, [(8, 2)]) * 2), {}),
+                        r"GroundTruth\.txt.*value 2\.0 at \(8, 2\).*allowed: 0 and 1"),
+    "mask NaN": (lambda t: (_synthetic(t, mask=np.where(np.eye(12) > 0, np.nan, 0)), {}), r"value nan at \(0, 0\)"),
+    "mask in pairs non-binary": (lambda t: (_synthetic(t, mask=np.full((12, 12), 0.5)), {"cameras": "pair"}),
+                                 r"value 0\.5.*allowed: 0 and 1"),
+    "NaN coordinates": (lambda t: (_synthetic(t, gps=np.where(np.arange(24).reshape(12, 2) == 7, np.nan, 1.0)), {}),
+                        r"GPS\.txt: coordinates of image 3 \(row 4\) are \(1\.0, nan\), not finite"),
+    "coordinates count": (lambda t: (_synthetic(t, gps=np.ones((11, 2))), {}), r"GPS\.txt: 11 coordinates but 12 image files"),
+    "coordinates columns": (lambda t: (_synthetic(t, gps=np.ones((12, 4))), {}), r"GPS\.txt.*4 columns; allowed: x y"),
+    "too few per section": (lambda t: (_synthetic(t), {"n_sections": 7}),
+                            r"12 images.*n_sections=7.*fewer than min_section_images=2.*allowed: n_sections <= 6"),
+    "two ground truths": (lambda t: (_also(_synthetic(t, mask=np.zeros((12, 12))), "OtherGroundTruth.csv"), {}),
+                          r"more than one GroundTruth file \(GroundTruth\.txt, OtherGroundTruth\.csv\)"),
+    "two GPS files": (lambda t: (_also(_synthetic(t, gps=np.ones((12, 2))), "ImageCollectionCoordinates.txt"), {}),
+                      r"more than one Coordinates/GPS file"),
+    "mat with two arrays": (lambda t: (_mat(_synthetic(t), {"a": np.zeros((12, 12)), "b": np.zeros((12, 12))}), {}),
+                            r"GroundTruth\.mat: the ground-truth mask must be the one 2-D numeric variable.*a \(12, 12\), b"),
+    "not a mat file": (lambda t: (_garbage(_synthetic(t), "GroundTruth.mat", b"garbage" * 10), {}),
+                       r"GroundTruth\.mat: not a readable \.mat file"),
+    "odd pairs": (lambda t: (_garbage(_synthetic(t), "zzz.jpg", None), {"cameras": "pair"}),
+                  r"cameras='pair' needs an even number of images, found 13"),
+    "no ground truth": (lambda t: (_synthetic(t), {"require_ground_truth": True}),
+                        r"no ground truth: no file named \*GroundTruth\*.*no poses\.csv"),
+    "poses missing a row": (lambda t: (_poses(_synthetic(t), 11), {}),
+                            r"poses\.csv: poses and images differ: 1 images without a pose \['011\.jpg'\]"),
+    "poses NaN": (lambda t: (_poses(_synthetic(t), 12, nan_row=4), {}),
+                  r"poses\.csv, line 6: pose \(nan, 0\.0, 0\.0\) of '004\.jpg' is not finite"),
+    "poses header": (lambda t: (_poses(_synthetic(t), 12, header="name,x,y,yaw"), {}),
+                     r"poses\.csv: header.*allowed: columns file, x, y and yaw \(radians\) or yaw_deg"),
+    "cameras option": (lambda t: (_synthetic(t), {"cameras": "middle"}), r"cameras='middle' is not allowed; choose one of 'both'"),
+    "size option": (lambda t: (_synthetic(t), {"size": (8, 8)}), r"size width=8 is out of range"),
+    "aspect option": (lambda t: (_synthetic(t), {"aspect": "fit"}), r"aspect='fit' is not allowed"),
+    "ground_truth file": (lambda t: (_synthetic(t), {"ground_truth": t / "gt.mat"}), r"ground_truth=.*gt\.mat' is not a file"),
+}
+
+
+def _touch(p):
+    p.write_bytes(b"x")
+    return p
+
+
+def _mkdir(p):
+    p.mkdir()
+    _touch(p / "notes.txt")
+    return p
+
+
+def _garbage(d, name, data):
+    if data is None:
+        _write_jpeg(d / name, synthetic_images(1, 48, 64, seed=2)[0])
+    else:
+        (d / name).write_bytes(data)
+    return d
+
+
+def _also(d, name):
+    np.savetxt(d / name, np.zeros((12, 12)) if "Ground" in name else np.ones((12, 2)))
+    return d
+
+
+def _mat(d, variables):
+    scipy_io.savemat(d / "GroundTruth.mat", variables)
+    return d
+
+
+def _poses(d, rows, nan_row=None, header="file,x,y,yaw"):
+    with open(d / "poses.csv", "w") as f:
+        f.write(header + "\n")
+        for k in range(rows):
+            f.write(f"{k:03d}.jpg,{'nan' if k == nan_row else 0.0},0.0,0.0\n")
+    return d
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_input_gives_a_clear_error(tmp_path, case):
+    make, pattern = BAD[case]
+    path, kw = make(tmp_path)
+    before = sorted(os.walk(tmp_path))
+    with pytest.raises(ValueError, match=pattern):
+        ImageSet.from_folder(path, **{"size": (64, 48), **kw})
+    assert sorted(os.walk(tmp_path)) == before   # nothing written
+
+
+def test_collections_are_all_checked_before_decoding(tmp_path, monkeypatch):
+    good = _synthetic(tmp_path, name="repo")
+    bad_route = _synthetic(tmp_path, name="route")   # no ground truth
+    decoded = []
+    monkeypatch.setattr(fd, "decode_images", lambda files, *a, **k: decoded.append(files) or None)
+    with pytest.raises(ValueError, match="no ground truth"):
+        fd.load_collections(WorldConfig.from_preset("tiny"), good, bad_route)
+    assert decoded == []
