@@ -31,6 +31,13 @@ COMMANDS: dict[str, tuple[str, str]] = {
 }
 
 
+class _Parser(argparse.ArgumentParser):
+    """An argument error is one line (``selfhelp CMD: error: ...``) and exit status 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {_one_line(message)} (see {self.prog} --help)\n")
+
+
 def _chosen(argv: list[str]) -> str | None:
     """The subcommand named in ``argv`` (the first non-option word; top-level options take no value)."""
     return next((a for a in argv if not a.startswith("-")), None)
@@ -38,9 +45,9 @@ def _chosen(argv: list[str]) -> str | None:
 
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     """The parser; only ``command``'s module is imported to add its arguments (``"*"``: all)."""
-    parser = argparse.ArgumentParser(prog="selfhelp", description=DESCRIPTION)
+    parser = _Parser(prog="selfhelp", description=DESCRIPTION)
     parser.add_argument("-v", "--verbose", action="count", default=0, help="more logging (-v info, -vv debug)")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
     for name, (module, help_text) in COMMANDS.items():
         p = sub.add_parser(name, help=help_text, description=help_text)
@@ -50,13 +57,22 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     return parser
 
 
-def _one_line(exc: BaseException) -> str:
+def _one_line(exc: BaseException | str) -> str:
     return " ".join(str(exc).split()) or type(exc).__name__
 
 
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    args = build_parser(_chosen(argv)).parse_args(argv)
+    command = _chosen(argv)
+    try:
+        parser = build_parser(command)
+    except ModuleNotFoundError as exc:
+        if not exc.name or exc.name.split(".")[0] == "selfhelp_env":
+            raise  # a bug in the package, not a missing optional dependency
+        print(f"selfhelp {command}: not available: it needs the package {exc.name!r} "
+              f"(pip install {exc.name.split('.')[0]})", file=sys.stderr)
+        return 2
+    args = parser.parse_args(argv)
     level = [logging.WARNING, logging.INFO, logging.DEBUG][min(args.verbose, 2)]
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
     try:
