@@ -598,14 +598,12 @@ def load_collections(config: Any, repository: str | os.PathLike, route: str | os
     ``repository``, ``route``, ``college`` (``None`` without a ``college`` folder). ``config``: the
     ``WorldConfig`` giving the image size, the ground-truth rule and the route's ``n_sections``; the
     route must have ground truth. ``options`` (of :func:`prepare_folder`) apply to every folder.
-    All three folders are checked before any image is decoded."""
-    plans = {
-        "repository": prepare_folder(repository, config=config, **options),
-        "route": prepare_folder(route, config=config, n_sections=config.n_sections, require_ground_truth=True,
-                                **options),
-    }
-    if college is not None:
-        plans["college"] = prepare_folder(college, config=config, **options)
-    sets = {role: plan.load(workers, progress) for role, plan in plans.items()}
-    sets.setdefault("college", None)
-    return sets
+    All three folders are checked before any image is decoded; a ready ``ImageSet`` passes through."""
+    from selfhelp_env.world.imageset import ImageSet
+
+    given = {"repository": repository, "route": route, "college": college}
+    route_options = dict(n_sections=config.n_sections, require_ground_truth=True)
+    plans = {role: value if value is None or isinstance(value, ImageSet)
+             else prepare_folder(value, config=config, **(route_options if role == "route" else {}), **options)
+             for role, value in given.items()}
+    return {role: p.load(workers, progress) if isinstance(p, FolderPlan) else p for role, p in plans.items()}
