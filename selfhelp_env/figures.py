@@ -27,7 +27,7 @@ __all__ = [
     "fig7_novelty",
     "fig8_pr_curves",
     "fig_cycle_metrics",
-    "fig_temperature_sweep",
+    "fig_secondary_sweeps",
     "extract_patch",
 ]
 
@@ -259,32 +259,31 @@ def fig_cycle_metrics(
     return _finish(fig, path)
 
 
-def fig_temperature_sweep(sweep: Sequence[Mapping], whole_max_precision: float, n_seeds: int = 1, path=None,
-                          title: str | None = None):
-    """Max precision and sampling-set size per cycle for each retrieval exponent: Algorithm 1
-    (solid) against random repository sets of the same size (dashed)."""
-    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(11, 4.2))
-    for i, r in enumerate(sweep):
-        if r.get("budget") or r.get("random_queries"):
-            continue
-        cyc = np.arange(len(r["sizes"]))
-        ax.plot(cyc, r["max_precision"], "o-", color=f"C{i}", lw=1.4, ms=3, label=f"{r['label']}")
-        ax.plot(cyc, r["random_max_precision"], "--", color=f"C{i}", lw=1.0)
-        ax2.plot(cyc, r["sizes"], "o-", color=f"C{i}", lw=1.4, ms=3, label=r["label"])
-    ax.axhline(whole_max_precision, color="k", ls=":", lw=1, label="whole repository")
-    ax.set_xlabel("improvement cycle")
-    ax.set_ylabel("maximum precision")
-    ax.set_title(f"solid: Algorithm 1, dashed: random set of equal size ({n_seeds} seed(s))", fontsize=9)
-    ax.legend(fontsize=7)
-    ax.grid(alpha=0.3)
-    from matplotlib.ticker import MaxNLocator
-
-    for a in (ax, ax2):
-        a.xaxis.set_major_locator(MaxNLocator(integer=True))
-    ax2.set_xlabel("improvement cycle")
-    ax2.set_ylabel("sampling-set size")
-    ax2.set_title("sampling-set size", fontsize=9)
-    ax2.grid(alpha=0.3)
-    fig.suptitle(title or "Retrieval exponent: Perplexity^-T weights", fontsize=10)
+def fig_secondary_sweeps(rows: Sequence[Mapping], metric: str, path=None, title: str | None = None):
+    """Secondary results: for each sweep group (``row["group"]``: tau, lam, mu) the final ``metric``
+    of Algorithm 1 (solid) and of random sets of the same size (dashed, with the 95 % interval of
+    the difference drawn as a band from the control: Algorithm 1 is ahead where the band clears
+    the dashed line), against the variant."""
+    groups = list(dict.fromkeys(r["group"] for r in rows))
+    fig, axes = plt.subplots(1, len(groups), figsize=(4.6 * len(groups), 4.0), squeeze=False)
+    for ax, g in zip(axes[0], groups):
+        rs = [r for r in rows if r["group"] == g]
+        x = np.arange(len(rs))
+        ev = np.array([r["final"][metric] for r in rs], dtype=float)
+        diff = [r["random_set"][metric] for r in rs]
+        ctrl = ev - np.array([d["diff_mean"] for d in diff])
+        ax.plot(x, ev, "o-", lw=1.4, label="Algorithm 1")
+        ax.plot(x, ctrl, "s--", lw=1.0, label="random set, same size")
+        lo = np.array([np.nan if d["ci_low"] is None else d["ci_low"] for d in diff], dtype=float)
+        hi = np.array([np.nan if d["ci_high"] is None else d["ci_high"] for d in diff], dtype=float)
+        ax.fill_between(x, ctrl + lo, ctrl + hi, color="C0", alpha=0.15,
+                        label="random set + 95 % interval of the difference")
+        ax.set_xticks(x)
+        ax.set_xticklabels([r["label"] for r in rs], rotation=35, ha="right", fontsize=7)
+        ax.set_title(g, fontsize=9)
+        ax.set_ylabel(metric.replace("_", " ") + " (final cycle)")
+        ax.grid(alpha=0.3)
+    axes[0][0].legend(fontsize=7)
+    fig.suptitle(title or "Secondary results: retrieval exponent and Wei & Croft smoothing", fontsize=10)
     fig.tight_layout()
     return _finish(fig, path)

@@ -1,20 +1,215 @@
-"""``selfhelp reproduce`` on the tiny scenario: results, report and figures."""
+"""``selfhelp reproduce`` on the tiny scenario: the runs and controls, the statistics, the files
+it writes, and its argument checks (which must fail before any work and create nothing)."""
 
 from __future__ import annotations
 
 import json
+import math
+
+import numpy as np
+import pytest
+
+from selfhelp_env.evolution import SamplingSetEvolution
+from selfhelp_env.experiment import analysis as an
+from selfhelp_env.experiment import reproduce as rp
+from selfhelp_env.experiment import runs
+
+# ----------------------------------------------------------------------------------------------
+# statistics
+
+
+def test_bootstrap_verdicts():
+    rng = np.random.default_rng(0)
+    up = an.claim(0.05 + 0.01 * rng.standard_normal(10), np.zeros(10))
+    assert up["verdict"] == "holds" and 0 < up["ci_low"] < up["diff_mean"] < up["ci_high"]
+    assert up["method"] == "BCa" and up["n_seeds"] == 10 and len(up["per_seed"]) == 10
+    down = an.claim(np.zeros(10), 0.05 + 0.01 * rng.standard_normal(10))
+    assert down["verdict"] == "reversed" and down["ci_high"] < 0
+    flat = an.claim([-0.02, -0.01, 0.0, 0.01, 0.02, -0.015, 0.015, 0.005, -0.005, 0.0], np.zeros(10))
+    assert flat["ci_low"] < 0 < flat["ci_high"] and flat["verdict"] == "not shown"
+    few = an.claim([0.3, 0.4], [0.0, 0.0])  # large but only two seeds: no interval
+    assert few["ci_low"] is None and few["ci_high"] is None and few["verdict"] == "not shown"
+    same = an.claim([0.1] * 4, [0.0] * 4)
+    assert same["ci_low"] == pytest.approx(0.1) == same["ci_high"]
+    with pytest.raises(ValueError, match="non-finite"):
+        an.claim([np.nan, 0, 0], [0, 0, 0])
+
+
+def test_mc_error_is_the_standard_error_of_the_mean_difference():
+    reps = [np.array([0.0, 1.0, 2.0, 3.0]), np.array([1.0, 1.0, 1.0, 5.0])]
+    want = math.sqrt(np.var(reps[0], ddof=1) / 4 + np.var(reps[1], ddof=1) / 4) / 2
+    assert an.mc_error(reps) == pytest.approx(want)
+    assert an.mc_error(None) == 0.0
+    c = {"ci_low": 0.0, "ci_high": 0.6, "mc_error": 0.09}
+    assert an.mc_ok(c) is True and an.mc_ok({**c, "mc_error": 0.11}) is False
+    assert an.mc_ok({**c, "ci_low": None, "ci_high": None}) is None
+
+
+# ----------------------------------------------------------------------------------------------
+# runs and controls on the tiny scenario
+
+
+def test_run_variant_is_algorithm_1(tiny_scenario):
+    arrays = tiny_scenario.evolution_arrays()
+    cfg = tiny_scenario.config.evolution
+    run = runs.run_variant(arrays, cfg, "most_novel", np.random.default_rng([0, 1]), initial=[3])
+    evo = SamplingSetEvolution(arrays, cfg)
+    g = np.random.default_rng([0, 1])
+    evo.reset(g, initial=[3])
+    manual = [evo.step(rng=g).metrics.summary() for _ in range(cfg.n_cycles)]
+    assert len(run.metrics) == cfg.n_cycles + 1 and run.sampling_sets[0].tolist() == [3]
+    for got, want in zip(run.metrics[1:], manual):
+        assert {k: got[k] for k in want} == want
+    assert np.array_equal(run.sampling_sets[-1], evo.sampling_set)
+    assert run.sizes.tolist() == [m["sampling_set_size"] for m in run.metrics]
+    # random queries: k images of the observed section, reproducible under the same stream
+    rq = runs.run_variant(arrays, cfg, "random", np.random.default_rng([0, 3, 0]), initial=[3])
+    rq2 = runs.run_variant(arrays, cfg, "random", np.random.default_rng([0, 3, 0]), initial=[3])
+    sections = np.asarray(arrays.route_sections)
+    for c, q in enumerate(rq.queries):
+        assert q.size == min(cfg.k_novel, int((sections == c).sum())) and (sections[q] == c).all()
+    assert [q.tolist() for q in rq.queries] == [q.tolist() for q in rq2.queries]
+    assert [q.tolist() for q in rq.queries] != [q.tolist() for q in run.queries]
+    with pytest.raises(ValueError, match="query_rule"):
+        runs.run_variant(arrays, cfg, "clever", 0)
+
+
+def test_random_sets_have_the_size_and_do_not_depend_on_batching(tiny_scenario):
+    ev = runs.evaluator(tiny_scenario)
+    keys = ("sampling_set_size", runs.HEADLINE_METRIC, runs.ROUTE_FIT)
+    all4 = runs.random_set_values(ev, [1, 7, 20], keys, seed=5, repeats=range(4))
+    parts = np.concatenate([runs.random_set_values(ev, [1, 7, 20], keys, 5, range(2)),
+                            runs.random_set_values(ev, [1, 7, 20], keys, 5, range(2, 4))])
+    assert all4.shape == (4, 3, 3) and np.array_equal(all4, parts)
+    assert (all4[:, :, 0] == [1, 7, 20]).all()
+    assert np.ptp(all4[:, 1, 1]) > 0  # different repeats are different sets
+    whole = runs.whole_repository(ev).summary()
+    assert whole["sampling_set_size"] == ev.arrays.n_repository
+
+
+def test_lam_mu_variants_recompute_the_retrieval_matrix(tiny_scenario):
+    arrays = tiny_scenario.evolution_arrays()
+    tc = tiny_scenario.config.topics
+    assert runs.variant_arrays(tiny_scenario, arrays) is arrays
+    other = runs.variant_arrays(tiny_scenario, arrays, lam=0.0, mu=1000.0)
+    lp, lp0 = other.route_repo_log_perplexity, arrays.route_repo_log_perplexity
+    assert lp.shape == lp0.shape and np.isfinite(lp).all() and not np.allclose(lp, lp0)
+    assert np.array_equal(other.route_loc_loglik, arrays.route_loc_loglik)
+    labels = [v.label for v in rp.secondary_variants(tiny_scenario.config.evolution, tc)]
+    assert any("Wei & Croft" in x for x in labels) and sum("(preset)" in x for x in labels) == 3
+
+
+@pytest.fixture(scope="module")
+def seed_runs(tiny_scenario):
+    """Four runs on the tiny scenario with different random streams (standing in for seeds, so no
+    other world is rendered), 2 random repeats each."""
+    return [rp.run_seed(tiny_scenario, s, random_repeats=2) for s in range(4)]
+
+
+def test_claims_and_adaptive_repeats(seed_runs):
+    claims = rp.controls(seed_runs)
+    assert set(claims) == set(an.CLAIMS)
+    for name, per_metric in claims.items():
+        assert runs.HEADLINE_METRIC in per_metric and "tolerant_recall_at_99" in per_metric and "recall_at_100" in per_metric
+        for c in per_metric.values():
+            assert set(c) >= {"diff_mean", "ci_low", "ci_high", "per_seed", "mc_error", "verdict"}
+            assert c["diff_mean"] == pytest.approx(np.mean(c["per_seed"]))
+    for name in ("rise", "whole_repository"):  # deterministic controls
+        assert all(c["mc_error"] == 0 for c in claims[name].values())
+    assert claims["random_set"][runs.HEADLINE_METRIC]["mc_error"] > 0
+    k = seed_runs[0].keys.index(runs.HEADLINE_METRIC)
+    s0 = seed_runs[0]
+    assert claims["random_set"][runs.HEADLINE_METRIC]["per_seed"][0] == pytest.approx(
+        s0.evolved.final(runs.HEADLINE_METRIC) - s0.random_set[:, k].mean())
+    done = rp.add_repeats(seed_runs, start=2, cap=8)
+    for name, d in done.items():
+        assert d["repeats"] in (2, 4, 8) and (d["mc_below_third_of_half_width"] or d["repeats"] == 8)
+        assert all(s.__dict__[name].shape[0] == d["repeats"] for s in seed_runs)
+    after = rp.controls(seed_runs)
+    for name, d in done.items():
+        if d["mc_below_third_of_half_width"]:
+            assert all(an.mc_ok(c) is not False for c in after[name].values())
 
 
 def test_reproduce_writes_results_report_and_figures(tiny_scenario, tiny_cache, tmp_path):
-    from selfhelp_env.experiment import run_experiment
-
     out = tmp_path / "out"
-    res = run_experiment("tiny", seed=0, n_seeds=1, out=out, cache=tiny_cache, progress=False, random_repeats=2)
+    res = rp.run_experiment("tiny", seeds=(0,), out=out, cache=tiny_cache, progress=False, random_repeats=2,
+                            max_random_repeats=4, command="selfhelp reproduce --preset tiny --seeds 0-0")
     data = json.loads((out / "results.json").read_text())
+    assert data["command"] == "selfhelp reproduce --preset tiny --seeds 0-0"
+    assert data["headline_metric"] == runs.HEADLINE_METRIC
+    for name in an.CLAIMS:
+        for key in ("max_precision", "average_precision", "recall_at_100", "recall_at_99",
+                    "tolerant_max_precision", "tolerant_average_precision", "tolerant_recall_at_100",
+                    "tolerant_recall_at_99"):
+            c = data["claims"][name][key]
+            assert c["ci_low"] is None and c["verdict"] == "not shown"  # one seed: nothing is shown
+    assert data["per_cycle"]["cycles"] == [0, 1, 2, 3]
+    assert {r["group"] for r in data["secondary"]} == {"temperature", "lam", "mu"}
     report = (out / "report.md").read_text()
-    assert data["aggregate"]["cycles"] == [0, 1, 2, 3]
-    assert "Max precision" in report and "random set" in report
-    assert not res["figure_data"].get("errors"), res["figure_data"].get("errors")
+    claims_section = report.split("## Per cycle")[0]
+    assert "| not shown |" in claims_section and "| holds |" not in claims_section
+    fd = res["figure_data"]
+    assert not fd.get("errors"), fd.get("errors")
+    sweeps = set(fd["fig34_sweeps"].values())
+    assert len(fd["fig34_sweeps"]) >= 5 and sweeps == {rp_figure_sweeps("tiny")}
     for name in ("fig3_gibbs_convergence.png", "fig4_model_selection.png", "fig5_topic_patches.png",
-                 "fig6_retrieval.png", "fig7_novelty.png", "fig8_pr_curves.png"):
+                 "fig6_retrieval.png", "fig7_novelty.png", "fig8_pr_curves.png", "secondary_sweeps.png"):
         assert (out / name).stat().st_size > 1000, name
+    assert not list(out.glob(".*tmp"))
+
+
+def rp_figure_sweeps(preset):
+    from selfhelp_env.experiment.figdata import FIGURE_SETTINGS
+
+    return FIGURE_SETTINGS[preset]["sweeps"]
+
+
+def test_results_json_is_written_atomically(tmp_path):
+    path = tmp_path / "results.json"
+    rp.write_json_atomic(path, {"a": 1})
+    with pytest.raises(ValueError):
+        rp.write_json_atomic(path, {"a": float("nan")})  # refused, and the old file is intact
+    assert json.loads(path.read_text()) == {"a": 1} and [p.name for p in tmp_path.iterdir()] == ["results.json"]
+
+
+# ----------------------------------------------------------------------------------------------
+# argument checks: exit 2, one line, before any work, nothing created
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["--temperature", "-1"], "temperature"),
+    (["--temperature", "nan"], "temperature"),
+    (["--seeds", "0"], "seeds"),
+    (["--seeds", "x-y"], "seeds"),
+    (["--random-repeats", "1"], "random_repeats"),
+    (["--max-random-repeats", "1000000000000"], "GiB"),
+    (["--cache-dir", "/proc/selfhelp-cache"], "cache"),
+    (["--route", "/nonexistent-route"], "--repository"),
+    (["--repository", "/nonexistent-repo", "--route", "/nonexistent-route"], "not an existing folder"),
+])
+def test_bad_arguments_fail_before_any_work(extra, message, tmp_path, capsys, monkeypatch):
+    from selfhelp_env import cli
+    from selfhelp_env.scenario import Scenario
+
+    monkeypatch.setattr(Scenario, "build", lambda *a, **k: pytest.fail("work started before the checks"))
+    out = tmp_path / "out"
+    assert cli.main(["reproduce", "--preset", "tiny", "--out", str(out), "--no-progress", *extra]) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1, err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("kind", ["empty", "file", "unwritable"])
+def test_bad_out_fails_before_any_work(kind, tmp_path, capsys, monkeypatch):
+    from selfhelp_env import cli
+    from selfhelp_env.scenario import Scenario
+
+    monkeypatch.setattr(Scenario, "build", lambda *a, **k: pytest.fail("work started before the checks"))
+    out = {"empty": "", "file": str(tmp_path / "f.txt"), "unwritable": "/proc/selfhelp-out"}[kind]
+    if kind == "file":
+        (tmp_path / "f.txt").write_text("x")
+    assert cli.main(["reproduce", "--preset", "tiny", "--out", out, "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "out" in err and len(err.splitlines()) == 1, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == (["f.txt"] if kind == "file" else [])

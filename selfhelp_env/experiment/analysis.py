@@ -1,72 +1,140 @@
-"""Statistics over scenario seeds."""
+"""Statistics over scenario seeds: paired differences, bootstrap intervals, Monte Carlo error.
+
+The evidence rule (fixed before any result was looked at):
+
+- **One number per seed and metric**: the value after the *final* improvement cycle. The cycles of
+  one run are nested (each sampling set contains the previous one), so they are not independent
+  evidence; nothing counts "cycles ahead".
+- **Claims** (each a paired difference per seed, evolved minus the other):
+
+  ============================ ===============================================================
+  ``rise``                     Algorithm 1 after the final cycle minus after cycle 1 (the paper's
+                               58.3 % -> 65.3 % is first -> last cycle)
+  ``random_set``               Algorithm 1 minus random repository sets of the final evolved
+                               size (mean over repeats)
+  ``random_queries``           Algorithm 1 minus Algorithm 1 with ``k`` random images of each
+                               section instead of the most novel ones (mean over repeats)
+  ``whole_repository``         Algorithm 1 minus every repository image as the sampling set
+  ============================ ===============================================================
+
+- **Interval**: 95 % bootstrap interval of the mean of the per-seed differences
+  (``scipy.stats.bootstrap``, one-sample, i.e. paired, BCa; percentile where BCa is undefined,
+  e.g. all differences equal; the method used is recorded). Fewer than 3 seeds: no interval.
+- **Verdict**: ``"holds"`` when the interval lies above 0, ``"reversed"`` when it lies below 0,
+  ``"not shown"`` otherwise (and always without an interval).
+- **Monte Carlo error** of a random control: the standard error of ``diff_mean`` due to the finite
+  number of repeats, ``sqrt(sum_s var_s / R) / n`` (``var_s`` the variance over repeats of seed
+  ``s``). It must be under a third of the interval's half-width (:func:`mc_ok`); the runner adds
+  repeats until it is, or a cap is reached, and records which.
+
+:func:`claim` returns, per metric, the dict written to ``results.json``::
+
+    diff_mean   mean over seeds of the per-seed difference (evolved minus control)
+    ci_low      lower end of the 95 % interval (None with fewer than 3 seeds)
+    ci_high     upper end (None with fewer than 3 seeds)
+    per_seed    the per-seed differences, in seed order
+    mc_error    Monte Carlo standard error of diff_mean (0 for deterministic controls)
+    verdict     "holds" | "not shown" | "reversed"
+    method      "BCa" | "percentile" | None
+    n_seeds     number of seeds
+"""
 
 from __future__ import annotations
 
-import argparse
-import dataclasses
-import json
 import logging
-import os
-import platform
-import time
-from pathlib import Path
-from typing import Any
+import warnings
+from typing import Any, Sequence
 
 import numpy as np
 
-from selfhelp_env import _config
-from selfhelp_env.cache import Cache, as_cache
-
 log = logging.getLogger(__name__)
 
-def aggregate(per_seed: list[dict[str, Any]]) -> dict[str, Any]:
-    """Mean and standard deviation over seeds of the per-cycle metrics."""
+CONFIDENCE = 0.95
+N_RESAMPLES = 9999
+MIN_SEEDS_FOR_INTERVAL = 3
+#: the Monte Carlo error must be below this fraction of the interval's half-width
+MC_FRACTION = 1.0 / 3.0
+EVIDENCE = "the value after the final improvement cycle (one number per seed and metric)"
+CLAIMS = {
+    "rise": "Algorithm 1, final cycle minus cycle 1",
+    "random_set": "Algorithm 1 minus a random repository set of the same (final) size",
+    "random_queries": "Algorithm 1 minus Algorithm 1 with random instead of most novel queries",
+    "whole_repository": "Algorithm 1 minus the whole repository as sampling set",
+}
 
-    def stack(key, src="cycles"):
-        return np.array([[c[key] for c in s[src]] for s in per_seed], dtype=float)
 
-    ev, rnd = stack("max_precision"), stack("random_max_precision")
-    rq = stack("max_precision", "random_queries")
-    out = {
-        "cycles": list(range(ev.shape[1])),
-        "evolved_max_precision": ev.mean(0).tolist(),
-        "evolved_max_precision_std": ev.std(0).tolist(),
-        "evolved_average_precision": stack("average_precision").mean(0).tolist(),
-        "random_max_precision": rnd.mean(0).tolist(),
-        "random_max_precision_std": rnd.std(0).tolist(),
-        "random_average_precision": stack("random_average_precision").mean(0).tolist(),
-        "random_queries_max_precision": rq.mean(0).tolist(),
-        "sampling_set_size": stack("sampling_set_size").mean(0).tolist(),
-        "route_log_perplexity": stack("route_log_perplexity").mean(0).tolist(),
-        "random_route_log_perplexity": stack("random_route_log_perplexity").mean(0).tolist(),
-        "whole_max_precision": float(np.mean([s["whole_repository"]["max_precision"] for s in per_seed])),
-        "whole_average_precision": float(np.mean([s["whole_repository"]["average_precision"] for s in per_seed])),
+def bootstrap_interval(diffs: Sequence[float], seed: int = 0) -> tuple[float | None, float | None, str | None]:
+    """95 % bootstrap interval of the mean of paired differences ``(low, high, method)``; ``(None,
+    None, None)`` with fewer than :data:`MIN_SEEDS_FOR_INTERVAL` values."""
+    from scipy import stats
+
+    d = np.asarray(diffs, dtype=float)
+    if d.size < MIN_SEEDS_FOR_INTERVAL:
+        return None, None, None
+    if np.ptp(d) == 0.0:  # every resample has the same mean: the interval is that point
+        return float(d[0]), float(d[0]), "percentile"
+    for method in ("BCa", "percentile"):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            res = stats.bootstrap((d,), np.mean, confidence_level=CONFIDENCE, n_resamples=N_RESAMPLES,
+                                  method=method, rng=np.random.default_rng(seed))
+        lo, hi = float(res.confidence_interval.low), float(res.confidence_interval.high)
+        if np.isfinite(lo) and np.isfinite(hi):
+            return lo, hi, method
+    return None, None, None
+
+
+def verdict(ci_low: float | None, ci_high: float | None) -> str:
+    if ci_low is None or ci_high is None:
+        return "not shown"
+    if ci_low > 0:
+        return "holds"
+    if ci_high < 0:
+        return "reversed"
+    return "not shown"
+
+
+def mc_error(control_repeats: Sequence[np.ndarray] | None) -> float:
+    """Monte Carlo standard error of the mean over seeds of ``evolved - mean(repeats)``:
+    ``control_repeats[s]`` holds seed ``s``'s repeat values (one metric)."""
+    if control_repeats is None:
+        return 0.0
+    var = [np.var(np.asarray(r, dtype=float), ddof=1) / len(r) if len(r) > 1 else 0.0 for r in control_repeats]
+    return float(np.sqrt(np.sum(var)) / len(control_repeats))
+
+
+def claim(evolved: Sequence[float], control: Sequence[float], control_repeats: Sequence[np.ndarray] | None = None,
+          seed: int = 0) -> dict[str, Any]:
+    """The paired comparison of one metric (see the module docstring for the keys).
+
+    ``evolved[s]``, ``control[s]``: seed ``s``'s numbers; ``control_repeats[s]``: the repeat values
+    whose mean is ``control[s]`` (random controls), for the Monte Carlo error."""
+    d = np.asarray(evolved, dtype=float) - np.asarray(control, dtype=float)
+    if not np.all(np.isfinite(d)):
+        raise ValueError(f"non-finite per-seed differences {d.tolist()}")
+    lo, hi, method = bootstrap_interval(d, seed)
+    return {
+        "diff_mean": float(d.mean()),
+        "ci_low": lo,
+        "ci_high": hi,
+        "per_seed": d.tolist(),
+        "mc_error": mc_error(control_repeats),
+        "verdict": verdict(lo, hi),
+        "method": method,
+        "n_seeds": int(d.size),
     }
-    sw = [s["temperature_sweep"] for s in per_seed]
-    if sw and sw[0] and all(len(x) == len(sw[0]) for x in sw):
-        out["temperature_sweep"] = []
-        for i in range(len(sw[0])):
-            rec = {k: sw[0][i][k] for k in ("label", "temperature", "length_scaled", "budget", "removal", "random_queries")
-                   if k in sw[0][i]}
-            for key in ("sizes", "max_precision", "average_precision", "random_max_precision",
-                        "random_average_precision", "route_log_perplexity", "random_route_log_perplexity"):
-                a = np.array([x[i][key] for x in sw], dtype=float)
-                rec[key] = a.mean(0).tolist()
-                if key in ("max_precision", "random_max_precision"):
-                    rec[key + "_std"] = a.std(0).tolist()
-            mp = np.array([x[i]["max_precision"] for x in sw], dtype=float)[:, 1:]
-            rmp = np.array([x[i]["random_max_precision"] for x in sw], dtype=float)[:, 1:]
-            ap = np.array([x[i]["average_precision"] for x in sw], dtype=float)[:, 1:]
-            rap = np.array([x[i]["random_average_precision"] for x in sw], dtype=float)[:, 1:]
-            rec["mp_minus_random_mean"] = float((mp - rmp).mean())
-            rec["mp_minus_random_per_seed"] = (mp - rmp).mean(1).tolist()
-            rec["ap_minus_random_mean"] = float((ap - rap).mean())
-            rec["cycles_ahead"] = int((mp.mean(0) > rmp.mean(0)).sum())
-            rec["cycles_behind"] = int((mp.mean(0) < rmp.mean(0)).sum())
-            out["temperature_sweep"].append(rec)
-    diff = ev[:, 1:] - rnd[:, 1:]
-    out["evolved_minus_random_mean_over_cycles"] = float(diff.mean())
-    out["evolved_minus_random_per_seed"] = diff.mean(1).tolist()
-    out["evolved_beats_random_cycles"] = int((ev[:, 1:].mean(0) > rnd[:, 1:].mean(0)).sum())
-    out["rise_first_to_last"] = float(ev[:, -1].mean() - ev[:, 1].mean())
-    return out
+
+
+def mc_ok(stats: dict[str, Any]) -> bool | None:
+    """Whether the Monte Carlo error is under :data:`MC_FRACTION` of the interval's half-width;
+    ``None`` when there is no interval (or it has zero width) to compare with."""
+    if stats["ci_low"] is None or stats["ci_high"] <= stats["ci_low"]:
+        return None
+    return stats["mc_error"] < MC_FRACTION * 0.5 * (stats["ci_high"] - stats["ci_low"])
+
+
+def fmt_claim(s: dict[str, Any], scale: float = 100.0) -> str:
+    """``+1.23 [+0.40, +2.10] holds`` (in points when ``scale=100``)."""
+    if s["ci_low"] is None:
+        return f"{scale * s['diff_mean']:+.2f} (no interval, n = {s['n_seeds']}) {s['verdict']}"
+    return f"{scale * s['diff_mean']:+.2f} [{scale * s['ci_low']:+.2f}, {scale * s['ci_high']:+.2f}] {s['verdict']}"

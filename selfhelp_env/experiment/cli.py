@@ -1,64 +1,110 @@
-"""``selfhelp reproduce``: arguments and entry point."""
+"""``selfhelp reproduce``: arguments and entry point. Every argument, the output folder and the
+cache are checked before any work (a bad one exits with status 2 and one line; nothing is
+created)."""
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
-import json
-import logging
-import os
-import platform
+import shlex
 import time
 from pathlib import Path
-from typing import Any
-
-import numpy as np
 
 from selfhelp_env import _config
-from selfhelp_env.cache import Cache, as_cache
-
-log = logging.getLogger(__name__)
-
-from selfhelp_env.experiment.reproduce import run_experiment
+from selfhelp_env.experiment import reproduce as rp
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--preset", default="small", choices=_config.PRESET_NAMES, help="sizes of everything (default: small)")
-    parser.add_argument("--seed", type=int, default=0, help="first scenario seed (default 0)")
-    parser.add_argument("--seeds", type=int, default=1, help="number of scenario seeds, seed .. seed+N-1 (default 1)")
+    parser.add_argument("--seed", type=int, default=0, help="first scenario seed when --seeds is a count (default 0)")
+    parser.add_argument("--seeds", default="1",
+                        help="scenario seeds: a count N (seeds --seed .. --seed+N-1), a split name (train, heldout), "
+                             "a range A-B or a list 0,3,5 (default 1)")
     parser.add_argument("--out", default=None, help="output directory (default: results/<preset>)")
     parser.add_argument("--cache-dir", default=None, help="cache directory (default: $SELFHELP_CACHE or ~/.cache/selfhelp-env)")
-    parser.add_argument("--random-repeats", type=int, default=5, help="random equal-size sets per cycle (default 5)")
+    parser.add_argument("--random-repeats", type=int, default=rp.RANDOM_REPEATS,
+                        help=f"random sets / random-query runs per seed to start with (default {rp.RANDOM_REPEATS}); "
+                             "doubled until their Monte Carlo error is under a third of the interval's half-width")
+    parser.add_argument("--max-random-repeats", type=int, default=rp.MAX_RANDOM_REPEATS,
+                        help=f"cap of the adaptive repeats (default {rp.MAX_RANDOM_REPEATS})")
     parser.add_argument("--temperature", type=float, default=None,
-                        help="retrieval exponent of the main policy (default: the preset's, 1)")
+                        help="retrieval exponent tau of the main policy, weights P(d_q|d_j)^(tau/N_q) (default: the preset's)")
     parser.add_argument("--per-word", action="store_true",
-                        help="main policy retrieves by Perplexity^-temperature (DESIGN.md's 1/perplexity reading) "
-                             "instead of the presets' literal Eq. 6 product P(d_q|d_j)^temperature")
+                        help="weights Perplexity^-tau (length_scaled=False) even where the preset scales tau by N_q")
+    parser.add_argument("--repository", default=None, metavar="DIR",
+                        help="an image folder as the repository instead of the simulated urban world (needs --route)")
+    parser.add_argument("--route", default=None, metavar="DIR",
+                        help="an image folder with its ground truth as the route instead of the simulated City Centre")
+    parser.add_argument("--topics-set", default=None, metavar="DIR",
+                        help="optional image folder for Fig. 7's topic-training (college) role")
+    parser.add_argument("--no-secondary", action="store_true", help="skip the tau / lam / mu sweeps")
     parser.add_argument("--no-figures", action="store_true", help="skip the figures (tables only)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 
+def seed_spec(seed: int, seeds: str):
+    """``--seeds``: a plain count starts at ``--seed``; anything else goes to ``resolve_seeds``."""
+    text = str(seeds).strip()
+    if text.isdigit():
+        n = _config.check_int("seeds", int(text), 1)
+        return tuple(range(_config.check_int("seed", seed, 0), seed + n))
+    from selfhelp_env.scenario import resolve_seeds
+
+    return resolve_seeds(text)
+
+
+def command_line(args: argparse.Namespace, seeds, out: Path) -> str:
+    """The exact command that regenerates this run (written into results.json)."""
+    parts = ["selfhelp", "reproduce", "--preset", args.preset, "--seeds", _seeds_text(seeds), "--out", str(out),
+             "--random-repeats", str(args.random_repeats), "--max-random-repeats", str(args.max_random_repeats)]
+    if args.cache_dir:
+        parts += ["--cache-dir", str(args.cache_dir)]
+    if args.temperature is not None:
+        parts += ["--temperature", repr(args.temperature)]
+    for flag in ("repository", "route", "topics_set"):
+        if getattr(args, flag):
+            parts += [f"--{flag.replace('_', '-')}", str(getattr(args, flag))]
+    for flag in ("per_word", "no_secondary", "no_figures"):
+        if getattr(args, flag):
+            parts.append(f"--{flag.replace('_', '-')}")
+    return shlex.join(parts)
+
+
+def _seeds_text(seeds) -> str:
+    s = list(seeds)
+    if len(s) > 1 and s == list(range(s[0], s[-1] + 1)):
+        return f"{s[0]}-{s[-1]}"
+    return ",".join(map(str, s))
+
+
 def run(args: argparse.Namespace) -> int:
-    out = Path(args.out) if args.out else Path("results") / args.preset
+    seeds = seed_spec(args.seed, args.seeds)
+    folders = {"repository": args.repository, "route": args.route, "topics_set": args.topics_set}
+    if not any(folders.values()):
+        folders = None
+    out = Path(args.out) if args.out is not None else Path("results") / args.preset
+    overrides = {
+        **({} if args.temperature is None else {"evolution__temperature": args.temperature}),
+        **({"evolution__length_scaled": False} if args.per_word else {}),
+    }
     t = time.perf_counter()
-    res = run_experiment(
+    res = rp.run_experiment(
         preset=args.preset,
-        seed=args.seed,
-        n_seeds=args.seeds,
-        out=out,
+        seeds=seeds,
+        out=out if args.out != "" else "",
         cache=args.cache_dir,
         progress=not args.no_progress,
         random_repeats=args.random_repeats,
+        max_random_repeats=args.max_random_repeats,
         figures=not args.no_figures,
-        overrides={
-            **({} if args.temperature is None else {"evolution__temperature": args.temperature}),
-            **({"evolution__length_scaled": False} if args.per_word else {}),
-        } or None,
+        secondary=not args.no_secondary,
+        overrides=overrides or None,
+        folders=folders,
+        command=command_line(args, seeds, out),
     )
-    agg = res["aggregate"]
-    print(f"selfhelp reproduce: preset {args.preset}, seeds {res['seeds']}, {time.perf_counter() - t:.1f} s")
-    print(f"  max precision, first -> last cycle (mean over seeds): {agg['evolved_max_precision'][1]:.3f} -> "
-          f"{agg['evolved_max_precision'][-1]:.3f}; random equal-size set at the end: {agg['random_max_precision'][-1]:.3f}; "
-          f"whole repository: {agg['whole_max_precision']:.3f}")
+    from selfhelp_env.experiment.report import summary_lines
+
+    print(f"selfhelp reproduce: preset {args.preset}, seeds {_seeds_text(res['seeds'])}, {time.perf_counter() - t:.1f} s")
+    for line in summary_lines(res):
+        print("  " + line)
     print(f"  wrote {out / 'report.md'}, {out / 'results.json'} and {len(res.get('figures', []))} figures")
     return 0

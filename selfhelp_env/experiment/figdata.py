@@ -1,34 +1,73 @@
-"""The data of the paper's figures (Fig. 3-8), computed from a scenario, and drawing them."""
+"""The data of the paper's figures (Fig. 3-8), computed from a scenario, and drawing them with
+:mod:`selfhelp_env.figures`."""
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
-import json
 import logging
-import os
-import platform
-import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from selfhelp_env import _config
-from selfhelp_env.cache import Cache, as_cache
+from selfhelp_env.cache import Cache
+from selfhelp_env.experiment.reproduce import _tqdm
 
 log = logging.getLogger(__name__)
 
-from selfhelp_env.experiment.runs import FIGURE_SETTINGS, _t_label, _themes, _tqdm
+#: per preset: Fig. 3 topic counts (curves per Gibbs sweep; a subset of Fig. 4's), Fig. 4 topic
+#: counts (model selection; at least five), the Gibbs sweeps EVERY Fig. 3/4 chain gets (the
+#: scenario's own model is reused, through the cache, only when its sweeps equal these), and the
+#: sweeps and topic count of the college model (Fig. 7).
+FIGURE_SETTINGS: dict[str, dict[str, Any]] = {
+    # paper scale: each chain is ~1M tokens per sweep, so 200 sweeps (the paper's Fig. 3: T <= 200
+    # converges within 200 sweeps); the scenario's own T = 50 model (600 sweeps) is refitted
+    "paper": {"fig3_topics": (3, 50, 100), "fig4_topics": (3, 10, 25, 50, 100), "sweeps": 200,
+              "college_iter": 600, "college_topics": 50},
+    "small": {"fig3_topics": (3, 50, 200), "fig4_topics": (3, 10, 25, 50, 100, 200), "sweeps": 300,
+              "college_iter": 300, "college_topics": 50},
+    "tiny": {"fig3_topics": (3, 8), "fig4_topics": (2, 3, 5, 8, 12), "sweeps": 50, "college_iter": 50,
+             "college_topics": 8},
+}
 
 
-def make_figures(scn, per_seed, agg, out: Path, cache: Cache, progress: bool) -> tuple[dict[str, Any], list[str]]:
-    """Compute the data of Fig. 3-8 (first seed) and draw them; returns (numbers, file names)."""
+def _t_label(evolution) -> str:
+    c = evolution
+    return ("N_q (Eq. 6)" if c.temperature == 1 else f"{c.temperature:g} N_q") if c.length_scaled else f"{c.temperature:g}"
+
+
+def _themes(imageset) -> np.ndarray | None:
+    """The images' town styles (``styles``, else ``themes``), or None (e.g. an image folder)."""
+    if imageset is None:
+        return None
+    th = getattr(imageset, "styles", None)
+    if th is None:
+        th = getattr(imageset, "themes", None)
+    if th is None:
+        return None
+    th = np.asarray(th).astype(str)
+    return th if th.size and (th != "").all() else None
+
+
+def _style_names(*sets: np.ndarray) -> list[str]:
+    """Style names in the world's own order (``world.STYLES`` or ``world.THEMES``), then any other."""
+    from selfhelp_env import world
+
+    known = list(getattr(world, "STYLES", getattr(world, "THEMES", ())))
+    seen = set(np.concatenate(sets).tolist()) if sets else set()
+    return [t for t in dict.fromkeys(known + sorted(seen)) if t in seen]
+
+
+def make_figures(scn, first, results: dict[str, Any], out: Path, cache: Cache, progress: bool) -> tuple[dict[str, Any], list[str]]:
+    """Compute the data of Fig. 3-8 (first seed ``first``, a ``SeedRun``) and draw them; returns
+    (numbers, file names). A figure that fails is recorded under ``errors``; the run's numbers
+    are never lost to a figure."""
     from selfhelp_env import figures as F
 
     info: dict[str, Any] = {}
     files: list[str] = []
     settings = FIGURE_SETTINGS[scn.config.preset]
+    has_styles = _themes(scn.repository) is not None and _themes(scn.route) is not None
 
     def save(name, fn, *a, **kw):
         try:
@@ -41,14 +80,21 @@ def make_figures(scn, per_seed, agg, out: Path, cache: Cache, progress: bool) ->
     steps = ["fig3-4", "fig5", "fig6", "fig7", "fig8"]
     for step in _tqdm(steps, progress, desc="figures", unit="fig"):
         try:
+            if step in ("fig5", "fig6", "fig7") and not has_styles:
+                info.setdefault("skipped", {})[step] = "the images have no town styles (an image folder)"
+                continue
+            if step == "fig7" and scn.college is None:
+                info.setdefault("skipped", {})[step] = "no topic-training (college) set"
+                continue
             if step == "fig3-4":
-                curves, final = topic_count_curves(scn, settings["fig4_topics"], settings["extra_iter"], cache, progress)
+                curves, final = topic_count_curves(scn, settings["fig4_topics"], settings["sweeps"], cache, progress)
                 info["fig34_sweeps"] = {str(t): int(curves[t].size) for t in curves}
                 fig3 = {t: curves[t] for t in settings["fig3_topics"] if t in curves}
                 info["fig4_loglik_vs_T"] = {str(t): v for t, v in final.items()}
                 info["fig4_best_T"] = int(max(final, key=final.get))
                 save("fig3_gibbs_convergence.png", F.fig3_gibbs_convergence, fig3)
-                save("fig4_model_selection.png", F.fig4_model_selection, final, chosen=scn.config.topics.n_topics)
+                save("fig4_model_selection.png", F.fig4_model_selection, final, chosen=scn.config.topics.n_topics,
+                     title=f"Fig. 4: selecting the number of topics ({settings['sweeps']} Gibbs sweeps each)")
             elif step == "fig5":
                 patches, labels, meta = topic_patches(scn)
                 info["fig5"] = meta
@@ -58,55 +104,53 @@ def make_figures(scn, per_seed, agg, out: Path, cache: Cache, progress: bool) ->
                 info["fig6"] = meta
                 save("fig6_retrieval.png", F.fig6_retrieval, None, (), (), rows=rows)
             elif step == "fig7":
-                data, meta = novelty_examples(scn, settings["college_topics"], settings["n_iter"], cache, progress)
+                data, meta = novelty_examples(scn, settings["college_topics"], settings["college_iter"], cache, progress)
                 info["fig7"] = meta
                 save("fig7_novelty.png", F.fig7_novelty, **data)
             elif step == "fig8":
-                s0 = per_seed[0]
-                curves = [(f"cycle {i}" + (" (1 image)" if i == 0 else f", |SS|={s0['cycles'][i]['sampling_set_size']}"), r, p)
-                          for i, (r, p) in enumerate(s0["_curves"])]
-                save("fig8_pr_curves.png", F.fig8_pr_curves, curves, s0["_controls"],
-                     title=f"Fig. 8: precision-recall after each cycle (retrieval weights Perplexity^-{_t_label(scn)})")
-                for rec in s0.get("temperature_sweep", []):
-                    # Fig. 8 (b): the literal Eq. 6 reading, where the set grows gradually
-                    if rec.get("length_scaled") and not rec.get("budget") and not rec.get("random_queries"):
-                        curves_b = [(f"cycle {i}, SS size {rec['sizes'][i]}", r, p) for i, (r, p) in enumerate(rec["_curves"])]
-                        save("fig8b_pr_curves_eq6.png", F.fig8_pr_curves, curves_b, s0["_controls"][1:],
-                             title=f"Fig. 8 (b): precision-recall per cycle, {rec['label']}")
-                cyc = np.array(agg["cycles"])
-                t_main = _t_label(scn)
-                series = {
-                    f"Algorithm 1, Perplexity^-{t_main}": (agg["evolved_max_precision"], agg["evolved_max_precision_std"]),
-                    f"random set, same size (Perplexity^-{t_main})": (agg["random_max_precision"], agg["random_max_precision_std"]),
-                }
-                for r in agg.get("temperature_sweep", []):
-                    if r.get("length_scaled") and not r.get("budget") and not r.get("random_queries"):
-                        series["Algorithm 1, literal Eq. 6"] = (r["max_precision"], r["max_precision_std"])
-                        series["random set, same size (Eq. 6)"] = (r["random_max_precision"], r["random_max_precision_std"])
-                series["whole repository"] = (np.full(cyc.size, agg["whole_max_precision"]), None)
-                save("max_precision_per_cycle.png", F.fig_cycle_metrics, cyc, series, "maximum precision",
-                     title=f"Max precision per cycle (mean ± sd over {len(per_seed)} seed(s))")
-                if agg.get("temperature_sweep"):
-                    save("temperature_sweep.png", F.fig_temperature_sweep, agg["temperature_sweep"],
-                         agg["whole_max_precision"], len(per_seed))
+                ev = first.evolved
+                curves = [(f"cycle {i}" + (" (1 image)" if i == 0 else f", |SS|={ev.sizes[i]}"), r, p)
+                          for i, (r, p) in enumerate(ev.curves)]
+                head = results["headline_metric"]
+                save("fig8_pr_curves.png", F.fig8_pr_curves, curves, [("whole repository", *first.whole_curve)],
+                     title=f"Fig. 8: PR after each cycle ({'tolerant' if head.startswith('tolerant') else 'strict'} "
+                           f"ground truth; retrieval tau = {_t_label(ev.config)}; seed {first.seed})")
+                pc = results["per_cycle"]
+                cyc = np.array(pc["cycles"])
+                for key, ylabel in ((head, head.replace("_", " ")), ("max_precision", "max precision (strict)")):
+                    if key not in pc["evolved"]:
+                        continue
+                    series = {
+                        "Algorithm 1 (most novel queries)": (pc["evolved"][key], pc["evolved_sd"][key]),
+                        "random set, same size": (pc["random_set"][key], None),
+                        "random queries": (pc["random_queries"][key], None),
+                        "whole repository": (np.full(cyc.size, pc["whole_repository"][key]), None),
+                    }
+                    save(f"{key}_per_cycle.png", F.fig_cycle_metrics, cyc, series, ylabel,
+                         title=f"{ylabel} per cycle (mean ± sd over {len(results['seeds'])} seed(s))")
+                if results.get("secondary"):
+                    save("secondary_sweeps.png", F.fig_secondary_sweeps, results["secondary"], head)
         except Exception as exc:
             log.exception("figure step %s failed", step)
             info.setdefault("errors", {})[step] = repr(exc)
     return info, files
 
 
-def topic_count_curves(scn, topics, extra_iter, cache, progress) -> tuple[dict[int, np.ndarray], dict[int, float]]:
-    """LDA on the repository for each T: log-likelihood per sweep (Fig. 3) and at convergence
-    (mean of the last 10% of sweeps, Fig. 4). The scenario's own T reuses its cached model; other T
-    run ``extra_iter`` sweeps."""
+def topic_count_curves(scn, topics, sweeps, cache, progress) -> tuple[dict[int, np.ndarray], dict[int, float]]:
+    """LDA on the repository for each T, every chain with the same ``sweeps``: log-likelihood per
+    sweep (Fig. 3) and at convergence (mean of the last 10 % of sweeps, Fig. 4). A chain whose
+    config equals the scenario's own (same T, sweeps and priors) has its cache key, so it is loaded;
+    any other T, or the scenario's T with other sweeps, is fitted."""
     from selfhelp_env import topics as tp
 
     curves, final = {}, {}
     main = scn.config.topics
     for t in _tqdm(list(topics), progress, desc="LDA for Fig. 3/4", unit="T", leave=False):
-        cfg = main if int(t) == main.n_topics else dataclasses.replace(main, n_topics=int(t), n_iter=int(extra_iter), alpha=None)
+        cfg = dataclasses.replace(main, n_topics=int(t), n_iter=int(sweeps), alpha=None)
         lda = tp.fit_cached(scn.repo_bags.counts, cfg, cache, progress, key_parts=("repository",))
         ll = np.asarray(lda.loglik_, dtype=float)
+        if ll.size != int(sweeps):
+            raise ValueError(f"T={t}: {ll.size} Gibbs sweeps recorded, expected {sweeps}")
         curves[int(t)] = ll
         final[int(t)] = float(ll[-max(1, ll.size // 10):].mean())
     return curves, final
@@ -200,8 +244,7 @@ def novelty_examples(scn, n_topics: int, n_iter: int, cache, progress, n_show: i
     order = np.argsort(red, kind="stable")  # most novel first
     most, least = order[:n_show], order[::-1][:n_show]
     dec = max(1, red.size // 10)
-    all_t = list(dict.fromkeys(["brick", "park", "plaster", "shops", "modern", "plaza", "medieval"] + list(np.unique(themes))))
-    all_t = [t for t in all_t if (themes == t).any()]
+    all_t = _style_names(themes)
     table = {t: (float(np.mean(themes == t)), float(np.mean(themes[order[:dec]] == t)), float(np.mean(themes[order[-dec:]] == t)))
              for t in all_t}
     rng = np.random.default_rng(0)

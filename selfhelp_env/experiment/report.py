@@ -1,160 +1,176 @@
-"""Rendering ``report.md`` from the results dict."""
+"""Rendering ``report.md`` (and the CLI's summary lines) from the results dict of
+:func:`selfhelp_env.experiment.reproduce.run_experiment`. Pure functions of that dict."""
 
 from __future__ import annotations
 
-import argparse
-import dataclasses
-import json
-import logging
-import os
-import platform
-import time
-from pathlib import Path
 from typing import Any
 
-import numpy as np
+from selfhelp_env.experiment import analysis as an
 
-from selfhelp_env import _config
-from selfhelp_env.cache import Cache, as_cache
+#: the paper's reported numbers (Sec. VI, Fig. 8), the only place they are written down
+PAPER_REFERENCE: dict[str, Any] = {
+    "max_precision_first_cycle": 0.583,
+    "max_precision_last_cycle": 0.653,
+    "k_novel": 25,
+    "n_samples": 50,
+    "n_cycles": 10,
+    "n_repository": 2800,
+    "source": "Self Help (Sec. VI, Fig. 8): City Centre route, 2,800-image urban repository",
+}
 
-log = logging.getLogger(__name__)
+CLAIM_TITLES = {
+    "rise": "rises over the cycles (final minus cycle 1)",
+    "random_set": "beats a random set of equal size",
+    "random_queries": "most novel queries beat random queries",
+    "whole_repository": "against the whole repository",
+}
+
 
 def _pct(x: float) -> str:
     return f"{100 * x:.1f}"
 
 
+def _label(key: str) -> str:
+    return key.replace("_", " ")
+
+
+def summary_lines(res: dict[str, Any]) -> list[str]:
+    """One line per claim on the headline metric (printed by the CLI)."""
+    head = res["headline_metric"]
+    pc = res["per_cycle"]
+    lines = [f"{_label(head)} (points; mean [95 % interval] over {len(res['seeds'])} seed(s)): cycle 1 "
+             f"{_pct(pc['evolved'][head][1])} -> final {_pct(pc['evolved'][head][-1])} %, whole repository "
+             f"{_pct(pc['whole_repository'][head])} %"]
+    for name, title in CLAIM_TITLES.items():
+        lines.append(f"{title}: {an.fmt_claim(res['claims'][name][head])}")
+    return lines
+
+
+def _claims_table(res: dict[str, Any]) -> list[str]:
+    L = ["| claim | metric | evolved minus control (points) | 95 % interval | verdict | MC error | per seed |",
+         "| --- | --- | ---: | ---: | --- | ---: | --- |"]
+    for name, title in CLAIM_TITLES.items():
+        for key in res["metrics"]:
+            s = res["claims"][name][key]
+            ci = "not computed (n < 3)" if s["ci_low"] is None else f"[{100 * s['ci_low']:+.2f}, {100 * s['ci_high']:+.2f}]"
+            mark = "**" if key == res["headline_metric"] else ""
+            L.append(f"| {title} | {mark}{_label(key)}{mark} | {100 * s['diff_mean']:+.2f} | {ci} | {s['verdict']} | "
+                     f"{100 * s['mc_error']:.2f} | " + ", ".join(f"{100 * d:+.1f}" for d in s["per_seed"]) + " |")
+    return L
+
+
 def render_report(res: dict[str, Any]) -> str:
-    agg = res["aggregate"]
+    head = res["headline_metric"]
     seeds = res["seeds"]
-    L = [f"# Self Help reproduction: preset `{res['preset']}`, seeds {seeds}", ""]
-    c = res["config"]
-    L.append(f"Repository {res['per_seed'][0]['n_repository']} urban images; route {res['per_seed'][0]['n_route']} "
-             f"images in {c['evolution']['n_cycles']} sections ({res['per_seed'][0]['n_gt_pairs']} ground-truth pairs, "
-             f"{res['per_seed'][0]['n_queries_with_true_match']} queries with a true earlier match); "
-             f"k = {c['evolution']['k_novel']} most novel, n = {c['evolution']['n_samples']} samples per cycle; "
-             f"vocabulary {c['vision']['vocab_size']} words; {c['topics']['n_topics']} topics; main policy's retrieval "
-             f"weights Perplexity^-{c['evolution']['temperature']:g}" + (" x N_q" if c['evolution']['length_scaled'] else "")
-             + (f"; budget {c['evolution']['budget']} ({c['evolution']['removal']})" if c['evolution']['budget'] else "") + ".")
+    s0 = res["per_seed"][0]
+    ev = res["config"]["evolution"]
+    pc = res["per_cycle"]
+    L = [f"# Self Help reproduction: preset `{res['preset']}`, {len(seeds)} seed(s) {seeds}", ""]
+    L.append(f"Command: `{res['command']}`")
     L.append("")
-    L.append("## Summary")
+    src = res["source"]
+    L.append(f"Source: {src if isinstance(src, str) else ', '.join(f'{k} `{v}`' for k, v in src.items())}. "
+             f"Repository {s0['n_repository']} images; route {s0['n_route']} images in {ev['n_cycles']} sections "
+             f"({s0['n_gt_pairs']} strict / {s0['n_tolerant_pairs']} tolerant ground-truth pairs, "
+             f"{s0['n_queries_with_true_match']} queries with a true earlier match); k = {ev['k_novel']} most novel, "
+             f"n = {ev['n_samples']} samples per cycle; vocabulary {res['config']['vision'].get('vocab_size')} words; "
+             f"{res['config']['topics']['n_topics']} topics; retrieval tau = {ev['temperature']:g}"
+             + (" x N_q" if ev["length_scaled"] else " (per word)") + ".")
     L.append("")
-    sz = agg["sampling_set_size"]
-    L.append(f"- Main policy: max precision {_pct(agg['evolved_max_precision'][0])} % (one image) -> "
-             f"{_pct(agg['evolved_max_precision'][1])} % after cycle 1 -> {_pct(agg['evolved_max_precision'][-1])} % after "
-             f"cycle {agg['cycles'][-1]}; sampling set {sz[1]:.0f} -> {sz[-1]:.0f} of {res['per_seed'][0]['n_repository']} "
-             f"images; evolved minus random equal-size set {100 * agg['evolved_minus_random_mean_over_cycles']:+.2f} points "
-             f"(mean over cycles and seeds); whole repository {_pct(agg['whole_max_precision'])} %.")
-    for r in agg.get("temperature_sweep", []):
-        L.append(f"- {r['label']}: MP {_pct(r['max_precision'][1])} -> {_pct(r['max_precision'][-1])} %, set "
-                 f"{r['sizes'][1]:.0f} -> {r['sizes'][-1]:.0f}; evolved minus random {100 * r['mp_minus_random_mean']:+.2f} "
-                 f"points MP ({r['cycles_ahead']} cycles ahead, {r['cycles_behind']} behind), "
-                 f"{100 * r['ap_minus_random_mean']:+.2f} points AP.")
-    f7 = res.get("figure_data", {}).get("fig7")
-    if f7:
-        tab = f7["theme_share_all_most10_least10"]
-        most = sorted(tab, key=lambda t: -tab[t][1])
-        least = sorted(tab, key=lambda t: -tab[t][2])
-        L.append("- Fig. 7 (topics learnt on college): most novel 10 % of urban images: "
-                 + ", ".join(f"{t} {_pct(tab[t][1])} %" for t in most if tab[t][1] > 0)
-                 + "; least novel 10 %: " + ", ".join(f"{t} {_pct(tab[t][2])} %" for t in least if tab[t][2] > 0) + ".")
+    L.append("## Claims")
     L.append("")
-    L.append("## Max precision (MP) and average precision (AP) per cycle, mean over seeds (%)")
+    L.append(f"Evidence per seed: {res['evidence']}. Interval: {res['interval']['method']} over seeds "
+             f"({res['interval']['n_resamples']} resamples; none with fewer than {res['interval']['min_seeds']} seeds). "
+             "\"holds\" only where the interval lies above 0, \"reversed\" where it lies below, \"not shown\" "
+             f"otherwise. Headline metric: **{_label(head)}**. MC error: Monte Carlo standard error of the "
+             "difference from the finite random repeats.")
     L.append("")
-    L.append("Cycle 0 is the initial sampling set (one random repository image). `random set` is a uniformly random "
-             "repository subset of the same size as the evolved set; `random queries` runs Algorithm 1 with random "
-             "instead of most novel images.")
+    for name, r in res["random_repeats"].items():
+        ok = "yes" if r["mc_below_third_of_half_width"] else (
+            f"no at the cap of {r['cap']}, for " + ", ".join(_label(k) for k in r["metrics_above"]))
+        L.append(f"- {name.replace('_', ' ')}: {r['repeats']} repeats per seed; MC error under a third of the "
+                 f"interval's half-width for every metric: {ok}.")
+    if len(seeds) < 10:
+        L.append(f"- With {len(seeds)} seeds a bootstrap interval is too narrow (few distinct resamples): read the "
+                 "intervals as optimistic.")
     L.append("")
-    L.append("| cycle | SS size | MP evolved | ± sd | AP evolved | MP random set | ± sd | AP random set | MP random queries "
-             "| route log-ppl evolved | route log-ppl random |")
-    L.append("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
-    for i in agg["cycles"]:
-        L.append(f"| {i} | {agg['sampling_set_size'][i]:.0f} | {_pct(agg['evolved_max_precision'][i])} | "
-                 f"{_pct(agg['evolved_max_precision_std'][i])} | {_pct(agg['evolved_average_precision'][i])} | "
-                 f"{_pct(agg['random_max_precision'][i])} | {_pct(agg['random_max_precision_std'][i])} | "
-                 f"{_pct(agg['random_average_precision'][i])} | {_pct(agg['random_queries_max_precision'][i])} | "
-                 f"{agg['route_log_perplexity'][i]:.3f} | {agg['random_route_log_perplexity'][i]:.3f} |")
-    L.append(f"| whole repository | {res['per_seed'][0]['n_repository']} | {_pct(agg['whole_max_precision'])} | | "
-             f"{_pct(agg['whole_average_precision'])} | | | | | | |")
+    L += _claims_table(res)
     L.append("")
-    L.append(f"- Max precision, cycle 1 -> cycle {agg['cycles'][-1]}: {_pct(agg['evolved_max_precision'][1])} % -> "
-             f"{_pct(agg['evolved_max_precision'][-1])} % (paper: 58.3 % -> 65.3 %).")
-    L.append(f"- Evolved minus random equal-size set, mean over cycles 1..{agg['cycles'][-1]}: "
-             f"{100 * agg['evolved_minus_random_mean_over_cycles']:+.1f} points; per seed: "
-             + ", ".join(f"{100 * d:+.1f}" for d in agg["evolved_minus_random_per_seed"])
-             + f"; the evolved set is ahead in {agg['evolved_beats_random_cycles']} of {len(agg['cycles']) - 1} cycles.")
-    L.append("- `route log-ppl`: mean over all route images of min over the sampling set of log Perplexity(d_q | d_j) "
-             "(lower = the set explains the route better; what Algorithm 1's introspection targets).")
+    L.append(f"Paper (City Centre): max precision {_pct(PAPER_REFERENCE['max_precision_first_cycle'])} % -> "
+             f"{_pct(PAPER_REFERENCE['max_precision_last_cycle'])} % over {PAPER_REFERENCE['n_cycles']} cycles (one run, no "
+             "interval, no controls).")
     L.append("")
-    if agg.get("temperature_sweep"):
-        L.append("## Retrieval exponent (DESIGN.md science note) and size budget, mean over seeds")
+    L.append("## Per cycle (mean over seeds, %)")
+    L.append("")
+    L.append("Cycle 0 is the initial sampling set (one random repository image). Descriptive only: the cycles are "
+             "nested, so they are not separate evidence.")
+    L.append("")
+    keys = [k for k in (head, "max_precision") if k in pc["evolved"]]
+    cols = " | ".join(f"{_label(k)} {w}" for k in keys for w in ("evolved", "random set", "random queries"))
+    L.append(f"| cycle | SS size | {cols} | route log-ppl evolved | random set |")
+    L.append("| ---: | ---: | " + " | ".join("---:" for _ in range(3 * len(keys))) + " | ---: | ---: |")
+    rf = "route_log_perplexity"
+    for i in pc["cycles"]:
+        vals = " | ".join(_pct(pc[w][k][i]) for k in keys for w in ("evolved", "random_set", "random_queries"))
+        L.append(f"| {i} | {pc['sampling_set_size'][i]:.0f} | {vals} | {pc['evolved'][rf][i]:.3f} | {pc['random_set'][rf][i]:.3f} |")
+    L.append(f"| whole repository | {s0['n_repository']} | "
+             + " | ".join(f"{_pct(pc['whole_repository'][k])} | |" for k in keys) + f" | {pc['whole_repository'][rf]:.3f} | |")
+    L.append("")
+    L.append("`route log-ppl`: mean over route images of min over the sampling set of log Perplexity(d_q | d_j) (lower = "
+             "the set explains the route better; what introspection targets).")
+    L.append("")
+    if res.get("secondary"):
+        L.append("## Secondary: retrieval exponent tau, Wei & Croft's lam and mu (mean over seeds)")
         L.append("")
-        L.append("Algorithm 1 with retrieval weights `Perplexity(d_q|d_j)^-T` (T = 1: the 1/perplexity reading; "
-                 "T = N_q: the literal Eq. 6 product). Each compared per cycle with random repository sets of the "
-                 "same size. Differences are in percentage points, mean over cycles 1..end.")
+        L.append(f"Each variant is Algorithm 1 with one setting changed (lam, mu: the route x repository log-perplexity "
+                 f"recomputed with `topics.RetrievalModel`), compared at the final cycle with random sets of its own "
+                 f"final size ({res['secondary_repeats']} repeats per seed).")
         L.append("")
-        L.append("| retrieval weights | SS size after cycle 1 / end | MP cycle 1 -> end (%) | random set MP cycle 1 -> end (%) "
-                 "| MP evolved - random | per seed | cycles ahead / behind | AP evolved - random |")
-        L.append("| --- | ---: | ---: | ---: | ---: | --- | ---: | ---: |")
-        for r in agg["temperature_sweep"]:
-            L.append(f"| {r['label']} | {r['sizes'][1]:.0f} / {r['sizes'][-1]:.0f} | {_pct(r['max_precision'][1])} -> "
-                     f"{_pct(r['max_precision'][-1])} | {_pct(r['random_max_precision'][1])} -> "
-                     f"{_pct(r['random_max_precision'][-1])} | {100 * r['mp_minus_random_mean']:+.2f} | "
-                     + ", ".join(f"{100 * d:+.2f}" for d in r["mp_minus_random_per_seed"])
-                     + f" | {r['cycles_ahead']} / {r['cycles_behind']} | {100 * r['ap_minus_random_mean']:+.2f} |")
-        L.append("")
-        for r in agg["temperature_sweep"]:
-            L.append(f"<details><summary>{r['label']}: per cycle</summary>")
-            L.append("")
-            L.append("| cycle | SS size | MP evolved | MP random | AP evolved | AP random | route log-ppl evolved | random |")
-            L.append("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
-            for i in range(len(r["sizes"])):
-                L.append(f"| {i} | {r['sizes'][i]:.0f} | {_pct(r['max_precision'][i])} | {_pct(r['random_max_precision'][i])} | "
-                         f"{_pct(r['average_precision'][i])} | {_pct(r['random_average_precision'][i])} | "
-                         f"{r['route_log_perplexity'][i]:.3f} | {r['random_route_log_perplexity'][i]:.3f} |")
-            L.append("")
-            L.append("</details>")
-            L.append("")
-    ts = res["per_seed"][0].get("theme_share")
-    if ts:
-        L.append(f"Theme shares (seed {res['per_seed'][0]['seed']}, %):")
-        L.append("")
-        names = list(ts["repository"])
-        L.append("| set | " + " | ".join(names) + " |")
-        L.append("| --- | " + " | ".join("---:" for _ in names) + " |")
-        for k, v in ts.items():
-            if v:
-                L.append(f"| {k} | " + " | ".join(_pct(v.get(t, 0.0)) for t in names) + " |")
+        L.append(f"| group | variant | SS size cycle 1 / final | {_label(head)} cycle 1 -> final | max precision final "
+                 f"| {_label(head)} minus random set (points) | verdict |")
+        L.append("| --- | --- | ---: | ---: | ---: | ---: | --- |")
+        for r in res["secondary"]:
+            c = r["random_set"][head]
+            ci = "" if c["ci_low"] is None else f" [{100 * c['ci_low']:+.2f}, {100 * c['ci_high']:+.2f}]"
+            mp = _pct(r["final"]["max_precision"]) if "max_precision" in r["final"] else ""
+            L.append(f"| {r['group']} | {r['label']} | {r['sizes'][1]:.0f} / {r['sizes'][-1]:.0f} | "
+                     f"{_pct(r['cycle1'][head])} -> {_pct(r['final'][head])} | {mp} | {100 * c['diff_mean']:+.2f}{ci} | "
+                     f"{c['verdict']} |")
         L.append("")
     if len(seeds) > 1:
-        L.append("## Per seed: max precision per cycle (%)")
+        L.append(f"## Per seed: {_label(head)} per cycle (%)")
         L.append("")
-        L.append("| seed | " + " | ".join(str(i) for i in agg["cycles"]) + " | whole |")
-        L.append("| ---: | " + " | ".join("---:" for _ in agg["cycles"]) + " | ---: |")
+        L.append("| seed | SS size final | " + " | ".join(f"cycle {i}" for i in pc["cycles"]) + " |")
+        L.append("| ---: | ---: | " + " | ".join("---:" for _ in pc["cycles"]) + " |")
         for s in res["per_seed"]:
-            L.append(f"| {s['seed']} | " + " | ".join(_pct(cy["max_precision"]) for cy in s["cycles"])
-                     + f" | {_pct(s['whole_repository']['max_precision'])} |")
+            L.append(f"| {s['seed']} | {s['sizes'][-1]} | " + " | ".join(_pct(v) for v in s["headline_per_cycle"]) + " |")
         L.append("")
-    fd = res.get("figure_data", {})
-    if "fig7" in fd:
-        f7 = fd["fig7"]
-        L.append("## Fig. 7: novelty of urban images under topics learnt on college")
+    L += _figure_sections(res.get("figure_data", {}))
+    t = res["timings"]
+    L.append("## Timings (s)")
+    L.append("")
+    L.append("| seed | scenario build | runs and controls |")
+    L.append("| ---: | ---: | ---: |")
+    for s in res["per_seed"]:
+        L.append(f"| {s['seed']} | {t['build'][str(s['seed'])]['seconds']:.1f} | {t['runs'][str(s['seed'])]:.1f} |")
+    L.append("")
+    L.append(f"Added repeats: {t['added_repeats']:.1f} s. " + (f"Figures: {t['figures']:.1f} s. " if "figures" in t else "")
+             + f"Total: {t['total']:.1f} s.")
+    L.append("")
+    if res.get("figures"):
+        L.append("## Figures")
         L.append("")
-        L.append("| theme | share of all | share of 10 % most novel | share of 10 % least novel | mean log Perplexity "
-                 "| share of words unseen in college (%) |")
-        L.append("| --- | ---: | ---: | ---: | ---: | ---: |")
-        for t, (a, m, l) in f7["theme_share_all_most10_least10"].items():
-            L.append(f"| {t} | {_pct(a)} | {_pct(m)} | {_pct(l)} | {f7['mean_log_perplexity_by_theme'][t]:.2f} | "
-                     f"{_pct(f7['unseen_word_share_by_theme'][t])} |")
+        for f in res["figures"]:
+            L.append(f"![{f}]({f})")
         L.append("")
-        L.append(f"Correlation over urban images of log Perplexity (= log(-R)) with the share of their words never seen "
-                 f"in college: {f7['corr_log_perplexity_unseen_share']:.2f}; with their number of words: "
-                 f"{f7['corr_log_perplexity_n_words']:.2f}.")
-        L.append("")
-        L.append("Most novel: " + ", ".join(f"{e['theme']} (R={e['R']:.0f})" for e in f7["most_novel"]) + ".  ")
-        L.append("Least novel: " + ", ".join(f"{e['theme']} (R={e['R']:.0f})" for e in f7["least_novel"]) + ".")
-        L.append("")
+    return "\n".join(L)
+
+
+def _figure_sections(fd: dict[str, Any]) -> list[str]:
+    L: list[str] = []
     if "fig4_loglik_vs_T" in fd:
-        L.append("## Fig. 4: log-likelihood at convergence against T")
+        sweeps = sorted(set(fd.get("fig34_sweeps", {}).values()))
+        L.append(f"## Fig. 4: log-likelihood at convergence against T ({', '.join(map(str, sweeps))} Gibbs sweeps each)")
         L.append("")
         L.append("| T | " + " | ".join(fd["fig4_loglik_vs_T"]) + " |")
         L.append("| --- | " + " | ".join("---:" for _ in fd["fig4_loglik_vs_T"]) + " |")
@@ -163,36 +179,29 @@ def render_report(res: dict[str, Any]) -> str:
         L.append(f"Maximum at T = {fd['fig4_best_T']}.")
         L.append("")
     if "fig6" in fd:
-        L.append(f"## Fig. 6: retrieval. Top-5 repository images share the query's theme in "
+        L.append(f"## Fig. 6: retrieval. Top-5 repository images share the query's style in "
                  f"{_pct(fd['fig6']['top5_same_theme_all_route'])} % of cases over all route images (chance "
                  f"{_pct(fd['fig6']['chance'])} %).")
         L.append("")
-    if "errors" in fd:
-        L.append("## Figure errors")
+    if "fig7" in fd:
+        f7 = fd["fig7"]
+        L.append("## Fig. 7: novelty of urban images under topics learnt on college")
         L.append("")
-        for k, v in fd["errors"].items():
-            L.append(f"- {k}: `{v}`")
+        L.append("| style | share of all | share of 10 % most novel | share of 10 % least novel | mean log Perplexity "
+                 "| share of words unseen in college (%) |")
+        L.append("| --- | ---: | ---: | ---: | ---: | ---: |")
+        for t, (a, m, l) in f7["theme_share_all_most10_least10"].items():
+            L.append(f"| {t} | {_pct(a)} | {_pct(m)} | {_pct(l)} | {f7['mean_log_perplexity_by_theme'][t]:.2f} | "
+                     f"{_pct(f7['unseen_word_share_by_theme'][t])} |")
         L.append("")
-    t = res["timings"]
-    L.append("## Timings (s)")
-    L.append("")
-    L.append("| seed | scenario build | of which world | vision | topics | fabmap | evolution + controls | median cycle |")
-    L.append("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
-    for s in res["per_seed"]:
-        b = t["build"][str(s["seed"])]
-        L.append(f"| {s['seed']} | {b['seconds']:.1f} | {b.get('world', 0):.1f} | {b.get('vision', 0):.1f} | "
-                 f"{b.get('topics', 0):.1f} | {b.get('fabmap', 0):.1f} | {t['evolution'][str(s['seed'])]:.2f} | "
-                 f"{s['step_seconds_median'] * 1000:.2f} ms |")
-    L.append("")
-    if "figures" in t:
-        L.append(f"Figures: {t['figures']:.1f} s. Total: {t['total']:.1f} s.")
-    else:
-        L.append(f"Total: {t['total']:.1f} s.")
-    L.append("")
-    if res["figures"]:
-        L.append("## Figures")
+        L.append(f"Correlation over urban images of log Perplexity with the share of their words never seen in college: "
+                 f"{f7['corr_log_perplexity_unseen_share']:.2f}; with their number of words: "
+                 f"{f7['corr_log_perplexity_n_words']:.2f}.")
         L.append("")
-        for f in res["figures"]:
-            L.append(f"![{f}]({f})")
+    for k, v in fd.get("skipped", {}).items():
+        L.append(f"- {k} skipped: {v}")
+    for k, v in fd.get("errors", {}).items():
+        L.append(f"- {k} failed: `{v}`")
+    if fd.get("skipped") or fd.get("errors"):
         L.append("")
-    return "\n".join(L)
+    return L

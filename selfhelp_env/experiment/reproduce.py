@@ -1,97 +1,386 @@
-"""The whole experiment: seeds, runs, aggregation, figures, files."""
+"""The whole experiment: build each seed's scenario, run Algorithm 1 and its controls, add random
+repeats until the Monte Carlo error is small enough, summarise, draw, and write the files.
+
+Randomness: everything of seed ``s`` flows from ``numpy.random.default_rng([s, stream, ...])``:
+stream 0 the initial sampling set (shared by Algorithm 1 and its controls, so they are paired),
+1 Algorithm 1's retrieval draws, 2 the random equal-size sets of the claims (one sub-stream per
+repeat), 3 the random-queries runs (one per repeat), 5 the per-cycle random sets of the tables.
+"""
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import json
 import logging
 import os
 import platform
+import tempfile
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
 from selfhelp_env import _config
 from selfhelp_env.cache import Cache, as_cache
+from selfhelp_env.evolution import EvolutionArrays, EvolutionConfig, SamplingSetEvolution
+from selfhelp_env.experiment import analysis as an
+from selfhelp_env.experiment import runs
 
 log = logging.getLogger(__name__)
 
-from selfhelp_env.experiment.analysis import aggregate
-from selfhelp_env.experiment.figdata import make_figures
-from selfhelp_env.experiment.report import render_report
-from selfhelp_env.experiment.runs import _tqdm, run_seed
+#: default and cap of the random repeats per seed (random sets and random-query runs)
+RANDOM_REPEATS = 20
+MAX_RANDOM_REPEATS = 640
+#: random repeats of each secondary variant's equal-size control (fixed, not adaptive)
+SECONDARY_REPEATS = 10
+#: the retrieval exponent sweep: multiples of the preset's tau, plus the two literal readings
+TAU_FACTORS = (0.25, 0.5, 1.0, 2.0, 4.0)
+#: Wei & Croft's mixing weight (0 = pure topic model) and Dirichlet mass (their paper: 1000)
+LAM_GRID = (0.0, 0.3, 0.5, 0.7, 0.9, 1.0)
+MU_GRID = (10.0, 100.0, 400.0, 1000.0, 3000.0)
+#: bytes held per repeat, seed and metric (final values; per-cycle values of random queries)
+_BYTES_PER_VALUE = 8
+
+
+@dataclass(frozen=True)
+class Variant:
+    """A secondary variant of Algorithm 1: EvolutionConfig overrides and/or other ``lam``/``mu``."""
+
+    group: str
+    label: str
+    evolution: Mapping[str, Any] = field(default_factory=dict)
+    lam: float | None = None
+    mu: float | None = None
+
+
+def secondary_variants(evolution: EvolutionConfig, topics: Any) -> list[Variant]:
+    """The tau, lam and mu sweeps around the scenario's settings (secondary results)."""
+    tau = evolution.temperature
+    out = [Variant("temperature", f"tau = {f * tau:g}" + (" (preset)" if f == 1 else ""),
+                   {"temperature": f * tau, "length_scaled": evolution.length_scaled}) for f in TAU_FACTORS]
+    if evolution.length_scaled or tau != 1.0:
+        out.append(Variant("temperature", "tau = 1 per word (1/perplexity)", {"temperature": 1.0, "length_scaled": False}))
+    if not (evolution.length_scaled and tau == 1.0):
+        out.append(Variant("temperature", "literal Eq. 6 (tau = N_q)", {"temperature": 1.0, "length_scaled": True}))
+    out += [Variant("lam", f"lam = {v:g}" + (" (preset)" if v == topics.lam else ""), lam=v) for v in LAM_GRID]
+    out += [Variant("mu", f"mu = {v:g}" + (" (preset)" if v == topics.mu else "")
+                    + (" (Wei & Croft)" if v == 1000 else ""), mu=v) for v in MU_GRID]
+    return out
+
+
+def estimate_memory(n_seeds: int, max_repeats: int, n_cycles: int, n_metrics: int = len(runs.CLAIM_METRICS) + 1) -> int:
+    """Bytes the repeat values take at the cap (random sets: final values; random queries: every cycle)."""
+    return int(n_seeds * max_repeats * (n_cycles + 2) * n_metrics * _BYTES_PER_VALUE)
+
+
+def available_memory() -> int:
+    try:
+        return int(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):  # pragma: no cover - not POSIX
+        return 1 << 34
+
+
+def check_repeats(random_repeats: Any, max_random_repeats: Any, n_seeds: int, n_cycles: int) -> tuple[int, int]:
+    """Validate the repeat counts, refusing what cannot fit in memory (one-line ValueError)."""
+    r = _config.check_int("random_repeats", random_repeats, 2)
+    cap = _config.check_int("max_random_repeats", max_random_repeats, r)
+    need, have = estimate_memory(n_seeds, cap, n_cycles), available_memory()
+    if need > have // 2:
+        raise ValueError(f"max_random_repeats={cap} needs about {need / 2**30:.1f} GiB for {n_seeds} seeds; "
+                         f"allowed: at most half the available memory ({have / 2**30:.1f} GiB)")
+    return r, cap
+
+
+# ----------------------------------------------------------------------------------------------
+# one seed
+
+
+@dataclass(eq=False)
+class SeedRun:
+    """Everything measured on one scenario seed (typed; ``keys`` index the last axis)."""
+
+    seed: int
+    keys: tuple[str, ...]
+    arrays: EvolutionArrays
+    ev: SamplingSetEvolution
+    initial: np.ndarray
+    evolved: runs.VariantRun
+    random_set: np.ndarray          # (R, K) random sets of the final evolved size
+    random_set_cycles: np.ndarray   # (R0, C, K) random sets of each cycle's size (tables)
+    random_queries: np.ndarray      # (R, C, K)
+    whole: dict[str, float]
+    whole_curve: tuple[np.ndarray, np.ndarray]
+    secondary: list[dict[str, Any]]
+    info: dict[str, Any]
+    seconds: float = 0.0
+
+
+def run_seed(scn: Any, seed: int, random_repeats: int, variants: Sequence[Variant] = (), progress: bool = False) -> SeedRun:
+    """Algorithm 1, its three controls and the secondary variants on one scenario."""
+    t0 = time.perf_counter()
+    cfg = scn.config.evolution
+    arrays = runs.as_arrays(scn)
+    ev = runs.evaluator(arrays)
+    initial = np.random.default_rng([seed, 0]).integers(arrays.n_repository, size=1)
+    evolved = runs.run_variant(arrays, cfg, "most_novel", np.random.default_rng([seed, 1]), initial, curves=True)
+    keys = runs.metric_keys(evolved.metrics[0])
+    reps = range(random_repeats)
+    rs = runs.random_set_values(ev, [evolved.sizes[-1]], keys, seed, reps, stream=2)[:, 0, :]
+    rs_cycles = runs.random_set_values(ev, evolved.sizes, keys, seed, reps, stream=5)
+    rq = runs.random_query_values(arrays, cfg, keys, seed, reps, initial, stream=3)
+    whole_m = runs.whole_repository(ev)
+    whole = {**{k: float(v) for k, v in whole_m.summary().items()},
+             runs.ROUTE_FIT: runs.route_fit(arrays, np.arange(arrays.n_repository))}
+    secondary = []
+    for v in _tqdm(variants, progress, desc=f"seed {seed}: secondary", unit="variant", leave=False):
+        arr = runs.variant_arrays(scn, arrays, v.lam, v.mu)
+        vcfg = dataclasses.replace(cfg, **v.evolution)
+        run = evolved if (arr is arrays and vcfg == cfg) else runs.run_variant(
+            arr, vcfg, "most_novel", np.random.default_rng([seed, 1]), initial)
+        vev = ev if arr is arrays else runs.evaluator(arr)
+        vrs = runs.random_set_values(vev, [run.sizes[-1]], keys, seed, range(SECONDARY_REPEATS), stream=2)[:, 0, :]
+        secondary.append({"final": run.vector(keys), "cycle1": run.vector(keys, 1), "sizes": run.sizes,
+                          "headline": run.series(keys[0]), "random_set": vrs})
+    info = {
+        "seed": int(seed),
+        "n_repository": int(arrays.n_repository),
+        "n_route": int(arrays.n_route),
+        "n_gt_pairs": int(np.asarray(arrays.gt_pairs).shape[0]),
+        "n_tolerant_pairs": int(np.asarray(getattr(arrays, "tolerant_pairs", None) if getattr(arrays, "tolerant_pairs", None)
+                                           is not None else arrays.gt_pairs).shape[0]),
+        "n_queries_with_true_match": int(np.asarray(ev.has_true_match).sum()),
+        "initial": initial.tolist(),
+        "sizes": evolved.sizes.tolist(),
+        "headline_per_cycle": evolved.series(keys[0]).tolist(),
+        "final_sampling_set": evolved.sampling_sets[-1].tolist(),
+        "queries": [q.tolist() for q in evolved.queries],
+        "step_seconds_median": float(np.median(evolved.step_seconds)) if evolved.step_seconds else 0.0,
+    }
+    return SeedRun(seed, keys, arrays, ev, initial, evolved, rs, rs_cycles, rq, whole, runs._curve(whole_m), secondary,
+                   info, time.perf_counter() - t0)
+
+
+# ----------------------------------------------------------------------------------------------
+# across seeds
+
+
+def _final(seed_runs: Sequence[SeedRun], k: int) -> np.ndarray:
+    return np.array([s.evolved.vector(s.keys)[k] for s in seed_runs])
+
+
+def controls(seed_runs: Sequence[SeedRun]) -> dict[str, dict[str, dict[str, Any]]]:
+    """``{claim: {metric: claim dict}}`` (see :mod:`.analysis`) over the seeds."""
+    keys = seed_runs[0].keys
+    out: dict[str, dict[str, dict[str, Any]]] = {c: {} for c in an.CLAIMS}
+    for k, key in enumerate(keys):
+        if key == runs.ROUTE_FIT:
+            continue
+        ev = _final(seed_runs, k)
+        c1 = np.array([s.evolved.vector(keys, 1)[k] for s in seed_runs])
+        out["rise"][key] = an.claim(ev, c1)
+        rs = [s.random_set[:, k] for s in seed_runs]
+        out["random_set"][key] = an.claim(ev, [r.mean() for r in rs], rs)
+        rq = [s.random_queries[:, -1, k] for s in seed_runs]
+        out["random_queries"][key] = an.claim(ev, [r.mean() for r in rq], rq)
+        out["whole_repository"][key] = an.claim(ev, [s.whole[key] for s in seed_runs])
+    return out
+
+
+def add_repeats(seed_runs: Sequence[SeedRun], start: int, cap: int, progress: bool = False) -> dict[str, dict[str, Any]]:
+    """Double the random repeats of each random control until its Monte Carlo error is under a
+    third of every metric's interval half-width, or ``cap`` repeats. Returns what was done."""
+    done: dict[str, dict[str, Any]] = {}
+    for name in ("random_set", "random_queries"):
+        r = start
+        while True:
+            claims = controls(seed_runs)[name]
+            failing = [k for k, c in claims.items() if an.mc_ok(c) is False]
+            if not failing or r >= cap:
+                break
+            add = range(r, min(cap, 2 * r))
+            for s in _tqdm(seed_runs, progress, desc=f"{name}: {add.stop} repeats", unit="seed", leave=False):
+                if name == "random_set":
+                    new = runs.random_set_values(s.ev, [s.evolved.sizes[-1]], s.keys, s.seed, add, stream=2)[:, 0, :]
+                    s.random_set = np.concatenate([s.random_set, new])
+                else:
+                    new = runs.random_query_values(s.arrays, s.evolved.config, s.keys, s.seed, add, s.initial, stream=3)
+                    s.random_queries = np.concatenate([s.random_queries, new])
+            r = add.stop
+        done[name] = {"repeats": int(r), "mc_below_third_of_half_width": not failing, "cap": int(cap),
+                      "metrics_above": failing}
+    return done
+
+
+def per_cycle(seed_runs: Sequence[SeedRun]) -> dict[str, Any]:
+    """Means over seeds, per cycle, of every metric: Algorithm 1, random sets of each cycle's
+    size (the first repeats), random queries; sampling-set sizes."""
+    keys = seed_runs[0].keys
+    ev = np.array([[s.evolved.vector(keys, c) for c in range(len(s.evolved.metrics))] for s in seed_runs])
+    rs = np.array([s.random_set_cycles.mean(0) for s in seed_runs])
+    rq = np.array([s.random_queries.mean(0) for s in seed_runs])
+    return {
+        "cycles": list(range(ev.shape[1])),
+        "sampling_set_size": np.mean([s.evolved.sizes for s in seed_runs], axis=0).tolist(),
+        "evolved": {k: ev[:, :, i].mean(0).tolist() for i, k in enumerate(keys)},
+        "evolved_sd": {k: ev[:, :, i].std(0).tolist() for i, k in enumerate(keys)},
+        "random_set": {k: rs[:, :, i].mean(0).tolist() for i, k in enumerate(keys)},
+        "random_queries": {k: rq[:, :, i].mean(0).tolist() for i, k in enumerate(keys)},
+        "whole_repository": {k: float(np.mean([s.whole[k] for s in seed_runs])) for k in keys},
+    }
+
+
+def secondary_summary(seed_runs: Sequence[SeedRun], variants: Sequence[Variant]) -> list[dict[str, Any]]:
+    """Per variant: mean final metrics and sizes, and evolved minus random equal-size set."""
+    keys = seed_runs[0].keys
+    out = []
+    for i, v in enumerate(variants):
+        recs = [s.secondary[i] for s in seed_runs]
+        fin = np.array([r["final"] for r in recs])
+        row = {"group": v.group, "label": v.label, "evolution": dict(v.evolution), "lam": v.lam, "mu": v.mu,
+               "final": {k: float(fin[:, j].mean()) for j, k in enumerate(keys)},
+               "cycle1": {k: float(np.mean([r["cycle1"][j] for r in recs])) for j, k in enumerate(keys)},
+               "sizes": np.mean([r["sizes"] for r in recs], axis=0).tolist(),
+               "headline_per_cycle": np.mean([r["headline"] for r in recs], axis=0).tolist(),
+               "random_set": {}}
+        for j, k in enumerate(keys):
+            if k != runs.ROUTE_FIT:
+                reps = [r["random_set"][:, j] for r in recs]
+                row["random_set"][k] = an.claim(fin[:, j], [x.mean() for x in reps], reps)
+        out.append(row)
+    return out
+
+
+# ----------------------------------------------------------------------------------------------
+# the experiment
+
+
+def _tqdm(iterable, progress: bool, **kw):
+    if not progress:
+        return iterable
+    from tqdm.auto import tqdm
+
+    return tqdm(iterable, **kw)
+
+
+def build_scenario(preset: str, seed: int, overrides: Mapping[str, Any] | None, cache: Cache,
+                   progress: bool, folders: Mapping[str, Any] | None = None):
+    """The scenario of one seed: the simulated worlds, or image folders (``folders`` with keys
+    ``repository``, ``route`` and optionally ``topics_set``; see ``ImageSet.from_folder``)."""
+    from selfhelp_env.scenario import Scenario, ScenarioConfig
+
+    cfg = ScenarioConfig.from_preset(preset, seed=seed, **(overrides or {}))
+    if not folders:
+        return Scenario.build(cfg, cache=cache, progress=progress)
+    from selfhelp_env.world import ImageSet
+
+    sets = {role: (ImageSet.from_folder(folders[role]) if folders.get(role) else None)
+            for role in ("repository", "route", "topics_set")}
+    return Scenario.from_images(cfg, sets["repository"], sets["route"], sets["topics_set"], cache=cache, progress=progress)
+
+
+def check_folders(folders: Mapping[str, Any] | None) -> dict[str, str] | None:
+    """Image-folder inputs: ``repository`` and ``route`` together, each an existing folder;
+    ``topics_set`` optional. ``None`` or all empty: the simulated worlds."""
+    if not folders or not any(folders.values()):
+        return None
+    unknown = sorted(set(folders) - {"repository", "route", "topics_set"})
+    if unknown:
+        raise ValueError(f"folders has unknown roles {unknown}; allowed: repository, route, topics_set")
+    for role in ("repository", "route"):
+        if not folders.get(role):
+            raise ValueError(f"--{role} is missing: an image-folder run needs both --repository and --route")
+    out = {}
+    for role, path in folders.items():
+        if path:
+            p = Path(path).expanduser()
+            if not p.is_dir():
+                raise ValueError(f"--{role.replace('_', '-')}={str(path)!r} is not an existing folder")
+            out[role] = str(p)
+    return out
 
 
 def run_experiment(
     preset: str = "small",
-    seed: int = 0,
-    n_seeds: int = 1,
+    seeds: Any = (0,),
     out: str | os.PathLike = "results/small",
     cache: Cache | str | None = None,
     progress: bool = True,
-    random_repeats: int = 5,
+    random_repeats: int = RANDOM_REPEATS,
+    max_random_repeats: int = MAX_RANDOM_REPEATS,
     figures: bool = True,
-    overrides: dict[str, Any] | None = None,
+    secondary: bool = True,
+    overrides: Mapping[str, Any] | None = None,
+    folders: Mapping[str, Any] | None = None,
+    command: str | None = None,
 ) -> dict[str, Any]:
-    """Run the experiment and write ``results.json``, ``report.md`` and the figures into ``out``."""
-    from selfhelp_env.scenario import Scenario, ScenarioConfig
+    """Run the experiment over ``seeds`` (anything :func:`selfhelp_env.scenario.resolve_seeds`
+    takes) and write ``results.json`` (atomically), ``report.md`` and the figures into ``out``.
+    Every argument and location is checked before any work; ``out`` is created only at the end."""
+    from selfhelp_env.experiment.figdata import make_figures
+    from selfhelp_env.experiment.report import render_report
+    from selfhelp_env.scenario import ScenarioConfig, resolve_seeds
 
     _config.check_preset(preset)
-    _config.check_int("seed", seed, 0)
-    _config.check_int("n_seeds", n_seeds, 1)
-    _config.check_int("random_repeats", random_repeats, 1)
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    cache = as_cache(cache)
+    seeds = list(resolve_seeds(seeds))
+    folders = check_folders(folders)
+    out = _config.check_output_dir("out", out)
+    if not isinstance(cache, Cache):
+        cache = as_cache(_config.check_cache_dir("cache", cache))
+    cfg0 = ScenarioConfig.from_preset(preset, seed=seeds[0], **(overrides or {}))  # validates the overrides
+    random_repeats, max_random_repeats = check_repeats(random_repeats, max_random_repeats, len(seeds),
+                                                       cfg0.evolution.n_cycles)
+    variants = secondary_variants(cfg0.evolution, cfg0.topics) if secondary else []
     t_all = time.perf_counter()
-    timings: dict[str, Any] = {"build": {}, "evolution": {}}
-    per_seed, first_scn = [], None
-    seeds = list(range(seed, seed + n_seeds))
-    for s in _tqdm(seeds, progress and n_seeds > 1, desc="scenario seeds", unit="seed"):
+    timings: dict[str, Any] = {"build": {}, "runs": {}}
+    seed_runs: list[SeedRun] = []
+    first_scn = None
+    for s in _tqdm(seeds, progress and len(seeds) > 1, desc="scenario seeds", unit="seed"):
         t = time.perf_counter()
-        scn = Scenario.build(ScenarioConfig.from_preset(preset, seed=s, **(overrides or {})), cache=cache, progress=progress)
+        scn = build_scenario(preset, s, overrides, cache, progress, folders)
         timings["build"][str(s)] = {"seconds": time.perf_counter() - t, **{k: float(v) for k, v in scn.timings.items()}}
-        t = time.perf_counter()
-        per_seed.append(run_seed(scn, s, random_repeats, progress))
-        timings["evolution"][str(s)] = time.perf_counter() - t
+        seed_runs.append(run_seed(scn, s, random_repeats, variants, progress))
+        timings["runs"][str(s)] = seed_runs[-1].seconds
         if first_scn is None:
             first_scn = scn
         else:
             del scn
-    agg = aggregate(per_seed)
-    fig_info: dict[str, Any] = {}
-    fig_files: list[str] = []
-    if figures:
-        t = time.perf_counter()
-        fig_info, fig_files = make_figures(first_scn, per_seed, agg, out, cache, progress)
-        timings["figures"] = time.perf_counter() - t
-    timings["total"] = time.perf_counter() - t_all
-    results = {
+    t = time.perf_counter()
+    repeats = add_repeats(seed_runs, random_repeats, max_random_repeats, progress)
+    timings["added_repeats"] = time.perf_counter() - t
+    results: dict[str, Any] = {
+        "command": command or f"run_experiment(preset={preset!r}, seeds={seeds!r})",
         "preset": preset,
         "seeds": seeds,
+        "source": folders or "simulated worlds",
+        "headline_metric": seed_runs[0].keys[0],
+        "metrics": [k for k in seed_runs[0].keys if k != runs.ROUTE_FIT],
+        "evidence": an.EVIDENCE,
+        "interval": {"confidence": an.CONFIDENCE, "method": "scipy.stats.bootstrap, paired (one-sample) BCa",
+                     "n_resamples": an.N_RESAMPLES, "min_seeds": an.MIN_SEEDS_FOR_INTERVAL},
+        "claims_meaning": an.CLAIMS,
+        "claims": controls(seed_runs),
+        "random_repeats": repeats,
+        "per_cycle": per_cycle(seed_runs),
+        "secondary": secondary_summary(seed_runs, variants),
+        "secondary_repeats": SECONDARY_REPEATS,
+        "per_seed": [s.info for s in seed_runs],
         "config": _config_summary(first_scn),
-        "aggregate": agg,
-        "per_seed": [_public(s) for s in per_seed],
-        "figures": fig_files,
-        "figure_data": fig_info,
         "timings": timings,
         "machine": {"python": platform.python_version(), "cpus": os.cpu_count()},
     }
-    (out / "results.json").write_text(json.dumps(results, indent=1, default=_json_default))
-    (out / "report.md").write_text(render_report(results))
+    out.mkdir(parents=True, exist_ok=True)
+    fig_files: list[str] = []
+    if figures:
+        t = time.perf_counter()
+        results["figure_data"], fig_files = make_figures(first_scn, seed_runs[0], results, out, cache, progress)
+        timings["figures"] = time.perf_counter() - t
+    results["figures"] = fig_files
+    timings["total"] = time.perf_counter() - t_all
+    write_json_atomic(out / "results.json", results)
+    _write_text_atomic(out / "report.md", render_report(results))
     return results
-
-
-def _public(obj):
-    """Drop private (``_``-prefixed) keys, recursively, before writing JSON."""
-    if isinstance(obj, dict):
-        return {k: _public(v) for k, v in obj.items() if not str(k).startswith("_")}
-    if isinstance(obj, list):
-        return [_public(v) for v in obj]
-    return obj
 
 
 def _json_default(o):
@@ -99,11 +388,29 @@ def _json_default(o):
         return o.item()
     if isinstance(o, np.ndarray):
         return o.tolist()
-    return str(o)
+    if isinstance(o, Path):
+        return str(o)
+    raise TypeError(f"{type(o).__name__} is not JSON serialisable")
+
+
+def _write_text_atomic(path: Path, text: str) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def write_json_atomic(path: Path, obj: Any) -> None:
+    """Write JSON to a temporary file in the same folder, then rename it over ``path``."""
+    _write_text_atomic(Path(path), json.dumps(obj, indent=1, default=_json_default, allow_nan=False))
 
 
 def _config_summary(scn) -> dict[str, Any]:
-    import dataclasses
-
     c = scn.config
     return {p: dataclasses.asdict(getattr(c, p)) for p in ("world", "vision", "topics", "fabmap", "evolution")}
