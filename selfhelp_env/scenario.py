@@ -49,7 +49,8 @@ log = logging.getLogger(__name__)
 
 SCENARIO_VERSION = "2"
 
-__all__ = ["SCENARIO_VERSION", "SPLITS", "WORLD_ROLES", "Scenario", "ScenarioConfig", "resolve_seeds", "world_sources"]
+__all__ = ["SCENARIO_VERSION", "SPLITS", "WORLD_ROLES", "PoolEntry", "Scenario", "ScenarioConfig", "ScenarioPool",
+           "build_scenarios", "pool_key", "resolve_seeds", "world_sources"]
 
 #: Named scenario seed ranges: agents and settings are tuned on ``train`` only; ``heldout`` is for
 #: the final comparisons and is never used for tuning.
@@ -138,8 +139,7 @@ class ScenarioConfig:
     evolution: EvolutionConfig
 
     def __post_init__(self) -> None:
-        _config.check_preset(self.preset)
-        _config.check_int("seed", self.seed, 0)
+        _config.set_checked(self, preset=_config.check_preset(self.preset), seed=_config.check_int("seed", self.seed, 0))
         classes = _part_classes()
         for name in _PARTS:
             if not isinstance(getattr(self, name), classes[name]):
@@ -238,17 +238,22 @@ class Scenario:
     # -- the evolution loop ----------------------------------------------------------------
 
     def evolution_arrays(self) -> EvolutionArrays:
-        """The plain-array bundle Algorithm 1 runs on."""
+        """The plain-array bundle Algorithm 1 runs on (strict and, when the route has them,
+        tolerant ground-truth pairs). Raises ``ValueError`` for a FAB-MAP setting the evolution
+        cannot honour (``FabmapConfig.check_evolution_settings``)."""
+        self.config.fabmap.check_evolution_settings()
+        gt = np.asarray(self.route.gt_pairs, dtype=np.int64)
+        tolerant = getattr(self.route, "tolerant_pairs", None)
         return EvolutionArrays(
             route_repo_log_perplexity=self.route_repo_log_perplexity,
             route_repo_loglik=self.route_repo_loglik,
             route_loc_loglik=self.route_loc_loglik,
             route_sections=np.asarray(self.route.sections, dtype=np.int64),
-            gt_pairs=np.asarray(self.route.gt_pairs, dtype=np.int64),
+            gt_pairs=gt,
             exclude_window=int(self.config.fabmap.exclude_window),
-            smoothing=float(self.config.fabmap.smoothing),
             repo_route_log_perplexity=self.repo_route_log_perplexity,
             route_lengths=self.route_bags.words_per_image(),
+            tolerant_pairs=gt if tolerant is None else np.asarray(tolerant, dtype=np.int64),
         )
 
     def evolution(self, config: EvolutionConfig | None = None, rng: np.random.Generator | int | None = None) -> SamplingSetEvolution:
@@ -257,21 +262,45 @@ class Scenario:
             self._arrays = self.evolution_arrays()
         return SamplingSetEvolution(self._arrays, config or self.config.evolution, rng=rng)
 
+    def pool_entry(self) -> "PoolEntry":
+        """What a :class:`ScenarioPool` keeps of this scenario (see :class:`PoolEntry`)."""
+        return PoolEntry(
+            seed=self.config.seed,
+            arrays=self.evolution_arrays(),
+            route_theta=self.route_theta,
+            repo_theta=self.repo_theta,
+            vocab_size=int(self.vocabulary.size),
+            route_styles=_styles(self.route),
+            repo_styles=_styles(self.repository),
+        )
+
+    @classmethod
+    def pool(cls, preset: str, seeds: Any, cache: Cache | str | None = None, workers: int = 1,
+             progress: bool = False, **overrides: Any) -> "ScenarioPool":
+        """The scenarios of ``preset`` for ``seeds`` (see :func:`resolve_seeds`: ``"train"``,
+        ``"0-15"``, ...), with ``overrides`` as in :meth:`ScenarioConfig.from_preset`, loaded
+        memory-mapped from the cache; missing ones are built first by :func:`build_scenarios`
+        with ``workers`` spawned processes."""
+        return ScenarioPool(preset, seeds, cache=cache, workers=workers, progress=progress, **overrides)
+
     # -- building --------------------------------------------------------------------------
 
     @classmethod
-    def build(cls, config: ScenarioConfig, cache: Cache | str | None = None, progress: bool = False) -> "Scenario":
-        """Render the three worlds (each cached) and :meth:`from_images` them."""
+    def build(cls, config: ScenarioConfig, cache: Cache | str | None = None, progress: bool = False,
+              college: bool = True) -> "Scenario":
+        """Render the worlds (each cached) and :meth:`from_images` them. ``college=False`` skips
+        the college set (only the paper's Fig. 7 uses it; pools do not)."""
         from selfhelp_env import world as wd
 
         if not isinstance(config, ScenarioConfig):
             raise ValueError(f"config={config!r} must be a ScenarioConfig")
+        _config.check_choice("college", college, (True, False))
         cache = as_cache(cache)
         t = time.perf_counter()
-        worlds = {name: wd.render_world(name, config.world, config.seed, cache=cache, progress=progress)
-                  for name in WORLD_ROLES.values()}
+        names = [n for r, n in WORLD_ROLES.items() if college or r != "college"]
+        worlds = {n: wd.render_world(n, config.world, config.seed, cache=cache, progress=progress) for n in names}
         world_s = time.perf_counter() - t
-        scn = cls.from_images(config, worlds["urban"], worlds["citycentre"], college=worlds["college"],
+        scn = cls.from_images(config, worlds["urban"], worlds["citycentre"], college=worlds.get("college"),
                               cache=cache, progress=progress, source_keys=world_sources(config))
         scn.timings = {"world": world_s, **scn.timings}
         scn.timings["total"] += world_s
@@ -388,3 +417,211 @@ class Scenario:
             timings=timings,
             cache=cache,
         )
+
+
+# ----------------------------------------------------------------------------------------------
+# pools: many scenarios, as the arrays an environment draws from
+
+POOL_KIND = "scenario-pool"
+
+
+def _styles(images: Any) -> np.ndarray:
+    styles = getattr(images, "styles", None)
+    return np.asarray(images.themes if styles is None else styles).astype(str)
+
+
+@dataclass(frozen=True, eq=False)
+class PoolEntry:
+    """One scenario of a pool: Algorithm 1's arrays plus what an agent may observe.
+
+    ``arrays`` (:class:`~selfhelp_env.evolution.EvolutionArrays`), ``route_theta`` ``(N, T)`` and
+    ``repo_theta`` ``(D, T)`` topic proportions, ``vocab_size``, and the town style of every route
+    and repository image (``route_styles`` ``(N,)``, ``repo_styles`` ``(D,)`` str). Arrays loaded
+    from a pool are read-only memory maps of the cache files.
+    """
+
+    seed: int
+    arrays: EvolutionArrays
+    route_theta: np.ndarray
+    repo_theta: np.ndarray
+    vocab_size: int
+    route_styles: np.ndarray
+    repo_styles: np.ndarray
+
+    def __post_init__(self) -> None:
+        n, d = self.arrays.route_repo_log_perplexity.shape
+        if self.route_theta.ndim != 2 or self.route_theta.shape[0] != n or self.repo_theta.shape != (d, self.route_theta.shape[1]):
+            raise ValueError(f"route_theta {self.route_theta.shape} and repo_theta {self.repo_theta.shape} do not fit "
+                             f"{n} route and {d} repository images with one topic count")
+        if self.route_styles.shape != (n,) or self.repo_styles.shape != (d,):
+            raise ValueError(f"route_styles {self.route_styles.shape} / repo_styles {self.repo_styles.shape}: "
+                             f"expected ({n},) and ({d},)")
+
+    def to_arrays(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        """``(arrays, meta)`` for the cache; :meth:`from_arrays` inverts it."""
+        arrays = {"route_theta": self.route_theta, "repo_theta": self.repo_theta,
+                  "route_styles": self.route_styles, "repo_styles": self.repo_styles}
+        meta: dict[str, Any] = {"seed": int(self.seed), "vocab_size": int(self.vocab_size), "evolution": {}}
+        for f in dataclasses.fields(EvolutionArrays):
+            value = getattr(self.arrays, f.name)
+            if isinstance(value, np.ndarray):
+                arrays[f"evolution.{f.name}"] = value
+            elif value is not None:
+                meta["evolution"][f.name] = value
+        return arrays, meta
+
+    @classmethod
+    def from_arrays(cls, arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any]) -> "PoolEntry":
+        evo = {name.split(".", 1)[1]: a for name, a in arrays.items() if name.startswith("evolution.")}
+        return cls(
+            seed=int(meta["seed"]),
+            arrays=EvolutionArrays(**evo, **meta["evolution"]),
+            route_theta=arrays["route_theta"],
+            repo_theta=arrays["repo_theta"],
+            vocab_size=int(meta["vocab_size"]),
+            route_styles=arrays["route_styles"],
+            repo_styles=arrays["repo_styles"],
+        )
+
+
+def pool_key(config: ScenarioConfig) -> str:
+    """The cache key of a scenario's pool entry: its whole config, its worlds' own keys (world
+    version) and the layout of :class:`EvolutionArrays` (a new field rebuilds old entries)."""
+    from selfhelp_env.vision.build import VERSION as VISION_VERSION
+
+    layout = [f.name for f in dataclasses.fields(EvolutionArrays)]
+    return _config.config_key(POOL_KIND, SCENARIO_VERSION, VISION_VERSION, world_sources(config), layout, config)
+
+
+def _build_entry(config: ScenarioConfig, cache: Cache, progress: bool = False) -> PoolEntry:
+    """Load or build one pool entry (stored memory-mappable)."""
+    def build():
+        return Scenario.build(config, cache=cache, progress=progress, college=False).pool_entry().to_arrays()
+
+    arrays, meta = cache.get_or_build(POOL_KIND, pool_key(config), build, mmap=True)
+    return PoolEntry.from_arrays(arrays, meta)
+
+
+def _pool_worker_init(threads: int) -> None:
+    import cv2
+
+    cv2.setNumThreads(threads)
+    try:
+        import faiss
+
+        faiss.omp_set_num_threads(threads)
+    except ImportError:  # pragma: no cover
+        pass
+
+
+def _pool_worker_build(preset: str, seed: int, overrides: dict[str, Any], root: str) -> tuple[int, float]:
+    t = time.perf_counter()
+    _build_entry(ScenarioConfig.from_preset(preset, seed=seed, **overrides), Cache(root))
+    return seed, time.perf_counter() - t
+
+
+#: thread-count variables a spawned builder inherits (set only when the caller has not set them)
+_THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")
+
+
+def build_scenarios(preset: str, seeds: Any, workers: int = 2, cache: Cache | str | None = None,
+                    progress: bool = True, **overrides: Any) -> dict[int, float]:
+    """Build the pool entries of ``seeds`` missing from the cache, ``workers`` at a time in
+    spawned processes (``workers=1``: in this process); each process uses ``cpus // workers``
+    BLAS, OpenMP and OpenCV threads. Returns the seconds each built seed took (absent: was
+    already cached). Results do not depend on ``workers``."""
+    import os
+
+    _config.check_preset(preset)
+    seeds = resolve_seeds(seeds)
+    workers = _config.check_int("workers", workers, 1, 64)
+    cache = as_cache(cache)
+    if not cache.enabled:
+        raise ValueError(f"cache={cache!r} is disabled; build_scenarios stores its results in a cache")
+    configs = {s: ScenarioConfig.from_preset(preset, seed=s, **overrides) for s in seeds}
+    todo = [s for s in seeds if not cache.contains(POOL_KIND, pool_key(configs[s]))]
+    done: dict[int, float] = {}
+    if not todo:
+        return done
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=len(todo), desc=f"build {preset} scenarios", unit="scenario")
+    if workers == 1:
+        for s in todo:
+            t = time.perf_counter()
+            _build_entry(configs[s], cache)
+            done[s] = time.perf_counter() - t
+            if bar is not None:
+                bar.update(1)
+    else:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+
+        n = min(workers, len(todo))
+        threads = max(1, (os.cpu_count() or 1) // n)
+        saved = {v: os.environ.get(v) for v in _THREAD_VARS}
+        for v in _THREAD_VARS:
+            os.environ.setdefault(v, str(threads))
+        try:
+            with ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("spawn"),
+                                     initializer=_pool_worker_init, initargs=(threads,)) as ex:
+                futures = [ex.submit(_pool_worker_build, preset, s, dict(overrides), str(cache.root)) for s in todo]
+                for fut in as_completed(futures):
+                    s, seconds = fut.result()
+                    done[s] = seconds
+                    if bar is not None:
+                        bar.update(1)
+        finally:
+            for v, old in saved.items():
+                if old is None:
+                    os.environ.pop(v, None)
+        log.info("built %d %s scenarios with %d workers (%d threads each)", len(todo), preset, n, threads)
+    if bar is not None:
+        bar.close()
+    return done
+
+
+class ScenarioPool:
+    """Scenarios of one preset for several seeds, memory-mapped from the cache (see
+    :meth:`Scenario.pool`). ``len(pool)``, ``pool.seeds``, ``seed in pool``, ``pool.get(seed)``."""
+
+    def __init__(self, preset: str, seeds: Any, cache: Cache | str | None = None, workers: int = 1,
+                 progress: bool = False, **overrides: Any) -> None:
+        self.preset = _config.check_preset(preset)
+        self.seeds = resolve_seeds(seeds)
+        self.overrides = dict(overrides)
+        self.cache = as_cache(cache)
+        _config.check_int("workers", workers, 1, 64)
+        configs = {s: ScenarioConfig.from_preset(preset, seed=s, **overrides) for s in self.seeds}
+        if self.cache.enabled:
+            build_scenarios(preset, self.seeds, workers=workers, cache=self.cache, progress=progress, **overrides)
+        t = time.perf_counter()
+        self._entries = {s: _build_entry(configs[s], self.cache) for s in self.seeds}
+        log.info("pool of %d %s scenarios loaded in %.2f s", len(self.seeds), preset, time.perf_counter() - t)
+
+    def __len__(self) -> int:
+        return len(self.seeds)
+
+    def __contains__(self, seed: Any) -> bool:
+        return seed in self._entries
+
+    def __iter__(self):
+        return iter(self.seeds)
+
+    def __repr__(self) -> str:
+        return f"ScenarioPool({self.preset!r}, seeds={_seed_text(self.seeds)}, cache={self.cache.root})"
+
+    def get(self, seed: int) -> PoolEntry:
+        """The entry of scenario ``seed`` (``ValueError`` if it is not in the pool)."""
+        entry = self._entries.get(seed) if isinstance(seed, (int, np.integer)) else None
+        if entry is None:
+            raise ValueError(f"seed={seed!r} is not in this pool; allowed: {_seed_text(self.seeds)}")
+        return entry
+
+
+def _seed_text(seeds: tuple[int, ...]) -> str:
+    if len(seeds) > 2 and seeds == tuple(range(seeds[0], seeds[-1] + 1)):
+        return f"{seeds[0]}-{seeds[-1]}"
+    return ", ".join(map(str, seeds))

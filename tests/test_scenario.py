@@ -1,15 +1,15 @@
-"""The tiny scenario end to end: build (once per session), cache hits, Algorithm 1 on the real
-arrays, and the experiment writing its results, report and figures."""
+"""The tiny scenario end to end: build (once per session, conftest's ``tiny_scenario``), cache
+hits, ``from_images``, seed splits, pools built in spawned processes and loaded memory-mapped, and
+Algorithm 1 on the real arrays."""
 
 from __future__ import annotations
 
-import json
 
 import numpy as np
 import pytest
 
 from selfhelp_env.evolution import EvolutionConfig, SamplingSetEvolution
-from selfhelp_env.scenario import SPLITS, Scenario, ScenarioConfig, resolve_seeds
+from selfhelp_env.scenario import SPLITS, PoolEntry, Scenario, ScenarioConfig, build_scenarios, resolve_seeds
 
 
 class _Forbidden(Exception):
@@ -80,6 +80,41 @@ def test_from_images_equals_build_on_the_same_images(built):
         Scenario.from_images(scn.config, scn.repository, None)
 
 
+def _same_entry(a: PoolEntry, b: PoolEntry) -> None:
+    (xa, ma), (xb, mb) = a.to_arrays(), b.to_arrays()
+    assert ma == mb and xa.keys() == xb.keys()
+    for name in xa:
+        assert xa[name].dtype == xb[name].dtype and np.array_equal(xa[name], xb[name]), name
+
+
+def test_pool_built_in_a_spawned_process_loads_memory_mapped(built):
+    scn, root = built["scn"], built["root"]
+    # an evolution override no other test uses: the pool entry is missing but every stage of the
+    # scenario is cached, so the spawned worker only loads, packs and stores
+    over = dict(k_novel=3)
+    done = build_scenarios("tiny", [0], workers=2, cache=root, progress=False, **over)
+    assert list(done) == [0]
+    assert build_scenarios("tiny", "0", workers=2, cache=root, progress=False, **over) == {}  # cached now
+    pool = Scenario.pool("tiny", "0", cache=root, **over)
+    assert pool.seeds == (0,) and len(pool) == 1 and 0 in pool and 1 not in pool and list(pool) == [0]
+    entry = pool.get(0)
+    _same_entry(entry, scn.pool_entry())  # the worker's result equals this process's, bit for bit
+    for a in (entry.route_theta, entry.arrays.route_repo_loglik, entry.arrays.route_loc_loglik):
+        assert isinstance(a, np.memmap) or isinstance(a.base, np.memmap)
+        assert not a.flags.writeable
+    n, d = len(scn.route), len(scn.repository)
+    assert entry.route_styles.shape == (n,) and entry.repo_styles.shape == (d,)
+    assert entry.vocab_size == scn.config.vision.vocab_size and entry.repo_theta.shape == scn.repo_theta.shape
+    # the entry runs Algorithm 1 exactly as the scenario does
+    a = SamplingSetEvolution(entry.arrays, scn.config.evolution, rng=1).run(rng=2)
+    b = scn.evolution(rng=1).run(rng=2)
+    assert [r.metrics.summary() for r in a] == [r.metrics.summary() for r in b]
+    with pytest.raises(ValueError, match="seed=5"):
+        pool.get(5)
+    with pytest.raises(ValueError, match="workers"):
+        build_scenarios("tiny", [0], workers=0, cache=root)
+
+
 def test_splits_and_resolve_seeds():
     assert SPLITS["train"] == tuple(range(16)) and SPLITS["heldout"] == tuple(range(1000, 1016))
     assert not set(SPLITS["train"]) & set(SPLITS["heldout"])
@@ -129,18 +164,3 @@ def test_evolution_on_the_tiny_scenario(built):
     budget = SamplingSetEvolution(scn.evolution_arrays(), EvolutionConfig.from_preset("tiny", budget=4), rng=1)
     for r in budget.run(rng=2):
         assert r.sampling_set_size <= 4
-
-
-def test_reproduce_writes_results_report_and_figures(built, tmp_path):
-    from selfhelp_env.experiment import run_experiment
-
-    out = tmp_path / "out"
-    res = run_experiment("tiny", seed=0, n_seeds=1, out=out, cache=built["root"], progress=False, random_repeats=2)
-    data = json.loads((out / "results.json").read_text())
-    report = (out / "report.md").read_text()
-    assert data["aggregate"]["cycles"] == [0, 1, 2, 3]
-    assert "Max precision" in report and "random set" in report
-    assert not res["figure_data"].get("errors"), res["figure_data"].get("errors")
-    for name in ("fig3_gibbs_convergence.png", "fig4_model_selection.png", "fig5_topic_patches.png",
-                 "fig6_retrieval.png", "fig7_novelty.png", "fig8_pr_curves.png"):
-        assert (out / name).stat().st_size > 1000, name

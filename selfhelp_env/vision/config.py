@@ -68,16 +68,20 @@ class VisionConfig:
     seed: int = 0
 
     def __post_init__(self) -> None:
-        _config.check_int("vocab_size", self.vocab_size, 2)
-        _config.check_choice("detector", self.detector, DETECTORS)
-        _config.check_int("max_keypoints", self.max_keypoints, 1)
-        _config.check_int("kmeans_iter", self.kmeans_iter, 1, 1000)
-        _config.check_int("kmeans_points_per_word", self.kmeans_points_per_word, 0)
-        _config.check_choice("kmeans_assign", self.kmeans_assign, ("auto", "flat", "hnsw"))
-        _config.check_choice("rootsift", self.rootsift, (True, False))
-        _config.check_float("sift_contrast_threshold", self.sift_contrast_threshold, 0.0, 1.0, lo_open=True)
-        _config.check_choice("preprocess", self.preprocess, PREPROCESS)
-        _config.check_int("seed", self.seed, 0)
+        _config.set_checked(
+            self,
+            vocab_size=_config.check_int("vocab_size", self.vocab_size, 2),
+            detector=_config.check_choice("detector", self.detector, DETECTORS),
+            max_keypoints=_config.check_int("max_keypoints", self.max_keypoints, 1),
+            kmeans_iter=_config.check_int("kmeans_iter", self.kmeans_iter, 1, 1000),
+            kmeans_points_per_word=_config.check_int("kmeans_points_per_word", self.kmeans_points_per_word, 0),
+            kmeans_assign=_config.check_choice("kmeans_assign", self.kmeans_assign, ("auto", "flat", "hnsw")),
+            rootsift=bool(_config.check_choice("rootsift", self.rootsift, (True, False))),
+            sift_contrast_threshold=_config.check_float("sift_contrast_threshold", self.sift_contrast_threshold,
+                                                        0.0, 1.0, lo_open=True),
+            preprocess=_config.check_choice("preprocess", self.preprocess, PREPROCESS),
+            seed=_config.check_int("seed", self.seed, 0),
+        )
 
     @classmethod
     def from_preset(cls, preset: str, **overrides: Any) -> "VisionConfig":

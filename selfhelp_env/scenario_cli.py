@@ -1,0 +1,46 @@
+"""``selfhelp build``: build a pool of scenarios into the cache, several at once in spawned processes.
+
+    selfhelp build --preset small --seeds train --workers 2 [--cache-dir D]
+
+``--seeds`` takes a split name (``train`` = 0-15, ``heldout`` = 1000-1015), a range ``A-B`` or a
+comma list. Scenarios already in the cache are skipped; :meth:`Scenario.pool` then loads them
+memory-mapped.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--preset", default="small", help="paper | small | tiny (default: small)")
+    parser.add_argument("--seeds", default="train", help="split name (train, heldout), A-B or a comma list (default: train)")
+    parser.add_argument("--workers", type=int, default=2, help="scenarios built at once, each in its own process (default: 2)")
+    parser.add_argument("--cache-dir", default=None, help="artefact cache (default: $SELFHELP_CACHE or the user cache)")
+
+
+def run(args: argparse.Namespace) -> int:
+    from selfhelp_env import _config
+    from selfhelp_env.cache import Cache
+    from selfhelp_env.scenario import Scenario, build_scenarios, resolve_seeds
+
+    _config.check_preset(args.preset, "--preset")
+    seeds = resolve_seeds(args.seeds)
+    _config.check_int("--workers", args.workers, 1, max(1, os.cpu_count() or 1) * 4)
+    cache = Cache(_config.check_cache_dir("--cache-dir", args.cache_dir))
+    t = time.perf_counter()
+    built = build_scenarios(args.preset, seeds, workers=args.workers, cache=cache, progress=True)
+    wall = time.perf_counter() - t
+    t = time.perf_counter()
+    pool = Scenario.pool(args.preset, seeds, cache=cache)
+    load = time.perf_counter() - t
+    print(f"{args.preset}: {len(pool)} scenarios in {cache.root}: built {len(built)}, "
+          f"{len(seeds) - len(built)} already cached")
+    if built:
+        per = sorted(built.values())
+        print(f"built in {wall:.1f} s with {args.workers} workers ({wall / len(built):.1f} s per scenario; "
+              f"median {per[len(per) // 2]:.1f} s in a worker)")
+    print(f"pool loads in {load:.2f} s")
+    return 0
