@@ -36,13 +36,34 @@ def episode(env, seed=0, policy="random", rng=0, options=None):
     return out
 
 
+@pytest.fixture(scope="module")
+def real_kw(tiny_scenario, tiny_cache):
+    """The real tiny scenario (conftest's session fixture, seed 0) as a pool of one."""
+    return dict(preset="tiny", source="scenario", scenario_seeds=[0], cache_dir=tiny_cache)
+
+
 @pytest.mark.parametrize("mode", ["counts", "select"])
-def test_checkers(mode):
+def test_checkers_on_the_real_tiny_scenario(real_kw, mode):
     from gymnasium.utils.env_checker import check_env
     from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
-    check_env(gym.make(ENV_ID, action_mode=mode, render_mode="rgb_array", **SYN).unwrapped, skip_render_check=False)
-    sb3_check_env(gym.make(ENV_ID, action_mode=mode, **SYN).unwrapped, warn=True)
+    env = gym.make(ENV_ID, action_mode=mode, render_mode="rgb_array", **real_kw)
+    check_env(env.unwrapped, skip_render_check=False)
+    sb3_check_env(gym.make(ENV_ID, action_mode=mode, **real_kw).unwrapped, warn=True)
+    assert env.unwrapped.backend.label == "scenario/tiny/seed0"
+    # the default gym.make of the issue's "done when" builds too (the training pool of tiny, lazily
+    # loaded backends would render 16 worlds: the registry kwargs are checked instead)
+    assert gym.spec(ENV_ID).entry_point == "selfhelp_env.envs.sampling_set_v1:SamplingSetV1Env"
+
+
+@pytest.mark.parametrize("mode", ["counts", "select"])
+def test_checkers_on_a_synthetic_pool(mode):
+    from gymnasium.utils.env_checker import check_env
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    kw = dict(SYN, scenario_seeds="0-3", action_mode=mode)
+    check_env(gym.make(ENV_ID, render_mode="rgb_array", **kw).unwrapped, skip_render_check=False)
+    sb3_check_env(gym.make(ENV_ID, **kw).unwrapped, warn=True)
 
 
 def test_each_reset_draws_from_the_pool_and_pinning_works():
@@ -243,3 +264,60 @@ def test_render_record_is_frozen_and_drawn():
     assert f.dtype == np.uint8 and f.shape[2] == 3
     assert np.array_equal(f, env.render())
     assert any(t.queried for t in rec.thumbs)
+
+
+@pytest.mark.parametrize("mode", ["counts", "select"])
+def test_oracle_beats_the_paper_policy_one_step_on_the_same_state(mode):
+    from selfhelp_env.agents.oracle import OraclePolicy
+    from selfhelp_env.agents.policies import PaperPolicy
+
+    env = make(action_mode=mode, scenario_seeds="0-2", budget=8)
+    obs, _ = env.reset(seed=2)
+    oracle, paper = OraclePolicy(env), PaperPolicy(env)
+    assert tuple(paper.action.tolist()) in oracle.actions
+    strictly = 0
+    while not env.evolution.done:
+        paper_gain = env.lookahead(paper.predict(obs)[0])
+        a, _ = oracle.predict(obs)
+        assert max(oracle.last_gains.values()) >= paper_gain
+        obs, r, *_ = env.step(a)
+        assert r == max(oracle.last_gains.values())  # the lookahead was exact
+        strictly += r > paper_gain
+    assert strictly >= 1  # the grid holds better actions than the paper's on some state
+
+
+def test_normalise():
+    from selfhelp_env.agents.oracle import normalise
+
+    assert np.allclose(normalise([0.1, 0.3, 0.2], 0.1, 0.3), [0.0, 1.0, 0.5])
+    assert np.allclose(normalise([1.0, 2.0], [0.0, 1.0], [2.0, 3.0]), [0.5, 0.5])  # paired references
+    with pytest.raises(ValueError, match="oracle - random"):
+        normalise([0.1], 0.2, 0.2)
+    with pytest.raises(ValueError, match="returns holds non-finite"):
+        normalise([np.nan], 0.0, 1.0)
+
+
+def test_best_constant_is_tuned_on_training_seeds_only(tmp_path):
+    from selfhelp_env.agents.policies import load_constant, save_constant, tune_constant
+
+    kw = dict(SYN, action_mode="counts")
+    choice = tune_constant(kw, train_seeds="0-1", episodes=1, k_grid=(0, 2, 5), n_grid=(1, 10))
+    assert (choice.k, choice.n) in {(0, 1), (2, 1), (2, 10), (5, 1), (5, 10)}
+    best = max(choice.grid_return.values())
+    assert choice.grid_return[f"{choice.k},{choice.n}"] == best and choice.train_seeds == (0, 1)
+    back = load_constant(save_constant(choice, tmp_path / "c.json"))
+    assert back == choice
+    with pytest.raises(ValueError, match="held-out seeds \\[1000\\]"):
+        tune_constant(kw, train_seeds=[0, 1000], episodes=1)
+
+
+def test_random_policy_respects_drop_masks():
+    from selfhelp_env.agents.policies import RandomPolicy
+
+    env = make(action_mode="select", budget=None)
+    obs, _ = env.reset(seed=0)  # one image in the set: one real drop slot
+    pol = RandomPolicy(env, seed=1)
+    for _ in range(30):
+        a, _ = pol.predict(obs)
+        assert env.action_space.contains(a)
+        assert not a[env.n_candidates + 1: env.n_candidates + env.n_drop_slots].any()

@@ -1,4 +1,8 @@
-"""Roll agents out in ``SelfHelp/SamplingSet-v0`` and collect per-episode records."""
+"""Roll agents out in the SamplingSet environments and collect per-episode records.
+
+Works with ``SelfHelp/SamplingSet-v1`` (one env over a scenario pool; each evaluation episode pins
+its scenario with ``reset(options={"scenario_seed": s})``) and ``-v0`` (one env per scenario seed).
+"""
 
 from __future__ import annotations
 
@@ -8,15 +12,16 @@ from typing import Any, Callable
 import gymnasium as gym
 import numpy as np
 
-import selfhelp_env  # noqa: F401  (registers the environment)
+import selfhelp_env  # noqa: F401  (registers the environments)
 
 ENV_ID = "SelfHelp/SamplingSet-v0"
+ENV_ID_V1 = "SelfHelp/SamplingSet-v1"
 
 
 @dataclass
 class EpisodeRecord:
     """One episode: the return, the metric after every cycle (index 0: the initial sampling set),
-    the sampling-set size after every cycle, and how many images each cycle queried/added."""
+    the sampling-set size after every cycle, and how many images each cycle queried/added/dropped."""
 
     agent: str
     scenario_seed: int
@@ -29,6 +34,8 @@ class EpisodeRecord:
     n_queries: list[int] = field(default_factory=list)
     n_samples: list[int] = field(default_factory=list)
     n_added: list[int] = field(default_factory=list)
+    n_dropped: list[int] = field(default_factory=list)
+    n_removed: list[int] = field(default_factory=list)
 
     @property
     def final_metric(self) -> float:
@@ -45,13 +52,22 @@ class EpisodeRecord:
         return d
 
 
-def run_episode(env: gym.Env, policy: Any, reset_seed: int, agent: str = "agent", deterministic: bool = True) -> EpisodeRecord:
-    """One full episode of ``policy`` (anything with an SB3-style ``predict``) from ``reset(seed)``."""
-    obs, info = env.reset(seed=int(reset_seed))
+def run_episode(
+    env: gym.Env,
+    policy: Any,
+    reset_seed: int,
+    agent: str = "agent",
+    deterministic: bool = True,
+    options: dict[str, Any] | None = None,
+) -> EpisodeRecord:
+    """One full episode of ``policy`` (anything with an SB3-style ``predict``) from
+    ``reset(seed=reset_seed, options=options)``."""
+    obs, info = env.reset(seed=int(reset_seed), options=options)
     u = env.unwrapped
+    seed = info.get("scenario_seed", getattr(u, "scenario_seed", -1))
     rec = EpisodeRecord(
-        agent=agent, scenario_seed=int(getattr(u, "scenario_seed", -1)), reset_seed=int(reset_seed),
-        episode_return=0.0, metric=[float(info[u.reward_name])], max_precision=[info["max_precision"]],
+        agent=agent, scenario_seed=int(seed), reset_seed=int(reset_seed), episode_return=0.0,
+        metric=[float(info[u.reward_name])], max_precision=[info["max_precision"]],
         average_precision=[info["average_precision"]], sampling_set_size=[info["sampling_set_size"]],
     )
     done = False
@@ -74,6 +90,8 @@ def run_episode(env: gym.Env, policy: Any, reset_seed: int, agent: str = "agent"
         rec.n_queries.append(info["n_queries"])
         rec.n_samples.append(info["n_samples"])
         rec.n_added.append(info["n_added"])
+        rec.n_dropped.append(len(info.get("dropped", ())))
+        rec.n_removed.append(len(info["removed"]))
     return rec
 
 
@@ -90,8 +108,12 @@ class MaskedModel:
                                   deterministic=deterministic, action_masks=action_masks)
 
 
-def make_env(**env_kwargs: Any) -> gym.Env:
-    return gym.make(ENV_ID, **env_kwargs)
+def make_env(env_id: str = ENV_ID, **env_kwargs: Any) -> gym.Env:
+    """``gym.make(env_id, **env_kwargs)``; a first positional argument that is not an env id is
+    refused (``make_env(**kwargs)`` keeps meaning v0)."""
+    if env_id not in (ENV_ID, ENV_ID_V1):
+        raise ValueError(f"env_id={env_id!r} is not allowed; choose one of {ENV_ID!r}, {ENV_ID_V1!r}")
+    return gym.make(env_id, **env_kwargs)
 
 
 def evaluate(
@@ -101,11 +123,26 @@ def evaluate(
     scenario_seeds: list[int],
     reset_seeds: list[int],
     progress: Any = None,
+    env_id: str = ENV_ID,
 ) -> list[EpisodeRecord]:
-    """Every (scenario seed, reset seed) episode of one agent; ``progress`` is a tqdm bar or None."""
+    """Every (scenario seed, reset seed) episode of one agent; ``progress`` is a tqdm bar or None.
+
+    v1: one env over the pool ``scenario_seeds``, each episode pinned to its scenario; the same
+    (scenario, reset seed) gives every agent the same initial sampling set (paired comparisons).
+    """
     out = []
+    if env_id == ENV_ID_V1:
+        env = make_env(env_id, **{**env_kwargs, "scenario_seeds": [int(s) for s in scenario_seeds]})
+        policy = make_policy(env)
+        for s in scenario_seeds:
+            for r in reset_seeds:
+                out.append(run_episode(env, policy, r, agent=agent, options={"scenario_seed": int(s)}))
+                if progress is not None:
+                    progress.update(1)
+        env.close()
+        return out
     for s in scenario_seeds:
-        env = make_env(**{**env_kwargs, "scenario_seed": int(s)})
+        env = make_env(env_id, **{**env_kwargs, "scenario_seed": int(s)})
         policy = make_policy(env)
         for r in reset_seeds:
             out.append(run_episode(env, policy, r, agent=agent))

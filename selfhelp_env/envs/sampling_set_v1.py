@@ -179,6 +179,63 @@ class SamplingSetV1Env(gym.Env):
         college: Any = None,
     ) -> None:
         super().__init__()
+        args = dict(locals())
+        for k in ("self", "__class__"):
+            args.pop(k, None)
+        self._configure(**args)
+        self._attach()
+        #: reward cost per image added (default: filling the budget, or the repository, costs FILL_COST)
+        self.sample_cost = (FILL_COST / (self.budget or min(b.backend.n_repository for b in self._pool.values()))
+                            if self._sample_cost_arg is None else self._sample_cost_arg)
+        T, N, K = self.n_topics, self.n_candidates, self.n_drop_slots
+        f32 = np.float32
+        self.observation_space = spaces.Dict({
+            "candidate_novelty": spaces.Box(0.0, 1.0, (N,), f32),
+            "candidate_mask": spaces.Box(0.0, 1.0, (N,), f32),
+            "section_topics": spaces.Box(0.0, 1.0, (T,), f32),
+            "sampling_set_topics": spaces.Box(0.0, 1.0, (T,), f32),
+            "drop_need": spaces.Box(0.0, 1.0, (K,), f32),
+            "drop_mask": spaces.Box(0.0, 1.0, (K,), f32),
+            "sampling_set_size": spaces.Box(0.0, 1.0, (1,), f32),
+            "cycle": spaces.Box(0.0, 1.0, (1,), f32),
+            "metric": spaces.Box(0.0, 1.0, (1,), f32),
+        })
+        if self.action_mode == "counts":
+            nvec = [self.max_queries + 1, self.max_samples + 1]
+        else:
+            nvec = [2] * N + [2] * K + [self.max_samples + 1]
+        self.action_space = spaces.MultiDiscrete(np.array(nvec, dtype=np.int64))
+        self._seed: int | None = None
+        self._started = False
+
+    @classmethod
+    def check_arguments(cls, **kwargs: Any) -> dict[str, Any]:
+        """Validate constructor arguments without loading any scenario (CLI commands call this
+        before any work). Raises ``ValueError`` naming the argument; returns the resolved sizes
+        (``n_cycles``, ``max_queries``, ``max_samples``, ``k_novel``, ``n_samples``, ``budget``,
+        ``scenario_seeds``)."""
+        import inspect
+
+        allowed = set(inspect.signature(cls.__init__).parameters) - {"self"}
+        unknown = sorted(set(kwargs) - allowed)
+        if unknown:
+            raise ValueError(f"unknown SamplingSet-v1 argument(s) {unknown}; allowed: {', '.join(sorted(allowed))}")
+        obj = cls.__new__(cls)
+        obj._configure(**{**_defaults(cls.__init__), **kwargs})
+        if obj.source != "folder":
+            from selfhelp_env.world import WorldConfig
+
+            n_sec = WorldConfig.from_preset(obj.preset).n_sections
+            if obj.n_cycles > n_sec:
+                raise ValueError(f"n_cycles={obj.n_cycles} exceeds the {obj.preset} route's {n_sec} sections; "
+                                 f"allowed: 1..{n_sec}")
+        names = ("n_cycles", "max_queries", "max_samples", "k_novel", "n_samples", "budget", "scenario_seeds")
+        return {k: getattr(obj, k) for k in names}
+
+    def _configure(self, preset, scenario_seeds, n_cycles, reward, sample_cost, budget, removal, temperature,
+                   per_word, action_mode, n_candidates, n_drop_slots, max_queries, max_samples, render_mode,
+                   cache_dir, source, repository, route, college) -> None:
+        """Validate and store the arguments (no scenario is loaded)."""
         self.preset = _config.check_preset(preset)
         self.reward_name = _config.check_choice("reward", reward, REWARDS)
         self.action_mode = _config.check_choice("action_mode", action_mode, ACTION_MODES)
@@ -213,36 +270,16 @@ class SamplingSetV1Env(gym.Env):
         self._folders = {k: v for k, v in (("repository", repository), ("route", route), ("college", college))
                          if v is not None}
         if self.source == "folder":
+            if repository is None or route is None:
+                raise ValueError("source='folder' needs repository=<folder> and route=<folder> (college=<folder> optional)")
             self.scenario_seeds: tuple[int, ...] = (0,)
         else:
+            if self._folders:
+                raise ValueError(f"repository/route/college folders are only read with source='folder', "
+                                 f"not source={self.source!r}")
             from selfhelp_env.scenario import resolve_seeds
 
             self.scenario_seeds = resolve_seeds(scenario_seeds)
-
-        self._attach()
-        #: reward cost per image added (default: filling the budget, or the repository, costs FILL_COST)
-        self.sample_cost = (FILL_COST / (self.budget or min(b.backend.n_repository for b in self._pool.values()))
-                            if self._sample_cost_arg is None else self._sample_cost_arg)
-        T, N, K = self.n_topics, self.n_candidates, self.n_drop_slots
-        f32 = np.float32
-        self.observation_space = spaces.Dict({
-            "candidate_novelty": spaces.Box(0.0, 1.0, (N,), f32),
-            "candidate_mask": spaces.Box(0.0, 1.0, (N,), f32),
-            "section_topics": spaces.Box(0.0, 1.0, (T,), f32),
-            "sampling_set_topics": spaces.Box(0.0, 1.0, (T,), f32),
-            "drop_need": spaces.Box(0.0, 1.0, (K,), f32),
-            "drop_mask": spaces.Box(0.0, 1.0, (K,), f32),
-            "sampling_set_size": spaces.Box(0.0, 1.0, (1,), f32),
-            "cycle": spaces.Box(0.0, 1.0, (1,), f32),
-            "metric": spaces.Box(0.0, 1.0, (1,), f32),
-        })
-        if self.action_mode == "counts":
-            nvec = [self.max_queries + 1, self.max_samples + 1]
-        else:
-            nvec = [2] * N + [2] * K + [self.max_samples + 1]
-        self.action_space = spaces.MultiDiscrete(np.array(nvec, dtype=np.int64))
-        self._seed: int | None = None
-        self._started = False
 
     # -- pool attachment (not pickled) -----------------------------------------------------
 
@@ -557,6 +594,12 @@ class _StepRecord:
     def empty(cls) -> "_StepRecord":
         z = np.zeros(0, dtype=np.int64)
         return cls(z, z, z, z, z, 0, 0)
+
+
+def _defaults(fn: Any) -> dict[str, Any]:
+    import inspect
+
+    return {k: p.default for k, p in inspect.signature(fn).parameters.items() if p.default is not inspect.Parameter.empty}
 
 
 def _index_list(name: str, value: Any, n: int) -> np.ndarray:
