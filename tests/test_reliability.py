@@ -1,0 +1,364 @@
+"""Reliability (issue 15): arguments and locations are checked before any work, bad values are
+refused with a message that names them, numeric config fields hold real numbers.
+
+Every CLI command is driven with bad arguments in a child interpreter (one per command, so
+that no world is ever rendered in the test process). Each case must exit with status 2 within a
+second, print exactly one line naming the argument, and create no file or folder."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import re
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from selfhelp_env import _config, cli
+
+# ----------------------------------------------------------------------------------------------
+# _config: exact conversion or refusal (issue 15 item 3)
+
+
+@pytest.mark.parametrize("value", ["0.7", b"0.7", True, np.bool_(False), None, [0.5], object()])
+def test_check_float_refuses_non_numbers_naming_the_field(value):
+    with pytest.raises(ValueError, match=r"^p=.*a number .*is required"):
+        _config.check_float("p", value, 0.0, 1.0)
+
+
+@pytest.mark.parametrize("value", ["3", 2.0, 1.5, np.float64(2.0), True, None])
+def test_check_int_refuses_strings_bools_and_floats(value):
+    with pytest.raises(ValueError, match=r"^idx=.*integer"):
+        _config.check_int("idx", value, 0)
+
+
+@pytest.mark.parametrize("value, expected", [(np.float32(0.25), 0.25), (np.int64(1), 1.0), (np.array(0.5), 0.5), (1, 1.0)])
+def test_check_float_accepts_numpy_scalars_and_returns_a_python_float(value, expected):
+    got = _config.check_prob("p", value)
+    assert type(got) is float and got == expected
+
+
+@pytest.mark.parametrize("value", [np.int64(3), np.uint8(3), np.array(3), 3])
+def test_check_int_accepts_numpy_integers_and_returns_a_python_int(value):
+    got = _config.check_int("n", value, 0, 5)
+    assert type(got) is int and got == 3
+
+
+def test_huge_int_is_not_a_finite_float():
+    with pytest.raises(ValueError, match="finite"):
+        _config.check_float("x", 10**400)
+
+
+def test_stage_configs_refuse_strings():
+    from selfhelp_env.evolution import EvolutionConfig
+    from selfhelp_env.fabmap import FabmapConfig
+
+    with pytest.raises(ValueError, match="p_z_given_e='0.7'.*a number"):
+        FabmapConfig(p_z_given_e="0.7")
+    with pytest.raises(ValueError, match="temperature='2'.*a number"):
+        EvolutionConfig.from_preset("tiny", temperature="2")
+
+
+def _config_classes():
+    from selfhelp_env.evolution import EvolutionConfig
+    from selfhelp_env.fabmap.config import FabmapConfig
+    from selfhelp_env.topics.config import TopicConfig
+    from selfhelp_env.vision.config import VisionConfig
+    from selfhelp_env.world.config import WorldConfig
+
+    return [WorldConfig, VisionConfig, TopicConfig, FabmapConfig, EvolutionConfig]
+
+
+def _numeric_fields(cls):
+    base = cls.from_preset("tiny")
+    for f in dataclasses.fields(cls):
+        v = getattr(base, f.name)
+        if isinstance(v, (int, float)) and not isinstance(v, bool):
+            yield base, f.name, v
+
+
+@pytest.mark.parametrize("cls", _config_classes(), ids=lambda c: c.__name__)
+def test_config_numeric_fields_refuse_strings_naming_the_field(cls):
+    fields = list(_numeric_fields(cls))
+    assert fields, f"{cls.__name__} has no numeric field in its tiny preset?"
+    for base, name, v in fields:
+        with pytest.raises(ValueError, match=f"{name}="):
+            dataclasses.replace(base, **{name: str(v)})
+
+
+@pytest.mark.parametrize("cls", _config_classes(), ids=lambda c: c.__name__)
+def test_config_numeric_fields_store_plain_numbers(cls):
+    """A numpy scalar is accepted and stored as a Python int / float (so the cache key and the
+    arithmetic downstream do not depend on how the value was given)."""
+    for base, name, v in _numeric_fields(cls):
+        given = np.int64(v) if isinstance(v, int) else np.float32(v)
+        got = getattr(dataclasses.replace(base, **{name: given}), name)
+        assert type(got) is type(v), f"{cls.__name__}.{name} stores {type(got).__name__}, not {type(v).__name__}"
+
+
+# ----------------------------------------------------------------------------------------------
+# locations (contract C6)
+
+
+def _tree(root: Path) -> list[str]:
+    return sorted(str(p.relative_to(root)) for p in root.rglob("*"))
+
+
+def test_check_output_dir(tmp_path):
+    (tmp_path / "file").write_text("x")
+    before = _tree(tmp_path)
+    assert _config.check_output_dir("--out", tmp_path / "new" / "deeper") == tmp_path / "new" / "deeper"
+    assert _config.check_output_dir("--out", str(tmp_path)) == tmp_path
+    for bad, why in [("", "empty"), (None, "empty"), (tmp_path / "file", "existing file"),
+                     (tmp_path / "file" / "sub", "is a file"), ("/proc/x", "not writable"), (3, "directory path")]:
+        with pytest.raises(ValueError, match=f"^--out=.*{why}"):
+            _config.check_output_dir("--out", bad)
+    assert _tree(tmp_path) == before  # the probe leaves nothing behind
+
+
+def test_check_output_dir_refuses_an_unwritable_place(tmp_path, monkeypatch):
+    """Also as root (where chmod does not stop writes): the probe's failure is what counts."""
+    import errno
+    import tempfile
+
+    def refuse(*a, **k):
+        raise OSError(errno.EROFS, "Read-only file system")
+
+    monkeypatch.setattr(tempfile, "mkstemp", refuse)
+    with pytest.raises(ValueError, match="--cache-dir=.*not writable.*Read-only"):
+        _config.check_cache_dir("--cache-dir", tmp_path / "c")
+
+
+def test_check_output_file(tmp_path):
+    assert _config.check_output_file("--out", tmp_path / "a" / "s.PNG", (".png", ".jpg")) == tmp_path / "a" / "s.PNG"
+    for bad, why in [("", "empty"), (tmp_path / "x.txt", "extension '.txt'; allowed: .png, .jpg"),
+                     (tmp_path, "no extension"), ("/proc/x.png", "not writable")]:
+        with pytest.raises(ValueError, match=why):
+            _config.check_output_file("--out", bad, (".png", ".jpg"))
+    (tmp_path / "d.png").mkdir()
+    with pytest.raises(ValueError, match="existing directory"):
+        _config.check_output_file("--out", tmp_path / "d.png", (".png",))
+    assert not (tmp_path / "a").exists()
+
+
+def test_check_cache_dir_default_follows_the_environment(tmp_path, monkeypatch):
+    monkeypatch.setenv("SELFHELP_CACHE", str(tmp_path / "c"))
+    assert _config.check_cache_dir("--cache-dir", None) == tmp_path / "c"
+    monkeypatch.setenv("SELFHELP_CACHE", "/proc/c")
+    with pytest.raises(ValueError, match=r"--cache-dir \(default '/proc/c'\).*SELFHELP_CACHE"):
+        _config.check_cache_dir("--cache-dir", None)
+
+
+# ----------------------------------------------------------------------------------------------
+# the CLI: every command checks everything before any work (issue 15 items 2, 7)
+
+
+def test_help_description_is_whole_sentences(capsys):
+    with pytest.raises(SystemExit):
+        cli.main(["--help"])
+    out = " ".join(capsys.readouterr().out.split())
+    assert cli.DESCRIPTION in out and cli.DESCRIPTION.endswith(".")
+
+
+def test_argument_errors_are_one_line(capsys):
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["nope"])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "invalid choice: 'nope'" in err
+
+
+# Bad arguments per command: (extra argv, a regex the one-line message must match, ignoring case). {F} is an
+# existing file, {D} an existing directory, {B} the (empty) base directory.
+_LOCATIONS = [
+    (["--cache-dir", "/proc/selfhelp"], "--cache-dir"),
+    (["--cache-dir", "{F}"], "--cache-dir"),
+]
+_OUT_DIR = [
+    (["--out", ""], "--out"),
+    (["--out", "{F}"], "--out"),
+    (["--out", "/proc/selfhelp"], "--out"),
+]
+_ENV = [
+    (["--n-cycles", "0"], "n.cycles"),
+    (["--budget", "0"], "budget"),
+    (["--sample-cost", "nan"], "sample.cost"),
+    (["--sample-cost", "-1"], "sample.cost"),
+    (["--episodes", "0"], "--episodes"),
+]
+CASES: dict[str, tuple[list[str], list[tuple[list[str], str]]]] = {
+    # command: (valid base argv, bad cases)
+    "sheet": (["--preset", "tiny", "--out", "{B}/sheet.png"], [
+        (["--out", "{B}/sheet.txt"], "--out"),
+        (["--out", ""], "--out"),
+        (["--out", "/proc/selfhelp.png"], "--out"),
+        (["--out", "{D}"], "--out"),
+        (["--world", "nowhere"], "--world"),
+        (["--preset", "huge"], "--preset"),
+        (["--seed", "-1"], "seed"),
+        *_LOCATIONS,
+    ]),
+    "words": (["--preset", "tiny", "--world", "citycentre"], [
+        (["--world", "nowhere"], "--world"),
+        (["--vocab-world", "nowhere"], "vocab"),
+        (["--preset", "huge"], "preset"),
+        (["--detector", "surf"], "detector"),
+        (["--vocab-size", "0"], "vocab.size"),
+        (["--seed", "-1"], "seed"),
+        *_LOCATIONS,
+    ]),
+    "reproduce": (["--preset", "tiny", "--no-figures", "--no-progress", "--out", "{B}/out"], [
+        (["--seeds", "0"], "seeds"),
+        (["--seed", "-1"], "seed"),
+        (["--random-repeats", "0"], "random"),
+        (["--random-repeats", "1000000000"], "random"),
+        (["--temperature", "nan"], "temperature"),
+        (["--temperature", "-1"], "temperature"),
+        (["--temperature", "1e308"], "temperature"),
+        *_OUT_DIR,
+        *_LOCATIONS,
+    ]),
+    "baseline": (["--preset", "tiny", "--out", "{B}/out"], [
+        *_ENV,
+        (["--k", "-1"], r"--k\b|\bk="),
+        (["--n", "-1"], r"--n\b|\bn="),
+        (["--n", "1000"], r"--n\b|\bn="),
+        (["--scenario-seed", "-1"], "seed"),
+        *_OUT_DIR,
+        *_LOCATIONS,
+    ]),
+    "compare": (["--preset", "tiny", "--out", "{B}/out", "--pool", "1000"], [
+        (["--pool", "x-y"], "pool"),
+        (["--pool", "0-3", "--train-pool", "0-3"], "pool"),  # held-out seeds must be unseen
+        (["--episodes", "0"], "--episodes"),
+        (["--random-runs", "0"], "random.runs"),
+        (["--reps", "0"], "reps"),
+        (["--env-arg", "bogus=1"], "bogus"),
+        *_OUT_DIR,
+        *_LOCATIONS,
+    ]),
+    "build": (["--preset", "tiny", "--seeds", "0"], [
+        (["--seeds", "x-y"], "seeds"),
+        (["--seeds", "5-2"], "seeds"),
+        (["--workers", "0"], "workers"),
+        (["--preset", "huge"], "preset"),
+        *_LOCATIONS,
+    ]),
+    "sweep": (["build", "--preset", "tiny", "--seeds", "0", "--out", "{B}/out"], [
+        (["--seeds", "x-y"], "seeds"),
+        (["--num-cpus", "0"], "num.cpus"),
+        (["--cpus-per-task", "0"], "cpus.per.task"),
+        *_OUT_DIR,
+        *_LOCATIONS,
+    ]),
+}
+
+_CHILD = textwrap.dedent(
+    r"""
+    import contextlib, importlib, io, json, os, signal, sys, time
+    from pathlib import Path
+    from selfhelp_env import cli
+
+    command, base, cases = sys.argv[1], Path(sys.argv[2]), json.loads(sys.argv[3])
+    importlib.import_module(cli.COMMANDS[command][0])  # start-up is not the work being timed
+    os.chdir(base)
+
+    def tree():
+        return sorted(str(p.relative_to(base)) for p in base.rglob("*"))
+
+    def alarm(*_):
+        raise TimeoutError("still working after 30 s")
+
+    signal.signal(signal.SIGALRM, alarm)
+    results = []
+    for argv in cases:
+        before, err = tree(), io.StringIO()
+        t = time.perf_counter()
+        signal.alarm(30)
+        try:
+            with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+                rc = cli.main([command, *argv])
+        except SystemExit as exc:
+            rc = exc.code
+        except BaseException as exc:
+            rc = f"raised {type(exc).__name__}: {exc}"
+        signal.alarm(0)
+        results.append({"rc": rc, "s": time.perf_counter() - t, "err": err.getvalue(),
+                        "created": sorted(set(tree()) - set(before))})
+    print("RESULTS" + json.dumps(results))
+    """
+)
+
+
+@pytest.fixture(scope="module")
+def cli_results(tmp_path_factory):
+    """Run every case of every command in COMMANDS (one child interpreter per command)."""
+    results = {}
+    for command, (base_argv, cases) in CASES.items():
+        if command not in cli.COMMANDS:
+            continue
+        base = tmp_path_factory.mktemp(f"cli-{command}")
+        (base / "afile").write_text("not a directory")
+        (base / "adir").mkdir()
+        fill = {"{B}": str(base), "{F}": str(base / "afile"), "{D}": str(base / "adir")}
+
+        def expand(args):
+            out = []
+            for a in args:
+                for k, v in fill.items():
+                    a = a.replace(k, v)
+                out.append(a)
+            return out
+
+        argvs = []
+        for extra, _ in cases:
+            # the bad option replaces the same option of the valid base argv
+            keep, skip = [], False
+            names = {a for a in extra if a.startswith("--")}
+            for a in base_argv:
+                if skip:
+                    skip = False
+                    continue
+                if a in names:
+                    skip = True
+                    continue
+                keep.append(a)
+            argvs.append(expand(keep + extra))
+        env = {**os.environ, "SELFHELP_CACHE": str(base / "default-cache"), "MPLBACKEND": "Agg"}
+        proc = subprocess.run([sys.executable, "-c", _CHILD, command, str(base), json.dumps(argvs)],
+                              capture_output=True, text=True, timeout=900, env=env)
+        line = next((x for x in proc.stdout.splitlines() if x.startswith("RESULTS")), None)
+        assert line is not None, f"selfhelp {command}: the child died: {proc.stderr[-2000:]}"
+        results[command] = list(zip(argvs, [c[1] for c in cases], json.loads(line[len("RESULTS"):])))
+    return results
+
+
+def test_every_command_has_reliability_cases():
+    missing = sorted(set(cli.COMMANDS) - set(CASES))
+    assert not missing, f"add bad-argument cases for {missing} to CASES"
+
+
+def _case_ids():
+    return [f"{cmd}:{' '.join(extra)}" for cmd, (_, cases) in CASES.items() for extra, _ in cases]
+
+
+@pytest.mark.parametrize("case", _case_ids())
+def test_bad_argument_fails_at_once_in_one_line_creating_nothing(cli_results, case):
+    command, _, extra = case.partition(":")
+    if command not in cli.COMMANDS:
+        pytest.skip(f"selfhelp {command} is not a command (yet): not in cli.COMMANDS")
+    cases = CASES[command][1]
+    index = [" ".join(e) for e, _ in cases].index(extra)
+    argv, name, r = cli_results[command][index]
+    where = f"selfhelp {command} {' '.join(argv)}"
+    lines = r["err"].strip().splitlines()
+    assert r["rc"] == 2, f"{where}: exit status {r['rc']!r}, not 2; stderr: {r['err'][-600:]}"
+    assert len(lines) == 1, f"{where}: {len(lines)} lines on stderr, not one: {r['err'][-600:]}"
+    assert re.search(name, lines[0], re.IGNORECASE), f"{where}: the message does not name {name!r}: {lines[0]}"
+    assert r["s"] < 1.0, f"{where}: failed only after {r['s']:.1f} s (checks must come before the work)"
+    assert r["created"] == [], f"{where}: created {r['created']}"
