@@ -13,6 +13,7 @@ from selfhelp_env.evolution import SamplingSetEvolution
 from selfhelp_env.experiment import analysis as an
 from selfhelp_env.experiment import reproduce as rp
 from selfhelp_env.experiment import runs
+from selfhelp_env.experiment.figdata import figure_sweeps
 
 # ----------------------------------------------------------------------------------------------
 # statistics
@@ -61,6 +62,7 @@ def test_run_variant_is_algorithm_1(tiny_scenario):
     for got, want in zip(run.metrics[1:], manual):
         assert {k: got[k] for k in want} == want
     assert np.array_equal(run.sampling_sets[-1], evo.sampling_set)
+    assert json.loads(json.dumps(run.to_dict()))["sampling_set"] == evo.sampling_set.tolist()
     assert run.sizes.tolist() == [m["sampling_set_size"] for m in run.metrics]
     # random queries: k images of the observed section, reproducible under the same stream
     rq = runs.run_variant(arrays, cfg, "random", np.random.default_rng([0, 3, 0]), initial=[3])
@@ -108,6 +110,7 @@ def seed_runs(tiny_scenario):
 
 def test_claims_and_adaptive_repeats(seed_runs):
     claims = rp.controls(seed_runs)
+    assert json.loads(json.dumps(seed_runs[0].to_dict()))["seed"] == 0
     assert set(claims) == set(an.CLAIMS)
     for name, per_metric in claims.items():
         assert runs.HEADLINE_METRIC in per_metric and "tolerant_recall_at_99" in per_metric and "recall_at_100" in per_metric
@@ -152,17 +155,11 @@ def test_reproduce_writes_results_report_and_figures(tiny_scenario, tiny_cache, 
     fd = res["figure_data"]
     assert not fd.get("errors"), fd.get("errors")
     sweeps = set(fd["fig34_sweeps"].values())
-    assert len(fd["fig34_sweeps"]) >= 5 and sweeps == {rp_figure_sweeps("tiny")}
+    assert len(fd["fig34_sweeps"]) >= 5 and sweeps == {figure_sweeps("tiny", tiny_scenario.config.topics)}
     for name in ("fig3_gibbs_convergence.png", "fig4_model_selection.png", "fig5_topic_patches.png",
                  "fig6_retrieval.png", "fig7_novelty.png", "fig8_pr_curves.png", "secondary_sweeps.png"):
         assert (out / name).stat().st_size > 1000, name
     assert not list(out.glob(".*tmp"))
-
-
-def rp_figure_sweeps(preset):
-    from selfhelp_env.experiment.figdata import FIGURE_SETTINGS
-
-    return FIGURE_SETTINGS[preset]["sweeps"]
 
 
 def test_results_json_is_written_atomically(tmp_path):

@@ -15,20 +15,24 @@ from selfhelp_env.experiment.reproduce import _tqdm
 
 log = logging.getLogger(__name__)
 
-#: per preset: Fig. 3 topic counts (curves per Gibbs sweep; a subset of Fig. 4's), Fig. 4 topic
-#: counts (model selection; at least five), the Gibbs sweeps EVERY Fig. 3/4 chain gets (the
-#: scenario's own model is reused, through the cache, only when its sweeps equal these), and the
-#: sweeps and topic count of the college model (Fig. 7).
+#: per preset: Fig. 3 topic counts (curves per Gibbs sweep; a subset of Fig. 4's) and Fig. 4 topic
+#: counts (model selection; at least five), and the Gibbs sweeps EVERY Fig. 3/4 chain gets
+#: (``None``: the preset's ``TopicConfig.n_iter``, so the scenario's own model is reused from the
+#: cache; a number: every chain, the scenario's T included, is fitted with it). The college model
+#: of Fig. 7 uses the scenario's own TopicConfig.
 FIGURE_SETTINGS: dict[str, dict[str, Any]] = {
     # paper scale: each chain is ~1M tokens per sweep, so 200 sweeps (the paper's Fig. 3: T <= 200
-    # converges within 200 sweeps); the scenario's own T = 50 model (600 sweeps) is refitted
-    "paper": {"fig3_topics": (3, 50, 100), "fig4_topics": (3, 10, 25, 50, 100), "sweeps": 200,
-              "college_iter": 600, "college_topics": 50},
-    "small": {"fig3_topics": (3, 50, 200), "fig4_topics": (3, 10, 25, 50, 100, 200), "sweeps": 300,
-              "college_iter": 300, "college_topics": 50},
-    "tiny": {"fig3_topics": (3, 8), "fig4_topics": (2, 3, 5, 8, 12), "sweeps": 50, "college_iter": 50,
-             "college_topics": 8},
+    # converges within 200 sweeps) instead of the preset's 600
+    "paper": {"fig3_topics": (3, 50, 100), "fig4_topics": (3, 10, 25, 50, 100), "sweeps": 200},
+    "small": {"fig3_topics": (3, 50, 200), "fig4_topics": (3, 10, 25, 50, 100, 200), "sweeps": None},
+    "tiny": {"fig3_topics": (3, 8), "fig4_topics": (2, 3, 5, 8, 12), "sweeps": None},
 }
+
+
+def figure_sweeps(preset: str, topics: Any) -> int:
+    """The Gibbs sweeps of every Fig. 3/4 chain on ``preset`` (``topics``: the scenario's TopicConfig)."""
+    s = FIGURE_SETTINGS[preset]["sweeps"]
+    return int(topics.n_iter if s is None else s)
 
 
 def _t_label(evolution) -> str:
@@ -87,14 +91,15 @@ def make_figures(scn, first, results: dict[str, Any], out: Path, cache: Cache, p
                 info.setdefault("skipped", {})[step] = "no topic-training (college) set"
                 continue
             if step == "fig3-4":
-                curves, final = topic_count_curves(scn, settings["fig4_topics"], settings["sweeps"], cache, progress)
+                sweeps = figure_sweeps(scn.config.preset, scn.config.topics)
+                curves, final = topic_count_curves(scn, settings["fig4_topics"], sweeps, cache, progress)
                 info["fig34_sweeps"] = {str(t): int(curves[t].size) for t in curves}
                 fig3 = {t: curves[t] for t in settings["fig3_topics"] if t in curves}
                 info["fig4_loglik_vs_T"] = {str(t): v for t, v in final.items()}
                 info["fig4_best_T"] = int(max(final, key=final.get))
                 save("fig3_gibbs_convergence.png", F.fig3_gibbs_convergence, fig3)
                 save("fig4_model_selection.png", F.fig4_model_selection, final, chosen=scn.config.topics.n_topics,
-                     title=f"Fig. 4: selecting the number of topics ({settings['sweeps']} Gibbs sweeps each)")
+                     title=f"Fig. 4: selecting the number of topics ({sweeps} Gibbs sweeps each)")
             elif step == "fig5":
                 patches, labels, meta = topic_patches(scn)
                 info["fig5"] = meta
@@ -104,7 +109,7 @@ def make_figures(scn, first, results: dict[str, Any], out: Path, cache: Cache, p
                 info["fig6"] = meta
                 save("fig6_retrieval.png", F.fig6_retrieval, None, (), (), rows=rows)
             elif step == "fig7":
-                data, meta = novelty_examples(scn, settings["college_topics"], settings["college_iter"], cache, progress)
+                data, meta = novelty_examples(scn, scn.config.topics.n_topics, scn.config.topics.n_iter, cache, progress)
                 info["fig7"] = meta
                 save("fig7_novelty.png", F.fig7_novelty, **data)
             elif step == "fig8":

@@ -11,10 +11,7 @@ from selfhelp_env.experiment import analysis as an
 PAPER_REFERENCE: dict[str, Any] = {
     "max_precision_first_cycle": 0.583,
     "max_precision_last_cycle": 0.653,
-    "k_novel": 25,
-    "n_samples": 50,
     "n_cycles": 10,
-    "n_repository": 2800,
     "source": "Self Help (Sec. VI, Fig. 8): City Centre route, 2,800-image urban repository",
 }
 

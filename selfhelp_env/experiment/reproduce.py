@@ -116,6 +116,12 @@ class SeedRun:
     info: dict[str, Any]
     seconds: float = 0.0
 
+    def to_dict(self) -> dict[str, Any]:
+        """Plain JSON-able values: the run's info, Algorithm 1's run, the controls' final values."""
+        return {**self.info, "keys": list(self.keys), "evolved": self.evolved.to_dict(),
+                "random_set": self.random_set.tolist(), "random_queries_final": self.random_queries[:, -1].tolist(),
+                "whole_repository": dict(self.whole), "seconds": self.seconds}
+
 
 def run_seed(scn: Any, seed: int, random_repeats: int, variants: Sequence[Variant] = (), progress: bool = False) -> SeedRun:
     """Algorithm 1, its three controls and the secondary variants on one scenario."""
@@ -265,19 +271,26 @@ def _tqdm(iterable, progress: bool, **kw):
 
 
 def build_scenario(preset: str, seed: int, overrides: Mapping[str, Any] | None, cache: Cache,
-                   progress: bool, folders: Mapping[str, Any] | None = None):
-    """The scenario of one seed: the simulated worlds, or image folders (``folders`` with keys
-    ``repository``, ``route`` and optionally ``topics_set``; see ``ImageSet.from_folder``)."""
+                   progress: bool, image_sets: Mapping[str, Any] | None = None):
+    """The scenario of one seed: the simulated worlds, or given image sets (``repository``,
+    ``route``, ``college``; from :func:`load_folders`)."""
     from selfhelp_env.scenario import Scenario, ScenarioConfig
 
     cfg = ScenarioConfig.from_preset(preset, seed=seed, **(overrides or {}))
-    if not folders:
+    if image_sets is None:
         return Scenario.build(cfg, cache=cache, progress=progress)
-    from selfhelp_env.world import ImageSet
+    return Scenario.from_images(cfg, image_sets["repository"], image_sets["route"], image_sets["college"],
+                                cache=cache, progress=progress)
 
-    sets = {role: (ImageSet.from_folder(folders[role]) if folders.get(role) else None)
-            for role in ("repository", "route", "topics_set")}
-    return Scenario.from_images(cfg, sets["repository"], sets["route"], sets["topics_set"], cache=cache, progress=progress)
+
+def load_folders(world_config: Any, folders: Mapping[str, str], progress: bool = False) -> dict[str, Any]:
+    """The image sets of ``--repository``/``--route``/``--topics-set`` (loaded once for all seeds;
+    the folder loader checks all three before decoding any image). The stages cache on the
+    images' content, so a changed folder never reuses stale features."""
+    from selfhelp_env.world.folder import load_collections
+
+    return load_collections(world_config, folders["repository"], folders["route"], folders.get("topics_set"),
+                            progress=progress)
 
 
 def check_folders(folders: Mapping[str, Any] | None) -> dict[str, str] | None:
@@ -334,11 +347,16 @@ def run_experiment(
     variants = secondary_variants(cfg0.evolution, cfg0.topics) if secondary else []
     t_all = time.perf_counter()
     timings: dict[str, Any] = {"build": {}, "runs": {}}
+    image_sets = None
+    if folders:
+        t = time.perf_counter()
+        image_sets = load_folders(cfg0.world, folders, progress)
+        timings["load_folders"] = time.perf_counter() - t
     seed_runs: list[SeedRun] = []
     first_scn = None
     for s in _tqdm(seeds, progress and len(seeds) > 1, desc="scenario seeds", unit="seed"):
         t = time.perf_counter()
-        scn = build_scenario(preset, s, overrides, cache, progress, folders)
+        scn = build_scenario(preset, s, overrides, cache, progress, image_sets)
         timings["build"][str(s)] = {"seconds": time.perf_counter() - t, **{k: float(v) for k, v in scn.timings.items()}}
         seed_runs.append(run_seed(scn, s, random_repeats, variants, progress))
         timings["runs"][str(s)] = seed_runs[-1].seconds

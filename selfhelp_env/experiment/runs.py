@@ -110,6 +110,13 @@ class VariantRun:
     def vector(self, keys: Sequence[str], cycle: int = -1) -> np.ndarray:
         return np.array([self.metrics[cycle][k] for k in keys], dtype=float)
 
+    def to_dict(self) -> dict[str, Any]:
+        """Plain JSON-able values (no PR curves)."""
+        return {"query_rule": self.query_rule, "config": dataclasses.asdict(self.config),
+                "metrics": [dict(m) for m in self.metrics], "sizes": self.sizes.tolist(),
+                "sampling_set": self.sampling_sets[-1].tolist(), "queries": [q.tolist() for q in self.queries],
+                "step_seconds": list(self.step_seconds)}
+
 
 def run_variant(
     source: Any,
