@@ -19,12 +19,12 @@ route_loc_loglik           (N, N)      FAB-MAP ``log p(Z_i | L_j)`` of route ima
                                        of route image j; only ``j < i - exclude_window`` is used
 route_sections             (N,)        route section (0..S-1) of each route image: the improvement
                                        cycles observe them in order
-gt_pairs                   (M, 2)      ground truth ``(i, j)``, ``i > j``: route images of the same place
+gt_pairs                   (M, 2)      strict ground truth ``(i, j)``, ``i > j``: route images of the same place
 exclude_window             int         FAB-MAP ignores the ``exclude_window`` images just before a query
-smoothing                  float       posterior smoothing ``s * p + (1 - s) / (n + 1)`` (openFABMAP: 0.99)
 repo_route_log_perplexity  (D, N) opt. ``-log P(d_j | d_q) / N_j``: repository image j under route image q
                                        (needed only by the ``"most_perplexing"`` removal rule)
 route_lengths              (N,) opt.   words per route image ``N_q`` (needed only by ``length_scaled``)
+tolerant_pairs             (M', 2) opt. tolerant ground truth (default: ``gt_pairs``)
 ========================== =========== ============================================================
 
 Algorithm 1 (one cycle ``t``, :meth:`SamplingSetEvolution.step`):
@@ -33,25 +33,24 @@ Algorithm 1 (one cycle ``t``, :meth:`SamplingSetEvolution.step`):
 2. *Introspect*: redundancy ``R(d_i | SS) = max_{j in SS} -Perplexity(d_i | d_j)`` (Eq. 8, 9) of
    every observed image; the ``k`` least redundant are the most novel (Eq. 10).
 3. *Retrieve*: for each novel image q draw ``n`` samples from the multinomial over the whole
-   repository ``p_j ∝ P(d_q | d_j)^(temperature / N_q) = exp(-temperature * log_perplexity[q, j])``
-   (temperature 1: weights ``1 / perplexity``, see DESIGN.md "Science notes").
+   repository ``p_j ∝ P(d_q | d_j)^(tau / N_q) = exp(-tau * log_perplexity[q, j])``
+   (:func:`selfhelp_env.topics.novelty.draw_retrievals`; tau = ``temperature``, calibrated in
+   ``scripts/calibrate_retrieval.py``; ``length_scaled`` multiplies tau by ``N_q``, the literal
+   Eq. 6 at tau = 1).
 4. *Improve*: ``SS <- SS ∪ unique(samples)`` (new images appended in order of first draw). Under a
    ``budget`` the rule ``removal`` then drops images until ``|SS| <= budget`` (the paper's
    future-work remark); the newly added ones can be dropped too.
-5. *Evaluate*: FAB-MAP over the whole route with the new sampling set -> precision-recall.
+5. *Evaluate*: FAB-MAP over the whole route with the new sampling set -> loop-closure metrics
+   (:func:`selfhelp_env.fabmap.evaluate_loop_closures`, strict and tolerant ground truth).
 
 Cost: the FAB-MAP map part (every route image against earlier route locations) does not depend on
-the sampling set and is reduced once at construction to per-query ``(best location, its
-log-likelihood, logsumexp over all allowed locations)``. The sampling set enters only through the
-new-place term ``log mean_{s in SS} p(Z_q | L_s)``, kept as a running ``logsumexp`` over the
-selected columns of ``route_repo_loglik``. A cycle is therefore a handful of ``(N,)``/``(k, D)``
-vector operations.
-
-Loop-closure scoring (DESIGN.md): uniform prior over the ``n`` allowed earlier locations and the
-new place; posterior of the best location ``p = exp(ll_best - logaddexp(lse_map, ll_new))``,
-smoothed as ``smoothing * p + (1 - smoothing) / (n + 1)``; accepted when ``p >= threshold``; a true
-positive when ``(i, best)`` is in the ground truth; recall over the queries that have a true allowed
-earlier match. Curves are computed over distinct score values (ties are not split).
+the sampling set and is reduced once at construction (:func:`selfhelp_env.fabmap.reduce_map`). The
+sampling set enters only through the new-place term ``log mean_{s in SS} p(Z_q | L_s)``, kept as a
+running ``logsumexp`` over the selected columns of ``route_repo_loglik``; each hypothesis is ranked
+by its log posterior odds (:func:`selfhelp_env.fabmap.best_log_odds`). A cycle is therefore a
+handful of ``(N,)``/``(k, D)`` vector operations. The science lives in the stages (``topics/`` for
+redundancy and retrieval, ``fabmap/`` for the posterior and the scoring); this module is only
+Algorithm 1's bookkeeping.
 
 Public API::
 
@@ -64,8 +63,8 @@ Public API::
     evo.observe()                       # the next section's images and their R (Eq. 9)
     evo.candidates(k)                   # current section's k most novel images and their R
     evo.improve(queries, n_samples, rng)  # retrieve + augment (+ budget removal) only
-    evo.evaluate()                      # Metrics of the current sampling set
-    evo.evaluate_sampling_set(indices)  # Metrics of any sampling set (controls)
+    evo.evaluate()                      # LoopClosureMetrics of the current sampling set
+    evo.evaluate_sampling_set(indices)  # LoopClosureMetrics of any sampling set (controls)
 """
 
 from __future__ import annotations
@@ -73,26 +72,34 @@ from __future__ import annotations
 import logging
 import time
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any, ClassVar, Sequence
 
 import numpy as np
 
 from selfhelp_env import _config
+from selfhelp_env.fabmap.evaluate import LoopClosureMetrics, evaluate_loop_closures, has_true_match
+from selfhelp_env.fabmap.posterior import best_log_odds, logsumexp_rows, reduce_map
+from selfhelp_env.topics.novelty import (
+    draw_retrievals,
+    most_novel,
+    redundancy_from_min_log_perplexity,
+    retrieval_distribution,
+)
 
 log = logging.getLogger(__name__)
 
 REMOVAL_RULES = ("least_needed", "most_perplexing", "oldest")
 
+#: Transition alias (one commit): the metrics are :class:`selfhelp_env.fabmap.LoopClosureMetrics`.
+Metrics = LoopClosureMetrics
+
 __all__ = [
     "REMOVAL_RULES",
     "EvolutionConfig",
     "EvolutionArrays",
-    "Metrics",
     "CycleResult",
     "SamplingSetEvolution",
-    "loop_closure_metrics",
-    "retrieval_distribution",
-    "logsumexp_rows",
 ]
 
 
@@ -143,15 +150,17 @@ class EvolutionConfig:
     }
 
     def __post_init__(self) -> None:
-        _config.check_int("k_novel", self.k_novel, 0)
-        _config.check_int("n_samples", self.n_samples, 0)
-        _config.check_int("n_cycles", self.n_cycles, 1)
-        _config.check_float("temperature", self.temperature, 0.0, lo_open=True)
-        _config.check_choice("length_scaled", self.length_scaled, (True, False))
-        if self.budget is not None:
-            _config.check_int("budget", self.budget, 1)
-        _config.check_choice("removal", self.removal, REMOVAL_RULES)
-        _config.check_int("removal_memory", self.removal_memory, 1)
+        _config.set_checked(
+            self,
+            k_novel=_config.check_int("k_novel", self.k_novel, 0),
+            n_samples=_config.check_int("n_samples", self.n_samples, 0),
+            n_cycles=_config.check_int("n_cycles", self.n_cycles, 1),
+            temperature=_config.check_float("temperature", self.temperature, 0.0, lo_open=True),
+            length_scaled=bool(_config.check_choice("length_scaled", self.length_scaled, (True, False))),
+            budget=None if self.budget is None else _config.check_int("budget", self.budget, 1),
+            removal=_config.check_choice("removal", self.removal, REMOVAL_RULES),
+            removal_memory=_config.check_int("removal_memory", self.removal_memory, 1),
+        )
 
     @classmethod
     def from_preset(cls, preset: str, **overrides: Any) -> "EvolutionConfig":
@@ -164,6 +173,19 @@ PRESETS = EvolutionConfig.PRESETS
 
 # ----------------------------------------------------------------------------------------------
 # the arrays bundle
+
+
+def _as_pairs(name: str, pairs: Any, n: int) -> np.ndarray:
+    gt = np.asarray(pairs)
+    if gt.size == 0:
+        gt = np.zeros((0, 2), dtype=np.int64)
+    if gt.ndim != 2 or gt.shape[1] != 2 or not np.issubdtype(gt.dtype, np.integer):
+        raise ValueError(f"{name} has shape {gt.shape} dtype {gt.dtype}; expected (M, 2) integers")
+    gt = gt.astype(np.int64)
+    if gt.size and (gt.min() < 0 or gt.max() >= n or np.any(gt[:, 0] <= gt[:, 1])):
+        raise ValueError(f"{name} must hold route indices (i, j) with {n} > i > j >= 0")
+    gt.setflags(write=False)
+    return gt
 
 
 def _as_float_matrix(name: str, a: Any, shape: tuple[int | None, int | None], allow_neg_inf: bool) -> np.ndarray:
@@ -196,9 +218,9 @@ class EvolutionArrays:
     route_sections: np.ndarray
     gt_pairs: np.ndarray
     exclude_window: int = 0
-    smoothing: float = 1.0
     repo_route_log_perplexity: np.ndarray | None = None
     route_lengths: np.ndarray | None = None
+    tolerant_pairs: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         lp = _as_float_matrix("route_repo_log_perplexity", self.route_repo_log_perplexity, (None, None), False)
@@ -220,18 +242,10 @@ class EvolutionArrays:
             raise ValueError("route_sections must be non-negative and non-decreasing along the route")
         sec.setflags(write=False)
         object.__setattr__(self, "route_sections", sec)
-        gt = np.asarray(self.gt_pairs)
-        if gt.size == 0:
-            gt = np.zeros((0, 2), dtype=np.int64)
-        if gt.ndim != 2 or gt.shape[1] != 2 or not np.issubdtype(gt.dtype, np.integer):
-            raise ValueError(f"gt_pairs has shape {gt.shape} dtype {gt.dtype}; expected (M, 2) integers")
-        gt = gt.astype(np.int64)
-        if gt.size and (gt.min() < 0 or gt.max() >= n or np.any(gt[:, 0] <= gt[:, 1])):
-            raise ValueError(f"gt_pairs must hold route indices (i, j) with {n} > i > j >= 0")
-        gt.setflags(write=False)
-        object.__setattr__(self, "gt_pairs", gt)
+        object.__setattr__(self, "gt_pairs", _as_pairs("gt_pairs", self.gt_pairs, n))
+        object.__setattr__(self, "tolerant_pairs", self.gt_pairs if self.tolerant_pairs is None
+                           else _as_pairs("tolerant_pairs", self.tolerant_pairs, n))
         object.__setattr__(self, "exclude_window", _config.check_int("exclude_window", self.exclude_window, 0))
-        object.__setattr__(self, "smoothing", _config.check_float("smoothing", self.smoothing, 0.0, 1.0, lo_open=True))
         if self.repo_route_log_perplexity is not None:
             object.__setattr__(
                 self,
@@ -245,6 +259,14 @@ class EvolutionArrays:
             ln = ln.astype(np.int64)
             ln.setflags(write=False)
             object.__setattr__(self, "route_lengths", ln)
+
+    @cached_property
+    def _by_repository(self) -> tuple[np.ndarray, np.ndarray]:
+        """C-contiguous (D, N) copies of ``route_repo_log_perplexity`` and ``route_repo_loglik``:
+        the loop gathers whole repository images, which is a row gather here (much faster than
+        a column gather on the (N, D) layout). Built once per bundle, on first use."""
+        return (np.ascontiguousarray(self.route_repo_log_perplexity.T),
+                np.ascontiguousarray(self.route_repo_loglik.T))
 
     @property
     def n_route(self) -> int:
@@ -266,8 +288,8 @@ class EvolutionArrays:
             "route_loc_loglik": self.route_loc_loglik,
             "route_sections": self.route_sections,
             "gt_pairs": self.gt_pairs,
+            "tolerant_pairs": self.tolerant_pairs,
             "exclude_window": np.asarray(self.exclude_window, dtype=np.int64),
-            "smoothing": np.asarray(self.smoothing, dtype=np.float64),
         }
         if self.repo_route_log_perplexity is not None:
             out["repo_route_log_perplexity"] = self.repo_route_log_perplexity
@@ -277,6 +299,8 @@ class EvolutionArrays:
 
     @classmethod
     def from_dict(cls, d: dict[str, np.ndarray]) -> "EvolutionArrays":
+        """Inverse of :meth:`to_dict` (an old bundle's ``smoothing`` entry is ignored: scoring
+        ranks by log posterior odds, which smoothing does not change)."""
         return cls(
             route_repo_log_perplexity=d["route_repo_log_perplexity"],
             route_repo_loglik=d["route_repo_loglik"],
@@ -284,9 +308,9 @@ class EvolutionArrays:
             route_sections=d["route_sections"],
             gt_pairs=d["gt_pairs"],
             exclude_window=int(d["exclude_window"]),
-            smoothing=float(d["smoothing"]),
             repo_route_log_perplexity=d.get("repo_route_log_perplexity"),
             route_lengths=d.get("route_lengths"),
+            tolerant_pairs=d.get("tolerant_pairs"),
         )
 
     @classmethod
@@ -319,49 +343,18 @@ class EvolutionArrays:
         ll_loc += 14.0 * (place[:, None] == place[None, :])
         i = np.arange(n_route)
         pairs = np.stack(np.nonzero((place[:, None] == place[None, :]) & (i[:, None] > i[None, :] + 1)), 1)
+        # tolerant: the revisit also matches the neighbours of its place
+        near = np.abs(place[:, None] - place[None, :]) <= 1
+        tol = np.stack(np.nonzero(near & (i[:, None] >= half) & (i[None, :] < half)), 1)
+        tol = np.unique(np.concatenate([pairs, tol]), axis=0)
         sections = (np.arange(n_route) * n_sections) // n_route
         lengths = rng.integers(50, 150, n_route)
-        return cls(lp, ll_repo, ll_loc, sections, pairs.astype(np.int64), exclude_window=1, smoothing=0.99,
-                   route_lengths=lengths)
+        return cls(lp, ll_repo, ll_loc, sections, pairs.astype(np.int64), exclude_window=1,
+                   route_lengths=lengths, tolerant_pairs=tol.astype(np.int64))
 
 
 # ----------------------------------------------------------------------------------------------
 # results
-
-
-@dataclass(frozen=True, eq=False)
-class Metrics:
-    """Loop-closure detection quality of one sampling set over the whole route.
-
-    ``precision``/``recall``/``thresholds`` are the PR curve over distinct score values in
-    decreasing threshold order; ``max_precision`` is the highest precision at non-zero recall (the
-    paper's number), ``average_precision`` the area under the step curve, ``recall_at_100`` the
-    highest recall at precision 1. ``best_match``/``best_prob`` per route image (-1 / 0 when no
-    earlier location is allowed).
-    """
-
-    max_precision: float
-    average_precision: float
-    recall_at_100: float
-    precision: np.ndarray
-    recall: np.ndarray
-    thresholds: np.ndarray
-    best_match: np.ndarray
-    best_prob: np.ndarray
-    sampling_set_size: int
-
-    def as_dict(self) -> dict[str, Any]:
-        """The scalar metrics plus the PR curve arrays (docs/INTERFACES.md's metrics dict)."""
-        return {**self.summary(), "precision": self.precision, "recall": self.recall, "thresholds": self.thresholds}
-
-    def summary(self) -> dict[str, float]:
-        """The scalar metrics as plain floats (for JSON, logging and env info dicts)."""
-        return {
-            "max_precision": float(self.max_precision),
-            "average_precision": float(self.average_precision),
-            "recall_at_100": float(self.recall_at_100),
-            "sampling_set_size": int(self.sampling_set_size),
-        }
 
 
 @dataclass(frozen=True, eq=False)
@@ -379,95 +372,8 @@ class CycleResult:
     added: np.ndarray
     removed: np.ndarray
     sampling_set_size: int
-    metrics: Metrics
+    metrics: LoopClosureMetrics
     seconds: float
-
-
-# ----------------------------------------------------------------------------------------------
-# vectorised helpers
-
-
-def logsumexp_rows(a: np.ndarray, axis: int = -1) -> np.ndarray:
-    """``log(sum(exp(a)))`` along ``axis``; ``-inf`` where every entry is ``-inf``."""
-    a = np.asarray(a, dtype=np.float64)
-    m = np.max(a, axis=axis, keepdims=True)
-    m_safe = np.where(np.isfinite(m), m, 0.0)
-    with np.errstate(divide="ignore"):
-        out = np.log(np.sum(np.exp(a - m_safe), axis=axis, keepdims=True)) + m_safe
-    return np.squeeze(out, axis=axis)
-
-
-def retrieval_distribution(log_perplexity_rows: np.ndarray, temperature: float | np.ndarray = 1.0) -> np.ndarray:
-    """Rows of the retrieval multinomial ``p_j ∝ exp(-temperature * log_perplexity[q, j])``.
-
-    ``temperature`` is a scalar or one value per row (e.g. ``N_q`` for the literal Eq. 6)."""
-    lp = np.atleast_2d(np.asarray(log_perplexity_rows, dtype=np.float64))
-    t = np.asarray(temperature, dtype=np.float64)
-    z = -(t.reshape(-1, 1) if t.ndim else t) * lp
-    z -= z.max(axis=1, keepdims=True)
-    p = np.exp(z)
-    p /= p.sum(axis=1, keepdims=True)
-    return p
-
-
-def _allowed_mask_rows(n: int, exclude_window: int) -> np.ndarray:
-    i = np.arange(n)
-    return i[None, :] < (i[:, None] - exclude_window)
-
-
-def _has_true(n: int, gt_pairs: np.ndarray, exclude_window: int) -> np.ndarray:
-    has = np.zeros(n, dtype=bool)
-    if gt_pairs.size:
-        ok = gt_pairs[:, 1] < gt_pairs[:, 0] - exclude_window
-        has[gt_pairs[ok, 0]] = True
-    return has
-
-
-def loop_closure_metrics(
-    best_prob: np.ndarray,
-    best_match: np.ndarray,
-    gt_pairs: np.ndarray,
-    has_true: np.ndarray,
-    sampling_set_size: int = 0,
-) -> Metrics:
-    """Precision-recall of loop-closure hypotheses ``(i, best_match[i])`` scored by ``best_prob``.
-
-    A hypothesis is accepted at threshold ``t`` when ``best_prob >= t``; thresholds run over the
-    distinct score values of the valid hypotheses (``best_match >= 0``), so tied scores are accepted
-    together. True positive: the pair is in ``gt_pairs``. Recall denominator: ``has_true.sum()``.
-    """
-    best_prob = np.asarray(best_prob, dtype=np.float64)
-    best_match = np.asarray(best_match, dtype=np.int64)
-    n = best_prob.shape[0]
-    valid = best_match >= 0
-    q = np.nonzero(valid)[0]
-    if gt_pairs.size:
-        gt_code = np.unique(gt_pairs[:, 0] * np.int64(n) + gt_pairs[:, 1])
-        code = q * np.int64(n) + best_match[q]
-        tp = np.isin(code, gt_code)
-    else:
-        tp = np.zeros(q.shape[0], dtype=bool)
-    n_true = int(np.count_nonzero(has_true))
-    scores = best_prob[q]
-    if q.size == 0 or n_true == 0:
-        empty = np.zeros(0)
-        return Metrics(0.0, 0.0, 0.0, empty, empty, empty, best_match, best_prob, int(sampling_set_size))
-    order = np.argsort(-scores, kind="stable")
-    s = scores[order]
-    ctp = np.cumsum(tp[order])
-    last = np.nonzero(np.r_[s[1:] != s[:-1], True])[0]  # end of each group of equal scores
-    n_acc = last + 1
-    tp_at = ctp[last].astype(np.float64)
-    precision = tp_at / n_acc
-    recall = tp_at / n_true
-    thresholds = s[last]
-    nz = recall > 0
-    max_p = float(precision[nz].max()) if nz.any() else 0.0
-    drec = np.diff(np.r_[0.0, recall])
-    ap = float(np.sum(drec * precision))
-    perfect = precision >= 1.0
-    r100 = float(recall[perfect].max()) if perfect.any() else 0.0
-    return Metrics(max_p, ap, r100, precision, recall, thresholds, best_match, best_prob, int(sampling_set_size))
 
 
 # ----------------------------------------------------------------------------------------------
@@ -516,15 +422,11 @@ class SamplingSetEvolution:
         if self.config.removal == "most_perplexing" and self.config.budget is not None and arrays.repo_route_log_perplexity is None:
             raise ValueError("removal='most_perplexing' needs arrays.repo_route_log_perplexity; use 'least_needed' or 'oldest'")
         n = arrays.n_route
+        self._check_temperature()
         self._sections = [np.nonzero(arrays.route_sections == s)[0] for s in range(arrays.n_sections)]
         # the map part of FAB-MAP does not depend on the sampling set: reduce it once
-        allowed = _allowed_mask_rows(n, arrays.exclude_window)
-        ll = np.where(allowed, arrays.route_loc_loglik, -np.inf)
-        self._n_allowed = allowed.sum(axis=1)
-        self._best_match = np.where(self._n_allowed > 0, np.argmax(ll, axis=1), -1).astype(np.int64)
-        self._best_ll = np.where(self._n_allowed > 0, np.max(ll, axis=1, initial=-np.inf), -np.inf)
-        self._map_lse = logsumexp_rows(ll, axis=1)
-        self._has_true = _has_true(n, arrays.gt_pairs, arrays.exclude_window)
+        self._map = reduce_map(arrays.route_loc_loglik, arrays.exclude_window)
+        self._has_true = has_true_match(n, arrays.gt_pairs, arrays.exclude_window)
         self._ss: list[int] = []
         self.last_removed = np.zeros(0, dtype=np.int64)  # removed by the last improve()
         self._in_ss = np.zeros(arrays.n_repository, dtype=bool)
@@ -601,7 +503,7 @@ class SamplingSetEvolution:
     def redundancy(self, route_idx: Sequence[int] | np.ndarray | None = None) -> np.ndarray:
         """``R(d_q | SS) = max_{j in SS} -Perplexity(d_q | d_j)`` (Eq. 9) of route images (all if None)."""
         m = self._min_lp if route_idx is None else self._min_lp[self._check_route_indices("route_idx", route_idx)]
-        return -np.exp(m)
+        return redundancy_from_min_log_perplexity(m)
 
     def log_perplexity_to_sampling_set(self, route_idx: Sequence[int] | np.ndarray | None = None) -> np.ndarray:
         """``min_{j in SS} log Perplexity(d_q | d_j)`` (a finite, log-scale form of -R)."""
@@ -622,7 +524,8 @@ class SamplingSetEvolution:
         k = self.config.k_novel if k is None else _config.check_int("k", k, 0)
         sec = self.section_indices(cycle)
         r = self.redundancy(sec)
-        order = np.argsort(r, kind="stable")[:k]
+        k = min(k, sec.size)
+        order = most_novel(r, k) if k else np.zeros(0, dtype=np.int64)
         return sec[order], r[order]
 
     def new_place_loglik(self) -> np.ndarray:
@@ -641,22 +544,29 @@ class SamplingSetEvolution:
             return self.config.temperature
         return self.config.temperature * np.maximum(self.arrays.route_lengths[q], 1).astype(np.float64)
 
+    def _check_temperature(self) -> None:
+        """Refuse a temperature whose products overflow (tau * N_q, tau * log perplexity)."""
+        tau = self.config.temperature
+        big = float(np.finfo(np.float64).max)
+        if self.config.length_scaled:
+            n_max = float(max(1, int(self.arrays.route_lengths.max())))
+            if tau > big / n_max:
+                raise ValueError(f"temperature={tau!r} times the longest route image's N_q={int(n_max)} overflows "
+                                 f"to inf (length_scaled=True); allowed: temperature <= {big / n_max:.3g}")
+            tau = tau * n_max
+        lp_max = float(np.abs(self.arrays.route_repo_log_perplexity).max())
+        if lp_max > 0 and tau > big / lp_max:
+            raise ValueError(f"temperature={self.config.temperature!r} times the log perplexities (up to {lp_max:.4g}) "
+                             f"overflows to inf; allowed: temperature * |log perplexity| <= {big:.3g}")
+
     def draw(self, query_route_idx: Sequence[int] | np.ndarray, n_samples: int, rng: np.random.Generator | int | None) -> np.ndarray:
-        """``(len(queries), n_samples)`` repository indices drawn from each query's multinomial."""
+        """``(len(queries), n_samples)`` repository indices drawn from each query's multinomial
+        (always valid indices, :func:`selfhelp_env.topics.novelty.draw_retrievals`)."""
         n_samples = _config.check_int("n_samples", n_samples, 0)
         q = self._check_route_indices("query_route_idx", query_route_idx)
-        rng = np.random.default_rng(rng)
         if q.size == 0 or n_samples == 0:
             return np.zeros((q.size, n_samples), dtype=np.int64)
-        cdf = np.cumsum(self.retrieval_distribution(q), axis=1)
-        cdf /= cdf[:, -1:]
-        u = rng.random((q.size, n_samples))
-        # row-wise inverse CDF: offset each row so one searchsorted does all queries at once
-        offs = np.arange(q.size)[:, None]
-        flat = (cdf + offs).ravel()
-        idx = np.searchsorted(flat, (u + offs).ravel(), side="right").reshape(q.size, n_samples)
-        idx -= offs * cdf.shape[1]
-        return np.minimum(idx, cdf.shape[1] - 1).astype(np.int64)
+        return draw_retrievals(self.arrays.route_repo_log_perplexity[q], self._temperature(q), n_samples, rng)
 
     def improve(
         self,
@@ -685,34 +595,29 @@ class SamplingSetEvolution:
 
     # -- evaluation ------------------------------------------------------------------------
 
-    def evaluate(self) -> Metrics:
+    def evaluate(self) -> LoopClosureMetrics:
         """FAB-MAP loop-closure metrics over the whole route with the current sampling set."""
         return self._metrics(self.new_place_loglik(), len(self._ss))
 
-    def evaluate_sampling_set(self, indices: Sequence[int] | np.ndarray) -> Metrics:
+    def evaluate_sampling_set(self, indices: Sequence[int] | np.ndarray) -> LoopClosureMetrics:
         """Metrics of an arbitrary sampling set (controls: random set, whole repository)."""
         idx = np.unique(self._check_repo_indices("indices", indices))
         if idx.size == 0:
             raise ValueError("indices must hold at least one repository index")
-        lse = logsumexp_rows(self.arrays.route_repo_loglik[:, idx], axis=1)
+        lse = logsumexp_rows(self.arrays._by_repository[1][idx], axis=0)
         return self._metrics(lse - np.log(idx.size), int(idx.size))
 
-    def posterior(self, new_place_loglik: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """``(best_match, best_prob)`` per route image: its most probable earlier location and
-        that location's (smoothed) posterior probability."""
-        npl = self.new_place_loglik() if new_place_loglik is None else np.asarray(new_place_loglik, dtype=np.float64)
-        with np.errstate(invalid="ignore"):
-            denom = np.logaddexp(self._map_lse, npl)
-            p = np.exp(self._best_ll - denom)
-        p = np.where(np.isfinite(p), p, 0.0)
-        s = self.arrays.smoothing
-        p = s * p + (1.0 - s) / (self._n_allowed + 1.0)
-        p = np.where(self._best_match >= 0, p, 0.0)
-        return self._best_match.copy(), p
+    def scores(self, new_place_loglik: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """``(best_match, log_odds)`` per route image: its most likely allowed earlier location
+        (-1: none) and the log posterior odds of that location against every other hypothesis
+        (:func:`selfhelp_env.fabmap.best_log_odds`) with the current (or the given) new-place term."""
+        npl = self.new_place_loglik() if new_place_loglik is None else new_place_loglik
+        return self._map.best_match.copy(), best_log_odds(self._map, npl)
 
-    def _metrics(self, npl: np.ndarray, size: int) -> Metrics:
-        bm, bp = self.posterior(npl)
-        return loop_closure_metrics(bp, bm, self.arrays.gt_pairs, self._has_true, size)
+    def _metrics(self, npl: np.ndarray, size: int) -> LoopClosureMetrics:
+        a = self.arrays
+        return evaluate_loop_closures(best_log_odds(self._map, npl), self._map.best_match, a.gt_pairs,
+                                      a.tolerant_pairs, a.exclude_window, size)
 
     # -- one whole cycle -------------------------------------------------------------------
 
@@ -764,16 +669,18 @@ class SamplingSetEvolution:
     def _add(self, new: np.ndarray) -> None:
         self._ss.extend(int(j) for j in new)
         self._in_ss[new] = True
-        self._min_lp = np.minimum(self._min_lp, self.arrays.route_repo_log_perplexity[:, new].min(axis=1))
-        self._np_lse = np.logaddexp(self._np_lse, logsumexp_rows(self.arrays.route_repo_loglik[:, new], axis=1))
+        lp, ll = self.arrays._by_repository
+        self._min_lp = np.minimum(self._min_lp, lp[new].min(axis=0))
+        self._np_lse = np.logaddexp(self._np_lse, logsumexp_rows(ll[new], axis=0))
 
     def _set_sampling_set(self, ss: list[int]) -> None:
         self._ss = list(ss)
         self._in_ss[:] = False
         idx = np.asarray(self._ss, dtype=np.int64)
         self._in_ss[idx] = True
-        self._min_lp = self.arrays.route_repo_log_perplexity[:, idx].min(axis=1)
-        self._np_lse = logsumexp_rows(self.arrays.route_repo_loglik[:, idx], axis=1)
+        lp, ll = self.arrays._by_repository
+        self._min_lp = lp[idx].min(axis=0)
+        self._np_lse = logsumexp_rows(ll[idx], axis=0)
 
     def _recent_route(self) -> np.ndarray:
         last = min(self._cycle, self.n_sections - 1)  # the section observed by the current step
@@ -781,25 +688,45 @@ class SamplingSetEvolution:
         return np.concatenate(self._sections[first : last + 1])
 
     def _remove(self, n_drop: int) -> np.ndarray:
-        """Drop ``n_drop`` images by the configured rule; returns their repository indices."""
+        """Drop ``n_drop`` images by the configured rule; returns their repository indices (in
+        sampling-set order)."""
         ss = np.asarray(self._ss, dtype=np.int64)
-        rule = self.config.removal
-        if rule == "oldest":
-            drop_pos = np.arange(n_drop)
-        else:
-            recent = self._recent_route()
-            if rule == "least_needed":
-                # soft responsibility of each SS image for each recent observation
-                w = retrieval_distribution(self.arrays.route_repo_log_perplexity[np.ix_(recent, ss)], self._temperature(recent))
-                score = w.sum(axis=0)  # low = least needed
-            else:  # most_perplexing: perplexity of each SS image given its best recent observation
-                lp = self.arrays.repo_route_log_perplexity[np.ix_(ss, recent)].min(axis=1)  # type: ignore[index]
-                score = -lp  # low = most perplexing
-            # lowest score first; ties: oldest first
-            drop_pos = np.lexsort((np.arange(ss.size), score))[:n_drop]
+        rule = _REMOVAL[self.config.removal]
+        drop_pos = rule(self, ss, n_drop)
         keep = np.ones(ss.size, dtype=bool)
         keep[drop_pos] = False
-        removed = ss[~keep]
-        # removed in the order they appear in the sampling set
         self._set_sampling_set(ss[keep].tolist())
-        return removed
+        return ss[~keep]
+
+
+# ----------------------------------------------------------------------------------------------
+# removal rules under a budget: (evolution, sampling set, how many) -> positions to drop
+
+
+def _lowest_first(score: np.ndarray, n_drop: int) -> np.ndarray:
+    """Positions of the ``n_drop`` lowest scores; ties: oldest (lowest position) first."""
+    return np.lexsort((np.arange(score.size), score))[:n_drop]
+
+
+def _drop_oldest(evo: SamplingSetEvolution, ss: np.ndarray, n_drop: int) -> np.ndarray:
+    """First in, first out."""
+    return np.arange(n_drop)
+
+
+def _drop_least_needed(evo: SamplingSetEvolution, ss: np.ndarray, n_drop: int) -> np.ndarray:
+    """The images that explain the fewest recent observations: total soft responsibility of each
+    SS image for the recent observations under the retrieval weights (low = least needed)."""
+    recent = evo._recent_route()
+    w = retrieval_distribution(evo.arrays.route_repo_log_perplexity[np.ix_(recent, ss)], evo._temperature(recent))
+    return _lowest_first(w.sum(axis=0), n_drop)
+
+
+def _drop_most_perplexing(evo: SamplingSetEvolution, ss: np.ndarray, n_drop: int) -> np.ndarray:
+    """The paper's suggestion: the SS images most perplexing given their best recent observation."""
+    recent = evo._recent_route()
+    lp = evo.arrays.repo_route_log_perplexity[np.ix_(ss, recent)].min(axis=1)  # type: ignore[index]
+    return _lowest_first(-lp, n_drop)
+
+
+_REMOVAL = {"least_needed": _drop_least_needed, "most_perplexing": _drop_most_perplexing, "oldest": _drop_oldest}
+assert tuple(sorted(_REMOVAL)) == tuple(sorted(REMOVAL_RULES))

@@ -10,10 +10,9 @@ from selfhelp_env.evolution import (
     EvolutionArrays,
     EvolutionConfig,
     SamplingSetEvolution,
-    logsumexp_rows,
-    loop_closure_metrics,
-    retrieval_distribution,
 )
+from selfhelp_env.fabmap import LoopClosureMetrics, logsumexp_rows
+from selfhelp_env.topics.novelty import retrieval_distribution
 
 
 @pytest.fixture(scope="module")
@@ -21,8 +20,7 @@ def arrays() -> EvolutionArrays:
     a = EvolutionArrays.synthetic(n_route=60, n_repository=80, n_sections=3, seed=3)
     # the "most_perplexing" rule needs the reverse matrix; any finite one will do here
     rev = np.ascontiguousarray(a.route_repo_log_perplexity.T) + 0.1
-    return EvolutionArrays(**{**a.to_dict(), "exclude_window": int(a.exclude_window), "smoothing": float(a.smoothing),
-                              "repo_route_log_perplexity": rev})
+    return EvolutionArrays(**{**a.to_dict(), "exclude_window": int(a.exclude_window), "repo_route_log_perplexity": rev})
 
 
 def _evo(arrays, **over) -> SamplingSetEvolution:
@@ -44,6 +42,12 @@ def test_config_validation_names_the_field():
         EvolutionConfig.from_preset("tiny", nonsense=1)
     cfg = EvolutionConfig.from_preset("paper")
     assert (cfg.k_novel, cfg.n_samples, cfg.n_cycles) == (25, 50, 10)
+    # numbers convert exactly or are refused (issue 15.3)
+    for field, bad in (("temperature", "2"), ("k_novel", 2.0), ("n_samples", "50"), ("length_scaled", "yes")):
+        with pytest.raises(ValueError, match=field):
+            EvolutionConfig.from_preset("tiny", **{field: bad})
+    assert type(EvolutionConfig(temperature=np.float32(2)).temperature) is float
+    assert type(EvolutionConfig(k_novel=np.int64(3)).k_novel) is int
 
 
 def test_arrays_validation(arrays):
@@ -158,46 +162,51 @@ def test_metrics_are_finite_and_consistent(arrays):
         assert 0 <= m.max_precision <= 1 and 0 <= m.average_precision <= 1 and 0 <= m.recall_at_100 <= 1
         assert np.all(np.isfinite(m.precision)) and np.all(np.diff(m.recall) >= 0)
         assert np.all(np.diff(m.thresholds) < 0)
-        assert np.all((m.best_prob >= 0) & (m.best_prob <= 1))
+        assert np.all(np.isfinite(m.score)) and isinstance(m, LoopClosureMetrics)
+        assert set(m.summary()) >= {"tolerant_average_precision", "recall_at_99", "tp_at_100", "fp_at_99"}
+        assert m.tolerant.n_positive >= m.strict.n_positive  # the tolerant truth contains the strict one
 
 
-def test_posterior_matches_a_direct_computation(arrays):
+def test_scores_match_a_direct_computation(arrays):
+    """The loop's score is the log posterior odds of the best location against every other
+    hypothesis under a uniform prior, computed here from scratch (mpmath-free: the synthetic
+    likelihoods are small enough for exp after subtracting the maximum)."""
     evo = _evo(arrays)
     evo.step(rng=0)
-    bm, bp = evo.posterior()
+    bm, odds = evo.scores()
     ss = evo.sampling_set
-    n, w, s = arrays.n_route, arrays.exclude_window, arrays.smoothing
+    n, w = arrays.n_route, arrays.exclude_window
     for i in range(n):
         allowed = np.arange(max(0, i - w))
         if allowed.size == 0:
-            assert bm[i] == -1 and bp[i] == 0
+            assert bm[i] == -1
             continue
-        lik = np.exp(arrays.route_loc_loglik[i, allowed] - 0.0)
-        new = np.mean(np.exp(arrays.route_repo_loglik[i, ss]))
-        # uniform prior over the allowed locations and the new place
-        post = lik / (lik.sum() + new)
-        j = int(np.argmax(post))
+        ll = arrays.route_loc_loglik[i, allowed]
+        new = logsumexp_rows(arrays.route_repo_loglik[i, ss]) - np.log(ss.size)
+        c = max(ll.max(), new)
+        lik, new_lik = np.exp(ll - c), np.exp(new - c)
+        j = int(np.argmax(lik))
         assert bm[i] == allowed[j]
-        assert bp[i] == pytest.approx(s * post[j] + (1 - s) / (allowed.size + 1), rel=1e-9, abs=1e-300)
+        assert odds[i] == pytest.approx(np.log(lik[j] / (lik.sum() - lik[j] + new_lik)), rel=1e-9, abs=1e-9)
 
 
-def test_pr_curve_matches_brute_force():
-    rng = np.random.default_rng(0)
-    n = 40
-    best_match = np.array([-1] + [int(rng.integers(0, i)) for i in range(1, n)])
-    best_prob = np.round(rng.random(n), 1)  # many ties
-    hits = [(i, int(best_match[i])) for i in range(1, n) if rng.random() < 0.5]
-    misses = [(i, (int(best_match[i]) + 1) % i) for i in range(2, n) if rng.random() < 0.2]
-    gt = np.unique(np.array(hits + misses, dtype=np.int64), axis=0)
-    has = np.zeros(n, bool)
-    has[gt[:, 0]] = True
-    m = loop_closure_metrics(best_prob, best_match, gt, has)
-    pairs = {tuple(p) for p in gt.tolist()}
-    for t, p, r in zip(m.thresholds, m.precision, m.recall):
-        acc = [i for i in range(n) if best_match[i] >= 0 and best_prob[i] >= t]
-        tp = sum((i, int(best_match[i])) in pairs for i in acc)
-        assert p == pytest.approx(tp / len(acc)) and r == pytest.approx(tp / has.sum())
-    assert m.max_precision == pytest.approx(max(p for p, r in zip(m.precision, m.recall) if r > 0))
+def test_huge_temperature_is_refused_or_stays_finite(arrays):
+    """Issue 15.1: tau * N_q or tau * log perplexity overflowing to inf is refused, naming the
+    field; a huge but representable tau gives a valid delta, never NaN or a negative index."""
+    with pytest.raises(ValueError, match="temperature"):
+        _evo(arrays, temperature=1e308)
+    with pytest.raises(ValueError, match="temperature.*N_q"):
+        _evo(arrays, temperature=1e307, length_scaled=True)
+    evo = _evo(arrays, temperature=1e300)
+    q = np.arange(10)
+    p = evo.retrieval_distribution(q)
+    assert np.all(np.isfinite(p)) and np.allclose(p.sum(1), 1)
+    d = evo.draw(q, 200, 0)
+    assert d.min() >= 0 and d.max() < arrays.n_repository
+    # a delta on each query's least perplexing image
+    assert np.array_equal(d[:, 0], np.argmin(arrays.route_repo_log_perplexity[q], axis=1))
+    res = evo.step(rng=1)
+    assert res.added.min(initial=0) >= 0 and np.unique(evo.sampling_set).size == evo.sampling_set.size
 
 
 def test_draws_follow_the_retrieval_multinomial(arrays):
@@ -237,21 +246,22 @@ def test_step_after_the_last_cycle_raises(arrays):
 
 
 def test_agrees_with_the_fabmap_stage(arrays):
-    """The vectorised posterior and PR equal the FAB-MAP stage's sequential_posterior and
-    precision_recall on the same likelihoods (uniform prior, same window and smoothing)."""
-    fm = pytest.importorskip("selfhelp_env.fabmap")
+    """The running reductions give the FAB-MAP stage's sequential_posterior (uniform prior, same
+    window) and its loop_closure_pr on the same likelihoods."""
+    from selfhelp_env import fabmap as fm
+
     evo = _evo(arrays)
     evo.step(rng=0)
-    cfg = fm.FabmapConfig.from_preset("tiny", exclude_window=arrays.exclude_window, smoothing=arrays.smoothing)
+    cfg = fm.FabmapConfig.from_preset("tiny", exclude_window=arrays.exclude_window)
     post = fm.sequential_posterior(arrays.route_loc_loglik, evo.new_place_loglik(), cfg)
-    bm, bp = evo.posterior()
+    bm, odds = evo.scores()
     assert np.array_equal(post.best_match, bm)
-    assert np.allclose(post.best_prob, bp, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(post.score, odds, rtol=1e-12)
     ref = fm.loop_closure_pr(post, arrays.gt_pairs)
     m = evo.evaluate()
-    assert m.max_precision == pytest.approx(ref.max_precision)
-    assert m.average_precision == pytest.approx(ref.average_precision)
-    assert m.recall_at_100 == pytest.approx(ref.recall_at_100)
+    assert m.strict.metrics() == ref.metrics()
+    tol = fm.loop_closure_pr(post, arrays.tolerant_pairs)
+    assert m.tolerant.metrics() == tol.metrics()
 
 
 def test_length_scaled_temperature_is_the_literal_eq6(arrays):
@@ -263,7 +273,7 @@ def test_length_scaled_temperature_is_the_literal_eq6(arrays):
     ref = np.exp(-n_q[:, None] * arrays.route_repo_log_perplexity[q])
     assert np.allclose(p, ref / ref.sum(1, keepdims=True))
     assert np.unique(evo.draw(q, 50, 0)).size < np.unique(_evo(arrays).draw(q, 50, 0)).size
-    no_len = EvolutionArrays(**{**arrays.to_dict(), "exclude_window": 1, "smoothing": 0.99, "route_lengths": None})
+    no_len = EvolutionArrays(**{**arrays.to_dict(), "exclude_window": 1, "route_lengths": None})
     with pytest.raises(ValueError, match="route_lengths"):
         SamplingSetEvolution(no_len, EvolutionConfig(n_cycles=1, length_scaled=True))
 
@@ -275,7 +285,20 @@ def test_observe_and_metrics_dict(arrays):
     q, rq = evo.candidates(3)
     assert np.allclose(np.sort(r)[:3], rq) and evo.cycle == 0
     d = evo.evaluate().as_dict()
-    assert {"max_precision", "average_precision", "recall_at_100", "precision", "recall"} <= set(d)
+    assert {"max_precision", "average_precision", "recall_at_100", "precision", "recall", "tolerant_recall"} <= set(d)
+
+
+def test_tolerant_pairs_default_and_round_trip(arrays):
+    d = arrays.to_dict()
+    assert np.array_equal(EvolutionArrays.from_dict(d).tolerant_pairs, arrays.tolerant_pairs)
+    strict_only = EvolutionArrays(**{**d, "exclude_window": 1, "tolerant_pairs": None})
+    assert np.array_equal(strict_only.tolerant_pairs, strict_only.gt_pairs)
+    m = SamplingSetEvolution(strict_only, EvolutionConfig.from_preset("tiny", length_scaled=False), rng=0).evaluate()
+    assert m.strict.metrics() == m.tolerant.metrics()
+    # an old bundle with a "smoothing" entry still loads
+    assert EvolutionArrays.from_dict({**d, "smoothing": np.float64(0.99)}).n_route == arrays.n_route
+    with pytest.raises(ValueError, match="tolerant_pairs"):
+        EvolutionArrays(**{**d, "exclude_window": 1, "tolerant_pairs": np.array([[0, 5]])})
 
 
 def test_get_and_set_state_round_trip(arrays):

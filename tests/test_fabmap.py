@@ -11,18 +11,25 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import minimum_spanning_tree
 
 from selfhelp_env.fabmap import (
+    HEADLINE_METRIC,
+    LOG_ODDS_LIMIT,
+    METRIC_KEYS,
     OPENFABMAP_SETTINGS,
     ChowLiuTree,
     FabMap,
     FabmapConfig,
+    LoopClosureMetrics,
     PRCurve,
     SampledNewPlace,
+    best_log_odds,
     edge_mutual_information,
+    evaluate_loop_closures,
     has_true_match,
     loop_closure_pr,
     mutual_information_matrix,
     plot_pr,
     precision_recall,
+    reduce_map,
     sequential_posterior,
 )
 
@@ -447,3 +454,187 @@ def test_localize_equals_likelihoods_then_normalise(small_model, sampled):
     np.testing.assert_allclose(fm.localize(q, places, samples), p, rtol=1e-10, atol=1e-14)
     np.testing.assert_allclose(fm.localize(q, fm.index(places), None if samples is None else fm.index(samples)),
                                p, rtol=1e-10, atol=1e-14)
+
+
+# ------------------------------------------------------------------ scoring (issue 10.1)
+def _brute_log_odds(ll: np.ndarray, new: np.ndarray, w: int) -> tuple[np.ndarray, np.ndarray]:
+    """Best location and its log posterior odds against every other hypothesis, one query at a
+    time in extended precision-free log space (np.logaddexp.reduce over an explicit list)."""
+    n = new.size
+    best, odds = np.full(n, -1), np.full(n, -LOG_ODDS_LIMIT)
+    for i in range(n):
+        cand = list(range(max(0, i - w)))
+        if not cand:
+            continue
+        j = max(cand, key=lambda c: (ll[i, c], -c))
+        others = [ll[i, c] for c in cand if c != j] + [new[i]]
+        best[i], odds[i] = j, ll[i, j] - np.logaddexp.reduce(others)
+    return best, odds
+
+
+def test_reduce_map_and_log_odds_equal_a_brute_force():
+    rng = np.random.default_rng(4)
+    n = 12
+    ll = rng.normal(size=(n, n)) * 50 - 300  # posteriors far from 0.5
+    ll[7, 2] = -np.inf  # an impossible location
+    new = rng.normal(size=n) * 50 - 300
+    for w in (0, 2):
+        red = reduce_map(ll, w)
+        odds = best_log_odds(red, new)
+        bm, ref = _brute_log_odds(ll, new, w)
+        np.testing.assert_array_equal(red.best_match, bm)
+        np.testing.assert_allclose(odds, ref, rtol=1e-12)
+        assert red.n_allowed.tolist() == [max(0, i - w) for i in range(n)]
+        assert np.all(np.isfinite(odds))
+    # odds agree with the conformance posterior where that is not saturated (smoothing off)
+    post = sequential_posterior(ll / 100, new / 100, FabmapConfig(exclude_window=0, smoothing=1.0))
+    ok = post.best_match >= 0
+    p = post.best_prob[ok]
+    np.testing.assert_allclose(post.score[ok], np.log(p / (1 - p)), rtol=1e-9)
+    # every hypothesis impossible: the uniform fallback, finite
+    dead = best_log_odds(reduce_map(np.full((4, 4), -np.inf), 0), np.full(4, -np.inf))
+    assert dead[0] == -LOG_ODDS_LIMIT and dead[3] == pytest.approx(-np.log(3))
+    with pytest.raises(ValueError, match="new_place_loglik"):
+        best_log_odds(reduce_map(ll, 0), new[:3])
+
+
+def test_saturated_posteriors_are_ranked_by_their_odds():
+    """Issue 10: posteriors of 1.0 in float64 are still ordered by their log odds. Query 2's
+    hypothesis is wrong but less confident (odds e^800) than query 3's right one (e^900)."""
+    n = 4
+    ll = np.full((n, n), -2000.0)
+    new = np.zeros(n)
+    ll[3, 0] = 900.0  # right: (3, 0) is a true pair
+    ll[2, 1] = 800.0  # wrong
+    gt = np.array([[3, 0], [2, 0]])
+    cfg = FabmapConfig(exclude_window=0, smoothing=0.99)
+    post = sequential_posterior(ll, new, cfg)
+    raw = sequential_posterior(ll, new, FabmapConfig(exclude_window=0, smoothing=1.0))
+    assert raw.best_prob[2] == raw.best_prob[3] == 1.0  # saturated in float64
+    assert post.score[3] == pytest.approx(900.0) and post.score[2] == pytest.approx(800.0)
+    c = loop_closure_pr(post, gt)
+    assert c.max_precision == 1.0 and c.recall_at_100 == 0.5 and c.tp_at_100 == 1 and c.fp_at_100 == 0
+    # ranking by the smoothed probability instead orders them by route position (0.99 + 0.01/3
+    # for query 2 > 0.99 + 0.01/4 for query 3), the wrong way round: the test above can fail
+    assert precision_recall(post.best_prob, post.best_match, gt).recall_at_100 == 0.0
+
+
+def test_metrics_do_not_depend_on_the_route_order():
+    """Reordering the route's frames while keeping each query's likelihoods leaves every metric
+    unchanged. Frames 0..9 are the map; queries 10..29 see only the map (likelihood 0 against
+    other queries) and saturated posteriors, so a score that depended on the number of earlier
+    frames (openFABMAP's smoothing) would rank them by position."""
+    rng = np.random.default_rng(8)
+    m, q = 10, 20
+    n = m + q
+    ll = np.full((n, n), -np.inf)
+    truth = rng.integers(0, m, q)
+    for k in range(q):
+        ll[m + k, :m] = rng.normal(-900, 30, m)
+        hit = truth[k] if rng.random() < 0.7 else (truth[k] + 1) % m
+        ll[m + k, hit] = rng.normal(0, 30)  # saturated: e^~900 against the rest
+    new = np.full(n, -800.0)
+    strict = np.stack([m + np.arange(q), truth], 1)
+    tolerant = np.concatenate([strict, np.stack([m + np.arange(q), (truth + 1) % m], 1)])
+
+    def metrics(perm):
+        """Route with the queries in order ``perm`` (map first, unchanged)."""
+        order = np.r_[np.arange(m), m + perm]
+        pos = np.empty(n, int)
+        pos[order] = np.arange(n)
+        ll_p, new_p = ll[np.ix_(order, order)], new[order]
+        red = reduce_map(ll_p, 0)
+        sp_, tp_ = pos[strict], pos[tolerant]
+        ev = evaluate_loop_closures(best_log_odds(red, new_p), red.best_match, sp_, tp_, 0)
+        smoothed = sequential_posterior(ll_p, new_p, FabmapConfig(exclude_window=0)).best_prob
+        return ev.summary(), precision_recall(smoothed, red.best_match, sp_).metrics()
+
+    base, base_smoothed = metrics(np.arange(q))
+    changed = False
+    for s in range(5):
+        other, other_smoothed = metrics(np.random.default_rng(s).permutation(q))
+        assert other == base
+        changed |= other_smoothed != base_smoothed
+    assert changed  # the smoothed probability is order-dependent, so the test has power
+
+
+def test_hand_computed_six_hypotheses():
+    """Six queries with hypotheses (2..7), hand-scored. Strict truth: (2,0), (4,1), (5,3), (6,2);
+    tolerant adds (3,1) and (6,3) (neighbours of a true revisit), which makes the hypotheses of
+    queries 3 and 6 correct. Query 7 has no true match (a false positive under both)."""
+    score = np.array([0.0, 0.0, 9.0, 7.0, 7.0, 5.0, 3.0, 1.0])
+    match = np.array([-1, -1, 0, 1, 1, 3, 3, 0])  # queries 2..7 have hypotheses
+    strict = np.array([[2, 0], [4, 1], [5, 3], [6, 2]])
+    tolerant = np.array([[2, 0], [4, 1], [5, 3], [6, 2], [3, 1], [6, 3]])
+    ev = evaluate_loop_closures(score, match, strict, tolerant, exclude_window=1)
+    s, t = ev.strict, ev.tolerant
+    # strict: sorted 9 (q2 T) | 7 (q3 F, q4 T tied) | 5 (q5 T) | 3 (q6 F) | 1 (q7 F); positives 2,4,5,6 -> 4
+    assert s.n_positive == 4
+    np.testing.assert_allclose(s.thresholds, [9, 7, 5, 3, 1])
+    np.testing.assert_allclose(s.precision, [1, 2 / 3, 3 / 4, 3 / 5, 3 / 6])
+    np.testing.assert_allclose(s.recall, [1 / 4, 2 / 4, 3 / 4, 3 / 4, 3 / 4])
+    assert s.max_precision == 1.0
+    assert s.average_precision == pytest.approx(1 / 4 * 1 + 1 / 4 * 2 / 3 + 1 / 4 * 3 / 4)
+    assert (s.recall_at_100, s.tp_at_100, s.fp_at_100) == (0.25, 1, 0)
+    assert (s.recall_at_99, s.tp_at_99, s.fp_at_99) == (0.25, 1, 0)
+    # tolerant: q3 and q6 become true; positives 2,3,4,5,6 -> 5; only q7 (score 1) is false
+    assert t.n_positive == 5
+    np.testing.assert_allclose(t.precision, [1, 1, 1, 1, 5 / 6])
+    np.testing.assert_allclose(t.recall, [1 / 5, 3 / 5, 4 / 5, 1, 1])
+    assert t.max_precision == 1.0 and t.average_precision == pytest.approx(1.0)
+    assert (t.recall_at_100, t.tp_at_100, t.fp_at_100) == (1.0, 5, 0)
+    assert (t.recall_at_99, t.tp_at_99, t.fp_at_99) == (1.0, 5, 0)
+    summ = ev.summary()
+    assert tuple(summ) == METRIC_KEYS and summ[HEADLINE_METRIC] == pytest.approx(1.0)
+    assert summ["fp_at_100"] == 0 and summ["tolerant_tp_at_99"] == 5 and summ["average_precision"] < 1
+    assert ev.max_precision == 1.0 and ev.recall_at_100 == 0.25
+    # the recall denominator respects the window: with w = 3 only (6, 2) is more than 3 frames apart
+    assert evaluate_loop_closures(score, match, strict, tolerant, exclude_window=3).strict.n_positive == 1
+
+
+def test_recall_at_99_differs_from_recall_at_100():
+    """200 hypotheses, one false among the first 150: recall at 99 % precision reaches past it."""
+    n = 202
+    score = np.r_[0.0, 0.0, np.arange(200, 0, -1).astype(float)]
+    match = np.r_[-1, -1, np.zeros(200, int)]
+    truth = [(i, 0) for i in range(2, 202) if i != 60]
+    c = precision_recall(score, match, np.array(truth))
+    assert c.n_positive == 199
+    assert c.recall_at_100 == pytest.approx(58 / 199) and (c.tp_at_100, c.fp_at_100) == (58, 0)
+    # precision >= 0.99 with one FP holds up to 100 accepted, i.e. 99 TP; the last point is 199/200
+    assert (c.tp_at_99, c.fp_at_99) == (199, 1) and c.recall_at_99 == 1.0
+
+
+def test_pr_curve_matches_brute_force():
+    rng = np.random.default_rng(0)
+    n = 40
+    best_match = np.array([-1] + [int(rng.integers(0, i)) for i in range(1, n)])
+    score = np.round(rng.random(n), 1)  # many ties
+    hits = [(i, int(best_match[i])) for i in range(1, n) if rng.random() < 0.5]
+    misses = [(i, (int(best_match[i]) + 1) % i) for i in range(2, n) if rng.random() < 0.2]
+    gt = np.unique(np.array(hits + misses, dtype=np.int64), axis=0)
+    has = np.zeros(n, bool)
+    has[gt[:, 0]] = True
+    c = precision_recall(score, best_match, gt, has)
+    pairs = {tuple(p) for p in gt.tolist()}
+    for t, p, r in zip(c.thresholds, c.precision, c.recall):
+        acc = [i for i in range(n) if best_match[i] >= 0 and score[i] >= t]
+        tp = sum((i, int(best_match[i])) in pairs for i in acc)
+        assert p == pytest.approx(tp / len(acc)) and r == pytest.approx(tp / has.sum())
+    assert c.max_precision == pytest.approx(max(p for p, r in zip(c.precision, c.recall) if r > 0))
+
+
+def test_evolution_settings_the_pipeline_cannot_honour_are_refused():
+    FabmapConfig.from_preset("small").check_evolution_settings()
+    for field, value in (("motion_model", True), ("new_place", "meanfield"), ("p_new", 0.5),
+                         ("motion_bias", 0.7), ("smoothing", 1.0)):
+        with pytest.raises(ValueError, match=field):
+            FabmapConfig.from_preset("small", **{field: value}).check_evolution_settings()
+
+
+def test_config_numbers_convert_exactly_or_are_refused():
+    for field, bad in (("p_z_given_e", "0.7"), ("exclude_window", 2.0), ("smoothing", "1"), ("motion_model", "no")):
+        with pytest.raises(ValueError, match=field):
+            FabmapConfig(**{field: bad})
+    assert type(FabmapConfig(p_z_given_e=np.float32(0.5)).p_z_given_e) is float
+    assert isinstance(LoopClosureMetrics, type)

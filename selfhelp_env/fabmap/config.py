@@ -3,6 +3,7 @@ loop-closure exclusion window, posterior smoothing and openFABMAP's simple motio
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
@@ -93,13 +94,45 @@ class FabmapConfig:
                 "observations of probability 0 at any location missing a query word; allowed: p_z_given_e < 1 "
                 "or p_z_given_not_e > 0"
             )
-        _config.check_choice("model", self.model, MODELS)
-        _config.check_choice("new_place", self.new_place, NEW_PLACE)
-        _config.check_int("exclude_window", self.exclude_window, 0)
-        _config.check_float("smoothing", self.smoothing, 0.0, 1.0, lo_open=True)
-        _config.check_choice("motion_model", self.motion_model, (True, False))
-        _config.check_float("p_new", self.p_new, 0.0, 1.0, lo_open=True, hi_open=True)
-        _config.check_prob("motion_bias", self.motion_bias)
+        _config.set_checked(
+            self,
+            p_z_given_e=pzge,
+            p_z_given_not_e=pzgne,
+            model=_config.check_choice("model", self.model, MODELS),
+            new_place=_config.check_choice("new_place", self.new_place, NEW_PLACE),
+            exclude_window=_config.check_int("exclude_window", self.exclude_window, 0),
+            smoothing=_config.check_float("smoothing", self.smoothing, 0.0, 1.0, lo_open=True),
+            motion_model=bool(_config.check_choice("motion_model", self.motion_model, (True, False))),
+            p_new=_config.check_float("p_new", self.p_new, 0.0, 1.0, lo_open=True, hi_open=True),
+            motion_bias=_config.check_prob("motion_bias", self.motion_bias),
+        )
+
+    def check_evolution_settings(self) -> "FabmapConfig":
+        """Raise ``ValueError`` naming any setting the sampling-set evolution (Algorithm 1 and its
+        loop-closure scoring, :mod:`selfhelp_env.evolution`) cannot honour; returns ``self``.
+
+        The evolution scores loop closures with the paper's uniform prior and the sampled
+        new-place term (Eq. 13) over the sampling set, ranked by log posterior odds. So
+        ``motion_model=True``, ``new_place="meanfield"`` (independent of the sampling set) and
+        non-default ``p_new``, ``motion_bias`` (read only by the motion model) or ``smoothing``
+        (changes the probabilities, never the ranking) would change nothing there; they are
+        refused instead of ignored. :func:`~selfhelp_env.fabmap.sequential_posterior` honours them.
+        """
+        if self.motion_model:
+            raise ValueError("motion_model=True is not supported by the sampling-set evolution, which scores with the "
+                             "paper's uniform prior; allowed there: motion_model=False (sequential_posterior honours it)")
+        if self.new_place != "sampled":
+            raise ValueError(f"new_place={self.new_place!r} is not supported by the sampling-set evolution: its "
+                             "new-place term is the sampled one over the sampling set (Eq. 13); allowed there: 'sampled'")
+        defaults = {f.name: f.default for f in dataclasses.fields(self)}
+        for name, why in (("p_new", "is read only by the motion model"),
+                          ("motion_bias", "is read only by the motion model"),
+                          ("smoothing", "changes sequential_posterior's probabilities, never the log-odds ranking "
+                                        "the evolution scores with")):
+            if getattr(self, name) != defaults[name]:
+                raise ValueError(f"{name}={getattr(self, name)!r} {why}; the sampling-set evolution cannot honour it; "
+                                 f"allowed there: {name}={defaults[name]!r}")
+        return self
 
     @classmethod
     def from_preset(cls, preset: str, **overrides: Any) -> "FabmapConfig":

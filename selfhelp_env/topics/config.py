@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Optional
 
-from .._config import check_float, check_int, from_preset
+from .._config import check_float, check_int, from_preset, set_checked
 
 #: One row per preset (NOTES.md). alpha None means the paper's 50 / T.
 PRESETS: dict[str, dict[str, Any]] = {
@@ -30,8 +30,6 @@ class TopicConfig:
             Wei & Croft used 0.7.
         mu: Dirichlet smoothing mass towards the collection unigram (Wei & Croft used 1000 for
             text; images here have a few hundred words, so the default is about one image).
-        temperature: exponent of the retrieval multinomial, p_j ∝ P(d_q|d_j)^(temperature/N_q);
-            1 gives 1 / perplexity weights (DESIGN.md).
         seed: seed of the Gibbs chain.
     """
 
@@ -42,20 +40,20 @@ class TopicConfig:
     fold_in_iter: int = 100
     lam: float = 0.7
     mu: float = 400.0
-    temperature: float = 1.0
     seed: int = 0
 
     def __post_init__(self) -> None:
-        check_int("n_topics", self.n_topics, 1)
-        check_int("n_iter", self.n_iter, 1)
-        if self.alpha is not None:
-            check_float("alpha", self.alpha, 0.0, lo_open=True)
-        check_float("beta", self.beta, 0.0, lo_open=True)
-        check_int("fold_in_iter", self.fold_in_iter, 1)
-        check_float("lam", self.lam, 0.0, 1.0)
-        check_float("mu", self.mu, 0.0)
-        check_float("temperature", self.temperature, 0.0, lo_open=True)
-        check_int("seed", self.seed, 0)
+        set_checked(
+            self,
+            n_topics=check_int("n_topics", self.n_topics, 1),
+            n_iter=check_int("n_iter", self.n_iter, 1),
+            alpha=None if self.alpha is None else check_float("alpha", self.alpha, 0.0, lo_open=True),
+            beta=check_float("beta", self.beta, 0.0, lo_open=True),
+            fold_in_iter=check_int("fold_in_iter", self.fold_in_iter, 1),
+            lam=check_float("lam", self.lam, 0.0, 1.0),
+            mu=check_float("mu", self.mu, 0.0),
+            seed=check_int("seed", self.seed, 0),
+        )
 
     @property
     def alpha_value(self) -> float:

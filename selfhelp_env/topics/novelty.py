@@ -1,5 +1,6 @@
-"""Redundancy and novelty (Sec. IV, Eq. 8-10) and the retrieval multinomial of Algorithm 1,
-from a precomputed matrix of log perplexities (queries x documents)."""
+"""Redundancy and novelty (Sec. IV, Eq. 8-10) and the retrieval multinomial of Algorithm 1
+(its one implementation: weights, draws), from a precomputed matrix of log perplexities
+(queries x documents)."""
 
 from __future__ import annotations
 
@@ -9,7 +10,9 @@ import numpy as np
 
 from .._config import check_float, check_int
 
-__all__ = ["most_novel", "redundancy_from_log_perplexity", "retrieval_distribution_from_log_perplexity"]
+__all__ = ["draw_retrievals", "most_novel", "redundancy_from_log_perplexity", "redundancy_from_min_log_perplexity",
+           "retrieval_distribution",
+           "retrieval_distribution_from_log_perplexity", "retrieval_log_weights", "unique_draw_counts"]
 
 _MAX_LOG = 700.0  # exp(700) is finite in float64
 
@@ -38,7 +41,13 @@ def redundancy_from_log_perplexity(log_perplexity: np.ndarray, doc_index: Option
         lp = lp[:, _index(doc_index, lp.shape[1])]
     if lp.shape[1] == 0:
         raise ValueError("log_perplexity has no document columns; redundancy needs at least one document")
-    return -np.exp(np.minimum(lp.min(axis=1), _MAX_LOG))
+    return redundancy_from_min_log_perplexity(lp.min(axis=1))
+
+
+def redundancy_from_min_log_perplexity(min_log_perplexity: np.ndarray) -> np.ndarray:
+    """R = -Perplexity of the best-explaining document (Eq. 9) from ``min_j log Perplexity(d_i | d_j)``
+    (a running reduction kept by the evolution loop). Finite (<= 0)."""
+    return -np.exp(np.minimum(np.asarray(min_log_perplexity, dtype=np.float64), _MAX_LOG))
 
 
 def most_novel(redundancy: np.ndarray, k: int = 1) -> np.ndarray:
@@ -52,15 +61,92 @@ def most_novel(redundancy: np.ndarray, k: int = 1) -> np.ndarray:
     return np.argsort(r, kind="stable")[:k]
 
 
-def retrieval_distribution_from_log_perplexity(log_perplexity_row: np.ndarray, temperature: float = 1.0) -> np.ndarray:
-    """The retrieval multinomial of Algorithm 1 over documents: p_j ∝ P(d_q|d_j)^(temperature/N_q)
-    = exp(-temperature * log Perplexity(d_q|d_j)), a softmax in log space. temperature = 1 gives
-    1 / perplexity weights; temperature = N_q gives the raw Eq. 6 likelihoods."""
-    temperature = check_float("temperature", temperature, 0.0, lo_open=True)
-    lp = np.asarray(log_perplexity_row, dtype=np.float64).ravel()
-    if lp.size == 0:
-        raise ValueError("log_perplexity_row is empty; there is no document to retrieve")
-    x = -temperature * lp
-    x -= x.max()
-    p = np.exp(x)
-    return p / p.sum()
+def _temperatures(temperature, n_rows: int) -> np.ndarray:
+    a = np.asarray(temperature)
+    if a.ndim == 0:
+        return np.full(n_rows, check_float("temperature", temperature, 0.0, lo_open=True))
+    if a.shape != (n_rows,) or a.dtype == bool or not np.issubdtype(a.dtype, np.number):
+        raise ValueError(f"temperature has shape {a.shape} dtype {a.dtype}; allowed: a number > 0 or "
+                         f"({n_rows},) numbers > 0, one per row")
+    t = a.astype(np.float64)
+    bad = ~(np.isfinite(t) & (t > 0))
+    if bad.any():
+        raise ValueError(f"temperature[{int(np.flatnonzero(bad)[0])}]={t[bad][0]!r} is not allowed; allowed: finite numbers > 0")
+    return t
+
+
+def _shifted_log_weights(log_perplexity: np.ndarray, temperature) -> tuple[np.ndarray, bool]:
+    """``-temperature * log_perplexity`` minus its row maximum (validated), and whether the input was 1-D."""
+    lp = np.asarray(log_perplexity, dtype=np.float64)
+    one = lp.ndim == 1
+    lp = np.atleast_2d(lp)
+    if lp.ndim != 2 or lp.shape[1] == 0:
+        raise ValueError(f"log_perplexity has shape {np.shape(log_perplexity)}; expected (D,) or (Q, D) with D >= 1")
+    t = _temperatures(temperature, lp.shape[0])
+    with np.errstate(over="ignore", invalid="ignore"):
+        z = lp * -t[:, None]
+    if not np.isfinite(z).all():
+        if not np.isfinite(lp).all():
+            raise ValueError("log_perplexity must be finite")
+        r = int(np.flatnonzero(~np.isfinite(z).all(axis=1))[0])
+        raise ValueError(
+            f"temperature={t[r]!r} times the log perplexities (up to {np.abs(lp[r]).max():.4g}) overflows to inf; "
+            f"allowed: temperature * |log perplexity| <= {np.finfo(np.float64).max:.3g}")
+    z -= z.max(axis=1, keepdims=True)
+    return z, one
+
+
+def retrieval_log_weights(log_perplexity: np.ndarray, temperature=1.0) -> np.ndarray:
+    """Log of the retrieval multinomial of Algorithm 1 (the one implementation), row-wise:
+    ``log p_j = -temperature * log Perplexity(d_q | d_j) - logsumexp``, a log-softmax with max
+    subtraction, i.e. ``p_j ∝ P(d_q | d_j)^(temperature / N_q)``.
+
+    ``log_perplexity`` is (D,) or (Q, D); ``temperature`` a number > 0 or one per row (e.g.
+    ``tau * N_q`` for the literal Eq. 6 at tau = 1). Large exponents stay finite (nothing is
+    exponentiated before the row maximum is subtracted); a temperature whose product with the log
+    perplexities overflows to inf is refused with a ``ValueError`` naming it.
+    """
+    z, one = _shifted_log_weights(log_perplexity, temperature)
+    z -= np.log(np.exp(z).sum(axis=1, keepdims=True))
+    return z[0] if one else z
+
+
+def retrieval_distribution_from_log_perplexity(log_perplexity: np.ndarray, temperature=1.0) -> np.ndarray:
+    """The retrieval multinomial of Algorithm 1 over documents, ``p_j ∝ P(d_q|d_j)^(temperature/N_q)
+    = exp(-temperature * log Perplexity(d_q|d_j))``, row-wise for (D,) or (Q, D) input (the
+    probabilities of :func:`retrieval_log_weights`). temperature = 1 gives 1 / perplexity weights;
+    temperature = N_q gives the raw Eq. 6 likelihoods."""
+    z, one = _shifted_log_weights(log_perplexity, temperature)
+    p = np.exp(z, out=z)
+    p /= p.sum(axis=1, keepdims=True)
+    return p[0] if one else p
+
+
+#: Short name used by the evolution loop.
+retrieval_distribution = retrieval_distribution_from_log_perplexity
+
+
+def draw_retrievals(log_perplexity: np.ndarray, temperature, n_samples: int, rng) -> np.ndarray:
+    """(Q, n_samples) document indices drawn from each row's retrieval multinomial (inverse CDF,
+    one uniform per draw, rows in order). Every index is in ``[0, D)``, always."""
+    n_samples = check_int("n_samples", n_samples, 0)
+    rng = np.random.default_rng(rng)
+    lp = np.atleast_2d(np.asarray(log_perplexity, dtype=np.float64))
+    q, d = lp.shape
+    if q == 0 or n_samples == 0:
+        return np.zeros((q, n_samples), dtype=np.int64)
+    cdf = np.cumsum(retrieval_distribution_from_log_perplexity(lp, temperature), axis=1)
+    u = rng.random((q, n_samples)) * cdf[:, -1:]
+    out = np.empty((q, n_samples), dtype=np.int64)
+    for r in range(q):
+        out[r] = np.searchsorted(cdf[r], u[r], side="right")
+    np.clip(out, 0, d - 1, out=out)
+    return out
+
+
+def unique_draw_counts(draws: np.ndarray) -> np.ndarray:
+    """(Q,) number of distinct documents among each row of ``draws`` (Q, n)."""
+    d = np.sort(np.atleast_2d(np.asarray(draws, dtype=np.int64)), axis=1)
+    if d.shape[1] == 0:
+        return np.zeros(d.shape[0], dtype=np.int64)
+    return 1 + np.count_nonzero(d[:, 1:] != d[:, :-1], axis=1)
