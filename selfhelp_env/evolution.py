@@ -109,7 +109,8 @@ __all__ = [
 
 @dataclass(frozen=True)
 class EvolutionConfig:
-    """Parameters of Algorithm 1.
+    """Parameters of Algorithm 1. The defaults equal the ``small`` preset
+    (``EvolutionConfig() == EvolutionConfig.from_preset("small")``).
 
     Attributes:
         k_novel: most novel images queried per cycle (paper: 25).
@@ -134,7 +135,7 @@ class EvolutionConfig:
     n_samples: int = 50
     n_cycles: int = 10
     temperature: float = 1.0
-    length_scaled: bool = False
+    length_scaled: bool = True
     budget: int | None = None
     removal: str = "least_needed"
     removal_memory: int = 1

@@ -360,7 +360,7 @@ class Scenario:
                 for role, im in sets.items() if im is not None}
         repo_bags, route_bags = bags["repository"], bags["route"]
         # topic model on the repository (content-hashed cache), fold-in of the route, perplexities
-        lda = timed("topics", lambda: tp.fit_cached(repo_bags.counts, tc, cache, progress, key_parts=("repository",)))
+        lda = timed("topics", lambda: tp.fit_cached(repo_bags.counts, tc, cache, key_parts=("repository",), progress=progress))
         retrieval = tp.RetrievalModel.from_lda(lda, repo_bags.counts, lam=tc.lam, mu=tc.mu)
         base_key = (SCENARIO_VERSION, sources, vc)
         key_topics = _config.config_key("scenario-topics", base_key, tc)
@@ -379,7 +379,7 @@ class Scenario:
         # FAB-MAP: Chow-Liu tree on the repository; likelihood matrices
         repo_bin, route_bin = repo_bags.binary(), route_bags.binary()
         tree = timed("fabmap", lambda: fm.ChowLiuTree.fit_cached(
-            repo_bin, ("scenario-repository",), cache))
+            repo_bin, None, cache, key_parts=("scenario-repository",)))
         fab = fm.FabMap(tree, fc)
         key_fab = _config.config_key("scenario-fabmap", base_key, fc)
 

@@ -48,6 +48,7 @@ def test_config_validation_names_the_field():
             EvolutionConfig.from_preset("tiny", **{field: bad})
     assert type(EvolutionConfig(temperature=np.float32(2)).temperature) is float
     assert type(EvolutionConfig(k_novel=np.int64(3)).k_novel) is int
+    assert EvolutionConfig() == EvolutionConfig.from_preset("small")  # defaults are the small preset
 
 
 def test_arrays_validation(arrays):

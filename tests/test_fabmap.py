@@ -218,11 +218,16 @@ def test_chowliu_degenerate_words_and_validation(cache_dir):
     with pytest.raises(ValueError, match="non-negative"):
         ChowLiuTree.fit(-np.ones((3, 3)))
     # cached fit returns the same tree and rebuilds nothing the second time
-    t1 = ChowLiuTree.fit_cached(x, ("t",), cache=cache_dir)
-    t2 = ChowLiuTree.fit_cached(x, ("t",), cache=cache_dir)
+    t1 = ChowLiuTree.fit_cached(x, None, cache_dir, key_parts=("t",))
+    t2 = ChowLiuTree.fit_cached(x, None, cache_dir, key_parts=("t",))
     np.testing.assert_array_equal(t1.to_openfabmap(), tree.to_openfabmap())
     np.testing.assert_array_equal(t2.to_openfabmap(), tree.to_openfabmap())
     assert t2.total_mi == tree.total_mi
+    arrays, meta = t1.to_arrays()  # the one protocol: (arrays, meta)
+    assert meta["n_words"] == tree.n_words
+    np.testing.assert_array_equal(ChowLiuTree.from_arrays(arrays, meta).parent, tree.parent)
+    with pytest.raises(ValueError, match="config"):
+        ChowLiuTree.fit_cached(x, FabmapConfig(), cache_dir)
 
 
 # ------------------------------------------------------------------ likelihoods
@@ -567,6 +572,7 @@ def test_hand_computed_six_hypotheses():
     strict = np.array([[2, 0], [4, 1], [5, 3], [6, 2]])
     tolerant = np.array([[2, 0], [4, 1], [5, 3], [6, 2], [3, 1], [6, 3]])
     ev = evaluate_loop_closures(score, match, strict, tolerant, exclude_window=1)
+    assert isinstance(ev, LoopClosureMetrics)
     s, t = ev.strict, ev.tolerant
     # strict: sorted 9 (q2 T) | 7 (q3 F, q4 T tied) | 5 (q5 T) | 3 (q6 F) | 1 (q7 F); positives 2,4,5,6 -> 4
     assert s.n_positive == 4
@@ -637,4 +643,4 @@ def test_config_numbers_convert_exactly_or_are_refused():
         with pytest.raises(ValueError, match=field):
             FabmapConfig(**{field: bad})
     assert type(FabmapConfig(p_z_given_e=np.float32(0.5)).p_z_given_e) is float
-    assert isinstance(LoopClosureMetrics, type)
+    assert FabmapConfig() == FabmapConfig.from_preset("small")  # defaults are the small preset

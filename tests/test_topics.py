@@ -250,6 +250,35 @@ def test_config_presets_and_validation():
     with pytest.raises(ValueError, match="n_topicz"):
         TopicConfig.from_preset("tiny", n_topicz=3)
     assert LDA.from_config(tiny).alpha_ == 50 / 8
+    # defaults are the small preset (issue 13.2); numbers convert exactly or are refused (15.3)
+    assert TopicConfig() == TopicConfig.from_preset("small")
+    for field, bad in (("n_topics", 8.0), ("lam", "0.7"), ("mu", "400"), ("alpha", "1"), ("seed", True)):
+        with pytest.raises(ValueError, match=field):
+            TopicConfig(**{field: bad})
+    assert type(TopicConfig(mu=np.int64(10)).mu) is float
+    # the retrieval exponent is the evolution's (TopicConfig.temperature was never read)
+    with pytest.raises(TypeError):
+        TopicConfig(temperature=2.0)
+
+
+def test_fit_cached_protocol(planted, tmp_path):
+    """One cached-build protocol: fit_cached(data, config, cache=None, *, key_parts=(),
+    progress=False) and to_arrays() -> (arrays, meta)."""
+    from selfhelp_env.topics import fit_cached
+
+    cfg = TopicConfig.from_preset("tiny", n_topics=3, n_iter=20)
+    a = fit_cached(planted.counts, cfg, tmp_path, key_parts=("x",))
+    b = fit_cached(planted.counts, cfg, tmp_path, key_parts=("x",))  # loaded
+    np.testing.assert_array_equal(a.topic_word_counts_, b.topic_word_counts_)
+    arrays, meta = a.to_arrays()
+    assert meta["n_topics"] == 3 and set(arrays) >= {"topic_word_counts", "doc_topic_counts"}
+    np.testing.assert_array_equal(LDA.from_arrays(arrays, meta).doc_topic_, a.doc_topic_)
+    c = fit_cached(planted.counts, cfg, tmp_path, key_parts=("y",), progress=False)
+    np.testing.assert_array_equal(a.topic_word_counts_, c.topic_word_counts_)  # same chain, other key
+    with pytest.raises(TypeError):
+        fit_cached(planted.counts, cfg, tmp_path, False)  # progress is keyword-only
+    with pytest.raises(ValueError, match="TopicConfig"):
+        fit_cached(planted.counts, {"n_topics": 3}, tmp_path)
 
 
 def test_kernel_rng_is_uniform():

@@ -152,7 +152,7 @@ def topic_count_curves(scn, topics, sweeps, cache, progress) -> tuple[dict[int, 
     main = scn.config.topics
     for t in _tqdm(list(topics), progress, desc="LDA for Fig. 3/4", unit="T", leave=False):
         cfg = dataclasses.replace(main, n_topics=int(t), n_iter=int(sweeps), alpha=None)
-        lda = tp.fit_cached(scn.repo_bags.counts, cfg, cache, progress, key_parts=("repository",))
+        lda = tp.fit_cached(scn.repo_bags.counts, cfg, cache, key_parts=("repository",), progress=progress)
         ll = np.asarray(lda.loglik_, dtype=float)
         if ll.size != int(sweeps):
             raise ValueError(f"T={t}: {ll.size} Gibbs sweeps recorded, expected {sweeps}")
@@ -241,7 +241,7 @@ def novelty_examples(scn, n_topics: int, n_iter: int, cache, progress, n_show: i
 
     tc = scn.config.topics
     cfg = dataclasses.replace(tc, n_topics=int(n_topics), n_iter=int(n_iter), alpha=None)
-    lda = tp.fit_cached(scn.college_bags.counts, cfg, cache, progress, key_parts=("college",))
+    lda = tp.fit_cached(scn.college_bags.counts, cfg, cache, key_parts=("college",), progress=progress)
     model = tp.RetrievalModel.from_lda(lda, scn.college_bags.counts, lam=tc.lam, mu=tc.mu)
     red = np.asarray(model.redundancy(scn.repo_bags.counts), dtype=float)
     themes = _themes(scn.repository)

@@ -171,32 +171,42 @@ class ChowLiuTree:
         return float(edge_mutual_information(binary, self.edges()).sum())
 
     # ------------------------------------------------------------------ persistence
-    def to_arrays(self) -> dict[str, np.ndarray]:
-        return {"tree": self.to_openfabmap(), "total_mi": np.float64(self.total_mi), "n_train": np.int64(self.n_train)}
+    def to_arrays(self) -> tuple[dict[str, np.ndarray], dict]:
+        """``(arrays, meta)`` (the package's one cached-build protocol)."""
+        arrays = {"tree": self.to_openfabmap(), "total_mi": np.float64(self.total_mi), "n_train": np.int64(self.n_train)}
+        return arrays, {"n_words": int(self.n_words), "n_train": int(self.n_train)}
 
     @classmethod
-    def from_arrays(cls, arrays: dict[str, np.ndarray]) -> "ChowLiuTree":
+    def from_arrays(cls, arrays: dict[str, np.ndarray], meta: dict | None = None) -> "ChowLiuTree":
+        """Inverse of :meth:`to_arrays` (``meta`` is informational)."""
         t = cls.from_openfabmap(arrays["tree"], float(arrays["total_mi"]))
         object.__setattr__(t, "n_train", int(arrays["n_train"]))
         return t
 
     @classmethod
-    def fit_cached(cls, binary: Any, key_parts: tuple = (), cache: Any = None) -> "ChowLiuTree":
-        """:meth:`fit` through :class:`selfhelp_env.cache.Cache` (kind ``chowliu``). The key is
-        ``config_key(*key_parts)`` plus a digest of ``binary``, so a changed input rebuilds."""
+    def fit_cached(cls, binary: Any, config: None = None, cache: Any = None, *, key_parts: tuple = (),
+                   progress: bool = False) -> "ChowLiuTree":
+        """:meth:`fit` through :class:`selfhelp_env.cache.Cache` (kind ``chowliu``), with the
+        package's one cached-build signature ``fit_cached(data, config, cache=None, *,
+        key_parts=(), progress=False)``. The tree has no settings, so ``config`` must be None;
+        ``progress`` is accepted for the protocol (the fit is one pass, it logs its time). The key
+        is ``config_key(*key_parts)`` plus a digest of ``binary``, so a changed input rebuilds."""
         import hashlib
 
         from selfhelp_env import _config
         from selfhelp_env.cache import as_cache
 
+        if config is not None:
+            raise ValueError(f"config={config!r}: the Chow-Liu tree has no settings; pass None")
+        _config.check_choice("progress", progress, (True, False))
         x = as_binary_csr(binary, "binary")
         h = hashlib.sha256()
         h.update(np.asarray(x.shape, dtype=np.int64).tobytes())
         h.update(x.indptr.tobytes())
         h.update(x.indices.tobytes())
         key = _config.config_key("chowliu-v1", *key_parts, h.hexdigest())
-        arrays, _ = as_cache(cache).get_or_build("chowliu", key, lambda: (cls.fit(x).to_arrays(), {}))
-        return cls.from_arrays(arrays)
+        arrays, meta = as_cache(cache).get_or_build("chowliu", key, lambda: cls.fit(x).to_arrays())
+        return cls.from_arrays(arrays, meta)
 
 
 def edge_mutual_information(binary: Any, pairs: np.ndarray) -> np.ndarray:

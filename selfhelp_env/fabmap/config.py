@@ -32,6 +32,8 @@ OPENFABMAP_SETTINGS: dict[str, Any] = dict(
 class FabmapConfig:
     """Settings of the FAB-MAP observation model and posterior.
 
+    The defaults equal the ``small`` preset (``FabmapConfig() == FabmapConfig.from_preset("small")``).
+
     Attributes
     ----------
     p_z_given_e:
@@ -73,7 +75,7 @@ class FabmapConfig:
     p_z_given_not_e: float = 0.0
     model: str = "chowliu"
     new_place: str = "sampled"
-    exclude_window: int = 10
+    exclude_window: int = 6
     smoothing: float = 0.99
     motion_model: bool = False
     p_new: float = 0.9

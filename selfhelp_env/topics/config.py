@@ -19,6 +19,10 @@ PRESETS: dict[str, dict[str, Any]] = {
 class TopicConfig:
     """Settings of the topic model and of language-model retrieval.
 
+    The defaults equal the ``small`` preset (``TopicConfig() == TopicConfig.from_preset("small")``);
+    the retrieval exponent tau lives in :class:`~selfhelp_env.evolution.EvolutionConfig`
+    (``temperature``), where Algorithm 1 reads it.
+
     Attributes:
         n_topics: T, the number of topics (paper: 50).
         n_iter: collapsed Gibbs sweeps over the corpus (paper: 600).
@@ -34,10 +38,10 @@ class TopicConfig:
     """
 
     n_topics: int = 50
-    n_iter: int = 600
+    n_iter: int = 300
     alpha: Optional[float] = None
     beta: float = 0.1
-    fold_in_iter: int = 100
+    fold_in_iter: int = 50
     lam: float = 0.7
     mu: float = 400.0
     seed: int = 0

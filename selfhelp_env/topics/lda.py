@@ -220,19 +220,20 @@ class LDA:
         return np.argsort(-self.topic_word_, axis=1, kind="stable")[:, :n]
 
     # ---- persistence (for selfhelp_env.cache)
-    def to_arrays(self) -> dict[str, np.ndarray]:
-        """The fitted state as arrays (for :class:`selfhelp_env.cache.Cache`)."""
+    def to_arrays(self) -> tuple[dict[str, np.ndarray], dict]:
+        """``(arrays, meta)``: the fitted state (the package's one cached-build protocol)."""
         self._check_fitted()
-        return {
+        arrays = {
             "topic_word_counts": self.topic_word_counts_,
             "doc_topic_counts": self.doc_topic_counts_,
             "loglik": self.loglik_,
             "params": np.array([self.n_topics, self.alpha_, self.beta, self.n_iter, self.seed], np.float64),
         }
+        return arrays, {"n_topics": int(self.n_topics), "n_iter": int(self.n_iter), "seed": int(self.seed)}
 
     @classmethod
-    def from_arrays(cls, arrays) -> "LDA":
-        """Inverse of :meth:`to_arrays`."""
+    def from_arrays(cls, arrays, meta=None) -> "LDA":
+        """Inverse of :meth:`to_arrays` (``meta`` is informational)."""
         T, a, b, n_iter, seed = arrays["params"]
         model = cls(int(T), float(a), float(b), int(n_iter), int(seed))
         model._set_counts(np.asarray(arrays["topic_word_counts"]), np.asarray(arrays["doc_topic_counts"]))
@@ -241,24 +242,31 @@ class LDA:
         return model
 
 
-def fit_cached(counts, config: TopicConfig, cache=None, progress: bool = False, key_parts: Sequence = ()) -> LDA:
+def fit_cached(counts, config: TopicConfig, cache=None, *, key_parts: Sequence = (), progress: bool = False) -> LDA:
     """Fit (or load from ``cache``) an LDA with ``config`` on ``counts``.
 
-    The key covers the configuration, the count matrix's content hash and ``key_parts``."""
+    The package's one cached-build signature: ``fit_cached(data, config, cache=None, *,
+    key_parts=(), progress=False)``. The key covers the configuration, the count matrix's content
+    hash and ``key_parts``."""
     import hashlib
 
     from .._config import config_key
     from ..cache import as_cache
 
+    if not isinstance(config, TopicConfig):
+        raise ValueError(f"config must be a TopicConfig; got {type(config).__name__}")
     m = as_counts(counts)
     h = hashlib.sha256()
     for arr in (np.asarray(m.shape), m.indptr, m.indices, m.data):
         h.update(np.ascontiguousarray(arr).tobytes())
     key = config_key("lda-v2", config, h.hexdigest(), *key_parts)
-    arrays, _ = as_cache(cache).get_or_build(
-        "lda", key, lambda: (LDA.from_config(config, progress=progress).fit(m).to_arrays(), {"config": repr(config)})
-    )
-    return LDA.from_arrays(arrays)
+
+    def build():
+        arrays, meta = LDA.from_config(config, progress=progress).fit(m).to_arrays()
+        return arrays, {**meta, "config": repr(config)}
+
+    arrays, meta = as_cache(cache).get_or_build("lda", key, build)
+    return LDA.from_arrays(arrays, meta)
 
 
 def select_n_topics(
