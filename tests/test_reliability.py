@@ -362,3 +362,67 @@ def test_bad_argument_fails_at_once_in_one_line_creating_nothing(cli_results, ca
     assert re.search(name, lines[0], re.IGNORECASE), f"{where}: the message does not name {name!r}: {lines[0]}"
     assert r["s"] < 1.0, f"{where}: failed only after {r['s']:.1f} s (checks must come before the work)"
     assert r["created"] == [], f"{where}: created {r['created']}"
+
+
+# ----------------------------------------------------------------------------------------------
+# the environments: every bad keyword is refused at make time, naming it (synthetic source: no
+# rendering); huge retrieval exponents give valid draws or a refusal, never a wrong result
+
+
+ENV_IDS = ("SelfHelp/SamplingSet-v0", "SelfHelp/SamplingSet-v1")
+BAD_ENV_KWARGS = [
+    ("temperature", "2"),
+    ("temperature", 1e308),
+    ("temperature", float("nan")),
+    ("temperature", -1.0),
+    ("sample_cost", float("nan")),
+    ("sample_cost", "0.1"),
+    ("n_cycles", 0),
+    ("n_cycles", 1.5),
+    ("budget", 0),
+    ("budget", 2.5),
+    ("reward", "nope"),
+    ("action_mode", "nope"),
+    ("max_samples", -1),
+]
+
+
+def _make(env_id, **kw):
+    import warnings
+
+    import gymnasium as gym
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)  # v0 is out of date, on purpose
+        return gym.make(env_id, preset="tiny", source="synthetic", **kw)
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("name, value", BAD_ENV_KWARGS, ids=[f"{n}={v!r}" for n, v in BAD_ENV_KWARGS])
+def test_env_refuses_bad_keyword_naming_it(env_id, name, value):
+    with pytest.raises(ValueError, match=f"{name}="):
+        env = _make(env_id, **{name: value})
+        env.reset(seed=0)  # (a check deferred to reset would still be before any step)
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("initial", [[1.5], [-1], [10**6], ["3"], [np.float64(2.0)]])
+def test_env_reset_refuses_a_non_index_initial_sampling_set(env_id, initial):
+    env = _make(env_id)
+    with pytest.raises(ValueError, match="initial_sampling_set"):
+        env.reset(seed=0, options={"initial_sampling_set": initial})
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_env_huge_but_finite_exponent_draws_valid_images(env_id):
+    """A retrieval exponent of 1e300 per word (products finite) makes the multinomial a
+    near-delta; every draw must still be a valid repository index, counted once."""
+    env = _make(env_id, temperature=1e300, per_word=True)
+    obs, info = env.reset(seed=0)
+    size = info["sampling_set_size"]
+    obs, r, term, trunc, info = env.step(env.unwrapped.paper_action(None, None))
+    added = np.asarray(info["added"], dtype=np.int64)
+    removed = np.asarray(info["removed"], dtype=np.int64)
+    assert np.isfinite(r) and added.size > 0 and (added >= 0).all()
+    assert len(set(added.tolist())) == added.size
+    assert info["sampling_set_size"] == size + added.size - removed.size  # each image counted once
