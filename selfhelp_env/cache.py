@@ -25,7 +25,7 @@ data file and is the commit marker. What the cache guarantees:
   wrote): that entry is rebuilt in memory, with a warning. ``Cache.writable`` tells which case
   applies. (The CLI refuses an unwritable ``--cache-dir`` up front, ``_config.check_cache_dir``.)
 - **Leaked temporaries.** A run killed mid-write leaves ``.<key>.<host>-<pid>.<random>.<ext>``
-  temporaries. The first use of a kind directory by a :class:`Cache` removes those that are
+  temporaries. The first use of a kind directory in a process removes those that are
   stale: written on this host by a process that is no longer running, or (any host, and legacy
   names without a pid) not modified for ``STALE_SECONDS`` (1 hour). A live writer's temporary is
   never removed: its pid is running, and an in-flight write is younger than an hour.
@@ -116,6 +116,9 @@ def _rm(path: Path, own_dir: bool = False) -> None:
 #: errors that make the whole cache unwritable (rather than one entry blocked)
 _CACHE_WIDE = {errno.EROFS, errno.EACCES, errno.EPERM, errno.ENOSPC, errno.EDQUOT}
 
+# kind directories this process has swept for stale temporaries
+_SWEPT: set[str] = set()
+
 # (path, inode, size, mtime_ns) of .npy files whose checksum this process has verified
 _verified: set[tuple[str, int, int, int]] = set()
 
@@ -139,7 +142,6 @@ class Cache:
     def __init__(self, root: str | os.PathLike | None = None, enabled: bool = True) -> None:
         self.root = Path(root).expanduser() if root is not None else default_cache_dir()
         self.enabled = bool(enabled)
-        self._swept: set[str] = set()
         self._write_error: str | None = None  # set after the first failed store: work in memory
 
     def __repr__(self) -> str:
@@ -157,11 +159,11 @@ class Cache:
         return d / f"{key}.npz", d / f"{key}.d", d / f"{key}.json"
 
     def _sweep(self, kind: str) -> None:
-        """Remove stale temporaries of ``kind`` (once per Cache object and kind)."""
-        if kind in self._swept:
-            return
-        self._swept.add(kind)
+        """Remove stale temporaries of ``kind`` (once per process, cache root and kind)."""
         d = self.root / kind
+        if str(d) in _SWEPT:
+            return
+        _SWEPT.add(str(d))
         try:
             names = [p for p in d.iterdir() if p.name.startswith(".")]
         except OSError:
