@@ -27,7 +27,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "words": ("selfhelp_env.vision.cli", "build (or load) the vocabulary and bags of words of a world"),
     "reproduce": ("selfhelp_env.experiment", "run the paper's experiment and write results, report and figures"),
     "baseline": ("selfhelp_env.agents.paper_policy", "run the paper's fixed policy in the Gymnasium environment"),
-    "compare": ("selfhelp_env.agents.compare", "compare agents over held-out scenario seeds"),
+    "compare": ("selfhelp_env.agents.compare", "compare agents over held-out scenario seeds (rliable)"),
+    "sweep": ("selfhelp_env.sweep", "run pool builds, experiment variants or agent trainings as Ray tasks"),
 }
 
 

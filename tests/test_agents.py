@@ -52,49 +52,90 @@ def test_run_episode_record_is_consistent():
     assert rec.final_size == 1 + sum(rec.n_added)
 
 
-def test_ppo_and_maskable_ppo_train_and_act(tmp_path):
+def test_ppo_and_maskable_ppo_train_save_their_configuration_and_act(tmp_path):
     from selfhelp_env.agents.train import load_model, train
 
-    model, meta = train("ppo", dict(KW, action_mode="counts"), 128, [0], n_envs=1, vec="dummy", out=tmp_path,
-                        progress=False, hyperparams={"n_steps": 64, "batch_size": 32})
-    assert meta["timesteps"] >= 128 and (tmp_path / "ppo_counts.zip").exists()
-    loaded, meta2 = load_model(tmp_path / "ppo_counts.zip")
+    hp = {"n_steps": 32, "batch_size": 32}
+    model, meta = train("ppo", KW, 64, 3, env_id=ENV_ID, out=tmp_path, eval_freq=32, eval_episodes=2,
+                        progress=False, hyperparams=hp)
+    assert (tmp_path / "ppo_counts_s3.zip").exists() and meta["timesteps"] >= 64
+    saved = json.loads((tmp_path / "ppo_counts_s3.json").read_text())
+    assert saved["algo"] == "ppo" and saved["seed"] == 3 and saved["action_mode"] == "counts"
+    assert saved["hyperparams"]["n_steps"] == 32 and saved["hyperparams"]["learning_rate"] == 1e-3
+    assert saved["env_kwargs"] == {**KW, "action_mode": "counts"} and saved["pool"] == [0]
+    assert saved["package_version"] == selfhelp_env.__version__ and "git_commit" in saved
+    assert saved["eval"]["timesteps"] == [32, 64] and len(saved["eval"]["mean_return"]) == 2
+    assert list((tmp_path / "tb").glob("ppo_counts_s3_*/events.out.tfevents.*"))  # SB3's tensorboard_log
+    loaded, meta2 = load_model(tmp_path / "ppo_counts_s3.zip")
     env = gym.make(ENV_ID, **KW)
     obs, _ = env.reset(seed=0)
     a, _ = loaded.predict(obs, deterministic=True)
-    assert env.action_space.contains(np.asarray(a)) and meta2["algo"] == "ppo"
-    m, _ = train("maskable_ppo", dict(KW, action_mode="select", n_candidates=25), 64, [0], n_envs=1,
-                 vec="dummy", progress=False, hyperparams={"n_steps": 64, "batch_size": 32})
-    envs = gym.make(ENV_ID, action_mode="select", n_candidates=25, **KW)
+    assert env.action_space.contains(np.asarray(a)) and meta2["seed"] == 3
+    assert np.array_equal(a, model.predict(obs, deterministic=True)[0])
+    kw = dict(KW, n_candidates=25)
+    m, meta = train("maskable_ppo", kw, 32, 0, env_id=ENV_ID, progress=False, hyperparams=hp)
+    assert meta["action_mode"] == "select"
+    envs = gym.make(ENV_ID, action_mode="select", **kw)
     obs, _ = envs.reset(seed=0)
-    a, _ = m.predict(obs, action_masks=envs.unwrapped.action_masks(), deterministic=False)
-    assert not np.asarray(a)[20:25].any()
+    for _ in range(5):
+        a, _ = m.predict(obs, action_masks=envs.unwrapped.action_masks(), deterministic=False)
+        assert not np.asarray(a)[20:25].any()  # padded candidates are masked
+    with pytest.raises(ValueError, match="algo"):
+        train("dqn", KW, 10, env_id=ENV_ID)
+    with pytest.raises(ValueError, match="timesteps"):
+        train("ppo", KW, 0, env_id=ENV_ID)
 
 
-def test_compare_writes_table_plot_and_json(tmp_path):
-    from selfhelp_env.agents import compare
+def test_plateau_step_reads_the_smoothed_curve():
+    from selfhelp_env.agents.train import plateau_step, smooth
 
-    parser = __import__("argparse").ArgumentParser()
-    compare.add_arguments(parser)
-    args = parser.parse_args(
-        ["--preset", "tiny", "--source", "synthetic", "--train-timesteps", "128", "--train", "a2c",
-         "--n-envs", "1", "--heldout-seeds", "5", "6", "--episodes", "2", "--out", str(tmp_path)]
-    )
-    assert compare.run(args) == 0
-    md = (tmp_path / "compare.md").read_text()
-    data = json.loads((tmp_path / "compare.json").read_text())
-    tuned = "tuned(k={k},n={n})".format(**data["models"]["tuned"])
-    for name in ("paper", "random", "a2c", tuned):
-        assert f"| {name} | 4 |" in md
-    assert set(data["summary"]) == {"paper", "random", "a2c", tuned}
-    assert "a2c" in data["paired_vs_tuned"] and "the tuned constant" in md
-    assert all(np.isfinite(e["episode_return"]) for eps in data["episodes"].values() for e in eps)
-    assert {e["scenario_seed"] for e in data["episodes"]["paper"]} == {5, 6}
-    assert (tmp_path / "compare.png").stat().st_size > 10_000
-    bad = parser.parse_args(["--preset", "tiny", "--source", "synthetic", "--train-timesteps", "10",
-                             "--train-seeds", "5", "--heldout-seeds", "5", "--out", str(tmp_path)])
-    with pytest.raises(ValueError, match="overlap"):
-        compare.run(bad)
+    t = np.arange(1, 21) * 1000
+    curve = np.minimum(np.arange(20), 8) / 8.0  # rises until the 9th evaluation, then flat
+    assert np.allclose(smooth([1, 2, 3, 4], 2), [1, 1.5, 2.5, 3.5])
+    p = plateau_step(t, curve, window=1, frac=0.9)
+    assert p == 9000  # 0.9 of the rise is first reached at value 1.0 (8/8) -> index 8
+    assert plateau_step(t, curve, window=5) > p  # smoothing delays it
+    assert plateau_step(t, np.zeros(20)) == 1000 and plateau_step([], []) is None
+
+
+def test_probability_of_improvement_is_rliables():
+    from rliable import metrics
+
+    from selfhelp_env.agents.compare import probability_of_improvement
+
+    rng = np.random.default_rng(0)
+    for shape_x, shape_y in (((5, 8), (3, 8)), ((1, 4), (5, 4)), ((5, 3), (5, 3))):
+        x = rng.integers(0, 4, shape_x).astype(float)  # ties on purpose
+        y = rng.integers(0, 4, shape_y).astype(float)
+        assert np.isclose(probability_of_improvement(x, y), metrics.probability_of_improvement(x, y))
+    assert probability_of_improvement(x, x) == 0.5
+
+
+def test_normalise_and_rliable_summary():
+    from selfhelp_env.agents.compare import normalise, rliable_summary
+
+    rng = np.random.default_rng(1)
+    base = rng.normal(0, 1, 6)  # per-task difficulty
+    raw = {"random": base + rng.normal(0, 0.05, (4, 6)), "oracle": (base + 1)[None], "paper": (base + 0.3)[None],
+           "constant": (base + 0.5)[None], "learnt": base + 0.8 + rng.normal(0, 0.05, (5, 6))}
+    scores, info = normalise(raw)
+    assert np.allclose(scores["oracle"], 1) and np.isclose(scores["random"].mean(), 0)
+    assert np.allclose(scores["paper"], 0.3, atol=0.1) and info["dropped_tasks"] == []
+    s = rliable_summary(scores, reps=200, seed=0)
+    assert s == rliable_summary(scores, reps=200, seed=0)  # seeded bootstrap
+    for n, d in s.items():
+        assert d["iqm_ci_low"] <= d["iqm"] <= d["iqm_ci_high"], n
+        assert np.isclose(d["optimality_gap"], 1 - d["mean"], atol=1e-9)  # every score <= 1 here but the oracle's
+    assert s["oracle"]["iqm"] == 1 and s["oracle"]["iqm_ci_low"] == 1
+    assert abs(s["random"]["iqm"]) < 0.05 and s["random"]["prob_improvement_vs_paper"] == 0
+    assert s["learnt"]["prob_improvement_vs_paper"] == 1 and s["learnt"]["prob_improvement_vs_constant"] == 1
+    assert s["learnt"]["prob_improvement_vs_constant_ci_low"] <= 1 and "prob_improvement_vs_paper" not in s["paper"]
+    assert s["paper"]["prob_improvement_vs_constant"] == 0 and s["constant"]["prob_improvement_vs_paper"] == 1
+    flat = dict(raw, oracle=raw["random"].mean(0, keepdims=True))  # oracle == random on every task
+    with pytest.raises(ValueError, match="oracle"):
+        normalise(flat)
+    part = dict(raw, oracle=np.where(np.arange(6) < 2, raw["random"].mean(0), base + 1)[None])
+    assert normalise(part)[1]["dropped_tasks"] == [0, 1]
 
 
 def test_baseline_command(tmp_path, capsys):

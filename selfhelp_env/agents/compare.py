@@ -1,266 +1,438 @@
-"""Compare agents on held-out scenario seeds: the paper's policy, a random policy and learnt
-stable-baselines3 agents (PPO, A2C, MaskablePPO).
+"""Compare agents on held-out scenarios by the field's standard, rliable (Agarwal et al., NeurIPS 2021).
 
-    python -m agents.compare --preset small --train-timesteps 4000 --heldout-seeds 100 101 --out results/compare
-    selfhelp compare --preset small --models models/small --out results/compare
+    selfhelp compare --preset small --pool heldout --models models/small --out results/agents/compare
 
-Learnt agents come from ``--models DIR`` (files written by :mod:`selfhelp_env.agents.train`) and/or are trained
-here first (``--train-timesteps N`` on ``--train-seeds``). Each agent runs ``--episodes`` episodes
-(reset seeds ``0..E-1``) on every held-out scenario seed; the same reset seed gives every agent the
-same initial sampling set, so differences are paired. Writes ``compare.md`` (the table),
-``compare.json`` (every episode) and ``compare.png`` (metric and sampling-set size per cycle,
-return per agent).
+Agents: the reference agents (``random``, ``paper``, the best ``constant`` tuned on the training
+pool, and the privileged one-step-lookahead ``oracle``) and every model saved by
+:mod:`selfhelp_env.agents.train` in ``--models`` (one *run* per training seed). Every agent plays
+``--episodes`` episodes (reset seeds ``0..E-1``) on every held-out scenario; a *task* is a
+held-out scenario, a *run* a training seed (a policy seed for ``random``; the deterministic
+reference agents have one run), and its score the mean return over the episodes.
+
+Scores are normalised per task, 0 = the random agent's mean return, 1 = the oracle's. Over the
+(runs x tasks) score matrices the comparison reports, with 95 % bootstrap intervals from
+rliable's ``get_interval_estimates``:
+
+- the IQM, mean and median of the normalised score, and the optimality gap (``gamma = 1``), with
+  the stratified bootstrap resampling runs within tasks *and* the tasks (``task_bootstrap=True``):
+  the question is how an agent does on new scenarios, and the reference agents have one run;
+- the probability of improvement ``P(X > Y)`` of each agent over the paper policy and over the
+  best constant (rliable's independent stratified bootstrap of the runs of both agents; the
+  statistic is rliable's definition, vectorised: :func:`probability_of_improvement`).
+
+Writes ``compare.json`` (per agent ``iqm``, ``iqm_ci_low``, ``iqm_ci_high``, ``mean``...,
+``optimality_gap``..., ``prob_improvement_vs_paper`` with ``..._ci_low``/``..._ci_high``,
+``prob_improvement_vs_constant`` likewise, and what the agent does per cycle), ``compare.md``, and
+the plots ``intervals.png`` (rliable's interval estimates), ``profiles.png`` (performance
+profiles), ``improvement.png`` (probabilities of improvement) and ``behaviour.png`` (queries and
+samples per cycle against the novelty of the section).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import logging
 import sys
+import warnings
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
+from selfhelp_env import _config
 from selfhelp_env.agents._cli import script_main
 
 log = logging.getLogger(__name__)
 
+REFERENCES = ("random", "paper", "constant", "oracle")
+AGGREGATES = ("median", "iqm", "mean", "optimality_gap")
 
-FIXED = ("paper", "random", "tuned")
+
+# ----------------------------------------------------------------------------------------------
+# statistics (pure: score matrices in, numbers out)
 
 
-def _fixed_agents(names: list[str], seed: int, env_kwargs: dict[str, Any], train_seeds: list[int],
-                  meta: dict[str, Any]) -> dict[str, Any]:
-    from selfhelp_env.agents.paper_policy import PaperPolicy
-    from selfhelp_env.agents.random_policy import RandomPolicy
+def normalise(raw: Mapping[str, np.ndarray], random: str = "random", oracle: str = "oracle",
+              min_range: float = 1e-9) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    """Per-task normalised scores: ``(R - mean_random) / (mean_oracle - mean_random)``.
 
-    out: dict[str, Any] = {}
-    for n in names:
-        if n == "paper":
-            out[n] = lambda env: PaperPolicy(env)
-        elif n == "random":
-            out[n] = lambda env, s=seed: RandomPolicy(env, seed=s)
-        elif n == "tuned":
-            from selfhelp_env.agents.tuned_policy import tune_constant
+    ``raw`` maps agent -> ``(runs, tasks)`` raw mean returns. A task where the oracle does not beat
+    the random agent by more than ``min_range`` cannot tell agents apart; it is dropped (listed in
+    the returned info) rather than divided by ~0. Raises if no task is left."""
+    lo = np.asarray(raw[random], dtype=float).mean(axis=0)
+    hi = np.asarray(raw[oracle], dtype=float).mean(axis=0)
+    span = hi - lo
+    keep = span > min_range
+    if not keep.any():
+        raise ValueError("on every task the oracle's return is not above the random agent's; "
+                         "normalised scores are undefined (the scenarios do not pose the problem)")
+    out = {n: (np.asarray(v, dtype=float)[:, keep] - lo[keep]) / span[keep] for n, v in raw.items()}
+    info = {"random_mean": lo.tolist(), "oracle_mean": hi.tolist(), "kept_tasks": np.flatnonzero(keep).tolist(),
+            "dropped_tasks": np.flatnonzero(~keep).tolist()}
+    return out, info
 
-            k, ns, table = tune_constant(env_kwargs, train_seeds)
-            meta["tuned"] = {"k": k, "n": ns, "train_seeds": list(train_seeds),
-                             "grid_return": {f"{a},{b}": v for (a, b), v in table.items()}}
-            out[f"tuned(k={k},n={ns})"] = lambda env, k=k, ns=ns: PaperPolicy(env, k, ns)
-        else:
-            raise ValueError(f"fixed agent {n!r} is not known; allowed: {', '.join(FIXED)}")
+
+@contextlib.contextmanager
+def _seeded(seed: int):
+    """rliable draws its bootstrap indices from numpy's global generator (``np.random.choice`` in
+    ``StratifiedBootstrap.update_indices``; its ``random_state`` reaches only arch), so seed that
+    for the call and restore it afterwards; arch's deprecation warning about the RandomState that
+    rliable passes is silenced."""
+    state = np.random.get_state()
+    np.random.seed(seed)
+    try:
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message="random_state is deprecated", category=FutureWarning)
+            yield np.random.RandomState(seed)
+    finally:
+        np.random.set_state(state)
+
+
+def _aggregate(x: np.ndarray) -> np.ndarray:
+    from rliable import metrics
+
+    return np.array([metrics.aggregate_median(x), metrics.aggregate_iqm(x), metrics.aggregate_mean(x),
+                     metrics.aggregate_optimality_gap(x, gamma=1)])
+
+
+def probability_of_improvement(scores_x: np.ndarray, scores_y: np.ndarray) -> float:
+    """rliable's ``metrics.probability_of_improvement`` (P(X_m > Y_m), ties counting one half,
+    averaged over tasks m: the Mann-Whitney U statistic over ``runs_x * runs_y``), vectorised over
+    tasks and runs: rliable calls scipy's ``mannwhitneyu`` once per task and bootstrap
+    replication, which took minutes here. Equal to rliable's value (tests/test_agents.py)."""
+    x = np.asarray(scores_x, dtype=float)[:, None, :]
+    y = np.asarray(scores_y, dtype=float)[None, :, :]
+    return float(((x > y).mean(axis=(0, 1)) + 0.5 * (x == y).mean(axis=(0, 1))).mean())
+
+
+def rliable_summary(scores: Mapping[str, np.ndarray], paper: str = "paper", constant: str | None = "constant",
+                    reps: int = 2000, seed: int = 0) -> dict[str, dict[str, float]]:
+    """IQM / mean / median / optimality gap with 95 % intervals, and the probabilities of
+    improvement over ``paper`` and ``constant``, per agent (see the module docstring)."""
+    from rliable import library as rly
+
+    reps = _config.check_int("reps", reps, 100)
+    for n, v in scores.items():
+        v = np.asarray(v)
+        if v.ndim != 2 or v.size == 0 or not np.isfinite(v).all():
+            raise ValueError(f"scores[{n!r}] must be a finite (runs, tasks) matrix, got shape {v.shape}")
+    with _seeded(seed) as rs:
+        point, ci = rly.get_interval_estimates(dict(scores), _aggregate, reps=reps, task_bootstrap=True,
+                                               random_state=rs)
+    out: dict[str, dict[str, float]] = {}
+    for n in scores:
+        d: dict[str, float] = {"runs": int(np.shape(scores[n])[0]), "tasks": int(np.shape(scores[n])[1])}
+        for i, key in enumerate(AGGREGATES):
+            d[key], d[f"{key}_ci_low"], d[f"{key}_ci_high"] = float(point[n][i]), float(ci[n][0, i]), float(ci[n][1, i])
+        out[n] = d
+    for ref, key in ((paper, "prob_improvement_vs_paper"), (constant, "prob_improvement_vs_constant")):
+        if ref is None or ref not in scores:
+            continue
+        pairs = {n: (np.asarray(scores[n]), np.asarray(scores[ref])) for n in scores if n != ref}
+        with _seeded(seed + 1) as rs:
+            pp, pci = rly.get_interval_estimates(pairs, probability_of_improvement, reps=reps, random_state=rs)
+        for n in pairs:
+            out[n][key] = float(pp[n])
+            out[n][f"{key}_ci_low"], out[n][f"{key}_ci_high"] = (float(np.ravel(pci[n])[0]), float(np.ravel(pci[n])[1]))
     return out
 
 
-def _learnt_agent(model: Any, algo: str):
-    from selfhelp_env.agents.rollout import MaskedModel
-
-    return (lambda env: MaskedModel(model)) if algo == "maskable_ppo" else (lambda env: model)
+# ----------------------------------------------------------------------------------------------
+# plots (rliable's plot_utils)
 
 
-def summarise(records: list[Any]) -> dict[str, float]:
-    """Mean and spread (standard deviation over episodes) of return, final metric and SS size."""
-    ret = np.array([r.episode_return for r in records])
-    fin = np.array([r.final_metric for r in records])
-    size = np.array([r.final_size for r in records], dtype=float)
-    return {
-        "episodes": len(records),
-        "return_mean": float(ret.mean()), "return_std": float(ret.std()),
-        "final_metric_mean": float(fin.mean()), "final_metric_std": float(fin.std()),
-        "size_mean": float(size.mean()), "size_std": float(size.std()),
-        "added_per_cycle": float(np.mean([np.mean(r.n_added) for r in records])),
-        "queries_per_cycle": float(np.mean([np.mean(r.n_queries) for r in records])),
-        "samples_per_query": float(np.mean([np.mean(r.n_samples) for r in records])),
+def plot_all(scores: Mapping[str, np.ndarray], summary: Mapping[str, Mapping[str, float]], out: Path,
+             paper: str = "paper") -> list[Path]:
+    """``intervals.png``, ``profiles.png`` and ``improvement.png`` under ``out``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from rliable import library as rly
+    from rliable import plot_utils
+
+    names = list(scores)
+    colors = dict(zip(names, [plt.get_cmap("tab10")(i % 10) for i in range(len(names))]))
+    point = {n: np.array([summary[n][k] for k in AGGREGATES]) for n in names}
+    ci = {n: np.array([[summary[n][f"{k}_ci_low"] for k in AGGREGATES],
+                       [summary[n][f"{k}_ci_high"] for k in AGGREGATES]]) for n in names}
+    paths = []
+    fig, _ = plot_utils.plot_interval_estimates(point, ci, metric_names=["Median", "IQM", "Mean", "Optimality gap"],
+                                                algorithms=names, colors=colors,
+                                                xlabel="normalised return (0 = random, 1 = oracle)")
+    paths.append(out / "intervals.png")
+    fig.savefig(paths[-1], dpi=110, bbox_inches="tight")
+    plt.close(fig)
+
+    allv = np.concatenate([np.ravel(v) for v in scores.values()])
+    tau = np.linspace(min(0.0, float(allv.min())), max(1.0, float(allv.max())), 81)
+    with _seeded(0):
+        prof, prof_ci = rly.create_performance_profile(dict(scores), tau, reps=200)
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    plot_utils.plot_performance_profiles(prof, tau, performance_profile_cis=prof_ci, colors=colors, ax=ax,
+                                         xlabel=r"normalised return $\tau$ (0 = random, 1 = oracle)")
+    ax.legend([plt.Line2D([0], [0], color=colors[n], lw=2) for n in names], names, fontsize=8, loc="upper right")
+    paths.append(out / "profiles.png")
+    fig.savefig(paths[-1], dpi=110, bbox_inches="tight")
+    plt.close(fig)
+
+    key = "prob_improvement_vs_paper"
+    others = [n for n in names if key in summary[n]]
+    if others:
+        pe = {f"{n},{paper}": summary[n][key] for n in others}
+        pci = {f"{n},{paper}": np.array([summary[n][f"{key}_ci_low"], summary[n][f"{key}_ci_high"]]) for n in others}
+        fig, ax = plt.subplots(figsize=(5, 0.45 * len(others) + 1.2))
+        plot_utils.plot_probability_of_improvement(pe, pci, ax=ax, colors=[colors[n] for n in others])
+        paths.append(out / "improvement.png")
+        fig.savefig(paths[-1], dpi=110, bbox_inches="tight")
+        plt.close(fig)
+    return paths
+
+
+# ----------------------------------------------------------------------------------------------
+# what the agents do
+
+
+def behaviour(records: Sequence[Any]) -> dict[str, Any]:
+    """Per-cycle behaviour over an agent's episodes: queries, samples per query, images added and
+    removed per cycle, the final sampling-set size, and the Spearman correlation of the queries
+    (and of queries x samples) with the novelty of the section the agent saw."""
+    from scipy.stats import spearmanr
+
+    def cat(attr):
+        return np.concatenate([np.asarray(getattr(r, attr, []) or [], dtype=float) for r in records])
+
+    q, s, a = cat("n_queries"), cat("n_samples"), cat("n_added")
+    rm, nov = cat("n_removed"), cat("section_novelty")
+    out: dict[str, Any] = {
+        "cycles": int(q.size),
+        "queries_per_cycle": float(q.mean()) if q.size else float("nan"),
+        "samples_per_query": float(s[q > 0].mean()) if (q > 0).any() else 0.0,
+        "added_per_cycle": float(a.mean()) if a.size else float("nan"),
+        "removed_per_cycle": float(rm.mean()) if rm.size else None,
+        "final_size": float(np.mean([r.sampling_set_size[-1] for r in records])),
+        "wait_fraction": float(np.mean((q == 0) | (s == 0))) if q.size else float("nan"),
     }
+    if nov.size == q.size and q.size > 2 and np.ptp(nov) > 0:
+        for name, y in (("queries", q), ("draws", q * s)):
+            rho = spearmanr(nov, y).statistic if np.ptp(y) > 0 else float("nan")
+            out[f"spearman_{name}_vs_novelty"] = None if not np.isfinite(rho) else float(rho)
+    return out
 
 
-def paired_vs(records: list[Any], reference: list[Any]) -> dict[str, float]:
-    """Return difference to ``reference`` over matching (scenario seed, reset seed) episodes."""
-    ref = {(r.scenario_seed, r.reset_seed): r.episode_return for r in reference}
-    d = np.array([r.episode_return - ref[(r.scenario_seed, r.reset_seed)] for r in records
-                  if (r.scenario_seed, r.reset_seed) in ref])
-    if d.size == 0:
-        return {"diff_mean": float("nan"), "diff_se": float("nan"), "wins": 0, "n": 0}
-    se = float(d.std(ddof=1) / np.sqrt(d.size)) if d.size > 1 else float("nan")
-    return {"diff_mean": float(d.mean()), "diff_se": se, "wins": int((d > 1e-12).sum()),
-            "ties": int((np.abs(d) <= 1e-12).sum()), "n": int(d.size)}
+# ----------------------------------------------------------------------------------------------
+# evaluation
 
 
-def markdown_table(summary: dict[str, dict[str, float]], paired: dict[str, dict[str, float]], metric: str) -> str:
-    lines = [
-        f"| agent | episodes | return (mean ± sd) | final {metric} (mean ± sd) | final SS size (mean ± sd) "
-        "| queries/cycle | samples/query | return − paper (mean ± se, wins/n) |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- |",
-    ]
-    for name, s in summary.items():
-        p = paired.get(name)
-        ptxt = "—" if p is None or name == "paper" else (
-            f"{p['diff_mean']:+.4f} ± {p['diff_se']:.4f} ({p['wins']}/{p['n']})")
-        lines.append(
-            f"| {name} | {s['episodes']} | {s['return_mean']:.4f} ± {s['return_std']:.4f} "
-            f"| {s['final_metric_mean']:.4f} ± {s['final_metric_std']:.4f} "
-            f"| {s['size_mean']:.1f} ± {s['size_std']:.1f} | {s['queries_per_cycle']:.1f} "
-            f"| {s['samples_per_query']:.1f} | {ptxt} |"
-        )
+def evaluate_runs(runs: Mapping[str, Callable[[Any], Any]], env_kwargs: Mapping[str, Any], env_id: str,
+                  scenario_seeds: Sequence[int], reset_seeds: Sequence[int], progress: Any = None
+                  ) -> tuple[np.ndarray, list[Any]]:
+    """Every (scenario, reset seed) episode of each run: ``(runs, tasks)`` mean returns and the
+    episode records. ``runs`` maps a run label to ``make_policy(env)``."""
+    import gymnasium as gym
+
+    from selfhelp_env.agents.rollout import run_episode
+
+    env = gym.make(env_id, **{**env_kwargs, "scenario_seeds": list(scenario_seeds)})
+    out = np.empty((len(runs), len(scenario_seeds)))
+    records = []
+    try:
+        for i, (label, make) in enumerate(runs.items()):
+            policy = make(env)
+            for j, s in enumerate(scenario_seeds):
+                rets = []
+                for e in reset_seeds:
+                    rec = run_episode(env, policy, int(e), agent=label, options={"scenario_seed": int(s)})
+                    rets.append(rec.episode_return)
+                    records.append(rec)
+                    if progress is not None:
+                        progress.update(1)
+                out[i, j] = float(np.mean(rets))
+    finally:
+        env.close()
+    return out, records
+
+
+def reference_runs(name: str, train_env_kwargs: Mapping[str, Any], env_id: str, n_random: int,
+                   meta: dict[str, Any]) -> dict[str, Callable[[Any], Any]]:
+    """``make_policy`` per run of a reference agent (H5's policies and oracle)."""
+    from selfhelp_env.agents import oracle, policies
+
+    if name == "random":
+        return {f"random/s{i}": (lambda env, i=i: policies.RandomPolicy(env, seed=i)) for i in range(n_random)}
+    if name == "paper":
+        return {"paper": lambda env: policies.PaperPolicy(env)}
+    if name == "oracle":
+        return {"oracle": lambda env: oracle.OraclePolicy(env)}
+    if name == "constant":
+        const = policies.tune_constant(dict(train_env_kwargs), env_id=env_id)
+        meta["constant"] = const.describe() if hasattr(const, "describe") else repr(const)
+        return {"constant": lambda env: const.bind(env) if hasattr(const, "bind") else const}
+    raise ValueError(f"reference agent {name!r} is not known; allowed: {', '.join(REFERENCES)}")
+
+
+def learnt_runs(models_dir: Path, preset: str, heldout: Sequence[int]) -> tuple[dict[str, dict[str, Any]], dict[str, Any]]:
+    """Group the models in ``models_dir`` by algorithm: ``{algo: {run label: make_policy}}``.
+    Refuses a model trained on a held-out scenario."""
+    from selfhelp_env.agents.rollout import MaskedModel
+    from selfhelp_env.agents.train import load_model
+
+    groups: dict[str, dict[str, Any]] = {}
+    meta: dict[str, Any] = {}
+    for p in sorted(Path(models_dir).glob("*.zip")):
+        model, m = load_model(p)
+        if m["env_kwargs"].get("preset") != preset:
+            log.warning("skipping %s: trained on preset %s", p, m["env_kwargs"].get("preset"))
+            continue
+        overlap = sorted(set(heldout) & set(m["pool"]))
+        if overlap:
+            raise ValueError(f"{p} was trained on held-out scenario seeds {overlap}")
+        wrap = (lambda env, model=model: MaskedModel(model)) if m["algo"] == "maskable_ppo" else (lambda env, model=model: model)
+        groups.setdefault(m["algo"], {})[p.stem] = wrap
+        meta.setdefault(m["algo"], []).append({k: v for k, v in m.items() if k not in ("train_returns", "eval")})
+    return groups, meta
+
+
+def markdown(summary: Mapping[str, Mapping[str, Any]], beh: Mapping[str, Mapping[str, Any]], header: str) -> str:
+    def iv(d, k):
+        return f"{d[k]:.3f} [{d[k + '_ci_low']:.3f}, {d[k + '_ci_high']:.3f}]" if k in d else "—"
+
+    lines = [header, "",
+             "| agent | runs x tasks | IQM | mean | optimality gap | P(X > paper) | P(X > constant) | queries/cycle "
+             "| samples/query | added/cycle | removed/cycle |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for n, d in summary.items():
+        b = beh.get(n, {})
+        rm = b.get("removed_per_cycle")
+        lines.append(f"| {n} | {d['runs']} x {d['tasks']} | {iv(d, 'iqm')} | {iv(d, 'mean')} | {iv(d, 'optimality_gap')} "
+                     f"| {iv(d, 'prob_improvement_vs_paper')} | {iv(d, 'prob_improvement_vs_constant')} "
+                     f"| {b.get('queries_per_cycle', float('nan')):.1f} | {b.get('samples_per_query', float('nan')):.1f} "
+                     f"| {b.get('added_per_cycle', float('nan')):.1f} | {'—' if rm is None else f'{rm:.1f}'} |")
     return "\n".join(lines) + "\n"
 
 
-def plot(records_by_agent: dict[str, list[Any]], metric: str, path: Path, title: str) -> None:
+def plot_behaviour(records_by_agent: Mapping[str, Sequence[Any]], path: Path) -> None:
+    """Queries and draws per cycle against the section novelty the agent saw, one colour per agent."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 3, figsize=(13, 4))
-    names = list(records_by_agent)
-    for i, name in enumerate(names):
-        recs = records_by_agent[name]
-        m = np.array([r.metric for r in recs])
-        s = np.array([r.sampling_set_size for r in recs], dtype=float)
-        x = np.arange(m.shape[1])
-        for ax, arr in ((axes[0], m), (axes[1], s)):
-            mu, sd = arr.mean(0), arr.std(0)
-            ax.plot(x, mu, "o-", ms=3, color=f"C{i}", label=name)
-            ax.fill_between(x, mu - sd, mu + sd, color=f"C{i}", alpha=0.15)
-    axes[0].set_ylabel(metric)
-    axes[1].set_ylabel("sampling-set size")
-    for ax in axes[:2]:
-        ax.set_xlabel("improvement cycle (0 = one random image)")
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    for i, (n, recs) in enumerate(records_by_agent.items()):
+        nov = np.concatenate([np.asarray(getattr(r, "section_novelty", []) or [], float) for r in recs])
+        q = np.concatenate([np.asarray(r.n_queries, float) for r in recs])
+        s = np.concatenate([np.asarray(r.n_samples, float) for r in recs])
+        if nov.size != q.size or nov.size == 0:
+            continue
+        jitter = np.random.default_rng(i).uniform(-0.2, 0.2, q.size)
+        axes[0].scatter(nov, q + jitter, s=6, alpha=0.35, color=f"C{i}", label=n)
+        axes[1].scatter(nov, q * s + jitter, s=6, alpha=0.35, color=f"C{i}", label=n)
+    axes[0].set_ylabel("queries in the cycle")
+    axes[1].set_ylabel("retrieval draws in the cycle (queries x samples)")
+    for ax in axes:
+        ax.set_xlabel("novelty of the section (as observed)")
         ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=8)
-    rets = [np.array([r.episode_return for r in records_by_agent[n]]) for n in names]
-    axes[2].bar(range(len(names)), [r.mean() for r in rets], yerr=[r.std() for r in rets],
-                color=[f"C{i}" for i in range(len(names))], capsize=4)
-    axes[2].set_xticks(range(len(names)), names, rotation=20)
-    axes[2].set_ylabel("episode return (mean ± sd)")
-    axes[2].grid(alpha=0.3, axis="y")
-    fig.suptitle(title, fontsize=10)
+    axes[0].legend(fontsize=7, markerscale=2)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
 
+# ----------------------------------------------------------------------------------------------
+# command line
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from selfhelp_env.agents.paper_policy import add_env_arguments
-    from selfhelp_env.agents.train import ALGOS
+    from selfhelp_env.agents.train import add_env_arguments
 
-    add_env_arguments(parser)
-    parser.add_argument("--heldout-seeds", type=int, nargs="+", default=[100, 101], help="evaluation scenario seeds")
-    parser.add_argument("--episodes", type=int, default=3, help="episodes per held-out seed (reset seeds 0..E-1)")
-    parser.add_argument("--fixed", nargs="*", default=["paper", "random", "tuned"], choices=FIXED,
-                        help="fixed agents: paper, random, tuned (best constant (k, n) on the training seeds)")
-    parser.add_argument("--models", default=None, help="directory of models saved by agents.train (<algo>_<mode>.zip)")
-    parser.add_argument("--train", nargs="*", default=["ppo", "a2c"], choices=ALGOS,
-                        help="algorithms to train first when --train-timesteps > 0")
-    parser.add_argument("--train-timesteps", type=int, default=0, help="train --train agents first (0: only load)")
-    parser.add_argument("--train-seeds", type=int, nargs="+", default=[0], help="training scenario seeds")
-    parser.add_argument("--n-envs", type=int, default=2)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", default="results/compare", help="directory for compare.md/.json/.png")
-    from selfhelp_env.agents.train import add_hp_argument
-
-    add_hp_argument(parser)
+    add_env_arguments(parser, pool="heldout")
+    parser.add_argument("--train-pool", default="train",
+                        help="scenario seeds the constant is tuned on and models must come from (default train)")
+    parser.add_argument("--models", default=None, help="directory of models saved by selfhelp_env.agents.train")
+    parser.add_argument("--reference", nargs="*", default=list(REFERENCES), choices=REFERENCES,
+                        help="reference agents (random and oracle are required: they define the normalisation)")
+    parser.add_argument("--episodes", type=int, default=2, help="episodes per held-out scenario (reset seeds 0..E-1)")
+    parser.add_argument("--random-runs", type=int, default=5, help="runs (policy seeds) of the random agent")
+    parser.add_argument("--reps", type=int, default=2000, help="bootstrap replications")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the bootstrap")
+    parser.add_argument("--out", default="results/agents/compare", help="directory for compare.json/.md and the plots")
 
 
 def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from selfhelp_env.agents.paper_policy import env_kwargs_from_args, prebuild
-    from selfhelp_env.agents.rollout import evaluate
+    from selfhelp_env.agents.train import ENV_ID, env_kwargs_from_args
+    from selfhelp_env.scenario import resolve_seeds
 
     kw = env_kwargs_from_args(args)
-    overlap = sorted(set(args.heldout_seeds) & set(args.train_seeds))
-    if overlap and args.train_timesteps > 0:
-        raise ValueError(f"--heldout-seeds and --train-seeds overlap ({overlap}); held-out seeds must be unseen")
-    if args.episodes < 1:
-        raise ValueError(f"--episodes={args.episodes} must be >= 1")
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    heldout = kw.pop("scenario_seeds")
+    train_pool = list(resolve_seeds(args.train_pool))
+    overlap = sorted(set(heldout) & set(train_pool))
+    if overlap:
+        raise ValueError(f"--pool and --train-pool overlap ({overlap}); held-out scenarios must be unseen")
+    episodes = _config.check_int("--episodes", args.episodes, 1)
+    n_random = _config.check_int("--random-runs", args.random_runs, 1)
+    _config.check_int("--reps", args.reps, 100)
+    _config.check_int("--seed", args.seed, 0)
+    for need in ("random", "oracle"):
+        if need not in args.reference:
+            raise ValueError(f"--reference must include {need!r}: it defines the normalisation (0 = random, 1 = oracle)")
+    models = None
+    if args.models is not None:
+        models = Path(args.models)
+        if not models.is_dir():
+            raise ValueError(f"--models={args.models!r} is not a directory")
+    out = _config.check_output_dir("--out", args.out)
+
     meta: dict[str, Any] = {}
-    if "tuned" in args.fixed:
-        prebuild(kw, args.train_seeds)
-    agents = _fixed_agents(list(args.fixed), args.seed, kw, list(args.train_seeds), meta)
-    if args.train_timesteps > 0 and args.train:
-        from selfhelp_env.agents.train import train
+    agents: dict[str, tuple[dict[str, Any], str]] = {}  # name -> (runs, action mode)
+    for ref in args.reference:
+        agents[ref] = (reference_runs(ref, {**kw, "scenario_seeds": train_pool}, ENV_ID, n_random, meta), "counts")
+    if models is not None:
+        from selfhelp_env.agents.train import MODES
 
-        prebuild(kw, args.train_seeds)
-        for algo in args.train:
-            from selfhelp_env.agents.train import parse_hp
-
-            model, m = train(algo, kw, args.train_timesteps, args.train_seeds, args.n_envs, "subproc", args.seed,
-                             out / "models", hyperparams=parse_hp(args.hp))
-            agents[algo] = _learnt_agent(model, algo)
-            meta[algo] = {k: v for k, v in m.items() if k != "train_returns"}
-    if args.models:
-        from selfhelp_env.agents.train import load_model
-
-        for p in sorted(Path(args.models).glob("*.zip")):
-            model, m = load_model(p)
-            if m["env_kwargs"].get("action_mode") != kw["action_mode"] or m["env_kwargs"].get("preset") != kw["preset"]:
-                log.warning("skipping %s: trained for %s", p, m["env_kwargs"])
-                continue
-            overlap = sorted(set(args.heldout_seeds) & set(m["train_seeds"]))
-            if overlap:
-                raise ValueError(f"{p} was trained on held-out seeds {overlap}")
-            name = p.stem.rsplit("_", 1)[0]
-            agents[name] = _learnt_agent(model, m["algo"])
-            meta[name] = {k: v for k, v in m.items() if k != "train_returns"}
-    if not agents:
-        raise ValueError("no agents to compare (give --fixed, --models or --train-timesteps)")
-    prebuild(kw, args.heldout_seeds)
-    reset_seeds = list(range(args.episodes))
+        groups, meta["models"] = learnt_runs(models, kw["preset"], heldout)
+        for algo, runs in groups.items():
+            agents[algo] = (runs, MODES[algo])
+    reset_seeds = list(range(episodes))
+    bar = tqdm(total=sum(len(r) for r, _ in agents.values()) * len(heldout) * episodes, desc="evaluate", unit="episode")
+    raw: dict[str, np.ndarray] = {}
     records: dict[str, list[Any]] = {}
-    bar = tqdm(total=len(agents) * len(args.heldout_seeds) * len(reset_seeds), desc="evaluate", unit="episode")
-    for name, make in agents.items():
+    for name, (runs, mode) in agents.items():
         bar.set_postfix(agent=name)
-        records[name] = evaluate(name, make, kw, list(args.heldout_seeds), reset_seeds, progress=bar)
+        raw[name], records[name] = evaluate_runs(runs, {**kw, "action_mode": mode}, ENV_ID, heldout, reset_seeds, bar)
     bar.close()
-    summary = {n: summarise(r) for n, r in records.items()}
-    paired = {n: paired_vs(r, records["paper"]) for n, r in records.items()} if "paper" in records else {}
-    tuned = next((n for n in records if n.startswith("tuned")), None)
-    paired_tuned = ({n: paired_vs(r, records[tuned]) for n, r in records.items() if n in meta and n != "tuned"}
-                    if tuned else {})
-    table = markdown_table(summary, paired, args.reward)
-    header = (
-        f"# Agents on held-out scenario seeds {args.heldout_seeds} ({kw['source']}/{kw['preset']}, "
-        f"action_mode={kw['action_mode']}, reward={kw['reward']}, sample_cost={kw['sample_cost']}, "
-        f"budget={kw['budget']})\n\n{args.episodes} episode(s) per seed; spread = standard deviation over "
-        "episodes; the last column is the paired return difference to the paper policy (same scenario "
-        "and reset seed), with its standard error and how many episodes the agent did strictly better.\n\n"
-    )
-    verdict = _verdict(paired, "the paper policy")
-    if paired_tuned:
-        verdict += "\n" + _verdict(paired_tuned, f"the tuned constant {tuned}", learnt_only=True)
-    (out / "compare.md").write_text(header + table + "\n" + verdict + "\n")
-    (out / "compare.json").write_text(json.dumps(
-        {"env": kw, "heldout_seeds": args.heldout_seeds, "reset_seeds": reset_seeds, "summary": summary,
-         "paired_vs_paper": paired, "paired_vs_tuned": paired_tuned, "models": meta,
-         "episodes": {n: [r.to_dict() for r in rs] for n, rs in records.items()}}, indent=2) + "\n")
-    plot(records, args.reward, out / "compare.png", f"{kw['source']}/{kw['preset']} held-out seeds {args.heldout_seeds}")
-    print(table)
-    print(verdict)
-    print(f"wrote {out / 'compare.md'}, {out / 'compare.json'}, {out / 'compare.png'}")
+    scores, norm_info = normalise(raw)
+    summary = rliable_summary(scores, paper="paper" if "paper" in scores else None,
+                              constant="constant" if "constant" in scores else None, reps=args.reps, seed=args.seed)
+    beh = {n: behaviour(r) for n, r in records.items()}
+    for n in summary:
+        summary[n]["raw_return_mean"] = float(raw[n].mean())
+        summary[n]["behaviour"] = beh[n]
+    result = {
+        "env_id": ENV_ID, "env_kwargs": kw, "heldout": list(heldout), "train_pool": train_pool,
+        "reset_seeds": reset_seeds,
+        "normalisation": {"zero": "random", "one": "oracle", **norm_info},
+        "bootstrap": {"library": "rliable", "reps": args.reps, "seed": args.seed, "confidence": 0.95,
+                      "aggregates": "StratifiedBootstrap over runs within tasks and over tasks (task_bootstrap=True)",
+                      "prob_improvement": "StratifiedIndependentBootstrap over the runs of both agents"},
+        "agents": summary, "raw_scores": {n: v.tolist() for n, v in raw.items()}, "meta": meta,
+    }
+    (out).mkdir(parents=True, exist_ok=True)
+    (out / "compare.json").write_text(json.dumps(result, indent=2) + "\n")
+    header = (f"# Agents on held-out scenarios {heldout[0]}..{heldout[-1]} ({len(heldout)}) of `{kw['preset']}` "
+              f"({ENV_ID}), {episodes} episode(s) each\n\nNormalised return: 0 = random, 1 = oracle, per scenario. "
+              "Intervals: 95 % stratified bootstrap (rliable).")
+    md = markdown(summary, beh, header)
+    (out / "compare.md").write_text(md)
+    paths = plot_all(scores, summary, out)
+    plot_behaviour(records, out / "behaviour.png")
+    print(md)
+    print("wrote " + ", ".join(str(p) for p in [out / "compare.json", out / "compare.md", *paths, out / "behaviour.png"]))
     return 0
-
-
-def _verdict(paired: dict[str, dict[str, float]], ref: str, learnt_only: bool = False) -> str:
-    if not paired:
-        return f"No reference ({ref}) in this comparison."
-    lines = []
-    for n, p in paired.items():
-        if n == "paper" or p["n"] == 0 or (learnt_only and (n == "random" or n.startswith("tuned"))):
-            continue
-        tie = abs(p["diff_mean"]) <= 1e-9
-        se = 0.0 if np.isnan(p["diff_se"]) else p["diff_se"]
-        better = not tie and p["diff_mean"] > 2 * se
-        worse = not tie and -p["diff_mean"] > 2 * se
-        word = ("ties with" if tie else "beats" if better else "is worse than" if worse
-                else "is not distinguishable from")
-        lines.append(f"- {n} {word} {ref} on held-out seeds (paired return difference "
-                     f"{p['diff_mean']:+.4f} ± {p['diff_se']:.4f} se, better in {p['wins']}/{p['n']} episodes).")
-    return "\n".join(lines) if lines else f"No agent to compare with {ref}."
 
 
 def main(argv: list[str] | None = None) -> int:

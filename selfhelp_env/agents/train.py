@@ -1,13 +1,23 @@
-"""Train stable-baselines3 agents (PPO, A2C; sb3-contrib MaskablePPO) on ``SelfHelp/SamplingSet-v0``.
+"""Train stable-baselines3 agents (PPO, A2C; sb3-contrib MaskablePPO) on ``SelfHelp/SamplingSet-v1``.
 
-    python -m agents.train --algo ppo --preset small --timesteps 4000 --out models/small
+    python -m agents.train --algo ppo a2c maskable_ppo --seeds 0-4 --preset small --timesteps 20000 --out models/small
 
-writes ``<out>/<algo>_<action_mode>.zip`` (the SB3 model) and ``<out>/<algo>_<action_mode>.json``
-(environment arguments, training seeds, timesteps, wall time, training episode returns), which
-:mod:`selfhelp_env.agents.compare` reads back. Training environments run in ``SubprocVecEnv`` workers started
-with ``spawn`` (never ``fork``: a process that made a GL context hangs Mesa after fork); each
-worker loads the cached scenario itself. Environment ``i`` uses training scenario seed
-``train_seeds[i % len(train_seeds)]``.
+Each run writes ``<out>/<algo>_<mode>_s<seed>.zip`` (the SB3 model) and, beside it,
+``<algo>_<mode>_s<seed>.json``: the algorithm, its hyper-parameters, the environment id and
+arguments (its training pool of scenario seeds), the training seed, timesteps, wall time, the
+package version and git commit, the learning curve and the training episode returns.
+:mod:`selfhelp_env.agents.compare` reads them back. TensorBoard logs go to ``<out>/tb`` through
+SB3's own ``tensorboard_log`` (``tensorboard --logdir <out>/tb``).
+
+Every PPO/A2C agent acts in ``counts`` mode (how many of the most novel candidates to query, how
+many samples each); MaskablePPO acts in ``select`` mode (which candidates, with the env's action
+masks). The learning curve is SB3's ``EvalCallback`` (``MaskableEvalCallback`` for MaskablePPO)
+on the *training* pool, re-seeded before every evaluation so that every point scores the same
+episodes; :func:`plateau_step` reads the step count off it.
+
+Training environments run in-process (``DummyVecEnv``) by default; ``--vec subproc`` starts
+``SubprocVecEnv`` workers with ``spawn`` (never ``fork``: a process that made a GL context hangs
+Mesa after fork).
 """
 
 from __future__ import annotations
@@ -15,221 +25,378 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from selfhelp_env import _config
 from selfhelp_env.agents._cli import script_main
 
 log = logging.getLogger(__name__)
 
+ENV_ID = "SelfHelp/SamplingSet-v1"
 ALGOS = ("ppo", "a2c", "maskable_ppo")
+#: the action mode each algorithm trains in
+MODES = {"ppo": "counts", "a2c": "counts", "maskable_ppo": "select"}
 
-# small-budget defaults: episodes are n_cycles (10) steps long. No entropy bonus and a larger
-# learning rate than SB3's defaults: with ent_coef=0.01 / lr=3e-4 PPO stayed near its uniform
-# initial policy over the 51 x 101 counts for 20k steps on `small` (sample_cost=3e-4); with
-# ent_coef=0 / lr=1e-3 it starts improving after ~12k steps.
+# Defaults for short episodes (n_cycles steps). No entropy bonus and a larger learning rate than
+# SB3's defaults: with ent_coef=0.01 / lr=3e-4 PPO stayed near its uniform initial policy for 20k
+# steps on `small` (session 1); with ent_coef=0 / lr=1e-3 it starts improving after ~12k steps.
 HYPERPARAMS: dict[str, dict[str, Any]] = {
     "ppo": dict(n_steps=128, batch_size=64, n_epochs=10, gamma=0.99, gae_lambda=0.95, ent_coef=0.0, learning_rate=1e-3),
     "maskable_ppo": dict(n_steps=128, batch_size=64, n_epochs=10, gamma=0.99, gae_lambda=0.95, ent_coef=0.0, learning_rate=1e-3),
     "a2c": dict(n_steps=10, gamma=0.99, ent_coef=0.0, learning_rate=1e-3),
 }
 
+#: reset seeds of the learning-curve episodes (disjoint from compare's evaluation reset seeds 0..E-1)
+EVAL_RESET_SEED = 50_000
 
-def _make_env_fn(env_kwargs: dict[str, Any], scenario_seed: int):
+
+def model_stem(algo: str, seed: int) -> str:
+    """File stem of a trained model: ``<algo>_<mode>_s<seed>``."""
+    return f"{algo}_{MODES[algo]}_s{int(seed)}"
+
+
+def _algo_class(algo: str):
+    _config.check_choice("algo", algo, ALGOS)
+    if algo == "ppo":
+        from stable_baselines3 import PPO as cls
+    elif algo == "a2c":
+        from stable_baselines3 import A2C as cls
+    else:
+        from sb3_contrib import MaskablePPO as cls
+    return cls
+
+
+def git_commit() -> str | None:
+    """The checkout's commit (``+dirty`` if tracked files differ), or None outside a git checkout."""
+    here = Path(__file__).resolve().parent
+    try:
+        sha = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True, timeout=10)
+        if sha.returncode != 0:
+            return None
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=here,
+                               capture_output=True, text=True, timeout=10).stdout.strip()
+        return sha.stdout.strip() + ("+dirty" if dirty else "")
+    except (OSError, subprocess.SubprocessError):
+        return None
+
+
+def _make_env_fn(env_id: str, env_kwargs: dict[str, Any]):
     def _fn():
         import gymnasium as gym
         from stable_baselines3.common.monitor import Monitor
 
-        import selfhelp_env  # noqa: F401  (registers the env in the worker)
+        import selfhelp_env  # noqa: F401  (registers the envs in a spawned worker)
 
-        env = gym.make("SelfHelp/SamplingSet-v0", **{**env_kwargs, "scenario_seed": int(scenario_seed)})
-        return Monitor(env, info_keywords=("max_precision", "sampling_set_size"))
+        return Monitor(gym.make(env_id, **env_kwargs))
 
     return _fn
 
 
-def make_vec_env(
-    env_kwargs: dict[str, Any],
-    train_seeds: list[int],
-    n_envs: int,
-    vec: str = "subproc",
-    seed: int = 0,
-    norm_reward: bool = False,
-):
-    """``n_envs`` training envs (``vec``: ``"subproc"`` with spawn, or ``"dummy"`` in-process).
+def make_vec_env(env_kwargs: dict[str, Any], n_envs: int = 1, vec: str = "dummy", seed: int = 0,
+                 norm_reward: bool = False, env_id: str = ENV_ID, training: bool = True):
+    """``n_envs`` copies of the env (``vec``: ``"dummy"`` in-process or ``"subproc"`` with spawn).
 
     ``norm_reward`` wraps them in ``VecNormalize(norm_obs=False, norm_reward=True)``: per-cycle
-    metric gains are ~1e-2, so scaling the returns to unit variance speeds learning up. The
-    policy itself never sees rewards, so evaluation runs on the raw environment.
+    metric gains are ~1e-2, so scaling returns to unit variance speeds learning up. The policy
+    never sees rewards, so evaluation runs on the raw rewards (``training=False`` wraps the same
+    way without normalising, as SB3's ``EvalCallback`` requires).
     """
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
-    if n_envs < 1:
-        raise ValueError(f"n_envs={n_envs} must be >= 1")
-    if vec not in ("subproc", "dummy"):
-        raise ValueError(f"vec={vec!r} is not allowed; choose 'subproc' or 'dummy'")
-    fns = [_make_env_fn(env_kwargs, train_seeds[i % len(train_seeds)]) for i in range(n_envs)]
+    n_envs = _config.check_int("n_envs", n_envs, 1)
+    _config.check_choice("vec", vec, ("dummy", "subproc"))
+    fns = [_make_env_fn(env_id, env_kwargs) for _ in range(n_envs)]
     venv = SubprocVecEnv(fns, start_method="spawn") if (vec == "subproc" and n_envs > 1) else DummyVecEnv(fns)
-    venv.seed(seed)
+    venv.seed(int(seed))
     if norm_reward:
-        venv = VecNormalize(venv, norm_obs=False, norm_reward=True, gamma=HYPERPARAMS["ppo"]["gamma"])
+        venv = VecNormalize(venv, norm_obs=False, norm_reward=training, training=training,
+                            gamma=HYPERPARAMS["ppo"]["gamma"])
     return venv
 
 
-class TqdmCallback:
-    """A tqdm progress bar over timesteps, as an SB3 callback (built lazily: SB3 is optional)."""
+def _callbacks(algo: str, eval_env, eval_freq: int, eval_episodes: int, log_path: Path | None,
+               progress_total: int | None, desc: str):
+    """SB3's (Maskable)EvalCallback re-seeded before every evaluation, and a tqdm bar."""
+    from stable_baselines3.common.callbacks import BaseCallback, CallbackList, EvalCallback
 
-    def __new__(cls, total: int, desc: str):
+    if algo == "maskable_ppo":
+        from sb3_contrib.common.maskable.callbacks import MaskableEvalCallback as base
+    else:
+        base = EvalCallback
+
+    class _FixedEpisodesEval(base):  # type: ignore[misc, valid-type]
+        def _on_step(self) -> bool:
+            if self.eval_freq > 0 and self.n_calls % self.eval_freq == 0:
+                self.eval_env.seed(EVAL_RESET_SEED)  # the same episodes at every evaluation
+            return super()._on_step()
+
+    class _Bar(BaseCallback):
+        def _on_training_start(self) -> None:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=progress_total, desc=desc, unit="step", mininterval=2.0)
+
+        def _on_step(self) -> bool:
+            self.bar.update(self.training_env.num_envs)
+            return True
+
+        def _on_training_end(self) -> None:
+            self.bar.close()
+
+    cbs: list[Any] = []
+    ev = None
+    if eval_env is not None and eval_freq > 0:
+        ev = _FixedEpisodesEval(eval_env, n_eval_episodes=eval_episodes, eval_freq=eval_freq,
+                                log_path=None if log_path is None else str(log_path), deterministic=True,
+                                verbose=0, warn=False)
+        cbs.append(ev)
+    if progress_total:
+        cbs.append(_Bar())
+    return CallbackList(cbs), ev
+
+
+class _EpisodeReturns:
+    """Training episode returns from the Monitor infos (raw rewards, before VecNormalize)."""
+
+    def __new__(cls):
         from stable_baselines3.common.callbacks import BaseCallback
-        from tqdm import tqdm
 
         class _Cb(BaseCallback):
+            returns: list[float] = []
+
             def _on_training_start(self) -> None:
-                self.bar = tqdm(total=total, desc=desc, unit="step", mininterval=1.0)
-                self.returns: list[float] = []
+                self.returns = []
 
             def _on_step(self) -> bool:
-                self.bar.update(self.training_env.num_envs)
                 for info in self.locals.get("infos", []):
-                    ep = info.get("episode")
-                    if ep is not None:
-                        self.returns.append(float(ep["r"]))
-                        self.bar.set_postfix(ret=f"{np.mean(self.returns[-20:]):.4f}", refresh=False)
+                    if "episode" in info:
+                        self.returns.append(float(info["episode"]["r"]))
                 return True
 
-            def _on_training_end(self) -> None:
-                self.bar.close()
-
         return _Cb()
-
-
-def build_model(algo: str, venv, seed: int = 0, **overrides: Any):
-    """An untrained SB3 model for ``algo`` on ``venv`` (MultiInputPolicy: the Dict observation)."""
-    if algo not in ALGOS:
-        raise ValueError(f"algo={algo!r} is not allowed; choose one of {', '.join(ALGOS)}")
-    if algo == "ppo":
-        from stable_baselines3 import PPO as cls
-    elif algo == "a2c":
-        from stable_baselines3 import A2C as cls
-    else:
-        from sb3_contrib import MaskablePPO as cls
-    hp = {**HYPERPARAMS[algo], **overrides}
-    return cls("MultiInputPolicy", venv, seed=seed, device="cpu", verbose=0, **hp)
-
-
-def load_model(path: str | Path):
-    """Load a model saved by :func:`train` and its metadata: ``(model, meta)``."""
-    path = Path(path)
-    meta = json.loads(path.with_suffix(".json").read_text())
-    algo = meta["algo"]
-    if algo == "ppo":
-        from stable_baselines3 import PPO as cls
-    elif algo == "a2c":
-        from stable_baselines3 import A2C as cls
-    else:
-        from sb3_contrib import MaskablePPO as cls
-    return cls.load(str(path.with_suffix(".zip")), device="cpu"), meta
 
 
 def train(
     algo: str,
     env_kwargs: dict[str, Any],
     timesteps: int,
-    train_seeds: list[int],
-    n_envs: int = 2,
-    vec: str = "subproc",
     seed: int = 0,
+    *,
+    env_id: str = ENV_ID,
+    n_envs: int = 1,
+    vec: str = "dummy",
     out: str | Path | None = None,
+    tensorboard: bool = True,
+    eval_freq: int = 0,
+    eval_episodes: int = 16,
     progress: bool = True,
     torch_threads: int = 1,
     norm_reward: bool = True,
     hyperparams: dict[str, Any] | None = None,
 ) -> tuple[Any, dict[str, Any]]:
-    """Train ``algo`` for ``timesteps`` env steps; save ``<out>/<algo>_<mode>.{zip,json}`` if ``out``."""
+    """Train ``algo`` (in its :data:`MODES` action mode) for ``timesteps`` env steps with
+    training seed ``seed`` (the learner's and the env resets').
+
+    ``env_kwargs`` are the env's arguments (for v1 its training pool ``scenario_seeds``);
+    ``action_mode`` is set from the algorithm. With ``out``, saves ``<out>/<stem>.zip`` and
+    ``<stem>.json`` (:func:`model_stem`) and TensorBoard logs under ``<out>/tb``.
+    ``eval_freq > 0`` records a learning curve every ``eval_freq`` steps: the mean raw return of
+    ``eval_episodes`` deterministic episodes on the same env arguments (the training pool).
+    """
     import torch
 
-    torch.set_num_threads(int(torch_threads))
-    if timesteps < 1:
-        raise ValueError(f"timesteps={timesteps} must be >= 1")
-    if algo == "maskable_ppo" and env_kwargs.get("action_mode", "counts") != "select":
-        log.info("maskable_ppo masks padded candidates; it is most useful with action_mode='select'")
-    venv = make_vec_env(env_kwargs, train_seeds, n_envs, vec=vec, seed=seed, norm_reward=norm_reward)
+    import selfhelp_env
+
+    cls = _algo_class(algo)
+    timesteps = _config.check_int("timesteps", timesteps, 1)
+    seed = _config.check_int("seed", seed, 0)
+    eval_freq = _config.check_int("eval_freq", eval_freq, 0)
+    eval_episodes = _config.check_int("eval_episodes", eval_episodes, 1)
+    torch.set_num_threads(_config.check_int("torch_threads", torch_threads, 1))
+    env_kwargs = {**env_kwargs, "action_mode": MODES[algo]}
+    hp = {**HYPERPARAMS[algo], **(hyperparams or {})}
+    stem = model_stem(algo, seed)
+    out = None if out is None else Path(out)
+    tb_dir = None
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        tb_dir = out / "tb" if tensorboard else None
+    venv = make_vec_env(env_kwargs, n_envs, vec=vec, seed=seed, norm_reward=norm_reward, env_id=env_id)
+    eval_env = None
+    if eval_freq > 0:
+        eval_env = make_vec_env(env_kwargs, 1, seed=EVAL_RESET_SEED, norm_reward=norm_reward, env_id=env_id,
+                                training=False)
+    tmp = tempfile.TemporaryDirectory(prefix="selfhelp-eval-")  # EvalCallback records only with a log_path
     try:
-        model = build_model(algo, venv, seed=seed, **(hyperparams or {}))
-        cb = TqdmCallback(timesteps, f"train {algo}") if progress else None
+        model = cls("MultiInputPolicy", venv, seed=seed, device="cpu", verbose=0,
+                    tensorboard_log=None if tb_dir is None else str(tb_dir), **hp)
+        cb, ev = _callbacks(algo, eval_env, max(1, eval_freq // n_envs) if eval_freq else 0, eval_episodes,
+                            Path(tmp.name), timesteps if progress else None, f"train {stem}")
+        rets = _EpisodeReturns()
+        cb.callbacks.append(rets)
+        cb.init_callback(model)
         t0 = time.perf_counter()
-        model.learn(total_timesteps=int(timesteps), callback=cb)
+        model.learn(total_timesteps=timesteps, callback=cb, tb_log_name=stem)
         wall = time.perf_counter() - t0
     finally:
         venv.close()
+        if eval_env is not None:
+            eval_env.close()
+        tmp.cleanup()
+    curve = {"timesteps": [], "mean_return": []}
+    if ev is not None and len(ev.evaluations_timesteps):
+        curve = {"timesteps": [int(t) for t in ev.evaluations_timesteps],
+                 "mean_return": [float(np.mean(r)) for r in ev.evaluations_results]}
     meta = {
-        "algo": algo, "env_kwargs": env_kwargs, "train_seeds": list(map(int, train_seeds)), "n_envs": n_envs,
-        "timesteps": int(model.num_timesteps), "seed": seed, "wall_s": round(wall, 2),
-        "hyperparams": {**HYPERPARAMS[algo], **(hyperparams or {})}, "norm_reward": bool(norm_reward),
-        "train_returns": [] if cb is None else cb.returns,
+        "algo": algo, "action_mode": MODES[algo], "env_id": env_id, "env_kwargs": env_kwargs,
+        "pool": _pool(env_kwargs), "seed": seed, "timesteps": int(model.num_timesteps), "n_envs": n_envs,
+        "hyperparams": hp, "norm_reward": bool(norm_reward), "wall_s": round(wall, 2),
+        "package_version": selfhelp_env.__version__, "git_commit": git_commit(),
+        "eval": {"freq": eval_freq, "episodes": eval_episodes, "reset_seed": EVAL_RESET_SEED, **curve},
+        "plateau_step": plateau_step(curve["timesteps"], curve["mean_return"]) if curve["timesteps"] else None,
+        "train_returns": rets.returns,
     }
     if out is not None:
-        out = Path(out)
-        out.mkdir(parents=True, exist_ok=True)
-        stem = out / f"{algo}_{env_kwargs.get('action_mode', 'counts')}"
-        model.save(str(stem.with_suffix(".zip")))
-        stem.with_suffix(".json").write_text(json.dumps(meta, indent=2) + "\n")
-        log.info("saved %s", stem.with_suffix(".zip"))
+        model.save(str(out / f"{stem}.zip"))
+        _write_json(out / f"{stem}.json", meta)
+        log.info("saved %s", out / f"{stem}.zip")
     return model, meta
 
 
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from selfhelp_env.agents.paper_policy import add_env_arguments
+def _pool(env_kwargs: dict[str, Any]) -> list[int]:
+    """The scenario seeds the env draws from (v1 ``scenario_seeds``; v0 ``scenario_seed``)."""
+    from selfhelp_env.scenario import resolve_seeds
 
-    add_env_arguments(parser)
-    parser.add_argument("--algo", nargs="+", default=["ppo"], choices=ALGOS)
-    parser.add_argument("--timesteps", type=int, default=4000)
-    parser.add_argument("--train-seeds", type=int, nargs="+", default=[0], help="training scenario seeds")
-    parser.add_argument("--n-envs", type=int, default=2)
-    parser.add_argument("--vec", default="subproc", choices=("subproc", "dummy"))
-    parser.add_argument("--seed", type=int, default=0, help="seed of the learner and the env resets")
-    parser.add_argument("--out", default="models", help="directory for <algo>_<mode>.zip/.json")
-    add_hp_argument(parser)
+    if "scenario_seeds" in env_kwargs:
+        return list(resolve_seeds(env_kwargs["scenario_seeds"]))
+    return [int(env_kwargs.get("scenario_seed", 0))]
 
 
-def add_hp_argument(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--hp", nargs="*", default=[], metavar="KEY=VALUE",
-                        help="hyperparameter overrides, e.g. --hp ent_coef=0 learning_rate=1e-3")
+def _write_json(path: Path, obj: Any) -> None:
+    """Write JSON atomically (a temporary file in the same folder, then rename)."""
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(json.dumps(obj, indent=2) + "\n")
+    tmp.replace(path)
 
 
-def parse_hp(items: list[str]) -> dict[str, Any]:
-    """``["ent_coef=0", "n_steps=64"]`` -> ``{"ent_coef": 0.0, "n_steps": 64}``."""
+def load_model(path: str | Path):
+    """Load a model saved by :func:`train` and its metadata: ``(model, meta)``."""
+    path = Path(path)
+    meta = json.loads(path.with_suffix(".json").read_text())
+    return _algo_class(meta["algo"]).load(str(path.with_suffix(".zip")), device="cpu"), meta
+
+
+def smooth(values: Any, window: int = 5) -> np.ndarray:
+    """Trailing moving average (the first points average what there is)."""
+    v = np.asarray(values, dtype=float)
+    c = np.cumsum(np.insert(v, 0, 0.0))
+    lo = np.maximum(np.arange(1, v.size + 1) - window, 0)
+    return (c[1:] - c[lo]) / (np.arange(1, v.size + 1) - lo)
+
+
+def plateau_step(timesteps: Any, returns: Any, window: int = 5, frac: float = 0.9) -> int | None:
+    """The step count where a learning curve plateaus: the first evaluation at which the smoothed
+    mean return (trailing mean over ``window`` evaluations) has covered ``frac`` of its total rise
+    from the first evaluation to its maximum. ``None`` for an empty curve; the first step if it
+    never rises. (Criterion fixed before the curves were looked at.)"""
+    t = np.asarray(timesteps)
+    if t.size == 0:
+        return None
+    s = smooth(returns, window)
+    rise = s.max() - s[0]
+    if rise <= 0:
+        return int(t[0])
+    return int(t[np.argmax(s >= s[0] + frac * rise)])
+
+
+# ----------------------------------------------------------------------------------------------
+# command line
+
+
+def add_env_arguments(parser: argparse.ArgumentParser, pool: str = "train") -> None:
+    """Options of the v1 environment shared by train, compare and sweep."""
+    g = parser.add_argument_group("environment (SelfHelp/SamplingSet-v1)")
+    g.add_argument("--preset", default="small", choices=_config.PRESET_NAMES)
+    g.add_argument("--pool", default=pool, help=f"training scenario seeds: a split name, 'A-B' or '0,3,5' (default {pool})")
+    g.add_argument("--cache-dir", default=None, help="artefact cache (default: $SELFHELP_CACHE or the user cache)")
+    g.add_argument("--env-arg", nargs="*", default=[], metavar="KEY=VALUE",
+                   help="further env arguments, e.g. --env-arg sample_cost=1e-4 budget=200")
+
+
+def env_kwargs_from_args(args: argparse.Namespace) -> dict[str, Any]:
+    """The env arguments of the parsed options, validated (seeds resolved, cache dir writable)."""
+    from selfhelp_env.scenario import resolve_seeds
+
+    kw: dict[str, Any] = {"preset": _config.check_preset(args.preset, "--preset"),
+                          "scenario_seeds": list(resolve_seeds(args.pool))}
+    if args.cache_dir is not None:
+        kw["cache_dir"] = str(_config.check_cache_dir("--cache-dir", args.cache_dir))
+    for k, v in parse_kv(args.env_arg, "--env-arg").items():
+        if k in ("action_mode", "scenario_seeds", "preset", "cache_dir"):
+            raise ValueError(f"--env-arg {k}=... is set by its own option (or by the algorithm); remove it")
+        kw[k] = v
+    return kw
+
+
+def parse_kv(items: list[str], arg: str = "--hp") -> dict[str, Any]:
+    """``["ent_coef=0", "n_steps=64", "removal=oldest"]`` -> ``{"ent_coef": 0, "n_steps": 64, "removal": "oldest"}``
+    (ints, then floats, then ``none``/``true``/``false``, else the string)."""
     out: dict[str, Any] = {}
     for it in items:
-        if "=" not in it:
-            raise ValueError(f"--hp {it!r} must be KEY=VALUE")
-        k, v = it.split("=", 1)
-        try:
-            out[k] = int(v)
-        except ValueError:
+        k, sep, v = it.partition("=")
+        if not sep or not k:
+            raise ValueError(f"{arg} {it!r} must be KEY=VALUE")
+        for conv in (int, float):
             try:
-                out[k] = float(v)
+                out[k] = conv(v)
+                break
             except ValueError:
-                out[k] = v
+                continue
+        else:
+            out[k] = {"none": None, "true": True, "false": False}.get(v.lower(), v)
     return out
 
 
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    add_env_arguments(parser)
+    parser.add_argument("--algo", nargs="+", default=["ppo"], choices=ALGOS)
+    parser.add_argument("--seeds", default="0", help="training seeds: 'A-B', '0,3,5' or an int (default 0)")
+    parser.add_argument("--timesteps", type=int, default=20000)
+    parser.add_argument("--eval-freq", type=int, default=0, help="learning-curve evaluation every N steps (0: none)")
+    parser.add_argument("--eval-episodes", type=int, default=16)
+    parser.add_argument("--n-envs", type=int, default=1)
+    parser.add_argument("--vec", default="dummy", choices=("dummy", "subproc"))
+    parser.add_argument("--out", default="models", help="directory for <algo>_<mode>_s<seed>.zip/.json and tb/")
+    parser.add_argument("--hp", nargs="*", default=[], metavar="KEY=VALUE",
+                        help="hyper-parameter overrides, e.g. --hp ent_coef=0 learning_rate=1e-3")
+
+
 def run(args: argparse.Namespace) -> int:
-    from selfhelp_env.agents.paper_policy import env_kwargs_from_args, prebuild
+    from selfhelp_env.scenario import resolve_seeds
 
     kw = env_kwargs_from_args(args)
-    prebuild(kw, args.train_seeds)  # build once here so spawned workers only load from the disk cache
+    seeds = resolve_seeds(args.seeds)
+    _config.check_int("--timesteps", args.timesteps, 1)
+    _config.check_int("--eval-freq", args.eval_freq, 0)
+    _config.check_int("--eval-episodes", args.eval_episodes, 1)
+    _config.check_int("--n-envs", args.n_envs, 1)
+    out = _config.check_output_dir("--out", args.out)
+    hp = parse_kv(args.hp)
     for algo in args.algo:
-        _, meta = train(algo, kw, args.timesteps, args.train_seeds, args.n_envs, args.vec, args.seed, args.out,
-                        hyperparams=parse_hp(args.hp))
-        r = meta["train_returns"]
-        tail = f"{np.mean(r[-20:]):.4f}" if r else "n/a"
-        print(f"{algo}: {meta['timesteps']} steps in {meta['wall_s']} s; mean return of the last 20 episodes {tail}; "
-              f"saved to {args.out}/{algo}_{kw['action_mode']}.zip")
+        for seed in seeds:
+            _, meta = train(algo, kw, args.timesteps, seed, n_envs=args.n_envs, vec=args.vec, out=out,
+                            eval_freq=args.eval_freq, eval_episodes=args.eval_episodes, hyperparams=hp)
+            r = meta["train_returns"]
+            tail = f"{np.mean(r[-20:]):.4f}" if r else "n/a"
+            print(f"{model_stem(algo, seed)}: {meta['timesteps']} steps in {meta['wall_s']} s; mean return of the "
+                  f"last 20 training episodes {tail}; plateau step {meta['plateau_step']}; saved to {out}")
     return 0
 
 

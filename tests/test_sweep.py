@@ -1,0 +1,96 @@
+"""selfhelp_env.sweep: tasks on a local Ray, results gathered in one folder, no rerun of a finished
+task, every argument checked before any work."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from selfhelp_env import sweep
+
+ray = pytest.importorskip("ray")  # the [dist] extra; scripts/setup.sh installs it
+
+TINY = {"preset": "tiny", "source": "synthetic"}
+
+
+def _tasks(models):
+    return sweep.train_tasks(["a2c"], "0-1", TINY, 20, str(models), env_id="SelfHelp/SamplingSet-v0")
+
+
+def test_two_task_sweep_on_local_ray_then_restart_skips_finished(tmp_path, monkeypatch):
+    out = tmp_path / "sweep"
+    tasks = _tasks(out / "models")
+    assert len({t.task_id for t in tasks}) == 2
+    summary = sweep.run_sweep(tasks, out, num_cpus=2, progress=False)
+    assert (summary["n_done"], summary["n_skipped"], summary["n_failed"]) == (2, 0, 0), summary
+    for t in tasks:
+        rec = json.loads(sweep.result_path(out, t).read_text())
+        assert rec["status"] == "done" and rec["task"]["params"]["seed"] == t.params["seed"]
+        assert rec["result"]["seed"] == t.params["seed"] and rec["result"]["timesteps"] >= 20
+        assert (out / "models" / f"a2c_counts_s{t.params['seed']}.zip").exists()
+        assert rec["pid"] != os.getpid()  # ran in a Ray worker
+    assert json.loads((out / "sweep.json").read_text())["n_done"] == 2
+    mtimes = {t.task_id: sweep.result_path(out, t).stat().st_mtime_ns for t in tasks}
+
+    # restart: nothing is submitted, nothing rewritten
+    def no_ray(*a, **k):
+        raise AssertionError("a finished task was submitted again")
+
+    monkeypatch.setattr(sweep, "_run_on_ray", no_ray)
+    again = sweep.run_sweep(_tasks(out / "models"), out, num_cpus=2, progress=False)
+    assert (again["n_done"], again["n_skipped"]) == (0, 2)
+    assert {t.task_id: sweep.result_path(out, t).stat().st_mtime_ns for t in tasks} == mtimes
+
+    # a truncated result file (killed writer elsewhere) makes exactly that task run again
+    sweep.result_path(out, tasks[1]).write_text('{"status": "do')
+    seen = []
+    monkeypatch.setattr(sweep, "_run_on_ray", lambda todo, *a: seen.extend(todo) or
+                        {t.task_id: {"status": "done", "kind": t.kind, "params": dict(t.params)} for t in todo})
+    sweep.run_sweep(_tasks(out / "models"), out, num_cpus=2, progress=False)
+    assert [t.task_id for t in seen] == [tasks[1].task_id]
+
+
+def test_task_id_is_stable_and_ignores_context():
+    a = sweep.Task("build", {"preset": "tiny", "seed": 3}, {"cache_dir": "/a"})
+    b = sweep.Task("build", {"seed": 3, "preset": "tiny"}, {"cache_dir": "/b"})
+    c = sweep.Task("build", {"preset": "tiny", "seed": 4})
+    assert a.task_id == b.task_id != c.task_id and a.task_id.startswith("build-tiny-3-")
+    with pytest.raises(ValueError, match="repeats a task"):
+        sweep.run_sweep([a, b], "/nonexistent-never-created", progress=False)
+    with pytest.raises(ValueError, match="kind"):
+        sweep.Task("deploy", {})
+
+
+def _cli(*args, cwd):
+    return subprocess.run([sys.executable, "-m", "selfhelp_env.cli", "sweep", *args], capture_output=True, text=True,
+                          cwd=cwd, timeout=120)
+
+
+def test_sweep_help_and_argument_errors_before_any_work(tmp_path):
+    r = _cli("--help", cwd=tmp_path)
+    assert r.returncode == 0 and "build" in r.stdout and "train" in r.stdout and "experiment" in r.stdout
+    r = _cli("train", "--help", cwd=tmp_path)
+    assert r.returncode == 0 and "--address" in r.stdout and "--timesteps" in r.stdout
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    out = tmp_path / "never"
+    bad = [
+        (["train", "--timesteps", "0", "--out", str(out)], "--timesteps"),
+        (["train", "--seeds", "4-1", "--out", str(out)], "seeds"),
+        (["train", "--pool", "nope", "--out", str(out)], "seeds"),
+        (["train", "--num-cpus", "0", "--out", str(out)], "--num-cpus"),
+        (["train", "--env-arg", "budget", "--out", str(out)], "--env-arg"),
+        (["build", "--preset", "tiny", "--seeds", "0", "--out", str(afile)], "--out"),
+        (["build", "--preset", "tiny", "--address", "", "--out", str(out)], "--address"),
+        (["build", "--preset", "tiny", "--cache-dir", str(afile), "--out", str(out)], "--cache-dir"),
+        (["build", "--preset", "tiny", "--num-cpus", "1", "--cpus-per-task", "2", "--out", str(out)], "--cpus-per-task"),
+    ]
+    for args, word in bad:
+        r = _cli(*args, cwd=tmp_path)
+        assert r.returncode == 2, (args, r.stderr)
+        assert word in r.stderr and "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert not out.exists()
