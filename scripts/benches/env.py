@@ -1,6 +1,16 @@
-"""Benchmark of ``SelfHelp/SamplingSet-v0``: scenario load, reset and step times.
+"""Benchmark of ``SelfHelp/SamplingSet-v0`` and ``-v1``: scenario load, reset and step times.
 
     python scripts/bench.py env --preset small --out env.json
+
+v1 keys (nested under ``v1``, and flat as ``v1_step_s`` / ``reset_switch_s``): ``pool_load_s``
+(loading the ``--v1-seeds`` pool and building the env), ``step_s`` (median step of the paper policy,
+counts mode, default budget), ``select_step_s`` (select mode, paper queries plus dropping a quarter
+of the slots), ``reset_s`` (median reset on the same scenario), ``reset_switch_s`` (median reset
+that switches scenario, pinned round-robin over the pool), ``oracle_decision_s`` (median time of
+one oracle decision: every lookahead of its grid), ``oracle_actions`` (grid size), targets
+``step_target_s`` 0.005 and ``reset_switch_target_s`` 0.05 with ``*_meets_target``.
+
+v0 keys (unchanged):
 
 Keys: ``load_s`` (first backend load in this process: the cached scenario from disk, or a full
 build on a cold cache), ``make_s`` (``gym.make`` once the scenario is in memory), ``reset_s``
@@ -30,6 +40,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--action-mode", default="counts", choices=("counts", "select"))
     parser.add_argument("--steps", type=int, default=100)
     parser.add_argument("--no-vec", action="store_true", help="skip the 2-worker vector-env measurement")
+    parser.add_argument("--v1-seeds", default="0-3", help="scenario pool of the v1 measurement (built if missing)")
 
 
 def _median_times(fn, n: int) -> list[float]:
@@ -127,5 +138,68 @@ def run(args) -> dict:
             venv.step(acts)  # autoreset handles episode ends
         out["vec_async2_steps_per_s"] = 2 * n / (time.perf_counter() - t)
         venv.close()
+    out["v1"] = _bench_v1(args)
+    out["v1_step_s"] = out["v1"]["step_s"]
+    out["reset_switch_s"] = out["v1"]["reset_switch_s"]
     out["peak_rss_mb"] = peak_rss_mb()
+    return out
+
+
+def _bench_v1(args) -> dict:
+    import gymnasium as gym
+
+    from selfhelp_env.agents.oracle import OraclePolicy
+    from selfhelp_env.scenario import resolve_seeds
+
+    seeds = list(resolve_seeds(args.v1_seeds))
+    kw = dict(preset=args.preset, source=args.source, scenario_seeds=seeds, cache_dir=args.cache_dir)
+    t = time.perf_counter()
+    env = gym.make("SelfHelp/SamplingSet-v1", **kw)
+    pool_load_s = time.perf_counter() - t
+    u = env.unwrapped
+    a = u.paper_action()
+
+    def steps(e, act, n):
+        out = []
+        e.reset(seed=1)
+        for i in range(n):
+            t = time.perf_counter()
+            _, _, term, trunc, _ = e.step(act)
+            out.append(time.perf_counter() - t)
+            if term or trunc:
+                e.reset(seed=2 + i)
+        return out
+
+    step = steps(env, a, args.steps)
+    same = _median_times(lambda: env.reset(seed=0, options={"scenario_seed": seeds[0]}), 11)
+    switch = []
+    for i in range(max(11, 2 * len(seeds))):
+        s = seeds[i % len(seeds)] if len(seeds) > 1 else seeds[0]
+        t = time.perf_counter()
+        env.reset(seed=i, options={"scenario_seed": s})
+        switch.append(time.perf_counter() - t)
+    switch = switch[1:] if len(seeds) > 1 else switch  # the first reset may be on the same scenario
+    senv = gym.make("SelfHelp/SamplingSet-v1", action_mode="select", **kw)
+    sel = steps(senv, senv.unwrapped.paper_action(n_drop=max(1, senv.unwrapped.n_drop_slots // 4)), args.steps)
+    oracle = OraclePolicy(env)
+    obs, _ = env.reset(seed=5)
+    dec = []
+    for _ in range(min(10, u.n_cycles)):
+        t = time.perf_counter()
+        act, _ = oracle.predict(obs)
+        dec.append(time.perf_counter() - t)
+        obs, _, term, _, _ = env.step(act)
+        if term:
+            obs, _ = env.reset()
+    out = {
+        "seeds": seeds, "budget": u.budget, "sample_cost": u.sample_cost, "n_cycles": u.n_cycles,
+        "paper_action": a.tolist(), "pool_load_s": round(pool_load_s, 4),
+        "step_s": statistics.median(step), "step_s_p90": float(np.percentile(step, 90)),
+        "select_step_s": statistics.median(sel), "reset_s": statistics.median(same),
+        "reset_switch_s": statistics.median(switch), "oracle_decision_s": statistics.median(dec),
+        "oracle_actions": len(oracle.actions),
+        "step_target_s": 0.005, "reset_switch_target_s": 0.05,
+    }
+    out["step_meets_target"] = out["step_s"] <= 0.005
+    out["reset_switch_meets_target"] = out["reset_switch_s"] <= 0.05
     return out

@@ -16,6 +16,8 @@ from typing import Any
 
 import numpy as np
 
+from selfhelp_env.fabmap.evaluate import evaluate_loop_closures
+
 #: summary() keys that are fractions in [0, 1] (usable as a reward or an observation)
 FRACTION_KEYS = (
     "tolerant_average_precision", "average_precision",
@@ -27,23 +29,13 @@ FRACTION_KEYS = (
 
 def summary(m: Any) -> dict[str, float]:
     """``m.summary()`` as plain floats (C1 ``LoopClosureMetrics``)."""
-    out = {k: float(v) for k, v in m.summary().items()}
-    if "tolerant_average_precision" not in out:  # TRANSITIONAL until C1 lands: strict stands in
-        out.update({f"tolerant_{k}": v for k, v in list(out.items()) if k != "sampling_set_size"})
-    return out
+    return {k: float(v) for k, v in m.summary().items()}
 
 
 def pr_curve(m: Any, tolerant: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """``(recall, precision)`` of the tolerant (default) or strict curve of ``m``."""
-    c = getattr(m, "tolerant" if tolerant else "strict", None)
-    if c is None:  # a pre-C1 Metrics object: one (strict) curve
-        c = m
+    c = m.tolerant if tolerant else m.strict
     return np.asarray(c.recall), np.asarray(c.precision)
-
-
-def _score(m: Any) -> np.ndarray:
-    s = getattr(m, "score", None)
-    return np.asarray(m.best_prob if s is None else s)
 
 
 class ObservedRoute:
@@ -75,18 +67,9 @@ class ObservedRoute:
         p = self.prefix_length(n_sections_observed)
         if p == self.n:
             return summary(m)
-        try:
-            from selfhelp_env.fabmap.evaluate import evaluate_loop_closures
-        except ImportError:  # TRANSITIONAL until C1 lands
-            from selfhelp_env.evolution import loop_closure_metrics
-            from selfhelp_env.fabmap.evaluate import has_true_match
-
-            strict = self._strict[: np.searchsorted(self._strict[:, 0], p, side="left")]
-            return summary(loop_closure_metrics(_score(m)[:p], np.asarray(m.best_match)[:p], strict,
-                                                has_true_match(p, strict, self.exclude_window), m.sampling_set_size))
         strict = self._strict[: np.searchsorted(self._strict[:, 0], p, side="left")]
         tol = self._tol[: np.searchsorted(self._tol_i, p, side="left")]
         bm = np.asarray(m.best_match)[:p]
-        sub = evaluate_loop_closures(_score(m)[:p], bm, strict, tol, self.exclude_window,
+        sub = evaluate_loop_closures(np.asarray(m.score)[:p], bm, strict, tol, self.exclude_window,
                                      sampling_set_size=int(m.sampling_set_size))
         return summary(sub)

@@ -109,7 +109,7 @@ class SamplingSetV1Env(gym.Env):
     | `candidate_mask`      | `(N,)` | 0   | 1   | 1 for a real candidate, 0 for padding |
     | `section_topics`      | `(T,)` | 0   | 1   | mean LDA topic mix of the current section (zeros after the last cycle) |
     | `sampling_set_topics` | `(T,)` | 0   | 1   | mean topic mix of the sampling set |
-    | `drop_need`           | `(K,)` | 0   | 1   | need of the `K` slots (the sampling-set images the removal rule would drop first, in that order): the share of the observed route images' retrieval mass that each one holds within the sampling set |
+    | `drop_need`           | `(K,)` | 0   | 1   | need of the `K` slots (the sampling-set images the removal rule would drop first, in that order): the share of the current section's retrieval mass (Eq. 6, 7, restricted to the sampling set) that each one holds |
     | `drop_mask`           | `(K,)` | 0   | 1   | 1 for a real slot |
     | `sampling_set_size`   | `(1,)` | 0   | 1   | `|SS| / budget` (no budget: `/ repository size`) |
     | `cycle`               | `(1,)` | 0   | 1   | cycles done / `n_cycles` |
@@ -489,13 +489,10 @@ class SamplingSetV1Env(gym.Env):
             self._cand, _ = evo.candidates(self.n_candidates)
             self._cand_lp = evo.log_perplexity_to_sampling_set(self._cand)
         ss = evo.sampling_set
-        order, need = _drop_order(evo, self._observed_route())
+        order, need = _drop_order(evo)
         self._slots = ss[order][: self.n_drop_slots]
         self._need = need[order][: self.n_drop_slots]
         self._observed = self._sc.observed.summary(self._metrics, self._n_observed())[self.reward_name]
-
-    def _observed_route(self) -> np.ndarray:
-        return np.arange(self._sc.observed.prefix_length(self._n_observed()))
 
     def _decode(self, action: Any) -> tuple[np.ndarray, np.ndarray, int, int]:
         a = np.asarray(action)
@@ -612,24 +609,18 @@ def _index_list(name: str, value: Any, n: int) -> np.ndarray:
     return a.astype(np.int64)
 
 
-def _drop_order(evo: SamplingSetEvolution, observed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``(order, need)`` over the sampling set: the positions in the order the configured removal
-    rule would drop them, and each image's need (share of the observed route images' retrieval
-    mass within the sampling set; 0 before anything was observed)."""
-    from selfhelp_env.evolution import retrieval_distribution
+def _drop_order(evo: SamplingSetEvolution) -> tuple[np.ndarray, np.ndarray]:
+    """``(order, need)`` over the sampling set: its positions in the order the configured removal
+    rule would drop them in this cycle (the rule's own function and window of recent observations),
+    and each image's need: its share of those observations' retrieval mass within the sampling set
+    (the retrieval multinomial of :mod:`selfhelp_env.topics.novelty`, restricted to the set)."""
+    from selfhelp_env import evolution as ev
+    from selfhelp_env.topics.novelty import retrieval_distribution
 
     ss = evo.sampling_set
-    if observed.size:
-        lp = evo.arrays.route_repo_log_perplexity[np.ix_(observed, ss)]
-        need = retrieval_distribution(lp, evo._temperature(observed)).mean(axis=0)  # TRANSITIONAL: see H1
-    else:
-        need = np.zeros(ss.size)
-    rule = evo.config.removal
-    if rule == "oldest":
-        order = np.arange(ss.size)
-    elif rule == "most_perplexing" and evo.arrays.repo_route_log_perplexity is not None and observed.size:
-        score = -evo.arrays.repo_route_log_perplexity[np.ix_(ss, observed)].min(axis=1)
-        order = np.lexsort((np.arange(ss.size), score))
-    else:
-        order = np.lexsort((np.arange(ss.size), need))
-    return order, need
+    # TRANSITIONAL: H1's rule functions and window are private (asked for a public removal order)
+    order = ev._REMOVAL[evo.config.removal](evo, ss, ss.size)
+    recent = evo._recent_route()
+    need = retrieval_distribution(evo.arrays.route_repo_log_perplexity[np.ix_(recent, ss)],
+                                  evo._temperature(recent)).mean(axis=0)
+    return np.asarray(order, dtype=np.int64), need
