@@ -50,7 +50,7 @@ def test_checkers_on_the_real_tiny_scenario(real_kw, mode):
     env = gym.make(ENV_ID, action_mode=mode, render_mode="rgb_array", **real_kw)
     check_env(env.unwrapped, skip_render_check=False)
     sb3_check_env(gym.make(ENV_ID, action_mode=mode, **real_kw).unwrapped, warn=True)
-    assert env.unwrapped.backend.label == "scenario/tiny/seed0"
+    assert env.unwrapped.backend.label == "pool/tiny/seed0"
     # the default gym.make of the "done when" builds too (the training pool of tiny, lazily
     # loaded backends would render 16 worlds: the registry kwargs are checked instead)
     assert gym.spec(ENV_ID).entry_point == "selfhelp_env.envs.sampling_set_v1:SamplingSetV1Env"
@@ -321,3 +321,16 @@ def test_random_policy_respects_drop_masks():
         a, _ = pol.predict(obs)
         assert env.action_space.contains(a)
         assert not a[env.n_candidates + 1: env.n_candidates + env.n_drop_slots].any()
+
+
+def test_budget_measurement_follows_its_criterion():
+    from selfhelp_env.envs.budget import measure_budget
+
+    res = measure_budget("tiny", seeds="0-1", episodes=2, source="synthetic")
+    assert len(res["runs"]) == 4 and res["budget"] % 5 == 0 and res["budget"] >= res["median_s90"]
+    for r in res["runs"]:
+        target = r["ap_initial"] + 0.9 * (r["ap_repository"] - r["ap_initial"])
+        first = next((s for s, a in zip(r["sizes"], r["ap"]) if a >= target), r["final_size"])
+        assert r["s90"] == (first if r["ap_repository"] > r["ap_initial"] else r["sizes"][0])
+    with pytest.raises(ValueError, match="held-out seeds \\[1001\\]"):
+        measure_budget("tiny", seeds=[1001], source="synthetic")

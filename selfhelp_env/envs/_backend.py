@@ -34,13 +34,17 @@ SOURCES = ("scenario", "synthetic")
 #: sources of SamplingSet-v1 (``"folder"``: the robot's own images, see :func:`folder_backend`)
 POOL_SOURCES = ("scenario", "synthetic", "folder")
 
-# preset -> (route images, repository images, sections, topics, vocabulary) for source="synthetic";
-# the same sizes as NOTES.md's presets table
-SYNTHETIC_SIZES: dict[str, tuple[int, int, int, int, int]] = {
-    "paper": (2474, 2800, 10, 50, 11000),
-    "small": (400, 400, 10, 50, 2000),
-    "tiny": (60, 60, 3, 8, 200),
-}
+
+
+def synthetic_sizes(preset: str) -> tuple[int, int, int, int, int]:
+    """``(route images, repository images, sections, topics, vocabulary)`` of ``preset`` for
+    ``source="synthetic"``, read from the stage configs' presets (the one source of sizes)."""
+    from selfhelp_env.topics import TopicConfig
+    from selfhelp_env.vision import VisionConfig
+    from selfhelp_env.world import WorldConfig
+
+    w, v, t = (c.from_preset(_config.check_preset(preset)) for c in (WorldConfig, VisionConfig, TopicConfig))
+    return w.n_citycentre, w.n_urban, w.n_sections, t.n_topics, v.vocab_size
 
 
 @dataclass(frozen=True, eq=False)
@@ -121,7 +125,7 @@ def clear_backends() -> None:
 
 def synthetic_backend(preset: str, scenario_seed: int) -> EnvBackend:
     """A structured random backend with the preset's sizes (see the module docstring)."""
-    n_route, n_repo, n_sections, n_topics, vocab = SYNTHETIC_SIZES[_config.check_preset(preset)]
+    n_route, n_repo, n_sections, n_topics, vocab = synthetic_sizes(preset)
     arrays = EvolutionArrays.synthetic(
         n_route=n_route, n_repository=n_repo, n_sections=n_sections, n_themes=4, seed=scenario_seed
     )
@@ -175,7 +179,9 @@ def get_pool(
     ``seeds`` is anything :func:`selfhelp_env.scenario.resolve_seeds` takes (``"train"``,
     ``"heldout"``, ``"0-3"``, a sequence). ``source="folder"`` is a pool of one scenario (seed 0)
     made from image folders (``folders``: ``repository``, ``route``, optional ``college``).
-    Every backend is loaded once per process and shared (see :func:`get_backend`).
+    ``source="scenario"`` loads :meth:`selfhelp_env.scenario.Scenario.pool` entries (memory-mapped
+    from the cache; missing ones are built first); they hold no images (frames draw bars). Every
+    backend is loaded once per process and shared.
     """
     from selfhelp_env.scenario import resolve_seeds
 
@@ -184,9 +190,25 @@ def get_pool(
         return {0: folder_backend(preset, cache_dir=cache_dir, progress=progress, **(folders or {}))}
     if folders:
         raise ValueError(f"repository/route/college folders are only read with source='folder', not source={source!r}")
-    out = {}
-    for s in resolve_seeds(seeds):
-        out[s] = get_backend(source, preset, s, cache_dir, progress=progress)
+    seeds = resolve_seeds(seeds)
+    if source == "synthetic":
+        return {s: get_backend(source, preset, s) for s in seeds}
+    root = _cache_root(cache_dir)
+    with _LOCK:
+        out = {s: _BACKENDS.get(("pool", preset, s, root)) for s in seeds}
+    missing = [s for s, b in out.items() if b is None]
+    if missing:
+        from selfhelp_env.scenario import Scenario
+
+        pool = Scenario.pool(preset, missing, cache=cache_dir, progress=progress)  # builds what is missing
+        for s in missing:
+            e = pool.get(s)
+            out[s] = EnvBackend(e.arrays, np.asarray(e.route_theta, dtype=np.float64),
+                                np.asarray(e.repo_theta, dtype=np.float64), int(e.vocab_size), None,
+                                f"pool/{preset}/seed{s}")
+        with _LOCK:
+            for s in missing:
+                _BACKENDS[("pool", preset, s, root)] = out[s]
     return out
 
 
@@ -199,36 +221,31 @@ def folder_backend(
     progress: bool = False,
 ) -> EnvBackend:
     """A backend from the robot's own images (issue 14, contract C3): ``repository`` and ``route``
-    are folders (or ready :class:`~selfhelp_env.world.imageset.ImageSet` objects) read with
-    ``ImageSet.from_folder``; the route folder carries its ground truth (mask or poses). Everything
-    after reading is :meth:`Scenario.from_images` (cached by the folders' content)."""
+    (with its ground truth) are image folders or ready ``ImageSet`` objects, read by
+    :func:`selfhelp_env.world.folder.load_collections` at the preset's image size and route
+    sections; everything after reading is :meth:`Scenario.from_images` (cached on disk by the
+    images' content). Folders given by path are loaded once per process."""
     from selfhelp_env.scenario import Scenario, ScenarioConfig
-    from selfhelp_env.world.imageset import ImageSet
+    from selfhelp_env.world.folder import load_collections
 
     _config.check_preset(preset)
     if repository is None or route is None:
         raise ValueError("source='folder' needs repository=<folder> and route=<folder> (college=<folder> optional)")
-
-    def images(name: str, value: Any) -> Any:
-        if value is None or isinstance(value, ImageSet):
-            return value
-        if not isinstance(value, (str, os.PathLike)):
-            raise ValueError(f"{name}={value!r} must be a folder path or an ImageSet")
-        return ImageSet.from_folder(value)
-
     given = (repository, route, college)
     key = None
-    if all(v is None or isinstance(v, (str, os.PathLike)) for v in given):  # folders: one load per process
+    if all(v is None or isinstance(v, (str, os.PathLike)) for v in given):
         key = ("folder", preset, *(None if v is None else os.path.abspath(os.fspath(v)) for v in given),
                _cache_root(cache_dir))
         with _LOCK:
             hit = _BACKENDS.get(key)
         if hit is not None:
             return hit
-    repo_set, route_set, college_set = (images(n, v) for n, v in zip(("repository", "route", "college"), given))
     config = ScenarioConfig.from_preset(preset, seed=0)
-    sc = Scenario.from_images(config, repo_set, route_set, college=college_set, cache=cache_dir, progress=progress)
-    hit = _from_scenario(sc, f"folder/{preset}/{getattr(route_set, 'name', 'route')}")
+    sets = load_collections(config.world, repository, route, college, progress=progress)
+    sc = Scenario.from_images(config, sets["repository"], sets["route"], college=sets["college"], cache=cache_dir,
+                              progress=progress)
+    name = os.path.basename(os.fspath(route)) if isinstance(route, (str, os.PathLike)) else "route"
+    hit = _from_scenario(sc, f"folder/{preset}/{name}")
     if key is not None:
         with _LOCK:
             _BACKENDS[key] = hit

@@ -1,0 +1,115 @@
+"""Measure the default sampling-set budget of ``SamplingSet-v1`` (``BUDGETS``) on the training pool.
+
+    python -m selfhelp_env.envs.budget --preset small --seeds train --out results/env/budget_small.json
+
+Criterion (fixed before the numbers were looked at): the budget is an on-board memory that holds
+enough images for the paper's policy to get most of what the whole repository can give. For every
+training scenario and reset seed, run the paper policy WITHOUT a budget and record the sampling-set
+size and the whole-route tolerant average precision after each cycle; ``AP_0`` is the initial
+(one-image) value and ``AP_repo`` the value of the whole repository as the sampling set. The run's
+size ``S90`` is the first size whose AP reaches ``AP_0 + 0.9 (AP_repo - AP_0)``, or the run's final
+size if it never does (then the budget does not bind that run's paper policy). The budget is the
+median ``S90`` over all runs, rounded up to a multiple of 5. Held-out seeds are refused.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from selfhelp_env import _config
+
+FRACTION = 0.9
+CRITERION = (
+    "median over training scenarios x reset seeds of S90 = the first sampling-set size at which the "
+    "unbounded paper policy's whole-route tolerant AP reaches AP_0 + 0.9 (AP_repo - AP_0) (its final "
+    "size if never), rounded up to a multiple of 5"
+)
+
+
+def measure_budget(preset: str, seeds: Any = "train", episodes: int = 2, source: str = "scenario",
+                   cache_dir: Any = None, progress: bool = False) -> dict[str, Any]:
+    """Run the criterion of the module docstring; returns every run's numbers and the budget."""
+    import gymnasium as gym
+
+    import selfhelp_env  # noqa: F401
+    from selfhelp_env.agents.policies import PaperPolicy
+    from selfhelp_env.scenario import SPLITS, resolve_seeds
+
+    seeds = resolve_seeds(seeds)
+    leaked = sorted(set(seeds) & set(SPLITS["heldout"]))
+    if leaked:
+        raise ValueError(f"seeds hold held-out seeds {leaked}; the budget is measured on training seeds only")
+    _config.check_int("episodes", episodes, 1)
+    env = gym.make("SelfHelp/SamplingSet-v1", preset=preset, scenario_seeds=list(seeds), budget=None,
+                   sample_cost=0.0, source=source, cache_dir=cache_dir)
+    u = env.unwrapped
+    policy = PaperPolicy(env)
+    key = "tolerant_average_precision"
+    runs = []
+    it = [(s, e) for s in seeds for e in range(episodes)]
+    if progress:
+        from tqdm import tqdm
+
+        it = tqdm(it, desc="budget", unit="episode")
+    for s, e in it:
+        obs, info = env.reset(seed=e, options={"scenario_seed": int(s)})
+        repo = u.evolution.evaluate_sampling_set(np.arange(u.backend.n_repository)).summary()[key]
+        sizes, aps = [info["sampling_set_size"]], [info[key]]
+        done = False
+        while not done:
+            obs, _, done, _, info = env.step(policy.predict(obs)[0])
+            sizes.append(info["sampling_set_size"])
+            aps.append(info[key])
+        target = aps[0] + FRACTION * (repo - aps[0])
+        hit = [i for i, a in enumerate(aps) if a >= target] if repo > aps[0] else [0]
+        s90 = sizes[hit[0]] if hit else sizes[-1]
+        runs.append({"scenario_seed": int(s), "reset_seed": e, "ap_initial": aps[0], "ap_repository": float(repo),
+                     "ap_final": aps[-1], "sizes": sizes, "ap": aps, "s90": int(s90), "reached": bool(hit),
+                     "final_size": sizes[-1]})
+    env.close()
+    s90 = np.array([r["s90"] for r in runs], dtype=float)
+    budget = int(5 * math.ceil(float(np.median(s90)) / 5))
+    return {
+        "preset": preset, "source": source, "seeds": list(seeds), "episodes": episodes, "criterion": CRITERION,
+        "budget": budget, "median_s90": float(np.median(s90)),
+        "median_final_size": float(np.median([r["final_size"] for r in runs])),
+        "reached_fraction": float(np.mean([r["reached"] for r in runs])),
+        "n_repository": int(u.backend.n_repository), "paper_action": u.paper_action().tolist(), "runs": runs,
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--preset", default="small", choices=_config.PRESET_NAMES)
+    p.add_argument("--seeds", default="train")
+    p.add_argument("--episodes", type=int, default=2)
+    p.add_argument("--source", default="scenario", choices=("scenario", "synthetic"))
+    p.add_argument("--cache-dir", default=None)
+    p.add_argument("--out", required=True, help="JSON file to write")
+    a = p.parse_args(argv)
+    try:
+        _config.check_int("--episodes", a.episodes, 1)
+        out = _config.check_output_file("--out", a.out, (".json",))
+        if a.source == "scenario":
+            _config.check_cache_dir("--cache-dir", a.cache_dir)
+        res = measure_budget(a.preset, a.seeds, a.episodes, a.source, a.cache_dir, progress=True)
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(res, indent=2) + "\n")
+    print(f"budget {res['budget']} (median S90 {res['median_s90']:.0f}, median unbounded final size "
+          f"{res['median_final_size']:.0f} of {res['n_repository']}, target reached in "
+          f"{100 * res['reached_fraction']:.0f} % of runs); wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
