@@ -5,18 +5,24 @@ An entry is a set of named numpy arrays plus a small JSON ``meta`` dict, stored 
 ``<root>/<kind>/`` in one of two layouts:
 
 - ``<key>.npz`` (the default): one uncompressed npz archive;
-- ``<key>.d/<name>.npy`` (``save(..., mmap=True)``): one ``.npy`` file per array, which
-  ``load(..., mmap=True)`` opens memory-mapped (read-only, shared between processes).
+- ``<key>.<version>.d/<name>.npy`` (``save(..., mmap=True)``): one ``.npy`` file per array, which
+  ``load(..., mmap=True)`` opens memory-mapped (read-only, shared between processes). The folder
+  is named by a checksum of its content, so rewriting an entry never removes files a reader is
+  using (a same-content rewrite keeps the folder; a new content gets a new folder, and the
+  manifest names the one that counts).
 
 Either way a ``<key>.json`` manifest, written *last* and atomically, records the SHA-256 of every
 data file and is the commit marker. What the cache guarantees:
 
 - **Detection.** An entry without a manifest, with a checksum mismatch or that fails to load is
-  treated as absent: it is logged, removed and rebuilt, never half-read.
+  treated as absent: it is logged, removed and rebuilt, never half-read. (Data without a manifest
+  that is younger than ``IN_FLIGHT_SECONDS`` may be another process's write in flight: it is
+  treated as absent but not removed.)
 - **Atomic writes, concurrent builders.** Data is written to temporary names and renamed into
   place before the manifest; two processes building the same entry both succeed and the last
   rename wins (builds are deterministic, and the checksums are verified on every load, so a mixed
-  entry is detected, not used). A process verifies an unchanged ``.npy`` file (same inode, size
+  entry is detected, not used); a reader that finds the entry replaced while it read it reads it
+  again. A process verifies an unchanged ``.npy`` file (same inode, size
   and mtime) once.
 - **Read-only or blocked caches.** If the cache cannot be written (read-only file system, no
   permission, a full disk), it warns once and works in memory: results are rebuilt, returned and
@@ -57,6 +63,8 @@ ArrayDict = dict[str, np.ndarray]
 
 #: a temporary not modified for this long is stale whoever wrote it
 STALE_SECONDS = 3600.0
+#: entry data without a manifest younger than this may be a write in flight: not removed on load
+IN_FLIGHT_SECONDS = 60.0
 
 _HOST = hashlib.sha256(socket.gethostname().encode()).hexdigest()[:6]
 _TEMP_RE = re.compile(r"^\.(?P<key>.+?)\.(?:(?P<host>[0-9a-f]{6})-(?P<pid>\d+)\.)?[A-Za-z0-9_]+\.(?:npz|json|d)$")
@@ -133,6 +141,16 @@ def _check_file(path: Path, digest: str) -> None:
     _verified.add(stamp)
 
 
+def _holds(folder: Path, files: Mapping[str, str]) -> bool:
+    """Whether ``folder`` holds exactly ``files`` (name -> sha256 of ``<name>.npy``), intact."""
+    try:
+        if sorted(p.name for p in folder.iterdir()) != sorted(f"{n}.npy" for n in files):
+            return False
+        return all(_sha256(folder / f"{n}.npy") == d for n, d in files.items())
+    except OSError:
+        return False
+
+
 class Cache:
     """A directory of verified artefacts. ``Cache(None)`` uses :func:`default_cache_dir`.
 
@@ -152,11 +170,21 @@ class Cache:
         """False once a store or removal has failed (read-only or blocked cache)."""
         return self._write_error is None
 
-    def _paths(self, kind: str, key: str) -> tuple[Path, Path, Path]:
+    def _paths(self, kind: str, key: str) -> tuple[Path, Path]:
+        """``(<key>.npz, <key>.json)`` of an entry; its ``.npy`` folders are :meth:`_dirs`."""
         if not kind or "/" in kind or kind.startswith(".") or not key or "/" in key or key.startswith("."):
             raise ValueError(f"cache kind={kind!r} and key={key!r} must be non-empty names without '/' or a leading '.'")
         d = self.root / kind
-        return d / f"{key}.npz", d / f"{key}.d", d / f"{key}.json"
+        return d / f"{key}.npz", d / f"{key}.json"
+
+    def _dirs(self, kind: str, key: str) -> list[Path]:
+        """The entry's ``.npy`` folders on disk: ``<key>.<version>.d`` (and a legacy ``<key>.d``)."""
+        d = self.root / kind
+        pattern = re.compile(re.escape(key) + r"(\.[0-9a-f]{16})?\.d")
+        try:
+            return [p for p in d.iterdir() if pattern.fullmatch(p.name)]
+        except OSError:
+            return []
 
     def _sweep(self, kind: str) -> None:
         """Remove stale temporaries of ``kind`` (once per process, cache root and kind)."""
@@ -192,7 +220,7 @@ class Cache:
             log.debug("cache %s: %s failed (%s)", self.root, what, text)
 
     def contains(self, kind: str, key: str) -> bool:
-        return self.enabled and self._paths(kind, key)[2].is_file()
+        return self.enabled and self._paths(kind, key)[1].is_file()
 
     def load(self, kind: str, key: str, *, mmap: bool = False) -> tuple[ArrayDict, dict[str, Any]] | None:
         """The arrays and meta of a verified entry, or ``None`` (absent, partial or corrupt).
@@ -202,31 +230,60 @@ class Cache:
         if not self.enabled:
             return None
         self._sweep(kind)
-        npz_path, dir_path, manifest_path = self._paths(kind, key)
-        if not os.path.lexists(manifest_path):
-            if os.path.lexists(npz_path) or os.path.lexists(dir_path):
-                log.warning("cache entry %s/%s has no manifest (partial write); rebuilding", kind, key)
+        npz_path, manifest_path = self._paths(kind, key)
+        for attempt in range(2):
+            try:
+                stamp = manifest_path.lstat().st_ino
+            except FileNotFoundError:
+                self._drop_orphan(kind, key)
+                return None
+            try:
+                manifest = json.loads(manifest_path.read_text())
+                arrays = self._read(manifest, npz_path, key, mmap)
+                break
+            except Exception as exc:  # corrupt entry of any kind: rebuild
+                try:
+                    replaced = manifest_path.lstat().st_ino != stamp
+                except FileNotFoundError:
+                    return None  # removed meanwhile (by a concurrent loader or writer)
+                if replaced and attempt == 0:
+                    continue  # a concurrent writer replaced the entry while we read it: read again
+                log.warning("cache entry %s/%s is corrupt (%s: %s); rebuilding", kind, key, type(exc).__name__, exc)
                 self.remove(kind, key)
-            return None
-        try:
-            manifest = json.loads(manifest_path.read_text())
-            if "files" in manifest:  # one .npy per array
-                arrays = {}
-                for name, digest in manifest["files"].items():
-                    path = dir_path / f"{name}.npy"
-                    _check_file(path, digest)
-                    arrays[name] = np.load(path, mmap_mode="r" if mmap else None, allow_pickle=False)
-            else:
-                if _sha256(npz_path) != manifest["sha256"]:
-                    raise ValueError("checksum mismatch")
-                with np.load(npz_path, allow_pickle=False) as npz:
-                    arrays = {name: npz[name] for name in npz.files}
-        except Exception as exc:  # corrupt entry of any kind: rebuild
-            log.warning("cache entry %s/%s is corrupt (%s: %s); rebuilding", kind, key, type(exc).__name__, exc)
-            self.remove(kind, key)
-            return None
+                return None
         log.debug("cache hit %s/%s", kind, key)
         return arrays, manifest.get("meta", {})
+
+    @staticmethod
+    def _read(manifest: Mapping[str, Any], npz_path: Path, key: str, mmap: bool) -> ArrayDict:
+        if "files" in manifest:  # one .npy per array, in the folder the manifest names
+            folder = npz_path.parent / manifest.get("dir", f"{key}.d")
+            arrays = {}
+            for name, digest in manifest["files"].items():
+                path = folder / f"{name}.npy"
+                _check_file(path, digest)
+                arrays[name] = np.load(path, mmap_mode="r" if mmap else None, allow_pickle=False)
+            return arrays
+        if _sha256(npz_path) != manifest["sha256"]:
+            raise ValueError("checksum mismatch")
+        with np.load(npz_path, allow_pickle=False) as npz:
+            return {name: npz[name] for name in npz.files}
+
+    def _drop_orphan(self, kind: str, key: str) -> None:
+        """Data without a manifest: a write that died before its commit marker (removed), or one
+        in flight in another process (left alone while younger than ``IN_FLIGHT_SECONDS``)."""
+        now = time.time()
+        for p in [self._paths(kind, key)[0], *self._dirs(kind, key)]:
+            try:
+                age = now - p.lstat().st_mtime
+            except FileNotFoundError:
+                continue
+            if age < IN_FLIGHT_SECONDS:
+                log.debug("cache entry %s/%s has no manifest yet (a write in flight?)", kind, key)
+                return
+            log.warning("cache entry %s/%s has no manifest (partial write); rebuilding", kind, key)
+            self.remove(kind, key)
+            return
 
     def save(
         self,
@@ -239,12 +296,14 @@ class Cache:
     ) -> bool:
         """Store an entry atomically: data first, manifest (the commit marker) last.
 
-        ``mmap=True`` stores one uncompressed ``.npy`` per array so that ``load(..., mmap=True)``
-        can memory-map them. Returns whether the entry was stored: ``False`` for a disabled cache
-        or when the cache cannot be written (warned once; see the module docstring)."""
+        ``mmap=True`` stores one uncompressed ``.npy`` per array, in a folder named by the
+        content's checksum (``<key>.<version>.d``), so that ``load(..., mmap=True)`` can
+        memory-map them and a rewrite never removes files a reader is using. Returns whether the
+        entry was stored: ``False`` for a disabled cache or when the cache cannot be written
+        (warned once; see the module docstring)."""
         if not self.enabled:
             return False
-        npz_path, dir_path, manifest_path = self._paths(kind, key)
+        npz_path, manifest_path = self._paths(kind, key)
         if mmap:
             bad = [n for n in arrays if not isinstance(n, str) or not n or "/" in n or n.startswith(".")]
             if bad:
@@ -255,46 +314,51 @@ class Cache:
         self._sweep(kind)
         prefix = f".{key}.{_HOST}-{os.getpid()}."
         tmp: Path | None = None
+        keep: Path | None = None
         try:
-            dir_path.parent.mkdir(parents=True, exist_ok=True)
+            npz_path.parent.mkdir(parents=True, exist_ok=True)
             if mmap:
-                tmp = Path(tempfile.mkdtemp(dir=dir_path.parent, prefix=prefix, suffix=".d"))
+                tmp = Path(tempfile.mkdtemp(dir=npz_path.parent, prefix=prefix, suffix=".d"))
                 files = {}
                 for name, value in arrays.items():
                     path = tmp / f"{name}.npy"
                     np.save(path, np.asarray(value), allow_pickle=False)
                     files[name] = _sha256(path)
-                if os.path.lexists(dir_path):  # an older copy (its manifest is gone): move aside, drop
-                    trash = Path(tempfile.mkdtemp(dir=dir_path.parent, prefix=prefix, suffix=".d"))
-                    os.replace(dir_path, trash / "old")
-                    shutil.rmtree(trash, ignore_errors=True)
-                try:
-                    os.replace(tmp, dir_path)
-                except OSError as exc:
-                    if exc.errno not in (errno.ENOTEMPTY, errno.EEXIST):
-                        raise
-                    log.info("cache %s/%s: a concurrent writer stored it first", kind, key)
-                    return False  # (the finally clause removes our copy)
-                npz_path.unlink(missing_ok=True)
-                record: dict[str, Any] = {"files": files}
+                version = hashlib.sha256(json.dumps(sorted(files.items())).encode()).hexdigest()[:16]
+                keep = npz_path.parent / f"{key}.{version}.d"
+                if not _holds(keep, files):  # (identical content already there: keep it)
+                    if os.path.lexists(keep):  # a damaged copy: move it aside, then drop it
+                        trash = Path(tempfile.mkdtemp(dir=npz_path.parent, prefix=prefix, suffix=".d"))
+                        os.replace(keep, trash / "damaged")
+                        shutil.rmtree(trash, ignore_errors=True)
+                    try:
+                        os.replace(tmp, keep)
+                        tmp = None
+                    except OSError as exc:
+                        if exc.errno not in (errno.ENOTEMPTY, errno.EEXIST):
+                            raise
+                        log.debug("cache %s/%s: a concurrent writer stored the same content first", kind, key)
+                record: dict[str, Any] = {"files": files, "dir": keep.name}
             else:
-                fd, name = tempfile.mkstemp(dir=dir_path.parent, prefix=prefix, suffix=".npz")
+                fd, name = tempfile.mkstemp(dir=npz_path.parent, prefix=prefix, suffix=".npz")
                 tmp = Path(name)
                 with os.fdopen(fd, "wb") as f:
                     np.savez(f, **{k: np.asarray(v) for k, v in arrays.items()})
                 digest = _sha256(tmp)
                 os.replace(tmp, npz_path)
-                if os.path.lexists(dir_path):
-                    _rm(dir_path, own_dir=True)
+                tmp = None
                 record = {"sha256": digest}
-            tmp = None
             text = json.dumps({**record, "meta": dict(meta or {})}, sort_keys=True, default=str)
-            fd2, name2 = tempfile.mkstemp(dir=dir_path.parent, prefix=prefix, suffix=".json")
-            tmp = Path(name2)
+            fd2, name2 = tempfile.mkstemp(dir=npz_path.parent, prefix=prefix, suffix=".json")
             with os.fdopen(fd2, "w") as f:
                 f.write(text)
-            os.replace(tmp, manifest_path)
-            tmp = None
+            os.replace(name2, manifest_path)
+            # the other layout's data and older versions are no longer referenced
+            if mmap:
+                npz_path.unlink(missing_ok=True)
+            for old in self._dirs(kind, key):
+                if old != keep:
+                    shutil.rmtree(old, ignore_errors=True)
         except OSError as exc:
             self._blocked(f"storing {kind}/{key}", exc)
             return False
@@ -310,10 +374,12 @@ class Cache:
     def remove(self, kind: str, key: str) -> bool:
         """Remove an entry (both layouts); ``False`` (warned once) if it cannot be removed."""
         try:
-            npz_path, dir_path, manifest_path = self._paths(kind, key)
-            for p, own in ((manifest_path, False), (npz_path, False), (dir_path, True)):
+            npz_path, manifest_path = self._paths(kind, key)
+            for p in (manifest_path, npz_path):
                 if os.path.lexists(p):
-                    _rm(p, own_dir=own)
+                    _rm(p)
+            for p in self._dirs(kind, key):
+                _rm(p, own_dir=True)
         except OSError as exc:
             self._blocked(f"removing {kind}/{key}", exc)
             return False

@@ -132,6 +132,12 @@ import time
 from selfhelp_env import cache as cache_mod
 
 
+def _entry_dir(root, kind="pool", key="k"):
+    found = sorted((root / kind).glob(f"{key}.*.d"))
+    assert len(found) <= 1, found
+    return found[0] if found else root / kind / f"{key}.<none>.d"
+
+
 def _arrays():
     return {"a": np.arange(24, dtype=np.float32).reshape(4, 6), "s": np.array(["x", "yz"]), "e": np.zeros((0, 3))}
 
@@ -140,7 +146,7 @@ def test_mmap_entry_round_trip_is_memory_mapped_and_verified(tmp_path):
     cache = Cache(tmp_path)
     assert cache.save("pool", "k", _arrays(), {"n": 4}, mmap=True)
     assert cache.contains("pool", "k")
-    assert (tmp_path / "pool" / "k.d" / "a.npy").is_file() and not (tmp_path / "pool" / "k.npz").exists()
+    assert (_entry_dir(tmp_path) / "a.npy").is_file() and not (tmp_path / "pool" / "k.npz").exists()
     got, meta = cache.load("pool", "k", mmap=True)
     assert meta == {"n": 4}
     assert isinstance(got["a"], np.memmap) and not got["a"].flags.writeable
@@ -151,20 +157,24 @@ def test_mmap_entry_round_trip_is_memory_mapped_and_verified(tmp_path):
     assert not isinstance(mem["a"], np.memmap) and mem["a"].flags.writeable
     # a flipped byte in one array file is detected (in a fresh process: no verification memo)
     cache_mod._verified.clear()
-    f = tmp_path / "pool" / "k.d" / "a.npy"
+    f = _entry_dir(tmp_path) / "a.npy"
     raw = bytearray(f.read_bytes())
     raw[-1] ^= 0xFF
     f.write_bytes(bytes(raw))
     assert Cache(tmp_path).load("pool", "k", mmap=True) is None
-    assert not (tmp_path / "pool" / "k.d").exists() and not (tmp_path / "pool" / "k.json").exists()
+    assert not _entry_dir(tmp_path).exists() and not (tmp_path / "pool" / "k.json").exists()
 
 
 def test_mmap_partial_entry_and_layout_switch(tmp_path):
     cache = Cache(tmp_path)
     cache.save("pool", "k", _arrays(), mmap=True)
-    (tmp_path / "pool" / "k.json").unlink()  # died before the manifest
+    (tmp_path / "pool" / "k.json").unlink()  # no manifest: a write in flight, or one that died
     assert cache.load("pool", "k", mmap=True) is None
-    assert not (tmp_path / "pool" / "k.d").exists()
+    assert _entry_dir(tmp_path).exists()  # fresh: maybe another process's write in flight
+    old = time.time() - cache_mod.IN_FLIGHT_SECONDS - 1
+    os.utime(_entry_dir(tmp_path), (old, old))
+    assert cache.load("pool", "k", mmap=True) is None
+    assert not _entry_dir(tmp_path).exists()  # old: the write died; removed
     # an old .npz entry stays readable with mmap=True (in memory), and re-saving switches layout
     cache.save("pool", "k", {"a": np.arange(3)})
     got, _ = cache.load("pool", "k", mmap=True)
@@ -173,7 +183,7 @@ def test_mmap_partial_entry_and_layout_switch(tmp_path):
     assert not (tmp_path / "pool" / "k.npz").exists()
     np.testing.assert_array_equal(cache.load("pool", "k", mmap=True)[0]["a"], np.arange(4))
     cache.save("pool", "k", {"a": np.arange(5)})
-    assert not (tmp_path / "pool" / "k.d").exists()
+    assert not _entry_dir(tmp_path).exists()
     np.testing.assert_array_equal(cache.load("pool", "k")[0]["a"], np.arange(5))
     calls = []
     got, _ = cache.get_or_build("pool", "g", lambda: (calls.append(1) or {"b": np.ones(2)}, {}), mmap=True)
@@ -306,3 +316,61 @@ def test_stale_temporary_rule_never_touches_a_live_writer(tmp_path):
     Cache(tmp_path).load("demo", "anything")
     assert _temp_names(d) == sorted(live)
     assert (d / "keep.npz").exists()
+
+
+def _hammer(root, n):
+    import numpy as np
+
+    from selfhelp_env.cache import Cache
+
+    c = Cache(root)
+    for i in range(n):
+        c.save("pool", "k", {"a": np.arange(50_000, dtype=np.int64), "b": np.full(7, 3.5)}, {"n": 1}, mmap=True)
+        c.save("npz", "k", {"a": np.arange(50_000, dtype=np.int64)}, {"n": 1})
+
+
+def test_concurrent_writers_and_a_reader_never_see_a_wrong_entry(tmp_path):
+    """Two spawned processes rewrite the same entries while this one reads them: every load is
+    either a miss or the right arrays, and the entry is intact at the end."""
+    import multiprocessing as mp
+
+    ctx = mp.get_context("spawn")
+    procs = [ctx.Process(target=_hammer, args=(str(tmp_path), 40)) for _ in range(2)]
+    for p in procs:
+        p.start()
+    cache, hits, expect = Cache(tmp_path), 0, np.arange(50_000, dtype=np.int64)
+    while any(p.is_alive() for p in procs):
+        for kind, mmap in (("pool", True), ("npz", False)):
+            got = cache.load(kind, "k", mmap=mmap)
+            if got is not None:
+                hits += 1
+                np.testing.assert_array_equal(got[0]["a"], expect)
+    for p in procs:
+        p.join(60)
+        assert p.exitcode == 0
+    assert hits > 0
+    np.testing.assert_array_equal(cache.load("pool", "k", mmap=True)[0]["b"], np.full(7, 3.5))
+    np.testing.assert_array_equal(cache.load("npz", "k")[0]["a"], expect)
+    assert _temp_names(tmp_path / "pool") == [] and _temp_names(tmp_path / "npz") == []
+
+
+def test_mmap_versions_damaged_copy_and_legacy_folder(tmp_path):
+    cache = Cache(tmp_path)
+    cache.save("pool", "k", {"a": np.arange(6)}, mmap=True)
+    first = _entry_dir(tmp_path)
+    cache.save("pool", "k", {"a": np.arange(7)}, mmap=True)  # new content: a new version, the old one goes
+    assert _entry_dir(tmp_path) != first and not first.exists()
+    # a damaged copy of the same content is replaced by a re-save, not kept
+    f = _entry_dir(tmp_path) / "a.npy"
+    f.write_bytes(f.read_bytes()[:-8] + b"\0" * 8)
+    cache_mod._verified.clear()
+    cache.save("pool", "k", {"a": np.arange(7)}, mmap=True)
+    assert sorted(p.name for p in _entry_dir(tmp_path).iterdir()) == ["a.npy"]
+    np.testing.assert_array_equal(cache.load("pool", "k", mmap=True)[0]["a"], np.arange(7))
+    # the first layout (one <key>.d folder, no "dir" in the manifest) still loads
+    legacy = tmp_path / "pool" / "old.d"
+    legacy.mkdir()
+    np.save(legacy / "a.npy", np.arange(3))
+    (tmp_path / "pool" / "old.json").write_text(json.dumps({"files": {"a": cache_mod._sha256(legacy / "a.npy")}, "meta": {}}))
+    np.testing.assert_array_equal(cache.load("pool", "old", mmap=True)[0]["a"], np.arange(3))
+    assert cache.remove("pool", "old") and not legacy.exists()
