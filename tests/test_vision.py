@@ -73,11 +73,30 @@ def test_features_layout(features, images, cfg):
 
 
 def test_parallel_extraction_is_identical(images, cfg, features):
-    par = extract_features(images[:8], cfg, workers=3)
-    one = extract_features(images[:8], cfg, workers=1)
-    for name in ("raw", "keypoints", "offsets"):
-        assert np.array_equal(getattr(par, name), getattr(one, name))
+    import cv2
+
+    before = cv2.getNumThreads()
+    try:
+        cv2.setNumThreads(2)  # one image at a time, OpenCV parallel inside each image
+        one = extract_features(images[:8], cfg, workers=1)
+        par = extract_features(images[:8], cfg, workers=3)  # three images at once, OpenCV serial
+        assert cv2.getNumThreads() == 2  # restored
+        cv2.setNumThreads(1)
+        serial = extract_features(images[:8], cfg, workers=1)
+    finally:
+        cv2.setNumThreads(before)
+    for other in (par, serial):
+        for name in ("raw", "keypoints", "offsets"):
+            assert np.array_equal(getattr(other, name), getattr(one, name)), name
     assert np.array_equal(one.raw, features.raw[: features.offsets[8]])
+
+
+def test_parallel_extraction_of_rendered_images_is_identical(tiny_scenario, cfg):
+    route = tiny_scenario.route.images[:12]
+    a, b = extract_features(route, cfg, workers=1), extract_features(route, cfg, workers=2)
+    assert a.n_descriptors > 50 * len(route)
+    for name in ("raw", "keypoints", "offsets"):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
 
 
 def test_clahe_preprocessing_changes_keypoints_deterministically(images):

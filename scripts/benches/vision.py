@@ -163,8 +163,7 @@ def run(args: argparse.Namespace) -> dict:
 
             src = world_source_key("urban", wcfg, args.seed)
             if not cache.contains("vision-features", features_key(cfg, src)):
-                cache.save("vision-features", features_key(cfg, src), feats.to_arrays(),
-                           {"detector": feats.detector, "n_images": feats.n_images})
+                cache.save("vision-features", features_key(cfg, src), *feats.to_arrays())
             if not cache.contains("vision-vocabulary", vocabulary_key(cfg, src)):
                 cache.save("vision-vocabulary", vocabulary_key(cfg, src), *vocab.to_arrays())
 
@@ -191,10 +190,9 @@ def run(args: argparse.Namespace) -> dict:
 
             src = world_source_key("citycentre", wcfg, args.seed)
             if not cache.contains("vision-features", features_key(cfg, src)):
-                cache.save("vision-features", features_key(cfg, src), city_feats.to_arrays(),
-                           {"detector": city_feats.detector, "n_images": city_feats.n_images})
+                cache.save("vision-features", features_key(cfg, src), *city_feats.to_arrays())
             if not cache.contains("vision-bags", bags_key(cfg, vocab, src)):
-                cache.save("vision-bags", bags_key(cfg, vocab, src), bags.to_arrays(), {})
+                cache.save("vision-bags", bags_key(cfg, vocab, src), *bags.to_arrays())
         # faiss IndexFlatL2 on (up to) the first 200 images, against the BLAS path on the same images
         sub = city_feats.head(200)
         quantise_features(sub.head(10), vocab, method="faiss")

@@ -152,16 +152,18 @@ class BagOfWords:
         return np.column_stack([image.astype(np.float64), self.keypoints[hits].astype(np.float64)])
 
     # persistence ----------------------------------------------------------------------------
-    def to_arrays(self) -> dict[str, np.ndarray]:
+    def to_arrays(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        """``(arrays, meta)`` (the package's one persistence protocol; everything is in the
+        arrays, ``meta`` is empty); :meth:`from_arrays` inverts it."""
         c = self.counts
         arrays = {"data": c.data, "indices": c.indices, "indptr": c.indptr,
                   "shape": np.array(c.shape, np.int64), "vocab_size": np.array(self.vocab_size, np.int64)}
         if self.has_occurrences:
             arrays.update(words=self.words, keypoints=self.keypoints, offsets=self.offsets)
-        return arrays
+        return arrays, {}
 
     @classmethod
-    def from_arrays(cls, arrays: dict[str, np.ndarray]) -> "BagOfWords":
+    def from_arrays(cls, arrays: dict[str, np.ndarray], meta: dict[str, Any] | None = None) -> "BagOfWords":
         shape = tuple(int(v) for v in arrays["shape"])
         counts = sp.csr_matrix((arrays["data"], arrays["indices"], arrays["indptr"]), shape=shape)
         if "words" in arrays:
@@ -170,7 +172,7 @@ class BagOfWords:
 
     def save(self, path: str | os.PathLike) -> None:
         """Write to an ``.npz`` file; :meth:`load` gives back identical arrays."""
-        np.savez(path, **self.to_arrays())
+        np.savez(path, **self.to_arrays()[0])
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> "BagOfWords":
@@ -180,7 +182,7 @@ class BagOfWords:
     def __eq__(self, other: Any) -> bool:
         if not isinstance(other, BagOfWords):
             return NotImplemented
-        a, b = self.to_arrays(), other.to_arrays()
+        a, b = self.to_arrays()[0], other.to_arrays()[0]
         return a.keys() == b.keys() and all(a[k].dtype == b[k].dtype and np.array_equal(a[k], b[k]) for k in a)
 
     __hash__ = None  # type: ignore[assignment]

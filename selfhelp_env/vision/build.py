@@ -148,10 +148,10 @@ def build_features(images: Any, config: VisionConfig, cache: Cache | str | None 
 
     def build():
         f = extract_features(_pixels(images), config, progress=progress)
-        return f.to_arrays(), {"detector": f.detector, "n_images": f.n_images}
+        return f.to_arrays()
 
     arrays, meta = cache.get_or_build("vision-features", key, build)
-    return Features.from_arrays(meta["detector"], arrays)
+    return Features.from_arrays(arrays, meta)
 
 
 def build_vocabulary(images: Any, config: VisionConfig, cache: Cache | str | None = None,
@@ -183,10 +183,9 @@ def build_bags(images: Any, vocabulary: Vocabulary, config: VisionConfig, cache:
 
     def build():
         features = build_features(images, config, cache, source, progress)
-        return quantise_features(features, vocabulary, keep_occurrences=True, progress=progress).to_arrays(), {}
+        return quantise_features(features, vocabulary, keep_occurrences=True, progress=progress).to_arrays()
 
-    arrays, _ = cache.get_or_build("vision-bags", key, build)
-    return BagOfWords.from_arrays(arrays)
+    return BagOfWords.from_arrays(*cache.get_or_build("vision-bags", key, build))
 
 
 def build_world_words(name: str, world_config: Any, vision_config: VisionConfig, seed: int = 0,

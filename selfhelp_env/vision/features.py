@@ -15,7 +15,7 @@ import os
 import threading
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
-from typing import Iterable
+from typing import Any, Iterable
 
 import cv2
 import numpy as np
@@ -95,12 +95,14 @@ class Features:
         end = int(self.offsets[m])
         return Features(self.detector, self.raw[:end], self.keypoints[:end], self.offsets[: m + 1].copy())
 
-    def to_arrays(self) -> dict[str, np.ndarray]:
-        return {"raw": self.raw, "keypoints": self.keypoints, "offsets": self.offsets}
+    def to_arrays(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        """``(arrays, meta)`` (the package's one persistence protocol); :meth:`from_arrays` inverts it."""
+        return ({"raw": self.raw, "keypoints": self.keypoints, "offsets": self.offsets},
+                {"detector": self.detector, "n_images": self.n_images})
 
     @classmethod
-    def from_arrays(cls, detector: str, arrays: dict[str, np.ndarray]) -> "Features":
-        return cls(detector, arrays["raw"], arrays["keypoints"], arrays["offsets"])
+    def from_arrays(cls, arrays: dict[str, np.ndarray], meta: dict[str, Any]) -> "Features":
+        return cls(meta["detector"], arrays["raw"], arrays["keypoints"], arrays["offsets"])
 
 
 def to_float(raw: np.ndarray, detector: str, rootsift: bool = False) -> np.ndarray:
@@ -166,15 +168,19 @@ def extract_features(images: Iterable[np.ndarray] | np.ndarray, config: VisionCo
     """Keypoints and descriptors of every image in ``images`` (``(N, H, W, 3)`` RGB or ``(N, H, W)``).
 
     Images without keypoints (e.g. blank) contribute no rows; their bag of words is empty.
-    ``workers`` threads (default: the number of CPUs, at most 4) detect images in parallel, each
-    with its own OpenCV detector (OpenCV releases the GIL); every image is processed
-    independently, so the result does not depend on ``workers``.
+    ``workers`` threads detect images in parallel, each with its own OpenCV detector (OpenCV
+    releases the GIL); the default is OpenCV's own thread count (``cv2.getNumThreads()``: the
+    number of CPUs, or what the caller set, e.g. 1 in each process of a parallel pool build).
+    While the threads run, OpenCV's internal parallelism is set to one thread (one image per
+    core is faster than several cores per image: less synchronisation) and restored after.
+    Every image is processed independently, so the result does not depend on ``workers``.
     """
     if isinstance(images, np.ndarray) and (images.ndim not in (3, 4) or (images.ndim == 3 and images.shape[-1] == 3)):
         raise ValueError(f"images must be a batch (N, H, W) or (N, H, W, 3), got shape {images.shape}"
                          " (for one RGB image pass image[None])")
+    cv_threads = cv2.getNumThreads()
     if workers is None:
-        workers = min(4, os.cpu_count() or 1)
+        workers = max(1, min(cv_threads, os.cpu_count() or 1))
     _config.check_int("workers", workers, 1)
     seq = images if isinstance(images, np.ndarray) else list(images)
     bar = None
@@ -196,8 +202,12 @@ def extract_features(images: Iterable[np.ndarray] | np.ndarray, config: VisionCo
     if workers == 1 or len(seq) < 2:
         results = [one(image) for image in seq]
     else:
-        with ThreadPoolExecutor(max_workers=workers) as pool:
-            results = list(pool.map(one, seq))
+        cv2.setNumThreads(1)
+        try:
+            with ThreadPoolExecutor(max_workers=workers) as pool:
+                results = list(pool.map(one, seq))
+        finally:
+            cv2.setNumThreads(cv_threads)
     if bar is not None:
         bar.close()
     width = 128 if config.detector == "sift" else 32
@@ -205,5 +215,5 @@ def extract_features(images: Iterable[np.ndarray] | np.ndarray, config: VisionCo
     keypoints = np.concatenate([k for _, k in results]) if results else np.zeros((0, 3), np.float32)
     offsets = np.zeros(len(results) + 1, np.int64)
     np.cumsum([len(d) for d, _ in results], out=offsets[1:])
-    log.info("extracted %d %s descriptors from %d images", len(raw), config.detector, len(results))
+    log.info("extracted %d %s descriptors from %d images (%d threads)", len(raw), config.detector, len(results), workers)
     return Features(config.detector, raw, keypoints, offsets)
