@@ -91,11 +91,18 @@ log = logging.getLogger(__name__)
 
 REMOVAL_RULES = ("least_needed", "most_perplexing", "oldest")
 
+#: Largest accepted ``EvolutionConfig.temperature``: the topic stage's log perplexities are at most
+#: -log(1e-300) ~ 691 per word (its probability floor), so tau * log perplexity stays below the
+#: float64 maximum (1.8e308). A bundle whose products still overflow (tau * N_q with
+#: ``length_scaled``, or other arrays) is refused by :class:`SamplingSetEvolution`, naming the field.
+MAX_TEMPERATURE = 1e305
+
 #: Transition alias (one commit): the metrics are :class:`selfhelp_env.fabmap.LoopClosureMetrics`.
 Metrics = LoopClosureMetrics
 
 __all__ = [
     "REMOVAL_RULES",
+    "MAX_TEMPERATURE",
     "EvolutionConfig",
     "EvolutionArrays",
     "CycleResult",
@@ -156,7 +163,7 @@ class EvolutionConfig:
             k_novel=_config.check_int("k_novel", self.k_novel, 0),
             n_samples=_config.check_int("n_samples", self.n_samples, 0),
             n_cycles=_config.check_int("n_cycles", self.n_cycles, 1),
-            temperature=_config.check_float("temperature", self.temperature, 0.0, lo_open=True),
+            temperature=_config.check_float("temperature", self.temperature, 0.0, MAX_TEMPERATURE, lo_open=True),
             length_scaled=bool(_config.check_choice("length_scaled", self.length_scaled, (True, False))),
             budget=None if self.budget is None else _config.check_int("budget", self.budget, 1),
             removal=_config.check_choice("removal", self.removal, REMOVAL_RULES),

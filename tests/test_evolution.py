@@ -194,10 +194,16 @@ def test_scores_match_a_direct_computation(arrays):
 def test_huge_temperature_is_refused_or_stays_finite(arrays):
     """Issue 15.1: tau * N_q or tau * log perplexity overflowing to inf is refused, naming the
     field; a huge but representable tau gives a valid delta, never NaN or a negative index."""
-    with pytest.raises(ValueError, match="temperature"):
-        _evo(arrays, temperature=1e308)
+    with pytest.raises(ValueError, match="temperature=1e\\+308"):
+        EvolutionConfig(temperature=1e308)  # refused by the config itself, before any work
+    big = np.ascontiguousarray(arrays.route_repo_log_perplexity) * 1e4  # arrays from elsewhere
+    huge_lp = EvolutionArrays(**{**arrays.to_dict(), "exclude_window": 1, "route_repo_log_perplexity": big})
+    with pytest.raises(ValueError, match="temperature.*log perplexities"):
+        SamplingSetEvolution(huge_lp, EvolutionConfig.from_preset("tiny", temperature=1e305, length_scaled=False))
+    long_docs = EvolutionArrays(**{**arrays.to_dict(), "exclude_window": 1,
+                                   "route_lengths": np.full(arrays.n_route, 10_000)})
     with pytest.raises(ValueError, match="temperature.*N_q"):
-        _evo(arrays, temperature=1e307, length_scaled=True)
+        SamplingSetEvolution(long_docs, EvolutionConfig.from_preset("tiny", temperature=1e305, length_scaled=True))
     evo = _evo(arrays, temperature=1e300)
     q = np.arange(10)
     p = evo.retrieval_distribution(q)
@@ -314,3 +320,33 @@ def test_get_and_set_state_round_trip(arrays):
     assert np.array_equal(again.added, nxt.added) and again.metrics.max_precision == nxt.metrics.max_precision
     with pytest.raises(ValueError, match="duplicates"):
         other.set_state([1, 1], 0)
+
+
+def test_equations_table_resolves():
+    """docs/EQUATIONS.md: every function it names imports and every test it names exists."""
+    import importlib
+    import re
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    rows = [r for r in (root / "docs" / "EQUATIONS.md").read_text().splitlines() if r.startswith("| ") and "::" in r]
+    assert len(rows) >= 20
+    eqs = set()
+    for row in rows:
+        eqs.add(row[2:].split()[0])
+        func = re.findall(r"`(selfhelp_env\.[\w.]+)`", row)[0]  # the first named function is the home
+        test_file, test_name = re.findall(r"`(tests/[\w/.]+)::(\w+)`", row)[-1]
+        parts = func.split(".")
+        for k in range(len(parts), 0, -1):  # longest importable module prefix, then attributes
+            try:
+                obj = importlib.import_module(".".join(parts[:k]))
+            except ImportError:
+                continue
+            for attr in parts[k:]:
+                obj = getattr(obj, attr)
+            break
+        else:
+            raise AssertionError(f"{func} does not import")
+        assert callable(obj), func
+        assert re.search(rf"^def {test_name}\(", (root / test_file).read_text(), re.M), f"{test_file}::{test_name}"
+    assert {str(i) for i in range(1, 14)} <= eqs  # every numbered equation of the paper

@@ -261,6 +261,15 @@ def test_config_presets_and_validation():
         TopicConfig(temperature=2.0)
 
 
+def test_eq3_eq4_point_estimates(planted_fit):
+    """phi (Eq. 3) and theta (Eq. 4) are the smoothed count ratios of the final chain state."""
+    nwt, ndt = planted_fit.topic_word_counts_, planted_fit.doc_topic_counts_
+    T, W = nwt.shape
+    a, b = planted_fit.alpha_, planted_fit.beta
+    np.testing.assert_allclose(planted_fit.topic_word_, (nwt + b) / (nwt.sum(1, keepdims=True) + W * b))
+    np.testing.assert_allclose(planted_fit.doc_topic_, (ndt + a) / (ndt.sum(1, keepdims=True) + T * a))
+
+
 def test_fit_cached_protocol(planted, tmp_path):
     """One cached-build protocol: fit_cached(data, config, cache=None, *, key_parts=(),
     progress=False) and to_arrays() -> (arrays, meta)."""

@@ -10,7 +10,7 @@ import numpy as np
 
 from .._config import check_float, check_int
 
-__all__ = ["draw_retrievals", "most_novel", "redundancy_from_log_perplexity", "redundancy_from_min_log_perplexity",
+__all__ = ["draw_retrievals", "expected_unique_draws", "most_novel", "redundancy_from_log_perplexity", "redundancy_from_min_log_perplexity",
            "retrieval_distribution",
            "retrieval_distribution_from_log_perplexity", "retrieval_log_weights", "unique_draw_counts"]
 
@@ -142,6 +142,17 @@ def draw_retrievals(log_perplexity: np.ndarray, temperature, n_samples: int, rng
         out[r] = np.searchsorted(cdf[r], u[r], side="right")
     np.clip(out, 0, d - 1, out=out)
     return out
+
+
+def expected_unique_draws(log_perplexity: np.ndarray, temperature, n_samples: int) -> np.ndarray:
+    """(Q,) expected number of distinct documents among ``n_samples`` draws from each row's
+    retrieval multinomial: ``sum_j 1 - (1 - p_j)^n`` (exact, no sampling; ``(1 - p)^n`` as
+    ``exp(n log1p(-p))``). Between 1 (a delta) and ``min(n, D)`` (uniform, large D)."""
+    n_samples = check_int("n_samples", n_samples, 0)
+    p = np.atleast_2d(retrieval_distribution_from_log_perplexity(log_perplexity, temperature))
+    with np.errstate(divide="ignore"):
+        miss = np.exp(n_samples * np.log1p(-np.minimum(p, 1.0)))
+    return (1.0 - miss).sum(axis=1)
 
 
 def unique_draw_counts(draws: np.ndarray) -> np.ndarray:
