@@ -267,3 +267,27 @@ def test_sb3_subproc_vec_env_spawn(scenario_source):
         assert done.all()  # auto-reset after the third cycle
     finally:
         venv.close()
+
+
+@pytest.mark.parametrize(
+    "options,match",
+    [
+        ({"initial_sampling_set": [1.5]}, "initial_sampling_set"),  # was silently image 1
+        ({"initial_sampling_set": [True]}, "initial_sampling_set"),
+        ({"initial_sampling_set": ["2"]}, "initial_sampling_set"),
+    ],
+)
+def test_reset_refuses_non_integer_initial_sets(options, match):
+    env = make()
+    with pytest.raises(ValueError, match=match):
+        env.reset(seed=0, options=options)
+    env.reset(seed=0, options={"initial_sampling_set": np.array([1, 2], dtype=np.int32)})  # numpy ints are fine
+    assert env.evolution.sampling_set.tolist() == [1, 2]
+
+
+def test_string_temperature_is_refused_at_construction():
+    """``gym.make(..., temperature="2")`` failed only at step() with a UFuncTypeError."""
+    with pytest.raises(ValueError, match="temperature='2'"):
+        gym.make(ENV_ID, preset="tiny", source="synthetic", temperature="2")
+    env = make(temperature=np.float32(2.0))
+    assert isinstance(env.evolution_config.temperature, float)
