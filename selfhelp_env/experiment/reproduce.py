@@ -58,7 +58,8 @@ class Variant:
 def secondary_variants(evolution: EvolutionConfig, topics: Any) -> list[Variant]:
     """The tau, lam and mu sweeps around the scenario's settings (secondary results)."""
     tau = evolution.temperature
-    out = [Variant("temperature", f"tau = {f * tau:g}" + (" (preset)" if f == 1 else ""),
+    per = " x N_q" if evolution.length_scaled else ""
+    out = [Variant("temperature", f"tau = {f * tau:g}{per}" + (" (preset)" if f == 1 else ""),
                    {"temperature": f * tau, "length_scaled": evolution.length_scaled}) for f in TAU_FACTORS]
     if evolution.length_scaled or tau != 1.0:
         out.append(Variant("temperature", "tau = 1 per word (1/perplexity)", {"temperature": 1.0, "length_scaled": False}))
@@ -85,7 +86,9 @@ def available_memory() -> int:
 def check_repeats(random_repeats: Any, max_random_repeats: Any, n_seeds: int, n_cycles: int) -> tuple[int, int]:
     """Validate the repeat counts, refusing what cannot fit in memory (one-line ValueError)."""
     r = _config.check_int("random_repeats", random_repeats, 2)
-    cap = _config.check_int("max_random_repeats", max_random_repeats, r)
+    cap = _config.check_int("max_random_repeats", max_random_repeats, 2)
+    if r > cap:
+        raise ValueError(f"random_repeats={r} exceeds max_random_repeats={cap}; allowed: random_repeats <= max_random_repeats")
     need, have = estimate_memory(n_seeds, cap, n_cycles), available_memory()
     if need > have // 2:
         raise ValueError(f"max_random_repeats={cap} needs about {need / 2**30:.1f} GiB for {n_seeds} seeds; "
