@@ -329,17 +329,24 @@ def tasks_from_args(args: argparse.Namespace) -> tuple[list[Task], Path]:
     if args.num_cpus is not None and args.cpus_per_task > args.num_cpus:
         raise ValueError(f"--cpus-per-task={args.cpus_per_task} exceeds --num-cpus={args.num_cpus}; no task could start")
     if args.sweep_kind == "train":
-        from selfhelp_env.agents.train import env_kwargs_from_args, parse_kv
+        from selfhelp_env.agents.train import check_hyperparams, env_from_args, parse_kv
+        from selfhelp_env.scenario import resolve_seeds
 
         _config.check_int("--timesteps", args.timesteps, 1)
         _config.check_int("--eval-freq", args.eval_freq, 0)
         _config.check_int("--eval-episodes", args.eval_episodes, 1)
-        kw = env_kwargs_from_args(args)
+        try:
+            resolve_seeds(args.seeds)
+        except ValueError as exc:
+            raise ValueError(f"--seeds: {exc}") from None
+        env_id, kw = env_from_args(args)
         cache = kw.pop("cache_dir", None)
-        if cache is None:
-            cache = str(_config.check_cache_dir("--cache-dir", None))
+        cache = str(_config.check_cache_dir("--cache-dir", cache).resolve())
+        hp = parse_kv(args.hp)
+        for algo in args.algo:
+            check_hyperparams(algo, hp)
         tasks = train_tasks(args.algo, args.seeds, kw, args.timesteps, str((out / "models").resolve()),
-                            args.eval_freq, args.eval_episodes, parse_kv(args.hp), cache_dir=cache)
+                            args.eval_freq, args.eval_episodes, hp, cache_dir=cache, env_id=env_id)
         return tasks, out
     cache = str(_config.check_cache_dir("--cache-dir", args.cache_dir).resolve())
     if args.sweep_kind == "build":

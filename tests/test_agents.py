@@ -19,6 +19,7 @@ from selfhelp_env.agents.rollout import run_episode
 ROOT = Path(__file__).resolve().parents[1]
 
 ENV_ID = "SelfHelp/SamplingSet-v0"
+V1 = "SelfHelp/SamplingSet-v1"
 KW = dict(preset="tiny", source="synthetic")
 
 
@@ -52,38 +53,48 @@ def test_run_episode_record_is_consistent():
     assert rec.final_size == 1 + sum(rec.n_added)
 
 
-def test_ppo_and_maskable_ppo_train_save_their_configuration_and_act(tmp_path):
+def test_ppo_trains_on_the_real_tiny_pool_and_saves_its_configuration(tmp_path, tiny_scenario, tiny_cache):
     from selfhelp_env.agents.train import load_model, train
 
-    hp = {"n_steps": 32, "batch_size": 32}
-    model, meta = train("ppo", KW, 64, 3, env_id=ENV_ID, out=tmp_path, eval_freq=32, eval_episodes=2,
-                        progress=False, hyperparams=hp)
+    kw = {"preset": "tiny", "scenario_seeds": [0], "cache_dir": str(tiny_cache)}
+    model, meta = train("ppo", kw, 64, 3, env_id=V1, out=tmp_path, eval_freq=32, eval_episodes=2,
+                        progress=False, hyperparams={"n_steps": 32, "batch_size": 32})
     assert (tmp_path / "ppo_counts_s3.zip").exists() and meta["timesteps"] >= 64
     saved = json.loads((tmp_path / "ppo_counts_s3.json").read_text())
     assert saved["algo"] == "ppo" and saved["seed"] == 3 and saved["action_mode"] == "counts"
     assert saved["hyperparams"]["n_steps"] == 32 and saved["hyperparams"]["learning_rate"] == 1e-3
-    assert saved["env_kwargs"] == {**KW, "action_mode": "counts"} and saved["pool"] == [0]
+    assert saved["env_kwargs"] == {**kw, "action_mode": "counts"} and saved["pool"] == [0] and saved["env_id"] == V1
     assert saved["package_version"] == selfhelp_env.__version__ and "git_commit" in saved
-    assert saved["eval"]["timesteps"] == [32, 64] and len(saved["eval"]["mean_return"]) == 2
+    assert saved["eval"]["timesteps"] == [32, 64] and all(np.isfinite(saved["eval"]["mean_return"]))
     assert list((tmp_path / "tb").glob("ppo_counts_s3_*/events.out.tfevents.*"))  # SB3's tensorboard_log
     loaded, meta2 = load_model(tmp_path / "ppo_counts_s3.zip")
-    env = gym.make(ENV_ID, **KW)
+    env = gym.make(V1, **kw)
     obs, _ = env.reset(seed=0)
     a, _ = loaded.predict(obs, deterministic=True)
     assert env.action_space.contains(np.asarray(a)) and meta2["seed"] == 3
     assert np.array_equal(a, model.predict(obs, deterministic=True)[0])
-    kw = dict(KW, n_candidates=25)
-    m, meta = train("maskable_ppo", kw, 32, 0, env_id=ENV_ID, progress=False, hyperparams=hp)
+
+
+def test_maskable_ppo_selects_within_masks_and_bad_arguments_are_refused():
+    from selfhelp_env.agents.train import train
+
+    kw = {"preset": "tiny", "source": "synthetic", "scenario_seeds": [0, 1]}
+    m, meta = train("maskable_ppo", kw, 32, 0, env_id=V1, progress=False, hyperparams={"n_steps": 32, "batch_size": 32})
     assert meta["action_mode"] == "select"
-    envs = gym.make(ENV_ID, action_mode="select", **kw)
-    obs, _ = envs.reset(seed=0)
-    for _ in range(5):
-        a, _ = m.predict(obs, action_masks=envs.unwrapped.action_masks(), deterministic=False)
-        assert not np.asarray(a)[20:25].any()  # padded candidates are masked
+    env = gym.make(V1, action_mode="select", **kw)
+    obs, _ = env.reset(seed=0)
+    for _ in range(3):
+        mask = env.unwrapped.action_masks()
+        a, _ = m.predict(obs, action_masks=mask, deterministic=False)
+        flat = np.concatenate([np.eye(n, dtype=bool)[v] for n, v in zip(env.action_space.nvec, a)])
+        assert not (flat & ~mask).any()  # only allowed choices
+        obs, *_ = env.step(a)
     with pytest.raises(ValueError, match="algo"):
-        train("dqn", KW, 10, env_id=ENV_ID)
+        train("dqn", kw, 10, env_id=V1)
     with pytest.raises(ValueError, match="timesteps"):
-        train("ppo", KW, 0, env_id=ENV_ID)
+        train("ppo", kw, 0, env_id=V1)
+    with pytest.raises(ValueError, match="bogus"):
+        train("a2c", kw, 10, env_id=V1, hyperparams={"bogus": 1})
 
 
 def test_plateau_step_reads_the_smoothed_curve():
@@ -136,6 +147,50 @@ def test_normalise_and_rliable_summary():
         normalise(flat)
     part = dict(raw, oracle=np.where(np.arange(6) < 2, raw["random"].mean(0), base + 1)[None])
     assert normalise(part)[1]["dropped_tasks"] == [0, 1]
+
+
+def test_compare_command_end_to_end(tmp_path):
+    """selfhelp compare on synthetic tiny pools: trained models + references -> compare.json with
+    rliable's numbers for every agent, the markdown table and the plots."""
+    from selfhelp_env import cli
+    from selfhelp_env.agents import compare, train
+
+    models = tmp_path / "models"
+    env = ["--preset", "tiny", "--source", "synthetic"]
+    assert train.main([*env, "--pool", "0,1", "--algo", "ppo", "--seeds", "0-1", "--timesteps", "32",
+                       "--hp", "n_steps=32", "batch_size=32", "--out", str(models)]) == 0
+    assert sorted(p.name for p in models.glob("*.zip")) == ["ppo_counts_s0.zip", "ppo_counts_s1.zip"]
+    out = tmp_path / "cmp"
+    args = [*env, "--pool", "1000,1001", "--train-pool", "0,1", "--models", str(models), "--episodes", "1",
+            "--random-runs", "2", "--reps", "200", "--out", str(out)]
+    assert cli.main(["compare", *args]) == 0
+    data = json.loads((out / "compare.json").read_text())
+    assert set(data["agents"]) == {"random", "paper", "constant", "oracle", "ppo"}
+    for name, d in data["agents"].items():
+        for k in ("iqm", "mean", "optimality_gap"):
+            assert d[f"{k}_ci_low"] <= d[k] + 1e-12 and d[k] <= d[f"{k}_ci_high"] + 1e-12, (name, k)
+        assert np.isfinite(d["raw_return_mean"]) and d["behaviour"]["cycles"] == d["runs"] * 2 * 3
+        assert len(d["behaviour"]["by_cycle"]["novelty"]) == 3
+    ppo = data["agents"]["ppo"]
+    assert ppo["runs"] == 2 and ppo["tasks"] == 2
+    for ref in ("paper", "constant"):
+        key = f"prob_improvement_vs_{ref}"
+        assert 0 <= ppo[f"{key}_ci_low"] <= ppo[key] <= ppo[f"{key}_ci_high"] <= 1
+    assert data["agents"]["oracle"]["iqm"] == 1 and data["agents"]["oracle"]["optimality_gap"] == 0
+    raw = data["raw_scores"]
+    assert np.isclose(np.mean(raw["random"]), np.mean(data["normalisation"]["random_mean"]))
+    assert json.loads((out / "constant.json").read_text())["train_seeds"] == [0, 1]
+    assert "| ppo | 2 x 2 |" in (out / "compare.md").read_text()
+    for png in ("intervals.png", "profiles.png", "improvement.png", "behaviour.png"):
+        assert (out / png).stat().st_size > 10_000, png
+    # a model trained on a held-out scenario, or in another setting, is refused before evaluation
+    for bad, word in ((["--pool", "0,1", "--train-pool", "2,3"], "trained on held-out"),
+                      (["--pool", "1000,1001", "--budget", "7"], "env arguments")):
+        a = [*env, *bad, "--models", str(models), "--out", str(tmp_path / "bad")]
+        with pytest.raises(ValueError, match=word):
+            p = __import__("argparse").ArgumentParser()
+            compare.add_arguments(p)
+            compare.run(p.parse_args(a))
 
 
 def test_baseline_command(tmp_path, capsys):

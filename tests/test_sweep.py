@@ -14,11 +14,11 @@ from selfhelp_env import sweep
 
 ray = pytest.importorskip("ray")  # the [dist] extra; scripts/setup.sh installs it
 
-TINY = {"preset": "tiny", "source": "synthetic"}
+TINY = {"preset": "tiny", "source": "synthetic", "scenario_seeds": [0, 1]}
 
 
 def _tasks(models):
-    return sweep.train_tasks(["a2c"], "0-1", TINY, 20, str(models), env_id="SelfHelp/SamplingSet-v0")
+    return sweep.train_tasks(["a2c"], "0-1", TINY, 20, str(models))
 
 
 def test_two_task_sweep_on_local_ray_then_restart_skips_finished(tmp_path, monkeypatch):
@@ -70,7 +70,7 @@ def _cli(*args, cwd):
                           cwd=cwd, timeout=120)
 
 
-def test_sweep_help_and_argument_errors_before_any_work(tmp_path):
+def test_sweep_help_and_argument_errors_before_any_work(tmp_path, capsys):
     r = _cli("--help", cwd=tmp_path)
     assert r.returncode == 0 and "build" in r.stdout and "train" in r.stdout and "experiment" in r.stdout
     r = _cli("train", "--help", cwd=tmp_path)
@@ -83,14 +83,21 @@ def test_sweep_help_and_argument_errors_before_any_work(tmp_path):
         (["train", "--seeds", "4-1", "--out", str(out)], "seeds"),
         (["train", "--pool", "nope", "--out", str(out)], "seeds"),
         (["train", "--num-cpus", "0", "--out", str(out)], "--num-cpus"),
-        (["train", "--env-arg", "budget", "--out", str(out)], "--env-arg"),
+        (["train", "--hp", "bogus=1", "--out", str(out)], "bogus"),
+        (["train", "--env", "v0", "--out", str(out)], "--env"),
         (["build", "--preset", "tiny", "--seeds", "0", "--out", str(afile)], "--out"),
         (["build", "--preset", "tiny", "--address", "", "--out", str(out)], "--address"),
         (["build", "--preset", "tiny", "--cache-dir", str(afile), "--out", str(out)], "--cache-dir"),
         (["build", "--preset", "tiny", "--num-cpus", "1", "--cpus-per-task", "2", "--out", str(out)], "--cpus-per-task"),
     ]
+    from selfhelp_env import cli
+
     for args, word in bad:
-        r = _cli(*args, cwd=tmp_path)
-        assert r.returncode == 2, (args, r.stderr)
-        assert word in r.stderr and "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
-    assert not out.exists()
+        try:
+            code = cli.main(["sweep", *args])
+        except SystemExit as exc:  # argparse's own errors
+            code = exc.code
+        err = capsys.readouterr().err
+        assert code == 2, (args, err)
+        assert word in err and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+    assert not out.exists() and not ray.is_initialized()

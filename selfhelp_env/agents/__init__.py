@@ -10,7 +10,7 @@ Commands: ``selfhelp baseline`` / ``selfhelp compare`` / ``selfhelp sweep``, or 
 ``python -m agents.train`` and ``python -m agents.paper_policy`` (thin scripts in the top-level
 ``agents/`` folder, which is not installed).
 
-Submodules are imported lazily (``PaperPolicy`` and ``RandomPolicy`` resolve on first access), so
+Submodules are imported lazily (the policies resolve on first access), so
 ``python -m selfhelp_env.agents.<module>`` does not import the module twice.
 """
 
@@ -20,8 +20,10 @@ import importlib
 from typing import Any
 
 _LAZY = {
-    "PaperPolicy": "selfhelp_env.agents.paper_policy",
-    "RandomPolicy": "selfhelp_env.agents.random_policy",
+    "PaperPolicy": "selfhelp_env.agents.policies",
+    "RandomPolicy": "selfhelp_env.agents.policies",
+    "ConstantPolicy": "selfhelp_env.agents.policies",
+    "OraclePolicy": "selfhelp_env.agents.oracle",
 }
 
 __all__ = list(_LAZY)

@@ -56,19 +56,22 @@ AGGREGATES = ("median", "iqm", "mean", "optimality_gap")
 
 def normalise(raw: Mapping[str, np.ndarray], random: str = "random", oracle: str = "oracle",
               min_range: float = 1e-9) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-    """Per-task normalised scores: ``(R - mean_random) / (mean_oracle - mean_random)``.
+    """Per-task normalised scores (:func:`selfhelp_env.agents.oracle.normalise`: 0 = the random
+    agent's mean return on the task, 1 = the oracle's).
 
     ``raw`` maps agent -> ``(runs, tasks)`` raw mean returns. A task where the oracle does not beat
     the random agent by more than ``min_range`` cannot tell agents apart; it is dropped (listed in
     the returned info) rather than divided by ~0. Raises if no task is left."""
+    from selfhelp_env.agents import oracle as _oracle
+
     lo = np.asarray(raw[random], dtype=float).mean(axis=0)
     hi = np.asarray(raw[oracle], dtype=float).mean(axis=0)
-    span = hi - lo
-    keep = span > min_range
+    keep = hi - lo > min_range
     if not keep.any():
         raise ValueError("on every task the oracle's return is not above the random agent's; "
                          "normalised scores are undefined (the scenarios do not pose the problem)")
-    out = {n: (np.asarray(v, dtype=float)[:, keep] - lo[keep]) / span[keep] for n, v in raw.items()}
+    out = {n: _oracle.normalise(np.asarray(v, dtype=float)[:, keep], lo[keep][None], hi[keep][None])
+           for n, v in raw.items()}
     info = {"random_mean": lo.tolist(), "oracle_mean": hi.tolist(), "kept_tasks": np.flatnonzero(keep).tolist(),
             "dropped_tasks": np.flatnonzero(~keep).tolist()}
     return out, info
@@ -196,8 +199,8 @@ def plot_all(scores: Mapping[str, np.ndarray], summary: Mapping[str, Mapping[str
 
 
 def behaviour(records: Sequence[Any]) -> dict[str, Any]:
-    """Per-cycle behaviour over an agent's episodes: queries, samples per query, images added and
-    removed per cycle, the final sampling-set size, and the Spearman correlation of the queries
+    """Per-cycle behaviour over an agent's episodes: queries, samples per query, images added,
+    dropped (by the agent) and removed (by the budget rule) per cycle, the final sampling-set size, and the Spearman correlation of the queries
     (and of queries x samples) with the novelty of the section the agent saw."""
     from scipy.stats import spearmanr
 
@@ -205,15 +208,23 @@ def behaviour(records: Sequence[Any]) -> dict[str, Any]:
         return np.concatenate([np.asarray(getattr(r, attr, []) or [], dtype=float) for r in records])
 
     q, s, a = cat("n_queries"), cat("n_samples"), cat("n_added")
-    rm, nov = cat("n_removed"), cat("section_novelty")
+    rm, dr, nov = cat("n_removed"), cat("n_dropped"), cat("section_novelty")
     out: dict[str, Any] = {
         "cycles": int(q.size),
         "queries_per_cycle": float(q.mean()) if q.size else float("nan"),
         "samples_per_query": float(s[q > 0].mean()) if (q > 0).any() else 0.0,
         "added_per_cycle": float(a.mean()) if a.size else float("nan"),
-        "removed_per_cycle": float(rm.mean()) if rm.size else None,
+        "dropped_per_cycle": float(dr.mean()) if dr.size else 0.0,  # named by the agent (select mode)
+        "removed_per_cycle": float(rm.mean()) if rm.size else 0.0,  # by the env's removal rule (budget)
         "final_size": float(np.mean([r.sampling_set_size[-1] for r in records])),
         "wait_fraction": float(np.mean((q == 0) | (s == 0))) if q.size else float("nan"),
+    }
+    n_cyc = min((len(r.n_queries) for r in records), default=0)
+    out["by_cycle"] = {
+        key: [float(np.mean([getattr(r, attr)[c] for r in records])) for c in range(n_cyc)]
+        for key, attr in (("queries", "n_queries"), ("samples", "n_samples"), ("added", "n_added"),
+                          ("dropped", "n_dropped"), ("removed", "n_removed"), ("novelty", "section_novelty"))
+        if all(len(getattr(r, attr, []) or []) >= n_cyc for r in records)
     }
     if nov.size == q.size and q.size > 2 and np.ptp(nov) > 0:
         for name, y in (("queries", q), ("draws", q * s)):
@@ -226,25 +237,43 @@ def behaviour(records: Sequence[Any]) -> dict[str, Any]:
 # evaluation
 
 
+class _Observed:
+    """Wraps a policy to note the novelty of the section it saw before each action: the mean
+    ``candidate_novelty`` of the real candidates (the section's most novel images)."""
+
+    def __init__(self, policy: Any) -> None:
+        self.policy = policy
+        self.novelty: list[float] = []
+        if hasattr(policy, "action_masks_fn"):
+            self.action_masks_fn = True
+
+    def predict(self, observation: Any, **kw: Any):
+        m = np.asarray(observation["candidate_mask"]) > 0
+        self.novelty.append(float(np.asarray(observation["candidate_novelty"])[m].mean()) if m.any() else 0.0)
+        return self.policy.predict(observation, **kw)
+
+
 def evaluate_runs(runs: Mapping[str, Callable[[Any], Any]], env_kwargs: Mapping[str, Any], env_id: str,
                   scenario_seeds: Sequence[int], reset_seeds: Sequence[int], progress: Any = None
                   ) -> tuple[np.ndarray, list[Any]]:
-    """Every (scenario, reset seed) episode of each run: ``(runs, tasks)`` mean returns and the
-    episode records. ``runs`` maps a run label to ``make_policy(env)``."""
-    import gymnasium as gym
+    """Every (scenario, reset seed) episode of each run on one env over the pool: ``(runs, tasks)``
+    mean returns and the episode records (with ``section_novelty`` per cycle). ``runs`` maps a run
+    label to ``make_policy(env)``. The same (scenario, reset seed) gives every agent the same
+    initial sampling set."""
+    from selfhelp_env.agents.rollout import make_env, run_episode
 
-    from selfhelp_env.agents.rollout import run_episode
-
-    env = gym.make(env_id, **{**env_kwargs, "scenario_seeds": list(scenario_seeds)})
+    env = make_env(env_id, **{**env_kwargs, "scenario_seeds": [int(s) for s in scenario_seeds]})
     out = np.empty((len(runs), len(scenario_seeds)))
     records = []
     try:
         for i, (label, make) in enumerate(runs.items()):
-            policy = make(env)
+            policy = _Observed(make(env))
             for j, s in enumerate(scenario_seeds):
                 rets = []
                 for e in reset_seeds:
+                    policy.novelty = []
                     rec = run_episode(env, policy, int(e), agent=label, options={"scenario_seed": int(s)})
+                    rec.section_novelty = list(policy.novelty)
                     rets.append(rec.episode_return)
                     records.append(rec)
                     if progress is not None:
@@ -255,9 +284,9 @@ def evaluate_runs(runs: Mapping[str, Callable[[Any], Any]], env_kwargs: Mapping[
     return out, records
 
 
-def reference_runs(name: str, train_env_kwargs: Mapping[str, Any], env_id: str, n_random: int,
-                   meta: dict[str, Any]) -> dict[str, Callable[[Any], Any]]:
-    """``make_policy`` per run of a reference agent (H5's policies and oracle)."""
+def reference_runs(name: str, n_random: int, constant: Any = None) -> dict[str, Callable[[Any], Any]]:
+    """``make_policy`` per run of a reference agent (:mod:`~selfhelp_env.agents.policies`,
+    :mod:`~selfhelp_env.agents.oracle`); ``constant`` is the tuned ``ConstantChoice``."""
     from selfhelp_env.agents import oracle, policies
 
     if name == "random":
@@ -267,25 +296,35 @@ def reference_runs(name: str, train_env_kwargs: Mapping[str, Any], env_id: str, 
     if name == "oracle":
         return {"oracle": lambda env: oracle.OraclePolicy(env)}
     if name == "constant":
-        const = policies.tune_constant(dict(train_env_kwargs), env_id=env_id)
-        meta["constant"] = const.describe() if hasattr(const, "describe") else repr(const)
-        return {"constant": lambda env: const.bind(env) if hasattr(const, "bind") else const}
+        return {"constant": lambda env: policies.ConstantPolicy(env, constant.k, constant.n)}
     raise ValueError(f"reference agent {name!r} is not known; allowed: {', '.join(REFERENCES)}")
 
 
-def learnt_runs(models_dir: Path, preset: str, heldout: Sequence[int]) -> tuple[dict[str, dict[str, Any]], dict[str, Any]]:
+#: env arguments that may differ between training and comparison
+_FREE_ENV_ARGS = ("scenario_seeds", "action_mode", "cache_dir")
+
+
+def learnt_runs(models_dir: Path, env_kwargs: Mapping[str, Any], heldout: Sequence[int]
+                ) -> tuple[dict[str, dict[str, Any]], dict[str, Any]]:
     """Group the models in ``models_dir`` by algorithm: ``{algo: {run label: make_policy}}``.
-    Refuses a model trained on a held-out scenario."""
+    Refuses a model trained on a held-out scenario or in another env setting (budget, reward,
+    cost...: everything but the pool, the action mode and the cache)."""
     from selfhelp_env.agents.rollout import MaskedModel
     from selfhelp_env.agents.train import load_model
 
+    def setting(kw):
+        return {k: v for k, v in kw.items() if k not in _FREE_ENV_ARGS}
+
     groups: dict[str, dict[str, Any]] = {}
     meta: dict[str, Any] = {}
-    for p in sorted(Path(models_dir).glob("*.zip")):
+    zips = sorted(Path(models_dir).glob("*.zip"))
+    if not zips:
+        raise ValueError(f"--models={str(models_dir)!r} holds no model (<algo>_<mode>_s<seed>.zip)")
+    for p in zips:
         model, m = load_model(p)
-        if m["env_kwargs"].get("preset") != preset:
-            log.warning("skipping %s: trained on preset %s", p, m["env_kwargs"].get("preset"))
-            continue
+        if setting(m["env_kwargs"]) != setting(env_kwargs):
+            raise ValueError(f"{p} was trained with env arguments {setting(m['env_kwargs'])}, not the compared "
+                             f"{setting(env_kwargs)}")
         overlap = sorted(set(heldout) & set(m["pool"]))
         if overlap:
             raise ValueError(f"{p} was trained on held-out scenario seeds {overlap}")
@@ -354,6 +393,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--models", default=None, help="directory of models saved by selfhelp_env.agents.train")
     parser.add_argument("--reference", nargs="*", default=list(REFERENCES), choices=REFERENCES,
                         help="reference agents (random and oracle are required: they define the normalisation)")
+    parser.add_argument("--constant", default=None,
+                        help="the best constant's JSON (policies.save_constant); default: tune it on --train-pool "
+                             "and save <out>/constant.json")
     parser.add_argument("--episodes", type=int, default=2, help="episodes per held-out scenario (reset seeds 0..E-1)")
     parser.add_argument("--random-runs", type=int, default=5, help="runs (policy seeds) of the random agent")
     parser.add_argument("--reps", type=int, default=2000, help="bootstrap replications")
@@ -364,12 +406,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from selfhelp_env.agents.train import ENV_ID, env_kwargs_from_args
+    from selfhelp_env.agents.train import env_from_args
     from selfhelp_env.scenario import resolve_seeds
 
-    kw = env_kwargs_from_args(args)
+    env_id, kw = env_from_args(args)
     heldout = kw.pop("scenario_seeds")
-    train_pool = list(resolve_seeds(args.train_pool))
+    try:
+        train_pool = list(resolve_seeds(args.train_pool))
+    except ValueError as exc:
+        raise ValueError(f"--train-pool: {exc}") from None
     overlap = sorted(set(heldout) & set(train_pool))
     if overlap:
         raise ValueError(f"--pool and --train-pool overlap ({overlap}); held-out scenarios must be unseen")
@@ -386,24 +431,44 @@ def run(args: argparse.Namespace) -> int:
         if not models.is_dir():
             raise ValueError(f"--models={args.models!r} is not a directory")
     out = _config.check_output_dir("--out", args.out)
+    const_file = None
+    if args.constant is not None:
+        const_file = Path(args.constant)
+        if not const_file.is_file():
+            raise ValueError(f"--constant={args.constant!r} is not a file (a ConstantChoice JSON of policies.save_constant)")
 
     meta: dict[str, Any] = {}
+    groups: dict[str, dict[str, Any]] = {}
+    if models is not None:
+        groups, meta["models"] = learnt_runs(models, kw, heldout)
+    out.mkdir(parents=True, exist_ok=True)
+    constant = None
+    if "constant" in args.reference:
+        from selfhelp_env.agents import policies
+
+        if const_file is not None:
+            constant = policies.load_constant(const_file)
+            if sorted(set(heldout) & set(constant.train_seeds)):
+                raise ValueError(f"--constant {const_file} was tuned on held-out scenarios")
+        else:
+            constant = policies.tune_constant(kw, train_pool, env_id=env_id, progress=True)
+            policies.save_constant(constant, out / "constant.json")
+        meta["constant"] = {"k": constant.k, "n": constant.n, "train_seeds": list(constant.train_seeds),
+                            "source": str(const_file or out / "constant.json")}
     agents: dict[str, tuple[dict[str, Any], str]] = {}  # name -> (runs, action mode)
     for ref in args.reference:
-        agents[ref] = (reference_runs(ref, {**kw, "scenario_seeds": train_pool}, ENV_ID, n_random, meta), "counts")
-    if models is not None:
-        from selfhelp_env.agents.train import MODES
+        agents[ref] = (reference_runs(ref, n_random, constant), kw["action_mode"])
+    from selfhelp_env.agents.train import MODES
 
-        groups, meta["models"] = learnt_runs(models, kw["preset"], heldout)
-        for algo, runs in groups.items():
-            agents[algo] = (runs, MODES[algo])
+    for algo, runs in groups.items():
+        agents[algo] = (runs, MODES[algo])
     reset_seeds = list(range(episodes))
     bar = tqdm(total=sum(len(r) for r, _ in agents.values()) * len(heldout) * episodes, desc="evaluate", unit="episode")
     raw: dict[str, np.ndarray] = {}
     records: dict[str, list[Any]] = {}
     for name, (runs, mode) in agents.items():
         bar.set_postfix(agent=name)
-        raw[name], records[name] = evaluate_runs(runs, {**kw, "action_mode": mode}, ENV_ID, heldout, reset_seeds, bar)
+        raw[name], records[name] = evaluate_runs(runs, {**kw, "action_mode": mode}, env_id, heldout, reset_seeds, bar)
     bar.close()
     scores, norm_info = normalise(raw)
     summary = rliable_summary(scores, paper="paper" if "paper" in scores else None,
@@ -413,7 +478,7 @@ def run(args: argparse.Namespace) -> int:
         summary[n]["raw_return_mean"] = float(raw[n].mean())
         summary[n]["behaviour"] = beh[n]
     result = {
-        "env_id": ENV_ID, "env_kwargs": kw, "heldout": list(heldout), "train_pool": train_pool,
+        "env_id": env_id, "env_kwargs": kw, "heldout": list(heldout), "train_pool": train_pool,
         "reset_seeds": reset_seeds,
         "normalisation": {"zero": "random", "one": "oracle", **norm_info},
         "bootstrap": {"library": "rliable", "reps": args.reps, "seed": args.seed, "confidence": 0.95,
@@ -421,10 +486,9 @@ def run(args: argparse.Namespace) -> int:
                       "prob_improvement": "StratifiedIndependentBootstrap over the runs of both agents"},
         "agents": summary, "raw_scores": {n: v.tolist() for n, v in raw.items()}, "meta": meta,
     }
-    (out).mkdir(parents=True, exist_ok=True)
     (out / "compare.json").write_text(json.dumps(result, indent=2) + "\n")
     header = (f"# Agents on held-out scenarios {heldout[0]}..{heldout[-1]} ({len(heldout)}) of `{kw['preset']}` "
-              f"({ENV_ID}), {episodes} episode(s) each\n\nNormalised return: 0 = random, 1 = oracle, per scenario. "
+              f"({env_id}), {episodes} episode(s) each\n\nNormalised return: 0 = random, 1 = oracle, per scenario. "
               "Intervals: 95 % stratified bootstrap (rliable).")
     md = markdown(summary, beh, header)
     (out / "compare.md").write_text(md)

@@ -73,6 +73,18 @@ def _algo_class(algo: str):
     return cls
 
 
+def check_hyperparams(algo: str, hyperparams: dict[str, Any]) -> dict[str, Any]:
+    """Refuse a hyper-parameter the algorithm's constructor does not take (before any work)."""
+    import inspect
+
+    allowed = set(inspect.signature(_algo_class(algo).__init__).parameters) - {"self", "policy", "env", "seed", "device",
+                                                                              "verbose", "tensorboard_log", "_init_setup_model"}
+    bad = sorted(set(hyperparams) - allowed)
+    if bad:
+        raise ValueError(f"--hp {', '.join(bad)}: not a hyper-parameter of {algo}; allowed: {', '.join(sorted(allowed))}")
+    return hyperparams
+
+
 def git_commit() -> str | None:
     """The checkout's commit (``+dirty`` if tracked files differ), or None outside a git checkout."""
     here = Path(__file__).resolve().parent
@@ -221,7 +233,7 @@ def train(
     eval_episodes = _config.check_int("eval_episodes", eval_episodes, 1)
     torch.set_num_threads(_config.check_int("torch_threads", torch_threads, 1))
     env_kwargs = {**env_kwargs, "action_mode": MODES[algo]}
-    hp = {**HYPERPARAMS[algo], **(hyperparams or {})}
+    hp = {**HYPERPARAMS[algo], **check_hyperparams(algo, dict(hyperparams or {}))}
     stem = model_stem(algo, seed)
     out = None if out is None else Path(out)
     tb_dir = None
@@ -321,28 +333,30 @@ def plateau_step(timesteps: Any, returns: Any, window: int = 5, frac: float = 0.
 
 
 def add_env_arguments(parser: argparse.ArgumentParser, pool: str = "train") -> None:
-    """Options of the v1 environment shared by train, compare and sweep."""
-    g = parser.add_argument_group("environment (SelfHelp/SamplingSet-v1)")
-    g.add_argument("--preset", default="small", choices=_config.PRESET_NAMES)
-    g.add_argument("--pool", default=pool, help=f"training scenario seeds: a split name, 'A-B' or '0,3,5' (default {pool})")
-    g.add_argument("--cache-dir", default=None, help="artefact cache (default: $SELFHELP_CACHE or the user cache)")
-    g.add_argument("--env-arg", nargs="*", default=[], metavar="KEY=VALUE",
-                   help="further env arguments, e.g. --env-arg sample_cost=1e-4 budget=200")
+    """The env options of the agent commands (:func:`selfhelp_env.agents.paper_policy.add_env_arguments`)
+    and ``--pool``, the scenario seeds the env draws from."""
+    from selfhelp_env.agents.paper_policy import add_env_arguments as env_arguments
+
+    env_arguments(parser)
+    parser.add_argument("--pool", default=pool,
+                        help=f"scenario seeds of the env: a split name, 'A-B' or '0,3,5' (default {pool})")
 
 
-def env_kwargs_from_args(args: argparse.Namespace) -> dict[str, Any]:
-    """The env arguments of the parsed options, validated (seeds resolved, cache dir writable)."""
+def env_from_args(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
+    """``(env_id, env kwargs)`` of the parsed options, validated before any work (v1 only: the
+    agents train and are compared over a scenario pool)."""
+    from selfhelp_env.agents import paper_policy
     from selfhelp_env.scenario import resolve_seeds
 
-    kw: dict[str, Any] = {"preset": _config.check_preset(args.preset, "--preset"),
-                          "scenario_seeds": list(resolve_seeds(args.pool))}
-    if args.cache_dir is not None:
-        kw["cache_dir"] = str(_config.check_cache_dir("--cache-dir", args.cache_dir))
-    for k, v in parse_kv(args.env_arg, "--env-arg").items():
-        if k in ("action_mode", "scenario_seeds", "preset", "cache_dir"):
-            raise ValueError(f"--env-arg {k}=... is set by its own option (or by the algorithm); remove it")
-        kw[k] = v
-    return kw
+    env_id = paper_policy.env_id_from_args(args)
+    if env_id != ENV_ID:
+        raise ValueError(f"--env={args.env!r} is not allowed here; training and comparison use the v1 pool env (--env v1)")
+    try:
+        seeds = resolve_seeds(args.pool)
+    except ValueError as exc:
+        raise ValueError(f"--pool: {exc}") from None
+    paper_policy.check_env_args(args)
+    return env_id, {**paper_policy.env_kwargs_from_args(args), "scenario_seeds": list(seeds)}
 
 
 def parse_kv(items: list[str], arg: str = "--hp") -> dict[str, Any]:
@@ -367,7 +381,8 @@ def parse_kv(items: list[str], arg: str = "--hp") -> dict[str, Any]:
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_env_arguments(parser)
     parser.add_argument("--algo", nargs="+", default=["ppo"], choices=ALGOS)
-    parser.add_argument("--seeds", default="0", help="training seeds: 'A-B', '0,3,5' or an int (default 0)")
+    parser.add_argument("--seeds", default="0", help="training seeds: 'A-B', '0,3,5' or an int (default 0); "
+                        "--action-mode is set by the algorithm (ppo, a2c: counts; maskable_ppo: select)")
     parser.add_argument("--timesteps", type=int, default=20000)
     parser.add_argument("--eval-freq", type=int, default=0, help="learning-curve evaluation every N steps (0: none)")
     parser.add_argument("--eval-episodes", type=int, default=16)
@@ -381,8 +396,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from selfhelp_env.scenario import resolve_seeds
 
-    kw = env_kwargs_from_args(args)
-    seeds = resolve_seeds(args.seeds)
+    env_id, kw = env_from_args(args)
+    try:
+        seeds = resolve_seeds(args.seeds)
+    except ValueError as exc:
+        raise ValueError(f"--seeds: {exc}") from None
     _config.check_int("--timesteps", args.timesteps, 1)
     _config.check_int("--eval-freq", args.eval_freq, 0)
     _config.check_int("--eval-episodes", args.eval_episodes, 1)
@@ -390,8 +408,10 @@ def run(args: argparse.Namespace) -> int:
     out = _config.check_output_dir("--out", args.out)
     hp = parse_kv(args.hp)
     for algo in args.algo:
+        check_hyperparams(algo, hp)
+    for algo in args.algo:
         for seed in seeds:
-            _, meta = train(algo, kw, args.timesteps, seed, n_envs=args.n_envs, vec=args.vec, out=out,
+            _, meta = train(algo, kw, args.timesteps, seed, env_id=env_id, n_envs=args.n_envs, vec=args.vec, out=out,
                             eval_freq=args.eval_freq, eval_episodes=args.eval_episodes, hyperparams=hp)
             r = meta["train_returns"]
             tail = f"{np.mean(r[-20:]):.4f}" if r else "n/a"
