@@ -24,11 +24,23 @@ Caching: every artefact goes through one :class:`~selfhelp_env.cache.Cache`: ren
 matrices (``scenario-arrays``, keyed on the world sources and the vision, topic and FAB-MAP
 configs), so a second :meth:`Scenario.build` only loads arrays (about a second on ``small``).
 
+:meth:`Scenario.build` renders the worlds and calls :meth:`Scenario.from_images`, which does
+everything after rendering for any image sets (rendered worlds or folders of real images).
+
+Pools: :meth:`Scenario.pool` gives a :class:`ScenarioPool` of many seeds, each a
+:class:`PoolEntry` (Algorithm 1's arrays, topic proportions, styles) memory-mapped from a cache
+entry of kind ``scenario-pool``; :func:`build_scenarios` builds missing entries in spawned
+processes (``selfhelp build --preset small --seeds train --workers 2``). Seeds are named by
+:data:`SPLITS` (``train`` 0-15 for tuning and training, ``heldout`` 1000-1015 for final
+comparisons only) and parsed by :func:`resolve_seeds`.
+
 Usage::
 
     cfg = ScenarioConfig.from_preset("small", seed=0)              # or overrides: vocab_size=500
     scn = Scenario.build(cfg, cache=None, progress=True)
     evo = scn.evolution(rng=0)                                      # Algorithm 1 on this scenario
+    pool = Scenario.pool("small", "train", workers=2)              # 16 scenarios, built if missing
+    entry = pool.get(3)                                             # PoolEntry; entry.arrays -> Algorithm 1
 """
 
 from __future__ import annotations
@@ -144,6 +156,7 @@ class ScenarioConfig:
         for name in _PARTS:
             if not isinstance(getattr(self, name), classes[name]):
                 raise ValueError(f"{name}={getattr(self, name)!r} must be a {classes[name].__name__}")
+        self.fabmap.check_evolution_settings()  # a FAB-MAP setting Algorithm 1 cannot honour fails here
         if self.evolution.n_cycles > self.world.n_sections:
             raise ValueError(
                 f"n_cycles={self.evolution.n_cycles} exceeds the route's n_sections={self.world.n_sections}; "

@@ -54,6 +54,8 @@ def test_config_overrides_are_routed_and_validated():
         ScenarioConfig.from_preset("huge")
     with pytest.raises(ValueError, match="n_cycles"):
         ScenarioConfig.from_preset("tiny", n_cycles=5)  # more cycles than the route's 3 sections
+    with pytest.raises(ValueError, match="motion_model"):  # a FAB-MAP setting Algorithm 1 cannot honour
+        ScenarioConfig.from_preset("tiny", motion_model=True)
 
 
 def test_second_build_hits_the_cache(built):

@@ -22,6 +22,15 @@ Keys (timings are single runs on ``--threads`` faiss/OpenCV threads, default 1 =
   (HNSW) assignment; ``kmeans_5000_120k_objective`` its exact mean squared quantisation error;
   ``kmeans_5000_120k_flat5_s`` / ``_objective``: exact-assignment faiss k-means with 5
   iterations on the same data, the reference measured in the same run (``--no-reference`` skips it).
+- Cold builds (``--cold-build``, or only them with ``--cold-only``): ``cold_build_world_s``,
+  ``cold_build_vision_s``, ``cold_build_topics_s``, ``cold_build_fabmap_s`` and
+  ``cold_build_total_s`` of one ``Scenario.build`` (seed ``--seed``) in a fresh temporary cache,
+  in this process with all cores. ``--pool-seeds N`` also builds ``N`` more seeds cold with
+  ``build_scenarios(workers=--pool-workers)`` (spawned processes, no college set):
+  ``pool_build_s_per_scenario`` (wall / N), ``pool_build_worker_s`` (median in a worker), then
+  ``pool_load_s`` (``Scenario.pool`` of them, warm) and ``pool_switch_ms`` (median time to set up
+  Algorithm 1 on another seed's memory-mapped arrays and evaluate its initial sampling set, what
+  an env reset does).
 """
 
 from __future__ import annotations
@@ -46,6 +55,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="also score revisit_top1 with vocabularies of this many seeds (default 3; 1 = only the preset's)")
     parser.add_argument("--no-reference", action="store_true", help="skip the exact k-means reference run")
     parser.add_argument("--no-120k", action="store_true", help="skip the 5,000-word / 120,000-descriptor timing")
+    parser.add_argument("--cold-build", action="store_true", help="also time one cold Scenario.build per stage")
+    parser.add_argument("--cold-only", action="store_true", help="only the cold-build (and pool) timings")
+    parser.add_argument("--pool-seeds", type=int, default=0, help="with --cold-build: build this many more seeds as a pool")
+    parser.add_argument("--pool-workers", type=int, default=2, help="spawned workers of the pool build (default 2)")
     parser.add_argument("--synthetic", action="store_true",
                         help="use synthetic OpenCV images instead of the rendered worlds (no revisit_top1)")
 
@@ -109,8 +122,49 @@ def revisit_scores(counts, gt_pairs: np.ndarray, window: int, tf: str = "raw") -
             "revisit_queries": int(len(queries)), "gt_pairs": int(len(gt_pairs)), "exclude_window": int(window)}
 
 
+def cold_build(args: argparse.Namespace) -> dict:
+    """Per-stage seconds of one cold scenario build, and optionally a cold pool build."""
+    import statistics
+    import tempfile
+
+    from selfhelp_env.scenario import Scenario, ScenarioConfig, build_scenarios
+
+    out: dict = {}
+    with tempfile.TemporaryDirectory(prefix="bench-cold-") as root:
+        scn = Scenario.build(ScenarioConfig.from_preset(args.preset, seed=args.seed), cache=root, progress=True)
+        for stage in ("world", "vision", "topics", "fabmap", "total"):
+            out[f"cold_build_{stage}_s"] = round(scn.timings.get(stage, 0.0), 2)
+        del scn
+        if args.pool_seeds > 0:
+            from selfhelp_env.evolution import SamplingSetEvolution
+
+            seeds = [args.seed + 1 + i for i in range(args.pool_seeds)]
+            t = time.perf_counter()
+            per = build_scenarios(args.preset, seeds, workers=args.pool_workers, cache=root, progress=True)
+            wall = time.perf_counter() - t
+            out.update(pool_build_workers=args.pool_workers, pool_build_seeds=len(seeds),
+                       pool_build_s_per_scenario=round(wall / len(seeds), 2),
+                       pool_build_worker_s=round(statistics.median(per.values()), 2))
+            t = time.perf_counter()
+            pool = Scenario.pool(args.preset, seeds, cache=root)
+            out["pool_load_s"] = round(time.perf_counter() - t, 3)
+            cfg = ScenarioConfig.from_preset(args.preset).evolution
+            times = []
+            for i in range(max(10, 2 * len(seeds))):
+                entry = pool.get(seeds[i % len(seeds)])
+                t = time.perf_counter()
+                SamplingSetEvolution(entry.arrays, cfg, rng=i).evaluate()
+                times.append(time.perf_counter() - t)
+            out["pool_switch_ms"] = round(1000 * statistics.median(times), 2)
+    return out
+
+
 def run(args: argparse.Namespace) -> dict:
     import cv2
+
+    if args.cold_only:
+        return {"preset": args.preset, "seed": args.seed, "reference_sgemm_gflops": round(_sgemm_gflops(), 1),
+                **cold_build(args), "reference_sgemm_gflops_end": round(_sgemm_gflops(), 1)}
 
     from selfhelp_env.cache import Cache
     from selfhelp_env.vision import (VisionConfig, extract_features, faiss_threads, quantise_features,
@@ -243,8 +297,10 @@ def run(args: argparse.Namespace) -> dict:
                 out["kmeans_5000_120k_flat5_objective"] = round(
                     float(ref.quantise(x, return_distance=True)[1].astype(np.float64).mean()), 2)
                 out["kmeans_speedup_vs_flat5"] = round(out["kmeans_5000_120k_flat5_s"] / out["kmeans_5000_120k_s"], 2)
-    out["reference_sgemm_gflops_end"] = round(_sgemm_gflops(), 1)
     _blas_threads(blas_before)
+    if args.cold_build:
+        out.update(cold_build(args))
+    out["reference_sgemm_gflops_end"] = round(_sgemm_gflops(), 1)
     from benches._common import peak_rss_mb
 
     out["peak_rss_mb"] = round(peak_rss_mb(), 1)
