@@ -210,3 +210,14 @@ def test_bad_out_fails_before_any_work(kind, tmp_path, capsys, monkeypatch):
     err = capsys.readouterr().err.strip()
     assert "out" in err and len(err.splitlines()) == 1, err
     assert sorted(p.name for p in tmp_path.iterdir()) == (["f.txt"] if kind == "file" else [])
+
+
+def test_fig5_picks_the_topics_most_specific_to_a_style():
+    from selfhelp_env.experiment.figdata import specific_topics
+
+    styles = np.array(["a"] * 4 + ["b"] * 4 + ["c"] * 2)
+    theta = np.full((10, 3), 1 / 3)
+    theta[:4] = [0.1, 0.1, 0.8]  # topic 2 marks style a (lift 0.6)
+    theta[4:8] = [0.6, 0.2, 0.2]  # topic 0 marks style b (smaller lift)
+    got = specific_topics(theta, styles)
+    assert [(s, t) for s, t, _ in got] == [("a", 2), ("b", 0)] and got[0][2] > got[1][2] > 0

@@ -161,30 +161,35 @@ def topic_count_curves(scn, topics, sweeps, cache, progress) -> tuple[dict[int, 
     return curves, final
 
 
+def specific_topics(theta: np.ndarray, styles: np.ndarray, n: int = 2) -> list[tuple[str, int, float]]:
+    """``n`` (style, topic, lift) pairs, each a different style and topic: the topic whose mean
+    proportion in that style's images most exceeds its mean elsewhere, largest lift first (no
+    style names are assumed: they come from the images)."""
+    names = [t for t in np.unique(styles) if 0 < (styles == t).sum() < styles.size]
+    lift = np.array([theta[styles == t].mean(0) - theta[styles != t].mean(0) for t in names]).reshape(len(names), -1)
+    out: list[tuple[str, int, float]] = []
+    while len(out) < n and lift.size and np.isfinite(lift).any():
+        i, t = np.unravel_index(np.nanargmax(lift), lift.shape)
+        out.append((str(names[i]), int(t), float(lift[i, t])))
+        lift[i, :] = -np.inf
+        lift[:, t] = -np.inf
+    return out
+
+
 def topic_patches(scn, n_words: int = 5, n_inst: int = 4):
-    """Fig. 5 data: two topics (the one most specific to park/foliage images and the one most
-    specific to brick/plaster walls), their top words, and patches where those words occur."""
+    """Fig. 5 data: the two topics most specific to a town style (:func:`specific_topics`; the
+    paper shows foliage and walls), their top words, and patches where those words occur."""
     from selfhelp_env.figures import extract_patch
 
     theta = np.asarray(scn.repo_theta)
     themes = _themes(scn.repository)
     phi = np.asarray(scn.lda.topic_word_)
-
-    def topic_for(group):
-        inside = np.isin(themes, group)
-        if not inside.any() or inside.all():
-            return int(np.argmax(theta.mean(0))), 0.0
-        lift = theta[inside].mean(0) - theta[~inside].mean(0)
-        return int(np.argmax(lift)), float(lift.max())
-
-    t_fol, lift_f = topic_for(["park"])
-    t_wall, lift_w = topic_for(["brick", "plaster"])
-    if t_wall == t_fol:
-        order = np.argsort(-(theta[np.isin(themes, ["brick", "plaster"])].mean(0)))
-        t_wall = int(next(t for t in order if t != t_fol))
+    picked = specific_topics(theta, themes)
+    if not picked:
+        raise ValueError("Fig. 5 needs repository images of at least two styles")
     bags = scn.repo_bags
     patches, labels, meta = [], [], {}
-    for name, t in (("foliage/trees (park)", t_fol), ("walls/houses (brick, plaster)", t_wall)):
+    for name, t, lift in picked:
         top = np.argsort(-phi[t])[:n_words]
         rows = []
         for w in top:
@@ -199,9 +204,8 @@ def topic_patches(scn, n_words: int = 5, n_inst: int = 4):
             rows.append([extract_patch(scn.repository.images[int(o[0])], o[1], o[2], o[3]) for o in occ])
         patches.append(rows)
         share = {th: float(theta[themes == th, t].mean()) for th in np.unique(themes)}
-        labels.append(f"topic {t}: {name}")
-        meta[name] = {"topic": int(t), "top_words": top.tolist(), "mean_theta_by_theme": share}
-    meta["lift"] = {"park": lift_f, "walls": lift_w}
+        labels.append(f"topic {t}: most specific to {name}")
+        meta[name] = {"topic": int(t), "lift": lift, "top_words": top.tolist(), "mean_theta_by_theme": share}
     return patches, labels, meta
 
 
