@@ -177,6 +177,7 @@ def test_results_json_is_written_atomically(tmp_path):
 @pytest.mark.parametrize("extra, message", [
     (["--temperature", "-1"], "temperature"),
     (["--temperature", "nan"], "temperature"),
+    (["--temperature", "1e308"], "temperature"),
     (["--seeds", "0"], "seeds"),
     (["--seeds", "x-y"], "seeds"),
     (["--random-repeats", "1"], "random_repeats"),
