@@ -30,7 +30,7 @@ from selfhelp_env.world import folder as fd  # noqa: E402
 MIN_PSNR_DB = 30.0
 
 
-def _write_jpeg(path, rgb):
+def _write_image(path, rgb):
     assert cv2.imwrite(str(path), cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2BGR))
 
 
@@ -58,9 +58,9 @@ def collection(tiny_scenario, tmp_path_factory):
     for d in (cc / "Images", nc, ours):
         d.mkdir(parents=True)
     for k in range(n):
-        _write_jpeg(cc / "Images" / f"{2 * k + 1:04d}.jpg", route.images[k])
-        _write_jpeg(cc / "Images" / f"{2 * k + 2:04d}.jpg", route.images[k][:, ::-1])
-        _write_jpeg(ours / f"img{k + 1}.jpg", route.images[k])
+        _write_image(cc / "Images" / f"{2 * k + 1:04d}.jpg", route.images[k])
+        _write_image(cc / "Images" / f"{2 * k + 2:04d}.jpg", route.images[k][:, ::-1])
+        _write_image(ours / f"img{k + 1}.jpg", route.images[k])
     xy = np.repeat(route.positions[:, :2], 2, axis=0)
     mask = _file_mask(route.gt_pairs, n)
     np.savetxt(cc / "ImageCollectionCoordinates.txt", xy, fmt="%.17g")
@@ -190,7 +190,7 @@ def _synthetic(tmp_path, n=12, name="set", mask=None, gps=None):
     d = tmp_path / name
     d.mkdir()
     for k, im in enumerate(synthetic_images(n, 48, 64, seed=1)):
-        _write_jpeg(d / f"{k:03d}.jpg", im)
+        _write_image(d / f"{k:03d}.jpg", im)
     if mask is not None:
         np.savetxt(d / "GroundTruth.txt", mask, fmt="%g")
     if gps is not None:
@@ -227,7 +227,7 @@ def test_aspect_crop_and_stretch(tmp_path):
     img[:, 40:80] = (0, 255, 0)
     img[:, 80:] = (0, 0, 255)
     for k in range(2):
-        _write_jpeg(d / f"{k}.png", img)  # PNG: lossless
+        _write_image(d / f"{k}.png", img)  # PNG: lossless
     crop = ImageSet.from_folder(d, size=(40, 40)).images[0]
     stretch = ImageSet.from_folder(d, size=(40, 40), aspect="stretch").images[0]
     assert crop[:, 5:35, 1].min() > 200            # centre crop: green only
@@ -299,7 +299,7 @@ def _mkdir(p):
 
 def _garbage(d, name, data):
     if data is None:
-        _write_jpeg(d / name, synthetic_images(1, 48, 64, seed=2)[0])
+        _write_image(d / name, synthetic_images(1, 48, 64, seed=2)[0])
     else:
         (d / name).write_bytes(data)
     return d
@@ -341,3 +341,81 @@ def test_collections_are_all_checked_before_decoding(tmp_path, monkeypatch):
     with pytest.raises(ValueError, match="no ground truth"):
         fd.load_collections(WorldConfig.from_preset("tiny"), good, bad_route)
     assert decoded == []
+
+
+# ---------------------------------------------------------------------------------------------
+# the environment and the CLI on image folders
+
+
+@pytest.fixture(scope="module")
+def repository_folder(tiny_scenario, tmp_path_factory):
+    """The tiny repository as a plain folder of JPEG files (no ground truth)."""
+    d = tmp_path_factory.mktemp("repository") / "urban"
+    d.mkdir()
+    for k, im in enumerate(tiny_scenario.repository.images):
+        _write_image(d / f"u{k}.jpg", im)
+    return d
+
+
+@pytest.fixture(scope="module")
+def college_folder(tiny_scenario, tmp_path_factory):
+    """The tiny college set as a folder of PNG files (Fig. 7's topic-training role)."""
+    d = tmp_path_factory.mktemp("college") / "college"
+    d.mkdir()
+    for k, im in enumerate(tiny_scenario.college.images):
+        _write_image(d / f"c{k}.png", im)
+    return d
+
+
+def test_environment_on_folders(collection, repository_folder, tiny_cache):
+    import gymnasium as gym
+
+    env = gym.make("SelfHelp/SamplingSet-v1", preset="tiny", source="folder", repository=str(repository_folder),
+                   route=str(collection["cc"]), cache_dir=str(tiny_cache))
+    obs, info = env.reset(seed=0)
+    assert env.observation_space.contains(obs)
+    steps, terminated, truncated = 0, False, False
+    while not (terminated or truncated):
+        obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        assert np.isfinite(reward) and env.observation_space.contains(obs)
+        steps += 1
+    assert steps == env.unwrapped.n_cycles == collection["config"].n_sections   # the route's sections
+    env.close()
+
+
+def _reproduce(args):
+    from selfhelp_env.cli import main
+
+    return main(["reproduce", "--preset", "tiny", "--seeds", "1", "--random-repeats", "2", "--no-secondary",
+                 "--no-progress", *map(str, args)])
+
+
+def test_reproduce_end_to_end_on_an_oxford_collection(collection, repository_folder, college_folder, tiny_cache,
+                                                      tmp_path):
+    import json
+
+    out = tmp_path / "out"
+    rc = _reproduce(["--repository", repository_folder, "--route", collection["cc"], "--topics-set", college_folder,
+                     "--out", out, "--cache-dir", tiny_cache])
+    assert rc == 0
+    data = json.loads((out / "results.json").read_text())
+    seed = data["per_seed"][0]
+    route = collection["route"]
+    assert seed["n_route"] == 2 * len(route)   # cameras="both": every file
+    assert seed["n_repository"] == len(list(repository_folder.glob("*.jpg")))
+    assert seed["n_gt_pairs"] == seed["n_tolerant_pairs"] == 2 * len(route.gt_pairs)   # the mask, both cameras
+    assert data["per_cycle"]["cycles"] == list(range(collection["config"].n_sections + 1))
+    assert data["source"]["route"] == str(collection["cc"]) and "--route" in data["command"]
+    assert "fig7" not in data["figure_data"].get("skipped", {}), data["figure_data"]["skipped"]
+    assert (out / "report.md").stat().st_size > 500
+    for name in ("fig7_novelty.png", "fig8_pr_curves.png"):
+        assert (out / name).stat().st_size > 1000, name
+
+
+def test_reproduce_refuses_a_route_without_ground_truth(repository_folder, tiny_cache, tmp_path, capsys):
+    out = tmp_path / "out"
+    rc = _reproduce(["--repository", repository_folder, "--route", repository_folder, "--out", out,
+                     "--cache-dir", tiny_cache])
+    err = capsys.readouterr().err
+    assert rc == 2 and "no ground truth" in err and str(repository_folder) in err and len(err.strip().splitlines()) == 1
+    assert not out.exists()   # nothing half-written
