@@ -196,10 +196,11 @@ def random_query_values(
     """The random-queries control: ``(len(repeats), n_cycles + 1, len(keys))``, repeat ``r`` a whole
     :func:`run_variant` with ``query_rule="random"`` on stream ``default_rng([seed, stream, r])``."""
     arrays = as_arrays(source)
-    runs = [run_variant(arrays, config, "random", np.random.default_rng([int(seed), int(stream), int(r)]), initial)
-            for r in repeats]
-    return np.array([[run.vector(keys, c) for c in range(len(run.metrics))] for run in runs], dtype=float).reshape(
-        len(runs), config.n_cycles + 1, len(keys))
+    out = np.empty((len(repeats), config.n_cycles + 1, len(keys)), dtype=float)
+    for i, r in enumerate(repeats):  # one run at a time: memory is the output array
+        run = run_variant(arrays, config, "random", np.random.default_rng([int(seed), int(stream), int(r)]), initial)
+        out[i] = [run.vector(keys, c) for c in range(len(run.metrics))]
+    return out
 
 
 def whole_repository(ev: SamplingSetEvolution):
