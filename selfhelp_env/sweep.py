@@ -57,7 +57,7 @@ class Task:
         """A readable, stable id: ``<kind>-<short label>-<hash of kind and params>``."""
         blob = json.dumps({"kind": self.kind, "params": self.params}, sort_keys=True, default=str)
         digest = hashlib.sha256(blob.encode()).hexdigest()[:10]
-        label = "-".join(str(self.params[k]) for k in ("preset", "algo", "seed") if k in self.params)
+        label = "-".join(str(self.params[k]) for k in ("preset", "algo", "variant", "seed") if k in self.params)
         label = "".join(c if c.isalnum() or c in "-_." else "_" for c in label)[:60]
         return f"{self.kind}-{label}-{digest}" if label else f"{self.kind}-{digest}"
 
@@ -76,11 +76,29 @@ def _run_build(params: Mapping[str, Any], context: Mapping[str, Any]) -> dict[st
     return {"preset": params["preset"], "seed": int(params["seed"])}
 
 
-def _run_experiment(params: Mapping[str, Any], context: Mapping[str, Any]) -> dict[str, Any]:
-    from selfhelp_env.experiment import runs
+#: the experiment variant that is Algorithm 1 at the preset's settings (with its controls) alone
+MAIN_VARIANT = "main"
 
-    return runs.run_variant_task(params["preset"], int(params["seed"]), params["variant"],
-                                 cache=context.get("cache_dir"))
+
+def _variants(preset: str) -> dict[str, Any]:
+    """The experiment's named variants at a preset's settings (H2's ``secondary_variants``)."""
+    from selfhelp_env.experiment import reproduce
+    from selfhelp_env.scenario import ScenarioConfig
+
+    cfg = ScenarioConfig.from_preset(preset, seed=0)
+    return {v.label: v for v in reproduce.secondary_variants(cfg.evolution, cfg.topics)}
+
+
+def _run_experiment(params: Mapping[str, Any], context: Mapping[str, Any]) -> dict[str, Any]:
+    """One scenario seed of the experiment (Algorithm 1 and its controls, H2's ``run_seed``) with
+    one secondary variant, or none for :data:`MAIN_VARIANT`."""
+    from selfhelp_env.cache import as_cache
+    from selfhelp_env.experiment import reproduce
+
+    preset, seed, label = params["preset"], int(params["seed"]), params["variant"]
+    variants = [] if label == MAIN_VARIANT else [_variants(preset)[label]]
+    scn = reproduce.build_scenario(preset, seed, None, as_cache(context.get("cache_dir")), False)
+    return reproduce.run_seed(scn, seed, int(params["random_repeats"]), variants).to_dict()
 
 
 def _run_train(params: Mapping[str, Any], context: Mapping[str, Any]) -> dict[str, Any]:
@@ -241,19 +259,22 @@ def build_tasks(preset: str, seeds: Any, cache_dir: str | None = None) -> list[T
     return [Task("build", {"preset": preset, "seed": s}, {"cache_dir": cache_dir}) for s in resolve_seeds(seeds)]
 
 
-def experiment_tasks(preset: str, seeds: Any, variants: Sequence[str] | str = "all",
+def experiment_tasks(preset: str, seeds: Any, variants: Sequence[str] | str = "all", random_repeats: int | None = None,
                      cache_dir: str | None = None) -> list[Task]:
-    """One experiment run per (variant, scenario seed)."""
-    from selfhelp_env.experiment import runs
+    """One experiment run per (variant, scenario seed): ``"main"`` (Algorithm 1 and its controls)
+    or a label of the experiment's secondary variants; ``"all"``: main and every variant."""
+    from selfhelp_env.experiment import reproduce
     from selfhelp_env.scenario import resolve_seeds
 
     _config.check_preset(preset)
-    known = [label for label, _ in runs.sweep_variants(preset)]
+    known = [MAIN_VARIANT, *_variants(preset)]
     names = known if variants == "all" else list(variants)
     for v in names:
-        _config.check_choice("variant", v, known)
-    return [Task("experiment", {"preset": preset, "seed": s, "variant": v}, {"cache_dir": cache_dir})
-            for v in names for s in resolve_seeds(seeds)]
+        _config.check_choice("--variants", v, known)
+    reps = _config.check_int("random_repeats", reproduce.RANDOM_REPEATS if random_repeats is None else random_repeats,
+                             1, reproduce.MAX_RANDOM_REPEATS)
+    return [Task("experiment", {"preset": preset, "seed": s, "variant": v, "random_repeats": reps},
+                 {"cache_dir": cache_dir}) for v in names for s in resolve_seeds(seeds)]
 
 
 def train_tasks(algos: Sequence[str], seeds: Any, env_kwargs: Mapping[str, Any], timesteps: int, models_dir: str,
@@ -302,7 +323,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     p = sub.add_parser("experiment", help="experiment variants x scenario seeds, one task per pair")
     p.add_argument("--preset", default="small", choices=_config.PRESET_NAMES)
     p.add_argument("--seeds", default="train", help="scenario seeds (default train)")
-    p.add_argument("--variants", nargs="+", default=["all"], help="variant labels (selfhelp_env.experiment) or 'all'")
+    p.add_argument("--variants", nargs="+", default=["all"],
+                   help=f"'{MAIN_VARIANT}' (Algorithm 1 and its controls), labels of the experiment's secondary variants "
+                        "(selfhelp_env.experiment.reproduce.secondary_variants), or 'all' (default)")
+    p.add_argument("--random-repeats", type=int, default=None, help="random-control repeats per seed (default: reproduce's)")
     p.add_argument("--cache-dir", default=None)
     common(p)
     p = sub.add_parser("train", help="agent trainings x training seeds, one task per pair (models in <out>/models)")
@@ -352,7 +376,11 @@ def tasks_from_args(args: argparse.Namespace) -> tuple[list[Task], Path]:
     if args.sweep_kind == "build":
         return build_tasks(args.preset, args.seeds, cache), out
     variants = "all" if list(args.variants) == ["all"] else list(args.variants)
-    return experiment_tasks(args.preset, args.seeds, variants, cache), out
+    if args.random_repeats is not None:
+        from selfhelp_env.experiment import reproduce
+
+        _config.check_int("--random-repeats", args.random_repeats, 1, reproduce.MAX_RANDOM_REPEATS)
+    return experiment_tasks(args.preset, args.seeds, variants, args.random_repeats, cache), out
 
 
 def run(args: argparse.Namespace) -> int:

@@ -101,3 +101,19 @@ def test_sweep_help_and_argument_errors_before_any_work(tmp_path, capsys):
         assert code == 2, (args, err)
         assert word in err and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
     assert not out.exists() and not ray.is_initialized()
+
+
+def test_build_and_experiment_tasks_run_their_stage(tmp_path, tiny_scenario, tiny_cache):
+    """The task bodies call the stages (in-process here; the Ray path is the test above): a pool
+    build of the cached tiny seed 0, and Algorithm 1 with its controls on it."""
+    build = sweep.build_tasks("tiny", [0], str(tiny_cache))
+    rec = sweep.execute(build[0].to_dict(), str(tmp_path))
+    assert rec["result"] == {"preset": "tiny", "seed": 0}
+    assert sweep.read_result(sweep.result_path(tmp_path, build[0]))["status"] == "done"
+    exp = sweep.experiment_tasks("tiny", [0], ["main"], random_repeats=2, cache_dir=str(tiny_cache))
+    assert len(exp) == 1 and exp[0].params["variant"] == "main"
+    res = sweep.execute(exp[0].to_dict(), str(tmp_path))["result"]
+    assert res["seed"] == 0 and json.dumps(res)  # H2's SeedRun.to_dict(), JSON-able
+    with pytest.raises(ValueError, match="--variants"):
+        sweep.experiment_tasks("tiny", [0], ["no such variant"])
+    assert len(sweep.experiment_tasks("tiny", [0, 1])) == 2 * (1 + len(sweep._variants("tiny")))
