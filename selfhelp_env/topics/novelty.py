@@ -7,6 +7,7 @@ from __future__ import annotations
 from typing import Optional, Sequence
 
 import numpy as np
+from numba import njit
 
 from .._config import check_float, check_int
 
@@ -136,12 +137,8 @@ def draw_retrievals(log_perplexity: np.ndarray, temperature, n_samples: int, rng
     if q == 0 or n_samples == 0:
         return np.zeros((q, n_samples), dtype=np.int64)
     cdf = np.cumsum(retrieval_distribution_from_log_perplexity(lp, temperature), axis=1)
-    u = rng.random((q, n_samples)) * cdf[:, -1:]
-    out = np.empty((q, n_samples), dtype=np.int64)
-    for r in range(q):
-        out[r] = np.searchsorted(cdf[r], u[r], side="right")
-    np.clip(out, 0, d - 1, out=out)
-    return out
+    u = rng.random((q, n_samples))
+    return _inverse_cdf_rows(cdf, u)
 
 
 def expected_unique_draws(log_perplexity: np.ndarray, temperature, n_samples: int) -> np.ndarray:
@@ -153,6 +150,29 @@ def expected_unique_draws(log_perplexity: np.ndarray, temperature, n_samples: in
     with np.errstate(divide="ignore"):
         miss = np.exp(n_samples * np.log1p(-np.minimum(p, 1.0)))
     return (1.0 - miss).sum(axis=1)
+
+
+@njit(cache=True)
+def _inverse_cdf_rows(cdf, u):
+    """Row-wise inverse CDF: for each ``u[r, s]`` in [0, 1) the first index k with
+    ``cdf[r, k] > u[r, s] * cdf[r, -1]`` (binary search), clamped to ``[0, D - 1]``; a category of
+    probability 0 is never drawn."""
+    q, d = cdf.shape
+    n = u.shape[1]
+    out = np.empty((q, n), dtype=np.int64)
+    for r in range(q):
+        total = cdf[r, d - 1]
+        for s in range(n):
+            x = u[r, s] * total
+            lo, hi = 0, d - 1
+            while lo < hi:
+                mid = (lo + hi) // 2
+                if cdf[r, mid] > x:
+                    hi = mid
+                else:
+                    lo = mid + 1
+            out[r, s] = lo
+    return out
 
 
 def unique_draw_counts(draws: np.ndarray) -> np.ndarray:
