@@ -222,3 +222,4 @@ def test_fig5_picks_the_topics_most_specific_to_a_style():
     theta[4:8] = [0.6, 0.2, 0.2]  # topic 0 marks style b (smaller lift)
     got = specific_topics(theta, styles)
     assert [(s, t) for s, t, _ in got] == [("a", 2), ("b", 0)] and got[0][2] > got[1][2] > 0
+    assert specific_topics(theta, np.array(["x"] * 10)) == []

@@ -41,7 +41,8 @@ def _t_label(evolution) -> str:
 
 
 def _themes(imageset) -> np.ndarray | None:
-    """The images' town styles (``styles``, else ``themes``), or None (e.g. an image folder)."""
+    """The images' town styles (``styles``, else ``themes``), or None when there are fewer than
+    two (e.g. an image folder)."""
     if imageset is None:
         return None
     th = getattr(imageset, "styles", None)
@@ -50,7 +51,7 @@ def _themes(imageset) -> np.ndarray | None:
     if th is None:
         return None
     th = np.asarray(th).astype(str)
-    return th if th.size and (th != "").all() else None
+    return th if th.size and (th != "").all() and np.unique(th).size > 1 else None
 
 
 def _style_names(*sets: np.ndarray) -> list[str]:
@@ -85,7 +86,7 @@ def make_figures(scn, first, results: dict[str, Any], out: Path, cache: Cache, p
     for step in _tqdm(steps, progress, desc="figures", unit="fig"):
         try:
             if step in ("fig5", "fig6", "fig7") and not has_styles:
-                info.setdefault("skipped", {})[step] = "the images have no town styles (an image folder)"
+                info.setdefault("skipped", {})[step] = "the images carry fewer than two town styles (an image folder)"
                 continue
             if step == "fig7" and scn.college is None:
                 info.setdefault("skipped", {})[step] = "no topic-training (college) set"
@@ -166,6 +167,8 @@ def specific_topics(theta: np.ndarray, styles: np.ndarray, n: int = 2) -> list[t
     proportion in that style's images most exceeds its mean elsewhere, largest lift first (no
     style names are assumed: they come from the images)."""
     names = [t for t in np.unique(styles) if 0 < (styles == t).sum() < styles.size]
+    if not names:
+        return []
     lift = np.array([theta[styles == t].mean(0) - theta[styles != t].mean(0) for t in names]).reshape(len(names), -1)
     out: list[tuple[str, int, float]] = []
     while len(out) < n and lift.size and np.isfinite(lift).any():
