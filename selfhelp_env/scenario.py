@@ -368,8 +368,10 @@ class Scenario:
             return out
 
         # vocabulary learnt on the repository; bags of every set
-        vocab = timed("vision", lambda: vs.build_vocabulary(repository, vc, cache, sources["repository"], progress))
-        bags = {role: timed("vision", lambda im=im, role=role: vs.build_bags(im, vocab, vc, cache, sources[role], progress))
+        vocab = timed("vision", lambda: vs.build_vocabulary(repository, vc, cache, source_key=sources["repository"],
+                                                                progress=progress))
+        bags = {role: timed("vision", lambda im=im, role=role: vs.build_bags(im, vocab, vc, cache, source_key=sources[role],
+                                                                                     progress=progress))
                 for role, im in sets.items() if im is not None}
         repo_bags, route_bags = bags["repository"], bags["route"]
         # topic model on the repository (content-hashed cache), fold-in of the route, perplexities

@@ -4,7 +4,9 @@ sets (features, a vocabulary learnt on one set, bags of words for any set).
 Cache entries (``selfhelp_env.cache.Cache``) are keyed on the vision settings that matter for
 the artefact and on the identity of the images: ``source_key`` when the caller knows it (e.g.
 :func:`world_source_key` of world name, world config and seed), otherwise a SHA-256 of the
-image pixels (:func:`images_key`).
+image pixels (:func:`images_key`). The builders follow the package's one cached-build order
+(``fit_cached(data, config, cache=None, *, key_parts=(), progress=False)``): data (and a fitted
+vocabulary for bags), config, cache, then keyword-only ``source_key`` and ``progress``.
 """
 
 from __future__ import annotations
@@ -140,7 +142,7 @@ def bags_key(config: VisionConfig, vocabulary: Vocabulary, source: str) -> str:
     return _config.config_key("bags", VERSION, config.feature_part(), vocabulary_fingerprint(vocabulary), source)
 
 
-def build_features(images: Any, config: VisionConfig, cache: Cache | str | None = None,
+def build_features(images: Any, config: VisionConfig, cache: Cache | str | None = None, *,
                    source_key: str | None = None, progress: bool = False) -> Features:
     """Features of ``images`` (array or ``ImageSet``), cached under kind ``vision-features``."""
     cache = as_cache(cache)
@@ -154,7 +156,7 @@ def build_features(images: Any, config: VisionConfig, cache: Cache | str | None 
     return Features.from_arrays(arrays, meta)
 
 
-def build_vocabulary(images: Any, config: VisionConfig, cache: Cache | str | None = None,
+def build_vocabulary(images: Any, config: VisionConfig, cache: Cache | str | None = None, *,
                      source_key: str | None = None, progress: bool = False,
                      threads: int | None = None) -> Vocabulary:
     """Vocabulary learnt on ``images`` (e.g. the urban repository), cached under ``vision-vocabulary``.
@@ -166,14 +168,14 @@ def build_vocabulary(images: Any, config: VisionConfig, cache: Cache | str | Non
     key = vocabulary_key(config, source)
 
     def build():
-        features = build_features(images, config, cache, source, progress)
+        features = build_features(images, config, cache, source_key=source, progress=progress)
         return vocabulary_from_features(features, config, threads=threads).to_arrays()
 
     arrays, meta = cache.get_or_build("vision-vocabulary", key, build)
     return Vocabulary.from_arrays(arrays, meta)
 
 
-def build_bags(images: Any, vocabulary: Vocabulary, config: VisionConfig, cache: Cache | str | None = None,
+def build_bags(images: Any, vocabulary: Vocabulary, config: VisionConfig, cache: Cache | str | None = None, *,
                source_key: str | None = None, progress: bool = False) -> BagOfWords:
     """Bags of words (with occurrences) of ``images`` against ``vocabulary``, cached under
     ``vision-bags``; features are cached too."""
@@ -182,7 +184,7 @@ def build_bags(images: Any, vocabulary: Vocabulary, config: VisionConfig, cache:
     key = bags_key(config, vocabulary, source)
 
     def build():
-        features = build_features(images, config, cache, source, progress)
+        features = build_features(images, config, cache, source_key=source, progress=progress)
         return quantise_features(features, vocabulary, keep_occurrences=True, progress=progress).to_arrays()
 
     return BagOfWords.from_arrays(*cache.get_or_build("vision-bags", key, build))
@@ -197,7 +199,9 @@ def build_world_words(name: str, world_config: Any, vision_config: VisionConfig,
 
     cache = as_cache(cache)
     vocab_images = render_world(vocab_world, world_config, seed, cache=cache, progress=progress)
-    vocab = build_vocabulary(vocab_images, vision_config, cache, world_source_key(vocab_world, world_config, seed), progress)
+    vocab = build_vocabulary(vocab_images, vision_config, cache, source_key=world_source_key(vocab_world, world_config, seed),
+                             progress=progress)
     images = vocab_images if name == vocab_world else render_world(name, world_config, seed, cache=cache, progress=progress)
-    bags = build_bags(images, vocab, vision_config, cache, world_source_key(name, world_config, seed), progress)
+    bags = build_bags(images, vocab, vision_config, cache, source_key=world_source_key(name, world_config, seed),
+                      progress=progress)
     return vocab, bags, images
