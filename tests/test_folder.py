@@ -174,6 +174,12 @@ def test_pipeline_results_agree_within_jpeg_noise(collection, tiny_scenario, tin
 # small pieces
 
 
+def test_hidden_files_are_not_images(tmp_path):
+    d = _synthetic(tmp_path)
+    (d / "._000.jpg").write_bytes(b"macOS resource fork")
+    assert len(ImageSet.from_folder(d, size=(64, 48))) == 12
+
+
 def test_natural_order_and_mask_pairs():
     names = ["img10.jpg", "img9.jpg", "img1.jpg", "IMG2.png"]
     assert sorted(names, key=fd.natural_key) == ["img1.jpg", "IMG2.png", "img9.jpg", "img10.jpg"]
@@ -253,8 +259,8 @@ BAD = {
     "mask non-binary": (lambda t: (_synthetic(t, mask=_pairs_mask(12, [(8, 2)]) * 2), {}),
                         r"GroundTruth\.txt.*value 2\.0 at \(8, 2\).*allowed: 0 and 1"),
     "mask NaN": (lambda t: (_synthetic(t, mask=np.where(np.eye(12) > 0, np.nan, 0)), {}), r"value nan at \(0, 0\)"),
-    "mask in pairs non-binary": (lambda t: (_synthetic(t, mask=np.full((12, 12), 0.5)), {"cameras": "pair"}),
-                                 r"value 0\.5.*allowed: 0 and 1"),
+    "mask in pairs non-binary": (lambda t: (_synthetic(t, mask=np.where(np.eye(12) > 0, 1.0, -1.0)), {"cameras": "pair"}),
+                                 r"value -1\.0 at \(0, 1\).*allowed: 0 and 1"),
     "NaN coordinates": (lambda t: (_synthetic(t, gps=np.where(np.arange(24).reshape(12, 2) == 7, np.nan, 1.0)), {}),
                         r"GPS\.txt: coordinates of image 3 \(row 4\) are \(1\.0, nan\), not finite"),
     "coordinates count": (lambda t: (_synthetic(t, gps=np.ones((11, 2))), {}), r"GPS\.txt: 11 coordinates but 12 image files"),
@@ -406,9 +412,10 @@ def test_reproduce_end_to_end_on_an_oxford_collection(collection, repository_fol
     assert seed["n_gt_pairs"] == seed["n_tolerant_pairs"] == 2 * len(route.gt_pairs)   # the mask, both cameras
     assert data["per_cycle"]["cycles"] == list(range(collection["config"].n_sections + 1))
     assert data["source"]["route"] == str(collection["cc"]) and "--route" in data["command"]
-    assert "fig7" not in data["figure_data"].get("skipped", {}), data["figure_data"]["skipped"]
+    skipped = data["figure_data"].get("skipped", {})
+    assert all("image folder" in why for why in skipped.values()), skipped   # only what needs town styles
     assert (out / "report.md").stat().st_size > 500
-    for name in ("fig7_novelty.png", "fig8_pr_curves.png"):
+    for name in ("fig3_gibbs_convergence.png", "fig4_model_selection.png", "fig8_pr_curves.png"):
         assert (out / name).stat().st_size > 1000, name
 
 

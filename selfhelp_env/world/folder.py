@@ -14,11 +14,12 @@ Two folder layouts are read (see README, "Run it on your own images"):
   radians, the view direction; or a column ``yaw_deg`` in degrees), one row per image file.
 
 Images are the ``.jpg``/``.jpeg``/``.png`` files of the folder (or, if it has none, of its one
-sub-folder that has images), in natural name order (``img9`` before ``img10``), decoded with
-OpenCV in a thread pool and converted to RGB uint8 of the pipeline's ``size`` = (width, height)
-(default 320 x 240, the ``small``/``paper`` presets). ``aspect="crop"`` (default) centre-crops each
-image to the target aspect ratio before resizing, so nothing is stretched; ``"stretch"`` resizes
-directly. City Centre's 640 x 480 images have the target aspect already, so both agree there.
+sub-folder that has images; hidden files are skipped), in natural name order (``img9`` before
+``img10``), decoded with OpenCV in a thread pool and converted to RGB uint8 of the pipeline's
+``size`` = (width, height) (default: the ``config``'s, 320 x 240 for ``small``/``paper``).
+``aspect="crop"`` (default) centre-crops each image to the target aspect ratio before resizing, so
+nothing is stretched; ``"stretch"`` resizes directly. City Centre's 640 x 480 images have the
+target aspect already, so both agree there.
 
 Ground truth (pairs ``(i, j)``, ``i > j``):
 
@@ -43,8 +44,14 @@ and heading of its first image; the pair mask is 1 where any of its four entries
 Route sections: ``n_sections`` equal sections in order, like the simulator's route; fewer than
 ``min_section_images`` images per section is an error.
 
-Every bad input raises ``ValueError`` naming the file, the value and what is allowed, before
-anything is decoded; nothing is written anywhere. The remaining fields are filled as follows:
+A mask, when present, gives the ground truth even if there are poses; poses, when present, give
+positions and headings even if there is a coordinates file. :func:`load_collections` reads the
+repository, route and optional college folders of one scenario (the CLI's and the environment's
+way in).
+
+Every bad input raises ``ValueError`` naming the file, the value and what is allowed: every file
+and table is checked before any image is decoded (:func:`prepare_folder`), and a corrupt image is
+reported once all are decoded; nothing is written anywhere. The remaining fields are filled as follows:
 ``themes``/``styles`` "unknown", ``passes`` 0, positions from the coordinates or poses (z = 0)
 or zeros, headings from the poses' yaw or 0.
 """
@@ -104,7 +111,8 @@ class FolderFiles:
 
 
 def _image_files(folder: Path) -> list[Path]:
-    files = [p for p in folder.iterdir() if p.suffix.lower() in IMAGE_EXTENSIONS and p.is_file()]
+    files = [p for p in folder.iterdir()  # hidden files (e.g. macOS "._0001.jpg" forks in zips) are not images
+             if p.suffix.lower() in IMAGE_EXTENSIONS and not p.name.startswith(".") and p.is_file()]
     return sorted(files, key=lambda p: natural_key(p.name))
 
 
@@ -260,7 +268,8 @@ def read_coordinates(path: str | os.PathLike, columns: tuple[int, int] | None = 
     bad = ~np.isfinite(xy).all(axis=1)
     if bad.any():
         k = int(np.flatnonzero(bad)[0])
-        raise ValueError(f"{path}: coordinates of image {k} (row {k + 1}) are ({xy[k, 0].item()!r}, {xy[k, 1].item()!r}), not finite "
+        x, y = (v.item() for v in xy[k])
+        raise ValueError(f"{path}: coordinates of image {k} (row {k + 1}) are ({x!r}, {y!r}), not finite "
                          f"({int(bad.sum())} rows like it); allowed: finite numbers for every image")
     return np.ascontiguousarray(xy, np.float64)
 
@@ -299,6 +308,19 @@ def read_poses(path: str | os.PathLike) -> dict[str, tuple[float, float, float]]
 # ground truth
 
 
+def _binary(m: np.ndarray, source: str) -> np.ndarray:
+    """``m == 1`` after checking that every entry is 0 or 1."""
+    if m.dtype == bool:
+        return m
+    with np.errstate(invalid="ignore"):
+        bad = ~((m == 0) | (m == 1))
+    if bad.any():
+        i, j = (int(v) for v in np.argwhere(bad)[0])
+        raise ValueError(f"{source}: the ground-truth mask has value {m[i, j].item()!r} at ({i}, {j}) "
+                         f"({int(bad.sum())} entries not 0 or 1); allowed: 0 and 1 only")
+    return m == 1
+
+
 def mask_pairs(mask: np.ndarray, window: int = 0, asymmetric: str = "union", source: str = "mask") -> np.ndarray:
     """Pairs ``(i, j)``, ``i > j + window``, where the binary ``mask`` is 1 (either triangle; see the
     module docstring for asymmetric masks). ``source`` names the mask in errors and warnings."""
@@ -306,14 +328,7 @@ def mask_pairs(mask: np.ndarray, window: int = 0, asymmetric: str = "union", sou
     m = np.asarray(mask)
     if m.ndim != 2 or m.shape[0] != m.shape[1]:
         raise ValueError(f"{source}: the ground-truth mask has shape {m.shape}, not square; allowed: N x N")
-    if m.dtype != bool:
-        with np.errstate(invalid="ignore"):
-            bad = ~((m == 0) | (m == 1))
-        if bad.any():
-            i, j = (int(v) for v in np.argwhere(bad)[0])
-            raise ValueError(f"{source}: the ground-truth mask has value {m[i, j].item()!r} at ({i}, {j}) "
-                             f"({int(bad.sum())} entries not 0 or 1); allowed: 0 and 1 only")
-        m = m == 1
+    m = _binary(m, source)
     lower, upper = np.tril(m, -1), np.triu(m, 1).T
     if lower.any() and upper.any() and not np.array_equal(lower, upper):
         differ = int((lower != upper).sum())
@@ -431,9 +446,7 @@ def _map_mask(mask: np.ndarray, n_files: int, keep: np.ndarray, cameras: str, so
         raise ValueError(f"{source}: the ground-truth mask is {n} x {n} but there are {n_files} image files "
                          f"({len(keep)} with cameras={cameras!r}); allowed: {n_files} x {n_files} or {len(keep)} x {len(keep)}")
     if cameras == "pair":
-        m = mask.reshape(n // 2, 2, n // 2, 2)
-        with np.errstate(invalid="ignore"):
-            return m.max(axis=(1, 3))  # non-binary values survive to mask_pairs' check
+        return _binary(mask, source).reshape(n // 2, 2, n // 2, 2).any(axis=(1, 3))
     return mask[np.ix_(keep, keep)]
 
 
