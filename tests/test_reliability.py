@@ -275,8 +275,8 @@ _CHILD = textwrap.dedent(
         raise TimeoutError("still working after 30 s")
 
     signal.signal(signal.SIGALRM, alarm)
-    results = []
-    for argv in cases:
+
+    def attempt(argv):
         before, err = tree(), io.StringIO()
         t = time.perf_counter()
         signal.alarm(30)
@@ -288,8 +288,13 @@ _CHILD = textwrap.dedent(
         except BaseException as exc:
             rc = f"raised {type(exc).__name__}: {exc}"
         signal.alarm(0)
-        results.append({"rc": rc, "s": time.perf_counter() - t, "err": err.getvalue(),
-                        "created": sorted(set(tree()) - set(before))})
+        return {"rc": rc, "s": time.perf_counter() - t, "err": err.getvalue(),
+                "created": sorted(set(tree()) - set(before))}
+
+    # a first, untimed call pays for the imports run() makes lazily (start-up, not work)
+    warm = attempt(cases[0])
+    results = [attempt(argv) for argv in cases]
+    results[0]["created"] = sorted(set(results[0]["created"]) | set(warm["created"]))
     print("RESULTS" + json.dumps(results))
     """
 )
