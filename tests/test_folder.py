@@ -389,6 +389,15 @@ def test_environment_on_folders(collection, repository_folder, tiny_cache):
     env.close()
 
 
+def test_environment_refuses_a_bad_route_folder(repository_folder, tmp_path):
+    import gymnasium as gym
+
+    bad = _synthetic(tmp_path, mask=np.zeros((10, 10)))
+    with pytest.raises(ValueError, match=r"GroundTruth\.txt.*10 x 10 but there are 12 images"):
+        gym.make("SelfHelp/SamplingSet-v1", preset="tiny", source="folder", repository=str(repository_folder),
+                 route=str(bad))
+
+
 def _reproduce(args):
     from selfhelp_env.cli import main
 
