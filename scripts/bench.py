@@ -26,7 +26,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-STAGES = ("world", "vision", "topics", "fabmap", "env")
+STAGES = ("world", "vision", "topics", "fabmap", "env", "scenario")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -3,17 +3,17 @@ the images that perplex it most (LDA topic perplexity) and retrieving similar im
 repository into its FAB-MAP sampling set.
 
 Importing the package registers the Gymnasium environments (``SelfHelp/SamplingSet-v0``) and
-sets ``MUJOCO_GL=egl`` (off-screen CPU rendering) unless the user chose a backend already.
+sets ``MUJOCO_GL=egl`` (off-screen CPU rendering) unless the user chose a backend already
+(:mod:`selfhelp_env._gl`).
 """
 
 from __future__ import annotations
 
 import logging
-import os
 
-os.environ.setdefault("MUJOCO_GL", "egl")
-if os.environ["MUJOCO_GL"] == "egl":
-    os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
+from selfhelp_env import _gl  # noqa: E402  (the GL backend choice, before anything imports mujoco)
+
+_gl.configure()
 
 __version__ = "0.1.0"
 

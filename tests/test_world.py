@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import multiprocessing
+import os
 import subprocess
 import sys
 import textwrap
@@ -13,7 +14,9 @@ import pytest
 
 from selfhelp_env.cache import Cache
 from selfhelp_env.world import THEMES, WORLD_NAMES, ImageSet, WorldConfig, build_world, render_world
+from selfhelp_env.world import towns
 from selfhelp_env.world.groundtruth import pose_pairs
+from selfhelp_env.world.styles import load_table
 from selfhelp_env.world.layout import ground_truth
 
 
@@ -33,11 +36,22 @@ def route(tiny, route_cache) -> ImageSet:
 
 
 @pytest.fixture(scope="module")
-def stats_sets(tiny) -> dict:
+def worlds(tiny, route_cache) -> dict:
+    return {n: render_world(n, tiny, 0, cache=Cache(route_cache)) for n in ("urban", "college")}
+
+
+@pytest.fixture(scope="module")
+def legacy() -> WorldConfig:
+    return WorldConfig.from_preset("tiny", layout="legacy", n_urban=24, n_college=12)
+
+
+@pytest.fixture(scope="module")
+def stats_sets(legacy) -> dict:
+    """The legacy (single-generator) repository and college sets, with their build statistics."""
     out = {}
     for name in ("urban", "college"):
         stats: dict = {}
-        out[name] = (build_world(name, tiny, 0, stats=stats), stats)
+        out[name] = (build_world(name, legacy, 0, stats=stats), stats)
     return out
 
 
@@ -53,13 +67,14 @@ def test_imageset_contract(route, tiny):
     assert route.passes.dtype == np.int64 and route.passes.min() == 0 and route.passes.max() >= 1
     assert route.sections.min() == 0 and route.sections.max() == tiny.n_sections - 1
     assert np.all(np.diff(route.sections) >= 0)
-    assert set(route.themes) <= set(THEMES)
+    assert set(route.styles) <= set(load_table().names)
     assert route.gt_pairs.ndim == 2 and route.gt_pairs.shape[1] == 2 and route.gt_pairs.dtype == np.int64
     assert len(route.gt_pairs) > 0
 
 
 def test_same_seed_bit_identical(route, tiny):
     again = build_world("citycentre", tiny, 0)
+    assert np.array_equal(again.tolerant_pairs, route.tolerant_pairs) and np.array_equal(again.styles, route.styles)
     assert np.array_equal(again.images, route.images)
     assert np.array_equal(again.positions, route.positions)
     assert np.array_equal(again.gt_pairs, route.gt_pairs)
@@ -89,9 +104,13 @@ def test_ground_truth_pairs(route, tiny):
     assert int(expect.sum()) == len(route.gt_pairs)
 
 
-def test_revisit_in_every_section_after_the_first(route, tiny):
-    revisit_sections = set(route.sections[route.gt_pairs[:, 0]].tolist())
-    assert set(range(1, tiny.n_sections)) <= revisit_sections
+def test_revisits_in_every_district_of_the_route(route, tiny):
+    # world v2: the drive circles a block and re-drives a street of it every one or two blocks, so
+    # every scheduled style's district (not every section) has loop closures
+    sched = towns.route_styles(tiny, load_table())
+    revisit_styles = set(route.styles[route.gt_pairs[:, 0]].tolist())
+    assert len(revisit_styles) >= 2 and revisit_styles <= set(sched)
+    assert route.passes.max() >= 1
     # revisits are offset and in other light: not pixel copies of the first visit
     i, j = route.gt_pairs[0]
     assert np.linalg.norm(route.positions[i, :2] - route.positions[j, :2]) > 0.0
@@ -132,8 +151,8 @@ def test_tolerant_ground_truth_contains_the_strict_one(route, tiny):
         WorldConfig.from_preset("tiny", gt_tolerance_radius=1.0)
 
 
-def test_nothing_black_or_flat(route, stats_sets):
-    for s in [route] + [v[0] for v in stats_sets.values()]:
+def test_nothing_black_or_flat(route, worlds, stats_sets):
+    for s in [route, *worlds.values()] + [v[0] for v in stats_sets.values()]:
         mean = s.images.reshape(len(s), -1).mean(1)
         std = s.images.reshape(len(s), -1).std(1)
         assert mean.min() > 40, f"{s.name}: a dark image (mean {mean.min():.1f})"
@@ -142,7 +161,7 @@ def test_nothing_black_or_flat(route, stats_sets):
         assert black.max() < 0.2, f"{s.name}: an image with {black.max():.0%} black pixels"
 
 
-def test_world_themes(route, stats_sets):
+def test_legacy_world_themes(stats_sets, legacy):
     urban, college = stats_sets["urban"][0], stats_sets["college"][0]
     assert set(college.themes) <= {"medieval", "park"} and {"medieval", "park"} <= set(college.themes)
     assert "medieval" not in set(urban.themes)
@@ -151,13 +170,17 @@ def test_world_themes(route, stats_sets):
 
     blocks = {THEMES[t] for t in np.unique(make_layout("urban", WorldConfig.from_preset("tiny"), 0).themes)}
     assert blocks == {"brick", "modern", "plaster", "shops", "park", "plaza"}
-    assert set(route.themes) & {"modern", "shops"}
+    assert np.array_equal(urban.styles, urban.themes)  # legacy: the styles are the themes
     for s in (urban, college):
         assert len(s.gt_pairs) == 0 and np.all(s.sections == 0) and np.all(s.passes == 0)
     # repository images 10 m apart along the streets: no two closer than the spacing
     d = np.linalg.norm(urban.positions[:, None, :2] - urban.positions[None, :, :2], axis=2)
     np.fill_diagonal(d, np.inf)
-    assert d.min() >= 0.99 * WorldConfig.from_preset("tiny").repo_spacing
+    assert d.min() >= 0.99 * legacy.repo_spacing
+    # the legacy world has its own cache key (and is what the first results were rendered from)
+    from selfhelp_env.world import world_key
+
+    assert world_key("urban", legacy, 0) != world_key("urban", WorldConfig.from_preset("tiny", n_urban=24, n_college=12), 0)
 
 
 def test_model_limits(stats_sets):
@@ -239,7 +262,7 @@ def test_fork_after_render_raises_instead_of_hanging():
     assert proc.returncode == 0, proc.stderr[-2000:]
 
 
-def test_sheet_cli(tmp_path, route, route_cache):
+def test_sheet_cli(tmp_path, route, worlds, route_cache):
     import cv2
 
     from selfhelp_env.cli import main
@@ -250,8 +273,161 @@ def test_sheet_cli(tmp_path, route, route_cache):
     img = cv2.imread(str(out))
     assert img is not None and img.shape[0] > 4 * 120 and img.shape[1] > 4 * 160
     assert main(["sheet", "--world", "nowhere", "--out", str(out)]) == 2
+    per = tmp_path / "styles.png"
+    assert main(["sheet", "--world", "urban", "--preset", "tiny", "--per-style", "--out", str(per),
+                 "--cache-dir", str(route_cache)]) == 0
+    img = cv2.imread(str(per))
+    assert img.shape[0] > len(set(worlds["urban"].styles)) * 120  # a row per style
+
+
+def test_sheet_refuses_an_unknown_extension_before_rendering(tmp_path, capsys, monkeypatch):
+    import selfhelp_env.world.imageset as imageset
+    from selfhelp_env.cli import main
+
+    monkeypatch.setattr(imageset, "build_world", lambda *a, **k: pytest.fail("rendered before checking --out"))
+    assert main(["sheet", "--out", str(tmp_path / "x.txt"), "--no-cache"]) == 2
+    err = capsys.readouterr().err
+    assert "--out=" in err and ".png" in err and ".jpg" in err
 
 
 def test_world_names():
     assert WORLD_NAMES == ("urban", "college", "citycentre")
     assert THEMES == ("brick", "modern", "medieval", "plaster", "shops", "park", "plaza")
+
+
+# --------------------------------------------------------------------------- world v2: towns of many styles
+def test_style_table_has_distinct_styles():
+    table = load_table()
+    assert len(table.names) >= 6
+    parts = {}
+    for name, style in table.styles.items():
+        mods = {u["module"] for b in style["blocks"] for k in ("roof", "facade_modules", "front", "kerb", "interior", "centre")
+                for u in b.get(k, [])}
+        facades = {kind for b in style["blocks"] if b["type"] == "street" for kind in b["facade"] + b["ground"]}
+        parts[name] = (frozenset(mods), frozenset(facades))
+    for a in parts:
+        for b in parts:
+            if a < b:
+                assert parts[a][0] != parts[b][0], f"styles {a} and {b} use the same modules"
+                assert parts[a][1] != parts[b][1] or not parts[a][1], f"styles {a} and {b} use the same facades"
+    # every module is a compiled MJCF with geoms and texture-kind materials
+    assert all(len(m) > 0 for m in table.modules.values())
+    gable = table.modules["roof_gable"]
+    assert np.allclose(np.abs(gable.mat[0, 1:, 1]), [math.cos(math.radians(36.87)), math.sin(math.radians(36.87))], atol=1e-3)
+
+
+def test_repository_style_mixture_follows_the_weights():
+    table = load_table()
+    cfg = WorldConfig.from_preset("small")
+    lay = towns.make_layout("urban", cfg, 0, table)
+    w = np.array([table.repository_weights[s] for s in table.names])
+    share = np.array([(lay.image_styles == s).mean() for s in table.names])
+    assert np.all(np.abs(share - w / w.sum()) < 0.03), dict(zip(table.names, share.round(3)))
+    route = set(towns.route_styles(cfg, table))
+    assert np.isin(lay.image_styles, list(route)).mean() < 0.5  # the route's styles are a minority
+    other = WorldConfig.from_preset("small", repository_weights={"docks": 3.0, "business": 1.0})
+    lay2 = towns.make_layout("urban", other, 0, table)
+    assert set(lay2.image_styles) == {"docks", "business"}
+    assert abs((lay2.image_styles == "docks").mean() - 0.75) < 0.03
+
+
+def test_route_sections_follow_the_schedule():
+    table = load_table()
+    cfg = WorldConfig.from_preset("small", route_schedule=("suburban", "docks"))
+    lay = towns.make_layout("citycentre", cfg, 0, table)
+    sched = towns.route_styles(cfg, table)
+    assert sched == ("suburban",) * 5 + ("docks",) * 5
+    on = np.array([lay.image_styles[i] == sched[lay.sections[i]] for i in range(len(lay.sections))])
+    assert on.mean() > 0.6
+    assert np.all(lay.image_styles[lay.sections == 0] == "suburban")
+    assert (lay.image_styles[lay.sections == cfg.n_sections - 1] == "docks").mean() > 0.5
+    for style in ("suburban", "docks"):  # every district has loop closures
+        assert np.any(lay.image_styles[lay.gt_pairs[:, 0]] == style)
+    with pytest.raises(ValueError, match="route_schedule="):
+        render_world("citycentre", WorldConfig.from_preset("tiny", route_schedule=("atlantis",)), 0, cache=Cache(enabled=False))
+
+
+def test_revisits_see_other_parked_cars(tiny):
+    from selfhelp_env.world.imageset import make_world_scene
+
+    _, spec = make_world_scene("citycentre", tiny, 0)
+    masks = spec.geom_passmask
+    cars = masks != towns.ALL_PASSES
+    assert cars.any() and np.any(masks[cars] & 1) and np.any((masks[cars] & 1) == 0)
+    assert np.any(((masks[cars] >> 1) & 1) != (masks[cars] & 1))  # pass 1 differs from pass 0
+
+
+TOY_MODULE = """<mujoco model="toy_tower">
+  <asset><material name="slot_trim"/></asset>
+  <worldbody><body pos="0 0 0"><geom type="box" size="1.2 1.2 4" pos="0 2 4" rgba="1 0 0 1" material="slot_trim"/></body></worldbody>
+</mujoco>"""
+
+
+def test_a_new_style_is_asset_files_only(tmp_path):
+    import json
+
+    src = load_table().path
+    table = json.loads(src.read_text())
+    (tmp_path / "modules").mkdir()
+    (tmp_path / "modules" / "toy_tower.xml").write_text(TOY_MODULE)
+    table["styles"] = {"toyland": {
+        "label": "a toy town", "slots": {"trim": "lantern"}, "pavement": "paving",
+        "blocks": [{"type": "open", "p": 1.0, "theme": "toys", "ground": "grass",
+                    "interior": [{"module": "toy_tower", "every": 6.0, "p": 1.0}],
+                    "front": [{"module": "toy_tower", "every": 4.0, "p": 1.0, "y": 2.0}], "kerb": []}]}}
+    table["repository_weights"] = {"toyland": 1.0}
+    table["college_weights"] = {"toyland": 1.0}
+    table["route_schedule"] = ["toyland"]
+    path = tmp_path / "styles.json"
+    path.write_text(json.dumps(table))
+    cfg = WorldConfig.from_preset("tiny", style_table=str(path), n_urban=6, width=96, height=72)
+    s = render_world("urban", cfg, 0, cache=Cache(enabled=False))
+    assert set(s.styles) == {"toyland"} and set(s.themes) == {"toys"}
+    red = (s.images[..., 0] > 150) & (s.images[..., 1] < 60) & (s.images[..., 2] < 60)
+    assert red.mean(axis=(1, 2)).max() > 0.05, "the new module's red towers are not in the images"
+    bad = dict(table, route_schedule=["nowhere"])
+    path.write_text(json.dumps(bad))
+    with pytest.raises(ValueError, match="route_schedule"):
+        render_world("urban", cfg, 0, cache=Cache(enabled=False))
+
+
+def test_mujoco_gl_empty_counts_as_unset():
+    env = dict(os.environ, MUJOCO_GL="", PYOPENGL_PLATFORM="")
+    out = subprocess.run([sys.executable, "-c", "import os, selfhelp_env; print(os.environ['MUJOCO_GL'], os.environ['PYOPENGL_PLATFORM'])"],
+                         capture_output=True, text=True, env=env, timeout=120)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.split() == ["egl", "egl"]
+
+
+USER_CONTEXT_FORK = textwrap.dedent(
+    """
+    import os, sys
+    IMPORT_FIRST = sys.argv[1] == "1"
+    os.environ["MUJOCO_GL"] = "egl"; os.environ["PYOPENGL_PLATFORM"] = "egl"
+    if IMPORT_FIRST:
+        import selfhelp_env
+    import mujoco
+    m = mujoco.MjModel.from_xml_string('<mujoco><worldbody><geom size="1"/></worldbody></mujoco>')
+    r = mujoco.Renderer(m, 32, 32); r.render(); r.close()   # the user's own context, not the package's
+    pid = os.fork()
+    if pid == 0:
+        from selfhelp_env.cache import Cache
+        from selfhelp_env.world import WorldConfig, render_world
+        try:
+            render_world("college", WorldConfig.from_preset("tiny", n_college=2, width=64, height=48), 1, cache=Cache(enabled=False))
+        except RuntimeError as exc:
+            os._exit(0 if "spawn" in str(exc) and "fork" in str(exc) else 3)
+        os._exit(4)
+    _, status = os.waitpid(pid, 0)
+    sys.exit(os.waitstatus_to_exitcode(status))
+    """
+)
+
+
+@pytest.mark.parametrize("import_first", ["1", "0"])
+def test_fork_after_a_user_gl_context_raises(import_first):
+    try:
+        proc = subprocess.run([sys.executable, "-c", USER_CONTEXT_FORK, import_first], capture_output=True, text=True, timeout=120)
+    except subprocess.TimeoutExpired:
+        pytest.fail("rendering after fork (user's context) hung instead of raising")
+    assert proc.returncode == 0, proc.stderr[-2000:]

@@ -1,4 +1,6 @@
-"""``selfhelp sheet``: a labelled 4 x 4 contact sheet of 16 images spread along a world's route."""
+"""``selfhelp sheet``: a labelled 4 x 4 contact sheet of 16 images spread along a world's route,
+or (``--per-style``) one row of images per town style of the world (e.g. ``--world urban``, which
+holds every style)."""
 
 from __future__ import annotations
 
@@ -9,6 +11,8 @@ import numpy as np
 
 from selfhelp_env import _config
 
+IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp")  # what OpenCV writes here
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from selfhelp_env.world.config import WORLD_NAMES
@@ -16,7 +20,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--world", default="citycentre", help=f"world name: {', '.join(WORLD_NAMES)}")
     parser.add_argument("--preset", default="tiny", help=f"size preset: {', '.join(_config.PRESET_NAMES)}")
     parser.add_argument("--seed", type=int, default=0, help="world seed")
-    parser.add_argument("--out", required=True, help="PNG file to write")
+    parser.add_argument("--out", required=True, help=f"image file to write ({', '.join(IMAGE_SUFFIXES)})")
+    parser.add_argument("--per-style", action="store_true", help="one row of --cols images per town style")
+    parser.add_argument("--cols", type=int, default=4, help="images per row (1-12)")
     parser.add_argument("--cache-dir", default=None, help="artefact cache directory (default: the user cache)")
     parser.add_argument("--no-cache", action="store_true", help="render without reading or writing the cache")
 
@@ -46,6 +52,18 @@ def sheet_indices(n: int, k: int = 16) -> np.ndarray:
     return np.unique(np.round(np.linspace(0, n - 1, min(k, n))).astype(np.int64))
 
 
+def style_rows(styles: np.ndarray, cols: int) -> tuple[np.ndarray, list[str]]:
+    """Up to ``cols`` image indices per style (spread over that style's images), styles in order of
+    first appearance; ``(indices, labels)``."""
+    idx, labels = [], []
+    for style in dict.fromkeys(np.asarray(styles).tolist()):
+        mine = np.flatnonzero(styles == style)
+        pick = mine[sheet_indices(len(mine), cols)]
+        idx.extend(pick.tolist() + [-1] * (cols - len(pick)))
+        labels.extend([f"{style} #{i}" for i in pick] + [""] * (cols - len(pick)))
+    return np.asarray(idx, np.int64), labels
+
+
 def run(args: argparse.Namespace) -> int:
     import cv2
 
@@ -54,18 +72,28 @@ def run(args: argparse.Namespace) -> int:
 
     check_world(args.world, "--world")
     _config.check_preset(args.preset, "--preset")
+    cols = _config.check_int("--cols", args.cols, 1, 12)
+    out = _config.check_output_file("--out", args.out, IMAGE_SUFFIXES)
+    if not args.no_cache:
+        _config.check_cache_dir("--cache-dir", args.cache_dir)
     config = WorldConfig.from_preset(args.preset)
     cache = Cache(args.cache_dir, enabled=not args.no_cache)
     images = render_world(args.world, config, args.seed, cache=cache, progress=True)
-    idx = sheet_indices(len(images))
-    labels = []
-    for i in idx:
-        part = f"s{images.sections[i]}/p{images.passes[i]}" if args.world == "citycentre" else f"p{images.passes[i]}"
-        labels.append(f"#{i} {images.themes[i]} {part}")
-    sheet = contact_sheet(images.images[idx], labels)
-    out = Path(args.out)
+    if args.per_style:
+        idx, labels = style_rows(images.styles, cols)
+        tiles = np.where((idx >= 0)[:, None, None, None], images.images[np.maximum(idx, 0)], 245).astype(np.uint8)
+        sheet = contact_sheet(tiles, labels, cols=cols)
+        what = f"{len(set(images.styles.tolist()))} styles"
+    else:
+        idx = sheet_indices(len(images), 4 * cols)
+        labels = []
+        for i in idx:
+            part = f"s{images.sections[i]}/p{images.passes[i]}" if args.world == "citycentre" else f"p{images.passes[i]}"
+            labels.append(f"#{i} {images.styles[i]} {part}")
+        sheet = contact_sheet(images.images[idx], labels, cols=cols)
+        what = f"{len(idx)} of {len(images)} images"
     out.parent.mkdir(parents=True, exist_ok=True)
     if not cv2.imwrite(str(out), cv2.cvtColor(sheet, cv2.COLOR_RGB2BGR)):
-        raise ValueError(f"--out={args.out!r}: could not write the PNG")
-    print(f"wrote {out} ({len(idx)} of {len(images)} {args.world} images, preset {args.preset}, seed {args.seed})")
+        raise OSError(f"--out={args.out!r}: OpenCV could not write the image")
+    print(f"wrote {out} ({what} of {args.world}, preset {args.preset}, seed {args.seed})")
     return 0

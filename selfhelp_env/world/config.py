@@ -8,6 +8,7 @@ from typing import Any
 from selfhelp_env import _config
 
 WORLD_NAMES = ("urban", "college", "citycentre")
+LAYOUTS = ("towns", "legacy")
 STRICT_HEADING_DEG = 45.0  # view directions of a strict ground-truth pair differ by less than this
 THEMES = ("brick", "modern", "medieval", "plaster", "shops", "park", "plaza")
 
@@ -34,6 +35,14 @@ class WorldConfig:
     ``gt_radius + route_spacing + revisit_lateral``, so the neighbouring frames of a true revisit
     count; :func:`selfhelp_env.world.groundtruth.pose_pairs` is the rule). Revisits are driven ``revisit_lateral`` metres and ``revisit_yaw_deg`` degrees
     off the first pass, in other light. Geoms farther than ``view_distance`` are culled.
+
+    World v2 (``layout="towns"``, the default): towns of the styles of the style table
+    ``style_table`` (a path; ``""``: ``assets/styles.json``). The repository (``urban``) is a
+    mixture of every style with ``repository_weights`` (pairs ``(style, weight)`` or a dict;
+    empty: the table's), the route (``citycentre``) moves through the styles of
+    ``route_schedule`` section by section (empty: the table's); see
+    :mod:`selfhelp_env.world.towns`. ``layout="legacy"`` is the single-generator world of the
+    first results (themes of :data:`THEMES`; the style fields are ignored).
     """
 
     width: int = 320
@@ -55,6 +64,10 @@ class WorldConfig:
     view_distance: float = 70.0
     block: float = 32.0
     street_width: float = 18.0
+    layout: str = "towns"
+    style_table: str = ""
+    repository_weights: tuple = ()
+    route_schedule: tuple = ()
 
     PRESETS = PRESETS  # type: ignore[misc]  (class attribute, not a field)
 
@@ -85,6 +98,22 @@ class WorldConfig:
             gt_tolerance_radius=c.check_float("gt_tolerance_radius", self.gt_tolerance_radius, checked["gt_radius"], 100.0),
             gt_tolerance_deg=c.check_float("gt_tolerance_deg", self.gt_tolerance_deg, STRICT_HEADING_DEG, 180.0),
         )
+        checked["layout"] = c.check_choice("layout", self.layout, LAYOUTS)
+        if not isinstance(self.style_table, str):
+            raise ValueError(f"style_table={self.style_table!r} must be a path string ('' for the packaged table)")
+        weights = self.repository_weights
+        weights = tuple(weights.items()) if isinstance(weights, dict) else tuple(tuple(p) for p in weights)
+        for pair in weights:
+            if len(pair) != 2 or not isinstance(pair[0], str):
+                raise ValueError(f"repository_weights={self.repository_weights!r} must be (style, weight) pairs or a dict")
+        checked["repository_weights"] = tuple(sorted((s_, c.check_float(f"repository_weights[{s_!r}]", w, 0.0, 1e6))
+                                                     for s_, w in weights))
+        if weights and sum(w for _, w in checked["repository_weights"]) <= 0:
+            raise ValueError(f"repository_weights={self.repository_weights!r}: the weights must not all be 0")
+        schedule = (self.route_schedule,) if isinstance(self.route_schedule, str) else tuple(self.route_schedule)
+        if not all(isinstance(s_, str) and s_ for s_ in schedule):
+            raise ValueError(f"route_schedule={self.route_schedule!r} must be a sequence of style names")
+        checked["route_schedule"] = schedule
         for name, value in checked.items():  # store the checked (converted) values
             object.__setattr__(self, name, value)
 

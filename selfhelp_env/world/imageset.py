@@ -21,16 +21,62 @@ WORLD_VERSION = "world-v3"  # bump whenever rendered pixels, poses or ground tru
 _WORLD_INDEX = {name: i for i, name in enumerate(WORLD_NAMES)}
 
 
-def texture_pool(name: str, seed: int):
-    """The seeded texture pool of world ``name`` (the same for the renderer and the benchmark)."""
+def _pool_seed(name: str, seed: int) -> int:
+    return int(np.random.default_rng([seed, 31, _WORLD_INDEX[name]]).integers(2**31))
+
+
+def texture_pool(name: str, seed: int, recipes: tuple | None = None):
+    """The seeded texture pool of world ``name`` (the same for the renderer and the benchmark):
+    the legacy kinds, or the style table's ``recipes`` (world v2)."""
     from selfhelp_env.world import textures
 
-    return textures.make_pool(int(np.random.default_rng([seed, 31, _WORLD_INDEX[name]]).integers(2**31)))
+    if recipes is None:
+        return textures.make_pool(_pool_seed(name, seed))
+    # world v2: one texture family per style and scenario seed, shared by the three worlds (a
+    # style's towns are built of the same materials; the buildings, tints and layout differ)
+    return textures.make_recipe_pool(int(np.random.default_rng([seed, 32]).integers(2**31)), tuple(recipes))
 
 
 def scene_seed(name: str, seed: int) -> int:
     """The seed of world ``name``'s scene instances (tints, placements)."""
     return seed * 7 + _WORLD_INDEX[name]
+
+
+def style_table(config: WorldConfig):
+    """The style table of a towns world (``None`` for the legacy layout)."""
+    if config.layout == "legacy":
+        return None
+    from selfhelp_env.world.styles import load_table
+
+    table = load_table(config.style_table or None)
+    table.check_styles("repository_weights", [s for s, _ in config.repository_weights])
+    table.check_styles("route_schedule", config.route_schedule)
+    return table
+
+
+def make_world_scene(name: str, config: WorldConfig, seed: int):
+    """Layout, texture pool and scene spec of world ``name``: ``(layout, spec)``."""
+    table = style_table(config)
+    if table is None:
+        from selfhelp_env.world.layout import make_layout
+        from selfhelp_env.world.scene import build_scene
+
+        layout = make_layout(name, config, seed)
+        return layout, build_scene(layout, config, texture_pool(name, seed), scene_seed(name, seed))
+    from selfhelp_env.world import towns
+
+    layout = towns.make_layout(name, config, seed, table)
+    pool = texture_pool(name, seed, table.recipes(towns.layout_styles(layout)))
+    return layout, towns.build_scene(layout, config, pool, scene_seed(name, seed), table)
+
+
+def image_labels(layout) -> tuple[np.ndarray, np.ndarray]:
+    """``(themes, styles)`` of a layout's images (legacy: the styles are the themes)."""
+    names = getattr(layout, "image_theme_names", None)
+    if names is None:
+        themes = np.array([THEMES[int(t)] for t in layout.image_themes], dtype="<U16")
+        return themes, themes
+    return np.asarray(names).astype("<U16"), np.asarray(layout.image_styles).astype("<U16")
 
 
 ARRAY_FIELDS = ("images", "positions", "headings", "ids", "passes", "sections", "themes", "gt_pairs",
@@ -105,23 +151,20 @@ class ImageSet:
 
 
 def world_key(name: str, config: WorldConfig, seed: int) -> str:
-    """The cache key of a rendered world."""
-    return _config.config_key(config, name, int(seed), WORLD_VERSION)
+    """The cache key of a rendered world (towns: with the style table's content hash)."""
+    table = style_table(config)
+    return _config.config_key(config, name, int(seed), WORLD_VERSION, table.digest if table is not None else "legacy")
 
 
 def build_world(name: str, config: WorldConfig, seed: int, progress: bool = False,
                 stats: dict[str, Any] | None = None) -> ImageSet:
     """Lay out, compile and render world ``name`` (no cache). ``stats`` receives timings."""
-    from selfhelp_env.world.layout import make_layout
     from selfhelp_env.world.render import CityRenderer, check_gl_process, compile_model
-    from selfhelp_env.world.scene import build_scene
 
     check_gl_process()  # fail fast in a forked child, before any work
     t0 = time.perf_counter()
-    layout = make_layout(name, config, seed)
-    pool = texture_pool(name, seed)
+    layout, spec = make_world_scene(name, config, seed)
     t1 = time.perf_counter()
-    spec = build_scene(layout, config, pool, scene_seed(name, seed))
     model = compile_model(spec)
     t2 = time.perf_counter()
     n = len(layout.positions)
@@ -135,20 +178,21 @@ def build_world(name: str, config: WorldConfig, seed: int, progress: bool = Fals
         t3 = time.perf_counter()
         for i in iterator:
             images[i] = r.render(layout.positions[i], float(layout.headings[i]), int(layout.light[i]),
-                                 float(layout.light_jitter[i]), occluder=float(layout.occluder[i]))
+                                 float(layout.light_jitter[i]), occluder=float(layout.occluder[i]),
+                                 variant=int(layout.passes[i]))
     t4 = time.perf_counter()
     if stats is not None:
-        stats.update(layout_textures_s=t1 - t0, compile_s=t2 - t1, context_s=t3 - t2, render_s=t4 - t3,
+        stats.update(layout_scene_s=t1 - t0, compile_s=t2 - t1, context_s=t3 - t2, render_s=t4 - t3,
                      ngeom=int(model.ngeom), ntex=int(model.ntex), nmat=int(model.nmat), images=n)
-    themes = np.array([THEMES[int(t)] for t in layout.image_themes], dtype="<U8")
+    themes, styles = image_labels(layout)
     tolerant = pose_pairs(layout.positions, layout.headings, config.gt_tolerance_radius, config.gt_tolerance_deg,
                           config.gt_window) if name == "citycentre" else np.zeros((0, 2), np.int64)
-    log.info("world %s: %d images, %d geoms, %d textures, %d materials; compile %.2fs, render %.2fs (%.1f fps)",
-             name, n, model.ngeom, model.ntex, model.nmat, t2 - t1, t4 - t3, n / max(t4 - t3, 1e-9))
+    log.info("world %s: %d images, %d geoms, %d textures, %d materials; scene %.2fs, compile %.2fs, render %.2fs (%.1f fps)",
+             name, n, model.ngeom, model.ntex, model.nmat, t1 - t0, t2 - t1, t4 - t3, n / max(t4 - t3, 1e-9))
     return ImageSet(
         name=name, images=images, positions=layout.positions.astype(np.float64), headings=layout.headings.astype(np.float64),
         ids=np.arange(n, dtype=np.int64), passes=layout.passes.astype(np.int64), sections=layout.sections.astype(np.int64),
-        themes=themes, gt_pairs=layout.gt_pairs.astype(np.int64), tolerant_pairs=tolerant, styles=themes,
+        themes=themes, gt_pairs=layout.gt_pairs.astype(np.int64), tolerant_pairs=tolerant, styles=styles,
     )
 
 

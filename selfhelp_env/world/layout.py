@@ -117,18 +117,29 @@ def assign_themes(name: str, grid: int, rng: np.random.Generator) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------- image themes (view ray)
-def view_themes(positions: np.ndarray, headings: np.ndarray, themes: np.ndarray, pitch: float, block: float,
-                tan_half: float = 0.7) -> tuple[np.ndarray, np.ndarray]:
-    """The theme of the first block the camera's central view ray meets (up to 80 m), and the
-    distance of an occluding facade plane (``inf`` if the view is not filled by a street frontage:
-    parks, plazas, views along streets, frontage ends)."""
+@dataclass
+class ViewHits:
+    """Where each camera's central view ray (up to 80 m) first meets a block: ``block`` (N, 2)
+    indices into a ``(G+1, G+1)`` block array, ``hit``, the distance ``dist``, whether it entered
+    through a west/east frontage (``on_x_side``), the offset ``along`` that frontage and the cosine
+    of the incidence angle (``normal_cos``)."""
+
+    hit: np.ndarray
+    block: np.ndarray
+    dist: np.ndarray
+    on_x_side: np.ndarray
+    along: np.ndarray
+    normal_cos: np.ndarray
+
+
+def view_hits(positions: np.ndarray, headings: np.ndarray, n: int, pitch: float, block: float) -> ViewHits:
+    """The first block each camera's central view ray meets in a city of ``n`` x ``n`` blocks."""
     d = np.arange(0.5, 80.0, 0.5)
     c, s_ = np.cos(headings)[:, None], np.sin(headings)[:, None]
     px = positions[:, None, 0] + c * d[None]
     py = positions[:, None, 1] + s_ * d[None]
     ci, cj = np.floor(px / pitch), np.floor(py / pitch)
     lx, ly = px - (ci + 0.5) * pitch, py - (cj + 0.5) * pitch
-    n = themes.shape[0]
     b = block / 2
     inside = (np.abs(lx) < b) & (np.abs(ly) < b) & (ci >= -1) & (ci < n - 1) & (cj >= -1) & (cj < n - 1)
     hit = inside.any(1)
@@ -136,18 +147,32 @@ def view_themes(positions: np.ndarray, headings: np.ndarray, themes: np.ndarray,
     rows = np.arange(len(positions))
     ti = np.clip(ci[rows, first].astype(np.int64) + 1, 0, n - 1)
     tj = np.clip(cj[rows, first].astype(np.int64) + 1, 0, n - 1)
-    theme = themes[ti, tj]
-    # occluder: a building frontage hit nearly head-on, wide enough to fill the view
     hx, hy = lx[rows, first], ly[rows, first]
     on_x_side = np.abs(hx) > np.abs(hy)  # the ray entered through a west/east frontage
-    along = np.where(on_x_side, hy, hx)
-    normal_cos = np.where(on_x_side, np.abs(c[:, 0]), np.abs(s_[:, 0]))
-    dist = d[first]
+    return ViewHits(hit=hit, block=np.stack([ti, tj], 1), dist=d[first], on_x_side=on_x_side,
+                    along=np.where(on_x_side, hy, hx), normal_cos=np.where(on_x_side, np.abs(c[:, 0]), np.abs(s_[:, 0])))
+
+
+def occluder_distance(h: ViewHits, fills: np.ndarray, block: float, tan_half: float, behind: np.ndarray | float = 0.8) -> np.ndarray:
+    """Distance of a facade plane that fills the view (``inf``: none): the ray meets a block whose
+    frontage is continuous (``fills``) nearly head-on, far enough from the frontage's ends; geoms
+    wholly beyond ``dist + behind`` are hidden."""
+    b = block / 2
+    margin = np.where(h.on_x_side, b - DEPTH_INSET, b)  # east/west runs are inset at the corners by the south/north buildings
+    full = h.hit & fills & (h.normal_cos > 0.97) & (
+        np.abs(h.along) + h.dist * tan_half * 1.15 + 1.0 < margin + np.where(h.on_x_side, DEPTH_INSET, 0.0))
+    return np.where(full, h.dist + behind, np.inf)
+
+
+def view_themes(positions: np.ndarray, headings: np.ndarray, themes: np.ndarray, pitch: float, block: float,
+                tan_half: float = 0.7) -> tuple[np.ndarray, np.ndarray]:
+    """The theme of the first block the camera's central view ray meets (up to 80 m), and the
+    distance of an occluding facade plane (``inf`` if the view is not filled by a street frontage:
+    parks, plazas, views along streets, frontage ends)."""
+    h = view_hits(positions, headings, themes.shape[0], pitch, block)
+    theme = themes[h.block[:, 0], h.block[:, 1]]
     street = np.isin(theme, [THEMES.index(t) for t in STREET_THEMES] + [THEMES.index("medieval")])
-    margin = np.where(on_x_side, b - DEPTH_INSET, b)  # east/west runs are inset at the corners by the south/north buildings
-    full = hit & street & (normal_cos > 0.97) & (np.abs(along) + dist * tan_half * 1.15 + 1.0 < margin + np.where(on_x_side, DEPTH_INSET, 0.0))
-    occluder = np.where(full, dist + 0.8, np.inf)
-    return theme, occluder
+    return theme, occluder_distance(h, street, block, tan_half)
 
 
 DEPTH_INSET = 8.0  # building depth (scene.DEPTH): corner buildings belong to the south/north frontages

@@ -13,9 +13,11 @@ import logging
 import math
 import os
 
-import selfhelp_env  # noqa: F401  (sets MUJOCO_GL=egl before mujoco is imported)
+from selfhelp_env import _gl
 
-import mujoco
+_gl.configure()  # the GL backend, before mujoco is imported
+
+import mujoco  # noqa: E402
 import numpy as np
 
 from selfhelp_env.world.config import WorldConfig
@@ -27,29 +29,10 @@ log = logging.getLogger(__name__)
 VISIBLE_GROUP = 0
 HIDDEN_GROUP = 5
 
-_GL_OWNER_PID: int | None = None  # pid of the process that created the first GL context
-
-
 def check_gl_process() -> None:
-    """Raise ``RuntimeError`` if this process is a forked child of a process that already created
-    a GL context (rendering here would hang Mesa llvmpipe/EGL forever)."""
-    pid = os.getpid()
-    if _GL_OWNER_PID is not None and _GL_OWNER_PID != pid:
-        _check_gl_process()
-
-
-def _check_gl_process() -> None:
-    """Raise instead of hanging: Mesa (llvmpipe/EGL) deadlocks when a forked child of a process
-    that already created a GL context creates or uses one."""
-    global _GL_OWNER_PID
-    pid = os.getpid()
-    if _GL_OWNER_PID is not None and _GL_OWNER_PID != pid:
-        raise RuntimeError(
-            f"selfhelp_env.world: this process (pid {pid}) was forked from pid {_GL_OWNER_PID}, which had already "
-            "created an OpenGL context; rendering here would hang Mesa forever. Start rendering workers with the "
-            "'spawn' or 'forkserver' start method, e.g. multiprocessing.get_context('spawn').Pool(...) or "
-            "concurrent.futures.ProcessPoolExecutor(mp_context=multiprocessing.get_context('spawn')).")
-    _GL_OWNER_PID = pid
+    """Raise ``RuntimeError`` if this process is a forked child of a process that had created a GL
+    context (rendering here would hang Mesa llvmpipe/EGL forever); see :mod:`selfhelp_env._gl`."""
+    _gl.check_fork()
 
 
 def compile_model(spec: SceneSpec) -> mujoco.MjModel:
@@ -64,8 +47,15 @@ def compile_model(spec: SceneSpec) -> mujoco.MjModel:
     model.geom_type[sl] = spec.geom_type
     model.geom_size[sl] = spec.geom_size
     model.geom_pos[sl] = spec.geom_pos
-    half = spec.geom_yaw / 2
-    model.geom_quat[sl] = np.stack([np.cos(half), np.zeros_like(half), np.zeros_like(half), np.sin(half)], 1)
+    if spec.geom_mat is None:
+        half = spec.geom_yaw / 2
+        model.geom_quat[sl] = np.stack([np.cos(half), np.zeros_like(half), np.zeros_like(half), np.sin(half)], 1)
+    else:
+        quat = np.empty((n, 4))
+        flat = np.ascontiguousarray(spec.geom_mat.reshape(n, 9))
+        for k in range(n):
+            mujoco.mju_mat2Quat(quat[k], flat[k])
+        model.geom_quat[sl] = quat
     names = {}
     for name in set(spec.geom_material):
         names[name] = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_MATERIAL, name) if name else -1
@@ -108,11 +98,20 @@ class CityRenderer:
         # the city's geoms are static world geoms: write their global poses once
         n = len(spec.radii)
         self.data.geom_xpos[1:n + 1] = spec.geom_pos
-        c, s_ = np.cos(spec.geom_yaw), np.sin(spec.geom_yaw)
-        z, o = np.zeros(n), np.ones(n)
-        self.data.geom_xmat[1:n + 1] = np.stack([c, -s_, z, s_, c, z, z, z, o], 1)
+        if spec.geom_mat is None:
+            c, s_ = np.cos(spec.geom_yaw), np.sin(spec.geom_yaw)
+            z, o = np.zeros(n), np.ones(n)
+            self.data.geom_xmat[1:n + 1] = np.stack([c, -s_, z, s_, c, z, z, z, o], 1)
+        else:
+            self.data.geom_xmat[1:n + 1] = spec.geom_mat.reshape(n, 9)
+        # pass masks: geoms drawn only on some passes (parked cars); index 0 is the backdrop
+        mask = np.full(n + 1, 0xFF, np.int64)
+        if spec.geom_passmask is not None:
+            mask[1:] = spec.geom_passmask
+        self._passmask = mask
+        self._varies = spec.geom_passmask is not None and bool(np.any(mask != 0xFF))
         self.cam_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, "eye")
-        _check_gl_process()
+        check_gl_process()
         try:
             self.renderer = mujoco.Renderer(self.model, config.height, config.width, max_geom=self.model.ngeom + 64)
         except mujoco.FatalError as exc:
@@ -199,7 +198,7 @@ class CityRenderer:
             parts.append(self._sorted[a:b])
         return np.concatenate(parts)
 
-    def cull(self, position: np.ndarray, heading: float, occluder: float = math.inf) -> int:
+    def cull(self, position: np.ndarray, heading: float, occluder: float = math.inf, variant: int = 0) -> int:
         """Hide geoms outside the view distance, behind or beside the camera, or wholly behind an
         occluding facade ``occluder`` metres ahead; returns the number of visible geoms. Only the
         geoms near the camera are tested, and only group changes are written to the model (call
@@ -216,6 +215,8 @@ class CityRenderer:
         reach = self.config.view_distance + r
         vis = (dist2 < reach * reach) & (fwd > -r) & (lat < (fwd + r) * self.tan_half + r) & (fwd - r < occluder)
         vis |= self.always[cand]
+        if self._varies:
+            vis &= ((self._passmask[cand] >> (int(variant) % 8)) & 1).astype(bool)
         now = cand[vis]
         groups = self.model.geom_group
         groups[self._visible] = HIDDEN_GROUP
@@ -235,15 +236,16 @@ class CityRenderer:
         self.data.geom_xmat[self.backdrop] = np.stack([mat[:, 0], f, mat[:, 1]], 1).reshape(-1)
 
     def render(self, position, heading: float, light: int = 0, jitter: float = 0.0, cull: bool = True,
-               occluder: float = math.inf) -> np.ndarray:
-        """One RGB image (H, W, 3) uint8 from a camera at ``position`` looking along ``heading``."""
+               occluder: float = math.inf, variant: int = 0) -> np.ndarray:
+        """One RGB image (H, W, 3) uint8 from a camera at ``position`` looking along ``heading``;
+        ``variant`` (the pass) selects the geoms of that pass (parked cars differ between passes)."""
         if self.renderer is None:
             raise RuntimeError("renderer is closed")
-        _check_gl_process()
+        check_gl_process()
         self.set_light(light, jitter)
         self.place_camera(position, heading)
         if cull:
-            self.cull(np.asarray(position), heading, occluder)
+            self.cull(np.asarray(position), heading, occluder, variant)
             opt = self.opt_cull
         else:
             opt = self.opt_all

@@ -44,6 +44,8 @@ class SceneSpec:
     geom_rgba: np.ndarray  # (G, 4)
     radii: np.ndarray      # (G,) bounding radii (inf: never culled)
     extent: float
+    geom_mat: np.ndarray | None = None       # (G, 3, 3) full orientations (None: a yaw about z only)
+    geom_passmask: np.ndarray | None = None  # (G,) bit p set: drawn on pass p % 8 (None: always drawn)
 
 
 @dataclass

@@ -1,0 +1,448 @@
+"""World v2: towns of many styles, composed from the style table and MJCF modules of ``assets/``.
+
+Layouts (same street grid, camera slots and route machinery as :mod:`~selfhelp_env.world.layout`):
+
+- ``urban`` (the repository): a mixture of towns of every style. The city is cut into districts of
+  2 x 2 blocks; districts get styles by quota in proportion to the repository weights
+  (``WorldConfig.repository_weights``, default the table's), so the images' style shares follow
+  the weights.
+- ``college`` (Fig. 7): the same, with the table's ``college_weights`` (medieval college and parkland).
+- ``citycentre`` (the route): one town whose sections move through districts of the styles of the
+  section schedule (``WorldConfig.route_schedule``, default the table's ``route_schedule``,
+  stretched over the sections): a block takes the style of the section in which the drive first
+  sees it. Revisits come in other light (evening, overcast) and see other parked cars.
+
+Each block's type (``street`` with buildings, or ``open``: parks, plazas, quays, quads) is drawn
+by the style's block probabilities. The scene is assembled by stamping module geoms (see
+:mod:`selfhelp_env.world.styles`) into arrays that :func:`~selfhelp_env.world.render.compile_model`
+writes into placeholder geoms.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from selfhelp_env.world import layout as L
+from selfhelp_env.world.config import WorldConfig
+from selfhelp_env.world.scene import GEOM_TYPES, MAX_MATERIALS, MAX_TEXTURES, PAVEMENT, SceneSpec, _frontages, _mjcf
+from selfhelp_env.world.styles import SLOT_PREFIX, Module, StyleTable, rot_z
+
+CUBE_KINDS = ("foliage", "bark", "hedge")  # textures mapped on ellipsoids and cylinders: cube maps
+ALL_PASSES = 0xFF  # pass mask of geoms present on every pass (bit p: drawn on pass p % 8)
+
+
+@dataclass
+class TownLayout(L.Layout):
+    """A :class:`~selfhelp_env.world.layout.Layout` whose blocks have a style and a block type:
+    ``themes[i, j]`` indexes ``kinds``, a list of ``(style, block index in the style)``."""
+
+    kinds: list = field(default_factory=list)
+    image_styles: np.ndarray = field(default_factory=lambda: np.zeros(0, "<U16"))
+    image_theme_names: np.ndarray = field(default_factory=lambda: np.zeros(0, "<U16"))
+
+
+# --------------------------------------------------------------------------- layouts
+def _weights(config: WorldConfig, table: StyleTable, name: str) -> dict[str, float]:
+    if name == "college":
+        return dict(table.college_weights)
+    return dict(config.repository_weights) if config.repository_weights else dict(table.repository_weights)
+
+
+def route_styles(config: WorldConfig, table: StyleTable) -> tuple[str, ...]:
+    """The style of each route section (the schedule stretched over ``n_sections``)."""
+    sched = tuple(config.route_schedule) if config.route_schedule else table.route_schedule
+    S, K = config.n_sections, len(sched)
+    return tuple(sched[min(K - 1, s * K // S)] for s in range(S))
+
+
+def _block_kinds(table: StyleTable, block_style: np.ndarray, names: list[str], rng: np.random.Generator):
+    """Draw each block's type from its style's block probabilities; ``(codes, kinds)``."""
+    kinds: list[tuple[str, int]] = []
+    index: dict[tuple[str, int], int] = {}
+    codes = np.empty(block_style.shape, np.int64)
+    u = rng.random(block_style.shape)
+    for pos in np.ndindex(block_style.shape):
+        style = names[int(block_style[pos])]
+        cum = np.cumsum([b["p"] for b in table.styles[style]["blocks"]])
+        k = (style, int(min(np.searchsorted(cum, u[pos] * cum[-1], side="right"), len(cum) - 1)))
+        if k not in index:
+            index[k] = len(kinds)
+            kinds.append(k)
+        codes[pos] = index[k]
+    return codes, kinds
+
+
+def _finish(layout: L.Layout, config: WorldConfig, table: StyleTable, codes: np.ndarray, kinds: list) -> TownLayout:
+    """Image styles, themes and occluders of a layout's poses, given its blocks."""
+    h = L.view_hits(layout.positions, layout.headings, codes.shape[0], layout.pitch, layout.block)
+    img_codes = codes[h.block[:, 0], h.block[:, 1]]
+    fills = np.zeros(len(kinds), bool)
+    behind = np.zeros(len(kinds))
+    for k, (style, b) in enumerate(kinds):
+        blk = table.styles[style]["blocks"][b]
+        if blk["type"] == "street" and blk["gap"][1] == 0:  # a continuous frontage
+            fills[k] = True
+            behind[k] = float(blk["setback"][1]) + 0.8
+    occ = L.occluder_distance(h, fills[img_codes], layout.block, L._tan_half(config), behind[img_codes])
+    data = {k: getattr(layout, k) for k in L.Layout.__dataclass_fields__}
+    data.update(themes=codes, image_themes=img_codes, occluder=occ)
+    styles = np.array([kinds[c][0] for c in img_codes], dtype="<U16")
+    theme_names = np.array([table.styles[kinds[c][0]]["blocks"][kinds[c][1]].get("theme", kinds[c][0]) for c in img_codes], "<U16")
+    return TownLayout(**data, kinds=kinds, image_styles=styles, image_theme_names=theme_names)
+
+
+def repository_layout(name: str, config: WorldConfig, seed: int, table: StyleTable) -> TownLayout:
+    """``urban`` or ``college``: the legacy camera slots over a city of styled districts."""
+    base = L.repository_layout(name, config, seed)  # poses (its block themes are ignored)
+    weights = {s: w for s, w in _weights(config, table, name).items() if w > 0}
+    names = list(weights)
+    rng = np.random.default_rng([seed, 13, L.WORLD_INDEX[name]])
+    n = base.grid + 1
+    size = 2 if (n // 2) ** 2 >= 2 * len(names) else 1  # districts of 2 x 2 blocks, single blocks in a small city
+    dist = L._districts(n, size, rng)
+    ids, inv = np.unique(dist, return_inverse=True)
+    inv = inv.reshape(n, n)
+    # the images' style shares follow the weights: districts in decreasing order of the images that
+    # see them go to the style furthest below its share of the images so far
+    h = L.view_hits(base.positions, base.headings, n, base.pitch, base.block)
+    seen = np.bincount(inv[h.block[:, 0], h.block[:, 1]], minlength=len(ids)).astype(np.float64)
+    share = np.array([weights[s_] for s_ in names], np.float64)
+    share /= share.sum()
+    order = sorted(rng.permutation(len(ids)), key=lambda d: -seen[d])
+    got = np.zeros(len(names))
+    per_district = np.empty(len(ids), np.int64)
+    for d in order:
+        if seen[d] == 0:  # seen by no image: drawn by the weights
+            per_district[d] = int(rng.choice(len(names), p=share))
+            continue
+        k = int(np.argmax(share * (got.sum() + seen[d]) - got))
+        per_district[d] = k
+        got[k] += seen[d]
+    block_style = per_district[inv]
+    codes, kinds = _block_kinds(table, block_style, names, rng)
+    return _finish(base, config, table, codes, kinds)
+
+
+def tour_edges(n_edges: int, rng: np.random.Generator) -> tuple[list[tuple], int]:
+    """The route's directed edges and grid size: a drive east along a spine street that, every one
+    or two blocks, circles the block on its right (clockwise: the left-looking camera sees four
+    other blocks) and re-drives one or two streets of the loop in the same direction (the loop
+    closures), then moves on. The drive keeps reaching new blocks, so its sections move through
+    districts; every district has revisits."""
+    y = 1
+    route: list[tuple] = []
+    x = 0
+    while len(route) < n_edges:
+        for _ in range(int(rng.integers(1, 3))):  # transit along the spine
+            route.append(((x, y), (x + 1, y)))
+            x += 1
+        p, r, d = (x, y), (0, -1), (1, 0)
+        loop = [(p, (p[0] + r[0], p[1] + r[1])), ((p[0] + r[0], p[1] + r[1]), (p[0] + r[0] - d[0], p[1] + r[1] - d[1])),
+                ((p[0] + r[0] - d[0], p[1] + r[1] - d[1]), (p[0] - d[0], p[1] - d[1])), ((p[0] - d[0], p[1] - d[1]), p)]
+        route.extend(loop)  # the last loop edge re-drives the spine street just driven
+        if rng.random() < 0.35:  # and, sometimes, the loop's first street again, then back to the spine
+            route.append(loop[0])
+            q = loop[0][1]
+            route.extend([(q, (q[0] + 1, q[1])), ((q[0] + 1, q[1]), (x + 1, y))])
+            x += 1
+    grid = x + 3
+    return route, grid
+
+
+def route_layout(config: WorldConfig, seed: int, table: StyleTable) -> TownLayout:
+    """``citycentre``: the :func:`tour_edges` drive (revisits in every district), its blocks styled
+    by the section schedule: a block takes the style of the section in which the drive first sees
+    it, blocks it never sees the style of the nearest seen block."""
+    n, S = config.n_citycentre, config.n_sections
+    sec_styles = route_styles(config, table)
+    names = list(dict.fromkeys(sec_styles))
+    pitch = config.block + config.street_width
+    n_edges = int(math.ceil((n * config.route_spacing + config.route_spacing) / pitch)) + 1
+    rng = np.random.default_rng([seed, 12])
+    edges, grid = tour_edges(n_edges, rng)
+    themes = np.zeros((grid + 1, grid + 1), np.int64)
+    base = L._sample_route(config, grid, pitch, themes, edges, rng)
+    h = L.view_hits(base.positions, base.headings, grid + 1, pitch, config.block)
+    first = np.full((grid + 1, grid + 1), -1, np.int64)
+    for i in np.flatnonzero(h.hit):
+        bi, bj = h.block[i]
+        if first[bi, bj] < 0:
+            first[bi, bj] = base.sections[i]
+    seen = np.argwhere(first >= 0)
+    block_style = np.empty_like(first)
+    for pos in np.ndindex(first.shape):
+        sec = first[pos]
+        if sec < 0:
+            sec = first[tuple(seen[np.argmin(np.abs(seen - np.asarray(pos)).max(1))])] if len(seen) else 0
+        block_style[pos] = names.index(sec_styles[int(sec)])
+    codes, kinds = _block_kinds(table, block_style, names, np.random.default_rng([seed, 14]))
+    return _finish(base, config, table, codes, kinds)
+
+
+def make_layout(name: str, config: WorldConfig, seed: int, table: StyleTable) -> TownLayout:
+    if name == "citycentre":
+        return route_layout(config, seed, table)
+    return repository_layout(name, config, seed, table)
+
+
+def layout_styles(layout: TownLayout) -> tuple[str, ...]:
+    """The styles whose blocks appear in the layout (their textures go into the pool)."""
+    return tuple(sorted({k[0] for k in layout.kinds}))
+
+
+# --------------------------------------------------------------------------- scene assembly
+class _Stamper:
+    """Collects geoms (as arrays) and the textures/materials they use."""
+
+    def __init__(self, pool: dict[str, list[np.ndarray]], rng: np.random.Generator) -> None:
+        self.pool, self.rng = pool, rng
+        self.tex_names: dict[tuple[str, int], str] = {}
+        self.textures: list[tuple[str, np.ndarray, bool]] = []
+        self.materials: dict[tuple, str] = {}
+        self.parts: list[tuple] = []  # (type, size, pos, mat, material names, rgba, mask)
+
+    def material(self, kind: str, index: int, repeat=(1.0, 1.0), uniform: bool = False) -> str:
+        n = len(self.pool[kind])
+        tname = f"t_{kind}_{index % n}"
+        if (kind, index % n) not in self.tex_names:
+            self.tex_names[(kind, index % n)] = tname
+            self.textures.append((tname, self.pool[kind][index % n], kind in CUBE_KINDS))
+        rx, ry = (float(repeat[0]), float(repeat[1])) if uniform else (_q(repeat[0]), _q(repeat[1]))
+        key = (tname, rx, ry, 0.1, uniform)
+        if key not in self.materials:
+            self.materials[key] = f"m{len(self.materials)}"
+        return self.materials[key]
+
+    def box(self, size, pos, yaw: float, material: str, rgba=(1.0, 1.0, 1.0, 1.0), gtype: str = "box",
+            mask: int = ALL_PASSES) -> None:
+        self.parts.append((np.array([GEOM_TYPES[gtype]], np.int32), np.array([size], np.float64), np.array([pos], np.float64),
+                           rot_z(yaw)[None], [material], np.array([rgba], np.float64), np.array([mask], np.int64)))
+
+    def stamp(self, m: Module, origin, yaw: float, slots: dict[str, str], kx: float = 1.0, scale: float = 1.0,
+              tint=(1.0, 1.0, 1.0), mask: int = ALL_PASSES) -> None:
+        """A module instance: its geoms stretched by ``kx`` along x, scaled by ``scale``, rotated
+        by ``yaw`` about z and moved to ``origin``; textures drawn once per instance."""
+        R = rot_z(yaw)
+        local = m.pos * np.array([kx * scale, scale, scale])
+        pos = np.asarray(origin, np.float64)[None] + local @ R.T
+        size = m.size * scale
+        stretch_x = np.zeros(len(m), bool)  # geoms whose own x axis is stretched (their texture repeats with it)
+        if kx != 1.0:
+            along = np.abs(m.mat[:, 0, :]) > 0.999  # (K, 3): geom axis k lies along the module's x
+            boxlike = np.isin(m.type, (4, 6))
+            fac = np.ones_like(size)
+            fac[boxlike[:, None] & along] = kx
+            cyl = (m.type == 5) & along[:, 2]  # a cylinder lying along x: stretch its half-length
+            fac[cyl, 1] = kx
+            size = size * fac
+            stretch_x = boxlike & along[:, 0]
+        mats = np.einsum("ij,kjl->kil", R, m.mat)
+        draw = int(self.rng.integers(1 << 20))
+        names = []
+        for g, kind in enumerate(m.material):
+            kind = slots.get(kind[len(SLOT_PREFIX):], kind) if kind.startswith(SLOT_PREFIX) else kind
+            rx, ry = m.texrepeat[g]
+            names.append(self.material(kind, draw, (rx * kx if stretch_x[g] else rx, ry)))
+        rgba = m.rgba * np.array([*tint, 1.0])[None]
+        self.parts.append((m.type.copy(), size, pos, mats, names, rgba, np.full(len(m), mask, np.int64)))
+
+    def arrays(self):
+        types = np.concatenate([p[0] for p in self.parts])
+        size = np.concatenate([p[1] for p in self.parts])
+        pos = np.concatenate([p[2] for p in self.parts])
+        mats = np.concatenate([p[3] for p in self.parts])
+        names = [n for p in self.parts for n in p[4]]
+        rgba = np.concatenate([p[5] for p in self.parts])
+        mask = np.concatenate([p[6] for p in self.parts])
+        return types, size, pos, mats, names, rgba, mask
+
+
+def _q(r: float) -> float:
+    """Texture repeats on a coarse grid (fewer distinct materials): halves up to 4, then wholes."""
+    r = max(float(r), 0.5)
+    return round(r * 2) / 2 if r <= 4 else float(round(r))
+
+
+def _radii(types: np.ndarray, size: np.ndarray) -> np.ndarray:
+    box = np.sqrt((size ** 2).sum(1))
+    cyl = np.hypot(size[:, 0], size[:, 1])
+    return np.where(types == 6, box, np.where(types == 5, cyl, size.max(1)))
+
+
+def _tint(rng: np.random.Generator, amount: float) -> tuple[float, float, float]:
+    base = 1.0 - amount * rng.random()
+    t = base - 0.5 * amount * rng.random(3)
+    return tuple(float(v) for v in np.clip(t, 0.55, 1.0))
+
+
+def _uses_along(st: _Stamper, table: StyleTable, uses, f, lo: float, hi: float, out: float, slots, tint_amount: float,
+                rng: np.random.Generator, y_sign: float = 1.0, max_y: float | None = None) -> None:
+    """Module uses spaced ``every`` metres along frontage ``f`` from ``lo`` to ``hi``, their
+    origins ``out`` metres outside the frontage line (module +y: into the block)."""
+    for use in uses:
+        every = float(use.get("every", 1e9))
+        y = float(use.get("y", 0.0))
+        if max_y is not None and y > max_y:
+            continue
+        start = lo + float(use.get("at", every / 2))
+        for a in np.arange(start, hi - 0.5, every) if every < 1e8 else [lo + float(use.get("at", (hi - lo) / 2))]:
+            parked = bool(use.get("parked", False))
+            p = float(use.get("p", 1.0))
+            if parked:  # present on each pass with probability p: revisits see other cars
+                mask = int(np.packbits(rng.random(8) < p, bitorder="little")[0])
+                if mask == 0:
+                    continue
+            else:
+                if rng.random() >= p:
+                    continue
+                mask = ALL_PASSES
+            lo_s, hi_s = use.get("scale", (1.0, 1.0))
+            st.stamp(table.modules[use["module"]], f.point(float(a), out - y, 0.0), f.yaw, slots,
+                     scale=float(rng.uniform(lo_s, hi_s)), tint=_tint(rng, tint_amount), mask=mask)
+
+
+def _street_block(st: _Stamper, table: StyleTable, style: dict, blk: dict, fronts, rng: np.random.Generator) -> None:
+    slots0 = style.get("slots", {})
+    tint_amount = float(style.get("tint", 0.15))
+    bay, storey, depth = float(blk.get("bay", 3.5)), float(blk.get("storey", 3.5)), float(blk.get("depth", 8.0))
+    inset = depth + float(blk["setback"][1])
+    for k, f in enumerate(fronts):
+        start = -f.half + (inset if k >= 2 else 0.0)
+        end = f.half - (inset if k >= 2 else 0.0)
+        x = start + float(rng.uniform(*blk["gap"])) / 2
+        while x < end - 1.0:
+            nb = int(rng.integers(int(blk["bays"][0]), int(blk["bays"][1]) + 1))
+            w = min(nb * bay, end - x)
+            if end - (x + w) < bay and blk["gap"][1] == 0:  # absorb a sliver into this building
+                w = end - x
+            if w < 0.6 * bay:
+                break
+            nb = max(1, int(round(w / bay)))
+            ns = int(rng.integers(int(blk["storeys"][0]), int(blk["storeys"][1]) + 1))
+            sb = float(rng.uniform(*blk["setback"]))
+            a = x + w / 2
+            facade = str(blk["facade"][int(rng.integers(len(blk["facade"])))])
+            ground = str(blk["ground"][int(rng.integers(len(blk["ground"])))])
+            tint = _tint(rng, tint_amount)
+            rgba = (*tint, 1.0)
+            draw = int(rng.integers(1 << 20))
+            st.box((w / 2, depth / 2, storey / 2), f.point(a, -depth / 2 - sb, storey / 2), f.yaw,
+                   st.material(ground, draw, (nb * bay / 7.0, 1.0)), rgba)
+            h = (ns - 1) * storey
+            if h > 0:
+                st.box((w / 2, depth / 2, h / 2), f.point(a, -depth / 2 - sb, storey + h / 2), f.yaw,
+                       st.material(facade, draw, (nb * bay / 7.0, h / 7.0)), rgba)
+            slots = {"facade": facade, "ground": ground, **slots0}
+            eaves = storey + h
+            for use in blk.get("roof", []):
+                if rng.random() >= float(use.get("p", 1.0)):
+                    continue
+                m = table.modules[use["module"]]
+                if "repeat" in use:
+                    for ax in np.arange(-w / 2 + use["repeat"] / 2, w / 2, float(use["repeat"])):
+                        st.stamp(m, f.point(a + float(ax), -sb, eaves), f.yaw, slots, tint=tint)
+                else:
+                    kx = w / 2 if use.get("scale_x") else 1.0
+                    st.stamp(m, f.point(a + float(use.get("at", 0.0)) * (w / 7.0), -sb, eaves), f.yaw, slots, kx=kx, tint=tint)
+            for use in blk.get("facade_modules", []):
+                m = table.modules[use["module"]]
+                if "repeat" in use:
+                    for ax in np.arange(-w / 2 + 0.4, w / 2, float(use["repeat"])):
+                        if rng.random() < float(use.get("p", 1.0)):
+                            st.stamp(m, f.point(a + float(ax), -sb, 0.0), f.yaw, slots, tint=tint)
+                elif rng.random() < float(use.get("p", 1.0)):
+                    kx = w / 2 if use.get("scale_x") else 1.0
+                    st.stamp(m, f.point(a + float(use.get("at", 0.0)), -sb, 0.0), f.yaw, slots, kx=kx, tint=tint)
+            if blk.get("front"):
+                _uses_along(st, table, blk["front"], f, x - float(blk["gap"][0]) / 2, x + w, 0.0, slots, tint_amount, rng,
+                            max_y=max(sb - 0.8, 0.0))
+            x += w + float(rng.uniform(*blk["gap"]))
+        _kerb(st, table, style, blk, f, rng)
+
+
+def _kerb(st: _Stamper, table: StyleTable, style: dict, blk: dict, f, rng: np.random.Generator) -> None:
+    slots = style.get("slots", {})
+    _uses_along(st, table, blk.get("kerb", []), f, -f.half, f.half, PAVEMENT, slots, 0.1, rng)
+    st.box((f.half, PAVEMENT / 2, 0.06), f.point(0.0, PAVEMENT / 2, 0.06), f.yaw,
+           st.material(style["pavement"], int(rng.integers(1 << 20)), (f.half / 2, PAVEMENT / 2)))
+
+
+def _open_block(st: _Stamper, table: StyleTable, style: dict, blk: dict, cx: float, cy: float, b: float, fronts,
+                rng: np.random.Generator) -> None:
+    slots = style.get("slots", {})
+    tint_amount = float(style.get("tint", 0.15))
+    st.box((b, b, 0.03), (cx, cy, 0.03), 0.0, st.material(blk["ground"], int(rng.integers(1 << 20)), (b / 3, b / 3)))
+    centre = blk.get("centre", [])
+    if centre:
+        use = centre[int(rng.integers(len(centre)))]
+        st.stamp(table.modules[use["module"]], (cx, cy, 0.0), float(rng.integers(4)) * math.pi / 2, slots)
+    for use in blk.get("interior", []):
+        e = float(use["every"])
+        lo_s, hi_s = use.get("scale", (1.0, 1.0))
+        for gx in np.arange(-b + 7.0, b - 6.0, e):
+            for gy in np.arange(-b + 7.0, b - 6.0, e):
+                if centre and math.hypot(gx, gy) < 8.0:
+                    continue
+                if rng.random() < float(use.get("p", 1.0)):
+                    jx, jy = rng.uniform(-0.25 * e, 0.25 * e, 2)
+                    st.stamp(table.modules[use["module"]], (cx + gx + jx, cy + gy + jy, 0.0), float(rng.integers(4)) * math.pi / 2,
+                             slots, scale=float(rng.uniform(lo_s, hi_s)), tint=_tint(rng, tint_amount))
+    for f in fronts:
+        _uses_along(st, table, blk.get("front", []), f, -f.half, f.half, 0.0, slots, tint_amount, rng)
+        _kerb(st, table, style, blk, f, rng)
+
+
+def build_scene(layout: TownLayout, config: WorldConfig, pool: dict[str, list[np.ndarray]], seed: int,
+                table: StyleTable) -> SceneSpec:
+    """The geoms, textures and MJCF of a town layout (same :class:`SceneSpec` as the legacy scene)."""
+    rng = np.random.default_rng([seed, 22])
+    st = _Stamper(pool, rng)
+    P, b, G = layout.pitch, layout.block / 2, layout.grid
+    span = (G + 1) * P
+    st.box((span, span, 40.0), ((G - 1) * P / 2, (G - 1) * P / 2, 0.0), 0.0,
+           st.material("asphalt", 0, (0.25, 0.25), uniform=True), gtype="plane")
+    # blocks no camera comes within sight of (the fog ends at view_distance) are left out
+    from scipy.spatial import cKDTree
+
+    cams = cKDTree(layout.positions[:, :2])
+    reach = config.view_distance + layout.block * 0.75
+    for i in range(-1, G):
+        for j in range(-1, G):
+            if not np.isfinite(cams.query(((i + 0.5) * P, (j + 0.5) * P), distance_upper_bound=reach)[0]):
+                continue
+            style_name, bi = layout.kinds[int(layout.themes[i + 1, j + 1])]
+            style = table.styles[style_name]
+            blk = style["blocks"][bi]
+            cx, cy = (i + 0.5) * P, (j + 0.5) * P
+            fronts = _frontages(cx, cy, b)
+            if blk["type"] == "street":
+                _street_block(st, table, style, blk, fronts, rng)
+            else:
+                _open_block(st, table, style, blk, cx, cy, b, fronts, rng)
+    mk = st.material("marking", 0)
+    L_ = (G - 1) * P
+    for line in range(G):
+        st.box((L_ / 2, 0.08, 0.005), (L_ / 2, line * P, 0.012), 0.0, mk)
+        st.box((L_ / 2, 0.08, 0.005), (line * P, L_ / 2, 0.012), math.pi / 2, mk)
+    if len(st.textures) > MAX_TEXTURES - 2 or len(st.materials) > MAX_MATERIALS:
+        raise RuntimeError(f"scene needs {len(st.textures)} textures / {len(st.materials)} materials; MuJoCo allows {MAX_TEXTURES}")
+    types, size, pos, mats, names, rgba, mask = st.arrays()
+    radii = _radii(types, size)
+    radii[0] = math.inf  # the ground plane
+    n_mark = 2 * G
+    radii[-n_mark:] = math.inf  # centre-line markings span the city
+    yaw = np.arctan2(mats[:, 1, 0], mats[:, 0, 0])
+    spec = SceneSpec(xml="", textures=st.textures, geom_type=types, geom_size=size, geom_pos=pos, geom_yaw=yaw,
+                     geom_material=names, geom_rgba=rgba, radii=radii, extent=float(span), geom_mat=mats, geom_passmask=mask)
+    spec.xml = _mjcf(_AsBuilder(st, len(types)), config, layout, float(span))
+    return spec
+
+
+class _AsBuilder:
+    """What :func:`selfhelp_env.world.scene._mjcf` reads from a builder."""
+
+    def __init__(self, st: _Stamper, n: int) -> None:
+        self.textures, self.materials, self.rows = st.textures, st.materials, range(n)
