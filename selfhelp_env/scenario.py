@@ -224,7 +224,9 @@ def world_sources(config: ScenarioConfig) -> dict[str, str]:
 class Scenario:
     """Everything a run needs, built by :meth:`build` or :meth:`from_images` (see the module
     docstring). ``college`` and ``college_bags`` are ``None`` when no college set was given;
-    ``sources`` holds the cache names of the image sets by role."""
+    ``sources`` holds the cache names of the image sets by role; ``timings`` the wall seconds of
+    each stage (``world``, ``vision``, ``topics``, ``fabmap``, ``total``) and the CPU seconds of
+    this process, all threads (``world_cpu``, ...), for this build (cache hits are cheap)."""
 
     config: ScenarioConfig
     repository: Any
@@ -309,14 +311,15 @@ class Scenario:
             raise ValueError(f"config={config!r} must be a ScenarioConfig")
         _config.check_choice("college", college, (True, False))
         cache = as_cache(cache)
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         names = [n for r, n in WORLD_ROLES.items() if college or r != "college"]
         worlds = {n: wd.render_world(n, config.world, config.seed, cache=cache, progress=progress) for n in names}
-        world_s = time.perf_counter() - t
+        world_s, world_cpu = time.perf_counter() - t, time.process_time() - c
         scn = cls.from_images(config, worlds["urban"], worlds["citycentre"], college=worlds.get("college"),
                               cache=cache, progress=progress, source_keys=world_sources(config))
-        scn.timings = {"world": world_s, **scn.timings}
+        scn.timings = {"world": world_s, "world_cpu": world_cpu, **scn.timings}
         scn.timings["total"] += world_s
+        scn.timings["total_cpu"] += world_cpu
         return scn
 
     @classmethod
@@ -362,9 +365,10 @@ class Scenario:
         t_all = time.perf_counter()
 
         def timed(name, fn):
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.process_time()
             out = fn()
             timings[name] = timings.get(name, 0.0) + time.perf_counter() - t
+            timings[f"{name}_cpu"] = timings.get(f"{name}_cpu", 0.0) + time.process_time() - c
             return out
 
         # vocabulary learnt on the repository; bags of every set
@@ -406,8 +410,9 @@ class Scenario:
 
         fab_arrays, _ = timed("fabmap", lambda: cache.get_or_build("scenario-arrays", key_fab, build_fab_arrays))
         timings["total"] = time.perf_counter() - t_all
+        timings["total_cpu"] = sum(v for k, v in timings.items() if k.endswith("_cpu"))
         log.info("scenario %s seed %d: %s", config.preset, config.seed,
-                 ", ".join(f"{k} {v:.1f}s" for k, v in timings.items()))
+                 ", ".join(f"{k} {v:.1f}s" for k, v in timings.items() if not k.endswith("_cpu")))
         f64 = lambda a: np.asarray(a, dtype=np.float64)  # noqa: E731
         return cls(
             config=config,

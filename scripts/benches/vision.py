@@ -25,9 +25,11 @@ Keys (timings are single runs on ``--threads`` faiss/OpenCV threads, default 1 =
 - Cold builds (``--cold-build``, or only them with ``--cold-only``): ``cold_build_world_s``,
   ``cold_build_vision_s``, ``cold_build_topics_s``, ``cold_build_fabmap_s`` and
   ``cold_build_total_s`` of one ``Scenario.build`` (seed ``--seed``) in a fresh temporary cache,
-  in this process with all cores. ``--pool-seeds N`` also builds ``N`` more seeds cold with
+  in this process with all cores, and the same with ``_cpu_s``: CPU seconds of the process, all
+  threads (on a busy machine the CPU seconds are the steadier number). ``--pool-seeds N`` also builds ``N`` more seeds cold with
   ``build_scenarios(workers=--pool-workers)`` (spawned processes, no college set):
-  ``pool_build_s_per_scenario`` (wall / N), ``pool_build_worker_s`` (median in a worker), then
+  ``pool_build_s_per_scenario`` (wall / N), ``pool_build_cpu_s_per_scenario`` (the workers' CPU
+  seconds / N), ``pool_build_worker_s`` (median in a worker), then
   ``pool_load_s`` (``Scenario.pool`` of them, warm) and ``pool_switch_ms`` (median time to set up
   Algorithm 1 on another seed's memory-mapped arrays and evaluate its initial sampling set, what
   an env reset does).
@@ -134,16 +136,23 @@ def cold_build(args: argparse.Namespace) -> dict:
         scn = Scenario.build(ScenarioConfig.from_preset(args.preset, seed=args.seed), cache=root, progress=True)
         for stage in ("world", "vision", "topics", "fabmap", "total"):
             out[f"cold_build_{stage}_s"] = round(scn.timings.get(stage, 0.0), 2)
+            out[f"cold_build_{stage}_cpu_s"] = round(scn.timings.get(f"{stage}_cpu", 0.0), 2)
         del scn
         if args.pool_seeds > 0:
             from selfhelp_env.evolution import SamplingSetEvolution
 
             seeds = [args.seed + 1 + i for i in range(args.pool_seeds)]
+            import resource
+
+            cpu0 = resource.getrusage(resource.RUSAGE_CHILDREN)
             t = time.perf_counter()
             per = build_scenarios(args.preset, seeds, workers=args.pool_workers, cache=root, progress=True)
             wall = time.perf_counter() - t
+            cpu1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+            cpu = (cpu1.ru_utime - cpu0.ru_utime) + (cpu1.ru_stime - cpu0.ru_stime)
             out.update(pool_build_workers=args.pool_workers, pool_build_seeds=len(seeds),
                        pool_build_s_per_scenario=round(wall / len(seeds), 2),
+                       pool_build_cpu_s_per_scenario=round(cpu / len(seeds), 2),
                        pool_build_worker_s=round(statistics.median(per.values()), 2))
             t = time.perf_counter()
             pool = Scenario.pool(args.preset, seeds, cache=root)
