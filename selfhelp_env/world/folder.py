@@ -80,7 +80,6 @@ TABLE_EXTENSIONS = (".mat", ".txt", ".csv")
 CAMERAS = ("both", "left", "right", "pair")
 ASPECTS = ("crop", "stretch")
 ASYMMETRIC = ("union", "refuse")
-DEFAULT_SIZE = (320, 240)
 POSES_FILE = "poses.csv"
 GROUND_TRUTH_TAGS = ("groundtruth",)
 COORDINATE_TAGS = ("coordinates", "gps")
@@ -451,8 +450,6 @@ def _map_mask(mask: np.ndarray, n_files: int, keep: np.ndarray, cameras: str, so
 
 
 def _check_size(size: Any) -> tuple[int, int]:
-    if size is None:
-        return DEFAULT_SIZE
     try:
         w, h = size
     except (TypeError, ValueError):
@@ -500,13 +497,13 @@ def load_folder(path: str | os.PathLike, poses: Any = None, ground_truth: Any = 
 
 
 def prepare_folder(path: str | os.PathLike, poses: Any = None, ground_truth: Any = None, *,
-                coordinates: Any = None, images: Any = None, name: str | None = None, config: Any = None,
-                size: tuple[int, int] | None = None, aspect: str = "crop", cameras: str = "both",
-                first_camera: str = "left", n_sections: int = 1, min_section_images: int = 2,
-                require_ground_truth: bool = False, gt_window: int | None = None, gt_radius: float | None = None,
-                gt_heading_deg: float | None = None, gt_tolerance_radius: float | None = None,
-                gt_tolerance_deg: float | None = None, tolerant_dilation: int = 0, asymmetric: str = "union",
-                coordinate_columns: tuple[int, int] | None = None) -> FolderPlan:
+                   coordinates: Any = None, images: Any = None, name: str | None = None, config: Any = None,
+                   size: tuple[int, int] | None = None, aspect: str = "crop", cameras: str = "both",
+                   first_camera: str = "left", n_sections: int = 1, min_section_images: int = 2,
+                   require_ground_truth: bool = False, gt_window: int | None = None, gt_radius: float | None = None,
+                   gt_heading_deg: float | None = None, gt_tolerance_radius: float | None = None,
+                   gt_tolerance_deg: float | None = None, tolerant_dilation: int = 0, asymmetric: str = "union",
+                   coordinate_columns: tuple[int, int] | None = None) -> FolderPlan:
     """Find and check everything of collection folder ``path`` except its pixels (module docstring).
 
     ``poses``, ``ground_truth`` (a file, or an N x N array), ``coordinates``, ``images`` (a folder)
