@@ -350,9 +350,11 @@ class Cache:
                 record = {"sha256": digest}
             text = json.dumps({**record, "meta": dict(meta or {})}, sort_keys=True, default=str)
             fd2, name2 = tempfile.mkstemp(dir=npz_path.parent, prefix=prefix, suffix=".json")
+            tmp = Path(name2)
             with os.fdopen(fd2, "w") as f:
                 f.write(text)
-            os.replace(name2, manifest_path)
+            os.replace(tmp, manifest_path)
+            tmp = None
             # the other layout's data and older versions are no longer referenced
             if mmap:
                 npz_path.unlink(missing_ok=True)
