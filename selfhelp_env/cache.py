@@ -338,6 +338,9 @@ class Cache:
                         if exc.errno not in (errno.ENOTEMPTY, errno.EEXIST):
                             raise
                         log.debug("cache %s/%s: a concurrent writer stored the same content first", kind, key)
+                if tmp is not None:  # not needed: the same content is stored already
+                    shutil.rmtree(tmp, ignore_errors=True)
+                    tmp = None
                 record: dict[str, Any] = {"files": files, "dir": keep.name}
             else:
                 fd, name = tempfile.mkstemp(dir=npz_path.parent, prefix=prefix, suffix=".npz")
