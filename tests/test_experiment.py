@@ -175,14 +175,15 @@ def test_results_json_is_written_atomically(tmp_path):
 
 
 @pytest.mark.parametrize("extra, message", [
-    (["--temperature", "-1"], "temperature"),
-    (["--temperature", "nan"], "temperature"),
-    (["--temperature", "1e308"], "temperature"),
+    (["--temperature", "-1"], "--temperature"),
+    (["--temperature", "nan"], "--temperature"),
+    (["--temperature", "1e308"], "--temperature"),
     (["--seeds", "0"], "seeds"),
     (["--seeds", "x-y"], "seeds"),
-    (["--random-repeats", "1"], "random_repeats"),
+    (["--random-repeats", "1"], "--random-repeats"),
+    (["--random-repeats", "50", "--max-random-repeats", "40"], "--max-random-repeats"),
     (["--max-random-repeats", "1000000000000"], "GiB"),
-    (["--cache-dir", "/proc/selfhelp-cache"], "cache"),
+    (["--cache-dir", "/proc/selfhelp-cache"], "--cache-dir"),
     (["--route", "/nonexistent-route"], "--repository"),
     (["--repository", "/nonexistent-repo", "--route", "/nonexistent-route"], "not an existing folder"),
 ])
@@ -209,7 +210,7 @@ def test_bad_out_fails_before_any_work(kind, tmp_path, capsys, monkeypatch):
         (tmp_path / "f.txt").write_text("x")
     assert cli.main(["reproduce", "--preset", "tiny", "--out", out, "--no-progress"]) == 2
     err = capsys.readouterr().err.strip()
-    assert "out" in err and len(err.splitlines()) == 1, err
+    assert "--out" in err and len(err.splitlines()) == 1, err
     assert sorted(p.name for p in tmp_path.iterdir()) == (["f.txt"] if kind == "file" else [])
 
 

@@ -45,8 +45,8 @@ def seed_spec(seed: int, seeds: str):
     """``--seeds``: a plain count starts at ``--seed``; anything else goes to ``resolve_seeds``."""
     text = str(seeds).strip()
     if text.isdigit():
-        n = _config.check_int("seeds", int(text), 1)
-        return tuple(range(_config.check_int("seed", seed, 0), seed + n))
+        n = _config.check_int("--seeds", int(text), 1)
+        return tuple(range(_config.check_int("--seed", seed, 0), seed + n))
     from selfhelp_env.scenario import resolve_seeds
 
     return resolve_seeds(text)
@@ -77,11 +77,17 @@ def _seeds_text(seeds) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    from selfhelp_env.evolution import MAX_TEMPERATURE, EvolutionConfig
+
+    # every check before any work, with the flags' names (run_experiment repeats them); nothing is created
     seeds = seed_spec(args.seed, args.seeds)
-    folders = {"repository": args.repository, "route": args.route, "topics_set": args.topics_set}
-    if not any(folders.values()):
-        folders = None
-    out = Path(args.out) if args.out is not None else Path("results") / args.preset
+    folders = rp.check_folders({"repository": args.repository, "route": args.route, "topics_set": args.topics_set})
+    out = _config.check_output_dir("--out", Path("results") / args.preset if args.out is None else args.out)
+    _config.check_cache_dir("--cache-dir", args.cache_dir)
+    if args.temperature is not None:
+        _config.check_float("--temperature", args.temperature, 0.0, MAX_TEMPERATURE, lo_open=True)
+    rp.check_repeats(args.random_repeats, args.max_random_repeats, len(seeds), EvolutionConfig.from_preset(args.preset).n_cycles,
+                     names=("--random-repeats", "--max-random-repeats"))
     overrides = {
         **({} if args.temperature is None else {"evolution__temperature": args.temperature}),
         **({"evolution__length_scaled": False} if args.per_word else {}),
@@ -90,7 +96,7 @@ def run(args: argparse.Namespace) -> int:
     res = rp.run_experiment(
         preset=args.preset,
         seeds=seeds,
-        out=out if args.out != "" else "",
+        out=out,
         cache=args.cache_dir,
         progress=not args.no_progress,
         random_repeats=args.random_repeats,

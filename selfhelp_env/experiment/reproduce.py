@@ -83,15 +83,18 @@ def available_memory() -> int:
         return 1 << 34
 
 
-def check_repeats(random_repeats: Any, max_random_repeats: Any, n_seeds: int, n_cycles: int) -> tuple[int, int]:
-    """Validate the repeat counts, refusing what cannot fit in memory (one-line ValueError)."""
-    r = _config.check_int("random_repeats", random_repeats, 2)
-    cap = _config.check_int("max_random_repeats", max_random_repeats, 2)
+def check_repeats(random_repeats: Any, max_random_repeats: Any, n_seeds: int, n_cycles: int,
+                  names: tuple[str, str] = ("random_repeats", "max_random_repeats")) -> tuple[int, int]:
+    """Validate the repeat counts, refusing what cannot fit in memory (one-line ValueError naming
+    ``names``, e.g. the CLI flags)."""
+    a, b = names
+    r = _config.check_int(a, random_repeats, 2)
+    cap = _config.check_int(b, max_random_repeats, 2)
     if r > cap:
-        raise ValueError(f"random_repeats={r} exceeds max_random_repeats={cap}; allowed: random_repeats <= max_random_repeats")
+        raise ValueError(f"{a}={r} exceeds {b}={cap}; allowed: {a} <= {b}")
     need, have = estimate_memory(n_seeds, cap, n_cycles), available_memory()
     if need > have // 2:
-        raise ValueError(f"max_random_repeats={cap} needs about {need / 2**30:.1f} GiB for {n_seeds} seeds; "
+        raise ValueError(f"{b}={cap} needs about {need / 2**30:.1f} GiB for {n_seeds} seeds; "
                          f"allowed: at most half the available memory ({have / 2**30:.1f} GiB)")
     return r, cap
 
