@@ -170,6 +170,32 @@ def test_pipeline_results_agree_within_jpeg_noise(collection, tiny_scenario, tin
         assert abs(got[key] - sim[key]) <= 0.15, (key, got[key], sim[key])
 
 
+def test_folders_are_cached_by_content(collection, tiny_scenario, tiny_cache, tmp_path):
+    """A folder read again reuses every cached artefact; a changed image is a new entry."""
+    from selfhelp_env.scenario import Scenario
+
+    cache = tiny_cache
+    wc = collection["config"]
+
+    def entries():
+        return sorted(str(p.relative_to(cache)) for p in cache.rglob("*") if p.is_file())
+
+    def build(route):
+        Scenario.from_images(tiny_scenario.config, tiny_scenario.repository, route, cache=cache)
+
+    build(_load(collection["ours"], wc))
+    first = entries()
+    build(_load(collection["ours"], wc))
+    assert entries() == first
+    changed = tmp_path / "changed"
+    changed.mkdir()
+    for f in collection["ours"].iterdir():
+        (changed / f.name).write_bytes(f.read_bytes())
+    _write_image(changed / "img7.jpg", collection["route"].images[6][::-1])
+    build(_load(changed, wc))
+    assert set(entries()) > set(first)
+
+
 # ---------------------------------------------------------------------------------------------
 # small pieces
 
