@@ -25,13 +25,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from selfhelp_env import _config
     from selfhelp_env.cache import Cache
     from selfhelp_env.vision.build import build_world_words
     from selfhelp_env.vision.config import VisionConfig
-    from selfhelp_env.world import WORLD_NAMES, WorldConfig
+    from selfhelp_env.world import WorldConfig, check_world
 
-    if args.world not in WORLD_NAMES:
-        raise ValueError(f"--world={args.world!r} is not a world; allowed: {', '.join(WORLD_NAMES)}")
+    # every argument and the cache location are checked before any work
+    check_world(args.world, "--world")
+    check_world(args.vocab_world, "--vocab-world")
+    _config.check_preset(args.preset, "--preset")
+    _config.check_int("--seed", args.seed, 0, 2**32 - 1)
     overrides = {}
     if args.detector is not None:
         overrides["detector"] = args.detector
@@ -39,9 +43,10 @@ def run(args: argparse.Namespace) -> int:
         overrides["vocab_size"] = args.vocab_size
     vcfg = VisionConfig.from_preset(args.preset, **overrides)
     wcfg = WorldConfig.from_preset(args.preset)
+    cache = Cache(_config.check_cache_dir("--cache-dir", args.cache_dir))
     t0 = time.perf_counter()
     vocab, bags, images = build_world_words(args.world, wcfg, vcfg, seed=args.seed, vocab_world=args.vocab_world,
-                                            cache=Cache(args.cache_dir), progress=True)
+                                            cache=cache, progress=True)
     wall = time.perf_counter() - t0
     wpi = bags.words_per_image()
     distinct = np.diff(bags.counts.indptr)
