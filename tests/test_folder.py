@@ -365,6 +365,16 @@ def test_bad_input_gives_a_clear_error(tmp_path, case):
     assert sorted(os.walk(tmp_path)) == before   # nothing written
 
 
+def test_collections_route_options(tmp_path):
+    repo = _synthetic(tmp_path, name="repo")
+    route = _synthetic(tmp_path, name="route", mask=_pairs_mask(12, [(8, 2)]))
+    sets = fd.load_collections(WorldConfig.from_preset("tiny"), repo, route, route_options={"cameras": "left"})
+    assert len(sets["repository"]) == 12 and len(sets["route"]) == 6 and sets["college"] is None
+    np.testing.assert_array_equal(sets["route"].gt_pairs, [[4, 1]])
+    np.testing.assert_array_equal(np.bincount(sets["route"].sections), [2, 2, 2])   # tiny: 3 sections
+    assert sets["route"].images.shape[1:] == (120, 160, 3)                          # the preset's size
+
+
 def test_collections_are_all_checked_before_decoding(tmp_path, monkeypatch):
     good = _synthetic(tmp_path, name="repo")
     bad_route = _synthetic(tmp_path, name="route")   # no ground truth

@@ -25,7 +25,7 @@ Ground truth (pairs ``(i, j)``, ``i > j``):
 
 * from a **mask**: ``mask[i, j] == 1`` (or ``mask[j, i] == 1``) and ``i - j > gt_window``
   (default 0: the mask is the authority). A mask with values other than 0 and 1 is refused. A
-  triangular mask (the Oxford masks fill one triangle) is read as symmetric; a mask whose two
+  triangular mask (one triangle filled) is read as symmetric; a mask whose two
   triangles disagree is symmetrised by their union with a warning (``asymmetric="union"``) or
   refused (``asymmetric="refuse"``). The Oxford mask already marks where two images *may* show
   the same place ("correspondences in a zero region are false positives"), so the tolerant
@@ -603,17 +603,19 @@ def prepare_folder(path: str | os.PathLike, poses: Any = None, ground_truth: Any
 
 def load_collections(config: Any, repository: str | os.PathLike, route: str | os.PathLike,
                      college: str | os.PathLike | None = None, *, workers: int | None = None, progress: bool = False,
-                     **options: Any) -> dict[str, Any]:
+                     route_options: dict[str, Any] | None = None, **options: Any) -> dict[str, Any]:
     """The image sets of :meth:`selfhelp_env.scenario.Scenario.from_images` from folders, keyed
     ``repository``, ``route``, ``college`` (``None`` without a ``college`` folder). ``config``: the
     ``WorldConfig`` giving the image size, the ground-truth rule and the route's ``n_sections``; the
-    route must have ground truth. ``options`` (of :func:`prepare_folder`) apply to every folder.
-    All three folders are checked before any image is decoded; a ready ``ImageSet`` passes through."""
+    route must have ground truth. ``options`` (of :func:`prepare_folder`) apply to every folder,
+    ``route_options`` to the route alone (e.g. ``{"cameras": "left"}`` for an interleaved route
+    with a plain repository). All three folders are checked before any image is decoded; a ready ``ImageSet`` passes through."""
     from selfhelp_env.world.imageset import ImageSet
 
     given = {"repository": repository, "route": route, "college": college}
-    route_options = dict(n_sections=config.n_sections, require_ground_truth=True)
+    per_role = {"route": {"n_sections": config.n_sections, "require_ground_truth": True, **options,
+                          **(route_options or {})}}
     plans = {role: value if value is None or isinstance(value, ImageSet)
-             else prepare_folder(value, config=config, **(route_options if role == "route" else {}), **options)
+             else prepare_folder(value, config=config, **per_role.get(role, options))
              for role, value in given.items()}
     return {role: p.load(workers, progress) if isinstance(p, FolderPlan) else p for role, p in plans.items()}
