@@ -72,7 +72,7 @@ def make_figures(scn, first, results: dict[str, Any], out: Path, cache: Cache, p
     info: dict[str, Any] = {}
     files: list[str] = []
     settings = FIGURE_SETTINGS[scn.config.preset]
-    has_styles = _themes(scn.repository) is not None and _themes(scn.route) is not None
+    has_styles = _themes(scn.repository) is not None
 
     def save(name, fn, *a, **kw):
         try:
@@ -85,7 +85,7 @@ def make_figures(scn, first, results: dict[str, Any], out: Path, cache: Cache, p
     steps = ["fig3-4", "fig5", "fig6", "fig7", "fig8"]
     for step in _tqdm(steps, progress, desc="figures", unit="fig"):
         try:
-            if step in ("fig5", "fig6", "fig7") and not has_styles:
+            if step == "fig5" and not has_styles:
                 info.setdefault("skipped", {})[step] = "the images carry fewer than two town styles (an image folder)"
                 continue
             if step == "fig7" and scn.college is None:
@@ -213,32 +213,39 @@ def topic_patches(scn, n_words: int = 5, n_inst: int = 4):
 
 
 def retrieval_examples(scn, n_queries: int = 3, n_ret: int = 5):
-    """Fig. 6 data: route queries of different themes and their most similar repository images."""
+    """Fig. 6 data: route queries (of different styles, when the images have styles) and their
+    most similar repository images; with styles, how often the top 5 share the query's style."""
     lp = scn.route_repo_log_perplexity
     route_themes = _themes(scn.route)
     repo_themes = _themes(scn.repository)
+    styled = route_themes is not None and repo_themes is not None
     rng = np.random.default_rng(scn.config.seed)
-    picked = []
-    for th in rng.permutation(np.unique(route_themes)):
-        cand = np.nonzero(route_themes == th)[0]
-        picked.append(int(rng.choice(cand)))
-        if len(picked) == n_queries:
-            break
+    if styled:
+        picked = []
+        for th in rng.permutation(np.unique(route_themes)):
+            picked.append(int(rng.choice(np.nonzero(route_themes == th)[0])))
+            if len(picked) == n_queries:
+                break
+    else:
+        picked = sorted(int(q) for q in rng.choice(lp.shape[0], size=min(n_queries, lp.shape[0]), replace=False))
     rows, meta = [], []
     for q in picked:
         order = np.argsort(lp[q], kind="stable")[:n_ret]
-        rows.append((scn.route.images[q], [scn.repository.images[j] for j in order],
-                     [f"{repo_themes[j]}  ppl {np.exp(lp[q, j]):.0f}" for j in order],
-                     f"query {q}: {route_themes[q]}"))
-        meta.append({"query": q, "query_theme": route_themes[q], "retrieved": order.tolist(),
-                     "retrieved_themes": repo_themes[order].tolist(),
-                     "same_theme_fraction": float(np.mean(repo_themes[order] == route_themes[q])),
-                     "chance_same_theme": float(np.mean(repo_themes == route_themes[q]))})
-    # over all route images: how often the top-5 shares the query's theme, vs chance
-    top = np.argsort(lp, axis=1, kind="stable")[:, :n_ret]
-    same = (repo_themes[top] == route_themes[:, None]).mean()
-    chance = np.mean([np.mean(repo_themes == t) for t in route_themes])
-    return rows, {"examples": meta, "top5_same_theme_all_route": float(same), "chance": float(chance)}
+        caps = [(f"{repo_themes[j]}  " if styled else f"#{j}  ") + f"ppl {np.exp(lp[q, j]):.0f}" for j in order]
+        rows.append((scn.route.images[q], [scn.repository.images[j] for j in order], caps,
+                     f"query {q}" + (f": {route_themes[q]}" if styled else "")))
+        ex = {"query": q, "retrieved": order.tolist()}
+        if styled:
+            ex.update({"query_theme": route_themes[q], "retrieved_themes": repo_themes[order].tolist(),
+                       "same_theme_fraction": float(np.mean(repo_themes[order] == route_themes[q])),
+                       "chance_same_theme": float(np.mean(repo_themes == route_themes[q]))})
+        meta.append(ex)
+    out = {"examples": meta}
+    if styled:  # over all route images: how often the top-5 shares the query's style, vs chance
+        top = np.argsort(lp, axis=1, kind="stable")[:, :n_ret]
+        out["top5_same_theme_all_route"] = float((repo_themes[top] == route_themes[:, None]).mean())
+        out["chance"] = float(np.mean([np.mean(repo_themes == t) for t in route_themes]))
+    return rows, out
 
 
 def novelty_examples(scn, n_topics: int, n_iter: int, cache, progress, n_show: int = 5):
@@ -253,22 +260,27 @@ def novelty_examples(scn, n_topics: int, n_iter: int, cache, progress, n_show: i
     red = np.asarray(model.redundancy(scn.repo_bags.counts), dtype=float)
     themes = _themes(scn.repository)
     col_themes = _themes(scn.college)
+    styled = themes is not None
     order = np.argsort(red, kind="stable")  # most novel first
     most, least = order[:n_show], order[::-1][:n_show]
     dec = max(1, red.size // 10)
-    all_t = _style_names(themes)
+    all_t = _style_names(themes) if styled else []
     table = {t: (float(np.mean(themes == t)), float(np.mean(themes[order[:dec]] == t)), float(np.mean(themes[order[-dec:]] == t)))
              for t in all_t}
+
+    def cap(i):
+        return f"R = {red[i]:.0f}" + (f"  ({themes[i]})" if styled else f"  (#{i})")
+
     rng = np.random.default_rng(0)
     typ = rng.choice(len(scn.college), size=min(n_show, len(scn.college)), replace=False)
     data = dict(
         typical=[scn.college.images[i] for i in typ],
-        typical_captions=[f"college: {col_themes[i]}" for i in typ],
+        typical_captions=[f"college: {col_themes[i]}" if col_themes is not None else f"topic-training #{i}" for i in typ],
         least_novel=[scn.repository.images[i] for i in least],
-        least_captions=[f"R = {red[i]:.0f}  ({themes[i]})" for i in least],
+        least_captions=[cap(i) for i in least],
         most_novel=[scn.repository.images[i] for i in most],
-        most_captions=[f"R = {red[i]:.0f}  ({themes[i]})" for i in most],
-        theme_table=table,
+        most_captions=[cap(i) for i in most],
+        theme_table=table or None,
     )
     mean_r = {t: float(red[themes == t].mean()) for t in all_t}
     # what drives novelty: the share of an urban image's word occurrences that never occur in the
@@ -286,10 +298,10 @@ def novelty_examples(scn, n_topics: int, n_iter: int, cache, progress, n_show: i
     }
     meta = {
         **meta_extra,
-        "most_novel": [{"index": int(i), "R": float(red[i]), "theme": themes[i]} for i in most],
-        "least_novel": [{"index": int(i), "R": float(red[i]), "theme": themes[i]} for i in least],
+        "most_novel": [{"index": int(i), "R": float(red[i]), **({"theme": themes[i]} if styled else {})} for i in most],
+        "least_novel": [{"index": int(i), "R": float(red[i]), **({"theme": themes[i]} if styled else {})} for i in least],
         "theme_share_all_most10_least10": table,
         "mean_redundancy_by_theme": mean_r,
-        "college_themes": {t: int((col_themes == t).sum()) for t in np.unique(col_themes)},
+        "college_themes": {} if col_themes is None else {t: int((col_themes == t).sum()) for t in np.unique(col_themes)},
     }
     return data, meta

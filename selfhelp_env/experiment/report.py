@@ -175,12 +175,12 @@ def _figure_sections(fd: dict[str, Any]) -> list[str]:
         L.append("")
         L.append(f"Maximum at T = {fd['fig4_best_T']}.")
         L.append("")
-    if "fig6" in fd:
+    if "top5_same_theme_all_route" in fd.get("fig6", {}):
         L.append(f"## Fig. 6: retrieval. Top-5 repository images share the query's style in "
                  f"{_pct(fd['fig6']['top5_same_theme_all_route'])} % of cases over all route images (chance "
                  f"{_pct(fd['fig6']['chance'])} %).")
         L.append("")
-    if "fig7" in fd:
+    if fd.get("fig7", {}).get("theme_share_all_most10_least10"):
         f7 = fd["fig7"]
         L.append("## Fig. 7: novelty of urban images under topics learnt on college")
         L.append("")
