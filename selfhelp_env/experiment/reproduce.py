@@ -155,13 +155,13 @@ def run_seed(scn: Any, seed: int, random_repeats: int, variants: Sequence[Varian
         vrs = runs.random_set_values(vev, [run.sizes[-1]], keys, seed, range(SECONDARY_REPEATS), stream=2)[:, 0, :]
         secondary.append({"final": run.vector(keys), "cycle1": run.vector(keys, 1), "sizes": run.sizes,
                           "headline": run.series(keys[0]), "random_set": vrs})
+    tolerant = getattr(arrays, "tolerant_pairs", None)
     info = {
         "seed": int(seed),
         "n_repository": int(arrays.n_repository),
         "n_route": int(arrays.n_route),
         "n_gt_pairs": int(np.asarray(arrays.gt_pairs).shape[0]),
-        "n_tolerant_pairs": int(np.asarray(getattr(arrays, "tolerant_pairs", None) if getattr(arrays, "tolerant_pairs", None)
-                                           is not None else arrays.gt_pairs).shape[0]),
+        "n_tolerant_pairs": int(np.asarray(arrays.gt_pairs if tolerant is None else tolerant).shape[0]),
         "n_queries_with_true_match": int(np.asarray(ev.has_true_match).sum()),
         "initial": initial.tolist(),
         "sizes": evolved.sizes.tolist(),
