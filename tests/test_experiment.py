@@ -160,6 +160,10 @@ def test_reproduce_writes_results_report_and_figures(tiny_scenario, tiny_cache, 
                  "fig6_retrieval.png", "fig7_novelty.png", "fig8_pr_curves.png", "secondary_sweeps.png"):
         assert (out / name).stat().st_size > 1000, name
     assert not list(out.glob(".*tmp"))
+    from selfhelp_env.experiment.report import readme_table
+
+    table = readme_table({"tiny, 1 seed": data})
+    assert "| beats a random set of equal size | tolerant average precision | " in table and data["command"] in table
 
 
 def test_results_json_is_written_atomically(tmp_path):

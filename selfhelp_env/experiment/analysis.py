@@ -133,8 +133,12 @@ def mc_ok(stats: dict[str, Any]) -> bool | None:
     return stats["mc_error"] < MC_FRACTION * 0.5 * (stats["ci_high"] - stats["ci_low"])
 
 
+def _pts(x: float, scale: float) -> str:
+    return f"{round(scale * x, 2) + 0.0:+.2f}"  # + 0.0: no "-0.00"
+
+
 def fmt_claim(s: dict[str, Any], scale: float = 100.0) -> str:
     """``+1.23 [+0.40, +2.10] holds`` (in points when ``scale=100``)."""
     if s["ci_low"] is None:
-        return f"{scale * s['diff_mean']:+.2f} (no interval, n = {s['n_seeds']}) {s['verdict']}"
-    return f"{scale * s['diff_mean']:+.2f} [{scale * s['ci_low']:+.2f}, {scale * s['ci_high']:+.2f}] {s['verdict']}"
+        return f"{_pts(s['diff_mean'], scale)} (no interval, n = {s['n_seeds']}) {s['verdict']}"
+    return f"{_pts(s['diff_mean'], scale)} [{_pts(s['ci_low'], scale)}, {_pts(s['ci_high'], scale)}] {s['verdict']}"

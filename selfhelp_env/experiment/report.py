@@ -49,9 +49,9 @@ def _claims_table(res: dict[str, Any]) -> list[str]:
     for name, title in CLAIM_TITLES.items():
         for key in res["metrics"]:
             s = res["claims"][name][key]
-            ci = "not computed (n < 3)" if s["ci_low"] is None else f"[{100 * s['ci_low']:+.2f}, {100 * s['ci_high']:+.2f}]"
+            ci = "not computed (n < 3)" if s["ci_low"] is None else f"[{an._pts(s['ci_low'], 100)}, {an._pts(s['ci_high'], 100)}]"
             mark = "**" if key == res["headline_metric"] else ""
-            L.append(f"| {title} | {mark}{_label(key)}{mark} | {100 * s['diff_mean']:+.2f} | {ci} | {s['verdict']} | "
+            L.append(f"| {title} | {mark}{_label(key)}{mark} | {an._pts(s['diff_mean'], 100)} | {ci} | {s['verdict']} | "
                      f"{100 * s['mc_error']:.2f} | " + ", ".join(f"{100 * d:+.1f}" for d in s["per_seed"]) + " |")
     return L
 
@@ -128,10 +128,10 @@ def render_report(res: dict[str, Any]) -> str:
         L.append("| --- | --- | ---: | ---: | ---: | ---: | --- |")
         for r in res["secondary"]:
             c = r["random_set"][head]
-            ci = "" if c["ci_low"] is None else f" [{100 * c['ci_low']:+.2f}, {100 * c['ci_high']:+.2f}]"
+            ci = "" if c["ci_low"] is None else f" [{an._pts(c['ci_low'], 100)}, {an._pts(c['ci_high'], 100)}]"
             mp = _pct(r["final"]["max_precision"]) if "max_precision" in r["final"] else ""
             L.append(f"| {r['group']} | {r['label']} | {r['sizes'][1]:.0f} / {r['sizes'][-1]:.0f} | "
-                     f"{_pct(r['cycle1'][head])} -> {_pct(r['final'][head])} | {mp} | {100 * c['diff_mean']:+.2f}{ci} | "
+                     f"{_pct(r['cycle1'][head])} -> {_pct(r['final'][head])} | {mp} | {an._pts(c['diff_mean'], 100)}{ci} | "
                      f"{c['verdict']} |")
         L.append("")
     if len(seeds) > 1:
@@ -202,3 +202,25 @@ def _figure_sections(fd: dict[str, Any]) -> list[str]:
     if fd.get("skipped") or fd.get("errors"):
         L.append("")
     return L
+
+
+#: the metrics of README's results table (the headline first)
+README_METRICS = ("tolerant_average_precision", "tolerant_max_precision", "tolerant_recall_at_99",
+                  "average_precision", "max_precision")
+
+
+def readme_table(results: dict[str, dict[str, Any]]) -> str:
+    """README's results table from ``{column title: results.json dict}`` (e.g. ``{"small, 10
+    held-out seeds": ..., "paper, 3 held-out seeds": ...}``): per claim and metric, evolved minus
+    control in points with its 95 % interval and verdict; the commands below the table."""
+    cols = list(results)
+    L = ["| claim | metric | " + " | ".join(cols) + " |", "| --- | --- | " + " | ".join("---" for _ in cols) + " |"]
+    for name, title in CLAIM_TITLES.items():
+        for key in README_METRICS:
+            cells = [an.fmt_claim(r["claims"][name][key]) if key in r["claims"][name] else "" for r in results.values()]
+            if any(cells):
+                L.append(f"| {title} | {_label(key)} | " + " | ".join(cells) + " |")
+    L.append("")
+    L.append("Points = percentage points, evolved minus control, mean over seeds [95 % paired bootstrap interval]. "
+             "Commands: " + "; ".join(f"{c}: `{r['command']}`" for c, r in results.items()) + ".")
+    return "\n".join(L)
