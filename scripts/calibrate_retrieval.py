@@ -56,6 +56,7 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--n-samples", type=int, default=50, help="draws per query (paper: 50)")
     p.add_argument("--out", default="results/calibration/retrieval.json")
     p.add_argument("--png", default=None, help="figure path (default: next to --out, .png)")
+    p.add_argument("--label", default="", help="free text stored in the JSON (e.g. which world / commit)")
     return p.parse_args(argv)
 
 
@@ -122,6 +123,7 @@ def main(argv=None) -> int:
     result = {
         "command": "python scripts/calibrate_retrieval.py " + " ".join(argv if argv is not None else sys.argv[1:]),
         "criterion": CRITERION,
+        "label": args.label,
         "preset": args.preset,
         "seeds": list(seeds),
         "n_samples": n,

@@ -97,12 +97,15 @@ REMOVAL_RULES = ("least_needed", "most_perplexing", "oldest")
 #: ``length_scaled``, or other arrays) is refused by :class:`SamplingSetEvolution`, naming the field.
 MAX_TEMPERATURE = 1e305
 
-#: Transition alias (one commit): the metrics are :class:`selfhelp_env.fabmap.LoopClosureMetrics`.
-Metrics = LoopClosureMetrics
+#: The presets' retrieval exponent tau (``EvolutionConfig.temperature``, ``length_scaled=False``),
+#: from the precision-free calibration ``scripts/calibrate_retrieval.py`` (criterion in its
+#: docstring; result in ``results/calibration/retrieval.json``).
+RETRIEVAL_TEMPERATURE = 10.0
 
 __all__ = [
     "REMOVAL_RULES",
     "MAX_TEMPERATURE",
+    "RETRIEVAL_TEMPERATURE",
     "EvolutionConfig",
     "EvolutionArrays",
     "CycleResult",
@@ -123,9 +126,10 @@ class EvolutionConfig:
         k_novel: most novel images queried per cycle (paper: 25).
         n_samples: draws from the retrieval multinomial per novel image (paper: 50).
         n_cycles: improvement cycles = route sections observed in order (paper: 10).
-        temperature: exponent of the length-normalised likelihood in the retrieval multinomial,
-            ``p_j ∝ P(d_q|d_j)^(temperature/N_q) = Perplexity(d_q|d_j)^-temperature``; 1 gives
-            ``1/perplexity`` weights (DESIGN.md). Must be > 0.
+        temperature: tau, the exponent of the length-normalised likelihood in the retrieval
+            multinomial, ``p_j ∝ P(d_q|d_j)^(tau/N_q) = Perplexity(d_q|d_j)^-tau``; 1 gives
+            ``1/perplexity`` weights. Presets: :data:`RETRIEVAL_TEMPERATURE` (calibrated without
+            precision, see docs/EQUATIONS.md). Must be in (0, :data:`MAX_TEMPERATURE`].
         length_scaled: multiply the temperature by the query's length ``N_q`` (needs
             ``arrays.route_lengths``): with ``temperature=1`` this is the literal Eq. 6 product
             ``p_j ∝ P(d_q|d_j)``, a near-delta over the repository.
@@ -141,20 +145,22 @@ class EvolutionConfig:
     k_novel: int = 25
     n_samples: int = 50
     n_cycles: int = 10
-    temperature: float = 1.0
-    length_scaled: bool = True
+    temperature: float = 10.0  # RETRIEVAL_TEMPERATURE
+    length_scaled: bool = False
     budget: int | None = None
     removal: str = "least_needed"
     removal_memory: int = 1
 
     PRESETS: ClassVar[dict[str, dict[str, Any]]] = {
-        # The presets retrieve by the literal Eq. 6 product (length_scaled, temperature 1): with
-        # DESIGN.md's 1/perplexity weights (length_scaled=False) the 25 x 50 draws per cycle are
-        # almost uniform and fill the repository within 1-3 cycles (small: 381 of 400 images in
-        # cycle 1; paper: 1,006 then 2,764 of 2,800), so nothing evolves. See NOTES.md.
-        "paper": {"k_novel": 25, "n_samples": 50, "n_cycles": 10, "length_scaled": True},
-        "small": {"k_novel": 25, "n_samples": 50, "n_cycles": 10, "length_scaled": True},
-        "tiny": {"k_novel": 5, "n_samples": 10, "n_cycles": 3, "length_scaled": True},
+        # Retrieval exponent tau = RETRIEVAL_TEMPERATURE (length_scaled=False), chosen by
+        # scripts/calibrate_retrieval.py before any precision was looked at: the tau of a log grid
+        # 1..1000 that maximises the spread (IQR) over route images of the expected number of
+        # distinct images among 50 draws (small, training seeds 0-4; results/calibration/retrieval.json).
+        # The literal Eq. 6 (length_scaled=True, tau=1) gives ~1 distinct image per query and
+        # 1/perplexity (tau=1) ~47 of 50 for every query; both stay reachable as overrides.
+        "paper": {"k_novel": 25, "n_samples": 50, "n_cycles": 10, "temperature": RETRIEVAL_TEMPERATURE, "length_scaled": False},
+        "small": {"k_novel": 25, "n_samples": 50, "n_cycles": 10, "temperature": RETRIEVAL_TEMPERATURE, "length_scaled": False},
+        "tiny": {"k_novel": 5, "n_samples": 10, "n_cycles": 3, "temperature": RETRIEVAL_TEMPERATURE, "length_scaled": False},
     }
 
     def __post_init__(self) -> None:

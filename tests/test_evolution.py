@@ -25,8 +25,8 @@ def arrays() -> EvolutionArrays:
 
 def _evo(arrays, **over) -> SamplingSetEvolution:
     # the per-word (1/perplexity) reading by default: its draws spread over the repository, which
-    # exercises uniqueness, budgets and seeds better than the presets' near-delta Eq. 6 product
-    return SamplingSetEvolution(arrays, EvolutionConfig.from_preset("tiny", **{"length_scaled": False, **over}), rng=7)
+    # exercises uniqueness, budgets and seeds better than a peaked multinomial
+    return SamplingSetEvolution(arrays, EvolutionConfig.from_preset("tiny", **{"temperature": 1.0, **over}), rng=7)
 
 
 def test_config_validation_names_the_field():
@@ -272,14 +272,14 @@ def test_agrees_with_the_fabmap_stage(arrays):
 
 
 def test_length_scaled_temperature_is_the_literal_eq6(arrays):
-    evo = _evo(arrays, length_scaled=True)
+    evo = _evo(arrays, length_scaled=True, temperature=1.0)
     q = np.array([3, 4])
     p = evo.retrieval_distribution(q)
     n_q = arrays.route_lengths[q].astype(float)
     # p_j ∝ P(d_q|d_j) = exp(-N_q * log_perplexity)
     ref = np.exp(-n_q[:, None] * arrays.route_repo_log_perplexity[q])
     assert np.allclose(p, ref / ref.sum(1, keepdims=True))
-    assert np.unique(evo.draw(q, 50, 0)).size < np.unique(_evo(arrays).draw(q, 50, 0)).size
+    assert np.unique(evo.draw(q, 50, 0)).size < np.unique(_evo(arrays, temperature=1.0).draw(q, 50, 0)).size
     no_len = EvolutionArrays(**{**arrays.to_dict(), "exclude_window": 1, "route_lengths": None})
     with pytest.raises(ValueError, match="route_lengths"):
         SamplingSetEvolution(no_len, EvolutionConfig(n_cycles=1, length_scaled=True))
@@ -320,6 +320,22 @@ def test_get_and_set_state_round_trip(arrays):
     assert np.array_equal(again.added, nxt.added) and again.metrics.max_precision == nxt.metrics.max_precision
     with pytest.raises(ValueError, match="duplicates"):
         other.set_state([1, 1], 0)
+
+
+def test_preset_temperature_is_the_calibrated_one():
+    """The presets' tau is the one results/calibration/retrieval.json chose by its criterion."""
+    import json
+    from pathlib import Path
+
+    from selfhelp_env.evolution import RETRIEVAL_TEMPERATURE
+
+    cal = json.loads((Path(__file__).resolve().parents[1] / "results" / "calibration" / "retrieval.json").read_text())
+    spreads = [r["iqr"] for r in cal["per_tau"]]
+    assert cal["chosen_tau"] == cal["per_tau"][spreads.index(max(spreads))]["tau"]  # the criterion's choice
+    assert RETRIEVAL_TEMPERATURE == pytest.approx(cal["chosen_tau"], rel=1e-9)
+    for preset in ("paper", "small", "tiny"):
+        cfg = EvolutionConfig.from_preset(preset)
+        assert cfg.temperature == RETRIEVAL_TEMPERATURE and cfg.length_scaled is False
 
 
 def test_equations_table_resolves():
