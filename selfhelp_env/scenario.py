@@ -381,7 +381,8 @@ class Scenario:
         # topic model on the repository (content-hashed cache), fold-in of the route, perplexities
         lda = timed("topics", lambda: tp.fit_cached(repo_bags.counts, tc, cache, key_parts=("repository",), progress=progress))
         retrieval = tp.RetrievalModel.from_lda(lda, repo_bags.counts, lam=tc.lam, mu=tc.mu)
-        base_key = (SCENARIO_VERSION, sources, vc)
+        # the arrays depend on the repository and the route only (not on the college set)
+        base_key = (SCENARIO_VERSION, {r: sources[r] for r in ("repository", "route")}, vc)
         key_topics = _config.config_key("scenario-topics", base_key, tc)
 
         def build_topic_arrays():

@@ -35,9 +35,10 @@ def built(tiny_scenario, tiny_cache):
     mp.setattr("selfhelp_env.world.imageset.build_world", forbid)
     try:
         warm = Scenario.build(cfg, cache=tiny_cache)
+        no_college = Scenario.build(cfg, cache=tiny_cache, college=False)  # same arrays, no college set
     finally:
         mp.undo()
-    return {"cfg": cfg, "root": tiny_cache, "scn": tiny_scenario, "warm": warm}
+    return {"cfg": cfg, "root": tiny_cache, "scn": tiny_scenario, "warm": warm, "no_college": no_college}
 
 
 ARRAYS = ("route_repo_log_perplexity", "repo_route_log_perplexity", "route_repo_loglik", "route_loc_loglik",
@@ -60,8 +61,11 @@ def test_config_overrides_are_routed_and_validated():
 
 def test_second_build_hits_the_cache(built):
     a, b = built["scn"], built["warm"]
+    c = built["no_college"]
     for name in ARRAYS:
         assert np.array_equal(getattr(a, name), getattr(b, name)), name
+        assert np.array_equal(getattr(a, name), getattr(c, name)), name
+    assert c.college is None and c.college_bags is None and a.college_bags.n_images == len(a.college)
     assert a.sources == b.sources and set(a.sources) == {"repository", "route", "college"}
     assert b.timings["world"] < 5 and b.timings["total"] >= b.timings["vision"]
 
