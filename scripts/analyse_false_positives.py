@@ -9,6 +9,9 @@ nearest true match. Each is put in one class:
 
 - ``neighbour_of_true_match``: the query has a strict true match and the matched frame is within
   2 frames of one (the tolerant ground truth is meant to count these);
+- ``same_pass_down_the_street``: the matched frame was taken on the same pass, looking the same way
+  (heading within 45 degrees), at most ``3 * exclude_window`` frames earlier: the camera looks down
+  the street it is about to drive, just outside the exclusion window;
 - ``same_place_other_heading``: cameras within ``gt_tolerance_radius`` but looking another way;
 - ``nearby_no_true_match``: cameras within ``gt_tolerance_radius``, same way, but not a strict pair
   and not next to one (e.g. a query without a strict match);
@@ -34,6 +37,7 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--cache-dir", default=None)
     p.add_argument("--top", type=int, default=20)
     p.add_argument("--out", default="results/analysis/false_positives.json")
+    p.add_argument("--label", default="", help="free text stored in the JSON (e.g. which world / commit)")
     return p.parse_args(argv)
 
 
@@ -70,6 +74,8 @@ def false_positives(m, route, strict: np.ndarray, tolerant: np.ndarray, exclude_
         dist_to_true = min((float(np.linalg.norm(pos[j] - pos[t])) for t in trues), default=None)
         if frames_to_true is not None and frames_to_true <= 2:
             kind = "neighbour_of_true_match"
+        elif route.passes[i] == route.passes[j] and dh < 45.0 and i - j <= 3 * exclude_window:
+            kind = "same_pass_down_the_street"
         elif dist <= tol_radius and dh >= 45.0:
             kind = "same_place_other_heading"
         elif dist <= tol_radius:
@@ -126,7 +132,7 @@ def main(argv=None) -> int:
     wc = cfg.world
     result = {
         "command": "python scripts/analyse_false_positives.py " + " ".join(argv if argv is not None else sys.argv[1:]),
-        "preset": args.preset, "seed": seed,
+        "label": args.label, "preset": args.preset, "seed": seed,
         "world": {"gt_radius": wc.gt_radius, "gt_tolerance_radius": wc.gt_tolerance_radius,
                   "gt_tolerance_deg": wc.gt_tolerance_deg, "route_spacing": wc.route_spacing,
                   "revisit_lateral": wc.revisit_lateral, "config_key": _config.config_key("world", wc)},

@@ -23,9 +23,11 @@ precision, no held-out seed):
 
 The JSON (default ``results/calibration/retrieval.json``) holds the criterion, the grid, per-tau
 IQR / standard deviation / quartiles, the chosen tau, the histogram of the realised distinct-draw
-counts at the chosen tau (one run of 50 draws per query, ``numpy.random.default_rng(0)``), and the
-same statistics for the two literal readings (tau = 1 and tau = N_q). A PNG (not committed) shows
-the IQR against tau and the histogram.
+counts at the chosen tau (one run of 50 draws per query, ``numpy.random.default_rng(0)``), the
+same statistics for the two literal readings (tau = 1 and tau = N_q) and, as a secondary result
+NOT used for the choice, the mean sampling-set size after each cycle of Algorithm 1's retrieval
+(no FAB-MAP) at the chosen tau and at the two readings. A PNG (not committed) shows the IQR
+against tau and the histogram.
 
     python scripts/calibrate_retrieval.py --cache-dir /tmp/cache-h1            # small, seeds 0-4
     python scripts/calibrate_retrieval.py --cache-dir /work/cache-small --out results/calibration/retrieval.json
@@ -92,9 +94,10 @@ def main(argv=None) -> int:
 
     t0 = time.perf_counter()
     pool = Scenario.pool(args.preset, seeds, cache=cache, workers=workers, progress=True)
-    lps, lengths, world_keys = [], [], {}
+    lps, lengths, world_keys, arrays = [], [], {}, []
     for s in seeds:
         a = pool.get(s).arrays
+        arrays.append(a)
         lps.append(np.asarray(a.route_repo_log_perplexity, dtype=np.float64))
         lengths.append(np.asarray(a.route_lengths, dtype=np.float64))
         cfg = ScenarioConfig.from_preset(args.preset, seed=s)
@@ -115,6 +118,10 @@ def main(argv=None) -> int:
     realised = np.concatenate([unique_draw_counts(draw_retrievals(lp, tau_star, n, rng)) for lp in lps])
     hist = np.bincount(realised, minlength=n + 1)[1:]
     u_star = np.concatenate([expected_unique_draws(lp, tau_star, n) for lp in lps])
+    fill = {label: _fill(arrays, over, args.preset, seeds) for label, over in (
+        (f"chosen (tau={tau_star:g})", {"temperature": tau_star, "length_scaled": False}),
+        ("inverse_perplexity (tau=1)", {"temperature": 1.0, "length_scaled": False}),
+        ("literal_eq6 (tau=N_q)", {"temperature": 1.0, "length_scaled": True}))}
     readings = {
         "inverse_perplexity (tau=1)": describe(np.concatenate([expected_unique_draws(lp, 1.0, n) for lp in lps])),
         "literal_eq6 (tau=N_q)": describe(np.concatenate(
@@ -136,6 +143,11 @@ def main(argv=None) -> int:
         "unique_draw_histogram": {"bins": list(range(1, n + 1)), "counts": hist.astype(int).tolist(),
                                   "draws_rng": "numpy.random.default_rng(0), seeds in order"},
         "readings": readings,
+        "secondary_not_used_for_the_choice": {
+            "mean_sampling_set_size_per_cycle": fill,
+            "note": "Algorithm 1's retrieval and augmentation only (most novel k per section, n draws each; "
+                    "no FAB-MAP evaluation), reset rng numpy.random.default_rng([seed, 1])",
+        },
         "seconds": time.perf_counter() - t0,
     }
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -144,10 +156,31 @@ def main(argv=None) -> int:
     print(f"chosen tau = {tau_star:.4g} (IQR of expected distinct draws {spreads[k]:.2f}; median {per_tau[k]['median']:.1f} of {n})")
     for name, d in readings.items():
         print(f"  {name}: IQR {d['iqr']:.2f}, median {d['median']:.1f}")
+    for name, f in fill.items():
+        print(f"  secondary, mean |SS| per cycle, {name}: {f}")
     print(f"wrote {out}")
     _plot(png, grid, per_tau, k, hist, n, readings)
     print(f"wrote {png}")
     return 0
+
+
+def _fill(arrays, overrides, preset, seeds) -> list[float]:
+    """Mean sampling-set size after each cycle (index 0: the initial single image) of Algorithm 1's
+    introspect-retrieve-augment steps with the preset's k, n and ``overrides``; no evaluation."""
+    from selfhelp_env.evolution import EvolutionConfig, SamplingSetEvolution
+
+    sizes = []
+    for a, s in zip(arrays, seeds):
+        evo = SamplingSetEvolution(a, EvolutionConfig.from_preset(preset, **overrides))
+        rng = np.random.default_rng([s, 1])
+        evo.reset(rng)
+        row = [len(evo.sampling_set)]
+        for c in range(evo.config.n_cycles):
+            q, _ = evo.candidates(cycle=c)
+            evo.improve(q, evo.config.n_samples, rng)
+            row.append(len(evo.sampling_set))
+        sizes.append(row)
+    return np.mean(sizes, axis=0).round(1).tolist()
 
 
 def _plot(path: Path, grid, per_tau, k, hist, n, readings) -> None:
