@@ -282,6 +282,16 @@ class EvolutionArrays:
         return (np.ascontiguousarray(self.route_repo_log_perplexity.T),
                 np.ascontiguousarray(self.route_repo_loglik.T))
 
+    @cached_property
+    def _map_reduction(self):
+        """:func:`selfhelp_env.fabmap.reduce_map` of ``route_loc_loglik`` (independent of the
+        sampling set; computed once per bundle, shared by every evolution on it)."""
+        return reduce_map(self.route_loc_loglik, self.exclude_window)
+
+    @cached_property
+    def _max_abs_log_perplexity(self) -> float:
+        return float(np.abs(self.route_repo_log_perplexity).max())
+
     @property
     def n_route(self) -> int:
         return int(self.route_repo_log_perplexity.shape[0])
@@ -439,7 +449,7 @@ class SamplingSetEvolution:
         self._check_temperature()
         self._sections = [np.nonzero(arrays.route_sections == s)[0] for s in range(arrays.n_sections)]
         # the map part of FAB-MAP does not depend on the sampling set: reduce it once
-        self._map = reduce_map(arrays.route_loc_loglik, arrays.exclude_window)
+        self._map = arrays._map_reduction
         self._has_true = has_true_match(n, arrays.gt_pairs, arrays.exclude_window)
         self._ss: list[int] = []
         self.last_removed = np.zeros(0, dtype=np.int64)  # removed by the last improve()
@@ -568,7 +578,7 @@ class SamplingSetEvolution:
                 raise ValueError(f"temperature={tau!r} times the longest route image's N_q={int(n_max)} overflows "
                                  f"to inf (length_scaled=True); allowed: temperature <= {big / n_max:.3g}")
             tau = tau * n_max
-        lp_max = float(np.abs(self.arrays.route_repo_log_perplexity).max())
+        lp_max = self.arrays._max_abs_log_perplexity
         if lp_max > 0 and tau > big / lp_max:
             raise ValueError(f"temperature={self.config.temperature!r} times the log perplexities (up to {lp_max:.4g}) "
                              f"overflows to inf; allowed: temperature * |log perplexity| <= {big:.3g}")
