@@ -97,7 +97,7 @@ def sequential_posterior(loc_loglik: np.ndarray, new_place_loglik: np.ndarray,
     if ll.shape != (n, n):
         raise ValueError(f"loc_loglik must have shape ({n}, {n}) to match new_place_loglik; got {ll.shape}")
     w = config.exclude_window
-    used = np.tril(np.ones((n, n), dtype=bool), -1 - w) if n else np.zeros((0, 0), bool)
+    used = allowed_mask(n, w)
     if np.isnan(new).any() or np.isnan(ll[used]).any() or np.isposinf(new).any() or np.isposinf(ll[used]).any():
         raise ValueError("loc_loglik / new_place_loglik must not hold NaN or +inf")
     prob, new_prob, ncand = _kernels.sequential_posterior_kernel(

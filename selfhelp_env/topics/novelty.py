@@ -11,9 +11,11 @@ from numba import njit
 
 from .._config import check_float, check_int
 
-__all__ = ["draw_retrievals", "expected_unique_draws", "most_novel", "redundancy_from_log_perplexity", "redundancy_from_min_log_perplexity",
-           "retrieval_distribution",
-           "retrieval_distribution_from_log_perplexity", "retrieval_log_weights", "unique_draw_counts"]
+__all__ = [
+    "draw_retrievals", "expected_unique_draws", "most_novel", "redundancy_from_log_perplexity",
+    "redundancy_from_min_log_perplexity", "retrieval_distribution", "retrieval_distribution_from_log_perplexity",
+    "retrieval_log_weights", "unique_draw_counts",
+]
 
 _MAX_LOG = 700.0  # exp(700) is finite in float64
 
