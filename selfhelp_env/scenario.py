@@ -506,12 +506,14 @@ class PoolEntry:
 
 
 def pool_key(config: ScenarioConfig) -> str:
-    """The cache key of a scenario's pool entry: its whole config, its worlds' own keys (world
-    version) and the layout of :class:`EvolutionArrays` (a new field rebuilds old entries)."""
+    """The cache key of a scenario's pool entry: the configs its arrays depend on (world, vision,
+    topics, FAB-MAP; not the evolution settings, which only the loop reads), its worlds' own keys
+    (world version) and the layout of :class:`EvolutionArrays` (a new field rebuilds old entries)."""
     from selfhelp_env.vision.build import VERSION as VISION_VERSION
 
     layout = [f.name for f in dataclasses.fields(EvolutionArrays)]
-    return _config.config_key(POOL_KIND, SCENARIO_VERSION, VISION_VERSION, world_sources(config), layout, config)
+    parts = {p: getattr(config, p) for p in ("world", "vision", "topics", "fabmap")}
+    return _config.config_key(POOL_KIND, SCENARIO_VERSION, VISION_VERSION, world_sources(config), layout, parts)
 
 
 def _build_entry(config: ScenarioConfig, cache: Cache, progress: bool = False) -> PoolEntry:

@@ -9,7 +9,9 @@ import numpy as np
 import pytest
 
 from selfhelp_env.evolution import EvolutionConfig, SamplingSetEvolution
-from selfhelp_env.scenario import SPLITS, PoolEntry, Scenario, ScenarioConfig, build_scenarios, resolve_seeds
+from selfhelp_env.cache import Cache
+from selfhelp_env.scenario import (POOL_KIND, SPLITS, PoolEntry, Scenario, ScenarioConfig, build_scenarios, pool_key,
+                                   resolve_seeds)
 
 
 class _Forbidden(Exception):
@@ -95,13 +97,15 @@ def _same_entry(a: PoolEntry, b: PoolEntry) -> None:
 
 def test_pool_built_in_a_spawned_process_loads_memory_mapped(built):
     scn, root = built["scn"], built["root"]
-    # an evolution override no other test uses: the pool entry is missing but every stage of the
-    # scenario is cached, so the spawned worker only loads, packs and stores
-    over = dict(k_novel=3)
-    done = build_scenarios("tiny", [0], workers=2, cache=root, progress=False, **over)
+    # without its pool entry but with every stage of the scenario cached, the spawned worker only
+    # loads, packs and stores
+    Cache(root).remove(POOL_KIND, pool_key(scn.config))
+    done = build_scenarios("tiny", [0], workers=2, cache=root, progress=False)
     assert list(done) == [0]
-    assert build_scenarios("tiny", "0", workers=2, cache=root, progress=False, **over) == {}  # cached now
-    pool = Scenario.pool("tiny", "0", cache=root, **over)
+    assert build_scenarios("tiny", "0", workers=2, cache=root, progress=False) == {}  # cached now
+    # the evolution settings are not part of a pool entry: another k_novel shares it
+    assert build_scenarios("tiny", [0], workers=2, cache=root, progress=False, k_novel=3) == {}
+    pool = Scenario.pool("tiny", "0", cache=root)
     assert pool.seeds == (0,) and len(pool) == 1 and 0 in pool and 1 not in pool and list(pool) == [0]
     entry = pool.get(0)
     _same_entry(entry, scn.pool_entry())  # the worker's result equals this process's, bit for bit
