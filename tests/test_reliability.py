@@ -220,6 +220,11 @@ CASES: dict[str, tuple[list[str], list[tuple[list[str], str]]]] = {
         (["--temperature", "nan"], "temperature"),
         (["--temperature", "-1"], "temperature"),
         (["--temperature", "1e308"], "temperature"),
+        (["--max-random-repeats", "0"], "max.random.repeats"),
+        (["--seeds", "x-y"], "seeds"),
+        (["--repository", "{B}/nowhere", "--route", "{D}"], "--repository"),
+        (["--repository", "{D}", "--route", "{F}"], "--route|--repository"),  # an empty folder, a file
+        (["--route", "{D}"], "--repository"),  # a route folder needs a repository folder
         *_OUT_DIR,
         *_LOCATIONS,
     ]),
@@ -431,3 +436,20 @@ def test_env_huge_but_finite_exponent_draws_valid_images(env_id):
     assert np.isfinite(r) and added.size > 0 and (added >= 0).all()
     assert len(set(added.tolist())) == added.size
     assert info["sampling_set_size"] == size + added.size - removed.size  # each image counted once
+
+
+@pytest.mark.parametrize("kwargs, name", [
+    ({"scenario_seeds": "x-y", "source": "synthetic"}, "scenario_seeds"),
+    ({"source": "folder"}, "repository"),
+    ({"source": "folder", "repository": "/nonexistent/selfhelp", "route": "/nonexistent/selfhelp"}, "repository"),
+    ({"source": "nope"}, "source"),
+], ids=["seeds", "folder-missing", "folder-nonexistent", "source"])
+def test_env_v1_pool_and_folder_arguments_are_named(kwargs, name):
+    import warnings
+
+    import gymnasium as gym
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        with pytest.raises(ValueError, match=name):
+            gym.make("SelfHelp/SamplingSet-v1", preset="tiny", **kwargs).reset(seed=0)
