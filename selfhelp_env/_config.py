@@ -132,6 +132,14 @@ def _probe_writable(directory: Path) -> str | None:
     return None
 
 
+def _as_path(arg: str, path: Any, what: str) -> Path:
+    if path is None or (isinstance(path, (str, os.PathLike)) and not os.fspath(path)):
+        raise ValueError(f"{arg}={path!r} is empty; give a {what} to write")
+    if not isinstance(path, (str, os.PathLike)):
+        raise ValueError(f"{arg}={path!r} must be a {what} path, not {type(path).__name__}")
+    return Path(path).expanduser()
+
+
 def check_output_dir(arg: str, path: Any) -> Path:
     """A directory the command may create and write into, checked before any work.
 
@@ -139,11 +147,7 @@ def check_output_dir(arg: str, path: Any) -> Path:
     where no file can be created (read-only, permission denied, ``/proc``...). Writability is
     probed by creating and deleting a temporary file in ``path`` or its nearest existing
     ancestor, so nothing is left behind and no folder is created. Returns the path (expanded)."""
-    if path is None or (isinstance(path, (str, os.PathLike)) and not os.fspath(path)):
-        raise ValueError(f"{arg}={path!r} is empty; give a directory to write into")
-    if not isinstance(path, (str, os.PathLike)):
-        raise ValueError(f"{arg}={path!r} must be a directory path, not {type(path).__name__}")
-    p = Path(path).expanduser()
+    p = _as_path(arg, path, "directory")
     if p.exists() and not p.is_dir():
         raise ValueError(f"{arg}={str(path)!r} is an existing file, not a directory")
     base = _nearest_existing(p)
@@ -161,11 +165,7 @@ def check_output_file(arg: str, path: Any, suffixes: Iterable[str] | None = None
     (its folder must be creatable and writable; the file itself is not created). Refuses ``""``,
     an existing directory and, if ``suffixes`` is given (e.g. ``(".png", ".jpg")``), any other
     extension (case-insensitive)."""
-    if path is None or (isinstance(path, (str, os.PathLike)) and not os.fspath(path)):
-        raise ValueError(f"{arg}={path!r} is empty; give a file to write")
-    if not isinstance(path, (str, os.PathLike)):
-        raise ValueError(f"{arg}={path!r} must be a file path, not {type(path).__name__}")
-    p = Path(path).expanduser()
+    p = _as_path(arg, path, "file")
     if suffixes is not None:
         allowed = tuple(s.lower() for s in suffixes)
         if p.suffix.lower() not in allowed:
