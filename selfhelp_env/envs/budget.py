@@ -9,7 +9,13 @@ size and the whole-route tolerant average precision after each cycle; ``AP_0`` i
 (one-image) value and ``AP_repo`` the value of the whole repository as the sampling set. The run's
 size ``S90`` is the first size whose AP reaches ``AP_0 + 0.9 (AP_repo - AP_0)``, or the run's final
 size if it never does (then the budget does not bind that run's paper policy). The budget is the
-median ``S90`` over all runs, rounded up to a multiple of 5. Held-out seeds are refused.
+median ``S90`` over all runs, rounded up to a multiple of 5.
+
+The default cost per added image follows (criterion fixed with the budget's): run the paper policy
+again UNDER that budget without cost; the cost is half the median, over runs, of its episode gain
+of tolerant AP per image added, ``0.5 * gain / added``. So the paper policy pays about half of
+what it gains: adding images is worth it, but not blindly (under a budget the fixed rule evicts,
+and re-drawn images are paid again). Held-out seeds are refused.
 """
 
 from __future__ import annotations
@@ -29,8 +35,10 @@ FRACTION = 0.9
 CRITERION = (
     "median over training scenarios x reset seeds of S90 = the first sampling-set size at which the "
     "unbounded paper policy's whole-route tolerant AP reaches AP_0 + 0.9 (AP_repo - AP_0) (its final "
-    "size if never), rounded up to a multiple of 5"
+    "size if never), rounded up to a multiple of 5; sample_cost = 0.5 x the median over runs of the paper "
+    "policy's episode gain per image added under that budget"
 )
+COST_SHARE = 0.5
 
 
 def measure_budget(preset: str, seeds: Any = "train", episodes: int = 2, source: str = "scenario",
@@ -76,9 +84,22 @@ def measure_budget(preset: str, seeds: Any = "train", episodes: int = 2, source:
     env.close()
     s90 = np.array([r["s90"] for r in runs], dtype=float)
     budget = int(5 * math.ceil(float(np.median(s90)) / 5))
+    benv = gym.make("SelfHelp/SamplingSet-v1", preset=preset, scenario_seeds=list(seeds), budget=budget,
+                    sample_cost=0.0, source=source, cache_dir=cache_dir)
+    per_image = []
+    for s, e in [(s, e) for s in seeds for e in range(episodes)]:
+        obs, info = benv.reset(seed=e, options={"scenario_seed": int(s)})
+        ap0, added, done = info[key], 0, False
+        while not done:
+            obs, _, done, _, info = benv.step(policy.predict(obs)[0])
+            added += info["n_added"]
+        per_image.append((info[key] - ap0) / max(added, 1))
+    benv.close()
+    cost = COST_SHARE * float(np.median(per_image))
     return {
         "preset": preset, "source": source, "seeds": list(seeds), "episodes": episodes, "criterion": CRITERION,
         "budget": budget, "median_s90": float(np.median(s90)),
+        "sample_cost": max(cost, 0.0), "budgeted_gain_per_image": [float(g) for g in per_image],
         "median_final_size": float(np.median([r["final_size"] for r in runs])),
         "reached_fraction": float(np.mean([r["reached"] for r in runs])),
         "n_repository": int(u.backend.n_repository), "paper_action": u.paper_action().tolist(), "runs": runs,
@@ -105,7 +126,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(res, indent=2) + "\n")
-    print(f"budget {res['budget']} (median S90 {res['median_s90']:.0f}, median unbounded final size "
+    print(f"budget {res['budget']}, sample_cost {res['sample_cost']:.3g} (median S90 {res['median_s90']:.0f}, median unbounded final size "
           f"{res['median_final_size']:.0f} of {res['n_repository']}, target reached in "
           f"{100 * res['reached_fraction']:.0f} % of runs); wrote {out}")
     return 0

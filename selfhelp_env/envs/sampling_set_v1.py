@@ -24,16 +24,16 @@ ACTION_MODES = ("counts", "select")
 REWARDS = _metrics.FRACTION_KEYS
 DEFAULT_REWARD = "tolerant_average_precision"
 
-#: Default sampling-set budget per preset (images the robot may hold on board). Measured with
-#: ``scripts/measure_budget.py`` on the TRAINING pool: see ``BUDGET_MEASUREMENT`` and the env card.
-BUDGETS: dict[str, int] = {"tiny": 20, "small": 100, "paper": 700}
-BUDGET_MEASUREMENT = (
-    "provisional: a quarter of the repository, until scripts/measure_budget.py has run on the "
-    "training pool"
-)
-#: Default cost of one image added to the sampling set: filling the whole budget once costs
-#: ``FILL_COST`` of the reward metric (0.02 = two points of tolerant average precision).
-FILL_COST = 0.02
+#: Default sampling-set budget per preset (images the robot may hold on board) and default reward
+#: cost per image added, measured on the TRAINING pool by :mod:`selfhelp_env.envs.budget` (criterion
+#: in its docstring; the numbers and the command in ``BUDGET_MEASUREMENT``).
+BUDGETS: dict[str, int] = {"tiny": 20, "small": 260, "paper": 1820}
+SAMPLE_COSTS: dict[str, float] = {"tiny": 2e-4, "small": 2e-5, "paper": 3e-6}
+BUDGET_MEASUREMENT = {
+    "small": "PROVISIONAL (seeds 0-1, world in flux): python -m selfhelp_env.envs.budget --preset small --seeds 0-1",
+    "tiny": "PROVISIONAL: not measured yet",
+    "paper": "not measured: small's budget scaled by the repository size (260 / 400 x 2800), cost by its inverse",
+}
 _PRESET = "preset"
 
 
@@ -61,7 +61,8 @@ class SamplingSetV1Env(gym.Env):
       identity; `info["scenario_seed"]` says which one it was (for analysis, not for the agent).
       `reset(options={"scenario_seed": s})` pins one.
     - **an on-board memory budget** (`budget`, default `BUDGETS[preset]`) and a cost per image added
-      (`sample_cost`, default `FILL_COST / budget`): more is not always better.
+      (`sample_cost`, default `SAMPLE_COSTS[preset]`), both measured on the training pool
+      (`selfhelp_env.envs.budget`): more is not always better.
     - **removal is part of the policy**: in `select` mode the agent names which sampling-set images
       to drop, among the `n_drop_slots` the removal rule would drop first (shown in the
       observation). Whatever still exceeds the budget is removed by the fixed rule `removal`
@@ -184,9 +185,8 @@ class SamplingSetV1Env(gym.Env):
             args.pop(k, None)
         self._configure(**args)
         self._attach()
-        #: reward cost per image added (default: filling the budget, or the repository, costs FILL_COST)
-        self.sample_cost = (FILL_COST / (self.budget or min(b.backend.n_repository for b in self._pool.values()))
-                            if self._sample_cost_arg is None else self._sample_cost_arg)
+        #: reward cost per image added (default: the preset's measured SAMPLE_COSTS)
+        self.sample_cost = SAMPLE_COSTS[self.preset] if self._sample_cost_arg is None else self._sample_cost_arg
         T, N, K = self.n_topics, self.n_candidates, self.n_drop_slots
         f32 = np.float32
         self.observation_space = spaces.Dict({
