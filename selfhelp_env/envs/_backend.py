@@ -1,5 +1,4 @@
-"""What :class:`~selfhelp_env.envs.sampling_set_v0.SamplingSetEnv` needs from a scenario, loaded
-once per process.
+"""What the SamplingSet environments need from a scenario, loaded once per process.
 
 A :class:`EnvBackend` is the read-only part of an episode: the :class:`EvolutionArrays` bundle that
 drives Algorithm 1, the topic mixes of route and repository images (observations), the route's
@@ -9,6 +8,10 @@ images (rendering only) and the vocabulary size (to normalise perplexities). Two
   call in a process loads or builds it, later calls reuse the in-memory copy).
 - ``"synthetic"``: :meth:`EvolutionArrays.synthetic` with the preset's sizes plus seeded Dirichlet
   topic mixes. No rendering, no LDA: for tests, smoke runs and benchmarks of the env machinery.
+
+``SamplingSet-v1`` takes a pool (:func:`get_pool`): ``"scenario"`` pools are
+:meth:`~selfhelp_env.scenario.Scenario.pool` entries (memory-mapped, no images), ``"folder"`` is
+one scenario from the robot's own image folders (:func:`folder_backend`).
 
 Backends are keyed by ``(source, preset, scenario_seed, cache root)`` in a process-level dict, so
 environments created in spawned vector-env workers each load their own copy (from the disk cache)
