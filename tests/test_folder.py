@@ -380,8 +380,11 @@ def test_collections_are_all_checked_before_decoding(tmp_path, monkeypatch):
     bad_route = _synthetic(tmp_path, name="route")   # no ground truth
     decoded = []
     monkeypatch.setattr(fd, "decode_images", lambda files, *a, **k: decoded.append(files) or None)
-    with pytest.raises(ValueError, match="no ground truth"):
+    with pytest.raises(ValueError, match="^route: .*no ground truth"):
         fd.load_collections(WorldConfig.from_preset("tiny"), good, bad_route)
+    with pytest.raises(ValueError, match="^college='/nonexistent' is not a folder"):
+        fd.load_collections(WorldConfig.from_preset("tiny"), good, _synthetic(tmp_path, name="r2", mask=np.eye(12)),
+                            "/nonexistent")
     assert decoded == []
 
 

@@ -132,14 +132,15 @@ def _existing(arg: str, value: Any) -> Path:
 
 
 def find_files(path: str | os.PathLike, images: str | os.PathLike | None = None, ground_truth: Any = None,
-               coordinates: Any = None, poses: Any = None) -> FolderFiles:
+               coordinates: Any = None, poses: Any = None, arg: str = "path") -> FolderFiles:
     """Locate the images, ground-truth mask, coordinates and poses of collection folder ``path``
-    (see the module docstring); explicit arguments override what is found."""
+    (see the module docstring); explicit arguments override what is found. ``arg`` names ``path``
+    in errors."""
     if path is None or str(path) == "":
-        raise ValueError(f"path={path!r} must be a folder of images")
+        raise ValueError(f"{arg}={path!r} must be a folder of images")
     root = Path(os.fspath(path)).expanduser()
     if not root.is_dir():
-        raise ValueError(f"path={str(path)!r} is not a folder (missing or a file); allowed: a folder of "
+        raise ValueError(f"{arg}={str(path)!r} is not a folder (missing or a file); allowed: a folder of "
                          f"{'/'.join(IMAGE_EXTENSIONS)} images")
     if images is not None:
         img_dir = Path(os.fspath(images)).expanduser()
@@ -503,13 +504,14 @@ def prepare_folder(path: str | os.PathLike, poses: Any = None, ground_truth: Any
                    require_ground_truth: bool = False, gt_window: int | None = None, gt_radius: float | None = None,
                    gt_heading_deg: float | None = None, gt_tolerance_radius: float | None = None,
                    gt_tolerance_deg: float | None = None, tolerant_dilation: int = 0, asymmetric: str = "union",
-                   coordinate_columns: tuple[int, int] | None = None) -> FolderPlan:
+                   coordinate_columns: tuple[int, int] | None = None, arg: str = "path") -> FolderPlan:
     """Find and check everything of collection folder ``path`` except its pixels (module docstring).
 
     ``poses``, ``ground_truth`` (a file, or an N x N array), ``coordinates``, ``images`` (a folder)
     override what :func:`find_files` finds. ``config``: a ``WorldConfig`` whose ``width``/``height``
     give ``size`` and whose ground-truth fields give the pose rule's defaults (``size`` and the
-    ``gt_*`` arguments override). ``require_ground_truth``: a route needs a mask or poses.
+    ``gt_*`` arguments override). ``require_ground_truth``: a route needs a mask or poses. ``arg``
+    names ``path`` in errors.
     """
     from selfhelp_env.world.config import STRICT_HEADING_DEG, WorldConfig
     from selfhelp_env.world.groundtruth import pose_pairs
@@ -531,7 +533,7 @@ def prepare_folder(path: str | os.PathLike, poses: Any = None, ground_truth: Any
                                          0.0, 180.0)
 
     # -- files and tables (cheap; every check before decoding) --
-    files = find_files(path, images=images, ground_truth=ground_truth, coordinates=coordinates, poses=poses)
+    files = find_files(path, images=images, ground_truth=ground_truth, coordinates=coordinates, poses=poses, arg=arg)
     n_files = len(files.images)
     keep = _select(n_files, cameras, first_camera, files.root)
     n = len(keep)
@@ -615,7 +617,15 @@ def load_collections(config: Any, repository: str | os.PathLike, route: str | os
     given = {"repository": repository, "route": route, "college": college}
     per_role = {"route": {"n_sections": config.n_sections, "require_ground_truth": True, **options,
                           **(route_options or {})}}
-    plans = {role: value if value is None or isinstance(value, ImageSet)
-             else prepare_folder(value, config=config, **per_role.get(role, options))
-             for role, value in given.items()}
+    plans = {}
+    for role, value in given.items():
+        if value is None or isinstance(value, ImageSet):
+            plans[role] = value
+            continue
+        try:
+            plans[role] = prepare_folder(value, config=config, arg=role, **per_role.get(role, options))
+        except ValueError as exc:  # name the role in every error
+            if str(exc).startswith(f"{role}="):
+                raise
+            raise ValueError(f"{role}: {exc}") from None
     return {role: p.load(workers, progress) if isinstance(p, FolderPlan) else p for role, p in plans.items()}
