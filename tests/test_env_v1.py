@@ -51,8 +51,6 @@ def test_checkers_on_the_real_tiny_scenario(real_kw, mode):
     check_env(env.unwrapped, skip_render_check=False)
     sb3_check_env(gym.make(ENV_ID, action_mode=mode, **real_kw).unwrapped, warn=True)
     assert env.unwrapped.backend.label == "pool/tiny/seed0"
-    # the default gym.make of the "done when" builds too (the training pool of tiny, lazily
-    # loaded backends would render 16 worlds: the registry kwargs are checked instead)
     assert gym.spec(ENV_ID).entry_point == "selfhelp_env.envs.sampling_set_v1:SamplingSetV1Env"
 
 
