@@ -138,7 +138,7 @@ class SamplingSetV1Env(gym.Env):
     ## Arguments
     `preset`, `scenario_seeds` (default `"train"`), `n_cycles`, `reward`, `sample_cost`, `budget`
     (`None`: unbounded), `removal`, `temperature`, `per_word`, `action_mode`, `n_candidates`
-    (default `2 k`), `n_drop_slots` (default `n_candidates`), `max_queries`, `max_samples`
+    (default `2 k`), `n_drop_slots` (default `k`), `max_queries`, `max_samples`
     (default `2 n`), `render_mode` (`"rgb_array"`), `cache_dir`, `source` (`"scenario"`,
     `"synthetic"`, or `"folder"` with `repository=`, `route=` and optional `college=` image folders:
     a pool of one scenario made by `ImageSet.from_folder` and `Scenario.from_images`).
@@ -261,7 +261,7 @@ class SamplingSetV1Env(gym.Env):
         self.n_cycles = self.evolution_config.n_cycles
         self.n_candidates = (max(1, 2 * self.k_novel) if n_candidates is None
                              else _config.check_int("n_candidates", n_candidates, 1))
-        self.n_drop_slots = (self.n_candidates if n_drop_slots is None
+        self.n_drop_slots = (max(1, self.k_novel) if n_drop_slots is None
                              else _config.check_int("n_drop_slots", n_drop_slots, 1))
         self.max_queries = (self.n_candidates if max_queries is None
                             else _config.check_int("max_queries", max_queries, 0, self.n_candidates))
@@ -279,7 +279,10 @@ class SamplingSetV1Env(gym.Env):
                                  f"not source={self.source!r}")
             from selfhelp_env.scenario import resolve_seeds
 
-            self.scenario_seeds = resolve_seeds(scenario_seeds)
+            try:
+                self.scenario_seeds = resolve_seeds(scenario_seeds)
+            except ValueError as exc:
+                raise ValueError(f"scenario_seeds={scenario_seeds!r}: {exc}") from None
 
     # -- pool attachment (not pickled) -----------------------------------------------------
 
