@@ -210,7 +210,8 @@ def _run_on_ray(todo: list[Task], out: Path, address: str | None, num_cpus: int 
 
     started = False
     if not ray.is_initialized():
-        env_vars = {k: os.environ[k] for k in ("MUJOCO_GL", "PYOPENGL_PLATFORM", "SELFHELP_CACHE") if k in os.environ}
+        env_vars = {k: os.environ[k] for k in ("MUJOCO_GL", "PYOPENGL_PLATFORM", "SELFHELP_CACHE", "PYTHONPATH")
+                    if k in os.environ}
         kw: dict[str, Any] = {"runtime_env": {"env_vars": env_vars}, "log_to_driver": False}
         if address is None:
             kw.update(num_cpus=num_cpus or os.cpu_count() or 1, include_dashboard=False)

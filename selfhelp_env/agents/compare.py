@@ -409,12 +409,14 @@ def run(args: argparse.Namespace) -> int:
     from selfhelp_env.agents.train import env_from_args
     from selfhelp_env.scenario import resolve_seeds
 
-    env_id, kw = env_from_args(args)
-    heldout = kw.pop("scenario_seeds")
-    try:
-        train_pool = list(resolve_seeds(args.train_pool))
-    except ValueError as exc:
-        raise ValueError(f"--train-pool: {exc}") from None
+    # cheap checks first (no env import), then the env's own
+    pools = {}
+    for flag, spec in (("--pool", args.pool), ("--train-pool", args.train_pool)):
+        try:
+            pools[flag] = list(resolve_seeds(spec))
+        except ValueError as exc:
+            raise ValueError(f"{flag}: {exc}") from None
+    heldout, train_pool = pools["--pool"], pools["--train-pool"]
     overlap = sorted(set(heldout) & set(train_pool))
     if overlap:
         raise ValueError(f"--pool and --train-pool overlap ({overlap}); held-out scenarios must be unseen")
@@ -425,6 +427,8 @@ def run(args: argparse.Namespace) -> int:
     for need in ("random", "oracle"):
         if need not in args.reference:
             raise ValueError(f"--reference must include {need!r}: it defines the normalisation (0 = random, 1 = oracle)")
+    env_id, kw = env_from_args(args)
+    kw.pop("scenario_seeds")
     models = None
     if args.models is not None:
         models = Path(args.models)
