@@ -44,3 +44,21 @@ def test_stage_import_does_not_pull_heavy_libraries(module):
 def test_the_guard_can_fail():
     """The probe itself sees a heavy import (cv2 is what vision's feature extraction uses)."""
     assert _imported("cv2", ("cv2",)) == ["cv2"]
+
+
+def test_cli_help_imports_no_stage():
+    """``selfhelp --help`` lists the commands without importing any of their modules."""
+    code = (
+        "import json, sys, contextlib, io\n"
+        "from selfhelp_env import cli\n"
+        "with contextlib.redirect_stdout(io.StringIO()):\n"
+        "    try:\n"
+        "        cli.main(['--help'])\n"
+        "    except SystemExit:\n"
+        "        pass\n"
+        "mods = [m for m, _ in cli.COMMANDS.values()]\n"
+        f"print(json.dumps(sorted([m for m in mods + {list(HEAVY)!r} if m in sys.modules])))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert json.loads(out.stdout.strip().splitlines()[-1]) == []
