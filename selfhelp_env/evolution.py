@@ -610,12 +610,18 @@ class SamplingSetEvolution:
             return np.zeros(0, dtype=np.int64)
         uniq, first = np.unique(draws, return_index=True)
         new = uniq[np.argsort(first, kind="stable")]
-        new = new[~self._in_ss[new]]
-        if new.size:
+        new = new[~self._in_ss[new]].astype(np.int64)
+        budget = self.config.budget
+        if budget is not None and len(self._ss) + new.size > budget:
+            # the rule ranks SS ∪ new; only the kept images are reduced (never the dropped ones)
+            cand = np.concatenate([np.asarray(self._ss, dtype=np.int64), new])
+            keep = np.ones(cand.size, dtype=bool)
+            keep[self.removal_order(cand)[: cand.size - budget]] = False
+            self._set_sampling_set(cand[keep].tolist())
+            self.last_removed = cand[~keep]
+        elif new.size:
             self._add(new)
-        if self.config.budget is not None and len(self._ss) > self.config.budget:
-            self.last_removed = self._remove(len(self._ss) - self.config.budget)
-        return new.astype(np.int64)
+        return new
 
     # -- evaluation ------------------------------------------------------------------------
 
@@ -706,50 +712,54 @@ class SamplingSetEvolution:
         self._min_lp = lp[idx].min(axis=0)
         self._np_lse = logsumexp_rows(ll[idx], axis=0)
 
-    def _recent_route(self) -> np.ndarray:
+    def recent_route(self) -> np.ndarray:
+        """Route indices of the recent observations the removal rules look at: the last
+        ``removal_memory`` sections up to the one the current step observes."""
         last = min(self._cycle, self.n_sections - 1)  # the section observed by the current step
         first = max(0, last - self.config.removal_memory + 1)
         return np.concatenate(self._sections[first : last + 1])
 
-    def _remove(self, n_drop: int) -> np.ndarray:
-        """Drop ``n_drop`` images by the configured rule; returns their repository indices (in
-        sampling-set order)."""
-        ss = np.asarray(self._ss, dtype=np.int64)
-        rule = _REMOVAL[self.config.removal]
-        drop_pos = rule(self, ss, n_drop)
-        keep = np.ones(ss.size, dtype=bool)
-        keep[drop_pos] = False
-        self._set_sampling_set(ss[keep].tolist())
-        return ss[~keep]
+    _recent_route = recent_route  # TRANSITIONAL alias (envs v1)
+
+    def need(self, candidates: Sequence[int] | np.ndarray | None = None) -> np.ndarray:
+        """Each candidate's need (default candidates: the sampling set): its mean retrieval
+        probability, over the recent observations, within the candidates (the retrieval
+        multinomial restricted to them; sums to 1). Low = least needed."""
+        cand = self.sampling_set if candidates is None else self._check_repo_indices("candidates", candidates)
+        recent = self.recent_route()
+        lp = self.arrays.route_repo_log_perplexity[np.ix_(recent, cand)]
+        return retrieval_distribution(lp, self._temperature(recent)).mean(axis=0)
+
+    def removal_order(self, candidates: Sequence[int] | np.ndarray | None = None) -> np.ndarray:
+        """Positions into ``candidates`` (default: the sampling set, in the order added) in the
+        order the configured removal rule drops them in this cycle (first dropped first)."""
+        cand = self.sampling_set if candidates is None else self._check_repo_indices("candidates", candidates)
+        return _REMOVAL[self.config.removal](self, cand).astype(np.int64)
 
 
 # ----------------------------------------------------------------------------------------------
-# removal rules under a budget: (evolution, sampling set, how many) -> positions to drop
+# removal rules under a budget: (evolution, candidates in the order added) -> drop order (positions)
 
 
-def _lowest_first(score: np.ndarray, n_drop: int) -> np.ndarray:
-    """Positions of the ``n_drop`` lowest scores; ties: oldest (lowest position) first."""
-    return np.lexsort((np.arange(score.size), score))[:n_drop]
+def _lowest_first(score: np.ndarray) -> np.ndarray:
+    """Positions by increasing score; ties: oldest (lowest position) first."""
+    return np.lexsort((np.arange(score.size), score))
 
 
-def _drop_oldest(evo: SamplingSetEvolution, ss: np.ndarray, n_drop: int) -> np.ndarray:
+def _drop_oldest(evo: SamplingSetEvolution, cand: np.ndarray) -> np.ndarray:
     """First in, first out."""
-    return np.arange(n_drop)
+    return np.arange(cand.size)
 
 
-def _drop_least_needed(evo: SamplingSetEvolution, ss: np.ndarray, n_drop: int) -> np.ndarray:
-    """The images that explain the fewest recent observations: total soft responsibility of each
-    SS image for the recent observations under the retrieval weights (low = least needed)."""
-    recent = evo._recent_route()
-    w = retrieval_distribution(evo.arrays.route_repo_log_perplexity[np.ix_(recent, ss)], evo._temperature(recent))
-    return _lowest_first(w.sum(axis=0), n_drop)
+def _drop_least_needed(evo: SamplingSetEvolution, cand: np.ndarray) -> np.ndarray:
+    """The images that explain the fewest recent observations (:meth:`SamplingSetEvolution.need`)."""
+    return _lowest_first(evo.need(cand))
 
 
-def _drop_most_perplexing(evo: SamplingSetEvolution, ss: np.ndarray, n_drop: int) -> np.ndarray:
-    """The paper's suggestion: the SS images most perplexing given their best recent observation."""
-    recent = evo._recent_route()
-    lp = evo.arrays.repo_route_log_perplexity[np.ix_(ss, recent)].min(axis=1)  # type: ignore[index]
-    return _lowest_first(-lp, n_drop)
+def _drop_most_perplexing(evo: SamplingSetEvolution, cand: np.ndarray) -> np.ndarray:
+    """The paper's suggestion: the images most perplexing given their best recent observation."""
+    lp = evo.arrays.repo_route_log_perplexity[np.ix_(cand, evo.recent_route())].min(axis=1)  # type: ignore[index]
+    return _lowest_first(-lp)
 
 
 _REMOVAL = {"least_needed": _drop_least_needed, "most_perplexing": _drop_most_perplexing, "oldest": _drop_oldest}

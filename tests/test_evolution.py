@@ -147,6 +147,29 @@ def test_budget_is_never_exceeded(arrays, rule, budget):
     assert max(sizes) == budget  # the budget was binding
 
 
+@pytest.mark.parametrize("rule", REMOVAL_RULES)
+def test_budget_drops_the_rules_first_candidates(arrays, rule):
+    """Under a budget, improve() keeps SS ∪ new minus the first of removal_order(SS ∪ new)."""
+    evo = _evo(arrays, budget=10, removal=rule, k_novel=8, n_samples=30)
+    q, _ = evo.candidates()
+    draws = evo.draw(q, 30, np.random.default_rng(4)).ravel()
+    _, first = np.unique(draws, return_index=True)
+    new = draws[np.sort(first)]
+    new = new[~np.isin(new, evo.sampling_set)]
+    cand = np.concatenate([evo.sampling_set, new])
+    order = evo.removal_order(cand)
+    assert np.array_equal(np.sort(order), np.arange(cand.size))  # a permutation
+    drop = order[: cand.size - 10]
+    expected = np.delete(cand, drop)
+    added = evo.improve(q, 30, np.random.default_rng(4))
+    assert np.array_equal(added, new)
+    assert np.array_equal(evo.sampling_set, expected)
+    assert set(evo.last_removed.tolist()) == set(cand[drop].tolist())
+    if rule == "least_needed":
+        need = evo.need(cand)
+        assert need.sum() == pytest.approx(1.0) and np.all(np.diff(need[order]) >= 0)
+
+
 def test_oldest_rule_is_first_in_first_out(arrays):
     evo = _evo(arrays, budget=6, removal="oldest", k_novel=8, n_samples=30)
     before = evo.sampling_set
