@@ -738,7 +738,8 @@ class SamplingSetEvolution:
 
 
 # ----------------------------------------------------------------------------------------------
-# removal rules under a budget: (evolution, candidates in the order added) -> drop order (positions)
+# removal rules under a budget: (evolution, candidates in the order added[, n_drop]) -> drop order
+# (positions; the first n_drop, default all)
 
 
 def _lowest_first(score: np.ndarray) -> np.ndarray:
@@ -746,20 +747,20 @@ def _lowest_first(score: np.ndarray) -> np.ndarray:
     return np.lexsort((np.arange(score.size), score))
 
 
-def _drop_oldest(evo: SamplingSetEvolution, cand: np.ndarray) -> np.ndarray:
+def _drop_oldest(evo: SamplingSetEvolution, cand: np.ndarray, n_drop: int | None = None) -> np.ndarray:
     """First in, first out."""
-    return np.arange(cand.size)
+    return np.arange(cand.size)[:n_drop]
 
 
-def _drop_least_needed(evo: SamplingSetEvolution, cand: np.ndarray) -> np.ndarray:
+def _drop_least_needed(evo: SamplingSetEvolution, cand: np.ndarray, n_drop: int | None = None) -> np.ndarray:
     """The images that explain the fewest recent observations (:meth:`SamplingSetEvolution.need`)."""
-    return _lowest_first(evo.need(cand))
+    return _lowest_first(evo.need(cand))[:n_drop]
 
 
-def _drop_most_perplexing(evo: SamplingSetEvolution, cand: np.ndarray) -> np.ndarray:
+def _drop_most_perplexing(evo: SamplingSetEvolution, cand: np.ndarray, n_drop: int | None = None) -> np.ndarray:
     """The paper's suggestion: the images most perplexing given their best recent observation."""
     lp = evo.arrays.repo_route_log_perplexity[np.ix_(cand, evo.recent_route())].min(axis=1)  # type: ignore[index]
-    return _lowest_first(-lp)
+    return _lowest_first(-lp)[:n_drop]
 
 
 _REMOVAL = {"least_needed": _drop_least_needed, "most_perplexing": _drop_most_perplexing, "oldest": _drop_oldest}
