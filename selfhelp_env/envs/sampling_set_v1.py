@@ -492,7 +492,7 @@ class SamplingSetV1Env(gym.Env):
             self._cand, _ = evo.candidates(self.n_candidates)
             self._cand_lp = evo.log_perplexity_to_sampling_set(self._cand)
         ss = evo.sampling_set
-        order, need = _drop_order(evo)
+        order, need = evo.removal_order(), evo.need()  # the rule's drop order; need within the set
         self._slots = ss[order][: self.n_drop_slots]
         self._need = need[order][: self.n_drop_slots]
         self._observed = self._sc.observed.summary(self._metrics, self._n_observed())[self.reward_name]
@@ -611,19 +611,3 @@ def _index_list(name: str, value: Any, n: int) -> np.ndarray:
         raise ValueError(f"{name} holds {a.min()}..{a.max()}; allowed: repository indices 0..{n - 1}")
     return a.astype(np.int64)
 
-
-def _drop_order(evo: SamplingSetEvolution) -> tuple[np.ndarray, np.ndarray]:
-    """``(order, need)`` over the sampling set: its positions in the order the configured removal
-    rule would drop them in this cycle (the rule's own function and window of recent observations),
-    and each image's need: its share of those observations' retrieval mass within the sampling set
-    (the retrieval multinomial of :mod:`selfhelp_env.topics.novelty`, restricted to the set)."""
-    from selfhelp_env import evolution as ev
-    from selfhelp_env.topics.novelty import retrieval_distribution
-
-    ss = evo.sampling_set
-    # TRANSITIONAL: H1's rule functions and window are private (asked for a public removal order)
-    order = ev._REMOVAL[evo.config.removal](evo, ss, ss.size)
-    recent = evo._recent_route()
-    need = retrieval_distribution(evo.arrays.route_repo_log_perplexity[np.ix_(recent, ss)],
-                                  evo._temperature(recent)).mean(axis=0)
-    return np.asarray(order, dtype=np.int64), need
