@@ -636,6 +636,11 @@ def test_evolution_settings_the_pipeline_cannot_honour_are_refused():
                          ("motion_bias", 0.7), ("smoothing", 1.0)):
         with pytest.raises(ValueError, match=field):
             FabmapConfig.from_preset("small", **{field: value}).check_evolution_settings()
+        # a scenario (the pipeline) refuses it when it is configured, before any work
+        from selfhelp_env.scenario import ScenarioConfig
+
+        with pytest.raises(ValueError, match=field):
+            ScenarioConfig.from_preset("tiny", **{f"fabmap__{field}": value})
 
 
 def test_config_numbers_convert_exactly_or_are_refused():
