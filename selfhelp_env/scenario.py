@@ -526,15 +526,12 @@ def _build_entry(config: ScenarioConfig, cache: Cache, progress: bool = False) -
 
 
 def _pool_worker_init(threads: int) -> None:
+    """Thread counts of a spawned builder (BLAS and OpenMP come from the inherited environment)."""
     import cv2
+    import faiss
 
     cv2.setNumThreads(threads)
-    try:
-        import faiss
-
-        faiss.omp_set_num_threads(threads)
-    except ImportError:  # pragma: no cover
-        pass
+    faiss.omp_set_num_threads(threads)
 
 
 def _pool_worker_build(preset: str, seed: int, overrides: dict[str, Any], root: str) -> tuple[int, float]:
