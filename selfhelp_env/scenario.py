@@ -72,10 +72,10 @@ SPLITS: dict[str, tuple[int, ...]] = {"train": tuple(range(0, 16)), "heldout": t
 WORLD_ROLES: dict[str, str] = {"repository": "urban", "route": "citycentre", "college": "college"}
 
 
-def resolve_seeds(spec: Any) -> tuple[int, ...]:
+def resolve_seeds(spec: Any, arg: str = "seeds") -> tuple[int, ...]:
     """Scenario seeds from a split name (``"train"``, ``"heldout"``), a range ``"A-B"`` (both
     ends included), a comma list ``"0,3,5"``, an int or a sequence of ints; order kept, no
-    duplicates allowed."""
+    duplicates allowed. Errors name ``arg`` (e.g. ``"--seeds"``)."""
     if isinstance(spec, str):
         text = spec.strip()
         if text in SPLITS:
@@ -94,7 +94,7 @@ def resolve_seeds(spec: Any) -> tuple[int, ...]:
                     seeds.append(int(part))
             except ValueError:
                 raise ValueError(
-                    f"seeds={spec!r} is not a seed spec; allowed: a split name ({', '.join(SPLITS)}), "
+                    f"{arg}={spec!r} is not a seed spec; allowed: a split name ({', '.join(SPLITS)}), "
                     f"'A-B' with A <= B, a comma list '0,3,5', an int or a sequence of ints"
                 ) from None
     elif isinstance(spec, (int, np.integer)) and not isinstance(spec, bool):
@@ -102,12 +102,12 @@ def resolve_seeds(spec: Any) -> tuple[int, ...]:
     elif isinstance(spec, Sequence) or isinstance(spec, np.ndarray):
         seeds = list(spec)
     else:
-        raise ValueError(f"seeds={spec!r} must be a split name, 'A-B', an int or a sequence of ints")
-    out = tuple(_config.check_int("seed", s, 0) for s in seeds)
+        raise ValueError(f"{arg}={spec!r} must be a split name, 'A-B', an int or a sequence of ints")
+    out = tuple(_config.check_int(f"{arg} entry", s, 0) for s in seeds)
     if not out:
-        raise ValueError(f"seeds={spec!r} gives no seeds")
+        raise ValueError(f"{arg}={spec!r} gives no seeds")
     if len(set(out)) != len(out):
-        raise ValueError(f"seeds={spec!r} repeats a seed; each scenario seed may appear once")
+        raise ValueError(f"{arg}={spec!r} repeats a seed; each scenario seed may appear once")
     return out
 
 

@@ -27,7 +27,7 @@ def run(args: argparse.Namespace) -> int:
     from selfhelp_env.scenario import Scenario, build_scenarios, resolve_seeds
 
     _config.check_preset(args.preset, "--preset")
-    seeds = resolve_seeds(args.seeds)
+    seeds = resolve_seeds(args.seeds, "--seeds")
     _config.check_int("--workers", args.workers, 1, max(1, os.cpu_count() or 1) * 4)
     cache = Cache(_config.check_cache_dir("--cache-dir", args.cache_dir))
     t = time.perf_counter()

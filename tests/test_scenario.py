@@ -133,8 +133,8 @@ def test_splits_and_resolve_seeds():
     assert resolve_seeds("0,5,9-10") == (0, 5, 9, 10)
     assert resolve_seeds(4) == (4,) and resolve_seeds([9, 1]) == (9, 1) and resolve_seeds(np.arange(2)) == (0, 1)
     for bad in ("trian", "5-3", "a-b", "", -1, [1, 1], [], 1.5, None, [0, -2]):
-        with pytest.raises(ValueError, match="seed"):
-            resolve_seeds(bad)
+        with pytest.raises(ValueError, match="^--seeds"):
+            resolve_seeds(bad, "--seeds")
 
 
 def test_scenario_arrays_are_consistent(built):
