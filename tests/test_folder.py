@@ -461,9 +461,10 @@ def test_reproduce_end_to_end_on_an_oxford_collection(collection, repository_fol
     assert data["per_cycle"]["cycles"] == list(range(collection["config"].n_sections + 1))
     assert data["source"]["route"] == str(collection["cc"]) and "--route" in data["command"]
     skipped = data["figure_data"].get("skipped", {})
-    assert all("image folder" in why for why in skipped.values()), skipped   # only what needs town styles
+    assert set(skipped) <= {"fig5"} and all("image folder" in why for why in skipped.values()), skipped
     assert (out / "report.md").stat().st_size > 500
-    for name in ("fig3_gibbs_convergence.png", "fig4_model_selection.png", "fig8_pr_curves.png"):
+    for name in ("fig3_gibbs_convergence.png", "fig4_model_selection.png", "fig6_retrieval.png", "fig7_novelty.png",
+                 "fig8_pr_curves.png"):
         assert (out / name).stat().st_size > 1000, name
 
 
