@@ -73,6 +73,12 @@ def test_ppo_trains_on_the_real_tiny_pool_and_saves_its_configuration(tmp_path, 
     a, _ = loaded.predict(obs, deterministic=True)
     assert env.action_space.contains(np.asarray(a)) and meta2["seed"] == 3
     assert np.array_equal(a, model.predict(obs, deterministic=True)[0])
+    from selfhelp_env.agents import curves
+
+    assert curves.main([str(tmp_path), "--out", str(tmp_path / "lc.json")]) == 0
+    lc = json.loads((tmp_path / "lc.json").read_text())["models"]["ppo_counts_s3"]
+    assert lc["timesteps"] == [32, 64] and lc["plateau_step"] in (32, 64)
+    assert np.allclose(lc["mean_return"], saved["eval"]["mean_return"]) and (tmp_path / "lc.png").exists()
 
 
 def test_maskable_ppo_selects_within_masks_and_bad_arguments_are_refused():
