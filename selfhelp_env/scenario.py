@@ -549,7 +549,8 @@ def build_scenarios(preset: str, seeds: Any, workers: int = 2, cache: Cache | st
     """Build the pool entries of ``seeds`` missing from the cache, ``workers`` at a time in
     spawned processes (``workers=1``: in this process); each process uses ``cpus // workers``
     BLAS, OpenMP and OpenCV threads. Returns the seconds each built seed took (absent: was
-    already cached). Results do not depend on ``workers``."""
+    already cached). Results do not depend on ``workers``. A seed that fails does not stop the
+    others (each finished one is already stored); ``RuntimeError`` then names the failed seeds."""
     import os
 
     _config.check_preset(preset)
@@ -561,6 +562,7 @@ def build_scenarios(preset: str, seeds: Any, workers: int = 2, cache: Cache | st
     configs = {s: ScenarioConfig.from_preset(preset, seed=s, **overrides) for s in seeds}
     todo = [s for s in seeds if not cache.contains(POOL_KIND, pool_key(configs[s]))]
     done: dict[int, float] = {}
+    failed: dict[int, BaseException] = {}
     if not todo:
         return done
     bar = None
@@ -571,8 +573,12 @@ def build_scenarios(preset: str, seeds: Any, workers: int = 2, cache: Cache | st
     if workers == 1:
         for s in todo:
             t = time.perf_counter()
-            _build_entry(configs[s], cache)
-            done[s] = time.perf_counter() - t
+            try:
+                _build_entry(configs[s], cache)
+                done[s] = time.perf_counter() - t
+            except Exception as exc:
+                failed[s] = exc
+                log.error("building %s scenario seed %d failed: %s: %s", preset, s, type(exc).__name__, exc)
             if bar is not None:
                 bar.update(1)
     else:
@@ -587,19 +593,27 @@ def build_scenarios(preset: str, seeds: Any, workers: int = 2, cache: Cache | st
         try:
             with ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("spawn"),
                                      initializer=_pool_worker_init, initargs=(threads,)) as ex:
-                futures = [ex.submit(_pool_worker_build, preset, s, dict(overrides), str(cache.root)) for s in todo]
+                futures = {ex.submit(_pool_worker_build, preset, s, dict(overrides), str(cache.root)): s for s in todo}
                 for fut in as_completed(futures):
-                    s, seconds = fut.result()
-                    done[s] = seconds
+                    try:
+                        done[futures[fut]] = fut.result()[1]
+                    except Exception as exc:  # keep building the others; report every failure at the end
+                        failed[futures[fut]] = exc
+                        log.error("building %s scenario seed %d failed: %s: %s", preset, futures[fut],
+                                  type(exc).__name__, exc)
                     if bar is not None:
                         bar.update(1)
         finally:
             for v, old in saved.items():
                 if old is None:
                     os.environ.pop(v, None)
-        log.info("built %d %s scenarios with %d workers (%d threads each)", len(todo), preset, n, threads)
+        log.info("built %d %s scenarios with %d workers (%d threads each)", len(done), preset, n, threads)
     if bar is not None:
         bar.close()
+    if failed:
+        first = next(iter(failed.values()))
+        raise RuntimeError(f"building {preset} scenarios failed for seeds {sorted(failed)} (built {sorted(done)}); "
+                           f"first error: {type(first).__name__}: {first}") from first
     return done
 
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 import time
 
 
@@ -31,7 +32,11 @@ def run(args: argparse.Namespace) -> int:
     _config.check_int("--workers", args.workers, 1, max(1, os.cpu_count() or 1) * 4)
     cache = Cache(_config.check_cache_dir("--cache-dir", args.cache_dir))
     t = time.perf_counter()
-    built = build_scenarios(args.preset, seeds, workers=args.workers, cache=cache, progress=True)
+    try:
+        built = build_scenarios(args.preset, seeds, workers=args.workers, cache=cache, progress=True)
+    except RuntimeError as exc:  # some seeds failed (the others are stored): say which, exit 1
+        print(f"selfhelp build: {exc}", file=sys.stderr)
+        return 1
     wall = time.perf_counter() - t
     t = time.perf_counter()
     pool = Scenario.pool(args.preset, seeds, cache=cache)

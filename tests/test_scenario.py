@@ -123,6 +123,9 @@ def test_pool_built_in_a_spawned_process_loads_memory_mapped(built):
         pool.get(5)
     with pytest.raises(ValueError, match="workers"):
         build_scenarios("tiny", [0], workers=0, cache=root)
+    # a seed that fails (a vocabulary larger than its descriptors) is named in the error
+    with pytest.raises(RuntimeError, match=r"seeds \[0\].*vocab_size=100000"):
+        build_scenarios("tiny", [0], workers=1, cache=root, progress=False, vocab_size=100_000)
 
 
 def test_splits_and_resolve_seeds():
