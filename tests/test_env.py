@@ -229,9 +229,11 @@ def test_pickle_mid_episode(source):
     assert all(np.array_equal(o1[k], o2[k]) for k in o1)
 
 
-def test_async_vector_env_spawn(source):
+def test_async_vector_env_spawn():
+    """Gymnasium's spawned workers (synthetic backend: the real scenario in spawned workers is
+    covered once, by the SB3 test below; loading it in every child costs ~1 min)."""
     venv = gym.make_vec(ENV_ID, num_envs=2, vectorization_mode="async",
-                        vector_kwargs={"context": "spawn"}, preset="tiny", source=source)
+                        vector_kwargs={"context": "spawn"}, preset="tiny", source="synthetic")
     try:
         obs, _ = venv.reset(seed=[0, 1])
         assert obs["candidate_redundancy"].shape == (2, 10)
