@@ -75,6 +75,7 @@ def plot(summary: dict[str, Any], path: Path) -> None:
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("models", help="folder of models trained with --eval-freq")
     parser.add_argument("--out", required=True, help="JSON summary to write (the plot goes beside it as .png)")
+    parser.add_argument("--note", default=None, help="provenance note stored in the JSON (world, cache, commit...)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -82,6 +83,8 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"models={args.models!r} is not a folder")
     out = _config.check_output_file("--out", args.out, (".json",))
     summary = summarise(args.models)
+    if args.note:
+        summary["note"] = args.note
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(summary, indent=2) + "\n")
     plot(summary, out.with_suffix(".png"))
