@@ -177,3 +177,38 @@ def load_constant(path: str | Path) -> ConstantChoice:
     d = json.loads(Path(path).read_text())
     d["train_seeds"] = tuple(d["train_seeds"])
     return ConstantChoice(**d)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m selfhelp_env.agents.policies --preset small --seeds 0-7 --out FILE.json``: tune
+    the best constant on training seeds (v1 defaults otherwise) and save it with how it was chosen."""
+    import argparse
+    import sys
+
+    p = argparse.ArgumentParser(description="tune the best constant (k, n) on training scenario seeds")
+    p.add_argument("--preset", default="small", choices=_config.PRESET_NAMES)
+    p.add_argument("--seeds", default="train", help="training scenario seeds (held-out seeds are refused)")
+    p.add_argument("--episodes", type=int, default=2, help="tuning episodes per scenario and grid point")
+    p.add_argument("--action-mode", default="counts", choices=("counts", "select"))
+    p.add_argument("--source", default="scenario", choices=("scenario", "synthetic"))
+    p.add_argument("--cache-dir", default=None)
+    p.add_argument("--out", required=True, help="JSON file to write")
+    a = p.parse_args(argv)
+    try:
+        _config.check_int("--episodes", a.episodes, 1)
+        out = _config.check_output_file("--out", a.out, (".json",))
+        if a.source == "scenario":
+            _config.check_cache_dir("--cache-dir", a.cache_dir)
+        kw = dict(preset=a.preset, action_mode=a.action_mode, source=a.source, cache_dir=a.cache_dir)
+        choice = tune_constant(kw, a.seeds, a.episodes, progress=True)
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    save_constant(choice, out)
+    print(f"best constant k={choice.k} n={choice.n} (mean training return "
+          f"{choice.grid_return[f'{choice.k},{choice.n}']:.4f}); wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
