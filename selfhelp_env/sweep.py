@@ -200,8 +200,21 @@ def run_sweep(
         "n_failed": sum(s["status"] == "failed" for s in status.values()),
         "tasks": {i: status[i] for i in ids},
     }
-    write_json_atomic(out / "sweep.json", summary)
+    _update_index(out, summary["tasks"])
     return summary
+
+
+def _update_index(out: Path, tasks: Mapping[str, Any]) -> None:
+    """``<out>/sweep.json``: the latest status of every task ever run into ``out`` (several sweeps,
+    e.g. one per algorithm, may share an output directory)."""
+    path = out / "sweep.json"
+    try:
+        known = json.loads(path.read_text()).get("tasks", {})
+    except (OSError, ValueError, AttributeError):
+        known = {}
+    known.update(tasks)
+    write_json_atomic(path, {"out": str(out), "n_tasks": len(known), "tasks": known,
+                             "n_failed": sum(t.get("status") == "failed" for t in known.values())})
 
 
 def _run_on_ray(todo: list[Task], out: Path, address: str | None, num_cpus: int | None, cpus_per_task: float,

@@ -33,7 +33,8 @@ def test_two_task_sweep_on_local_ray_then_restart_skips_finished(tmp_path, monke
         assert rec["result"]["seed"] == t.params["seed"] and rec["result"]["timesteps"] >= 20
         assert (out / "models" / f"a2c_counts_s{t.params['seed']}.zip").exists()
         assert rec["pid"] != os.getpid()  # ran in a Ray worker
-    assert json.loads((out / "sweep.json").read_text())["n_done"] == 2
+    index = json.loads((out / "sweep.json").read_text())
+    assert index["n_tasks"] == 2 and {t["status"] for t in index["tasks"].values()} == {"done"}
     mtimes = {t.task_id: sweep.result_path(out, t).stat().st_mtime_ns for t in tasks}
 
     # restart: nothing is submitted, nothing rewritten
@@ -43,6 +44,11 @@ def test_two_task_sweep_on_local_ray_then_restart_skips_finished(tmp_path, monke
     monkeypatch.setattr(sweep, "_run_on_ray", no_ray)
     again = sweep.run_sweep(_tasks(out / "models"), out, num_cpus=2, progress=False)
     assert (again["n_done"], again["n_skipped"]) == (0, 2)
+    other = sweep.train_tasks(["ppo"], "0", TINY, 20, str(out / "models"))  # another sweep into the same folder
+    monkeypatch.setattr(sweep, "_run_on_ray", lambda todo, *a: {t.task_id: {"status": "done", "kind": t.kind,
+                                                                            "params": dict(t.params)} for t in todo})
+    sweep.run_sweep(other, out, progress=False)
+    assert json.loads((out / "sweep.json").read_text())["n_tasks"] == 3  # the index keeps both sweeps' tasks
     assert {t.task_id: sweep.result_path(out, t).stat().st_mtime_ns for t in tasks} == mtimes
 
     # a truncated result file (killed writer elsewhere) makes exactly that task run again
