@@ -3,8 +3,9 @@
     python scripts/bench.py world --preset small --out world.json
     python scripts/bench.py world --preset paper --raw-poses 0 --out world_paper.json
 
-For each world (default all three) the city is laid out, textured and compiled (``compile_s``:
-scene building + MJCF compilation + texture upload into the model), then every image is rendered
+For each world (default all three) the city is laid out and textured (``textures_s``), assembled
+and compiled (``compile_s`` = ``scene_s``, the module stamping, + ``mjcf_compile_s``, MJCF
+compilation of the placeholder model, geom arrays and texture upload), then every image is rendered
 by the full pipeline (culling, light, camera pose; ``render_fps``). On ``--raw-poses`` evenly
 spread poses of the same world, the same compiled model is drawn by a bare ``mujoco.Renderer``
 with every geom visible (``raw_fps``) and by the pipeline, alternating in blocks so both see the
@@ -40,6 +41,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--sift-sample", type=int, default=48, help="images per world for the SIFT keypoint count (0: skip)")
     parser.add_argument("--width", type=int, default=None, help="override the image width")
     parser.add_argument("--height", type=int, default=None, help="override the image height")
+    parser.add_argument("--layout", default=None, help="world layout: towns (default) | legacy")
 
 
 def _bare_render(renderer, data, model, cam_id, opt, pos, heading, place) -> None:
@@ -53,12 +55,10 @@ def run(args: argparse.Namespace) -> dict:
     import mujoco
 
     from selfhelp_env.world import WorldConfig, check_world, textures
-    from selfhelp_env.world.imageset import scene_seed, texture_pool
-    from selfhelp_env.world.layout import make_layout
+    from selfhelp_env.world.imageset import image_labels, make_world_scene, style_table
     from selfhelp_env.world.render import CityRenderer, compile_model
-    from selfhelp_env.world.scene import build_scene
 
-    overrides = {k: getattr(args, k) for k in ("width", "height") if getattr(args, k) is not None}
+    overrides = {k: getattr(args, k) for k in ("width", "height", "layout") if getattr(args, k) is not None}
     config = WorldConfig.from_preset(args.preset, **overrides)
     names = [check_world(n.strip(), "--worlds") for n in args.worlds.split(",") if n.strip()]
     result: dict = {"preset": args.preset, "width": config.width, "height": config.height, "worlds": {}}
@@ -68,14 +68,15 @@ def run(args: argparse.Namespace) -> dict:
     t_all = time.perf_counter()
     for name in names:
         seed = args.seed
-        t0 = time.perf_counter()
-        layout = make_layout(name, config, seed)
         textures.make_pool.cache_clear()
-        pool = texture_pool(name, seed)
-        t1 = time.perf_counter()
-        spec = build_scene(layout, config, pool, scene_seed(name, seed))
+        textures._kind_pool.cache_clear()
+        style_table(config)  # the style table and its modules (loaded once per process)
+        parts: dict = {}
+        t0 = time.perf_counter()
+        layout, spec = make_world_scene(name, config, seed, parts)  # layout, textures and scene
         model = compile_model(spec)
         t2 = time.perf_counter()
+        t1 = t0 + parts["layout_s"] + parts["textures_s"]  # textures_s: layout + textures; compile_s: scene + MJCF
         n = len(layout.positions)
         r = CityRenderer(spec, config, model)
         t3 = time.perf_counter()
@@ -83,11 +84,13 @@ def run(args: argparse.Namespace) -> dict:
         images = np.empty((n, config.height, config.width, 3), np.uint8)
         for i in range(n):
             images[i] = r.render(layout.positions[i], float(layout.headings[i]), int(layout.light[i]),
-                                 float(layout.light_jitter[i]), occluder=float(layout.occluder[i]))
+                                 float(layout.light_jitter[i]), occluder=float(layout.occluder[i]),
+                                 variant=int(layout.passes[i]))
             visible[i] = r.last_visible
         t4 = time.perf_counter()
         w = {"images": n, "ngeom": int(model.ngeom), "ntex": int(model.ntex), "nmat": int(model.nmat),
-             "textures_s": round(t1 - t0, 3), "compile_s": round(t2 - t1, 3), "context_s": round(t3 - t2, 3),
+             "textures_s": round(t1 - t0, 3), "scene_s": round(parts["scene_s"], 3),
+             "mjcf_compile_s": round(t2 - t1 - parts["scene_s"], 3), "compile_s": round(t2 - t1, 3), "context_s": round(t3 - t2, 3),
              "render_s": round(t4 - t3, 3), "render_fps": round(n / (t4 - t3), 2),
              "visible_geoms_median": float(np.median(visible))}
         tot_images += n
@@ -110,7 +113,7 @@ def run(args: argparse.Namespace) -> dict:
                 t = time.perf_counter()
                 for i in blk:
                     r.render(layout.positions[i], float(layout.headings[i]), int(layout.light[i]),
-                             float(layout.light_jitter[i]), occluder=float(layout.occluder[i]))
+                             float(layout.light_jitter[i]), occluder=float(layout.occluder[i]), variant=int(layout.passes[i]))
                 dt_cull = time.perf_counter() - t
                 fr.append(len(blk) / dt_raw)
                 fc.append(len(blk) / dt_cull)
@@ -136,10 +139,9 @@ def run(args: argparse.Namespace) -> dict:
                           (flat[k:k + 64].astype(np.float32) for k in range(0, n, 64))])  # chunked: no 8x copy
         w["image_mean_min"] = round(float(stats[:, 0].min()), 1)
         w["image_std_min"] = round(float(stats[:, 1].min()), 1)
-        themes, counts = np.unique(layout.image_themes, return_counts=True)
-        from selfhelp_env.world.config import THEMES
-
-        w["themes"] = {THEMES[int(t)]: int(c) for t, c in zip(themes, counts)}
+        themes, styles = image_labels(layout)
+        w["themes"] = {str(t): int(c) for t, c in zip(*np.unique(themes, return_counts=True))}
+        w["styles"] = {str(t): int(c) for t, c in zip(*np.unique(styles, return_counts=True))}
         if name == "citycentre":
             w["gt_pairs"] = int(len(layout.gt_pairs))
             w["revisit_images"] = int(len(np.unique(layout.gt_pairs[:, 0]))) if len(layout.gt_pairs) else 0

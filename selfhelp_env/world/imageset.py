@@ -17,7 +17,7 @@ from selfhelp_env.world.groundtruth import pose_pairs
 
 log = logging.getLogger(__name__)
 
-WORLD_VERSION = "world-v3"  # bump whenever rendered pixels, poses or ground truth change
+WORLD_VERSION = "world-v4"  # bump whenever rendered pixels, poses or ground truth change
 _WORLD_INDEX = {name: i for i, name in enumerate(WORLD_NAMES)}
 
 
@@ -54,20 +54,31 @@ def style_table(config: WorldConfig):
     return table
 
 
-def make_world_scene(name: str, config: WorldConfig, seed: int):
-    """Layout, texture pool and scene spec of world ``name``: ``(layout, spec)``."""
+def make_world_scene(name: str, config: WorldConfig, seed: int, timings: dict[str, float] | None = None):
+    """Layout, texture pool and scene spec of world ``name``: ``(layout, spec)``; ``timings``
+    receives ``layout_s``, ``textures_s`` and ``scene_s``."""
+    t0 = time.perf_counter()
     table = style_table(config)
     if table is None:
         from selfhelp_env.world.layout import make_layout
         from selfhelp_env.world.scene import build_scene
 
         layout = make_layout(name, config, seed)
-        return layout, build_scene(layout, config, texture_pool(name, seed), scene_seed(name, seed))
-    from selfhelp_env.world import towns
+        t1 = time.perf_counter()
+        pool = texture_pool(name, seed)
+        t2 = time.perf_counter()
+        spec = build_scene(layout, config, pool, scene_seed(name, seed))
+    else:
+        from selfhelp_env.world import towns
 
-    layout = towns.make_layout(name, config, seed, table)
-    pool = texture_pool(name, seed, table.recipes(towns.layout_styles(layout)))
-    return layout, towns.build_scene(layout, config, pool, scene_seed(name, seed), table)
+        layout = towns.make_layout(name, config, seed, table)
+        t1 = time.perf_counter()
+        pool = texture_pool(name, seed, table.recipes(towns.layout_styles(layout)))
+        t2 = time.perf_counter()
+        spec = towns.build_scene(layout, config, pool, scene_seed(name, seed), table)
+    if timings is not None:
+        timings.update(layout_s=t1 - t0, textures_s=t2 - t1, scene_s=time.perf_counter() - t2)
+    return layout, spec
 
 
 def image_labels(layout) -> tuple[np.ndarray, np.ndarray]:

@@ -186,13 +186,15 @@ def ground_truth(positions: np.ndarray, headings: np.ndarray, radius: float, win
 
 
 # --------------------------------------------------------------------------- repository-style sets
-def _street_slots(grid: int, pitch: float, street_width: float, spacing: float) -> tuple[np.ndarray, np.ndarray]:
+def _street_slots(grid: int, pitch: float, street_width: float, spacing: float,
+                  junctions: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """Camera poses every ``spacing`` m along every street line (rows then columns, alternating
     direction), skipping junctions: (positions (K, 3) without height, view yaw (K,))."""
     length = (grid - 1) * pitch
     s = np.arange(spacing / 2, length, spacing)
     local = s - np.round(s / pitch) * pitch
-    s = s[np.abs(local) > street_width / 2 + 1.0]
+    if not junctions:  # skip the views down cross streets
+        s = s[np.abs(local) > street_width / 2 + 1.0]
     pos, yaw = [], []
     for axis in (0, 1):
         for line in range(grid):
@@ -210,22 +212,22 @@ def _street_slots(grid: int, pitch: float, street_width: float, spacing: float) 
     return np.concatenate(pos), np.concatenate(yaw)
 
 
-def _grid_for_slots(n: int, pitch: float, street_width: float, spacing: float) -> int:
+def _grid_for_slots(n: int, pitch: float, street_width: float, spacing: float, junctions: bool = False) -> int:
     g = 3
-    while len(_street_slots(g, pitch, street_width, spacing)[0]) < n:
+    while len(_street_slots(g, pitch, street_width, spacing, junctions)[0]) < n:
         g += 1
     return g
 
 
-def repository_layout(name: str, config: WorldConfig, seed: int) -> Layout:
+def repository_layout(name: str, config: WorldConfig, seed: int, junctions: bool = False) -> Layout:
     """``urban`` or ``college``: ``n`` non-overlapping images ``repo_spacing`` apart, spread evenly
     over every street of the city, first visits only, one section."""
     n = config.n_images(name)
     pitch = config.block + config.street_width
-    grid = _grid_for_slots(n, pitch, config.street_width, config.repo_spacing)
+    grid = _grid_for_slots(n, pitch, config.street_width, config.repo_spacing, junctions)
     rng = np.random.default_rng([seed, 11, WORLD_INDEX[name]])
     themes = assign_themes(name, grid, rng)
-    xy, yaw = _street_slots(grid, pitch, config.street_width, config.repo_spacing)
+    xy, yaw = _street_slots(grid, pitch, config.street_width, config.repo_spacing, junctions)
     take = np.floor(np.linspace(0, len(xy), n, endpoint=False)).astype(np.int64)
     xy, yaw = xy[take], yaw[take]
     positions = np.concatenate([xy, np.full((n, 1), config.camera_height)], 1)

@@ -148,7 +148,7 @@ def _uses(block: dict[str, Any]) -> list[dict[str, Any]]:
 
 
 def _style_kinds(style: dict[str, Any], modules: dict[str, Module]) -> set[str]:
-    kinds = {style["pavement"]} | set(style.get("slots", {}).values())
+    kinds = {style["pavement"]} | set(style.get("slots", {}).values()) | ({style["road"]} if "road" in style else set())
     for block in style["blocks"]:
         if block["type"] == "street":
             kinds |= set(block["facade"]) | set(block["ground"])

@@ -997,7 +997,52 @@ def concrete(rng: np.random.Generator, s: int = 256) -> np.ndarray:
     return _clip(_grain(rng, img, 6))
 
 
+def road(rng: np.random.Generator, kind: str = "tarmac", s: int = 256) -> np.ndarray:
+    """Carriageway surfaces of the town styles: smooth dark ``tarmac``, ``patched`` (worn, with
+    repair patches and a drain), ``red`` chip-seal, ``cobbles`` (rounded setts in rows) and
+    ``slabs`` (concrete quay slabs with joints and a rail track)."""
+    if kind == "cobbles":  # low contrast: a road is not a source of strong features
+        base = _jitter(rng, (120, 112, 104), 0.05)
+        img = np.empty((s, s, 3), np.float32)
+        img[:] = base * 0.85
+        for j in range(0, s, 8):
+            off = 4 * ((j // 8) % 2)
+            for i in range(-8, s + 8, 8):
+                cv2.ellipse(img, (i + off + 4, j + 4), (3, 3), 0, 0, 360, tuple(float(v) for v in base * (0.95 + 0.1 * rng.random())), -1, cv2.LINE_AA)
+        return _clip(cv2.GaussianBlur(_shade(img, _noise(rng, s, s, 32), 0.1), (3, 3), 0.8))
+    if kind == "slabs":
+        g = float(rng.uniform(150, 170))
+        img = np.full((s, s, 3), g, np.float32) * np.array([1.0, 0.98, 0.94], np.float32)
+        img = _shade(img, _noise(rng, s, s, 48), 0.18)
+        for k in range(0, s, 64):
+            cv2.line(img, (k, 0), (k, s), (g * 0.6,) * 3, 2)
+            cv2.line(img, (0, k), (s, k), (g * 0.6,) * 3, 2)
+        for y in (100, 156):  # a rail track
+            _rect(img, 0, y, s, y + 5, (80, 70, 60))
+        for x in range(0, s, 20):
+            _rect(img, x, 92, x + 8, 168, (90, 75, 60))
+        return _clip(_grain(rng, img, 6))
+    tone = {"tarmac": (58, 58, 62), "patched": (88, 86, 84), "red": (120, 62, 52)}[kind]
+    img = np.empty((s, s, 3), np.float32)
+    img[:] = _jitter(rng, tone, 0.05)
+    img = _shade(img, _noise(rng, s, s, 64), 0.12)
+    img = _grain(rng, img, 8)
+    n = s * s // 40
+    xs, ys = rng.integers(0, s, n), rng.integers(0, s, n)
+    for x, y, k in zip(xs, ys, rng.random(n)):
+        cv2.circle(img, (int(x), int(y)), 1, tuple(float(c) * (0.6 + 0.8 * k) for c in tone), -1)
+    if kind == "patched":
+        for _ in range(int(rng.integers(2, 5))):
+            x, y = rng.integers(0, s - 60, 2)
+            _rect(img, x, y, x + rng.integers(30, 90), y + rng.integers(20, 60), np.array(tone, np.float32) * 0.7)
+        cv2.circle(img, (s // 2, s - 30), 14, (40, 40, 40), -1)
+        for k in range(-10, 11, 5):
+            cv2.line(img, (s // 2 - 12, s - 30 + k), (s // 2 + 12, s - 30 + k), (90, 90, 90), 2)
+    return _clip(cv2.GaussianBlur(img, (3, 3), 0.6))
+
+
 GENERATORS: dict[str, Callable[..., np.ndarray]] = {
+    "road": road,
     "brick_facade": brick_facade, "medieval_facade": medieval_facade, "plaster_facade": plaster_facade,
     "modern_facade": modern_facade, "ground_floor": ground_floor, "shopfront": shopfront, "fascia": fascia,
     "awning": awning, "road_sign": road_sign, "car_side": car_side, "foliage": foliage, "hedge": hedge,

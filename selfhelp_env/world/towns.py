@@ -2,10 +2,11 @@
 
 Layouts (same street grid, camera slots and route machinery as :mod:`~selfhelp_env.world.layout`):
 
-- ``urban`` (the repository): a mixture of towns of every style. The city is cut into districts of
-  2 x 2 blocks; districts get styles by quota in proportion to the repository weights
-  (``WorldConfig.repository_weights``, default the table's), so the images' style shares follow
-  the weights.
+- ``urban`` (the repository): a mixture of towns of every style, photographed every
+  ``repo_spacing`` metres along every street, junctions included (a drive sees down cross streets
+  too). The city is cut into districts of 2 x 2 blocks; districts get styles so that the images'
+  style shares follow the repository weights (``WorldConfig.repository_weights``, default the
+  table's).
 - ``college`` (Fig. 7): the same, with the table's ``college_weights`` (medieval college and parkland).
 - ``citycentre`` (the route): one town whose sections move through districts of the styles of the
   section schedule (``WorldConfig.route_schedule``, default the table's ``route_schedule``,
@@ -96,12 +97,13 @@ def _finish(layout: L.Layout, config: WorldConfig, table: StyleTable, codes: np.
 
 def repository_layout(name: str, config: WorldConfig, seed: int, table: StyleTable) -> TownLayout:
     """``urban`` or ``college``: the legacy camera slots over a city of styled districts."""
-    base = L.repository_layout(name, config, seed)  # poses (its block themes are ignored)
+    # poses (its block themes are ignored); views down cross streets included, as a drive has them
+    base = L.repository_layout(name, config, seed, junctions=True)
     weights = {s: w for s, w in _weights(config, table, name).items() if w > 0}
     names = list(weights)
     rng = np.random.default_rng([seed, 13, L.WORLD_INDEX[name]])
     n = base.grid + 1
-    size = 2 if (n // 2) ** 2 >= 2 * len(names) else 1  # districts of 2 x 2 blocks, single blocks in a small city
+    size = 2 if n >= 6 else 1  # towns of 2 x 2 blocks (a view down a street sees one style); blocks in a tiny city
     dist = L._districts(n, size, rng)
     ids, inv = np.unique(dist, return_inverse=True)
     inv = inv.reshape(n, n)
@@ -195,14 +197,18 @@ def layout_styles(layout: TownLayout) -> tuple[str, ...]:
 
 # --------------------------------------------------------------------------- scene assembly
 class _Stamper:
-    """Collects geoms (as arrays) and the textures/materials they use."""
+    """Collects geoms and the textures/materials they use. Module instances are recorded (origin,
+    yaw, stretch, scale, tint, pass mask, materials) and turned into geom arrays at the end, one
+    vectorised transform per module."""
 
     def __init__(self, pool: dict[str, list[np.ndarray]], rng: np.random.Generator) -> None:
         self.pool, self.rng = pool, rng
         self.tex_names: dict[tuple[str, int], str] = {}
         self.textures: list[tuple[str, np.ndarray, bool]] = []
         self.materials: dict[tuple, str] = {}
-        self.parts: list[tuple] = []  # (type, size, pos, mat, material names, rgba, mask)
+        self.boxes: list[tuple] = []  # (type, size, pos, yaw, material, rgba, mask, radius)
+        self.instances: dict[str, tuple[Module, list]] = {}
+        self.recent: dict[tuple, list] = {}  # street side -> texture instances of its last buildings
 
     def material(self, kind: str, index: int, repeat=(1.0, 1.0), uniform: bool = False) -> str:
         n = len(self.pool[kind])
@@ -217,47 +223,66 @@ class _Stamper:
         return self.materials[key]
 
     def box(self, size, pos, yaw: float, material: str, rgba=(1.0, 1.0, 1.0, 1.0), gtype: str = "box",
-            mask: int = ALL_PASSES) -> None:
-        self.parts.append((np.array([GEOM_TYPES[gtype]], np.int32), np.array([size], np.float64), np.array([pos], np.float64),
-                           rot_z(yaw)[None], [material], np.array([rgba], np.float64), np.array([mask], np.int64)))
+            mask: int = ALL_PASSES, radius: float | None = None) -> None:
+        self.boxes.append((GEOM_TYPES[gtype], size, pos, yaw, material, rgba, mask, radius))
 
     def stamp(self, m: Module, origin, yaw: float, slots: dict[str, str], kx: float = 1.0, scale: float = 1.0,
               tint=(1.0, 1.0, 1.0), mask: int = ALL_PASSES) -> None:
         """A module instance: its geoms stretched by ``kx`` along x, scaled by ``scale``, rotated
         by ``yaw`` about z and moved to ``origin``; textures drawn once per instance."""
-        R = rot_z(yaw)
-        local = m.pos * np.array([kx * scale, scale, scale])
-        pos = np.asarray(origin, np.float64)[None] + local @ R.T
-        size = m.size * scale
-        stretch_x = np.zeros(len(m), bool)  # geoms whose own x axis is stretched (their texture repeats with it)
-        if kx != 1.0:
-            along = np.abs(m.mat[:, 0, :]) > 0.999  # (K, 3): geom axis k lies along the module's x
-            boxlike = np.isin(m.type, (4, 6))
-            fac = np.ones_like(size)
-            fac[boxlike[:, None] & along] = kx
-            cyl = (m.type == 5) & along[:, 2]  # a cylinder lying along x: stretch its half-length
-            fac[cyl, 1] = kx
-            size = size * fac
-            stretch_x = boxlike & along[:, 0]
-        mats = np.einsum("ij,kjl->kil", R, m.mat)
         draw = int(self.rng.integers(1 << 20))
+        sx = _stretch(m)[1]
         names = []
         for g, kind in enumerate(m.material):
             kind = slots.get(kind[len(SLOT_PREFIX):], kind) if kind.startswith(SLOT_PREFIX) else kind
             rx, ry = m.texrepeat[g]
-            names.append(self.material(kind, draw, (rx * kx if stretch_x[g] else rx, ry)))
-        rgba = m.rgba * np.array([*tint, 1.0])[None]
-        self.parts.append((m.type.copy(), size, pos, mats, names, rgba, np.full(len(m), mask, np.int64)))
+            names.append(self.material(kind, draw, (rx * kx if sx[g] else rx, ry)))
+        rec = (float(origin[0]), float(origin[1]), float(origin[2]), float(yaw), float(kx), float(scale),
+               float(tint[0]), float(tint[1]), float(tint[2]), int(mask))
+        self.instances.setdefault(m.name, (m, []))[1].append((rec, names))
 
     def arrays(self):
-        types = np.concatenate([p[0] for p in self.parts])
-        size = np.concatenate([p[1] for p in self.parts])
-        pos = np.concatenate([p[2] for p in self.parts])
-        mats = np.concatenate([p[3] for p in self.parts])
-        names = [n for p in self.parts for n in p[4]]
-        rgba = np.concatenate([p[5] for p in self.parts])
-        mask = np.concatenate([p[6] for p in self.parts])
-        return types, size, pos, mats, names, rgba, mask
+        """``(types, size, pos, mats, material names, rgba, mask, radius)`` of every geom (radius
+        ``nan``: from the size)."""
+        parts = []
+        if self.boxes:
+            t, size, pos, yaw, mat, rgba, mask, rad = zip(*self.boxes)
+            parts.append((np.array(t, np.int32), np.array(size, np.float64), np.array(pos, np.float64),
+                          np.stack([rot_z(y) for y in yaw]), list(mat), np.array(rgba, np.float64), np.array(mask, np.int64),
+                          np.array([np.nan if r is None else r for r in rad], np.float64)))
+        for m, recs in self.instances.values():
+            r = np.array([x[0] for x in recs], np.float64)  # (N, 10)
+            n, k = len(r), len(m)
+            c, s_ = np.cos(r[:, 3]), np.sin(r[:, 3])
+            R = np.zeros((n, 3, 3))
+            R[:, 0, 0], R[:, 0, 1], R[:, 1, 0], R[:, 1, 1], R[:, 2, 2] = c, -s_, s_, c, 1.0
+            kx, sc = r[:, 4], r[:, 5]
+            local = m.pos[None] * np.stack([kx * sc, sc, sc], 1)[:, None, :]
+            pos = r[:, None, 0:3] + np.einsum("nij,nkj->nki", R, local)
+            stretch = _stretch(m)[0]  # (K, 3) size axes that follow the x stretch
+            size = m.size[None] * sc[:, None, None] * np.where(stretch[None], kx[:, None, None], 1.0)
+            mats = np.einsum("nij,kjl->nkil", R, m.mat)
+            rgba = m.rgba[None] * np.concatenate([r[:, 6:9], np.ones((n, 1))], 1)[:, None, :]
+            parts.append((np.tile(m.type, n), size.reshape(-1, 3), pos.reshape(-1, 3), mats.reshape(-1, 3, 3),
+                          [nm for x in recs for nm in x[1]], rgba.reshape(-1, 4), np.repeat(r[:, 9].astype(np.int64), k),
+                          np.full(n * k, np.nan)))
+        return tuple(np.concatenate([p[i] for p in parts]) if i != 4 else [x for p in parts for x in p[4]] for i in range(8))
+
+
+_STRETCH: dict[int, tuple[Module, np.ndarray, np.ndarray]] = {}
+
+
+def _stretch(m: Module) -> tuple[np.ndarray, np.ndarray]:
+    """Which size axes of each geom follow a stretch along the module's x, and which geoms'
+    textures repeat with it (their own x lies along the module's x). Memoised per module."""
+    hit = _STRETCH.get(id(m))
+    if hit is None or hit[0] is not m:
+        along = np.abs(m.mat[:, 0, :]) > 0.999  # (K, 3): geom axis k lies along the module's x
+        boxlike = np.isin(m.type, (4, 6))
+        axes = boxlike[:, None] & along
+        axes[:, 1] |= (m.type == 5) & along[:, 2]  # a cylinder lying along x: its half-length
+        hit = _STRETCH[id(m)] = (m, axes, boxlike & along[:, 0])
+    return hit[1], hit[2]
 
 
 def _q(r: float) -> float:
@@ -313,6 +338,9 @@ def _street_block(st: _Stamper, table: StyleTable, style: dict, blk: dict, front
         start = -f.half + (inset if k >= 2 else 0.0)
         end = f.half - (inset if k >= 2 else 0.0)
         x = start + float(rng.uniform(*blk["gap"])) / 2
+        # texture instances of the last buildings along this side of the street (across blocks)
+        line = float(f.o[1] if k < 2 else f.o[0])  # south/north frontages line an x street, west/east a y street
+        recent = st.recent.setdefault((k, round(line, 1)), [])
         while x < end - 1.0:
             nb = int(rng.integers(int(blk["bays"][0]), int(blk["bays"][1]) + 1))
             w = min(nb * bay, end - x)
@@ -328,7 +356,7 @@ def _street_block(st: _Stamper, table: StyleTable, style: dict, blk: dict, front
             ground = str(blk["ground"][int(rng.integers(len(blk["ground"])))])
             tint = _tint(rng, tint_amount)
             rgba = (*tint, 1.0)
-            draw = int(rng.integers(1 << 20))
+            draw = _fresh_draw(rng, recent, (len(st.pool[facade]), len(st.pool[ground])))
             st.box((w / 2, depth / 2, storey / 2), f.point(a, -depth / 2 - sb, storey / 2), f.yaw,
                    st.material(ground, draw, (nb * bay / 7.0, 1.0)), rgba)
             h = (ns - 1) * storey
@@ -361,6 +389,18 @@ def _street_block(st: _Stamper, table: StyleTable, style: dict, blk: dict, front
                             max_y=max(sb - 0.8, 0.0))
             x += w + float(rng.uniform(*blk["gap"]))
         _kerb(st, table, style, blk, f, rng)
+
+
+def _fresh_draw(rng: np.random.Generator, recent: list, sizes: tuple[int, int], memory: int = 8) -> int:
+    """A texture draw whose facade and ground instances differ from the last ``memory`` buildings'
+    along the street side, as far as the pools allow (a street is not a row of copies)."""
+    for _ in range(16):
+        draw = int(rng.integers(1 << 20))
+        got = (draw % sizes[0], draw % sizes[1])
+        if all(got[0] != r[0] and got[1] != r[1] for r in recent[-memory:]):
+            break
+    recent.append(got)
+    return draw
 
 
 def _kerb(st: _Stamper, table: StyleTable, style: dict, blk: dict, f, rng: np.random.Generator) -> None:
@@ -418,6 +458,8 @@ def build_scene(layout: TownLayout, config: WorldConfig, pool: dict[str, list[np
             blk = style["blocks"][bi]
             cx, cy = (i + 0.5) * P, (j + 0.5) * P
             fronts = _frontages(cx, cy, b)
+            if "road" in style:  # the carriageway around the block, to the streets' centre lines
+                st.box((P / 2, P / 2, 0.004), (cx, cy, 0.004), 0.0, st.material(style["road"], 0, (P / 8, P / 8)))
             if blk["type"] == "street":
                 _street_block(st, table, style, blk, fronts, rng)
             else:
@@ -425,15 +467,13 @@ def build_scene(layout: TownLayout, config: WorldConfig, pool: dict[str, list[np
     mk = st.material("marking", 0)
     L_ = (G - 1) * P
     for line in range(G):
-        st.box((L_ / 2, 0.08, 0.005), (L_ / 2, line * P, 0.012), 0.0, mk)
-        st.box((L_ / 2, 0.08, 0.005), (line * P, L_ / 2, 0.012), math.pi / 2, mk)
+        st.box((L_ / 2, 0.08, 0.005), (L_ / 2, line * P, 0.012), 0.0, mk, radius=math.inf)  # spans the city
+        st.box((L_ / 2, 0.08, 0.005), (line * P, L_ / 2, 0.012), math.pi / 2, mk, radius=math.inf)
     if len(st.textures) > MAX_TEXTURES - 2 or len(st.materials) > MAX_MATERIALS:
         raise RuntimeError(f"scene needs {len(st.textures)} textures / {len(st.materials)} materials; MuJoCo allows {MAX_TEXTURES}")
-    types, size, pos, mats, names, rgba, mask = st.arrays()
-    radii = _radii(types, size)
-    radii[0] = math.inf  # the ground plane
-    n_mark = 2 * G
-    radii[-n_mark:] = math.inf  # centre-line markings span the city
+    types, size, pos, mats, names, rgba, mask, given = st.arrays()
+    radii = np.where(np.isnan(given), _radii(types, size), given)
+    radii[types == GEOM_TYPES["plane"]] = math.inf
     yaw = np.arctan2(mats[:, 1, 0], mats[:, 0, 0])
     spec = SceneSpec(xml="", textures=st.textures, geom_type=types, geom_size=size, geom_pos=pos, geom_yaw=yaw,
                      geom_material=names, geom_rgba=rgba, radii=radii, extent=float(span), geom_mat=mats, geom_passmask=mask)
