@@ -182,7 +182,7 @@ def test_lookahead_is_the_step_reward_and_changes_nothing():
         ({"n_cycles": 4}, "n_cycles=4 exceeds"),
         ({"n_cycles": 0}, "n_cycles=0"),
         ({"n_drop_slots": 0}, "n_drop_slots=0"),
-        ({"scenario_seeds": "train-ish"}, "seeds='train-ish'"),
+        ({"scenario_seeds": "train-ish"}, "scenario_seeds=.train-ish."),
         ({"source": "disk"}, "source='disk'"),
         ({"source": "folder"}, "repository=<folder> and route=<folder>"),
         ({"repository": "/tmp"}, "only read with source='folder'"),

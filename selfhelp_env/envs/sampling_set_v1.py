@@ -279,10 +279,7 @@ class SamplingSetV1Env(gym.Env):
                                  f"not source={self.source!r}")
             from selfhelp_env.scenario import resolve_seeds
 
-            try:
-                self.scenario_seeds = resolve_seeds(scenario_seeds)
-            except ValueError as exc:
-                raise ValueError(f"scenario_seeds={scenario_seeds!r}: {exc}") from None
+            self.scenario_seeds = resolve_seeds(scenario_seeds, arg="scenario_seeds")
 
     # -- pool attachment (not pickled) -----------------------------------------------------
 
