@@ -154,7 +154,8 @@ def test_pipeline_results_agree_within_jpeg_noise(collection, tiny_scenario, tin
     the simulated repository gives, with the whole repository as the sampling set, FAB-MAP
     average precision (strict and tolerant) within 0.15 of the simulator path (tiny has ~15-30
     true loop closures, so one rank swap moves AP by ~0.05: allow about two swaps), and bags of
-    words whose per-image cosine similarity has median >= 0.8."""
+    words whose per-image cosine similarity has median >= 0.8. (World v2's tiny route has only
+    ~8 strict pairs, so the AP bound is a weak check; the bags and the PSNR are the strong ones.)"""
     from selfhelp_env.scenario import Scenario
 
     route = _load(collection["ours"], collection["config"])
