@@ -431,3 +431,11 @@ def test_fork_after_a_user_gl_context_raises(import_first):
     except subprocess.TimeoutExpired:
         pytest.fail("rendering after fork (user's context) hung instead of raising")
     assert proc.returncode == 0, proc.stderr[-2000:]
+
+
+def test_coarse_texture_repeats_keep_big_cities_under_the_material_limit():
+    # the paper preset's repository needs more than MuJoCo's 1,000 materials on the fine repeat
+    # grid; build_scene retries on coarser geometric grids (same draws)
+    assert np.allclose([towns._q_coarse(r, 1) for r in (0.5, 1.0, 1.3, 3.0, 11.0)], [0.5, 1.0, 2 ** 0.5, 2 ** 1.5, 2 ** 3.5])
+    assert [towns._q_coarse(r, 2) for r in (0.7, 3.0, 11.0)] == [0.5, 4.0, 8.0]
+    assert len({towns._q_coarse(r, 3) for r in np.linspace(0.5, 30, 200)}) <= 4

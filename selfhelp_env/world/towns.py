@@ -201,8 +201,8 @@ class _Stamper:
     yaw, stretch, scale, tint, pass mask, materials) and turned into geom arrays at the end, one
     vectorised transform per module."""
 
-    def __init__(self, pool: dict[str, list[np.ndarray]], rng: np.random.Generator) -> None:
-        self.pool, self.rng = pool, rng
+    def __init__(self, pool: dict[str, list[np.ndarray]], rng: np.random.Generator, coarse: int = 0) -> None:
+        self.pool, self.rng, self.coarse = pool, rng, coarse
         self.tex_names: dict[tuple[str, int], str] = {}
         self.textures: list[tuple[str, np.ndarray, bool]] = []
         self.materials: dict[tuple, str] = {}
@@ -216,7 +216,8 @@ class _Stamper:
         if (kind, index % n) not in self.tex_names:
             self.tex_names[(kind, index % n)] = tname
             self.textures.append((tname, self.pool[kind][index % n], kind in CUBE_KINDS))
-        rx, ry = (float(repeat[0]), float(repeat[1])) if uniform else (_q(repeat[0]), _q(repeat[1]))
+        q = (lambda r: _q_coarse(r, self.coarse)) if self.coarse else _q
+        rx, ry = (float(repeat[0]), float(repeat[1])) if uniform else (q(repeat[0]), q(repeat[1]))
         key = (tname, rx, ry, 0.1, uniform)
         if key not in self.materials:
             self.materials[key] = f"m{len(self.materials)}"
@@ -289,6 +290,13 @@ def _q(r: float) -> float:
     """Texture repeats on a coarse grid (fewer distinct materials): halves up to 4, then wholes."""
     r = max(float(r), 0.5)
     return round(r * 2) / 2 if r <= 4 else float(round(r))
+
+
+def _q_coarse(r: float, level: int) -> float:
+    """Texture repeats on a geometric grid of steps 2^(level/2) (level 1: sqrt 2, 2: 2, 3: 2 sqrt 2):
+    for cities whose materials would exceed MuJoCo's limit (1,000) on a finer grid."""
+    step = 0.5 * 2 ** (level - 1)
+    return float(2.0 ** (step * round(math.log2(max(float(r), 0.5)) / step)))
 
 
 def _radii(types: np.ndarray, size: np.ndarray) -> np.ndarray:
@@ -436,10 +444,12 @@ def _open_block(st: _Stamper, table: StyleTable, style: dict, blk: dict, cx: flo
 
 
 def build_scene(layout: TownLayout, config: WorldConfig, pool: dict[str, list[np.ndarray]], seed: int,
-                table: StyleTable) -> SceneSpec:
-    """The geoms, textures and MJCF of a town layout (same :class:`SceneSpec` as the legacy scene)."""
+                table: StyleTable, coarse: int = 0) -> SceneSpec:
+    """The geoms, textures and MJCF of a town layout (same :class:`SceneSpec` as the legacy scene).
+    A city that needs more materials than MuJoCo allows is rebuilt (same draws) with texture
+    repeats on a coarser grid (``coarse``; large cities such as the paper preset's repository)."""
     rng = np.random.default_rng([seed, 22])
-    st = _Stamper(pool, rng)
+    st = _Stamper(pool, rng, coarse)
     P, b, G = layout.pitch, layout.block / 2, layout.grid
     span = (G + 1) * P
     st.box((span, span, 40.0), ((G - 1) * P / 2, (G - 1) * P / 2, 0.0), 0.0,
@@ -469,6 +479,8 @@ def build_scene(layout: TownLayout, config: WorldConfig, pool: dict[str, list[np
     for line in range(G):
         st.box((L_ / 2, 0.08, 0.005), (L_ / 2, line * P, 0.012), 0.0, mk, radius=math.inf)  # spans the city
         st.box((L_ / 2, 0.08, 0.005), (line * P, L_ / 2, 0.012), math.pi / 2, mk, radius=math.inf)
+    if len(st.materials) > MAX_MATERIALS and coarse < 3:
+        return build_scene(layout, config, pool, seed, table, coarse=coarse + 1)
     if len(st.textures) > MAX_TEXTURES - 2 or len(st.materials) > MAX_MATERIALS:
         raise RuntimeError(f"scene needs {len(st.textures)} textures / {len(st.materials)} materials; MuJoCo allows {MAX_TEXTURES}")
     types, size, pos, mats, names, rgba, mask, given = st.arrays()
