@@ -200,7 +200,7 @@ def test_bad_arguments_raise(kw, match):
         ({"initial_sampling_set": ["1"]}, "initial_sampling_set"),
         ({"initial_sampling_set": [True]}, "initial_sampling_set"),
         ({"initial_sampling_set": [999]}, "repository indices 0..59"),
-        ({"initial_sampling_set": list(range(21))}, "budget allows 20"),
+        ({"initial_sampling_set": list(range(BUDGETS["tiny"] + 1))}, f"budget allows {BUDGETS['tiny']}"),
         ({"scenario_seed": 1.0}, "scenario_seed=1.0"),
         ({"seed": 3}, "options \\['seed'\\] are not understood"),
     ],
