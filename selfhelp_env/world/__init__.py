@@ -1,6 +1,10 @@
-"""The simulated camera world: procedural textures, city layouts (streets of several themes,
-parks, plazas, a medieval college), routes with revisits, a MuJoCo scene rendered off-screen by a
-side-facing camera, and the resulting :class:`ImageSet` with poses and loop-closure ground truth.
+"""The simulated camera world: towns of seven styles composed from the MJCF modules and style
+table of ``assets/`` (:mod:`~selfhelp_env.world.styles`, :mod:`~selfhelp_env.world.towns`; the
+single-generator world of the first results with ``WorldConfig(layout="legacy")``), procedural
+seeded textures, a repository that mixes every style, a route through districts of scheduled
+styles with revisits, a MuJoCo scene rendered off-screen by a side-facing camera, and the
+resulting :class:`ImageSet` with poses, town styles and strict and tolerant loop-closure ground
+truth (:mod:`~selfhelp_env.world.groundtruth`).
 
     from selfhelp_env.world import WorldConfig, render_world
     route = render_world("citycentre", WorldConfig.from_preset("tiny"), seed=0)
