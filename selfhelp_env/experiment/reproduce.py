@@ -277,14 +277,15 @@ def _tqdm(iterable, progress: bool, **kw):
 
 
 def build_scenario(preset: str, seed: int, overrides: Mapping[str, Any] | None, cache: Cache,
-                   progress: bool, image_sets: Mapping[str, Any] | None = None):
-    """The scenario of one seed: the simulated worlds, or given image sets (``repository``,
-    ``route``, ``college``; from :func:`load_folders`)."""
+                   progress: bool, image_sets: Mapping[str, Any] | None = None, college: bool = True):
+    """The scenario of one seed: the simulated worlds (``college=False``: without the college
+    world, which only Fig. 7 uses), or given image sets (``repository``, ``route``, ``college``;
+    from :func:`load_folders`)."""
     from selfhelp_env.scenario import Scenario, ScenarioConfig
 
     cfg = ScenarioConfig.from_preset(preset, seed=seed, **(overrides or {}))
     if image_sets is None:
-        return Scenario.build(cfg, cache=cache, progress=progress)
+        return Scenario.build(cfg, cache=cache, progress=progress, college=college)
     return Scenario.from_images(cfg, image_sets["repository"], image_sets["route"], image_sets["college"],
                                 cache=cache, progress=progress)
 
@@ -362,7 +363,7 @@ def run_experiment(
     first_scn = None
     for s in _tqdm(seeds, progress and len(seeds) > 1, desc="scenario seeds", unit="seed"):
         t = time.perf_counter()
-        scn = build_scenario(preset, s, overrides, cache, progress, image_sets)
+        scn = build_scenario(preset, s, overrides, cache, progress, image_sets, college=figures and first_scn is None)
         timings["build"][str(s)] = {"seconds": time.perf_counter() - t, **{k: float(v) for k, v in scn.timings.items()}}
         seed_runs.append(run_seed(scn, s, random_repeats, variants, progress))
         timings["runs"][str(s)] = seed_runs[-1].seconds
