@@ -13,6 +13,7 @@ from gymnasium import spaces
 
 from selfhelp_env import _config
 from selfhelp_env.envs._backend import SOURCES, EnvBackend, get_backend
+from selfhelp_env.envs._common import check_action, index_list
 from selfhelp_env.evolution import EvolutionConfig, SamplingSetEvolution
 
 log = logging.getLogger(__name__)
@@ -278,9 +279,7 @@ class SamplingSetEnv(gym.Env):
         if initial is None:
             self._evo.reset(self.np_random)
         else:
-            from selfhelp_env.envs.sampling_set_v1 import _index_list
-
-            self._evo.reset(initial=_index_list("initial_sampling_set", initial, self._backend.n_repository))
+            self._evo.reset(initial=index_list("initial_sampling_set", initial, self._backend.n_repository))
         self._started = True
         self._metrics = self._evo.evaluate()
         self._initial_metrics = self._metrics
@@ -399,27 +398,7 @@ class SamplingSetEnv(gym.Env):
         self._cand_r = self._evo.log_perplexity_to_sampling_set(self._cand)
 
     def _decode(self, action: Any) -> tuple[np.ndarray, int, int]:
-        a = np.asarray(action)
-        want = self.action_space.shape
-        if a.shape != want:
-            raise ValueError(
-                f"action has shape {a.shape}; expected {want} for action_mode={self.action_mode!r} "
-                f"(an element of {self.action_space})"
-            )
-        if not np.issubdtype(a.dtype, np.integer):
-            if np.issubdtype(a.dtype, np.floating) and np.all(np.isfinite(a)) and np.all(a == np.round(a)):
-                a = a.astype(np.int64)
-            else:
-                raise ValueError(f"action={a.tolist()!r} must hold integers (an element of {self.action_space})")
-        a = a.astype(np.int64)
-        hi = self.action_space.nvec - 1
-        bad = (a < 0) | (a > hi)
-        if bad.any():
-            i = int(np.argmax(bad))
-            raise ValueError(
-                f"action[{i}]={int(a[i])} is out of range; allowed: 0..{int(hi[i])} "
-                f"(action_mode={self.action_mode!r}, {self.action_space})"
-            )
+        a = check_action(action, self.action_space, self.action_mode)
         n_real = int(self._cand.size)
         n_samples = int(a[-1])
         if self.action_mode == "counts":

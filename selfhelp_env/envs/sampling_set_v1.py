@@ -16,6 +16,7 @@ from gymnasium import spaces
 from selfhelp_env import _config
 from selfhelp_env.envs import _metrics
 from selfhelp_env.envs._backend import POOL_SOURCES, EnvBackend, get_pool
+from selfhelp_env.envs._common import check_action, index_list
 from selfhelp_env.evolution import EvolutionConfig, SamplingSetEvolution
 
 log = logging.getLogger(__name__)
@@ -337,7 +338,7 @@ class SamplingSetV1Env(gym.Env):
         if initial is None:
             sc.evolution.reset(self.np_random)
         else:
-            idx = _index_list("initial_sampling_set", initial, sc.backend.n_repository)
+            idx = index_list("initial_sampling_set", initial, sc.backend.n_repository)
             if self.budget is not None and np.unique(idx).size > self.budget:
                 raise ValueError(f"initial_sampling_set has {np.unique(idx).size} images; the budget allows {self.budget}")
             sc.evolution.reset(initial=idx)
@@ -496,22 +497,7 @@ class SamplingSetV1Env(gym.Env):
         self._observed = self._sc.observed.summary(self._metrics, self._n_observed())[self.reward_name]
 
     def _decode(self, action: Any) -> tuple[np.ndarray, np.ndarray, int, int]:
-        a = np.asarray(action)
-        if a.shape != self.action_space.shape:
-            raise ValueError(f"action has shape {a.shape}; expected {self.action_space.shape} for "
-                             f"action_mode={self.action_mode!r} (an element of {self.action_space})")
-        if not np.issubdtype(a.dtype, np.integer) or a.dtype == np.bool_:
-            if np.issubdtype(a.dtype, np.floating) and np.all(np.isfinite(a)) and np.all(a == np.round(a)):
-                a = a.astype(np.int64)
-            else:
-                raise ValueError(f"action={a.tolist()!r} must hold integers (an element of {self.action_space})")
-        a = a.astype(np.int64)
-        hi = self.action_space.nvec - 1
-        bad = (a < 0) | (a > hi)
-        if bad.any():
-            i = int(np.argmax(bad))
-            raise ValueError(f"action[{i}]={int(a[i])} is out of range; allowed: 0..{int(hi[i])} "
-                             f"(action_mode={self.action_mode!r}, {self.action_space})")
+        a = check_action(action, self.action_space, self.action_mode)
         n_real, n_samples = int(self._cand.size), int(a[-1])
         if self.action_mode == "counts":
             want = int(a[0])
@@ -598,14 +584,3 @@ def _defaults(fn: Any) -> dict[str, Any]:
     import inspect
 
     return {k: p.default for k, p in inspect.signature(fn).parameters.items() if p.default is not inspect.Parameter.empty}
-
-
-def _index_list(name: str, value: Any, n: int) -> np.ndarray:
-    """Repository indices given exactly as integers (``1.5``, ``True`` or ``"3"`` are refused)."""
-    a = np.asarray(value)
-    if a.ndim != 1 or a.size == 0 or not (np.issubdtype(a.dtype, np.integer) and a.dtype != np.bool_):
-        raise ValueError(f"{name}={value!r} must be a non-empty 1-d sequence of integer repository indices 0..{n - 1}")
-    if a.min() < 0 or a.max() >= n:
-        raise ValueError(f"{name} holds {a.min()}..{a.max()}; allowed: repository indices 0..{n - 1}")
-    return a.astype(np.int64)
-
