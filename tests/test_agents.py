@@ -65,6 +65,7 @@ def test_ppo_trains_on_the_real_tiny_pool_and_saves_its_configuration(tmp_path, 
     assert saved["hyperparams"]["n_steps"] == 32 and saved["hyperparams"]["learning_rate"] == 1e-3
     assert saved["env_kwargs"] == {**kw, "action_mode": "counts"} and saved["pool"] == [0] and saved["env_id"] == V1
     assert saved["package_version"] == selfhelp_env.__version__ and "git_commit" in saved
+    assert saved["env_resolved"]["budget"] == gym.make(V1, **kw).unwrapped.budget
     assert saved["eval"]["timesteps"] == [32, 64] and all(np.isfinite(saved["eval"]["mean_return"]))
     assert list((tmp_path / "tb").glob("ppo_counts_s3_*/events.out.tfevents.*"))  # SB3's tensorboard_log
     loaded, meta2 = load_model(tmp_path / "ppo_counts_s3.zip")
@@ -197,6 +198,15 @@ def test_compare_command_end_to_end(tmp_path):
             p = __import__("argparse").ArgumentParser()
             compare.add_arguments(p)
             compare.run(p.parse_args(a))
+    # a model trained when a default resolved otherwise (e.g. the cost per image) is refused too
+    meta_file = models / "ppo_counts_s1.json"
+    meta = json.loads(meta_file.read_text())
+    meta["env_resolved"]["sample_cost"] += 1.0
+    meta_file.write_text(json.dumps(meta))
+    with pytest.raises(ValueError, match="a default changed"):
+        p = __import__("argparse").ArgumentParser()
+        compare.add_arguments(p)
+        compare.run(p.parse_args(args))
 
 
 def test_baseline_command(tmp_path, capsys):

@@ -315,8 +315,15 @@ def learnt_runs(models_dir: Path, env_kwargs: Mapping[str, Any], heldout: Sequen
     def setting(kw):
         return {k: v for k, v in kw.items() if k not in _FREE_ENV_ARGS}
 
+    import gymnasium as gym
+
+    from selfhelp_env.agents.train import ENV_ID, resolved_setting
+
     groups: dict[str, dict[str, Any]] = {}
     meta: dict[str, Any] = {}
+    probe = gym.make(ENV_ID, **{**env_kwargs, "scenario_seeds": list(heldout)})
+    now = resolved_setting(probe)  # defaults as they resolve today (budget, cost...)
+    probe.close()
     zips = sorted(Path(models_dir).glob("*.zip"))
     if not zips:
         raise ValueError(f"--models={str(models_dir)!r} holds no model (<algo>_<mode>_s<seed>.zip)")
@@ -325,6 +332,11 @@ def learnt_runs(models_dir: Path, env_kwargs: Mapping[str, Any], heldout: Sequen
         if setting(m["env_kwargs"]) != setting(env_kwargs):
             raise ValueError(f"{p} was trained with env arguments {setting(m['env_kwargs'])}, not the compared "
                              f"{setting(env_kwargs)}")
+        then = m.get("env_resolved") or {}
+        changed = {k: (then[k], now[k]) for k in then if k in now and then[k] != now[k]}
+        if changed:
+            raise ValueError(f"{p} was trained where the env resolved {', '.join(f'{k}={a!r}' for k, (a, _) in changed.items())}; "
+                             f"today it resolves {', '.join(f'{k}={b!r}' for k, (_, b) in changed.items())} (a default changed)")
         overlap = sorted(set(heldout) & set(m["pool"]))
         if overlap:
             raise ValueError(f"{p} was trained on held-out scenario seeds {overlap}")

@@ -240,6 +240,7 @@ def train(
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
         tb_dir = out / "tb" if tensorboard else None
+    resolved = resolved_setting(_make_env_fn(env_id, env_kwargs)())
     venv = make_vec_env(env_kwargs, n_envs, vec=vec, seed=seed, norm_reward=norm_reward, env_id=env_id)
     eval_env = None
     if eval_freq > 0:
@@ -268,7 +269,7 @@ def train(
                  "mean_return": [float(np.mean(r)) for r in ev.evaluations_results]}
     meta = {
         "algo": algo, "action_mode": MODES[algo], "env_id": env_id, "env_kwargs": env_kwargs,
-        "pool": _pool(env_kwargs), "seed": seed, "timesteps": int(model.num_timesteps), "n_envs": n_envs,
+        "env_resolved": resolved, "pool": _pool(env_kwargs), "seed": seed, "timesteps": int(model.num_timesteps), "n_envs": n_envs,
         "hyperparams": hp, "norm_reward": bool(norm_reward), "wall_s": round(wall, 2),
         "package_version": selfhelp_env.__version__, "git_commit": git_commit(),
         "eval": {"freq": eval_freq, "episodes": eval_episodes, "reset_seed": EVAL_RESET_SEED, **curve},
@@ -280,6 +281,17 @@ def train(
         _write_json(out / f"{stem}.json", meta)
         log.info("saved %s", out / f"{stem}.zip")
     return model, meta
+
+
+#: env attributes that defaults resolve (a changed default must not pass silently between training and comparison)
+RESOLVED = ("budget", "sample_cost", "reward_name", "n_cycles", "max_queries", "max_samples")
+
+
+def resolved_setting(env) -> dict[str, Any]:
+    """The env's values of :data:`RESOLVED` (those it has), as plain Python numbers/strings."""
+    u = env.unwrapped
+    return {k: (getattr(u, k).item() if hasattr(getattr(u, k), "item") else getattr(u, k))
+            for k in RESOLVED if hasattr(u, k)}
 
 
 def _pool(env_kwargs: dict[str, Any]) -> list[int]:
