@@ -3,7 +3,8 @@ trainings x training seeds.
 
     selfhelp sweep build --preset small --seeds train --out results/sweeps/build-small
     selfhelp sweep experiment --preset small --seeds 0-3 --variants all --out results/sweeps/exp-small
-    selfhelp sweep train --algo ppo a2c maskable_ppo --seeds 0-4 --pool train --timesteps 20000 --out models/small
+    selfhelp sweep train --algo ppo a2c maskable_ppo --seeds 0-4 --pool train \
+        --timesteps ppo=17000 a2c=12000 maskable_ppo=3000 --out models/small
 
 Every task is one call of the stage function that owns the work (H4's scenario build, H2's
 experiment run, :func:`selfhelp_env.agents.train.train`); this module only schedules. Locally the
@@ -291,24 +292,27 @@ def experiment_tasks(preset: str, seeds: Any, variants: Sequence[str] | str = "a
                  {"cache_dir": cache_dir}) for v in names for s in resolve_seeds(seeds)]
 
 
-def train_tasks(algos: Sequence[str], seeds: Any, env_kwargs: Mapping[str, Any], timesteps: int, models_dir: str,
+def train_tasks(algos: Sequence[str], seeds: Any, env_kwargs: Mapping[str, Any], timesteps: int | Mapping[str, int],
+                models_dir: str,
                 eval_freq: int = 0, eval_episodes: int = 16, hyperparams: Mapping[str, Any] | None = None,
                 cache_dir: str | None = None, env_id: str | None = None) -> list[Task]:
-    """One training task per (algorithm, training seed); models go to ``models_dir``."""
+    """One training task per (algorithm, training seed), the longest first; models go to ``models_dir``.
+    ``timesteps``: one count for every algorithm or ``{algo: count}``."""
     from selfhelp_env.agents.train import ALGOS, ENV_ID
     from selfhelp_env.scenario import resolve_seeds
 
     for a in algos:
         _config.check_choice("algo", a, ALGOS)
-    timesteps = _config.check_int("timesteps", timesteps, 1)
+    steps = {a: _config.check_int(f"timesteps[{a}]", timesteps[a] if isinstance(timesteps, Mapping) else timesteps, 1)
+             for a in algos}
     eval_freq = _config.check_int("eval_freq", eval_freq, 0)
     eval_episodes = _config.check_int("eval_episodes", eval_episodes, 1)
     ctx = {"cache_dir": cache_dir, "models_dir": str(models_dir)}
     return [Task("train", {"algo": a, "seed": s, "env_id": env_id or ENV_ID, "env_kwargs": dict(env_kwargs),
-                           "timesteps": timesteps,
+                           "timesteps": steps[a],
                            "eval_freq": eval_freq, "eval_episodes": eval_episodes,
                            "hyperparams": dict(hyperparams or {})}, ctx)
-            for a in algos for s in resolve_seeds(seeds)]
+            for a in sorted(algos, key=lambda a: -steps[a]) for s in resolve_seeds(seeds)]
 
 
 # ----------------------------------------------------------------------------------------------
@@ -347,11 +351,36 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_env_arguments(p)
     p.add_argument("--algo", nargs="+", default=list(ALGOS), choices=ALGOS)
     p.add_argument("--seeds", default="0-4", help="training seeds (default 0-4)")
-    p.add_argument("--timesteps", type=int, default=20000)
+    p.add_argument("--timesteps", nargs="+", default=["20000"], metavar="N|ALGO=N",
+                   help="training steps: one count, or one per algorithm (ppo=17000 a2c=12000 ...)")
     p.add_argument("--eval-freq", type=int, default=0, help="learning-curve evaluation every N steps (0: none)")
     p.add_argument("--eval-episodes", type=int, default=16)
     p.add_argument("--hp", nargs="*", default=[], metavar="KEY=VALUE", help="hyper-parameter overrides")
     common(p)
+
+
+def _timesteps(items: Sequence[str], algos: Sequence[str]) -> dict[str, int]:
+    """``--timesteps``: ``["20000"]`` for every algorithm, or ``["ppo=17000", "a2c=12000", ...]``
+    naming each of ``--algo``."""
+    if len(items) == 1 and "=" not in items[0]:
+        try:
+            n = int(items[0])
+        except ValueError:
+            raise ValueError(f"--timesteps={items[0]!r} is not an integer (or give ALGO=N per algorithm)") from None
+        return {a: _config.check_int("--timesteps", n, 1) for a in algos}
+    out: dict[str, int] = {}
+    for it in items:
+        a, sep, n = it.partition("=")
+        if not sep or a not in algos:
+            raise ValueError(f"--timesteps {it!r}: give ALGO=N for each --algo ({', '.join(algos)})")
+        try:
+            out[a] = _config.check_int(f"--timesteps {a}", int(n), 1)
+        except ValueError as exc:
+            raise ValueError(f"--timesteps {it!r}: {exc}") from None
+    missing = [a for a in algos if a not in out]
+    if missing:
+        raise ValueError(f"--timesteps names no count for {', '.join(missing)}")
+    return out
 
 
 def tasks_from_args(args: argparse.Namespace) -> tuple[list[Task], Path]:
@@ -370,7 +399,7 @@ def tasks_from_args(args: argparse.Namespace) -> tuple[list[Task], Path]:
         from selfhelp_env.agents.train import check_hyperparams, env_from_args, parse_kv
         from selfhelp_env.scenario import resolve_seeds
 
-        _config.check_int("--timesteps", args.timesteps, 1)
+        steps = _timesteps(args.timesteps, args.algo)
         _config.check_int("--eval-freq", args.eval_freq, 0)
         _config.check_int("--eval-episodes", args.eval_episodes, 1)
         try:
@@ -383,7 +412,7 @@ def tasks_from_args(args: argparse.Namespace) -> tuple[list[Task], Path]:
         hp = parse_kv(args.hp)
         for algo in args.algo:
             check_hyperparams(algo, hp)
-        tasks = train_tasks(args.algo, args.seeds, kw, args.timesteps, str((out / "models").resolve()),
+        tasks = train_tasks(args.algo, args.seeds, kw, steps, str((out / "models").resolve()),
                             args.eval_freq, args.eval_episodes, hp, cache_dir=cache, env_id=env_id)
         return tasks, out
     cache = str(_config.check_cache_dir("--cache-dir", args.cache_dir).resolve())

@@ -60,6 +60,13 @@ def test_two_task_sweep_on_local_ray_then_restart_skips_finished(tmp_path, monke
     assert [t.task_id for t in seen] == [tasks[1].task_id]
 
 
+def test_train_tasks_per_algorithm_steps_longest_first():
+    tasks = sweep.train_tasks(["maskable_ppo", "ppo"], "0-1", TINY, {"ppo": 30, "maskable_ppo": 10}, "/m")
+    assert [(t.params["algo"], t.params["timesteps"], t.params["seed"]) for t in tasks] == [
+        ("ppo", 30, 0), ("ppo", 30, 1), ("maskable_ppo", 10, 0), ("maskable_ppo", 10, 1)]
+    assert sweep._timesteps(["7"], ["ppo", "a2c"]) == {"ppo": 7, "a2c": 7}
+
+
 def test_task_id_is_stable_and_ignores_context():
     a = sweep.Task("build", {"preset": "tiny", "seed": 3}, {"cache_dir": "/a"})
     b = sweep.Task("build", {"seed": 3, "preset": "tiny"}, {"cache_dir": "/b"})
@@ -87,6 +94,8 @@ def test_sweep_help_and_argument_errors_before_any_work(tmp_path, capsys):
     bad = [
         (["train", "--timesteps", "0", "--out", str(out)], "--timesteps"),
         (["train", "--seeds", "4-1", "--out", str(out)], "seeds"),
+        (["train", "--algo", "ppo", "a2c", "--timesteps", "ppo=10", "--out", str(out)], "a2c"),
+        (["train", "--algo", "ppo", "--timesteps", "ppo=x", "--out", str(out)], "--timesteps"),
         (["train", "--pool", "nope", "--out", str(out)], "seeds"),
         (["train", "--num-cpus", "0", "--out", str(out)], "--num-cpus"),
         (["train", "--hp", "bogus=1", "--out", str(out)], "bogus"),
