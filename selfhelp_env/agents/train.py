@@ -290,8 +290,13 @@ RESOLVED = ("budget", "sample_cost", "reward_name", "n_cycles", "max_queries", "
 def resolved_setting(env) -> dict[str, Any]:
     """The env's values of :data:`RESOLVED` (those it has), as plain Python numbers/strings."""
     u = env.unwrapped
-    return {k: (getattr(u, k).item() if hasattr(getattr(u, k), "item") else getattr(u, k))
-            for k in RESOLVED if hasattr(u, k)}
+    out = {k: (getattr(u, k).item() if hasattr(getattr(u, k), "item") else getattr(u, k))
+           for k in RESOLVED if hasattr(u, k)}
+    cfg = getattr(u, "evolution_config", None)  # the retrieval exponent comes from the preset (calibrated)
+    for k in ("temperature", "length_scaled", "removal"):
+        if cfg is not None and hasattr(cfg, k):
+            out[k] = getattr(cfg, k)
+    return out
 
 
 def _pool(env_kwargs: dict[str, Any]) -> list[int]:
