@@ -38,8 +38,8 @@ Algorithm 1 (one cycle ``t``, :meth:`SamplingSetEvolution.step`):
    ``scripts/calibrate_retrieval.py``; ``length_scaled`` multiplies tau by ``N_q``, the literal
    Eq. 6 at tau = 1).
 4. *Improve*: ``SS <- SS ∪ unique(samples)`` (new images appended in order of first draw). Under a
-   ``budget`` the rule ``removal`` then drops images until ``|SS| <= budget`` (the paper's
-   future-work remark); the newly added ones can be dropped too.
+   ``budget`` the rule ``removal`` ranks ``SS ∪ new`` and drops the first until ``|SS| <= budget``
+   (the paper's future-work remark); the newly drawn ones can be dropped too.
 5. *Evaluate*: FAB-MAP over the whole route with the new sampling set -> loop-closure metrics
    (:func:`selfhelp_env.fabmap.evaluate_loop_closures`, strict and tolerant ground truth).
 
@@ -65,6 +65,8 @@ Public API::
     evo.improve(queries, n_samples, rng)  # retrieve + augment (+ budget removal) only
     evo.evaluate()                      # LoopClosureMetrics of the current sampling set
     evo.evaluate_sampling_set(indices)  # LoopClosureMetrics of any sampling set (controls)
+    evo.scores()                        # (best_match, log posterior odds) per route image
+    evo.removal_order(), evo.need()     # the budget rule's drop order and each image's need
 """
 
 from __future__ import annotations
@@ -145,7 +147,7 @@ class EvolutionConfig:
     k_novel: int = 25
     n_samples: int = 50
     n_cycles: int = 10
-    temperature: float = 10.0  # RETRIEVAL_TEMPERATURE
+    temperature: float = RETRIEVAL_TEMPERATURE
     length_scaled: bool = False
     budget: int | None = None
     removal: str = "least_needed"
@@ -719,8 +721,6 @@ class SamplingSetEvolution:
         first = max(0, last - self.config.removal_memory + 1)
         return np.concatenate(self._sections[first : last + 1])
 
-    _recent_route = recent_route  # TRANSITIONAL alias (envs v1)
-
     def need(self, candidates: Sequence[int] | np.ndarray | None = None) -> np.ndarray:
         """Each candidate's need (default candidates: the sampling set): its mean retrieval
         probability, over the recent observations, within the candidates (the retrieval
@@ -738,8 +738,7 @@ class SamplingSetEvolution:
 
 
 # ----------------------------------------------------------------------------------------------
-# removal rules under a budget: (evolution, candidates in the order added[, n_drop]) -> drop order
-# (positions; the first n_drop, default all)
+# removal rules under a budget: (evolution, candidates in the order added) -> drop order (positions)
 
 
 def _lowest_first(score: np.ndarray) -> np.ndarray:
@@ -747,20 +746,20 @@ def _lowest_first(score: np.ndarray) -> np.ndarray:
     return np.lexsort((np.arange(score.size), score))
 
 
-def _drop_oldest(evo: SamplingSetEvolution, cand: np.ndarray, n_drop: int | None = None) -> np.ndarray:
+def _drop_oldest(evo: SamplingSetEvolution, cand: np.ndarray) -> np.ndarray:
     """First in, first out."""
-    return np.arange(cand.size)[:n_drop]
+    return np.arange(cand.size)
 
 
-def _drop_least_needed(evo: SamplingSetEvolution, cand: np.ndarray, n_drop: int | None = None) -> np.ndarray:
+def _drop_least_needed(evo: SamplingSetEvolution, cand: np.ndarray) -> np.ndarray:
     """The images that explain the fewest recent observations (:meth:`SamplingSetEvolution.need`)."""
-    return _lowest_first(evo.need(cand))[:n_drop]
+    return _lowest_first(evo.need(cand))
 
 
-def _drop_most_perplexing(evo: SamplingSetEvolution, cand: np.ndarray, n_drop: int | None = None) -> np.ndarray:
+def _drop_most_perplexing(evo: SamplingSetEvolution, cand: np.ndarray) -> np.ndarray:
     """The paper's suggestion: the images most perplexing given their best recent observation."""
     lp = evo.arrays.repo_route_log_perplexity[np.ix_(cand, evo.recent_route())].min(axis=1)  # type: ignore[index]
-    return _lowest_first(-lp)[:n_drop]
+    return _lowest_first(-lp)
 
 
 _REMOVAL = {"least_needed": _drop_least_needed, "most_perplexing": _drop_most_perplexing, "oldest": _drop_oldest}
