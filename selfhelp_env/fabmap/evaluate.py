@@ -153,11 +153,13 @@ class LoopClosureMetrics:
 
 def has_true_match(n: int, gt_pairs: Any, exclude_window: int = 0) -> np.ndarray:
     """(n,) bool: query i has a ground-truth pair (i, j) with a candidate j < i - exclude_window."""
-    pairs = _pairs(gt_pairs, n)
+    return _positives(_pairs(gt_pairs, n), n, exclude_window)
+
+
+def _positives(pairs: np.ndarray, n: int, exclude_window: int) -> np.ndarray:
     out = np.zeros(n, dtype=bool)
-    if pairs.size:
-        ok = pairs[:, 0] - pairs[:, 1] > exclude_window
-        out[pairs[ok, 0]] = True
+    ok = pairs[:, 0] - pairs[:, 1] > exclude_window
+    out[pairs[ok, 0]] = True
     return out
 
 
@@ -279,10 +281,7 @@ def evaluate_loop_closures(score: Any, best_match: Any, strict_pairs: Any, toler
             pairs = _pairs(gt, n)
         except ValueError as e:
             raise ValueError(f"{name}: {e}") from None
-        pos = np.zeros(n, dtype=bool)
-        ok = pairs[:, 0] - pairs[:, 1] > w
-        pos[pairs[ok, 0]] = True
-        curves.append(_curve(s, match, order, pairs, pos))
+        curves.append(_curve(s, match, order, pairs, _positives(pairs, n, w)))
     return LoopClosureMetrics(curves[0], curves[1], match.copy(), s.copy(), size)
 
 
