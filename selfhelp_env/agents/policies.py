@@ -161,7 +161,8 @@ def tune_constant(
     mean = {kn: float(np.mean(v)) for kn, v in table.items()}
     k, n = max(mean, key=lambda kn: (mean[kn], -kn[0] * kn[1], -kn[0]))
     log.info("best constant k=%d n=%d (mean training return %.4f)", k, n, mean[(k, n)])
-    return ConstantChoice(int(k), int(n), env_id, dict(env_kwargs), tuple(seeds), int(episodes),
+    resolved = {**env_kwargs, "budget": u.budget, "sample_cost": u.sample_cost, "n_cycles": u.n_cycles}
+    return ConstantChoice(int(k), int(n), env_id, resolved, tuple(seeds), int(episodes),
                           grid_return={f"{a},{b}": v for (a, b), v in mean.items()})
 
 

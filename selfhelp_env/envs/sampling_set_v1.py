@@ -28,13 +28,15 @@ DEFAULT_REWARD = "tolerant_average_precision"
 #: Default sampling-set budget per preset (images the robot may hold on board) and default reward
 #: cost per image added, measured on the TRAINING pool by :mod:`selfhelp_env.envs.budget` (criterion
 #: in its docstring; the numbers and the command in ``BUDGET_MEASUREMENT``).
-BUDGETS: dict[str, int] = {"tiny": 50, "small": 260, "paper": 1820}
-SAMPLE_COSTS: dict[str, float] = {"tiny": 3.8e-4, "small": 2e-5, "paper": 3e-6}
+BUDGETS: dict[str, int] = {"tiny": 50, "small": 340, "paper": 2380}
+SAMPLE_COSTS: dict[str, float] = {"tiny": 3.8e-4, "small": 9.5e-5, "paper": 1.4e-5}
 BUDGET_MEASUREMENT = {
-    "small": "PROVISIONAL (seeds 0-1, world in flux): python -m selfhelp_env.envs.budget --preset small --seeds 0-1",
+    "small": "results/env/budget_small.json: python -m selfhelp_env.envs.budget --preset small --seeds 0-7 --episodes 2 "
+             "--cache-dir /work/cache-small (world-v4; median S90 337 of 400 images -> 340; the unbounded paper "
+             "policy ends at a median 388; cost 0.5 x median gain per image = 9.5e-5)",
     "tiny": "results/env/budget_tiny.json: python -m selfhelp_env.envs.budget --preset tiny --seeds 0-7 --episodes 2 "
             "(world-v4; median S90 46 of 60 images -> 50; cost 0.5 x median gain per image = 3.8e-4)",
-    "paper": "not measured: small's budget scaled by the repository size (260 / 400 x 2800), cost by its inverse",
+    "paper": "not measured: small's budget scaled by the repository size (340 / 400 x 2800), its cost by the inverse",
 }
 _PRESET = "preset"
 
