@@ -147,7 +147,7 @@ def scenario_backend(
 
     config = ScenarioConfig.from_preset(preset, seed=scenario_seed)
     log.info("loading scenario %s seed %d (building on a cold cache)", preset, scenario_seed)
-    sc = Scenario.build(config, cache=cache_dir, progress=progress)
+    sc = Scenario.build(config, cache=cache_dir, progress=progress, college=False)  # the env never reads it
     return _from_scenario(sc, f"scenario/{preset}/seed{scenario_seed}")
 
 
