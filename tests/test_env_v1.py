@@ -265,13 +265,13 @@ def test_render_record_is_frozen_and_drawn():
 
 
 @pytest.mark.parametrize("mode", ["counts", "select"])
-def test_oracle_beats_the_paper_policy_one_step_on_the_same_state(mode):
+def test_one_step_oracle_beats_the_paper_policy_on_the_same_state(mode):
     from selfhelp_env.agents.oracle import OraclePolicy
     from selfhelp_env.agents.policies import PaperPolicy
 
     env = make(action_mode=mode, scenario_seeds="0-2", budget=8)
     obs, _ = env.reset(seed=2)
-    oracle, paper = OraclePolicy(env), PaperPolicy(env)
+    oracle, paper = OraclePolicy(env, horizon=1), PaperPolicy(env)
     assert tuple(paper.action.tolist()) in oracle.actions
     strictly = 0
     while not env.evolution.done:
@@ -282,6 +282,21 @@ def test_oracle_beats_the_paper_policy_one_step_on_the_same_state(mode):
         assert r == max(oracle.last_gains.values())  # the lookahead was exact
         strictly += r > paper_gain
     assert strictly >= 1  # the grid holds better actions than the paper's on some state
+
+
+@pytest.mark.parametrize("mode", ["counts", "select"])
+def test_episode_oracle_returns_at_least_every_constant_of_its_grid(mode):
+    from selfhelp_env.agents.oracle import OraclePolicy
+    from selfhelp_env.agents.policies import ConstantPolicy, PaperPolicy
+    from selfhelp_env.agents.rollout import run_episode
+
+    env = gym.make(ENV_ID, **SYN, action_mode=mode, scenario_seeds="0-2", budget=8)
+    oracle = OraclePolicy(env)
+    for s, r in ((0, 1), (2, 3)):
+        opts = {"scenario_seed": s}
+        best = run_episode(env, oracle, r, options=opts).episode_return
+        for pol in (PaperPolicy(env), ConstantPolicy(env, 2, 1), ConstantPolicy(env, 0, 1)):
+            assert best >= run_episode(env, pol, r, options=opts).episode_return - 1e-9
 
 
 def test_normalise():

@@ -7,7 +7,7 @@ v1 keys (nested under ``v1``, and flat as ``v1_step_s`` / ``reset_switch_s``): `
 counts mode, default budget), ``select_step_s`` (select mode, paper queries plus dropping a quarter
 of the slots), ``reset_s`` (median reset on the same scenario), ``reset_switch_s`` (median reset
 that switches scenario, pinned round-robin over the pool), ``oracle_decision_s`` (median time of
-one oracle decision: every lookahead of its grid), ``oracle_actions`` (grid size), targets
+one decision of the default oracle, horizon "episode": every grid action played to the episode end), ``oracle_actions`` (grid size), targets
 ``step_target_s`` 0.005 and ``reset_switch_target_s`` 0.05 with ``*_meets_target``.
 
 v0 keys (unchanged):

@@ -1,10 +1,18 @@
-"""The oracle: a one-step lookahead on the true metric, the ceiling of the normalised score.
+"""The oracle: a lookahead on the true metric, the ceiling of the normalised score.
 
 :class:`OraclePolicy` is PRIVILEGED: at every step it asks the env (``SamplingSet-v1``'s
-``lookahead(action)``) for the exact reward each action of a small grid would earn, with the same
-random draws the real step will make, and plays the best one. It sees the whole-route ground truth
-and the future draws, so it is a ceiling for comparisons, not a competitor. It is greedy (one step),
-so a multi-step plan can beat it in principle; it is the ceiling the normalised score names.
+``lookahead(action, repeat)``) for the exact return each action of a small grid would earn, with
+the same random draws the real steps will make, and plays the best first action. It sees the
+whole-route ground truth and the future draws, so it is a ceiling for comparisons, not a
+competitor.
+
+- ``horizon="episode"`` (default): each candidate is scored as "this action now and at every
+  remaining cycle" (a receding-horizon plan over the grid's constants). Re-planning can only keep
+  or raise the value of the plan in hand, so on every episode its return is at least that of every
+  constant policy in its grid, the paper's policy included (exactly, same draws).
+- ``horizon=1``: the one-step greedy lookahead (the immediate reward only). Measured on the small
+  training pool it is beaten by the best constant (k=50, n=1): a greedy step does not see that
+  cheap additions pay off later, so it is no ceiling there.
 
 :func:`normalise` maps returns to the score ``0 = random, 1 = oracle``.
 """
@@ -24,7 +32,7 @@ def _grid(full: int, preset_value: int) -> list[int]:
 
 
 class OraclePolicy:
-    """Greedy one-step lookahead over a grid of actions (the env's own ``paper_action`` family).
+    """Lookahead over a grid of actions (the env's own ``paper_action`` family).
 
     Args:
         env: a ``SelfHelp/SamplingSet-v1`` env (or a wrapper); must expose ``lookahead``.
@@ -32,16 +40,22 @@ class OraclePolicy:
             2k and the action-space maximum; the same for n, without 0).
         drop_grid: in ``select`` mode, how many of the first drop slots to drop (default: 0, K/4,
             K/2, K).
+        horizon: ``"episode"`` (default) or a number of steps each candidate is played for.
 
-    The grid always holds the paper's action, so the oracle's one-step gain is at least the paper
-    policy's on every state. ``last_gains`` holds ``{action tuple: reward}`` of the last decision.
+    The grid always holds the paper's action. ``last_gains`` holds ``{action tuple: lookahead
+    return}`` of the last decision.
     """
 
     name = "oracle"
 
     def __init__(self, env: gym.Env, k_grid: Sequence[int] | None = None, n_grid: Sequence[int] | None = None,
-                 drop_grid: Sequence[int] | None = None) -> None:
+                 drop_grid: Sequence[int] | None = None, horizon: int | str = "episode") -> None:
+        from selfhelp_env import _config
+
         u = env.unwrapped
+        if horizon != "episode":
+            _config.check_int("horizon", horizon, 1)
+        self.horizon = horizon
         if not hasattr(u, "lookahead"):
             raise ValueError(f"the oracle needs an env with lookahead() (SelfHelp/SamplingSet-v1); got {type(u).__name__}")
         self.env = u
@@ -63,7 +77,9 @@ class OraclePolicy:
 
     def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
                 deterministic: bool = True) -> tuple[np.ndarray, Any]:
-        gains = {a: self.env.lookahead(np.asarray(a, dtype=np.int64)) for a in self.actions}
+        u = self.env
+        repeat = u.n_cycles - u.evolution.cycle if self.horizon == "episode" else int(self.horizon)
+        gains = {a: u.lookahead(np.asarray(a, dtype=np.int64), repeat) for a in self.actions}
         self.last_gains = gains
         best = max(self.actions, key=lambda a: gains[a])  # max keeps the first of equal gains
         return np.asarray(best, dtype=np.int64), state

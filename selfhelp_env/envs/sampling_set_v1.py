@@ -413,19 +413,27 @@ class SamplingSetV1Env(gym.Env):
         sel[-1] = n
         return sel
 
-    def lookahead(self, action: Any) -> float:
-        """PRIVILEGED (the oracle's): the reward ``step(action)`` would return now, with the same
-        random draws, leaving the env exactly as it was (the step runs on a copy of the
-        evolution state; the scenario arrays are shared, not copied)."""
+    def lookahead(self, action: Any, repeat: int = 1) -> float:
+        """PRIVILEGED (the oracle's): the summed reward that playing ``action`` for the next
+        ``repeat`` steps (fewer if the episode ends first) would earn now, with the same random
+        draws the real steps will make, leaving the env exactly as it was (the steps run on a copy
+        of the evolution state; the scenario arrays are shared, not copied)."""
         if not self._started or self._sc.evolution.done:
             raise RuntimeError("lookahead() needs a running episode (call reset(); the episode must not be over)")
+        repeat = _config.check_int("repeat", repeat, 1)
         sc = self._sc
         original = sc.evolution
         saved = dict(self.__dict__)
         rng_state = self.np_random.bit_generator.state
         sc.evolution = copy.deepcopy(original, {id(original.arrays): original.arrays})
         try:
-            return float(self.step(action)[1])
+            total = 0.0
+            for _ in range(repeat):
+                _, r, done, _, _ = self.step(action)
+                total += float(r)
+                if done:
+                    break
+            return total
         finally:
             sc.evolution = original
             self.__dict__.clear()
