@@ -192,7 +192,7 @@ def test_compare_command_end_to_end(tmp_path):
         assert (out / png).stat().st_size > 10_000, png
     # a model trained on a held-out scenario, or in another setting, is refused before evaluation
     for bad, word in ((["--pool", "0,1", "--train-pool", "2,3"], "trained on held-out"),
-                      (["--pool", "1000,1001", "--budget", "7"], "env arguments")):
+                      (["--pool", "1000,1001", "--budget", "7"], "resolved budget=")):
         a = [*env, *bad, "--models", str(models), "--out", str(tmp_path / "bad")]
         with pytest.raises(ValueError, match=word):
             p = __import__("argparse").ArgumentParser()

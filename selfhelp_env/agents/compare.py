@@ -300,8 +300,10 @@ def reference_runs(name: str, n_random: int, constant: Any = None) -> dict[str, 
     raise ValueError(f"reference agent {name!r} is not known; allowed: {', '.join(REFERENCES)}")
 
 
-#: env arguments that may differ between training and comparison
-_FREE_ENV_ARGS = ("scenario_seeds", "action_mode", "cache_dir")
+#: env arguments not compared as given: the pool, the action mode and the cache may differ between
+#: training and comparison; budget, cost, reward and cycles are compared as the env resolves them
+#: (a default given explicitly is the same setting)
+_FREE_ENV_ARGS = ("scenario_seeds", "action_mode", "cache_dir", "budget", "sample_cost", "reward", "n_cycles")
 
 
 def learnt_runs(models_dir: Path, env_kwargs: Mapping[str, Any], heldout: Sequence[int]
