@@ -24,6 +24,8 @@ from typing import Any, Sequence
 import gymnasium as gym
 import numpy as np
 
+from selfhelp_env import _config
+
 
 def _grid(full: int, preset_value: int) -> list[int]:
     """A small grid of counts up to ``full``: 0, 1, and fractions of the preset's value."""
@@ -50,8 +52,6 @@ class OraclePolicy:
 
     def __init__(self, env: gym.Env, k_grid: Sequence[int] | None = None, n_grid: Sequence[int] | None = None,
                  drop_grid: Sequence[int] | None = None, horizon: int | str = "episode") -> None:
-        from selfhelp_env import _config
-
         u = env.unwrapped
         if horizon != "episode":
             _config.check_int("horizon", horizon, 1)
