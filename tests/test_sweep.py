@@ -21,6 +21,9 @@ def _tasks(models):
     return sweep.train_tasks(["a2c"], "0-1", TINY, 20, str(models))
 
 
+# Ray's start-up and two SB3 trainings in Ray workers took 115 s of a 237 s clean-clone suite under load
+# (about 25 s idle): kept out of CI as the issue allows; run it with `pytest -m slow tests/test_sweep.py`.
+@pytest.mark.slow
 def test_two_task_sweep_on_local_ray_then_restart_skips_finished(tmp_path, monkeypatch):
     out = tmp_path / "sweep"
     tasks = _tasks(out / "models")
