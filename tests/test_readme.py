@@ -28,3 +28,15 @@ def test_table_follows_a_config_change(monkeypatch):
     before = mod.table()
     monkeypatch.setitem(tc.PRESETS, "small", {**tc.PRESETS["small"], "n_topics": 7})
     assert mod.table() != before
+
+
+def test_every_stage_config_defaults_to_the_small_preset():
+    """README says every config's defaults equal the small preset (issue 13.2)."""
+    from selfhelp_env.evolution import EvolutionConfig
+    from selfhelp_env.fabmap import FabmapConfig
+    from selfhelp_env.topics import TopicConfig
+    from selfhelp_env.vision import VisionConfig
+    from selfhelp_env.world import WorldConfig
+
+    for cls in (WorldConfig, VisionConfig, TopicConfig, FabmapConfig, EvolutionConfig):
+        assert cls() == cls.from_preset("small"), cls.__name__
