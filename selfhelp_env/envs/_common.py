@@ -1,4 +1,4 @@
-"""Input checks shared by the SamplingSet environments (actions and index lists)."""
+"""Input checks shared by the SamplingSet environments (actions, index lists, action-space sizes)."""
 
 from __future__ import annotations
 
@@ -6,6 +6,9 @@ from typing import Any
 
 import numpy as np
 from gymnasium import spaces
+
+from selfhelp_env import _config
+from selfhelp_env.evolution import EvolutionConfig
 
 
 def check_action(action: Any, space: spaces.MultiDiscrete, action_mode: str) -> np.ndarray:
@@ -36,3 +39,18 @@ def index_list(name: str, value: Any, n: int) -> np.ndarray:
     if a.min() < 0 or a.max() >= n:
         raise ValueError(f"{name} holds {a.min()}..{a.max()}; allowed: repository indices 0..{n - 1}")
     return a.astype(np.int64)
+
+
+def cycle_sizes(preset: str, overrides: dict[str, Any], n_candidates: Any, max_queries: Any,
+                max_samples: Any) -> tuple[EvolutionConfig, int, int, int, int, int]:
+    """The env's Algorithm 1 settings (the preset's with ``overrides``) and its action sizes.
+
+    Returns ``(evolution_config, k_novel, n_samples, n_candidates, max_queries, max_samples)``:
+    ``k_novel``/``n_samples`` are the preset's paper-policy values; the sizes default to ``2 k``
+    candidates, ``n_candidates`` queries and ``2 n`` samples, each checked when given."""
+    base = EvolutionConfig.from_preset(preset)
+    config = EvolutionConfig.from_preset(preset, **overrides)  # validates
+    n_cand = max(1, 2 * base.k_novel) if n_candidates is None else _config.check_int("n_candidates", n_candidates, 1)
+    max_q = n_cand if max_queries is None else _config.check_int("max_queries", max_queries, 0, n_cand)
+    max_s = max(1, 2 * base.n_samples) if max_samples is None else _config.check_int("max_samples", max_samples, 0)
+    return config, base.k_novel, base.n_samples, n_cand, max_q, max_s

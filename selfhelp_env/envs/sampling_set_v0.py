@@ -13,8 +13,8 @@ from gymnasium import spaces
 
 from selfhelp_env import _config
 from selfhelp_env.envs._backend import SOURCES, EnvBackend, get_backend
-from selfhelp_env.envs._common import check_action, index_list
-from selfhelp_env.evolution import EvolutionConfig, SamplingSetEvolution
+from selfhelp_env.envs._common import check_action, cycle_sizes, index_list
+from selfhelp_env.evolution import SamplingSetEvolution
 
 log = logging.getLogger(__name__)
 
@@ -179,7 +179,6 @@ class SamplingSetEnv(gym.Env):
         self.render_mode = render_mode
         self.cache_dir = None if cache_dir is None else os.fspath(cache_dir)
 
-        base = EvolutionConfig.from_preset(self.preset)
         overrides: dict[str, Any] = {"budget": budget, "removal": removal}
         if n_cycles is not None:
             overrides["n_cycles"] = n_cycles
@@ -187,22 +186,10 @@ class SamplingSetEnv(gym.Env):
             overrides["temperature"] = _config.check_float("temperature", temperature, 0.0, lo_open=True)
         if per_word:
             overrides["length_scaled"] = False
-        self.evolution_config = EvolutionConfig.from_preset(self.preset, **overrides)  # validates
-        self.k_novel = base.k_novel
-        self.n_samples = base.n_samples
+        (self.evolution_config, self.k_novel, self.n_samples, self.n_candidates, self.max_queries,
+         self.max_samples) = cycle_sizes(self.preset, overrides, n_candidates, max_queries, max_samples)
         self.n_cycles = self.evolution_config.n_cycles
         self.budget = self.evolution_config.budget
-
-        self.n_candidates = (
-            max(1, 2 * self.k_novel) if n_candidates is None else _config.check_int("n_candidates", n_candidates, 1)
-        )
-        self.max_queries = (
-            self.n_candidates if max_queries is None
-            else _config.check_int("max_queries", max_queries, 0, self.n_candidates)
-        )
-        self.max_samples = (
-            max(1, 2 * self.n_samples) if max_samples is None else _config.check_int("max_samples", max_samples, 0)
-        )
 
         self._attach()  # loads (or builds) the scenario once per process; validates n_cycles
         T = self._backend.n_topics

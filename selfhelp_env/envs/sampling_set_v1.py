@@ -16,8 +16,8 @@ from gymnasium import spaces
 from selfhelp_env import _config
 from selfhelp_env.envs import _metrics
 from selfhelp_env.envs._backend import POOL_SOURCES, EnvBackend, get_pool
-from selfhelp_env.envs._common import check_action, index_list
-from selfhelp_env.evolution import EvolutionConfig, SamplingSetEvolution
+from selfhelp_env.envs._common import check_action, cycle_sizes, index_list
+from selfhelp_env.evolution import SamplingSetEvolution
 
 log = logging.getLogger(__name__)
 
@@ -252,7 +252,6 @@ class SamplingSetV1Env(gym.Env):
             None if budget is None else _config.check_int("budget", budget, 1))
         self._sample_cost_arg = None if sample_cost is None else _config.check_float("sample_cost", sample_cost, 0.0)
 
-        base = EvolutionConfig.from_preset(self.preset)
         overrides: dict[str, Any] = {"budget": self.budget, "removal": removal}
         if n_cycles is not None:
             overrides["n_cycles"] = _config.check_int("n_cycles", n_cycles, 1)
@@ -260,17 +259,11 @@ class SamplingSetV1Env(gym.Env):
             overrides["temperature"] = _config.check_float("temperature", temperature, 0.0, lo_open=True)
         if _config.check_choice("per_word", per_word, (True, False)):
             overrides["length_scaled"] = False
-        self.evolution_config = EvolutionConfig.from_preset(self.preset, **overrides)
-        self.k_novel, self.n_samples = base.k_novel, base.n_samples
+        (self.evolution_config, self.k_novel, self.n_samples, self.n_candidates, self.max_queries,
+         self.max_samples) = cycle_sizes(self.preset, overrides, n_candidates, max_queries, max_samples)
         self.n_cycles = self.evolution_config.n_cycles
-        self.n_candidates = (max(1, 2 * self.k_novel) if n_candidates is None
-                             else _config.check_int("n_candidates", n_candidates, 1))
         self.n_drop_slots = (max(1, self.k_novel) if n_drop_slots is None
                              else _config.check_int("n_drop_slots", n_drop_slots, 1))
-        self.max_queries = (self.n_candidates if max_queries is None
-                            else _config.check_int("max_queries", max_queries, 0, self.n_candidates))
-        self.max_samples = (max(1, 2 * self.n_samples) if max_samples is None
-                            else _config.check_int("max_samples", max_samples, 0))
         self._folders = {k: v for k, v in (("repository", repository), ("route", route), ("college", college))
                          if v is not None}
         if self.source == "folder":
