@@ -48,7 +48,6 @@ def _heading_diff_deg(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def false_positives(m, route, strict: np.ndarray, tolerant: np.ndarray, exclude_window: int, top: int,
                     tol_radius: float) -> dict:
     """The ``top`` most confident strict false positives of metrics ``m`` on ``route``."""
-    n = m.score.size
     bm, score = np.asarray(m.best_match), np.asarray(m.score)
     valid = np.flatnonzero(bm >= 0)
     order = valid[np.argsort(-score[valid], kind="stable")]

@@ -912,7 +912,7 @@ def house_facade(rng: np.random.Generator, wall: str | None = None) -> np.ndarra
 
 def house_ground(rng: np.random.Generator) -> np.ndarray:
     """Suburban ground floor: a porch door, a wide window or a garage door."""
-    w, h = GROUND_W, GROUND_H
+    h = GROUND_H
     img = house_facade(rng, str(rng.choice(["buff", "render", "pebbledash"])))[:h].astype(np.float32)
     img[:] = house_facade(rng, "buff")[:h] if rng.random() < 0.5 else img
     base = img.reshape(-1, 3).mean(0)

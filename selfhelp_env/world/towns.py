@@ -158,7 +158,7 @@ def route_layout(config: WorldConfig, seed: int, table: StyleTable) -> TownLayou
     """``citycentre``: the :func:`tour_edges` drive (revisits in every district), its blocks styled
     by the section schedule: a block takes the style of the section in which the drive first sees
     it, blocks it never sees the style of the nearest seen block."""
-    n, S = config.n_citycentre, config.n_sections
+    n = config.n_citycentre
     sec_styles = route_styles(config, table)
     names = list(dict.fromkeys(sec_styles))
     pitch = config.block + config.street_width
