@@ -253,22 +253,19 @@ class Scenario:
     # -- the evolution loop ----------------------------------------------------------------
 
     def evolution_arrays(self) -> EvolutionArrays:
-        """The plain-array bundle Algorithm 1 runs on (strict and, when the route has them,
-        tolerant ground-truth pairs). Raises ``ValueError`` for a FAB-MAP setting the evolution
-        cannot honour (``FabmapConfig.check_evolution_settings``)."""
-        self.config.fabmap.check_evolution_settings()
-        gt = np.asarray(self.route.gt_pairs, dtype=np.int64)
-        tolerant = getattr(self.route, "tolerant_pairs", None)
+        """The plain-array bundle Algorithm 1 runs on (the route's strict and tolerant
+        ground-truth pairs). FAB-MAP settings the evolution cannot honour were already refused by
+        ``ScenarioConfig`` (``FabmapConfig.check_evolution_settings``)."""
         return EvolutionArrays(
             route_repo_log_perplexity=self.route_repo_log_perplexity,
             route_repo_loglik=self.route_repo_loglik,
             route_loc_loglik=self.route_loc_loglik,
             route_sections=np.asarray(self.route.sections, dtype=np.int64),
-            gt_pairs=gt,
+            gt_pairs=np.asarray(self.route.gt_pairs, dtype=np.int64),
             exclude_window=int(self.config.fabmap.exclude_window),
             repo_route_log_perplexity=self.repo_route_log_perplexity,
             route_lengths=self.route_bags.words_per_image(),
-            tolerant_pairs=gt if tolerant is None else np.asarray(tolerant, dtype=np.int64),
+            tolerant_pairs=np.asarray(self.route.tolerant_pairs, dtype=np.int64),  # ImageSet fills it
         )
 
     def evolution(self, config: EvolutionConfig | None = None, rng: np.random.Generator | int | None = None) -> SamplingSetEvolution:
