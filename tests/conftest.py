@@ -2,7 +2,8 @@
 cache left by an earlier run.
 
 - ``tiny_cache``: the session's cache directory (also the default cache of every test, through
-  ``SELFHELP_CACHE``), so the tiny worlds are rendered once per test run whoever asks first.
+  ``SELFHELP_CACHE``), shared by the pytest-xdist workers, so the tiny worlds are rendered once per
+  test run whoever asks first.
 - ``tiny_scenario``: :meth:`Scenario.build` of ``ScenarioConfig.from_preset("tiny", seed=0)`` in
   ``tiny_cache``, built once per session. Every test that needs rendered data uses it (or loads
   the same entries from ``tiny_cache``).
@@ -22,18 +23,50 @@ import pytest
 
 @pytest.fixture(scope="session")
 def tiny_cache(tmp_path_factory):
-    """The session-wide temporary cache directory (a ``Path``)."""
-    root = tmp_path_factory.getbasetemp() / "selfhelp-cache"
+    """The session-wide temporary cache directory (a ``Path``). Under pytest-xdist each worker has
+    its own base temporary directory below one shared parent: the workers share the cache there."""
+    base = tmp_path_factory.getbasetemp()
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        base = base.parent
+    root = base / "selfhelp-cache"
     root.mkdir(parents=True, exist_ok=True)
     return root
 
 
 @pytest.fixture(scope="session")
 def tiny_scenario(tiny_cache):
-    """The tiny scenario (seed 0), built once per session in ``tiny_cache``."""
+    """The tiny scenario (seed 0), built once per session in ``tiny_cache``: under pytest-xdist the
+    first worker renders it while holding a lock, the others then load it from the cache."""
+    from filelock import FileLock
+
     from selfhelp_env.scenario import Scenario, ScenarioConfig
 
-    return Scenario.build(ScenarioConfig.from_preset("tiny", seed=0), cache=tiny_cache)
+    with FileLock(f"{tiny_cache}.lock"):
+        return Scenario.build(ScenarioConfig.from_preset("tiny", seed=0), cache=tiny_cache)
+
+
+def _group(item) -> str | None:
+    mark = item.get_closest_marker("xdist_group")
+    return mark.args[0] if mark else None
+
+
+@pytest.hookimpl(trylast=True)  # after -m/-k deselection
+def pytest_collection_modifyitems(config, items):
+    """Order the tests for the pytest-xdist workers (pyproject's addopts): one test that needs
+    ``tiny_scenario`` first, then half of the tests that do not, then the others that need it
+    (with the whole ``xdist_group`` of any of them), then the rest. The worker that gets the first
+    renders the scenario while the other runs tests that do not need it; when the others come, it
+    is in the shared cache; the run ends on many small tests, which keeps the workers even. A test
+    that reaches the scenario only through ``request.getfixturevalue`` carries the
+    ``tiny_scenario`` mark."""
+    users = {i for i in items if "tiny_scenario" in i.fixturenames or i.get_closest_marker("tiny_scenario")}
+    groups = {_group(i) for i in users} - {None}
+    users |= {i for i in items if _group(i) in groups}
+    first = next((i for i in items if i in users and _group(i) is None), None)
+    if first is not None:
+        rest = [i for i in items if i not in users]
+        half = len(rest) // 2
+        items[:] = [first, *rest[:half], *(i for i in items if i in users and i is not first), *rest[half:]]
 
 
 @pytest.fixture(autouse=True)

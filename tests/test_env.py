@@ -25,7 +25,7 @@ def scenario_source(tiny_scenario, tiny_cache):
     return "scenario"
 
 
-@pytest.fixture(params=["synthetic", "scenario"])
+@pytest.fixture(params=["synthetic", pytest.param("scenario", marks=pytest.mark.tiny_scenario)])
 def source(request):
     if request.param == "scenario":
         return request.getfixturevalue("scenario_source")

@@ -12,6 +12,7 @@ in the Oxford ``.mat`` files, and symmetric as text.
 from __future__ import annotations
 
 import os
+import shutil
 import warnings
 
 import numpy as np
@@ -175,7 +176,10 @@ def test_folders_are_cached_by_content(collection, tiny_scenario, tiny_cache, tm
     """A folder read again reuses every cached artefact; a changed image is a new entry."""
     from selfhelp_env.scenario import Scenario
 
-    cache = tiny_cache
+    # a copy of the session cache (without in-flight temporaries): another xdist worker may write
+    # to the session cache while this test lists its files
+    cache = tmp_path / "cache"
+    shutil.copytree(tiny_cache, cache, ignore=shutil.ignore_patterns(".*"))
     wc = collection["config"]
 
     def entries():

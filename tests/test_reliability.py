@@ -357,6 +357,7 @@ def _case_ids():
     return [f"{cmd}:{' '.join(extra)}" for cmd, (_, cases) in CASES.items() for extra, _ in cases]
 
 
+@pytest.mark.xdist_group("cli_results")  # one worker runs the children of cli_results
 @pytest.mark.parametrize("case", _case_ids())
 def test_bad_argument_fails_at_once_in_one_line_creating_nothing(cli_results, case):
     command, _, extra = case.partition(":")

@@ -26,8 +26,8 @@ def tiny() -> WorldConfig:
 
 
 @pytest.fixture(scope="module")
-def route_cache(tiny_cache):
-    return tiny_cache  # the session cache: the tiny scenario fixture renders the same route
+def route_cache(tiny_scenario, tiny_cache):
+    return tiny_cache  # the session cache, where the tiny scenario fixture rendered the same worlds
 
 
 @pytest.fixture(scope="module")
@@ -151,6 +151,7 @@ def test_tolerant_ground_truth_contains_the_strict_one(route, tiny):
         WorldConfig.from_preset("tiny", gt_tolerance_radius=1.0)
 
 
+@pytest.mark.xdist_group("legacy_worlds")  # one worker builds stats_sets
 def test_nothing_black_or_flat(route, worlds, stats_sets):
     for s in [route, *worlds.values()] + [v[0] for v in stats_sets.values()]:
         mean = s.images.reshape(len(s), -1).mean(1)
@@ -161,6 +162,7 @@ def test_nothing_black_or_flat(route, worlds, stats_sets):
         assert black.max() < 0.2, f"{s.name}: an image with {black.max():.0%} black pixels"
 
 
+@pytest.mark.xdist_group("legacy_worlds")  # one worker builds stats_sets
 def test_legacy_world_themes(stats_sets, legacy):
     urban, college = stats_sets["urban"][0], stats_sets["college"][0]
     assert set(college.themes) <= {"medieval", "park"} and {"medieval", "park"} <= set(college.themes)
@@ -183,6 +185,7 @@ def test_legacy_world_themes(stats_sets, legacy):
     assert world_key("urban", legacy, 0) != world_key("urban", WorldConfig.from_preset("tiny", n_urban=24, n_college=12), 0)
 
 
+@pytest.mark.xdist_group("legacy_worlds")  # one worker builds stats_sets
 def test_model_limits(stats_sets):
     for _, stats in stats_sets.values():
         assert stats["ntex"] < 1000 and stats["nmat"] < 1000
