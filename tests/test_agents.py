@@ -16,6 +16,10 @@ import selfhelp_env  # noqa: F401
 from selfhelp_env.agents import PaperPolicy, RandomPolicy
 from selfhelp_env.agents.rollout import run_episode
 
+# tests that import torch (stable-baselines3) or rliable run on one xdist worker: the imports cost
+# seconds in each process
+TORCH_WORKER = pytest.mark.xdist_group("torch")
+
 ROOT = Path(__file__).resolve().parents[1]
 
 ENV_ID = "SelfHelp/SamplingSet-v0"
@@ -53,6 +57,7 @@ def test_run_episode_record_is_consistent():
     assert rec.final_size == 1 + sum(rec.n_added)
 
 
+@TORCH_WORKER
 def test_ppo_trains_on_the_real_tiny_pool_and_saves_its_configuration(tmp_path, tiny_scenario, tiny_cache):
     from selfhelp_env.agents.train import load_model, train
 
@@ -82,6 +87,7 @@ def test_ppo_trains_on_the_real_tiny_pool_and_saves_its_configuration(tmp_path, 
     assert np.allclose(lc["mean_return"], saved["eval"]["mean_return"]) and (tmp_path / "lc.png").exists()
 
 
+@TORCH_WORKER
 def test_maskable_ppo_selects_within_masks_and_bad_arguments_are_refused():
     from selfhelp_env.agents.train import train
 
@@ -116,6 +122,7 @@ def test_plateau_step_reads_the_smoothed_curve():
     assert plateau_step(t, np.zeros(20)) == 1000 and plateau_step([], []) is None
 
 
+@TORCH_WORKER
 def test_probability_of_improvement_is_rliables():
     from rliable import metrics
 
@@ -129,6 +136,7 @@ def test_probability_of_improvement_is_rliables():
     assert probability_of_improvement(x, x) == 0.5
 
 
+@TORCH_WORKER
 def test_normalise_and_rliable_summary():
     from selfhelp_env.agents.compare import normalise, rliable_summary
 
@@ -156,6 +164,7 @@ def test_normalise_and_rliable_summary():
     assert normalise(part)[1]["dropped_tasks"] == [0, 1]
 
 
+@TORCH_WORKER
 def test_compare_command_end_to_end(tmp_path):
     """selfhelp compare on synthetic tiny pools: trained models + references -> compare.json with
     rliable's numbers for every agent, the markdown table and the plots."""

@@ -15,6 +15,10 @@ from selfhelp_env.envs._backend import get_backend
 from selfhelp_env.envs.sampling_set_v0 import SamplingSetEnv
 from selfhelp_env.evolution import EvolutionConfig, SamplingSetEvolution
 
+# tests that import torch (stable-baselines3) or rliable run on one xdist worker: the imports cost
+# seconds in each process
+TORCH_WORKER = pytest.mark.xdist_group("torch")
+
 ENV_ID = "SelfHelp/SamplingSet-v0"
 
 
@@ -189,6 +193,7 @@ def test_padded_candidates_are_masked_and_ignored():
     assert info["n_queries"] == 1 and info["ignored"] == 2
 
 
+@TORCH_WORKER
 def test_gymnasium_check_env(source):
     from gymnasium.utils.env_checker import check_env
 
@@ -247,6 +252,7 @@ def test_async_vector_env_spawn():
         venv.close()
 
 
+@TORCH_WORKER
 def test_sb3_subproc_vec_env_spawn(scenario_source):
     """SB3 workers import torch (slow to spawn): run once, on the real tiny scenario."""
     from stable_baselines3.common.vec_env import SubprocVecEnv

@@ -15,6 +15,10 @@ import pytest
 import selfhelp_env  # noqa: F401  (registers the envs)
 from selfhelp_env.envs.sampling_set_v1 import BUDGETS, SamplingSetV1Env
 
+# tests that import torch (stable-baselines3) or rliable run on one xdist worker: the imports cost
+# seconds in each process
+TORCH_WORKER = pytest.mark.xdist_group("torch")
+
 ENV_ID = "SelfHelp/SamplingSet-v1"
 SYN = dict(preset="tiny", source="synthetic")
 
@@ -42,6 +46,7 @@ def real_kw(tiny_scenario, tiny_cache):
     return dict(preset="tiny", source="scenario", scenario_seeds=[0], cache_dir=tiny_cache)
 
 
+@TORCH_WORKER
 @pytest.mark.parametrize("mode", ["counts", "select"])
 def test_checkers_on_the_real_tiny_scenario(real_kw, mode):
     from gymnasium.utils.env_checker import check_env
@@ -54,6 +59,7 @@ def test_checkers_on_the_real_tiny_scenario(real_kw, mode):
     assert gym.spec(ENV_ID).entry_point == "selfhelp_env.envs.sampling_set_v1:SamplingSetV1Env"
 
 
+@TORCH_WORKER
 @pytest.mark.parametrize("mode", ["counts", "select"])
 def test_checkers_on_a_synthetic_pool(mode):
     from gymnasium.utils.env_checker import check_env
