@@ -5,6 +5,8 @@
     python scripts/bench.py topics --out topics.json
     python scripts/bench.py fabmap --out fabmap.json
     python scripts/bench.py env    --preset small --out env.json
+    python scripts/bench.py scenario --preset small --seeds 5 --out scenario.json
+    python scripts/bench.py suite  --out suite.json
 
 Each stage lives in ``scripts/benches/<stage>.py`` with ``add_arguments(parser)`` and
 ``run(args) -> dict``. Timings on this shared machine are noisy: stages report medians and
@@ -26,7 +28,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-STAGES = ("world", "vision", "topics", "fabmap", "env", "scenario")
+STAGES = ("world", "vision", "topics", "fabmap", "env", "scenario", "suite")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -71,8 +71,10 @@ def pytest_collection_modifyitems(config, items):
 
 @pytest.fixture(autouse=True)
 def _isolated_cache(tiny_cache, monkeypatch):
-    """Point the default cache at the session cache (a test that needs its own cache passes one)."""
+    """Point the default cache at the session cache (a test that needs its own cache passes one),
+    and stable-baselines3's default log folder (``SB3-<date>`` in ``/tmp`` otherwise) below it."""
     monkeypatch.setenv("SELFHELP_CACHE", str(tiny_cache))
+    monkeypatch.setenv("SB3_LOGDIR", str(tiny_cache.parent / "sb3-logs"))
     yield tiny_cache
 
 

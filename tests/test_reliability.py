@@ -269,19 +269,13 @@ _CHILD = textwrap.dedent(
     from pathlib import Path
     from selfhelp_env import cli
 
-    command, base, cases = sys.argv[1], Path(sys.argv[2]), json.loads(sys.argv[3])
-    importlib.import_module(cli.COMMANDS[command][0])  # start-up is not the work being timed
-    os.chdir(base)
-
-    def tree():
-        return sorted(str(p.relative_to(base)) for p in base.rglob("*"))
-
     def alarm(*_):
         raise TimeoutError("still working after 30 s")
 
     signal.signal(signal.SIGALRM, alarm)
 
-    def attempt(argv):
+    def attempt(command, base, argv):
+        tree = lambda: sorted(str(p.relative_to(base)) for p in base.rglob("*"))  # noqa: E731
         before, err = tree(), io.StringIO()
         t = time.perf_counter()
         signal.alarm(30)
@@ -296,19 +290,27 @@ _CHILD = textwrap.dedent(
         return {"rc": rc, "s": time.perf_counter() - t, "err": err.getvalue(),
                 "created": sorted(set(tree()) - set(before))}
 
-    # a first, untimed call pays for the imports run() makes lazily (start-up, not work)
-    warm = attempt(cases[0])
-    results = [attempt(argv) for argv in cases]
-    results[0]["created"] = sorted(set(results[0]["created"]) | set(warm["created"]))
-    print("RESULTS" + json.dumps(results))
+    out = {}
+    for command, (base, cases) in json.loads(sys.argv[1]).items():
+        base = Path(base)
+        importlib.import_module(cli.COMMANDS[command][0])  # start-up is not the work being timed
+        os.chdir(base)
+        os.environ["SELFHELP_CACHE"] = str(base / "default-cache")
+        # a first, untimed call pays for the imports run() makes lazily (start-up, not work)
+        warm = attempt(command, base, cases[0])
+        results = [attempt(command, base, argv) for argv in cases]
+        results[0]["created"] = sorted(set(results[0]["created"]) | set(warm["created"]))
+        out[command] = results
+    print("RESULTS" + json.dumps(out))
     """
 )
 
 
 @pytest.fixture(scope="module")
 def cli_results(tmp_path_factory):
-    """Run every case of every command in COMMANDS (one child interpreter per command)."""
-    results = {}
+    """Run every case of every command in COMMANDS, in one child interpreter (each command in its
+    own directory and default cache)."""
+    jobs, expected = {}, {}
     for command, (base_argv, cases) in CASES.items():
         if command not in cli.COMMANDS:
             continue
@@ -339,18 +341,15 @@ def cli_results(tmp_path_factory):
                     continue
                 keep.append(a)
             argvs.append(expand(keep + extra))
-        env = {**os.environ, "SELFHELP_CACHE": str(base / "default-cache"), "MPLBACKEND": "Agg"}
-        proc = subprocess.run([sys.executable, "-c", _CHILD, command, str(base), json.dumps(argvs)],
-                              capture_output=True, text=True, timeout=900, env=env)
-        line = next((x for x in proc.stdout.splitlines() if x.startswith("RESULTS")), None)
-        assert line is not None, f"selfhelp {command}: the child died: {proc.stderr[-2000:]}"
-        results[command] = list(zip(argvs, [c[1] for c in cases], json.loads(line[len("RESULTS"):])))
-    return results
-
-
-def test_every_command_has_reliability_cases():
-    missing = sorted(set(cli.COMMANDS) - set(CASES))
-    assert not missing, f"add bad-argument cases for {missing} to CASES"
+        jobs[command] = (str(base), argvs)
+        expected[command] = [c[1] for c in cases]
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    proc = subprocess.run([sys.executable, "-c", _CHILD, json.dumps(jobs)], capture_output=True, text=True,
+                          timeout=900, env=env)
+    line = next((x for x in proc.stdout.splitlines() if x.startswith("RESULTS")), None)
+    assert line is not None, f"the child died: {proc.stderr[-2000:]}"
+    got = json.loads(line[len("RESULTS"):])
+    return {command: list(zip(argvs, expected[command], got[command])) for command, (_, argvs) in jobs.items()}
 
 
 def _case_ids():

@@ -442,3 +442,23 @@ def test_coarse_texture_repeats_keep_big_cities_under_the_material_limit():
     assert np.allclose([towns._q_coarse(r, 1) for r in (0.5, 1.0, 1.3, 3.0, 11.0)], [0.5, 1.0, 2 ** 0.5, 2 ** 1.5, 2 ** 3.5])
     assert [towns._q_coarse(r, 2) for r in (0.7, 3.0, 11.0)] == [0.5, 4.0, 8.0]
     assert len({towns._q_coarse(r, 3) for r in np.linspace(0.5, 30, 200)}) <= 4
+
+
+def test_texture_share_keeps_the_first_instances_and_is_checked():
+    from selfhelp_env.world import textures
+
+    table = load_table()
+    full = {r[0]: r for r in table.recipes(table.names)}
+    quarter = {r[0]: r for r in table.recipes(table.names, 0.25)}
+    assert full.keys() == quarter.keys()
+    assert all(quarter[k][2] == max(1, round(full[k][2] * 0.25)) for k in full)
+    assert full["ribbon"][2] == 6 and quarter["ribbon"][2] == 2
+    few = textures.make_recipe_pool(5, (quarter["ribbon"],))["ribbon"]
+    many = textures.make_recipe_pool(5, (full["ribbon"],))["ribbon"]
+    assert len(few) == 2 and len(many) == 6
+    assert all(np.array_equal(a, b) for a, b in zip(few, many))  # the same first instances
+    assert not np.array_equal(many[0], many[1])
+    assert WorldConfig.from_preset("tiny").texture_share == 0.25 and WorldConfig().texture_share == 1.0
+    for bad in (0, 0.0, 1.5, -1.0, "0.5"):
+        with pytest.raises(ValueError, match="texture_share"):
+            WorldConfig(texture_share=bad)

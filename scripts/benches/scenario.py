@@ -2,21 +2,30 @@
 
     python scripts/bench.py scenario --preset small --seeds 5 --out scenario.json
 
-For each training seed (``--seeds 5``: 0-4; never the held-out 1000+ range) the scenario is built
-in a fresh cache (``cold_build_s``: median seconds per scenario, rendering to FAB-MAP arrays) and
-FAB-MAP loop closure on the route is scored (``LoopClosureMetrics.summary()["tolerant_average_precision"]``,
+For each training seed (``--seeds 5``: 0-4; the held-out 1000+ range only with ``--confirm``, a
+confirmation run of a world already fixed, never for tuning) the scenario is built cold and FAB-MAP
+loop closure on the route is scored (``LoopClosureMetrics.summary()["tolerant_average_precision"]``,
 in points) with three sampling sets:
 
 - *oracle*: ``--size`` repository images drawn from the styles the route visits only;
 - *random*: ``--size`` images drawn uniformly from the whole repository;
 - *whole*: every repository image.
 
+Cold builds (rendering to FAB-MAP arrays, without the college set that only Fig. 7 uses): with
+``--workers 1`` each seed in its own fresh cache, one after another (``cold_build_s``: the median
+seconds per scenario); with ``--workers 2`` (the default) all seeds in one fresh cache by
+:func:`selfhelp_env.scenario.build_scenarios` in spawned workers, as ``selfhelp build`` does
+(``cold_build_s``: the pool's wall time per scenario, what a user building a pool waits per
+scenario; ``build_s`` per seed is then one worker's time). ``cold_build_cpu_s``: CPU seconds
+per scenario summed over the processes.
+
 Oracle and random are averaged over ``--repeats`` draws. ``oracle_minus_random`` and
 ``oracle_minus_whole`` are paired over seeds: ``mean`` and a 95 % bootstrap interval
 (``scipy.stats.bootstrap``, BCa) in AP points. Criterion (fixed before tuning): the oracle leads the
 random set by at least 5 points with the interval excluding 0 (``targets``).
-Keys: ``styles``, ``style_names``, ``cold_build_s``, ``oracle_minus_random``, ``oracle_minus_whole``,
-``metric``, ``seeds``, ``per_seed``, ``targets``.
+Keys: ``styles``, ``style_names``, ``cold_build_s``, ``cold_build_cpu_s``, ``build_workers``,
+``oracle_minus_random``, ``oracle_minus_whole``, ``metric``, ``seeds``, ``split``, ``per_seed``,
+``targets``.
 """
 
 from __future__ import annotations
@@ -39,18 +48,47 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--repeats", type=int, default=20, help="draws of the oracle and random sets per seed")
     parser.add_argument("--layout", default=None, help="world layout override (towns | legacy)")
     parser.add_argument("--warm", action="store_true", help="use --cache-dir (or the default cache) instead of a "
-                        "fresh cache per scenario; cold_build_s is then not a cold time")
+                        "fresh cache; cold_build_s is then not a cold time")
+    parser.add_argument("--workers", type=int, default=2, help="build processes (1: one seed after another, each in "
+                        "its own fresh cache; 2: one pool build, as `selfhelp build --workers 2`)")
+    parser.add_argument("--confirm", action="store_true", help="allow held-out seeds (1000+): a confirmation run of "
+                        "a fixed world, never used for tuning")
 
 
-def _seeds(spec: str) -> list[int]:
+def _seeds(spec: str, confirm: bool = False) -> list[int]:
     if "-" in spec:
         a, b = spec.split("-", 1)
         seeds = list(range(int(a), int(b) + 1))
     else:
         seeds = list(range(int(spec)))
-    if any(s >= 1000 for s in seeds):
-        raise SystemExit("--seeds: the held-out range (1000+) is never used for tuning the world")
+    if any(s >= 1000 for s in seeds) and not confirm:
+        raise SystemExit(f"--seeds={spec}: the held-out range (1000+) is never used for tuning the world; "
+                         "pass --confirm for a confirmation run of a fixed world")
     return seeds
+
+
+def _cold_builds(args, seeds: list[int], overrides: dict, caches: dict) -> tuple[dict[int, float], float, float]:
+    """Build ``seeds`` into ``caches[seed]``: ``(seconds per seed, wall and CPU seconds per scenario)``."""
+    import resource
+
+    from selfhelp_env.scenario import Scenario, ScenarioConfig, build_scenarios
+
+    def cpu() -> float:
+        r = [resource.getrusage(w) for w in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN)]
+        return sum(x.ru_utime + x.ru_stime for x in r)
+
+    c0, t0 = cpu(), time.perf_counter()
+    if args.workers > 1:  # one pool build, all seeds in one cache
+        per = build_scenarios(args.preset, seeds, workers=args.workers, cache=caches[seeds[0]], progress=False, **overrides)
+        wall = (time.perf_counter() - t0) / len(seeds)
+    else:
+        per = {}
+        for seed in seeds:
+            t = time.perf_counter()
+            Scenario.build(ScenarioConfig.from_preset(args.preset, seed=seed, **overrides), cache=caches[seed], college=False)
+            per[seed] = time.perf_counter() - t
+        wall = statistics.median(per.values())
+    return per, wall, (cpu() - c0) / len(seeds)
 
 
 def metric_of(metrics) -> tuple[float, str]:
@@ -64,23 +102,15 @@ def metric_of(metrics) -> tuple[float, str]:
 
 
 def paired(diffs: list[float], seed: int = 0) -> dict[str, float]:
-    """Mean and 95 % BCa bootstrap interval of paired per-seed differences."""
-    from scipy import stats
+    """Mean and 95 % bootstrap interval (BCa; the experiment's
+    :func:`~selfhelp_env.experiment.analysis.bootstrap_interval`) of paired per-seed differences;
+    with too few seeds for an interval, ``ci_low`` and ``ci_high`` are ``None``."""
+    from selfhelp_env.experiment.analysis import bootstrap_interval
 
     d = np.asarray(diffs, np.float64)
-    out = {"mean": round(float(d.mean()), 3), "n": int(len(d))}
-    if len(d) < 2 or np.ptp(d) == 0:
-        out.update(ci_low=out["mean"], ci_high=out["mean"])
-        return out
-    res = stats.bootstrap((d,), np.mean, confidence_level=0.95, n_resamples=9999, method="BCa",
-                          random_state=np.random.default_rng(seed))
-    lo, hi = float(res.confidence_interval.low), float(res.confidence_interval.high)
-    if not (np.isfinite(lo) and np.isfinite(hi)):  # degenerate BCa: the percentile interval
-        res = stats.bootstrap((d,), np.mean, confidence_level=0.95, n_resamples=9999, method="percentile",
-                              random_state=np.random.default_rng(seed))
-        lo, hi = float(res.confidence_interval.low), float(res.confidence_interval.high)
-    out.update(ci_low=round(lo, 3), ci_high=round(hi, 3))
-    return out
+    lo, hi, _ = bootstrap_interval(d, seed)
+    r = lambda x: None if x is None else round(x, 3)  # noqa: E731
+    return {"mean": round(float(d.mean()), 3), "n": int(len(d)), "ci_low": r(lo), "ci_high": r(hi)}
 
 
 def run(args: argparse.Namespace) -> dict:
@@ -89,52 +119,58 @@ def run(args: argparse.Namespace) -> dict:
     from selfhelp_env.scenario import Scenario, ScenarioConfig
     from selfhelp_env.world.imageset import style_table
 
-    seeds = _seeds(str(args.seeds))
+    seeds = _seeds(str(args.seeds), args.confirm)
+    if not 1 <= args.workers <= 64:
+        raise SystemExit(f"--workers={args.workers}: must be 1-64")
     overrides = {} if args.layout is None else {"layout": args.layout}
-    per_seed, builds, metric = [], [], None
+    per_seed, metric = [], None
     table = None
-    for seed in seeds:
-        cfg = ScenarioConfig.from_preset(args.preset, seed=seed, **overrides)
-        table = style_table(cfg.world)
-        with tempfile.TemporaryDirectory(prefix="bench-scenario-") as tmp:
-            cache = Cache(args.cache_dir) if args.warm else Cache(tmp)
-            t = time.perf_counter()
-            scn = Scenario.build(cfg, cache=cache)
-            builds.append(time.perf_counter() - t)
-        evo = scn.evolution(rng=seed)
-        route_styles = sorted(set(np.asarray(scn.route.styles).tolist()))
-        repo_styles = np.asarray(scn.repository.styles)
-        pool = np.flatnonzero(np.isin(repo_styles, route_styles))
-        D = len(repo_styles)
-        if len(pool) == 0:
-            raise SystemExit(f"seed {seed}: the repository has no image of the route's styles {route_styles}")
-        k = int(min(args.size, len(pool)))
-        rng = np.random.default_rng([seed, 77])
+    with tempfile.TemporaryDirectory(prefix="bench-scenario-") as tmp:
+        if args.warm:
+            caches = dict.fromkeys(seeds, Cache(args.cache_dir))
+        elif args.workers > 1:
+            caches = dict.fromkeys(seeds, Cache(tmp))
+        else:  # a fresh cache per seed
+            caches = {s: Cache(f"{tmp}/{s}") for s in seeds}
+        builds, cold_s, cold_cpu = _cold_builds(args, seeds, overrides, caches)
+        for seed in seeds:
+            scn = Scenario.build(ScenarioConfig.from_preset(args.preset, seed=seed, **overrides), cache=caches[seed], college=False)
+            table = style_table(scn.config.world)
+            evo = scn.evolution(rng=seed)
+            route_styles = sorted(set(np.asarray(scn.route.styles).tolist()))
+            repo_styles = np.asarray(scn.repository.styles)
+            pool = np.flatnonzero(np.isin(repo_styles, route_styles))
+            D = len(repo_styles)
+            if len(pool) == 0:
+                raise SystemExit(f"seed {seed}: the repository has no image of the route's styles {route_styles}")
+            k = int(min(args.size, len(pool)))
+            rng = np.random.default_rng([seed, 77])
 
-        def score(idx):
-            nonlocal metric
-            value, metric = metric_of(evo.evaluate_sampling_set(np.sort(idx)))
-            return value
+            def score(idx):
+                nonlocal metric
+                value, metric = metric_of(evo.evaluate_sampling_set(np.sort(idx)))
+                return value
 
-        oracle = [score(rng.choice(pool, k, replace=False)) for _ in range(args.repeats if k < len(pool) else 1)]
-        random = [score(rng.choice(D, k, replace=False)) for _ in range(args.repeats)]
-        whole = score(np.arange(D))
-        u, c = np.unique(repo_styles, return_counts=True)
-        row = {"seed": seed, "build_s": round(builds[-1], 2), "oracle": round(float(np.mean(oracle)), 3),
-               "random": round(float(np.mean(random)), 3), "whole": round(whole, 3), "set_size": k,
-               "oracle_pool": int(len(pool)), "route_styles": route_styles,
-               "repository_styles": {str(a): int(b) for a, b in zip(u, c)},
-               "route_gt_pairs": int(len(scn.route.gt_pairs)), "route_tolerant_pairs": int(len(scn.route.tolerant_pairs))}
-        per_seed.append(row)
-        log.info("seed %d: %s", seed, row)
+            oracle = [score(rng.choice(pool, k, replace=False)) for _ in range(args.repeats if k < len(pool) else 1)]
+            random = [score(rng.choice(D, k, replace=False)) for _ in range(args.repeats)]
+            whole = score(np.arange(D))
+            u, c = np.unique(repo_styles, return_counts=True)
+            row = {"seed": seed, "build_s": round(builds.get(seed, float("nan")), 2), "oracle": round(float(np.mean(oracle)), 3),
+                   "random": round(float(np.mean(random)), 3), "whole": round(whole, 3), "set_size": k,
+                   "oracle_pool": int(len(pool)), "route_styles": route_styles,
+                   "repository_styles": {str(a): int(b) for a, b in zip(u, c)},
+                   "route_gt_pairs": int(len(scn.route.gt_pairs)), "route_tolerant_pairs": int(len(scn.route.tolerant_pairs))}
+            per_seed.append(row)
+            log.info("seed %d: %s", seed, row)
     omr = paired([r["oracle"] - r["random"] for r in per_seed])
     omw = paired([r["oracle"] - r["whole"] for r in per_seed])
     names = list(table.names) if table is not None else []
     return {
         "preset": args.preset, "seeds": seeds, "metric": metric, "size": args.size, "repeats": args.repeats,
         "layout": args.layout or "towns", "styles": len(names), "style_names": names,
-        "cold_build_s": round(statistics.median(builds), 2), "cold": not args.warm,
+        "cold_build_s": round(cold_s, 2), "cold_build_cpu_s": round(cold_cpu, 2), "build_workers": args.workers,
+        "cold": not args.warm, "split": "heldout" if any(s >= 1000 for s in seeds) else "train",
         "oracle_minus_random": omr, "oracle_minus_whole": omw, "per_seed": per_seed,
         "targets": {"styles>=6": len(names) >= 6,
-                    "oracle_minus_random>=5 and ci_low>0": bool(omr["mean"] >= 5 and omr["ci_low"] > 0)},
+                    "oracle_minus_random>=5 and ci_low>0": bool(omr["mean"] >= 5 and (omr["ci_low"] or 0) > 0)},
     }

@@ -18,7 +18,7 @@ PRESETS: dict[str, dict[str, Any]] = {
     "small": dict(width=320, height=240, n_urban=400, n_college=120, n_citycentre=400, n_sections=10,
                   route_spacing=3.0, gt_window=6, gt_tolerance_radius=7.0),
     "tiny": dict(width=160, height=120, n_urban=60, n_college=30, n_citycentre=60, n_sections=3,
-                 route_spacing=6.0, gt_window=3, gt_tolerance_radius=10.0),
+                 route_spacing=6.0, gt_window=3, gt_tolerance_radius=10.0, texture_share=0.25),
 }
 
 
@@ -41,8 +41,11 @@ class WorldConfig:
     mixture of every style with ``repository_weights`` (pairs ``(style, weight)`` or a dict;
     empty: the table's), the route (``citycentre``) moves through the styles of
     ``route_schedule`` section by section (empty: the table's); see
-    :mod:`selfhelp_env.world.towns`. ``layout="legacy"`` is the single-generator world of the
-    first results (themes of :data:`THEMES`; the style fields are ignored).
+    :mod:`selfhelp_env.world.towns`. ``texture_share`` is the share of each texture kind's
+    instances (the table's ``count``; in the legacy layout, the pool's) that are generated, at
+    least one; the instances kept are the first ones, with the same pixels (``tiny`` uses a
+    quarter: texture synthesis was half of a tiny build). ``layout="legacy"`` is the single-generator world of the first results (themes of
+    :data:`THEMES`; the style fields are ignored).
     """
 
     width: int = 320
@@ -68,6 +71,7 @@ class WorldConfig:
     style_table: str = ""
     repository_weights: tuple = ()
     route_schedule: tuple = ()
+    texture_share: float = 1.0
 
     PRESETS = PRESETS  # type: ignore[misc]  (class attribute, not a field)
 
@@ -93,6 +97,7 @@ class WorldConfig:
             view_distance=c.check_float("view_distance", self.view_distance, 10.0, 1000.0),
             block=c.check_float("block", self.block, 16.0, 200.0),
             street_width=c.check_float("street_width", self.street_width, 8.0, 60.0),
+            texture_share=c.check_float("texture_share", self.texture_share, 0.0, 1.0, lo_open=True),
         )
         checked.update(
             gt_tolerance_radius=c.check_float("gt_tolerance_radius", self.gt_tolerance_radius, checked["gt_radius"], 100.0),

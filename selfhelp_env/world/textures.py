@@ -757,9 +757,10 @@ POOL_KINDS = tuple(_pool_spec())
 
 
 @functools.lru_cache(maxsize=4)
-def make_pool(seed: int, kinds: tuple[str, ...] | None = None) -> dict[str, list[np.ndarray]]:
-    """The texture pool: ``{kind: [instance images]}``, every instance from its own seeded stream.
-    Memoised per process (a few pools); callers must not modify the images."""
+def make_pool(seed: int, kinds: tuple[str, ...] | None = None, share: float = 1.0) -> dict[str, list[np.ndarray]]:
+    """The texture pool: ``{kind: [instance images]}``, every instance from its own seeded stream;
+    ``share`` of each kind's instances (rounded, at least 1; the first ones). Memoised per process
+    (a few pools); callers must not modify the images."""
     spec = _pool_spec()
     kinds = kinds or tuple(spec)
     pool: dict[str, list[np.ndarray]] = {}
@@ -767,7 +768,7 @@ def make_pool(seed: int, kinds: tuple[str, ...] | None = None) -> dict[str, list
         if kind not in kinds:
             continue
         gen, n = spec[kind]
-        pool[kind] = [gen(np.random.default_rng([seed, k_index, i])) for i in range(n)]
+        pool[kind] = [gen(np.random.default_rng([seed, k_index, i])) for i in range(max(1, round(n * share)))]
     if "car_side" in pool:  # cars are two boxes: lower body and cabin
         pool["car_body"] = [np.ascontiguousarray(c[58:192]) for c in pool["car_side"]]
         pool["car_cabin"] = [np.ascontiguousarray(c[6:64, 104:446]) for c in pool["car_side"]]

@@ -1,0 +1,95 @@
+"""Test-suite benchmark: README's test command, on pytest-xdist's workers and on one process.
+
+    python scripts/bench.py suite --out suite.json [--repeats 1] [--reference REV]
+
+Runs ``python -m pytest`` from the repository root as README's test command does (pyproject's
+addopts: 2 pytest-xdist workers), then the same tests in one process (``-n 0``, the reference,
+measured in the same run) ``--repeats`` times each, alternating. Each run has its own fresh
+temporary cache, so every run renders the tiny worlds; numba's on-disk cache stays as it is (a
+fresh clone compiles on its first run, as CI does). Keys: ``suite_s`` and ``suite_serial_s``
+(median wall seconds), ``serial_over_suite`` (their ratio), ``suite_runs_s``,
+``suite_serial_runs_s``, ``tests`` (passed, skipped, failed of the last run), ``repeats``.
+
+``--reference REV`` also runs the suite of an earlier commit (its own test command, from a git
+worktree of REV, with this checkout's virtual environment and REV's package on ``PYTHONPATH``)
+after one untimed run that fills its numba cache: ``reference_suite_s``, ``reference_runs_s``,
+``reference_tests``, ``reference_rev`` and ``suite_over_reference`` (below 1: faster than REV).
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import os
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--repeats", type=int, default=1, help="runs of each configuration (1-10)")
+    parser.add_argument("--reference", default=None, metavar="REV", help="also time the suite of this git commit")
+
+
+def _run(extra: list[str], root: Path = ROOT) -> tuple[float, dict]:
+    env = dict(os.environ, MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"))
+    if root != ROOT:
+        env["PYTHONPATH"] = str(root)
+    t = time.perf_counter()
+    proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", *extra], cwd=root,
+                          env=env, capture_output=True, text=True)
+    wall = time.perf_counter() - t
+    tail = proc.stdout.strip().splitlines()[-1] if proc.stdout.strip() else ""
+    counts = {k: int(n) for n, k in re.findall(r"(\d+) (passed|skipped|failed|errors?)", tail)}
+    if proc.returncode != 0:
+        raise SystemExit(f"pytest {' '.join(extra)} failed (exit {proc.returncode}): {tail}")
+    return wall, counts
+
+
+def run(args: argparse.Namespace) -> dict:
+    if not 1 <= args.repeats <= 10:
+        raise SystemExit(f"--repeats={args.repeats}: must be 1-10")
+    with contextlib.ExitStack() as stack:
+        ref_root = None
+        if args.reference:
+            tmp = Path(stack.enter_context(tempfile.TemporaryDirectory(prefix="bench-suite-")))
+            ref_root = tmp / "ref"
+            if (ROOT.parent / "shared").is_dir():  # data the tests read from beside the repository
+                (tmp / "shared").symlink_to(ROOT.parent / "shared")
+            git = ["git", "-C", str(ROOT)]
+            try:
+                rev = subprocess.run([*git, "rev-parse", "--short", args.reference], check=True, capture_output=True,
+                                     text=True).stdout.strip()
+                subprocess.run([*git, "worktree", "add", "--detach", "-q", str(ref_root), rev], check=True,
+                               capture_output=True, text=True)
+            except subprocess.CalledProcessError as exc:
+                raise SystemExit(f"--reference={args.reference}: {exc.stderr.strip() or exc}")
+            stack.callback(subprocess.run, [*git, "worktree", "remove", "--force", str(ref_root)], capture_output=True)
+            _run([], ref_root)  # untimed: fills the reference's numba cache
+        par, ser, ref, counts, ref_counts = [], [], [], {}, {}
+        for _ in range(args.repeats):
+            wall, counts = _run([])
+            par.append(wall)
+            wall, _ = _run(["-n", "0"])
+            ser.append(wall)
+            line = f"suite {par[-1]:.1f} s (xdist), {ser[-1]:.1f} s (one process)"
+            if ref_root is not None:
+                wall, ref_counts = _run([], ref_root)
+                ref.append(wall)
+                line += f", reference {rev}: {ref[-1]:.1f} s"
+            print(line, flush=True)
+    s, r = statistics.median(par), statistics.median(ser)
+    out = {"suite_s": round(s, 2), "suite_serial_s": round(r, 2), "serial_over_suite": round(r / s, 3),
+           "suite_runs_s": [round(x, 2) for x in par], "suite_serial_runs_s": [round(x, 2) for x in ser],
+           "tests": counts, "repeats": args.repeats}
+    if ref:
+        m = statistics.median(ref)
+        out.update(reference_rev=rev, reference_suite_s=round(m, 2), reference_runs_s=[round(x, 2) for x in ref],
+                   reference_tests=ref_counts, suite_over_reference=round(s / m, 3))
+    return out

@@ -1,0 +1,103 @@
+"""World-tuning runs for issue 11 (training seeds only): does a world variant pose the problem?
+
+    python scripts/tune_world.py NAME [--seeds 0-4] [--set KEY=JSON ...] [--table PATH]
+                                 [--shares 0.12,0.05,0] [--cache-dir DIR] [--out results/tuning/NAME.json]
+
+Builds the variant's small scenarios with ``build_scenarios`` (2 spawned workers, in
+``--cache-dir``, default ``/tmp/tune-NAME``) and scores FAB-MAP loop closure on each route by tolerant
+AP (points) with 100-image sampling sets, as ``scripts/bench.py scenario`` does but with fewer
+repeats (``--repeats 8``): *oracle* (route styles only), *random* (uniform over the repository),
+*whole*. ``gap`` = oracle - random per seed; the summary is the paired mean with a 95 % BCa
+interval (``scripts/benches/scenario.paired``). ``--shares`` adds an emulation on the built
+world: random sets holding Binomial(100, share) route-style images (the rest other styles), i.e.
+the oracle's lead if the route's styles were that share of the repository (the vocabulary and
+topics stay those of the built repository). ``--set`` takes ScenarioConfig overrides
+(``n_urban=900``, ``route_schedule=["market","terraces"]``, ``repository_weights={...}``);
+``--table`` a style table (its ``modules/`` beside it). Held-out seeds (1000+) are refused.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("name")
+    p.add_argument("--seeds", default="0-4", help="training seeds A-B")
+    p.add_argument("--table", default="", help="style table path ('' = assets/styles.json)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=JSON", help="ScenarioConfig override")
+    p.add_argument("--repeats", type=int, default=8)
+    p.add_argument("--shares", default="", help="comma-separated route-style shares to emulate")
+    p.add_argument("--cache-dir", default=None)
+    p.add_argument("--out", default=None)
+    a = p.parse_args(argv)
+    from benches.scenario import _seeds, paired
+
+    import selfhelp_env  # noqa: F401
+    from selfhelp_env.cache import Cache
+    from selfhelp_env.scenario import Scenario, ScenarioConfig, build_scenarios
+
+    overrides = {}
+    for kv in a.set:
+        key, _, value = kv.partition("=")
+        try:
+            overrides[key] = json.loads(value)
+        except json.JSONDecodeError:
+            raise SystemExit(f"--set {kv!r}: the value must be JSON (e.g. n_urban=900)")
+    if a.table:
+        overrides["style_table"] = str(Path(a.table).resolve())
+    lo, _, hi = a.seeds.partition("-")
+    seeds = _seeds(f"{lo}-{hi or lo}")
+    shares = [float(s) for s in a.shares.split(",") if s]
+    cache = Cache(a.cache_dir or f"/tmp/tune-{a.name}")
+    t = time.perf_counter()
+    build_scenarios("small", seeds, workers=2, cache=cache, progress=False, **overrides)
+    build_s = time.perf_counter() - t
+    rows = []
+    for seed in seeds:
+        scn = Scenario.build(ScenarioConfig.from_preset("small", seed=seed, **overrides), cache=cache, college=False)
+        evo = scn.evolution(rng=seed)
+        rs = np.asarray(scn.repository.styles)
+        routes = sorted(set(np.asarray(scn.route.styles).tolist()))
+        same, other = np.flatnonzero(np.isin(rs, routes)), np.flatnonzero(~np.isin(rs, routes))
+        rng = np.random.default_rng([seed, 77])
+
+        def ap(idx):
+            return 100 * evo.evaluate_sampling_set(np.sort(idx)).summary()["tolerant_average_precision"]
+
+        k = min(100, len(same))
+        o = float(np.mean([ap(rng.choice(same, k, replace=False)) for _ in range(a.repeats)]))
+        r = float(np.mean([ap(rng.choice(len(rs), 100, replace=False)) for _ in range(a.repeats)]))
+        row = dict(seed=seed, oracle=round(o, 2), random=round(r, 2), whole=round(ap(np.arange(len(rs))), 2),
+                   gap=round(o - r, 2), oracle_pool=int(len(same)), repository=int(len(rs)), route_styles=routes)
+        for s in shares:
+            v = []
+            for _ in range(10):
+                n = int(min(rng.binomial(100, s), len(same)))
+                v.append(ap(np.concatenate([rng.choice(same, n, replace=False), rng.choice(other, 100 - n, replace=False)])))
+            row[f"gap_at_share_{s:g}"] = round(o - float(np.mean(v)), 2)
+        rows.append(row)
+        print(row, flush=True)
+    out = dict(name=a.name, command="python scripts/tune_world.py " + " ".join(sys.argv[1:] if argv is None else argv),
+               overrides=overrides, seeds=seeds, repeats=a.repeats, build_s_per_scenario=round(build_s / len(seeds), 1),
+               oracle_minus_random=paired([r["gap"] for r in rows]), rows=rows)
+    for s in shares:
+        out[f"oracle_minus_random_at_share_{s:g}"] = paired([r[f"gap_at_share_{s:g}"] for r in rows])
+    print(json.dumps({k: v for k, v in out.items() if k.startswith("oracle")}))
+    if a.out:
+        Path(a.out).parent.mkdir(parents=True, exist_ok=True)
+        Path(a.out).write_text(json.dumps(out, indent=1) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
