@@ -264,13 +264,13 @@ def test_sb3_subproc_vec_env_spawn(scenario_source):
 
         return gym.make(ENV_ID, preset="tiny", source=source)
 
-    venv = SubprocVecEnv([fn, fn], start_method="spawn")
+    venv = SubprocVecEnv([fn], start_method="spawn")  # one worker: each spawned child imports torch
     try:
         venv.seed(0)
         obs = venv.reset()
-        assert obs["metrics"].shape == (2, 3)
+        assert obs["metrics"].shape == (1, 3)
         for _ in range(3):
-            obs, r, done, infos = venv.step(np.array([[5, 10], [1, 1]]))
+            obs, r, done, infos = venv.step(np.array([[5, 10]]))
             assert np.isfinite(r).all()
         assert done.all()  # auto-reset after the third cycle
     finally:

@@ -3,6 +3,7 @@ task, every argument checked before any work."""
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import os
 import subprocess
@@ -12,7 +13,9 @@ import pytest
 
 from selfhelp_env import sweep
 
-ray = pytest.importorskip("ray")  # the [dist] extra; scripts/setup.sh installs it
+# the [dist] extra (scripts/setup.sh installs it); found, not imported: importing ray costs about
+# a second in each pytest-xdist worker at collection
+pytestmark = pytest.mark.skipif(importlib.util.find_spec("ray") is None, reason="ray (the [dist] extra) is not installed")
 
 TINY = {"preset": "tiny", "source": "synthetic", "scenario_seeds": [0, 1]}
 
@@ -118,6 +121,8 @@ def test_sweep_help_and_argument_errors_before_any_work(tmp_path, capsys):
         err = capsys.readouterr().err
         assert code == 2, (args, err)
         assert word in err and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+    import ray
+
     assert not out.exists() and not ray.is_initialized()
 
 
