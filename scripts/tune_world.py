@@ -5,11 +5,12 @@
 
 Builds the variant's small scenarios with ``build_scenarios`` (2 spawned workers, in
 ``--cache-dir``, default ``/tmp/tune-NAME``) and scores FAB-MAP loop closure on each route by tolerant
-AP (points) with 100-image sampling sets, as ``scripts/bench.py scenario`` does but with fewer
-repeats (``--repeats 8``): *oracle* (route styles only), *random* (uniform over the repository),
-*whole*. ``gap`` = oracle - random per seed; the summary is the paired mean with a 95 % BCa
+AP (points) with 100-image sampling sets (fewer if the route's styles have fewer images: then
+the random sets have the oracle's size too) by ``scripts/benches/scenario.score_sets``, as
+``scripts/bench.py scenario`` does but with fewer repeats (``--repeats 8``): *oracle* (route
+styles only), *random* (uniform over the repository), *whole*. ``gap`` = oracle - random per seed; the summary is the paired mean with a 95 % BCa
 interval (``scripts/benches/scenario.paired``). ``--shares`` adds an emulation on the built
-world: random sets holding Binomial(100, share) route-style images (the rest other styles), i.e.
+world: random sets holding Binomial(size, share) route-style images (the rest other styles), i.e.
 the oracle's lead if the route's styles were that share of the repository (the vocabulary and
 topics stay those of the built repository). ``--set`` takes ScenarioConfig overrides
 (``n_urban=900``, ``route_schedule=["market","terraces"]``, ``repository_weights={...}``);
@@ -40,7 +41,7 @@ def main(argv=None) -> int:
     p.add_argument("--cache-dir", default=None)
     p.add_argument("--out", default=None)
     a = p.parse_args(argv)
-    from benches.scenario import _seeds, paired
+    from benches.scenario import _seeds, paired, score_sets
 
     import selfhelp_env  # noqa: F401
     from selfhelp_env.cache import Cache
@@ -65,25 +66,17 @@ def main(argv=None) -> int:
     rows = []
     for seed in seeds:
         scn = Scenario.build(ScenarioConfig.from_preset("small", seed=seed, **overrides), cache=cache, college=False)
-        evo = scn.evolution(rng=seed)
-        rs = np.asarray(scn.repository.styles)
-        routes = sorted(set(np.asarray(scn.route.styles).tolist()))
-        same, other = np.flatnonzero(np.isin(rs, routes)), np.flatnonzero(~np.isin(rs, routes))
-        rng = np.random.default_rng([seed, 77])
-
-        def ap(idx):
-            return 100 * evo.evaluate_sampling_set(np.sort(idx)).summary()["tolerant_average_precision"]
-
-        k = min(100, len(same))
-        o = float(np.mean([ap(rng.choice(same, k, replace=False)) for _ in range(a.repeats)]))
-        r = float(np.mean([ap(rng.choice(len(rs), 100, replace=False)) for _ in range(a.repeats)]))
-        row = dict(seed=seed, oracle=round(o, 2), random=round(r, 2), whole=round(ap(np.arange(len(rs))), 2),
-                   gap=round(o - r, 2), oracle_pool=int(len(same)), repository=int(len(rs)), route_styles=routes)
+        sc = score_sets(scn, seed, 100, a.repeats)
+        ap, rng, same, other, k = sc["ap"], sc["rng"], sc["pool"], sc["other"], sc["k"]
+        o, r = float(np.mean(sc["oracle"])), float(np.mean(sc["random"]))
+        row = dict(seed=seed, oracle=round(o, 2), random=round(r, 2), whole=round(sc["whole"], 2),
+                   gap=round(o - r, 2), oracle_pool=int(len(same)), repository=int(len(same) + len(other)),
+                   set_size=k, route_styles=sc["route_styles"])
         for s in shares:
             v = []
             for _ in range(10):
-                n = int(min(rng.binomial(100, s), len(same)))
-                v.append(ap(np.concatenate([rng.choice(same, n, replace=False), rng.choice(other, 100 - n, replace=False)])))
+                n = int(min(rng.binomial(k, s), len(same)))
+                v.append(ap(np.concatenate([rng.choice(same, n, replace=False), rng.choice(other, k - n, replace=False)])))
             row[f"gap_at_share_{s:g}"] = round(o - float(np.mean(v)), 2)
         rows.append(row)
         print(row, flush=True)

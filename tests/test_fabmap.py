@@ -317,12 +317,17 @@ def test_empty_inputs(small_model):
 
 
 def test_revisit_scores_higher_than_unrelated(small_model):
-    rng, train, tree = small_model
+    _, train, tree = small_model
     cfg = FabmapConfig.from_preset("tiny", exclude_window=0)
     fm = FabMap(tree, cfg)
     places = train[:20]
-    # revisit of place 5: 60 % of its words re-detected, no spurious words
-    revisit = places[5] * (rng.random(40) < 0.6)
+    # revisit of place 5: 60 % of its words re-detected (exactly; drawn from this test's own
+    # stream, not the module's shared one, whose state depends on which tests ran before), no
+    # spurious words
+    words = np.flatnonzero(places[5])
+    keep = np.random.default_rng(5).choice(words, int(round(0.6 * len(words))), replace=False)
+    revisit = np.zeros_like(places[5])
+    revisit[keep] = places[5][keep]
     ll = fm.loglik_matrix(revisit[None], places)[0]
     assert np.argmax(ll) == 5
     unrelated = np.delete(ll, 5)

@@ -101,6 +101,35 @@ def metric_of(metrics) -> tuple[float, str]:
     return 100.0 * float(metrics.average_precision), "average_precision"
 
 
+def score_sets(scn, seed: int, size: int, repeats: int) -> dict:
+    """Tolerant AP (points) of the route with the *oracle* (``size`` repository images of the route's
+    styles only), *random* (``size`` images of the whole repository) and *whole* sampling sets:
+    ``{"oracle": [...], "random": [...], "whole": x, "k", "pool", "other", "route_styles", "metric",
+    "ap", "rng"}``, ``repeats`` draws each (one oracle draw if its pool has only ``size`` images),
+    drawn by ``rng = default_rng([seed, 77])`` (returned, with ``ap(indices)``, for further draws)."""
+    evo = scn.evolution(rng=seed)
+    route_styles = sorted(set(np.asarray(scn.route.styles).tolist()))
+    repo_styles = np.asarray(scn.repository.styles)
+    inside = np.isin(repo_styles, route_styles)
+    pool, other, D = np.flatnonzero(inside), np.flatnonzero(~inside), len(repo_styles)
+    if len(pool) == 0:
+        raise SystemExit(f"seed {seed}: the repository has no image of the route's styles {route_styles}")
+    k = int(min(size, len(pool)))
+    rng = np.random.default_rng([seed, 77])
+    metric = None
+
+    def ap(idx) -> float:
+        nonlocal metric
+        value, metric = metric_of(evo.evaluate_sampling_set(np.sort(idx)))
+        return value
+
+    oracle = [ap(rng.choice(pool, k, replace=False)) for _ in range(repeats if k < len(pool) else 1)]
+    random = [ap(rng.choice(D, k, replace=False)) for _ in range(repeats)]
+    whole = ap(np.arange(D))
+    return {"oracle": oracle, "random": random, "whole": whole, "k": k, "pool": pool, "other": other,
+            "route_styles": route_styles, "metric": metric, "ap": ap, "rng": rng}
+
+
 def paired(diffs: list[float], seed: int = 0) -> dict[str, float]:
     """Mean and 95 % bootstrap interval (BCa; the experiment's
     :func:`~selfhelp_env.experiment.analysis.bootstrap_interval`) of paired per-seed differences;
@@ -136,24 +165,9 @@ def run(args: argparse.Namespace) -> dict:
         for seed in seeds:
             scn = Scenario.build(ScenarioConfig.from_preset(args.preset, seed=seed, **overrides), cache=caches[seed], college=False)
             table = style_table(scn.config.world)
-            evo = scn.evolution(rng=seed)
-            route_styles = sorted(set(np.asarray(scn.route.styles).tolist()))
-            repo_styles = np.asarray(scn.repository.styles)
-            pool = np.flatnonzero(np.isin(repo_styles, route_styles))
-            D = len(repo_styles)
-            if len(pool) == 0:
-                raise SystemExit(f"seed {seed}: the repository has no image of the route's styles {route_styles}")
-            k = int(min(args.size, len(pool)))
-            rng = np.random.default_rng([seed, 77])
-
-            def score(idx):
-                nonlocal metric
-                value, metric = metric_of(evo.evaluate_sampling_set(np.sort(idx)))
-                return value
-
-            oracle = [score(rng.choice(pool, k, replace=False)) for _ in range(args.repeats if k < len(pool) else 1)]
-            random = [score(rng.choice(D, k, replace=False)) for _ in range(args.repeats)]
-            whole = score(np.arange(D))
+            sc = score_sets(scn, seed, args.size, args.repeats)
+            oracle, random, whole, k, pool, metric = sc["oracle"], sc["random"], sc["whole"], sc["k"], sc["pool"], sc["metric"]
+            route_styles, repo_styles = sc["route_styles"], np.asarray(scn.repository.styles)
             u, c = np.unique(repo_styles, return_counts=True)
             row = {"seed": seed, "build_s": round(builds.get(seed, float("nan")), 2), "oracle": round(float(np.mean(oracle)), 3),
                    "random": round(float(np.mean(random)), 3), "whole": round(whole, 3), "set_size": k,

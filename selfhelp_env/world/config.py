@@ -44,8 +44,9 @@ class WorldConfig:
     :mod:`selfhelp_env.world.towns`. ``texture_share`` is the share of each texture kind's
     instances (the table's ``count``; in the legacy layout, the pool's) that are generated, at
     least one; the instances kept are the first ones, with the same pixels (``tiny`` uses a
-    quarter: texture synthesis was half of a tiny build). ``layout="legacy"`` is the single-generator world of the first results (themes of
-    :data:`THEMES`; the style fields are ignored).
+    quarter: texture synthesis was half of a tiny build). ``layout="legacy"`` is the
+    single-generator world of the first results (themes of :data:`THEMES`; the style fields are
+    ignored).
     """
 
     width: int = 320

@@ -756,6 +756,12 @@ def _pool_spec() -> dict[str, tuple[Callable[[np.random.Generator], np.ndarray],
 POOL_KINDS = tuple(_pool_spec())
 
 
+def n_instances(count: int, share: float) -> int:
+    """How many of a kind's ``count`` texture instances ``WorldConfig.texture_share`` keeps (the
+    first ones): ``share`` of them, rounded, at least one."""
+    return max(1, round(int(count) * float(share)))
+
+
 @functools.lru_cache(maxsize=4)
 def make_pool(seed: int, kinds: tuple[str, ...] | None = None, share: float = 1.0) -> dict[str, list[np.ndarray]]:
     """The texture pool: ``{kind: [instance images]}``, every instance from its own seeded stream;
@@ -768,7 +774,7 @@ def make_pool(seed: int, kinds: tuple[str, ...] | None = None, share: float = 1.
         if kind not in kinds:
             continue
         gen, n = spec[kind]
-        pool[kind] = [gen(np.random.default_rng([seed, k_index, i])) for i in range(max(1, round(n * share)))]
+        pool[kind] = [gen(np.random.default_rng([seed, k_index, i])) for i in range(n_instances(n, share))]
     if "car_side" in pool:  # cars are two boxes: lower body and cabin
         pool["car_body"] = [np.ascontiguousarray(c[58:192]) for c in pool["car_side"]]
         pool["car_cabin"] = [np.ascontiguousarray(c[6:64, 104:446]) for c in pool["car_side"]]
