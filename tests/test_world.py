@@ -446,18 +446,21 @@ def test_coarse_texture_repeats_keep_big_cities_under_the_material_limit():
 
 def test_texture_share_keeps_the_first_instances_and_is_checked():
     from selfhelp_env.world import textures
+    from selfhelp_env.world.imageset import texture_pool
 
     table = load_table()
     full = {r[0]: r for r in table.recipes(table.names)}
-    quarter = {r[0]: r for r in table.recipes(table.names, 0.25)}
-    assert full.keys() == quarter.keys()
-    assert all(quarter[k][2] == max(1, round(full[k][2] * 0.25)) for k in full)
-    assert full["ribbon"][2] == 6 and quarter["ribbon"][2] == 2
-    few = textures.make_recipe_pool(5, (quarter["ribbon"],))["ribbon"]
-    many = textures.make_recipe_pool(5, (full["ribbon"],))["ribbon"]
+    assert all(textures.n_instances(r[2], 0.25) == max(1, round(r[2] * 0.25)) for r in full.values())
+    assert full["ribbon"][2] == 6 and textures.n_instances(6, 0.25) == 2
+    few = texture_pool("urban", 5, (full["ribbon"],), share=0.25)["ribbon"]
+    many = texture_pool("urban", 5, (full["ribbon"],))["ribbon"]
     assert len(few) == 2 and len(many) == 6
     assert all(np.array_equal(a, b) for a, b in zip(few, many))  # the same first instances
     assert not np.array_equal(many[0], many[1])
+    legacy_few = textures.make_pool(3, ("car_side",), share=0.25)["car_side"]
+    legacy_all = textures.make_pool(3, ("car_side",))["car_side"]
+    assert 1 <= len(legacy_few) < len(legacy_all)
+    assert all(np.array_equal(a, b) for a, b in zip(legacy_few, legacy_all))
     assert WorldConfig.from_preset("tiny").texture_share == 0.25 and WorldConfig().texture_share == 1.0
     for bad in (0, 0.0, 1.5, -1.0, "0.5"):
         with pytest.raises(ValueError, match="texture_share"):

@@ -27,15 +27,16 @@ def _pool_seed(name: str, seed: int) -> int:
 
 def texture_pool(name: str, seed: int, recipes: tuple | None = None, share: float = 1.0):
     """The seeded texture pool of world ``name`` (the same for the renderer and the benchmark):
-    the legacy kinds (``share`` of each kind's instances), or the style table's ``recipes`` (world
-    v2; their counts already scaled)."""
+    the legacy kinds, or the style table's ``recipes`` (world v2); ``share`` of each kind's
+    instances (``WorldConfig.texture_share``, :func:`~selfhelp_env.world.textures.n_instances`)."""
     from selfhelp_env.world import textures
 
     if recipes is None:
-        return textures.make_pool(_pool_seed(name, seed), share=float(share))
+        return textures.make_pool(_pool_seed(name, seed), share=share)
     # world v2: one texture family per style and scenario seed, shared by the three worlds (a
     # style's towns are built of the same materials; the buildings, tints and layout differ)
-    return textures.make_recipe_pool(int(np.random.default_rng([seed, 32]).integers(2**31)), tuple(recipes))
+    recipes = tuple((kind, gen, textures.n_instances(count, share), params) for kind, gen, count, params in recipes)
+    return textures.make_recipe_pool(int(np.random.default_rng([seed, 32]).integers(2**31)), recipes)
 
 
 def scene_seed(name: str, seed: int) -> int:
@@ -74,7 +75,7 @@ def make_world_scene(name: str, config: WorldConfig, seed: int, timings: dict[st
 
         layout = towns.make_layout(name, config, seed, table)
         t1 = time.perf_counter()
-        pool = texture_pool(name, seed, table.recipes(towns.layout_styles(layout), config.texture_share))
+        pool = texture_pool(name, seed, table.recipes(towns.layout_styles(layout)), config.texture_share)
         t2 = time.perf_counter()
         spec = towns.build_scene(layout, config, pool, scene_seed(name, seed), table)
     if timings is not None:

@@ -122,17 +122,14 @@ class StyleTable:
     def names(self) -> tuple[str, ...]:
         return tuple(self.styles)
 
-    def recipes(self, style_names, share: float = 1.0) -> tuple[tuple[str, str, int, str], ...]:
-        """Texture recipes ``(kind, generator, count, params_json)`` of every kind the styles use;
-        ``share`` scales each kind's ``count`` (:func:`~selfhelp_env.world.textures.n_instances`)."""
-        from selfhelp_env.world.textures import n_instances
-
+    def recipes(self, style_names) -> tuple[tuple[str, str, int, str], ...]:
+        """Texture recipes ``(kind, generator, count, params_json)`` of every kind the styles use."""
         kinds = {"asphalt", "marking"}
         for s in style_names:
             kinds |= _style_kinds(self.styles[s], self.modules)
         if {"car_body", "car_cabin"} & kinds:
             kinds = (kinds - {"car_body", "car_cabin"}) | {"car_side"}
-        return tuple((k, self.textures[k]["generator"], n_instances(self.textures[k]["count"], share),
+        return tuple((k, self.textures[k]["generator"], int(self.textures[k]["count"]),
                       json.dumps(self.textures[k].get("params", {}), sort_keys=True)) for k in sorted(kinds))
 
     def check_styles(self, arg: str, names) -> tuple[str, ...]:
