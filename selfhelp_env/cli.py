@@ -25,7 +25,7 @@ DESCRIPTION = (
 COMMANDS: dict[str, tuple[str, str]] = {
     "sheet": ("selfhelp_env.world.cli", "render a labelled contact sheet of a world's images"),
     "words": ("selfhelp_env.vision.cli", "build (or load) the vocabulary and bags of words of a world"),
-    "build": ("selfhelp_env.scenario_cli", "build a pool of scenarios (e.g. --seeds train) in spawned processes"),
+    "build": ("selfhelp_env.scenario.cli", "build a pool of scenarios (e.g. --seeds train) in spawned processes"),
     "reproduce": ("selfhelp_env.experiment", "run the paper's experiment and write results, report and figures"),
     "baseline": ("selfhelp_env.agents.paper_policy", "run the paper's fixed policy in the Gymnasium environment"),
     "compare": ("selfhelp_env.agents.compare", "compare agents over held-out scenario seeds (rliable)"),

@@ -1,0 +1,247 @@
+"""The scenario bundle: everything a run of the paper's experiment needs, for one preset and seed
+(see the package docstring of :mod:`selfhelp_env.scenario`)."""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, Mapping
+
+import numpy as np
+
+from selfhelp_env import _config
+from selfhelp_env.cache import Cache, as_cache
+from selfhelp_env.evolution import EvolutionArrays, EvolutionConfig, SamplingSetEvolution
+from selfhelp_env.scenario.config import SCENARIO_VERSION, WORLD_ROLES, ScenarioConfig, world_sources
+from selfhelp_env.scenario.entry import PoolEntry, image_styles
+
+if TYPE_CHECKING:
+    from selfhelp_env.fabmap import ChowLiuTree, FabMap
+    from selfhelp_env.scenario.pool import ScenarioPool
+    from selfhelp_env.topics import LDA, RetrievalModel
+    from selfhelp_env.vision import BagOfWords, Vocabulary
+    from selfhelp_env.world import ImageSet
+
+log = logging.getLogger(__name__)
+
+__all__ = ["Scenario"]
+
+
+@dataclass(eq=False)
+class Scenario:
+    """Everything a run needs, built by :meth:`build` or :meth:`from_images` (see the module
+    docstring). ``college`` and ``college_bags`` are ``None`` when no college set was given;
+    ``sources`` holds the cache names of the image sets by role; ``timings`` the wall seconds of
+    each stage (``world``, ``vision``, ``topics``, ``fabmap``, ``total``) and the CPU seconds of
+    this process, all threads (``world_cpu``, ...), for this build (cache hits are cheap)."""
+
+    config: ScenarioConfig
+    repository: ImageSet
+    college: ImageSet | None
+    route: ImageSet
+    vocabulary: Vocabulary
+    repo_bags: BagOfWords
+    college_bags: BagOfWords | None
+    route_bags: BagOfWords
+    lda: LDA
+    repo_theta: np.ndarray
+    route_theta: np.ndarray
+    retrieval: RetrievalModel
+    tree: ChowLiuTree
+    fabmap: FabMap
+    route_repo_log_perplexity: np.ndarray
+    repo_route_log_perplexity: np.ndarray
+    route_repo_loglik: np.ndarray
+    route_loc_loglik: np.ndarray
+    sources: dict[str, str] = field(default_factory=dict)
+    timings: dict[str, float] = field(default_factory=dict)
+    cache: Cache | None = None
+
+    # -- the evolution loop ----------------------------------------------------------------
+
+    def evolution_arrays(self) -> EvolutionArrays:
+        """The plain-array bundle Algorithm 1 runs on (the route's strict and tolerant
+        ground-truth pairs). FAB-MAP settings the evolution cannot honour were already refused by
+        ``ScenarioConfig`` (``FabmapConfig.check_evolution_settings``)."""
+        return EvolutionArrays(
+            route_repo_log_perplexity=self.route_repo_log_perplexity,
+            route_repo_loglik=self.route_repo_loglik,
+            route_loc_loglik=self.route_loc_loglik,
+            route_sections=np.asarray(self.route.sections, dtype=np.int64),
+            gt_pairs=np.asarray(self.route.gt_pairs, dtype=np.int64),
+            exclude_window=int(self.config.fabmap.exclude_window),
+            repo_route_log_perplexity=self.repo_route_log_perplexity,
+            route_lengths=self.route_bags.words_per_image(),
+            tolerant_pairs=np.asarray(self.route.tolerant_pairs, dtype=np.int64),  # ImageSet fills it
+        )
+
+    def evolution(self, config: EvolutionConfig | None = None, rng: np.random.Generator | int | None = None) -> SamplingSetEvolution:
+        """A :class:`SamplingSetEvolution` on this scenario (config defaults to the scenario's)."""
+        if getattr(self, "_arrays", None) is None:
+            self._arrays = self.evolution_arrays()
+        return SamplingSetEvolution(self._arrays, config or self.config.evolution, rng=rng)
+
+    def pool_entry(self) -> PoolEntry:
+        """What a :class:`ScenarioPool` keeps of this scenario (see :class:`PoolEntry`)."""
+        return PoolEntry(
+            seed=self.config.seed,
+            arrays=self.evolution_arrays(),
+            route_theta=self.route_theta,
+            repo_theta=self.repo_theta,
+            vocab_size=int(self.vocabulary.size),
+            route_styles=image_styles(self.route),
+            repo_styles=image_styles(self.repository),
+        )
+
+    @classmethod
+    def pool(cls, preset: str, seeds: Any, cache: Cache | str | None = None, workers: int = 1,
+             progress: bool = False, **overrides: Any) -> "ScenarioPool":
+        """The scenarios of ``preset`` for ``seeds`` (see :func:`resolve_seeds`: ``"train"``,
+        ``"0-15"``, ...), with ``overrides`` as in :meth:`ScenarioConfig.from_preset`, loaded
+        memory-mapped from the cache; missing ones are built first by :func:`build_scenarios`
+        with ``workers`` spawned processes."""
+        from selfhelp_env.scenario.pool import ScenarioPool  # the pool builds scenarios of this module
+
+        return ScenarioPool(preset, seeds, cache=cache, workers=workers, progress=progress, **overrides)
+
+    # -- building --------------------------------------------------------------------------
+
+    @classmethod
+    def build(cls, config: ScenarioConfig, cache: Cache | str | None = None, progress: bool = False,
+              college: bool = True) -> "Scenario":
+        """Render the worlds (each cached) and :meth:`from_images` them. ``college=False`` skips
+        the college set (only the paper's Fig. 7 uses it; pools do not)."""
+        from selfhelp_env import world as wd
+
+        if not isinstance(config, ScenarioConfig):
+            raise ValueError(f"config={config!r} must be a ScenarioConfig")
+        _config.check_choice("college", college, (True, False))
+        cache = as_cache(cache)
+        t, c = time.perf_counter(), time.process_time()
+        names = [n for r, n in WORLD_ROLES.items() if college or r != "college"]
+        worlds = {n: wd.render_world(n, config.world, config.seed, cache=cache, progress=progress) for n in names}
+        world_s, world_cpu = time.perf_counter() - t, time.process_time() - c
+        scn = cls.from_images(config, worlds["urban"], worlds["citycentre"], college=worlds.get("college"),
+                              cache=cache, progress=progress, source_keys=world_sources(config))
+        scn.timings = {"world": world_s, "world_cpu": world_cpu, **scn.timings}
+        scn.timings["total"] += world_s
+        scn.timings["total_cpu"] += world_cpu
+        return scn
+
+    @classmethod
+    def from_images(
+        cls,
+        config: ScenarioConfig,
+        repository: ImageSet,
+        route: ImageSet,
+        college: ImageSet | None = None,
+        cache: Cache | str | None = None,
+        progress: bool = False,
+        source_keys: Mapping[str, str] | None = None,
+    ) -> "Scenario":
+        """Everything after rendering: vocabulary, bags, topics, fold-in, perplexities, Chow-Liu
+        tree and FAB-MAP matrices (each step cached) for given image sets.
+
+        ``repository`` (topics, vocabulary and Chow-Liu tree are learnt on it), ``route`` (the
+        observed images with ``sections`` and ``gt_pairs``) and the optional ``college`` set are
+        :class:`~selfhelp_env.world.ImageSet` s (rendered or from a folder). ``source_keys`` maps
+        ``"repository"``, ``"route"``, ``"college"`` to a string naming each set's images in the
+        cache keys; a set without one is named by its ``cache_key`` attribute or else the SHA-256
+        of its pixels (:func:`selfhelp_env.vision.images_key`), so different images never share
+        cached features. Only ``config``'s vision, topics and FAB-MAP parts are used here.
+        """
+        from selfhelp_env import fabmap as fm
+        from selfhelp_env import topics as tp
+        from selfhelp_env import vision as vs
+
+        if not isinstance(config, ScenarioConfig):
+            raise ValueError(f"config={config!r} must be a ScenarioConfig")
+        sets = {"repository": repository, "route": route, "college": college}
+        for role in ("repository", "route"):
+            if sets[role] is None or not len(sets[role]):
+                raise ValueError(f"{role}={sets[role]!r} must be a non-empty image set")
+        source_keys = dict(source_keys or {})
+        unknown = sorted(set(source_keys) - set(WORLD_ROLES))
+        if unknown:
+            raise ValueError(f"source_keys has unknown roles {unknown}; allowed: {', '.join(WORLD_ROLES)}")
+        sources = {role: vs.images_source(im, source_keys.get(role)) for role, im in sets.items() if im is not None}
+        cache = as_cache(cache)
+        vc, tc, fc = config.vision, config.topics, config.fabmap
+        timings: dict[str, float] = {}
+        t_all = time.perf_counter()
+
+        def timed(name, fn):
+            t, c = time.perf_counter(), time.process_time()
+            out = fn()
+            timings[name] = timings.get(name, 0.0) + time.perf_counter() - t
+            timings[f"{name}_cpu"] = timings.get(f"{name}_cpu", 0.0) + time.process_time() - c
+            return out
+
+        # vocabulary learnt on the repository; bags of every set
+        vocab = timed("vision", lambda: vs.build_vocabulary(repository, vc, cache, source_key=sources["repository"],
+                                                                progress=progress))
+        bags = {role: timed("vision", lambda im=im, role=role: vs.build_bags(im, vocab, vc, cache, source_key=sources[role],
+                                                                                     progress=progress))
+                for role, im in sets.items() if im is not None}
+        repo_bags, route_bags = bags["repository"], bags["route"]
+        # topic model on the repository (content-hashed cache), fold-in of the route, perplexities
+        lda = timed("topics", lambda: tp.fit_cached(repo_bags.counts, tc, cache, key_parts=("repository",), progress=progress))
+        retrieval = tp.RetrievalModel.from_lda(lda, repo_bags.counts, lam=tc.lam, mu=tc.mu)
+        # the arrays depend on the repository and the route only (not on the college set)
+        base_key = (SCENARIO_VERSION, {r: sources[r] for r in ("repository", "route")}, vc)
+        key_topics = _config.config_key("scenario-topics", base_key, tc)
+
+        def build_topic_arrays():
+            route_theta = lda.transform(route_bags.counts, n_iter=tc.fold_in_iter, seed=tc.seed)
+            route_model = tp.RetrievalModel(lda.topic_word_, route_theta, route_bags.counts, lam=tc.lam, mu=tc.mu)
+            return {
+                "route_theta": route_theta,
+                "route_repo_log_perplexity": retrieval.log_perplexity(route_bags.counts),
+                "repo_route_log_perplexity": route_model.log_perplexity(repo_bags.counts),
+            }, {}
+
+        topic_arrays, _ = timed("topics", lambda: cache.get_or_build("scenario-arrays", key_topics, build_topic_arrays))
+
+        # FAB-MAP: Chow-Liu tree on the repository; likelihood matrices
+        repo_bin, route_bin = repo_bags.binary(), route_bags.binary()
+        tree = timed("fabmap", lambda: fm.ChowLiuTree.fit_cached(
+            repo_bin, None, cache, key_parts=("scenario-repository",)))
+        fab = fm.FabMap(tree, fc)
+        key_fab = _config.config_key("scenario-fabmap", base_key, fc)
+
+        def build_fab_arrays():
+            return {
+                "route_repo_loglik": fab.loglik_matrix(route_bin, repo_bin),
+                "route_loc_loglik": fab.loglik_matrix(route_bin, route_bin),
+            }, {}
+
+        fab_arrays, _ = timed("fabmap", lambda: cache.get_or_build("scenario-arrays", key_fab, build_fab_arrays))
+        timings["total"] = time.perf_counter() - t_all
+        timings["total_cpu"] = sum(v for k, v in timings.items() if k.endswith("_cpu"))
+        log.info("scenario %s seed %d: %s", config.preset, config.seed,
+                 ", ".join(f"{k} {v:.1f}s" for k, v in timings.items() if not k.endswith("_cpu")))
+        f64 = lambda a: np.asarray(a, dtype=np.float64)  # noqa: E731
+        return cls(
+            config=config,
+            repository=repository,
+            college=college,
+            route=route,
+            vocabulary=vocab,
+            repo_bags=repo_bags,
+            college_bags=bags.get("college"),
+            route_bags=route_bags,
+            lda=lda,
+            repo_theta=f64(lda.doc_topic_),
+            route_theta=f64(topic_arrays["route_theta"]),
+            retrieval=retrieval,
+            tree=tree,
+            route_repo_log_perplexity=f64(topic_arrays["route_repo_log_perplexity"]),
+            repo_route_log_perplexity=f64(topic_arrays["repo_route_log_perplexity"]),
+            route_repo_loglik=f64(fab_arrays["route_repo_loglik"]),
+            route_loc_loglik=f64(fab_arrays["route_loc_loglik"]),
+            fabmap=fab,
+            sources=sources,
+            timings=timings,
+            cache=cache,
+        )

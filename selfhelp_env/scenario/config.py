@@ -1,0 +1,123 @@
+"""The configuration of a scenario: every stage's config plus the scenario seed."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+from selfhelp_env import _config
+from selfhelp_env.evolution import EvolutionConfig
+
+if TYPE_CHECKING:  # the stage packages import OpenCV and faiss; they are loaded when a config is made
+    from selfhelp_env.fabmap import FabmapConfig
+    from selfhelp_env.topics import TopicConfig
+    from selfhelp_env.vision import VisionConfig
+    from selfhelp_env.world import WorldConfig
+
+#: Version of the scenario arrays' layout and content (part of every scenario cache key).
+SCENARIO_VERSION = "2"
+
+#: The scenario's image sets (roles) and the simulated world that provides each.
+WORLD_ROLES: dict[str, str] = {"repository": "urban", "route": "citycentre", "college": "college"}
+
+__all__ = ["SCENARIO_VERSION", "WORLD_ROLES", "ScenarioConfig", "world_sources"]
+
+_PARTS = ("world", "vision", "topics", "fabmap", "evolution")
+
+
+def _part_classes() -> dict[str, type]:
+    from selfhelp_env.fabmap import FabmapConfig
+    from selfhelp_env.topics import TopicConfig
+    from selfhelp_env.vision import VisionConfig
+    from selfhelp_env.world import WorldConfig
+
+    return {
+        "world": WorldConfig,
+        "vision": VisionConfig,
+        "topics": TopicConfig,
+        "fabmap": FabmapConfig,
+        "evolution": EvolutionConfig,
+    }
+
+
+@dataclass(frozen=True)
+class ScenarioConfig:
+    """The configurations of every stage for one scenario, plus its seed.
+
+    Build with :meth:`from_preset`; ``seed`` seeds the three worlds (the world stage mixes in each
+    world's name) and, unless overridden, becomes ``vision.seed`` (vocabulary) and
+    ``topics.seed`` (Gibbs chain and fold-in).
+    """
+
+    preset: str
+    seed: int
+    world: WorldConfig
+    vision: VisionConfig
+    topics: TopicConfig
+    fabmap: FabmapConfig
+    evolution: EvolutionConfig
+
+    def __post_init__(self) -> None:
+        _config.set_checked(self, preset=_config.check_preset(self.preset), seed=_config.check_int("seed", self.seed, 0))
+        classes = _part_classes()
+        for name in _PARTS:
+            if not isinstance(getattr(self, name), classes[name]):
+                raise ValueError(f"{name}={getattr(self, name)!r} must be a {classes[name].__name__}")
+        self.fabmap.check_evolution_settings()  # a FAB-MAP setting Algorithm 1 cannot honour fails here
+        if self.evolution.n_cycles > self.world.n_sections:
+            raise ValueError(
+                f"n_cycles={self.evolution.n_cycles} exceeds the route's n_sections={self.world.n_sections}; "
+                f"allowed: 1..{self.world.n_sections}"
+            )
+
+    @classmethod
+    def from_preset(cls, preset: str, seed: int = 0, **overrides: Any) -> "ScenarioConfig":
+        """Every stage's preset with ``overrides`` applied.
+
+        An override is either a whole part (``world=WorldConfig(...)``), a field name that exactly
+        one part has (``vocab_size=500``, ``k_novel=3``), or ``part__field`` for any field
+        (``vision__seed=3``).
+        """
+        _config.check_preset(preset)
+        classes = _part_classes()
+        per_part: dict[str, dict[str, Any]] = {p: {} for p in _PARTS}
+        whole: dict[str, Any] = {}
+        fields = {p: {f.name for f in dataclasses.fields(c)} for p, c in classes.items()}
+        for key, value in overrides.items():
+            if key in _PARTS:
+                whole[key] = value
+            elif "__" in key:
+                part, fname = key.split("__", 1)
+                if part not in _PARTS or fname not in fields[part]:
+                    raise ValueError(f"override {key}={value!r}: unknown part or field; parts: {', '.join(_PARTS)}")
+                per_part[part][fname] = value
+            else:
+                owners = [p for p in _PARTS if key in fields[p]]
+                if not owners:
+                    raise ValueError(f"override {key}={value!r} is not a field of any stage config ({', '.join(_PARTS)})")
+                if len(owners) > 1:
+                    raise ValueError(
+                        f"override {key}={value!r} is ambiguous (a field of {', '.join(owners)}); "
+                        f"write it as {owners[0]}__{key}=..."
+                    )
+                per_part[owners[0]][key] = value
+        # the scenario seed seeds the vocabulary and the Gibbs chain unless given explicitly
+        per_part["vision"].setdefault("seed", int(seed))
+        per_part["topics"].setdefault("seed", int(seed))
+        parts = {}
+        for p in _PARTS:
+            if p in whole:
+                if per_part[p]:
+                    raise ValueError(f"override {p}= and {p} fields {sorted(per_part[p])} together; give one")
+                parts[p] = whole[p]
+            else:
+                parts[p] = classes[p].from_preset(preset, **per_part[p])
+        return cls(preset=preset, seed=int(seed), **parts)
+
+
+def world_sources(config: ScenarioConfig) -> dict[str, str]:
+    """The cache names of the rendered images of each role (the worlds' own cache keys)."""
+    from selfhelp_env.vision import world_source_key
+
+    return {role: world_source_key(name, config.world, config.seed) for role, name in WORLD_ROLES.items()}
