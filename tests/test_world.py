@@ -17,7 +17,7 @@ from selfhelp_env.world import THEMES, WORLD_NAMES, ImageSet, WorldConfig, build
 from selfhelp_env.world import towns
 from selfhelp_env.world.groundtruth import pose_pairs
 from selfhelp_env.world.styles import load_table
-from selfhelp_env.world.layout import ground_truth
+from selfhelp_env.world.grid import ground_truth
 
 
 @pytest.fixture(scope="module")
@@ -168,7 +168,7 @@ def test_legacy_world_themes(stats_sets, legacy):
     assert set(college.themes) <= {"medieval", "park"} and {"medieval", "park"} <= set(college.themes)
     assert "medieval" not in set(urban.themes)
     assert len(set(urban.themes) & {"brick", "modern", "plaster", "shops"}) >= 2
-    from selfhelp_env.world.layout import make_layout
+    from selfhelp_env.world.legacy.layout import make_layout
 
     blocks = {THEMES[t] for t in np.unique(make_layout("urban", WorldConfig.from_preset("tiny"), 0).themes)}
     assert blocks == {"brick", "modern", "plaster", "shops", "park", "plaza"}
@@ -447,6 +447,7 @@ def test_coarse_texture_repeats_keep_big_cities_under_the_material_limit():
 def test_texture_share_keeps_the_first_instances_and_is_checked():
     from selfhelp_env.world import textures
     from selfhelp_env.world.imageset import texture_pool
+    from selfhelp_env.world.legacy.textures import legacy_pool
 
     table = load_table()
     full = {r[0]: r for r in table.recipes(table.names)}
@@ -457,8 +458,8 @@ def test_texture_share_keeps_the_first_instances_and_is_checked():
     assert len(few) == 2 and len(many) == 6
     assert all(np.array_equal(a, b) for a, b in zip(few, many))  # the same first instances
     assert not np.array_equal(many[0], many[1])
-    legacy_few = textures.make_pool(3, ("car_side",), share=0.25)["car_side"]
-    legacy_all = textures.make_pool(3, ("car_side",))["car_side"]
+    legacy_few = legacy_pool(3, ("car_side",), share=0.25)["car_side"]
+    legacy_all = legacy_pool(3, ("car_side",))["car_side"]
     assert 1 <= len(legacy_few) < len(legacy_all)
     assert all(np.array_equal(a, b) for a, b in zip(legacy_few, legacy_all))
     assert WorldConfig.from_preset("tiny").texture_share == 0.25 and WorldConfig().texture_share == 1.0

@@ -68,7 +68,6 @@ def run(args: argparse.Namespace) -> dict:
     t_all = time.perf_counter()
     for name in names:
         seed = args.seed
-        textures.make_pool.cache_clear()
         textures._kind_pool.cache_clear()
         style_table(config)  # the style table and its modules (loaded once per process)
         parts: dict = {}

@@ -5,7 +5,6 @@ holds every style)."""
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 import numpy as np
 

@@ -12,8 +12,12 @@ import numpy as np
 
 from selfhelp_env import _config
 from selfhelp_env.cache import Cache, as_cache
+from selfhelp_env.world import towns
 from selfhelp_env.world.config import THEMES, WORLD_NAMES, WorldConfig, check_world
 from selfhelp_env.world.groundtruth import pose_pairs
+from selfhelp_env.world.legacy import layout as legacy_layout
+from selfhelp_env.world.legacy import scene as legacy_scene
+from selfhelp_env.world.styles import load_table
 
 log = logging.getLogger(__name__)
 
@@ -29,14 +33,15 @@ def texture_pool(name: str, seed: int, recipes: tuple | None = None, share: floa
     """The seeded texture pool of world ``name`` (the same for the renderer and the benchmark):
     the legacy kinds, or the style table's ``recipes`` (world v2); ``share`` of each kind's
     instances (``WorldConfig.texture_share``, :func:`~selfhelp_env.world.textures.n_instances`)."""
-    from selfhelp_env.world import textures
+    from selfhelp_env.world import textures  # OpenCV draws the textures: loaded when a world is built
+    from selfhelp_env.world.legacy import textures as legacy_textures
 
     if recipes is None:
-        return textures.make_pool(_pool_seed(name, seed), share=share)
+        return legacy_textures.legacy_pool(_pool_seed(name, seed), share=share)
     # world v2: one texture family per style and scenario seed, shared by the three worlds (a
     # style's towns are built of the same materials; the buildings, tints and layout differ)
     recipes = tuple((kind, gen, textures.n_instances(count, share), params) for kind, gen, count, params in recipes)
-    return textures.make_recipe_pool(int(np.random.default_rng([seed, 32]).integers(2**31)), recipes)
+    return textures.make_pool(int(np.random.default_rng([seed, 32]).integers(2**31)), recipes)
 
 
 def scene_seed(name: str, seed: int) -> int:
@@ -48,8 +53,6 @@ def style_table(config: WorldConfig):
     """The style table of a towns world (``None`` for the legacy layout)."""
     if config.layout == "legacy":
         return None
-    from selfhelp_env.world.styles import load_table
-
     table = load_table(config.style_table or None)
     table.check_styles("repository_weights", [s for s, _ in config.repository_weights])
     table.check_styles("route_schedule", config.route_schedule)
@@ -62,17 +65,12 @@ def make_world_scene(name: str, config: WorldConfig, seed: int, timings: dict[st
     t0 = time.perf_counter()
     table = style_table(config)
     if table is None:
-        from selfhelp_env.world.layout import make_layout
-        from selfhelp_env.world.scene import build_scene
-
-        layout = make_layout(name, config, seed)
+        layout = legacy_layout.make_layout(name, config, seed)
         t1 = time.perf_counter()
         pool = texture_pool(name, seed, share=config.texture_share)
         t2 = time.perf_counter()
-        spec = build_scene(layout, config, pool, scene_seed(name, seed))
+        spec = legacy_scene.build_scene(layout, config, pool, scene_seed(name, seed))
     else:
-        from selfhelp_env.world import towns
-
         layout = towns.make_layout(name, config, seed, table)
         t1 = time.perf_counter()
         pool = texture_pool(name, seed, table.recipes(towns.layout_styles(layout)), config.texture_share)

@@ -21,8 +21,8 @@ import mujoco  # noqa: E402
 import numpy as np
 
 from selfhelp_env.world.config import WorldConfig
-from selfhelp_env.world.layout import LIGHTS, LIGHT_NAMES
-from selfhelp_env.world.scene import SceneSpec, backdrop_distance
+from selfhelp_env.world.grid import LIGHT_NAMES, LIGHTS
+from selfhelp_env.world.mjcf import SceneSpec, backdrop_distance
 
 log = logging.getLogger(__name__)
 

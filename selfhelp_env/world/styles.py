@@ -13,7 +13,7 @@ The world stamps a module into the city by transforming these arrays (a rigid fr
 stretch along ``x``, a uniform scale) into the scene's geom arrays: the same result as
 ``MjsFrame.attach_body`` of a fresh copy per instance (which moves the child body out of its spec,
 so each attach needs its own parse, about 1.6 ms), at a few microseconds per instance, which keeps
-the paper-scale city compiling in seconds (see :mod:`selfhelp_env.world.scene`, placeholders).
+the paper-scale city compiling in seconds (see :mod:`selfhelp_env.world.mjcf`, placeholders).
 
 A new style is new asset files: a ``styles`` entry (and, if wanted, new modules and texture
 kinds made by the generators of :data:`selfhelp_env.world.textures.GENERATORS`); no Python edits.

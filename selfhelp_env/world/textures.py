@@ -16,7 +16,9 @@ textures span two bays by one storey.
 from __future__ import annotations
 
 import functools
+import json
 import math
+import zlib
 from typing import Callable
 
 import cv2
@@ -719,68 +721,6 @@ def road_marking(rng: np.random.Generator) -> np.ndarray:
     return np.full((16, 16, 3), 235, np.uint8)
 
 
-# --------------------------------------------------------------------------- pool
-# kind -> (generator, instances in the pool)
-def _pool_spec() -> dict[str, tuple[Callable[[np.random.Generator], np.ndarray], int]]:
-    spec: dict[str, tuple[Callable[[np.random.Generator], np.ndarray], int]] = {
-        "facade_brick": (brick_facade, 6),
-        "facade_medieval": (medieval_facade, 5),
-        "facade_plaster": (plaster_facade, 5),
-        "facade_modern": (modern_facade, 6),
-        "ground_brick": (lambda r: ground_floor(r, "brick"), 4),
-        "ground_medieval": (lambda r: ground_floor(r, "medieval"), 3),
-        "ground_plaster": (lambda r: ground_floor(r, "plaster"), 3),
-        "ground_modern": (lambda r: ground_floor(r, "modern"), 4),
-        "ground_shops": (shopfront, 8),
-        "fascia": (fascia, 14),
-        "awning": (awning, 4),
-        "road_sign": (road_sign, 10),
-        "car_side": (car_side, 7),
-        "car_end": (car_end, 1),
-        "foliage": (foliage, 4),
-        "hedge": (hedge, 2),
-        "bark": (bark, 2),
-        "flowers": (flowers, 2),
-        "grass": (grass, 2),
-        "asphalt": (asphalt, 1),
-        "paving": (lambda r: paving(r, "slabs"), 2),
-        "setts": (lambda r: paving(r, "setts"), 2),
-        "gravel": (lambda r: paving(r, "gravel"), 1),
-        "roof": (roof, 2),
-        "wood": (wood, 1),
-        "marking": (road_marking, 1),
-    }
-    return spec
-
-
-POOL_KINDS = tuple(_pool_spec())
-
-
-def n_instances(count: int, share: float) -> int:
-    """How many of a kind's ``count`` texture instances ``WorldConfig.texture_share`` keeps (the
-    first ones): ``share`` of them, rounded, at least one."""
-    return max(1, round(int(count) * float(share)))
-
-
-@functools.lru_cache(maxsize=4)
-def make_pool(seed: int, kinds: tuple[str, ...] | None = None, share: float = 1.0) -> dict[str, list[np.ndarray]]:
-    """The texture pool: ``{kind: [instance images]}``, every instance from its own seeded stream;
-    ``share`` of each kind's instances (rounded, at least 1; the first ones). Memoised per process
-    (a few pools); callers must not modify the images."""
-    spec = _pool_spec()
-    kinds = kinds or tuple(spec)
-    pool: dict[str, list[np.ndarray]] = {}
-    for k_index, kind in enumerate(POOL_KINDS):
-        if kind not in kinds:
-            continue
-        gen, n = spec[kind]
-        pool[kind] = [gen(np.random.default_rng([seed, k_index, i])) for i in range(n_instances(n, share))]
-    if "car_side" in pool:  # cars are two boxes: lower body and cabin
-        pool["car_body"] = [np.ascontiguousarray(c[58:192]) for c in pool["car_side"]]
-        pool["car_cabin"] = [np.ascontiguousarray(c[6:64, 104:446]) for c in pool["car_side"]]
-    return pool
-
-
 # --------------------------------------------------------------------------- town styles (world v2)
 _FIRM_WORDS = ("NORDLINE", "OCEANIC", "HARBOUR CO", "TRANSMAR", "BALTIC", "KESTREL", "ATLAS FREIGHT", "PORTLINE")
 
@@ -1052,7 +992,7 @@ GENERATORS: dict[str, Callable[..., np.ndarray]] = {
     "road": road,
     "brick_facade": brick_facade, "medieval_facade": medieval_facade, "plaster_facade": plaster_facade,
     "modern_facade": modern_facade, "ground_floor": ground_floor, "shopfront": shopfront, "fascia": fascia,
-    "awning": awning, "road_sign": road_sign, "car_side": car_side, "foliage": foliage, "hedge": hedge,
+    "awning": awning, "road_sign": road_sign, "car_side": car_side, "car_end": car_end, "foliage": foliage, "hedge": hedge,
     "bark": bark, "flowers": flowers, "grass": grass, "asphalt": asphalt, "paving": paving, "roof": roof,
     "wood": wood, "marking": road_marking, "corrugated_facade": corrugated_facade,
     "warehouse_ground": warehouse_ground, "container_side": container_side, "house_facade": house_facade,
@@ -1062,27 +1002,39 @@ GENERATORS: dict[str, Callable[..., np.ndarray]] = {
 """Texture generators a style table may name (``{"generator": name, "params": {...}}``)."""
 
 
-@functools.lru_cache(maxsize=512)
-def _kind_pool(seed: int, kind: str, gen: str, count: int, params: str) -> tuple[np.ndarray, ...]:
-    import json
-    import zlib
+def n_instances(count: int, share: float) -> int:
+    """How many of a kind's ``count`` texture instances ``WorldConfig.texture_share`` keeps (the
+    first ones): ``share`` of them, rounded, at least one."""
+    return max(1, round(int(count) * float(share)))
 
+
+def stream_tag(kind: str) -> int:
+    """The default random-stream tag of a texture kind: the CRC-32 of its name (adding a kind leaves
+    the others' pixels unchanged)."""
+    return zlib.crc32(kind.encode())
+
+
+@functools.lru_cache(maxsize=512)
+def _kind_pool(seed: int, tag: int, gen: str, count: int, params: str) -> tuple[np.ndarray, ...]:
     fn = GENERATORS[gen]
     kw = json.loads(params)
-    tag = zlib.crc32(kind.encode())
     out = tuple(fn(np.random.default_rng([seed, tag, i]), **kw) for i in range(count))
     for img in out:
         img.setflags(write=False)
     return out
 
 
-def make_recipe_pool(seed: int, recipes: tuple[tuple[str, str, int, str], ...]) -> dict[str, list[np.ndarray]]:
-    """A texture pool from a style table's recipes ``(kind, generator, count, params_json)``:
-    every instance from its own stream, seeded by ``seed``, the kind's name and the instance
-    number (adding a kind leaves the others' pixels unchanged). Memoised per kind and process, so
-    worlds sharing a seed share the textures of the kinds they share."""
-    pool: dict[str, list[np.ndarray]] = {kind: list(_kind_pool(int(seed), kind, gen, int(count), params))
-                                         for kind, gen, count, params in recipes}
+def make_pool(seed: int, recipes: tuple[tuple[str, str, int, str], ...],
+              tags: dict[str, int] | None = None) -> dict[str, list[np.ndarray]]:
+    """The texture pool ``{kind: [instance images]}`` of ``recipes`` ``(kind, generator, count,
+    params_json)``: instance ``i`` of a kind is drawn from its own stream ``[seed, tag, i]``, with
+    ``tag`` from ``tags`` or :func:`stream_tag`. Memoised per kind and process, so worlds sharing
+    a seed share the textures of the kinds they share; the images are read-only. A ``car_side``
+    kind is also cut once into the two boxes of a car, ``car_body`` and ``car_cabin``."""
+    tags = tags or {}
+    pool: dict[str, list[np.ndarray]] = {
+        kind: list(_kind_pool(int(seed), int(tags.get(kind, stream_tag(kind))), gen, int(count), params))
+        for kind, gen, count, params in recipes}
     if "car_side" in pool:  # cars are two boxes: lower body and cabin
         pool["car_body"] = [np.ascontiguousarray(c[58:192]) for c in pool["car_side"]]
         pool["car_cabin"] = [np.ascontiguousarray(c[6:64, 104:446]) for c in pool["car_side"]]

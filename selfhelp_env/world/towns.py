@@ -1,6 +1,7 @@
 """World v2: towns of many styles, composed from the style table and MJCF modules of ``assets/``.
 
-Layouts (same street grid, camera slots and route machinery as :mod:`~selfhelp_env.world.layout`):
+Layouts (the street grid, camera slots and drives of :mod:`~selfhelp_env.world.grid`; the repository's
+camera slots are the legacy layout's):
 
 - ``urban`` (the repository): a mixture of towns of every style, photographed every
   ``repo_spacing`` metres along every street, junctions included (a drive sees down cross streets
@@ -25,10 +26,12 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.spatial import cKDTree
 
-from selfhelp_env.world import layout as L
+from selfhelp_env.world import grid
 from selfhelp_env.world.config import WorldConfig
-from selfhelp_env.world.scene import GEOM_TYPES, MAX_MATERIALS, MAX_TEXTURES, PAVEMENT, SceneSpec, _frontages, _mjcf
+from selfhelp_env.world.legacy import layout as legacy_layout
+from selfhelp_env.world.mjcf import GEOM_TYPES, MAX_MATERIALS, MAX_TEXTURES, PAVEMENT, SceneSpec, frontages, model_xml
 from selfhelp_env.world.styles import SLOT_PREFIX, Module, StyleTable, rot_z
 
 CUBE_KINDS = ("foliage", "bark", "hedge")  # textures mapped on ellipsoids and cylinders: cube maps
@@ -36,8 +39,8 @@ ALL_PASSES = 0xFF  # pass mask of geoms present on every pass (bit p: drawn on p
 
 
 @dataclass
-class TownLayout(L.Layout):
-    """A :class:`~selfhelp_env.world.layout.Layout` whose blocks have a style and a block type:
+class TownLayout(grid.Layout):
+    """A :class:`~selfhelp_env.world.grid.Layout` whose blocks have a style and a block type:
     ``themes[i, j]`` indexes ``kinds``, a list of ``(style, block index in the style)``."""
 
     kinds: list = field(default_factory=list)
@@ -76,9 +79,9 @@ def _block_kinds(table: StyleTable, block_style: np.ndarray, names: list[str], r
     return codes, kinds
 
 
-def _finish(layout: L.Layout, config: WorldConfig, table: StyleTable, codes: np.ndarray, kinds: list) -> TownLayout:
+def _finish(layout: grid.Layout, config: WorldConfig, table: StyleTable, codes: np.ndarray, kinds: list) -> TownLayout:
     """Image styles, themes and occluders of a layout's poses, given its blocks."""
-    h = L.view_hits(layout.positions, layout.headings, codes.shape[0], layout.pitch, layout.block)
+    h = grid.view_hits(layout.positions, layout.headings, codes.shape[0], layout.pitch, layout.block)
     img_codes = codes[h.block[:, 0], h.block[:, 1]]
     fills = np.zeros(len(kinds), bool)
     behind = np.zeros(len(kinds))
@@ -87,8 +90,8 @@ def _finish(layout: L.Layout, config: WorldConfig, table: StyleTable, codes: np.
         if blk["type"] == "street" and blk["gap"][1] == 0:  # a continuous frontage
             fills[k] = True
             behind[k] = float(blk["setback"][1]) + 0.8
-    occ = L.occluder_distance(h, fills[img_codes], layout.block, L._tan_half(config), behind[img_codes])
-    data = {k: getattr(layout, k) for k in L.Layout.__dataclass_fields__}
+    occ = grid.occluder_distance(h, fills[img_codes], layout.block, grid.tan_half(config), behind[img_codes])
+    data = {k: getattr(layout, k) for k in grid.Layout.__dataclass_fields__}
     data.update(themes=codes, image_themes=img_codes, occluder=occ)
     styles = np.array([kinds[c][0] for c in img_codes], dtype="<U16")
     theme_names = np.array([table.styles[kinds[c][0]]["blocks"][kinds[c][1]].get("theme", kinds[c][0]) for c in img_codes], "<U16")
@@ -98,18 +101,18 @@ def _finish(layout: L.Layout, config: WorldConfig, table: StyleTable, codes: np.
 def repository_layout(name: str, config: WorldConfig, seed: int, table: StyleTable) -> TownLayout:
     """``urban`` or ``college``: the legacy camera slots over a city of styled districts."""
     # poses (its block themes are ignored); views down cross streets included, as a drive has them
-    base = L.repository_layout(name, config, seed, junctions=True)
+    base = legacy_layout.repository_layout(name, config, seed, junctions=True)
     weights = {s: w for s, w in _weights(config, table, name).items() if w > 0}
     names = list(weights)
-    rng = np.random.default_rng([seed, 13, L.WORLD_INDEX[name]])
+    rng = np.random.default_rng([seed, 13, grid.WORLD_INDEX[name]])
     n = base.grid + 1
     size = 2 if n >= 6 else 1  # towns of 2 x 2 blocks (a view down a street sees one style); blocks in a tiny city
-    dist = L._districts(n, size, rng)
+    dist = grid.districts(n, size, rng)
     ids, inv = np.unique(dist, return_inverse=True)
     inv = inv.reshape(n, n)
     # the images' style shares follow the weights: districts in decreasing order of the images that
     # see them go to the style furthest below its share of the images so far
-    h = L.view_hits(base.positions, base.headings, n, base.pitch, base.block)
+    h = grid.view_hits(base.positions, base.headings, n, base.pitch, base.block)
     seen = np.bincount(inv[h.block[:, 0], h.block[:, 1]], minlength=len(ids)).astype(np.float64)
     share = np.array([weights[s_] for s_ in names], np.float64)
     share /= share.sum()
@@ -150,8 +153,8 @@ def tour_edges(n_edges: int, rng: np.random.Generator) -> tuple[list[tuple], int
             q = loop[0][1]
             route.extend([(q, (q[0] + 1, q[1])), ((q[0] + 1, q[1]), (x + 1, y))])
             x += 1
-    grid = x + 3
-    return route, grid
+    n_nodes = x + 3
+    return route, n_nodes
 
 
 def route_layout(config: WorldConfig, seed: int, table: StyleTable) -> TownLayout:
@@ -164,11 +167,11 @@ def route_layout(config: WorldConfig, seed: int, table: StyleTable) -> TownLayou
     pitch = config.block + config.street_width
     n_edges = int(math.ceil((n * config.route_spacing + config.route_spacing) / pitch)) + 1
     rng = np.random.default_rng([seed, 12])
-    edges, grid = tour_edges(n_edges, rng)
-    themes = np.zeros((grid + 1, grid + 1), np.int64)
-    base = L._sample_route(config, grid, pitch, themes, edges, rng)
-    h = L.view_hits(base.positions, base.headings, grid + 1, pitch, config.block)
-    first = np.full((grid + 1, grid + 1), -1, np.int64)
+    edges, n_nodes = tour_edges(n_edges, rng)
+    themes = np.zeros((n_nodes + 1, n_nodes + 1), np.int64)
+    base = grid.sample_route(config, n_nodes, pitch, themes, edges, rng)
+    h = grid.view_hits(base.positions, base.headings, n_nodes + 1, pitch, config.block)
+    first = np.full((n_nodes + 1, n_nodes + 1), -1, np.int64)
     for i in np.flatnonzero(h.hit):
         bi, bj = h.block[i]
         if first[bi, bj] < 0:
@@ -311,7 +314,7 @@ def _tint(rng: np.random.Generator, amount: float) -> tuple[float, float, float]
     return tuple(float(v) for v in np.clip(t, 0.55, 1.0))
 
 
-def _uses_along(st: _Stamper, table: StyleTable, uses, f, lo: float, hi: float, out: float, slots, tint_amount: float,
+def _uses_along(stamper: _Stamper, table: StyleTable, uses, f, lo: float, hi: float, out: float, slots, tint_amount: float,
                 rng: np.random.Generator, y_sign: float = 1.0, max_y: float | None = None) -> None:
     """Module uses spaced ``every`` metres along frontage ``f`` from ``lo`` to ``hi``, their
     origins ``out`` metres outside the frontage line (module +y: into the block)."""
@@ -333,11 +336,11 @@ def _uses_along(st: _Stamper, table: StyleTable, uses, f, lo: float, hi: float, 
                     continue
                 mask = ALL_PASSES
             lo_s, hi_s = use.get("scale", (1.0, 1.0))
-            st.stamp(table.modules[use["module"]], f.point(float(a), out - y, 0.0), f.yaw, slots,
+            stamper.stamp(table.modules[use["module"]], f.point(float(a), out - y, 0.0), f.yaw, slots,
                      scale=float(rng.uniform(lo_s, hi_s)), tint=_tint(rng, tint_amount), mask=mask)
 
 
-def _street_block(st: _Stamper, table: StyleTable, style: dict, blk: dict, fronts, rng: np.random.Generator) -> None:
+def _street_block(stamper: _Stamper, table: StyleTable, style: dict, blk: dict, fronts, rng: np.random.Generator) -> None:
     slots0 = style.get("slots", {})
     tint_amount = float(style.get("tint", 0.15))
     bay, storey, depth = float(blk.get("bay", 3.5)), float(blk.get("storey", 3.5)), float(blk.get("depth", 8.0))
@@ -348,7 +351,7 @@ def _street_block(st: _Stamper, table: StyleTable, style: dict, blk: dict, front
         x = start + float(rng.uniform(*blk["gap"])) / 2
         # texture instances of the last buildings along this side of the street (across blocks)
         line = float(f.o[1] if k < 2 else f.o[0])  # south/north frontages line an x street, west/east a y street
-        recent = st.recent.setdefault((k, round(line, 1)), [])
+        recent = stamper.recent.setdefault((k, round(line, 1)), [])
         while x < end - 1.0:
             nb = int(rng.integers(int(blk["bays"][0]), int(blk["bays"][1]) + 1))
             w = min(nb * bay, end - x)
@@ -364,13 +367,13 @@ def _street_block(st: _Stamper, table: StyleTable, style: dict, blk: dict, front
             ground = str(blk["ground"][int(rng.integers(len(blk["ground"])))])
             tint = _tint(rng, tint_amount)
             rgba = (*tint, 1.0)
-            draw = _fresh_draw(rng, recent, (len(st.pool[facade]), len(st.pool[ground])))
-            st.box((w / 2, depth / 2, storey / 2), f.point(a, -depth / 2 - sb, storey / 2), f.yaw,
-                   st.material(ground, draw, (nb * bay / 7.0, 1.0)), rgba)
+            draw = _fresh_draw(rng, recent, (len(stamper.pool[facade]), len(stamper.pool[ground])))
+            stamper.box((w / 2, depth / 2, storey / 2), f.point(a, -depth / 2 - sb, storey / 2), f.yaw,
+                   stamper.material(ground, draw, (nb * bay / 7.0, 1.0)), rgba)
             h = (ns - 1) * storey
             if h > 0:
-                st.box((w / 2, depth / 2, h / 2), f.point(a, -depth / 2 - sb, storey + h / 2), f.yaw,
-                       st.material(facade, draw, (nb * bay / 7.0, h / 7.0)), rgba)
+                stamper.box((w / 2, depth / 2, h / 2), f.point(a, -depth / 2 - sb, storey + h / 2), f.yaw,
+                       stamper.material(facade, draw, (nb * bay / 7.0, h / 7.0)), rgba)
             slots = {"facade": facade, "ground": ground, **slots0}
             eaves = storey + h
             for use in blk.get("roof", []):
@@ -379,24 +382,25 @@ def _street_block(st: _Stamper, table: StyleTable, style: dict, blk: dict, front
                 m = table.modules[use["module"]]
                 if "repeat" in use:
                     for ax in np.arange(-w / 2 + use["repeat"] / 2, w / 2, float(use["repeat"])):
-                        st.stamp(m, f.point(a + float(ax), -sb, eaves), f.yaw, slots, tint=tint)
+                        stamper.stamp(m, f.point(a + float(ax), -sb, eaves), f.yaw, slots, tint=tint)
                 else:
                     kx = w / 2 if use.get("scale_x") else 1.0
-                    st.stamp(m, f.point(a + float(use.get("at", 0.0)) * (w / 7.0), -sb, eaves), f.yaw, slots, kx=kx, tint=tint)
+                    stamper.stamp(m, f.point(a + float(use.get("at", 0.0)) * (w / 7.0), -sb, eaves), f.yaw, slots,
+                                  kx=kx, tint=tint)
             for use in blk.get("facade_modules", []):
                 m = table.modules[use["module"]]
                 if "repeat" in use:
                     for ax in np.arange(-w / 2 + 0.4, w / 2, float(use["repeat"])):
                         if rng.random() < float(use.get("p", 1.0)):
-                            st.stamp(m, f.point(a + float(ax), -sb, 0.0), f.yaw, slots, tint=tint)
+                            stamper.stamp(m, f.point(a + float(ax), -sb, 0.0), f.yaw, slots, tint=tint)
                 elif rng.random() < float(use.get("p", 1.0)):
                     kx = w / 2 if use.get("scale_x") else 1.0
-                    st.stamp(m, f.point(a + float(use.get("at", 0.0)), -sb, 0.0), f.yaw, slots, kx=kx, tint=tint)
+                    stamper.stamp(m, f.point(a + float(use.get("at", 0.0)), -sb, 0.0), f.yaw, slots, kx=kx, tint=tint)
             if blk.get("front"):
-                _uses_along(st, table, blk["front"], f, x - float(blk["gap"][0]) / 2, x + w, 0.0, slots, tint_amount, rng,
+                _uses_along(stamper, table, blk["front"], f, x - float(blk["gap"][0]) / 2, x + w, 0.0, slots, tint_amount, rng,
                             max_y=max(sb - 0.8, 0.0))
             x += w + float(rng.uniform(*blk["gap"]))
-        _kerb(st, table, style, blk, f, rng)
+        _kerb(stamper, table, style, blk, f, rng)
 
 
 def _fresh_draw(rng: np.random.Generator, recent: list, sizes: tuple[int, int], memory: int = 8) -> int:
@@ -411,22 +415,22 @@ def _fresh_draw(rng: np.random.Generator, recent: list, sizes: tuple[int, int], 
     return draw
 
 
-def _kerb(st: _Stamper, table: StyleTable, style: dict, blk: dict, f, rng: np.random.Generator) -> None:
+def _kerb(stamper: _Stamper, table: StyleTable, style: dict, blk: dict, f, rng: np.random.Generator) -> None:
     slots = style.get("slots", {})
-    _uses_along(st, table, blk.get("kerb", []), f, -f.half, f.half, PAVEMENT, slots, 0.1, rng)
-    st.box((f.half, PAVEMENT / 2, 0.06), f.point(0.0, PAVEMENT / 2, 0.06), f.yaw,
-           st.material(style["pavement"], int(rng.integers(1 << 20)), (f.half / 2, PAVEMENT / 2)))
+    _uses_along(stamper, table, blk.get("kerb", []), f, -f.half, f.half, PAVEMENT, slots, 0.1, rng)
+    stamper.box((f.half, PAVEMENT / 2, 0.06), f.point(0.0, PAVEMENT / 2, 0.06), f.yaw,
+           stamper.material(style["pavement"], int(rng.integers(1 << 20)), (f.half / 2, PAVEMENT / 2)))
 
 
-def _open_block(st: _Stamper, table: StyleTable, style: dict, blk: dict, cx: float, cy: float, b: float, fronts,
+def _open_block(stamper: _Stamper, table: StyleTable, style: dict, blk: dict, cx: float, cy: float, b: float, fronts,
                 rng: np.random.Generator) -> None:
     slots = style.get("slots", {})
     tint_amount = float(style.get("tint", 0.15))
-    st.box((b, b, 0.03), (cx, cy, 0.03), 0.0, st.material(blk["ground"], int(rng.integers(1 << 20)), (b / 3, b / 3)))
+    stamper.box((b, b, 0.03), (cx, cy, 0.03), 0.0, stamper.material(blk["ground"], int(rng.integers(1 << 20)), (b / 3, b / 3)))
     centre = blk.get("centre", [])
     if centre:
         use = centre[int(rng.integers(len(centre)))]
-        st.stamp(table.modules[use["module"]], (cx, cy, 0.0), float(rng.integers(4)) * math.pi / 2, slots)
+        stamper.stamp(table.modules[use["module"]], (cx, cy, 0.0), float(rng.integers(4)) * math.pi / 2, slots)
     for use in blk.get("interior", []):
         e = float(use["every"])
         lo_s, hi_s = use.get("scale", (1.0, 1.0))
@@ -436,11 +440,12 @@ def _open_block(st: _Stamper, table: StyleTable, style: dict, blk: dict, cx: flo
                     continue
                 if rng.random() < float(use.get("p", 1.0)):
                     jx, jy = rng.uniform(-0.25 * e, 0.25 * e, 2)
-                    st.stamp(table.modules[use["module"]], (cx + gx + jx, cy + gy + jy, 0.0), float(rng.integers(4)) * math.pi / 2,
-                             slots, scale=float(rng.uniform(lo_s, hi_s)), tint=_tint(rng, tint_amount))
+                    stamper.stamp(table.modules[use["module"]], (cx + gx + jx, cy + gy + jy, 0.0),
+                                  float(rng.integers(4)) * math.pi / 2, slots, scale=float(rng.uniform(lo_s, hi_s)),
+                                  tint=_tint(rng, tint_amount))
     for f in fronts:
-        _uses_along(st, table, blk.get("front", []), f, -f.half, f.half, 0.0, slots, tint_amount, rng)
-        _kerb(st, table, style, blk, f, rng)
+        _uses_along(stamper, table, blk.get("front", []), f, -f.half, f.half, 0.0, slots, tint_amount, rng)
+        _kerb(stamper, table, style, blk, f, rng)
 
 
 def build_scene(layout: TownLayout, config: WorldConfig, pool: dict[str, list[np.ndarray]], seed: int,
@@ -449,52 +454,45 @@ def build_scene(layout: TownLayout, config: WorldConfig, pool: dict[str, list[np
     A city that needs more materials than MuJoCo allows is rebuilt (same draws) with texture
     repeats on a coarser grid (``coarse``; large cities such as the paper preset's repository)."""
     rng = np.random.default_rng([seed, 22])
-    st = _Stamper(pool, rng, coarse)
-    P, b, G = layout.pitch, layout.block / 2, layout.grid
-    span = (G + 1) * P
-    st.box((span, span, 40.0), ((G - 1) * P / 2, (G - 1) * P / 2, 0.0), 0.0,
-           st.material("asphalt", 0, (0.25, 0.25), uniform=True), gtype="plane")
+    stamper = _Stamper(pool, rng, coarse)
+    pitch, half_block, nodes = layout.pitch, layout.block / 2, layout.grid
+    span = (nodes + 1) * pitch
+    stamper.box((span, span, 40.0), ((nodes - 1) * pitch / 2, (nodes - 1) * pitch / 2, 0.0), 0.0,
+                stamper.material("asphalt", 0, (0.25, 0.25), uniform=True), gtype="plane")
     # blocks no camera comes within sight of (the fog ends at view_distance) are left out
-    from scipy.spatial import cKDTree
-
     cams = cKDTree(layout.positions[:, :2])
     reach = config.view_distance + layout.block * 0.75
-    for i in range(-1, G):
-        for j in range(-1, G):
-            if not np.isfinite(cams.query(((i + 0.5) * P, (j + 0.5) * P), distance_upper_bound=reach)[0]):
+    for i in range(-1, nodes):
+        for j in range(-1, nodes):
+            if not np.isfinite(cams.query(((i + 0.5) * pitch, (j + 0.5) * pitch), distance_upper_bound=reach)[0]):
                 continue
             style_name, bi = layout.kinds[int(layout.themes[i + 1, j + 1])]
             style = table.styles[style_name]
             blk = style["blocks"][bi]
-            cx, cy = (i + 0.5) * P, (j + 0.5) * P
-            fronts = _frontages(cx, cy, b)
+            cx, cy = (i + 0.5) * pitch, (j + 0.5) * pitch
+            fronts = frontages(cx, cy, half_block)
             if "road" in style:  # the carriageway around the block, to the streets' centre lines
-                st.box((P / 2, P / 2, 0.004), (cx, cy, 0.004), 0.0, st.material(style["road"], 0, (P / 8, P / 8)))
+                stamper.box((pitch / 2, pitch / 2, 0.004), (cx, cy, 0.004), 0.0,
+                            stamper.material(style["road"], 0, (pitch / 8, pitch / 8)))
             if blk["type"] == "street":
-                _street_block(st, table, style, blk, fronts, rng)
+                _street_block(stamper, table, style, blk, fronts, rng)
             else:
-                _open_block(st, table, style, blk, cx, cy, b, fronts, rng)
-    mk = st.material("marking", 0)
-    L_ = (G - 1) * P
-    for line in range(G):
-        st.box((L_ / 2, 0.08, 0.005), (L_ / 2, line * P, 0.012), 0.0, mk, radius=math.inf)  # spans the city
-        st.box((L_ / 2, 0.08, 0.005), (line * P, L_ / 2, 0.012), math.pi / 2, mk, radius=math.inf)
-    if len(st.materials) > MAX_MATERIALS and coarse < 3:
+                _open_block(stamper, table, style, blk, cx, cy, half_block, fronts, rng)
+    marking = stamper.material("marking", 0)
+    length = (nodes - 1) * pitch
+    for line in range(nodes):  # centre lines spanning the city
+        stamper.box((length / 2, 0.08, 0.005), (length / 2, line * pitch, 0.012), 0.0, marking, radius=math.inf)
+        stamper.box((length / 2, 0.08, 0.005), (line * pitch, length / 2, 0.012), math.pi / 2, marking, radius=math.inf)
+    if len(stamper.materials) > MAX_MATERIALS and coarse < 3:
         return build_scene(layout, config, pool, seed, table, coarse=coarse + 1)
-    if len(st.textures) > MAX_TEXTURES - 2 or len(st.materials) > MAX_MATERIALS:
-        raise RuntimeError(f"scene needs {len(st.textures)} textures / {len(st.materials)} materials; MuJoCo allows {MAX_TEXTURES}")
-    types, size, pos, mats, names, rgba, mask, given = st.arrays()
+    if len(stamper.textures) > MAX_TEXTURES - 2 or len(stamper.materials) > MAX_MATERIALS:
+        raise RuntimeError(f"scene needs {len(stamper.textures)} textures / {len(stamper.materials)} materials; "
+                           f"MuJoCo allows {MAX_TEXTURES}")
+    types, size, pos, mats, names, rgba, mask, given = stamper.arrays()
     radii = np.where(np.isnan(given), _radii(types, size), given)
     radii[types == GEOM_TYPES["plane"]] = math.inf
     yaw = np.arctan2(mats[:, 1, 0], mats[:, 0, 0])
-    spec = SceneSpec(xml="", textures=st.textures, geom_type=types, geom_size=size, geom_pos=pos, geom_yaw=yaw,
+    spec = SceneSpec(xml="", textures=stamper.textures, geom_type=types, geom_size=size, geom_pos=pos, geom_yaw=yaw,
                      geom_material=names, geom_rgba=rgba, radii=radii, extent=float(span), geom_mat=mats, geom_passmask=mask)
-    spec.xml = _mjcf(_AsBuilder(st, len(types)), config, layout, float(span))
+    spec.xml = model_xml(stamper.textures, stamper.materials, len(types), config, layout, float(span))
     return spec
-
-
-class _AsBuilder:
-    """What :func:`selfhelp_env.world.scene._mjcf` reads from a builder."""
-
-    def __init__(self, st: _Stamper, n: int) -> None:
-        self.textures, self.materials, self.rows = st.textures, st.materials, range(n)
