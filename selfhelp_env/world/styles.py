@@ -28,7 +28,7 @@ import json
 import logging
 import math
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -117,10 +117,21 @@ class StyleTable:
     route_schedule: tuple[str, ...]
     modules: dict[str, Module]
     digest: str  # content hash of the table and every module it uses (part of the world's cache key)
+    families: dict[str, str] = field(default_factory=dict)  # style -> its family (default: itself)
+    unseen: tuple[str, ...] = ()  # district kinds only journeys of the unseen split visit
 
     @property
     def names(self) -> tuple[str, ...]:
         return tuple(self.styles)
+
+    def family(self, style: str) -> str:
+        """The family of a style (a district kind's parent style; a style without one is its own)."""
+        return self.families.get(style, style)
+
+    @property
+    def familiar(self) -> tuple[str, ...]:
+        """The styles that journeys of the training and held-out splits visit (all but ``unseen``)."""
+        return tuple(s for s in self.styles if s not in self.unseen)
 
     def recipes(self, style_names) -> tuple[tuple[str, str, int, str], ...]:
         """Texture recipes ``(kind, generator, count, params_json)`` of every kind the styles use."""
@@ -224,6 +235,14 @@ def _validate(path: Path, raw: dict[str, Any], modules: dict[str, Module]) -> No
     for s in raw["route_schedule"]:
         if s not in raw["styles"]:
             _fail(path, "route_schedule", f"unknown style {s!r}")
+    for name, style in raw["styles"].items():
+        if "family" in style and not (isinstance(style["family"], str) and style["family"]):
+            _fail(path, f"styles.{name}.family", f"{style['family']!r} must be a non-empty string")
+    unseen = raw.get("unseen", [])
+    if not isinstance(unseen, list) or any(u not in raw["styles"] for u in unseen):
+        _fail(path, "unseen", f"{unseen!r} must be a list of style names")
+    if unseen and len(set(unseen)) == len(raw["styles"]):
+        _fail(path, "unseen", "at least one style must stay familiar (visited by training journeys)")
 
 
 def load_table(path: str | Path | None = None) -> StyleTable:
@@ -261,7 +280,9 @@ def _load_table(path_s: str, text_hash: str) -> StyleTable:
     return StyleTable(path=path, textures=raw["textures"], styles=raw["styles"],
                       repository_weights={k: float(v) for k, v in raw["repository_weights"].items()},
                       college_weights={k: float(v) for k, v in raw["college_weights"].items()},
-                      route_schedule=tuple(raw["route_schedule"]), modules=modules, digest=digest.hexdigest()[:16])
+                      route_schedule=tuple(raw["route_schedule"]), modules=modules, digest=digest.hexdigest()[:16],
+                      families={k: str(v["family"]) for k, v in raw["styles"].items() if "family" in v},
+                      unseen=tuple(raw.get("unseen", [])))
 
 
 def rot_z(yaw: float) -> np.ndarray:
