@@ -4,9 +4,12 @@ cache left by an earlier run.
 - ``tiny_cache``: the session's cache directory (also the default cache of every test, through
   ``SELFHELP_CACHE``), shared by the pytest-xdist workers, so the tiny worlds are rendered once per
   test run whoever asks first.
-- ``tiny_scenario``: :meth:`Scenario.build` of ``ScenarioConfig.from_preset("tiny", seed=0)`` in
-  ``tiny_cache``, built once per session. Every test that needs rendered data uses it (or loads
-  the same entries from ``tiny_cache``).
+- ``tiny_scenario``: :meth:`Scenario.build` of ``ScenarioConfig.from_preset("tiny", seed=0)`` (the
+  journeys world: the tiny shared repository and journey 0) in ``tiny_cache``, built once per
+  session. Every test that needs rendered data uses it (or loads the same entries from
+  ``tiny_cache``).
+- ``tiny_towns_scenario``: the same for world-v4 (``world__layout="towns"``), the world of
+  SamplingSet-v0 and -v1 (without the college set, which they never read).
 - ``cache_dir``: an empty cache of one test alone (for tests of caching itself).
 """
 
@@ -45,6 +48,23 @@ def tiny_scenario(tiny_cache):
         return Scenario.build(ScenarioConfig.from_preset("tiny", seed=0), cache=tiny_cache)
 
 
+@pytest.fixture(scope="session")
+def tiny_towns_scenario(tiny_cache):
+    """The tiny world-v4 scenario (seed 0), built once per session in ``tiny_cache`` (under its own
+    lock, so another worker can render it while the first renders ``tiny_scenario``)."""
+    from filelock import FileLock
+
+    from selfhelp_env.scenario import Scenario, ScenarioConfig
+
+    with FileLock(f"{tiny_cache}.towns.lock"):
+        return Scenario.build(ScenarioConfig.from_preset("tiny", seed=0, world__layout="towns"), cache=tiny_cache,
+                              college=False)
+
+
+#: the session fixtures that render, in the order their first users are scheduled
+RENDERED = ("tiny_scenario", "tiny_towns_scenario")
+
+
 def _group(item) -> str | None:
     mark = item.get_closest_marker("xdist_group")
     return mark.args[0] if mark else None
@@ -52,21 +72,28 @@ def _group(item) -> str | None:
 
 @pytest.hookimpl(trylast=True)  # after -m/-k deselection
 def pytest_collection_modifyitems(config, items):
-    """Order the tests for the pytest-xdist workers (pyproject's addopts): one test that needs
-    ``tiny_scenario`` first, then half of the tests that do not, then the others that need it
-    (with the whole ``xdist_group`` of any of them), then the rest. The worker that gets the first
-    renders the scenario while the other runs tests that do not need it; when the others come, it
-    is in the shared cache; the run ends on many small tests, which keeps the workers even. A test
-    that reaches the scenario only through ``request.getfixturevalue`` carries the
-    ``tiny_scenario`` mark."""
-    users = {i for i in items if "tiny_scenario" in i.fixturenames or i.get_closest_marker("tiny_scenario")}
+    """Order the tests for the pytest-xdist workers (pyproject's addopts): one test that needs each
+    rendered session fixture first (:data:`RENDERED`; each goes to its own worker), then half of the
+    tests that need none, then the others that need one (with the whole ``xdist_group`` of any of
+    them), then the rest. The workers that get the first tests render the fixtures while the other
+    tests run; when the others come, they are in the shared cache; the run ends on many small
+    tests, which keeps the workers even. A test that reaches a fixture only through
+    ``request.getfixturevalue`` carries the fixture's mark (``tiny_scenario``, ``tiny_towns_scenario``)."""
+    def needs(item, name):
+        return name in item.fixturenames or item.get_closest_marker(name) is not None
+
+    users = {i for i in items if any(needs(i, name) for name in RENDERED)}
     groups = {_group(i) for i in users} - {None}
     users |= {i for i in items if _group(i) in groups}
-    first = next((i for i in items if i in users and _group(i) is None), None)
-    if first is not None:
+    firsts = []
+    for name in RENDERED:
+        first = next((i for i in items if needs(i, name) and _group(i) is None and i not in firsts), None)
+        if first is not None:
+            firsts.append(first)
+    if firsts:
         rest = [i for i in items if i not in users]
         half = len(rest) // 2
-        items[:] = [first, *rest[:half], *(i for i in items if i in users and i is not first), *rest[half:]]
+        items[:] = [*firsts, *rest[:half], *(i for i in items if i in users and i not in firsts), *rest[half:]]
 
 
 @pytest.fixture(autouse=True)

@@ -58,7 +58,7 @@ def test_run_episode_record_is_consistent():
 
 
 @TORCH_WORKER
-def test_ppo_trains_on_the_real_tiny_pool_and_saves_its_configuration(tmp_path, tiny_scenario, tiny_cache):
+def test_ppo_trains_on_the_real_tiny_pool_and_saves_its_configuration(tmp_path, tiny_towns_scenario, tiny_cache):
     from selfhelp_env.agents.train import load_model, train
 
     kw = {"preset": "tiny", "scenario_seeds": [0], "cache_dir": str(tiny_cache)}

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import selfhelp_env  # noqa: F401  (registers the env)
-from selfhelp_env.envs._backend import get_backend
+from selfhelp_env.envs._backend import EARLIER_WORLD, get_backend
 from selfhelp_env.envs.sampling_set_v0 import SamplingSetEnv
 from selfhelp_env.evolution import EvolutionConfig, SamplingSetEvolution
 
@@ -23,13 +23,13 @@ ENV_ID = "SelfHelp/SamplingSet-v0"
 
 
 @pytest.fixture(scope="session")
-def scenario_source(tiny_scenario, tiny_cache):
-    """The real tiny scenario (conftest's session fixture), loaded from the session cache."""
-    get_backend("scenario", "tiny", 0, tiny_cache)
+def scenario_source(tiny_towns_scenario, tiny_cache):
+    """The real tiny scenario of v0's world (conftest's session fixture), loaded from the session cache."""
+    get_backend("scenario", "tiny", 0, tiny_cache, world=EARLIER_WORLD)
     return "scenario"
 
 
-@pytest.fixture(params=["synthetic", pytest.param("scenario", marks=pytest.mark.tiny_scenario)])
+@pytest.fixture(params=["synthetic", pytest.param("scenario", marks=pytest.mark.tiny_towns_scenario)])
 def source(request):
     if request.param == "scenario":
         return request.getfixturevalue("scenario_source")

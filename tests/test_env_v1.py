@@ -2,7 +2,7 @@
 agent's drops, what the robot observes, the oracle's lookahead, bad inputs, determinism.
 
 Pools of several scenarios use the synthetic backend (no rendering); the real tiny scenario comes
-from the session fixture ``tiny_scenario`` (one build per test run)."""
+from the session fixture ``tiny_towns_scenario`` (one build per test run; v1 runs on world-v4)."""
 
 from __future__ import annotations
 
@@ -41,8 +41,8 @@ def episode(env, seed=0, policy="random", rng=0, options=None):
 
 
 @pytest.fixture(scope="module")
-def real_kw(tiny_scenario, tiny_cache):
-    """The real tiny scenario (conftest's session fixture, seed 0) as a pool of one."""
+def real_kw(tiny_towns_scenario, tiny_cache):
+    """The real tiny scenario of v1's world (conftest's session fixture, seed 0) as a pool of one."""
     return dict(preset="tiny", source="scenario", scenario_seeds=[0], cache_dir=tiny_cache)
 
 

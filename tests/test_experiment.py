@@ -14,6 +14,7 @@ from selfhelp_env.experiment import analysis as an
 from selfhelp_env.experiment import reproduce as rp
 from selfhelp_env.experiment import runs
 from selfhelp_env.experiment.figdata import figure_sweeps
+from selfhelp_env.world import WorldConfig
 
 # ----------------------------------------------------------------------------------------------
 # statistics
@@ -147,7 +148,7 @@ def test_reproduce_writes_results_report_and_figures(tiny_scenario, tiny_cache, 
                     "tolerant_recall_at_99"):
             c = data["claims"][name][key]
             assert c["ci_low"] is None and c["verdict"] == "not shown"  # one seed: nothing is shown
-    assert data["per_cycle"]["cycles"] == [0, 1, 2, 3]
+    assert data["per_cycle"]["cycles"] == list(range(WorldConfig.from_preset("tiny").n_sections + 1))
     assert {r["group"] for r in data["secondary"]} == {"temperature", "lam", "mu"}
     report = (out / "report.md").read_text()
     claims_section = report.split("## Per cycle")[0]

@@ -373,7 +373,7 @@ def test_bad_input_gives_a_clear_error(tmp_path, case):
 def test_collections_route_options(tmp_path):
     repo = _synthetic(tmp_path, name="repo")
     route = _synthetic(tmp_path, name="route", mask=_pairs_mask(12, [(8, 2)]))
-    sets = fd.load_collections(WorldConfig.from_preset("tiny"), repo, route, route_options={"cameras": "left"})
+    sets = fd.load_collections(WorldConfig.from_preset("tiny", layout="towns"), repo, route, route_options={"cameras": "left"})
     assert len(sets["repository"]) == 12 and len(sets["route"]) == 6 and sets["college"] is None
     np.testing.assert_array_equal(sets["route"].gt_pairs, [[4, 1]])
     np.testing.assert_array_equal(np.bincount(sets["route"].sections), [2, 2, 2])   # tiny: 3 sections
@@ -386,9 +386,9 @@ def test_collections_are_all_checked_before_decoding(tmp_path, monkeypatch):
     decoded = []
     monkeypatch.setattr(fd, "decode_images", lambda files, *a, **k: decoded.append(files) or None)
     with pytest.raises(ValueError, match="^route: .*no ground truth"):
-        fd.load_collections(WorldConfig.from_preset("tiny"), good, bad_route)
+        fd.load_collections(WorldConfig.from_preset("tiny", layout="towns"), good, bad_route)
     with pytest.raises(ValueError, match="^college='/nonexistent' is not a folder"):
-        fd.load_collections(WorldConfig.from_preset("tiny"), good, _synthetic(tmp_path, name="r2", mask=np.eye(12)),
+        fd.load_collections(WorldConfig.from_preset("tiny", layout="towns"), good, _synthetic(tmp_path, name="r2", mask=np.eye(12)),
                             "/nonexistent")
     assert decoded == []
 
@@ -429,7 +429,8 @@ def test_environment_on_folders(collection, repository_folder, tiny_cache):
         obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
         assert np.isfinite(reward) and env.observation_space.contains(obs)
         steps += 1
-    assert steps == env.unwrapped.n_cycles == collection["config"].n_sections   # the route's sections
+    # the route's sections: image folders keep the earlier world's sizes (FOLDER_OVERRIDES)
+    assert steps == env.unwrapped.n_cycles == WorldConfig.from_preset("tiny", layout="towns").n_sections
     env.close()
 
 
@@ -463,7 +464,7 @@ def test_reproduce_end_to_end_on_an_oxford_collection(collection, repository_fol
     assert seed["n_route"] == 2 * len(route)   # cameras="both": every file
     assert seed["n_repository"] == len(list(repository_folder.glob("*.jpg")))
     assert seed["n_gt_pairs"] == seed["n_tolerant_pairs"] == 2 * len(route.gt_pairs)   # the mask, both cameras
-    assert data["per_cycle"]["cycles"] == list(range(collection["config"].n_sections + 1))
+    assert data["per_cycle"]["cycles"] == list(range(WorldConfig.from_preset("tiny", layout="towns").n_sections + 1))
     assert data["source"]["route"] == str(collection["cc"]) and "--route" in data["command"]
     skipped = data["figure_data"].get("skipped", {})
     assert set(skipped) <= {"fig5"} and all("image folder" in why for why in skipped.values()), skipped

@@ -50,13 +50,19 @@ ARRAYS = ("route_repo_log_perplexity", "repo_route_log_perplexity", "route_repo_
 def test_config_overrides_are_routed_and_validated():
     cfg = ScenarioConfig.from_preset("tiny", seed=3, vocab_size=150, k_novel=2, fabmap__exclude_window=1)
     assert cfg.vision.vocab_size == 150 and cfg.evolution.k_novel == 2 and cfg.fabmap.exclude_window == 1
-    assert cfg.seed == 3 and cfg.world.n_urban == 60
+    assert cfg.seed == 3 and cfg.world.n_urban == 120 and cfg.world.layout == "journeys"
+    # journeys share the repository: its vocabulary and topics are seeded by the repository seed;
+    # Algorithm 1 runs one cycle per route section
+    assert cfg.vision.seed == cfg.topics.seed == cfg.world.repository_seed == 0
+    assert cfg.evolution.n_cycles == cfg.world.n_sections == 4
+    towns = ScenarioConfig.from_preset("tiny", seed=3, world__layout="towns")
+    assert towns.vision.seed == towns.topics.seed == 3 and towns.world.n_urban == 60 and towns.evolution.n_cycles == 3
     with pytest.raises(ValueError, match="no_such_field"):
         ScenarioConfig.from_preset("tiny", no_such_field=1)
     with pytest.raises(ValueError, match="preset"):
         ScenarioConfig.from_preset("huge")
     with pytest.raises(ValueError, match="n_cycles"):
-        ScenarioConfig.from_preset("tiny", n_cycles=5)  # more cycles than the route's 3 sections
+        ScenarioConfig.from_preset("tiny", n_cycles=5)  # more cycles than the route's 4 sections
     with pytest.raises(ValueError, match="motion_model"):  # a FAB-MAP setting Algorithm 1 cannot honour
         ScenarioConfig.from_preset("tiny", motion_model=True)
 
@@ -69,7 +75,7 @@ def test_second_build_hits_the_cache(built):
         assert np.array_equal(getattr(a, name), getattr(c, name)), name
     assert c.college is None and c.college_bags is None and a.college_bags.n_images == len(a.college)
     assert a.sources == b.sources and set(a.sources) == {"repository", "route", "college"}
-    assert b.timings["world"] < 5 and b.timings["total"] >= b.timings["vision"]
+    assert b.timings["total"] < 10
 
 
 def test_from_images_equals_build_on_the_same_images(built):
@@ -123,14 +129,16 @@ def test_pool_built_in_a_spawned_process_loads_memory_mapped(built):
         pool.get(5)
     with pytest.raises(ValueError, match="workers"):
         build_scenarios("tiny", [0], workers=0, cache=root)
-    # a seed that fails (a vocabulary larger than its descriptors) is named in the error
-    with pytest.raises(RuntimeError, match=r"seeds \[0\].*vocab_size=100000"):
-        build_scenarios("tiny", [0], workers=1, cache=root, progress=False, vocab_size=100_000)
+    # a journey that fails (more district kinds than its split has) is named in the error; the
+    # shared repository does not depend on the journeys' settings
+    with pytest.raises(RuntimeError, match=r"seeds \[2000\].*journey_kinds=8"):
+        build_scenarios("tiny", [2000], workers=1, cache=root, progress=False, journey_kinds=8)
 
 
 def test_splits_and_resolve_seeds():
     assert SPLITS["train"] == tuple(range(16)) and SPLITS["heldout"] == tuple(range(1000, 1016))
-    assert not set(SPLITS["train"]) & set(SPLITS["heldout"])
+    assert SPLITS["unseen"] == tuple(range(2000, 2016))
+    assert not set(SPLITS["train"]) & set(SPLITS["heldout"]) and not set(SPLITS["heldout"]) & set(SPLITS["unseen"])
     assert resolve_seeds("train") == SPLITS["train"] and resolve_seeds("heldout") == SPLITS["heldout"]
     assert resolve_seeds("3-6") == (3, 4, 5, 6) and resolve_seeds("7") == (7,) and resolve_seeds(" 2-2 ") == (2,)
     assert resolve_seeds("0,5,9-10") == (0, 5, 9, 10)

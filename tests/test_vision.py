@@ -290,10 +290,12 @@ def test_world_source_key_follows_the_world_version(monkeypatch):
     from selfhelp_env.vision import world_source_key
     from selfhelp_env.world import WorldConfig, imageset
 
-    wc = WorldConfig.from_preset("tiny")
-    before = world_source_key("citycentre", wc, 0)
-    assert before == world_source_key("citycentre", wc, 0)
-    assert before != world_source_key("citycentre", wc, 1)
-    assert before != world_source_key("urban", wc, 0)
-    monkeypatch.setattr(imageset, "WORLD_VERSION", imageset.WORLD_VERSION + "-changed")
-    assert world_source_key("citycentre", wc, 0) != before
+    for wc, version in ((WorldConfig.from_preset("tiny", layout="towns"), "WORLD_VERSION"),
+                        (WorldConfig.from_preset("tiny"), "JOURNEYS_VERSION")):
+        before = world_source_key("citycentre", wc, 0)
+        assert before == world_source_key("citycentre", wc, 0)
+        assert before != world_source_key("citycentre", wc, 1)
+        assert before != world_source_key("college", wc, 0)
+        with monkeypatch.context() as m:
+            m.setattr(imageset, version, getattr(imageset, version) + "-changed")
+            assert world_source_key("citycentre", wc, 0) != before

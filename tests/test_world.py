@@ -1,4 +1,5 @@
-"""Tests of the simulated camera world (tiny preset only)."""
+"""Tests of the simulated camera world (tiny preset only): the journeys world (world v3, the default)
+and the earlier worlds (``layout="towns"``, world-v4, and ``layout="legacy"``)."""
 
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ import numpy as np
 import pytest
 
 from selfhelp_env.cache import Cache
-from selfhelp_env.world import THEMES, WORLD_NAMES, ImageSet, WorldConfig, build_world, render_world
+from selfhelp_env.world import THEMES, WORLD_NAMES, ImageSet, WorldConfig, build_world, render_shard, render_world
 from selfhelp_env.world import towns
 from selfhelp_env.world.groundtruth import pose_pairs
 from selfhelp_env.world.styles import load_table
@@ -23,6 +24,11 @@ from selfhelp_env.world.grid import ground_truth
 @pytest.fixture(scope="module")
 def tiny() -> WorldConfig:
     return WorldConfig.from_preset("tiny")
+
+
+@pytest.fixture(scope="module")
+def tiny_towns() -> WorldConfig:
+    return WorldConfig.from_preset("tiny", layout="towns")
 
 
 @pytest.fixture(scope="module")
@@ -37,7 +43,8 @@ def route(tiny, route_cache) -> ImageSet:
 
 @pytest.fixture(scope="module")
 def worlds(tiny, route_cache) -> dict:
-    return {n: render_world(n, tiny, 0, cache=Cache(route_cache)) for n in ("urban", "college")}
+    """The first repository shard and the college set of the tiny journeys world."""
+    return {"urban": render_shard(tiny, 0, cache=Cache(route_cache)), "college": render_world("college", tiny, 0, cache=Cache(route_cache))}
 
 
 @pytest.fixture(scope="module")
@@ -67,7 +74,9 @@ def test_imageset_contract(route, tiny):
     assert route.passes.dtype == np.int64 and route.passes.min() == 0 and route.passes.max() >= 1
     assert route.sections.min() == 0 and route.sections.max() == tiny.n_sections - 1
     assert np.all(np.diff(route.sections) >= 0)
-    assert set(route.styles) <= set(load_table().names)
+    table = load_table(layout="journeys")
+    assert set(route.kinds) <= set(table.names) and len(set(route.kinds)) == tiny.journey_kinds
+    assert set(route.styles) == {table.family(k) for k in route.kinds}
     assert route.gt_pairs.ndim == 2 and route.gt_pairs.shape[1] == 2 and route.gt_pairs.dtype == np.int64
     assert len(route.gt_pairs) > 0
 
@@ -104,14 +113,38 @@ def test_ground_truth_pairs(route, tiny):
     assert int(expect.sum()) == len(route.gt_pairs)
 
 
-def test_revisits_in_every_district_of_the_route(route, tiny):
+def test_journey_loop_closures_within_and_across_sections(route, tiny):
+    # every district of the journey and every section has queries with a (tolerant) true match;
+    # some true matches are in the same section, some in an earlier one
+    has = np.zeros(len(route), bool)
+    has[route.tolerant_pairs[:, 0]] = True
+    assert np.all(np.bincount(route.sections[has], minlength=tiny.n_sections) > 0)
+    assert set(route.kinds[route.tolerant_pairs[:, 0]].tolist()) == set(route.kinds.tolist())
+    i, j = route.tolerant_pairs[:, 0], route.tolerant_pairs[:, 1]
+    assert np.any(route.sections[i] == route.sections[j]) and np.any(route.sections[i] > route.sections[j])
+    # revisits are offset: not pixel copies of the first visit; later days in other light
+    a, b = route.gt_pairs[0]
+    assert np.linalg.norm(route.positions[a, :2] - route.positions[b, :2]) > 0.0
+    assert not np.array_equal(route.images[a], route.images[b])
+    from selfhelp_env.world.journeys import journey_layout, journey_plan
+
+    table = load_table(layout="journeys")
+    lay = journey_layout(tiny, table, 0)
+    plan = journey_plan(tiny, table, 0)
+    first = {d: plan.schedule.index(d) for d in set(plan.schedule)}
+    for t, d in enumerate(plan.schedule):
+        day = lay.light[lay.sections == t]
+        assert np.all(day == day[0]) and (day[0] == 0) == (t == first[d])
+
+
+def test_revisits_in_every_district_of_the_towns_route(tiny_towns):
     # world v2: the drive circles a block and re-drives a street of it every one or two blocks, so
     # every scheduled style's district (not every section) has loop closures
-    sched = towns.route_styles(tiny, load_table())
+    route = build_world("citycentre", tiny_towns, 0)
+    sched = towns.route_styles(tiny_towns, load_table())
     revisit_styles = set(route.styles[route.gt_pairs[:, 0]].tolist())
     assert len(revisit_styles) >= 2 and revisit_styles <= set(sched)
     assert route.passes.max() >= 1
-    # revisits are offset and in other light: not pixel copies of the first visit
     i, j = route.gt_pairs[0]
     assert np.linalg.norm(route.positions[i, :2] - route.positions[j, :2]) > 0.0
     assert not np.array_equal(route.images[i], route.images[j])
@@ -170,7 +203,7 @@ def test_legacy_world_themes(stats_sets, legacy):
     assert len(set(urban.themes) & {"brick", "modern", "plaster", "shops"}) >= 2
     from selfhelp_env.world.legacy.layout import make_layout
 
-    blocks = {THEMES[t] for t in np.unique(make_layout("urban", WorldConfig.from_preset("tiny"), 0).themes)}
+    blocks = {THEMES[t] for t in np.unique(make_layout("urban", WorldConfig.from_preset("tiny", layout="legacy"), 0).themes)}
     assert blocks == {"brick", "modern", "plaster", "shops", "park", "plaza"}
     assert np.array_equal(urban.styles, urban.themes)  # legacy: the styles are the themes
     for s in (urban, college):
@@ -182,7 +215,8 @@ def test_legacy_world_themes(stats_sets, legacy):
     # the legacy world has its own cache key (and is what the first results were rendered from)
     from selfhelp_env.world import world_key
 
-    assert world_key("urban", legacy, 0) != world_key("urban", WorldConfig.from_preset("tiny", n_urban=24, n_college=12), 0)
+    assert world_key("urban", legacy, 0) != world_key("urban", WorldConfig.from_preset("tiny", layout="towns", n_urban=24,
+                                                                                   n_college=12), 0)
 
 
 @pytest.mark.xdist_group("legacy_worlds")  # one worker builds stats_sets
@@ -217,11 +251,15 @@ def test_cache_round_trip(tiny, tmp_path, monkeypatch):
         (lambda c: WorldConfig.from_preset("tiny", height=0), "height"),
         (lambda c: WorldConfig.from_preset("tiny", width=160.5), "width"),
         (lambda c: WorldConfig.from_preset("tiny", n_citycentre=3), "n_citycentre"),
-        (lambda c: render_world("urban", c, -1), "seed"),
+        (lambda c: render_world("citycentre", c, -1), "seed"),
+        (lambda c: render_world("urban", c, 0), "urban"),  # the journeys world's repository is sharded
+        (lambda c: render_shard(c, 2), "shard"),
+        (lambda c: WorldConfig.from_preset("tiny", journey_kinds=0), "journey_kinds"),
+        (lambda c: WorldConfig.from_preset("tiny", shard_size=4), "shard_size"),
     ],
 )
 def test_bad_arguments_raise_value_error(tiny, call, arg):
-    with pytest.raises(ValueError, match=rf"\b{arg}="):
+    with pytest.raises(ValueError, match=rf"\b{arg}=|{arg}'s repository|world's repository"):
         call(tiny)
 
 
@@ -278,9 +316,10 @@ def test_sheet_cli(tmp_path, route, worlds, route_cache):
     assert main(["sheet", "--world", "nowhere", "--out", str(out)]) == 2
     per = tmp_path / "styles.png"
     assert main(["sheet", "--world", "urban", "--preset", "tiny", "--per-style", "--out", str(per),
-                 "--cache-dir", str(route_cache)]) == 0
+                 "--cache-dir", str(route_cache)]) == 0  # shard 0 of the repository, a row per district kind
     img = cv2.imread(str(per))
-    assert img.shape[0] > len(set(worlds["urban"].styles)) * 120  # a row per style
+    assert img.shape[0] > len(set(worlds["urban"].kinds)) * 120
+    assert main(["sheet", "--world", "urban", "--shard", "9", "--preset", "tiny", "--out", str(per), "--no-cache"]) == 2
 
 
 def test_sheet_refuses_an_unknown_extension_before_rendering(tmp_path, capsys, monkeypatch):
@@ -321,14 +360,14 @@ def test_style_table_has_distinct_styles():
 
 def test_repository_style_mixture_follows_the_weights():
     table = load_table()
-    cfg = WorldConfig.from_preset("small")
+    cfg = WorldConfig.from_preset("small", layout="towns")
     lay = towns.make_layout("urban", cfg, 0, table)
     w = np.array([table.repository_weights[s] for s in table.names])
     share = np.array([(lay.image_styles == s).mean() for s in table.names])
     assert np.all(np.abs(share - w / w.sum()) < 0.03), dict(zip(table.names, share.round(3)))
     route = set(towns.route_styles(cfg, table))
     assert np.isin(lay.image_styles, list(route)).mean() < 0.5  # the route's styles are a minority
-    other = WorldConfig.from_preset("small", repository_weights={"docks": 3.0, "business": 1.0})
+    other = WorldConfig.from_preset("small", layout="towns", repository_weights={"docks": 3.0, "business": 1.0})
     lay2 = towns.make_layout("urban", other, 0, table)
     assert set(lay2.image_styles) == {"docks", "business"}
     assert abs((lay2.image_styles == "docks").mean() - 0.75) < 0.03
@@ -336,7 +375,7 @@ def test_repository_style_mixture_follows_the_weights():
 
 def test_route_sections_follow_the_schedule():
     table = load_table()
-    cfg = WorldConfig.from_preset("small", route_schedule=("suburban", "docks"))
+    cfg = WorldConfig.from_preset("small", layout="towns", route_schedule=("suburban", "docks"))
     lay = towns.make_layout("citycentre", cfg, 0, table)
     sched = towns.route_styles(cfg, table)
     assert sched == ("suburban",) * 5 + ("docks",) * 5
@@ -347,7 +386,8 @@ def test_route_sections_follow_the_schedule():
     for style in ("suburban", "docks"):  # every district has loop closures
         assert np.any(lay.image_styles[lay.gt_pairs[:, 0]] == style)
     with pytest.raises(ValueError, match="route_schedule="):
-        render_world("citycentre", WorldConfig.from_preset("tiny", route_schedule=("atlantis",)), 0, cache=Cache(enabled=False))
+        render_world("citycentre", WorldConfig.from_preset("tiny", layout="towns", route_schedule=("atlantis",)), 0,
+                     cache=Cache(enabled=False))
 
 
 def test_revisits_see_other_parked_cars(tiny):
@@ -383,7 +423,7 @@ def test_a_new_style_is_asset_files_only(tmp_path):
     table["route_schedule"] = ["toyland"]
     path = tmp_path / "styles.json"
     path.write_text(json.dumps(table))
-    cfg = WorldConfig.from_preset("tiny", style_table=str(path), n_urban=6, width=96, height=72)
+    cfg = WorldConfig.from_preset("tiny", layout="towns", style_table=str(path), n_urban=6, width=96, height=72)
     s = render_world("urban", cfg, 0, cache=Cache(enabled=False))
     assert set(s.styles) == {"toyland"} and set(s.themes) == {"toys"}
     red = (s.images[..., 0] > 150) & (s.images[..., 1] < 60) & (s.images[..., 2] < 60)
@@ -463,6 +503,7 @@ def test_texture_share_keeps_the_first_instances_and_is_checked():
     assert 1 <= len(legacy_few) < len(legacy_all)
     assert all(np.array_equal(a, b) for a, b in zip(legacy_few, legacy_all))
     assert WorldConfig.from_preset("tiny").texture_share == 0.25 and WorldConfig().texture_share == 1.0
+    assert WorldConfig.from_preset("tiny", layout="towns").texture_share == 0.25
     for bad in (0, 0.0, 1.5, -1.0, "0.5"):
         with pytest.raises(ValueError, match="texture_share"):
             WorldConfig(texture_share=bad)

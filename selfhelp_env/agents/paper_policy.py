@@ -109,12 +109,13 @@ def check_env_args(args: argparse.Namespace) -> dict[str, Any]:
 
 def prebuild(env_kwargs: dict[str, Any], scenario_seeds: list[int]) -> None:
     """Load or build each scenario once with a progress bar (the env then finds it in memory)."""
-    from selfhelp_env.envs._backend import get_backend
+    from selfhelp_env.envs._backend import EARLIER_WORLD, get_backend
 
     for s in scenario_seeds:
         print(f"scenario {env_kwargs['source']}/{env_kwargs['preset']} seed {s}: loading (building on a cold cache)",
               file=sys.stderr, flush=True)
-        get_backend(env_kwargs["source"], env_kwargs["preset"], int(s), env_kwargs.get("cache_dir"), progress=True)
+        get_backend(env_kwargs["source"], env_kwargs["preset"], int(s), env_kwargs.get("cache_dir"), progress=True,
+                    world=EARLIER_WORLD)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

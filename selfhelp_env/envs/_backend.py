@@ -13,9 +13,11 @@ images (rendering only) and the vocabulary size (to normalise perplexities). Two
 :meth:`~selfhelp_env.scenario.Scenario.pool` entries (memory-mapped, no images), ``"folder"`` is
 one scenario from the robot's own image folders (:func:`folder_backend`).
 
-Backends are keyed by ``(source, preset, scenario_seed, cache root)`` in a process-level dict, so
-environments created in spawned vector-env workers each load their own copy (from the disk cache)
-instead of receiving it by pickle.
+Backends are keyed by ``(source, preset, scenario_seed, cache root, world)`` in a process-level
+dict, so environments created in spawned vector-env workers each load their own copy (from the
+disk cache) instead of receiving it by pickle. ``world`` holds ``WorldConfig`` overrides: v0 and v1
+run on the world they were measured on, :data:`EARLIER_WORLD` (world-v4, a repository per
+scenario seed).
 """
 
 from __future__ import annotations
@@ -36,17 +38,26 @@ log = logging.getLogger(__name__)
 SOURCES = ("scenario", "synthetic")
 #: sources of SamplingSet-v1 (``"folder"``: the robot's own images, see :func:`folder_backend`)
 POOL_SOURCES = ("scenario", "synthetic", "folder")
+#: The world of SamplingSet-v0 and -v1 (``WorldConfig`` overrides): world-v4, the world their
+#: budgets, costs and results were measured on.
+EARLIER_WORLD: dict[str, Any] = {"layout": "towns"}
 
 
+def _world_items(world: dict[str, Any] | None) -> tuple:
+    return tuple(sorted((world or {}).items()))
 
-def synthetic_sizes(preset: str) -> tuple[int, int, int, int, int]:
-    """``(route images, repository images, sections, topics, vocabulary)`` of ``preset`` for
-    ``source="synthetic"``, read from the stage configs' presets (the one source of sizes)."""
+
+def synthetic_sizes(preset: str, world: dict[str, Any] | None = None) -> tuple[int, int, int, int, int]:
+    """``(route images, repository images, sections, topics, vocabulary)`` of ``preset`` (with the
+    ``WorldConfig`` overrides ``world``) for ``source="synthetic"``, read from the stage configs'
+    presets (the one source of sizes)."""
     from selfhelp_env.topics import TopicConfig
     from selfhelp_env.vision import VisionConfig
     from selfhelp_env.world import WorldConfig
 
-    w, v, t = (c.from_preset(_config.check_preset(preset)) for c in (WorldConfig, VisionConfig, TopicConfig))
+    preset = _config.check_preset(preset)
+    w = WorldConfig.from_preset(preset, **(world or {}))
+    v, t = VisionConfig.from_preset(preset), TopicConfig.from_preset(preset)
     return w.n_citycentre, w.n_urban, w.n_sections, t.n_topics, v.vocab_size
 
 
@@ -103,19 +114,22 @@ def get_backend(
     scenario_seed: int,
     cache_dir: str | os.PathLike | None = None,
     progress: bool = False,
+    world: dict[str, Any] | None = None,
 ) -> EnvBackend:
-    """The process-wide backend for these arguments (built or loaded on first use)."""
+    """The process-wide backend for these arguments (built or loaded on first use); ``world``:
+    ``WorldConfig`` overrides (e.g. :data:`EARLIER_WORLD`)."""
     _config.check_choice("source", source, SOURCES)
     _config.check_preset(preset)
     _config.check_int("scenario_seed", scenario_seed, 0)
-    key = (source, preset, int(scenario_seed), _cache_root(cache_dir) if source == "scenario" else None)
+    key = (source, preset, int(scenario_seed), _cache_root(cache_dir) if source == "scenario" else None,
+           _world_items(world))
     with _LOCK:
         hit = _BACKENDS.get(key)
         if hit is None:
             if source == "synthetic":
-                hit = synthetic_backend(preset, scenario_seed)
+                hit = synthetic_backend(preset, scenario_seed, world)
             else:
-                hit = scenario_backend(preset, scenario_seed, cache_dir, progress=progress)
+                hit = scenario_backend(preset, scenario_seed, cache_dir, progress=progress, world=world)
             _BACKENDS[key] = hit
     return hit
 
@@ -126,9 +140,9 @@ def clear_backends() -> None:
         _BACKENDS.clear()
 
 
-def synthetic_backend(preset: str, scenario_seed: int) -> EnvBackend:
+def synthetic_backend(preset: str, scenario_seed: int, world: dict[str, Any] | None = None) -> EnvBackend:
     """A structured random backend with the preset's sizes (see the module docstring)."""
-    n_route, n_repo, n_sections, n_topics, vocab = synthetic_sizes(preset)
+    n_route, n_repo, n_sections, n_topics, vocab = synthetic_sizes(preset, world)
     arrays = EvolutionArrays.synthetic(
         n_route=n_route, n_repository=n_repo, n_sections=n_sections, n_themes=4, seed=scenario_seed
     )
@@ -140,12 +154,13 @@ def synthetic_backend(preset: str, scenario_seed: int) -> EnvBackend:
 
 
 def scenario_backend(
-    preset: str, scenario_seed: int, cache_dir: str | os.PathLike | None = None, progress: bool = False
+    preset: str, scenario_seed: int, cache_dir: str | os.PathLike | None = None, progress: bool = False,
+    world: dict[str, Any] | None = None,
 ) -> EnvBackend:
     """Load (or build, on a cold cache) the full simulated scenario and take what the env needs."""
     from selfhelp_env.scenario import Scenario, ScenarioConfig  # heavy: only when asked for
 
-    config = ScenarioConfig.from_preset(preset, seed=scenario_seed)
+    config = ScenarioConfig.from_preset(preset, seed=scenario_seed, **{f"world__{k}": v for k, v in (world or {}).items()})
     log.info("loading scenario %s seed %d (building on a cold cache)", preset, scenario_seed)
     sc = Scenario.build(config, cache=cache_dir, progress=progress, college=False)  # the env never reads it
     return _from_scenario(sc, f"scenario/{preset}/seed{scenario_seed}")
@@ -176,6 +191,7 @@ def get_pool(
     cache_dir: str | os.PathLike | None = None,
     progress: bool = False,
     folders: dict[str, Any] | None = None,
+    world: dict[str, Any] | None = None,
 ) -> dict[int, EnvBackend]:
     """The backends of a scenario pool, ``{seed: backend}`` in the order of ``seeds``.
 
@@ -190,20 +206,21 @@ def get_pool(
 
     _config.check_choice("source", source, POOL_SOURCES)
     if source == "folder":
-        return {0: folder_backend(preset, cache_dir=cache_dir, progress=progress, **(folders or {}))}
+        return {0: folder_backend(preset, cache_dir=cache_dir, progress=progress, world=world, **(folders or {}))}
     if folders:
         raise ValueError(f"repository/route/college folders are only read with source='folder', not source={source!r}")
     seeds = resolve_seeds(seeds)
     if source == "synthetic":
-        return {s: get_backend(source, preset, s) for s in seeds}
+        return {s: get_backend(source, preset, s, world=world) for s in seeds}
     root = _cache_root(cache_dir)
     with _LOCK:
-        out = {s: _BACKENDS.get(("pool", preset, s, root)) for s in seeds}
+        out = {s: _BACKENDS.get(("pool", preset, s, root, _world_items(world))) for s in seeds}
     missing = [s for s, b in out.items() if b is None]
     if missing:
         from selfhelp_env.scenario import Scenario
 
-        pool = Scenario.pool(preset, missing, cache=cache_dir, progress=progress)  # builds what is missing
+        pool = Scenario.pool(preset, missing, cache=cache_dir, progress=progress,  # builds what is missing
+                             **{f"world__{k}": v for k, v in (world or {}).items()})
         for s in missing:
             e = pool.get(s)
             out[s] = EnvBackend(e.arrays, np.asarray(e.route_theta, dtype=np.float64),
@@ -211,7 +228,7 @@ def get_pool(
                                 f"pool/{preset}/seed{s}")
         with _LOCK:
             for s in missing:
-                _BACKENDS[("pool", preset, s, root)] = out[s]
+                _BACKENDS[("pool", preset, s, root, _world_items(world))] = out[s]
     return out
 
 
@@ -222,13 +239,14 @@ def folder_backend(
     college: Any = None,
     cache_dir: str | os.PathLike | None = None,
     progress: bool = False,
+    world: dict[str, Any] | None = None,
 ) -> EnvBackend:
     """A backend from the robot's own images (issue 14, contract C3): ``repository`` and ``route``
     (with its ground truth) are image folders or ready ``ImageSet`` objects, read by
     :func:`selfhelp_env.world.folder.load_collections` at the preset's image size and route
     sections; everything after reading is :meth:`Scenario.from_images` (cached on disk by the
     images' content). Folders given by path are loaded once per process."""
-    from selfhelp_env.scenario import Scenario, ScenarioConfig
+    from selfhelp_env.scenario import FOLDER_OVERRIDES, Scenario, ScenarioConfig
     from selfhelp_env.world.folder import load_collections
 
     _config.check_preset(preset)
@@ -238,12 +256,13 @@ def folder_backend(
     key = None
     if all(v is None or isinstance(v, (str, os.PathLike)) for v in given):
         key = ("folder", preset, *(None if v is None else os.path.abspath(os.fspath(v)) for v in given),
-               _cache_root(cache_dir))
+               _cache_root(cache_dir), _world_items(world))
         with _LOCK:
             hit = _BACKENDS.get(key)
         if hit is not None:
             return hit
-    config = ScenarioConfig.from_preset(preset, seed=0)
+    config = ScenarioConfig.from_preset(preset, seed=0, **{**FOLDER_OVERRIDES,
+                                                           **{f"world__{k}": v for k, v in (world or {}).items()}})
     sets = load_collections(config.world, repository, route, college, progress=progress)
     sc = Scenario.from_images(config, sets["repository"], sets["route"], college=sets["college"], cache=cache_dir,
                               progress=progress)

@@ -12,7 +12,7 @@ import numpy as np
 from gymnasium import spaces
 
 from selfhelp_env import _config
-from selfhelp_env.envs._backend import SOURCES, EnvBackend, get_backend
+from selfhelp_env.envs._backend import EARLIER_WORLD, SOURCES, EnvBackend, get_backend
 from selfhelp_env.envs._common import check_action, cycle_sizes, index_list
 from selfhelp_env.evolution import SamplingSetEvolution
 
@@ -223,7 +223,8 @@ class SamplingSetEnv(gym.Env):
     # -- scenario attachment (not pickled) --------------------------------------------------
 
     def _attach(self) -> None:
-        self._backend: EnvBackend = get_backend(self.source, self.preset, self.scenario_seed, self.cache_dir)
+        self._backend: EnvBackend = get_backend(self.source, self.preset, self.scenario_seed, self.cache_dir,
+                                                world=EARLIER_WORLD)
         n_sec = self._backend.arrays.n_sections
         if self.n_cycles > n_sec:
             raise ValueError(

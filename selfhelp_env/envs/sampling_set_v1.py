@@ -15,7 +15,7 @@ from gymnasium import spaces
 
 from selfhelp_env import _config
 from selfhelp_env.envs import _metrics
-from selfhelp_env.envs._backend import POOL_SOURCES, EnvBackend, get_pool
+from selfhelp_env.envs._backend import EARLIER_WORLD, POOL_SOURCES, EnvBackend, get_pool
 from selfhelp_env.envs._common import check_action, cycle_sizes, index_list
 from selfhelp_env.evolution import SamplingSetEvolution
 
@@ -229,7 +229,7 @@ class SamplingSetV1Env(gym.Env):
         if obj.source != "folder":
             from selfhelp_env.world import WorldConfig
 
-            n_sec = WorldConfig.from_preset(obj.preset).n_sections
+            n_sec = WorldConfig.from_preset(obj.preset, **EARLIER_WORLD).n_sections
             if obj.n_cycles > n_sec:
                 raise ValueError(f"n_cycles={obj.n_cycles} exceeds the {obj.preset} route's {n_sec} sections; "
                                  f"allowed: 1..{n_sec}")
@@ -281,7 +281,8 @@ class SamplingSetV1Env(gym.Env):
     # -- pool attachment (not pickled) -----------------------------------------------------
 
     def _attach(self) -> None:
-        pool = get_pool(self.source, self.preset, self.scenario_seeds, self.cache_dir, folders=self._folders)
+        pool = get_pool(self.source, self.preset, self.scenario_seeds, self.cache_dir, folders=self._folders,
+                        world=EARLIER_WORLD)
         self._pool: dict[int, _Scenario] = {}
         topics = set()
         for s, b in pool.items():

@@ -340,11 +340,13 @@ def run_experiment(
     Every argument and location is checked before any work; ``out`` is created only at the end."""
     from selfhelp_env.experiment.figdata import make_figures
     from selfhelp_env.experiment.report import render_report
-    from selfhelp_env.scenario import ScenarioConfig, resolve_seeds
+    from selfhelp_env.scenario import FOLDER_OVERRIDES, ScenarioConfig, resolve_seeds
 
     _config.check_preset(preset)
     seeds = list(resolve_seeds(seeds))
     folders = check_folders(folders)
+    if folders:  # image folders keep the earlier world's sizes and ground-truth rule
+        overrides = {**FOLDER_OVERRIDES, **(overrides or {})}
     out = _config.check_output_dir("out", out)
     if not isinstance(cache, Cache):
         cache = as_cache(_config.check_cache_dir("cache", cache))

@@ -13,8 +13,10 @@ import numpy as np
 from selfhelp_env import _config
 from selfhelp_env.cache import Cache, as_cache
 from selfhelp_env.evolution import EvolutionArrays, EvolutionConfig, SamplingSetEvolution
+from selfhelp_env.scenario.arrays import fabmap_arrays, topic_arrays
 from selfhelp_env.scenario.config import SCENARIO_VERSION, WORLD_ROLES, ScenarioConfig, world_sources
 from selfhelp_env.scenario.entry import PoolEntry, image_styles
+from selfhelp_env.scenario.repository import build_repository, repository_key
 
 if TYPE_CHECKING:
     from selfhelp_env.fabmap import ChowLiuTree, FabMap
@@ -92,6 +94,9 @@ class Scenario:
             vocab_size=int(self.vocabulary.size),
             route_styles=image_styles(self.route),
             repo_styles=image_styles(self.repository),
+            route_kinds=np.asarray(self.route.kinds).astype(str),
+            repo_kinds=np.asarray(self.repository.kinds).astype(str),
+            repository=repository_key(self.config) if self.config.world.shared_repository else "",
         )
 
     @classmethod
@@ -118,6 +123,8 @@ class Scenario:
             raise ValueError(f"config={config!r} must be a ScenarioConfig")
         _config.check_choice("college", college, (True, False))
         cache = as_cache(cache)
+        if config.world.shared_repository:
+            return cls._journey(config, cache, progress, college)
         t, c = time.perf_counter(), time.process_time()
         names = [n for r, n in WORLD_ROLES.items() if college or r != "college"]
         worlds = {n: wd.render_world(n, config.world, config.seed, cache=cache, progress=progress) for n in names}
@@ -128,6 +135,39 @@ class Scenario:
         scn.timings["total"] += world_s
         scn.timings["total_cpu"] += world_cpu
         return scn
+
+    @classmethod
+    def _journey(cls, config: ScenarioConfig, cache: Cache, progress: bool, college: bool) -> "Scenario":
+        """A journey of the shared repository (world v3): the repository built or loaded once, the
+        journey's pool entry (its arrays), its route and bags from the cache."""
+        from selfhelp_env import fabmap as fm
+        from selfhelp_env import vision as vs
+        from selfhelp_env import world as wd
+        from selfhelp_env.scenario.pool import load_entry  # the pool module builds on this one
+
+        t, c = time.perf_counter(), time.process_time()
+        repository = build_repository(config, cache, progress=progress)
+        entry = load_entry(config, cache, progress=progress)
+        world = config.world
+        sources = world_sources(config)
+        route = wd.render_world("citycentre", world, config.seed, cache=cache, progress=progress)
+        route_bags = vs.build_bags(route, repository.vocabulary, config.vision, cache, source_key=sources["route"])
+        college_set = college_bags = None
+        if college:
+            college_set = wd.render_world("college", world, world.repository_seed, cache=cache, progress=progress)
+            college_bags = vs.build_bags(college_set, repository.vocabulary, config.vision, cache,
+                                         source_key=sources["college"])
+        arrays = entry.arrays
+        wall, cpu = time.perf_counter() - t, time.process_time() - c
+        return cls(config=config, repository=repository.image_set(), college=college_set, route=route,
+                   vocabulary=repository.vocabulary, repo_bags=repository.bags, college_bags=college_bags,
+                   route_bags=route_bags, lda=repository.lda, repo_theta=repository.theta,
+                   route_theta=np.asarray(entry.route_theta), retrieval=repository.retrieval, tree=repository.tree,
+                   fabmap=fm.FabMap(repository.tree, config.fabmap),
+                   route_repo_log_perplexity=arrays.route_repo_log_perplexity,
+                   repo_route_log_perplexity=arrays.repo_route_log_perplexity,
+                   route_repo_loglik=arrays.route_repo_loglik, route_loc_loglik=arrays.route_loc_loglik,
+                   sources=sources, timings={"total": wall, "total_cpu": cpu}, cache=cache)
 
     @classmethod
     def from_images(
@@ -193,15 +233,9 @@ class Scenario:
         key_topics = _config.config_key("scenario-topics", base_key, tc)
 
         def build_topic_arrays():
-            route_theta = lda.transform(route_bags.counts, n_iter=tc.fold_in_iter, seed=tc.seed)
-            route_model = tp.RetrievalModel(lda.topic_word_, route_theta, route_bags.counts, lam=tc.lam, mu=tc.mu)
-            return {
-                "route_theta": route_theta,
-                "route_repo_log_perplexity": retrieval.log_perplexity(route_bags.counts),
-                "repo_route_log_perplexity": route_model.log_perplexity(repo_bags.counts),
-            }, {}
+            return topic_arrays(lda, retrieval, route_bags.counts, repo_bags.counts, tc), {}
 
-        topic_arrays, _ = timed("topics", lambda: cache.get_or_build("scenario-arrays", key_topics, build_topic_arrays))
+        topic_part, _ = timed("topics", lambda: cache.get_or_build("scenario-arrays", key_topics, build_topic_arrays))
 
         # FAB-MAP: Chow-Liu tree on the repository; likelihood matrices
         repo_bin, route_bin = repo_bags.binary(), route_bags.binary()
@@ -211,12 +245,9 @@ class Scenario:
         key_fab = _config.config_key("scenario-fabmap", base_key, fc)
 
         def build_fab_arrays():
-            return {
-                "route_repo_loglik": fab.loglik_matrix(route_bin, repo_bin),
-                "route_loc_loglik": fab.loglik_matrix(route_bin, route_bin),
-            }, {}
+            return fabmap_arrays(fab, route_bin, repo_bin), {}
 
-        fab_arrays, _ = timed("fabmap", lambda: cache.get_or_build("scenario-arrays", key_fab, build_fab_arrays))
+        fab_part, _ = timed("fabmap", lambda: cache.get_or_build("scenario-arrays", key_fab, build_fab_arrays))
         timings["total"] = time.perf_counter() - t_all
         timings["total_cpu"] = sum(v for k, v in timings.items() if k.endswith("_cpu"))
         log.info("scenario %s seed %d: %s", config.preset, config.seed,
@@ -233,13 +264,13 @@ class Scenario:
             route_bags=route_bags,
             lda=lda,
             repo_theta=f64(lda.doc_topic_),
-            route_theta=f64(topic_arrays["route_theta"]),
+            route_theta=f64(topic_part["route_theta"]),
             retrieval=retrieval,
             tree=tree,
-            route_repo_log_perplexity=f64(topic_arrays["route_repo_log_perplexity"]),
-            repo_route_log_perplexity=f64(topic_arrays["repo_route_log_perplexity"]),
-            route_repo_loglik=f64(fab_arrays["route_repo_loglik"]),
-            route_loc_loglik=f64(fab_arrays["route_loc_loglik"]),
+            route_repo_log_perplexity=f64(topic_part["route_repo_log_perplexity"]),
+            repo_route_log_perplexity=f64(topic_part["repo_route_log_perplexity"]),
+            route_repo_loglik=f64(fab_part["route_repo_loglik"]),
+            route_loc_loglik=f64(fab_part["route_loc_loglik"]),
             fabmap=fab,
             sources=sources,
             timings=timings,

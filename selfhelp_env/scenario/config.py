@@ -18,10 +18,15 @@ if TYPE_CHECKING:  # the stage packages import OpenCV and faiss; they are loaded
 #: Version of the scenario arrays' layout and content (part of every scenario cache key).
 SCENARIO_VERSION = "2"
 
+#: ``ScenarioConfig.from_preset`` overrides for image folders (the robot's own images): the sizes,
+#: route sections and ground-truth rule of the earlier world (``layout="towns"``: 10 route sections
+#: on ``small`` and ``paper``, the paper's City Centre split), whatever the default world.
+FOLDER_OVERRIDES: dict[str, Any] = {"world__layout": "towns"}
+
 #: The scenario's image sets (roles) and the simulated world that provides each.
 WORLD_ROLES: dict[str, str] = {"repository": "urban", "route": "citycentre", "college": "college"}
 
-__all__ = ["SCENARIO_VERSION", "WORLD_ROLES", "ScenarioConfig", "world_sources"]
+__all__ = ["FOLDER_OVERRIDES", "SCENARIO_VERSION", "WORLD_ROLES", "ScenarioConfig", "world_sources"]
 
 _PARTS = ("world", "vision", "topics", "fabmap", "evolution")
 
@@ -102,22 +107,35 @@ class ScenarioConfig:
                         f"write it as {owners[0]}__{key}=..."
                     )
                 per_part[owners[0]][key] = value
-        # the scenario seed seeds the vocabulary and the Gibbs chain unless given explicitly
-        per_part["vision"].setdefault("seed", int(seed))
-        per_part["topics"].setdefault("seed", int(seed))
-        parts = {}
+        parts: dict[str, Any] = {}
         for p in _PARTS:
-            if p in whole:
-                if per_part[p]:
-                    raise ValueError(f"override {p}= and {p} fields {sorted(per_part[p])} together; give one")
-                parts[p] = whole[p]
-            else:
-                parts[p] = classes[p].from_preset(preset, **per_part[p])
+            if p in whole and per_part[p]:
+                raise ValueError(f"override {p}= and {p} fields {sorted(per_part[p])} together; give one")
+        parts["world"] = whole.get("world") or classes["world"].from_preset(preset, **per_part["world"])
+        world = parts["world"]
+        # the vocabulary and the Gibbs chain are seeded by the scenario seed, or by the repository
+        # seed when every journey shares the repository, unless given explicitly; Algorithm 1
+        # runs one cycle per route section unless told otherwise
+        shared_seed = int(world.repository_seed) if getattr(world, "shared_repository", False) else int(seed)
+        per_part["vision"].setdefault("seed", shared_seed)
+        per_part["topics"].setdefault("seed", shared_seed)
+        if "evolution" not in whole and hasattr(world, "n_sections"):
+            per_part["evolution"].setdefault("n_cycles", world.n_sections)
+        for p in _PARTS[1:]:
+            parts[p] = whole[p] if p in whole else classes[p].from_preset(preset, **per_part[p])
         return cls(preset=preset, seed=int(seed), **parts)
 
 
 def world_sources(config: ScenarioConfig) -> dict[str, str]:
-    """The cache names of the rendered images of each role (the worlds' own cache keys)."""
+    """The cache names of the rendered images of each role (the worlds' own cache keys; the shared
+    repository of the journeys world is named by its shards')."""
     from selfhelp_env.vision import world_source_key
+    from selfhelp_env.world import shard_key, shard_sizes
 
-    return {role: world_source_key(name, config.world, config.seed) for role, name in WORLD_ROLES.items()}
+    world = config.world
+    if not world.shared_repository:
+        return {role: world_source_key(name, world, config.seed) for role, name in WORLD_ROLES.items()}
+    shards = [shard_key(world, s) for s in range(len(shard_sizes(world)))]
+    return {"repository": _config.config_key("repository-images", shards),
+            "route": world_source_key("citycentre", world, config.seed),
+            "college": world_source_key("college", world, world.repository_seed)}

@@ -5,21 +5,20 @@ from __future__ import annotations
 
 import dataclasses
 import logging
-import multiprocessing
-import os
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any
 
 import numpy as np
-from tqdm.auto import tqdm
 
 from selfhelp_env import _config
+from selfhelp_env._workers import TasksFailed, run_tasks
 from selfhelp_env.cache import Cache, as_cache
 from selfhelp_env.evolution import EvolutionArrays
 from selfhelp_env.scenario.bundle import Scenario
 from selfhelp_env.scenario.config import SCENARIO_VERSION, ScenarioConfig, world_sources
 from selfhelp_env.scenario.entry import PoolEntry
+from selfhelp_env.scenario.journey import build_journey, route_source
+from selfhelp_env.scenario.repository import build_repository, load_repository, repository_key
 from selfhelp_env.scenario.seeds import resolve_seeds, seed_text
 
 log = logging.getLogger(__name__)
@@ -27,55 +26,60 @@ log = logging.getLogger(__name__)
 #: The cache kind of pool entries.
 POOL_KIND = "scenario-pool"
 
-__all__ = ["POOL_KIND", "ScenarioPool", "build_scenarios", "pool_key"]
+__all__ = ["POOL_KIND", "ScenarioPool", "build_scenarios", "load_entry", "pool_key"]
 
 
 def pool_key(config: ScenarioConfig) -> str:
     """The cache key of a scenario's pool entry: the configs its arrays depend on (world, vision,
     topics, FAB-MAP; not the evolution settings, which only the loop reads), its worlds' own keys
-    (world version) and the layout of :class:`EvolutionArrays` (a new field rebuilds old entries)."""
+    (world version) and the layout of :class:`EvolutionArrays` (a new field rebuilds old entries).
+    A journey's key holds the shared repository's key and its route's part of the world config,
+    so the repository's settings and the journey's are each in it once."""
     from selfhelp_env.vision.build import VERSION as VISION_VERSION  # OpenCV and faiss: loaded on use
 
     layout = [f.name for f in dataclasses.fields(EvolutionArrays)]
+    if config.world.shared_repository:
+        parts = {"route": config.world.part("route"), **{p: getattr(config, p) for p in ("vision", "topics", "fabmap")}}
+        return _config.config_key(POOL_KIND, SCENARIO_VERSION, VISION_VERSION, repository_key(config),
+                                  route_source(config), layout, parts)
     parts = {p: getattr(config, p) for p in ("world", "vision", "topics", "fabmap")}
     return _config.config_key(POOL_KIND, SCENARIO_VERSION, VISION_VERSION, world_sources(config), layout, parts)
 
 
-def _build_entry(config: ScenarioConfig, cache: Cache, progress: bool = False) -> PoolEntry:
-    """Load or build one pool entry (stored memory-mappable)."""
+def load_entry(config: ScenarioConfig, cache: Cache, progress: bool = False) -> PoolEntry:
+    """Load or build one pool entry (stored memory-mappable). A journey needs its repository in
+    the cache already (:func:`build_scenarios` builds it first)."""
     def build():
+        if config.world.shared_repository:
+            repository = load_repository(config, cache)
+            if repository is None:
+                raise RuntimeError(f"the repository of journey {config.seed} is not in {cache.root}; "
+                                   f"build_scenarios (selfhelp build) builds it first")
+            return build_journey(config, repository, cache, progress=progress)[0].to_arrays()
         return Scenario.build(config, cache=cache, progress=progress, college=False).pool_entry().to_arrays()
 
     arrays, meta = cache.get_or_build(POOL_KIND, pool_key(config), build, mmap=True)
     return PoolEntry.from_arrays(arrays, meta)
 
 
-def _pool_worker_init(threads: int) -> None:
-    """Thread counts of a spawned builder (BLAS and OpenMP come from the inherited environment)."""
-    import cv2
-    import faiss
-
-    cv2.setNumThreads(threads)
-    faiss.omp_set_num_threads(threads)
-
-
-def _pool_worker_build(preset: str, seed: int, overrides: dict[str, Any], root: str) -> tuple[int, float]:
+def _build_seed(preset: str, seed: int, overrides: dict[str, Any], root: str) -> float:
+    """Task: build one pool entry into the cache at ``root``; its seconds."""
     t = time.perf_counter()
-    _build_entry(ScenarioConfig.from_preset(preset, seed=seed, **overrides), Cache(root))
-    return seed, time.perf_counter() - t
-
-
-#: thread-count variables a spawned builder inherits (set only when the caller has not set them)
-_THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")
+    load_entry(ScenarioConfig.from_preset(preset, seed=seed, **overrides), Cache(root))
+    return time.perf_counter() - t
 
 
 def build_scenarios(preset: str, seeds: Any, workers: int = 2, cache: Cache | str | None = None,
-                    progress: bool = True, **overrides: Any) -> dict[int, float]:
+                    progress: bool = True, *, ray: bool = False, address: str | None = None,
+                    **overrides: Any) -> dict[int, float]:
     """Build the pool entries of ``seeds`` missing from the cache, ``workers`` at a time in
-    spawned processes (``workers=1``: in this process); each process uses ``cpus // workers``
-    BLAS, OpenMP and OpenCV threads. Returns the seconds each built seed took (absent: was
-    already cached). Results do not depend on ``workers``. A seed that fails does not stop the
-    others (each finished one is already stored); ``RuntimeError`` then names the failed seeds."""
+    spawned processes (``workers=1``: in this process; ``ray``/``address``: as Ray tasks, see
+    :func:`selfhelp_env._workers.run_tasks`); each process uses ``cpus // workers`` BLAS, OpenMP
+    and OpenCV threads. In the journeys world the shared repository is built first, once
+    (:func:`~selfhelp_env.scenario.repository.build_repository`), then only the journeys.
+    Returns the seconds each built seed took (absent: was already cached). Results do not depend
+    on ``workers``. A seed that fails does not stop the others (each finished one is already
+    stored); ``RuntimeError`` then names the failed seeds."""
     _config.check_preset(preset)
     seeds = resolve_seeds(seeds)
     workers = _config.check_int("workers", workers, 1, 64)
@@ -84,55 +88,21 @@ def build_scenarios(preset: str, seeds: Any, workers: int = 2, cache: Cache | st
         raise ValueError(f"cache={cache!r} is disabled; build_scenarios stores its results in a cache")
     configs = {s: ScenarioConfig.from_preset(preset, seed=s, **overrides) for s in seeds}
     todo = [s for s in seeds if not cache.contains(POOL_KIND, pool_key(configs[s]))]
-    done: dict[int, float] = {}
-    failed: dict[int, BaseException] = {}
     if not todo:
-        return done
-    bar = None
-    if progress:
-        bar = tqdm(total=len(todo), desc=f"build {preset} scenarios", unit="scenario")
-    if workers == 1:
-        for s in todo:
-            t = time.perf_counter()
-            try:
-                _build_entry(configs[s], cache)
-                done[s] = time.perf_counter() - t
-            except Exception as exc:
-                failed[s] = exc
-                log.error("building %s scenario seed %d failed: %s: %s", preset, s, type(exc).__name__, exc)
-            if bar is not None:
-                bar.update(1)
-    else:
-        n = min(workers, len(todo))
-        threads = max(1, (os.cpu_count() or 1) // n)
-        saved = {v: os.environ.get(v) for v in _THREAD_VARS}
-        for v in _THREAD_VARS:
-            os.environ.setdefault(v, str(threads))
-        try:
-            with ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("spawn"),
-                                     initializer=_pool_worker_init, initargs=(threads,)) as ex:
-                futures = {ex.submit(_pool_worker_build, preset, s, dict(overrides), str(cache.root)): s for s in todo}
-                for fut in as_completed(futures):
-                    try:
-                        done[futures[fut]] = fut.result()[1]
-                    except Exception as exc:  # keep building the others; report every failure at the end
-                        failed[futures[fut]] = exc
-                        log.error("building %s scenario seed %d failed: %s: %s", preset, futures[fut],
-                                  type(exc).__name__, exc)
-                    if bar is not None:
-                        bar.update(1)
-        finally:
-            for v, old in saved.items():
-                if old is None:
-                    os.environ.pop(v, None)
-        log.info("built %d %s scenarios with %d workers (%d threads each)", len(done), preset, n, threads)
-    if bar is not None:
-        bar.close()
-    if failed:
-        first = next(iter(failed.values()))
-        raise RuntimeError(f"building {preset} scenarios failed for seeds {sorted(failed)} (built {sorted(done)}); "
+        return {}
+    if configs[todo[0]].world.shared_repository:
+        build_repository(configs[todo[0]], cache, workers, ray=ray, address=address, progress=progress)
+    try:
+        seconds = run_tasks(_build_seed, [(preset, s, dict(overrides), str(cache.root)) for s in todo], workers,
+                            ray=ray, address=address, desc=f"build {preset} scenarios" if progress else None)
+    except TasksFailed as exc:
+        failed = sorted(todo[i] for i in exc.failures)
+        built = sorted(todo[i] for i in range(len(todo)) if i not in exc.failures)
+        first = exc.failures[min(exc.failures)]
+        raise RuntimeError(f"building {preset} scenarios failed for seeds {failed} (built {built}); "
                            f"first error: {type(first).__name__}: {first}") from first
-    return done
+    log.info("built %d %s scenarios with %d workers", len(todo), preset, workers)
+    return dict(zip(todo, seconds))
 
 
 class ScenarioPool:
@@ -150,7 +120,7 @@ class ScenarioPool:
         if self.cache.enabled:
             build_scenarios(preset, self.seeds, workers=workers, cache=self.cache, progress=progress, **overrides)
         t = time.perf_counter()
-        self._entries = {s: _build_entry(configs[s], self.cache) for s in self.seeds}
+        self._entries = {s: load_entry(configs[s], self.cache) for s in self.seeds}
         log.info("pool of %d %s scenarios loaded in %.2f s", len(self.seeds), preset, time.perf_counter() - t)
 
     def __len__(self) -> int:

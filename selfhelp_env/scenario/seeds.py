@@ -10,9 +10,13 @@ from selfhelp_env import _config
 
 __all__ = ["SPLITS", "resolve_seeds", "seed_text"]
 
-#: Named scenario seed ranges: agents and settings are tuned on ``train`` only; ``heldout`` is for
-#: the final comparisons and is never used for tuning.
-SPLITS: dict[str, tuple[int, ...]] = {"train": tuple(range(0, 16)), "heldout": tuple(range(1000, 1016))}
+#: Named scenario seed ranges: agents and settings are tuned on ``train`` only; ``heldout`` and
+#: ``unseen`` are for the final comparisons and are never used for tuning. In the journeys world
+#: ``heldout`` journeys are new towns and schedules over the familiar district kinds and ``unseen``
+#: journeys visit the kinds no training journey visits (every seed in 2000-2999 does,
+#: :data:`selfhelp_env.world.journeys.UNSEEN_SEEDS`).
+SPLITS: dict[str, tuple[int, ...]] = {"train": tuple(range(0, 16)), "heldout": tuple(range(1000, 1016)),
+                                      "unseen": tuple(range(2000, 2016))}
 
 #: The scenario's image sets (roles) and the simulated world that provides each.
 WORLD_ROLES: dict[str, str] = {"repository": "urban", "route": "citycentre", "college": "college"}

@@ -34,31 +34,49 @@ QUANTISE_CHUNK = 1 << 16
 # --------------------------------------------------------------------------------------------
 # uncached building blocks
 # --------------------------------------------------------------------------------------------
+def vocabulary_sample(n_descriptors: int, config: VisionConfig) -> np.ndarray | None:
+    """The sorted rows of ``n_descriptors`` (all images' descriptors, concatenated) that the
+    vocabulary is learnt on: ``vocab_size * kmeans_points_per_word`` of them drawn uniformly with
+    ``config.seed`` (``None``: all of them). A sharded image set draws the same rows from the same
+    concatenation, so its vocabulary is the unsharded one."""
+    if config.vocab_size > n_descriptors:
+        raise ValueError(
+            f"vocab_size={config.vocab_size} visual words is larger than the number of descriptors "
+            f"({n_descriptors}); use a smaller vocabulary or more images"
+        )
+    limit = config.vocab_size * config.kmeans_points_per_word
+    if limit and n_descriptors > limit:
+        rng = np.random.default_rng([config.seed, 1])
+        return np.sort(rng.choice(n_descriptors, size=limit, replace=False))
+    return None
+
+
+def vocabulary_from_descriptors(x: np.ndarray, config: VisionConfig, n_descriptors: int,
+                                threads: int | None = None) -> Vocabulary:
+    """Train ``config.vocab_size`` words on the float descriptors ``x`` (the rows of
+    :func:`vocabulary_sample` of ``n_descriptors``)."""
+    vocab = train_vocabulary(x, config.vocab_size, seed=config.seed, n_iter=config.kmeans_iter,
+                             assign=config.kmeans_assign, threads=threads, detector=config.detector,
+                             rootsift=config.rootsift and config.detector == "sift")
+    vocab.meta["n_descriptors"] = int(n_descriptors)
+    return vocab
+
+
 def vocabulary_from_features(features: Features, config: VisionConfig, threads: int | None = None) -> Vocabulary:
     """Train ``config.vocab_size`` words on (a seeded sub-sample of) ``features``' descriptors.
 
-    The sub-sample (``vocab_size * kmeans_points_per_word`` rows) is drawn from the stored
-    uint8 descriptors before conversion to float, so memory stays small at paper scale.
+    The sub-sample (:func:`vocabulary_sample`) is drawn from the stored uint8 descriptors before
+    conversion to float, so memory stays small at paper scale.
     """
     if features.detector != config.detector:
         raise ValueError(f"features are {features.detector!r} but config.detector={config.detector!r}")
     n = features.n_descriptors
-    if config.vocab_size > n:
-        raise ValueError(
-            f"vocab_size={config.vocab_size} visual words is larger than the number of descriptors ({n}) "
-            f"in {features.n_images} images; use a smaller vocabulary or more images"
-        )
-    limit = config.vocab_size * config.kmeans_points_per_word
-    rows = None
-    if limit and n > limit:
-        rng = np.random.default_rng([config.seed, 1])
-        rows = np.sort(rng.choice(n, size=limit, replace=False))
+    try:
+        rows = vocabulary_sample(n, config)
+    except ValueError as exc:
+        raise ValueError(f"{exc} (in {features.n_images} images)") from None
     x = features.descriptors(config.rootsift and config.detector == "sift", rows)
-    vocab = train_vocabulary(x, config.vocab_size, seed=config.seed, n_iter=config.kmeans_iter,
-                             assign=config.kmeans_assign, threads=threads, detector=config.detector,
-                             rootsift=config.rootsift and config.detector == "sift")
-    vocab.meta["n_descriptors"] = int(n)
-    return vocab
+    return vocabulary_from_descriptors(x, config, n, threads=threads)
 
 
 def quantise_features(features: Features, vocabulary: Vocabulary, keep_occurrences: bool = True,

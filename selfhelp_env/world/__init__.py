@@ -1,10 +1,13 @@
-"""The simulated camera world: towns of seven styles composed from the MJCF modules and style
-table of ``assets/`` (:mod:`~selfhelp_env.world.styles`, :mod:`~selfhelp_env.world.towns`; the
-single-generator world of the first results with ``WorldConfig(layout="legacy")``), procedural
-seeded textures, a repository that mixes every style, a route through districts of scheduled
-styles with revisits, a MuJoCo scene rendered off-screen by a side-facing camera, and the
-resulting :class:`ImageSet` with poses, town styles and strict and tolerant loop-closure ground
-truth (:mod:`~selfhelp_env.world.groundtruth`).
+"""The simulated camera world: towns composed from the MJCF modules and style tables of
+``assets/`` (:mod:`~selfhelp_env.world.styles`, :mod:`~selfhelp_env.world.towns`), procedural
+seeded textures, a MuJoCo scene rendered off-screen by a side-facing camera, and the resulting
+:class:`ImageSet` with poses, town styles, district kinds and strict and tolerant loop-closure
+ground truth (:mod:`~selfhelp_env.world.groundtruth`).
+
+World v3 (the default, :mod:`~selfhelp_env.world.journeys`): one shared repository of many district
+kinds, rendered in shards, and journeys through a few of them. World v2 (``layout="towns"``,
+world-v4): a repository, a route and a college set of seven styles per scenario seed. The first
+results' single-generator world: ``layout="legacy"`` (:mod:`~selfhelp_env.world.legacy`).
 
     from selfhelp_env.world import WorldConfig, render_world
     route = render_world("citycentre", WorldConfig.from_preset("tiny"), seed=0)
@@ -13,7 +16,19 @@ truth (:mod:`~selfhelp_env.world.groundtruth`).
 from __future__ import annotations
 
 from selfhelp_env.world.config import PRESETS, THEMES, WORLD_NAMES, WorldConfig, check_world
-from selfhelp_env.world.imageset import WORLD_VERSION, ImageSet, build_world, render_world, world_key
+from selfhelp_env.world.imageset import (
+    JOURNEYS_VERSION,
+    WORLD_VERSION,
+    ImageSet,
+    build_shard,
+    build_world,
+    render_shard,
+    render_world,
+    shard_key,
+    world_key,
+)
+from selfhelp_env.world.journeys import shard_sizes
 
-__all__ = ["PRESETS", "THEMES", "WORLD_NAMES", "WORLD_VERSION", "ImageSet", "WorldConfig", "build_world",
-           "check_world", "render_world", "world_key"]
+__all__ = ["JOURNEYS_VERSION", "PRESETS", "THEMES", "WORLD_NAMES", "WORLD_VERSION", "ImageSet", "WorldConfig",
+           "build_shard", "build_world", "check_world", "render_shard", "render_world", "shard_key", "shard_sizes",
+           "world_key"]

@@ -1,6 +1,7 @@
 """``selfhelp sheet``: a labelled 4 x 4 contact sheet of 16 images spread along a world's route,
-or (``--per-style``) one row of images per town style of the world (e.g. ``--world urban``, which
-holds every style)."""
+or (``--per-style``) one row of images per district kind (town style) of the world (e.g. ``--world
+urban``, which holds many). In the journeys world (the default ``--layout``) ``urban`` is one
+repository shard (``--shard``) and ``--seed`` is the journey of ``citycentre``."""
 
 from __future__ import annotations
 
@@ -18,7 +19,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
     parser.add_argument("--world", default="citycentre", help=f"world name: {', '.join(WORLD_NAMES)}")
     parser.add_argument("--preset", default="tiny", help=f"size preset: {', '.join(_config.PRESET_NAMES)}")
-    parser.add_argument("--seed", type=int, default=0, help="world seed")
+    parser.add_argument("--seed", type=int, default=0, help="world seed (the journeys world: the journey)")
+    parser.add_argument("--layout", default="journeys", help="world layout: journeys (default), towns or legacy")
+    parser.add_argument("--shard", type=int, default=0, help="the journeys world's repository shard shown for --world urban")
     parser.add_argument("--out", required=True, help=f"image file to write ({', '.join(IMAGE_SUFFIXES)})")
     parser.add_argument("--per-style", action="store_true", help="one row of --cols images per town style")
     parser.add_argument("--cols", type=int, default=4, help="images per row (1-12)")
@@ -67,28 +70,36 @@ def run(args: argparse.Namespace) -> int:
     import cv2
 
     from selfhelp_env.cache import Cache
-    from selfhelp_env.world import WorldConfig, check_world, render_world
+    from selfhelp_env.world import WorldConfig, check_world, render_shard, render_world, shard_sizes
+    from selfhelp_env.world.config import LAYOUTS
 
     check_world(args.world, "--world")
     _config.check_preset(args.preset, "--preset")
+    layout = _config.check_choice("--layout", args.layout, LAYOUTS)
     cols = _config.check_int("--cols", args.cols, 1, 12)
     out = _config.check_output_file("--out", args.out, IMAGE_SUFFIXES)
     if not args.no_cache:
         _config.check_cache_dir("--cache-dir", args.cache_dir)
-    config = WorldConfig.from_preset(args.preset)
+    config = WorldConfig.from_preset(args.preset, layout=layout)
+    sharded = args.world == "urban" and config.shared_repository
+    if sharded:
+        _config.check_int("--shard", args.shard, 0, len(shard_sizes(config)) - 1)
     cache = Cache(args.cache_dir, enabled=not args.no_cache)
-    images = render_world(args.world, config, args.seed, cache=cache, progress=True)
+    if sharded:
+        images = render_shard(config, args.shard, cache=cache, progress=True)
+    else:
+        images = render_world(args.world, config, args.seed, cache=cache, progress=True)
     if args.per_style:
-        idx, labels = style_rows(images.styles, cols)
+        idx, labels = style_rows(images.kinds, cols)
         tiles = np.where((idx >= 0)[:, None, None, None], images.images[np.maximum(idx, 0)], 245).astype(np.uint8)
         sheet = contact_sheet(tiles, labels, cols=cols)
-        what = f"{len(set(images.styles.tolist()))} styles"
+        what = f"{len(set(images.kinds.tolist()))} district kinds"
     else:
         idx = sheet_indices(len(images), 4 * cols)
         labels = []
         for i in idx:
             part = f"s{images.sections[i]}/p{images.passes[i]}" if args.world == "citycentre" else f"p{images.passes[i]}"
-            labels.append(f"#{i} {images.styles[i]} {part}")
+            labels.append(f"#{i} {images.kinds[i]} {part}")
         sheet = contact_sheet(images.images[idx], labels, cols=cols)
         what = f"{len(idx)} of {len(images)} images"
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -8,17 +8,40 @@ from typing import Any
 from selfhelp_env import _config
 
 WORLD_NAMES = ("urban", "college", "citycentre")
-LAYOUTS = ("towns", "legacy")
+LAYOUTS = ("journeys", "towns", "legacy")
 STRICT_HEADING_DEG = 45.0  # view directions of a strict ground-truth pair differ by less than this
 THEMES = ("brick", "modern", "medieval", "plaster", "shops", "park", "plaza")
 
+#: World v3 (``layout="journeys"``, the default): one shared repository per ``repository_seed``,
+#: journeys of ``n_sections`` drives through ``journey_kinds`` district kinds.
 PRESETS: dict[str, dict[str, Any]] = {
+    "paper": dict(width=320, height=240, n_urban=2800, n_college=564, n_citycentre=2474, n_sections=10,
+                  route_spacing=1.5, gt_window=10, gt_tolerance_radius=5.0, shard_size=280),
+    "small": dict(width=320, height=240, n_urban=2000, n_college=120, n_citycentre=800, n_sections=20,
+                  route_spacing=6.0, gt_window=3, gt_tolerance_radius=10.0, shard_size=250),
+    "tiny": dict(width=160, height=120, n_urban=120, n_college=30, n_citycentre=80, n_sections=4,
+                 route_spacing=12.0, gt_window=2, gt_tolerance_radius=16.0, texture_share=0.25, shard_size=60),
+}
+
+#: The earlier worlds' sizes (``layout="towns"``, world-v4, and ``layout="legacy"``): every scenario
+#: seed renders its own repository, route and college set. ``from_preset`` uses them for those layouts.
+EARLIER_PRESETS: dict[str, dict[str, Any]] = {
     "paper": dict(width=320, height=240, n_urban=2800, n_college=564, n_citycentre=2474, n_sections=10,
                   route_spacing=1.5, gt_window=10, gt_tolerance_radius=5.0),
     "small": dict(width=320, height=240, n_urban=400, n_college=120, n_citycentre=400, n_sections=10,
                   route_spacing=3.0, gt_window=6, gt_tolerance_radius=7.0),
     "tiny": dict(width=160, height=120, n_urban=60, n_college=30, n_citycentre=60, n_sections=3,
                  route_spacing=6.0, gt_window=3, gt_tolerance_radius=10.0, texture_share=0.25),
+}
+
+
+_CAMERA_FIELDS = ("width", "height", "camera_height", "fovy", "view_distance", "block", "street_width", "texture_share",
+                  "repository_seed", "layout")
+_ROLE_FIELDS = {
+    "repository": ("n_urban", "shard_size", "repo_spacing", "repository_weights"),
+    "college": ("n_college", "repo_spacing"),
+    "route": ("n_citycentre", "n_sections", "route_spacing", "gt_radius", "gt_window", "gt_tolerance_radius",
+              "gt_tolerance_deg", "revisit_lateral", "revisit_yaw_deg", "journey_kinds"),
 }
 
 
@@ -36,12 +59,19 @@ class WorldConfig:
     count; :func:`selfhelp_env.world.groundtruth.pose_pairs` is the rule). Revisits are driven ``revisit_lateral`` metres and ``revisit_yaw_deg`` degrees
     off the first pass, in other light. Geoms farther than ``view_distance`` are culled.
 
-    World v2 (``layout="towns"``, the default): towns of the styles of the style table
-    ``style_table`` (a path; ``""``: ``assets/styles.json``). The repository (``urban``) is a
-    mixture of every style with ``repository_weights`` (pairs ``(style, weight)`` or a dict;
-    empty: the table's), the route (``citycentre``) moves through the styles of
+    World v3 (``layout="journeys"``, the default; :mod:`selfhelp_env.world.journeys`): one
+    repository per ``repository_seed``, shared by every journey, rendered in shards of at most
+    ``shard_size`` images, mixing the district kinds of the table ``style_table`` (``""``:
+    ``assets/districts.json``) with ``repository_weights`` (empty: the table's); a journey (the
+    scenario seed) drives ``n_sections`` sections through ``journey_kinds`` kinds.
+
+    World v2 (``layout="towns"``, world-v4): towns of the styles of the style table
+    ``style_table`` (``""``: ``assets/styles.json``), rendered per scenario seed. The repository
+    (``urban``) is a mixture of every style with ``repository_weights`` (pairs ``(style, weight)``
+    or a dict; empty: the table's), the route (``citycentre``) moves through the styles of
     ``route_schedule`` section by section (empty: the table's); see
-    :mod:`selfhelp_env.world.towns`. ``texture_share`` is the share of each texture kind's
+    :mod:`selfhelp_env.world.towns`. ``from_preset`` gives the earlier layouts their own sizes
+    (:data:`EARLIER_PRESETS`). ``texture_share`` is the share of each texture kind's
     instances (the table's ``count``; in the legacy layout, the pool's) that are generated, at
     least one; the instances kept are the first ones, with the same pixels (``tiny`` uses a
     quarter: texture synthesis was half of a tiny build). ``layout="legacy"`` is the
@@ -51,15 +81,15 @@ class WorldConfig:
 
     width: int = 320
     height: int = 240
-    n_urban: int = 400
+    n_urban: int = 2000
     n_college: int = 120
-    n_citycentre: int = 400
-    n_sections: int = 10
+    n_citycentre: int = 800
+    n_sections: int = 20
     repo_spacing: float = 10.0
-    route_spacing: float = 3.0
+    route_spacing: float = 6.0
     gt_radius: float = 3.0
-    gt_window: int = 6
-    gt_tolerance_radius: float = 7.0
+    gt_window: int = 3
+    gt_tolerance_radius: float = 10.0
     gt_tolerance_deg: float = 60.0
     revisit_lateral: float = 0.3
     revisit_yaw_deg: float = 3.0
@@ -68,11 +98,14 @@ class WorldConfig:
     view_distance: float = 70.0
     block: float = 32.0
     street_width: float = 18.0
-    layout: str = "towns"
+    layout: str = "journeys"
     style_table: str = ""
     repository_weights: tuple = ()
     route_schedule: tuple = ()
     texture_share: float = 1.0
+    repository_seed: int = 0
+    shard_size: int = 250
+    journey_kinds: int = 3
 
     PRESETS = PRESETS  # type: ignore[misc]  (class attribute, not a field)
 
@@ -99,6 +132,9 @@ class WorldConfig:
             block=c.check_float("block", self.block, 16.0, 200.0),
             street_width=c.check_float("street_width", self.street_width, 8.0, 60.0),
             texture_share=c.check_float("texture_share", self.texture_share, 0.0, 1.0, lo_open=True),
+            repository_seed=c.check_int("repository_seed", self.repository_seed, 0, 2**32 - 1),
+            shard_size=c.check_int("shard_size", self.shard_size, 8, 100_000),
+            journey_kinds=c.check_int("journey_kinds", self.journey_kinds, 1, 1000),
         )
         checked.update(
             gt_tolerance_radius=c.check_float("gt_tolerance_radius", self.gt_tolerance_radius, checked["gt_radius"], 100.0),
@@ -125,8 +161,21 @@ class WorldConfig:
 
     @classmethod
     def from_preset(cls, preset: str, **overrides: Any) -> "WorldConfig":
-        """The preset ``paper``, ``small`` or ``tiny`` with single fields overridden."""
-        return _config.from_preset(cls, PRESETS, preset, overrides)
+        """The preset ``paper``, ``small`` or ``tiny`` with single fields overridden; with
+        ``layout="towns"`` or ``"legacy"`` the earlier worlds' sizes (:data:`EARLIER_PRESETS`)."""
+        table = PRESETS if overrides.get("layout", "journeys") == "journeys" else EARLIER_PRESETS
+        return _config.from_preset(cls, table, preset, overrides)
+
+    def part(self, role: str) -> dict[str, Any]:
+        """The fields that decide the images of ``role`` in the journeys world (``"repository"``,
+        ``"college"`` or ``"route"``): what their cache keys hold, so that a journey's settings do
+        not rebuild the shared repository and the repository's size does not re-render journeys."""
+        return {name: getattr(self, name) for name in _CAMERA_FIELDS + _ROLE_FIELDS[role]}
+
+    @property
+    def shared_repository(self) -> bool:
+        """Whether the repository is shared by every scenario seed (world v3) rather than rendered per seed."""
+        return self.layout == "journeys"
 
     def n_images(self, name: str) -> int:
         """Number of images of world ``name``."""

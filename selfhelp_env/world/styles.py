@@ -48,8 +48,13 @@ def assets_dir() -> Path:
     return Path(env) if env else Path(__file__).resolve().parents[2] / "assets"
 
 
-def default_table_path() -> Path:
-    return assets_dir() / "styles.json"
+#: The default style table of each layout that reads one (world v3's district kinds, world v2's styles).
+DEFAULT_TABLES = {"journeys": "districts.json", "towns": "styles.json"}
+
+
+def default_table_path(layout: str = "towns") -> Path:
+    """The packaged style table of ``layout`` (``"journeys"``: the district kinds; ``"towns"``: the styles)."""
+    return assets_dir() / DEFAULT_TABLES[layout]
 
 
 @dataclass(frozen=True)
@@ -245,10 +250,10 @@ def _validate(path: Path, raw: dict[str, Any], modules: dict[str, Module]) -> No
         _fail(path, "unseen", "at least one style must stay familiar (visited by training journeys)")
 
 
-def load_table(path: str | Path | None = None) -> StyleTable:
-    """The style table at ``path`` (default: ``assets/styles.json``), validated, with its
-    modules loaded from ``modules/`` next to it. Memoised per (path, content)."""
-    path = Path(path) if path else default_table_path()
+def load_table(path: str | Path | None = None, layout: str = "towns") -> StyleTable:
+    """The style table at ``path`` (default: ``layout``'s packaged table, :data:`DEFAULT_TABLES`),
+    validated, with its modules loaded from ``modules/`` next to it. Memoised per (path, content)."""
+    path = Path(path) if path else default_table_path(layout)
     try:
         text = path.read_text()
     except OSError as exc:

@@ -1024,17 +1024,37 @@ def _kind_pool(seed: int, tag: int, gen: str, count: int, params: str) -> tuple[
     return out
 
 
+#: Version of the stored texture instances (kind ``textures`` of the cache); bump when a generator
+#: changes its pixels.
+TEXTURES_VERSION = "textures-1"
+
+
+def _stored_kind_pool(cache, seed: int, tag: int, gen: str, count: int, params: str) -> tuple[np.ndarray, ...]:
+    """:func:`_kind_pool` through the cache (one entry per kind, memory-mapped on load): a process
+    that builds a scene loads the instances another process synthesised."""
+    from selfhelp_env._config import config_key
+
+    key = config_key(TEXTURES_VERSION, int(seed), int(tag), gen, int(count), params)
+    arrays, _ = cache.get_or_build(
+        "textures", key, lambda: ({f"i{i}": img for i, img in enumerate(_kind_pool(seed, tag, gen, count, params))}, {}),
+        mmap=True)
+    return tuple(arrays[f"i{i}"] for i in range(count))
+
+
 def make_pool(seed: int, recipes: tuple[tuple[str, str, int, str], ...],
-              tags: dict[str, int] | None = None) -> dict[str, list[np.ndarray]]:
+              tags: dict[str, int] | None = None, cache=None) -> dict[str, list[np.ndarray]]:
     """The texture pool ``{kind: [instance images]}`` of ``recipes`` ``(kind, generator, count,
     params_json)``: instance ``i`` of a kind is drawn from its own stream ``[seed, tag, i]``, with
     ``tag`` from ``tags`` or :func:`stream_tag`. Memoised per kind and process, so worlds sharing
-    a seed share the textures of the kinds they share; the images are read-only. A ``car_side``
-    kind is also cut once into the two boxes of a car, ``car_body`` and ``car_cabin``."""
+    a seed share the textures of the kinds they share, and stored in ``cache`` (a
+    :class:`~selfhelp_env.cache.Cache`) when one is given; the images are read-only. A
+    ``car_side`` kind is also cut once into the two boxes of a car, ``car_body`` and ``car_cabin``."""
     tags = tags or {}
-    pool: dict[str, list[np.ndarray]] = {
-        kind: list(_kind_pool(int(seed), int(tags.get(kind, stream_tag(kind))), gen, int(count), params))
-        for kind, gen, count, params in recipes}
+    stored = cache is not None and getattr(cache, "enabled", False)
+    pool: dict[str, list[np.ndarray]] = {}
+    for kind, gen, count, params in recipes:
+        args = (int(seed), int(tags.get(kind, stream_tag(kind))), gen, int(count), params)
+        pool[kind] = list(_stored_kind_pool(cache, *args) if stored else _kind_pool(*args))
     if "car_side" in pool:  # cars are two boxes: lower body and cabin
         pool["car_body"] = [np.ascontiguousarray(c[58:192]) for c in pool["car_side"]]
         pool["car_cabin"] = [np.ascontiguousarray(c[6:64, 104:446]) for c in pool["car_side"]]

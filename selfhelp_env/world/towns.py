@@ -41,9 +41,9 @@ ALL_PASSES = 0xFF  # pass mask of geoms present on every pass (bit p: drawn on p
 @dataclass
 class TownLayout(grid.Layout):
     """A :class:`~selfhelp_env.world.grid.Layout` whose blocks have a style and a block type:
-    ``themes[i, j]`` indexes ``kinds``, a list of ``(style, block index in the style)``."""
+    ``themes[i, j]`` indexes ``block_types``, a list of ``(style, block index in the style)``."""
 
-    kinds: list = field(default_factory=list)
+    block_types: list = field(default_factory=list)
     image_styles: np.ndarray = field(default_factory=lambda: np.zeros(0, "<U16"))
     image_theme_names: np.ndarray = field(default_factory=lambda: np.zeros(0, "<U16"))
 
@@ -62,8 +62,9 @@ def route_styles(config: WorldConfig, table: StyleTable) -> tuple[str, ...]:
     return tuple(sched[min(K - 1, s * K // S)] for s in range(S))
 
 
-def _block_kinds(table: StyleTable, block_style: np.ndarray, names: list[str], rng: np.random.Generator):
-    """Draw each block's type from its style's block probabilities; ``(codes, kinds)``."""
+def block_types(table: StyleTable, block_style: np.ndarray, names: list[str], rng: np.random.Generator):
+    """Draw each block's type from its style's block probabilities: ``(codes, types)``, ``codes``
+    indexing ``types``, a list of ``(style, block index in the style)``."""
     kinds: list[tuple[str, int]] = []
     index: dict[tuple[str, int], int] = {}
     codes = np.empty(block_style.shape, np.int64)
@@ -79,8 +80,14 @@ def _block_kinds(table: StyleTable, block_style: np.ndarray, names: list[str], r
     return codes, kinds
 
 
-def _finish(layout: grid.Layout, config: WorldConfig, table: StyleTable, codes: np.ndarray, kinds: list) -> TownLayout:
-    """Image styles, themes and occluders of a layout's poses, given its blocks."""
+def _text_dtype(names) -> str:
+    """A unicode dtype wide enough for ``names``, at least 16 characters (the earlier worlds' width)."""
+    return f"<U{max([16, *map(len, names)])}"
+
+
+def finish_layout(layout: grid.Layout, config: WorldConfig, table: StyleTable, codes: np.ndarray, kinds: list) -> TownLayout:
+    """Image styles, themes and occluders of a layout's poses, given its blocks (``codes`` into
+    the block types ``kinds`` of :func:`block_types`)."""
     h = grid.view_hits(layout.positions, layout.headings, codes.shape[0], layout.pitch, layout.block)
     img_codes = codes[h.block[:, 0], h.block[:, 1]]
     fills = np.zeros(len(kinds), bool)
@@ -93,9 +100,11 @@ def _finish(layout: grid.Layout, config: WorldConfig, table: StyleTable, codes: 
     occ = grid.occluder_distance(h, fills[img_codes], layout.block, grid.tan_half(config), behind[img_codes])
     data = {k: getattr(layout, k) for k in grid.Layout.__dataclass_fields__}
     data.update(themes=codes, image_themes=img_codes, occluder=occ)
-    styles = np.array([kinds[c][0] for c in img_codes], dtype="<U16")
-    theme_names = np.array([table.styles[kinds[c][0]]["blocks"][kinds[c][1]].get("theme", kinds[c][0]) for c in img_codes], "<U16")
-    return TownLayout(**data, kinds=kinds, image_styles=styles, image_theme_names=theme_names)
+    names = [kinds[c][0] for c in img_codes]
+    themes = [table.styles[kinds[c][0]]["blocks"][kinds[c][1]].get("theme", kinds[c][0]) for c in img_codes]
+    styles = np.array(names, dtype=_text_dtype(names))
+    theme_names = np.array(themes, dtype=_text_dtype(themes))
+    return TownLayout(**data, block_types=kinds, image_styles=styles, image_theme_names=theme_names)
 
 
 def repository_layout(name: str, config: WorldConfig, seed: int, table: StyleTable) -> TownLayout:
@@ -127,8 +136,8 @@ def repository_layout(name: str, config: WorldConfig, seed: int, table: StyleTab
         per_district[d] = k
         got[k] += seen[d]
     block_style = per_district[inv]
-    codes, kinds = _block_kinds(table, block_style, names, rng)
-    return _finish(base, config, table, codes, kinds)
+    codes, kinds = block_types(table, block_style, names, rng)
+    return finish_layout(base, config, table, codes, kinds)
 
 
 def tour_edges(n_edges: int, rng: np.random.Generator) -> tuple[list[tuple], int]:
@@ -183,8 +192,8 @@ def route_layout(config: WorldConfig, seed: int, table: StyleTable) -> TownLayou
         if sec < 0:
             sec = first[tuple(seen[np.argmin(np.abs(seen - np.asarray(pos)).max(1))])] if len(seen) else 0
         block_style[pos] = names.index(sec_styles[int(sec)])
-    codes, kinds = _block_kinds(table, block_style, names, np.random.default_rng([seed, 14]))
-    return _finish(base, config, table, codes, kinds)
+    codes, kinds = block_types(table, block_style, names, np.random.default_rng([seed, 14]))
+    return finish_layout(base, config, table, codes, kinds)
 
 
 def make_layout(name: str, config: WorldConfig, seed: int, table: StyleTable) -> TownLayout:
@@ -195,7 +204,7 @@ def make_layout(name: str, config: WorldConfig, seed: int, table: StyleTable) ->
 
 def layout_styles(layout: TownLayout) -> tuple[str, ...]:
     """The styles whose blocks appear in the layout (their textures go into the pool)."""
-    return tuple(sorted({k[0] for k in layout.kinds}))
+    return tuple(sorted({k[0] for k in layout.block_types}))
 
 
 # --------------------------------------------------------------------------- scene assembly
@@ -466,7 +475,7 @@ def build_scene(layout: TownLayout, config: WorldConfig, pool: dict[str, list[np
         for j in range(-1, nodes):
             if not np.isfinite(cams.query(((i + 0.5) * pitch, (j + 0.5) * pitch), distance_upper_bound=reach)[0]):
                 continue
-            style_name, bi = layout.kinds[int(layout.themes[i + 1, j + 1])]
+            style_name, bi = layout.block_types[int(layout.themes[i + 1, j + 1])]
             style = table.styles[style_name]
             blk = style["blocks"][bi]
             cx, cy = (i + 0.5) * pitch, (j + 0.5) * pitch

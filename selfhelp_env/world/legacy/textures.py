@@ -43,9 +43,10 @@ LEGACY_RECIPES: tuple[tuple[str, str, int, dict], ...] = (
 LEGACY_KINDS = tuple(r[0] for r in LEGACY_RECIPES)
 
 
-def legacy_pool(seed: int, kinds: tuple[str, ...] | None = None, share: float = 1.0) -> dict[str, list[np.ndarray]]:
+def legacy_pool(seed: int, kinds: tuple[str, ...] | None = None, share: float = 1.0,
+                cache=None) -> dict[str, list[np.ndarray]]:
     """The legacy pool (``kinds``: a subset, default all) with ``share`` of each kind's instances
-    (:func:`~selfhelp_env.world.textures.n_instances`)."""
+    (:func:`~selfhelp_env.world.textures.n_instances`), stored in ``cache`` if given."""
     recipes = tuple((kind, gen, textures.n_instances(count, share), json.dumps(params, sort_keys=True))
                     for kind, gen, count, params in LEGACY_RECIPES if kinds is None or kind in kinds)
-    return textures.make_pool(seed, recipes, tags={kind: i for i, kind in enumerate(LEGACY_KINDS)})
+    return textures.make_pool(seed, recipes, tags={kind: i for i, kind in enumerate(LEGACY_KINDS)}, cache=cache)

@@ -1,0 +1,163 @@
+"""Independent tasks run in parallel: in spawned worker processes, or as Ray tasks.
+
+:func:`run_tasks` calls ``fn(*args)`` for every ``args`` of ``tasks`` and returns the results in
+task order; a task that raises does not stop the others, and :class:`TasksFailed` then names every
+failed task (index and error) after the others finished. The function must be importable by name
+(a module-level function of the package), because the workers are fresh interpreters: MuJoCo's GL
+context must never cross a ``fork``.
+
+- ``workers=1`` runs the tasks in this process, in order.
+- Otherwise ``workers`` processes are started with the ``spawn`` method. Each uses ``cpus //
+  workers`` BLAS, OpenMP, numba, OpenCV and faiss threads, and watches its parent: when the parent
+  dies (even by ``kill -9``), the worker exits within a second instead of living on.
+- ``ray=True`` (or a cluster ``address``) submits the tasks to Ray instead: a local instance with
+  ``workers`` CPUs by default, or the cluster at ``address`` (``ray start --head`` there, workers
+  joined with ``ray start --address``); each task asks for one CPU, and Ray sets its worker's
+  thread counts. An instance this call starts is shut down at the end.
+"""
+
+from __future__ import annotations
+
+import logging
+import multiprocessing
+import os
+import threading
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from typing import Any, Callable, Sequence
+
+log = logging.getLogger(__name__)
+
+#: Thread-count variables a spawned worker inherits (set only when the caller has not set them).
+THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")
+
+__all__ = ["THREAD_VARS", "TasksFailed", "run_tasks"]
+
+
+class TasksFailed(RuntimeError):
+    """Some tasks raised; ``failures`` maps each failed task's index to its exception and
+    ``results`` holds the other tasks' results (``None`` for the failed ones)."""
+
+    def __init__(self, failures: dict[int, BaseException], results: list[Any]) -> None:
+        self.failures, self.results = failures, results
+        first = failures[min(failures)]
+        super().__init__(f"{len(failures)} of {len(results)} tasks failed (tasks {sorted(failures)}); "
+                         f"first error: {type(first).__name__}: {first}")
+
+
+def _watch_parent(parent: int) -> None:
+    while True:
+        if os.getppid() != parent:  # re-parented: the parent died
+            os._exit(1)
+        time.sleep(0.5)
+
+
+def _worker_init(threads: int, parent: int) -> None:
+    """Thread counts of a spawned worker and the watchdog that ends it with its parent."""
+    threading.Thread(target=_watch_parent, args=(parent,), daemon=True, name="parent-watch").start()
+    try:  # OpenCV and faiss keep their own pools; they are loaded here if installed
+        import cv2
+
+        cv2.setNumThreads(threads)
+    except ImportError:
+        pass
+    try:
+        import faiss
+
+        faiss.omp_set_num_threads(threads)
+    except ImportError:
+        pass
+
+
+def _progress_bar(total: int, desc: str | None):
+    if desc is None:
+        return None
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, desc=desc, unit="task")
+
+
+def run_tasks(fn: Callable[..., Any], tasks: Sequence[tuple], workers: int = 1, *, ray: bool = False,
+              address: str | None = None, desc: str | None = None) -> list[Any]:
+    """``[fn(*args) for args in tasks]``, ``workers`` at a time (see the module docstring); ``desc``
+    shows a progress bar with that label. Raises :class:`TasksFailed` if any task raised."""
+    tasks = [tuple(t) for t in tasks]
+    results: list[Any] = [None] * len(tasks)
+    failures: dict[int, BaseException] = {}
+    bar = _progress_bar(len(tasks), desc)
+    try:
+        if ray or address:
+            _run_ray(fn, tasks, workers, address, results, failures, bar)
+        elif workers <= 1 or len(tasks) <= 1:
+            for i, args in enumerate(tasks):
+                try:
+                    results[i] = fn(*args)
+                except Exception as exc:  # keep going; every failure is reported at the end
+                    failures[i] = exc
+                    log.error("task %d of %s failed: %s: %s", i, fn.__name__, type(exc).__name__, exc)
+                if bar is not None:
+                    bar.update(1)
+        else:
+            _run_spawned(fn, tasks, workers, results, failures, bar)
+    finally:
+        if bar is not None:
+            bar.close()
+    if failures:
+        raise TasksFailed(failures, results)
+    return results
+
+
+def _run_spawned(fn, tasks, workers, results, failures, bar) -> None:
+    n = min(workers, len(tasks))
+    threads = max(1, (os.cpu_count() or 1) // n)
+    saved = {v: os.environ.get(v) for v in THREAD_VARS}
+    for v in THREAD_VARS:
+        os.environ.setdefault(v, str(threads))
+    try:
+        with ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("spawn"), initializer=_worker_init,
+                                 initargs=(threads, os.getpid())) as ex:
+            futures = {ex.submit(fn, *args): i for i, args in enumerate(tasks)}
+            for fut in as_completed(futures):
+                i = futures[fut]
+                try:
+                    results[i] = fut.result()
+                except Exception as exc:
+                    failures[i] = exc
+                    log.error("task %d of %s failed: %s: %s", i, fn.__name__, type(exc).__name__, exc)
+                if bar is not None:
+                    bar.update(1)
+    finally:
+        for v, old in saved.items():
+            if old is None:
+                os.environ.pop(v, None)
+            else:
+                os.environ[v] = old
+
+
+def _run_ray(fn, tasks, workers, address, results, failures, bar) -> None:
+    import ray
+
+    started = not ray.is_initialized()
+    if started:
+        if address:
+            ray.init(address=address, log_to_driver=False)
+        else:
+            ray.init(num_cpus=max(1, workers), include_dashboard=False, log_to_driver=False)
+    try:
+        remote = ray.remote(num_cpus=1, max_retries=0)(fn)
+        refs = {remote.remote(*args): i for i, args in enumerate(tasks)}
+        pending = list(refs)
+        while pending:
+            done, pending = ray.wait(pending, num_returns=1)
+            i = refs[done[0]]
+            try:
+                results[i] = ray.get(done[0])
+            except Exception as exc:
+                cause = getattr(exc, "cause", None) or exc
+                failures[i] = cause
+                log.error("task %d of %s failed: %s: %s", i, fn.__name__, type(cause).__name__, cause)
+            if bar is not None:
+                bar.update(1)
+    finally:
+        if started:
+            ray.shutdown()

@@ -1,0 +1,308 @@
+"""The shared repository of the journeys world (world v3): built once per preset and repository
+seed, in shards, and shared by every journey of every pool.
+
+The build (:func:`build_repository`):
+
+1. **Shards** (tasks, in parallel): shard ``s`` is rendered
+   (:func:`selfhelp_env.world.render_shard`, ``world`` entry, memory-mappable) and its SIFT
+   features extracted (``vision-features`` entry). Shards are a few hundred images each
+   (``WorldConfig.shard_size``), so features are streamed shard by shard.
+2. **Vocabulary**: k-means on a seeded sample of descriptors
+   (:func:`selfhelp_env.vision.build.vocabulary_sample`; the rows are those the unsharded set would
+   give), ``vision-vocabulary`` entry.
+3. **Bags** (tasks, in parallel): each shard's features quantised against the vocabulary
+   (``vision-bags`` entry per shard).
+4. **Models**: LDA on the stacked counts (``lda``), the retrieval model (recomputed from the LDA
+   at load), the Chow-Liu tree on the binary bags (``chowliu``).
+5. **The manifest** (kind ``repository``): every image's labels and poses; written last, so it
+   marks a finished build.
+
+Every step is a cache entry written atomically, so a killed build resumes from its finished
+entries, and the result does not depend on how many workers ran it or on whether they were
+spawned processes or Ray tasks (:func:`selfhelp_env._workers.run_tasks`).
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import scipy.sparse as sp
+
+from selfhelp_env import _config
+from selfhelp_env._workers import run_tasks
+from selfhelp_env.cache import Cache, as_cache
+from selfhelp_env.scenario.config import ScenarioConfig
+
+if TYPE_CHECKING:
+    from selfhelp_env.fabmap import ChowLiuTree
+    from selfhelp_env.topics import LDA, RetrievalModel
+    from selfhelp_env.vision import BagOfWords, VisionConfig, Vocabulary
+    from selfhelp_env.world import ImageSet, WorldConfig
+
+log = logging.getLogger(__name__)
+
+#: Version of the repository's build (its manifest and how the shards are combined).
+REPOSITORY_VERSION = "repository-1"
+#: The cache kind of the repository manifest.
+REPOSITORY_KIND = "repository"
+#: The labels and poses the manifest keeps of every repository image.
+LABELS = ("kinds", "styles", "themes", "positions", "headings")
+
+__all__ = ["LABELS", "REPOSITORY_KIND", "REPOSITORY_VERSION", "Repository", "ShardImages", "build_repository",
+           "load_repository", "repository_key", "shard_source"]
+
+
+def _check(config: ScenarioConfig) -> ScenarioConfig:
+    if not isinstance(config, ScenarioConfig):
+        raise ValueError(f"config={config!r} must be a ScenarioConfig")
+    if not config.world.shared_repository:
+        raise ValueError(f"layout={config.world.layout!r} renders a repository per scenario seed; a shared "
+                         f"repository belongs to layout='journeys'")
+    return config
+
+
+def shard_source(world: "WorldConfig", shard: int) -> str:
+    """The name of repository shard ``shard``'s images in the vision cache keys."""
+    from selfhelp_env.world import shard_key
+
+    return _config.config_key("world-images", shard_key(world, shard))
+
+
+def repository_key(config: ScenarioConfig) -> str:
+    """The cache key of the repository of ``config``: its world part, style table, vision and
+    topic settings (no journey setting enters)."""
+    from selfhelp_env.world import shard_sizes
+
+    world = _check(config).world
+    shards = [shard_source(world, s) for s in range(len(shard_sizes(world)))]
+    return _config.config_key(REPOSITORY_KIND, REPOSITORY_VERSION, shards, config.vision, config.topics)
+
+
+class ShardImages:
+    """The repository's images, read shard by shard from the cache as memory maps when indexed:
+    ``images[i]`` is one ``(H, W, 3)`` uint8 image, ``images[idx]`` for an index array stacks them;
+    ``len`` and ``shape`` as of an array."""
+
+    def __init__(self, world: "WorldConfig", sizes: tuple[int, ...], cache: Cache) -> None:
+        self._world, self._cache = world, cache
+        self._offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+        self._loaded: dict[int, np.ndarray] = {}
+        self.shape = (int(self._offsets[-1]), world.height, world.width, 3)
+        self.dtype = np.dtype(np.uint8)
+
+    def __len__(self) -> int:
+        return self.shape[0]
+
+    def _shard(self, s: int) -> np.ndarray:
+        if s not in self._loaded:
+            from selfhelp_env.world import render_shard
+
+            self._loaded[s] = render_shard(self._world, s, self._cache, mmap=True).images
+        return self._loaded[s]
+
+    def __getitem__(self, index: Any) -> np.ndarray:
+        if isinstance(index, (int, np.integer)):
+            i = int(index) + (len(self) if int(index) < 0 else 0)
+            if not 0 <= i < len(self):
+                raise IndexError(f"image {index} of a repository of {len(self)} images")
+            s = int(np.searchsorted(self._offsets, i, side="right") - 1)
+            return self._shard(s)[i - self._offsets[s]]
+        idx = np.arange(len(self))[index] if isinstance(index, slice) else np.asarray(index, np.int64).ravel()
+        return np.stack([self[int(i)] for i in idx]) if len(idx) else np.zeros((0, *self.shape[1:]), np.uint8)
+
+    def __array__(self, dtype=None, copy=None) -> np.ndarray:
+        out = np.concatenate([self._shard(s) for s in range(len(self._offsets) - 1)])
+        return out if dtype is None else out.astype(dtype)
+
+
+@dataclass(frozen=True, eq=False)
+class Repository:
+    """The built repository (see the module docstring): ``labels`` holds the ``(D,)`` arrays of
+    :data:`LABELS`; ``bags`` the stacked bags of words; ``lda``, ``retrieval`` and ``tree`` the
+    models learnt on it. ``images`` reads pixels from the shard entries on demand."""
+
+    key: str
+    config: ScenarioConfig
+    shard_sizes: tuple[int, ...]
+    labels: dict[str, np.ndarray]
+    vocabulary: "Vocabulary"
+    bags: "BagOfWords"
+    lda: "LDA"
+    retrieval: "RetrievalModel"
+    tree: "ChowLiuTree"
+    cache: Cache
+
+    @property
+    def n_images(self) -> int:
+        return int(sum(self.shard_sizes))
+
+    @property
+    def theta(self) -> np.ndarray:
+        """``(D, T)`` topic proportions of the repository images."""
+        return np.asarray(self.lda.doc_topic_, np.float64)
+
+    @property
+    def images(self) -> ShardImages:
+        return ShardImages(self.config.world, self.shard_sizes, self.cache)
+
+    def image_set(self) -> "ImageSet":
+        """The repository as an :class:`~selfhelp_env.world.ImageSet` (pixels read on demand)."""
+        from selfhelp_env.world import ImageSet
+
+        d = self.n_images
+        return ImageSet(name="urban", images=self.images, positions=self.labels["positions"],
+                        headings=self.labels["headings"], ids=np.arange(d, dtype=np.int64),
+                        passes=np.zeros(d, np.int64), sections=np.zeros(d, np.int64), themes=self.labels["themes"],
+                        gt_pairs=np.zeros((0, 2), np.int64), styles=self.labels["styles"], kinds=self.labels["kinds"])
+
+
+# ---------------------------------------------------------------------------------- the tasks
+def _shard_features(world: "WorldConfig", vision: "VisionConfig", shard: int, root: str) -> dict[str, float]:
+    """Task: render shard ``shard`` and extract its features (both cached); its timings."""
+    from selfhelp_env.vision import build_features
+    from selfhelp_env.world import render_shard
+
+    cache = Cache(root)
+    t0 = time.perf_counter()
+    images = render_shard(world, shard, cache, mmap=True)
+    t1 = time.perf_counter()
+    build_features(images, vision, cache, source_key=shard_source(world, shard))
+    return {"shard": shard, "images": len(images), "render_s": t1 - t0, "features_s": time.perf_counter() - t1}
+
+
+def _shard_bags(world: "WorldConfig", vision: "VisionConfig", shard: int, root: str, vocabulary_key: str) -> float:
+    """Task: the bags of words of shard ``shard`` against the cached vocabulary (cached)."""
+    from selfhelp_env.vision import Vocabulary, build_bags
+    from selfhelp_env.world import render_shard
+
+    cache = Cache(root)
+    t0 = time.perf_counter()
+    vocabulary = Vocabulary.from_arrays(*cache.load("vision-vocabulary", vocabulary_key))
+    build_bags(render_shard(world, shard, cache, mmap=True), vocabulary, vision, cache,
+               source_key=shard_source(world, shard))
+    return time.perf_counter() - t0
+
+
+def _vocabulary(config: ScenarioConfig, cache: Cache, n_shards: int, progress: bool) -> tuple[str, "Vocabulary"]:
+    """The repository's vocabulary (cached): k-means on the seeded sample of every shard's
+    descriptors, taken in shard order."""
+    from selfhelp_env.vision import Vocabulary, build_features
+    from selfhelp_env.vision.build import vocabulary_from_descriptors, vocabulary_key, vocabulary_sample
+    from selfhelp_env.world import render_shard
+
+    world, vision = config.world, config.vision
+    key = vocabulary_key(vision, _config.config_key("repository-images", [shard_source(world, s) for s in range(n_shards)]))
+
+    def features(s: int):
+        return build_features(render_shard(world, s, cache, mmap=True), vision, cache, source_key=shard_source(world, s))
+
+    def build():
+        counts = np.array([features(s).n_descriptors for s in range(n_shards)], np.int64)
+        offsets = np.concatenate([[0], np.cumsum(counts)])
+        rows = vocabulary_sample(int(offsets[-1]), vision)
+        parts = []
+        for s in range(n_shards):
+            local = None if rows is None else rows[(rows >= offsets[s]) & (rows < offsets[s + 1])] - offsets[s]
+            parts.append(features(s).descriptors(vision.rootsift and vision.detector == "sift", local))
+        t = time.perf_counter()
+        vocab = vocabulary_from_descriptors(np.concatenate(parts), vision, int(offsets[-1]))
+        log.info("repository vocabulary: %d words from %d of %d descriptors in %.1f s", vision.vocab_size,
+                 sum(len(p) for p in parts), int(offsets[-1]), time.perf_counter() - t)
+        return vocab.to_arrays()
+
+    return key, Vocabulary.from_arrays(*cache.get_or_build("vision-vocabulary", key, build))
+
+
+def _stacked_bags(bags: list["BagOfWords"]) -> "BagOfWords":
+    from selfhelp_env.vision import BagOfWords
+
+    offsets = np.concatenate([[0], np.cumsum([len(b.words) for b in bags])]).astype(np.int64)
+    starts = np.concatenate([b.offsets[:-1] + offsets[k] for k, b in enumerate(bags)] + [offsets[-1:]])
+    return BagOfWords(counts=sp.vstack([b.counts for b in bags], format="csr"), vocab_size=bags[0].vocab_size,
+                      words=np.concatenate([b.words for b in bags]), keypoints=np.concatenate([b.keypoints for b in bags]),
+                      offsets=starts)
+
+
+# ---------------------------------------------------------------------------------- build and load
+def build_repository(config: ScenarioConfig, cache: Cache | str | None = None, workers: int = 1, *,
+                     ray: bool = False, address: str | None = None, progress: bool = False,
+                     timings: dict[str, Any] | None = None) -> Repository:
+    """Build (or load) the shared repository of ``config`` (see the module docstring): shard tasks
+    ``workers`` at a time in spawned processes, or as Ray tasks with ``ray``/``address``.
+    ``timings`` receives the seconds of each phase."""
+    from selfhelp_env import topics as tp
+    from selfhelp_env.fabmap import ChowLiuTree
+    from selfhelp_env.vision import build_bags
+    from selfhelp_env.vision.build import bags_key
+    from selfhelp_env.world import render_shard, shard_sizes
+
+    _check(config)
+    workers = _config.check_int("workers", workers, 1, 1024)
+    cache = as_cache(cache)
+    if not cache.enabled:
+        raise ValueError(f"cache={cache!r} is disabled; the repository is built shard by shard into a cache")
+    world, vision = config.world, config.vision
+    sizes = shard_sizes(world)
+    key = repository_key(config)
+    timings = {} if timings is None else timings
+    loaded = load_repository(config, cache)
+    if loaded is not None:
+        return loaded
+    t0 = time.perf_counter()
+    root = str(cache.root)
+    shards = run_tasks(_shard_features, [(world, vision, s, root) for s in range(len(sizes))], workers, ray=ray,
+                       address=address, desc="repository shards" if progress else None)
+    t1 = time.perf_counter()
+    vocabulary_key, vocabulary = _vocabulary(config, cache, len(sizes), progress)
+    t2 = time.perf_counter()
+    run_tasks(_shard_bags, [(world, vision, s, root, vocabulary_key) for s in range(len(sizes))], workers, ray=ray,
+              address=address, desc="repository bags" if progress else None)
+    t3 = time.perf_counter()
+    images = [render_shard(world, s, cache, mmap=True) for s in range(len(sizes))]
+    bags = _stacked_bags([build_bags(im, vocabulary, vision, cache, source_key=shard_source(world, s))
+                          for s, im in enumerate(images)])
+    tp.fit_cached(bags.counts, config.topics, cache, key_parts=("repository",), progress=progress)
+    t4 = time.perf_counter()
+    ChowLiuTree.fit_cached(bags.counts, None, cache, key_parts=("repository",))
+    t5 = time.perf_counter()
+    labels = {name: np.concatenate([np.asarray(getattr(im, name)) for im in images]) for name in LABELS}
+    meta = {"shard_sizes": list(sizes), "vocabulary": vocabulary_key, "version": REPOSITORY_VERSION,
+            "bags": [bags_key(vision, vocabulary, shard_source(world, s)) for s in range(len(sizes))]}
+    cache.save(REPOSITORY_KIND, key, {name: np.asarray(a) for name, a in labels.items()}, meta)
+    timings.update(shards_s=t1 - t0, vocabulary_s=t2 - t1, bags_s=t3 - t2, lda_s=t4 - t3, tree_s=t5 - t4,
+                   total_s=time.perf_counter() - t0, shards=shards)
+    log.info("repository %s: %d images in %d shards, built in %.1f s", key, sum(sizes), len(sizes), timings["total_s"])
+    return load_repository(config, cache)
+
+
+def load_repository(config: ScenarioConfig, cache: Cache | str | None = None) -> Repository | None:
+    """The repository of ``config`` from the cache, or ``None`` if its build has not finished."""
+    from selfhelp_env import topics as tp
+    from selfhelp_env.fabmap import ChowLiuTree
+    from selfhelp_env.vision import BagOfWords, Vocabulary
+
+    _check(config)
+    cache = as_cache(cache)
+    key = repository_key(config)
+    hit = cache.load(REPOSITORY_KIND, key)
+    if hit is None:
+        return None
+    labels, meta = hit
+    vocab_hit = cache.load("vision-vocabulary", meta["vocabulary"])
+    bag_hits = [cache.load("vision-bags", k) for k in meta["bags"]]
+    if vocab_hit is None or any(b is None for b in bag_hits):
+        log.warning("repository %s: a part of its build is missing from the cache; it is rebuilt", key)
+        cache.remove(REPOSITORY_KIND, key)
+        return None
+    bags = _stacked_bags([BagOfWords.from_arrays(*b) for b in bag_hits])
+    lda = tp.fit_cached(bags.counts, config.topics, cache, key_parts=("repository",))
+    tree = ChowLiuTree.fit_cached(bags.counts, None, cache, key_parts=("repository",))
+    retrieval = tp.RetrievalModel.from_lda(lda, bags.counts, lam=config.topics.lam, mu=config.topics.mu)
+    return Repository(key=key, config=config, shard_sizes=tuple(int(n) for n in meta["shard_sizes"]),
+                      labels={name: np.asarray(labels[name]) for name in LABELS},
+                      vocabulary=Vocabulary.from_arrays(*vocab_hit), bags=bags, lda=lda, retrieval=retrieval,
+                      tree=tree, cache=cache)
