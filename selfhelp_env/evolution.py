@@ -63,6 +63,9 @@ Public API::
     evo.observe()                       # the next section's images and their R (Eq. 9)
     evo.candidates(k)                   # current section's k most novel images and their R
     evo.improve(queries, n_samples, rng)  # retrieve + augment (+ budget removal) only
+    evo.improve(queries, n, rng, temperature=5.0, exclude=dropped)   # another tau; keep some out
+    evo.advance()                       # one more section observed, the set unchanged (online runs)
+    evo.clone()                         # a copy of the state sharing the arrays (lookahead)
     evo.evaluate()                      # LoopClosureMetrics of the current sampling set
     evo.evaluate_sampling_set(indices)  # LoopClosureMetrics of any sampling set (controls)
     evo.scores()                        # (best_match, log posterior odds) per route image
@@ -71,6 +74,7 @@ Public API::
 
 from __future__ import annotations
 
+import copy
 import logging
 import time
 from dataclasses import dataclass
@@ -493,6 +497,22 @@ class SamplingSetEvolution:
         self._set_sampling_set(idx.tolist())
         self.last_removed = np.zeros(0, dtype=np.int64)
 
+    def advance(self) -> None:
+        """Count one more observed section without changing the sampling set (an online run
+        improves the set from the sections seen so far, then drives the next one)."""
+        if self.done:
+            raise ValueError(f"all {self.config.n_cycles} cycles are done; call reset() to start over")
+        self._cycle += 1
+
+    def clone(self) -> "SamplingSetEvolution":
+        """An independent copy of the state (sampling set, cycle, running reductions) that shares
+        the read-only arrays: a lookahead plays on the copy."""
+        new = copy.copy(self)
+        new._ss = list(self._ss)
+        new._in_ss = self._in_ss.copy()
+        new._min_lp, new._np_lse = self._min_lp.copy(), self._np_lse.copy()
+        return new
+
     @property
     def sampling_set(self) -> np.ndarray:
         """Repository indices of the sampling set, in the order they were added (int64 copy)."""
@@ -565,14 +585,17 @@ class SamplingSetEvolution:
         q = self._check_route_indices("query_route_idx", query_route_idx)
         return retrieval_distribution(self.arrays.route_repo_log_perplexity[q], self._temperature(q))
 
-    def _temperature(self, q: np.ndarray) -> float | np.ndarray:
+    def _temperature(self, q: np.ndarray, tau: float | None = None) -> float | np.ndarray:
+        tau = self.config.temperature if tau is None else tau
         if not self.config.length_scaled:
-            return self.config.temperature
-        return self.config.temperature * np.maximum(self.arrays.route_lengths[q], 1).astype(np.float64)
+            return tau
+        return tau * np.maximum(self.arrays.route_lengths[q], 1).astype(np.float64)
 
-    def _check_temperature(self) -> None:
-        """Refuse a temperature whose products overflow (tau * N_q, tau * log perplexity)."""
-        tau = self.config.temperature
+    def _check_temperature(self, tau: float | None = None) -> None:
+        """Refuse a temperature (default: the config's) whose products overflow (tau * N_q,
+        tau * log perplexity)."""
+        tau = self.config.temperature if tau is None else tau
+        given = tau
         big = float(np.finfo(np.float64).max)
         if self.config.length_scaled:
             n_max = float(max(1, int(self.arrays.route_lengths.max())))
@@ -582,37 +605,48 @@ class SamplingSetEvolution:
             tau = tau * n_max
         lp_max = self.arrays._max_abs_log_perplexity
         if lp_max > 0 and tau > big / lp_max:
-            raise ValueError(f"temperature={self.config.temperature!r} times the log perplexities (up to {lp_max:.4g}) "
+            raise ValueError(f"temperature={given!r} times the log perplexities (up to {lp_max:.4g}) "
                              f"overflows to inf; allowed: temperature * |log perplexity| <= {big:.3g}")
 
-    def draw(self, query_route_idx: Sequence[int] | np.ndarray, n_samples: int, rng: np.random.Generator | int | None) -> np.ndarray:
+    def draw(self, query_route_idx: Sequence[int] | np.ndarray, n_samples: int, rng: np.random.Generator | int | None,
+             temperature: float | None = None) -> np.ndarray:
         """``(len(queries), n_samples)`` repository indices drawn from each query's multinomial
-        (always valid indices, :func:`selfhelp_env.topics.novelty.draw_retrievals`)."""
+        (always valid indices, :func:`selfhelp_env.topics.novelty.draw_retrievals`). ``temperature``
+        replaces the config's tau for this draw (``length_scaled`` still multiplies it by N_q)."""
         n_samples = _config.check_int("n_samples", n_samples, 0)
         q = self._check_route_indices("query_route_idx", query_route_idx)
+        if temperature is not None:
+            temperature = _config.check_float("temperature", temperature, 0.0, MAX_TEMPERATURE, lo_open=True)
+            self._check_temperature(temperature)
         if q.size == 0 or n_samples == 0:
             return np.zeros((q.size, n_samples), dtype=np.int64)
-        return draw_retrievals(self.arrays.route_repo_log_perplexity[q], self._temperature(q), n_samples, rng)
+        return draw_retrievals(self.arrays.route_repo_log_perplexity[q], self._temperature(q, temperature),
+                               n_samples, rng)
 
     def improve(
         self,
         query_route_idx: Sequence[int] | np.ndarray,
         n_samples: int,
         rng: np.random.Generator | int | None,
+        temperature: float | None = None,
+        exclude: Sequence[int] | np.ndarray | None = None,
     ) -> np.ndarray:
-        """Retrieve ``n_samples`` per query and add the unique draws not yet in the SS.
+        """Retrieve ``n_samples`` per query and add the unique draws not yet in the SS (nor in
+        ``exclude``, repository indices that must not enter in this call).
 
         Under a budget, then remove images by the configured rule until ``|SS| <= budget``
         (``last_removed`` holds them). Returns the added repository indices in order of first draw
-        (some may have been removed again under a tight budget).
+        (some may have been removed again under a tight budget). ``temperature``: as in :meth:`draw`.
         """
-        draws = self.draw(query_route_idx, n_samples, rng).ravel()
+        draws = self.draw(query_route_idx, n_samples, rng, temperature).ravel()
         self.last_removed = np.zeros(0, dtype=np.int64)
         if draws.size == 0:
             return np.zeros(0, dtype=np.int64)
         uniq, first = np.unique(draws, return_index=True)
         new = uniq[np.argsort(first, kind="stable")]
         new = new[~self._in_ss[new]].astype(np.int64)
+        if exclude is not None:
+            new = new[~np.isin(new, self._check_repo_indices("exclude", exclude))]
         budget = self.config.budget
         if budget is not None and len(self._ss) + new.size > budget:
             # the rule ranks SS ∪ new; only the kept images are reduced (never the dropped ones)
@@ -721,13 +755,16 @@ class SamplingSetEvolution:
         first = max(0, last - self.config.removal_memory + 1)
         return np.concatenate(self._sections[first : last + 1])
 
-    def need(self, candidates: Sequence[int] | np.ndarray | None = None) -> np.ndarray:
+    def need(self, candidates: Sequence[int] | np.ndarray | None = None,
+             route: Sequence[int] | np.ndarray | None = None) -> np.ndarray:
         """Each candidate's need (default candidates: the sampling set): its mean retrieval
-        probability, over the recent observations, within the candidates (the retrieval
-        multinomial restricted to them; sums to 1). Low = least needed."""
+        probability, over the recent observations (or the route images ``route``), within the
+        candidates (the retrieval multinomial restricted to them; sums to 1). Low = least needed."""
         cand = self.sampling_set if candidates is None else self._check_repo_indices("candidates", candidates)
-        recent = self.recent_route()
-        lp = self.arrays.route_repo_log_perplexity[np.ix_(recent, cand)]
+        recent = self.recent_route() if route is None else self._check_route_indices("route", route)
+        # gather whole repository rows of the (D, N) copy, then the route columns: the same values
+        # as route_repo_log_perplexity[np.ix_(recent, cand)], in C order, without a scattered gather
+        lp = np.ascontiguousarray(self.arrays._by_repository[0][cand][:, recent].T)
         return retrieval_distribution(lp, self._temperature(recent)).mean(axis=0)
 
     def removal_order(self, candidates: Sequence[int] | np.ndarray | None = None) -> np.ndarray:
