@@ -2,7 +2,7 @@
 the images that perplex it most (LDA topic perplexity) and retrieving similar images from a
 repository into its FAB-MAP sampling set.
 
-Importing the package registers the Gymnasium environments (``SelfHelp/SamplingSet-v0`` and ``-v1``,
+Importing the package registers the Gymnasium environments (``SelfHelp/SamplingSet-v0``, ``-v1`` and ``-v2``,
 string entry points only) and
 sets ``MUJOCO_GL=egl`` (off-screen CPU rendering) unless the user chose a backend already
 (:mod:`selfhelp_env._gl`).

@@ -1,0 +1,666 @@
+"""``SelfHelp/SamplingSet-v2``: a robot on a journey keeps a compact on-board FAB-MAP sampling set,
+scored online section by section."""
+
+from __future__ import annotations
+
+import dataclasses
+import inspect
+import logging
+import math
+import os
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from selfhelp_env import _config
+from selfhelp_env.envs import _metrics
+from selfhelp_env.envs._common import check_action, cycle_sizes, index_list
+from selfhelp_env.envs._journeys import JOURNEY_SOURCES, load_journeys
+from selfhelp_env.evolution import EvolutionConfig, SamplingSetEvolution
+from selfhelp_env.fabmap.evaluate import has_true_match, precision_recall
+
+log = logging.getLogger(__name__)
+
+ENV_ID = "SelfHelp/SamplingSet-v2"
+ACTION_MODES = ("counts", "select")
+REWARDS = _metrics.FRACTION_KEYS
+DEFAULT_REWARD = "tolerant_average_precision"
+#: rewards are in AP points: 100 x the metric (a fraction)
+POINTS = 100.0
+#: the registered ``max_episode_steps``: journeys have at least 20 sections; section 0 is driven at
+#: reset, so an episode drives at most 19 more (``n_steps`` may be lower, never higher)
+MAX_EPISODE_STEPS = 19
+#: retrieval exponents an action may choose, as multiples of the base tau
+TAU_FACTORS = (0.25, 0.5, 1.0, 2.0, 4.0)
+#: the budget's bounds, as shares of the repository
+BUDGET_SHARE = (0.05, 0.10)
+
+
+def budget_rule(oracle_sizes: Sequence[int], n_repository: int) -> int:
+    """The on-board budget ``B`` of a preset (criterion fixed before it was measured).
+
+    ``oracle_sizes`` holds, for every TRAINING journey, the number of repository images of the
+    journey's own district kinds (``len(PoolEntry.oracle_indices())``): the images a sampling set
+    made for that journey would draw on. ``B`` is their median, rounded to the nearest integer
+    (halves up), then clipped to ``[ceil(5 %), floor(10 %)]`` of the repository (``BUDGET_SHARE``):
+    enough room for one journey's kinds, compact against the repository.
+    """
+    sizes = np.asarray(oracle_sizes, dtype=np.float64)
+    if sizes.ndim != 1 or sizes.size == 0:
+        raise ValueError(f"oracle_sizes={oracle_sizes!r} must be a non-empty sequence of sizes")
+    d = _config.check_int("n_repository", n_repository, 1)
+    lo, hi = max(1, math.ceil(BUDGET_SHARE[0] * d)), max(1, math.floor(BUDGET_SHARE[1] * d))
+    return int(min(max(math.floor(float(np.median(sizes)) + 0.5), lo), max(lo, hi)))
+
+
+#: Default on-board budget ``B`` per source and preset: :func:`budget_rule` measured on the training
+#: journeys by ``python -m selfhelp_env.envs.budget_v2`` (how each was measured: ``BUDGET_MEASUREMENT``).
+BUDGETS: dict[str, dict[str, int]] = {
+    "scenario": {"tiny": 6, "small": 150, "paper": 150},
+    "synthetic": {"tiny": 24, "small": 197, "paper": 277},
+}
+BUDGET_MEASUREMENT = {
+    "scenario/tiny": "provisional: the rule on tiny seeds 0-1 of world-v4 (10 journey-kind images of 60, clipped "
+                     "to 10 %); replace by `python -m selfhelp_env.envs.budget_v2 --preset tiny` on world v3",
+    "scenario/small": "provisional: world v3's placeholder; replace by "
+                      "`python -m selfhelp_env.envs.budget_v2 --preset small` on the world-v3 training pool",
+    "scenario/paper": "provisional: small's placeholder; not measured",
+    "synthetic": "python -m selfhelp_env.envs.budget_v2 --source synthetic --preset P (tests check the table)",
+}
+
+
+def _flag(name: str, value: Any) -> bool:
+    """A boolean argument given as a boolean (``1`` or ``"yes"`` are refused)."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise ValueError(f"{name}={value!r} is not allowed; choose True or False")
+    return bool(value)
+
+
+@dataclass(eq=False)
+class _Journey:
+    """What the env keeps per journey (built once at construction, reused by every reset)."""
+
+    entry: Any
+    evolution: SamplingSetEvolution
+    sections: list[np.ndarray]
+    pairs: np.ndarray  # the reward metric's ground truth
+    has_true: np.ndarray  # (N,) queries with a true earlier match outside the exclusion window
+    lp_lo: float  # lowest log-perplexity of section 0's images under the repository images
+    lp_mid: float  # its median
+
+
+class SamplingSetV2Env(gym.Env):
+    r"""
+    ## Description
+    The robot of *Self Help* keeps a FAB-MAP *sampling set*, the images whose location models form
+    the new-place term (Eq. 13), and improves it by querying the route images that perplex it most
+    (Eq. 9, 10) in an off-board repository (Eq. 6, 7; Algorithm 1). This version poses the online
+    problem of a robot on a journey:
+
+    - **a journey per episode**: each `reset` draws a journey (a scenario seed) from the pool
+      `scenario_seeds` (a split name such as `"train"`, `"heldout"` or `"unseen"`, a range `"0-3"` or
+      a sequence). A journey is a route through sections of district kinds that recur
+      (A B A C B ...), with loop closures within and across sections; every journey of a pool
+      draws on one shared repository. The observation carries no journey identity;
+      `info["scenario_seed"]` says which one it was (for analysis, not for the agent).
+    - **online scoring**: every step the robot first changes its set, using what it has observed
+      so far, then drives the next section with the set it holds then. Each query of that section
+      is matched against the map so far (every earlier route image outside the exclusion window),
+      with the new-place term of that set; the section's loop closures are scored once, never
+      re-scored with a later set.
+    - **a compact on-board budget** `B` (default `BUDGETS[source][preset]`, by :func:`budget_rule`:
+      the median number of repository images of a training journey's own kinds, clipped to 5-10 %
+      of the repository). Removal is part of the action.
+    - **control over composition**: which candidates to query, how many samples to draw from each
+      query's retrieval multinomial, and its exponent tau.
+
+    ## Action Space
+    `action_mode="counts"` (default): `MultiDiscrete([N + 1, S + 1, K + 1, L])` with `N = n_candidates`,
+    `S = max_samples`, `K = n_drop_slots`, `L = len(tau_factors)`.
+
+    | Num | Action                                                                  | Min | Max |
+    |-----|-------------------------------------------------------------------------|-----|-----|
+    | 0   | number of the most novel candidates to query (most novel first)         | 0   | `N` |
+    | 1   | samples drawn from each query's retrieval multinomial                   | 0   | `S` |
+    | 2   | number of drop slots to drop (slots: the images the removal rule drops first) | 0 | `K` |
+    | 3   | retrieval exponent: tau = `temperature * tau_factors[a]`                | 0   | `L - 1` |
+
+    `action_mode="select"`: `MultiDiscrete([2] * N + [2] * K + [S + 1, L])`.
+
+    | Num            | Action                                                       | Min | Max |
+    |----------------|--------------------------------------------------------------|-----|-----|
+    | 0 .. N-1       | 1 = query candidate `i` (candidates sorted most novel first) | 0   | 1   |
+    | N .. N+K-1     | 1 = drop slot `j`                                            | 0   | 1   |
+    | N+K            | samples drawn for each selected candidate                    | 0   | `S` |
+    | N+K+1          | retrieval exponent level, as above                           | 0   | `L - 1` |
+
+    Order within a step: the named drops leave the set, the queries draw their samples, the unique
+    new draws enter (an image dropped in this step does not come back in it), then the fixed rule
+    `removal` trims the set to `B` (it ranks the kept and the new images together). Drops that
+    would empty the set keep its last named image. Padded candidates and slots (fewer real ones
+    than `N`/`K`) and counts beyond the real ones are ignored (`info["ignored"]`);
+    `action_masks()` gives sb3-contrib's flat mask (call `reset()` first). An action outside the
+    action space raises `ValueError`.
+
+    ## Observation Space
+    A `Dict` of `float32` `Box` arrays in [0, 1] (`T` = topics of the pool's LDA model):
+
+    | Key                   | Shape  | Meaning |
+    |-----------------------|--------|---------|
+    | `candidate_novelty`   | `(N,)` | the last driven section's `N` most novel images (most novel first): their log-perplexity under the set, `(log P - l) / (2 (m - l))` clipped, `l` the lowest and `m` the median log-perplexity of section 0's images under the repository images (known at reset); padding 0 |
+    | `candidate_mask`      | `(N,)` | 1 for a real candidate |
+    | `drop_need`           | `(K,)` | need of the `K` slots (the set's images in the removal rule's order): the share of the last section's retrieval mass (Eq. 6, 7 restricted to the set, base tau) each one holds |
+    | `drop_journey_need`   | `(K,)` | the same share over every section driven so far |
+    | `drop_mask`           | `(K,)` | 1 for a real slot |
+    | `section_topics`      | `(T,)` | mean topic mix of the last driven section |
+    | `journey_topics`      | `(T,)` | mean topic mix of every image driven so far |
+    | `sampling_set_topics` | `(T,)` | mean topic mix of the set |
+    | `sampling_set_size`   | `(1,)` | `|SS| / B` |
+    | `progress`            | `(1,)` | steps done / `n_steps` |
+    | `section_metric`      | `(1,)` | the reward metric on the last driven section (as a fraction) |
+    | `journey_metric`      | `(1,)` | the reward metric on every query driven so far |
+
+    Only what the robot has seen: the route images it has driven and its own set. Topic indices
+    are those of the pool's LDA model (one shared repository: one model).
+
+    ## Rewards
+    `reward_t = 100 * M(section t | SS_t) - sample_cost * |added_t|` in AP points: `M` the metric
+    `reward` (default the tolerant average precision) of the section's queries, each hypothesis its
+    best earlier location ranked by its log posterior odds (Eq. 11-13) with the set `SS_t` held
+    while driving it; recall over the section's queries with a true earlier match. A section with
+    no such query scores 0 for every policy (`info["section_positives"] == 0`; journeys of world
+    v3 have none). `sample_cost` (default `1 / B` points: retrieving one budget's worth of images
+    costs one AP point) is paid per unique new image entering the set, even if the rule trims it
+    again. `info` holds `journey_<reward>` (the metric over every query driven so far: at the end,
+    the whole journey, section 0 included), `section_<reward>`, `reward_metric` and `reward_cost`
+    (points), the queries, the images added, dropped (by the agent) and removed (by the rule), the
+    tau used and the journey's seed.
+
+    ## Starting State
+    A journey drawn uniformly from the pool with the env's `np_random`; a warm-start set of
+    `warm_start` (default `B // 2`) distinct repository images drawn uniformly with `np_random`;
+    section 0 driven with it (scored into the journey metric, no reward). `options`:
+    `scenario_seed` (pin a journey), `initial_sampling_set` (repository indices, at most `B`).
+
+    ## Episode End
+    Terminates after `n_steps` steps (sections 1..`n_steps` driven; default: 19 or fewer if a
+    journey of the pool is shorter). No truncation: the registered `max_episode_steps` is
+    `MAX_EPISODE_STEPS = 19`, and `n_steps` may not exceed it.
+
+    ## Arguments
+
+    | Argument         | Default                      | Meaning |
+    |------------------|------------------------------|---------|
+    | `preset`         | `"small"`                    | `"tiny"`, `"small"` or `"paper"` |
+    | `scenario_seeds` | `"train"`                    | the journeys of the pool (split name, `"A-B"`, sequence) |
+    | `source`         | `"scenario"`                 | `"scenario"` (cached pool entries) or `"synthetic"` (no rendering) |
+    | `build`          | `False`                      | build missing pool entries here (progress bar) instead of raising |
+    | `cache_dir`      | `None`                       | the artefact cache (`$SELFHELP_CACHE`, ...) |
+    | `n_steps`        | `None`                       | steps per episode (1..19; default the most the pool allows, at most 19) |
+    | `budget`         | `None`                       | `B` (default `BUDGETS[source][preset]`) |
+    | `warm_start`     | `None`                       | images in the initial set (default `B // 2`) |
+    | `sample_cost`    | `None`                       | AP points per image added (default `1 / B`) |
+    | `reward`         | `"tolerant_average_precision"` | any fraction key of `LoopClosureMetrics.summary()` |
+    | `removal`        | `"least_needed"`             | the fixed rule: `"least_needed"`, `"most_perplexing"`, `"oldest"` |
+    | `removal_memory` | `1`                          | sections the removal rule and `drop_need` look back on |
+    | `temperature`    | `None`                       | base tau (default 10, the presets'; 1 with `length_scaled`) |
+    | `length_scaled`  | `False`                      | multiply tau by the query's length `N_q` (`True` with tau 1: the literal Eq. 6) |
+    | `tau_factors`    | `(0.25, 0.5, 1, 2, 4)`       | the exponents an action chooses from, times the base tau (must hold 1) |
+    | `action_mode`    | `"counts"`                   | `"counts"` or `"select"` |
+    | `n_candidates`   | `None`                       | `N` (default `2 k`, k = the preset's 25 most novel) |
+    | `n_drop_slots`   | `None`                       | `K` (default `k`) |
+    | `max_samples`    | `None`                       | `S` (default `2 n`, n = the preset's 50 samples) |
+
+    Quick mode: `gym.make("SelfHelp/SamplingSet-v2", preset="tiny", source="synthetic")` runs a
+    whole episode in well under a second, with no cache.
+
+    A missing pool is never built silently: `gym.make` raises `MissingPoolError` (a
+    `FileNotFoundError`) naming the `selfhelp build --preset P --seeds S --cache-dir D` command, at
+    once; `build=True` builds it instead. The pool is loaded at construction (memory-mapped), so a
+    reset that switches journey only resets the running reductions. Start vector-env workers with
+    `spawn`.
+
+    ## Flattening (CleanRL, RLlib)
+    Stable-baselines3 and sb3-contrib (PPO, RecurrentPPO with `MultiInputLstmPolicy`, MaskablePPO
+    with `action_masks()`) take the `Dict` and `MultiDiscrete` spaces as they are. For libraries
+    that want one `Box`, wrap with `gymnasium.wrappers.FlattenObservation` (the keys concatenated in
+    sorted order). `MultiDiscrete` is a vector of categorical heads (CleanRL's
+    `ppo_multidiscrete`, RLlib's default `MultiDiscrete` distribution); for a single `Discrete`
+    head, enumerate the few actions you want. `action_masks()` is the concatenation of one boolean
+    mask per head, in head order (RLlib's action-masking example takes it as an `action_mask` key
+    of the observation).
+
+    ## Version History
+    * v2: journeys, online per-section scoring (reward in AP points), a compact budget by a
+      criterion, warm start, drops in both modes, the retrieval exponent as an action,
+      `length_scaled` (no `per_word`), a missing pool is an error, `max_episode_steps` registered.
+    * v1: scenario pool per reset, default budget and cost per image, agent-chosen drops in
+      `select` mode, observations limited to what the robot observed.
+    * v0: one scenario per env, no default budget, whole-route metrics observed.
+    """
+
+    metadata = {"render_modes": []}
+
+    def __init__(
+        self,
+        preset: str = "small",
+        scenario_seeds: Any = "train",
+        source: str = "scenario",
+        build: bool = False,
+        cache_dir: str | os.PathLike | None = None,
+        n_steps: int | None = None,
+        budget: int | None = None,
+        warm_start: int | None = None,
+        sample_cost: float | None = None,
+        reward: str = DEFAULT_REWARD,
+        removal: str = "least_needed",
+        removal_memory: int = 1,
+        temperature: float | None = None,
+        length_scaled: bool = False,
+        tau_factors: Sequence[float] = TAU_FACTORS,
+        action_mode: str = "counts",
+        n_candidates: int | None = None,
+        n_drop_slots: int | None = None,
+        max_samples: int | None = None,
+        render_mode: str | None = None,
+    ) -> None:
+        super().__init__()
+        self._configure(**{k: v for k, v in locals().items() if k not in ("self", "__class__")})
+        self._attach()
+        T, N, K = self.n_topics, self.n_candidates, self.n_drop_slots
+        box = lambda n: spaces.Box(0.0, 1.0, (n,), np.float32)  # noqa: E731
+        self.observation_space = spaces.Dict({
+            "candidate_novelty": box(N), "candidate_mask": box(N),
+            "drop_need": box(K), "drop_journey_need": box(K), "drop_mask": box(K),
+            "section_topics": box(T), "journey_topics": box(T), "sampling_set_topics": box(T),
+            "sampling_set_size": box(1), "progress": box(1), "section_metric": box(1), "journey_metric": box(1),
+        })
+        L, S = len(self.tau_factors), self.max_samples
+        nvec = [N + 1, S + 1, K + 1, L] if self.action_mode == "counts" else [2] * N + [2] * K + [S + 1, L]
+        self.action_space = spaces.MultiDiscrete(np.array(nvec, dtype=np.int64))
+        self._started = False
+
+    @classmethod
+    def check_arguments(cls, **kwargs: Any) -> dict[str, Any]:
+        """Validate constructor arguments without loading any journey (commands call this before
+        any work). Raises ``ValueError`` naming the argument; returns the resolved settings that do
+        not depend on the pool."""
+        allowed = set(inspect.signature(cls.__init__).parameters) - {"self"}
+        unknown = sorted(set(kwargs) - allowed)
+        if unknown:
+            raise ValueError(f"unknown SamplingSet-v2 argument(s) {unknown}; allowed: {', '.join(sorted(allowed))}")
+        defaults = {k: p.default for k, p in inspect.signature(cls.__init__).parameters.items()
+                    if p.default is not inspect.Parameter.empty}
+        obj = cls.__new__(cls)
+        obj._configure(**{**defaults, **kwargs})
+        names = ("preset", "source", "scenario_seeds", "budget", "warm_start", "sample_cost", "temperature",
+                 "k_novel", "n_samples", "n_candidates", "n_drop_slots", "max_samples")
+        return {k: getattr(obj, k) for k in names}
+
+    def _configure(self, preset, scenario_seeds, source, build, cache_dir, n_steps, budget, warm_start, sample_cost,
+                   reward, removal, removal_memory, temperature, length_scaled, tau_factors, action_mode,
+                   n_candidates, n_drop_slots, max_samples, render_mode) -> None:
+        """Validate and store the arguments (no journey is loaded)."""
+        from selfhelp_env.scenario import resolve_seeds
+
+        self.preset = _config.check_preset(preset)
+        self.source = _config.check_choice("source", source, JOURNEY_SOURCES)
+        self.scenario_seeds = resolve_seeds(scenario_seeds, "scenario_seeds")
+        self.build = _flag("build", build)
+        self.cache_dir = None if cache_dir is None else os.fspath(cache_dir)
+        self._n_steps_arg = None if n_steps is None else _config.check_int("n_steps", n_steps, 1, MAX_EPISODE_STEPS)
+        self.reward_name = _config.check_choice("reward", reward, REWARDS)
+        self.action_mode = _config.check_choice("action_mode", action_mode, ACTION_MODES)
+        if render_mode is not None:
+            raise ValueError(f"render_mode={render_mode!r} is not supported; SamplingSet-v2 has no renderer (None)")
+        self.render_mode = None
+        self.budget = BUDGETS[self.source][self.preset] if budget is None else _config.check_int("budget", budget, 1)
+        self.warm_start = max(1, self.budget // 2) if warm_start is None else \
+            _config.check_int("warm_start", warm_start, 1, self.budget)
+        self.sample_cost = 1.0 / self.budget if sample_cost is None else \
+            _config.check_float("sample_cost", sample_cost, 0.0)
+        self.length_scaled = _flag("length_scaled", length_scaled)
+        base = EvolutionConfig.from_preset(self.preset).temperature
+        self.temperature = (1.0 if self.length_scaled else base) if temperature is None else \
+            _config.check_float("temperature", temperature, 0.0, lo_open=True)
+        try:
+            factors = tuple(_config.check_float("tau_factors entry", f, 0.0, lo_open=True) for f in tau_factors)
+        except TypeError:
+            raise ValueError(f"tau_factors={tau_factors!r} must be a sequence of positive numbers holding 1") from None
+        if 1.0 not in factors or list(factors) != sorted(set(factors)):
+            raise ValueError(f"tau_factors={tau_factors!r} must be increasing and hold 1 (the base tau); "
+                             f"default {TAU_FACTORS}")
+        self.tau_factors = factors
+        self.base_tau_level = factors.index(1.0)
+        overrides = {"temperature": self.temperature, "length_scaled": self.length_scaled, "budget": self.budget,
+                     "removal": removal, "removal_memory": removal_memory}
+        (self.evolution_config, self.k_novel, self.n_samples, self.n_candidates, _,
+         self.max_samples) = cycle_sizes(self.preset, overrides, n_candidates, None, max_samples)
+        self.n_drop_slots = max(1, self.k_novel) if n_drop_slots is None else \
+            _config.check_int("n_drop_slots", n_drop_slots, 1)
+
+    def _attach(self) -> None:
+        entries = load_journeys(self.source, self.preset, self.scenario_seeds, self.cache_dir, build=self.build)
+        shapes = {(e.arrays.n_repository, e.route_theta.shape[1]) for e in entries.values()}
+        if len(shapes) != 1:
+            raise ValueError(f"the journeys of scenario_seeds={self.scenario_seeds} differ in repository size or "
+                             f"topics {sorted(shapes)}; a pool must share one repository")
+        self.n_repository, self.n_topics = shapes.pop()
+        if self.warm_start > self.n_repository or self.budget > self.n_repository:
+            raise ValueError(f"budget={self.budget} / warm_start={self.warm_start} exceed the repository's "
+                             f"{self.n_repository} images")
+        shortest = min(e.arrays.n_sections for e in entries.values())
+        if shortest < 2:
+            raise ValueError(f"a journey of scenario_seeds={self.scenario_seeds} has {shortest} section; "
+                             "SamplingSet-v2 needs at least 2")
+        most = min(MAX_EPISODE_STEPS, shortest - 1)
+        if self._n_steps_arg is not None and self._n_steps_arg > most:
+            raise ValueError(f"n_steps={self._n_steps_arg} exceeds what the shortest journey allows "
+                             f"({shortest} sections); allowed: 1..{most}")
+        self.n_steps = most if self._n_steps_arg is None else self._n_steps_arg
+        tolerant = self.reward_name.startswith("tolerant_")
+        self._stat = self.reward_name.removeprefix("tolerant_")
+        self._pool: dict[int, _Journey] = {}
+        for s, e in entries.items():
+            a = e.arrays
+            config = dataclasses.replace(self.evolution_config, n_cycles=a.n_sections)
+            pairs = a.tolerant_pairs if tolerant else a.gt_pairs
+            sections = [np.flatnonzero(a.route_sections == i) for i in range(a.n_sections)]
+            lp = a.route_repo_log_perplexity[sections[0]]  # known at reset: no look at the route ahead
+            self._pool[s] = _Journey(e, SamplingSetEvolution(a, config), sections, pairs,
+                                     has_true_match(a.n_route, pairs, a.exclude_window),
+                                     float(lp.min()), float(np.median(lp)))
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = {k: v for k, v in self.__dict__.items() if k not in ("_pool", "_j", "_evo")}
+        if self._started:
+            state["_evo_state"] = self._evo.get_state()
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        evo_state = state.pop("_evo_state", None)
+        self.__dict__.update(state)
+        self._attach()
+        if evo_state is not None:
+            self._j = self._pool[self._seed]
+            self._evo = self._j.evolution.clone()
+            self._evo.set_state(*evo_state)
+
+    # -- Gymnasium API ---------------------------------------------------------------------
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        if options is None:
+            options = {}
+        if not isinstance(options, dict):
+            raise ValueError(f"options={options!r} must be a dict (or None) with the keys 'scenario_seed', "
+                             "'initial_sampling_set'")
+        unknown = sorted(set(options) - {"scenario_seed", "initial_sampling_set"})
+        if unknown:
+            raise ValueError(f"options {unknown} are not understood; allowed: 'scenario_seed', 'initial_sampling_set'")
+        pinned = options.get("scenario_seed")
+        if pinned is None:
+            s = self.scenario_seeds[int(self.np_random.integers(len(self.scenario_seeds)))]
+        else:
+            s = _config.check_int("scenario_seed", pinned, 0)
+            if s not in self._pool:
+                raise ValueError(f"scenario_seed={s} is not in the pool; allowed: {list(self.scenario_seeds)}")
+        j = self._pool[s]
+        initial = options.get("initial_sampling_set")
+        if initial is None:
+            initial = self.np_random.choice(self.n_repository, size=self.warm_start, replace=False)
+        else:
+            initial = np.unique(index_list("initial_sampling_set", initial, self.n_repository))
+            if initial.size > self.budget:
+                raise ValueError(f"initial_sampling_set has {initial.size} images; the budget allows {self.budget}")
+        self._seed, self._j, self._started = s, j, True
+        self._evo = j.evolution  # each journey's own object, reset here; lookahead plays on clones
+        self._evo.reset(initial=initial)
+        n = j.entry.arrays.n_route
+        self._t = 0
+        self._score = np.zeros(n)
+        self._driven = np.zeros(n, dtype=bool)
+        self._last = _StepRecord.empty()
+        self._drive(0)
+        self._refresh()
+        return self._obs(), self._info(0.0, 0.0)
+
+    def step(self, action):
+        if not self._started:
+            raise RuntimeError("call reset() before step()")
+        if self._t >= self.n_steps:
+            raise RuntimeError(f"the episode is over (all {self.n_steps} steps done); call reset()")
+        queries, drops, n_samples, level, ignored = self._decode(action)
+        evo = self._evo
+        if drops.size:
+            evo.set_state(evo.sampling_set[~np.isin(evo.sampling_set, drops)], evo.cycle)
+        tau = self.temperature * self.tau_factors[level]
+        added = evo.improve(queries, n_samples, self.np_random, temperature=tau, exclude=drops)
+        removed = evo.last_removed
+        evo.advance()
+        self._t += 1
+        self._drive(self._t)
+        cost = self.sample_cost * added.size
+        gain = POINTS * self._section_value
+        self._last = _StepRecord(queries, added, drops, removed, n_samples, tau, ignored)
+        self._refresh()
+        return self._obs(), float(gain - cost), self._t >= self.n_steps, False, self._info(gain, cost)
+
+    def render(self):
+        gym.logger.warn("SamplingSet-v2 has no renderer; render() returns None")
+        return None
+
+    # -- helpers for agents ----------------------------------------------------------------
+
+    def action_masks(self) -> np.ndarray:
+        """Flat boolean mask over every sub-action value, in head order (sb3-contrib
+        ``MaskablePPO``). Needs a running episode: call ``reset()`` first."""
+        if not self._started:
+            raise RuntimeError("action_masks() needs a state: call reset() first")
+        n_real, k_real = int(self._cand.size), int(self._slots.size)
+        rest = np.ones(self.max_samples + 1 + len(self.tau_factors), dtype=bool)
+        if self.action_mode == "counts":
+            q = np.arange(self.n_candidates + 1) <= n_real
+            d = np.arange(self.n_drop_slots + 1) <= min(k_real, self._evo.sampling_set.size - 1)
+            return np.concatenate([q, rest[: self.max_samples + 1], d, rest[self.max_samples + 1:]])
+        c = np.ones((self.n_candidates, 2), dtype=bool)
+        c[n_real:, 1] = False
+        d = np.ones((self.n_drop_slots, 2), dtype=bool)
+        d[k_real:, 1] = False
+        return np.concatenate([c.ravel(), d.ravel(), rest])
+
+    def paper_action(self, k: int | None = None, n: int | None = None, n_drop: int = 0,
+                     tau_level: int | None = None) -> np.ndarray:
+        """The action "query the ``k`` most novel candidates, ``n`` samples each, drop the first
+        ``n_drop`` slots, tau level ``tau_level``"; the defaults are Algorithm 1's (the preset's k
+        and n, no drops, the base tau), each clipped to this action space."""
+        k = self.k_novel if k is None else _config.check_int("k", k, 0)
+        n = min(self.n_samples if n is None else _config.check_int("n", n, 0), self.max_samples)
+        n_drop = _config.check_int("n_drop", n_drop, 0)
+        level = self.base_tau_level if tau_level is None else \
+            _config.check_int("tau_level", tau_level, 0, len(self.tau_factors) - 1)
+        k, n_drop = min(k, self.n_candidates), min(n_drop, self.n_drop_slots)
+        if self.action_mode == "counts":
+            return np.array([k, n, n_drop, level], dtype=np.int64)
+        sel = np.zeros(self.n_candidates + self.n_drop_slots + 2, dtype=np.int64)
+        sel[:k] = 1
+        sel[self.n_candidates: self.n_candidates + n_drop] = 1
+        sel[-2:] = n, level
+        return sel
+
+    def lookahead(self, actions: Any) -> float:
+        """PRIVILEGED (references only): the summed reward that playing ``actions`` (one action, or
+        a sequence played one per step; fewer if the episode ends first) would earn from now, with
+        the same random draws the real steps will make; the env is left exactly as it was (the
+        steps run on a copy of the state; the journey arrays are shared, not copied)."""
+        if not self._started or self._t >= self.n_steps:
+            raise RuntimeError("lookahead() needs a running episode (call reset(); the episode must not be over)")
+        plan = [actions] if np.ndim(actions) == 1 else list(actions)
+        saved = dict(self.__dict__)
+        saved["_score"], saved["_driven"] = self._score.copy(), self._driven.copy()
+        rng_state = self.np_random.bit_generator.state
+        self._evo = self._evo.clone()
+        try:
+            total = 0.0
+            for a in plan:
+                _, r, done, _, _ = self.step(a)
+                total += r
+                if done:
+                    break
+            return total
+        finally:
+            self.__dict__.clear()
+            self.__dict__.update(saved)
+            self.np_random.bit_generator.state = rng_state
+
+    @property
+    def steps_left(self) -> int:
+        """Steps until the episode ends."""
+        return self.n_steps - self._t if self._started else self.n_steps
+
+    @property
+    def step_index(self) -> int:
+        """Steps done in this episode (0 after reset)."""
+        return self._t if self._started else 0
+
+    @property
+    def evolution(self) -> SamplingSetEvolution:
+        """The current journey's Algorithm 1 state (read it; stepping it desynchronises the env)."""
+        return self._evo
+
+    @property
+    def entry(self) -> Any:
+        """The current journey's :class:`~selfhelp_env.scenario.PoolEntry` (privileged)."""
+        return self._j.entry
+
+    @property
+    def scenario_seed(self) -> int | None:
+        return self._seed if self._started else None
+
+    # -- internals -------------------------------------------------------------------------
+
+    def _curve(self, queries: np.ndarray):
+        """The reward metric's PR curve over ``queries`` (a boolean mask) as they were driven."""
+        j = self._j
+        bm = np.where(queries, self._best_match, -1)
+        return precision_recall(self._score, bm, j.pairs, j.has_true & queries)
+
+    def _drive(self, t: int) -> None:
+        """Drive section ``t`` with the current set: score its queries against the map so far."""
+        sec = self._j.sections[t]
+        self._best_match, odds = self._evo.scores()
+        self._score[sec] = odds[sec]
+        self._driven[sec] = True
+        mask = np.zeros_like(self._driven)
+        mask[sec] = True
+        section = self._curve(mask)
+        self._section_value = float(getattr(section, self._stat))
+        self._section_positives = int(section.n_positive)
+        self._journey_value = float(getattr(self._curve(self._driven), self._stat))
+
+    def _refresh(self) -> None:
+        """Candidates (last driven section, most novel first) and drop slots (the rule's order)."""
+        evo = self._evo
+        self._cand, _ = evo.candidates(self.n_candidates)
+        self._cand_lp = evo.log_perplexity_to_sampling_set(self._cand)
+        ss = evo.sampling_set
+        order = evo.removal_order()
+        self._slots = ss[order][: self.n_drop_slots]
+        self._need = evo.need()[order][: self.n_drop_slots]
+        self._journey_need = evo.need(route=np.flatnonzero(self._driven))[order][: self.n_drop_slots]
+
+    def _decode(self, action: Any) -> tuple[np.ndarray, np.ndarray, int, int, int]:
+        a = check_action(action, self.action_space, self.action_mode)
+        n_real, k_real = int(self._cand.size), int(self._slots.size)
+        n_samples, level = int(a[-2]) if self.action_mode == "select" else int(a[1]), int(a[-1])
+        if self.action_mode == "counts":
+            q, d = int(a[0]), int(a[2])
+            queries, drops = self._cand[: min(q, n_real)], self._slots[: min(d, k_real)]
+            ignored = max(0, q - n_real) + max(0, d - k_real)
+        else:
+            N, K = self.n_candidates, self.n_drop_slots
+            sel, drop = a[:N].astype(bool), a[N: N + K].astype(bool)
+            ignored = int(sel[n_real:].sum() + drop[k_real:].sum())
+            queries, drops = self._cand[np.flatnonzero(sel[:n_real])], self._slots[np.flatnonzero(drop[:k_real])]
+        if drops.size >= self._evo.sampling_set.size:  # the set may not become empty
+            drops = drops[:-1]
+            ignored += 1
+        return queries.copy(), drops.astype(np.int64), n_samples, level, ignored
+
+    def _novelty(self, lp: np.ndarray) -> np.ndarray:
+        j = self._j
+        return np.clip((lp - j.lp_lo) / (2.0 * max(j.lp_mid - j.lp_lo, 1e-9)), 0.0, 1.0)
+
+    def _obs(self) -> dict[str, np.ndarray]:
+        j, evo = self._j, self._evo
+        e = j.entry
+        N, K = self.n_candidates, self.n_drop_slots
+        f = np.float32
+
+        def padded(values: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:
+            out, mask = np.zeros(size, f), np.zeros(size, f)
+            out[: values.size], mask[: values.size] = np.clip(values, 0.0, 1.0), 1.0
+            return out, mask
+
+        nov, cmask = padded(self._novelty(self._cand_lp), N)
+        need, dmask = padded(self._need, K)
+        jneed, _ = padded(self._journey_need, K)
+        topics = lambda th: np.clip(th.mean(axis=0), 0.0, 1.0).astype(f)  # noqa: E731
+        scalar = lambda v: np.array([np.clip(v, 0.0, 1.0)], dtype=f)  # noqa: E731
+        return {
+            "candidate_novelty": nov, "candidate_mask": cmask,
+            "drop_need": need, "drop_journey_need": jneed, "drop_mask": dmask,
+            "section_topics": topics(e.route_theta[j.sections[self._t]]),
+            "journey_topics": topics(e.route_theta[self._driven]),
+            "sampling_set_topics": topics(e.repo_theta[evo.sampling_set]),
+            "sampling_set_size": scalar(evo.sampling_set.size / self.budget),
+            "progress": scalar(self._t / self.n_steps),
+            "section_metric": scalar(self._section_value),
+            "journey_metric": scalar(self._journey_value),
+        }
+
+    def _info(self, gain: float, cost: float) -> dict[str, Any]:
+        last = self._last
+        ints = lambda a: tuple(int(x) for x in a)  # noqa: E731  (vector envs batch ndarray infos by shape)
+        return {
+            f"journey_{self.reward_name}": self._journey_value,
+            f"section_{self.reward_name}": self._section_value,
+            "section": int(self._t),
+            "section_positives": self._section_positives,
+            "step": int(self._t),
+            "sampling_set_size": int(self._evo.sampling_set.size),
+            "budget": int(self.budget),
+            "scenario_seed": int(self._seed),
+            "queries": ints(last.queries),
+            "n_queries": int(last.queries.size),
+            "n_samples": int(last.n_samples),
+            "temperature": float(last.temperature),
+            "added": ints(last.added),
+            "n_added": int(last.added.size),
+            "dropped": ints(last.dropped),
+            "removed": ints(last.removed),
+            "ignored": int(last.ignored),
+            "reward_metric": float(gain),
+            "reward_cost": float(cost),
+        }
+
+
+@dataclass(frozen=True)
+class _StepRecord:
+    """What the last step did (for info)."""
+
+    queries: np.ndarray
+    added: np.ndarray
+    dropped: np.ndarray
+    removed: np.ndarray
+    n_samples: int
+    temperature: float
+    ignored: int
+
+    @classmethod
+    def empty(cls) -> "_StepRecord":
+        z = np.zeros(0, dtype=np.int64)
+        return cls(z, z, z, z, 0, 0.0, 0)
