@@ -1,4 +1,4 @@
-"""Benchmark of ``SelfHelp/SamplingSet-v0`` and ``-v1``: scenario load, reset and step times.
+"""Benchmark of ``SelfHelp/SamplingSet-v0``, ``-v1`` and ``-v2``: scenario load, reset and step times.
 
     python scripts/bench.py env --preset small --out env.json
 
@@ -8,6 +8,16 @@ counts mode, default budget), ``select_step_s`` (select mode, paper queries plus
 of the slots), ``reset_s`` (median reset on the same scenario), ``reset_switch_s`` (median reset
 that switches scenario, pinned round-robin over the pool), ``oracle_decision_s`` (median time of
 one decision of the default oracle, horizon "episode": every grid action played to the episode end), ``oracle_actions`` (grid size), targets
+``step_target_s`` 0.005 and ``reset_switch_target_s`` 0.05 with ``*_meets_target``.
+
+v2 keys (nested under ``v2``, and flat as ``v2_step_s`` / ``v2_reset_switch_s``; skipped with
+``--no-v2``): ``pool_load_s`` (loading the ``--v2-seeds`` journeys, which must be built, and building
+the env), ``step_s`` (median step of the paper policy, counts mode, the default budget), ``step_s_p90``,
+``select_step_s`` (select mode, the paper's queries plus dropping a quarter of the slots),
+``random_step_s`` (uniformly random masked actions), ``reset_s`` (median reset on the same journey),
+``reset_switch_s`` (median reset that switches journey, round-robin over the pool), ``lookahead_s``
+(the privileged one-step lookahead of the paper action), ``oracle_decision_s`` (one decision of the
+grid oracle at the first step: every plan played to the episode end) and ``oracle_plans``; targets
 ``step_target_s`` 0.005 and ``reset_switch_target_s`` 0.05 with ``*_meets_target``.
 
 v0 keys (unchanged):
@@ -41,6 +51,8 @@ def add_arguments(parser) -> None:
     parser.add_argument("--steps", type=int, default=100)
     parser.add_argument("--no-vec", action="store_true", help="skip the 2-worker vector-env measurement")
     parser.add_argument("--v1-seeds", default="0-3", help="scenario pool of the v1 measurement (built if missing)")
+    parser.add_argument("--v2-seeds", default="0-3", help="journeys of the v2 measurement (must be built)")
+    parser.add_argument("--no-v2", action="store_true", help="skip the SamplingSet-v2 measurement")
 
 
 def _median_times(fn, n: int) -> list[float]:
@@ -141,6 +153,10 @@ def run(args) -> dict:
     out["v1"] = _bench_v1(args)
     out["v1_step_s"] = out["v1"]["step_s"]
     out["reset_switch_s"] = out["v1"]["reset_switch_s"]
+    if not args.no_v2:
+        out["v2"] = _bench_v2(args)
+        out["v2_step_s"] = out["v2"]["step_s"]
+        out["v2_reset_switch_s"] = out["v2"]["reset_switch_s"]
     out["peak_rss_mb"] = peak_rss_mb()
     return out
 
@@ -198,6 +214,69 @@ def _bench_v1(args) -> dict:
         "select_step_s": statistics.median(sel), "reset_s": statistics.median(same),
         "reset_switch_s": statistics.median(switch), "oracle_decision_s": statistics.median(dec),
         "oracle_actions": len(oracle.actions),
+        "step_target_s": 0.005, "reset_switch_target_s": 0.05,
+    }
+    out["step_meets_target"] = out["step_s"] <= 0.005
+    out["reset_switch_meets_target"] = out["reset_switch_s"] <= 0.05
+    return out
+
+
+def _bench_v2(args) -> dict:
+    import gymnasium as gym
+
+    from selfhelp_env.agents.policies import RandomPolicy
+    from selfhelp_env.agents.references import GridOracle
+    from selfhelp_env.scenario import resolve_seeds
+
+    seeds = list(resolve_seeds(args.v2_seeds))
+    kw = dict(preset=args.preset, source=args.source, scenario_seeds=seeds, cache_dir=args.cache_dir)
+    t = time.perf_counter()
+    env = gym.make("SelfHelp/SamplingSet-v2", **kw)
+    pool_load_s = time.perf_counter() - t
+    u = env.unwrapped
+
+    def steps(e, policy, n):
+        out = []
+        obs, _ = e.reset(seed=1)
+        for i in range(n):
+            a = policy(obs)
+            t = time.perf_counter()
+            obs, _, term, trunc, _ = e.step(a)
+            out.append(time.perf_counter() - t)
+            if term or trunc:
+                obs, _ = e.reset(seed=2 + i)
+        return out
+
+    paper = u.paper_action()
+    step = steps(env, lambda o: paper, args.steps)
+    senv = gym.make("SelfHelp/SamplingSet-v2", action_mode="select", **kw)
+    sel_a = senv.unwrapped.paper_action(n_drop=max(1, senv.unwrapped.n_drop_slots // 4))
+    sel = steps(senv, lambda o: sel_a, args.steps)
+    rnd_policy = RandomPolicy(env, seed=0)
+    rnd = steps(env, lambda o: rnd_policy.predict(o)[0], min(args.steps, 50))
+    same = _median_times(lambda: env.reset(seed=0, options={"scenario_seed": seeds[0]}), 11)
+    switch = []
+    for i in range(max(11, 2 * len(seeds))):
+        t = time.perf_counter()
+        env.reset(seed=i, options={"scenario_seed": seeds[i % len(seeds)]})
+        switch.append(time.perf_counter() - t)
+    switch = switch[1:] if len(seeds) > 1 else switch  # the first reset may be on the same journey
+    env.reset(seed=5)
+    look = _median_times(lambda: u.lookahead(paper), 11)
+    oracle = GridOracle(env)
+    obs, _ = env.reset(seed=5)
+    t = time.perf_counter()
+    oracle.predict(obs)
+    decision = time.perf_counter() - t
+    out = {
+        "seeds": seeds, "budget": u.budget, "warm_start": u.warm_start, "sample_cost": u.sample_cost,
+        "n_steps": u.n_steps, "n_repository": u.n_repository, "n_route": int(u.entry.arrays.n_route),
+        "paper_action": paper.tolist(), "pool_load_s": round(pool_load_s, 4),
+        "step_s": statistics.median(step), "step_s_p90": float(np.percentile(step, 90)),
+        "select_step_s": statistics.median(sel), "random_step_s": statistics.median(rnd),
+        "reset_s": statistics.median(same), "reset_switch_s": statistics.median(switch),
+        "lookahead_s": statistics.median(look), "oracle_decision_s": decision,
+        "oracle_plans": len(oracle.constants) + len(oracle.schedules),
         "step_target_s": 0.005, "reset_switch_target_s": 0.05,
     }
     out["step_meets_target"] = out["step_s"] <= 0.005
