@@ -64,6 +64,31 @@ def _median_times(fn, n: int) -> list[float]:
     return out
 
 
+def _step_times(env, policy, n: int) -> list[float]:
+    """Times of ``n`` steps of ``policy(obs) -> action`` from ``reset(seed=1)``, episodes restarted
+    (reset seeds 2, 3, ...) as they end."""
+    out = []
+    obs, _ = env.reset(seed=1)
+    for i in range(n):
+        a = policy(obs)
+        t = time.perf_counter()
+        obs, _, term, trunc, _ = env.step(a)
+        out.append(time.perf_counter() - t)
+        if term or trunc:
+            obs, _ = env.reset(seed=2 + i)
+    return out
+
+
+def _switch_times(env, seeds: list[int]) -> list[float]:
+    """Times of resets pinned round-robin over ``seeds`` (each one switches the scenario)."""
+    out = []
+    for i in range(max(11, 2 * len(seeds))):
+        t = time.perf_counter()
+        env.reset(seed=i, options={"scenario_seed": seeds[i % len(seeds)]})
+        out.append(time.perf_counter() - t)
+    return out[1:] if len(seeds) > 1 else out  # the first reset may be on the same scenario
+
+
 def run(args) -> dict:
     import gymnasium as gym
 
@@ -175,28 +200,12 @@ def _bench_v1(args) -> dict:
     u = env.unwrapped
     a = u.paper_action()
 
-    def steps(e, act, n):
-        out = []
-        e.reset(seed=1)
-        for i in range(n):
-            t = time.perf_counter()
-            _, _, term, trunc, _ = e.step(act)
-            out.append(time.perf_counter() - t)
-            if term or trunc:
-                e.reset(seed=2 + i)
-        return out
-
-    step = steps(env, a, args.steps)
+    step = _step_times(env, lambda o: a, args.steps)
     same = _median_times(lambda: env.reset(seed=0, options={"scenario_seed": seeds[0]}), 11)
-    switch = []
-    for i in range(max(11, 2 * len(seeds))):
-        s = seeds[i % len(seeds)] if len(seeds) > 1 else seeds[0]
-        t = time.perf_counter()
-        env.reset(seed=i, options={"scenario_seed": s})
-        switch.append(time.perf_counter() - t)
-    switch = switch[1:] if len(seeds) > 1 else switch  # the first reset may be on the same scenario
+    switch = _switch_times(env, seeds)
     senv = gym.make("SelfHelp/SamplingSet-v1", action_mode="select", **kw)
-    sel = steps(senv, senv.unwrapped.paper_action(n_drop=max(1, senv.unwrapped.n_drop_slots // 4)), args.steps)
+    sel_a = senv.unwrapped.paper_action(n_drop=max(1, senv.unwrapped.n_drop_slots // 4))
+    sel = _step_times(senv, lambda o: sel_a, args.steps)
     oracle = OraclePolicy(env)
     obs, _ = env.reset(seed=5)
     dec = []
@@ -235,32 +244,15 @@ def _bench_v2(args) -> dict:
     pool_load_s = time.perf_counter() - t
     u = env.unwrapped
 
-    def steps(e, policy, n):
-        out = []
-        obs, _ = e.reset(seed=1)
-        for i in range(n):
-            a = policy(obs)
-            t = time.perf_counter()
-            obs, _, term, trunc, _ = e.step(a)
-            out.append(time.perf_counter() - t)
-            if term or trunc:
-                obs, _ = e.reset(seed=2 + i)
-        return out
-
     paper = u.paper_action()
-    step = steps(env, lambda o: paper, args.steps)
+    step = _step_times(env, lambda o: paper, args.steps)
     senv = gym.make("SelfHelp/SamplingSet-v2", action_mode="select", **kw)
     sel_a = senv.unwrapped.paper_action(n_drop=max(1, senv.unwrapped.n_drop_slots // 4))
-    sel = steps(senv, lambda o: sel_a, args.steps)
+    sel = _step_times(senv, lambda o: sel_a, args.steps)
     rnd_policy = RandomPolicy(env, seed=0)
-    rnd = steps(env, lambda o: rnd_policy.predict(o)[0], min(args.steps, 50))
+    rnd = _step_times(env, lambda o: rnd_policy.predict(o)[0], min(args.steps, 50))
     same = _median_times(lambda: env.reset(seed=0, options={"scenario_seed": seeds[0]}), 11)
-    switch = []
-    for i in range(max(11, 2 * len(seeds))):
-        t = time.perf_counter()
-        env.reset(seed=i, options={"scenario_seed": seeds[i % len(seeds)]})
-        switch.append(time.perf_counter() - t)
-    switch = switch[1:] if len(seeds) > 1 else switch  # the first reset may be on the same journey
+    switch = _switch_times(env, seeds)
     env.reset(seed=5)
     look = _median_times(lambda: u.lookahead(paper), 11)
     oracle = GridOracle(env)
