@@ -449,9 +449,7 @@ def test_every_reference_rolls_out_headless(mode):
         "oracle": R.GridOracle(env, grid=grid, constants=[constant], schedules=[schedule]),
         "greedy": R.GreedyLookahead(env), "receding": R.RecedingGreedy(env, horizon=2, grid=grid),
     }
-    from selfhelp_env.agents.policies import RandomPolicy
-
-    pols["random"] = RandomPolicy(env, seed=0)
+    pols["random"] = R.RandomPolicy(env, seed=0)
     for s in (0, 1):
         res = {n: R.run_episode(env, p, 7, s, agent=n) for n, p in pols.items()}
         for n, r in res.items():

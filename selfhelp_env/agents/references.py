@@ -5,8 +5,9 @@ deterministic=True) -> (action, state)`` and works in both action modes.
 
 Observation-only (what a learnt agent could also do):
 
-- :class:`PaperPolicy` — Algorithm 1: the ``k`` most novel candidates, ``n`` samples each, base
-  tau, never a drop (the env's fixed rule trims once the budget is reached).
+- ``paper`` — :class:`selfhelp_env.agents.policies.PaperPolicy`: Algorithm 1, the ``k`` most novel
+  candidates, ``n`` samples each (the env's ``paper_action``: base tau, never a drop; the env's
+  fixed rule trims once the budget is reached).
 - ``random`` — :class:`selfhelp_env.agents.policies.RandomPolicy` (uniform over the masked action
   values): the 0 of the normalised score.
 - :class:`ConstantPolicy` — one fixed action; :func:`tune_constant` picks the best of a grid on
@@ -44,15 +45,18 @@ import gymnasium as gym
 import numpy as np
 
 from selfhelp_env import _config
+from selfhelp_env.agents.policies import TUNING_RESET_SEED, PaperPolicy, RandomPolicy
 
 log = logging.getLogger(__name__)
+
+__all__ = ["PaperPolicy", "RandomPolicy", "ConstantPolicy", "SchedulePolicy", "HeuristicPolicy", "GridOracle",
+           "RecedingGreedy", "GreedyLookahead", "action_grid", "run_episode", "tune_constant", "tune_schedule",
+           "Tuned", "reference_factories", "evaluate_references", "normalised_scores"]
 
 ENV_ID = "SelfHelp/SamplingSet-v2"
 #: the references :func:`evaluate_references` reports (``reference`` = best privileged per episode)
 REFERENCES = ("paper", "random", "best_constant", "best_schedule", "heuristic", "reference")
 PRIVILEGED = ("grid_oracle", "greedy", "receding")
-#: reset seeds of the tuning episodes (kept apart from the evaluation reset seeds 0..E-1)
-TUNING_RESET_SEED = 10_000
 
 
 def _u(env: gym.Env) -> Any:
@@ -92,19 +96,6 @@ def _work(u: Any, a: Sequence[int]) -> int:
 
 # ----------------------------------------------------------------------------------------------
 # observation-only policies
-
-
-class PaperPolicy:
-    """Algorithm 1's action every step (``k``, ``n`` default to the preset's 25 and 50)."""
-
-    name = "paper"
-
-    def __init__(self, env: gym.Env, k: int | None = None, n: int | None = None) -> None:
-        self.action = _u(env).paper_action(k, n)
-
-    def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
-                deterministic: bool = True) -> tuple[np.ndarray, Any]:
-        return self.action.copy(), state
 
 
 class ConstantPolicy:
@@ -475,8 +466,6 @@ def reference_factories(constant: Sequence[int] | None = None, schedule: Sequenc
     """``make_policy(env)`` of every reference (observation-only ones by :data:`REFERENCES` name,
     privileged ones by :data:`PRIVILEGED` name). ``constant``/``schedule``: the tuned actions
     (without them ``best_constant``/``best_schedule`` are left out)."""
-    from selfhelp_env.agents.policies import RandomPolicy
-
     out: dict[str, Callable[[gym.Env], Any]] = {
         "paper": PaperPolicy,
         "heuristic": HeuristicPolicy,
