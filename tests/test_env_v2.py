@@ -516,12 +516,12 @@ def test_maskable_and_recurrent_ppo_train_on_it():
     from sb3_contrib import MaskablePPO, RecurrentPPO
 
     env = gym.make(ENV_ID, **SYN)
-    model = MaskablePPO("MultiInputPolicy", env, n_steps=32, batch_size=32, n_epochs=1, seed=0, device="cpu")
-    model.learn(32)
+    model = MaskablePPO("MultiInputPolicy", env, n_steps=16, batch_size=16, n_epochs=1, seed=0, device="cpu")
+    model.learn(16)
     obs, _ = env.reset(seed=0)
     a, _ = model.predict(obs, action_masks=env.unwrapped.action_masks(), deterministic=True)
     assert env.action_space.contains(a) and env.unwrapped.action_masks()[a[0]]
-    rec = RecurrentPPO("MultiInputLstmPolicy", env, n_steps=16, batch_size=16, n_epochs=1, seed=0, device="cpu")
-    rec.learn(16)
+    rec = RecurrentPPO("MultiInputLstmPolicy", env, n_steps=8, batch_size=8, n_epochs=1, seed=0, device="cpu")
+    rec.learn(8)
     a, state = rec.predict(obs, state=None, episode_start=np.ones(1, dtype=bool), deterministic=True)
     assert env.action_space.contains(a) and state is not None

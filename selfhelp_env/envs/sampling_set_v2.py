@@ -213,6 +213,7 @@ class SamplingSetV2Env(gym.Env):
     | `n_candidates`   | `None`                       | `N` (default `2 k`, k = the preset's 25 most novel) |
     | `n_drop_slots`   | `None`                       | `K` (default `k`) |
     | `max_samples`    | `None`                       | `S` (default `2 n`, n = the preset's 50 samples) |
+    | `render_mode`    | `None`                       | no renderer (anything else is refused) |
 
     Quick mode: `gym.make("SelfHelp/SamplingSet-v2", preset="tiny", source="synthetic")` runs a
     whole episode in well under a second, with no cache.
