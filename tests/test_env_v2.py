@@ -270,6 +270,8 @@ def test_length_scaled_is_the_literal_eq6():
     assert info["n_added"] <= 10 < other["n_added"]  # tau N_q: about one distinct image per query
     with pytest.raises(TypeError):
         make(per_word=True)
+    with pytest.raises(ValueError, match=r"unknown SamplingSet-v2 argument\(s\) \['per_word'\]"):
+        SamplingSetV2Env.check_arguments(per_word=True)
 
 
 def test_lookahead_is_exact_and_changes_nothing():

@@ -625,7 +625,7 @@ class SamplingSetV2Env(gym.Env):
 
     def _info(self, gain: float, cost: float) -> dict[str, Any]:
         last = self._last
-        ints = lambda a: tuple(int(x) for x in a)  # noqa: E731  (vector envs batch ndarray infos by shape)
+        ints = lambda a: tuple(np.asarray(a).tolist())  # noqa: E731  (vector envs batch ndarray infos by shape)
         return {
             f"journey_{self.reward_name}": self._journey_value,
             f"section_{self.reward_name}": self._section_value,
