@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 import selfhelp_env  # noqa: F401  (registers the envs)
+from selfhelp_env.world import WorldConfig
 from selfhelp_env.envs.sampling_set_v2 import (
     BUDGETS,
     MAX_EPISODE_STEPS,
@@ -85,7 +86,7 @@ def test_checkers_on_the_real_tiny_scenario(real_kw, mode):
     from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
     env = gym.make(ENV_ID, action_mode=mode, **real_kw).unwrapped
-    assert env.n_steps == 2  # the tiny scenario has 3 sections
+    assert env.n_steps == WorldConfig.from_preset("tiny").n_sections - 1  # one step per section after the first
     check_env(env)
     sb3_check_env(gym.make(ENV_ID, action_mode=mode, **real_kw).unwrapped, warn=True)
 
@@ -175,11 +176,22 @@ def test_online_scoring(mode):
     assert rescored != pytest.approx(journey, abs=1e-9)
 
 
-def test_a_section_without_loop_closures_scores_zero(real_kw):
-    env = gym.make(ENV_ID, **real_kw).unwrapped
+def test_a_section_without_loop_closures_scores_zero(monkeypatch):
+    import dataclasses
+
+    from selfhelp_env.envs import _journeys
+
+    # a synthetic journey whose section 1 holds no query with a true match
+    entry = _journeys.synthetic_journey("tiny", 5)
+    a = entry.arrays
+    sec = a.route_sections
+    arrays = dataclasses.replace(a, tolerant_pairs=a.tolerant_pairs[sec[a.tolerant_pairs[:, 0]] != 1],
+                                 gt_pairs=a.gt_pairs[sec[a.gt_pairs[:, 0]] != 1])
+    monkeypatch.setitem(_journeys._ENTRIES, ("synthetic", "tiny", 5, None), dataclasses.replace(entry, arrays=arrays))
+    env = gym.make(ENV_ID, preset="tiny", source="synthetic", scenario_seeds=[5]).unwrapped
     steps = episode(env, seed=0, policy="paper")
     empty = [(r, i) for _, r, i in steps[1:] if i["section_positives"] == 0]
-    assert empty  # the tiny scenario's first sections have no loop closure
+    assert len(empty) == 1 and all(i["section_positives"] > 0 for _, _, i in steps[2:])
     for r, i in empty:
         assert i["section_tolerant_average_precision"] == 0.0 and i["reward_metric"] == 0.0
         assert r == pytest.approx(-env.sample_cost * i["n_added"])
