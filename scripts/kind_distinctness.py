@@ -101,6 +101,11 @@ def evaluate(x: np.ndarray, kinds: np.ndarray, towns: np.ndarray, family: dict[s
                              "sibling_confusion": float((~hit[in_fam]).mean()) if in_fam.any() else 0.0,
                              "sibling_chance": (n_sib - 1) / n_sib}
         per_kind = {k: float(hit[kinds == k].mean()) for k in names}
+        confused = {}
+        for k in names:
+            got = kinds[nn[(kinds == k) & ~hit]]
+            u, c = np.unique(got, return_counts=True)
+            confused[k] = {str(a): int(b) for a, b in sorted(zip(u, c), key=lambda t: -t[1])[:3]}
         conf: dict[str, float] = {}
         for i in np.flatnonzero(fam_hit & ~hit):
             a, b = sorted((kinds[i], kinds[nn[i]]))
@@ -111,7 +116,7 @@ def evaluate(x: np.ndarray, kinds: np.ndarray, towns: np.ndarray, family: dict[s
         in_fam = fam_hit
         out[mode] = {"kind_accuracy": float(hit.mean()), "family_accuracy": float(fam_hit.mean()),
                      "sibling_confusion": float((~hit[in_fam]).mean()), "chance_kind": 1.0 / len(names),
-                     "per_family": per_family, "per_kind": per_kind,
+                     "per_family": per_family, "per_kind": per_kind, "confused_with": confused,
                      "worst_sibling_pairs": [{"pair": p, "rate": round(r, 4)} for p, r in pairs[:10]]}
     cross = towns[:, None] != towns[None, :]
     same_k = kinds[:, None] == kinds[None, :]
@@ -176,6 +181,8 @@ def main(argv=None) -> None:
                   f"{v['sibling_confusion']:.3f} (chance {v['sibling_chance']:.3f})")
     print("worst sibling pairs (cross):", ", ".join(f"{p['pair']} {p['rate']:.3f}" for p in res["cross"]["worst_sibling_pairs"][:6]))
     print("per kind (cross):", ", ".join(f"{k} {v:.2f}" for k, v in res["cross"]["per_kind"].items()))
+    weak = sorted(res["cross"]["per_kind"].items(), key=lambda t: t[1])[:8]
+    print("weakest kinds (cross):", "; ".join(f"{k} {v:.2f} -> {res['cross']['confused_with'][k]}" for k, v in weak))
     print("similarity:", {k: round(v, 4) for k, v in res["similarity"].items()})
     print(args.out)
 

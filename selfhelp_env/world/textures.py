@@ -1396,7 +1396,8 @@ def _arch_mask(h, w, pointed: bool, rise: float) -> np.ndarray:
     return inside | (yy >= hr)
 
 
-def _arched_opening(img, rng, x0, y0, x1, y1, p, pointed: bool, fill) -> None:
+def _arched_opening(img, x0, y0, x1, y1, p, pointed: bool, fill) -> None:
+    """Draw ``fill`` (a function filling an image the opening's size) inside an arch-headed box."""
     x0, y0, x1, y1 = int(x0), int(y0), int(x1), int(y1)
     h, w = y1 - y0, x1 - x0
     if h < 4 or w < 4:
@@ -1414,7 +1415,7 @@ def _win_arched(img, rng, x0, y0, x1, y1, p, pointed=False):
     if surround is not None:
         s = int(p.get("surround_px", 8))
         sc = _colour(rng, surround, 0.04)
-        _arched_opening(img, rng, x0 - s, y0 - s, x1 + s, y1 + s // 2, p, pointed, lambda L: L.__setitem__(Ellipsis, sc))
+        _arched_opening(img, x0 - s, y0 - s, x1 + s, y1 + s // 2, p, pointed, lambda L: L.__setitem__(Ellipsis, sc))
 
     def fill(L):
         h, w = L.shape[:2]
@@ -1426,7 +1427,7 @@ def _win_arched(img, rng, x0, y0, x1, y1, p, pointed=False):
         if p.get("tracery", pointed):
             cv2.line(L, (w // 2, 0), (w // 2, h), _t(frame), max(3, m))
             cv2.circle(L, (w // 2, int(h * 0.22)), max(3, w // 6), _t(frame), 2)
-    _arched_opening(img, rng, x0, y0, x1, y1, p, pointed, fill)
+    _arched_opening(img, x0, y0, x1, y1, p, pointed, fill)
 
 
 def _win_mullion(img, rng, x0, y0, x1, y1, p):
@@ -1501,7 +1502,7 @@ def _win_blind(img, rng, x0, y0, x1, y1, p):
     """A blind recess in the wall (no glass): a shaded panel."""
     sub = img[int(y0):int(y1), int(x0):int(x1)]
     sub *= 0.72
-    _rect(img, x0, y0, x1, y0 + 4, (0, 0, 0) if False else sub.reshape(-1, 3).mean(0) * 0.6)
+    _rect(img, x0, y0, x1, y0 + 4, _mean(sub) * 0.6)
 
 
 def _win_grid(img, rng, x0, y0, x1, y1, p):
@@ -1569,8 +1570,8 @@ def _lintel(img, rng, x0, y0, x1, y1, p, wall_base):
             _rect(img, x, y0 - hgt + 6, x + 6, y0 + 4, c * 0.9)
 
 
-def _details(img, rng, x0, y0, x1, y1, p, wall_base):
-    """Sill, architrave, shutters, balcony and window box of one window."""
+def _details(img, rng, x0, y0, x1, y1, p):
+    """The architrave and shutters of one window (drawn before it)."""
     if p.get("surround"):
         s = int(p["surround"])
         _rect(img, x0 - s, y0 - s, x1 + s, y1 + s, _colour(rng, p.get("surround_colour", "white"), 0.03))
@@ -1583,7 +1584,8 @@ def _details(img, rng, x0, y0, x1, y1, p, wall_base):
                 cv2.line(img, (int(sx + 2), yy), (int(sx + sw - 2), yy), _t(sc * 0.6), 1)
 
 
-def _details_after(img, rng, x0, y0, x1, y1, p, wall_base):
+def _details_after(img, rng, x0, y0, x1, y1, p):
+    """The sill, balconette and window box of one window (drawn after it)."""
     if p.get("sill", True):
         c = _colour(rng, p.get("sill_colour", p.get("lintel_colour", "portland")), 0.05)
         _rect(img, x0 - 6, y1, x1 + 6, y1 + 7, c)
@@ -1597,9 +1599,18 @@ def _details_after(img, rng, x0, y0, x1, y1, p, wall_base):
             _rect(img, x, yb, x + 2, y1 + 2, rc)
     if p.get("box"):  # window box with flowers
         _rect(img, x0 - 2, y1 - 2, x1 + 2, y1 + 12, (90, 60, 40))
+        flowers = ((200, 40, 50), (240, 200, 40), (230, 230, 230), (60, 120, 50))
         for x in range(int(x0), int(x1), 5):
-            c = rng.choice([(200, 40, 50), (240, 200, 40), (230, 230, 230), (60, 120, 50)])
-            cv2.circle(img, (x, int(y1 - 4 - 4 * rng.random())), 3, tuple(float(v) for v in c), -1)
+            c = flowers[int(rng.integers(len(flowers)))]
+            cv2.circle(img, (x, int(y1 - 4 - 4 * rng.random())), 3, c, -1)
+
+
+def _window(img, rng, kind, x0, y0, x1, y1, p, wall_base) -> None:
+    """One window of ``kind`` with its surround, shutters, lintel, sill, balcony and window box."""
+    _details(img, rng, x0, y0, x1, y1, p)
+    _lintel(img, rng, x0, y0, x1, y1, p, wall_base)
+    WINDOWS[kind](img, rng, x0, y0, x1, y1, p)
+    _details_after(img, rng, x0, y0, x1, y1, p)
 
 
 def _balcony_slab(img, rng, y, w, p):
@@ -1683,10 +1694,7 @@ def facade(rng: np.random.Generator, **p) -> np.ndarray:
                     kind = window
                     if p.get("alt_window") and (i * per + k) % int(p.get("alt_every", 2)) == 0:
                         kind = str(p["alt_window"])
-                    _details(img, rng, x0, wy0, x1, wy1, p, wall_base)
-                    _lintel(img, rng, x0, wy0, x1, wy1, p, wall_base)
-                    WINDOWS[kind](img, rng, x0, wy0, x1, wy1, p)
-                    _details_after(img, rng, x0, wy0, x1, wy1, p, wall_base)
+                    _window(img, rng, kind, x0, wy0, x1, wy1, p, wall_base)
         if string == "sill":
             _rect(img, 0, wy1 + 2, s, wy1 + 10, sc)
         if p.get("slab"):
@@ -1750,11 +1758,7 @@ def _g_window(img, rng, x0, x1, h, p):
     y0 = h * float(p.get("g_win_top", 0.18))
     y1 = y0 + h * hf
     kind = _choose(rng, p.get("window", "sash"))
-    kind = "square" if kind == "ribbon" else kind
-    _details(img, rng, cx - w / 2, y0, cx + w / 2, y1, p, _mean(img))
-    _lintel(img, rng, cx - w / 2, y0, cx + w / 2, y1, p, _mean(img))
-    WINDOWS[kind](img, rng, cx - w / 2, y0, cx + w / 2, y1, p)
-    _details_after(img, rng, cx - w / 2, y0, cx + w / 2, y1, p, _mean(img))
+    _window(img, rng, "square" if kind == "ribbon" else kind, cx - w / 2, y0, cx + w / 2, y1, p, _mean(img))
 
 
 def _g_shop(img, rng, x0, x1, h, p):
@@ -1811,7 +1815,7 @@ def _g_arch(img, rng, x0, x1, h, p):
         L[:] = (32, 30, 28)
         _rect(L, W * 0.15, H * 0.45, W * 0.85, H, _jitter(rng, (200, 190, 150), 0.1))
         _rect(L, W * 0.4, H * 0.6, W * 0.6, H, (50, 50, 55))
-    _arched_opening(img, rng, a, top, b, h, {"rise": float(p.get("rise", (b - a) / 2 / (h - top)))},
+    _arched_opening(img, a, top, b, h, {"rise": float(p.get("rise", (b - a) / 2 / (h - top)))},
                     bool(p.get("pointed", False)), fill)
 
 
@@ -1827,7 +1831,7 @@ def _g_cartdoor(img, rng, x0, x1, h, p):
         cv2.line(L, (W // 2, 0), (W // 2, H), _t(wood * 0.35), 3)
         for y in (int(H * 0.3), int(H * 0.75)):
             _rect(L, 0, y, W, y + 6, (30, 30, 30))
-    _arched_opening(img, rng, a, top, b, h, {"rise": float(p.get("rise", 0.25))}, False, fill)
+    _arched_opening(img, a, top, b, h, {"rise": float(p.get("rise", 0.25))}, False, fill)
 
 
 def _g_dock(img, rng, x0, x1, h, p):
