@@ -165,9 +165,9 @@ def main(argv=None) -> None:
     x = bags(desc, centroids)
     t2 = time.perf_counter()
     res = evaluate(x, kinds, towns, {k: table.family(k) for k in names})
-    res["setup"] = {"table": args.table, "kinds": len(names), "images": int(len(images)), "per_town": args.per_town,
+    res["setup"] = {"table": args.table, "kinds": len(names), "images": len(images), "per_town": args.per_town,
                     "seeds": seeds, "preset": args.preset, "words": args.words, "nfeatures": args.nfeatures,
-                    "descriptors": int(len(allx)), "features": "RootSIFT (OpenCV SIFT on grayscale)",
+                    "descriptors": len(allx), "features": "RootSIFT (OpenCV SIFT on grayscale)",
                     "similarity": "cosine of L2-normalised tf-idf bags", "render_s": round(t1 - t0, 1),
                     "features_s": round(t2 - t1, 1)}
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)

@@ -57,8 +57,13 @@ def open_block(ground, *, p, theme, interior=(), centre=(), front=(), kerb=()):
     return out
 
 
-CAR = lambda p, every=5.5: use("car", every=every, p=p, parked=True)  # noqa: E731
-VAN = lambda p, every=9.0: use("van", every=every, p=p, parked=True)  # noqa: E731
+def CAR(p, every=5.5):  # parked cars, drawn per pass
+    return use("car", every=every, p=p, parked=True)
+
+
+def VAN(p, every=9.0):
+    return use("van", every=every, p=p, parked=True)
+
 
 # kind -> (family, label, facade params, ground params, pavement surface, extra textures, style body)
 KINDS: dict[str, dict] = {}

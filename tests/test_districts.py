@@ -100,7 +100,7 @@ def test_surface_deterministic(kind):
 
 def test_every_kind_texture_of_the_table_generates(table):
     """One instance of each kind's facade and ground texture (their parameters are valid)."""
-    for name, style in table.styles.items():
+    for style in table.styles.values():
         for kind in _street_textures(style, "facade") | _street_textures(style, "ground"):
             rec = table.textures[kind]
             img = textures.GENERATORS[rec["generator"]](np.random.default_rng(0), **rec.get("params", {}))

@@ -1226,22 +1226,15 @@ def _wall_ribs(rng, h, w, p):
     pitch = int(p.get("pitch", 14))
     profile = _choose(rng, p.get("profile", "sine"))
     vertical = _choose(rng, p.get("orient", "v")) == "v"
-    n = w if vertical else h
-    t = (np.arange(n) % pitch) / pitch
+    t = (np.arange(w if vertical else h) % pitch / pitch).reshape((1, w) if vertical else (h, 1))
     if profile == "trapezoid":  # box-profile cladding: flat crowns, shaded webs
         prof = np.where(t < 0.35, 1.1, np.where(t < 0.5, 0.62, np.where(t < 0.85, 0.92, 0.75)))
     else:
         prof = 0.82 + 0.18 * np.sin(2 * np.pi * t)
-    prof = prof.astype(np.float32)
-    img = base[None, None, :] * (prof[None, :, None] if vertical else prof[:, None, None]) * np.ones((h if vertical else 1, 1 if vertical else w, 1), np.float32)
-    img = np.ascontiguousarray(np.broadcast_to(img, (h, w, 3)), np.float32)
-    sheet = int(p.get("sheet", 0))
-    if sheet:
-        for y in range(sheet, h, sheet) if vertical else range(sheet, w, sheet):
-            if vertical:
-                cv2.line(img, (0, y), (w, y), _t(base * 0.5), 2)
-            else:
-                cv2.line(img, (y, 0), (y, h), _t(base * 0.5), 2)
+    img = np.ascontiguousarray(np.broadcast_to(base * prof.astype(np.float32)[..., None], (h, w, 3)), np.float32)
+    sheet = int(p.get("sheet", 0))  # end laps of the sheets, across the ribs
+    for k in range(sheet, h if vertical else w, sheet) if sheet else ():
+        cv2.line(img, (0, k) if vertical else (k, 0), (w, k) if vertical else (k, h), _t(base * 0.5), 2)
     return _shade(img, _noise(rng, h, w, 96), 0.08)
 
 
@@ -1415,7 +1408,10 @@ def _win_arched(img, rng, x0, y0, x1, y1, p, pointed=False):
     if surround is not None:
         s = int(p.get("surround_px", 8))
         sc = _colour(rng, surround, 0.04)
-        _arched_opening(img, x0 - s, y0 - s, x1 + s, y1 + s // 2, p, pointed, lambda L: L.__setitem__(Ellipsis, sc))
+
+        def paint(L):
+            L[:] = sc
+        _arched_opening(img, x0 - s, y0 - s, x1 + s, y1 + s // 2, p, pointed, paint)
 
     def fill(L):
         h, w = L.shape[:2]
@@ -1699,13 +1695,13 @@ def facade(rng: np.random.Generator, **p) -> np.ndarray:
             _rect(img, 0, wy1 + 2, s, wy1 + 10, sc)
         if p.get("slab"):
             _balcony_slab(img, rng, int(y_floor + sh), s, p)
-        if p.get("fins"):
-            fw = int(p["fins"])
-            fc = _colour(rng, p.get("fin_colour", "concrete"), 0.04)
-            for i in range(cols * per):
-                x = int((i + 1) * bw / per) % s
-                _rect(img, x - fw // 2, 0, x + fw // 2, s, fc)
-                _rect(img, x + fw // 2, 0, x + fw // 2 + 4, s, fc * 0.5)
+    if p.get("fins"):  # full-height fins between the windows
+        fw = int(p["fins"])
+        fc = _colour(rng, p.get("fin_colour", "concrete"), 0.04)
+        for i in range(cols * per):
+            x = int((i + 1) * bw / per) % s
+            _rect(img, x - fw // 2, 0, x + fw // 2, s, fc)
+            _rect(img, x + fw // 2, 0, x + fw // 2 + 4, s, fc * 0.5)
     if p.get("quoins"):
         qc = _colour(rng, p.get("quoin_colour", p.get("lintel_colour", "portland")), 0.04)
         for k, y in enumerate(range(0, s, 32)):
