@@ -377,7 +377,7 @@ kind("sub_bungalow", "suburban", "rendered bungalows with picture windows and lo
           g_win=[0.88, 0.46], g_win_top=0.22, door_surround=None, door_colour=["timber", "white", "navy"], plinth=28,
           plinth_colour=["red", "brown"], box=True),
      ("block", [170, 160, 140], [30, 15]),
-     [street("sub_bungalow_f", "sub_bungalow_g", (1, 1), (3, 4), (3.0, 6.0), (6.0, 8.0), p=0.9, theme="bungalows",
+     [street("sub_bungalow_f", "sub_bungalow_g", (1, 1), (3, 4), (2.0, 4.0), (4.0, 5.5), p=0.9, theme="bungalows",
              storey=2.8, bay=3.2, roof=[use("roof_gable", scale_x=True)],
              front=[use("garden_wall", every=3.0, p=0.9), use("flower_bed", every=7.0, p=0.6, y=2.0)],
              kerb=[use("lamp_modern", every=28.0, p=0.8), use("wheelie_bin", every=12.0, p=0.3), CAR(0.3, 6.5)]),
@@ -438,11 +438,11 @@ kind("sub_villa", "suburban", "detached red-brick villas with hipped roofs and b
           layout=[["window", "door_glazed", "window"]], window="casement", lights=4, transom=0.35, g_win=[0.85, 0.5],
           frame="white", lintel="flat", lintel_colour="white"),
      ("herringbone", "grey", 22),
-     [street("sub_villa_f", "sub_villa_g", (2, 2), (3, 3), (6.0, 10.0), (8.0, 10.0), p=1.0, theme="villas",
+     [street("sub_villa_f", "sub_villa_g", (2, 2), (3, 3), (6.0, 10.0), (6.0, 8.0), p=1.0, theme="villas",
              storey=3.0, bay=3.4, depth=9.0, roof=[use("roof_steep", scale_x=True), use("chimney", p=0.5, at=2.5)],
              facade_modules=[use("bay_window", p=0.5, at=-1.5)],
              front=[use("conifer", every=6.0, p=0.5, y=2.0, scale=[0.5, 0.7]), use("gate_piers", every=20.0, p=0.5)],
-             kerb=[use("street_tree", every=10.0, p=0.7, scale=[1.0, 1.3]), use("lamp_modern", every=25.0), CAR(0.15, 7.0)])],
+             kerb=[use("lamp_victorian", every=22.0), use("bollard_stone", every=12.0, p=0.4), CAR(0.15, 7.0)])],
      road="road_tarmac", slots={"roof": "roof_clay", "trim": "lantern"})
 
 # ------------------------------------------------------------------ docks
