@@ -30,15 +30,9 @@ import selfhelp_env  # noqa: F401  (sets MUJOCO_GL before mujoco is imported)
 import cv2
 import numpy as np
 
+from district_sheet import kind_images  # scripts/ (the directory of this script)
 from selfhelp_env.cache import Cache
-from selfhelp_env.world import WorldConfig, render_world
 from selfhelp_env.world.styles import load_table
-
-
-def kind_images(table_path: str, kind: str, seed: int, n: int, cache: Cache, preset: str) -> np.ndarray:
-    cfg = WorldConfig.from_preset(preset, style_table=str(Path(table_path).resolve()), repository_weights=((kind, 1.0),),
-                                  route_schedule=(kind,), n_urban=n)
-    return render_world("urban", cfg, seed=seed, cache=cache).images
 
 
 def rootsift(images: np.ndarray, nfeatures: int) -> list[np.ndarray]:
