@@ -115,11 +115,14 @@ def evaluate(x: np.ndarray, kinds: np.ndarray, towns: np.ndarray, family: dict[s
     cross = towns[:, None] != towns[None, :]
     same_k = kinds[:, None] == kinds[None, :]
     same_f = fam[:, None] == fam[None, :]
-    out["similarity"] = {"within_kind": float(sim[cross & same_k].mean()),
-                         "between_siblings": float(sim[cross & same_f & ~same_k].mean()),
-                         "between_families": float(sim[cross & ~same_f].mean())}
-    out["similarity"]["within_over_between"] = out["similarity"]["within_kind"] / out["similarity"]["between_families"]
-    out["similarity"]["within_over_siblings"] = out["similarity"]["within_kind"] / out["similarity"]["between_siblings"]
+    def mean(mask):
+        return float(sim[mask].mean()) if mask.any() else None
+
+    s = {"within_kind": mean(cross & same_k), "between_siblings": mean(cross & same_f & ~same_k),
+         "between_families": mean(cross & ~same_f)}
+    s["within_over_between"] = s["within_kind"] / s["between_families"] if s["between_families"] else None
+    s["within_over_siblings"] = s["within_kind"] / s["between_siblings"] if s["between_siblings"] else None
+    out["similarity"] = s
     return out
 
 
@@ -177,7 +180,7 @@ def main(argv=None) -> None:
     print("per kind (cross):", ", ".join(f"{k} {v:.2f}" for k, v in res["cross"]["per_kind"].items()))
     weak = sorted(res["cross"]["per_kind"].items(), key=lambda t: t[1])[:8]
     print("weakest kinds (cross):", "; ".join(f"{k} {v:.2f} -> {res['cross']['confused_with'][k]}" for k, v in weak))
-    print("similarity:", {k: round(v, 4) for k, v in res["similarity"].items()})
+    print("similarity:", {k: None if v is None else round(v, 4) for k, v in res["similarity"].items()})
     print(args.out)
 
 
