@@ -2,9 +2,9 @@
 the images that perplex it most (LDA topic perplexity) and retrieving similar images from a
 repository into its FAB-MAP sampling set.
 
-Importing the package registers the Gymnasium environments (``SelfHelp/SamplingSet-v0`` and ``-v1``,
-string entry points only) and
-sets ``MUJOCO_GL=egl`` (off-screen CPU rendering) unless the user chose a backend already
+Importing the package registers the Gymnasium environments (``SelfHelp/SamplingSet-v0`` and
+``-v1``, string entry points only, so no environment module is imported) and sets
+``MUJOCO_GL=egl`` (off-screen CPU rendering) unless the user chose a backend already
 (:mod:`selfhelp_env._gl`).
 """
 
@@ -12,14 +12,24 @@ from __future__ import annotations
 
 import logging
 
-from selfhelp_env import _gl  # noqa: E402  (the GL backend choice, before anything imports mujoco)
+from selfhelp_env import _gl  # the GL backend choice, before anything imports mujoco
 
 _gl.configure()
+
+import gymnasium  # noqa: E402
 
 __version__ = "0.1.0"
 
 logging.getLogger(__name__).addHandler(logging.NullHandler())
 
-from selfhelp_env import envs as _envs  # noqa: E402,F401  (registers the environments)
-
 PRESETS = ("paper", "small", "tiny")
+
+# the environments and their entry points (strings: registering imports no environment)
+_ENTRY_POINTS = {
+    "SelfHelp/SamplingSet-v0": "selfhelp_env.envs.sampling_set_v0:SamplingSetEnv",
+    "SelfHelp/SamplingSet-v1": "selfhelp_env.envs.sampling_set_v1:SamplingSetV1Env",
+}
+
+for _id, _entry in _ENTRY_POINTS.items():
+    if _id not in gymnasium.registry:
+        gymnasium.register(id=_id, entry_point=_entry, max_episode_steps=None)

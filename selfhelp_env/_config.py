@@ -20,6 +20,8 @@ from typing import Any, Iterable, Mapping, TypeVar
 
 import numpy as np
 
+from selfhelp_env.cache import default_cache_dir
+
 PRESET_NAMES = ("paper", "small", "tiny")
 
 T = TypeVar("T")
@@ -187,8 +189,6 @@ def check_cache_dir(arg: str, path: Any) -> Path:
     :func:`selfhelp_env.cache.default_cache_dir`), checked like :func:`check_output_dir`: a build
     writes there, so an unwritable cache is refused before any work."""
     if path is None:
-        from selfhelp_env.cache import default_cache_dir
-
         default = default_cache_dir()
         try:
             return check_output_dir(f"{arg} (default {str(default)!r})", default)

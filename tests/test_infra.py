@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from selfhelp_env import _config
+from selfhelp_env._io import write_json_atomic
 from selfhelp_env.cache import Cache
 
 
@@ -96,6 +97,19 @@ def test_disabled_cache_never_stores(tmp_path):
     cache.save("demo", "k", {"a": np.arange(3)}, {})
     assert cache.load("demo", "k") is None
     assert not (tmp_path / "demo").exists()
+
+
+def test_json_is_written_atomically_and_nan_is_refused_naming_the_file(tmp_path):
+    path = tmp_path / "sub" / "results.json"
+    write_json_atomic(path, {"a": np.float64(1.5)}, default=float)
+    assert path.read_text() == '{\n  "a": 1.5\n}\n'
+    for bad in (float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="results.json.*NaN or an infinity"):
+            write_json_atomic(path, {"a": [1.0, bad]})
+    # refused before any write: the old file is intact and no temporary is left
+    assert json.loads(path.read_text()) == {"a": 1.5} and [p.name for p in path.parent.iterdir()] == ["results.json"]
+    write_json_atomic(path, [1], indent=None, end="")
+    assert path.read_text() == "[1]"
 
 
 def test_cli_lists_every_subcommand(capsys):

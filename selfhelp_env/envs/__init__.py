@@ -1,15 +1,13 @@
-"""Gymnasium environments of selfhelp-env, registered on ``import selfhelp_env`` (Gymnasium's
-convention; string entry points only, so registering imports nothing heavy)."""
+"""Gymnasium environments of selfhelp-env: ``SelfHelp/SamplingSet-v0`` (:mod:`.sampling_set_v0`,
+one scenario) and ``-v1`` (:mod:`.sampling_set_v1`, a pool of scenarios and an on-board budget).
 
-from __future__ import annotations
+The package root registers them with string entry points (Gymnasium's convention), so
+``import selfhelp_env`` imports no environment. The names here are what the layers above use:
+the scenario arrays behind an env (:func:`get_backend`, :func:`get_pool`) and the loop-closure
+numbers an env reports (:data:`FRACTION_KEYS`, :func:`pr_curve`).
+"""
 
-import gymnasium
+from selfhelp_env.envs._backend import EnvBackend, clear_backends, get_backend, get_pool
+from selfhelp_env.envs._metrics import FRACTION_KEYS, pr_curve
 
-_ENTRY_POINTS = {
-    "SelfHelp/SamplingSet-v0": "selfhelp_env.envs.sampling_set_v0:SamplingSetEnv",
-    "SelfHelp/SamplingSet-v1": "selfhelp_env.envs.sampling_set_v1:SamplingSetV1Env",
-}
-
-for _id, _entry in _ENTRY_POINTS.items():
-    if _id not in gymnasium.registry:
-        gymnasium.register(id=_id, entry_point=_entry, max_episode_steps=None)
+__all__ = ["EnvBackend", "FRACTION_KEYS", "clear_backends", "get_backend", "get_pool", "pr_curve"]
