@@ -16,6 +16,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 log = logging.getLogger(__name__)
 
@@ -248,8 +249,6 @@ def fig_cycle_metrics(
         if std is not None:
             std = np.asarray(std, dtype=float)
             ax.fill_between(cycles, mean - std, mean + std, alpha=0.15, color=f"C{i}")
-    from matplotlib.ticker import MaxNLocator
-
     ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_xlabel("improvement cycle (0 = one random image)")
     ax.set_ylabel(ylabel)

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from selfhelp_env.evolution import SamplingSetEvolution
-from selfhelp_env.experiment import analysis as an
-from selfhelp_env.experiment import reproduce as rp
+from selfhelp_env.experiment import analysis
+from selfhelp_env.experiment import reproduce
 from selfhelp_env.experiment import runs
 from selfhelp_env.experiment.figdata import figure_sweeps
 
@@ -21,29 +21,29 @@ from selfhelp_env.experiment.figdata import figure_sweeps
 
 def test_bootstrap_verdicts():
     rng = np.random.default_rng(0)
-    up = an.claim(0.05 + 0.01 * rng.standard_normal(10), np.zeros(10))
+    up = analysis.claim(0.05 + 0.01 * rng.standard_normal(10), np.zeros(10))
     assert up["verdict"] == "holds" and 0 < up["ci_low"] < up["diff_mean"] < up["ci_high"]
     assert up["method"] == "BCa" and up["n_seeds"] == 10 and len(up["per_seed"]) == 10
-    down = an.claim(np.zeros(10), 0.05 + 0.01 * rng.standard_normal(10))
+    down = analysis.claim(np.zeros(10), 0.05 + 0.01 * rng.standard_normal(10))
     assert down["verdict"] == "reversed" and down["ci_high"] < 0
-    flat = an.claim([-0.02, -0.01, 0.0, 0.01, 0.02, -0.015, 0.015, 0.005, -0.005, 0.0], np.zeros(10))
+    flat = analysis.claim([-0.02, -0.01, 0.0, 0.01, 0.02, -0.015, 0.015, 0.005, -0.005, 0.0], np.zeros(10))
     assert flat["ci_low"] < 0 < flat["ci_high"] and flat["verdict"] == "not shown"
-    few = an.claim([0.3, 0.4], [0.0, 0.0])  # large but only two seeds: no interval
+    few = analysis.claim([0.3, 0.4], [0.0, 0.0])  # large but only two seeds: no interval
     assert few["ci_low"] is None and few["ci_high"] is None and few["verdict"] == "not shown"
-    same = an.claim([0.1] * 4, [0.0] * 4)
+    same = analysis.claim([0.1] * 4, [0.0] * 4)
     assert same["ci_low"] == pytest.approx(0.1) == same["ci_high"]
     with pytest.raises(ValueError, match="non-finite"):
-        an.claim([np.nan, 0, 0], [0, 0, 0])
+        analysis.claim([np.nan, 0, 0], [0, 0, 0])
 
 
 def test_mc_error_is_the_standard_error_of_the_mean_difference():
     reps = [np.array([0.0, 1.0, 2.0, 3.0]), np.array([1.0, 1.0, 1.0, 5.0])]
     want = math.sqrt(np.var(reps[0], ddof=1) / 4 + np.var(reps[1], ddof=1) / 4) / 2
-    assert an.mc_error(reps) == pytest.approx(want)
-    assert an.mc_error(None) == 0.0
+    assert analysis.mc_error(reps) == pytest.approx(want)
+    assert analysis.mc_error(None) == 0.0
     c = {"ci_low": 0.0, "ci_high": 0.6, "mc_error": 0.09}
-    assert an.mc_ok(c) is True and an.mc_ok({**c, "mc_error": 0.11}) is False
-    assert an.mc_ok({**c, "ci_low": None, "ci_high": None}) is None
+    assert analysis.mc_ok(c) is True and analysis.mc_ok({**c, "mc_error": 0.11}) is False
+    assert analysis.mc_ok({**c, "ci_low": None, "ci_high": None}) is None
 
 
 # ----------------------------------------------------------------------------------------------
@@ -97,7 +97,7 @@ def test_lam_mu_variants_recompute_the_retrieval_matrix(tiny_scenario):
     lp, lp0 = other.route_repo_log_perplexity, arrays.route_repo_log_perplexity
     assert lp.shape == lp0.shape and np.isfinite(lp).all() and not np.allclose(lp, lp0)
     assert np.array_equal(other.route_loc_loglik, arrays.route_loc_loglik)
-    labels = [v.label for v in rp.secondary_variants(tiny_scenario.config.evolution, tc)]
+    labels = [v.label for v in reproduce.secondary_variants(tiny_scenario.config.evolution, tc)]
     assert any("Wei & Croft" in x for x in labels) and sum("(preset)" in x for x in labels) == 3
 
 
@@ -105,13 +105,13 @@ def test_lam_mu_variants_recompute_the_retrieval_matrix(tiny_scenario):
 def seed_runs(tiny_scenario):
     """Four runs on the tiny scenario with different random streams (standing in for seeds, so no
     other world is rendered), 2 random repeats each."""
-    return [rp.run_seed(tiny_scenario, s, random_repeats=2) for s in range(4)]
+    return [reproduce.run_seed(tiny_scenario, s, random_repeats=2) for s in range(4)]
 
 
 def test_claims_and_adaptive_repeats(seed_runs):
-    claims = rp.controls(seed_runs)
+    claims = reproduce.controls(seed_runs)
     assert json.loads(json.dumps(seed_runs[0].to_dict()))["seed"] == 0
-    assert set(claims) == set(an.CLAIMS)
+    assert set(claims) == set(analysis.CLAIMS)
     for name, per_metric in claims.items():
         assert runs.HEADLINE_METRIC in per_metric and "tolerant_recall_at_99" in per_metric and "recall_at_100" in per_metric
         for c in per_metric.values():
@@ -124,24 +124,24 @@ def test_claims_and_adaptive_repeats(seed_runs):
     s0 = seed_runs[0]
     assert claims["random_set"][runs.HEADLINE_METRIC]["per_seed"][0] == pytest.approx(
         s0.evolved.final(runs.HEADLINE_METRIC) - s0.random_set[:, k].mean())
-    done = rp.add_repeats(seed_runs, start=2, cap=8)
+    done = reproduce.add_repeats(seed_runs, start=2, cap=8)
     for name, d in done.items():
         assert d["repeats"] in (2, 4, 8) and (d["mc_below_third_of_half_width"] or d["repeats"] == 8)
         assert all(s.__dict__[name].shape[0] == d["repeats"] for s in seed_runs)
-    after = rp.controls(seed_runs)
+    after = reproduce.controls(seed_runs)
     for name, d in done.items():
         if d["mc_below_third_of_half_width"]:
-            assert all(an.mc_ok(c) is not False for c in after[name].values())
+            assert all(analysis.mc_ok(c) is not False for c in after[name].values())
 
 
 def test_reproduce_writes_results_report_and_figures(tiny_scenario, tiny_cache, tmp_path):
     out = tmp_path / "out"
-    res = rp.run_experiment("tiny", seeds=(0,), out=out, cache=tiny_cache, progress=False, random_repeats=2,
+    res = reproduce.run_experiment("tiny", seeds=(0,), out=out, cache=tiny_cache, progress=False, random_repeats=2,
                             max_random_repeats=4, command="selfhelp reproduce --preset tiny --seeds 0-0")
     data = json.loads((out / "results.json").read_text())
     assert data["command"] == "selfhelp reproduce --preset tiny --seeds 0-0"
     assert data["headline_metric"] == runs.HEADLINE_METRIC
-    for name in an.CLAIMS:
+    for name in analysis.CLAIMS:
         for key in ("max_precision", "average_precision", "recall_at_100", "recall_at_99",
                     "tolerant_max_precision", "tolerant_average_precision", "tolerant_recall_at_100",
                     "tolerant_recall_at_99"):
@@ -164,14 +164,6 @@ def test_reproduce_writes_results_report_and_figures(tiny_scenario, tiny_cache, 
 
     table = readme_table({"tiny, 1 seed": data})
     assert "| beats a random set of equal size | tolerant average precision | " in table and data["command"] in table
-
-
-def test_results_json_is_written_atomically(tmp_path):
-    path = tmp_path / "results.json"
-    rp.write_json_atomic(path, {"a": 1})
-    with pytest.raises(ValueError):
-        rp.write_json_atomic(path, {"a": float("nan")})  # refused, and the old file is intact
-    assert json.loads(path.read_text()) == {"a": 1} and [p.name for p in tmp_path.iterdir()] == ["results.json"]
 
 
 # ----------------------------------------------------------------------------------------------

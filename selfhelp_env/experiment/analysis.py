@@ -46,6 +46,7 @@ import warnings
 from typing import Any, Sequence
 
 import numpy as np
+from scipy.stats import bootstrap
 
 log = logging.getLogger(__name__)
 
@@ -66,8 +67,6 @@ CLAIMS = {
 def bootstrap_interval(diffs: Sequence[float], seed: int = 0) -> tuple[float | None, float | None, str | None]:
     """95 % bootstrap interval of the mean of paired differences ``(low, high, method)``; ``(None,
     None, None)`` with fewer than :data:`MIN_SEEDS_FOR_INTERVAL` values."""
-    from scipy import stats
-
     d = np.asarray(diffs, dtype=float)
     if d.size < MIN_SEEDS_FOR_INTERVAL:
         return None, None, None
@@ -76,7 +75,7 @@ def bootstrap_interval(diffs: Sequence[float], seed: int = 0) -> tuple[float | N
     for method in ("BCa", "percentile"):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            res = stats.bootstrap((d,), np.mean, confidence_level=CONFIDENCE, n_resamples=N_RESAMPLES,
+            res = bootstrap((d,), np.mean, confidence_level=CONFIDENCE, n_resamples=N_RESAMPLES,
                                   method=method, rng=np.random.default_rng(seed))
         lo, hi = float(res.confidence_interval.low), float(res.confidence_interval.high)
         if np.isfinite(lo) and np.isfinite(hi):

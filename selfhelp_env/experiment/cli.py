@@ -10,7 +10,10 @@ import time
 from pathlib import Path
 
 from selfhelp_env import _config
-from selfhelp_env.experiment import reproduce as rp
+from selfhelp_env.evolution import MAX_TEMPERATURE, EvolutionConfig
+from selfhelp_env.experiment import reproduce
+from selfhelp_env.experiment.report import summary_lines
+from selfhelp_env.scenario import resolve_seeds
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -21,11 +24,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "a range A-B or a list 0,3,5 (default 1)")
     parser.add_argument("--out", default=None, help="output directory (default: results/<preset>)")
     parser.add_argument("--cache-dir", default=None, help="cache directory (default: $SELFHELP_CACHE or ~/.cache/selfhelp-env)")
-    parser.add_argument("--random-repeats", type=int, default=rp.RANDOM_REPEATS,
-                        help=f"random sets / random-query runs per seed to start with (default {rp.RANDOM_REPEATS}); "
+    parser.add_argument("--random-repeats", type=int, default=reproduce.RANDOM_REPEATS,
+                        help=f"random sets / random-query runs per seed to start with (default {reproduce.RANDOM_REPEATS}); "
                              "doubled until their Monte Carlo error is under a third of the interval's half-width")
-    parser.add_argument("--max-random-repeats", type=int, default=rp.MAX_RANDOM_REPEATS,
-                        help=f"cap of the adaptive repeats (default {rp.MAX_RANDOM_REPEATS})")
+    parser.add_argument("--max-random-repeats", type=int, default=reproduce.MAX_RANDOM_REPEATS,
+                        help=f"cap of the adaptive repeats (default {reproduce.MAX_RANDOM_REPEATS})")
     parser.add_argument("--temperature", type=float, default=None,
                         help="retrieval exponent tau of the main policy, weights P(d_q|d_j)^(tau/N_q) (default: the preset's)")
     parser.add_argument("--per-word", action="store_true",
@@ -47,8 +50,6 @@ def seed_spec(seed: int, seeds: str):
     if text.isdigit():
         n = _config.check_int("--seeds", int(text), 1)
         return tuple(range(_config.check_int("--seed", seed, 0), seed + n))
-    from selfhelp_env.scenario import resolve_seeds
-
     return resolve_seeds(text)
 
 
@@ -77,23 +78,21 @@ def _seeds_text(seeds) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from selfhelp_env.evolution import MAX_TEMPERATURE, EvolutionConfig
-
     # every check before any work, with the flags' names (run_experiment repeats them); nothing is created
     seeds = seed_spec(args.seed, args.seeds)
-    folders = rp.check_folders({"repository": args.repository, "route": args.route, "topics_set": args.topics_set})
+    folders = reproduce.check_folders({"repository": args.repository, "route": args.route, "topics_set": args.topics_set})
     out = _config.check_output_dir("--out", Path("results") / args.preset if args.out is None else args.out)
     _config.check_cache_dir("--cache-dir", args.cache_dir)
     if args.temperature is not None:
         _config.check_float("--temperature", args.temperature, 0.0, MAX_TEMPERATURE, lo_open=True)
-    rp.check_repeats(args.random_repeats, args.max_random_repeats, len(seeds), EvolutionConfig.from_preset(args.preset).n_cycles,
+    reproduce.check_repeats(args.random_repeats, args.max_random_repeats, len(seeds), EvolutionConfig.from_preset(args.preset).n_cycles,
                      names=("--random-repeats", "--max-random-repeats"))
     overrides = {
         **({} if args.temperature is None else {"evolution__temperature": args.temperature}),
         **({"evolution__length_scaled": False} if args.per_word else {}),
     }
     t = time.perf_counter()
-    res = rp.run_experiment(
+    res = reproduce.run_experiment(
         preset=args.preset,
         seeds=seeds,
         out=out,
@@ -107,8 +106,6 @@ def run(args: argparse.Namespace) -> int:
         folders=folders,
         command=command_line(args, seeds, out),
     )
-    from selfhelp_env.experiment.report import summary_lines
-
     print(f"selfhelp reproduce: preset {args.preset}, seeds {_seeds_text(res['seeds'])}, {time.perf_counter() - t:.1f} s")
     for line in summary_lines(res):
         print("  " + line)

@@ -10,8 +10,10 @@ from typing import Any
 
 import numpy as np
 
+from selfhelp_env import world
+from selfhelp_env._progress import progress_bar
 from selfhelp_env.cache import Cache
-from selfhelp_env.experiment.reproduce import _tqdm
+from selfhelp_env.topics import RetrievalModel, fit_cached
 
 log = logging.getLogger(__name__)
 
@@ -56,8 +58,6 @@ def _themes(imageset) -> np.ndarray | None:
 
 def _style_names(*sets: np.ndarray) -> list[str]:
     """Style names in the world's own order (``world.STYLES`` or ``world.THEMES``), then any other."""
-    from selfhelp_env import world
-
     known = list(getattr(world, "STYLES", getattr(world, "THEMES", ())))
     seen = set(np.concatenate(sets).tolist()) if sets else set()
     return [t for t in dict.fromkeys(known + sorted(seen)) if t in seen]
@@ -67,7 +67,7 @@ def make_figures(scn, first, results: dict[str, Any], out: Path, cache: Cache, p
     """Compute the data of Fig. 3-8 (first seed ``first``, a ``SeedRun``) and draw them; returns
     (numbers, file names). A figure that fails is recorded under ``errors``; the run's numbers
     are never lost to a figure."""
-    from selfhelp_env import figures as F
+    from selfhelp_env import figures  # matplotlib
 
     info: dict[str, Any] = {}
     files: list[str] = []
@@ -83,7 +83,7 @@ def make_figures(scn, first, results: dict[str, Any], out: Path, cache: Cache, p
             info.setdefault("errors", {})[name] = repr(exc)
 
     steps = ["fig3-4", "fig5", "fig6", "fig7", "fig8"]
-    for step in _tqdm(steps, progress, desc="figures", unit="fig"):
+    for step in progress_bar(steps, progress, desc="figures", unit="fig"):
         try:
             if step == "fig5" and not has_styles:
                 info.setdefault("skipped", {})[step] = "the images carry fewer than two town styles (an image folder)"
@@ -98,27 +98,27 @@ def make_figures(scn, first, results: dict[str, Any], out: Path, cache: Cache, p
                 fig3 = {t: curves[t] for t in settings["fig3_topics"] if t in curves}
                 info["fig4_loglik_vs_T"] = {str(t): v for t, v in final.items()}
                 info["fig4_best_T"] = int(max(final, key=final.get))
-                save("fig3_gibbs_convergence.png", F.fig3_gibbs_convergence, fig3)
-                save("fig4_model_selection.png", F.fig4_model_selection, final, chosen=scn.config.topics.n_topics,
+                save("fig3_gibbs_convergence.png", figures.fig3_gibbs_convergence, fig3)
+                save("fig4_model_selection.png", figures.fig4_model_selection, final, chosen=scn.config.topics.n_topics,
                      title=f"Fig. 4: selecting the number of topics ({sweeps} Gibbs sweeps each)")
             elif step == "fig5":
                 patches, labels, meta = topic_patches(scn)
                 info["fig5"] = meta
-                save("fig5_topic_patches.png", F.fig5_topic_patches, patches, labels)
+                save("fig5_topic_patches.png", figures.fig5_topic_patches, patches, labels)
             elif step == "fig6":
                 rows, meta = retrieval_examples(scn)
                 info["fig6"] = meta
-                save("fig6_retrieval.png", F.fig6_retrieval, None, (), (), rows=rows)
+                save("fig6_retrieval.png", figures.fig6_retrieval, None, (), (), rows=rows)
             elif step == "fig7":
                 data, meta = novelty_examples(scn, scn.config.topics.n_topics, scn.config.topics.n_iter, cache, progress)
                 info["fig7"] = meta
-                save("fig7_novelty.png", F.fig7_novelty, **data)
+                save("fig7_novelty.png", figures.fig7_novelty, **data)
             elif step == "fig8":
                 ev = first.evolved
                 curves = [(f"cycle {i}" + (" (1 image)" if i == 0 else f", |SS|={ev.sizes[i]}"), r, p)
                           for i, (r, p) in enumerate(ev.curves)]
                 head = results["headline_metric"]
-                save("fig8_pr_curves.png", F.fig8_pr_curves, curves, [("whole repository", *first.whole_curve)],
+                save("fig8_pr_curves.png", figures.fig8_pr_curves, curves, [("whole repository", *first.whole_curve)],
                      title=f"Fig. 8: PR after each cycle ({'tolerant' if head.startswith('tolerant') else 'strict'} "
                            f"ground truth; retrieval tau = {_t_label(ev.config)}; seed {first.seed})")
                 pc = results["per_cycle"]
@@ -132,10 +132,10 @@ def make_figures(scn, first, results: dict[str, Any], out: Path, cache: Cache, p
                         "random queries": (pc["random_queries"][key], None),
                         "whole repository": (np.full(cyc.size, pc["whole_repository"][key]), None),
                     }
-                    save(f"{key}_per_cycle.png", F.fig_cycle_metrics, cyc, series, ylabel,
+                    save(f"{key}_per_cycle.png", figures.fig_cycle_metrics, cyc, series, ylabel,
                          title=f"{ylabel} per cycle (mean ± sd over {len(results['seeds'])} seed(s))")
                 if results.get("secondary"):
-                    save("secondary_sweeps.png", F.fig_secondary_sweeps, results["secondary"], head)
+                    save("secondary_sweeps.png", figures.fig_secondary_sweeps, results["secondary"], head)
         except Exception as exc:
             log.exception("figure step %s failed", step)
             info.setdefault("errors", {})[step] = repr(exc)
@@ -147,13 +147,11 @@ def topic_count_curves(scn, topics, sweeps, cache, progress) -> tuple[dict[int, 
     sweep (Fig. 3) and at convergence (mean of the last 10 % of sweeps, Fig. 4). A chain whose
     config equals the scenario's own (same T, sweeps and priors) has its cache key, so it is loaded;
     any other T, or the scenario's T with other sweeps, is fitted."""
-    from selfhelp_env import topics as tp
-
     curves, final = {}, {}
     main = scn.config.topics
-    for t in _tqdm(list(topics), progress, desc="LDA for Fig. 3/4", unit="T", leave=False):
+    for t in progress_bar(list(topics), progress, desc="LDA for Fig. 3/4", unit="T", leave=False):
         cfg = dataclasses.replace(main, n_topics=int(t), n_iter=int(sweeps), alpha=None)
-        lda = tp.fit_cached(scn.repo_bags.counts, cfg, cache, key_parts=("repository",), progress=progress)
+        lda = fit_cached(scn.repo_bags.counts, cfg, cache, key_parts=("repository",), progress=progress)
         ll = np.asarray(lda.loglik_, dtype=float)
         if ll.size != int(sweeps):
             raise ValueError(f"T={t}: {ll.size} Gibbs sweeps recorded, expected {sweeps}")
@@ -182,7 +180,7 @@ def specific_topics(theta: np.ndarray, styles: np.ndarray, n: int = 2) -> list[t
 def topic_patches(scn, n_words: int = 5, n_inst: int = 4):
     """Fig. 5 data: the two topics most specific to a town style (:func:`specific_topics`; the
     paper shows foliage and walls), their top words, and patches where those words occur."""
-    from selfhelp_env.figures import extract_patch
+    from selfhelp_env.figures import extract_patch  # matplotlib
 
     theta = np.asarray(scn.repo_theta)
     themes = _themes(scn.repository)
@@ -251,12 +249,10 @@ def retrieval_examples(scn, n_queries: int = 3, n_ret: int = 5):
 def novelty_examples(scn, n_topics: int, n_iter: int, cache, progress, n_show: int = 5):
     """Fig. 7 data: topics learnt on college; redundancy of every urban image against the college
     corpus (Eq. 9); the most and least novel urban images and the theme shares."""
-    from selfhelp_env import topics as tp
-
     tc = scn.config.topics
     cfg = dataclasses.replace(tc, n_topics=int(n_topics), n_iter=int(n_iter), alpha=None)
-    lda = tp.fit_cached(scn.college_bags.counts, cfg, cache, key_parts=("college",), progress=progress)
-    model = tp.RetrievalModel.from_lda(lda, scn.college_bags.counts, lam=tc.lam, mu=tc.mu)
+    lda = fit_cached(scn.college_bags.counts, cfg, cache, key_parts=("college",), progress=progress)
+    model = RetrievalModel.from_lda(lda, scn.college_bags.counts, lam=tc.lam, mu=tc.mu)
     red = np.asarray(model.redundancy(scn.repo_bags.counts), dtype=float)
     themes = _themes(scn.repository)
     col_themes = _themes(scn.college)

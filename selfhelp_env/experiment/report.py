@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from selfhelp_env.experiment import analysis as an
+from selfhelp_env.experiment import analysis
 
 #: the paper's reported numbers (Sec. VI, Fig. 8), the only place they are written down
 PAPER_REFERENCE: dict[str, Any] = {
@@ -39,7 +39,7 @@ def summary_lines(res: dict[str, Any]) -> list[str]:
              f"{_pct(pc['evolved'][head][1])} -> final {_pct(pc['evolved'][head][-1])} %, whole repository "
              f"{_pct(pc['whole_repository'][head])} %"]
     for name, title in CLAIM_TITLES.items():
-        lines.append(f"{title}: {an.fmt_claim(res['claims'][name][head])}")
+        lines.append(f"{title}: {analysis.fmt_claim(res['claims'][name][head])}")
     return lines
 
 
@@ -49,9 +49,9 @@ def _claims_table(res: dict[str, Any]) -> list[str]:
     for name, title in CLAIM_TITLES.items():
         for key in res["metrics"]:
             s = res["claims"][name][key]
-            ci = "not computed (n < 3)" if s["ci_low"] is None else f"[{an._pts(s['ci_low'], 100)}, {an._pts(s['ci_high'], 100)}]"
+            ci = "not computed (n < 3)" if s["ci_low"] is None else f"[{analysis._pts(s['ci_low'], 100)}, {analysis._pts(s['ci_high'], 100)}]"
             mark = "**" if key == res["headline_metric"] else ""
-            L.append(f"| {title} | {mark}{_label(key)}{mark} | {an._pts(s['diff_mean'], 100)} | {ci} | {s['verdict']} | "
+            L.append(f"| {title} | {mark}{_label(key)}{mark} | {analysis._pts(s['diff_mean'], 100)} | {ci} | {s['verdict']} | "
                      f"{100 * s['mc_error']:.2f} | " + ", ".join(f"{100 * d:+.1f}" for d in s["per_seed"]) + " |")
     return L
 
@@ -128,10 +128,10 @@ def render_report(res: dict[str, Any]) -> str:
         L.append("| --- | --- | ---: | ---: | ---: | ---: | --- |")
         for r in res["secondary"]:
             c = r["random_set"][head]
-            ci = "" if c["ci_low"] is None else f" [{an._pts(c['ci_low'], 100)}, {an._pts(c['ci_high'], 100)}]"
+            ci = "" if c["ci_low"] is None else f" [{analysis._pts(c['ci_low'], 100)}, {analysis._pts(c['ci_high'], 100)}]"
             mp = _pct(r["final"]["max_precision"]) if "max_precision" in r["final"] else ""
             L.append(f"| {r['group']} | {r['label']} | {r['sizes'][1]:.0f} / {r['sizes'][-1]:.0f} | "
-                     f"{_pct(r['cycle1'][head])} -> {_pct(r['final'][head])} | {mp} | {an._pts(c['diff_mean'], 100)}{ci} | "
+                     f"{_pct(r['cycle1'][head])} -> {_pct(r['final'][head])} | {mp} | {analysis._pts(c['diff_mean'], 100)}{ci} | "
                      f"{c['verdict']} |")
         L.append("")
     if len(seeds) > 1:
@@ -217,7 +217,7 @@ def readme_table(results: dict[str, dict[str, Any]]) -> str:
     L = ["| claim | metric | " + " | ".join(cols) + " |", "| --- | --- | " + " | ".join("---" for _ in cols) + " |"]
     for name, title in CLAIM_TITLES.items():
         for key in README_METRICS:
-            cells = [an.fmt_claim(r["claims"][name][key]) if key in r["claims"][name] else "" for r in results.values()]
+            cells = [analysis.fmt_claim(r["claims"][name][key]) if key in r["claims"][name] else "" for r in results.values()]
             if any(cells):
                 L.append(f"| {title} | {_label(key)} | " + " | ".join(cells) + " |")
     L.append("")

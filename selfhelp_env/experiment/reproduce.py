@@ -10,11 +10,9 @@ repeat), 3 the random-queries runs (one per repeat), 5 the per-cycle random sets
 from __future__ import annotations
 
 import dataclasses
-import json
 import logging
 import os
 import platform
-import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -23,10 +21,15 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from selfhelp_env import _config
+from selfhelp_env._io import write_json_atomic, write_text_atomic
+from selfhelp_env._progress import progress_bar
 from selfhelp_env.cache import Cache, as_cache
 from selfhelp_env.evolution import EvolutionArrays, EvolutionConfig, SamplingSetEvolution
-from selfhelp_env.experiment import analysis as an
-from selfhelp_env.experiment import runs
+from selfhelp_env.experiment import analysis, runs
+from selfhelp_env.experiment.figdata import make_figures
+from selfhelp_env.experiment.report import render_report
+from selfhelp_env.scenario import Scenario, ScenarioConfig, resolve_seeds
+from selfhelp_env.world.folder import load_collections
 
 log = logging.getLogger(__name__)
 
@@ -146,7 +149,7 @@ def run_seed(scn: Any, seed: int, random_repeats: int, variants: Sequence[Varian
     whole = {**{k: float(v) for k, v in whole_m.summary().items()},
              runs.ROUTE_FIT: runs.route_fit(arrays, np.arange(arrays.n_repository))}
     secondary = []
-    for v in _tqdm(variants, progress, desc=f"seed {seed}: secondary", unit="variant", leave=False):
+    for v in progress_bar(variants, progress, desc=f"seed {seed}: secondary", unit="variant", leave=False):
         arr = runs.variant_arrays(scn, arrays, v.lam, v.mu)
         vcfg = dataclasses.replace(cfg, **v.evolution)
         run = evolved if (arr is arrays and vcfg == cfg) else runs.run_variant(
@@ -185,18 +188,18 @@ def _final(seed_runs: Sequence[SeedRun], k: int) -> np.ndarray:
 def controls(seed_runs: Sequence[SeedRun]) -> dict[str, dict[str, dict[str, Any]]]:
     """``{claim: {metric: claim dict}}`` (see :mod:`.analysis`) over the seeds."""
     keys = seed_runs[0].keys
-    out: dict[str, dict[str, dict[str, Any]]] = {c: {} for c in an.CLAIMS}
+    out: dict[str, dict[str, dict[str, Any]]] = {c: {} for c in analysis.CLAIMS}
     for k, key in enumerate(keys):
         if key == runs.ROUTE_FIT:
             continue
         ev = _final(seed_runs, k)
         c1 = np.array([s.evolved.vector(keys, 1)[k] for s in seed_runs])
-        out["rise"][key] = an.claim(ev, c1)
+        out["rise"][key] = analysis.claim(ev, c1)
         rs = [s.random_set[:, k] for s in seed_runs]
-        out["random_set"][key] = an.claim(ev, [r.mean() for r in rs], rs)
+        out["random_set"][key] = analysis.claim(ev, [r.mean() for r in rs], rs)
         rq = [s.random_queries[:, -1, k] for s in seed_runs]
-        out["random_queries"][key] = an.claim(ev, [r.mean() for r in rq], rq)
-        out["whole_repository"][key] = an.claim(ev, [s.whole[key] for s in seed_runs])
+        out["random_queries"][key] = analysis.claim(ev, [r.mean() for r in rq], rq)
+        out["whole_repository"][key] = analysis.claim(ev, [s.whole[key] for s in seed_runs])
     return out
 
 
@@ -208,11 +211,11 @@ def add_repeats(seed_runs: Sequence[SeedRun], start: int, cap: int, progress: bo
         r = start
         while True:
             claims = controls(seed_runs)[name]
-            failing = [k for k, c in claims.items() if an.mc_ok(c) is False]
+            failing = [k for k, c in claims.items() if analysis.mc_ok(c) is False]
             if not failing or r >= cap:
                 break
             add = range(r, min(cap, 2 * r))
-            for s in _tqdm(seed_runs, progress, desc=f"{name}: {add.stop} repeats", unit="seed", leave=False):
+            for s in progress_bar(seed_runs, progress, desc=f"{name}: {add.stop} repeats", unit="seed", leave=False):
                 if name == "random_set":
                     new = runs.random_set_values(s.ev, [s.evolved.sizes[-1]], s.keys, s.seed, add, stream=2)[:, 0, :]
                     s.random_set = np.concatenate([s.random_set, new])
@@ -259,7 +262,7 @@ def secondary_summary(seed_runs: Sequence[SeedRun], variants: Sequence[Variant])
         for j, k in enumerate(keys):
             if k != runs.ROUTE_FIT:
                 reps = [r["random_set"][:, j] for r in recs]
-                row["random_set"][k] = an.claim(fin[:, j], [x.mean() for x in reps], reps)
+                row["random_set"][k] = analysis.claim(fin[:, j], [x.mean() for x in reps], reps)
         out.append(row)
     return out
 
@@ -268,21 +271,11 @@ def secondary_summary(seed_runs: Sequence[SeedRun], variants: Sequence[Variant])
 # the experiment
 
 
-def _tqdm(iterable, progress: bool, **kw):
-    if not progress:
-        return iterable
-    from tqdm.auto import tqdm
-
-    return tqdm(iterable, **kw)
-
-
 def build_scenario(preset: str, seed: int, overrides: Mapping[str, Any] | None, cache: Cache,
                    progress: bool, image_sets: Mapping[str, Any] | None = None, college: bool = True):
     """The scenario of one seed: the simulated worlds (``college=False``: without the college
     world, which only Fig. 7 uses), or given image sets (``repository``, ``route``, ``college``;
     from :func:`load_folders`)."""
-    from selfhelp_env.scenario import Scenario, ScenarioConfig
-
     cfg = ScenarioConfig.from_preset(preset, seed=seed, **(overrides or {}))
     if image_sets is None:
         return Scenario.build(cfg, cache=cache, progress=progress, college=college)
@@ -294,8 +287,6 @@ def load_folders(world_config: Any, folders: Mapping[str, str], progress: bool =
     """The image sets of ``--repository``/``--route``/``--topics-set`` (loaded once for all seeds;
     the folder loader checks all three before decoding any image). The stages cache on the
     images' content, so a changed folder never reuses stale features."""
-    from selfhelp_env.world.folder import load_collections
-
     return load_collections(world_config, folders["repository"], folders["route"], folders.get("topics_set"),
                             progress=progress)
 
@@ -338,10 +329,6 @@ def run_experiment(
     """Run the experiment over ``seeds`` (anything :func:`selfhelp_env.scenario.resolve_seeds`
     takes) and write ``results.json`` (atomically), ``report.md`` and the figures into ``out``.
     Every argument and location is checked before any work; ``out`` is created only at the end."""
-    from selfhelp_env.experiment.figdata import make_figures
-    from selfhelp_env.experiment.report import render_report
-    from selfhelp_env.scenario import ScenarioConfig, resolve_seeds
-
     _config.check_preset(preset)
     seeds = list(resolve_seeds(seeds))
     folders = check_folders(folders)
@@ -361,7 +348,7 @@ def run_experiment(
         timings["load_folders"] = time.perf_counter() - t
     seed_runs: list[SeedRun] = []
     first_scn = None
-    for s in _tqdm(seeds, progress and len(seeds) > 1, desc="scenario seeds", unit="seed"):
+    for s in progress_bar(seeds, progress and len(seeds) > 1, desc="scenario seeds", unit="seed"):
         t = time.perf_counter()
         scn = build_scenario(preset, s, overrides, cache, progress, image_sets, college=figures and first_scn is None)
         timings["build"][str(s)] = {"seconds": time.perf_counter() - t, **{k: float(v) for k, v in scn.timings.items()}}
@@ -381,10 +368,10 @@ def run_experiment(
         "source": folders or "simulated worlds",
         "headline_metric": seed_runs[0].keys[0],
         "metrics": [k for k in seed_runs[0].keys if k != runs.ROUTE_FIT],
-        "evidence": an.EVIDENCE,
-        "interval": {"confidence": an.CONFIDENCE, "method": "scipy.stats.bootstrap, paired (one-sample) BCa",
-                     "n_resamples": an.N_RESAMPLES, "min_seeds": an.MIN_SEEDS_FOR_INTERVAL},
-        "claims_meaning": an.CLAIMS,
+        "evidence": analysis.EVIDENCE,
+        "interval": {"confidence": analysis.CONFIDENCE, "method": "scipy.stats.bootstrap, paired (one-sample) BCa",
+                     "n_resamples": analysis.N_RESAMPLES, "min_seeds": analysis.MIN_SEEDS_FOR_INTERVAL},
+        "claims_meaning": analysis.CLAIMS,
         "claims": controls(seed_runs),
         "random_repeats": repeats,
         "per_cycle": per_cycle(seed_runs),
@@ -403,8 +390,8 @@ def run_experiment(
         timings["figures"] = time.perf_counter() - t
     results["figures"] = fig_files
     timings["total"] = time.perf_counter() - t_all
-    write_json_atomic(out / "results.json", results)
-    _write_text_atomic(out / "report.md", render_report(results))
+    write_json_atomic(out / "results.json", results, indent=1, default=_json_default, end="")
+    write_text_atomic(out / "report.md", render_report(results))
     return results
 
 
@@ -416,24 +403,6 @@ def _json_default(o):
     if isinstance(o, Path):
         return str(o)
     raise TypeError(f"{type(o).__name__} is not JSON serialisable")
-
-
-def _write_text_atomic(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
-def write_json_atomic(path: Path, obj: Any) -> None:
-    """Write JSON to a temporary file in the same folder, then rename it over ``path``."""
-    _write_text_atomic(Path(path), json.dumps(obj, indent=1, default=_json_default, allow_nan=False))
 
 
 def _config_summary(scn) -> dict[str, Any]:

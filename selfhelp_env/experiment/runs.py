@@ -31,15 +31,12 @@ import numpy as np
 
 from selfhelp_env import _config
 from selfhelp_env.evolution import EvolutionArrays, EvolutionConfig, SamplingSetEvolution
+from selfhelp_env.fabmap.evaluate import HEADLINE_METRIC
+from selfhelp_env.topics import RetrievalModel
 
 log = logging.getLogger(__name__)
 
 QUERY_RULES = ("most_novel", "random")
-
-try:  # contract C1 (H1)
-    from selfhelp_env.fabmap.evaluate import HEADLINE_METRIC
-except ImportError:  # pragma: no cover - older scoring module
-    HEADLINE_METRIC = "max_precision"
 
 #: the metrics every claim is tested on, headline first (keys of ``LoopClosureMetrics.summary()``)
 CLAIM_METRICS: tuple[str, ...] = tuple(dict.fromkeys((
@@ -212,12 +209,10 @@ def variant_arrays(scenario: Any, arrays: EvolutionArrays, lam: float | None = N
     """``arrays`` with the route x repository retrieval log-perplexity recomputed for other Wei &
     Croft ``lam``/``mu`` (defaults: the scenario's), from the scenario's topic model, repository
     topic proportions and counts (the one retrieval implementation, ``topics.RetrievalModel``)."""
-    from selfhelp_env import topics as tp
-
     tc = scenario.config.topics
     lam = tc.lam if lam is None else lam
     mu = tc.mu if mu is None else mu
     if lam == tc.lam and mu == tc.mu:
         return arrays
-    model = tp.RetrievalModel(scenario.lda.topic_word_, scenario.repo_theta, scenario.repo_bags.counts, lam=lam, mu=mu)
+    model = RetrievalModel(scenario.lda.topic_word_, scenario.repo_theta, scenario.repo_bags.counts, lam=lam, mu=mu)
     return dataclasses.replace(arrays, route_repo_log_perplexity=model.log_perplexity(scenario.route_bags.counts))
