@@ -6,8 +6,9 @@ trainings x training seeds.
     selfhelp sweep train --algo ppo a2c maskable_ppo --seeds 0-4 --pool train \
         --timesteps ppo=17000 a2c=12000 maskable_ppo=3000 --out models/small
 
-Every task is one call of the stage function that owns the work (H4's scenario build, H2's
-experiment run, :func:`selfhelp_env.agents.train.train`); this module only schedules. Locally the
+Every task is one call of the stage function that owns the work
+(:func:`selfhelp_env.scenario.build_scenarios`, :func:`selfhelp_env.experiment.reproduce.run_seed`,
+:func:`selfhelp_env.agents.train.train`); this module only schedules. Locally the
 sweep starts Ray with this machine's cores (``--num-cpus`` to use fewer); ``--address`` joins an
 existing cluster. Each task writes ``<out>/tasks/<task id>.json`` atomically when it finishes; a
 restarted sweep reads them first and submits only the tasks without a valid result file, so a
@@ -31,7 +32,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
+from tqdm import tqdm
+
 from selfhelp_env import _config
+from selfhelp_env._io import write_json_atomic
+from selfhelp_env.agents._cli import add_env_arguments, env_from_args, parse_kv
+from selfhelp_env.agents.train import ALGOS, ENV_ID, check_hyperparams, train
+from selfhelp_env.cache import as_cache
+from selfhelp_env.experiment import reproduce
+from selfhelp_env.scenario import ScenarioConfig, build_scenarios, resolve_seeds
 
 log = logging.getLogger(__name__)
 
@@ -71,8 +80,6 @@ class Task:
 
 
 def _run_build(params: Mapping[str, Any], context: Mapping[str, Any]) -> dict[str, Any]:
-    from selfhelp_env.scenario import build_scenarios
-
     build_scenarios(params["preset"], [int(params["seed"])], workers=1, cache=context.get("cache_dir"), progress=False)
     return {"preset": params["preset"], "seed": int(params["seed"])}
 
@@ -82,20 +89,14 @@ MAIN_VARIANT = "main"
 
 
 def _variants(preset: str) -> dict[str, Any]:
-    """The experiment's named variants at a preset's settings (H2's ``secondary_variants``)."""
-    from selfhelp_env.experiment import reproduce
-    from selfhelp_env.scenario import ScenarioConfig
-
+    """The experiment's named variants at a preset's settings (``reproduce.secondary_variants``)."""
     cfg = ScenarioConfig.from_preset(preset, seed=0)
     return {v.label: v for v in reproduce.secondary_variants(cfg.evolution, cfg.topics)}
 
 
 def _run_experiment(params: Mapping[str, Any], context: Mapping[str, Any]) -> dict[str, Any]:
-    """One scenario seed of the experiment (Algorithm 1 and its controls, H2's ``run_seed``) with
-    one secondary variant, or none for :data:`MAIN_VARIANT`."""
-    from selfhelp_env.cache import as_cache
-    from selfhelp_env.experiment import reproduce
-
+    """One scenario seed of the experiment (Algorithm 1 and its controls, ``reproduce.run_seed``)
+    with one secondary variant, or none for :data:`MAIN_VARIANT`."""
     preset, seed, label = params["preset"], int(params["seed"]), params["variant"]
     variants = [] if label == MAIN_VARIANT else [_variants(preset)[label]]
     scn = reproduce.build_scenario(preset, seed, None, as_cache(context.get("cache_dir")), False)
@@ -103,8 +104,6 @@ def _run_experiment(params: Mapping[str, Any], context: Mapping[str, Any]) -> di
 
 
 def _run_train(params: Mapping[str, Any], context: Mapping[str, Any]) -> dict[str, Any]:
-    from selfhelp_env.agents.train import train
-
     env_kwargs = dict(params["env_kwargs"])
     if context.get("cache_dir") is not None:
         env_kwargs["cache_dir"] = context["cache_dir"]
@@ -140,18 +139,6 @@ def read_result(path: Path) -> dict[str, Any] | None:
     return data
 
 
-def write_json_atomic(path: Path, obj: Any) -> None:
-    """Write JSON to a temporary file in the same folder, then rename it over ``path``."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        tmp.write_text(json.dumps(obj, indent=2, default=str) + "\n")
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
-
-
 def execute(task: dict[str, Any], out: str) -> dict[str, Any]:
     """Run one task (in a Ray worker or in-process) and write its result file atomically."""
     t0 = time.perf_counter()
@@ -160,7 +147,7 @@ def execute(task: dict[str, Any], out: str) -> dict[str, Any]:
     record = {"version": RESULT_VERSION, "status": "done", "task": task, "result": result,
               "wall_s": round(time.perf_counter() - t0, 3), "host": socket.gethostname(), "pid": os.getpid(),
               "finished": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
-    write_json_atomic(Path(out) / "tasks" / f"{task['id']}.json", record)
+    write_json_atomic(Path(out) / "tasks" / f"{task['id']}.json", record, default=str)
     return record
 
 
@@ -215,7 +202,7 @@ def _update_index(out: Path, tasks: Mapping[str, Any]) -> None:
         known = {}
     known.update(tasks)
     write_json_atomic(path, {"out": str(out), "n_tasks": len(known), "tasks": known,
-                             "n_failed": sum(t.get("status") == "failed" for t in known.values())})
+                             "n_failed": sum(t.get("status") == "failed" for t in known.values())}, default=str)
 
 
 def _run_on_ray(todo: list[Task], out: Path, address: str | None, num_cpus: int | None, cpus_per_task: float,
@@ -237,8 +224,6 @@ def _run_on_ray(todo: list[Task], out: Path, address: str | None, num_cpus: int 
         status: dict[str, dict[str, Any]] = {}
         bar = None
         if progress:
-            from tqdm import tqdm
-
             bar = tqdm(total=len(todo), desc="sweep", unit="task")
         while pending:
             ready, _ = ray.wait(list(pending), num_returns=1)
@@ -267,9 +252,7 @@ def _run_on_ray(todo: list[Task], out: Path, address: str | None, num_cpus: int 
 
 
 def build_tasks(preset: str, seeds: Any, cache_dir: str | None = None) -> list[Task]:
-    """One scenario build per seed (H4's ``build_scenarios`` inside the task)."""
-    from selfhelp_env.scenario import resolve_seeds
-
+    """One scenario build per seed (``scenario.build_scenarios`` inside the task)."""
     _config.check_preset(preset)
     return [Task("build", {"preset": preset, "seed": s}, {"cache_dir": cache_dir}) for s in resolve_seeds(seeds)]
 
@@ -278,9 +261,6 @@ def experiment_tasks(preset: str, seeds: Any, variants: Sequence[str] | str = "a
                      cache_dir: str | None = None) -> list[Task]:
     """One experiment run per (variant, scenario seed): ``"main"`` (Algorithm 1 and its controls)
     or a label of the experiment's secondary variants; ``"all"``: main and every variant."""
-    from selfhelp_env.experiment import reproduce
-    from selfhelp_env.scenario import resolve_seeds
-
     _config.check_preset(preset)
     known = [MAIN_VARIANT, *_variants(preset)]
     names = known if variants == "all" else list(variants)
@@ -298,9 +278,6 @@ def train_tasks(algos: Sequence[str], seeds: Any, env_kwargs: Mapping[str, Any],
                 cache_dir: str | None = None, env_id: str | None = None) -> list[Task]:
     """One training task per (algorithm, training seed), the longest first; models go to ``models_dir``.
     ``timesteps``: one count for every algorithm or ``{algo: count}``."""
-    from selfhelp_env.agents.train import ALGOS, ENV_ID
-    from selfhelp_env.scenario import resolve_seeds
-
     for a in algos:
         _config.check_choice("algo", a, ALGOS)
     steps = {a: _config.check_int(f"timesteps[{a}]", timesteps[a] if isinstance(timesteps, Mapping) else timesteps, 1)
@@ -320,8 +297,6 @@ def train_tasks(algos: Sequence[str], seeds: Any, env_kwargs: Mapping[str, Any],
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from selfhelp_env.agents.train import ALGOS, add_env_arguments
-
     def common(p: argparse.ArgumentParser) -> None:
         g = p.add_argument_group("sweep")
         g.add_argument("--out", required=True, help="output directory (task results in <out>/tasks/, summary <out>/sweep.json)")
@@ -348,7 +323,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--cache-dir", default=None)
     common(p)
     p = sub.add_parser("train", help="agent trainings x training seeds, one task per pair (models in <out>/models)")
-    add_env_arguments(p)
+    add_env_arguments(p, pool="train")
     p.add_argument("--algo", nargs="+", default=list(ALGOS), choices=ALGOS)
     p.add_argument("--seeds", default="0-4", help="training seeds (default 0-4)")
     p.add_argument("--timesteps", nargs="+", default=["20000"], metavar="N|ALGO=N",
@@ -396,9 +371,6 @@ def tasks_from_args(args: argparse.Namespace) -> tuple[list[Task], Path]:
     if args.num_cpus is not None and args.cpus_per_task > args.num_cpus:
         raise ValueError(f"--cpus-per-task={args.cpus_per_task} exceeds --num-cpus={args.num_cpus}; no task could start")
     if args.sweep_kind == "train":
-        from selfhelp_env.agents.train import check_hyperparams, env_from_args, parse_kv
-        from selfhelp_env.scenario import resolve_seeds
-
         steps = _timesteps(args.timesteps, args.algo)
         _config.check_int("--eval-freq", args.eval_freq, 0)
         _config.check_int("--eval-episodes", args.eval_episodes, 1)
@@ -420,8 +392,6 @@ def tasks_from_args(args: argparse.Namespace) -> tuple[list[Task], Path]:
         return build_tasks(args.preset, args.seeds, cache), out
     variants = "all" if list(args.variants) == ["all"] else list(args.variants)
     if args.random_repeats is not None:
-        from selfhelp_env.experiment import reproduce
-
         _config.check_int("--random-repeats", args.random_repeats, 1, reproduce.MAX_RANDOM_REPEATS)
     return experiment_tasks(args.preset, args.seeds, variants, args.random_repeats, cache), out
 

@@ -126,7 +126,7 @@ def test_plateau_step_reads_the_smoothed_curve():
 def test_probability_of_improvement_is_rliables():
     from rliable import metrics
 
-    from selfhelp_env.agents.compare import probability_of_improvement
+    from selfhelp_env.agents.scores import probability_of_improvement
 
     rng = np.random.default_rng(0)
     for shape_x, shape_y in (((5, 8), (3, 8)), ((1, 4), (5, 4)), ((5, 3), (5, 3))):
@@ -138,7 +138,7 @@ def test_probability_of_improvement_is_rliables():
 
 @TORCH_WORKER
 def test_normalise_and_rliable_summary():
-    from selfhelp_env.agents.compare import normalise, rliable_summary
+    from selfhelp_env.agents.scores import normalise, rliable_summary
 
     rng = np.random.default_rng(1)
     base = rng.normal(0, 1, 6)  # per-task difficulty

@@ -1,11 +1,133 @@
-"""The command-line entry point shared by the agent scripts (``selfhelp ...``, ``python -m agents.X``)."""
+"""What the agent commands share on the command line (``selfhelp baseline | compare | sweep train``,
+``python -m selfhelp_env.agents.X``): the one builder of the environment options
+(:func:`add_env_arguments`), their checks before any work, ``KEY=VALUE`` lists, and the script
+entry (:func:`script_main`)."""
 
 from __future__ import annotations
 
 import argparse
 import logging
 import sys
-from typing import Callable
+from typing import Any, Callable
+
+from selfhelp_env import _config
+from selfhelp_env.envs import get_backend
+from selfhelp_env.envs.sampling_set_v0 import REWARDS as V0_REWARDS
+from selfhelp_env.envs.sampling_set_v1 import REWARDS, SamplingSetV1Env
+from selfhelp_env.scenario import resolve_seeds
+
+ENV_IDS = {"v0": "SelfHelp/SamplingSet-v0", "v1": "SelfHelp/SamplingSet-v1"}
+
+
+def _budget(text: str) -> int | str | None:
+    """``--budget``: an integer >= 1, ``none`` (unbounded) or ``preset`` (the env's default)."""
+    t = text.strip().lower()
+    if t in ("none", "preset"):
+        return None if t == "none" else "preset"
+    try:
+        return int(t)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--budget={text!r}: give an integer >= 1, 'none' or 'preset'") from None
+
+
+def add_env_arguments(parser: argparse.ArgumentParser, preset: str = "small", pool: str | None = None) -> None:
+    """The environment options of the agent commands (``None`` = the env's own default); with
+    ``pool``, also ``--pool``, the scenario seeds the v1 env draws from (default ``pool``)."""
+    g = parser.add_argument_group("environment")
+    g.add_argument("--env", default="v1", choices=tuple(ENV_IDS), help="SamplingSet version (default v1)")
+    g.add_argument("--preset", default=preset, choices=_config.PRESET_NAMES)
+    g.add_argument("--action-mode", default="counts", choices=("counts", "select"))
+    g.add_argument("--reward", default=None, choices=REWARDS,
+                   help="metric whose gain is rewarded (default: v1 tolerant_average_precision, v0 max_precision)")
+    g.add_argument("--sample-cost", type=float, default=None,
+                   help="reward cost per image added (default: v1 0.02 / budget, v0 0)")
+    g.add_argument("--budget", type=_budget, default="preset",
+                   help="maximum sampling-set size: an integer, 'none' or 'preset' (default: v1's preset budget; v0 none)")
+    g.add_argument("--n-cycles", type=int, default=None, help="cycles per episode (default: the preset's)")
+    g.add_argument("--source", default="scenario", choices=("scenario", "synthetic"),
+                   help="'scenario' (simulated worlds, cached) or 'synthetic' arrays (smoke runs)")
+    g.add_argument("--cache-dir", default=None, help="artefact cache (default: $SELFHELP_CACHE or the user cache)")
+    if pool is not None:
+        parser.add_argument("--pool", default=pool,
+                            help=f"scenario seeds of the env: a split name, 'A-B' or '0,3,5' (default {pool})")
+
+
+def env_id_from_args(args: argparse.Namespace) -> str:
+    return ENV_IDS[getattr(args, "env", "v0")]
+
+
+def env_kwargs_from_args(args: argparse.Namespace) -> dict[str, Any]:
+    """Keyword arguments of the env (those left at ``None`` take the env's default)."""
+    v1 = env_id_from_args(args).endswith("-v1")
+    kw: dict[str, Any] = dict(preset=args.preset, action_mode=args.action_mode, source=args.source,
+                              cache_dir=args.cache_dir)
+    if args.reward is not None:
+        kw["reward"] = args.reward
+    elif not v1:
+        kw["reward"] = "max_precision"
+    if args.sample_cost is not None:
+        kw["sample_cost"] = args.sample_cost
+    elif not v1:
+        kw["sample_cost"] = 0.0
+    if args.budget != "preset":
+        kw["budget"] = args.budget
+    elif not v1:
+        kw["budget"] = None
+    if args.n_cycles is not None:
+        kw["n_cycles"] = args.n_cycles
+    return kw
+
+
+def check_env_args(args: argparse.Namespace) -> dict[str, Any]:
+    """Validate the environment options and ``--cache-dir`` before any work (v1's argument rules,
+    which v0 shares). Returns the env's resolved sizes (see ``SamplingSetV1Env.check_arguments``)."""
+    kw = env_kwargs_from_args(args)
+    if args.source == "scenario":
+        _config.check_cache_dir("--cache-dir", args.cache_dir)
+    if not env_id_from_args(args).endswith("-v1"):
+        _config.check_choice("--reward", kw["reward"], V0_REWARDS)
+    return SamplingSetV1Env.check_arguments(**{**kw, "scenario_seeds": [0]})
+
+
+def env_from_args(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
+    """``(env_id, env kwargs)`` of options built with ``add_env_arguments(..., pool=...)``,
+    validated before any work (v1 only: the agents train and are compared over a scenario pool)."""
+    env_id = env_id_from_args(args)
+    if env_id != ENV_IDS["v1"]:
+        raise ValueError(f"--env={args.env!r} is not allowed here; training and comparison use the v1 pool env (--env v1)")
+    try:
+        seeds = resolve_seeds(args.pool)
+    except ValueError as exc:
+        raise ValueError(f"--pool: {exc}") from None
+    check_env_args(args)
+    return env_id, {**env_kwargs_from_args(args), "scenario_seeds": list(seeds)}
+
+
+def prebuild(env_kwargs: dict[str, Any], scenario_seeds: list[int]) -> None:
+    """Load or build each scenario once with a progress bar (the env then finds it in memory)."""
+    for s in scenario_seeds:
+        print(f"scenario {env_kwargs['source']}/{env_kwargs['preset']} seed {s}: loading (building on a cold cache)",
+              file=sys.stderr, flush=True)
+        get_backend(env_kwargs["source"], env_kwargs["preset"], int(s), env_kwargs.get("cache_dir"), progress=True)
+
+
+def parse_kv(items: list[str], arg: str = "--hp") -> dict[str, Any]:
+    """``["ent_coef=0", "n_steps=64", "removal=oldest"]`` -> ``{"ent_coef": 0, "n_steps": 64, "removal": "oldest"}``
+    (ints, then floats, then ``none``/``true``/``false``, else the string)."""
+    out: dict[str, Any] = {}
+    for it in items:
+        k, sep, v = it.partition("=")
+        if not sep or not k:
+            raise ValueError(f"{arg} {it!r} must be KEY=VALUE")
+        for conv in (int, float):
+            try:
+                out[k] = conv(v)
+                break
+            except ValueError:
+                continue
+        else:
+            out[k] = {"none": None, "true": True, "false": False}.get(v.lower(), v)
+    return out
 
 
 def script_main(

@@ -1,6 +1,6 @@
 """Measure the default sampling-set budget of ``SamplingSet-v1`` (``BUDGETS``) on the training pool.
 
-    python -m selfhelp_env.envs.budget --preset small --seeds train --out results/env/budget_small.json
+    python -m selfhelp_env.agents.budget --preset small --seeds train --out results/env/budget_small.json
 
 Criterion (fixed before the numbers were looked at): the budget is an on-board memory that holds
 enough images for the paper's policy to get most of what the whole repository can give. For every
@@ -16,19 +16,29 @@ again UNDER that budget without cost; the cost is half the median, over runs, of
 of tolerant AP per image added, ``0.5 * gain / added``. So the paper policy pays about half of
 what it gains: adding images is worth it, but not blindly (under a budget the fixed rule evicts,
 and re-drawn images are paid again). Held-out seeds are refused.
+
+The measured values are ``BUDGETS``, ``SAMPLE_COSTS`` and ``BUDGET_MEASUREMENT`` of
+:mod:`selfhelp_env.envs.sampling_set_v1`; the measurement runs the paper's policy, so it lives with
+the agents, above the environments.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 
+import selfhelp_env  # noqa: F401  (registers the environments)
 from selfhelp_env import _config
+from selfhelp_env._io import write_json_atomic
+from selfhelp_env._progress import progress_bar
+from selfhelp_env.agents._cli import script_main
+from selfhelp_env.agents.policies import PaperPolicy
+from selfhelp_env.scenario import SPLITS, resolve_seeds
 
 FRACTION = 0.9
 CRITERION = (
@@ -43,12 +53,6 @@ COST_SHARE = 0.5
 def measure_budget(preset: str, seeds: Any = "train", episodes: int = 2, source: str = "scenario",
                    cache_dir: Any = None, progress: bool = False) -> dict[str, Any]:
     """Run the criterion of the module docstring; returns every run's numbers and the budget."""
-    import gymnasium as gym
-
-    import selfhelp_env  # noqa: F401
-    from selfhelp_env.agents.policies import PaperPolicy
-    from selfhelp_env.scenario import SPLITS, resolve_seeds
-
     seeds = resolve_seeds(seeds)
     leaked = sorted(set(seeds) & set(SPLITS["heldout"]))
     if leaked:
@@ -61,11 +65,7 @@ def measure_budget(preset: str, seeds: Any = "train", episodes: int = 2, source:
     key = "tolerant_average_precision"
     runs = []
     it = [(s, e) for s in seeds for e in range(episodes)]
-    if progress:
-        from tqdm import tqdm
-
-        it = tqdm(it, desc="budget", unit="episode")
-    for s, e in it:
+    for s, e in progress_bar(it, progress, desc="budget", unit="episode"):
         obs, info = env.reset(seed=e, options={"scenario_seed": int(s)})
         repo = u.evolution.evaluate_sampling_set(np.arange(u.backend.n_repository)).summary()[key]
         sizes, aps = [info["sampling_set_size"]], [info[key]]
@@ -105,30 +105,30 @@ def measure_budget(preset: str, seeds: Any = "train", episodes: int = 2, source:
     }
 
 
-def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--preset", default="small", choices=_config.PRESET_NAMES)
-    p.add_argument("--seeds", default="train")
-    p.add_argument("--episodes", type=int, default=2)
-    p.add_argument("--source", default="scenario", choices=("scenario", "synthetic"))
-    p.add_argument("--cache-dir", default=None)
-    p.add_argument("--out", required=True, help="JSON file to write")
-    a = p.parse_args(argv)
-    try:
-        _config.check_int("--episodes", a.episodes, 1)
-        out = _config.check_output_file("--out", a.out, (".json",))
-        if a.source == "scenario":
-            _config.check_cache_dir("--cache-dir", a.cache_dir)
-        res = measure_budget(a.preset, a.seeds, a.episodes, a.source, a.cache_dir, progress=True)
-    except ValueError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(res, indent=2) + "\n")
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--preset", default="small", choices=_config.PRESET_NAMES)
+    parser.add_argument("--seeds", default="train")
+    parser.add_argument("--episodes", type=int, default=2)
+    parser.add_argument("--source", default="scenario", choices=("scenario", "synthetic"))
+    parser.add_argument("--cache-dir", default=None)
+    parser.add_argument("--out", required=True, help="JSON file to write")
+
+
+def run(args: argparse.Namespace) -> int:
+    _config.check_int("--episodes", args.episodes, 1)
+    out = _config.check_output_file("--out", args.out, (".json",))
+    if args.source == "scenario":
+        _config.check_cache_dir("--cache-dir", args.cache_dir)
+    res = measure_budget(args.preset, args.seeds, args.episodes, args.source, args.cache_dir, progress=True)
+    write_json_atomic(out, res)
     print(f"budget {res['budget']}, sample_cost {res['sample_cost']:.3g} (median S90 {res['median_s90']:.0f}, median unbounded final size "
           f"{res['median_final_size']:.0f} of {res['n_repository']}, target reached in "
           f"{100 * res['reached_fraction']:.0f} % of runs); wrote {out}")
     return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    return script_main(__doc__, add_arguments, run, argv)
 
 
 if __name__ == "__main__":

@@ -5,116 +5,28 @@ and the loop-closure metrics; ``--out DIR`` writes ``baseline.json`` and ``basel
 (precision-recall after each cycle, as the paper's Fig. 8).
 
 Every argument, the output folder and the cache folder are checked before any scenario is loaded
-or built (a bad one exits with status 2 and a one-line message).
-
-The policy classes live in :mod:`selfhelp_env.agents.policies`; :class:`PaperPolicy` is
-re-exported here. :func:`add_env_arguments`, :func:`env_kwargs_from_args`,
-:func:`check_env_args` and :func:`prebuild` are shared by the agent commands.
+or built (a bad one exits with status 2 and a one-line message). The policy is
+:class:`selfhelp_env.agents.policies.PaperPolicy`; the environment options are those of every
+agent command (:func:`selfhelp_env.agents._cli.add_env_arguments`).
 """
 
 from __future__ import annotations
 
 import argparse
-import json
-import logging
 import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from tqdm import tqdm
 
 from selfhelp_env import _config
-from selfhelp_env.agents._cli import script_main
+from selfhelp_env._io import write_json_atomic
+from selfhelp_env.agents._cli import (add_env_arguments, check_env_args, env_id_from_args, env_kwargs_from_args,
+                                      prebuild, script_main)
 from selfhelp_env.agents.policies import PaperPolicy
-
-log = logging.getLogger(__name__)
-
-__all__ = ["PaperPolicy", "add_env_arguments", "env_kwargs_from_args", "env_id_from_args", "check_env_args",
-           "prebuild", "main"]
-
-ENV_IDS = {"v0": "SelfHelp/SamplingSet-v0", "v1": "SelfHelp/SamplingSet-v1"}
-
-
-def _budget(text: str) -> int | str | None:
-    """``--budget``: an integer >= 1, ``none`` (unbounded) or ``preset`` (the env's default)."""
-    t = text.strip().lower()
-    if t in ("none", "preset"):
-        return None if t == "none" else "preset"
-    try:
-        return int(t)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--budget={text!r}: give an integer >= 1, 'none' or 'preset'") from None
-
-
-def add_env_arguments(parser: argparse.ArgumentParser, preset: str = "small") -> None:
-    """Environment options shared by the agent commands (``None`` = the env's own default)."""
-    from selfhelp_env.envs._metrics import FRACTION_KEYS
-
-    g = parser.add_argument_group("environment")
-    g.add_argument("--env", default="v1", choices=tuple(ENV_IDS), help="SamplingSet version (default v1)")
-    g.add_argument("--preset", default=preset, choices=("paper", "small", "tiny"))
-    g.add_argument("--action-mode", default="counts", choices=("counts", "select"))
-    g.add_argument("--reward", default=None, choices=FRACTION_KEYS,
-                   help="metric whose gain is rewarded (default: v1 tolerant_average_precision, v0 max_precision)")
-    g.add_argument("--sample-cost", type=float, default=None,
-                   help="reward cost per image added (default: v1 0.02 / budget, v0 0)")
-    g.add_argument("--budget", type=_budget, default="preset",
-                   help="maximum sampling-set size: an integer, 'none' or 'preset' (default: v1's preset budget; v0 none)")
-    g.add_argument("--n-cycles", type=int, default=None, help="cycles per episode (default: the preset's)")
-    g.add_argument("--source", default="scenario", choices=("scenario", "synthetic"),
-                   help="'scenario' (simulated worlds, cached) or 'synthetic' arrays (smoke runs)")
-    g.add_argument("--cache-dir", default=None, help="artefact cache (default: $SELFHELP_CACHE or the user cache)")
-
-
-def env_id_from_args(args: argparse.Namespace) -> str:
-    return ENV_IDS[getattr(args, "env", "v0")]
-
-
-def env_kwargs_from_args(args: argparse.Namespace) -> dict[str, Any]:
-    """Keyword arguments of the env (those left at ``None`` take the env's default)."""
-    v1 = env_id_from_args(args).endswith("-v1")
-    kw: dict[str, Any] = dict(preset=args.preset, action_mode=args.action_mode, source=args.source,
-                              cache_dir=args.cache_dir)
-    if args.reward is not None:
-        kw["reward"] = args.reward
-    elif not v1:
-        kw["reward"] = "max_precision"
-    if args.sample_cost is not None:
-        kw["sample_cost"] = args.sample_cost
-    elif not v1:
-        kw["sample_cost"] = 0.0
-    if args.budget != "preset":
-        kw["budget"] = args.budget
-    elif not v1:
-        kw["budget"] = None
-    if args.n_cycles is not None:
-        kw["n_cycles"] = args.n_cycles
-    return kw
-
-
-def check_env_args(args: argparse.Namespace) -> dict[str, Any]:
-    """Validate the environment options and ``--cache-dir`` before any work (v1's argument rules,
-    which v0 shares). Returns the env's resolved sizes (see ``SamplingSetV1Env.check_arguments``)."""
-    from selfhelp_env.envs.sampling_set_v1 import SamplingSetV1Env
-
-    kw = env_kwargs_from_args(args)
-    if args.source == "scenario":
-        _config.check_cache_dir("--cache-dir", args.cache_dir)
-    if not env_id_from_args(args).endswith("-v1"):
-        from selfhelp_env.envs.sampling_set_v0 import REWARDS
-
-        _config.check_choice("--reward", kw["reward"], REWARDS)
-    return SamplingSetV1Env.check_arguments(**{**kw, "scenario_seeds": [0]})
-
-
-def prebuild(env_kwargs: dict[str, Any], scenario_seeds: list[int]) -> None:
-    """Load or build each scenario once with a progress bar (the env then finds it in memory)."""
-    from selfhelp_env.envs._backend import get_backend
-
-    for s in scenario_seeds:
-        print(f"scenario {env_kwargs['source']}/{env_kwargs['preset']} seed {s}: loading (building on a cold cache)",
-              file=sys.stderr, flush=True)
-        get_backend(env_kwargs["source"], env_kwargs["preset"], int(s), env_kwargs.get("cache_dir"), progress=True)
+from selfhelp_env.agents.rollout import make_env
+from selfhelp_env.envs import pr_curve
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -141,11 +53,6 @@ def check_args(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
-
-    from selfhelp_env.agents.rollout import make_env
-    from selfhelp_env.envs._metrics import pr_curve
-
     check_args(args)
     env_id = env_id_from_args(args)
     v1 = env_id.endswith("-v1")
@@ -189,9 +96,10 @@ def run(args: argparse.Namespace) -> int:
     if args.out:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
-        (out / "baseline.json").write_text(json.dumps(
-            {"env_id": env_id, "env": kw, "scenario_seed": args.scenario_seed, "action": policy.action.tolist(),
-             "sample_cost": u.sample_cost, "budget": budget, "episodes": episodes}, indent=2, default=str) + "\n")
+        write_json_atomic(out / "baseline.json",
+                          {"env_id": env_id, "env": kw, "scenario_seed": args.scenario_seed,
+                           "action": policy.action.tolist(), "sample_cost": u.sample_cost, "budget": budget,
+                           "episodes": episodes}, default=str)
         _plot_pr(curves, out / "baseline_pr.png",
                  f"paper policy, {u.backend.label} ({'tolerant' if tolerant else 'strict'} ground truth)")
         print(f"wrote {out / 'baseline.json'} and {out / 'baseline_pr.png'}")

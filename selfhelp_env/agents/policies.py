@@ -9,7 +9,8 @@ deterministic=True) -> (action, state)`` and works in both SamplingSet versions 
   normalised score.
 - :class:`ConstantPolicy` — a fixed ``(k, n)``; :func:`tune_constant` picks the best one from a
   grid on the TRAINING pool only (held-out seeds are never used), and :func:`save_constant` /
-  :func:`load_constant` keep the choice with how it was made (``results/agents/``).
+  :func:`load_constant` keep the choice with how it was made (``results/agents/``;
+  ``python -m selfhelp_env.agents.best_constant``).
 """
 
 from __future__ import annotations
@@ -22,8 +23,12 @@ from typing import Any, Sequence
 
 import gymnasium as gym
 import numpy as np
+from tqdm import tqdm
 
 from selfhelp_env import _config
+from selfhelp_env._io import write_json_atomic
+from selfhelp_env.agents.rollout import make_env, run_episode
+from selfhelp_env.scenario import SPLITS, resolve_seeds
 
 log = logging.getLogger(__name__)
 
@@ -125,9 +130,6 @@ def tune_constant(
     evaluation reset seeds) on every training scenario; the same reset seeds for every grid point,
     so the comparison is paired. Held-out seeds are refused.
     """
-    from selfhelp_env.agents.rollout import make_env, run_episode
-    from selfhelp_env.scenario import SPLITS, resolve_seeds
-
     seeds = resolve_seeds(train_seeds)
     leaked = sorted(set(seeds) & set(SPLITS["heldout"]))
     if leaked:
@@ -141,8 +143,6 @@ def tune_constant(
     grid = [(k, n) for k in k_grid for n in n_grid if k <= u.max_queries and n <= u.max_samples]
     bar = None
     if progress:
-        from tqdm import tqdm
-
         bar = tqdm(total=len(grid) * len(seeds) * episodes, desc="best constant", unit="episode")
     for k, n in grid:
         for i, s in enumerate(seeds):
@@ -168,48 +168,10 @@ def tune_constant(
 
 def save_constant(choice: ConstantChoice, path: str | Path) -> Path:
     """Write the choice (and its grid of training returns) as JSON."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(choice.to_dict(), indent=2, sort_keys=True, default=str) + "\n")
-    return path
+    return write_json_atomic(path, choice.to_dict(), sort_keys=True, default=str)
 
 
 def load_constant(path: str | Path) -> ConstantChoice:
     d = json.loads(Path(path).read_text())
     d["train_seeds"] = tuple(d["train_seeds"])
     return ConstantChoice(**d)
-
-
-def main(argv: list[str] | None = None) -> int:
-    """``python -m selfhelp_env.agents.policies --preset small --seeds 0-7 --out FILE.json``: tune
-    the best constant on training seeds (v1 defaults otherwise) and save it with how it was chosen."""
-    import argparse
-    import sys
-
-    p = argparse.ArgumentParser(description="tune the best constant (k, n) on training scenario seeds")
-    p.add_argument("--preset", default="small", choices=_config.PRESET_NAMES)
-    p.add_argument("--seeds", default="train", help="training scenario seeds (held-out seeds are refused)")
-    p.add_argument("--episodes", type=int, default=2, help="tuning episodes per scenario and grid point")
-    p.add_argument("--action-mode", default="counts", choices=("counts", "select"))
-    p.add_argument("--source", default="scenario", choices=("scenario", "synthetic"))
-    p.add_argument("--cache-dir", default=None)
-    p.add_argument("--out", required=True, help="JSON file to write")
-    a = p.parse_args(argv)
-    try:
-        _config.check_int("--episodes", a.episodes, 1)
-        out = _config.check_output_file("--out", a.out, (".json",))
-        if a.source == "scenario":
-            _config.check_cache_dir("--cache-dir", a.cache_dir)
-        kw = dict(preset=a.preset, action_mode=a.action_mode, source=a.source, cache_dir=a.cache_dir)
-        choice = tune_constant(kw, a.seeds, a.episodes, progress=True)
-    except ValueError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    save_constant(choice, out)
-    print(f"best constant k={choice.k} n={choice.n} (mean training return "
-          f"{choice.grid_return[f'{choice.k},{choice.n}']:.4f}); wrote {out}")
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

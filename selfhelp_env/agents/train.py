@@ -23,6 +23,7 @@ Mesa after fork).
 from __future__ import annotations
 
 import argparse
+import inspect
 import json
 import logging
 import subprocess
@@ -32,10 +33,15 @@ import time
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
+from tqdm import tqdm
 
+import selfhelp_env
 from selfhelp_env import _config
-from selfhelp_env.agents._cli import script_main
+from selfhelp_env._io import write_json_atomic
+from selfhelp_env.agents._cli import add_env_arguments, env_from_args, parse_kv, script_main
+from selfhelp_env.scenario import resolve_seeds
 
 log = logging.getLogger(__name__)
 
@@ -46,7 +52,7 @@ MODES = {"ppo": "counts", "a2c": "counts", "maskable_ppo": "select"}
 
 # Defaults for short episodes (n_cycles steps). No entropy bonus and a larger learning rate than
 # SB3's defaults: with ent_coef=0.01 / lr=3e-4 PPO stayed near its uniform initial policy for 20k
-# steps on `small` (session 1); with ent_coef=0 / lr=1e-3 it starts improving after ~12k steps.
+# steps on `small` (world-v1, commit 203d842); with ent_coef=0 / lr=1e-3 it starts improving after ~12k steps.
 HYPERPARAMS: dict[str, dict[str, Any]] = {
     "ppo": dict(n_steps=128, batch_size=64, n_epochs=10, gamma=0.99, gae_lambda=0.95, ent_coef=0.0, learning_rate=1e-3),
     "maskable_ppo": dict(n_steps=128, batch_size=64, n_epochs=10, gamma=0.99, gae_lambda=0.95, ent_coef=0.0, learning_rate=1e-3),
@@ -75,8 +81,6 @@ def _algo_class(algo: str):
 
 def check_hyperparams(algo: str, hyperparams: dict[str, Any]) -> dict[str, Any]:
     """Refuse a hyper-parameter the algorithm's constructor does not take (before any work)."""
-    import inspect
-
     allowed = set(inspect.signature(_algo_class(algo).__init__).parameters) - {"self", "policy", "env", "seed", "device",
                                                                               "verbose", "tensorboard_log", "_init_setup_model"}
     bad = sorted(set(hyperparams) - allowed)
@@ -101,10 +105,9 @@ def git_commit() -> str | None:
 
 def _make_env_fn(env_id: str, env_kwargs: dict[str, Any]):
     def _fn():
-        import gymnasium as gym
         from stable_baselines3.common.monitor import Monitor
 
-        import selfhelp_env  # noqa: F401  (registers the envs in a spawned worker)
+        import selfhelp_env  # noqa: F401  (registers the envs: this function runs in spawned workers too)
 
         return Monitor(gym.make(env_id, **env_kwargs))
 
@@ -151,8 +154,6 @@ def _callbacks(algo: str, eval_env, eval_freq: int, eval_episodes: int, log_path
 
     class _Bar(BaseCallback):
         def _on_training_start(self) -> None:
-            from tqdm import tqdm
-
             self.bar = tqdm(total=progress_total, desc=desc, unit="step", mininterval=2.0)
 
         def _on_step(self) -> bool:
@@ -224,8 +225,6 @@ def train(
     """
     import torch
 
-    import selfhelp_env
-
     cls = _algo_class(algo)
     timesteps = _config.check_int("timesteps", timesteps, 1)
     seed = _config.check_int("seed", seed, 0)
@@ -278,7 +277,7 @@ def train(
     }
     if out is not None:
         model.save(str(out / f"{stem}.zip"))
-        _write_json(out / f"{stem}.json", meta)
+        write_json_atomic(out / f"{stem}.json", meta)
         log.info("saved %s", out / f"{stem}.zip")
     return model, meta
 
@@ -301,18 +300,9 @@ def resolved_setting(env) -> dict[str, Any]:
 
 def _pool(env_kwargs: dict[str, Any]) -> list[int]:
     """The scenario seeds the env draws from (v1 ``scenario_seeds``; v0 ``scenario_seed``)."""
-    from selfhelp_env.scenario import resolve_seeds
-
     if "scenario_seeds" in env_kwargs:
         return list(resolve_seeds(env_kwargs["scenario_seeds"]))
     return [int(env_kwargs.get("scenario_seed", 0))]
-
-
-def _write_json(path: Path, obj: Any) -> None:
-    """Write JSON atomically (a temporary file in the same folder, then rename)."""
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(json.dumps(obj, indent=2) + "\n")
-    tmp.replace(path)
 
 
 def load_model(path: str | Path):
@@ -349,54 +339,8 @@ def plateau_step(timesteps: Any, returns: Any, window: int = 5, frac: float = 0.
 # command line
 
 
-def add_env_arguments(parser: argparse.ArgumentParser, pool: str = "train") -> None:
-    """The env options of the agent commands (:func:`selfhelp_env.agents.paper_policy.add_env_arguments`)
-    and ``--pool``, the scenario seeds the env draws from."""
-    from selfhelp_env.agents.paper_policy import add_env_arguments as env_arguments
-
-    env_arguments(parser)
-    parser.add_argument("--pool", default=pool,
-                        help=f"scenario seeds of the env: a split name, 'A-B' or '0,3,5' (default {pool})")
-
-
-def env_from_args(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
-    """``(env_id, env kwargs)`` of the parsed options, validated before any work (v1 only: the
-    agents train and are compared over a scenario pool)."""
-    from selfhelp_env.agents import paper_policy
-    from selfhelp_env.scenario import resolve_seeds
-
-    env_id = paper_policy.env_id_from_args(args)
-    if env_id != ENV_ID:
-        raise ValueError(f"--env={args.env!r} is not allowed here; training and comparison use the v1 pool env (--env v1)")
-    try:
-        seeds = resolve_seeds(args.pool)
-    except ValueError as exc:
-        raise ValueError(f"--pool: {exc}") from None
-    paper_policy.check_env_args(args)
-    return env_id, {**paper_policy.env_kwargs_from_args(args), "scenario_seeds": list(seeds)}
-
-
-def parse_kv(items: list[str], arg: str = "--hp") -> dict[str, Any]:
-    """``["ent_coef=0", "n_steps=64", "removal=oldest"]`` -> ``{"ent_coef": 0, "n_steps": 64, "removal": "oldest"}``
-    (ints, then floats, then ``none``/``true``/``false``, else the string)."""
-    out: dict[str, Any] = {}
-    for it in items:
-        k, sep, v = it.partition("=")
-        if not sep or not k:
-            raise ValueError(f"{arg} {it!r} must be KEY=VALUE")
-        for conv in (int, float):
-            try:
-                out[k] = conv(v)
-                break
-            except ValueError:
-                continue
-        else:
-            out[k] = {"none": None, "true": True, "false": False}.get(v.lower(), v)
-    return out
-
-
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    add_env_arguments(parser)
+    add_env_arguments(parser, pool="train")
     parser.add_argument("--algo", nargs="+", default=["ppo"], choices=ALGOS)
     parser.add_argument("--seeds", default="0", help="training seeds: 'A-B', '0,3,5' or an int (default 0); "
                         "--action-mode is set by the algorithm (ppo, a2c: counts; maskable_ppo: select)")
@@ -411,8 +355,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from selfhelp_env.scenario import resolve_seeds
-
     env_id, kw = env_from_args(args)
     try:
         seeds = resolve_seeds(args.seeds)

@@ -29,7 +29,12 @@ from typing import Any
 import numpy as np
 
 from selfhelp_env import _config
+from selfhelp_env.cache import as_cache
 from selfhelp_env.evolution import EvolutionArrays, retrieval_distribution
+from selfhelp_env.scenario import Scenario, ScenarioConfig, resolve_seeds
+from selfhelp_env.topics import TopicConfig
+from selfhelp_env.world import WorldConfig
+from selfhelp_env.world.folder import load_collections
 
 log = logging.getLogger(__name__)
 
@@ -38,13 +43,10 @@ SOURCES = ("scenario", "synthetic")
 POOL_SOURCES = ("scenario", "synthetic", "folder")
 
 
-
 def synthetic_sizes(preset: str) -> tuple[int, int, int, int, int]:
     """``(route images, repository images, sections, topics, vocabulary)`` of ``preset`` for
     ``source="synthetic"``, read from the stage configs' presets (the one source of sizes)."""
-    from selfhelp_env.topics import TopicConfig
-    from selfhelp_env.vision import VisionConfig
-    from selfhelp_env.world import WorldConfig
+    from selfhelp_env.vision import VisionConfig  # the vision package imports OpenCV and faiss
 
     w, v, t = (c.from_preset(_config.check_preset(preset)) for c in (WorldConfig, VisionConfig, TopicConfig))
     return w.n_citycentre, w.n_urban, w.n_sections, t.n_topics, v.vocab_size
@@ -92,8 +94,6 @@ _BACKENDS: dict[tuple[Any, ...], EnvBackend] = {}
 
 
 def _cache_root(cache_dir: str | os.PathLike | None) -> str:
-    from selfhelp_env.cache import as_cache
-
     return str(as_cache(cache_dir).root)
 
 
@@ -143,8 +143,6 @@ def scenario_backend(
     preset: str, scenario_seed: int, cache_dir: str | os.PathLike | None = None, progress: bool = False
 ) -> EnvBackend:
     """Load (or build, on a cold cache) the full simulated scenario and take what the env needs."""
-    from selfhelp_env.scenario import Scenario, ScenarioConfig  # heavy: only when asked for
-
     config = ScenarioConfig.from_preset(preset, seed=scenario_seed)
     log.info("loading scenario %s seed %d (building on a cold cache)", preset, scenario_seed)
     sc = Scenario.build(config, cache=cache_dir, progress=progress, college=False)  # the env never reads it
@@ -186,8 +184,6 @@ def get_pool(
     from the cache; missing ones are built first); they hold no images (frames draw bars). Every
     backend is loaded once per process and shared.
     """
-    from selfhelp_env.scenario import resolve_seeds
-
     _config.check_choice("source", source, POOL_SOURCES)
     if source == "folder":
         return {0: folder_backend(preset, cache_dir=cache_dir, progress=progress, **(folders or {}))}
@@ -201,8 +197,6 @@ def get_pool(
         out = {s: _BACKENDS.get(("pool", preset, s, root)) for s in seeds}
     missing = [s for s, b in out.items() if b is None]
     if missing:
-        from selfhelp_env.scenario import Scenario
-
         pool = Scenario.pool(preset, missing, cache=cache_dir, progress=progress)  # builds what is missing
         for s in missing:
             e = pool.get(s)
@@ -223,14 +217,12 @@ def folder_backend(
     cache_dir: str | os.PathLike | None = None,
     progress: bool = False,
 ) -> EnvBackend:
-    """A backend from the robot's own images (issue 14, contract C3): ``repository`` and ``route``
-    (with its ground truth) are image folders or ready ``ImageSet`` objects, read by
-    :func:`selfhelp_env.world.folder.load_collections` at the preset's image size and route
-    sections; everything after reading is :meth:`Scenario.from_images` (cached on disk by the
-    images' content). Folders given by path are loaded once per process."""
-    from selfhelp_env.scenario import Scenario, ScenarioConfig
-    from selfhelp_env.world.folder import load_collections
-
+    """A backend from the robot's own images (``source="folder"``; README, "Run it on your own
+    images"): ``repository`` and ``route`` (with its ground truth) are image folders or ready
+    ``ImageSet`` objects, read by :func:`selfhelp_env.world.folder.load_collections` at the
+    preset's image size and route sections; everything after reading is
+    :meth:`Scenario.from_images` (cached on disk by the images' content). Folders given by path
+    are loaded once per process."""
     _config.check_preset(preset)
     if repository is None or route is None:
         raise ValueError("source='folder' needs repository=<folder> and route=<folder> (college=<folder> optional)")

@@ -1,5 +1,5 @@
-"""The loop-closure numbers the environments read, all from contract C1 of
-:mod:`selfhelp_env.fabmap.evaluate` (no scoring is computed here).
+"""The loop-closure numbers the environments read, all from the scoring of
+:mod:`selfhelp_env.fabmap.evaluate` (docs/INTERFACES.md, fabmap; no scoring is computed here).
 
 - :func:`summary` — the scalar metrics of one evaluation (``LoopClosureMetrics.summary()``).
 - :func:`pr_curve` — the strict or tolerant precision-recall curve (for rendering).
@@ -28,7 +28,7 @@ FRACTION_KEYS = (
 
 
 def summary(m: Any) -> dict[str, float]:
-    """``m.summary()`` as plain floats (C1 ``LoopClosureMetrics``)."""
+    """``m.summary()`` as plain floats (``fabmap.LoopClosureMetrics``)."""
     return {k: float(v) for k, v in m.summary().items()}
 
 

@@ -14,6 +14,8 @@ from gymnasium import spaces
 from selfhelp_env import _config
 from selfhelp_env.envs._backend import SOURCES, EnvBackend, get_backend
 from selfhelp_env.envs._common import check_action, cycle_sizes, index_list
+from selfhelp_env.envs._metrics import pr_curve
+from selfhelp_env.envs._render import RenderRecord, draw_frame
 from selfhelp_env.evolution import SamplingSetEvolution
 
 log = logging.getLogger(__name__)
@@ -121,8 +123,8 @@ class SamplingSetEnv(gym.Env):
     | `sample_cost`   | **float**       | `0.0`              | cost per image added to the sampling set |
     | `budget`        | **int \| None** | `None`             | maximum sampling-set size; above it images are removed by `removal` (the paper: unbounded) |
     | `removal`       | **str**         | `"least_needed"`   | removal rule under a budget (`selfhelp_env.evolution.REMOVAL_RULES`) |
-    | `temperature`   | **float \| None** | `None`          | retrieval temperature: `p_j ∝ P(d_q \| d_j)^temperature`, the literal Eq. 6 product (`None`: the preset's, 1) |
-    | `per_word`      | **bool**        | `False`            | retrieve by `Perplexity(d_q \| d_j)^-temperature` instead (DESIGN.md's 1/perplexity reading at temperature 1; it fills the repository within 1-3 cycles) |
+    | `temperature`   | **float \| None** | `None`          | retrieval exponent tau: `p_j ∝ P(d_q \| d_j)^(tau / N_q)` = `Perplexity(d_q \| d_j)^-tau` (`None`: the preset's, tau = 10 with `length_scaled=False`; DESIGN.md, "The retrieval multinomial") |
+    | `per_word`      | **bool**        | `False`            | force `length_scaled=False` (weights `Perplexity^-tau`); the presets already use it, so it matters only for a config with `length_scaled=True` (tau x `N_q`, the literal Eq. 6 product at tau = 1) |
     | `action_mode`   | **str**         | `"counts"`         | `"counts"` or `"select"` (see Action Space) |
     | `n_candidates`  | **int \| None** | `None`             | `N`, most novel images shown per section; `None`: `2 k` |
     | `max_queries`   | **int \| None** | `None`             | largest query count (`"counts"`); `None`: `N`; at most `N` |
@@ -300,16 +302,11 @@ class SamplingSetEnv(gym.Env):
         if self.render_mode is None:
             gym.logger.warn("render() called with render_mode=None; pass render_mode='rgb_array'")
             return None
-        from selfhelp_env.envs._render import draw_frame
-
         return draw_frame(self.render_record())
 
     def render_record(self):
         """The frozen record :func:`selfhelp_env.envs._render.draw_frame` draws (bars: the
         section's log-perplexity under the sampling set, 0 = lowest of the scenario, 0.5 = median)."""
-        from selfhelp_env.envs._metrics import pr_curve
-        from selfhelp_env.envs._render import RenderRecord
-
         sec = self._last_section
         lp = self._evo.log_perplexity_to_sampling_set(sec) if sec.size else np.zeros(0)
         return RenderRecord.build(

@@ -4,6 +4,7 @@ a new scenario of a pool at every reset."""
 from __future__ import annotations
 
 import copy
+import inspect
 import logging
 import os
 from dataclasses import dataclass
@@ -17,7 +18,10 @@ from selfhelp_env import _config
 from selfhelp_env.envs import _metrics
 from selfhelp_env.envs._backend import POOL_SOURCES, EnvBackend, get_pool
 from selfhelp_env.envs._common import check_action, cycle_sizes, index_list
+from selfhelp_env.envs._render import RenderRecord, draw_frame
 from selfhelp_env.evolution import SamplingSetEvolution
+from selfhelp_env.scenario import resolve_seeds
+from selfhelp_env.world import WorldConfig
 
 log = logging.getLogger(__name__)
 
@@ -26,8 +30,9 @@ REWARDS = _metrics.FRACTION_KEYS
 DEFAULT_REWARD = "tolerant_average_precision"
 
 #: Default sampling-set budget per preset (images the robot may hold on board) and default reward
-#: cost per image added, measured on the TRAINING pool by :mod:`selfhelp_env.envs.budget` (criterion
-#: in its docstring; the numbers and the command in ``BUDGET_MEASUREMENT``).
+#: cost per image added, measured on the TRAINING pool by :mod:`selfhelp_env.agents.budget` (criterion
+#: in its docstring). ``BUDGET_MEASUREMENT`` names each measurement's file and the command that wrote
+#: it; the module it names is today's ``selfhelp_env.agents.budget``, with the same arguments.
 BUDGETS: dict[str, int] = {"tiny": 50, "small": 340, "paper": 2380}
 SAMPLE_COSTS: dict[str, float] = {"tiny": 3.8e-4, "small": 9.5e-5, "paper": 1.4e-5}
 BUDGET_MEASUREMENT = {
@@ -66,7 +71,7 @@ class SamplingSetV1Env(gym.Env):
       `reset(options={"scenario_seed": s})` pins one.
     - **an on-board memory budget** (`budget`, default `BUDGETS[preset]`) and a cost per image added
       (`sample_cost`, default `SAMPLE_COSTS[preset]`), both measured on the training pool
-      (`selfhelp_env.envs.budget`): more is not always better.
+      (`selfhelp_env.agents.budget`): more is not always better.
     - **removal is part of the policy**: in `select` mode the agent names which sampling-set images
       to drop, among the `n_drop_slots` the removal rule would drop first (shown in the
       observation). Whatever still exceeds the budget is removed by the fixed rule `removal`
@@ -76,7 +81,7 @@ class SamplingSetV1Env(gym.Env):
 
     One episode = `n_cycles` improvement cycles; one step = one cycle (observe a section, query,
     retrieve, add, drop). The reward is the gain of the **whole-route** tolerant average precision
-    (`reward`, contract C1's `tolerant_average_precision`), the quantity the paper evaluates after
+    (`reward`, `fabmap.HEADLINE_METRIC`, `tolerant_average_precision`), the quantity the paper evaluates after
     each cycle, minus `sample_cost` per image added.
 
     ## Action Space
@@ -218,8 +223,6 @@ class SamplingSetV1Env(gym.Env):
         before any work). Raises ``ValueError`` naming the argument; returns the resolved sizes
         (``n_cycles``, ``max_queries``, ``max_samples``, ``k_novel``, ``n_samples``, ``budget``,
         ``scenario_seeds``)."""
-        import inspect
-
         allowed = set(inspect.signature(cls.__init__).parameters) - {"self"}
         unknown = sorted(set(kwargs) - allowed)
         if unknown:
@@ -227,8 +230,6 @@ class SamplingSetV1Env(gym.Env):
         obj = cls.__new__(cls)
         obj._configure(**{**_defaults(cls.__init__), **kwargs})
         if obj.source != "folder":
-            from selfhelp_env.world import WorldConfig
-
             n_sec = WorldConfig.from_preset(obj.preset).n_sections
             if obj.n_cycles > n_sec:
                 raise ValueError(f"n_cycles={obj.n_cycles} exceeds the {obj.preset} route's {n_sec} sections; "
@@ -274,8 +275,6 @@ class SamplingSetV1Env(gym.Env):
             if self._folders:
                 raise ValueError(f"repository/route/college folders are only read with source='folder', "
                                  f"not source={self.source!r}")
-            from selfhelp_env.scenario import resolve_seeds
-
             self.scenario_seeds = resolve_seeds(scenario_seeds, arg="scenario_seeds")
 
     # -- pool attachment (not pickled) -----------------------------------------------------
@@ -373,8 +372,6 @@ class SamplingSetV1Env(gym.Env):
         if self.render_mode is None:
             gym.logger.warn("render() called with render_mode=None; pass render_mode='rgb_array'")
             return None
-        from selfhelp_env.envs._render import draw_frame
-
         return draw_frame(self.render_record())
 
     # -- helpers for agents ----------------------------------------------------------------
@@ -435,7 +432,7 @@ class SamplingSetV1Env(gym.Env):
 
     @property
     def metrics(self) -> Any:
-        """Whole-route metrics of the current sampling set (C1 ``LoopClosureMetrics``; privileged)."""
+        """Whole-route metrics of the current sampling set (``fabmap.LoopClosureMetrics``; privileged)."""
         return self._metrics
 
     @property
@@ -458,8 +455,6 @@ class SamplingSetV1Env(gym.Env):
 
     def render_record(self):
         """The frozen record :func:`selfhelp_env.envs._render.draw_frame` draws."""
-        from selfhelp_env.envs._render import RenderRecord
-
         b, evo = self._sc.backend, self._sc.evolution
         last = self._last
         lp = evo.log_perplexity_to_sampling_set(last.section) if last.section.size else np.zeros(0)
@@ -584,6 +579,4 @@ class _StepRecord:
 
 
 def _defaults(fn: Any) -> dict[str, Any]:
-    import inspect
-
     return {k: p.default for k, p in inspect.signature(fn).parameters.items() if p.default is not inspect.Parameter.empty}
