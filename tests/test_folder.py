@@ -24,6 +24,7 @@ scipy_io = pytest.importorskip("scipy.io")
 from selfhelp_env.vision import synthetic_images  # noqa: E402
 from selfhelp_env.world import ImageSet, WorldConfig  # noqa: E402
 from selfhelp_env.world import folder as fd  # noqa: E402
+from selfhelp_env.world.groundtruth import GroundTruthRule, pose_pairs  # noqa: E402
 
 # JPEG tolerance, fixed before looking at any result: cv2 writes quality 95, which gives 38-45 dB
 # on natural images; 30 dB per image is a floor that a JPEG of the right image passes and any
@@ -203,6 +204,26 @@ def test_folders_are_cached_by_content(collection, tiny_scenario, tiny_cache, tm
 
 # ---------------------------------------------------------------------------------------------
 # small pieces
+
+
+def test_ground_truth_rule_is_the_worlds_pose_rule():
+    wc = WorldConfig.from_preset("tiny")
+    rng = np.random.default_rng(0)
+    pos, head = rng.uniform(0, 30, (200, 3)), rng.uniform(-np.pi, np.pi, 200)
+    strict, tolerant = GroundTruthRule.from_world_config(wc).pairs(pos, head)
+    np.testing.assert_array_equal(strict, pose_pairs(pos, head, wc.gt_radius, 45.0, wc.gt_window))
+    np.testing.assert_array_equal(tolerant, pose_pairs(pos, head, wc.gt_tolerance_radius, wc.gt_tolerance_deg,
+                                                       wc.gt_window))
+    assert len(strict) and len(tolerant) > len(strict)
+    rule = GroundTruthRule.from_world_config(wc, radius=5.0, window=None)  # None keeps the config's value
+    assert (rule.radius, rule.window, rule.tolerance_radius) == (5.0, wc.gt_window, wc.gt_tolerance_radius)
+    assert GroundTruthRule(2.0).tolerance_radius == 2.0 and GroundTruthRule(2.0).tolerance_deg == 45.0
+    with pytest.raises(ValueError, match=r"gt_tolerance_radius=4\.0 .*\[5\.0, "):
+        GroundTruthRule(5.0, tolerance_radius=4.0)
+    with pytest.raises(ValueError, match="unknown GroundTruthRule field.*gt_radius"):
+        GroundTruthRule.from_world_config(wc, gt_radius=1.0)
+    with pytest.raises(ValueError, match="gt_radius="):   # through the folder reader, named as its argument
+        fd.prepare_folder("/nonexistent", gt_radius=-1.0)
 
 
 def test_hidden_files_are_not_images(tmp_path):

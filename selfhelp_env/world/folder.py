@@ -70,8 +70,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import scipy.io
+import scipy.sparse
+from tqdm.auto import tqdm
 
 from selfhelp_env import _config
+from selfhelp_env.world.config import WorldConfig
+from selfhelp_env.world.groundtruth import GroundTruthRule
 
 log = logging.getLogger(__name__)
 
@@ -179,9 +184,6 @@ def find_files(path: str | os.PathLike, images: str | os.PathLike | None = None,
 
 
 def _mat_array(path: Path, what: str) -> np.ndarray:
-    import scipy.io
-    import scipy.sparse
-
     try:
         data = scipy.io.loadmat(str(path))
     except NotImplementedError:
@@ -363,7 +365,7 @@ def dilate_pairs(pairs: np.ndarray, n: int, frames: int, window: int = 0) -> np.
 
 def _decode(path: Path, size: tuple[int, int], aspect: str) -> np.ndarray | str:
     """RGB uint8 image of ``size`` (width, height) from file ``path``, or an error text."""
-    import cv2
+    import cv2  # OpenCV: a heavy import, paid when images are decoded
 
     try:
         data = np.fromfile(str(path), np.uint8)
@@ -402,8 +404,6 @@ def decode_images(files: tuple[Path, ...] | list[Path], size: tuple[int, int], a
     with ThreadPoolExecutor(max_workers=workers) as pool:
         results = pool.map(lambda p: _decode(p, size, aspect), files)
         if progress:
-            from tqdm.auto import tqdm
-
             results = tqdm(results, total=len(files), desc="decode images", unit="img")
         for k, r in enumerate(results):
             if isinstance(r, str):
@@ -472,28 +472,28 @@ class FolderPlan:
     def __len__(self) -> int:
         return len(self.fields["ids"])
 
-    def load(self, workers: int | None = None, progress: bool = False):
-        """Decode the images (``workers`` threads, a progress bar if ``progress``) into an ImageSet."""
-        from selfhelp_env.world.imageset import ImageSet
-
+    def load(self, workers: int | None = None, progress: bool = False) -> dict[str, Any]:
+        """Decode the images (``workers`` threads, a progress bar if ``progress``): the keyword
+        arguments of an :class:`~selfhelp_env.world.ImageSet` (``images`` and :attr:`fields`)."""
         if workers is not None:
             workers = _config.check_int("workers", workers, 1, 256)
         imgs = decode_images(self.decode, self.size, self.aspect, workers, progress)
         if self.pair_order is not None:
             a, b = self.pair_order
             imgs = np.concatenate([imgs[a::2], imgs[b::2]], axis=2)
-        out = ImageSet(images=imgs, **self.fields)
+        f = self.fields
         log.info("folder %s: %d images of %dx%d, %d ground-truth pairs (%d tolerant), %d sections", self.files.root,
-                 len(out), imgs.shape[2], imgs.shape[1], len(out.gt_pairs), len(out.tolerant_pairs),
-                 int(out.sections.max()) + 1)
-        return out
+                 len(imgs), imgs.shape[2], imgs.shape[1], len(f["gt_pairs"]), len(f["tolerant_pairs"]),
+                 int(f["sections"].max()) + 1)
+        return {"images": imgs, **f}
 
 
 def load_folder(path: str | os.PathLike, poses: Any = None, ground_truth: Any = None, *, workers: int | None = None,
-                progress: bool = False, **options: Any):
-    """The :class:`~selfhelp_env.world.ImageSet` of collection folder ``path`` (see the module
-    docstring; ``options`` are those of :func:`prepare_folder`): every file and table is checked
-    before any image is decoded (``workers`` threads, a progress bar if ``progress``)."""
+                progress: bool = False, **options: Any) -> dict[str, Any]:
+    """The :class:`~selfhelp_env.world.ImageSet` fields of collection folder ``path`` (see the
+    module docstring; ``options`` are those of :func:`prepare_folder`): every file and table is
+    checked before any image is decoded (``workers`` threads, a progress bar if ``progress``).
+    ``ImageSet.from_folder`` makes the ImageSet."""
     return prepare_folder(path, poses, ground_truth, **options).load(workers, progress)
 
 
@@ -509,13 +509,11 @@ def prepare_folder(path: str | os.PathLike, poses: Any = None, ground_truth: Any
 
     ``poses``, ``ground_truth`` (a file, or an N x N array), ``coordinates``, ``images`` (a folder)
     override what :func:`find_files` finds. ``config``: a ``WorldConfig`` whose ``width``/``height``
-    give ``size`` and whose ground-truth fields give the pose rule's defaults (``size`` and the
-    ``gt_*`` arguments override). ``require_ground_truth``: a route needs a mask or poses. ``arg``
-    names ``path`` in errors.
+    give ``size`` and whose ground-truth fields give the pose rule
+    (:meth:`GroundTruthRule.from_world_config`; ``size`` and the ``gt_*`` arguments override them;
+    a mask's window is 0 unless ``gt_window`` is given). ``require_ground_truth``: a route needs a
+    mask or poses. ``arg`` names ``path`` in errors.
     """
-    from selfhelp_env.world.config import STRICT_HEADING_DEG, WorldConfig
-    from selfhelp_env.world.groundtruth import pose_pairs
-
     # -- arguments (before touching any file) --
     if config is None:
         config = WorldConfig()
@@ -529,19 +527,47 @@ def prepare_folder(path: str | os.PathLike, poses: Any = None, ground_truth: Any
     min_section_images = _config.check_int("min_section_images", min_section_images, 1, 100_000)
     tolerant_dilation = _config.check_int("tolerant_dilation", tolerant_dilation, 0, 1000)
     _config.check_choice("asymmetric", asymmetric, ASYMMETRIC)
-    gt_heading_deg = _config.check_float("gt_heading_deg", STRICT_HEADING_DEG if gt_heading_deg is None else gt_heading_deg,
-                                         0.0, 180.0)
+    rule = GroundTruthRule.from_world_config(config, radius=gt_radius, heading_deg=gt_heading_deg, window=gt_window,
+                                             tolerance_radius=gt_tolerance_radius, tolerance_deg=gt_tolerance_deg)
 
     # -- files and tables (cheap; every check before decoding) --
     files = find_files(path, images=images, ground_truth=ground_truth, coordinates=coordinates, poses=poses, arg=arg)
     n_files = len(files.images)
     keep = _select(n_files, cameras, first_camera, files.root)
     n = len(keep)
+    positions, headings = _poses(files, keep, cameras, coordinate_columns)
+    found = _mask(files, ground_truth, keep, cameras)
+    if found is not None:
+        mask, source = found
+        window = 0 if gt_window is None else rule.window  # a mask is the authority unless gt_window is given
+        strict = mask_pairs(mask, window, asymmetric, source)
+        tolerant = dilate_pairs(strict, n, tolerant_dilation, window)
+    elif files.poses is not None:
+        strict, tolerant = rule.pairs(positions, headings)
+    elif require_ground_truth:
+        raise ValueError(f"{files.root}: no ground truth: no file named *GroundTruth* ({', '.join(TABLE_EXTENSIONS)}) "
+                         f"and no {POSES_FILE}; allowed: one of them, or ground_truth= / poses=")
+    else:
+        strict = tolerant = np.zeros((0, 2), np.int64)
 
+    fields = dict(
+        name=name or files.root.name, positions=positions, headings=headings, ids=np.arange(n, dtype=np.int64),
+        passes=np.zeros(n, np.int64), sections=_sections(n, n_sections, min_section_images, files.root, cameras),
+        themes=np.full(n, "unknown"), gt_pairs=strict, tolerant_pairs=tolerant, styles=np.full(n, "unknown"),
+    )
+    if cameras == "pair":
+        return FolderPlan(files, files.images, size, aspect, (0, 1) if first_camera == "left" else (1, 0), fields)
+    return FolderPlan(files, tuple(files.images[k] for k in keep), size, aspect, None, fields)
+
+
+def _poses(files: FolderFiles, keep: np.ndarray, cameras: str,
+           coordinate_columns: tuple[int, int] | None) -> tuple[np.ndarray, np.ndarray]:
+    """``(positions (n, 3), headings (n,))`` of the kept images: from ``poses.csv`` (x, y, yaw),
+    else from the coordinates file (x, y; headings 0), else zeros."""
+    n_files, n = len(files.images), len(keep)
     positions = np.zeros((n, 3), np.float64)
     headings = np.zeros(n, np.float64)
-    has_poses = files.poses is not None
-    if has_poses:
+    if files.poses is not None:
         table = read_poses(files.poses)
         names = [p.name for p in files.images]
         missing = [nm for nm in names if nm not in table]
@@ -559,48 +585,30 @@ def prepare_folder(path: str | os.PathLike, poses: Any = None, ground_truth: Any
             raise ValueError(f"{files.coordinates}: {len(xy)} coordinates but {n_files} image files "
                              f"({n} kept with cameras={cameras!r}); allowed: one row per image")
         positions[:, :2] = xy
+    return positions, headings
 
-    mask_source = None
+
+def _mask(files: FolderFiles, ground_truth: Any, keep: np.ndarray, cameras: str) -> tuple[np.ndarray, str] | None:
+    """``(mask of the kept images, its source for errors)`` from a ``ground_truth`` array or the
+    mask file, or ``None`` without either."""
     if isinstance(ground_truth, np.ndarray):
-        mask, mask_source = np.asarray(ground_truth), "ground_truth array"
+        mask, source = np.asarray(ground_truth), "ground_truth array"
         if mask.ndim != 2 or mask.shape[0] != mask.shape[1]:
             raise ValueError(f"ground_truth: the mask array has shape {mask.shape}, not square; allowed: N x N")
     elif files.mask is not None:
-        mask, mask_source = read_mask(files.mask), str(files.mask)
-    if mask_source is not None:
-        mask = _map_mask(mask, n_files, keep, cameras, mask_source)
-        window = 0 if gt_window is None else _config.check_int("gt_window", gt_window, 0, 100_000)
-        strict = mask_pairs(mask, window, asymmetric, mask_source)
-        tolerant = dilate_pairs(strict, n, tolerant_dilation, window)
-    elif has_poses:
-        window = _config.check_int("gt_window", config.gt_window if gt_window is None else gt_window, 0, 100_000)
-        radius = _config.check_float("gt_radius", config.gt_radius if gt_radius is None else gt_radius, 0.0, 1e6, lo_open=True)
-        tol_radius = config.gt_tolerance_radius if gt_tolerance_radius is None else gt_tolerance_radius
-        tol_radius = _config.check_float("gt_tolerance_radius", tol_radius, radius, 1e6)
-        tol_deg = config.gt_tolerance_deg if gt_tolerance_deg is None else gt_tolerance_deg
-        tol_deg = _config.check_float("gt_tolerance_deg", tol_deg, gt_heading_deg, 180.0)
-        strict = pose_pairs(positions, headings, radius, max_heading_deg=gt_heading_deg, window=window)
-        tolerant = pose_pairs(positions, headings, tol_radius, max_heading_deg=tol_deg, window=window)
-    elif require_ground_truth:
-        raise ValueError(f"{files.root}: no ground truth: no file named *GroundTruth* ({', '.join(TABLE_EXTENSIONS)}) "
-                         f"and no {POSES_FILE}; allowed: one of them, or ground_truth= / poses=")
+        mask, source = read_mask(files.mask), str(files.mask)
     else:
-        strict = tolerant = np.zeros((0, 2), np.int64)
+        return None
+    return _map_mask(mask, len(files.images), keep, cameras, source), source
 
+
+def _sections(n: int, n_sections: int, min_section_images: int, root: Path, cameras: str) -> np.ndarray:
+    """``n_sections`` equal sections of ``n`` images in order, each of at least ``min_section_images``."""
     if n < min_section_images * n_sections:
-        raise ValueError(f"{files.root}: {n} images (cameras={cameras!r}) in n_sections={n_sections} sections gives "
+        raise ValueError(f"{root}: {n} images (cameras={cameras!r}) in n_sections={n_sections} sections gives "
                          f"fewer than min_section_images={min_section_images} per section; allowed: n_sections <= "
                          f"{max(1, n // min_section_images)} or more images")
-    sections = np.minimum(np.arange(n) * n_sections // n, n_sections - 1).astype(np.int64)
-
-    fields = dict(
-        name=name or files.root.name, positions=positions, headings=headings, ids=np.arange(n, dtype=np.int64),
-        passes=np.zeros(n, np.int64), sections=sections, themes=np.full(n, "unknown"), gt_pairs=strict,
-        tolerant_pairs=tolerant, styles=np.full(n, "unknown"),
-    )
-    if cameras == "pair":
-        return FolderPlan(files, files.images, size, aspect, (0, 1) if first_camera == "left" else (1, 0), fields)
-    return FolderPlan(files, tuple(files.images[k] for k in keep), size, aspect, None, fields)
+    return np.minimum(np.arange(n) * n_sections // n, n_sections - 1).astype(np.int64)
 
 
 def load_collections(config: Any, repository: str | os.PathLike, route: str | os.PathLike,
@@ -612,7 +620,7 @@ def load_collections(config: Any, repository: str | os.PathLike, route: str | os
     route must have ground truth. ``options`` (of :func:`prepare_folder`) apply to every folder,
     ``route_options`` to the route alone (e.g. ``{"cameras": "left"}`` for an interleaved route
     with a plain repository). All three folders are checked before any image is decoded; a ready ``ImageSet`` passes through."""
-    from selfhelp_env.world.imageset import ImageSet
+    from selfhelp_env.world.imageset import ImageSet  # imageset reads folders through this module
 
     given = {"repository": repository, "route": route, "college": college}
     per_role = {"route": {"n_sections": config.n_sections, "require_ground_truth": True, **options,
@@ -628,4 +636,4 @@ def load_collections(config: Any, repository: str | os.PathLike, route: str | os
             if str(exc).startswith(f"{role}="):
                 raise
             raise ValueError(f"{role}: {exc}") from None
-    return {role: p.load(workers, progress) if isinstance(p, FolderPlan) else p for role, p in plans.items()}
+    return {role: ImageSet(**p.load(workers, progress)) if isinstance(p, FolderPlan) else p for role, p in plans.items()}

@@ -6,18 +6,23 @@ side of the street) and are more than ``window`` images apart in time (consecuti
 loop closures). The simulator's strict ground truth uses it with ``WorldConfig.gt_radius`` and
 45 degrees; the tolerant ground truth with ``WorldConfig.gt_tolerance_radius`` and
 ``WorldConfig.gt_tolerance_deg``, wide enough that the neighbouring frames of a true revisit count.
+:class:`GroundTruthRule` holds those five settings, so the simulated worlds and image folders with
+poses apply the same rule.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from scipy.spatial import cKDTree
 
 from selfhelp_env import _config
+from selfhelp_env.world.config import STRICT_HEADING_DEG
 
-__all__ = ["pose_pairs"]
+__all__ = ["GroundTruthRule", "pose_pairs"]
 
 
 def pose_pairs(positions: np.ndarray, headings: np.ndarray, radius: float, max_heading_deg: float = 45.0,
@@ -46,3 +51,52 @@ def pose_pairs(positions: np.ndarray, headings: np.ndarray, radius: float, max_h
     keep = same_way & ((i - j) > window)
     out = np.stack([i[keep], j[keep]], 1)
     return out[np.lexsort((out[:, 1], out[:, 0]))] if len(out) else empty
+
+
+@dataclass(frozen=True)
+class GroundTruthRule:
+    """The settings of :func:`pose_pairs` for a strict and a tolerant ground truth.
+
+    Strict pairs: cameras closer than ``radius`` metres, views within ``heading_deg`` degrees;
+    tolerant pairs: within ``tolerance_radius`` (at least ``radius``) and ``tolerance_deg`` (at
+    least ``heading_deg``); both more than ``window`` frames apart. ``None`` tolerances are the
+    strict values. Errors name the settings as :class:`~selfhelp_env.world.WorldConfig` and
+    ``ImageSet.from_folder`` call them (``gt_radius``, ``gt_heading_deg``, ``gt_window``,
+    ``gt_tolerance_radius``, ``gt_tolerance_deg``)."""
+
+    radius: float
+    heading_deg: float = STRICT_HEADING_DEG
+    window: int = 0
+    tolerance_radius: float | None = None
+    tolerance_deg: float | None = None
+
+    def __post_init__(self) -> None:
+        radius = _config.check_float("gt_radius", self.radius, 0.0, 1e6, lo_open=True)
+        heading = _config.check_float("gt_heading_deg", self.heading_deg, 0.0, 180.0)
+        tolerance_radius = radius if self.tolerance_radius is None else self.tolerance_radius
+        tolerance_deg = heading if self.tolerance_deg is None else self.tolerance_deg
+        _config.set_checked(
+            self, radius=radius, heading_deg=heading, window=_config.check_int("gt_window", self.window, 0, 100_000),
+            tolerance_radius=_config.check_float("gt_tolerance_radius", tolerance_radius, radius, 1e6),
+            tolerance_deg=_config.check_float("gt_tolerance_deg", tolerance_deg, heading, 180.0))
+
+    @classmethod
+    def from_world_config(cls, config: Any, **overrides: Any) -> "GroundTruthRule":
+        """The rule of ``config`` (a ``WorldConfig``: ``gt_radius``, 45 degrees, ``gt_window``,
+        ``gt_tolerance_radius``, ``gt_tolerance_deg``); ``overrides`` that are not ``None``
+        replace single fields (``radius=...``, ``window=...``)."""
+        unknown = sorted(set(overrides) - {"radius", "heading_deg", "window", "tolerance_radius", "tolerance_deg"})
+        if unknown:
+            raise ValueError(f"unknown GroundTruthRule field(s) {unknown}; allowed: radius, heading_deg, window, "
+                             "tolerance_radius, tolerance_deg")
+        fields = dict(radius=config.gt_radius, heading_deg=STRICT_HEADING_DEG, window=config.gt_window,
+                      tolerance_radius=config.gt_tolerance_radius, tolerance_deg=config.gt_tolerance_deg)
+        fields.update({k: v for k, v in overrides.items() if v is not None})
+        return cls(**fields)
+
+    def pairs(self, positions: np.ndarray, headings: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(strict, tolerant)`` pairs of the cameras at ``positions`` looking along ``headings``."""
+        strict = pose_pairs(positions, headings, self.radius, max_heading_deg=self.heading_deg, window=self.window)
+        tolerant = pose_pairs(positions, headings, self.tolerance_radius, max_heading_deg=self.tolerance_deg,
+                              window=self.window)
+        return strict, tolerant

@@ -156,11 +156,11 @@ class ImageSet:
     @classmethod
     def from_folder(cls, path, poses=None, ground_truth=None, **options: Any) -> "ImageSet":
         """The images of a folder on disk (a robot's own images with ``poses.csv``, or an Oxford
-        City Centre / New College collection with its ground-truth mask and GPS file); see
-        :func:`selfhelp_env.world.folder.load_folder` for the layouts and ``options``."""
+        City Centre / New College collection with its ground-truth mask and GPS file): the fields
+        :func:`selfhelp_env.world.folder.load_folder` reads (see it for the layouts and ``options``)."""
         from selfhelp_env.world.folder import load_folder
 
-        return load_folder(path, poses=poses, ground_truth=ground_truth, **options)
+        return cls(**load_folder(path, poses=poses, ground_truth=ground_truth, **options))
 
 
 def world_key(name: str, config: WorldConfig, seed: int) -> str:
