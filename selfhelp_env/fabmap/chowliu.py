@@ -12,6 +12,7 @@ edge.
 
 from __future__ import annotations
 
+import hashlib
 import logging
 import time
 from dataclasses import dataclass
@@ -19,6 +20,8 @@ from typing import Any
 
 import numpy as np
 
+from selfhelp_env import _config
+from selfhelp_env.cache import as_cache
 from selfhelp_env.fabmap import _kernels
 from selfhelp_env.fabmap._binary import as_binary_csr, csc_of
 
@@ -191,11 +194,6 @@ class ChowLiuTree:
         key_parts=(), progress=False)``. The tree has no settings, so ``config`` must be None;
         ``progress`` is accepted for the protocol (the fit is one pass, it logs its time). The key
         is ``config_key(*key_parts)`` plus a digest of ``binary``, so a changed input rebuilds."""
-        import hashlib
-
-        from selfhelp_env import _config
-        from selfhelp_env.cache import as_cache
-
         if config is not None:
             raise ValueError(f"config={config!r}: the Chow-Liu tree has no settings; pass None")
         _config.check_choice("progress", progress, (True, False))

@@ -15,10 +15,13 @@ headline metric is :data:`HEADLINE_METRIC`.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+
+from selfhelp_env import _config
 
 #: The metric that README's headline numbers and the env's default comparisons use.
 HEADLINE_METRIC = "tolerant_average_precision"
@@ -269,8 +272,6 @@ def evaluate_loop_closures(score: Any, best_match: Any, strict_pairs: Any, toler
     """Score the hypotheses ``(i, best_match[i])`` ranked by ``score`` against the strict and the
     tolerant ground truth; recall over the queries with a true match outside ``exclude_window``
     (for each ground truth). Returns :class:`LoopClosureMetrics`."""
-    from selfhelp_env import _config
-
     w = _config.check_int("exclude_window", exclude_window, 0)
     size = _config.check_int("sampling_set_size", sampling_set_size, 0)
     s, match, order = _hypotheses(score, best_match)
@@ -321,6 +322,4 @@ def plot_pr(curves: dict[str, PRCurve], ax: Any = None, **plot_kwargs: Any) -> A
 
 
 def _has_display() -> bool:
-    import os
-
     return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))

@@ -240,8 +240,6 @@ class FabMap:
         images (minus ``config.exclude_window``) and the new place, then added as a location.
         ``samples`` gives the sampled new-place term; None gives the mean-field term (and
         ``config.new_place == "sampled"`` then raises)."""
-        from selfhelp_env.fabmap.posterior import sequential_posterior
-
         if samples is None and self.config.new_place == "sampled":
             raise ValueError("config.new_place='sampled' needs samples (the sampling set); pass samples=... "
                              "or use new_place='meanfield'")
@@ -251,4 +249,4 @@ class FabMap:
         return sequential_posterior(ll, new, self.config)
 
 
-from selfhelp_env.fabmap.posterior import SequentialPosterior  # noqa: E402  (type re-export)
+from selfhelp_env.fabmap.posterior import SequentialPosterior, sequential_posterior

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from selfhelp_env import _config
 from selfhelp_env.fabmap import _kernels
 from selfhelp_env.fabmap.config import FabmapConfig
 
@@ -181,8 +182,6 @@ def reduce_map(loc_loglik: np.ndarray, exclude_window: int) -> MapReduction:
     """Reduce ``loc_loglik`` (N, N), ``[i, j] = log p(Z_i | L_j)`` (only ``j < i - exclude_window``
     is read; -inf allowed, NaN and +inf refused), to per-query best location, its
     log-likelihood, the logsumexp of the other allowed locations and their number."""
-    from selfhelp_env import _config
-
     w = _config.check_int("exclude_window", exclude_window, 0)
     ll = np.asarray(loc_loglik, dtype=np.float64)
     if ll.ndim != 2 or ll.shape[0] != ll.shape[1]:

@@ -9,14 +9,17 @@ seed gives a bit-identical chain.
 
 from __future__ import annotations
 
+import hashlib
 import logging
 import math
 from typing import Iterable, Optional, Sequence
 
 import numpy as np
+from tqdm.auto import tqdm
 
-from .._config import check_float, check_int
-from . import _kernels as K
+from .._config import check_float, check_int, config_key
+from ..cache import as_cache
+from . import _kernels
 from ._counts import as_counts, tokens_of
 from .config import TopicConfig
 
@@ -61,18 +64,18 @@ class GibbsChain:
         cw = freq[self.order]
         self.tb = _topic_bits(self.n_topics)
         dtype = np.int64 if int(cw.max()) >= 2 ** (31 - self.tb) else np.int32
-        self.wptr = K.block_offsets(cw, self.n_topics, np.dtype(dtype).itemsize)
+        self.wptr = _kernels.block_offsets(cw, self.n_topics, np.dtype(dtype).itemsize)
         self.wl = _aligned_zeros(int(self.wptr[-1]), dtype)
         self.toff = self.wptr[self.words]
         self.z = rng.integers(0, self.n_topics, size=self.n_tokens, dtype=np.int32)
-        self.nt = K.init_lists(self.words, self.z, self.wptr, self.wl, self.n_topics, self.tb)
-        self.state = K.seed_state(rng)
+        self.nt = _kernels.init_lists(self.words, self.z, self.wptr, self.wl, self.n_topics, self.tb)
+        self.state = _kernels.seed_state(rng)
         self._lg = np.array([math.lgamma(n + self.beta) for n in range(int(cw.max()) + 1)])
         self.iterations = 0
 
     def sweep(self, n: int = 1) -> None:
         """Run ``n`` full Gibbs sweeps."""
-        K.gibbs_sweeps(
+        _kernels.gibbs_sweeps(
             self.doc_ptr, self.toff, self.z, self.wl, self.wptr, self.nt, self.tb,
             self.alpha, self.beta, self.n_words, self.state, int(n),
         )
@@ -80,22 +83,22 @@ class GibbsChain:
 
     def log_p_w_given_z(self) -> float:
         """log P(w | z) of the current assignments (Griffiths & Steyvers 2004)."""
-        return float(K.log_p_w_given_z(self.wl, self.wptr, self.nt, self.tb, self.beta, self.n_words, self._lg))
+        return float(_kernels.log_p_w_given_z(self.wl, self.wptr, self.nt, self.tb, self.beta, self.n_words, self._lg))
 
     def word_topic_counts(self) -> np.ndarray:
         """(W, T) int64 counts n_wt in the caller's word ids."""
-        dense = K.dense_word_topic(self.wl, self.wptr, self.n_topics, self.tb)
+        dense = _kernels.dense_word_topic(self.wl, self.wptr, self.n_topics, self.tb)
         out = np.empty_like(dense)
         out[self.order] = dense
         return out
 
     def doc_topic_counts(self) -> np.ndarray:
         """(D, T) int64 counts n_dt."""
-        return K.doc_topic_counts(self.doc_ptr, self.z, self.n_topics)
+        return _kernels.doc_topic_counts(self.doc_ptr, self.z, self.n_topics)
 
     def conditional(self, i: int) -> np.ndarray:
         """The sampler's normalised conditional (Eq. 2) for token ``i`` (doc-sorted token order)."""
-        return K.token_conditional(
+        return _kernels.token_conditional(
             self.doc_ptr, self.toff, self.z, self.wl, self.nt, self.tb,
             self.alpha, self.beta, self.n_words, int(i),
         )
@@ -157,8 +160,6 @@ class LDA:
         loglik = np.empty(self.n_iter, np.float64)
         bar = None
         if self.progress:
-            from tqdm.auto import tqdm
-
             bar = tqdm(total=self.n_iter, desc=f"LDA T={self.n_topics}", unit="sweep")
         for it in range(self.n_iter):
             chain.sweep(1)
@@ -203,9 +204,9 @@ class LDA:
         burn = n_iter // 2 if burn_in is None else check_int("burn_in", burn_in, 0, n_iter - 1)
         m = as_counts(counts, n_words=self.n_words_)
         doc_ptr, words = tokens_of(m)
-        state = K.seed_state(np.random.default_rng(seed))
+        state = _kernels.seed_state(np.random.default_rng(seed))
         phi_wt = np.ascontiguousarray(self.topic_word_.T)
-        nd = K.fold_in(doc_ptr, words, phi_wt, self.alpha_, n_iter, burn, state)
+        nd = _kernels.fold_in(doc_ptr, words, phi_wt, self.alpha_, n_iter, burn, state)
         T, a = self.n_topics, self.alpha_
         return (nd + a) / (nd.sum(axis=1, keepdims=True) + T * a)
 
@@ -248,11 +249,6 @@ def fit_cached(counts, config: TopicConfig, cache=None, *, key_parts: Sequence =
     The package's one cached-build signature: ``fit_cached(data, config, cache=None, *,
     key_parts=(), progress=False)``. The key covers the configuration, the count matrix's content
     hash and ``key_parts``."""
-    import hashlib
-
-    from .._config import config_key
-    from ..cache import as_cache
-
     if not isinstance(config, TopicConfig):
         raise ValueError(f"config must be a TopicConfig; got {type(config).__name__}")
     m = as_counts(counts)

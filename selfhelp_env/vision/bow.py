@@ -3,7 +3,6 @@ occurrence with its keypoint so that image patches of a word can be drawn (paper
 
 from __future__ import annotations
 
-import json
 import logging
 import os
 from dataclasses import dataclass

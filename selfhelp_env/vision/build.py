@@ -16,6 +16,7 @@ import logging
 from typing import Any
 
 import numpy as np
+from tqdm.auto import tqdm
 
 from selfhelp_env import _config
 from selfhelp_env.cache import Cache, as_cache
@@ -23,6 +24,7 @@ from selfhelp_env.vision.bow import BagOfWords
 from selfhelp_env.vision.config import VisionConfig
 from selfhelp_env.vision.features import Features, extract_features, to_float
 from selfhelp_env.vision.vocabulary import Vocabulary, train_vocabulary
+from selfhelp_env.world import render_world, world_key
 
 log = logging.getLogger(__name__)
 
@@ -74,8 +76,6 @@ def quantise_features(features: Features, vocabulary: Vocabulary, keep_occurrenc
     words = np.empty(n, np.int64)
     starts = range(0, n, QUANTISE_CHUNK)
     if progress:
-        from tqdm.auto import tqdm
-
         starts = tqdm(starts, desc="quantise", unit="chunk")
     for a in starts:
         b = min(a + QUANTISE_CHUNK, n)
@@ -109,8 +109,6 @@ def images_key(images: Any) -> str:
 def world_source_key(name: str, world_config: Any, seed: int) -> str:
     """Identity of a rendered world's images: the world's own cache key (world name, world config,
     seed and ``WORLD_VERSION``), so features and bags are rebuilt whenever the world changes."""
-    from selfhelp_env.world import world_key
-
     return _config.config_key("world-images", world_key(name, world_config, int(seed)))
 
 
@@ -195,8 +193,6 @@ def build_world_words(name: str, world_config: Any, vision_config: VisionConfig,
                       progress: bool = False) -> tuple[Vocabulary, BagOfWords, Any]:
     """Render (or load) world ``name``, learn (or load) the vocabulary on world ``vocab_world``
     (same world config and seed) and return ``(vocabulary, bags, image_set)`` for ``name``."""
-    from selfhelp_env.world import render_world
-
     cache = as_cache(cache)
     vocab_images = render_world(vocab_world, world_config, seed, cache=cache, progress=progress)
     vocab = build_vocabulary(vocab_images, vision_config, cache, source_key=world_source_key(vocab_world, world_config, seed),

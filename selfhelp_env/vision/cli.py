@@ -13,6 +13,12 @@ import time
 
 import numpy as np
 
+from selfhelp_env import _config
+from selfhelp_env.cache import Cache
+from selfhelp_env.vision.build import build_world_words
+from selfhelp_env.vision.config import VisionConfig
+from selfhelp_env.world import WorldConfig, check_world
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--world", required=True, help="world name (urban, college, citycentre)")
@@ -25,12 +31,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from selfhelp_env import _config
-    from selfhelp_env.cache import Cache
-    from selfhelp_env.vision.build import build_world_words
-    from selfhelp_env.vision.config import VisionConfig
-    from selfhelp_env.world import WorldConfig, check_world
-
     # every argument and the cache location are checked before any work
     check_world(args.world, "--world")
     check_world(args.vocab_world, "--vocab-world")

@@ -19,6 +19,7 @@ from typing import Any, Iterable
 
 import cv2
 import numpy as np
+from tqdm.auto import tqdm
 
 from selfhelp_env import _config
 from selfhelp_env.vision.config import VisionConfig
@@ -185,8 +186,6 @@ def extract_features(images: Iterable[np.ndarray] | np.ndarray, config: VisionCo
     seq = images if isinstance(images, np.ndarray) else list(images)
     bar = None
     if progress:
-        from tqdm.auto import tqdm
-
         bar = tqdm(total=len(seq), desc=f"{config.detector} features", unit="img")
     local = threading.local()
 

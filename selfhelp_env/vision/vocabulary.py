@@ -17,6 +17,7 @@ bit.
 from __future__ import annotations
 
 import contextlib
+import json
 import logging
 import os
 import time
@@ -27,6 +28,7 @@ import faiss
 import numpy as np
 
 from selfhelp_env import _config
+from selfhelp_env.vision.features import to_float
 
 log = logging.getLogger(__name__)
 
@@ -142,8 +144,6 @@ class Vocabulary:
 
     def quantise_raw(self, raw: np.ndarray) -> np.ndarray:
         """Word ids of stored uint8 descriptors (converted as the vocabulary was trained)."""
-        from selfhelp_env.vision.features import to_float
-
         return self.quantise(to_float(np.asarray(raw, np.uint8), self.detector, self.rootsift))
 
     # persistence ---------------------------------------------------------------------------
@@ -160,15 +160,11 @@ class Vocabulary:
 
     def save(self, path: str | os.PathLike) -> None:
         """Write to an ``.npz`` file (exact round trip with :meth:`load`)."""
-        import json
-
         arrays, meta = self.to_arrays()
         np.savez(path, meta=np.array(json.dumps(meta, sort_keys=True)), **arrays)
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> "Vocabulary":
-        import json
-
         with np.load(path, allow_pickle=False) as z:
             return cls.from_arrays({"centroids": z["centroids"]}, json.loads(str(z["meta"])))
 
