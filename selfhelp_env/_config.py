@@ -108,7 +108,7 @@ def set_checked(obj: Any, **values: Any) -> None:
 
 
 # ----------------------------------------------------------------------------------------------
-# locations (contract C6): checked before any work, creating nothing
+# locations: checked before any work, creating nothing (docs/INTERFACES.md, "Shared infrastructure")
 
 
 def _nearest_existing(path: Path) -> Path:
