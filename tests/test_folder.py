@@ -1,7 +1,7 @@
-"""Image folders (issue 14): a collection written in exactly the Oxford City Centre / New College
-format (and in our images + poses.csv format) from the session's ``tiny`` route, read back with
-``ImageSet.from_folder``; and every bad input, on small synthetic folders (nothing downloads,
-nothing renders again).
+"""Image folders (``selfhelp_env.world.folder``): a collection written in exactly the Oxford City
+Centre / New College format (and in our images + poses.csv format) from the test run's ``tiny``
+route, read back with ``ImageSet.from_folder``; and every bad input, on small synthetic folders
+(nothing downloads, nothing renders again).
 
 The written Oxford collection: ``Images/0001.jpg ...`` with left and right cameras interleaved
 (left = the simulated route image, right = its mirror image, both at the same pose), a GPS text

@@ -133,7 +133,7 @@ def test_env_is_registered():
 
 
 # ----------------------------------------------------------------------------------------------
-# the cache: memory-mapped entries, read-only or blocked caches, leaked temporaries (issue 15)
+# the cache: memory-mapped entries, read-only or blocked caches, leaked temporaries
 
 import errno
 import logging
