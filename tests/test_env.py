@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import selfhelp_env  # noqa: F401  (registers the env)
-from selfhelp_env.envs._backend import get_backend
+from selfhelp_env.envs import get_backend
 from selfhelp_env.envs.sampling_set_v0 import SamplingSetEnv
 from selfhelp_env.evolution import EvolutionConfig, SamplingSetEvolution
 

@@ -56,7 +56,7 @@ def run(args) -> dict:
     import gymnasium as gym
 
     import selfhelp_env  # noqa: F401
-    from selfhelp_env.envs._backend import get_backend
+    from selfhelp_env.envs import get_backend
     from selfhelp_env.evolution import SamplingSetEvolution
 
     t = time.perf_counter()

@@ -1,13 +1,14 @@
 """What the agent commands share on the command line (``selfhelp baseline | compare | sweep train``,
 ``python -m selfhelp_env.agents.X``): the one builder of the environment options
-(:func:`add_env_arguments`), their checks before any work, ``KEY=VALUE`` lists, and the script
-entry (:func:`script_main`)."""
+(:func:`add_env_arguments`), their checks before any work, the options of the measurements on
+training scenarios, ``KEY=VALUE`` lists, and the script entry (:func:`script_main`)."""
 
 from __future__ import annotations
 
 import argparse
 import logging
 import sys
+from pathlib import Path
 from typing import Any, Callable
 
 from selfhelp_env import _config
@@ -109,6 +110,26 @@ def prebuild(env_kwargs: dict[str, Any], scenario_seeds: list[int]) -> None:
         print(f"scenario {env_kwargs['source']}/{env_kwargs['preset']} seed {s}: loading (building on a cold cache)",
               file=sys.stderr, flush=True)
         get_backend(env_kwargs["source"], env_kwargs["preset"], int(s), env_kwargs.get("cache_dir"), progress=True)
+
+
+def add_measurement_arguments(parser: argparse.ArgumentParser, episodes_help: str) -> None:
+    """The options of the commands that measure on training scenarios (``agents.budget``,
+    ``agents.best_constant``)."""
+    parser.add_argument("--preset", default="small", choices=_config.PRESET_NAMES)
+    parser.add_argument("--seeds", default="train", help="training scenario seeds (held-out seeds are refused)")
+    parser.add_argument("--episodes", type=int, default=2, help=episodes_help)
+    parser.add_argument("--source", default="scenario", choices=("scenario", "synthetic"))
+    parser.add_argument("--cache-dir", default=None)
+    parser.add_argument("--out", required=True, help="JSON file to write")
+
+
+def check_measurement_args(args: argparse.Namespace) -> Path:
+    """Check the options of :func:`add_measurement_arguments` before any work; returns ``--out``."""
+    _config.check_int("--episodes", args.episodes, 1)
+    out = _config.check_output_file("--out", args.out, (".json",))
+    if args.source == "scenario":
+        _config.check_cache_dir("--cache-dir", args.cache_dir)
+    return out
 
 
 def parse_kv(items: list[str], arg: str = "--hp") -> dict[str, Any]:

@@ -11,26 +11,17 @@ from __future__ import annotations
 import argparse
 import sys
 
-from selfhelp_env import _config
-from selfhelp_env.agents._cli import script_main
+from selfhelp_env.agents._cli import add_measurement_arguments, check_measurement_args, script_main
 from selfhelp_env.agents.policies import save_constant, tune_constant
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--preset", default="small", choices=_config.PRESET_NAMES)
-    parser.add_argument("--seeds", default="train", help="training scenario seeds (held-out seeds are refused)")
-    parser.add_argument("--episodes", type=int, default=2, help="tuning episodes per scenario and grid point")
+    add_measurement_arguments(parser, "tuning episodes per scenario and grid point")
     parser.add_argument("--action-mode", default="counts", choices=("counts", "select"))
-    parser.add_argument("--source", default="scenario", choices=("scenario", "synthetic"))
-    parser.add_argument("--cache-dir", default=None)
-    parser.add_argument("--out", required=True, help="JSON file to write")
 
 
 def run(args: argparse.Namespace) -> int:
-    _config.check_int("--episodes", args.episodes, 1)
-    out = _config.check_output_file("--out", args.out, (".json",))
-    if args.source == "scenario":
-        _config.check_cache_dir("--cache-dir", args.cache_dir)
+    out = check_measurement_args(args)
     kw = dict(preset=args.preset, action_mode=args.action_mode, source=args.source, cache_dir=args.cache_dir)
     choice = tune_constant(kw, args.seeds, args.episodes, progress=True)
     save_constant(choice, out)

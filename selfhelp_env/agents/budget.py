@@ -36,7 +36,7 @@ import selfhelp_env  # noqa: F401  (registers the environments)
 from selfhelp_env import _config
 from selfhelp_env._io import write_json_atomic
 from selfhelp_env._progress import progress_bar
-from selfhelp_env.agents._cli import script_main
+from selfhelp_env.agents._cli import add_measurement_arguments, check_measurement_args, script_main
 from selfhelp_env.agents.policies import PaperPolicy
 from selfhelp_env.scenario import SPLITS, resolve_seeds
 
@@ -106,19 +106,11 @@ def measure_budget(preset: str, seeds: Any = "train", episodes: int = 2, source:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--preset", default="small", choices=_config.PRESET_NAMES)
-    parser.add_argument("--seeds", default="train")
-    parser.add_argument("--episodes", type=int, default=2)
-    parser.add_argument("--source", default="scenario", choices=("scenario", "synthetic"))
-    parser.add_argument("--cache-dir", default=None)
-    parser.add_argument("--out", required=True, help="JSON file to write")
+    add_measurement_arguments(parser, "episodes (reset seeds 0..E-1) per training scenario")
 
 
 def run(args: argparse.Namespace) -> int:
-    _config.check_int("--episodes", args.episodes, 1)
-    out = _config.check_output_file("--out", args.out, (".json",))
-    if args.source == "scenario":
-        _config.check_cache_dir("--cache-dir", args.cache_dir)
+    out = check_measurement_args(args)
     res = measure_budget(args.preset, args.seeds, args.episodes, args.source, args.cache_dir, progress=True)
     write_json_atomic(out, res)
     print(f"budget {res['budget']}, sample_cost {res['sample_cost']:.3g} (median S90 {res['median_s90']:.0f}, median unbounded final size "
