@@ -1,5 +1,6 @@
 """Image collections from disk: a robot's own images, or the Oxford City Centre / New College
-datasets (Cummins & Newman, FAB-MAP, IJRR 2008), as an :class:`~selfhelp_env.world.ImageSet`.
+datasets (Cummins & Newman, FAB-MAP, IJRR 2008), read into the fields of an
+:class:`~selfhelp_env.world.ImageSet` (``ImageSet.from_folder`` makes the ImageSet).
 
 Two folder layouts are read (see README, "Run it on your own images"):
 
@@ -30,7 +31,7 @@ Ground truth (pairs ``(i, j)``, ``i > j``):
   refused (``asymmetric="refuse"``). The Oxford mask already marks where two images *may* show
   the same place ("correspondences in a zero region are false positives"), so the tolerant
   ground truth is the mask itself; ``tolerant_dilation=k`` widens it by ``k`` frames each way.
-* from **poses**: the simulator's rule (``selfhelp_env.world.groundtruth.pose_pairs``): strict
+* from **poses**: the simulator's rule (``selfhelp_env.world.groundtruth.GroundTruthRule``): strict
   pairs within ``gt_radius`` metres and ``gt_heading_deg`` of view direction, tolerant pairs
   within ``gt_tolerance_radius`` and ``gt_tolerance_deg``, both more than ``gt_window`` frames
   apart; defaults from ``config`` (a :class:`~selfhelp_env.world.WorldConfig`).
