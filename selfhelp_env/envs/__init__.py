@@ -1,19 +1,14 @@
-"""Gymnasium environments of selfhelp-env, registered on ``import selfhelp_env`` (Gymnasium's
-convention; string entry points only, so registering imports nothing heavy)."""
+"""Gymnasium environments of selfhelp-env: ``SelfHelp/SamplingSet-v0`` (:mod:`.sampling_set_v0`,
+one scenario), ``-v1`` (:mod:`.sampling_set_v1`, a pool of scenarios and an on-board budget) and
+``-v2`` (:mod:`.sampling_set_v2`, journeys scored online with a compact budget).
 
-from __future__ import annotations
+The package root registers them with string entry points (Gymnasium's convention), so
+``import selfhelp_env`` imports no environment. The names here are what the layers above use:
+the scenario arrays behind an env (:func:`get_backend`, :func:`get_pool`) and the loop-closure
+numbers an env reports (:data:`FRACTION_KEYS`, :func:`pr_curve`).
+"""
 
-import gymnasium
+from selfhelp_env.envs._backend import EARLIER_WORLD, EnvBackend, clear_backends, get_backend, get_pool
+from selfhelp_env.envs._metrics import FRACTION_KEYS, pr_curve
 
-_ENTRY_POINTS = {
-    "SelfHelp/SamplingSet-v0": "selfhelp_env.envs.sampling_set_v0:SamplingSetEnv",
-    "SelfHelp/SamplingSet-v1": "selfhelp_env.envs.sampling_set_v1:SamplingSetV1Env",
-    "SelfHelp/SamplingSet-v2": "selfhelp_env.envs.sampling_set_v2:SamplingSetV2Env",
-}
-#: registered episode lengths (v2: ``sampling_set_v2.MAX_EPISODE_STEPS``, kept here as a literal so
-#: registering imports nothing)
-_MAX_EPISODE_STEPS = {"SelfHelp/SamplingSet-v2": 19}
-
-for _id, _entry in _ENTRY_POINTS.items():
-    if _id not in gymnasium.registry:
-        gymnasium.register(id=_id, entry_point=_entry, max_episode_steps=_MAX_EPISODE_STEPS.get(_id))
+__all__ = ["EARLIER_WORLD", "EnvBackend", "FRACTION_KEYS", "clear_backends", "get_backend", "get_pool", "pr_curve"]

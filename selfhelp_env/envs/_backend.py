@@ -31,7 +31,12 @@ from typing import Any
 import numpy as np
 
 from selfhelp_env import _config
+from selfhelp_env.cache import as_cache
 from selfhelp_env.evolution import EvolutionArrays, retrieval_distribution
+from selfhelp_env.scenario import FOLDER_OVERRIDES, Scenario, ScenarioConfig, resolve_seeds
+from selfhelp_env.topics import TopicConfig
+from selfhelp_env.world import WorldConfig
+from selfhelp_env.world.folder import load_collections
 
 log = logging.getLogger(__name__)
 
@@ -47,13 +52,16 @@ def _world_items(world: dict[str, Any] | None) -> tuple:
     return tuple(sorted((world or {}).items()))
 
 
+def _world_overrides(world: dict[str, Any] | None) -> dict[str, Any]:
+    """``ScenarioConfig.from_preset`` overrides of the ``WorldConfig`` overrides ``world``."""
+    return {f"world__{k}": v for k, v in (world or {}).items()}
+
+
 def synthetic_sizes(preset: str, world: dict[str, Any] | None = None) -> tuple[int, int, int, int, int]:
     """``(route images, repository images, sections, topics, vocabulary)`` of ``preset`` (with the
     ``WorldConfig`` overrides ``world``) for ``source="synthetic"``, read from the stage configs'
     presets (the one source of sizes)."""
-    from selfhelp_env.topics import TopicConfig
-    from selfhelp_env.vision import VisionConfig
-    from selfhelp_env.world import WorldConfig
+    from selfhelp_env.vision import VisionConfig  # the vision package imports OpenCV and faiss
 
     preset = _config.check_preset(preset)
     w = WorldConfig.from_preset(preset, **(world or {}))
@@ -103,8 +111,6 @@ _BACKENDS: dict[tuple[Any, ...], EnvBackend] = {}
 
 
 def _cache_root(cache_dir: str | os.PathLike | None) -> str:
-    from selfhelp_env.cache import as_cache
-
     return str(as_cache(cache_dir).root)
 
 
@@ -158,9 +164,7 @@ def scenario_backend(
     world: dict[str, Any] | None = None,
 ) -> EnvBackend:
     """Load (or build, on a cold cache) the full simulated scenario and take what the env needs."""
-    from selfhelp_env.scenario import Scenario, ScenarioConfig  # heavy: only when asked for
-
-    config = ScenarioConfig.from_preset(preset, seed=scenario_seed, **{f"world__{k}": v for k, v in (world or {}).items()})
+    config = ScenarioConfig.from_preset(preset, seed=scenario_seed, **_world_overrides(world))
     log.info("loading scenario %s seed %d (building on a cold cache)", preset, scenario_seed)
     sc = Scenario.build(config, cache=cache_dir, progress=progress, college=False)  # the env never reads it
     return _from_scenario(sc, f"scenario/{preset}/seed{scenario_seed}")
@@ -202,8 +206,6 @@ def get_pool(
     from the cache; missing ones are built first); they hold no images (frames draw bars). Every
     backend is loaded once per process and shared.
     """
-    from selfhelp_env.scenario import resolve_seeds
-
     _config.check_choice("source", source, POOL_SOURCES)
     if source == "folder":
         return {0: folder_backend(preset, cache_dir=cache_dir, progress=progress, world=world, **(folders or {}))}
@@ -217,10 +219,8 @@ def get_pool(
         out = {s: _BACKENDS.get(("pool", preset, s, root, _world_items(world))) for s in seeds}
     missing = [s for s, b in out.items() if b is None]
     if missing:
-        from selfhelp_env.scenario import Scenario
-
         pool = Scenario.pool(preset, missing, cache=cache_dir, progress=progress,  # builds what is missing
-                             **{f"world__{k}": v for k, v in (world or {}).items()})
+                             **_world_overrides(world))
         for s in missing:
             e = pool.get(s)
             out[s] = EnvBackend(e.arrays, np.asarray(e.route_theta, dtype=np.float64),
@@ -241,14 +241,13 @@ def folder_backend(
     progress: bool = False,
     world: dict[str, Any] | None = None,
 ) -> EnvBackend:
-    """A backend from the robot's own images (issue 14, contract C3): ``repository`` and ``route``
-    (with its ground truth) are image folders or ready ``ImageSet`` objects, read by
-    :func:`selfhelp_env.world.folder.load_collections` at the preset's image size and route
-    sections; everything after reading is :meth:`Scenario.from_images` (cached on disk by the
-    images' content). Folders given by path are loaded once per process."""
-    from selfhelp_env.scenario import FOLDER_OVERRIDES, Scenario, ScenarioConfig
-    from selfhelp_env.world.folder import load_collections
-
+    """A backend from the robot's own images (``source="folder"``; README, "Run it on your own
+    images"): ``repository`` and ``route`` (with its ground truth) are image folders or ready
+    ``ImageSet`` objects, read by :func:`selfhelp_env.world.folder.load_collections` at the
+    preset's image size and route sections; everything after reading is
+    :meth:`Scenario.from_images` (cached on disk by the images' content). Folders given by path
+    are loaded once per process. Image folders keep the earlier world's sizes
+    (:data:`selfhelp_env.scenario.FOLDER_OVERRIDES`)."""
     _config.check_preset(preset)
     if repository is None or route is None:
         raise ValueError("source='folder' needs repository=<folder> and route=<folder> (college=<folder> optional)")
@@ -261,8 +260,7 @@ def folder_backend(
             hit = _BACKENDS.get(key)
         if hit is not None:
             return hit
-    config = ScenarioConfig.from_preset(preset, seed=0, **{**FOLDER_OVERRIDES,
-                                                           **{f"world__{k}": v for k, v in (world or {}).items()}})
+    config = ScenarioConfig.from_preset(preset, seed=0, **{**FOLDER_OVERRIDES, **_world_overrides(world)})
     sets = load_collections(config.world, repository, route, college, progress=progress)
     sc = Scenario.from_images(config, sets["repository"], sets["route"], college=sets["college"], cache=cache_dir,
                               progress=progress)
