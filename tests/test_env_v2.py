@@ -210,7 +210,7 @@ def test_budget_rule():
 
 
 def test_synthetic_budget_table_is_the_rule_on_training_journeys():
-    from selfhelp_env.envs.budget_v2 import measure_budget
+    from selfhelp_env.agents.budget_v2 import measure_budget
 
     res = measure_budget("tiny", "train", source="synthetic")
     assert res["budget"] == BUDGETS["synthetic"]["tiny"] == make().budget

@@ -22,7 +22,7 @@ cv2 = pytest.importorskip("cv2")
 scipy_io = pytest.importorskip("scipy.io")
 
 from selfhelp_env.vision import synthetic_images  # noqa: E402
-from selfhelp_env.world import ImageSet, WorldConfig  # noqa: E402
+from selfhelp_env.world import ImageSet, WorldConfig, load_collections  # noqa: E402
 from selfhelp_env.world import folder as fd  # noqa: E402
 from selfhelp_env.world.groundtruth import GroundTruthRule, pose_pairs  # noqa: E402
 
@@ -394,7 +394,7 @@ def test_bad_input_gives_a_clear_error(tmp_path, case):
 def test_collections_route_options(tmp_path):
     repo = _synthetic(tmp_path, name="repo")
     route = _synthetic(tmp_path, name="route", mask=_pairs_mask(12, [(8, 2)]))
-    sets = fd.load_collections(WorldConfig.from_preset("tiny", layout="towns"), repo, route, route_options={"cameras": "left"})
+    sets = load_collections(WorldConfig.from_preset("tiny", layout="towns"), repo, route, route_options={"cameras": "left"})
     assert len(sets["repository"]) == 12 and len(sets["route"]) == 6 and sets["college"] is None
     np.testing.assert_array_equal(sets["route"].gt_pairs, [[4, 1]])
     np.testing.assert_array_equal(np.bincount(sets["route"].sections), [2, 2, 2])   # tiny: 3 sections
@@ -407,9 +407,9 @@ def test_collections_are_all_checked_before_decoding(tmp_path, monkeypatch):
     decoded = []
     monkeypatch.setattr(fd, "decode_images", lambda files, *a, **k: decoded.append(files) or None)
     with pytest.raises(ValueError, match="^route: .*no ground truth"):
-        fd.load_collections(WorldConfig.from_preset("tiny", layout="towns"), good, bad_route)
+        load_collections(WorldConfig.from_preset("tiny", layout="towns"), good, bad_route)
     with pytest.raises(ValueError, match="^college='/nonexistent' is not a folder"):
-        fd.load_collections(WorldConfig.from_preset("tiny", layout="towns"), good, _synthetic(tmp_path, name="r2", mask=np.eye(12)),
+        load_collections(WorldConfig.from_preset("tiny", layout="towns"), good, _synthetic(tmp_path, name="r2", mask=np.eye(12)),
                             "/nonexistent")
     assert decoded == []
 

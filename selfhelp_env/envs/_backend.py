@@ -36,7 +36,7 @@ from selfhelp_env.evolution import EvolutionArrays, retrieval_distribution
 from selfhelp_env.scenario import FOLDER_OVERRIDES, Scenario, ScenarioConfig, resolve_seeds
 from selfhelp_env.topics import TopicConfig
 from selfhelp_env.world import WorldConfig
-from selfhelp_env.world.folder import load_collections
+from selfhelp_env.world import load_collections
 
 log = logging.getLogger(__name__)
 
@@ -243,7 +243,7 @@ def folder_backend(
 ) -> EnvBackend:
     """A backend from the robot's own images (``source="folder"``; README, "Run it on your own
     images"): ``repository`` and ``route`` (with its ground truth) are image folders or ready
-    ``ImageSet`` objects, read by :func:`selfhelp_env.world.folder.load_collections` at the
+    ``ImageSet`` objects, read by :func:`selfhelp_env.world.load_collections` at the
     preset's image size and route sections; everything after reading is
     :meth:`Scenario.from_images` (cached on disk by the images' content). Folders given by path
     are loaded once per process. Image folders keep the earlier world's sizes

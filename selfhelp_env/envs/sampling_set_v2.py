@@ -57,18 +57,18 @@ def budget_rule(oracle_sizes: Sequence[int], n_repository: int) -> int:
 
 
 #: Default on-board budget ``B`` per source and preset: :func:`budget_rule` measured on the training
-#: journeys by ``python -m selfhelp_env.envs.budget_v2`` (how each was measured: ``BUDGET_MEASUREMENT``).
+#: journeys by ``python -m selfhelp_env.agents.budget_v2`` (how each was measured: ``BUDGET_MEASUREMENT``).
 BUDGETS: dict[str, dict[str, int]] = {
     "scenario": {"tiny": 6, "small": 150, "paper": 150},
     "synthetic": {"tiny": 24, "small": 197, "paper": 277},
 }
 BUDGET_MEASUREMENT = {
     "scenario/tiny": "provisional: the rule on tiny seeds 0-1 of world-v4 (10 journey-kind images of 60, clipped "
-                     "to 10 %); replace by `python -m selfhelp_env.envs.budget_v2 --preset tiny` on world v3",
+                     "to 10 %); replace by `python -m selfhelp_env.agents.budget_v2 --preset tiny` on world v3",
     "scenario/small": "provisional: world v3's placeholder; replace by "
-                      "`python -m selfhelp_env.envs.budget_v2 --preset small` on the world-v3 training pool",
+                      "`python -m selfhelp_env.agents.budget_v2 --preset small` on the world-v3 training pool",
     "scenario/paper": "provisional: small's placeholder; not measured",
-    "synthetic": "python -m selfhelp_env.envs.budget_v2 --source synthetic --preset P (tests check the table)",
+    "synthetic": "python -m selfhelp_env.agents.budget_v2 --source synthetic --preset P (tests check the table)",
 }
 
 

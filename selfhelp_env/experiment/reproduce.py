@@ -29,7 +29,7 @@ from selfhelp_env.experiment import analysis, runs
 from selfhelp_env.experiment.figdata import make_figures
 from selfhelp_env.experiment.report import render_report
 from selfhelp_env.scenario import FOLDER_OVERRIDES, Scenario, ScenarioConfig, resolve_seeds
-from selfhelp_env.world.folder import load_collections
+from selfhelp_env.world import load_collections
 
 log = logging.getLogger(__name__)
 

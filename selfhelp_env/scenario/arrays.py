@@ -15,18 +15,17 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from selfhelp_env.topics import LDA, RetrievalModel, TopicConfig
+
 if TYPE_CHECKING:
     from selfhelp_env.fabmap import FabMap
-    from selfhelp_env.topics import LDA, RetrievalModel, TopicConfig
 
 __all__ = ["fabmap_arrays", "topic_arrays"]
 
 
-def topic_arrays(lda: "LDA", retrieval: "RetrievalModel", route_counts: Any, repo_counts: Any,
-                 topics: "TopicConfig") -> dict[str, np.ndarray]:
+def topic_arrays(lda: LDA, retrieval: RetrievalModel, route_counts: Any, repo_counts: Any,
+                 topics: TopicConfig) -> dict[str, np.ndarray]:
     """``route_theta``, ``route_repo_log_perplexity`` and ``repo_route_log_perplexity``."""
-    from selfhelp_env.topics import RetrievalModel
-
     route_theta = lda.transform(route_counts, n_iter=topics.fold_in_iter, seed=topics.seed)
     route_model = RetrievalModel(lda.topic_word_, route_theta, route_counts, lam=topics.lam, mu=topics.mu)
     return {

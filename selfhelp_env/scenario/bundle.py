@@ -13,17 +13,17 @@ import numpy as np
 from selfhelp_env import _config
 from selfhelp_env.cache import Cache, as_cache
 from selfhelp_env.evolution import EvolutionArrays, EvolutionConfig, SamplingSetEvolution
+from selfhelp_env.fabmap import ChowLiuTree, FabMap
 from selfhelp_env.scenario.arrays import fabmap_arrays, topic_arrays
 from selfhelp_env.scenario.config import SCENARIO_VERSION, WORLD_ROLES, ScenarioConfig, world_sources
 from selfhelp_env.scenario.entry import PoolEntry, image_styles
 from selfhelp_env.scenario.repository import build_repository, repository_key
+from selfhelp_env.topics import LDA, RetrievalModel, fit_cached
+from selfhelp_env.world import ImageSet, render_world
 
 if TYPE_CHECKING:
-    from selfhelp_env.fabmap import ChowLiuTree, FabMap
     from selfhelp_env.scenario.pool import ScenarioPool
-    from selfhelp_env.topics import LDA, RetrievalModel
     from selfhelp_env.vision import BagOfWords, Vocabulary
-    from selfhelp_env.world import ImageSet
 
 log = logging.getLogger(__name__)
 
@@ -117,8 +117,6 @@ class Scenario:
               college: bool = True) -> "Scenario":
         """Render the worlds (each cached) and :meth:`from_images` them. ``college=False`` skips
         the college set (only the paper's Fig. 7 uses it; pools do not)."""
-        from selfhelp_env import world as wd
-
         if not isinstance(config, ScenarioConfig):
             raise ValueError(f"config={config!r} must be a ScenarioConfig")
         _config.check_choice("college", college, (True, False))
@@ -127,7 +125,7 @@ class Scenario:
             return cls._journey(config, cache, progress, college)
         t, c = time.perf_counter(), time.process_time()
         names = [n for r, n in WORLD_ROLES.items() if college or r != "college"]
-        worlds = {n: wd.render_world(n, config.world, config.seed, cache=cache, progress=progress) for n in names}
+        worlds = {n: render_world(n, config.world, config.seed, cache=cache, progress=progress) for n in names}
         world_s, world_cpu = time.perf_counter() - t, time.process_time() - c
         scn = cls.from_images(config, worlds["urban"], worlds["citycentre"], college=worlds.get("college"),
                               cache=cache, progress=progress, source_keys=world_sources(config))
@@ -140,9 +138,7 @@ class Scenario:
     def _journey(cls, config: ScenarioConfig, cache: Cache, progress: bool, college: bool) -> "Scenario":
         """A journey of the shared repository (world v3): the repository built or loaded once, the
         journey's pool entry (its arrays), its route and bags from the cache."""
-        from selfhelp_env import fabmap as fm
-        from selfhelp_env import vision as vs
-        from selfhelp_env import world as wd
+        from selfhelp_env import vision  # OpenCV and faiss: loaded when a scenario is built
         from selfhelp_env.scenario.pool import load_entry  # the pool module builds on this one
 
         t, c = time.perf_counter(), time.process_time()
@@ -150,12 +146,12 @@ class Scenario:
         entry = load_entry(config, cache, progress=progress)
         world = config.world
         sources = world_sources(config)
-        route = wd.render_world("citycentre", world, config.seed, cache=cache, progress=progress)
-        route_bags = vs.build_bags(route, repository.vocabulary, config.vision, cache, source_key=sources["route"])
+        route = render_world("citycentre", world, config.seed, cache=cache, progress=progress)
+        route_bags = vision.build_bags(route, repository.vocabulary, config.vision, cache, source_key=sources["route"])
         college_set = college_bags = None
         if college:
-            college_set = wd.render_world("college", world, world.repository_seed, cache=cache, progress=progress)
-            college_bags = vs.build_bags(college_set, repository.vocabulary, config.vision, cache,
+            college_set = render_world("college", world, world.repository_seed, cache=cache, progress=progress)
+            college_bags = vision.build_bags(college_set, repository.vocabulary, config.vision, cache,
                                          source_key=sources["college"])
         arrays = entry.arrays
         wall, cpu = time.perf_counter() - t, time.process_time() - c
@@ -163,7 +159,7 @@ class Scenario:
                    vocabulary=repository.vocabulary, repo_bags=repository.bags, college_bags=college_bags,
                    route_bags=route_bags, lda=repository.lda, repo_theta=repository.theta,
                    route_theta=np.asarray(entry.route_theta), retrieval=repository.retrieval, tree=repository.tree,
-                   fabmap=fm.FabMap(repository.tree, config.fabmap),
+                   fabmap=FabMap(repository.tree, config.fabmap),
                    route_repo_log_perplexity=arrays.route_repo_log_perplexity,
                    repo_route_log_perplexity=arrays.repo_route_log_perplexity,
                    route_repo_loglik=arrays.route_repo_loglik, route_loc_loglik=arrays.route_loc_loglik,
@@ -191,9 +187,7 @@ class Scenario:
         of its pixels (:func:`selfhelp_env.vision.images_key`), so different images never share
         cached features. Only ``config``'s vision, topics and FAB-MAP parts are used here.
         """
-        from selfhelp_env import fabmap as fm
-        from selfhelp_env import topics as tp
-        from selfhelp_env import vision as vs
+        from selfhelp_env import vision  # OpenCV and faiss: loaded when a scenario is built
 
         if not isinstance(config, ScenarioConfig):
             raise ValueError(f"config={config!r} must be a ScenarioConfig")
@@ -205,7 +199,7 @@ class Scenario:
         unknown = sorted(set(source_keys) - set(WORLD_ROLES))
         if unknown:
             raise ValueError(f"source_keys has unknown roles {unknown}; allowed: {', '.join(WORLD_ROLES)}")
-        sources = {role: vs.images_source(im, source_keys.get(role)) for role, im in sets.items() if im is not None}
+        sources = {role: vision.images_source(im, source_keys.get(role)) for role, im in sets.items() if im is not None}
         cache = as_cache(cache)
         vc, tc, fc = config.vision, config.topics, config.fabmap
         timings: dict[str, float] = {}
@@ -219,15 +213,15 @@ class Scenario:
             return out
 
         # vocabulary learnt on the repository; bags of every set
-        vocab = timed("vision", lambda: vs.build_vocabulary(repository, vc, cache, source_key=sources["repository"],
+        vocab = timed("vision", lambda: vision.build_vocabulary(repository, vc, cache, source_key=sources["repository"],
                                                                 progress=progress))
-        bags = {role: timed("vision", lambda im=im, role=role: vs.build_bags(im, vocab, vc, cache, source_key=sources[role],
+        bags = {role: timed("vision", lambda im=im, role=role: vision.build_bags(im, vocab, vc, cache, source_key=sources[role],
                                                                                      progress=progress))
                 for role, im in sets.items() if im is not None}
         repo_bags, route_bags = bags["repository"], bags["route"]
         # topic model on the repository (content-hashed cache), fold-in of the route, perplexities
-        lda = timed("topics", lambda: tp.fit_cached(repo_bags.counts, tc, cache, key_parts=("repository",), progress=progress))
-        retrieval = tp.RetrievalModel.from_lda(lda, repo_bags.counts, lam=tc.lam, mu=tc.mu)
+        lda = timed("topics", lambda: fit_cached(repo_bags.counts, tc, cache, key_parts=("repository",), progress=progress))
+        retrieval = RetrievalModel.from_lda(lda, repo_bags.counts, lam=tc.lam, mu=tc.mu)
         # the arrays depend on the repository and the route only (not on the college set)
         base_key = (SCENARIO_VERSION, {r: sources[r] for r in ("repository", "route")}, vc)
         key_topics = _config.config_key("scenario-topics", base_key, tc)
@@ -239,9 +233,9 @@ class Scenario:
 
         # FAB-MAP: Chow-Liu tree on the repository; likelihood matrices
         repo_bin, route_bin = repo_bags.binary(), route_bags.binary()
-        tree = timed("fabmap", lambda: fm.ChowLiuTree.fit_cached(
+        tree = timed("fabmap", lambda: ChowLiuTree.fit_cached(
             repo_bin, None, cache, key_parts=("scenario-repository",)))
-        fab = fm.FabMap(tree, fc)
+        fab = FabMap(tree, fc)
         key_fab = _config.config_key("scenario-fabmap", base_key, fc)
 
         def build_fab_arrays():

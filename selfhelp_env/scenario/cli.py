@@ -14,6 +14,12 @@ import os
 import sys
 import time
 
+from selfhelp_env import _config
+from selfhelp_env.cache import Cache
+from selfhelp_env.scenario.bundle import Scenario
+from selfhelp_env.scenario.pool import build_scenarios
+from selfhelp_env.scenario.seeds import resolve_seeds
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--preset", default="small", help="paper | small | tiny (default: small)")
@@ -23,10 +29,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from selfhelp_env import _config
-    from selfhelp_env.cache import Cache
-    from selfhelp_env.scenario import Scenario, build_scenarios, resolve_seeds
-
     _config.check_preset(args.preset, "--preset")
     seeds = resolve_seeds(args.seeds, "--seeds")
     _config.check_int("--workers", args.workers, 1, max(1, os.cpu_count() or 1) * 4)

@@ -8,12 +8,12 @@ from typing import TYPE_CHECKING, Any
 
 from selfhelp_env import _config
 from selfhelp_env.evolution import EvolutionConfig
+from selfhelp_env.fabmap import FabmapConfig
+from selfhelp_env.topics import TopicConfig
+from selfhelp_env.world import WorldConfig, shard_key, shard_sizes
 
-if TYPE_CHECKING:  # the stage packages import OpenCV and faiss; they are loaded when a config is made
-    from selfhelp_env.fabmap import FabmapConfig
-    from selfhelp_env.topics import TopicConfig
+if TYPE_CHECKING:  # the vision package imports OpenCV and faiss; it is loaded when a config is made
     from selfhelp_env.vision import VisionConfig
-    from selfhelp_env.world import WorldConfig
 
 #: Version of the scenario arrays' layout and content (part of every scenario cache key).
 SCENARIO_VERSION = "2"
@@ -32,10 +32,7 @@ _PARTS = ("world", "vision", "topics", "fabmap", "evolution")
 
 
 def _part_classes() -> dict[str, type]:
-    from selfhelp_env.fabmap import FabmapConfig
-    from selfhelp_env.topics import TopicConfig
-    from selfhelp_env.vision import VisionConfig
-    from selfhelp_env.world import WorldConfig
+    from selfhelp_env.vision import VisionConfig  # OpenCV and faiss: loaded when a config is made
 
     return {
         "world": WorldConfig,
@@ -129,8 +126,7 @@ class ScenarioConfig:
 def world_sources(config: ScenarioConfig) -> dict[str, str]:
     """The cache names of the rendered images of each role (the worlds' own cache keys; the shared
     repository of the journeys world is named by its shards')."""
-    from selfhelp_env.vision import world_source_key
-    from selfhelp_env.world import shard_key, shard_sizes
+    from selfhelp_env.vision import world_source_key  # OpenCV and faiss: loaded on use
 
     world = config.world
     if not world.shared_repository:

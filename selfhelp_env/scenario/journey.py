@@ -17,14 +17,16 @@ import numpy as np
 
 from selfhelp_env.cache import Cache, as_cache
 from selfhelp_env.evolution import EvolutionArrays
+from selfhelp_env.fabmap import FabMap
 from selfhelp_env.scenario.arrays import fabmap_arrays, topic_arrays
 from selfhelp_env.scenario.config import ScenarioConfig
 from selfhelp_env.scenario.entry import PoolEntry
 from selfhelp_env.scenario.repository import Repository, repository_key
 
+from selfhelp_env.world import ImageSet, render_world
+
 if TYPE_CHECKING:
     from selfhelp_env.vision import BagOfWords
-    from selfhelp_env.world import ImageSet
 
 __all__ = ["build_journey", "journey_entry", "route_source"]
 
@@ -38,12 +40,10 @@ def route_source(config: ScenarioConfig) -> str:
 
 def build_journey(config: ScenarioConfig, repository: Repository, cache: Cache | str | None = None,
                   progress: bool = False, timings: dict[str, float] | None = None
-                  ) -> tuple[PoolEntry, "ImageSet", "BagOfWords"]:
+                  ) -> tuple[PoolEntry, ImageSet, "BagOfWords"]:
     """Render (or load) journey ``config.seed`` and compute its arrays against ``repository``:
     ``(entry, route, route_bags)``. ``timings`` receives the seconds of each step."""
-    from selfhelp_env.fabmap import FabMap
-    from selfhelp_env.vision import build_bags
-    from selfhelp_env.world import render_world
+    from selfhelp_env.vision import build_bags  # OpenCV and faiss: loaded when a journey is built
 
     if not config.world.shared_repository:
         raise ValueError(f"layout={config.world.layout!r}: a journey belongs to layout='journeys'")
@@ -67,7 +67,7 @@ def build_journey(config: ScenarioConfig, repository: Repository, cache: Cache |
     return journey_entry(config, repository, route, route_bags, {**topic_part, **fab_part}), route, route_bags
 
 
-def journey_entry(config: ScenarioConfig, repository: Repository, route: "ImageSet", route_bags: "BagOfWords",
+def journey_entry(config: ScenarioConfig, repository: Repository, route: ImageSet, route_bags: "BagOfWords",
                   arrays: dict[str, Any]) -> PoolEntry:
     """The pool entry of a journey from its route, bags and the arrays of
     :mod:`selfhelp_env.scenario.arrays`."""

@@ -37,11 +37,12 @@ from selfhelp_env._workers import run_tasks
 from selfhelp_env.cache import Cache, as_cache
 from selfhelp_env.scenario.config import ScenarioConfig
 
+from selfhelp_env.fabmap import ChowLiuTree
+from selfhelp_env.topics import LDA, RetrievalModel, fit_cached
+from selfhelp_env.world import ImageSet, WorldConfig, render_shard, shard_key, shard_sizes
+
 if TYPE_CHECKING:
-    from selfhelp_env.fabmap import ChowLiuTree
-    from selfhelp_env.topics import LDA, RetrievalModel
     from selfhelp_env.vision import BagOfWords, VisionConfig, Vocabulary
-    from selfhelp_env.world import ImageSet, WorldConfig
 
 log = logging.getLogger(__name__)
 
@@ -65,18 +66,14 @@ def _check(config: ScenarioConfig) -> ScenarioConfig:
     return config
 
 
-def shard_source(world: "WorldConfig", shard: int) -> str:
+def shard_source(world: WorldConfig, shard: int) -> str:
     """The name of repository shard ``shard``'s images in the vision cache keys."""
-    from selfhelp_env.world import shard_key
-
     return _config.config_key("world-images", shard_key(world, shard))
 
 
 def repository_key(config: ScenarioConfig) -> str:
     """The cache key of the repository of ``config``: its world part, style table, vision and
     topic settings (no journey setting enters)."""
-    from selfhelp_env.world import shard_sizes
-
     world = _check(config).world
     shards = [shard_source(world, s) for s in range(len(shard_sizes(world)))]
     return _config.config_key(REPOSITORY_KIND, REPOSITORY_VERSION, shards, config.vision, config.topics)
@@ -87,7 +84,7 @@ class ShardImages:
     ``images[i]`` is one ``(H, W, 3)`` uint8 image, ``images[idx]`` for an index array stacks them;
     ``len`` and ``shape`` as of an array."""
 
-    def __init__(self, world: "WorldConfig", sizes: tuple[int, ...], cache: Cache) -> None:
+    def __init__(self, world: WorldConfig, sizes: tuple[int, ...], cache: Cache) -> None:
         self._world, self._cache = world, cache
         self._offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
         self._loaded: dict[int, np.ndarray] = {}
@@ -99,8 +96,6 @@ class ShardImages:
 
     def _shard(self, s: int) -> np.ndarray:
         if s not in self._loaded:
-            from selfhelp_env.world import render_shard
-
             self._loaded[s] = render_shard(self._world, s, self._cache, mmap=True).images
         return self._loaded[s]
 
@@ -131,9 +126,9 @@ class Repository:
     labels: dict[str, np.ndarray]
     vocabulary: "Vocabulary"
     bags: "BagOfWords"
-    lda: "LDA"
-    retrieval: "RetrievalModel"
-    tree: "ChowLiuTree"
+    lda: LDA
+    retrieval: RetrievalModel
+    tree: ChowLiuTree
     cache: Cache
 
     @property
@@ -149,10 +144,8 @@ class Repository:
     def images(self) -> ShardImages:
         return ShardImages(self.config.world, self.shard_sizes, self.cache)
 
-    def image_set(self) -> "ImageSet":
+    def image_set(self) -> ImageSet:
         """The repository as an :class:`~selfhelp_env.world.ImageSet` (pixels read on demand)."""
-        from selfhelp_env.world import ImageSet
-
         d = self.n_images
         return ImageSet(name="urban", images=self.images, positions=self.labels["positions"],
                         headings=self.labels["headings"], ids=np.arange(d, dtype=np.int64),
@@ -161,10 +154,9 @@ class Repository:
 
 
 # ---------------------------------------------------------------------------------- the tasks
-def _shard_features(world: "WorldConfig", vision: "VisionConfig", shard: int, root: str) -> dict[str, float]:
+def _shard_features(world: WorldConfig, vision: "VisionConfig", shard: int, root: str) -> dict[str, float]:
     """Task: render shard ``shard`` and extract its features (both cached); its timings."""
-    from selfhelp_env.vision import build_features
-    from selfhelp_env.world import render_shard
+    from selfhelp_env.vision import build_features  # OpenCV and faiss: loaded in the task
 
     cache = Cache(root)
     t0 = time.perf_counter()
@@ -174,10 +166,9 @@ def _shard_features(world: "WorldConfig", vision: "VisionConfig", shard: int, ro
     return {"shard": shard, "images": len(images), "render_s": t1 - t0, "features_s": time.perf_counter() - t1}
 
 
-def _shard_bags(world: "WorldConfig", vision: "VisionConfig", shard: int, root: str, vocabulary_key: str) -> float:
+def _shard_bags(world: WorldConfig, vision: "VisionConfig", shard: int, root: str, vocabulary_key: str) -> float:
     """Task: the bags of words of shard ``shard`` against the cached vocabulary (cached)."""
-    from selfhelp_env.vision import Vocabulary, build_bags
-    from selfhelp_env.world import render_shard
+    from selfhelp_env.vision import Vocabulary, build_bags  # OpenCV and faiss: loaded in the task
 
     cache = Cache(root)
     t0 = time.perf_counter()
@@ -190,9 +181,8 @@ def _shard_bags(world: "WorldConfig", vision: "VisionConfig", shard: int, root: 
 def _vocabulary(config: ScenarioConfig, cache: Cache, n_shards: int, progress: bool) -> tuple[str, "Vocabulary"]:
     """The repository's vocabulary (cached): k-means on the seeded sample of every shard's
     descriptors, taken in shard order."""
-    from selfhelp_env.vision import Vocabulary, build_features
+    from selfhelp_env.vision import Vocabulary, build_features  # OpenCV and faiss: loaded on use
     from selfhelp_env.vision.build import vocabulary_from_descriptors, vocabulary_key, vocabulary_sample
-    from selfhelp_env.world import render_shard
 
     world, vision = config.world, config.vision
     key = vocabulary_key(vision, _config.config_key("repository-images", [shard_source(world, s) for s in range(n_shards)]))
@@ -234,11 +224,8 @@ def build_repository(config: ScenarioConfig, cache: Cache | str | None = None, w
     """Build (or load) the shared repository of ``config`` (see the module docstring): shard tasks
     ``workers`` at a time in spawned processes, or as Ray tasks with ``ray``/``address``.
     ``timings`` receives the seconds of each phase."""
-    from selfhelp_env import topics as tp
-    from selfhelp_env.fabmap import ChowLiuTree
-    from selfhelp_env.vision import build_bags
+    from selfhelp_env.vision import build_bags  # OpenCV and faiss: loaded on use
     from selfhelp_env.vision.build import bags_key
-    from selfhelp_env.world import render_shard, shard_sizes
 
     _check(config)
     workers = _config.check_int("workers", workers, 1, 1024)
@@ -265,7 +252,7 @@ def build_repository(config: ScenarioConfig, cache: Cache | str | None = None, w
     images = [render_shard(world, s, cache, mmap=True) for s in range(len(sizes))]
     bags = _stacked_bags([build_bags(im, vocabulary, vision, cache, source_key=shard_source(world, s))
                           for s, im in enumerate(images)])
-    tp.fit_cached(bags.counts, config.topics, cache, key_parts=("repository",), progress=progress)
+    fit_cached(bags.counts, config.topics, cache, key_parts=("repository",), progress=progress)
     t4 = time.perf_counter()
     ChowLiuTree.fit_cached(bags.counts, None, cache, key_parts=("repository",))
     t5 = time.perf_counter()
@@ -281,9 +268,7 @@ def build_repository(config: ScenarioConfig, cache: Cache | str | None = None, w
 
 def load_repository(config: ScenarioConfig, cache: Cache | str | None = None) -> Repository | None:
     """The repository of ``config`` from the cache, or ``None`` if its build has not finished."""
-    from selfhelp_env import topics as tp
-    from selfhelp_env.fabmap import ChowLiuTree
-    from selfhelp_env.vision import BagOfWords, Vocabulary
+    from selfhelp_env.vision import BagOfWords, Vocabulary  # OpenCV and faiss: loaded on use
 
     _check(config)
     cache = as_cache(cache)
@@ -299,9 +284,9 @@ def load_repository(config: ScenarioConfig, cache: Cache | str | None = None) ->
         cache.remove(REPOSITORY_KIND, key)
         return None
     bags = _stacked_bags([BagOfWords.from_arrays(*b) for b in bag_hits])
-    lda = tp.fit_cached(bags.counts, config.topics, cache, key_parts=("repository",))
+    lda = fit_cached(bags.counts, config.topics, cache, key_parts=("repository",))
     tree = ChowLiuTree.fit_cached(bags.counts, None, cache, key_parts=("repository",))
-    retrieval = tp.RetrievalModel.from_lda(lda, bags.counts, lam=config.topics.lam, mu=config.topics.mu)
+    retrieval = RetrievalModel.from_lda(lda, bags.counts, lam=config.topics.lam, mu=config.topics.mu)
     return Repository(key=key, config=config, shard_sizes=tuple(int(n) for n in meta["shard_sizes"]),
                       labels={name: np.asarray(labels[name]) for name in LABELS},
                       vocabulary=Vocabulary.from_arrays(*vocab_hit), bags=bags, lda=lda, retrieval=retrieval,

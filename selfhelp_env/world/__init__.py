@@ -22,6 +22,7 @@ from selfhelp_env.world.imageset import (
     ImageSet,
     build_shard,
     build_world,
+    load_collections,
     render_shard,
     render_world,
     shard_key,
@@ -30,5 +31,5 @@ from selfhelp_env.world.imageset import (
 from selfhelp_env.world.journeys import shard_sizes
 
 __all__ = ["JOURNEYS_VERSION", "PRESETS", "THEMES", "WORLD_NAMES", "WORLD_VERSION", "ImageSet", "WorldConfig",
-           "build_shard", "build_world", "check_world", "render_shard", "render_world", "shard_key", "shard_sizes",
+           "build_shard", "build_world", "check_world", "load_collections", "render_shard", "render_world", "shard_key", "shard_sizes",
            "world_key"]

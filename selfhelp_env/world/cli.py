@@ -10,13 +10,15 @@ import argparse
 import numpy as np
 
 from selfhelp_env import _config
+from selfhelp_env.cache import Cache
+from selfhelp_env.world.config import LAYOUTS, WORLD_NAMES, WorldConfig, check_world
+from selfhelp_env.world.imageset import render_shard, render_world
+from selfhelp_env.world.journeys import shard_sizes
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp")  # what OpenCV writes here
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from selfhelp_env.world.config import WORLD_NAMES
-
     parser.add_argument("--world", default="citycentre", help=f"world name: {', '.join(WORLD_NAMES)}")
     parser.add_argument("--preset", default="tiny", help=f"size preset: {', '.join(_config.PRESET_NAMES)}")
     parser.add_argument("--seed", type=int, default=0, help="world seed (the journeys world: the journey)")
@@ -68,10 +70,6 @@ def style_rows(styles: np.ndarray, cols: int) -> tuple[np.ndarray, list[str]]:
 
 def run(args: argparse.Namespace) -> int:
     import cv2
-
-    from selfhelp_env.cache import Cache
-    from selfhelp_env.world import WorldConfig, check_world, render_shard, render_world, shard_sizes
-    from selfhelp_env.world.config import LAYOUTS
 
     check_world(args.world, "--world")
     _config.check_preset(args.preset, "--preset")

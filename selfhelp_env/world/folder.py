@@ -46,7 +46,7 @@ Route sections: ``n_sections`` equal sections in order, like the simulator's rou
 ``min_section_images`` images per section is an error.
 
 A mask, when present, gives the ground truth even if there are poses; poses, when present, give
-positions and headings even if there is a coordinates file. :func:`load_collections` reads the
+positions and headings even if there is a coordinates file. :func:`selfhelp_env.world.imageset.load_collections` reads the
 repository, route and optional college folders of one scenario (the CLI's and the environment's
 way in).
 
@@ -90,7 +90,7 @@ POSES_FILE = "poses.csv"
 GROUND_TRUTH_TAGS = ("groundtruth",)
 COORDINATE_TAGS = ("coordinates", "gps")
 
-__all__ = ["CAMERAS", "FolderFiles", "FolderPlan", "IMAGE_EXTENSIONS", "find_files", "load_collections", "load_folder",
+__all__ = ["CAMERAS", "FolderFiles", "FolderPlan", "IMAGE_EXTENSIONS", "find_files", "load_folder",
            "prepare_folder", "read_mask",
            "read_coordinates", "read_poses", "mask_pairs", "natural_key"]
 
@@ -610,31 +610,3 @@ def _sections(n: int, n_sections: int, min_section_images: int, root: Path, came
                          f"fewer than min_section_images={min_section_images} per section; allowed: n_sections <= "
                          f"{max(1, n // min_section_images)} or more images")
     return np.minimum(np.arange(n) * n_sections // n, n_sections - 1).astype(np.int64)
-
-
-def load_collections(config: Any, repository: str | os.PathLike, route: str | os.PathLike,
-                     college: str | os.PathLike | None = None, *, workers: int | None = None, progress: bool = False,
-                     route_options: dict[str, Any] | None = None, **options: Any) -> dict[str, Any]:
-    """The image sets of :meth:`selfhelp_env.scenario.Scenario.from_images` from folders, keyed
-    ``repository``, ``route``, ``college`` (``None`` without a ``college`` folder). ``config``: the
-    ``WorldConfig`` giving the image size, the ground-truth rule and the route's ``n_sections``; the
-    route must have ground truth. ``options`` (of :func:`prepare_folder`) apply to every folder,
-    ``route_options`` to the route alone (e.g. ``{"cameras": "left"}`` for an interleaved route
-    with a plain repository). All three folders are checked before any image is decoded; a ready ``ImageSet`` passes through."""
-    from selfhelp_env.world.imageset import ImageSet  # imageset reads folders through this module
-
-    given = {"repository": repository, "route": route, "college": college}
-    per_role = {"route": {"n_sections": config.n_sections, "require_ground_truth": True, **options,
-                          **(route_options or {})}}
-    plans = {}
-    for role, value in given.items():
-        if value is None or isinstance(value, ImageSet):
-            plans[role] = value
-            continue
-        try:
-            plans[role] = prepare_folder(value, config=config, arg=role, **per_role.get(role, options))
-        except ValueError as exc:  # name the role in every error
-            if str(exc).startswith(f"{role}="):
-                raise
-            raise ValueError(f"{role}: {exc}") from None
-    return {role: ImageSet(**p.load(workers, progress)) if isinstance(p, FolderPlan) else p for role, p in plans.items()}

@@ -4,15 +4,17 @@ cached on disk under a key of (config, name, seed, version)."""
 from __future__ import annotations
 
 import logging
+import os
 import time
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from tqdm.auto import tqdm
 
 from selfhelp_env import _config
 from selfhelp_env.cache import Cache, as_cache
-from selfhelp_env.world import journeys, towns
+from selfhelp_env.world import folder, journeys, towns
 from selfhelp_env.world.config import THEMES, WORLD_NAMES, WorldConfig, check_world
 from selfhelp_env.world.groundtruth import pose_pairs
 from selfhelp_env.world.legacy import layout as legacy_layout
@@ -193,13 +195,39 @@ class ImageSet:
         """The images of a folder on disk (a robot's own images with ``poses.csv``, or an Oxford
         City Centre / New College collection with its ground-truth mask and GPS file): the fields
         :func:`selfhelp_env.world.folder.load_folder` reads (see it for the layouts and ``options``)."""
-        from selfhelp_env.world.folder import load_folder
-
-        return cls(**load_folder(path, poses=poses, ground_truth=ground_truth, **options))
+        return cls(**folder.load_folder(path, poses=poses, ground_truth=ground_truth, **options))
 
 
-#: Version of the journeys world's images (shards, journeys, college set); bump when they change.
-JOURNEYS_VERSION = "journeys-1"
+def load_collections(config: Any, repository: str | os.PathLike, route: str | os.PathLike,
+                     college: str | os.PathLike | None = None, *, workers: int | None = None, progress: bool = False,
+                     route_options: dict[str, Any] | None = None, **options: Any) -> dict[str, Any]:
+    """The image sets of :meth:`selfhelp_env.scenario.Scenario.from_images` from folders, keyed
+    ``repository``, ``route``, ``college`` (``None`` without a ``college`` folder). ``config``: the
+    ``WorldConfig`` giving the image size, the ground-truth rule and the route's ``n_sections``; the
+    route must have ground truth. ``options`` (of :func:`~selfhelp_env.world.folder.prepare_folder`) apply to every folder,
+    ``route_options`` to the route alone (e.g. ``{"cameras": "left"}`` for an interleaved route
+    with a plain repository). All three folders are checked before any image is decoded; a ready ``ImageSet`` passes through."""
+    given = {"repository": repository, "route": route, "college": college}
+    per_role = {"route": {"n_sections": config.n_sections, "require_ground_truth": True, **options,
+                          **(route_options or {})}}
+    plans = {}
+    for role, value in given.items():
+        if value is None or isinstance(value, ImageSet):
+            plans[role] = value
+            continue
+        try:
+            plans[role] = folder.prepare_folder(value, config=config, arg=role, **per_role.get(role, options))
+        except ValueError as exc:  # name the role in every error
+            if str(exc).startswith(f"{role}="):
+                raise
+            raise ValueError(f"{role}: {exc}") from None
+    return {role: ImageSet(**p.load(workers, progress)) if isinstance(p, folder.FolderPlan) else p for role, p in plans.items()}
+
+
+#: Versions of the journeys world's images: its journeys and college set, and its repository
+#: shards; bump the one whose pixels, poses or ground truth change.
+JOURNEYS_VERSION = "journeys-2"
+SHARD_VERSION = "shards-1"
 
 
 def world_key(name: str, config: WorldConfig, seed: int) -> str:
@@ -220,7 +248,7 @@ def shard_key(config: WorldConfig, shard: int) -> str:
     """The cache key of repository shard ``shard`` of a journeys world."""
     if not config.shared_repository:
         raise ValueError(f"layout={config.layout!r} has no repository shards; shards belong to layout='journeys'")
-    return _config.config_key("journeys-shard", JOURNEYS_VERSION, config.part("repository"), int(shard),
+    return _config.config_key("journeys-shard", SHARD_VERSION, config.part("repository"), int(shard),
                               style_table(config).digest)
 
 
@@ -236,8 +264,6 @@ def _render(name: str, layout, spec, config: WorldConfig, table, progress: bool,
     images = np.empty((n, config.height, config.width, 3), np.uint8)
     iterator = range(n)
     if progress:
-        from tqdm.auto import tqdm
-
         iterator = tqdm(iterator, desc=f"render {name}", unit="img")
     with CityRenderer(spec, config, model) as r:
         t3 = time.perf_counter()
@@ -323,7 +349,7 @@ def render_shard(config: WorldConfig, shard: int, cache: Cache | str | None = No
 
     def build():
         s = build_shard(config, shard, progress=progress, cache=store)
-        return s.to_arrays(), {"name": "urban", "shard": shard, "version": JOURNEYS_VERSION}
+        return s.to_arrays(), {"name": "urban", "shard": shard, "version": SHARD_VERSION}
 
     arrays, _ = store.get_or_build("world", shard_key(config, shard), build, mmap=mmap)
     return ImageSet.from_arrays("urban", arrays)

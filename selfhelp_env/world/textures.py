@@ -24,6 +24,8 @@ from typing import Callable
 import cv2
 import numpy as np
 
+from selfhelp_env import _config
+
 FACADE = 512  # px for 2 bays x 2 storeys
 GROUND_W, GROUND_H = 512, 256  # 2 bays x 1 storey
 
@@ -2061,9 +2063,7 @@ TEXTURES_VERSION = "textures-1"
 def _stored_kind_pool(cache, seed: int, tag: int, gen: str, count: int, params: str) -> tuple[np.ndarray, ...]:
     """:func:`_kind_pool` through the cache (one entry per kind, memory-mapped on load): a process
     that builds a scene loads the instances another process synthesised."""
-    from selfhelp_env._config import config_key
-
-    key = config_key(TEXTURES_VERSION, int(seed), int(tag), gen, int(count), params)
+    key = _config.config_key(TEXTURES_VERSION, int(seed), int(tag), gen, int(count), params)
     arrays, _ = cache.get_or_build(
         "textures", key, lambda: ({f"i{i}": img for i, img in enumerate(_kind_pool(seed, tag, gen, count, params))}, {}),
         mmap=True)

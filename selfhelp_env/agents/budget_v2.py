@@ -1,31 +1,34 @@
 """Measure the on-board budget ``B`` of ``SamplingSet-v2`` (``sampling_set_v2.BUDGETS``) by its rule,
 :func:`~selfhelp_env.envs.sampling_set_v2.budget_rule`, on the TRAINING journeys.
 
-    python -m selfhelp_env.envs.budget_v2 --preset small --seeds train --out results/env/budget_v2_small.json
+    python -m selfhelp_env.agents.budget_v2 --preset small --seeds train --out results/env/budget_v2_small.json
 
 For every training journey: the number of repository images of its own district kinds
 (``len(PoolEntry.oracle_indices())``); ``B`` is their median, rounded, clipped to 5-10 % of the
-repository. The pool must be built (``selfhelp build``); held-out and unseen seeds are refused.
+repository. The pool must be built (``selfhelp build``); held-out and unseen seeds are refused. The
+measurement is a command (it reads the training pool), so it lives with the agents' commands,
+above the environments.
 """
 
 from __future__ import annotations
 
 import argparse
 import inspect
-import json
 import sys
 from typing import Any
 
 import numpy as np
 
 from selfhelp_env import _config
+from selfhelp_env._io import write_json_atomic
+from selfhelp_env.agents._cli import script_main
+from selfhelp_env.envs._journeys import load_journeys
+from selfhelp_env.envs.sampling_set_v2 import BUDGET_SHARE, budget_rule
+from selfhelp_env.scenario import SPLITS, resolve_seeds
 
 
 def measure_budget(preset: str, seeds: Any = "train", source: str = "scenario", cache_dir: Any = None) -> dict[str, Any]:
     """The rule's inputs and its ``B`` on the journeys ``seeds`` (training seeds only)."""
-    from selfhelp_env.envs._journeys import load_journeys
-    from selfhelp_env.envs.sampling_set_v2 import BUDGET_SHARE, budget_rule
-    from selfhelp_env.scenario import SPLITS, resolve_seeds
 
     seeds = resolve_seeds(seeds)
     leaked = sorted(set(seeds) - set(SPLITS["train"]))
@@ -43,29 +46,29 @@ def measure_budget(preset: str, seeds: Any = "train", source: str = "scenario", 
             "criterion": " ".join(inspect.cleandoc(budget_rule.__doc__).split("\n\n")[1].split())}
 
 
-def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description="measure SamplingSet-v2's budget B on the training journeys")
-    p.add_argument("--preset", default="small", choices=_config.PRESET_NAMES)
-    p.add_argument("--seeds", default="train", help="training journeys (other seeds are refused)")
-    p.add_argument("--source", default="scenario", choices=("scenario", "synthetic"))
-    p.add_argument("--cache-dir", default=None)
-    p.add_argument("--out", default=None, help="JSON file to write (default: print only)")
-    a = p.parse_args(argv)
-    try:
-        out = None if a.out is None else _config.check_output_file("--out", a.out, (".json",))
-        if a.source == "scenario":
-            _config.check_cache_dir("--cache-dir", a.cache_dir)
-        res = measure_budget(a.preset, a.seeds, a.source, a.cache_dir)
-    except (ValueError, OSError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2 if isinstance(exc, ValueError) else 1
-    res["command"] = "python -m selfhelp_env.envs.budget_v2 " + " ".join(argv if argv is not None else sys.argv[1:])
-    text = json.dumps(res, indent=2, sort_keys=True) + "\n"
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--preset", default="small", choices=_config.PRESET_NAMES)
+    parser.add_argument("--seeds", default="train", help="training journeys (other seeds are refused)")
+    parser.add_argument("--source", default="scenario", choices=("scenario", "synthetic"))
+    parser.add_argument("--cache-dir", default=None)
+    parser.add_argument("--out", default=None, help="JSON file to write (default: print only)")
+
+
+def run(args: argparse.Namespace) -> int:
+    out = None if args.out is None else _config.check_output_file("--out", args.out, (".json",))
+    if args.source == "scenario":
+        _config.check_cache_dir("--cache-dir", args.cache_dir)
+    res = measure_budget(args.preset, args.seeds, args.source, args.cache_dir)
+    res["command"] = "python -m selfhelp_env.agents.budget_v2 " + " ".join(sys.argv[1:])
     if out is not None:
-        out.write_text(text)
-    print(f"{a.source}/{a.preset}: B = {res['budget']} (median journey-kind images {res['median']:.1f} of "
+        write_json_atomic(out, res)
+    print(f"{args.source}/{args.preset}: B = {res['budget']} (median journey-kind images {res['median']:.1f} of "
           f"{res['n_repository']}){'' if out is None else f'; wrote {out}'}")
     return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    return script_main(__doc__, add_arguments, run, argv)
 
 
 if __name__ == "__main__":
