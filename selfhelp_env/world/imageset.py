@@ -226,7 +226,7 @@ def load_collections(config: Any, repository: str | os.PathLike, route: str | os
 
 #: Versions of the journeys world's images: its journeys and college set, and its repository
 #: shards; bump the one whose pixels, poses or ground truth change.
-JOURNEYS_VERSION = "journeys-2"
+JOURNEYS_VERSION = "journeys-3"
 SHARD_VERSION = "shards-1"
 
 
