@@ -1,6 +1,30 @@
-"""Scenario benchmark: does the world pose the problem the paper's method solves?
+"""Scenario benchmark: does the world pose the problem the paper's method solves, and what does it
+cost to build?
 
-    python scripts/bench.py scenario --preset small --seeds 5 --out scenario.json
+    python scripts/bench.py scenario --preset small --out scenario.json               # the journeys world
+    python scripts/bench.py scenario --preset small --seeds 1000-1009 --confirm --out F.json
+    python scripts/bench.py scenario --preset small --layout towns --seeds 5 --out F.json   # world-v4
+
+**The journeys world** (the default, world v3). In a fresh cache: the shared repository is built
+cold (``repository_build_s``: wall seconds with ``--workers`` spawned processes); then each journey
+of ``--seeds`` (default ``5``: training journeys 0-4; held-out ``1000+`` and unseen ``2000+`` only
+with ``--confirm``, a confirmation run of a fixed world) is built cold in this process, one after
+another (``journey_build_s``: their median; route render, features and bags, fold-in and the
+matrices). The **floor** of a journey is the same scene compiled and drawn by a bare
+``mujoco.Renderer`` (every geom, no culling) at the journey's poses, plus OpenCV SIFT on the same
+images with the same threads: ``floor_ratio`` is the median over journeys of (journey build
+seconds per image) / (floor seconds per image). ``floor_ratio_culled`` uses the package's own
+culling render loop instead of the bare renderer (a stricter floor when culling beats the bare
+renderer). Sampling sets of ``--size`` images (default: SamplingSet-v2's budget B, else 150) are
+scored by tolerant AP (points): the *oracle* (repository images of the journey's own district
+kinds only), a uniformly *random* set, and the *whole* repository; ``oracle_minus_random`` and
+``oracle_minus_whole`` are paired over journeys (mean, 95 % BCa interval). ``route_style_share``
+is the share of the repository that a journey's kinds make up (mean and max over journeys).
+Criterion (fixed before any result, issue text): the oracle leads the random set by at least 5
+points with the interval excluding 0, on at least 10 held-out journeys.
+
+**The earlier worlds** (``--layout towns`` or ``legacy``) keep the keys below (every scenario seed
+renders its own repository).
 
 For each training seed (``--seeds 5``: 0-4; the held-out 1000+ range only with ``--confirm``, a
 confirmation run of a world already fixed, never for tuning) the scenario is built cold and FAB-MAP
@@ -44,7 +68,8 @@ log = logging.getLogger("bench.scenario")
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--preset", default="small", help="paper | small | tiny")
     parser.add_argument("--seeds", default="5", help="number of training seeds from 0 (e.g. 5), or a range 'A-B'")
-    parser.add_argument("--size", type=int, default=100, help="images in the oracle and random sets")
+    parser.add_argument("--size", type=int, default=None, help="images in the oracle and random sets (default: the "
+                        "journeys world: SamplingSet-v2's budget B; the earlier worlds: 100)")
     parser.add_argument("--repeats", type=int, default=20, help="draws of the oracle and random sets per seed")
     parser.add_argument("--layout", default=None, help="world layout override (towns | legacy)")
     parser.add_argument("--warm", action="store_true", help="use --cache-dir (or the default cache) instead of a "
@@ -143,6 +168,17 @@ def paired(diffs: list[float], seed: int = 0) -> dict[str, float]:
 
 
 def run(args: argparse.Namespace) -> dict:
+    from selfhelp_env.world import WorldConfig
+
+    layout = WorldConfig.from_preset(args.preset, **({} if args.layout is None else {"layout": args.layout})).layout
+    if layout == "journeys":
+        return run_journeys(args)
+    if args.size is None:
+        args.size = 100
+    return run_scenarios(args)
+
+
+def run_scenarios(args: argparse.Namespace) -> dict:
     import selfhelp_env  # noqa: F401
     from selfhelp_env.cache import Cache
     from selfhelp_env.scenario import Scenario, ScenarioConfig
@@ -187,4 +223,145 @@ def run(args: argparse.Namespace) -> dict:
         "oracle_minus_random": omr, "oracle_minus_whole": omw, "per_seed": per_seed,
         "targets": {"styles>=6": len(names) >= 6,
                     "oracle_minus_random>=5 and ci_low>0": bool(omr["mean"] >= 5 and (omr["ci_low"] or 0) > 0)},
+    }
+
+
+# ----------------------------------------------------------------------------------------- journeys
+def _journey_seeds(spec: str, confirm: bool) -> list[int]:
+    from selfhelp_env.scenario import SPLITS, resolve_seeds
+
+    seeds = list(range(int(spec))) if spec.isdigit() else list(resolve_seeds(spec, "--seeds"))
+    if any(s not in SPLITS["train"] and s >= 1000 for s in seeds) and not confirm:
+        raise SystemExit(f"--seeds={spec}: held-out and unseen journeys (1000+) are never used for tuning the world; "
+                         "pass --confirm for a confirmation run of a fixed world")
+    return seeds
+
+
+def _floor(config, seed: int, images: np.ndarray, cache) -> dict[str, float]:
+    """Seconds to draw journey ``seed``'s poses with a bare renderer and with the package's culling
+    loop, and to run OpenCV SIFT on its images with the pipeline's threads."""
+    import os
+    from concurrent.futures import ThreadPoolExecutor
+
+    import cv2
+    import mujoco
+
+    from selfhelp_env.world.imageset import make_world_scene
+    from selfhelp_env.world.render import CityRenderer, compile_model
+
+    layout, spec = make_world_scene("citycentre", config.world, seed, cache=cache)
+    model = compile_model(spec)
+    w = config.world
+    with CityRenderer(spec, w, model) as r:
+        bare = mujoco.Renderer(model, w.height, w.width, max_geom=model.ngeom + 64)
+        opt = mujoco.MjvOption()
+        opt.geomgroup[:] = 1
+        t = time.perf_counter()
+        for i in range(len(layout.positions)):
+            r.place_camera(layout.positions[i], float(layout.headings[i]))
+            bare.update_scene(r.data, camera=r.cam_id, scene_option=opt)
+            bare.render()
+        bare_s = time.perf_counter() - t
+        bare.close()
+        t = time.perf_counter()
+        for i in range(len(layout.positions)):
+            r.render(layout.positions[i], float(layout.headings[i]), int(layout.light[i]), float(layout.light_jitter[i]),
+                     occluder=float(layout.occluder[i]), variant=int(layout.passes[i]))
+        culled_s = time.perf_counter() - t
+    threads = max(1, min(cv2.getNumThreads(), os.cpu_count() or 1))
+    saved = cv2.getNumThreads()
+    cv2.setNumThreads(1)
+    local = __import__("threading").local()
+
+    def sift(img):
+        if not hasattr(local, "sift"):
+            local.sift = cv2.SIFT_create(nfeatures=config.vision.max_keypoints)
+        return local.sift.detectAndCompute(cv2.cvtColor(img, cv2.COLOR_RGB2GRAY), None)
+
+    t = time.perf_counter()
+    with ThreadPoolExecutor(threads) as ex:
+        list(ex.map(sift, images))
+    sift_s = time.perf_counter() - t
+    cv2.setNumThreads(saved)
+    return {"bare_render_s": bare_s, "culled_render_s": culled_s, "sift_s": sift_s, "sift_threads": threads}
+
+
+def run_journeys(args: argparse.Namespace) -> dict:
+    import selfhelp_env  # noqa: F401
+    from selfhelp_env.cache import Cache
+    from selfhelp_env.evolution import SamplingSetEvolution
+    from selfhelp_env.scenario import ScenarioConfig
+    from selfhelp_env.scenario.journey import build_journey
+    from selfhelp_env.scenario.repository import build_repository
+
+    seeds = _journey_seeds(str(args.seeds), args.confirm)
+    if not 1 <= args.workers <= 64:
+        raise SystemExit(f"--workers={args.workers}: must be 1-64")
+    overrides = {} if args.layout is None else {"layout": args.layout}
+    size = args.size
+    if size is None:
+        from selfhelp_env.envs.sampling_set_v2 import BUDGETS
+
+        size = int(BUDGETS["scenario"][args.preset])
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="bench-journeys-") as tmp:
+        cache = Cache(args.cache_dir if args.warm else tmp)
+        cfg0 = ScenarioConfig.from_preset(args.preset, seed=seeds[0], **overrides)
+        phases: dict = {}
+        t = time.perf_counter()
+        repository = build_repository(cfg0, cache, args.workers, timings=phases)
+        repository_s = time.perf_counter() - t
+        d = repository.n_images
+        for seed in seeds:
+            cfg = ScenarioConfig.from_preset(args.preset, seed=seed, **overrides)
+            steps: dict = {}
+            entry, route, _ = build_journey(cfg, repository, cache, timings=steps)
+            floor = _floor(cfg, seed, route.images, cache)
+            n = len(route)
+            per_image = steps["total_s"] / n
+            floor_bare = (floor["bare_render_s"] + floor["sift_s"]) / n
+            floor_culled = (floor["culled_render_s"] + floor["sift_s"]) / n
+            evo = SamplingSetEvolution(entry.arrays, cfg.evolution, rng=seed)
+            rng = np.random.default_rng([seed, 77])
+            metric = None
+
+            def ap(idx) -> float:
+                nonlocal metric
+                value, metric = metric_of(evo.evaluate_sampling_set(np.sort(idx)))
+                return value
+
+            pool = entry.oracle_indices()
+            k = int(min(size, len(pool)))
+            oracle = [ap(rng.choice(pool, k, replace=False)) for _ in range(args.repeats if k < len(pool) else 1)]
+            random = [ap(rng.choice(d, k, replace=False)) for _ in range(args.repeats)]
+            whole = ap(np.arange(d))
+            row = {"seed": seed, "kinds": list(entry.journey_kinds), "oracle_pool": int(len(pool)), "set_size": k,
+                   "kinds_share": round(len(pool) / d, 4), "oracle": round(float(np.mean(oracle)), 3),
+                   "random": round(float(np.mean(random)), 3), "whole": round(whole, 3),
+                   "journey_build_s": round(steps["total_s"], 2), "steps_s": {k_: round(v, 2) for k_, v in steps.items()},
+                   "floor_s": {k_: round(float(v), 2) for k_, v in floor.items()}, "images": n,
+                   "floor_ratio": round(per_image / floor_bare, 3), "floor_ratio_culled": round(per_image / floor_culled, 3),
+                   "route_gt_pairs": int(len(route.gt_pairs)), "route_tolerant_pairs": int(len(route.tolerant_pairs))}
+            rows.append(row)
+            log.info("journey %d: %s", seed, row)
+    omr = paired([r["oracle"] - r["random"] for r in rows])
+    omw = paired([r["oracle"] - r["whole"] for r in rows])
+    share = [r["kinds_share"] for r in rows]
+    split = "train" if all(s < 1000 for s in seeds) else ("unseen" if all(s >= 2000 for s in seeds) else "heldout")
+    return {
+        "preset": args.preset, "layout": "journeys", "seeds": seeds, "split": split, "metric": metric, "size": size,
+        "repeats": args.repeats, "repository_images": d, "district_kinds": len(set(repository.labels["kinds"].tolist())),
+        "repository_build_s": round(repository_s, 2), "repository_phases_s": {k: round(v, 2) for k, v in phases.items()
+                                                                             if isinstance(v, float)},
+        "build_workers": args.workers, "cold": not args.warm,
+        "journey_build_s": round(statistics.median(r["journey_build_s"] for r in rows), 2),
+        "floor_ratio": round(statistics.median(r["floor_ratio"] for r in rows), 3),
+        "floor_ratio_culled": round(statistics.median(r["floor_ratio_culled"] for r in rows), 3),
+        "route_style_share": {"mean": round(float(np.mean(share)), 4), "max": round(float(np.max(share)), 4)},
+        "oracle_minus_random": omr, "oracle_minus_whole": omw, "per_journey": rows,
+        "targets": {"oracle_minus_random>=5 and ci_low>0": bool(omr["mean"] >= 5 and (omr["ci_low"] or 0) > 0),
+                    "repository_build_s<=300": bool(repository_s <= 300),
+                    "journey_build_s<=60": bool(statistics.median(r["journey_build_s"] for r in rows) <= 60),
+                    "floor_ratio<=1.5": bool(statistics.median(r["floor_ratio"] for r in rows) <= 1.5),
+                    "route_style_share<=0.10": bool(max(share) <= 0.10)},
     }

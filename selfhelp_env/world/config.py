@@ -36,7 +36,7 @@ EARLIER_PRESETS: dict[str, dict[str, Any]] = {
 
 
 _CAMERA_FIELDS = ("width", "height", "camera_height", "fovy", "view_distance", "block", "street_width", "texture_share",
-                  "repository_seed", "layout")
+                  "repository_seed", "layout", "junction_views")
 _ROLE_FIELDS = {
     "repository": ("n_urban", "shard_size", "repo_spacing", "repository_weights"),
     "college": ("n_college", "repo_spacing"),
@@ -63,7 +63,9 @@ class WorldConfig:
     repository per ``repository_seed``, shared by every journey, rendered in shards of at most
     ``shard_size`` images, mixing the district kinds of the table ``style_table`` (``""``:
     ``assets/districts.json``) with ``repository_weights`` (empty: the table's); a journey (the
-    scenario seed) drives ``n_sections`` sections through ``journey_kinds`` kinds.
+    scenario seed) drives ``n_sections`` sections through ``journey_kinds`` kinds. Without
+    ``junction_views`` neither the repository nor a journey takes images inside junctions, whose
+    views down the cross street look alike in every district (``layout="towns"`` ignores it).
 
     World v2 (``layout="towns"``, world-v4): towns of the styles of the style table
     ``style_table`` (``""``: ``assets/styles.json``), rendered per scenario seed. The repository
@@ -106,6 +108,7 @@ class WorldConfig:
     repository_seed: int = 0
     shard_size: int = 250
     journey_kinds: int = 3
+    junction_views: bool = False
 
     PRESETS = PRESETS  # type: ignore[misc]  (class attribute, not a field)
 
@@ -141,6 +144,8 @@ class WorldConfig:
             gt_tolerance_deg=c.check_float("gt_tolerance_deg", self.gt_tolerance_deg, STRICT_HEADING_DEG, 180.0),
         )
         checked["layout"] = c.check_choice("layout", self.layout, LAYOUTS)
+        if not isinstance(self.junction_views, bool):
+            raise ValueError(f"junction_views={self.junction_views!r} must be True or False")
         if not isinstance(self.style_table, str):
             raise ValueError(f"style_table={self.style_table!r} must be a path string ('' for the packaged table)")
         weights = self.repository_weights

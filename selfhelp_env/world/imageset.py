@@ -226,8 +226,8 @@ def load_collections(config: Any, repository: str | os.PathLike, route: str | os
 
 #: Versions of the journeys world's images: its journeys and college set, and its repository
 #: shards; bump the one whose pixels, poses or ground truth change.
-JOURNEYS_VERSION = "journeys-3"
-SHARD_VERSION = "shards-1"
+JOURNEYS_VERSION = "journeys-4"
+SHARD_VERSION = "shards-2"
 
 
 def world_key(name: str, config: WorldConfig, seed: int) -> str:

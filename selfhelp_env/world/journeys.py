@@ -75,11 +75,13 @@ class _Town:
 
 
 def _slot_town(config: WorldConfig, n: int, rng: np.random.Generator, name: str) -> _Town:
-    """``n`` camera slots spread evenly over every street (junctions included) of the smallest town
-    that has them; districts of 2 x 2 blocks (single blocks in a town of fewer than 6 x 6)."""
+    """``n`` camera slots spread evenly over every street (junctions only with
+    ``junction_views``) of the smallest town that has them; districts of 2 x 2 blocks (single
+    blocks in a town of fewer than 6 x 6)."""
     pitch = config.block + config.street_width
-    nodes = grid.grid_for_slots(n, pitch, config.street_width, config.repo_spacing, junctions=True)
-    xy, yaw = grid.street_slots(nodes, pitch, config.street_width, config.repo_spacing, junctions=True)
+    junctions = config.junction_views
+    nodes = grid.grid_for_slots(n, pitch, config.street_width, config.repo_spacing, junctions=junctions)
+    xy, yaw = grid.street_slots(nodes, pitch, config.street_width, config.repo_spacing, junctions=junctions)
     take = np.floor(np.linspace(0, len(xy), n, endpoint=False)).astype(np.int64)
     xy, yaw = xy[take], yaw[take]
     positions = np.concatenate([xy, np.full((n, 1), config.camera_height)], 1)
@@ -263,8 +265,9 @@ def _section_drive(d: int, n_edges: int, history: list[tuple], looped: set, rng:
 
 def journey_layout(config: WorldConfig, table: StyleTable, seed: int) -> TownLayout:
     """The layout of journey ``seed`` (see the module docstring): ``n_citycentre`` images, one every
-    ``route_spacing`` metres along each section's drive, ``n_citycentre / n_sections`` (rounded
-    down, the remainder to the last sections) per section."""
+    ``route_spacing`` metres along each section's drive (none in junctions unless
+    ``junction_views``), ``n_citycentre / n_sections`` (rounded down, the remainder to the last
+    sections) per section."""
     plan = journey_plan(config, table, seed)
     m, sections, spacing = len(plan.kinds), config.n_sections, config.route_spacing
     pitch = config.block + config.street_width
@@ -277,8 +280,12 @@ def journey_layout(config: WorldConfig, table: StyleTable, seed: int) -> TownLay
     visits = np.zeros(m, np.int64)
     edge_pass: dict[tuple, int] = {}
     xy, heading, passes, sec, light = [], [], [], [], []
+    # frames are taken along the drive every route_spacing metres; without junction views, not
+    # within a junction (the camera would look down the cross street, a view of no district)
+    margin = 0.0 if config.junction_views else config.street_width / 2 + 1.0
+    usable = pitch - 2 * margin
     for t, d in enumerate(plan.schedule):
-        n_edges = int(math.ceil((per[t] * spacing) / pitch)) + 1
+        n_edges = int(math.ceil((per[t] * spacing) / usable)) + 2
         drive = _section_drive(d, n_edges, history[d], looped, rng)
         history[d].extend(drive)
         section_light = 0 if visits[d] == 0 else int(rng.choice([1, 2]))  # a revisit day: evening or overcast
@@ -290,7 +297,9 @@ def journey_layout(config: WorldConfig, table: StyleTable, seed: int) -> TownLay
         p_edge = np.asarray(p_edge)
         sign_lat = rng.choice([-1.0, 1.0], len(drive))
         sign_yaw = rng.choice([-1.0, 1.0], len(drive))
-        s = spacing / 2 + spacing * np.arange(per[t])
+        s = spacing / 2 + spacing * np.arange(int(len(drive) * pitch / spacing))
+        local = s - (s // pitch) * pitch
+        s = s[(local >= margin) & (local <= pitch - margin)][: per[t]]
         k = np.minimum((s // pitch).astype(np.int64), len(drive) - 1)
         frac = (s - k * pitch) / pitch
         a = np.array([e[0] for e in drive], np.float64) * pitch
