@@ -1,4 +1,16 @@
-"""World-tuning runs for issue 11 (training seeds only): does a world variant pose the problem?
+"""World-tuning runs (training seeds only): does a world variant pose the problem?
+
+**The journeys world** (world v3, the default): ``python scripts/tune_world.py NAME [--seeds 0-4]
+[--set KEY=JSON ...] [--size B] [--cache-dir DIR] [--out results/tuning/NAME.json]`` builds the
+variant's shared repository once and its training journeys (``build_scenarios``, 2 spawned
+workers) and scores each journey with ``scripts/benches/scenario.score_journey``: *oracle* (``B``
+repository images of the journey's own district kinds), *random* (``B`` of the whole
+repository), *whole*; default ``B``: SamplingSet-v2's budget rule on the variant's training
+journeys (the median number of repository images of a journey's kinds, clipped to 5-10 % of the
+repository). ``gap`` = oracle - random per journey; the summary is the paired mean with a 95 % BCa
+interval.
+
+**World-v4** (``--set layout='"towns"'``), the earlier mode:
 
     python scripts/tune_world.py NAME [--seeds 0-4] [--set KEY=JSON ...] [--table PATH]
                                  [--shares 0.12,0.05,0] [--cache-dir DIR] [--out results/tuning/NAME.json]
@@ -37,6 +49,7 @@ def main(argv=None) -> int:
     p.add_argument("--table", default="", help="style table path ('' = assets/styles.json)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=JSON", help="ScenarioConfig override")
     p.add_argument("--repeats", type=int, default=8)
+    p.add_argument("--size", type=int, default=None, help="journeys world: the sets' size B (default: v2's budget rule)")
     p.add_argument("--shares", default="", help="comma-separated route-style shares to emulate")
     p.add_argument("--cache-dir", default=None)
     p.add_argument("--out", default=None)
@@ -58,6 +71,9 @@ def main(argv=None) -> int:
         overrides["style_table"] = str(Path(a.table).resolve())
     lo, _, hi = a.seeds.partition("-")
     seeds = _seeds(f"{lo}-{hi or lo}")
+    command = "python scripts/tune_world.py " + " ".join(sys.argv[1:] if argv is None else argv)
+    if ScenarioConfig.from_preset("small", seed=seeds[0], **overrides).world.shared_repository:
+        return _tune_journeys(a, seeds, overrides, command)
     shares = [float(s) for s in a.shares.split(",") if s]
     cache = Cache(a.cache_dir or f"/tmp/tune-{a.name}")
     t = time.perf_counter()
@@ -80,7 +96,7 @@ def main(argv=None) -> int:
             row[f"gap_at_share_{s:g}"] = round(o - float(np.mean(v)), 2)
         rows.append(row)
         print(row, flush=True)
-    out = dict(name=a.name, command="python scripts/tune_world.py " + " ".join(sys.argv[1:] if argv is None else argv),
+    out = dict(name=a.name, command=command,
                overrides=overrides, seeds=seeds, repeats=a.repeats, build_s_per_scenario=round(build_s / len(seeds), 1),
                oracle_minus_random=paired([r["gap"] for r in rows]), rows=rows)
     for s in shares:
@@ -89,6 +105,45 @@ def main(argv=None) -> int:
     if a.out:
         Path(a.out).parent.mkdir(parents=True, exist_ok=True)
         Path(a.out).write_text(json.dumps(out, indent=1) + "\n")
+    return 0
+
+
+def _tune_journeys(a, seeds: list[int], overrides: dict, command: str) -> int:
+    import subprocess
+
+    from benches.scenario import paired, score_journey
+
+    from selfhelp_env.envs.sampling_set_v2 import budget_rule
+    from selfhelp_env.cache import Cache
+    from selfhelp_env.scenario import Scenario, ScenarioConfig, build_scenarios
+
+    cache = Cache(a.cache_dir or f"/tmp/tune-{a.name}")
+    t = time.perf_counter()
+    build_scenarios("small", seeds, workers=2, cache=cache, progress=False, **overrides)
+    build_s = time.perf_counter() - t
+    pool = Scenario.pool("small", seeds, cache=cache, **overrides)
+    entries = [pool.get(s) for s in seeds]
+    d = entries[0].arrays.n_repository
+    size = a.size or budget_rule([len(e.oracle_indices()) for e in entries], d)
+    rows = []
+    for e in entries:
+        sc = score_journey(e, ScenarioConfig.from_preset("small", seed=e.seed, **overrides), size, a.repeats)
+        o, r = float(np.mean(sc["oracle"])), float(np.mean(sc["random"]))
+        rows.append(dict(seed=e.seed, kinds=list(e.journey_kinds), oracle=round(o, 2), random=round(r, 2),
+                         whole=round(sc["whole"], 2), gap=round(o - r, 2), oracle_pool=int(len(sc["pool"])),
+                         set_size=sc["k"], kinds_share=round(len(sc["pool"]) / d, 4)))
+        print(rows[-1], flush=True)
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                            cwd=Path(__file__).resolve().parent).stdout.strip()
+    out = dict(name=a.name, command=command, commit=commit, layout="journeys", overrides=overrides, seeds=seeds,
+               repeats=a.repeats, size=size, repository_images=d, build_s=round(build_s, 1),
+               oracle_minus_random=paired([r["gap"] for r in rows]),
+               oracle_minus_whole=paired([r["oracle"] - r["whole"] for r in rows]), rows=rows)
+    print(json.dumps({k: v for k, v in out.items() if k.startswith("oracle") or k == "size"}))
+    if a.out:
+        from selfhelp_env._io import write_json_atomic
+
+        write_json_atomic(a.out, out)
     return 0
 
 

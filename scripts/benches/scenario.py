@@ -286,10 +286,33 @@ def _floor(config, seed: int, images: np.ndarray, cache) -> dict[str, float]:
     return {"bare_render_s": bare_s, "culled_render_s": culled_s, "sift_s": sift_s, "sift_threads": threads}
 
 
+def score_journey(entry, config, size: int, repeats: int) -> dict:
+    """Tolerant AP (points) of a journey's loop closures with the *oracle* (``size`` repository
+    images of the journey's own district kinds), *random* (``size`` of the whole repository) and
+    *whole* sampling sets, ``repeats`` draws each (one oracle draw when its pool has only ``size``
+    images), drawn by ``default_rng([seed, 77])``: ``{"oracle", "random", "whole", "k", "pool", "metric"}``."""
+    from selfhelp_env.evolution import SamplingSetEvolution
+
+    evo = SamplingSetEvolution(entry.arrays, config.evolution, rng=entry.seed)
+    rng = np.random.default_rng([entry.seed, 77])
+    d = entry.arrays.n_repository
+    metric = None
+
+    def ap(idx) -> float:
+        nonlocal metric
+        value, metric = metric_of(evo.evaluate_sampling_set(np.sort(idx)))
+        return value
+
+    pool = entry.oracle_indices()
+    k = int(min(size, len(pool)))
+    oracle = [ap(rng.choice(pool, k, replace=False)) for _ in range(repeats if k < len(pool) else 1)]
+    random = [ap(rng.choice(d, k, replace=False)) for _ in range(repeats)]
+    return {"oracle": oracle, "random": random, "whole": ap(np.arange(d)), "k": k, "pool": pool, "metric": metric}
+
+
 def run_journeys(args: argparse.Namespace) -> dict:
     import selfhelp_env  # noqa: F401
     from selfhelp_env.cache import Cache
-    from selfhelp_env.evolution import SamplingSetEvolution
     from selfhelp_env.scenario import ScenarioConfig
     from selfhelp_env.scenario.journey import build_journey
     from selfhelp_env.scenario.repository import build_repository
@@ -321,20 +344,8 @@ def run_journeys(args: argparse.Namespace) -> dict:
             per_image = steps["total_s"] / n
             floor_bare = (floor["bare_render_s"] + floor["sift_s"]) / n
             floor_culled = (floor["culled_render_s"] + floor["sift_s"]) / n
-            evo = SamplingSetEvolution(entry.arrays, cfg.evolution, rng=seed)
-            rng = np.random.default_rng([seed, 77])
-            metric = None
-
-            def ap(idx) -> float:
-                nonlocal metric
-                value, metric = metric_of(evo.evaluate_sampling_set(np.sort(idx)))
-                return value
-
-            pool = entry.oracle_indices()
-            k = int(min(size, len(pool)))
-            oracle = [ap(rng.choice(pool, k, replace=False)) for _ in range(args.repeats if k < len(pool) else 1)]
-            random = [ap(rng.choice(d, k, replace=False)) for _ in range(args.repeats)]
-            whole = ap(np.arange(d))
+            sc = score_journey(entry, cfg, size, args.repeats)
+            oracle, random, whole, k, pool, metric = sc["oracle"], sc["random"], sc["whole"], sc["k"], sc["pool"], sc["metric"]
             row = {"seed": seed, "kinds": list(entry.journey_kinds), "oracle_pool": int(len(pool)), "set_size": k,
                    "kinds_share": round(len(pool) / d, 4), "oracle": round(float(np.mean(oracle)), 3),
                    "random": round(float(np.mean(random)), 3), "whole": round(whole, 3),
