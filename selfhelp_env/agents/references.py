@@ -45,7 +45,9 @@ import gymnasium as gym
 import numpy as np
 
 from selfhelp_env import _config
+from selfhelp_env._io import write_json_atomic
 from selfhelp_env.agents.policies import TUNING_RESET_SEED, PaperPolicy, RandomPolicy
+from selfhelp_env.agents.rollout import JourneyRecord, run_journey
 
 log = logging.getLogger(__name__)
 
@@ -281,38 +283,17 @@ class GreedyLookahead:
 # rollouts, tuning on training journeys, evaluation
 
 
-@dataclass
-class EpisodeResult:
-    """One episode: its return (AP points), the whole-journey metric, and the per-step rewards."""
-
-    agent: str
-    scenario_seed: int
-    reset_seed: int
-    episode_return: float
-    journey_metric: float
-    rewards: list[float] = field(default_factory=list)
-    n_added: list[int] = field(default_factory=list)
+#: one episode of a reference (the v2 record of :mod:`selfhelp_env.agents.rollout`)
+EpisodeResult = JourneyRecord
 
 
 def run_episode(env: gym.Env, policy: Any, reset_seed: int, scenario_seed: int | None = None,
-                agent: str = "agent") -> EpisodeResult:
-    """One whole episode of ``policy`` from ``reset(seed=reset_seed)``, the journey pinned if given."""
+                agent: str = "agent") -> JourneyRecord:
+    """One whole episode of ``policy`` from ``reset(seed=reset_seed)``, the journey pinned if given
+    (:func:`selfhelp_env.agents.rollout.run_journey`: recurrent states, episode starts and, for
+    mask-aware agents, the action masks are passed)."""
     opts = None if scenario_seed is None else {"scenario_seed": int(scenario_seed)}
-    obs, info = env.reset(seed=int(reset_seed), options=opts)
-    u = env.unwrapped
-    key = f"journey_{u.reward_name}"
-    res = EpisodeResult(agent, int(info["scenario_seed"]), int(reset_seed), 0.0, float(info[key]))
-    state, start, done = None, np.ones((1,), dtype=bool), False
-    while not done:
-        action, state = policy.predict(obs, state=state, episode_start=start, deterministic=True)
-        start = np.zeros((1,), dtype=bool)
-        obs, reward, terminated, truncated, info = env.step(action)
-        done = terminated or truncated
-        res.rewards.append(float(reward))
-        res.n_added.append(int(info["n_added"]))
-    res.episode_return = float(np.sum(res.rewards))
-    res.journey_metric = float(info[key])
-    return res
+    return run_journey(env, policy, reset_seed, agent=agent, options=opts)
 
 
 def _check_training(seeds: Any) -> tuple[int, ...]:
@@ -360,8 +341,7 @@ class Tuned:
     def save(self, path: str | Path) -> Path:
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(self.to_dict(), indent=2, sort_keys=True, default=str) + "\n")
-        return path
+        return write_json_atomic(path, self.to_dict(), sort_keys=True, default=str)
 
     @classmethod
     def load(cls, path: str | Path) -> "Tuned":
@@ -528,9 +508,9 @@ def evaluate_references(env_kwargs: Mapping[str, Any], journeys: Any, episodes: 
 def normalised_scores(returns: Mapping[str, np.ndarray], random: str = "random", reference: str = "reference"
                       ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
     """Per-episode scores ``(journeys, episodes)`` normalised per journey, 0 = random's mean return
-    on the journey, 1 = the reference's (:func:`selfhelp_env.agents.compare.normalise`; journeys
+    on the journey, 1 = the reference's (:func:`selfhelp_env.agents.scores.normalise`; journeys
     where the reference does not beat random are dropped and listed)."""
-    from selfhelp_env.agents.compare import normalise
+    from selfhelp_env.agents.scores import normalise
 
     scores, info = normalise({k: np.asarray(v, dtype=float).T for k, v in returns.items()}, random, reference)
     return {k: v.T for k, v in scores.items()}, info

@@ -1,7 +1,13 @@
 """Roll agents out in the SamplingSet environments and collect per-episode records.
 
 Works with ``SelfHelp/SamplingSet-v1`` (one env over a scenario pool; each evaluation episode pins
-its scenario with ``reset(options={"scenario_seed": s})``) and ``-v0`` (one env per scenario seed).
+its scenario with ``reset(options={"scenario_seed": s})``), ``-v0`` (one env per scenario seed) and
+``-v2`` (a pool of journeys, pinned the same way; its episodes are :class:`JourneyRecord` objects).
+
+Every agent acts through stable-baselines3's ``predict``: the recurrent state it returns is passed
+back with ``episode_start`` (True at the first step only: sb3-contrib's ``RecurrentPPO``), and an
+agent with ``action_masks_fn`` (:class:`MaskedModel`, sb3-contrib's ``MaskablePPO``) also gets the
+env's ``action_masks()``.
 """
 
 from __future__ import annotations
@@ -16,6 +22,7 @@ import selfhelp_env  # noqa: F401  (registers the environments)
 
 ENV_ID = "SelfHelp/SamplingSet-v0"
 ENV_ID_V1 = "SelfHelp/SamplingSet-v1"
+ENV_ID_V2 = "SelfHelp/SamplingSet-v2"
 
 
 @dataclass
@@ -52,6 +59,80 @@ class EpisodeRecord:
         return d
 
 
+@dataclass
+class JourneyRecord:
+    """One ``SamplingSet-v2`` episode: its return (AP points), the whole-journey metric after
+    section 0 and after every step (``metric``; ``journey_metric`` is the last, a fraction), and per
+    step: the reward, its metric part and cost (points), the queries, samples per query, images
+    added, dropped (by the agent) and removed (by the rule), the set's size and the tau used.
+    ``section_novelty`` is filled by callers that note what the agent saw."""
+
+    agent: str
+    scenario_seed: int
+    reset_seed: int
+    episode_return: float
+    journey_metric: float
+    metric: list[float] = field(default_factory=list)
+    rewards: list[float] = field(default_factory=list)
+    reward_metric: list[float] = field(default_factory=list)
+    reward_cost: list[float] = field(default_factory=list)
+    n_queries: list[int] = field(default_factory=list)
+    n_samples: list[int] = field(default_factory=list)
+    n_added: list[int] = field(default_factory=list)
+    n_dropped: list[int] = field(default_factory=list)
+    n_removed: list[int] = field(default_factory=list)
+    sampling_set_size: list[int] = field(default_factory=list)
+    temperature: list[float] = field(default_factory=list)
+    section_novelty: list[float] = field(default_factory=list)
+
+    def to_dict(self) -> dict[str, Any]:
+        return dict(self.__dict__)
+
+
+def is_v2(env: gym.Env) -> bool:
+    """Whether ``env`` (or the env it wraps) is a ``SamplingSet-v2`` env."""
+    spec = getattr(env.unwrapped, "spec", None)
+    return getattr(spec, "id", None) == ENV_ID_V2 or type(env.unwrapped).__name__ == "SamplingSetV2Env"
+
+
+def _act(policy: Any, obs: Any, state: Any, start: np.ndarray, deterministic: bool, u: Any) -> tuple[Any, Any]:
+    """The policy's action (and recurrent state); mask-aware policies get the env's masks."""
+    if hasattr(policy, "action_masks_fn"):
+        return policy.predict(obs, state=state, episode_start=start, deterministic=deterministic,
+                              action_masks=u.action_masks())
+    return policy.predict(obs, state=state, episode_start=start, deterministic=deterministic)
+
+
+def run_journey(env: gym.Env, policy: Any, reset_seed: int, agent: str = "agent", deterministic: bool = True,
+                options: dict[str, Any] | None = None) -> JourneyRecord:
+    """One full ``SamplingSet-v2`` episode of ``policy`` from ``reset(seed=reset_seed, options=options)``."""
+    obs, info = env.reset(seed=int(reset_seed), options=options)
+    u = env.unwrapped
+    key = f"journey_{u.reward_name}"
+    rec = JourneyRecord(agent, int(info["scenario_seed"]), int(reset_seed), 0.0, float(info[key]),
+                        metric=[float(info[key])], sampling_set_size=[int(info["sampling_set_size"])])
+    state, start, done = None, np.ones((1,), dtype=bool), False
+    while not done:
+        action, state = _act(policy, obs, state, start, deterministic, u)
+        start = np.zeros((1,), dtype=bool)
+        obs, reward, terminated, truncated, info = env.step(action)
+        done = terminated or truncated
+        rec.rewards.append(float(reward))
+        rec.metric.append(float(info[key]))
+        rec.reward_metric.append(float(info["reward_metric"]))
+        rec.reward_cost.append(float(info["reward_cost"]))
+        rec.n_queries.append(int(info["n_queries"]))
+        rec.n_samples.append(int(info["n_samples"]))
+        rec.n_added.append(int(info["n_added"]))
+        rec.n_dropped.append(len(info["dropped"]))
+        rec.n_removed.append(len(info["removed"]))
+        rec.sampling_set_size.append(int(info["sampling_set_size"]))
+        rec.temperature.append(float(info["temperature"]))
+    rec.episode_return = float(np.sum(rec.rewards))
+    rec.journey_metric = rec.metric[-1]
+    return rec
+
+
 def run_episode(
     env: gym.Env,
     policy: Any,
@@ -59,9 +140,11 @@ def run_episode(
     agent: str = "agent",
     deterministic: bool = True,
     options: dict[str, Any] | None = None,
-) -> EpisodeRecord:
+) -> EpisodeRecord | JourneyRecord:
     """One full episode of ``policy`` (anything with an SB3-style ``predict``) from
-    ``reset(seed=reset_seed, options=options)``."""
+    ``reset(seed=reset_seed, options=options)`` (a :class:`JourneyRecord` on ``SamplingSet-v2``)."""
+    if is_v2(env):
+        return run_journey(env, policy, reset_seed, agent, deterministic, options)
     obs, info = env.reset(seed=int(reset_seed), options=options)
     u = env.unwrapped
     seed = info.get("scenario_seed", getattr(u, "scenario_seed", -1))
@@ -74,11 +157,7 @@ def run_episode(
     state = None
     start = np.ones((1,), dtype=bool)
     while not done:
-        if hasattr(policy, "action_masks_fn"):
-            action, state = policy.predict(obs, state=state, episode_start=start, deterministic=deterministic,
-                                           action_masks=u.action_masks())
-        else:
-            action, state = policy.predict(obs, state=state, episode_start=start, deterministic=deterministic)
+        action, state = _act(policy, obs, state, start, deterministic, u)
         start = np.zeros((1,), dtype=bool)
         obs, reward, terminated, truncated, info = env.step(action)
         done = terminated or truncated
@@ -111,8 +190,8 @@ class MaskedModel:
 def make_env(env_id: str = ENV_ID, **env_kwargs: Any) -> gym.Env:
     """``gym.make(env_id, **env_kwargs)``; a first positional argument that is not an env id is
     refused (``make_env(**kwargs)`` keeps meaning v0)."""
-    if env_id not in (ENV_ID, ENV_ID_V1):
-        raise ValueError(f"env_id={env_id!r} is not allowed; choose one of {ENV_ID!r}, {ENV_ID_V1!r}")
+    if env_id not in (ENV_ID, ENV_ID_V1, ENV_ID_V2):
+        raise ValueError(f"env_id={env_id!r} is not allowed; choose one of {ENV_ID!r}, {ENV_ID_V1!r}, {ENV_ID_V2!r}")
     return gym.make(env_id, **env_kwargs)
 
 
@@ -127,11 +206,11 @@ def evaluate(
 ) -> list[EpisodeRecord]:
     """Every (scenario seed, reset seed) episode of one agent; ``progress`` is a tqdm bar or None.
 
-    v1: one env over the pool ``scenario_seeds``, each episode pinned to its scenario; the same
+    v1 and v2: one env over the pool ``scenario_seeds``, each episode pinned to its scenario; the same
     (scenario, reset seed) gives every agent the same initial sampling set (paired comparisons).
     """
     out = []
-    if env_id == ENV_ID_V1:
+    if env_id in (ENV_ID_V1, ENV_ID_V2):
         env = make_env(env_id, **{**env_kwargs, "scenario_seeds": [int(s) for s in scenario_seeds]})
         policy = make_policy(env)
         for s in scenario_seeds:
