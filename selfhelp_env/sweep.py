@@ -5,6 +5,8 @@ trainings x training seeds.
     selfhelp sweep experiment --preset small --seeds 0-3 --variants all --out results/sweeps/exp-small
     selfhelp sweep train --algo ppo a2c maskable_ppo --seeds 0-4 --pool train \
         --timesteps ppo=17000 a2c=12000 maskable_ppo=3000 --out models/small
+    selfhelp sweep train --env v2 --seeds 0-4 --timesteps 20000 --eval-freq 1000 --eval-episodes 8 \
+        --out models/v2-small     # v2's algorithms: ppo, maskable_ppo, recurrent_ppo
 
 Every task is one call of the stage function that owns the work
 (:func:`selfhelp_env.scenario.build_scenarios`, :func:`selfhelp_env.experiment.reproduce.run_seed`,
@@ -36,8 +38,10 @@ from tqdm import tqdm
 
 from selfhelp_env import _config
 from selfhelp_env._io import write_json_atomic
-from selfhelp_env.agents._cli import add_env_arguments, env_from_args, parse_kv
-from selfhelp_env.agents.train import ALGOS, ENV_ID, check_hyperparams, train
+from selfhelp_env.agents._cli import (POOL_ENVS, add_env_arguments, env_from_args, env_id_from_args, parse_kv,
+                                      parse_timesteps)
+from selfhelp_env.agents.train import (ALGOS, ALGOS_V2, ALL_ALGOS, ENV_ID, ENV_ID_V2, check_hyperparams,
+                                       check_training_pool, train)
 from selfhelp_env.cache import as_cache
 from selfhelp_env.experiment import reproduce
 from selfhelp_env.scenario import ScenarioConfig, build_scenarios, resolve_seeds
@@ -279,7 +283,7 @@ def train_tasks(algos: Sequence[str], seeds: Any, env_kwargs: Mapping[str, Any],
     """One training task per (algorithm, training seed), the longest first; models go to ``models_dir``.
     ``timesteps``: one count for every algorithm or ``{algo: count}``."""
     for a in algos:
-        _config.check_choice("algo", a, ALGOS)
+        _config.check_choice("algo", a, ALL_ALGOS)
     steps = {a: _config.check_int(f"timesteps[{a}]", timesteps[a] if isinstance(timesteps, Mapping) else timesteps, 1)
              for a in algos}
     eval_freq = _config.check_int("eval_freq", eval_freq, 0)
@@ -323,8 +327,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--cache-dir", default=None)
     common(p)
     p = sub.add_parser("train", help="agent trainings x training seeds, one task per pair (models in <out>/models)")
-    add_env_arguments(p, pool="train")
-    p.add_argument("--algo", nargs="+", default=list(ALGOS), choices=ALGOS)
+    add_env_arguments(p, pool="train", envs=POOL_ENVS)
+    p.add_argument("--algo", nargs="+", default=None, choices=ALL_ALGOS,
+                   help=f"algorithms (default: v1 {' '.join(ALGOS)}; v2 {' '.join(ALGOS_V2)})")
     p.add_argument("--seeds", default="0-4", help="training seeds (default 0-4)")
     p.add_argument("--timesteps", nargs="+", default=["20000"], metavar="N|ALGO=N",
                    help="training steps: one count, or one per algorithm (ppo=17000 a2c=12000 ...)")
@@ -336,26 +341,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _timesteps(items: Sequence[str], algos: Sequence[str]) -> dict[str, int]:
     """``--timesteps``: ``["20000"]`` for every algorithm, or ``["ppo=17000", "a2c=12000", ...]``
-    naming each of ``--algo``."""
-    if len(items) == 1 and "=" not in items[0]:
-        try:
-            n = int(items[0])
-        except ValueError:
-            raise ValueError(f"--timesteps={items[0]!r} is not an integer (or give ALGO=N per algorithm)") from None
-        return {a: _config.check_int("--timesteps", n, 1) for a in algos}
-    out: dict[str, int] = {}
-    for it in items:
-        a, sep, n = it.partition("=")
-        if not sep or a not in algos:
-            raise ValueError(f"--timesteps {it!r}: give ALGO=N for each --algo ({', '.join(algos)})")
-        try:
-            out[a] = _config.check_int(f"--timesteps {a}", int(n), 1)
-        except ValueError as exc:
-            raise ValueError(f"--timesteps {it!r}: {exc}") from None
-    missing = [a for a in algos if a not in out]
-    if missing:
-        raise ValueError(f"--timesteps names no count for {', '.join(missing)}")
-    return out
+    naming each of ``--algo`` (:func:`selfhelp_env.agents._cli.parse_timesteps`)."""
+    return parse_timesteps(list(items), list(algos))
 
 
 def tasks_from_args(args: argparse.Namespace) -> tuple[list[Task], Path]:
@@ -371,6 +358,8 @@ def tasks_from_args(args: argparse.Namespace) -> tuple[list[Task], Path]:
     if args.num_cpus is not None and args.cpus_per_task > args.num_cpus:
         raise ValueError(f"--cpus-per-task={args.cpus_per_task} exceeds --num-cpus={args.num_cpus}; no task could start")
     if args.sweep_kind == "train":
+        v2 = env_id_from_args(args) == ENV_ID_V2
+        args.algo = list(args.algo or (ALGOS_V2 if v2 else ALGOS))
         steps = _timesteps(args.timesteps, args.algo)
         _config.check_int("--eval-freq", args.eval_freq, 0)
         _config.check_int("--eval-episodes", args.eval_episodes, 1)
@@ -379,6 +368,11 @@ def tasks_from_args(args: argparse.Namespace) -> tuple[list[Task], Path]:
         except ValueError as exc:
             raise ValueError(f"--seeds: {exc}") from None
         env_id, kw = env_from_args(args)
+        if v2:
+            try:
+                check_training_pool(kw["scenario_seeds"])
+            except ValueError as exc:
+                raise ValueError(f"--pool: {exc}") from None
         cache = kw.pop("cache_dir", None)
         cache = str(_config.check_cache_dir("--cache-dir", cache).resolve())
         hp = parse_kv(args.hp)

@@ -15,9 +15,12 @@ from selfhelp_env import _config
 from selfhelp_env.envs import EARLIER_WORLD, get_backend
 from selfhelp_env.envs.sampling_set_v0 import REWARDS as V0_REWARDS
 from selfhelp_env.envs.sampling_set_v1 import REWARDS, SamplingSetV1Env
+from selfhelp_env.envs.sampling_set_v2 import SamplingSetV2Env
 from selfhelp_env.scenario import resolve_seeds
 
-ENV_IDS = {"v0": "SelfHelp/SamplingSet-v0", "v1": "SelfHelp/SamplingSet-v1"}
+ENV_IDS = {"v0": "SelfHelp/SamplingSet-v0", "v1": "SelfHelp/SamplingSet-v1", "v2": "SelfHelp/SamplingSet-v2"}
+#: the ``--env`` choices of the commands that train and compare over a pool (v0 is refused there)
+POOL_ENVS = ("v0", "v1", "v2")
 
 
 def _budget(text: str) -> int | str | None:
@@ -31,11 +34,13 @@ def _budget(text: str) -> int | str | None:
         raise argparse.ArgumentTypeError(f"--budget={text!r}: give an integer >= 1, 'none' or 'preset'") from None
 
 
-def add_env_arguments(parser: argparse.ArgumentParser, preset: str = "small", pool: str | None = None) -> None:
+def add_env_arguments(parser: argparse.ArgumentParser, preset: str = "small", pool: str | None = None,
+                      envs: tuple[str, ...] = ("v0", "v1")) -> None:
     """The environment options of the agent commands (``None`` = the env's own default); with
-    ``pool``, also ``--pool``, the scenario seeds the v1 env draws from (default ``pool``)."""
+    ``pool``, also ``--pool``, the scenario seeds the v1 env draws from (default ``pool``);
+    ``envs``: the ``--env`` choices."""
     g = parser.add_argument_group("environment")
-    g.add_argument("--env", default="v1", choices=tuple(ENV_IDS), help="SamplingSet version (default v1)")
+    g.add_argument("--env", default="v1", choices=envs, help="SamplingSet version (default v1)")
     g.add_argument("--preset", default=preset, choices=_config.PRESET_NAMES)
     g.add_argument("--action-mode", default="counts", choices=("counts", "select"))
     g.add_argument("--reward", default=None, choices=REWARDS,
@@ -44,7 +49,8 @@ def add_env_arguments(parser: argparse.ArgumentParser, preset: str = "small", po
                    help="reward cost per image added (default: v1 0.02 / budget, v0 0)")
     g.add_argument("--budget", type=_budget, default="preset",
                    help="maximum sampling-set size: an integer, 'none' or 'preset' (default: v1's preset budget; v0 none)")
-    g.add_argument("--n-cycles", type=int, default=None, help="cycles per episode (default: the preset's)")
+    g.add_argument("--n-cycles", type=int, default=None,
+                   help="cycles per episode (default: the preset's; v2: its n_steps, sections driven per episode)")
     g.add_argument("--source", default="scenario", choices=("scenario", "synthetic"),
                    help="'scenario' (simulated worlds, cached) or 'synthetic' arrays (smoke runs)")
     g.add_argument("--cache-dir", default=None, help="artefact cache (default: $SELFHELP_CACHE or the user cache)")
@@ -59,6 +65,8 @@ def env_id_from_args(args: argparse.Namespace) -> str:
 
 def env_kwargs_from_args(args: argparse.Namespace) -> dict[str, Any]:
     """Keyword arguments of the env (those left at ``None`` take the env's default)."""
+    if env_id_from_args(args) == ENV_IDS["v2"]:
+        return _v2_kwargs(args)
     v1 = env_id_from_args(args).endswith("-v1")
     kw: dict[str, Any] = dict(preset=args.preset, action_mode=args.action_mode, source=args.source,
                               cache_dir=args.cache_dir)
@@ -79,12 +87,30 @@ def env_kwargs_from_args(args: argparse.Namespace) -> dict[str, Any]:
     return kw
 
 
+def _v2_kwargs(args: argparse.Namespace) -> dict[str, Any]:
+    """SamplingSet-v2's keyword arguments: only the options given (every other one at the env's
+    default); ``--n-cycles`` is its ``n_steps``; it always has a budget (``--budget none`` is refused)."""
+    kw: dict[str, Any] = dict(preset=args.preset, action_mode=args.action_mode, source=args.source,
+                              cache_dir=args.cache_dir)
+    if args.budget is None:
+        raise ValueError("--budget=none: SamplingSet-v2 always has an on-board budget; give an integer or 'preset'")
+    if args.budget != "preset":
+        kw["budget"] = args.budget
+    for name, value in (("reward", args.reward), ("sample_cost", args.sample_cost), ("n_steps", args.n_cycles)):
+        if value is not None:
+            kw[name] = value
+    return kw
+
+
 def check_env_args(args: argparse.Namespace) -> dict[str, Any]:
     """Validate the environment options and ``--cache-dir`` before any work (v1's argument rules,
-    which v0 shares). Returns the env's resolved sizes (see ``SamplingSetV1Env.check_arguments``)."""
+    which v0 shares; v2's own). Returns the env's resolved sizes (see ``SamplingSetV1Env.check_arguments``
+    and ``SamplingSetV2Env.check_arguments``)."""
     kw = env_kwargs_from_args(args)
     if args.source == "scenario":
         _config.check_cache_dir("--cache-dir", args.cache_dir)
+    if env_id_from_args(args) == ENV_IDS["v2"]:
+        return SamplingSetV2Env.check_arguments(**{**kw, "scenario_seeds": [0]})
     if not env_id_from_args(args).endswith("-v1"):
         _config.check_choice("--reward", kw["reward"], V0_REWARDS)
     return SamplingSetV1Env.check_arguments(**{**kw, "scenario_seeds": [0]})
@@ -92,10 +118,11 @@ def check_env_args(args: argparse.Namespace) -> dict[str, Any]:
 
 def env_from_args(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
     """``(env_id, env kwargs)`` of options built with ``add_env_arguments(..., pool=...)``,
-    validated before any work (v1 only: the agents train and are compared over a scenario pool)."""
+    validated before any work (v1 or v2: the agents train and are compared over a pool)."""
     env_id = env_id_from_args(args)
-    if env_id != ENV_IDS["v1"]:
-        raise ValueError(f"--env={args.env!r} is not allowed here; training and comparison use the v1 pool env (--env v1)")
+    if env_id not in (ENV_IDS["v1"], ENV_IDS["v2"]):
+        raise ValueError(f"--env={args.env!r} is not allowed here; training and comparison use a pool env "
+                         "(--env v1 or v2)")
     try:
         seeds = resolve_seeds(args.pool)
     except ValueError as exc:
@@ -149,6 +176,30 @@ def parse_kv(items: list[str], arg: str = "--hp") -> dict[str, Any]:
                 continue
         else:
             out[k] = {"none": None, "true": True, "false": False}.get(v.lower(), v)
+    return out
+
+
+def parse_timesteps(items: list[str], algos: list[str], arg: str = "--timesteps") -> dict[str, int]:
+    """``["20000"]`` (every algorithm) or ``["ppo=17000", "a2c=12000", ...]`` (one per algorithm of
+    ``algos``) -> ``{algo: steps}``."""
+    if len(items) == 1 and "=" not in items[0]:
+        try:
+            n = int(items[0])
+        except ValueError:
+            raise ValueError(f"{arg}={items[0]!r} is not an integer (or give ALGO=N per algorithm)") from None
+        return {a: _config.check_int(arg, n, 1) for a in algos}
+    out: dict[str, int] = {}
+    for it in items:
+        a, sep, n = it.partition("=")
+        if not sep or a not in algos:
+            raise ValueError(f"{arg} {it!r}: give ALGO=N for each --algo ({', '.join(algos)})")
+        try:
+            out[a] = _config.check_int(f"{arg} {a}", int(n), 1)
+        except ValueError as exc:
+            raise ValueError(f"{arg} {it!r}: {exc}") from None
+    missing = [a for a in algos if a not in out]
+    if missing:
+        raise ValueError(f"{arg} names no count for {', '.join(missing)}")
     return out
 
 

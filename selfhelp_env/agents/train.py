@@ -1,6 +1,8 @@
-"""Train stable-baselines3 agents (PPO, A2C; sb3-contrib MaskablePPO) on ``SelfHelp/SamplingSet-v1``.
+"""Train stable-baselines3 agents (PPO, A2C; sb3-contrib MaskablePPO, RecurrentPPO) on
+``SelfHelp/SamplingSet-v1`` or ``-v2``.
 
     python -m agents.train --algo ppo a2c maskable_ppo --seeds 0-4 --preset small --timesteps 20000 --out models/small
+    python -m agents.train --env v2 --algo ppo maskable_ppo recurrent_ppo --seeds 0-4 --preset small --timesteps 20000 --out models/v2
 
 Each run writes ``<out>/<algo>_<mode>_s<seed>.zip`` (the SB3 model) and, beside it,
 ``<algo>_<mode>_s<seed>.json``: the algorithm, its hyper-parameters, the environment id and
@@ -9,11 +11,14 @@ package version and git commit, the learning curve and the training episode retu
 :mod:`selfhelp_env.agents.compare` reads them back. TensorBoard logs go to ``<out>/tb`` through
 SB3's own ``tensorboard_log`` (``tensorboard --logdir <out>/tb``).
 
-Every PPO/A2C agent acts in ``counts`` mode (how many of the most novel candidates to query, how
-many samples each); MaskablePPO acts in ``select`` mode (which candidates, with the env's action
-masks). The learning curve is SB3's ``EvalCallback`` (``MaskableEvalCallback`` for MaskablePPO)
-on the *training* pool, re-seeded before every evaluation so that every point scores the same
-episodes; :func:`plateau_step` reads the step count off it.
+Every PPO/A2C/RecurrentPPO agent acts in ``counts`` mode (how many of the most novel candidates to
+query, how many samples each); MaskablePPO acts in ``select`` mode (which candidates, with the env's
+action masks). RecurrentPPO uses sb3-contrib's ``MultiInputLstmPolicy`` (an LSTM over the Dict
+observation), the others ``MultiInputPolicy``. On v2 the env runs at its defaults unless told
+otherwise, and the training pool must hold training journeys only (``SPLITS["train"]``). The
+learning curve is SB3's ``EvalCallback`` (``MaskableEvalCallback`` for MaskablePPO) on the
+*training* pool, re-seeded before every evaluation so that every point scores the same episodes;
+:func:`plateau_step` reads the step count off it.
 
 Training environments run in-process (``DummyVecEnv``) by default; ``--vec subproc`` starts
 ``SubprocVecEnv`` workers with ``spawn`` (never ``fork``: a process that made a GL context hangs
@@ -40,15 +45,24 @@ from tqdm import tqdm
 import selfhelp_env
 from selfhelp_env import _config
 from selfhelp_env._io import write_json_atomic
-from selfhelp_env.agents._cli import add_env_arguments, env_from_args, parse_kv, script_main
+from selfhelp_env.agents._cli import POOL_ENVS, add_env_arguments, env_from_args, parse_kv, script_main
 from selfhelp_env.scenario import resolve_seeds
 
 log = logging.getLogger(__name__)
 
 ENV_ID = "SelfHelp/SamplingSet-v1"
+ENV_ID_V2 = "SelfHelp/SamplingSet-v2"
+#: v1's algorithms (the default of its commands)
 ALGOS = ("ppo", "a2c", "maskable_ppo")
+#: v2's algorithms (the default of its commands)
+ALGOS_V2 = ("ppo", "maskable_ppo", "recurrent_ppo")
+#: every algorithm :func:`train` knows
+ALL_ALGOS = ("ppo", "a2c", "maskable_ppo", "recurrent_ppo")
 #: the action mode each algorithm trains in
-MODES = {"ppo": "counts", "a2c": "counts", "maskable_ppo": "select"}
+MODES = {"ppo": "counts", "a2c": "counts", "maskable_ppo": "select", "recurrent_ppo": "counts"}
+#: the policy class of each algorithm
+POLICIES = {"ppo": "MultiInputPolicy", "a2c": "MultiInputPolicy", "maskable_ppo": "MultiInputPolicy",
+            "recurrent_ppo": "MultiInputLstmPolicy"}
 
 # Defaults for short episodes (n_cycles steps). No entropy bonus and a larger learning rate than
 # SB3's defaults: with ent_coef=0.01 / lr=3e-4 PPO stayed near its uniform initial policy for 20k
@@ -57,6 +71,8 @@ HYPERPARAMS: dict[str, dict[str, Any]] = {
     "ppo": dict(n_steps=128, batch_size=64, n_epochs=10, gamma=0.99, gae_lambda=0.95, ent_coef=0.0, learning_rate=1e-3),
     "maskable_ppo": dict(n_steps=128, batch_size=64, n_epochs=10, gamma=0.99, gae_lambda=0.95, ent_coef=0.0, learning_rate=1e-3),
     "a2c": dict(n_steps=10, gamma=0.99, ent_coef=0.0, learning_rate=1e-3),
+    # PPO's settings, with sb3-contrib's default LSTM (one layer of 256 units, separate actor and critic LSTMs)
+    "recurrent_ppo": dict(n_steps=128, batch_size=64, n_epochs=10, gamma=0.99, gae_lambda=0.95, ent_coef=0.0, learning_rate=1e-3),
 }
 
 #: reset seeds of the learning-curve episodes (disjoint from compare's evaluation reset seeds 0..E-1)
@@ -69,11 +85,13 @@ def model_stem(algo: str, seed: int) -> str:
 
 
 def _algo_class(algo: str):
-    _config.check_choice("algo", algo, ALGOS)
+    _config.check_choice("algo", algo, ALL_ALGOS)
     if algo == "ppo":
         from stable_baselines3 import PPO as cls
     elif algo == "a2c":
         from stable_baselines3 import A2C as cls
+    elif algo == "recurrent_ppo":
+        from sb3_contrib import RecurrentPPO as cls
     else:
         from sb3_contrib import MaskablePPO as cls
     return cls
@@ -217,21 +235,23 @@ def train(
     """Train ``algo`` (in its :data:`MODES` action mode) for ``timesteps`` env steps with
     training seed ``seed`` (the learner's and the env resets').
 
-    ``env_kwargs`` are the env's arguments (for v1 its training pool ``scenario_seeds``);
-    ``action_mode`` is set from the algorithm. With ``out``, saves ``<out>/<stem>.zip`` and
-    ``<stem>.json`` (:func:`model_stem`) and TensorBoard logs under ``<out>/tb``.
+    ``env_kwargs`` are the env's arguments (for v1 and v2 its training pool ``scenario_seeds``; on
+    v2 training journeys only); ``action_mode`` is set from the algorithm. With ``out``, saves
+    ``<out>/<stem>.zip`` and ``<stem>.json`` (:func:`model_stem`) and TensorBoard logs under ``<out>/tb``.
     ``eval_freq > 0`` records a learning curve every ``eval_freq`` steps: the mean raw return of
     ``eval_episodes`` deterministic episodes on the same env arguments (the training pool).
     """
-    import torch
-
+    if env_id == ENV_ID_V2:
+        check_training_pool(_pool(env_kwargs))
     cls = _algo_class(algo)
     timesteps = _config.check_int("timesteps", timesteps, 1)
     seed = _config.check_int("seed", seed, 0)
     eval_freq = _config.check_int("eval_freq", eval_freq, 0)
     eval_episodes = _config.check_int("eval_episodes", eval_episodes, 1)
-    torch.set_num_threads(_config.check_int("torch_threads", torch_threads, 1))
     env_kwargs = {**env_kwargs, "action_mode": MODES[algo]}
+    import torch
+
+    torch.set_num_threads(_config.check_int("torch_threads", torch_threads, 1))
     hp = {**HYPERPARAMS[algo], **check_hyperparams(algo, dict(hyperparams or {}))}
     stem = model_stem(algo, seed)
     out = None if out is None else Path(out)
@@ -247,7 +267,7 @@ def train(
                                 training=False)
     tmp = tempfile.TemporaryDirectory(prefix="selfhelp-eval-")  # EvalCallback records only with a log_path
     try:
-        model = cls("MultiInputPolicy", venv, seed=seed, device="cpu", verbose=0,
+        model = cls(POLICIES[algo], venv, seed=seed, device="cpu", verbose=0,
                     tensorboard_log=None if tb_dir is None else str(tb_dir), **hp)
         cb, ev = _callbacks(algo, eval_env, max(1, eval_freq // n_envs) if eval_freq else 0, eval_episodes,
                             Path(tmp.name), timesteps if progress else None, f"train {stem}")
@@ -268,7 +288,8 @@ def train(
                  "mean_return": [float(np.mean(r)) for r in ev.evaluations_results]}
     meta = {
         "algo": algo, "action_mode": MODES[algo], "env_id": env_id, "env_kwargs": env_kwargs,
-        "env_resolved": resolved, "pool": _pool(env_kwargs), "seed": seed, "timesteps": int(model.num_timesteps), "n_envs": n_envs,
+        "env_resolved": resolved, "pool": _pool(env_kwargs), "seed": seed, "timesteps": int(model.num_timesteps),
+        "timesteps_requested": timesteps, "n_envs": n_envs,
         "hyperparams": hp, "norm_reward": bool(norm_reward), "wall_s": round(wall, 2),
         "package_version": selfhelp_env.__version__, "git_commit": git_commit(),
         "eval": {"freq": eval_freq, "episodes": eval_episodes, "reset_seed": EVAL_RESET_SEED, **curve},
@@ -284,22 +305,40 @@ def train(
 
 #: env attributes that defaults resolve (a changed default must not pass silently between training and comparison)
 RESOLVED = ("budget", "sample_cost", "reward_name", "n_cycles", "max_queries", "max_samples")
+#: the same for SamplingSet-v2
+RESOLVED_V2 = ("budget", "warm_start", "sample_cost", "reward_name", "n_steps", "k_novel", "n_samples", "n_candidates",
+               "n_drop_slots", "max_samples", "temperature", "length_scaled", "tau_factors", "n_repository", "n_topics")
+
+
+def check_training_pool(seeds: Any) -> tuple[int, ...]:
+    """Refuse journeys outside the training split (v2 agents train on training journeys only)."""
+    from selfhelp_env.scenario import SPLITS
+
+    seeds = resolve_seeds(seeds, "scenario_seeds")
+    leaked = sorted(set(seeds) - set(SPLITS["train"]))
+    if leaked:
+        raise ValueError(f"the training pool holds journeys {leaked} outside the training split "
+                         f"{SPLITS['train'][0]}-{SPLITS['train'][-1]}; agents train on training journeys only")
+    return seeds
 
 
 def resolved_setting(env) -> dict[str, Any]:
-    """The env's values of :data:`RESOLVED` (those it has), as plain Python numbers/strings."""
+    """The env's values of :data:`RESOLVED` (:data:`RESOLVED_V2` on v2; those it has), as plain
+    Python numbers, strings and lists."""
     u = env.unwrapped
+    names = RESOLVED_V2 if type(u).__name__ == "SamplingSetV2Env" else RESOLVED
     out = {k: (getattr(u, k).item() if hasattr(getattr(u, k), "item") else getattr(u, k))
-           for k in RESOLVED if hasattr(u, k)}
+           for k in names if hasattr(u, k)}
+    out = {k: list(v) if isinstance(v, tuple) else v for k, v in out.items()}
     cfg = getattr(u, "evolution_config", None)  # the retrieval exponent comes from the preset (calibrated)
-    for k in ("temperature", "length_scaled", "removal"):
+    for k in ("temperature", "length_scaled", "removal") + (("removal_memory",) if names is RESOLVED_V2 else ()):
         if cfg is not None and hasattr(cfg, k):
             out[k] = getattr(cfg, k)
     return out
 
 
 def _pool(env_kwargs: dict[str, Any]) -> list[int]:
-    """The scenario seeds the env draws from (v1 ``scenario_seeds``; v0 ``scenario_seed``)."""
+    """The scenario seeds the env draws from (v1 and v2 ``scenario_seeds``; v0 ``scenario_seed``)."""
     if "scenario_seeds" in env_kwargs:
         return list(resolve_seeds(env_kwargs["scenario_seeds"]))
     return [int(env_kwargs.get("scenario_seed", 0))]
@@ -340,10 +379,10 @@ def plateau_step(timesteps: Any, returns: Any, window: int = 5, frac: float = 0.
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    add_env_arguments(parser, pool="train")
-    parser.add_argument("--algo", nargs="+", default=["ppo"], choices=ALGOS)
+    add_env_arguments(parser, pool="train", envs=POOL_ENVS)
+    parser.add_argument("--algo", nargs="+", default=["ppo"], choices=ALL_ALGOS)
     parser.add_argument("--seeds", default="0", help="training seeds: 'A-B', '0,3,5' or an int (default 0); "
-                        "--action-mode is set by the algorithm (ppo, a2c: counts; maskable_ppo: select)")
+                        "--action-mode is set by the algorithm (ppo, a2c, recurrent_ppo: counts; maskable_ppo: select)")
     parser.add_argument("--timesteps", type=int, default=20000)
     parser.add_argument("--eval-freq", type=int, default=0, help="learning-curve evaluation every N steps (0: none)")
     parser.add_argument("--eval-episodes", type=int, default=16)
@@ -360,6 +399,11 @@ def run(args: argparse.Namespace) -> int:
         seeds = resolve_seeds(args.seeds)
     except ValueError as exc:
         raise ValueError(f"--seeds: {exc}") from None
+    if env_id == ENV_ID_V2:
+        try:
+            check_training_pool(kw["scenario_seeds"])
+        except ValueError as exc:
+            raise ValueError(f"--pool: {exc}") from None
     _config.check_int("--timesteps", args.timesteps, 1)
     _config.check_int("--eval-freq", args.eval_freq, 0)
     _config.check_int("--eval-episodes", args.eval_episodes, 1)
