@@ -7,12 +7,18 @@ reads every ``<algo>_<mode>_s<seed>.json`` written by :mod:`selfhelp_env.agents.
 mean return of the evaluation episodes, its trailing mean and the plateau step of
 :func:`~selfhelp_env.agents.train.plateau_step`) and ``<out>.png`` (the curves, the plateau steps
 marked).
+
+The step count of an algorithm is read off its pilot curves by one rule (:func:`step_counts`, fixed
+before any v2 curve was seen; v1's counts were made by hand the same way): the latest plateau step
+of the algorithm's pilot runs, times :data:`STEP_FACTOR`, rounded up to a multiple of
+:data:`STEP_MULTIPLE`. The summary holds them as ``step_counts``.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 from typing import Any
@@ -20,11 +26,34 @@ from typing import Any
 import numpy as np
 
 from selfhelp_env import _config
+from selfhelp_env._io import write_json_atomic
 from selfhelp_env.agents._cli import script_main
 from selfhelp_env.agents.train import plateau_step, smooth
 
 WINDOW = 5
 FRAC = 0.9
+#: step count = the latest pilot plateau x STEP_FACTOR, rounded up to a multiple of STEP_MULTIPLE
+STEP_FACTOR = 1.25
+STEP_MULTIPLE = 1000
+
+
+def step_counts(summary: dict[str, Any], factor: float = STEP_FACTOR, multiple: int = STEP_MULTIPLE) -> dict[str, int]:
+    """``{algo: training steps}`` from the pilot curves of :func:`summarise`: the latest plateau step
+    over the algorithm's models, times ``factor``, rounded up to a multiple of ``multiple`` (at
+    least one multiple)."""
+    factor = _config.check_float("factor", factor, 1.0)
+    multiple = _config.check_int("multiple", multiple, 1)
+    latest: dict[str, int] = {}
+    for m in summary["models"].values():
+        if m["plateau_step"] is not None:
+            latest[m["algo"]] = max(latest.get(m["algo"], 0), int(m["plateau_step"]))
+    return {a: max(multiple, multiple * math.ceil(p * factor / multiple - 1e-9)) for a, p in sorted(latest.items())}
+
+
+def step_rule(factor: float = STEP_FACTOR, multiple: int = STEP_MULTIPLE) -> str:
+    """:func:`step_counts`' rule in words (stored beside the counts)."""
+    return (f"the latest plateau step of the algorithm's pilot runs x {factor:g}, rounded up to a multiple of "
+            f"{multiple} steps")
 
 
 def summarise(models_dir: str | Path) -> dict[str, Any]:
@@ -45,8 +74,10 @@ def summarise(models_dir: str | Path) -> dict[str, Any]:
         }
     if not out:
         raise ValueError(f"no learning curve in {str(models_dir)!r} (train with --eval-freq > 0)")
-    return {"criterion": f"first evaluation where the trailing mean over {WINDOW} evaluations has covered "
-                         f"{FRAC:.0%} of its rise from the first evaluation to its maximum", "models": out}
+    summary = {"criterion": f"first evaluation where the trailing mean over {WINDOW} evaluations has covered "
+                            f"{FRAC:.0%} of its rise from the first evaluation to its maximum", "models": out}
+    summary["step_counts"], summary["step_rule"] = step_counts(summary), step_rule()
+    return summary
 
 
 def plot(summary: dict[str, Any], path: Path) -> None:
@@ -86,12 +117,13 @@ def run(args: argparse.Namespace) -> int:
     if args.note:
         summary["note"] = args.note
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(summary, indent=2) + "\n")
+    write_json_atomic(out, summary)
     plot(summary, out.with_suffix(".png"))
     for name, m in summary["models"].items():
         best = int(np.argmax(m["smoothed"]))
         print(f"{name}: plateau at {m['plateau_step']} steps (smoothed return {m['smoothed'][0]:.4f} -> max "
               f"{m['smoothed'][best]:.4f} at {m['timesteps'][best]}); {m['steps_per_s']} steps/s")
+    print(f"step counts ({summary['step_rule']}): {summary['step_counts']}")
     print(f"wrote {out} and {out.with_suffix('.png')}")
     return 0
 

@@ -13,8 +13,9 @@ from selfhelp_env.agents.scores import AGGREGATES, seeded
 
 
 def plot_all(scores: Mapping[str, np.ndarray], summary: Mapping[str, Mapping[str, float]], out: Path,
-             paper: str = "paper") -> list[Path]:
-    """``intervals.png``, ``profiles.png`` and ``improvement.png`` under ``out``."""
+             paper: str = "paper", one: str = "oracle") -> list[Path]:
+    """``intervals.png``, ``profiles.png`` and ``improvement.png`` under ``out`` (``one``: the agent
+    that scores 1, named in the axis labels)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -30,7 +31,7 @@ def plot_all(scores: Mapping[str, np.ndarray], summary: Mapping[str, Mapping[str
     paths = []
     fig, _ = plot_utils.plot_interval_estimates(point, ci, metric_names=["Median", "IQM", "Mean", "Optimality gap"],
                                                 algorithms=names, colors=colors,
-                                                xlabel="normalised return (0 = random, 1 = oracle)")
+                                                xlabel=f"normalised return (0 = random, 1 = {one})")
     paths.append(out / "intervals.png")
     fig.savefig(paths[-1], dpi=110, bbox_inches="tight")
     plt.close(fig)
@@ -41,7 +42,7 @@ def plot_all(scores: Mapping[str, np.ndarray], summary: Mapping[str, Mapping[str
         prof, prof_ci = rly.create_performance_profile(dict(scores), tau, reps=200)
     fig, ax = plt.subplots(figsize=(7, 4.5))
     plot_utils.plot_performance_profiles(prof, tau, performance_profile_cis=prof_ci, colors=colors, ax=ax,
-                                         xlabel=r"normalised return $\tau$ (0 = random, 1 = oracle)")
+                                         xlabel=rf"normalised return $\tau$ (0 = random, 1 = {one})")
     ax.legend([plt.Line2D([0], [0], color=colors[n], lw=2) for n in names], names, fontsize=8, loc="upper right")
     paths.append(out / "profiles.png")
     fig.savefig(paths[-1], dpi=110, bbox_inches="tight")

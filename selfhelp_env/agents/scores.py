@@ -10,13 +10,15 @@ functions, ``(runs, tasks)`` score matrices in, numbers out.
   the paper policy and the best constant (rliable's independent stratified bootstrap of the runs
   of both agents).
 - :func:`probability_of_improvement`: rliable's statistic, vectorised.
+- :func:`mean_interval`: the mean of a ``(runs, tasks)`` matrix (raw returns, paired differences)
+  with the same stratified bootstrap's 95 % interval.
 """
 
 from __future__ import annotations
 
 import contextlib
 import warnings
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
@@ -80,17 +82,41 @@ def probability_of_improvement(scores_x: np.ndarray, scores_y: np.ndarray) -> fl
     return float(((x > y).mean(axis=(0, 1)) + 0.5 * (x == y).mean(axis=(0, 1))).mean())
 
 
-def rliable_summary(scores: Mapping[str, np.ndarray], paper: str = "paper", constant: str | None = "constant",
-                    reps: int = 2000, seed: int = 0) -> dict[str, dict[str, float]]:
-    """IQM / mean / median / optimality gap with 95 % intervals, and the probabilities of
-    improvement over ``paper`` and ``constant``, per agent (see the module docstring)."""
-    from rliable import library as rly  # an optional dependency (the rl extra)
-
-    reps = _config.check_int("reps", reps, 100)
+def _check_matrices(scores: Mapping[str, np.ndarray]) -> None:
     for n, v in scores.items():
         v = np.asarray(v)
         if v.ndim != 2 or v.size == 0 or not np.isfinite(v).all():
             raise ValueError(f"scores[{n!r}] must be a finite (runs, tasks) matrix, got shape {v.shape}")
+
+
+def mean_interval(values: Mapping[str, np.ndarray], reps: int = 2000, seed: int = 0
+                  ) -> dict[str, dict[str, float]]:
+    """``{name: {mean, ci_low, ci_high}}`` of each ``(runs, tasks)`` matrix: its mean and the 95 %
+    interval of rliable's stratified bootstrap over runs within tasks and over tasks
+    (``task_bootstrap=True``, as the aggregates of :func:`rliable_summary`)."""
+    from rliable import library as rly  # an optional dependency (the rl extra)
+
+    reps = _config.check_int("reps", reps, 100)
+    _check_matrices(values)
+    with seeded(seed) as rs:
+        point, ci = rly.get_interval_estimates({n: np.asarray(v, dtype=float) for n, v in values.items()},
+                                               lambda x: np.array([np.mean(x)]), reps=reps, task_bootstrap=True,
+                                               random_state=rs)
+    return {n: {"mean": float(np.ravel(point[n])[0]), "ci_low": float(np.ravel(ci[n])[0]),
+                "ci_high": float(np.ravel(ci[n])[1])} for n in values}
+
+
+def rliable_summary(scores: Mapping[str, np.ndarray], paper: str = "paper", constant: str | None = "constant",
+                    reps: int = 2000, seed: int = 0, versus: Sequence[str] | None = None) -> dict[str, dict[str, float]]:
+    """IQM / mean / median / optimality gap with 95 % intervals, and the probabilities of
+    improvement over ``paper`` and ``constant``, per agent (see the module docstring).
+
+    ``versus`` (optional): the agents to report ``prob_improvement_vs_<name>`` against, in place of
+    ``paper`` and ``constant``; every other agent gets one such key (and its interval) per name."""
+    from rliable import library as rly  # an optional dependency (the rl extra)
+
+    reps = _config.check_int("reps", reps, 100)
+    _check_matrices(scores)
     with seeded(seed) as rs:
         point, ci = rly.get_interval_estimates(dict(scores), _aggregate, reps=reps, task_bootstrap=True,
                                                random_state=rs)
@@ -100,7 +126,9 @@ def rliable_summary(scores: Mapping[str, np.ndarray], paper: str = "paper", cons
         for i, key in enumerate(AGGREGATES):
             d[key], d[f"{key}_ci_low"], d[f"{key}_ci_high"] = float(point[n][i]), float(ci[n][0, i]), float(ci[n][1, i])
         out[n] = d
-    for ref, key in ((paper, "prob_improvement_vs_paper"), (constant, "prob_improvement_vs_constant")):
+    refs = ((paper, "prob_improvement_vs_paper"), (constant, "prob_improvement_vs_constant")) if versus is None else \
+        tuple((ref, f"prob_improvement_vs_{ref}") for ref in versus)
+    for ref, key in refs:
         if ref is None or ref not in scores:
             continue
         pairs = {n: (np.asarray(scores[n]), np.asarray(scores[ref])) for n in scores if n != ref}
