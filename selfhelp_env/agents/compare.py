@@ -27,6 +27,15 @@ Writes ``compare.json`` (per agent ``iqm``, ``iqm_ci_low``, ``iqm_ci_high``, ``m
 the plots ``intervals.png`` (rliable's interval estimates), ``profiles.png`` (performance
 profiles), ``improvement.png`` (probabilities of improvement) and ``behaviour.png`` (queries and
 samples per cycle against the novelty of the section).
+
+``--env v2`` compares on ``SelfHelp/SamplingSet-v2`` at the env's defaults, on the held-out splits
+``--splits`` (default ``heldout unseen``), with v2's references (``paper``, ``random``,
+``best_constant``, ``best_schedule``, ``heuristic`` and the privileged ``reference``; the tuned
+ones from ``--constant``/``--schedule`` files or tuned on ``--train-pool`` first), normalised
+0 = random, 1 = reference: :mod:`selfhelp_env.agents.compare_v2` (its docstring lists what
+``compare.json`` holds)::
+
+    selfhelp compare --env v2 --preset small --models models/v2 --episodes 5 --workers 2 --out results/agents/compare_v2_small
 """
 
 from __future__ import annotations
@@ -42,7 +51,7 @@ from tqdm import tqdm
 from selfhelp_env import _config
 from selfhelp_env._io import write_json_atomic, write_text_atomic
 from selfhelp_env.agents import policies
-from selfhelp_env.agents._cli import add_env_arguments, env_from_args, script_main
+from selfhelp_env.agents._cli import POOL_ENVS, add_env_arguments, env_from_args, script_main
 from selfhelp_env.agents.evaluation import REFERENCES, behaviour, evaluate_runs, learnt_runs, reference_runs
 from selfhelp_env.agents.plots import plot_all, plot_behaviour
 from selfhelp_env.agents.scores import normalise, rliable_summary
@@ -70,7 +79,7 @@ def markdown(summary: Mapping[str, Mapping[str, Any]], beh: Mapping[str, Mapping
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    add_env_arguments(parser, pool="heldout")
+    add_env_arguments(parser, pool="heldout", envs=POOL_ENVS)
     parser.add_argument("--train-pool", default="train",
                         help="scenario seeds the constant is tuned on and models must come from (default train)")
     parser.add_argument("--models", default=None, help="directory of models saved by selfhelp_env.agents.train")
@@ -79,14 +88,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--constant", default=None,
                         help="the best constant's JSON (policies.save_constant); default: tune it on --train-pool "
                              "and save <out>/constant.json")
-    parser.add_argument("--episodes", type=int, default=2, help="episodes per held-out scenario (reset seeds 0..E-1)")
+    parser.add_argument("--episodes", type=int, default=None,
+                        help="episodes per held-out scenario (reset seeds 0..E-1; default v1 2, v2 5)")
     parser.add_argument("--random-runs", type=int, default=5, help="runs (policy seeds) of the random agent")
     parser.add_argument("--reps", type=int, default=2000, help="bootstrap replications")
     parser.add_argument("--seed", type=int, default=0, help="seed of the bootstrap")
     parser.add_argument("--out", default="results/agents/compare", help="directory for compare.json/.md and the plots")
+    add_v2_arguments(parser)
 
 
 def run(args: argparse.Namespace) -> int:
+    if getattr(args, "env", "v1") == "v2":
+        return run_v2(args)
     # cheap checks first (no env import), then the env's own
     pools = {}
     for flag, spec in (("--pool", args.pool), ("--train-pool", args.train_pool)):
@@ -98,7 +111,7 @@ def run(args: argparse.Namespace) -> int:
     overlap = sorted(set(heldout) & set(train_pool))
     if overlap:
         raise ValueError(f"--pool and --train-pool overlap ({overlap}); held-out scenarios must be unseen")
-    episodes = _config.check_int("--episodes", args.episodes, 1)
+    episodes = _config.check_int("--episodes", 2 if args.episodes is None else args.episodes, 1)
     n_random = _config.check_int("--random-runs", args.random_runs, 1)
     _config.check_int("--reps", args.reps, 100)
     _config.check_int("--seed", args.seed, 0)
@@ -174,6 +187,85 @@ def run(args: argparse.Namespace) -> int:
     plot_behaviour(records, out / "behaviour.png")
     print(md)
     print("wrote " + ", ".join(str(p) for p in [out / "compare.json", out / "compare.md", *paths, out / "behaviour.png"]))
+    return 0
+
+
+# ----------------------------------------------------------------------------------------------
+# --env v2 (selfhelp_env.agents.compare_v2)
+
+
+def add_v2_arguments(parser: argparse.ArgumentParser) -> None:
+    g = parser.add_argument_group("--env v2")
+    g.add_argument("--splits", nargs="+", default=None, metavar="SPLIT[=SEEDS]",
+                   help="held-out splits, each reported on its own (default: heldout unseen); NAME=SEEDS takes some "
+                        "seeds of a split, e.g. heldout=1000-1009")
+    g.add_argument("--schedule", default=None,
+                   help="the best schedule's JSON (references.Tuned); default: tune it on --train-pool and save "
+                        "<out>/best_schedule.json (--constant likewise: <out>/best_constant.json)")
+    g.add_argument("--work", default=None,
+                   help="folder of finished episodes, read back by a restart (default <out>/episodes)")
+    g.add_argument("--workers", type=int, default=1, help="spawned processes playing episodes (default 1)")
+
+
+def check_v2_args(args: argparse.Namespace) -> dict[str, Any]:
+    """Every argument of ``selfhelp compare --env v2``, checked before any work."""
+    from selfhelp_env.agents import compare_v2
+    from selfhelp_env.agents.references import Tuned
+    from selfhelp_env.agents.train import check_training_pool
+
+    if args.pool != "heldout":
+        raise ValueError("--pool is v1's; with --env v2 name the held-out journeys with --splits")
+    if list(args.reference) != list(REFERENCES):
+        raise ValueError(f"--reference is v1's; --env v2 plays every reference ({', '.join(compare_v2.REFERENCE_NAMES)})")
+    splits = compare_v2.resolve_splits(args.splits or compare_v2.DEFAULT_SPLITS)
+    try:
+        train_pool = list(check_training_pool(args.train_pool))
+    except ValueError as exc:
+        raise ValueError(f"--train-pool: {exc}") from None
+    c = {"splits": splits, "train_pool": train_pool,
+         "episodes": _config.check_int("--episodes", compare_v2.MIN_EPISODES if args.episodes is None else args.episodes, 1),
+         "random_runs": _config.check_int("--random-runs", args.random_runs, 1),
+         "reps": _config.check_int("--reps", args.reps, 100), "seed": _config.check_int("--seed", args.seed, 0),
+         "workers": _config.check_int("--workers", args.workers, 1)}
+    _, kw = env_from_args(args)
+    kw.pop("scenario_seeds")
+    c["env_kwargs"] = kw
+    if args.models is not None and not Path(args.models).is_dir():
+        raise ValueError(f"--models={args.models!r} is not a directory")
+    c["out"] = _config.check_output_dir("--out", args.out)
+    c["work"] = c["out"] / "episodes" if args.work is None else _config.check_output_dir("--work", args.work)
+    for flag, path, kind in (("--constant", args.constant, "constant"), ("--schedule", args.schedule, "schedule")):
+        if path is None:
+            c[kind] = None
+            continue
+        try:
+            c[kind] = Tuned.load(path)
+        except (OSError, ValueError, TypeError, KeyError) as exc:
+            raise ValueError(f"{flag}={path!r} is not a Tuned {kind} JSON (references.Tuned.save): {exc}") from None
+        if c[kind].kind != kind:
+            raise ValueError(f"{flag}={path!r} holds a {c[kind].kind!r}, not a {kind!r}")
+    return c
+
+
+def run_v2(args: argparse.Namespace) -> int:
+    """``selfhelp compare --env v2``: tune what is not given on the training journeys, then compare."""
+    from selfhelp_env.agents import compare_v2, references
+
+    c = check_v2_args(args)
+    out, kw = c["out"], c["env_kwargs"]
+    out.mkdir(parents=True, exist_ok=True)
+    if c["constant"] is None:
+        c["constant"] = references.tune_constant(kw, c["train_pool"], progress=True)
+        c["constant"].save(out / "best_constant.json")
+    if c["schedule"] is None:
+        c["schedule"] = references.tune_schedule(kw, c["train_pool"], start=c["constant"].actions[0], progress=True)
+        c["schedule"].save(out / "best_schedule.json")
+    result = compare_v2.run_comparison(kw, c["splits"], c["constant"], c["schedule"], args.models, c["episodes"],
+                                       c["random_runs"], c["reps"], c["seed"], c["work"], c["workers"], progress=True)
+    result["arguments"] = {k: v for k, v in sorted(vars(args).items()) if not callable(v)}
+    md, paths = compare_v2.write_outputs(result, out)
+    print(md)
+    print("wrote " + ", ".join(str(p) for p in paths))
     return 0
 
 

@@ -4,6 +4,7 @@ trained models (refused when trained on a held-out scenario or in another env se
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
@@ -13,7 +14,7 @@ from scipy.stats import spearmanr
 
 from selfhelp_env.agents import oracle, policies
 from selfhelp_env.agents.rollout import MaskedModel, make_env, run_episode
-from selfhelp_env.agents.train import ENV_ID, load_model, resolved_setting
+from selfhelp_env.agents.train import ENV_ID, ENV_ID_V2, check_training_pool, load_model, resolved_setting
 
 REFERENCES = ("random", "paper", "constant", "oracle")
 
@@ -51,7 +52,7 @@ def behaviour(records: Sequence[Any]) -> dict[str, Any]:
     return out
 
 
-class _Observed:
+class Observed:
     """Wraps a policy to note the novelty of the section it saw before each action: the mean
     ``candidate_novelty`` of the real candidates (the section's most novel images)."""
 
@@ -79,7 +80,7 @@ def evaluate_runs(runs: Mapping[str, Callable[[Any], Any]], env_kwargs: Mapping[
     records = []
     try:
         for i, (label, make) in enumerate(runs.items()):
-            policy = _Observed(make(env))
+            policy = Observed(make(env))
             for j, s in enumerate(scenario_seeds):
                 rets = []
                 for e in reset_seeds:
@@ -114,26 +115,35 @@ def reference_runs(name: str, n_random: int, constant: Any = None) -> dict[str, 
 #: training and comparison; budget, cost, reward and cycles are compared as the env resolves them
 #: (a default given explicitly is the same setting)
 _FREE_ENV_ARGS = ("scenario_seeds", "action_mode", "cache_dir", "budget", "sample_cost", "reward", "n_cycles")
+#: the same for SamplingSet-v2 (its resolved settings: ``train.RESOLVED_V2``)
+_FREE_ENV_ARGS_V2 = ("scenario_seeds", "action_mode", "cache_dir", "build", "budget", "warm_start", "sample_cost",
+                     "reward", "n_steps", "temperature", "n_candidates", "n_drop_slots", "max_samples")
 
 
-def learnt_runs(models_dir: Path, env_kwargs: Mapping[str, Any], heldout: Sequence[int]
-                ) -> tuple[dict[str, dict[str, Any]], dict[str, Any]]:
-    """Group the models in ``models_dir`` by algorithm: ``{algo: {run label: make_policy}}``.
-    Refuses a model trained on a held-out scenario or in another env setting (budget, reward,
-    cost...: everything but the pool, the action mode and the cache)."""
+def trained_models(models_dir: Path, env_kwargs: Mapping[str, Any], heldout: Sequence[int], env_id: str = ENV_ID
+                   ) -> list[tuple[Path, dict[str, Any]]]:
+    """``[(model file, its metadata)]`` of every model in ``models_dir``, each checked against the
+    compared setting: refused when trained on a compared (held-out) seed, in another env setting
+    (budget, reward, cost...: everything but the pool, the action mode and the cache) or where a
+    default resolved otherwise; on v2 also when trained on another env or outside the training
+    journeys."""
+    v2 = env_id == ENV_ID_V2
+    free = _FREE_ENV_ARGS_V2 if v2 else _FREE_ENV_ARGS
+
     def setting(kw):
-        return {k: v for k, v in kw.items() if k not in _FREE_ENV_ARGS}
+        return {k: v for k, v in kw.items() if k not in free}
 
-    groups: dict[str, dict[str, Any]] = {}
-    meta: dict[str, Any] = {}
-    probe = gym.make(ENV_ID, **{**env_kwargs, "scenario_seeds": list(heldout)})
+    probe = gym.make(env_id, **{**env_kwargs, "scenario_seeds": list(heldout)})
     now = resolved_setting(probe)  # defaults as they resolve today (budget, cost...)
     probe.close()
     zips = sorted(Path(models_dir).glob("*.zip"))
     if not zips:
         raise ValueError(f"--models={str(models_dir)!r} holds no model (<algo>_<mode>_s<seed>.zip)")
+    out = []
     for p in zips:
-        model, m = load_model(p)
+        m = json.loads(p.with_suffix(".json").read_text())
+        if v2 and m.get("env_id") != env_id:
+            raise ValueError(f"{p} was trained on {m.get('env_id')!r}, not {env_id!r}")
         if setting(m["env_kwargs"]) != setting(env_kwargs):
             raise ValueError(f"{p} was trained with env arguments {setting(m['env_kwargs'])}, not the compared "
                              f"{setting(env_kwargs)}")
@@ -145,6 +155,21 @@ def learnt_runs(models_dir: Path, env_kwargs: Mapping[str, Any], heldout: Sequen
         overlap = sorted(set(heldout) & set(m["pool"]))
         if overlap:
             raise ValueError(f"{p} was trained on held-out scenario seeds {overlap}")
+        if v2:
+            check_training_pool(m["pool"])
+        out.append((p, m))
+    return out
+
+
+def learnt_runs(models_dir: Path, env_kwargs: Mapping[str, Any], heldout: Sequence[int]
+                ) -> tuple[dict[str, dict[str, Any]], dict[str, Any]]:
+    """Group the models in ``models_dir`` by algorithm: ``{algo: {run label: make_policy}}``.
+    Refuses a model trained on a held-out scenario or in another env setting (budget, reward,
+    cost...: everything but the pool, the action mode and the cache; :func:`trained_models`)."""
+    groups: dict[str, dict[str, Any]] = {}
+    meta: dict[str, Any] = {}
+    for p, _ in trained_models(models_dir, env_kwargs, heldout):
+        model, m = load_model(p)
         wrap = (lambda env, model=model: MaskedModel(model)) if m["algo"] == "maskable_ppo" else (lambda env, model=model: model)
         groups.setdefault(m["algo"], {})[p.stem] = wrap
         meta.setdefault(m["algo"], []).append({k: v for k, v in m.items() if k not in ("train_returns", "eval")})
