@@ -12,7 +12,11 @@ An entry is a set of named numpy arrays plus a small JSON ``meta`` dict, stored 
   manifest names the one that counts).
 
 Either way a ``<key>.json`` manifest, written *last* and atomically, records the SHA-256 of every
-data file and is the commit marker. What the cache guarantees:
+data file and the entry's ``meta``, and a SHA-256 of itself (``checksum``); it is the commit
+marker. A manifest written before manifests had a ``checksum`` still loads (its data files are
+verified, its ``meta`` is not). Files and folders are created with the permissions the umask
+allows (``0o666`` / ``0o777`` less the umask), so a cache shared by a group can be read by it.
+What the cache guarantees:
 
 - **Detection.** An entry without a manifest, with a checksum mismatch or that fails to load is
   treated as absent: it is logged, removed and rebuilt, never half-read. (Data without a manifest
@@ -77,6 +81,44 @@ def default_cache_dir() -> Path:
     xdg = os.environ.get("XDG_CACHE_HOME")
     base = Path(xdg).expanduser() if xdg else Path.home() / ".cache"
     return base / "selfhelp-env"
+
+
+#: the keys of a manifest written before manifests carried their own ``checksum``
+_LEGACY_MANIFEST_KEYS = {"sha256", "files", "dir", "meta"}
+
+
+def _manifest_text(record: Mapping[str, Any]) -> str:
+    """The canonical JSON of a manifest's content (what its ``checksum`` covers)."""
+    return json.dumps(record, sort_keys=True, default=str)
+
+
+def _parse_manifest(text: str) -> dict[str, Any]:
+    """A manifest's content, verified against its ``checksum`` (``ValueError`` if it does not
+    match); a legacy manifest without one is accepted as it is."""
+    manifest = json.loads(text)
+    if not isinstance(manifest, dict):
+        raise ValueError("the manifest is not a JSON object")
+    checksum = manifest.pop("checksum", None)
+    if checksum is None:
+        if not set(manifest) <= _LEGACY_MANIFEST_KEYS:
+            raise ValueError(f"the manifest has no checksum and unknown keys {sorted(set(manifest) - _LEGACY_MANIFEST_KEYS)}")
+    elif hashlib.sha256(_manifest_text(manifest).encode()).hexdigest() != checksum:
+        raise ValueError("manifest checksum mismatch")
+    return manifest
+
+
+def _umask() -> int:
+    """The process's umask (from ``/proc`` where it is shown, so it is read without being changed)."""
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
 
 
 def _sha256(path: Path) -> str:
@@ -238,7 +280,7 @@ class Cache:
                 self._drop_orphan(kind, key)
                 return None
             try:
-                manifest = json.loads(manifest_path.read_text())
+                manifest = _parse_manifest(manifest_path.read_text())
                 arrays = self._read(manifest, npz_path, key, mmap)
                 break
             except Exception as exc:  # corrupt entry of any kind: rebuild
@@ -313,12 +355,14 @@ class Cache:
             return False
         self._sweep(kind)
         prefix = f".{key}.{_HOST}-{os.getpid()}."
+        umask = _umask()
         tmp: Path | None = None
         keep: Path | None = None
         try:
             npz_path.parent.mkdir(parents=True, exist_ok=True)
             if mmap:
                 tmp = Path(tempfile.mkdtemp(dir=npz_path.parent, prefix=prefix, suffix=".d"))
+                os.chmod(tmp, 0o777 & ~umask)  # mkdtemp makes it 0o700
                 files = {}
                 for name, value in arrays.items():
                     path = tmp / f"{name}.npy"
@@ -345,15 +389,20 @@ class Cache:
             else:
                 fd, name = tempfile.mkstemp(dir=npz_path.parent, prefix=prefix, suffix=".npz")
                 tmp = Path(name)
+                os.fchmod(fd, 0o666 & ~umask)  # mkstemp makes it 0o600
                 with os.fdopen(fd, "wb") as f:
                     np.savez(f, **{k: np.asarray(v) for k, v in arrays.items()})
                 digest = _sha256(tmp)
                 os.replace(tmp, npz_path)
                 tmp = None
                 record = {"sha256": digest}
-            text = json.dumps({**record, "meta": dict(meta or {})}, sort_keys=True, default=str)
+            record["meta"] = dict(meta or {})
+            record = json.loads(_manifest_text(record))  # as a reader will see it (tuples as lists, ...)
+            checksum = hashlib.sha256(_manifest_text(record).encode()).hexdigest()
+            text = _manifest_text({**record, "checksum": checksum})
             fd2, name2 = tempfile.mkstemp(dir=npz_path.parent, prefix=prefix, suffix=".json")
             tmp = Path(name2)
+            os.fchmod(fd2, 0o666 & ~umask)
             with os.fdopen(fd2, "w") as f:
                 f.write(text)
             os.replace(tmp, manifest_path)

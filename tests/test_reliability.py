@@ -453,3 +453,53 @@ def test_env_v1_pool_and_folder_arguments_are_named(kwargs, name):
         warnings.simplefilter("ignore", DeprecationWarning)
         with pytest.raises(ValueError, match=name):
             gym.make("SelfHelp/SamplingSet-v1", preset="tiny", **kwargs).reset(seed=0)
+
+
+# ----------------------------------------------------------------------------------------------
+# shared caches: permissions follow the umask; the manifest's meta is covered by its checksum
+
+
+@pytest.mark.parametrize("mmap", [False, True], ids=["npz", "npy"])
+def test_cache_files_follow_the_umask(cache_dir, mmap):
+    from selfhelp_env.cache import Cache
+
+    old = os.umask(0o022)
+    try:
+        Cache(cache_dir).save("kind", "entry", {"a": np.arange(3)}, {"n": 1}, mmap=mmap)
+    finally:
+        os.umask(old)
+    modes = {str(p.relative_to(cache_dir)): p.stat().st_mode & 0o777 for p in cache_dir.rglob("*")}
+    assert modes and all(m == (0o755 if (cache_dir / p).is_dir() else 0o644) for p, m in modes.items()), modes
+
+
+def test_cache_meta_is_covered_by_the_manifest_checksum(cache_dir, caplog):
+    from selfhelp_env.cache import Cache
+
+    cache = Cache(cache_dir)
+    cache.save("kind", "entry", {"a": np.arange(3)}, {"n_images": 80, "labels": ("a", "b")})
+    assert cache.load("kind", "entry")[1] == {"n_images": 80, "labels": ["a", "b"]}
+    manifest = cache_dir / "kind" / "entry.json"
+    record = json.loads(manifest.read_text())
+    record["meta"]["n_images"] = 81  # still valid JSON, and the data file is intact
+    manifest.write_text(json.dumps(record))
+    with caplog.at_level("WARNING"):
+        assert cache.load("kind", "entry") is None
+    assert "checksum" in caplog.text and not manifest.exists()  # removed, to be rebuilt
+
+
+def test_cache_manifest_without_a_checksum_still_loads(cache_dir):
+    """Manifests written before the checksum existed load as they are (their data is verified)."""
+    from selfhelp_env.cache import Cache
+
+    cache = Cache(cache_dir)
+    for mmap in (False, True):
+        cache.save("kind", f"e{mmap:d}", {"a": np.arange(4)}, {"k": 2}, mmap=mmap)
+        manifest = cache_dir / "kind" / f"e{mmap:d}.json"
+        record = json.loads(manifest.read_text())
+        del record["checksum"]
+        manifest.write_text(json.dumps(record, sort_keys=True))
+        arrays, meta = cache.load("kind", f"e{mmap:d}", mmap=mmap)
+        assert meta == {"k": 2} and np.array_equal(arrays["a"], np.arange(4))
+        record["extra"] = 1  # a flipped key name is not a legacy manifest
+        manifest.write_text(json.dumps(record, sort_keys=True))
+        assert cache.load("kind", f"e{mmap:d}", mmap=mmap) is None
