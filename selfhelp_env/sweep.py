@@ -361,6 +361,7 @@ def _timesteps(items: Sequence[str], algos: Sequence[str]) -> dict[str, int]:
 def tasks_from_args(args: argparse.Namespace) -> tuple[list[Task], Path]:
     """Validate every argument (before any work) and list the sweep's tasks."""
     out = _config.check_output_dir("--out", args.out)
+    seeds = resolve_seeds(args.seeds, "--seeds")
     if args.address is not None and not str(args.address).strip():
         raise ValueError("--address='' is empty; give a Ray address such as 'auto' or 'ray://host:10001'")
     if args.num_cpus is not None:
@@ -374,26 +375,22 @@ def tasks_from_args(args: argparse.Namespace) -> tuple[list[Task], Path]:
         steps = _timesteps(args.timesteps, args.algo)
         _config.check_int("--eval-freq", args.eval_freq, 0)
         _config.check_int("--eval-episodes", args.eval_episodes, 1)
-        try:
-            resolve_seeds(args.seeds)
-        except ValueError as exc:
-            raise ValueError(f"--seeds: {exc}") from None
         env_id, kw = env_from_args(args)
         cache = kw.pop("cache_dir", None)
         cache = str(_config.check_cache_dir("--cache-dir", cache).resolve())
         hp = parse_kv(args.hp)
         for algo in args.algo:
             check_hyperparams(algo, hp)
-        tasks = train_tasks(args.algo, args.seeds, kw, steps, str((out / "models").resolve()),
+        tasks = train_tasks(args.algo, seeds, kw, steps, str((out / "models").resolve()),
                             args.eval_freq, args.eval_episodes, hp, cache_dir=cache, env_id=env_id)
         return tasks, out
     cache = str(_config.check_cache_dir("--cache-dir", args.cache_dir).resolve())
     if args.sweep_kind == "build":
-        return build_tasks(args.preset, args.seeds, cache), out
+        return build_tasks(args.preset, seeds, cache), out
     variants = "all" if list(args.variants) == ["all"] else list(args.variants)
     if args.random_repeats is not None:
         _config.check_int("--random-repeats", args.random_repeats, 1, reproduce.MAX_RANDOM_REPEATS)
-    return experiment_tasks(args.preset, args.seeds, variants, args.random_repeats, cache), out
+    return experiment_tasks(args.preset, seeds, variants, args.random_repeats, cache), out
 
 
 def run(args: argparse.Namespace) -> int:

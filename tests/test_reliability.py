@@ -155,6 +155,31 @@ def test_check_cache_dir_default_follows_the_environment(tmp_path, monkeypatch):
 
 
 # ----------------------------------------------------------------------------------------------
+# seed specs: bounded, refused at once, naming the argument
+
+
+@pytest.mark.parametrize("spec, why", [
+    ("0-999999999999", "at most 10,000 seeds"),
+    (range(10**12), "at most 10,000 seeds"),
+    (",".join(["7"] * 20_000), "at most 10,000 seeds"),
+    ("1" * 5000, "not a seed spec"),
+    ("\u00b2", "not a seed spec"),
+    ("3-1", "ends before it starts"),
+], ids=["range-text", "range", "commas", "digits", "superscript", "backwards"])
+def test_resolve_seeds_refuses_at_once_naming_the_argument(spec, why):
+    import time
+
+    from selfhelp_env.scenario import resolve_seeds
+    from selfhelp_env.scenario.seeds import MAX_SEEDS
+
+    t = time.perf_counter()
+    with pytest.raises(ValueError, match=f"^--pool=.*{why}") as exc:
+        resolve_seeds(spec, "--pool")
+    assert time.perf_counter() - t < 0.5 and len(str(exc.value)) < 400
+    assert len(resolve_seeds(f"5-{5 + MAX_SEEDS - 1}")) == MAX_SEEDS  # the limit itself is allowed
+
+
+# ----------------------------------------------------------------------------------------------
 # the CLI: every command checks everything before any work (issue 15 items 2, 7)
 
 
@@ -213,7 +238,11 @@ CASES: dict[str, tuple[list[str], list[tuple[list[str], str]]]] = {
         *_LOCATIONS,
     ]),
     "reproduce": (["--preset", "tiny", "--no-figures", "--no-progress", "--out", "{B}/out"], [
-        (["--seeds", "0"], "seeds"),
+        (["--seeds", "0"], "--seeds"),
+        (["--seeds", "0-999999999999"], "--seeds=.*at most 10,000 seeds"),  # refused before a list is made
+        (["--seeds", "0-2000000"], "--seeds=.*at most 10,000 seeds"),
+        (["--seeds", "10001"], "--seeds=.*10000"),  # a count
+        (["--seeds", "\u00b2"], "--seeds"),  # a digit int() does not read
         (["--seed", "-1"], "seed"),
         (["--random-repeats", "0"], "random"),
         (["--random-repeats", "1000000000"], "random"),
@@ -221,7 +250,7 @@ CASES: dict[str, tuple[list[str], list[tuple[list[str], str]]]] = {
         (["--temperature", "-1"], "temperature"),
         (["--temperature", "1e308"], "temperature"),
         (["--max-random-repeats", "0"], "max.random.repeats"),
-        (["--seeds", "x-y"], "seeds"),
+        (["--seeds", "x-y"], "--seeds="),
         (["--repository", "{B}/nowhere", "--route", "{D}"], "--repository"),
         (["--repository", "{D}", "--route", "{F}"], "--route|--repository"),  # an empty folder, a file
         (["--route", "{D}"], "--repository"),  # a route folder needs a repository folder
@@ -239,6 +268,7 @@ CASES: dict[str, tuple[list[str], list[tuple[list[str], str]]]] = {
     ]),
     "compare": (["--preset", "tiny", "--out", "{B}/out", "--pool", "1000"], [
         (["--pool", "x-y"], "pool"),
+        (["--pool", "0-2000000"], "--pool.*at most 10,000 seeds"),
         (["--pool", "0-3", "--train-pool", "0-3"], "pool"),  # held-out seeds must be unseen
         (["--episodes", "0"], "--episodes"),
         (["--random-runs", "0"], "random.runs"),
@@ -248,14 +278,16 @@ CASES: dict[str, tuple[list[str], list[tuple[list[str], str]]]] = {
         *_LOCATIONS,
     ]),
     "build": (["--preset", "tiny", "--seeds", "0"], [
-        (["--seeds", "x-y"], "seeds"),
-        (["--seeds", "5-2"], "seeds"),
+        (["--seeds", "x-y"], "--seeds="),
+        (["--seeds", "5-2"], "--seeds="),
+        (["--seeds", "0-3000000"], "--seeds=.*at most 10,000 seeds"),
         (["--workers", "0"], "workers"),
         (["--preset", "huge"], "preset"),
         *_LOCATIONS,
     ]),
     "sweep": (["build", "--preset", "tiny", "--seeds", "0", "--out", "{B}/out"], [
-        (["--seeds", "x-y"], "seeds"),
+        (["--seeds", "x-y"], "--seeds="),
+        (["--seeds", "0-3000000"], "--seeds=.*at most 10,000 seeds"),
         (["--num-cpus", "0"], "num.cpus"),
         (["--cpus-per-task", "0"], "cpus.per.task"),
         *_OUT_DIR,
@@ -440,10 +472,11 @@ def test_env_huge_but_finite_exponent_draws_valid_images(env_id):
 
 @pytest.mark.parametrize("kwargs, name", [
     ({"scenario_seeds": "x-y", "source": "synthetic"}, "scenario_seeds"),
+    ({"scenario_seeds": "0-2000000", "source": "synthetic"}, "scenario_seeds=.*at most 10,000"),
     ({"source": "folder"}, "repository"),
     ({"source": "folder", "repository": "/nonexistent/selfhelp", "route": "/nonexistent/selfhelp"}, "repository"),
     ({"source": "nope"}, "source"),
-], ids=["seeds", "folder-missing", "folder-nonexistent", "source"])
+], ids=["seeds", "many-seeds", "folder-missing", "folder-nonexistent", "source"])
 def test_env_v1_pool_and_folder_arguments_are_named(kwargs, name):
     import warnings
 

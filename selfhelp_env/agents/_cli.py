@@ -96,10 +96,7 @@ def env_from_args(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
     env_id = env_id_from_args(args)
     if env_id != ENV_IDS["v1"]:
         raise ValueError(f"--env={args.env!r} is not allowed here; training and comparison use the v1 pool env (--env v1)")
-    try:
-        seeds = resolve_seeds(args.pool)
-    except ValueError as exc:
-        raise ValueError(f"--pool: {exc}") from None
+    seeds = resolve_seeds(args.pool, "--pool")
     check_env_args(args)
     return env_id, {**env_kwargs_from_args(args), "scenario_seeds": list(seeds)}
 

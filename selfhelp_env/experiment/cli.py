@@ -14,6 +14,7 @@ from selfhelp_env.evolution import MAX_TEMPERATURE, EvolutionConfig
 from selfhelp_env.experiment import reproduce
 from selfhelp_env.experiment.report import summary_lines
 from selfhelp_env.scenario import resolve_seeds
+from selfhelp_env.scenario.seeds import MAX_SEEDS
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -47,10 +48,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def seed_spec(seed: int, seeds: str):
     """``--seeds``: a plain count starts at ``--seed``; anything else goes to ``resolve_seeds``."""
     text = str(seeds).strip()
-    if text.isdigit():
-        n = _config.check_int("--seeds", int(text), 1)
-        return tuple(range(_config.check_int("--seed", seed, 0), seed + n))
-    return resolve_seeds(text)
+    if text.isascii() and text.isdigit():
+        n = _config.check_int("--seeds", int(text), 1, MAX_SEEDS)
+        start = _config.check_int("--seed", seed, 0)
+        return tuple(range(start, start + n))
+    return resolve_seeds(text, "--seeds")
 
 
 def command_line(args: argparse.Namespace, seeds, out: Path) -> str:

@@ -2,13 +2,20 @@
 
 from __future__ import annotations
 
+import re
 from typing import Any, Sequence
 
 import numpy as np
 
 from selfhelp_env import _config
 
-__all__ = ["SPLITS", "resolve_seeds", "seed_text"]
+__all__ = ["MAX_SEEDS", "SPLITS", "resolve_seeds", "seed_text"]
+
+#: The most seeds one spec may give (a pool of 10,000 ``small`` scenarios already takes days to
+#: build); a longer spec is refused before any list of seeds is made.
+MAX_SEEDS = 10_000
+
+_DIGITS = re.compile(r"[0-9]+")
 
 #: Named scenario seed ranges: agents and settings are tuned on ``train`` only; ``heldout`` and
 #: ``unseen`` are for the final comparisons and are never used for tuning. In the journeys world
@@ -23,43 +30,63 @@ WORLD_ROLES: dict[str, str] = {"repository": "urban", "route": "citycentre", "co
 
 
 def resolve_seeds(spec: Any, arg: str = "seeds") -> tuple[int, ...]:
-    """Scenario seeds from a split name (``"train"``, ``"heldout"``), a range ``"A-B"`` (both
-    ends included), a comma list ``"0,3,5"``, an int or a sequence of ints; order kept, no
-    duplicates allowed. Errors name ``arg`` (e.g. ``"--seeds"``)."""
+    """Scenario seeds from a split name (``"train"``, ``"heldout"``, ``"unseen"``), a range ``"A-B"``
+    (both ends included), a comma list ``"0,3,5"`` (of numbers or ranges), an int or a sequence of
+    ints; order kept, no duplicates allowed, at most :data:`MAX_SEEDS` seeds (refused before any
+    list is made). Errors name ``arg`` (e.g. ``"--seeds"``)."""
+    shown = _shown(spec)
+    allowed = (f"allowed: a split name ({', '.join(SPLITS)}), 'A-B' with A <= B, a comma list '0,3,5', "
+               f"an int or a sequence of ints; at most {MAX_SEEDS:,} seeds")
     if isinstance(spec, str):
         text = spec.strip()
         if text in SPLITS:
             return SPLITS[text]
-        seeds: list[int] = []
-        for part in text.split(","):
-            part = part.strip()
-            a, sep, b = part.partition("-")
+        pieces = text.split(",", MAX_SEEDS)
+        _check_count(spec, arg, len(pieces))
+        ranges: list[range] = []
+        count = 0
+        for piece in pieces:
+            a, sep, b = (t.strip() for t in piece.partition("-"))
             try:
-                if sep:
-                    lo, hi = int(a), int(b)
-                    if hi < lo:
-                        raise ValueError
-                    seeds.extend(range(lo, hi + 1))
-                else:
-                    seeds.append(int(part))
-            except ValueError:
-                raise ValueError(
-                    f"{arg}={spec!r} is not a seed spec; allowed: a split name ({', '.join(SPLITS)}), "
-                    f"'A-B' with A <= B, a comma list '0,3,5', an int or a sequence of ints"
-                ) from None
+                if not _DIGITS.fullmatch(a) or (sep and not _DIGITS.fullmatch(b)):
+                    raise ValueError
+                r = range(int(a), int(b if sep else a) + 1)
+            except ValueError:  # not digits, or more digits than int() reads
+                raise ValueError(f"{arg}={shown} is not a seed spec; {allowed}") from None
+            if not r:
+                raise ValueError(f"{arg}={shown} has a range {piece.strip()!r} that ends before it starts; {allowed}")
+            count += len(r)
+            _check_count(spec, arg, count)
+            ranges.append(r)
+        seeds: Sequence[Any] = [s for r in ranges for s in r]
     elif isinstance(spec, (int, np.integer)) and not isinstance(spec, bool):
         seeds = [int(spec)]
-    elif isinstance(spec, Sequence) or isinstance(spec, np.ndarray):
-        seeds = list(spec)
+    elif isinstance(spec, (Sequence, np.ndarray)):
+        _check_count(spec, arg, len(spec))
+        seeds = spec
     else:
-        raise ValueError(f"{arg}={spec!r} must be a split name, 'A-B', an int or a sequence of ints")
+        raise ValueError(f"{arg}={shown} is a {type(spec).__name__}, not a seed spec; {allowed}")
     out = tuple(_config.check_int(f"{arg} entry", s, 0) for s in seeds)
     if not out:
-        raise ValueError(f"{arg}={spec!r} gives no seeds")
+        raise ValueError(f"{arg}={shown} gives no seeds; {allowed}")
     if len(set(out)) != len(out):
-        raise ValueError(f"{arg}={spec!r} repeats a seed; each scenario seed may appear once")
+        raise ValueError(f"{arg}={shown} repeats a seed; each scenario seed may appear once")
     return out
 
+
+def _check_count(spec: Any, arg: str, count: int) -> None:
+    """Refuse a spec that gives more than :data:`MAX_SEEDS` seeds (``count``: at least that many)."""
+    if count > MAX_SEEDS:
+        raise ValueError(f"{arg}={_shown(spec)} gives more than {MAX_SEEDS:,} seeds ({count:,}); allowed: at most "
+                         f"{MAX_SEEDS:,} seeds")
+
+
+def _shown(spec: Any) -> str:
+    """``spec`` for a message: its repr, shortened when long (a long sequence by its length alone)."""
+    if not isinstance(spec, str) and hasattr(spec, "__len__") and len(spec) > 20:
+        return f"<{type(spec).__name__} of {len(spec):,} entries>"
+    text = repr(spec)
+    return text if len(text) <= 60 else f"{text[:40]}... ({len(text):,} characters)"
 
 
 def seed_text(seeds: tuple[int, ...]) -> str:
