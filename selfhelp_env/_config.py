@@ -14,6 +14,7 @@ import json
 import math
 import numbers
 import os
+import shutil
 import tempfile
 from pathlib import Path
 from typing import Any, Iterable, Mapping, TypeVar
@@ -181,6 +182,24 @@ def check_output_file(arg: str, path: Any, suffixes: Iterable[str] | None = None
         check_output_dir("folder", p.parent)
     except ValueError as exc:
         raise ValueError(f"{arg}={str(path)!r}: {exc}") from None
+    return p
+
+
+def check_free_space(arg: str, path: Any, need: int) -> Path:
+    """``path`` (a directory to be written, checked by :func:`check_output_dir` first) if the file
+    system holding it has at least ``need`` bytes free, else ``ValueError`` naming ``arg``. The
+    writability probe creates an empty file, which a full disk still allows; this is the check
+    that sees a full disk (space used by others during the run is not foreseen)."""
+    p = Path(path)
+    base = _nearest_existing(p)
+    try:
+        free = shutil.disk_usage(base).free
+    except OSError as exc:
+        raise ValueError(f"{arg}={str(path)!r}: the free space of {str(base)!r} cannot be read: "
+                         f"{exc.strerror or exc}") from None
+    if free < need:
+        raise ValueError(f"{arg}={str(path)!r} has {free / 2**20:.1f} MiB free on its file system; allowed: a "
+                         f"folder with at least {need / 2**20:.0f} MiB free")
     return p
 
 

@@ -7,6 +7,7 @@ data (``selfhelp_env.experiment``) and calls these.
 
 from __future__ import annotations
 
+import io
 import logging
 import os
 from typing import Mapping, Sequence
@@ -17,6 +18,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
+
+from selfhelp_env._io import save_figure  # noqa: E402
 
 log = logging.getLogger(__name__)
 
@@ -30,13 +33,26 @@ __all__ = [
     "fig_cycle_metrics",
     "fig_secondary_sweeps",
     "extract_patch",
+    "png_bytes",
 ]
+
+
+def png_bytes(fig, dpi: int = 110) -> bytes:
+    """The figure drawn as PNG in memory (as :func:`_finish` saves it); the figure is closed."""
+    buf = io.BytesIO()
+    try:
+        fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
+    finally:
+        plt.close(fig)
+    return buf.getvalue()
 
 
 def _finish(fig, path: str | os.PathLike | None, dpi: int = 110):
     if path is not None:
-        fig.savefig(path, dpi=dpi, bbox_inches="tight")
-        plt.close(fig)
+        try:
+            save_figure(fig, path, dpi=dpi, bbox_inches="tight")
+        finally:
+            plt.close(fig)
         log.info("wrote %s", path)
     return fig
 

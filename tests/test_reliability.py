@@ -536,3 +536,107 @@ def test_cache_manifest_without_a_checksum_still_loads(cache_dir):
         record["extra"] = 1  # a flipped key name is not a legacy manifest
         manifest.write_text(json.dumps(record, sort_keys=True))
         assert cache.load("kind", f"e{mmap:d}", mmap=mmap) is None
+
+
+# ----------------------------------------------------------------------------------------------
+# a full output disk: results first and atomically, figures after; one line naming the file; no
+# partial file; no results.json beside another run's files
+
+
+@pytest.fixture
+def filling_disk(monkeypatch):
+    """``fill(folder, fails)``: files opened for writing under ``folder`` whose name ``fails(name)``
+    accepts hit ENOSPC half-way through their first write (the bytes before it land, as on a
+    real disk); every other file is written normally."""
+    import builtins
+    import errno
+
+    real_open = builtins.open
+
+    class Filling:
+        def __init__(self, f):
+            self._f = f
+
+        def write(self, data):
+            self._f.write(data[: len(data) // 2])
+            self._f.flush()
+            raise OSError(errno.ENOSPC, "No space left on device")
+
+        def __getattr__(self, name):
+            return getattr(self._f, name)
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            self._f.close()
+
+    def fill(folder, fails):
+        def fake_open(file, mode="r", *args, **kwargs):
+            f = real_open(file, mode, *args, **kwargs)
+            path = Path(os.fspath(file)) if isinstance(file, (str, os.PathLike)) else None
+            if path is not None and any(c in mode for c in "wxa") and str(path).startswith(str(folder)) \
+                    and fails(path.name):
+                return Filling(f)
+            return f
+
+        monkeypatch.setattr(builtins, "open", fake_open)
+
+    return fill
+
+
+def _earlier_run(out: Path) -> dict[str, bytes]:
+    """An earlier run's files in ``out``: its results.json lists its figures."""
+    out.mkdir(parents=True)
+    files = {"results.json": json.dumps({"command": "earlier", "figures": ["fig_old.png", "fig8_pr_curves.png"]}).encode(),
+             "report.md": b"# earlier\n", "fig_old.png": b"old png", "fig8_pr_curves.png": b"old png 8"}
+    for name, data in files.items():
+        (out / name).write_bytes(data)
+    return files
+
+
+_TINY_RUN = ["reproduce", "--preset", "tiny", "--seeds", "1", "--no-secondary", "--no-progress",
+             "--random-repeats", "2", "--max-random-repeats", "2"]
+
+
+@pytest.mark.tiny_scenario
+@pytest.mark.parametrize("full_from", ["results", "figures"])
+def test_a_full_output_disk_names_the_file_and_leaves_no_mixed_folder(full_from, request, tiny_cache, tmp_path,
+                                                                      filling_disk, capsys, caplog):
+    request.getfixturevalue("tiny_scenario")  # the scenario is in tiny_cache: the run only loads it
+    out = tmp_path / "out"
+    earlier = _earlier_run(out)
+    if full_from == "results":  # nothing fits
+        filling_disk(out, lambda name: True)
+    else:  # results.json and report.md fit, the figures do not
+        filling_disk(out, lambda name: ".png" in name)
+    with caplog.at_level("WARNING"):
+        rc = cli.main([*_TINY_RUN, "--out", str(out), "--cache-dir", str(tiny_cache)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 1 and len(err) == 1, err
+    assert not [r for r in caplog.records if r.levelname in ("ERROR", "CRITICAL")], caplog.text
+    files = {p.name: p.read_bytes() for p in out.iterdir()}
+    assert not [n for n in files if n.startswith(".")], files.keys()  # no temporary left
+    if full_from == "results":
+        assert "No space left" in err[0] and str(out / "results.json") in err[0] and "nothing of this run" in err[0]
+        assert files == earlier  # the earlier run is untouched
+    else:
+        first = json.loads(files["results.json"])["figures"][0]
+        assert str(out / first) in err[0] and "results.json, report.md written before it" in err[0]
+        assert sorted(files) == ["report.md", "results.json"]  # the earlier figures are gone, no partial PNG
+        assert json.loads(files["results.json"])["command"].startswith("selfhelp reproduce")
+
+
+def test_reproduce_refuses_a_nearly_full_disk_before_any_work(tmp_path, capsys, monkeypatch):
+    """The writability probe creates an empty file, which a full disk allows; the free space is checked too."""
+    import shutil
+
+    from selfhelp_env.scenario import Scenario
+
+    monkeypatch.setattr(Scenario, "build", lambda *a, **k: pytest.fail("work started before the checks"))
+    monkeypatch.setattr(shutil, "disk_usage", lambda p: shutil._ntuple_diskusage(100 * 2**30, 100 * 2**30, 2**20))
+    out = tmp_path / "out"
+    assert cli.main([*_TINY_RUN, "--out", str(out), "--cache-dir", str(tmp_path / "c")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--out=" in err[0] and "1.0 MiB free" in err[0] and "16 MiB" in err[0], err
+    assert sorted(p.name for p in tmp_path.iterdir()) == []

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from selfhelp_env import _config
+from selfhelp_env._io import save_figure, write_json_atomic
 from selfhelp_env.agents._cli import script_main
 from selfhelp_env.agents.train import plateau_step, smooth
 
@@ -68,7 +69,7 @@ def plot(summary: dict[str, Any], path: Path) -> None:
         ax.legend(fontsize=7)
     axes[0][0].set_ylabel("mean return (training pool)")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
 
 
@@ -85,8 +86,7 @@ def run(args: argparse.Namespace) -> int:
     summary = summarise(args.models)
     if args.note:
         summary["note"] = args.note
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(summary, indent=2) + "\n")
+    write_json_atomic(out, summary)
     plot(summary, out.with_suffix(".png"))
     for name, m in summary["models"].items():
         best = int(np.argmax(m["smoothed"]))

@@ -21,7 +21,7 @@ import numpy as np
 from tqdm import tqdm
 
 from selfhelp_env import _config
-from selfhelp_env._io import write_json_atomic
+from selfhelp_env._io import save_figure, write_json_atomic
 from selfhelp_env.agents._cli import (add_env_arguments, check_env_args, env_id_from_args, env_kwargs_from_args,
                                       prebuild, script_main)
 from selfhelp_env.agents.policies import PaperPolicy
@@ -132,7 +132,7 @@ def _plot_pr(curves, path: Path, title: str) -> None:
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, ncol=2)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
 
 

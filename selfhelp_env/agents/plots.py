@@ -9,6 +9,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from selfhelp_env._io import save_figure
 from selfhelp_env.agents.scores import AGGREGATES, seeded
 
 
@@ -32,7 +33,7 @@ def plot_all(scores: Mapping[str, np.ndarray], summary: Mapping[str, Mapping[str
                                                 algorithms=names, colors=colors,
                                                 xlabel="normalised return (0 = random, 1 = oracle)")
     paths.append(out / "intervals.png")
-    fig.savefig(paths[-1], dpi=110, bbox_inches="tight")
+    save_figure(fig, paths[-1], dpi=110, bbox_inches="tight")
     plt.close(fig)
 
     allv = np.concatenate([np.ravel(v) for v in scores.values()])
@@ -44,7 +45,7 @@ def plot_all(scores: Mapping[str, np.ndarray], summary: Mapping[str, Mapping[str
                                          xlabel=r"normalised return $\tau$ (0 = random, 1 = oracle)")
     ax.legend([plt.Line2D([0], [0], color=colors[n], lw=2) for n in names], names, fontsize=8, loc="upper right")
     paths.append(out / "profiles.png")
-    fig.savefig(paths[-1], dpi=110, bbox_inches="tight")
+    save_figure(fig, paths[-1], dpi=110, bbox_inches="tight")
     plt.close(fig)
 
     key = "prob_improvement_vs_paper"
@@ -55,7 +56,7 @@ def plot_all(scores: Mapping[str, np.ndarray], summary: Mapping[str, Mapping[str
         fig, ax = plt.subplots(figsize=(5, 0.45 * len(others) + 1.2))
         plot_utils.plot_probability_of_improvement(pe, pci, ax=ax, colors=[colors[n] for n in others])
         paths.append(out / "improvement.png")
-        fig.savefig(paths[-1], dpi=110, bbox_inches="tight")
+        save_figure(fig, paths[-1], dpi=110, bbox_inches="tight")
         plt.close(fig)
     return paths
 
@@ -84,5 +85,5 @@ def plot_behaviour(records_by_agent: Mapping[str, Sequence[Any]], path: Path) ->
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=7, markerscale=2)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)

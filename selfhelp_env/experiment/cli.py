@@ -84,6 +84,7 @@ def run(args: argparse.Namespace) -> int:
     seeds = seed_spec(args.seed, args.seeds)
     folders = reproduce.check_folders({"repository": args.repository, "route": args.route, "topics_set": args.topics_set})
     out = _config.check_output_dir("--out", Path("results") / args.preset if args.out is None else args.out)
+    _config.check_free_space("--out", out, reproduce.MIN_FREE_BYTES)
     _config.check_cache_dir("--cache-dir", args.cache_dir)
     if args.temperature is not None:
         _config.check_float("--temperature", args.temperature, 0.0, MAX_TEMPERATURE, lo_open=True)

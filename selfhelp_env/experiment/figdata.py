@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import dataclasses
 import logging
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -63,24 +62,28 @@ def _style_names(*sets: np.ndarray) -> list[str]:
     return [t for t in dict.fromkeys(known + sorted(seen)) if t in seen]
 
 
-def make_figures(scn, first, results: dict[str, Any], out: Path, cache: Cache, progress: bool) -> tuple[dict[str, Any], list[str]]:
-    """Compute the data of Fig. 3-8 (first seed ``first``, a ``SeedRun``) and draw them; returns
-    (numbers, file names). A figure that fails is recorded under ``errors``; the run's numbers
-    are never lost to a figure."""
+def make_figures(scn, first, results: dict[str, Any], cache: Cache, progress: bool) -> tuple[dict[str, Any], dict[str, bytes]]:
+    """Compute the data of Fig. 3-8 (first seed ``first``, a ``SeedRun``) and draw them in memory;
+    returns (numbers, ``{file name: PNG bytes}``), written by the caller. A figure that fails is
+    recorded under ``errors`` (one log line; ``-vv`` shows the traceback); the run's numbers are
+    never lost to a figure."""
     from selfhelp_env import figures  # matplotlib
 
     info: dict[str, Any] = {}
-    files: list[str] = []
+    files: dict[str, bytes] = {}
     settings = FIGURE_SETTINGS[scn.config.preset]
     has_styles = _themes(scn.repository) is not None
 
+    def failed(what, exc):
+        log.error("figure %s failed: %s: %s", what, type(exc).__name__, exc)
+        log.debug("figure %s failed", what, exc_info=exc)
+        info.setdefault("errors", {})[what] = repr(exc)
+
     def save(name, fn, *a, **kw):
         try:
-            fn(*a, path=out / name, **kw)
-            files.append(name)
+            files[name] = figures.png_bytes(fn(*a, **kw))
         except Exception as exc:  # a figure must not lose the run's numbers
-            log.exception("figure %s failed: %s", name, exc)
-            info.setdefault("errors", {})[name] = repr(exc)
+            failed(name, exc)
 
     steps = ["fig3-4", "fig5", "fig6", "fig7", "fig8"]
     for step in progress_bar(steps, progress, desc="figures", unit="fig"):
@@ -137,8 +140,7 @@ def make_figures(scn, first, results: dict[str, Any], out: Path, cache: Cache, p
                 if results.get("secondary"):
                     save("secondary_sweeps.png", figures.fig_secondary_sweeps, results["secondary"], head)
         except Exception as exc:
-            log.exception("figure step %s failed", step)
-            info.setdefault("errors", {})[step] = repr(exc)
+            failed(step, exc)
     return info, files
 
 

@@ -10,6 +10,7 @@ repeat), 3 the random-queries runs (one per repeat), 5 the per-cycle random sets
 from __future__ import annotations
 
 import dataclasses
+import json
 import logging
 import os
 import platform
@@ -21,7 +22,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from selfhelp_env import _config
-from selfhelp_env._io import write_json_atomic, write_text_atomic
+from selfhelp_env._io import write_bytes_atomic, write_json_atomic, write_text_atomic
 from selfhelp_env._progress import progress_bar
 from selfhelp_env.cache import Cache, as_cache
 from selfhelp_env.evolution import EvolutionArrays, EvolutionConfig, SamplingSetEvolution
@@ -43,6 +44,9 @@ TAU_FACTORS = (0.25, 0.5, 1.0, 2.0, 4.0)
 #: Wei & Croft's mixing weight (0 = pure topic model) and Dirichlet mass (their paper: 1000)
 LAM_GRID = (0.0, 0.3, 0.5, 0.7, 0.9, 1.0)
 MU_GRID = (10.0, 100.0, 400.0, 1000.0, 3000.0)
+#: free space the output folder's file system must have before a run starts (results.json, the
+#: report and the figures take a few MiB at most)
+MIN_FREE_BYTES = 16 * 2**20
 #: bytes held per repeat, seed and metric (final values; per-cycle values of random queries)
 _BYTES_PER_VALUE = 8
 
@@ -334,7 +338,7 @@ def run_experiment(
     folders = check_folders(folders)
     if folders:  # image folders keep the earlier world's sizes and ground-truth rule
         overrides = {**FOLDER_OVERRIDES, **(overrides or {})}
-    out = _config.check_output_dir("out", out)
+    out = _config.check_free_space("out", _config.check_output_dir("out", out), MIN_FREE_BYTES)
     if not isinstance(cache, Cache):
         cache = as_cache(_config.check_cache_dir("cache", cache))
     cfg0 = ScenarioConfig.from_preset(preset, seed=seeds[0], **(overrides or {}))  # validates the overrides
@@ -384,17 +388,50 @@ def run_experiment(
         "timings": timings,
         "machine": {"python": platform.python_version(), "cpus": os.cpu_count()},
     }
-    out.mkdir(parents=True, exist_ok=True)
-    fig_files: list[str] = []
+    pngs: dict[str, bytes] = {}
     if figures:
         t = time.perf_counter()
-        results["figure_data"], fig_files = make_figures(first_scn, seed_runs[0], results, out, cache, progress)
+        results["figure_data"], pngs = make_figures(first_scn, seed_runs[0], results, cache, progress)
         timings["figures"] = time.perf_counter() - t
-    results["figures"] = fig_files
+    results["figures"] = list(pngs)
     timings["total"] = time.perf_counter() - t_all
-    write_json_atomic(out / "results.json", results, indent=1, default=_json_default, end="")
-    write_text_atomic(out / "report.md", render_report(results))
+    write_outputs(out, results, pngs)
     return results
+
+
+def write_outputs(out: Path, results: dict[str, Any], pngs: Mapping[str, bytes]) -> None:
+    """Write a run's files into ``out``, each atomically: ``results.json`` first, then ``report.md``,
+    then the figures (``pngs``: file name -> PNG bytes).
+
+    When ``results.json`` is in place, the ``report.md`` and figures an earlier run left in
+    ``out`` (those its ``results.json`` lists, and those of this run's names) are removed, so no
+    file of another run stands beside this run's ``results.json``. A failed write (a full disk)
+    leaves no partial file and raises an ``OSError`` naming the file and what was written before it."""
+    earlier = _earlier_figures(out)
+    written: list[str] = []
+    try:
+        write_json_atomic(out / "results.json", results, indent=1, default=_json_default, end="")
+        written.append("results.json")
+        for name in ["report.md", *sorted(earlier | set(pngs))]:
+            (out / name).unlink(missing_ok=True)
+        write_text_atomic(out / "report.md", render_report(results))
+        written.append("report.md")
+        for name, data in pngs.items():
+            write_bytes_atomic(out / name, data)
+            written.append(name)
+    except OSError as exc:
+        done = f"{', '.join(written)} written before it" if written else "nothing of this run written"
+        raise OSError(exc.errno, f"{exc.strerror} ({done}; {len(pngs) + 2 - len(written)} files not written)",
+                      exc.filename) from exc
+
+
+def _earlier_figures(out: Path) -> set[str]:
+    """The figure files an earlier run's ``results.json`` in ``out`` lists (plain file names)."""
+    try:
+        listed = json.loads((out / "results.json").read_text()).get("figures", [])
+    except (OSError, ValueError, AttributeError):
+        return set()
+    return {n for n in listed if isinstance(n, str) and n == Path(n).name and n.endswith(".png")}
 
 
 def _json_default(o):

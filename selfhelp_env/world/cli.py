@@ -10,6 +10,7 @@ import argparse
 import numpy as np
 
 from selfhelp_env import _config
+from selfhelp_env._io import write_bytes_atomic
 from selfhelp_env.cache import Cache
 from selfhelp_env.world.config import LAYOUTS, WORLD_NAMES, WorldConfig, check_world
 from selfhelp_env.world.imageset import render_shard, render_world
@@ -100,8 +101,9 @@ def run(args: argparse.Namespace) -> int:
             labels.append(f"#{i} {images.kinds[i]} {part}")
         sheet = contact_sheet(images.images[idx], labels, cols=cols)
         what = f"{len(idx)} of {len(images)} images"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    if not cv2.imwrite(str(out), cv2.cvtColor(sheet, cv2.COLOR_RGB2BGR)):
-        raise OSError(f"--out={args.out!r}: OpenCV could not write the image")
+    ok, data = cv2.imencode(out.suffix, cv2.cvtColor(sheet, cv2.COLOR_RGB2BGR))
+    if not ok:
+        raise OSError(f"--out={args.out!r}: OpenCV could not encode the image")
+    write_bytes_atomic(out, data.tobytes())
     print(f"wrote {out} ({what} of {args.world}, preset {args.preset}, seed {args.seed})")
     return 0
