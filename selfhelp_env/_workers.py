@@ -9,7 +9,10 @@ context must never cross a ``fork``.
 - ``workers=1`` runs the tasks in this process, in order.
 - Otherwise ``workers`` processes are started with the ``spawn`` method. Each uses ``cpus //
   workers`` BLAS, OpenMP, numba, OpenCV and faiss threads, and watches its parent: when the parent
-  dies (even by ``kill -9``), the worker exits within a second instead of living on.
+  dies (even by ``kill -9``), the worker exits within a second instead of living on. Workers
+  ignore ``SIGINT`` (a Ctrl-C reaches the whole process group): the caller gets the
+  ``KeyboardInterrupt`` and stops them (or any other exception that leaves ``run_tasks``) at once,
+  without waiting for their tasks.
 - ``ray=True`` (or a cluster ``address``) submits the tasks to Ray instead: a local instance with
   ``workers`` CPUs by default, or the cluster at ``address`` (``ray start --head`` there, workers
   joined with ``ray start --address``); each task asks for one CPU, and Ray sets its worker's
@@ -21,6 +24,7 @@ from __future__ import annotations
 import logging
 import multiprocessing
 import os
+import signal
 import threading
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -53,7 +57,9 @@ def _watch_parent(parent: int) -> None:
 
 
 def _worker_init(threads: int, parent: int) -> None:
-    """Thread counts of a spawned worker and the watchdog that ends it with its parent."""
+    """Thread counts of a spawned worker and the watchdog that ends it with its parent; the
+    parent alone handles Ctrl-C."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     threading.Thread(target=_watch_parent, args=(parent,), daemon=True, name="parent-watch").start()
     try:  # OpenCV and faiss keep their own pools; they are loaded here if installed
         import cv2
@@ -114,8 +120,9 @@ def _run_spawned(fn, tasks, workers, results, failures, bar) -> None:
     for v in THREAD_VARS:
         os.environ.setdefault(v, str(threads))
     try:
-        with ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("spawn"), initializer=_worker_init,
-                                 initargs=(threads, os.getpid())) as ex:
+        ex = ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("spawn"), initializer=_worker_init,
+                                 initargs=(threads, os.getpid()))
+        try:
             futures = {ex.submit(fn, *args): i for i, args in enumerate(tasks)}
             for fut in as_completed(futures):
                 i = futures[fut]
@@ -126,12 +133,28 @@ def _run_spawned(fn, tasks, workers, results, failures, bar) -> None:
                     log.error("task %d of %s failed: %s: %s", i, fn.__name__, type(exc).__name__, exc)
                 if bar is not None:
                     bar.update(1)
+        except BaseException:  # an interrupt (or a failure of this loop): stop the workers now
+            _stop(ex)
+            raise
+        ex.shutdown(wait=True)
     finally:
         for v, old in saved.items():
             if old is None:
                 os.environ.pop(v, None)
             else:
                 os.environ[v] = old
+
+
+def _stop(ex: ProcessPoolExecutor) -> None:
+    """Terminate the executor's workers and drop its queued tasks, without waiting for them."""
+    terminate = getattr(ex, "terminate_workers", None)  # Python >= 3.14
+    if terminate is not None:
+        terminate()
+        return
+    for proc in list((getattr(ex, "_processes", None) or {}).values()):
+        if proc.is_alive():
+            proc.terminate()
+    ex.shutdown(wait=False, cancel_futures=True)
 
 
 def _run_ray(fn, tasks, workers, address, results, failures, bar) -> None:

@@ -6,7 +6,9 @@ Only the module of the chosen subcommand is imported (``selfhelp --help`` import
 argument error costs no MuJoCo, torch or OpenCV start-up. A command checks all its arguments and
 its output and cache locations (``_config.check_output_dir`` / ``check_cache_dir``) before any
 work; a ``ValueError`` becomes a one-line message and exit status 2, an ``OSError`` during the
-work a one-line message and status 1 (``-vv`` shows the traceback).
+work a one-line message and status 1 (``-vv`` shows the traceback). An interrupt (Ctrl-C,
+``SIGINT``) prints one line and exits with status 130; spawned workers are stopped with it, and
+what the cache already holds stays valid (entries are committed atomically).
 """
 
 from __future__ import annotations
@@ -79,6 +81,12 @@ def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
     try:
         return int(importlib.import_module(args._module).run(args) or 0)
+    except KeyboardInterrupt:
+        if args.verbose >= 2:
+            logging.exception("selfhelp %s", args.command)
+        print(f"selfhelp {args.command}: interrupted (exit status 130); finished cache entries are kept",
+              file=sys.stderr)
+        return 130
     except ValueError as exc:
         if args.verbose >= 2:
             logging.exception("selfhelp %s", args.command)

@@ -640,3 +640,103 @@ def test_reproduce_refuses_a_nearly_full_disk_before_any_work(tmp_path, capsys, 
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--out=" in err[0] and "1.0 MiB free" in err[0] and "16 MiB" in err[0], err
     assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+# ----------------------------------------------------------------------------------------------
+# interrupts and a killed parent: one line and exit 130; no worker or resource tracker outlives
+# its parent
+
+
+def _children(pid: int) -> dict[int, str]:
+    """``{pid: command line}`` of the live child processes of ``pid`` (from ``/proc``)."""
+    out = {}
+    for d in Path("/proc").iterdir():
+        if not d.name.isdigit():
+            continue
+        try:
+            stat = (d / "stat").read_text()
+            cmd = (d / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+        except OSError:
+            continue
+        fields = stat[stat.rindex(")") + 2:].split()
+        if int(fields[1]) == pid and fields[0] != "Z":
+            out[int(d.name)] = cmd
+    return out
+
+
+def _alive(pids) -> list[int]:
+    alive = []
+    for p in pids:
+        try:
+            state = Path(f"/proc/{p}/stat").read_text()
+        except OSError:
+            continue
+        if state[state.rindex(")") + 2] != "Z":
+            alive.append(p)
+    return alive
+
+
+def _build_with_workers(tmp_path):
+    """``selfhelp build --workers 2`` on tiny into an empty cache, in its own process group, once
+    both spawned workers exist: ``(process, {pid: command line} of its children)``."""
+    import time
+
+    root = str(Path(__file__).resolve().parents[1])  # this checkout's package, whatever the working directory
+    env = {**os.environ, "SELFHELP_CACHE": str(tmp_path / "cache"), "MUJOCO_GL": "egl",
+           "PYTHONPATH": os.pathsep.join([root, *filter(None, [os.environ.get("PYTHONPATH")])])}
+    proc = subprocess.Popen([sys.executable, "-m", "selfhelp_env.cli", "build", "--preset", "tiny", "--seeds", "0",
+                             "--workers", "2", "--cache-dir", str(tmp_path / "cache")], env=env, cwd=tmp_path,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        kids = _children(proc.pid)
+        if sum("spawn_main" in c for c in kids.values()) >= 2:
+            time.sleep(1.0)  # the workers are starting their tasks
+            return proc, _children(proc.pid)
+        if proc.poll() is not None:
+            break
+        time.sleep(0.2)
+    proc.kill()
+    pytest.fail(f"no two spawned workers appeared: rc {proc.poll()}, {proc.communicate()[1][-2000:]}")
+
+
+def _gone_within(pids, seconds: float) -> list[int]:
+    import time
+
+    deadline = time.monotonic() + seconds
+    while _alive(pids) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    return _alive(pids)
+
+
+def test_kill_9_of_the_parent_ends_its_workers_and_resource_tracker(tmp_path):
+    import signal
+
+    proc, kids = _build_with_workers(tmp_path)
+    assert any("resource_tracker" in c for c in kids.values()), kids
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait(timeout=10)
+    left = _gone_within(kids, 5.0)
+    for p in left:  # do not leave them behind on failure
+        os.kill(p, signal.SIGKILL)
+    assert not left, {p: kids[p] for p in left}
+
+
+def test_ctrl_c_prints_one_line_and_exits_130(tmp_path):
+    import signal
+
+    proc, kids = _build_with_workers(tmp_path)
+    os.killpg(proc.pid, signal.SIGINT)  # what a terminal's Ctrl-C does: the whole process group
+    try:
+        _, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    left = _gone_within(kids, 5.0)
+    for p in left:
+        os.kill(p, signal.SIGKILL)
+    lines = [ln for ln in err.replace("\r", "\n").splitlines() if ln.strip()]
+    assert proc.returncode == 130, err[-3000:]
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err, err[-3000:]
+    assert [ln for ln in lines if "interrupted" in ln] == [lines[-1]] and lines[-1].startswith("selfhelp build: "), lines
+    assert not left, {p: kids[p] for p in left}
