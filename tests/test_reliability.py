@@ -199,7 +199,7 @@ def test_argument_errors_are_one_line(capsys):
 
 
 # Bad arguments per command: (extra argv, a regex the one-line message must match, ignoring case). {F} is an
-# existing file, {D} an existing directory, {B} the (empty) base directory.
+# existing file (not JSON), {J} a JSON file of two keys, {D} an existing directory, {B} the base directory.
 _LOCATIONS = [
     (["--cache-dir", "/proc/selfhelp"], "--cache-dir"),
     (["--cache-dir", "{F}"], "--cache-dir"),
@@ -274,6 +274,9 @@ CASES: dict[str, tuple[list[str], list[tuple[list[str], str]]]] = {
         (["--random-runs", "0"], "random.runs"),
         (["--reps", "0"], "reps"),
         (["--env-arg", "bogus=1"], "bogus"),
+        (["--constant", "{F}"], "--constant=.*afile.*not valid JSON"),  # checked whole before --out exists
+        (["--constant", "{J}"], "--constant=.*missing keys .*train_seeds"),
+        (["--constant", "{D}"], "--constant=.*not a file"),
         *_OUT_DIR,
         *_LOCATIONS,
     ]),
@@ -349,7 +352,8 @@ def cli_results(tmp_path_factory):
         base = tmp_path_factory.mktemp(f"cli-{command}")
         (base / "afile").write_text("not a directory")
         (base / "adir").mkdir()
-        fill = {"{B}": str(base), "{F}": str(base / "afile"), "{D}": str(base / "adir")}
+        (base / "partial.json").write_text('{"k": 5, "n": 2}')
+        fill = {"{B}": str(base), "{F}": str(base / "afile"), "{D}": str(base / "adir"), "{J}": str(base / "partial.json")}
 
         def expand(args):
             out = []
@@ -740,3 +744,39 @@ def test_ctrl_c_prints_one_line_and_exits_130(tmp_path):
     assert "Traceback" not in err and "KeyboardInterrupt" not in err, err[-3000:]
     assert [ln for ln in lines if "interrupted" in ln] == [lines[-1]] and lines[-1].startswith("selfhelp build: "), lines
     assert not left, {p: kids[p] for p in left}
+
+
+# ----------------------------------------------------------------------------------------------
+# compare --constant FILE: the file is checked whole, naming the flag and the file
+
+
+def _constant_file(path: Path, **changes) -> Path:
+    from selfhelp_env.agents.policies import ConstantChoice, save_constant
+
+    d = ConstantChoice(5, 2, "SelfHelp/SamplingSet-v1", {"preset": "tiny"}, (0, 1), 2).to_dict()
+    d.update(changes)
+    for k in [k for k, v in changes.items() if v is None]:
+        del d[k]
+    path.write_text(json.dumps(d))
+    return path
+
+
+@pytest.mark.parametrize("changes, why", [
+    ({}, None),
+    ({"k": "5"}, "k='5'"),
+    ({"train_seeds": None}, "missing keys train_seeds"),
+    ({"seeds": [0]}, "unknown keys seeds"),
+    ({"train_seeds": [1000]}, r"tuned on held-out scenarios \[1000\]"),
+    ({"n": 10_000}, "n=10000 exceeds"),
+    ({"grid_return": {"1,1": "x"}}, "grid_return"),
+], ids=["valid", "k-string", "missing", "unknown", "held-out", "n-too-large", "grid"])
+def test_constant_file_is_checked_whole(tmp_path, changes, why):
+    from selfhelp_env.agents._cli import check_constant_file
+
+    path = _constant_file(tmp_path / "c.json", **changes)
+    kw = {"preset": "tiny", "source": "synthetic", "action_mode": "counts", "cache_dir": None}
+    if why is None:
+        assert check_constant_file("--constant", path, [1000, 1001], kw).train_seeds == (0, 1)
+        return
+    with pytest.raises(ValueError, match=f"^--constant='{re.escape(str(path))}'.*{why}"):
+        check_constant_file("--constant", path, [1000, 1001], kw)

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import sys
 from pathlib import Path
 from typing import Any, Callable
@@ -15,6 +16,7 @@ from selfhelp_env import _config
 from selfhelp_env.envs import EARLIER_WORLD, get_backend
 from selfhelp_env.envs.sampling_set_v0 import REWARDS as V0_REWARDS
 from selfhelp_env.envs.sampling_set_v1 import REWARDS, SamplingSetV1Env
+from selfhelp_env.agents.policies import ConstantChoice, load_constant
 from selfhelp_env.scenario import resolve_seeds
 
 ENV_IDS = {"v0": "SelfHelp/SamplingSet-v0", "v1": "SelfHelp/SamplingSet-v1"}
@@ -99,6 +101,30 @@ def env_from_args(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
     seeds = resolve_seeds(args.pool, "--pool")
     check_env_args(args)
     return env_id, {**env_kwargs_from_args(args), "scenario_seeds": list(seeds)}
+
+
+def check_constant_file(arg: str, path: Any, heldout: Any, env_kwargs: dict[str, Any]) -> ConstantChoice:
+    """The best constant saved in file ``path`` (``--constant``), checked whole before any output
+    exists: a readable ``policies.save_constant`` JSON, tuned on none of the ``heldout`` seeds,
+    whose ``(k, n)`` fits the action space of the env of ``env_kwargs``. Errors name ``arg``."""
+    p = Path(os.fspath(path)).expanduser()
+    if not p.is_file():
+        raise ValueError(f"{arg}={str(path)!r} is not a file; allowed: a best-constant JSON written by "
+                         f"python -m selfhelp_env.agents.best_constant")
+    try:
+        choice = load_constant(p)
+    except ValueError as exc:  # (its message starts with the file, which the flag's value names)
+        raise ValueError(f"{arg}={str(path)!r}: {str(exc).removeprefix(f'{p}: ')}") from None
+    leaked = sorted(set(resolve_seeds(heldout)) & set(choice.train_seeds))
+    if leaked:
+        raise ValueError(f"{arg}={str(path)!r} was tuned on held-out scenarios {leaked}; allowed: a constant tuned "
+                         f"on training seeds only")
+    sizes = SamplingSetV1Env.check_arguments(**{**env_kwargs, "scenario_seeds": [0]})
+    for name, value, most in (("k", choice.k, sizes["max_queries"]), ("n", choice.n, sizes["max_samples"])):
+        if value > most:
+            raise ValueError(f"{arg}={str(path)!r}: {name}={value} exceeds the env's {most}; allowed: a constant "
+                             f"tuned for these environment options")
+    return choice
 
 
 def prebuild(env_kwargs: dict[str, Any], scenario_seeds: list[int]) -> None:

@@ -42,7 +42,7 @@ from tqdm import tqdm
 from selfhelp_env import _config
 from selfhelp_env._io import write_json_atomic, write_text_atomic
 from selfhelp_env.agents import policies
-from selfhelp_env.agents._cli import add_env_arguments, env_from_args, script_main
+from selfhelp_env.agents._cli import add_env_arguments, check_constant_file, env_from_args, script_main
 from selfhelp_env.agents.evaluation import REFERENCES, behaviour, evaluate_runs, learnt_runs, reference_runs
 from selfhelp_env.agents.plots import plot_all, plot_behaviour
 from selfhelp_env.agents.scores import normalise, rliable_summary
@@ -113,24 +113,16 @@ def run(args: argparse.Namespace) -> int:
         if not models.is_dir():
             raise ValueError(f"--models={args.models!r} is not a directory")
     out = _config.check_output_dir("--out", args.out)
-    const_file = None
-    if args.constant is not None:
-        const_file = Path(args.constant)
-        if not const_file.is_file():
-            raise ValueError(f"--constant={args.constant!r} is not a file (a ConstantChoice JSON of policies.save_constant)")
+    const_file = None if args.constant is None else Path(args.constant)
+    constant = None if const_file is None else check_constant_file("--constant", const_file, heldout, kw)
 
     meta: dict[str, Any] = {}
     groups: dict[str, dict[str, Any]] = {}
     if models is not None:
         groups, meta["models"] = learnt_runs(models, kw, heldout)
     out.mkdir(parents=True, exist_ok=True)
-    constant = None
     if "constant" in args.reference:
-        if const_file is not None:
-            constant = policies.load_constant(const_file)
-            if sorted(set(heldout) & set(constant.train_seeds)):
-                raise ValueError(f"--constant {const_file} was tuned on held-out scenarios")
-        else:
+        if constant is None:
             constant = policies.tune_constant(kw, train_pool, env_id=env_id, progress=True)
             policies.save_constant(constant, out / "constant.json")
         meta["constant"] = {"k": constant.k, "n": constant.n, "train_seeds": list(constant.train_seeds),

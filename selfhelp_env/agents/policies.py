@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import json
 import logging
-from dataclasses import asdict, dataclass, field
+from dataclasses import MISSING, asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any, Sequence
 
@@ -172,6 +172,46 @@ def save_constant(choice: ConstantChoice, path: str | Path) -> Path:
 
 
 def load_constant(path: str | Path) -> ConstantChoice:
-    d = json.loads(Path(path).read_text())
-    d["train_seeds"] = tuple(d["train_seeds"])
-    return ConstantChoice(**d)
+    """The choice saved by :func:`save_constant`, checked whole: ``ValueError`` naming ``path``
+    for a file that cannot be read, is not JSON, or lacks, adds or mistypes a field."""
+    path = Path(path)
+    try:
+        d = json.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ValueError(f"{path}: cannot be read ({exc.strerror or exc})") from None
+    except (ValueError, UnicodeDecodeError) as exc:
+        raise ValueError(f"{path}: not valid JSON ({exc}); allowed: a file written by save_constant "
+                         "(python -m selfhelp_env.agents.best_constant)") from None
+    names = [f.name for f in fields(ConstantChoice)]
+    required = [f.name for f in fields(ConstantChoice) if f.default is MISSING and f.default_factory is MISSING]
+    if not isinstance(d, dict):
+        raise ValueError(f"{path}: a JSON {type(d).__name__}, not an object; allowed: an object with the keys "
+                         f"{', '.join(required)}")
+    missing, unknown = [k for k in required if k not in d], sorted(set(d) - set(names))
+    if missing or unknown:
+        raise ValueError(f"{path}: {'missing keys ' + ', '.join(missing) if missing else ''}"
+                         f"{'; ' if missing and unknown else ''}{'unknown keys ' + ', '.join(unknown) if unknown else ''}; "
+                         f"allowed: the keys {', '.join(names)} ({', '.join(required)} required)")
+    try:
+        return ConstantChoice(
+            k=_config.check_int("k", d["k"], 0), n=_config.check_int("n", d["n"], 0),
+            env_id=_text("env_id", d["env_id"]), env_kwargs=_object("env_kwargs", d["env_kwargs"]),
+            train_seeds=resolve_seeds(d["train_seeds"], "train_seeds"),
+            episodes_per_seed=_config.check_int("episodes_per_seed", d["episodes_per_seed"], 1),
+            **({"criterion": _text("criterion", d["criterion"])} if "criterion" in d else {}),
+            grid_return={str(key): _config.check_float(f"grid_return[{key!r}]", v)
+                         for key, v in _object("grid_return", d.get("grid_return", {})).items()})
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from None
+
+
+def _text(name: str, value: Any) -> str:
+    if not isinstance(value, str):
+        raise ValueError(f"{name}={value!r} must be a string")
+    return value
+
+
+def _object(name: str, value: Any) -> dict[str, Any]:
+    if not isinstance(value, dict):
+        raise ValueError(f"{name}={value!r} must be a JSON object")
+    return value
