@@ -214,6 +214,7 @@ _ENV = [
     (["--budget", "0"], "budget"),
     (["--sample-cost", "nan"], "sample.cost"),
     (["--sample-cost", "-1"], "sample.cost"),
+    (["--sample-cost", "1e308"], "sample.cost.*in \\[0.0, 1.0\\]"),  # -inf rewards, -Infinity in baseline.json
     (["--episodes", "0"], "--episodes"),
 ]
 CASES: dict[str, tuple[list[str], list[tuple[list[str], str]]]] = {
@@ -423,6 +424,8 @@ BAD_ENV_KWARGS = [
     ("temperature", -1.0),
     ("sample_cost", float("nan")),
     ("sample_cost", "0.1"),
+    ("sample_cost", 1e308),
+    ("sample_cost", 1.5),
     ("n_cycles", 0),
     ("n_cycles", 1.5),
     ("budget", 0),
@@ -457,6 +460,14 @@ def test_env_reset_refuses_a_non_index_initial_sampling_set(env_id, initial):
     env = _make(env_id)
     with pytest.raises(ValueError, match="initial_sampling_set"):
         env.reset(seed=0, options={"initial_sampling_set": initial})
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("options", ["x", ["scenario_seed"], 3])
+def test_env_reset_refuses_options_that_are_not_a_dict(env_id, options):
+    env = _make(env_id)
+    with pytest.raises(ValueError, match=r"^options=.*must be a dict"):
+        env.reset(seed=0, options=options)
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
@@ -780,3 +791,32 @@ def test_constant_file_is_checked_whole(tmp_path, changes, why):
         return
     with pytest.raises(ValueError, match=f"^--constant='{re.escape(str(path))}'.*{why}"):
         check_constant_file("--constant", path, [1000, 1001], kw)
+
+
+# ----------------------------------------------------------------------------------------------
+# every JSON, text and image file the package writes goes through _io (atomic, strict JSON)
+
+#: modules with a write of their own: the cache (its own commit protocol), _io itself, and a
+#: module whose record is still written with Path.write_text (to move to _io.write_json_atomic)
+_OWN_WRITES = {"selfhelp_env/_io.py", "selfhelp_env/cache.py", "selfhelp_env/agents/references.py"}
+
+
+def test_package_files_are_written_through_io():
+    import ast
+
+    root = Path(__file__).resolve().parents[1]
+    found = []
+    for path in sorted((root / "selfhelp_env").rglob("*.py")):
+        rel = str(path.relative_to(root))
+        if rel in _OWN_WRITES:
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute):
+                f = node.func
+                direct = f.attr in ("write_text", "write_bytes", "imwrite")
+                dump = f.attr == "dump" and isinstance(f.value, ast.Name) and f.value.id == "json"
+                figure = f.attr == "savefig" and not (  # drawing into an in-memory buffer is not a write
+                    node.args and isinstance(node.args[0], ast.Name) and node.args[0].id == "buf")
+                if direct or dump or figure:
+                    found.append(f"{rel}:{node.lineno} {f.attr}")
+    assert not found, "writes that bypass selfhelp_env._io: " + ", ".join(found)

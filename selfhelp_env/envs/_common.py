@@ -11,6 +11,30 @@ from selfhelp_env import _config
 from selfhelp_env.evolution import EvolutionConfig
 
 
+#: The largest cost per image added (v0, v1: rewards are gains of a metric in [0, 1]): at 1, one
+#: image costs the whole range of the metric, so any larger cost only scales the penalty towards
+#: an infinite reward.
+MAX_SAMPLE_COST = 1.0
+
+
+def check_sample_cost(value: Any) -> float:
+    """``sample_cost`` as a float in ``[0, MAX_SAMPLE_COST]``, or ``ValueError`` naming it."""
+    return _config.check_float("sample_cost", value, 0.0, MAX_SAMPLE_COST)
+
+
+def check_options(options: Any, allowed: tuple[str, ...]) -> dict[str, Any]:
+    """``reset``'s ``options`` as a dict holding only ``allowed`` keys (``None``: none), or
+    ``ValueError`` naming them."""
+    if options is None:
+        return {}
+    if not isinstance(options, dict):
+        raise ValueError(f"options={options!r} must be a dict (or None); allowed keys: {', '.join(map(repr, allowed))}")
+    unknown = sorted(set(options) - set(allowed), key=str)
+    if unknown:
+        raise ValueError(f"options {unknown} are not understood; allowed: {', '.join(map(repr, allowed))}")
+    return dict(options)
+
+
 def check_action(action: Any, space: spaces.MultiDiscrete, action_mode: str) -> np.ndarray:
     """``action`` as int64 if it is an element of ``space`` (integral floats accepted), else a
     ``ValueError`` naming the shape, the non-integer values or the first entry out of range."""

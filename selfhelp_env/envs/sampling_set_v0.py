@@ -13,7 +13,7 @@ from gymnasium import spaces
 
 from selfhelp_env import _config
 from selfhelp_env.envs._backend import EARLIER_WORLD, SOURCES, EnvBackend, get_backend
-from selfhelp_env.envs._common import check_action, cycle_sizes, index_list
+from selfhelp_env.envs._common import check_action, check_options, check_sample_cost, cycle_sizes, index_list
 from selfhelp_env.envs._metrics import pr_curve
 from selfhelp_env.envs._render import RenderRecord, draw_frame
 from selfhelp_env.evolution import SamplingSetEvolution
@@ -120,7 +120,7 @@ class SamplingSetEnv(gym.Env):
     | `scenario_seed` | **int**         | `0`                | seed of the simulated scenario (worlds, vocabulary, topics); hold seeds out for evaluation |
     | `n_cycles`      | **int \| None** | `None`             | improvement cycles per episode; `None`: the preset's (10; `tiny`: 3); at most the number of route sections |
     | `reward`        | **str**         | `"max_precision"`  | metric whose improvement is rewarded: `"max_precision"`, `"average_precision"`, `"recall_at_100"` |
-    | `sample_cost`   | **float**       | `0.0`              | cost per image added to the sampling set |
+    | `sample_cost`   | **float**       | `0.0`              | cost per image added to the sampling set, in [0, 1] |
     | `budget`        | **int \| None** | `None`             | maximum sampling-set size; above it images are removed by `removal` (the paper: unbounded) |
     | `removal`       | **str**         | `"least_needed"`   | removal rule under a budget (`selfhelp_env.evolution.REMOVAL_RULES`) |
     | `temperature`   | **float \| None** | `None`          | retrieval exponent tau: `p_j ∝ P(d_q \| d_j)^(tau / N_q)` = `Perplexity(d_q \| d_j)^-tau` (`None`: the preset's, tau = 10 with `length_scaled=False`; DESIGN.md, "The retrieval multinomial") |
@@ -144,7 +144,8 @@ class SamplingSetEnv(gym.Env):
     ## Version History
     * v0: Initial version. Later fixes that keep its API: a non-integer `initial_sampling_set`
       (e.g. `[1.5]`) and a non-number `temperature` (e.g. `"2"`) raise `ValueError` naming them
-      (they were truncated / failed at `step`); rendering draws a frozen record built by the env
+      (they were truncated / failed at `step`), and so do a `sample_cost` above 1 and `options`
+      that are not a dict; rendering draws a frozen record built by the env
       (`render_record()`). `SamplingSet-v1` is the version with scenario pools, a budget and drops.
     """
 
@@ -173,7 +174,7 @@ class SamplingSetEnv(gym.Env):
         self.preset = _config.check_preset(preset)
         self.scenario_seed = _config.check_int("scenario_seed", scenario_seed, 0)
         self.reward_name = _config.check_choice("reward", reward, REWARDS)
-        self.sample_cost = _config.check_float("sample_cost", sample_cost, 0.0)
+        self.sample_cost = check_sample_cost(sample_cost)
         self.action_mode = _config.check_choice("action_mode", action_mode, ACTION_MODES)
         self.source = _config.check_choice("source", source, SOURCES)
         if render_mode is not None:
@@ -261,11 +262,7 @@ class SamplingSetEnv(gym.Env):
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
-        if options:
-            unknown = sorted(set(options) - {"initial_sampling_set"})
-            if unknown:
-                raise ValueError(f"options {unknown} are not understood; allowed: 'initial_sampling_set'")
-        initial = None if not options else options.get("initial_sampling_set")
+        initial = check_options(options, ("initial_sampling_set",)).get("initial_sampling_set")
         if initial is None:
             self._evo.reset(self.np_random)
         else:

@@ -17,7 +17,7 @@ from gymnasium import spaces
 from selfhelp_env import _config
 from selfhelp_env.envs import _metrics
 from selfhelp_env.envs._backend import EARLIER_WORLD, POOL_SOURCES, EnvBackend, get_pool
-from selfhelp_env.envs._common import check_action, cycle_sizes, index_list
+from selfhelp_env.envs._common import check_action, check_options, check_sample_cost, cycle_sizes, index_list
 from selfhelp_env.envs._render import RenderRecord, draw_frame
 from selfhelp_env.evolution import SamplingSetEvolution
 from selfhelp_env.scenario import resolve_seeds
@@ -145,7 +145,7 @@ class SamplingSetV1Env(gym.Env):
     Terminates after `n_cycles` cycles (default: the preset's). No truncation.
 
     ## Arguments
-    `preset`, `scenario_seeds` (default `"train"`), `n_cycles`, `reward`, `sample_cost`, `budget`
+    `preset`, `scenario_seeds` (default `"train"`), `n_cycles`, `reward`, `sample_cost` (in [0, 1]), `budget`
     (`None`: unbounded), `removal`, `temperature`, `per_word`, `action_mode`, `n_candidates`
     (default `2 k`), `n_drop_slots` (default `k`), `max_queries`, `max_samples`
     (default `2 n`), `render_mode` (`"rgb_array"`), `cache_dir`, `source` (`"scenario"`,
@@ -159,7 +159,9 @@ class SamplingSetV1Env(gym.Env):
     ## Version History
     * v1: scenario pool per reset, default budget and cost per image, agent-chosen drops in
       `select` mode, observations limited to what the robot observed (prefix metric, no scenario
-      identity, no whole-route metrics), tolerant average precision as the default reward.
+      identity, no whole-route metrics), tolerant average precision as the default reward. Later
+      fixes that keep its API: `sample_cost` above 1 (one image costing the metric's whole range) and
+      `options` that are not a dict raise `ValueError` naming them.
     * v0: one scenario per env, no default budget, whole-route metrics observed.
     """
 
@@ -251,7 +253,7 @@ class SamplingSetV1Env(gym.Env):
         self.cache_dir = None if cache_dir is None else os.fspath(cache_dir)
         self.budget = BUDGETS[self.preset] if budget == _PRESET else (
             None if budget is None else _config.check_int("budget", budget, 1))
-        self._sample_cost_arg = None if sample_cost is None else _config.check_float("sample_cost", sample_cost, 0.0)
+        self._sample_cost_arg = None if sample_cost is None else check_sample_cost(sample_cost)
 
         overrides: dict[str, Any] = {"budget": self.budget, "removal": removal}
         if n_cycles is not None:
@@ -317,10 +319,7 @@ class SamplingSetV1Env(gym.Env):
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
-        options = dict(options or {})
-        unknown = sorted(set(options) - {"scenario_seed", "initial_sampling_set"})
-        if unknown:
-            raise ValueError(f"options {unknown} are not understood; allowed: 'scenario_seed', 'initial_sampling_set'")
+        options = check_options(options, ("scenario_seed", "initial_sampling_set"))
         pinned = options.get("scenario_seed")
         if pinned is None:
             s = self.scenario_seeds[int(self.np_random.integers(len(self.scenario_seeds)))]
