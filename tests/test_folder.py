@@ -409,7 +409,7 @@ def test_collections_are_all_checked_before_decoding(tmp_path, monkeypatch):
     with pytest.raises(ValueError, match="^route: .*no ground truth"):
         load_collections(WorldConfig.from_preset("tiny", layout="towns"), good, bad_route)
     with pytest.raises(ValueError, match="^college='/nonexistent' is not a folder"):
-        load_collections(WorldConfig.from_preset("tiny", layout="towns"), good, _synthetic(tmp_path, name="r2", mask=np.eye(12)),
+        load_collections(WorldConfig.from_preset("tiny", layout="towns"), good, _synthetic(tmp_path, name="r2", mask=_pairs_mask(12, [(8, 2)])),
                             "/nonexistent")
     assert decoded == []
 

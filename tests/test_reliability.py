@@ -820,3 +820,95 @@ def test_package_files_are_written_through_io():
                 if direct or dump or figure:
                     found.append(f"{rel}:{node.lineno} {f.attr}")
     assert not found, "writes that bypass selfhelp_env._io: " + ", ".join(found)
+
+
+# ----------------------------------------------------------------------------------------------
+# no meaningless success: a route without a ground-truth loop closure is refused, one with few
+# is warned about, wherever a scenario is built
+
+
+def _image_folder(path: Path, n: int = 12, mask=None, poses=None) -> Path:
+    """A folder of ``n`` synthetic JPEG images, with an optional GroundTruth mask or poses.csv rows
+    ``(x, y, yaw)``."""
+    import cv2
+
+    from selfhelp_env.vision import synthetic_images
+
+    path.mkdir(parents=True)
+    for k, im in enumerate(synthetic_images(n, 48, 64, seed=1)):
+        cv2.imwrite(str(path / f"{k:03d}.jpg"), im[:, :, ::-1])
+    if mask is not None:
+        np.savetxt(path / "CityGroundTruth.txt", mask, fmt="%g")
+    if poses is not None:
+        (path / "poses.csv").write_text("file,x,y,yaw\n" + "".join(
+            f"{k:03d}.jpg,{x},{y},{yaw}\n" for k, (x, y, yaw) in enumerate(poses)))
+    return path
+
+
+def _straight_drive(n: int = 12, spacing: float = 20.0):
+    return [(k * spacing, 0.0, 0.0) for k in range(n)]
+
+
+@pytest.mark.parametrize("route, names", [
+    ("mask", r"CityGroundTruth\.txt: no ground-truth loop closure: the mask's entries equal to 1"),
+    ("poses", r"poses\.csv: no ground-truth loop closure: pairs of cameras closer than gt_radius=3 m"),
+])
+def test_reproduce_refuses_a_route_without_loop_closures(route, names, tmp_path, capsys):
+    repo = _image_folder(tmp_path / "repo")
+    kw = {"mask": np.zeros((12, 12))} if route == "mask" else {"poses": _straight_drive()}  # 20 m apart: none within 3 m
+    bad = _image_folder(tmp_path / "route", **kw)
+    out = tmp_path / "out"
+    rc = cli.main(["reproduce", "--preset", "tiny", "--repository", str(repo), "--route", str(bad), "--out", str(out),
+                   "--no-figures", "--no-secondary", "--no-progress", "--cache-dir", str(tmp_path / "cache")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1, err
+    assert re.search(f"route: .*{names}.*every precision and recall would be 0 %", err[0]), err[0]
+    assert not out.exists()
+
+
+def test_a_route_with_few_loop_closures_is_scored_with_a_warning(tmp_path, caplog):
+    from selfhelp_env.world import WorldConfig, load_collections
+    from selfhelp_env.world.groundtruth import FEW_LOOP_CLOSURES
+
+    poses = _straight_drive()
+    poses[9] = (poses[2][0] + 1.0, 0.0, 0.0)  # image 9 revisits image 2: 1 m away, same heading
+    sets = load_collections(WorldConfig.from_preset("tiny", layout="towns"), _image_folder(tmp_path / "repo"),
+                            _image_folder(tmp_path / "route", poses=poses))
+    assert sets["route"].gt_pairs.tolist() == [[9, 2]]
+    assert f"only 1 ground-truth loop closures" in caplog.text and f"fewer than {FEW_LOOP_CLOSURES}" in caplog.text
+
+
+@pytest.mark.tiny_scenario
+@pytest.mark.parametrize("pairs, why", [([], "no ground-truth loop closure more than exclude_window=3"),
+                                        ([[5, 4], [9, 7]], r"no ground-truth .* \(2 pairs, all within the window\)")],
+                         ids=["none", "within-the-window"])
+def test_scenarios_refuse_a_route_without_loop_closures(request, pairs, why, monkeypatch):
+    """Scenario.from_images (any image sets) and build_journey (the journeys world) check the route."""
+    import dataclasses
+
+    from selfhelp_env import vision
+    from selfhelp_env.scenario import Scenario, journey
+    from selfhelp_env.scenario.repository import repository_key
+
+    scn = request.getfixturevalue("tiny_scenario")
+    route = dataclasses.replace(scn.route, gt_pairs=np.asarray(pairs, np.int64).reshape(-1, 2))
+    monkeypatch.setattr(vision, "build_vocabulary", lambda *a, **k: pytest.fail("work started before the check"))
+    with pytest.raises(ValueError, match=f"^route 'citycentre': {why}"):
+        Scenario.from_images(scn.config, scn.repository, route)
+    monkeypatch.setattr(journey, "render_world", lambda *a, **k: route)
+    monkeypatch.setattr(vision, "build_bags", lambda *a, **k: pytest.fail("work started before the check"))
+    repository = type("Repository", (), {"key": repository_key(scn.config)})()
+    with pytest.raises(ValueError, match=f"^journey 0: {why}.*gt_radius=3 m"):
+        journey.build_journey(scn.config, repository)
+
+
+def test_a_mask_beside_poses_says_which_gives_the_ground_truth(tmp_path, caplog):
+    from selfhelp_env.world import ImageSet
+
+    mask = np.zeros((12, 12))
+    mask[8, 2] = 1
+    d = _image_folder(tmp_path / "route", mask=mask, poses=_straight_drive())
+    s = ImageSet.from_folder(d, size=(64, 48), require_ground_truth=True)
+    assert s.gt_pairs.tolist() == [[8, 2]] and s.positions[3, 0] == 60.0  # the mask's pairs, the poses' positions
+    assert re.search(r"both the mask .*CityGroundTruth\.txt and poses\.csv: the ground truth comes from the mask",
+                     caplog.text), caplog.text

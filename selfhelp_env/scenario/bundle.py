@@ -20,6 +20,7 @@ from selfhelp_env.scenario.entry import PoolEntry, image_styles
 from selfhelp_env.scenario.repository import build_repository, repository_key
 from selfhelp_env.topics import LDA, RetrievalModel, fit_cached
 from selfhelp_env.world import ImageSet, render_world
+from selfhelp_env.world.groundtruth import GroundTruthRule, check_loop_closures
 
 if TYPE_CHECKING:
     from selfhelp_env.scenario.pool import ScenarioPool
@@ -195,6 +196,8 @@ class Scenario:
         for role in ("repository", "route"):
             if sets[role] is None or not len(sets[role]):
                 raise ValueError(f"{role}={sets[role]!r} must be a non-empty image set")
+        check_loop_closures(route.gt_pairs, f"route {route.name!r}", f"route.gt_pairs (its mask, or "
+                            f"{GroundTruthRule.from_world_config(config.world).describe()})", config.fabmap.exclude_window)
         source_keys = dict(source_keys or {})
         unknown = sorted(set(source_keys) - set(WORLD_ROLES))
         if unknown:

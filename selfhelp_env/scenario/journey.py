@@ -24,6 +24,7 @@ from selfhelp_env.scenario.entry import PoolEntry
 from selfhelp_env.scenario.repository import Repository, repository_key
 
 from selfhelp_env.world import ImageSet, render_world
+from selfhelp_env.world.groundtruth import GroundTruthRule, check_loop_closures
 
 if TYPE_CHECKING:
     from selfhelp_env.vision import BagOfWords
@@ -53,6 +54,8 @@ def build_journey(config: ScenarioConfig, repository: Repository, cache: Cache |
     cache = as_cache(cache)
     t0 = time.perf_counter()
     route = render_world("citycentre", config.world, config.seed, cache=cache, progress=progress)
+    check_loop_closures(route.gt_pairs, f"journey {config.seed}", GroundTruthRule.from_world_config(config.world).describe(),
+                        config.fabmap.exclude_window)
     t1 = time.perf_counter()
     route_bags = build_bags(route, repository.vocabulary, config.vision, cache, source_key=route_source(config),
                             progress=progress)

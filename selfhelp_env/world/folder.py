@@ -45,8 +45,10 @@ and heading of its first image; the pair mask is 1 where any of its four entries
 Route sections: ``n_sections`` equal sections in order, like the simulator's route; fewer than
 ``min_section_images`` images per section is an error.
 
-A mask, when present, gives the ground truth even if there are poses; poses, when present, give
-positions and headings even if there is a coordinates file. :func:`selfhelp_env.world.imageset.load_collections` reads the
+A mask, when present, gives the ground truth even if there are poses (a warning says so); poses,
+when present, give positions and headings even if there is a coordinates file. A route
+(``require_ground_truth``) with no ground-truth pair is refused, naming the file and the rule, and
+one with few pairs is warned about (:func:`~selfhelp_env.world.groundtruth.check_loop_closures`). :func:`selfhelp_env.world.imageset.load_collections` reads the
 repository, route and optional college folders of one scenario (the CLI's and the environment's
 way in).
 
@@ -77,7 +79,7 @@ from tqdm.auto import tqdm
 
 from selfhelp_env import _config
 from selfhelp_env.world.config import WorldConfig
-from selfhelp_env.world.groundtruth import GroundTruthRule
+from selfhelp_env.world.groundtruth import GroundTruthRule, check_loop_closures
 
 log = logging.getLogger(__name__)
 
@@ -543,13 +545,20 @@ def prepare_folder(path: str | os.PathLike, poses: Any = None, ground_truth: Any
         window = 0 if gt_window is None else rule.window  # a mask is the authority unless gt_window is given
         strict = mask_pairs(mask, window, asymmetric, source)
         tolerant = dilate_pairs(strict, n, tolerant_dilation, window)
+        how = f"the mask's entries equal to 1, more than gt_window={window} images apart"
+        if files.poses is not None:
+            log.warning("%s: both the mask %s and %s: the ground truth comes from the mask; %s gives the positions "
+                        "and headings only", files.root, source, files.poses.name, files.poses.name)
     elif files.poses is not None:
         strict, tolerant = rule.pairs(positions, headings)
+        source, how = str(files.poses), rule.describe()
     elif require_ground_truth:
         raise ValueError(f"{files.root}: no ground truth: no file named *GroundTruth* ({', '.join(TABLE_EXTENSIONS)}) "
                          f"and no {POSES_FILE}; allowed: one of them, or ground_truth= / poses=")
     else:
         strict = tolerant = np.zeros((0, 2), np.int64)
+    if require_ground_truth:  # a route: it must have a loop closure to score
+        check_loop_closures(strict, source, how)
 
     fields = dict(
         name=name or files.root.name, positions=positions, headings=headings, ids=np.arange(n, dtype=np.int64),

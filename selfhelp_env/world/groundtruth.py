@@ -8,10 +8,16 @@ loop closures). The simulator's strict ground truth uses it with ``WorldConfig.g
 ``WorldConfig.gt_tolerance_deg``, wide enough that the neighbouring frames of a true revisit count.
 :class:`GroundTruthRule` holds those five settings, so the simulated worlds and image folders with
 poses apply the same rule.
+
+:func:`check_loop_closures` is the one check that a route's ground truth can give a meaningful
+score: a route with no strict pair a detector could report (more than FAB-MAP's exclusion window
+apart) is refused, since every precision and recall would be 0 %, and one with fewer than
+:data:`FEW_LOOP_CLOSURES` pairs is warned about.
 """
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -22,7 +28,35 @@ from scipy.spatial import cKDTree
 from selfhelp_env import _config
 from selfhelp_env.world.config import STRICT_HEADING_DEG
 
-__all__ = ["GroundTruthRule", "pose_pairs"]
+__all__ = ["FEW_LOOP_CLOSURES", "GroundTruthRule", "check_loop_closures", "pose_pairs"]
+
+log = logging.getLogger(__name__)
+
+#: Below this many strict ground-truth pairs a route's precision and recall move in steps of more
+#: than 10 points per pair: the route is scored, with a warning.
+FEW_LOOP_CLOSURES = 10
+
+
+def check_loop_closures(pairs: np.ndarray, source: str, rule: str, exclude_window: int = 0) -> int:
+    """The number of strict ground-truth ``pairs`` ``(i, j)`` a detector can report, those with
+    ``i - j > exclude_window`` (FAB-MAP never matches a query to the ``exclude_window`` images
+    before it).
+
+    ``ValueError`` naming ``source`` (the route, or the file its ground truth comes from) and
+    ``rule`` (how its pairs were made) when there is none; a warning when there are fewer than
+    :data:`FEW_LOOP_CLOSURES`."""
+    pairs = np.asarray(pairs, np.int64).reshape(-1, 2)
+    window = _config.check_int("exclude_window", exclude_window, 0)
+    n = int(((pairs[:, 0] - pairs[:, 1]) > window).sum())
+    beyond = f" more than exclude_window={window} images apart" if window else ""
+    if n == 0:
+        within = f" ({len(pairs)} pairs, all within the window)" if len(pairs) else ""
+        raise ValueError(f"{source}: no ground-truth loop closure{beyond}{within}: {rule}; every precision and "
+                         f"recall would be 0 %; allowed: a route that revisits places, with at least one such pair")
+    if n < FEW_LOOP_CLOSURES:
+        log.warning("%s: only %d ground-truth loop closures%s (%s); with fewer than %d, precision and recall "
+                    "move in steps of more than 10 points", source, n, beyond, rule, FEW_LOOP_CLOSURES)
+    return n
 
 
 def pose_pairs(positions: np.ndarray, headings: np.ndarray, radius: float, max_heading_deg: float = 45.0,
@@ -93,6 +127,12 @@ class GroundTruthRule:
                       tolerance_radius=config.gt_tolerance_radius, tolerance_deg=config.gt_tolerance_deg)
         fields.update({k: v for k, v in overrides.items() if v is not None})
         return cls(**fields)
+
+    def describe(self) -> str:
+        """The strict rule in words, with the settings' names (for messages)."""
+        return (f"pairs of cameras closer than gt_radius={self.radius:g} m, looking within "
+                f"gt_heading_deg={self.heading_deg:g} degrees of one direction, more than gt_window={self.window} "
+                f"images apart (world.groundtruth.pose_pairs)")
 
     def pairs(self, positions: np.ndarray, headings: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(strict, tolerant)`` pairs of the cameras at ``positions`` looking along ``headings``."""
