@@ -209,10 +209,13 @@ def check_cache_dir(arg: str, path: Any) -> Path:
     writes there, so an unwritable cache is refused before any work."""
     if path is None:
         default = default_cache_dir()
+        source = ("$SELFHELP_CACHE" if os.environ.get("SELFHELP_CACHE")
+                  else "$XDG_CACHE_HOME/selfhelp-env" if os.environ.get("XDG_CACHE_HOME") else "~/.cache/selfhelp-env")
         try:
-            return check_output_dir(f"{arg} (default {str(default)!r})", default)
+            return check_output_dir(source, default)
         except ValueError as exc:
-            raise ValueError(f"{exc}; set {arg} or $SELFHELP_CACHE") from None
+            raise ValueError(f"{arg} is not given and its default, {exc}; allowed: give {arg} a writable folder, "
+                             f"or set $SELFHELP_CACHE to one") from None
     return check_output_dir(arg, path)
 
 

@@ -318,11 +318,12 @@ BAD = {
     "coordinates count": (lambda t: (_synthetic(t, gps=np.ones((11, 2))), {}), r"GPS\.txt: 11 coordinates but 12 image files"),
     "coordinates columns": (lambda t: (_synthetic(t, gps=np.ones((12, 4))), {}), r"GPS\.txt.*4 columns; allowed: x y"),
     "too few per section": (lambda t: (_synthetic(t), {"n_sections": 7}),
-                            r"12 images.*n_sections=7.*fewer than min_section_images=2.*allowed: n_sections <= 6"),
+                            r"12 images in n_sections=7 sections give fewer than 2 per section; allowed: at least 14 "
+                            r"images \(from Python: n_sections <= 6\)"),
     "two ground truths": (lambda t: (_also(_synthetic(t, mask=np.zeros((12, 12))), "OtherGroundTruth.csv"), {}),
-                          r"more than one GroundTruth file \(GroundTruth\.txt, OtherGroundTruth\.csv\)"),
+                          r"the GroundTruth files GroundTruth\.txt \(12, 12\) and OtherGroundTruth\.csv \(12, 12\) disagree"),
     "two GPS files": (lambda t: (_also(_synthetic(t, gps=np.ones((12, 2))), "ImageCollectionCoordinates.txt"), {}),
-                      r"more than one Coordinates/GPS file"),
+                      r"Coordinates/GPS files GPS\.txt \(12, 2\) and ImageCollectionCoordinates\.txt \(12, 2\) disagree"),
     "mat with two arrays": (lambda t: (_mat(_synthetic(t), {"a": np.zeros((12, 12)), "b": np.zeros((12, 12))}), {}),
                             r"GroundTruth\.mat: the ground-truth mask must be the one 2-D numeric variable.*a \(12, 12\), b"),
     "not a mat file": (lambda t: (_garbage(_synthetic(t), "GroundTruth.mat", b"garbage" * 10), {}),
@@ -364,7 +365,8 @@ def _garbage(d, name, data):
 
 
 def _also(d, name):
-    np.savetxt(d / name, np.zeros((12, 12)) if "Ground" in name else np.ones((12, 2)))
+    """A second table beside the first, holding other numbers."""
+    np.savetxt(d / name, np.eye(12) if "Ground" in name else 2 * np.ones((12, 2)))
     return d
 
 

@@ -150,8 +150,10 @@ def test_check_cache_dir_default_follows_the_environment(tmp_path, monkeypatch):
     monkeypatch.setenv("SELFHELP_CACHE", str(tmp_path / "c"))
     assert _config.check_cache_dir("--cache-dir", None) == tmp_path / "c"
     monkeypatch.setenv("SELFHELP_CACHE", "/proc/c")
-    with pytest.raises(ValueError, match=r"--cache-dir \(default '/proc/c'\).*SELFHELP_CACHE"):
+    with pytest.raises(ValueError, match=r"^--cache-dir is not given and its default, \$SELFHELP_CACHE='/proc/c' is not "
+                                         r"writable.*allowed: give --cache-dir a writable folder") as exc:
         _config.check_cache_dir("--cache-dir", None)
+    assert "(default" not in str(exc.value) and str(exc.value).count("/proc/c") == 1
 
 
 # ----------------------------------------------------------------------------------------------
@@ -912,3 +914,101 @@ def test_a_mask_beside_poses_says_which_gives_the_ground_truth(tmp_path, caplog)
     assert s.gt_pairs.tolist() == [[8, 2]] and s.positions[3, 0] == 60.0  # the mask's pairs, the poses' positions
     assert re.search(r"both the mask .*CityGroundTruth\.txt and poses\.csv: the ground truth comes from the mask",
                      caplog.text), caplog.text
+
+
+# ----------------------------------------------------------------------------------------------
+# image folders as the Oxford pages and spreadsheets give them; messages a CLI user can act on
+
+
+def test_a_table_in_both_formats_is_read_once_when_they_agree(tmp_path):
+    import scipy.io
+
+    from selfhelp_env.world import ImageSet
+
+    mask = np.zeros((12, 12))
+    mask[8, 2] = mask[10, 3] = 1
+    xy = np.column_stack([np.arange(12) * 1.5, np.arange(12) * -0.25])
+    d = _image_folder(tmp_path / "CityCentre", mask=mask)
+    scipy.io.savemat(d / "CityGroundTruth.mat", {"truth": mask})
+    np.savetxt(d / "ImageCollectionCoordinates.txt", xy, fmt="%.6f")
+    scipy.io.savemat(d / "ImageCollectionCoordinates.mat", {"gps": xy.T})  # 2 x N, as a .mat may hold it
+    s = ImageSet.from_folder(d, size=(64, 48))
+    assert s.gt_pairs.tolist() == [[8, 2], [10, 3]] and np.allclose(s.positions[:, :2], xy)
+    np.savetxt(d / "CityGroundTruth.txt", np.eye(12), fmt="%g")  # now they disagree
+    with pytest.raises(ValueError, match=r"GroundTruth files CityGroundTruth\.mat \(12, 12\) and CityGroundTruth\.txt "
+                                         r"\(12, 12\) disagree"):
+        ImageSet.from_folder(d, size=(64, 48))
+
+
+def test_a_poses_csv_with_a_byte_order_mark_is_read(tmp_path):
+    from selfhelp_env.world import ImageSet
+
+    poses = _straight_drive()
+    poses[9] = (poses[2][0] + 1.0, 0.0, 0.0)
+    d = _image_folder(tmp_path / "route", poses=poses)
+    (d / "poses.csv").write_text("\ufeff" + (d / "poses.csv").read_text(), encoding="utf-8")
+    assert ImageSet.from_folder(d, size=(64, 48)).gt_pairs.tolist() == [[9, 2]]
+
+
+def test_a_broken_symlink_image_is_reported_before_decoding(tmp_path, monkeypatch):
+    from selfhelp_env.world import ImageSet
+    from selfhelp_env.world import folder as fd
+
+    d = _image_folder(tmp_path / "repo")
+    (d / "012.jpg").symlink_to(tmp_path / "gone.jpg")
+    monkeypatch.setattr(fd, "decode_images", lambda *a, **k: pytest.fail("decoding started before the check"))
+    with pytest.raises(ValueError, match=r"012\.jpg: a broken symbolic link \(to '.*gone\.jpg'\)"):
+        ImageSet.from_folder(d, size=(64, 48))
+
+
+def test_the_same_folder_as_repository_and_route_is_warned_about(tmp_path, caplog):
+    from selfhelp_env.world import WorldConfig, load_collections
+
+    mask = np.zeros((12, 12))
+    mask[8, 2] = 1
+    d = _image_folder(tmp_path / "both", mask=mask)
+    load_collections(WorldConfig.from_preset("tiny", layout="towns"), d, tmp_path / "both" / ".." / "both")
+    assert re.search(r"repository and route are the same folder .*both: its images play both roles", caplog.text)
+
+
+@pytest.mark.parametrize("case, expected", [
+    ("empty topics set", r"^--topics-set: .*no images found"),
+    ("one-image repository", r"^--repository: .*repo: 1 image; allowed: at least 2 images$"),
+    ("route without ground truth", r"^--route: .*no ground truth.*allowed: one of them in the folder \(from Python: "),
+    ("two image sub-folders", r"^--repository: .*several sub-folders with images .*allowed: images at the top or in "
+                              r"one sub-folder \(from Python: "),
+])
+def test_folder_errors_name_the_flag_and_suggest_what_the_cli_can_do(case, expected, tmp_path, capsys):
+    mask = np.zeros((12, 12))
+    mask[8, 2] = 1
+    repo, route, topics = tmp_path / "repo", tmp_path / "route", tmp_path / "topics"
+    _image_folder(repo, n=1 if case == "one-image repository" else 12)
+    _image_folder(route, mask=None if case == "route without ground truth" else mask)
+    topics.mkdir()
+    if case != "empty topics set":
+        _image_folder(topics / "a")
+    if case == "two image sub-folders":
+        for k in ("a", "b"):
+            (repo / k).mkdir()
+            for p in sorted(repo.glob("*.jpg")):
+                (repo / k / p.name).write_bytes(p.read_bytes())
+        for p in repo.glob("*.jpg"):
+            p.unlink()
+    rc = cli.main(["reproduce", "--preset", "tiny", "--repository", str(repo), "--route", str(route), "--topics-set",
+                   str(topics), "--out", str(tmp_path / "out"), "--no-progress", "--cache-dir", str(tmp_path / "c")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1, err
+    message = err[0].removeprefix("selfhelp reproduce: error: ")
+    assert re.search(expected, message), message
+    assert "college" not in message
+    # a Python keyword is only ever suggested as such
+    assert not re.search(r"\b(ground_truth|images|poses|coordinates|coordinate_columns|n_sections)=",
+                         message.split("from Python")[0]), message
+
+
+@pytest.mark.parametrize("path", [123, 1.5, ["a"]])
+def test_prepare_folder_names_a_path_that_is_not_one(path):
+    from selfhelp_env.world.folder import prepare_folder
+
+    with pytest.raises(ValueError, match=r"^path=.* must be a folder path \(str or os\.PathLike\)"):
+        prepare_folder(path)

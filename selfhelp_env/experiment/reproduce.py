@@ -292,7 +292,11 @@ def load_folders(world_config: Any, folders: Mapping[str, str], progress: bool =
     the folder loader checks all three before decoding any image). The stages cache on the
     images' content, so a changed folder never reuses stale features."""
     return load_collections(world_config, folders["repository"], folders["route"], folders.get("topics_set"),
-                            progress=progress)
+                            progress=progress, names=FOLDER_FLAGS)
+
+
+#: the command-line flags of the image-folder roles (for messages)
+FOLDER_FLAGS = {"repository": "--repository", "route": "--route", "college": "--topics-set"}
 
 
 def check_folders(folders: Mapping[str, Any] | None) -> dict[str, str] | None:

@@ -118,22 +118,47 @@ class FolderFiles:
 
 
 def _image_files(folder: Path) -> list[Path]:
+    """The image files of ``folder`` in natural order; a broken symbolic link among them is an error."""
     files = [p for p in folder.iterdir()  # hidden files (e.g. macOS "._0001.jpg" forks in zips) are not images
-             if p.suffix.lower() in IMAGE_EXTENSIONS and not p.name.startswith(".") and p.is_file()]
-    return sorted(files, key=lambda p: natural_key(p.name))
+             if p.suffix.lower() in IMAGE_EXTENSIONS and not p.name.startswith(".")]
+    broken = [p for p in files if p.is_symlink() and not p.exists()]
+    if broken:
+        more = f" ({len(broken) - 1} more like it)" if len(broken) > 1 else ""
+        raise ValueError(f"{broken[0]}: a broken symbolic link (to {os.readlink(broken[0])!r}){more}; allowed: "
+                         f"readable {'/'.join(IMAGE_EXTENSIONS)} files (restore the target or remove the link)")
+    return sorted((p for p in files if p.is_file()), key=lambda p: natural_key(p.name))
 
 
-def _tagged(root: Path, tags: tuple[str, ...], what: str, arg: str) -> Path | None:
-    found = sorted(p for p in root.iterdir() if p.is_file() and p.suffix.lower() in TABLE_EXTENSIONS
-                   and any(t in p.name.lower() for t in tags))
-    if len(found) > 1:
-        raise ValueError(f"{root}: more than one {what} file ({', '.join(p.name for p in found)}); "
-                         f"allowed: exactly one, or name it with {arg}=")
-    return found[0] if found else None
+def _tagged(root: Path, tags: tuple[str, ...], what: str, arg: str, read) -> Path | None:
+    """The one table file of ``root`` whose name holds a tag. The same table in several formats
+    (``.mat`` and text, as the Oxford pages publish them) is read from one (the ``.mat``) when
+    ``read`` gives the same numbers for each; tables that disagree are refused, naming both."""
+    found = sorted((p for p in root.iterdir() if p.is_file() and p.suffix.lower() in TABLE_EXTENSIONS
+                    and any(t in p.name.lower() for t in tags)), key=lambda p: (p.suffix.lower() != ".mat", p.name))
+    if len(found) <= 1:
+        return found[0] if found else None
+    first = read(found[0])
+    for other in found[1:]:
+        table = read(other)
+        if table.shape != first.shape and table.T.shape == first.shape:
+            table = table.T
+        if table.shape != first.shape or not np.allclose(table, first, rtol=1e-5, atol=1e-9, equal_nan=True):
+            raise ValueError(f"{root}: the {what} files {found[0].name} {first.shape} and {other.name} {table.shape} "
+                             f"disagree; allowed: one {what} file, or files that hold the same table (from Python: "
+                             f"name the one to use with {arg}=)")
+    log.info("%s: %s read from %s (%s hold the same table)", root, what, found[0].name,
+             ", ".join(p.name for p in found[1:]))
+    return found[0]
+
+
+def _path_arg(arg: str, value: Any, what: str) -> Path:
+    if not isinstance(value, (str, os.PathLike)):
+        raise ValueError(f"{arg}={value!r} must be a {what} path (str or os.PathLike), not {type(value).__name__}")
+    return Path(os.fspath(value)).expanduser()
 
 
 def _existing(arg: str, value: Any) -> Path:
-    path = Path(os.fspath(value)).expanduser()
+    path = _path_arg(arg, value, "file")
     if not path.is_file():
         raise ValueError(f"{arg}={str(value)!r} is not a file; allowed: an existing file")
     return path
@@ -146,12 +171,12 @@ def find_files(path: str | os.PathLike, images: str | os.PathLike | None = None,
     in errors."""
     if path is None or str(path) == "":
         raise ValueError(f"{arg}={path!r} must be a folder of images")
-    root = Path(os.fspath(path)).expanduser()
+    root = _path_arg(arg, path, "folder")
     if not root.is_dir():
         raise ValueError(f"{arg}={str(path)!r} is not a folder (missing or a file); allowed: a folder of "
                          f"{'/'.join(IMAGE_EXTENSIONS)} images")
     if images is not None:
-        img_dir = Path(os.fspath(images)).expanduser()
+        img_dir = _path_arg("images", images, "folder")
         if not img_dir.is_absolute() and not img_dir.is_dir():
             img_dir = root / img_dir
         if not img_dir.is_dir():
@@ -163,7 +188,8 @@ def find_files(path: str | os.PathLike, images: str | os.PathLike | None = None,
             subs = [d for d in sorted(root.iterdir()) if d.is_dir() and _image_files(d)]
             if len(subs) > 1:
                 raise ValueError(f"{root}: no images at the top and several sub-folders with images "
-                                 f"({', '.join(d.name for d in subs)}); name one with images=")
+                                 f"({', '.join(d.name for d in subs)}); allowed: images at the top or in one "
+                                 f"sub-folder (from Python: name it with images=)")
             img_dir, files = (subs[0], _image_files(subs[0])) if subs else (root, [])
         else:
             img_dir = root
@@ -172,9 +198,10 @@ def find_files(path: str | os.PathLike, images: str | os.PathLike | None = None,
                          f"(in the folder or in its one sub-folder of images)")
     mask = None if isinstance(ground_truth, np.ndarray) else (
         _existing("ground_truth", ground_truth) if ground_truth is not None
-        else _tagged(root, GROUND_TRUTH_TAGS, "GroundTruth", "ground_truth"))
+        else _tagged(root, GROUND_TRUTH_TAGS, "GroundTruth", "ground_truth", read_mask))
     coords = (_existing("coordinates", coordinates) if coordinates is not None
-              else _tagged(root, COORDINATE_TAGS, "Coordinates/GPS", "coordinates"))
+              else _tagged(root, COORDINATE_TAGS, "Coordinates/GPS", "coordinates",
+                           lambda p: _read_table(p, "coordinates")))
     if poses is not None:
         pose_file = _existing("poses", poses)
     else:
@@ -209,7 +236,7 @@ def _mat_array(path: Path, what: str) -> np.ndarray:
 
 
 def _text_table(path: Path, what: str) -> np.ndarray:
-    with open(path, encoding="utf-8", errors="replace") as f:
+    with open(path, encoding="utf-8-sig", errors="replace") as f:  # (a byte-order mark is not a header)
         lines = [ln.strip() for ln in f]
     lines = [ln for ln in lines if ln and not ln.startswith(("#", "%"))]
     if not lines:
@@ -268,8 +295,8 @@ def read_coordinates(path: str | os.PathLike, columns: tuple[int, int] | None = 
                                   or np.array_equal(table[:, 0], np.arange(1, len(table) + 1))):
         xy = table[:, 1:]
     else:
-        raise ValueError(f"{path}: the coordinates have {table.shape[1]} columns; allowed: x y, or index x y, "
-                         f"or name two with coordinate_columns=(i, j)")
+        raise ValueError(f"{path}: the coordinates have {table.shape[1]} columns; allowed: x y, or index x y "
+                         f"(from Python: name two with coordinate_columns=(i, j))")
     bad = ~np.isfinite(xy).all(axis=1)
     if bad.any():
         k = int(np.flatnonzero(bad)[0])
@@ -282,7 +309,7 @@ def read_coordinates(path: str | os.PathLike, columns: tuple[int, int] | None = 
 def read_poses(path: str | os.PathLike) -> dict[str, tuple[float, float, float]]:
     """``{file name: (x, y, yaw radians)}`` of a ``poses.csv`` (header ``file,x,y,yaw`` or ``yaw_deg``)."""
     path = Path(path)
-    with open(path, newline="", encoding="utf-8") as f:
+    with open(path, newline="", encoding="utf-8-sig") as f:  # (spreadsheets save a byte-order mark)
         rows = list(csv.reader(f))
     rows = [r for r in rows if any(c.strip() for c in r)]
     if not rows:
@@ -554,7 +581,8 @@ def prepare_folder(path: str | os.PathLike, poses: Any = None, ground_truth: Any
         source, how = str(files.poses), rule.describe()
     elif require_ground_truth:
         raise ValueError(f"{files.root}: no ground truth: no file named *GroundTruth* ({', '.join(TABLE_EXTENSIONS)}) "
-                         f"and no {POSES_FILE}; allowed: one of them, or ground_truth= / poses=")
+                         f"and no {POSES_FILE}; allowed: one of them in the folder (from Python: ground_truth= or "
+                         f"poses=)")
     else:
         strict = tolerant = np.zeros((0, 2), np.int64)
     if require_ground_truth:  # a route: it must have a loop closure to score
@@ -614,8 +642,12 @@ def _mask(files: FolderFiles, ground_truth: Any, keep: np.ndarray, cameras: str)
 
 def _sections(n: int, n_sections: int, min_section_images: int, root: Path, cameras: str) -> np.ndarray:
     """``n_sections`` equal sections of ``n`` images in order, each of at least ``min_section_images``."""
-    if n < min_section_images * n_sections:
-        raise ValueError(f"{root}: {n} images (cameras={cameras!r}) in n_sections={n_sections} sections gives "
-                         f"fewer than min_section_images={min_section_images} per section; allowed: n_sections <= "
-                         f"{max(1, n // min_section_images)} or more images")
+    need = min_section_images * n_sections
+    if n < need:
+        kept = "" if cameras == "both" else f" with cameras={cameras!r}"
+        if n_sections == 1:
+            raise ValueError(f"{root}: {n} image{'s' if n != 1 else ''}{kept}; allowed: at least {need} images")
+        fewer = f" (from Python: n_sections <= {n // min_section_images})" if n >= min_section_images else ""
+        raise ValueError(f"{root}: {n} images{kept} in n_sections={n_sections} sections give fewer than "
+                         f"{min_section_images} per section; allowed: at least {need} images{fewer}")
     return np.minimum(np.arange(n) * n_sections // n, n_sections - 1).astype(np.int64)

@@ -200,14 +200,19 @@ class ImageSet:
 
 def load_collections(config: Any, repository: str | os.PathLike, route: str | os.PathLike,
                      college: str | os.PathLike | None = None, *, workers: int | None = None, progress: bool = False,
-                     route_options: dict[str, Any] | None = None, **options: Any) -> dict[str, Any]:
+                     route_options: dict[str, Any] | None = None, names: dict[str, str] | None = None,
+                     **options: Any) -> dict[str, Any]:
     """The image sets of :meth:`selfhelp_env.scenario.Scenario.from_images` from folders, keyed
     ``repository``, ``route``, ``college`` (``None`` without a ``college`` folder). ``config``: the
     ``WorldConfig`` giving the image size, the ground-truth rule and the route's ``n_sections``; the
     route must have ground truth. ``options`` (of :func:`~selfhelp_env.world.folder.prepare_folder`) apply to every folder,
     ``route_options`` to the route alone (e.g. ``{"cameras": "left"}`` for an interleaved route
-    with a plain repository). All three folders are checked before any image is decoded; a ready ``ImageSet`` passes through."""
+    with a plain repository). ``names`` gives the roles' names in messages (e.g. the CLI's
+    ``{"college": "--topics-set"}``; default: the role). All three folders are checked before any
+    image is decoded; a ready ``ImageSet`` passes through. Two roles given the same folder are
+    read as given, with a warning."""
     given = {"repository": repository, "route": route, "college": college}
+    names = {role: role for role in given} | dict(names or {})
     per_role = {"route": {"n_sections": config.n_sections, "require_ground_truth": True, **options,
                           **(route_options or {})}}
     plans = {}
@@ -215,12 +220,18 @@ def load_collections(config: Any, repository: str | os.PathLike, route: str | os
         if value is None or isinstance(value, ImageSet):
             plans[role] = value
             continue
+        name = names[role]
         try:
-            plans[role] = folder.prepare_folder(value, config=config, arg=role, **per_role.get(role, options))
+            plans[role] = folder.prepare_folder(value, config=config, arg=name, **per_role.get(role, options))
         except ValueError as exc:  # name the role in every error
-            if str(exc).startswith(f"{role}="):
+            if str(exc).startswith(f"{name}="):
                 raise
-            raise ValueError(f"{role}: {exc}") from None
+            raise ValueError(f"{name}: {exc}") from None
+    roots = [(role, p.files.root.resolve()) for role, p in plans.items() if isinstance(p, folder.FolderPlan)]
+    for k, (a, root) in enumerate(roots):
+        for b, other in roots[k + 1:]:
+            if root == other:
+                log.warning("%s and %s are the same folder %s: its images play both roles", names[a], names[b], root)
     return {role: ImageSet(**p.load(workers, progress)) if isinstance(p, folder.FolderPlan) else p for role, p in plans.items()}
 
 
