@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import importlib.resources
 import json
 import logging
 import math
@@ -43,9 +44,14 @@ GEOM_TYPES = {2: "sphere", 4: "ellipsoid", 5: "cylinder", 6: "box"}  # mjtGeom v
 
 
 def assets_dir() -> Path:
-    """The assets directory: ``$SELFHELP_ASSETS`` or ``assets/`` of the source checkout."""
+    """The assets directory: ``$SELFHELP_ASSETS``; else the package data of an installed wheel
+    (``selfhelp_env/assets/``, the source's top-level ``assets/`` mapped by ``pyproject.toml``);
+    else ``assets/`` of the source checkout the package is imported from (also an editable install)."""
     env = os.environ.get(ASSETS_ENV)
-    return Path(env) if env else Path(__file__).resolve().parents[2] / "assets"
+    if env:
+        return Path(env)
+    packaged = Path(str(importlib.resources.files("selfhelp_env") / "assets"))
+    return packaged if packaged.is_dir() else Path(__file__).resolve().parents[2] / "assets"
 
 
 #: The default style table of each layout that reads one (world v3's district kinds, world v2's styles).
