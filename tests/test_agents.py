@@ -238,7 +238,11 @@ def test_agents_scripts_are_thin_and_not_installed():
                        cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     assert "RuntimeWarning" not in r.stderr and "--preset" in r.stdout
-    import tomllib
+    import ast
 
-    include = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"]["find"]["include"]
-    assert include == ["selfhelp_env*"]
+    # setup.py lists the packages: those found under selfhelp_env, and the assets package data
+    calls = [n for n in ast.walk(ast.parse((ROOT / "setup.py").read_text())) if isinstance(n, ast.Call)]
+    finds = [ast.literal_eval(k.value) for c in calls if getattr(c.func, "id", "") == "find_packages" for k in c.keywords]
+    names = [n.value for n in ast.walk(ast.parse((ROOT / "setup.py").read_text()))
+             if isinstance(n, ast.Constant) and isinstance(n.value, str) and n.value.startswith("selfhelp_env.")]
+    assert finds == [["selfhelp_env*"]] and names and all(n.startswith("selfhelp_env.assets") for n in names)

@@ -1042,7 +1042,9 @@ def test_the_wheel_installs_and_runs_reproduce_outside_the_checkout(request, tin
     listed = set(zipfile.ZipFile(wheel).namelist())
     expected = {n for n in tracked.stdout.split("\0") if n.startswith("selfhelp_env/") and n.endswith(".py")}
     expected |= {"selfhelp_env/" + n for n in tracked.stdout.split("\0") if n.startswith("assets/")}
-    assert {"selfhelp_env/assets/districts.json", "selfhelp_env/assets/modules/bench.xml"} <= expected and expected <= listed, sorted(expected - listed)
+    assert {"selfhelp_env/assets/districts.json", "selfhelp_env/assets/modules/bench.xml"} <= expected
+    assert expected <= listed, sorted(expected - listed)
+    assert {n.split("/")[0] for n in listed if not n.startswith("selfhelp_env-")} == {"selfhelp_env"}  # no agents/ etc.
 
     site = tmp_path / "site"
     subprocess.run([*pip, "install", "--no-deps", "--no-index", "--no-compile", "--target", str(site), str(wheel)],
