@@ -3,7 +3,12 @@ refused with a message that names them, numeric config fields hold real numbers.
 
 Every CLI command is driven with bad arguments in a child interpreter (one per command, so
 that no world is ever rendered in the test process). Each case must exit with status 2 within a
-second, print exactly one line naming the argument, and create no file or folder."""
+second, print exactly one line naming the argument, and create no file or folder.
+
+Then what a new user meets beyond bad arguments: bounded seed specs, shared caches (the umask,
+the manifest's checksum), a full output disk, Ctrl-C and a killed parent, a saved best constant,
+finite rewards, writes through ``_io``, routes without loop closures, image folders as they are
+downloaded, and the wheel installed outside the checkout."""
 
 from __future__ import annotations
 

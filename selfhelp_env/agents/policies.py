@@ -188,10 +188,11 @@ def load_constant(path: str | Path) -> ConstantChoice:
         raise ValueError(f"{path}: a JSON {type(d).__name__}, not an object; allowed: an object with the keys "
                          f"{', '.join(required)}")
     missing, unknown = [k for k in required if k not in d], sorted(set(d) - set(names))
-    if missing or unknown:
-        raise ValueError(f"{path}: {'missing keys ' + ', '.join(missing) if missing else ''}"
-                         f"{'; ' if missing and unknown else ''}{'unknown keys ' + ', '.join(unknown) if unknown else ''}; "
-                         f"allowed: the keys {', '.join(names)} ({', '.join(required)} required)")
+    problems = ([f"missing keys {', '.join(missing)}"] if missing else []) + (
+        [f"unknown keys {', '.join(unknown)}"] if unknown else [])
+    if problems:
+        raise ValueError(f"{path}: {'; '.join(problems)}; allowed: the keys {', '.join(names)} "
+                         f"({', '.join(required)} required)")
     try:
         return ConstantChoice(
             k=_config.check_int("k", d["k"], 0), n=_config.check_int("n", d["n"], 0),
