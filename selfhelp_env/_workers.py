@@ -21,6 +21,7 @@ context must never cross a ``fork``.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import multiprocessing
 import os
@@ -123,7 +124,8 @@ def _run_spawned(fn, tasks, workers, results, failures, bar) -> None:
         ex = ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("spawn"), initializer=_worker_init,
                                  initargs=(threads, os.getpid()))
         try:
-            futures = {ex.submit(fn, *args): i for i, args in enumerate(tasks)}
+            with _sigint_ignored():  # the workers start on the first submits; they inherit it
+                futures = {ex.submit(fn, *args): i for i, args in enumerate(tasks)}
             for fut in as_completed(futures):
                 i = futures[fut]
                 try:
@@ -143,6 +145,21 @@ def _run_spawned(fn, tasks, workers, results, failures, bar) -> None:
                 os.environ.pop(v, None)
             else:
                 os.environ[v] = old
+
+
+@contextlib.contextmanager
+def _sigint_ignored():
+    """``SIGINT`` ignored in this process meanwhile (from the main thread, where handlers are set):
+    processes started meanwhile ignore it from birth, as Python keeps an ignored ``SIGINT``
+    ignored, so a Ctrl-C while a worker starts does not interrupt its start-up."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def _stop(ex: ProcessPoolExecutor) -> None:

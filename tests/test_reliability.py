@@ -713,7 +713,7 @@ def _build_with_workers(tmp_path):
     while time.monotonic() < deadline:
         kids = _children(proc.pid)
         if sum("spawn_main" in c for c in kids.values()) >= 2:
-            time.sleep(1.0)  # the workers are starting their tasks
+            time.sleep(0.3)  # the workers are still starting (importing the package)
             return proc, _children(proc.pid)
         if proc.poll() is not None:
             break
