@@ -14,6 +14,7 @@ import json
 import math
 import numbers
 import os
+import shutil
 import tempfile
 from pathlib import Path
 from typing import Any, Iterable, Mapping, TypeVar
@@ -184,16 +185,37 @@ def check_output_file(arg: str, path: Any, suffixes: Iterable[str] | None = None
     return p
 
 
+def check_free_space(arg: str, path: Any, need: int) -> Path:
+    """``path`` (a directory to be written, checked by :func:`check_output_dir` first) if the file
+    system holding it has at least ``need`` bytes free, else ``ValueError`` naming ``arg``. The
+    writability probe creates an empty file, which a full disk still allows; this is the check
+    that sees a full disk (space used by others during the run is not foreseen)."""
+    p = Path(path)
+    base = _nearest_existing(p)
+    try:
+        free = shutil.disk_usage(base).free
+    except OSError as exc:
+        raise ValueError(f"{arg}={str(path)!r}: the free space of {str(base)!r} cannot be read: "
+                         f"{exc.strerror or exc}") from None
+    if free < need:
+        raise ValueError(f"{arg}={str(path)!r} has {free / 2**20:.1f} MiB free on its file system; allowed: a "
+                         f"folder with at least {need / 2**20:.0f} MiB free")
+    return p
+
+
 def check_cache_dir(arg: str, path: Any) -> Path:
     """The cache root a command will use (``None``: the default, see
     :func:`selfhelp_env.cache.default_cache_dir`), checked like :func:`check_output_dir`: a build
     writes there, so an unwritable cache is refused before any work."""
     if path is None:
         default = default_cache_dir()
+        source = ("$SELFHELP_CACHE" if os.environ.get("SELFHELP_CACHE")
+                  else "$XDG_CACHE_HOME/selfhelp-env" if os.environ.get("XDG_CACHE_HOME") else "~/.cache/selfhelp-env")
         try:
-            return check_output_dir(f"{arg} (default {str(default)!r})", default)
+            return check_output_dir(source, default)
         except ValueError as exc:
-            raise ValueError(f"{exc}; set {arg} or $SELFHELP_CACHE") from None
+            raise ValueError(f"{arg} is not given and its default, {exc}; allowed: give {arg} a writable folder, "
+                             f"or set $SELFHELP_CACHE to one") from None
     return check_output_dir(arg, path)
 
 

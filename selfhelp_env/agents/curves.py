@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from selfhelp_env import _config
-from selfhelp_env._io import write_json_atomic
+from selfhelp_env._io import save_figure, write_json_atomic
 from selfhelp_env.agents._cli import script_main
 from selfhelp_env.agents.train import plateau_step, smooth
 
@@ -99,7 +99,7 @@ def plot(summary: dict[str, Any], path: Path) -> None:
         ax.legend(fontsize=7)
     axes[0][0].set_ylabel("mean return (training pool)")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
 
 
@@ -116,7 +116,6 @@ def run(args: argparse.Namespace) -> int:
     summary = summarise(args.models)
     if args.note:
         summary["note"] = args.note
-    out.parent.mkdir(parents=True, exist_ok=True)
     write_json_atomic(out, summary)
     plot(summary, out.with_suffix(".png"))
     for name, m in summary["models"].items():

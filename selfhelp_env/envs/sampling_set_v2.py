@@ -35,6 +35,8 @@ POINTS = 100.0
 MAX_EPISODE_STEPS = 19
 #: retrieval exponents an action may choose, as multiples of the base tau
 TAU_FACTORS = (0.25, 0.5, 1.0, 2.0, 4.0)
+#: the largest cost per image added, in AP points: one image may cost the whole range of the metric
+MAX_SAMPLE_COST = 100.0
 #: the budget's bounds, as shares of the repository
 BUDGET_SHARE = (0.05, 0.10)
 
@@ -322,7 +324,7 @@ class SamplingSetV2Env(gym.Env):
         self.warm_start = max(1, self.budget // 2) if warm_start is None else \
             _config.check_int("warm_start", warm_start, 1, self.budget)
         self.sample_cost = 1.0 / self.budget if sample_cost is None else \
-            _config.check_float("sample_cost", sample_cost, 0.0)
+            _config.check_float("sample_cost", sample_cost, 0.0, MAX_SAMPLE_COST)
         self.length_scaled = _flag("length_scaled", length_scaled)
         base = EvolutionConfig.from_preset(self.preset).temperature
         self.temperature = (1.0 if self.length_scaled else base) if temperature is None else \
