@@ -16,22 +16,23 @@ THEMES = ("brick", "modern", "medieval", "plaster", "shops", "park", "plaza")
 #: journeys of ``n_sections`` drives through ``journey_kinds`` district kinds.
 PRESETS: dict[str, dict[str, Any]] = {
     "paper": dict(width=320, height=240, n_urban=2800, n_college=564, n_citycentre=2474, n_sections=10,
-                  route_spacing=1.5, gt_window=10, gt_tolerance_radius=5.0, shard_size=280),
+                  route_spacing=1.5, gt_window=10, gt_tolerance_radius=6.0, shard_size=280),
     "small": dict(width=320, height=240, n_urban=2000, n_college=120, n_citycentre=800, n_sections=20,
-                  route_spacing=6.0, gt_window=3, gt_tolerance_radius=10.0, shard_size=250),
+                  route_spacing=6.0, gt_window=3, gt_tolerance_radius=11.0, shard_size=250),
     "tiny": dict(width=160, height=120, n_urban=120, n_college=30, n_citycentre=80, n_sections=4,
-                 route_spacing=12.0, gt_window=2, gt_tolerance_radius=16.0, texture_share=0.25, shard_size=60),
+                 route_spacing=12.0, gt_window=2, gt_tolerance_radius=17.0, texture_share=0.25, shard_size=60),
 }
 
 #: The earlier worlds' sizes (``layout="towns"``, world-v4, and ``layout="legacy"``): every scenario
 #: seed renders its own repository, route and college set. ``from_preset`` uses them for those layouts.
+_EARLIER_REVISITS = dict(revisit_lateral=0.3, revisit_yaw_deg=3.0)
 EARLIER_PRESETS: dict[str, dict[str, Any]] = {
     "paper": dict(width=320, height=240, n_urban=2800, n_college=564, n_citycentre=2474, n_sections=10,
-                  route_spacing=1.5, gt_window=10, gt_tolerance_radius=5.0),
+                  route_spacing=1.5, gt_window=10, gt_tolerance_radius=5.0, **_EARLIER_REVISITS),
     "small": dict(width=320, height=240, n_urban=400, n_college=120, n_citycentre=400, n_sections=10,
-                  route_spacing=3.0, gt_window=6, gt_tolerance_radius=7.0),
+                  route_spacing=3.0, gt_window=6, gt_tolerance_radius=7.0, **_EARLIER_REVISITS),
     "tiny": dict(width=160, height=120, n_urban=60, n_college=30, n_citycentre=60, n_sections=3,
-                 route_spacing=6.0, gt_window=3, gt_tolerance_radius=10.0, texture_share=0.25),
+                 route_spacing=6.0, gt_window=3, gt_tolerance_radius=10.0, texture_share=0.25, **_EARLIER_REVISITS),
 }
 
 
@@ -91,10 +92,10 @@ class WorldConfig:
     route_spacing: float = 6.0
     gt_radius: float = 3.0
     gt_window: int = 3
-    gt_tolerance_radius: float = 10.0
+    gt_tolerance_radius: float = 11.0
     gt_tolerance_deg: float = 60.0
-    revisit_lateral: float = 0.3
-    revisit_yaw_deg: float = 3.0
+    revisit_lateral: float = 1.5
+    revisit_yaw_deg: float = 10.0
     camera_height: float = 1.6
     fovy: float = 45.0
     view_distance: float = 70.0
@@ -107,7 +108,7 @@ class WorldConfig:
     texture_share: float = 1.0
     repository_seed: int = 0
     shard_size: int = 250
-    journey_kinds: int = 3
+    journey_kinds: int = 4
     junction_views: bool = False
 
     PRESETS = PRESETS  # type: ignore[misc]  (class attribute, not a field)
