@@ -105,30 +105,49 @@ def test_lam_mu_variants_recompute_the_retrieval_matrix(tiny_scenario):
 @pytest.fixture(scope="module")
 def seed_runs(tiny_scenario):
     """Four runs on the tiny scenario with different random streams (standing in for seeds, so no
-    other world is rendered), 2 random repeats each."""
-    return [reproduce.run_seed(tiny_scenario, s, random_repeats=2) for s in range(4)]
+    other world is rendered), 2 random repeats each, as published and under a budget of 6 images."""
+    return [reproduce.run_seed(tiny_scenario, s, random_repeats=2, budget=6) for s in range(4)]
+
+
+def _control_values(s, name):
+    return s.budgeted.__dict__[name[len("budget_"):]] if name.startswith("budget_") else s.__dict__[name]
+
+
+def test_the_smallest_effect_that_matters():
+    assert analysis.effect("holds", 0.005, 0.02) == "reached" and analysis.effect("holds", 0.004, 0.02) == "not reached"
+    assert analysis.effect("reversed", -0.03, -0.006) == "reached" and analysis.effect("reversed", -0.03, -0.001) == "not reached"
+    assert analysis.effect("not shown", -0.01, 0.01) == "not shown"
+    assert analysis.fmt_claim(analysis.claim([0.5, 0.52, 0.51, 0.53], [0.4, 0.41, 0.42, 0.40])).endswith("holds, 0.5 reached")
 
 
 def test_claims_and_adaptive_repeats(seed_runs):
     claims = reproduce.controls(seed_runs)
     assert json.loads(json.dumps(seed_runs[0].to_dict()))["seed"] == 0
-    assert set(claims) == set(analysis.CLAIMS)
+    assert set(claims) == set(analysis.CLAIMS) | set(analysis.BUDGET_CLAIMS)
+    pool = seed_runs[0].oracle_pool  # the tiny journey's own district kinds in the repository
+    assert pool.size > 0
+    assert all(s.budgeted.evolved.sizes.max() <= 6 < s.evolved.sizes[-1] for s in seed_runs)
+    assert all(s.oracle_set.shape[1] == len(s.keys) for s in seed_runs)
     for name, per_metric in claims.items():
         assert runs.HEADLINE_METRIC in per_metric and "tolerant_recall_at_99" in per_metric and "recall_at_100" in per_metric
         for c in per_metric.values():
             assert set(c) >= {"diff_mean", "ci_low", "ci_high", "per_seed", "mc_error", "verdict"}
             assert c["diff_mean"] == pytest.approx(np.mean(c["per_seed"]))
-    for name in ("rise", "whole_repository"):  # deterministic controls
+    for name in ("rise", "whole_repository", "budget_rise", "budget_whole_repository"):  # deterministic controls
         assert all(c["mc_error"] == 0 for c in claims[name].values())
+    for c in claims["random_set"].values():  # the verdict says whether the smallest effect that matters is reached
+        assert c["min_effect"] == analysis.MIN_EFFECT and c["effect"] in ("reached", "not reached", "not shown")
     assert claims["random_set"][runs.HEADLINE_METRIC]["mc_error"] > 0
     k = seed_runs[0].keys.index(runs.HEADLINE_METRIC)
     s0 = seed_runs[0]
     assert claims["random_set"][runs.HEADLINE_METRIC]["per_seed"][0] == pytest.approx(
         s0.evolved.final(runs.HEADLINE_METRIC) - s0.random_set[:, k].mean())
     done = reproduce.add_repeats(seed_runs, start=2, cap=8)
+    assert set(done) >= {"random_set", "random_queries", "budget_random_set", "budget_random_queries"}
     for name, d in done.items():
         assert d["repeats"] in (2, 4, 8) and (d["mc_below_third_of_half_width"] or d["repeats"] == 8)
-        assert all(s.__dict__[name].shape[0] == d["repeats"] for s in seed_runs)
+        # an oracle set that is the whole pool is drawn once
+        assert all(_control_values(s, name).shape[0] in (d["repeats"], 1) for s in seed_runs)
     after = reproduce.controls(seed_runs)
     for name, d in done.items():
         if d["mc_below_third_of_half_width"]:

@@ -37,6 +37,10 @@ The evidence rule (fixed before any result was looked at):
     verdict     "holds" | "not shown" | "reversed"
     method      "BCa" | "percentile" | None
     n_seeds     number of seeds
+    min_effect  the smallest effect that matters (:data:`MIN_EFFECT`, fixed before any result)
+    effect      "reached" (the interval lies beyond the smallest effect, in the verdict's
+                direction), "not reached" (a verdict whose interval reaches inside it) or
+                "not shown" (no verdict)
 """
 
 from __future__ import annotations
@@ -56,11 +60,25 @@ MIN_SEEDS_FOR_INTERVAL = 3
 #: the Monte Carlo error must be below this fraction of the interval's half-width
 MC_FRACTION = 1.0 / 3.0
 EVIDENCE = "the value after the final improvement cycle (one number per seed and metric)"
+#: The smallest difference that matters, as a fraction (0.005 = 0.5 points of a metric in percent),
+#: fixed before any result of the journeys world: a verdict says whether its interval lies beyond it.
+MIN_EFFECT = 0.005
 CLAIMS = {
     "rise": "Algorithm 1, final cycle minus cycle 1",
     "random_set": "Algorithm 1 minus a random repository set of the same (final) size",
     "random_queries": "Algorithm 1 minus Algorithm 1 with random instead of most novel queries",
     "whole_repository": "Algorithm 1 minus the whole repository as sampling set",
+    "oracle_set": "Algorithm 1 minus an oracle set of the same size (repository images of the route's own district "
+                  "kinds only; all of them when there are fewer)",
+}
+#: The same claims for Algorithm 1 under the on-board budget (its random-queries control is under
+#: the budget too).
+BUDGET_CLAIMS = {
+    "budget_rise": "Algorithm 1 under the budget, final cycle minus cycle 1",
+    "budget_random_set": "Algorithm 1 under the budget minus a random repository set of the same (final) size",
+    "budget_random_queries": "Algorithm 1 under the budget minus the same with random instead of most novel queries",
+    "budget_whole_repository": "Algorithm 1 under the budget minus the whole repository as sampling set",
+    "budget_oracle_set": "Algorithm 1 under the budget minus an oracle set of the same size",
 }
 
 
@@ -112,16 +130,28 @@ def claim(evolved: Sequence[float], control: Sequence[float], control_repeats: S
     if not np.all(np.isfinite(d)):
         raise ValueError(f"non-finite per-seed differences {d.tolist()}")
     lo, hi, method = bootstrap_interval(d, seed)
+    v = verdict(lo, hi)
     return {
         "diff_mean": float(d.mean()),
         "ci_low": lo,
         "ci_high": hi,
         "per_seed": d.tolist(),
         "mc_error": mc_error(control_repeats),
-        "verdict": verdict(lo, hi),
+        "verdict": v,
         "method": method,
         "n_seeds": int(d.size),
+        "min_effect": MIN_EFFECT,
+        "effect": effect(v, lo, hi),
     }
+
+
+def effect(verdict_: str, ci_low: float | None, ci_high: float | None, min_effect: float = MIN_EFFECT) -> str:
+    """Whether a verdict's interval lies beyond the smallest effect that matters, in its direction."""
+    if verdict_ == "holds":
+        return "reached" if ci_low >= min_effect else "not reached"
+    if verdict_ == "reversed":
+        return "reached" if ci_high <= -min_effect else "not reached"
+    return "not shown"
 
 
 def mc_ok(stats: dict[str, Any]) -> bool | None:
@@ -137,7 +167,11 @@ def _pts(x: float, scale: float) -> str:
 
 
 def fmt_claim(s: dict[str, Any], scale: float = 100.0) -> str:
-    """``+1.23 [+0.40, +2.10] holds`` (in points when ``scale=100``)."""
+    """``+1.23 [+0.40, +2.10] holds`` (in points when ``scale=100``), and whether a verdict's
+    interval lies beyond the smallest effect that matters (``, 0.5 reached``)."""
     if s["ci_low"] is None:
         return f"{_pts(s['diff_mean'], scale)} (no interval, n = {s['n_seeds']}) {s['verdict']}"
-    return f"{_pts(s['diff_mean'], scale)} [{_pts(s['ci_low'], scale)}, {_pts(s['ci_high'], scale)}] {s['verdict']}"
+    text = f"{_pts(s['diff_mean'], scale)} [{_pts(s['ci_low'], scale)}, {_pts(s['ci_high'], scale)}] {s['verdict']}"
+    if s.get("effect") in ("reached", "not reached"):
+        text += f", {scale * s['min_effect']:g} {s['effect']}"
+    return text

@@ -40,6 +40,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="an image folder with its ground truth as the route instead of the simulated City Centre")
     parser.add_argument("--topics-set", default=None, metavar="DIR",
                         help="optional image folder for Fig. 7's topic-training (college) role")
+    parser.add_argument("--budget", default="v2",
+                        help="on-board budget of the second version of Algorithm 1: an integer, 'v2' (SamplingSet-v2's "
+                             "budget of the preset, the default) or 'none' (only the published, unbounded version)")
     parser.add_argument("--no-secondary", action="store_true", help="skip the tau / lam / mu sweeps")
     parser.add_argument("--no-figures", action="store_true", help="skip the figures (tables only)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
@@ -61,6 +64,8 @@ def command_line(args: argparse.Namespace, seeds, out: Path) -> str:
              "--random-repeats", str(args.random_repeats), "--max-random-repeats", str(args.max_random_repeats)]
     if args.cache_dir:
         parts += ["--cache-dir", str(args.cache_dir)]
+    if str(args.budget) != "v2":
+        parts += ["--budget", str(args.budget)]
     if args.temperature is not None:
         parts += ["--temperature", repr(args.temperature)]
     for flag in ("repository", "route", "topics_set"):
@@ -90,6 +95,7 @@ def run(args: argparse.Namespace) -> int:
         _config.check_float("--temperature", args.temperature, 0.0, MAX_TEMPERATURE, lo_open=True)
     reproduce.check_repeats(args.random_repeats, args.max_random_repeats, len(seeds), EvolutionConfig.from_preset(args.preset).n_cycles,
                      names=("--random-repeats", "--max-random-repeats"))
+    budget = reproduce.resolve_budget(args.preset, args.budget, "--budget")
     overrides = {
         **({} if args.temperature is None else {"evolution__temperature": args.temperature}),
         **({"evolution__length_scaled": False} if args.per_word else {}),
@@ -108,6 +114,7 @@ def run(args: argparse.Namespace) -> int:
         overrides=overrides or None,
         folders=folders,
         command=command_line(args, seeds, out),
+        budget=budget,
     )
     print(f"selfhelp reproduce: preset {args.preset}, seeds {_seeds_text(res['seeds'])}, {time.perf_counter() - t:.1f} s")
     for line in summary_lines(res):

@@ -20,6 +20,12 @@ CLAIM_TITLES = {
     "random_set": "beats a random set of equal size",
     "random_queries": "most novel queries beat random queries",
     "whole_repository": "against the whole repository",
+    "oracle_set": "against an oracle set of equal size (the route's own district kinds)",
+    "budget_rise": "under the budget: rises over the cycles",
+    "budget_random_set": "under the budget: beats a random set of equal size",
+    "budget_random_queries": "under the budget: most novel queries beat random queries",
+    "budget_whole_repository": "under the budget: against the whole repository",
+    "budget_oracle_set": "under the budget: against an oracle set of equal size",
 }
 
 
@@ -39,20 +45,24 @@ def summary_lines(res: dict[str, Any]) -> list[str]:
              f"{_pct(pc['evolved'][head][1])} -> final {_pct(pc['evolved'][head][-1])} %, whole repository "
              f"{_pct(pc['whole_repository'][head])} %"]
     for name, title in CLAIM_TITLES.items():
-        lines.append(f"{title}: {analysis.fmt_claim(res['claims'][name][head])}")
+        if name in res["claims"]:
+            lines.append(f"{title}: {analysis.fmt_claim(res['claims'][name][head])}")
     return lines
 
 
 def _claims_table(res: dict[str, Any]) -> list[str]:
-    L = ["| claim | metric | evolved minus control (points) | 95 % interval | verdict | MC error | per seed |",
-         "| --- | --- | ---: | ---: | --- | ---: | --- |"]
+    L = ["| claim | metric | evolved minus control (points) | 95 % interval | verdict | smallest effect | MC error | per seed |",
+         "| --- | --- | ---: | ---: | --- | --- | ---: | --- |"]
     for name, title in CLAIM_TITLES.items():
+        if name not in res["claims"]:
+            continue
         for key in res["metrics"]:
             s = res["claims"][name][key]
             ci = "not computed (n < 3)" if s["ci_low"] is None else f"[{analysis._pts(s['ci_low'], 100)}, {analysis._pts(s['ci_high'], 100)}]"
             mark = "**" if key == res["headline_metric"] else ""
             L.append(f"| {title} | {mark}{_label(key)}{mark} | {analysis._pts(s['diff_mean'], 100)} | {ci} | {s['verdict']} | "
-                     f"{100 * s['mc_error']:.2f} | " + ", ".join(f"{100 * d:+.1f}" for d in s["per_seed"]) + " |")
+                     f"{s.get('effect', '')} | {100 * s['mc_error']:.2f} | "
+                     + ", ".join(f"{100 * d:+.1f}" for d in s["per_seed"]) + " |")
     return L
 
 
@@ -79,8 +89,12 @@ def render_report(res: dict[str, Any]) -> str:
     L.append(f"Evidence per seed: {res['evidence']}. Interval: {res['interval']['method']} over seeds "
              f"({res['interval']['n_resamples']} resamples; none with fewer than {res['interval']['min_seeds']} seeds). "
              "\"holds\" only where the interval lies above 0, \"reversed\" where it lies below, \"not shown\" "
-             f"otherwise. Headline metric: **{_label(head)}**. MC error: Monte Carlo standard error of the "
-             "difference from the finite random repeats.")
+             f"otherwise; the smallest effect that matters is {100 * res.get('min_effect', analysis.MIN_EFFECT):g} points "
+             "(\"reached\" where the interval lies beyond it). "
+             f"Headline metric: **{_label(head)}**. MC error: Monte Carlo standard error of the "
+             "difference from the finite random repeats."
+             + (f" Algorithm 1 runs as published (no budget) and under an on-board budget of {res['budget']} images."
+                if res.get("budget") else ""))
     L.append("")
     for name, r in res["random_repeats"].items():
         ok = "yes" if r["mc_below_third_of_half_width"] else (

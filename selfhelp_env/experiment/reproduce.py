@@ -1,10 +1,19 @@
 """The whole experiment: build each seed's scenario, run Algorithm 1 and its controls, add random
 repeats until the Monte Carlo error is small enough, summarise, draw, and write the files.
 
+Two versions of Algorithm 1 run on every seed: as published (no budget) and, unless
+``budget=None``, under the on-board budget ``B`` (SamplingSet-v2's budget of the preset by default,
+``BUDGETS``; the removal rule is the evolution config's). Each is compared with a random set of its
+final size, with random queries, with the whole repository and with an *oracle* set of its final
+size (repository images of the route's own district kinds; all of them when there are fewer; no
+oracle claims when the repository has no image of the route's kinds, e.g. image folders).
+
 Randomness: everything of seed ``s`` flows from ``numpy.random.default_rng([s, stream, ...])``:
 stream 0 the initial sampling set (shared by Algorithm 1 and its controls, so they are paired),
 1 Algorithm 1's retrieval draws, 2 the random equal-size sets of the claims (one sub-stream per
-repeat), 3 the random-queries runs (one per repeat), 5 the per-cycle random sets of the tables.
+repeat), 3 the random-queries runs (one per repeat), 5 the per-cycle random sets of the tables, 6
+the oracle sets; under the budget: 7 Algorithm 1's draws, 8 its random sets, 9 its random queries,
+10 its oracle sets.
 """
 
 from __future__ import annotations
@@ -25,6 +34,7 @@ from selfhelp_env import _config
 from selfhelp_env._io import write_bytes_atomic, write_json_atomic, write_text_atomic
 from selfhelp_env._progress import progress_bar
 from selfhelp_env.cache import Cache, as_cache
+from selfhelp_env.envs.sampling_set_v2 import BUDGETS as V2_BUDGETS
 from selfhelp_env.evolution import EvolutionArrays, EvolutionConfig, SamplingSetEvolution
 from selfhelp_env.experiment import analysis, runs
 from selfhelp_env.experiment.figdata import make_figures
@@ -111,6 +121,44 @@ def check_repeats(random_repeats: Any, max_random_repeats: Any, n_seeds: int, n_
 
 
 @dataclass(eq=False)
+class BudgetedRun:
+    """Algorithm 1 under the on-board budget on one seed, with its controls (as in :class:`SeedRun`)."""
+
+    budget: int
+    evolved: runs.VariantRun
+    random_set: np.ndarray       # (R, K)
+    random_queries: np.ndarray   # (R, C, K)
+    oracle_set: np.ndarray | None
+
+
+def oracle_pool(scn: Any) -> np.ndarray:
+    """Repository images of the route's own district kinds (ascending; empty when the scenario has
+    no kinds in common, e.g. image folders)."""
+    route = getattr(scn, "route", None)
+    repo = getattr(scn, "repository", None)
+    if route is None or repo is None:
+        return np.zeros(0, np.int64)
+    return np.flatnonzero(np.isin(np.asarray(repo.kinds).astype(str), np.asarray(route.kinds).astype(str))).astype(np.int64)
+
+
+def oracle_values(ev: SamplingSetEvolution, pool: np.ndarray, size: int, keys: Sequence[str], seed: int,
+                  repeats: Sequence[int], stream: int = 6) -> np.ndarray | None:
+    """The oracle-set control: ``(len(repeats), len(keys))`` metrics of ``size`` images drawn from
+    ``pool`` (repeat ``r`` from ``default_rng([seed, stream, r])``; the whole pool, once, when it
+    holds at most ``size`` images); ``None`` for an empty pool."""
+    if pool.size == 0:
+        return None
+    k = int(min(size, pool.size))
+    reps = repeats if k < pool.size else range(1)
+    out = np.empty((len(reps), len(keys)), dtype=float)
+    for i, r in enumerate(reps):
+        idx = np.sort(np.random.default_rng([int(seed), int(stream), int(r)]).choice(pool, size=k, replace=False))
+        rec = runs._record(ev.arrays, ev.evaluate_sampling_set(idx), idx)
+        out[i] = [rec[key] for key in keys]
+    return out
+
+
+@dataclass(eq=False)
 class SeedRun:
     """Everything measured on one scenario seed (typed; ``keys`` index the last axis)."""
 
@@ -128,16 +176,29 @@ class SeedRun:
     secondary: list[dict[str, Any]]
     info: dict[str, Any]
     seconds: float = 0.0
+    oracle_pool: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))  # repository images of the route's kinds
+    oracle_set: np.ndarray | None = None      # (R, K) oracle sets of the final evolved size
+    budgeted: BudgetedRun | None = None       # Algorithm 1 under the budget and its controls
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON-able values: the run's info, Algorithm 1's run, the controls' final values."""
-        return {**self.info, "keys": list(self.keys), "evolved": self.evolved.to_dict(),
-                "random_set": self.random_set.tolist(), "random_queries_final": self.random_queries[:, -1].tolist(),
-                "whole_repository": dict(self.whole), "seconds": self.seconds}
+        out = {**self.info, "keys": list(self.keys), "evolved": self.evolved.to_dict(),
+               "random_set": self.random_set.tolist(), "random_queries_final": self.random_queries[:, -1].tolist(),
+               "whole_repository": dict(self.whole), "seconds": self.seconds}
+        if self.oracle_set is not None:
+            out["oracle_set"] = self.oracle_set.tolist()
+        if self.budgeted is not None:
+            b = self.budgeted
+            out["budgeted"] = {"budget": b.budget, "evolved": b.evolved.to_dict(), "random_set": b.random_set.tolist(),
+                               "random_queries_final": b.random_queries[:, -1].tolist(),
+                               "oracle_set": None if b.oracle_set is None else b.oracle_set.tolist()}
+        return out
 
 
-def run_seed(scn: Any, seed: int, random_repeats: int, variants: Sequence[Variant] = (), progress: bool = False) -> SeedRun:
-    """Algorithm 1, its three controls and the secondary variants on one scenario."""
+def run_seed(scn: Any, seed: int, random_repeats: int, variants: Sequence[Variant] = (), progress: bool = False,
+             budget: int | None = None) -> SeedRun:
+    """Algorithm 1 (as published and, with ``budget``, under it), its controls and the secondary
+    variants on one scenario."""
     t0 = time.perf_counter()
     cfg = scn.config.evolution
     arrays = runs.as_arrays(scn)
@@ -152,6 +213,17 @@ def run_seed(scn: Any, seed: int, random_repeats: int, variants: Sequence[Varian
     whole_m = runs.whole_repository(ev)
     whole = {**{k: float(v) for k, v in whole_m.summary().items()},
              runs.ROUTE_FIT: runs.route_fit(arrays, np.arange(arrays.n_repository))}
+    pool = oracle_pool(scn)
+    oracle = oracle_values(ev, pool, int(evolved.sizes[-1]), keys, seed, reps, stream=6)
+    budgeted = None
+    if budget is not None:
+        bcfg = dataclasses.replace(cfg, budget=int(budget))
+        brun = runs.run_variant(arrays, bcfg, "most_novel", np.random.default_rng([seed, 7]), initial)
+        budgeted = BudgetedRun(
+            int(budget), brun,
+            runs.random_set_values(ev, [brun.sizes[-1]], keys, seed, reps, stream=8)[:, 0, :],
+            runs.random_query_values(arrays, bcfg, keys, seed, reps, initial, stream=9),
+            oracle_values(ev, pool, int(brun.sizes[-1]), keys, seed, reps, stream=10))
     secondary = []
     for v in progress_bar(variants, progress, desc=f"seed {seed}: secondary", unit="variant", leave=False):
         arr = runs.variant_arrays(scn, arrays, v.lam, v.mu)
@@ -176,9 +248,14 @@ def run_seed(scn: Any, seed: int, random_repeats: int, variants: Sequence[Varian
         "final_sampling_set": evolved.sampling_sets[-1].tolist(),
         "queries": [q.tolist() for q in evolved.queries],
         "step_seconds_median": float(np.median(evolved.step_seconds)) if evolved.step_seconds else 0.0,
+        "oracle_pool": int(pool.size),
+        "route_kinds": sorted(set(np.asarray(getattr(getattr(scn, "route", None), "kinds", [])).astype(str).tolist())),
     }
+    if budgeted is not None:
+        info.update(budget=budgeted.budget, budgeted_sizes=budgeted.evolved.sizes.tolist(),
+                    budgeted_headline_per_cycle=budgeted.evolved.series(keys[0]).tolist())
     return SeedRun(seed, keys, arrays, ev, initial, evolved, rs, rs_cycles, rq, whole, runs._curve(whole_m), secondary,
-                   info, time.perf_counter() - t0)
+                   info, time.perf_counter() - t0, pool, oracle, budgeted)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -189,29 +266,78 @@ def _final(seed_runs: Sequence[SeedRun], k: int) -> np.ndarray:
     return np.array([s.evolved.vector(s.keys)[k] for s in seed_runs])
 
 
-def controls(seed_runs: Sequence[SeedRun]) -> dict[str, dict[str, dict[str, Any]]]:
-    """``{claim: {metric: claim dict}}`` (see :mod:`.analysis`) over the seeds."""
-    keys = seed_runs[0].keys
-    out: dict[str, dict[str, dict[str, Any]]] = {c: {} for c in analysis.CLAIMS}
+def _version_claims(out: dict, prefix: str, keys: Sequence[str], runs_: Sequence[runs.VariantRun],
+                    random_set: Sequence[np.ndarray], random_queries: Sequence[np.ndarray],
+                    whole: Sequence[dict[str, float]], oracle: Sequence[np.ndarray | None]) -> None:
     for k, key in enumerate(keys):
         if key == runs.ROUTE_FIT:
             continue
-        ev = _final(seed_runs, k)
-        c1 = np.array([s.evolved.vector(keys, 1)[k] for s in seed_runs])
-        out["rise"][key] = analysis.claim(ev, c1)
-        rs = [s.random_set[:, k] for s in seed_runs]
-        out["random_set"][key] = analysis.claim(ev, [r.mean() for r in rs], rs)
-        rq = [s.random_queries[:, -1, k] for s in seed_runs]
-        out["random_queries"][key] = analysis.claim(ev, [r.mean() for r in rq], rq)
-        out["whole_repository"][key] = analysis.claim(ev, [s.whole[key] for s in seed_runs])
-    return out
+        ev = np.array([r.vector(keys)[k] for r in runs_])
+        c1 = np.array([r.vector(keys, 1)[k] for r in runs_])
+        out[f"{prefix}rise"][key] = analysis.claim(ev, c1)
+        rs = [r[:, k] for r in random_set]
+        out[f"{prefix}random_set"][key] = analysis.claim(ev, [r.mean() for r in rs], rs)
+        rq = [r[:, -1, k] for r in random_queries]
+        out[f"{prefix}random_queries"][key] = analysis.claim(ev, [r.mean() for r in rq], rq)
+        out[f"{prefix}whole_repository"][key] = analysis.claim(ev, [w[key] for w in whole])
+        if all(o is not None for o in oracle):
+            os_ = [o[:, k] for o in oracle]
+            out[f"{prefix}oracle_set"][key] = analysis.claim(ev, [o.mean() for o in os_], os_)
+
+
+def controls(seed_runs: Sequence[SeedRun]) -> dict[str, dict[str, dict[str, Any]]]:
+    """``{claim: {metric: claim dict}}`` (see :mod:`.analysis`) over the seeds: the claims of
+    Algorithm 1 as published, and (``budget_<claim>``) under the budget when every seed ran it.
+    A claim without data (no oracle pool) is absent."""
+    keys = seed_runs[0].keys
+    names = list(analysis.CLAIMS) + (list(analysis.BUDGET_CLAIMS) if all(s.budgeted for s in seed_runs) else [])
+    out: dict[str, dict[str, dict[str, Any]]] = {c: {} for c in names}
+    whole = [s.whole for s in seed_runs]
+    _version_claims(out, "", keys, [s.evolved for s in seed_runs], [s.random_set for s in seed_runs],
+                    [s.random_queries for s in seed_runs], whole, [s.oracle_set for s in seed_runs])
+    if all(s.budgeted for s in seed_runs):
+        b = [s.budgeted for s in seed_runs]
+        _version_claims(out, "budget_", keys, [x.evolved for x in b], [x.random_set for x in b],
+                        [x.random_queries for x in b], whole, [x.oracle_set for x in b])
+    return {c: v for c, v in out.items() if v}
+
+
+def _more(s: SeedRun, name: str, add: range) -> None:
+    """Append the repeats ``add`` of random control ``name`` to seed run ``s``."""
+    b = s.budgeted
+    if name == "random_set":
+        s.random_set = np.concatenate([s.random_set, runs.random_set_values(
+            s.ev, [s.evolved.sizes[-1]], s.keys, s.seed, add, stream=2)[:, 0, :]])
+    elif name == "random_queries":
+        s.random_queries = np.concatenate([s.random_queries, runs.random_query_values(
+            s.arrays, s.evolved.config, s.keys, s.seed, add, s.initial, stream=3)])
+    elif name == "oracle_set":
+        s.oracle_set = np.concatenate([s.oracle_set, oracle_values(
+            s.ev, s.oracle_pool, int(s.evolved.sizes[-1]), s.keys, s.seed, add, stream=6)])
+    elif name == "budget_random_set":
+        b.random_set = np.concatenate([b.random_set, runs.random_set_values(
+            s.ev, [b.evolved.sizes[-1]], s.keys, s.seed, add, stream=8)[:, 0, :]])
+    elif name == "budget_random_queries":
+        b.random_queries = np.concatenate([b.random_queries, runs.random_query_values(
+            s.arrays, b.evolved.config, s.keys, s.seed, add, s.initial, stream=9)])
+    else:  # budget_oracle_set
+        b.oracle_set = np.concatenate([b.oracle_set, oracle_values(
+            s.ev, s.oracle_pool, int(b.evolved.sizes[-1]), s.keys, s.seed, add, stream=10)])
+
+
+#: the random controls whose repeats :func:`add_repeats` may add (an oracle set is random only
+#: when the oracle pool holds more images than the set)
+RANDOM_CONTROLS = ("random_set", "random_queries", "oracle_set", "budget_random_set", "budget_random_queries",
+                   "budget_oracle_set")
 
 
 def add_repeats(seed_runs: Sequence[SeedRun], start: int, cap: int, progress: bool = False) -> dict[str, dict[str, Any]]:
     """Double the random repeats of each random control until its Monte Carlo error is under a
     third of every metric's interval half-width, or ``cap`` repeats. Returns what was done."""
     done: dict[str, dict[str, Any]] = {}
-    for name in ("random_set", "random_queries"):
+    for name in RANDOM_CONTROLS:
+        if name not in controls(seed_runs):
+            continue
         r = start
         while True:
             claims = controls(seed_runs)[name]
@@ -220,12 +346,7 @@ def add_repeats(seed_runs: Sequence[SeedRun], start: int, cap: int, progress: bo
                 break
             add = range(r, min(cap, 2 * r))
             for s in progress_bar(seed_runs, progress, desc=f"{name}: {add.stop} repeats", unit="seed", leave=False):
-                if name == "random_set":
-                    new = runs.random_set_values(s.ev, [s.evolved.sizes[-1]], s.keys, s.seed, add, stream=2)[:, 0, :]
-                    s.random_set = np.concatenate([s.random_set, new])
-                else:
-                    new = runs.random_query_values(s.arrays, s.evolved.config, s.keys, s.seed, add, s.initial, stream=3)
-                    s.random_queries = np.concatenate([s.random_queries, new])
+                _more(s, name, add)
             r = add.stop
         done[name] = {"repeats": int(r), "mc_below_third_of_half_width": not failing, "cap": int(cap),
                       "metrics_above": failing}
@@ -247,7 +368,17 @@ def per_cycle(seed_runs: Sequence[SeedRun]) -> dict[str, Any]:
         "random_set": {k: rs[:, :, i].mean(0).tolist() for i, k in enumerate(keys)},
         "random_queries": {k: rq[:, :, i].mean(0).tolist() for i, k in enumerate(keys)},
         "whole_repository": {k: float(np.mean([s.whole[k] for s in seed_runs])) for k in keys},
+        **_budgeted_per_cycle(seed_runs, keys),
     }
+
+
+def _budgeted_per_cycle(seed_runs: Sequence[SeedRun], keys: Sequence[str]) -> dict[str, Any]:
+    """Means over seeds, per cycle, of Algorithm 1 under the budget and its sampling-set sizes."""
+    if not all(s.budgeted for s in seed_runs):
+        return {}
+    b = np.array([[s.budgeted.evolved.vector(keys, c) for c in range(len(s.budgeted.evolved.metrics))] for s in seed_runs])
+    return {"budgeted_sampling_set_size": np.mean([s.budgeted.evolved.sizes for s in seed_runs], axis=0).tolist(),
+            "budgeted": {k: b[:, :, i].mean(0).tolist() for i, k in enumerate(keys)}}
 
 
 def secondary_summary(seed_runs: Sequence[SeedRun], variants: Sequence[Variant]) -> list[dict[str, Any]]:
@@ -273,6 +404,21 @@ def secondary_summary(seed_runs: Sequence[SeedRun], variants: Sequence[Variant])
 
 # ----------------------------------------------------------------------------------------------
 # the experiment
+
+
+def resolve_budget(preset: str, budget: Any, arg: str = "budget") -> int | None:
+    """The budget of the second version of Algorithm 1: an integer >= 1, ``"v2"`` (SamplingSet-v2's
+    budget of ``preset``, ``sampling_set_v2.BUDGETS``) or ``None``/``"none"`` (no budgeted run)."""
+    if budget is None or (isinstance(budget, str) and budget.strip().lower() == "none"):
+        return None
+    if isinstance(budget, str) and budget.strip().lower() == "v2":
+        return int(V2_BUDGETS["scenario"][preset])
+    if isinstance(budget, str):
+        text = budget.strip()
+        if not (text.isascii() and text.isdigit()):
+            raise ValueError(f"{arg}={budget!r} is not a budget; allowed: an integer >= 1, 'v2' or 'none'")
+        budget = int(text)
+    return _config.check_int(arg, budget, 1)
 
 
 def build_scenario(preset: str, seed: int, overrides: Mapping[str, Any] | None, cache: Cache,
@@ -333,11 +479,15 @@ def run_experiment(
     overrides: Mapping[str, Any] | None = None,
     folders: Mapping[str, Any] | None = None,
     command: str | None = None,
+    budget: Any = "v2",
 ) -> dict[str, Any]:
     """Run the experiment over ``seeds`` (anything :func:`selfhelp_env.scenario.resolve_seeds`
     takes) and write ``results.json`` (atomically), ``report.md`` and the figures into ``out``.
-    Every argument and location is checked before any work; ``out`` is created only at the end."""
+    ``budget`` is the on-board budget of the second version of Algorithm 1 (:func:`resolve_budget`:
+    an integer, ``"v2"`` for SamplingSet-v2's budget of the preset, or ``None``). Every argument and
+    location is checked before any work; ``out`` is created only at the end."""
     _config.check_preset(preset)
+    budget = resolve_budget(preset, budget)
     seeds = list(resolve_seeds(seeds))
     folders = check_folders(folders)
     if folders:  # image folders keep the earlier world's sizes and ground-truth rule
@@ -362,7 +512,7 @@ def run_experiment(
         t = time.perf_counter()
         scn = build_scenario(preset, s, overrides, cache, progress, image_sets, college=figures and first_scn is None)
         timings["build"][str(s)] = {"seconds": time.perf_counter() - t, **{k: float(v) for k, v in scn.timings.items()}}
-        seed_runs.append(run_seed(scn, s, random_repeats, variants, progress))
+        seed_runs.append(run_seed(scn, s, random_repeats, variants, progress, budget=budget))
         timings["runs"][str(s)] = seed_runs[-1].seconds
         if first_scn is None:
             first_scn = scn
@@ -381,7 +531,9 @@ def run_experiment(
         "evidence": analysis.EVIDENCE,
         "interval": {"confidence": analysis.CONFIDENCE, "method": "scipy.stats.bootstrap, paired (one-sample) BCa",
                      "n_resamples": analysis.N_RESAMPLES, "min_seeds": analysis.MIN_SEEDS_FOR_INTERVAL},
-        "claims_meaning": analysis.CLAIMS,
+        "claims_meaning": {**analysis.CLAIMS, **(analysis.BUDGET_CLAIMS if budget is not None else {})},
+        "budget": budget,
+        "min_effect": analysis.MIN_EFFECT,
         "claims": controls(seed_runs),
         "random_repeats": repeats,
         "per_cycle": per_cycle(seed_runs),

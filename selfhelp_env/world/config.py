@@ -20,7 +20,8 @@ PRESETS: dict[str, dict[str, Any]] = {
     "small": dict(width=320, height=240, n_urban=2000, n_college=120, n_citycentre=800, n_sections=20,
                   route_spacing=6.0, gt_window=3, gt_tolerance_radius=11.0, shard_size=250),
     "tiny": dict(width=160, height=120, n_urban=120, n_college=30, n_citycentre=80, n_sections=4,
-                 route_spacing=12.0, gt_window=2, gt_tolerance_radius=17.0, texture_share=0.25, shard_size=60),
+                 route_spacing=10.0, gt_window=2, gt_tolerance_radius=14.0, texture_share=0.25, shard_size=60,
+                 revisit_lateral=0.3, revisit_yaw_deg=3.0),
 }
 
 #: The earlier worlds' sizes (``layout="towns"``, world-v4, and ``layout="legacy"``): every scenario
