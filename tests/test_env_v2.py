@@ -220,6 +220,17 @@ def test_synthetic_budget_table_is_the_rule_on_training_journeys():
         measure_budget("tiny", [0, 1000], source="synthetic")
 
 
+def test_journeys_budget_table_is_the_rule_and_the_layouts_give_the_pool_numbers(real_kw):
+    from selfhelp_env.agents.budget_v2 import layout_oracle_sizes, measure_budget
+    from selfhelp_env.scenario import Scenario
+
+    entry = Scenario.pool("tiny", [0], cache=real_kw["cache_dir"]).get(0)
+    sizes, d = layout_oracle_sizes("tiny", (0,))
+    assert sizes == {0: len(entry.oracle_indices())} and d == entry.arrays.n_repository
+    res = measure_budget("tiny", "train", source="layouts")
+    assert res["budget"] == BUDGETS["scenario"]["tiny"] == budget_rule(list(res["oracle_sizes"].values()), d)
+
+
 @pytest.mark.parametrize("mode", ["counts", "select"])
 def test_warm_start_budget_and_cost(mode):
     env = make(action_mode=mode)

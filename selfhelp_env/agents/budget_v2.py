@@ -27,19 +27,36 @@ from selfhelp_env.envs.sampling_set_v2 import BUDGET_SHARE, budget_rule
 from selfhelp_env.scenario import SPLITS, resolve_seeds
 
 
-def measure_budget(preset: str, seeds: Any = "train", source: str = "scenario", cache_dir: Any = None) -> dict[str, Any]:
-    """The rule's inputs and its ``B`` on the journeys ``seeds`` (training seeds only)."""
+def layout_oracle_sizes(preset: str, seeds: tuple[int, ...]) -> tuple[dict[int, int], int]:
+    """``({seed: repository images of the journey's own kinds}, repository size)`` of the journeys
+    world from its layouts alone (the shards' camera poses and kinds, the journeys' plans): the
+    numbers the built pool entries give, without rendering anything."""
+    from selfhelp_env.world import WorldConfig, shard_sizes
+    from selfhelp_env.world.imageset import style_table
+    from selfhelp_env.world.journeys import journey_plan, shard_layout
 
+    world = WorldConfig.from_preset(preset)
+    table = style_table(world)
+    kinds = np.concatenate([shard_layout(world, table, s).image_styles for s in range(len(shard_sizes(world)))])
+    return ({s: int(np.isin(kinds, journey_plan(world, table, s).kinds).sum()) for s in seeds}, int(kinds.size))
+
+
+def measure_budget(preset: str, seeds: Any = "train", source: str = "scenario", cache_dir: Any = None) -> dict[str, Any]:
+    """The rule's inputs and its ``B`` on the journeys ``seeds`` (training seeds only); ``source``
+    ``"layouts"`` reads them from the world's layouts without a built pool."""
     seeds = resolve_seeds(seeds)
     leaked = sorted(set(seeds) - set(SPLITS["train"]))
     if leaked:
         raise ValueError(f"seeds hold seeds {leaked} outside the training split; B is measured on training journeys only")
-    entries = load_journeys(source, preset, seeds, cache_dir)
-    sizes = {s: int(e.oracle_indices().size) for s, e in entries.items()}
-    repos = {int(e.arrays.n_repository) for e in entries.values()}
-    if len(repos) != 1:
-        raise ValueError(f"the journeys have repositories of different sizes {sorted(repos)}")
-    d = repos.pop()
+    if source == "layouts":
+        sizes, d = layout_oracle_sizes(preset, seeds)
+    else:
+        entries = load_journeys(source, preset, seeds, cache_dir)
+        sizes = {s: int(e.oracle_indices().size) for s, e in entries.items()}
+        repos = {int(e.arrays.n_repository) for e in entries.values()}
+        if len(repos) != 1:
+            raise ValueError(f"the journeys have repositories of different sizes {sorted(repos)}")
+        d = repos.pop()
     return {"preset": preset, "source": source, "seeds": list(seeds), "n_repository": d,
             "oracle_sizes": sizes, "median": float(np.median(list(sizes.values()))),
             "share_bounds": list(BUDGET_SHARE), "budget": budget_rule(list(sizes.values()), d),
@@ -49,7 +66,9 @@ def measure_budget(preset: str, seeds: Any = "train", source: str = "scenario", 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--preset", default="small", choices=_config.PRESET_NAMES)
     parser.add_argument("--seeds", default="train", help="training journeys (other seeds are refused)")
-    parser.add_argument("--source", default="scenario", choices=("scenario", "synthetic"))
+    parser.add_argument("--source", default="scenario", choices=("scenario", "synthetic", "layouts"),
+                        help="'scenario' (the built pool), 'synthetic', or 'layouts' (the journeys world's layouts, "
+                             "no pool needed)")
     parser.add_argument("--cache-dir", default=None)
     parser.add_argument("--out", default=None, help="JSON file to write (default: print only)")
 

@@ -61,15 +61,17 @@ def budget_rule(oracle_sizes: Sequence[int], n_repository: int) -> int:
 #: Default on-board budget ``B`` per source and preset: :func:`budget_rule` measured on the training
 #: journeys by ``python -m selfhelp_env.agents.budget_v2`` (how each was measured: ``BUDGET_MEASUREMENT``).
 BUDGETS: dict[str, dict[str, int]] = {
-    "scenario": {"tiny": 6, "small": 150, "paper": 150},
+    "scenario": {"tiny": 10, "small": 191, "paper": 270},
     "synthetic": {"tiny": 24, "small": 197, "paper": 277},
 }
 BUDGET_MEASUREMENT = {
-    "scenario/tiny": "provisional: the rule on tiny seeds 0-1 of world-v4 (10 journey-kind images of 60, clipped "
-                     "to 10 %); replace by `python -m selfhelp_env.agents.budget_v2 --preset tiny` on world v3",
-    "scenario/small": "provisional: world v3's placeholder; replace by "
-                      "`python -m selfhelp_env.agents.budget_v2 --preset small` on the world-v3 training pool",
-    "scenario/paper": "provisional: small's placeholder; not measured",
+    "scenario/tiny": "results/env/budget_v2_tiny_layouts.json: python -m selfhelp_env.agents.budget_v2 --preset tiny "
+                     "--seeds train --source layouts (median 10 journey-kind images of 120)",
+    "scenario/small": "results/env/budget_v2_small.json: python -m selfhelp_env.agents.budget_v2 --preset small "
+                      "--seeds train --cache-dir /work/cache-small-v3 (median 191 of 2,000; the layouts give the same, "
+                      "results/env/budget_v2_small_layouts.json)",
+    "scenario/paper": "results/env/budget_v2_paper_layouts.json: python -m selfhelp_env.agents.budget_v2 --preset paper "
+                      "--seeds train --source layouts (median 270 of 2,800)",
     "synthetic": "python -m selfhelp_env.agents.budget_v2 --source synthetic --preset P (tests check the table)",
 }
 
