@@ -135,6 +135,34 @@ def test_pool_built_in_a_spawned_process_loads_memory_mapped(built):
         build_scenarios("tiny", [2000], workers=1, cache=root, progress=False, journey_kinds=8)
 
 
+def test_a_second_journey_reuses_the_repository(built):
+    """A journey built after the first one renders, describes and models only its route: every
+    repository step (shards, vocabulary, topic fit, Chow-Liu tree) is made to fail."""
+    from selfhelp_env import fabmap, topics
+    from selfhelp_env.scenario.pool import load_entry
+
+    scn, root = built["scn"], built["root"]
+
+    def forbid(*a, **k):
+        raise _Forbidden("a repository step ran again for a second journey")
+
+    cfg = ScenarioConfig.from_preset("tiny", seed=1)
+    mp = pytest.MonkeyPatch()
+    mp.setattr("selfhelp_env.world.imageset.build_shard", forbid)
+    mp.setattr("selfhelp_env.vision.build.vocabulary_from_descriptors", forbid)
+    mp.setattr(topics.LDA, "fit", forbid)
+    mp.setattr(fabmap.ChowLiuTree, "fit", classmethod(lambda cls, *a, **k: forbid()))
+    try:
+        entry = load_entry(cfg, Cache(root))
+    finally:
+        mp.undo()
+    first = scn.pool_entry()
+    assert entry.repository == first.repository
+    assert np.array_equal(entry.repo_theta, first.repo_theta) and np.array_equal(entry.repo_kinds, first.repo_kinds)
+    assert entry.journey_kinds != first.journey_kinds or not np.array_equal(entry.route_theta, first.route_theta)
+    assert entry.route_theta.shape[1] == first.route_theta.shape[1]
+
+
 def test_splits_and_resolve_seeds():
     assert SPLITS["train"] == tuple(range(16)) and SPLITS["heldout"] == tuple(range(1000, 1016))
     assert SPLITS["unseen"] == tuple(range(2000, 2016))
