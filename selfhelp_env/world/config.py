@@ -21,7 +21,7 @@ PRESETS: dict[str, dict[str, Any]] = {
                   route_spacing=6.0, gt_window=3, gt_tolerance_radius=11.0, shard_size=250),
     "tiny": dict(width=160, height=120, n_urban=120, n_college=30, n_citycentre=80, n_sections=4,
                  route_spacing=10.0, gt_window=2, gt_tolerance_radius=14.0, texture_share=0.25, shard_size=60,
-                 revisit_lateral=0.3, revisit_yaw_deg=3.0),
+                 revisit_lateral=0.3, revisit_yaw_deg=3.0, journey_kinds=3),
 }
 
 #: The earlier worlds' sizes (``layout="towns"``, world-v4, and ``layout="legacy"``): every scenario

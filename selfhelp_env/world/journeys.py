@@ -5,7 +5,7 @@ journeys through a few of them.
   whose rows name their ``family``, and whose ``unseen`` kinds only the unseen journeys visit).
 - **The repository** (``urban``) is rendered in shards (:func:`shard_sizes`): shard ``s`` is a town
   of districts of 2 x 2 blocks, photographed every ``repo_spacing`` metres along every street,
-  junctions included, at most ``shard_size`` images. District kinds are dealt out over the
+  inside junctions only with ``junction_views``, at most ``shard_size`` images. District kinds are dealt out over the
   districts of all shards so that each kind's share of the images follows the repository weights
   (``WorldConfig.repository_weights``, default the table's). It depends on ``repository_seed``
   only: every journey draws from the same repository.
