@@ -13,7 +13,8 @@ An entry is a set of named numpy arrays plus a small JSON ``meta`` dict, stored 
 
 Either way a ``<key>.json`` manifest, written *last* and atomically, records the SHA-256 of every
 data file and the entry's ``meta``, and a SHA-256 of itself (``checksum``); it is the commit
-marker. A manifest written before manifests had a ``checksum`` still loads (its data files are
+marker. Data files are byte-reproducible (the archive members carry a fixed date), so equal arrays
+give equal data checksums, and :meth:`Cache.digests` compares two caches' contents. A manifest written before manifests had a ``checksum`` still loads (its data files are
 verified, its ``meta`` is not). Files and folders are created with the permissions the umask
 allows (``0o666`` / ``0o777`` less the umask), so a cache shared by a group can be read by it.
 What the cache guarantees:
@@ -56,6 +57,7 @@ import shutil
 import socket
 import tempfile
 import time
+import zipfile
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
@@ -119,6 +121,18 @@ def _umask() -> int:
     mask = os.umask(0o022)
     os.umask(mask)
     return mask
+
+
+#: the date of every member of an ``.npz`` entry (zip's earliest), so equal arrays give equal bytes
+_ZIP_DATE = (1980, 1, 1, 0, 0, 0)
+
+
+def _write_npz(f, arrays: Mapping[str, np.ndarray]) -> None:
+    """``numpy.savez`` (uncompressed, ``<name>.npy`` members) with a fixed member date."""
+    with zipfile.ZipFile(f, mode="w", compression=zipfile.ZIP_STORED, allowZip64=True) as zf:
+        for name, value in arrays.items():
+            with zf.open(zipfile.ZipInfo(f"{name}.npy", date_time=_ZIP_DATE), "w", force_zip64=True) as member:
+                np.lib.format.write_array(member, np.asanyarray(value), allow_pickle=True)
 
 
 def _sha256(path: Path) -> str:
@@ -391,7 +405,7 @@ class Cache:
                 tmp = Path(name)
                 os.fchmod(fd, 0o666 & ~umask)  # mkstemp makes it 0o600
                 with os.fdopen(fd, "wb") as f:
-                    np.savez(f, **{k: np.asarray(v) for k, v in arrays.items()})
+                    _write_npz(f, {k: np.asarray(v) for k, v in arrays.items()})
                 digest = _sha256(tmp)
                 os.replace(tmp, npz_path)
                 tmp = None
@@ -424,6 +438,25 @@ class Cache:
                     pass
         log.debug("cache store %s/%s", kind, key)
         return True
+
+    def digests(self) -> dict[str, str]:
+        """``{"kind/key": data checksum}`` of every committed entry (its manifest verified): the
+        SHA-256 of its ``.npz``, or of its arrays' checksums (mmap entries). Two caches with the
+        same digests hold the same arrays; ``meta`` (which may hold timings) is not covered."""
+        out: dict[str, str] = {}
+        if not self.enabled or not self.root.is_dir():
+            return out
+        for manifest_path in sorted(self.root.glob("*/*.json")):
+            try:
+                manifest = _parse_manifest(manifest_path.read_text())
+            except (OSError, ValueError) as exc:
+                log.warning("cache manifest %s is unreadable (%s); left out of the digests", manifest_path, exc)
+                continue
+            files = manifest.get("files")
+            digest = manifest.get("sha256") if files is None else \
+                hashlib.sha256(json.dumps(sorted(files.items())).encode()).hexdigest()
+            out[f"{manifest_path.parent.name}/{manifest_path.stem}"] = str(digest)
+        return out
 
     def remove(self, kind: str, key: str) -> bool:
         """Remove an entry (both layouts); ``False`` (warned once) if it cannot be removed."""

@@ -292,16 +292,16 @@ def _temp_names(d):
 
 
 def test_temporaries_of_a_killed_writer_are_removed_on_next_open(tmp_path):
-    """Reproduce: SIGKILL during savez leaves a temporary; the next Cache removes it."""
+    """Reproduce: SIGKILL while the archive is written leaves a temporary; the next Cache removes it."""
     code = textwrap.dedent(f"""
         import os, signal
         import numpy as np
-        from selfhelp_env.cache import Cache
-        def dying(f, **kw):
+        from selfhelp_env import cache
+        def dying(f, arrays):
             f.write(b"half an archive"); f.flush()
             os.kill(os.getpid(), signal.SIGKILL)
-        np.savez = dying
-        Cache({str(tmp_path)!r}).save("demo", "k", {{"a": np.arange(10)}})
+        cache._write_npz = dying
+        cache.Cache({str(tmp_path)!r}).save("demo", "k", {{"a": np.arange(10)}})
     """)
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, timeout=120)
     assert proc.returncode == -9, proc.stderr
