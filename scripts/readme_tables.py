@@ -20,8 +20,11 @@ BEGIN, END = "<!-- presets:begin -->", "<!-- presets:end -->"
 def _configs(preset: str) -> dict:
     from selfhelp_env.scenario import ScenarioConfig
 
+    from selfhelp_env.envs.sampling_set_v2 import BUDGETS
+
     c = ScenarioConfig.from_preset(preset)
-    return {"world": c.world, "vision": c.vision, "topics": c.topics, "fabmap": c.fabmap, "evolution": c.evolution}
+    return {"world": c.world, "vision": c.vision, "topics": c.topics, "fabmap": c.fabmap, "evolution": c.evolution,
+            "budget": BUDGETS["scenario"][preset]}
 
 
 def _fmt(x) -> str:
@@ -44,8 +47,8 @@ ROWS = (
     ("route frame spacing / strict gt radius / tolerant gt radius (m)",
      lambda c: f"{_fmt(c['world'].route_spacing)} / {_fmt(c['world'].gt_radius)} / {_fmt(c['world'].gt_tolerance_radius)}"),
     ("vocabulary (words) / max keypoints", lambda c: f"{_fmt(c['vision'].vocab_size)} / {_fmt(c['vision'].max_keypoints)}"),
-    ("LDA topics / Gibbs sweeps / fold-in sweeps",
-     lambda c: f"{c['topics'].n_topics} / {c['topics'].n_iter} / {c['topics'].fold_in_iter}"),
+    ("LDA topics / Gibbs sweeps / fold-in sweeps / sampler partitions",
+     lambda c: f"{c['topics'].n_topics} / {c['topics'].n_iter} / {c['topics'].fold_in_iter} / {c['topics'].partitions}"),
     ("retrieval smoothing lambda / mu", lambda c: f"{_fmt(c['topics'].lam)} / {_fmt(c['topics'].mu)}"),
     ("per cycle: most novel k / samples n / cycles",
      lambda c: f"{c['evolution'].k_novel} / {c['evolution'].n_samples} / {c['evolution'].n_cycles}"),
@@ -55,11 +58,14 @@ ROWS = (
     ("detector p(z=1 given e=1) / p(z=1 given e=0)",
      lambda c: f"{_fmt(c['fabmap'].p_z_given_e)} / {_fmt(c['fabmap'].p_z_given_not_e)}"),
     ("FAB-MAP exclude window (frames)", lambda c: _fmt(c["fabmap"].exclude_window)),
+    ("SamplingSet-v2 on-board budget B (images; provisional where not measured)", lambda c: _fmt(c["budget"])),
 )
 
 
 def table() -> str:
-    presets = ("paper", "small", "tiny")
+    from selfhelp_env._config import PRESET_NAMES
+
+    presets = PRESET_NAMES
     cfgs = {p: _configs(p) for p in presets}
     lines = ["| setting | " + " | ".join(presets) + " |", "| --- | " + " | ".join("---" for _ in presets) + " |"]
     for label, fn in ROWS:

@@ -22,7 +22,7 @@ __version__ = "0.1.0"
 
 logging.getLogger(__name__).addHandler(logging.NullHandler())
 
-PRESETS = ("paper", "small", "tiny")
+PRESETS = ("paper", "small", "tiny", "city")
 
 # the environments and their entry points (strings: registering imports no environment)
 _ENTRY_POINTS = {

@@ -23,7 +23,12 @@ import numpy as np
 
 from selfhelp_env.cache import default_cache_dir
 
-PRESET_NAMES = ("paper", "small", "tiny")
+PRESET_NAMES = ("paper", "small", "tiny", "city")
+
+#: Field metadata of a config field added after cache entries were keyed on its dataclass: while the
+#: field holds its default, :func:`config_key` leaves it out, so existing entries keep their keys
+#: (``dataclasses.field(default=1, metadata={KEY_OMITS_DEFAULT: True})``).
+KEY_OMITS_DEFAULT = "key_omits_default"
 
 T = TypeVar("T")
 
@@ -243,7 +248,10 @@ def from_preset(cls: type[T], table: Mapping[str, Mapping[str, Any]], preset: st
 
 def _jsonable(obj: Any) -> Any:
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-        return {"__type__": type(obj).__name__, **{k: _jsonable(v) for k, v in dataclasses.asdict(obj).items()}}
+        omitted = {f.name for f in dataclasses.fields(obj)
+                   if f.metadata.get(KEY_OMITS_DEFAULT) and getattr(obj, f.name) == f.default}
+        return {"__type__": type(obj).__name__,
+                **{k: _jsonable(v) for k, v in dataclasses.asdict(obj).items() if k not in omitted}}
     if isinstance(obj, Mapping):
         return {str(k): _jsonable(v) for k, v in sorted(obj.items())}
     if isinstance(obj, (list, tuple)):

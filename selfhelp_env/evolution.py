@@ -167,6 +167,7 @@ class EvolutionConfig:
         "paper": {"k_novel": 25, "n_samples": 50, "n_cycles": 10, "temperature": RETRIEVAL_TEMPERATURE, "length_scaled": False},
         "small": {"k_novel": 25, "n_samples": 50, "n_cycles": 10, "temperature": RETRIEVAL_TEMPERATURE, "length_scaled": False},
         "tiny": {"k_novel": 5, "n_samples": 10, "n_cycles": 3, "temperature": RETRIEVAL_TEMPERATURE, "length_scaled": False},
+        "city": {"k_novel": 25, "n_samples": 50, "n_cycles": 10, "temperature": RETRIEVAL_TEMPERATURE, "length_scaled": False},
     }
 
     def __post_init__(self) -> None:

@@ -18,11 +18,13 @@ from selfhelp_env.topics import (
     GibbsChain,
     RetrievalModel,
     TopicConfig,
+    completion_log_perplexity,
     most_novel,
     planted_corpus,
     redundancy_from_log_perplexity,
     retrieval_distribution_from_log_perplexity,
     select_n_topics,
+    split_tokens,
 )
 from selfhelp_env.topics import _kernels as K
 
@@ -420,3 +422,87 @@ def test_int64_packed_lists_give_the_same_chain():
     b.sweep(5)
     np.testing.assert_array_equal(a.z, b.z)
     assert a.log_p_w_given_z() == b.log_p_w_given_z()
+
+
+# ------------------------------------------------------------------------------ partitioned sampler
+
+
+def _consistent(chain) -> None:
+    """The chain's packed lists and topic totals are the counts of its assignments, lists sorted by
+    decreasing count and zero past their length."""
+    words = chain.order[chain.words]
+    ref = np.zeros((chain.n_words, chain.n_topics), np.int64)
+    np.add.at(ref, (words, chain.z), 1)
+    np.testing.assert_array_equal(chain.word_topic_counts(), ref)
+    np.testing.assert_array_equal(chain.nt, ref.sum(0))
+    for w in range(chain.n_words):
+        h, n = chain.wptr[w], chain.wl[chain.wptr[w]]
+        assert n == np.count_nonzero(ref[chain.order[w]])
+        assert np.all(np.diff(chain.wl[h + 1:h + 1 + n]) < 0) and not chain.wl[h + 1 + n:chain.wptr[w + 1]].any()
+
+
+def test_partitioned_sweeps_merge_to_the_counts_of_the_assignments():
+    c = planted_corpus(90, 150, 4, 60, seed=9)
+    for partitions in (2, 3, 90, 120):  # more partitions than documents leaves some empty
+        chain = GibbsChain(c.counts, 7, 0.3, 0.05, np.random.default_rng(2), partitions=partitions)
+        assert chain.bounds[0] == 0 and chain.bounds[-1] == chain.n_docs and np.all(np.diff(chain.bounds) >= 0)
+        z0 = chain.z.copy()
+        chain.sweep(6)
+        assert (chain.z != z0).mean() > 0.2  # the partitions sampled
+        _consistent(chain)
+
+
+def test_partitioned_chain_depends_on_partitions_not_threads():
+    c = planted_corpus(60, 80, 4, 40, seed=2)
+    one, two = (LDA(4, n_iter=30, seed=5, partitions=2).fit(c.counts, threads=t) for t in (1, 2))
+    np.testing.assert_array_equal(one.topic_word_counts_, two.topic_word_counts_)
+    np.testing.assert_array_equal(one.doc_topic_counts_, two.doc_topic_counts_)
+    np.testing.assert_array_equal(one.loglik_, two.loglik_)
+    serial = LDA(4, n_iter=30, seed=5).fit(c.counts)
+    assert not np.array_equal(serial.topic_word_counts_, one.topic_word_counts_)  # another chain
+    # one partition is the one-core sampler exactly
+    np.testing.assert_array_equal(serial.topic_word_counts_, LDA(4, n_iter=30, seed=5, partitions=1).fit(c.counts).topic_word_counts_)
+    again = LDA.from_arrays(*one.to_arrays())
+    assert again.partitions == 2 and np.array_equal(again.topic_word_, one.topic_word_)
+
+
+def test_partitioned_sampler_predicts_held_out_words_as_the_one_core_sampler(planted, planted_fit):
+    fit = LDA(5, alpha=0.1, beta=0.01, n_iter=200, seed=7, partitions=2).fit(planted.counts)
+    tv, tv1 = matched_tv(fit.topic_word_, planted.phi), matched_tv(planted_fit.topic_word_, planted.phi)
+    assert tv.max() < 0.15 and abs(tv.mean() - tv1.mean()) < 0.02, (tv, tv1)
+    # document completion on held-out documents: the partitioned chains' mean is within the spread
+    # of the one-core chains over seeds
+    c = planted_corpus(400, 400, 5, 120, seed=3, topic_beta=0.02, doc_alpha=0.3).counts
+    rng = np.random.default_rng(1)
+    docs = rng.permutation(400)
+    observed, scored = split_tokens(c[np.sort(docs[:40])], rng)
+    assert (observed + scored - c[np.sort(docs[:40])]).nnz == 0 and 0.4 < observed.sum() / scored.sum() < 2.5
+    lp = {p: [completion_log_perplexity(LDA(5, alpha=0.1, beta=0.01, n_iter=150, seed=s, partitions=p)
+                                        .fit(c[np.sort(docs[40:])]), observed, scored, 50, s) for s in range(4)]
+          for p in (1, 2)}
+    chance = math.log(400)
+    assert max(lp[1] + lp[2]) < chance - 1.5, lp  # both far better than chance
+    assert abs(np.mean(lp[2]) - np.mean(lp[1])) <= np.ptp(lp[1]), lp
+
+
+def test_partitions_at_their_default_leave_cache_keys_unchanged():
+    import dataclasses
+
+    from selfhelp_env._config import KEY_OMITS_DEFAULT, config_key
+
+    @dataclasses.dataclass(frozen=True)
+    class Before:
+        a: int = 1
+
+    @dataclasses.dataclass(frozen=True)
+    class After:
+        a: int = 1
+        b: int = dataclasses.field(default=1, metadata={KEY_OMITS_DEFAULT: True})
+
+    After.__name__ = Before.__name__
+    assert config_key(After()) == config_key(Before()) != config_key(After(b=2))
+    assert config_key(TopicConfig()) != config_key(TopicConfig(partitions=2))
+    assert TopicConfig.from_preset("city").partitions == 2
+    assert all(TopicConfig.from_preset(p).partitions == 1 for p in ("paper", "small", "tiny"))
+    with pytest.raises(ValueError, match="partitions"):
+        TopicConfig(partitions=0)

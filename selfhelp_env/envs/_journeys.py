@@ -40,6 +40,8 @@ SYNTHETIC_WORLDS: dict[str, dict[str, Any]] = {
               "section_size": 30},
     "paper": {"n_kinds": 40, "kind_size": (50, 90), "n_families": 8, "journey_kinds": 4, "n_sections": 20,
               "section_size": 60},
+    "city": {"n_kinds": 200, "kind_size": (60, 140), "n_families": 8, "journey_kinds": 4, "n_sections": 20,
+             "section_size": 124},
 }
 #: FAB-MAP log-likelihood model of the synthetic world: topic similarity (times the kind's
 #: aliasing strength), the same place, and the spread of single likelihoods (FAB-MAP's are peaked)

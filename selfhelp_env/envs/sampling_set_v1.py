@@ -243,7 +243,7 @@ class SamplingSetV1Env(gym.Env):
                    per_word, action_mode, n_candidates, n_drop_slots, max_queries, max_samples, render_mode,
                    cache_dir, source, repository, route, college) -> None:
         """Validate and store the arguments (no scenario is loaded)."""
-        self.preset = _config.check_preset(preset)
+        self.preset = _config.check_choice("preset", _config.check_preset(preset), BUDGETS)  # world-v4: no city
         self.reward_name = _config.check_choice("reward", reward, REWARDS)
         self.action_mode = _config.check_choice("action_mode", action_mode, ACTION_MODES)
         self.source = _config.check_choice("source", source, POOL_SOURCES)

@@ -61,8 +61,8 @@ def budget_rule(oracle_sizes: Sequence[int], n_repository: int) -> int:
 #: Default on-board budget ``B`` per source and preset: :func:`budget_rule` measured on the training
 #: journeys by ``python -m selfhelp_env.agents.budget_v2`` (how each was measured: ``BUDGET_MEASUREMENT``).
 BUDGETS: dict[str, dict[str, int]] = {
-    "scenario": {"tiny": 10, "small": 191, "paper": 270},
-    "synthetic": {"tiny": 24, "small": 197, "paper": 277},
+    "scenario": {"tiny": 10, "small": 191, "paper": 270, "city": 1000},
+    "synthetic": {"tiny": 24, "small": 197, "paper": 277, "city": 1035},
 }
 BUDGET_MEASUREMENT = {
     "scenario/tiny": "results/env/budget_v2_tiny_layouts.json: python -m selfhelp_env.agents.budget_v2 --preset tiny "
@@ -72,7 +72,11 @@ BUDGET_MEASUREMENT = {
                       "results/env/budget_v2_small_layouts.json)",
     "scenario/paper": "results/env/budget_v2_paper_layouts.json: python -m selfhelp_env.agents.budget_v2 --preset paper "
                       "--seeds train --source layouts (median 270 of 2,800)",
-    "synthetic": "python -m selfhelp_env.agents.budget_v2 --source synthetic --preset P (tests check the table)",
+    "scenario/city": "provisional: the rule's lower clip, 5 % of the 20,000-image repository; replace by "
+                     "`python -m selfhelp_env.agents.budget_v2 --preset city` on the city training pool",
+    "synthetic": "python -m selfhelp_env.agents.budget_v2 --source synthetic --preset P (tests check the table); "
+                 "city: the rule's lower clip (5 % of its 20,692 images), as a journey's 4 kinds hold at most "
+                 "4 x 140 = 560 images",
 }
 
 
@@ -198,7 +202,7 @@ class SamplingSetV2Env(gym.Env):
 
     | Argument         | Default                      | Meaning |
     |------------------|------------------------------|---------|
-    | `preset`         | `"small"`                    | `"tiny"`, `"small"` or `"paper"` |
+    | `preset`         | `"small"`                    | `"tiny"`, `"small"`, `"paper"` or `"city"` |
     | `scenario_seeds` | `"train"`                    | the journeys of the pool (split name, `"A-B"`, sequence) |
     | `source`         | `"scenario"`                 | `"scenario"` (cached pool entries) or `"synthetic"` (no rendering) |
     | `build`          | `False`                      | build missing pool entries here (progress bar) instead of raising |

@@ -27,6 +27,7 @@ FIGURE_SETTINGS: dict[str, dict[str, Any]] = {
     "paper": {"fig3_topics": (3, 50, 100), "fig4_topics": (3, 10, 25, 50, 100), "sweeps": 200},
     "small": {"fig3_topics": (3, 50, 200), "fig4_topics": (3, 10, 25, 50, 100, 200), "sweeps": None},
     "tiny": {"fig3_topics": (3, 8), "fig4_topics": (2, 3, 5, 8, 12), "sweeps": None},
+    "city": {"fig3_topics": (3, 50, 100), "fig4_topics": (3, 10, 25, 50, 100), "sweeps": 200},
 }
 
 

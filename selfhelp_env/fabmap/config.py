@@ -19,6 +19,7 @@ PRESETS: dict[str, dict[str, Any]] = {
     "paper": dict(p_z_given_e=0.61, p_z_given_not_e=0.0, model="chowliu", new_place="sampled", exclude_window=10),
     "small": dict(p_z_given_e=0.61, p_z_given_not_e=0.0, model="chowliu", new_place="sampled", exclude_window=6),
     "tiny": dict(p_z_given_e=0.61, p_z_given_not_e=0.0, model="chowliu", new_place="sampled", exclude_window=3),
+    "city": dict(p_z_given_e=0.61, p_z_given_not_e=0.0, model="chowliu", new_place="sampled", exclude_window=10),
 }
 
 #: openFABMAP's defaults (and the settings of ``reference/openfabmap/conformance.npz``): use as

@@ -13,7 +13,7 @@ Works on any (documents x words) count matrix::
 """
 
 from .config import PRESETS, TopicConfig
-from .lda import LDA, GibbsChain, fit_cached, select_n_topics
+from .lda import LDA, GibbsChain, completion_log_perplexity, fit_cached, select_n_topics, split_tokens
 from .novelty import (
     draw_retrievals,
     expected_unique_draws,
@@ -32,6 +32,8 @@ __all__ = [
     "GibbsChain",
     "fit_cached",
     "select_n_topics",
+    "split_tokens",
+    "completion_log_perplexity",
     "RetrievalModel",
     "most_novel",
     "draw_retrievals",

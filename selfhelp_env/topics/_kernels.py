@@ -139,12 +139,17 @@ def init_lists(words, z, wptr, wl, n_topics, tb):
     return nt
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def sort_word_lists(wl, wptr):
     """Sort each word's packed list by decreasing count (insertion sort; lists are short and
     nearly sorted after the first sweep)."""
-    W = wptr.shape[0] - 1
-    for w in range(W):
+    sort_word_range(wl, wptr, 0, wptr.shape[0] - 1)
+
+
+@njit(cache=True, nogil=True)
+def sort_word_range(wl, wptr, lo, hi):
+    """:func:`sort_word_lists` for the words ``lo <= w < hi``."""
+    for w in range(lo, hi):
         h = wptr[w]
         n = wl[h]
         for a in range(h + 2, h + 1 + n):
@@ -154,6 +159,52 @@ def sort_word_lists(wl, wptr):
                 wl[b + 1] = wl[b]
                 b -= 1
             wl[b + 1] = e
+
+
+@njit(cache=True, nogil=True)
+def merge_lists(wl, local, wptr, tb, lo, hi):
+    """The merge of a partitioned sweep (AD-LDA) for the words ``lo <= w < hi``: each word's
+    counts become ``sum_p local_p - (P - 1) wl``, the counts of all partitions' assignments,
+    written in place of ``wl`` and sorted. ``local`` (P, len(wl)) holds each partition's lists
+    after its sweep from a copy of ``wl``. The result is the lists :func:`init_lists` builds from
+    the merged assignments, whatever order the partitions ran in; word ranges are independent, so
+    threads merge disjoint ranges."""
+    P = local.shape[0]
+    mask = (1 << tb) - 1
+    T = 1 << tb
+    acc = np.zeros(T, np.int64)
+    seen = np.zeros(T, np.bool_)
+    order = np.empty(T, np.int64)
+    for w in range(lo, hi):
+        h = wptr[w]
+        n = 0
+        K = wl[h]
+        for k in range(h + 1, h + 1 + K):
+            t = wl[k] & mask
+            acc[t] -= (P - 1) * (wl[k] >> tb)
+            seen[t] = True
+            order[n] = t
+            n += 1
+        for p in range(P):
+            for k in range(h + 1, h + 1 + local[p, h]):
+                t = local[p, k] & mask
+                acc[t] += local[p, k] >> tb
+                if not seen[t]:
+                    seen[t] = True
+                    order[n] = t
+                    n += 1
+        m = 0
+        for j in range(n):
+            t = order[j]
+            if acc[t] > 0:
+                wl[h + 1 + m] = (acc[t] << tb) | t
+                m += 1
+            acc[t] = 0
+            seen[t] = False
+        for k in range(h + 1 + m, h + 1 + max(K, m)):
+            wl[k] = 0  # entries past the length stay zero (the sampler reads lists in fours)
+        wl[h] = m
+    sort_word_range(wl, wptr, lo, hi)
 
 
 @njit(cache=True)
@@ -184,7 +235,7 @@ def doc_topic_counts(doc_ptr, z, n_topics):
 # the sampler
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", nogil=True)
 def gibbs_sweeps(doc_ptr, toff, z, wl, wptr, nt, tb, alpha, beta, n_words, state, n_sweeps):
     """``n_sweeps`` full collapsed Gibbs sweeps (Eq. 2), documents in order, tokens in order.
 
@@ -205,7 +256,9 @@ def gibbs_sweeps(doc_ptr, toff, z, wl, wptr, nt, tb, alpha, beta, n_words, state
     >= W beta > 0).
 
     ``toff[i]`` is the list block offset of token i's word. Updates ``z``, ``wl``, ``nt`` and
-    ``state`` in place."""
+    ``state`` in place. ``doc_ptr`` may be a contiguous block of the documents (a slice of the
+    corpus' pointers: token indices stay global), which is how a partitioned sweep runs one
+    partition; the kernel releases the GIL, so partitions run in threads."""
     T = nt.shape[0]
     D = doc_ptr.shape[0] - 1
     N = _U(toff.shape[0])

@@ -2,16 +2,18 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Optional
 
-from .._config import check_float, check_int, from_preset, set_checked
+from .._config import KEY_OMITS_DEFAULT, check_float, check_int, from_preset, set_checked
 
-#: One row per preset (NOTES.md). alpha None means the paper's 50 / T.
+#: One row per preset (NOTES.md). alpha None means the paper's 50 / T. ``city`` has the paper's
+#: topics and sweeps, sampled on two document partitions (AD-LDA, :class:`~selfhelp_env.topics.LDA`).
 PRESETS: dict[str, dict[str, Any]] = {
     "paper": {"n_topics": 50, "n_iter": 600, "fold_in_iter": 100},
     "small": {"n_topics": 50, "n_iter": 300, "fold_in_iter": 50},
     "tiny": {"n_topics": 8, "n_iter": 50, "fold_in_iter": 20},
+    "city": {"n_topics": 50, "n_iter": 600, "fold_in_iter": 100, "partitions": 2},
 }
 
 
@@ -35,6 +37,10 @@ class TopicConfig:
         mu: Dirichlet smoothing mass towards the collection unigram (Wei & Croft used 1000 for
             text; images here have a few hundred words, so the default is about one image).
         seed: seed of the Gibbs chain.
+        partitions: document partitions of the Gibbs sampler: 1 is the exact one-core collapsed
+            sampler; P > 1 samples P contiguous blocks of documents against the counts of the
+            previous sweep and merges the counts after each sweep (AD-LDA, Newman et al. 2009), so
+            P threads can run it. The chain depends on P, never on the number of threads.
     """
 
     n_topics: int = 50
@@ -45,6 +51,7 @@ class TopicConfig:
     lam: float = 0.7
     mu: float = 400.0
     seed: int = 0
+    partitions: int = field(default=1, metadata={KEY_OMITS_DEFAULT: True})
 
     def __post_init__(self) -> None:
         set_checked(
@@ -57,6 +64,7 @@ class TopicConfig:
             lam=check_float("lam", self.lam, 0.0, 1.0),
             mu=check_float("mu", self.mu, 0.0),
             seed=check_int("seed", self.seed, 0),
+            partitions=check_int("partitions", self.partitions, 1, 1024),
         )
 
     @property

@@ -5,6 +5,14 @@ ending in ``_``. The sampler is the exact SparseLDA decomposition of Eq. 2 (see 
 running in numba; its random numbers come from a splitmix64 state kept in the kernel and seeded
 from ``numpy.random.default_rng(seed)`` (never numba's global ``np.random`` state), so the same
 seed gives a bit-identical chain.
+
+With ``partitions=P > 1`` a sweep is approximate distributed LDA (AD-LDA; Newman, Asuncion, Smyth
+& Welling, JMLR 2009): the documents are cut into P contiguous blocks of about equal token counts;
+each block is swept by the same kernel on its own copy of the word-topic counts of the previous
+sweep, with its own random stream, and the counts are then rebuilt from every block's assignments.
+The blocks are independent within a sweep, so ``threads`` threads run them (the kernel releases
+the GIL); the chain depends on P and the seed, never on the number of threads. ``P = 1`` is the
+exact collapsed sampler.
 """
 
 from __future__ import annotations
@@ -12,9 +20,12 @@ from __future__ import annotations
 import hashlib
 import logging
 import math
+import os
+from concurrent.futures import ThreadPoolExecutor
 from typing import Iterable, Optional, Sequence
 
 import numpy as np
+import scipy.sparse as sp
 from tqdm.auto import tqdm
 
 from .._config import check_float, check_int, config_key
@@ -25,7 +36,7 @@ from .config import TopicConfig
 
 log = logging.getLogger(__name__)
 
-__all__ = ["LDA", "GibbsChain", "select_n_topics"]
+__all__ = ["LDA", "GibbsChain", "completion_log_perplexity", "select_n_topics", "split_tokens"]
 
 
 def _topic_bits(n_topics: int) -> int:
@@ -44,10 +55,13 @@ class GibbsChain:
     """The state of one collapsed Gibbs chain on a corpus (used by :class:`LDA` and the benchmark).
 
     Words are relabelled internally by decreasing frequency (frequent words' lists sit together in
-    memory); every public output uses the caller's word ids.
+    memory); every public output uses the caller's word ids. ``partitions`` > 1 sweeps blocks of
+    documents as AD-LDA (the module docstring), ``threads`` at a time (default: one per partition,
+    at most the CPUs).
     """
 
-    def __init__(self, counts, n_topics: int, alpha: float, beta: float, rng: np.random.Generator) -> None:
+    def __init__(self, counts, n_topics: int, alpha: float, beta: float, rng: np.random.Generator,
+                 partitions: int = 1, threads: int | None = None) -> None:
         m = as_counts(counts)
         self.n_docs, self.n_words = m.shape
         self.n_topics = int(n_topics)
@@ -72,14 +86,46 @@ class GibbsChain:
         self.state = _kernels.seed_state(rng)
         self._lg = np.array([math.lgamma(n + self.beta) for n in range(int(cw.max()) + 1)])
         self.iterations = 0
+        self.partitions = check_int("partitions", partitions, 1, 1024)
+        self.threads = min(self.partitions, os.cpu_count() or 1) if threads is None else check_int("threads", threads, 1)
+        if self.partitions > 1:
+            # blocks of documents of about equal token counts; block p's stream (block 0: the chain's)
+            cuts = np.searchsorted(self.doc_ptr, np.arange(1, self.partitions) * self.n_tokens / self.partitions)
+            self.bounds = np.concatenate([[0], np.minimum(cuts, self.n_docs), [self.n_docs]]).astype(np.int64)
+            self.states = [self.state] + [_kernels.seed_state(rng) for _ in range(self.partitions - 1)]
+            # each partition's copy of the lists (rows of whole cache lines, as wl's blocks are)
+            self._local_wl = _aligned_zeros(self.partitions * self.wl.size, self.wl.dtype).reshape(self.partitions, -1)
+            self._local_nt = np.empty((self.partitions, self.n_topics), self.nt.dtype)
+            # word ranges of equal list storage, merged one per thread
+            cuts = np.searchsorted(self.wptr, np.arange(1, self.threads) * self.wptr[-1] / self.threads)
+            self._word_ranges = np.concatenate([[0], np.minimum(cuts, self.n_words), [self.n_words]]).astype(np.int64)
 
     def sweep(self, n: int = 1) -> None:
         """Run ``n`` full Gibbs sweeps."""
-        _kernels.gibbs_sweeps(
-            self.doc_ptr, self.toff, self.z, self.wl, self.wptr, self.nt, self.tb,
-            self.alpha, self.beta, self.n_words, self.state, int(n),
-        )
+        if self.partitions == 1:
+            _kernels.gibbs_sweeps(
+                self.doc_ptr, self.toff, self.z, self.wl, self.wptr, self.nt, self.tb,
+                self.alpha, self.beta, self.n_words, self.state, int(n),
+            )
+        else:
+            with ThreadPoolExecutor(self.threads) as pool:
+                for _ in range(int(n)):
+                    list(pool.map(self._sweep_block, range(self.partitions)))
+                    list(pool.map(self._merge_range, range(len(self._word_ranges) - 1)))
+                    self.nt = self._local_nt.sum(axis=0) - (self.partitions - 1) * self.nt
         self.iterations += int(n)
+
+    def _merge_range(self, r: int) -> None:
+        _kernels.merge_lists(self.wl, self._local_wl, self.wptr, self.tb, self._word_ranges[r], self._word_ranges[r + 1])
+
+    def _sweep_block(self, p: int) -> None:
+        """One sweep of block ``p``'s documents against a copy of the counts of the last sweep."""
+        wl, nt = self._local_wl[p], self._local_nt[p]
+        np.copyto(wl, self.wl)
+        np.copyto(nt, self.nt)
+        a, b = self.bounds[p], self.bounds[p + 1]
+        _kernels.gibbs_sweeps(self.doc_ptr[a:b + 1], self.toff, self.z, wl, self.wptr, nt, self.tb,
+                              self.alpha, self.beta, self.n_words, self.states[p], 1)
 
     def log_p_w_given_z(self) -> float:
         """log P(w | z) of the current assignments (Griffiths & Steyvers 2004)."""
@@ -114,6 +160,8 @@ class LDA:
         n_iter: Gibbs sweeps (paper: 600).
         seed: seed of the chain; the same seed gives bit-identical results.
         progress: show a tqdm progress bar over sweeps.
+        partitions: document blocks of the sampler (1: the exact collapsed sampler; P > 1: AD-LDA,
+            see the module docstring).
 
     Learned attributes (after :meth:`fit`):
         topic_word_: (T, W) phi, Eq. 3.
@@ -131,6 +179,7 @@ class LDA:
         n_iter: int = 600,
         seed: int = 0,
         progress: bool = False,
+        partitions: int = 1,
     ) -> None:
         self.n_topics = check_int("n_topics", n_topics, 1)
         if alpha is not None:
@@ -140,23 +189,28 @@ class LDA:
         self.n_iter = check_int("n_iter", n_iter, 1)
         self.seed = check_int("seed", seed, 0)
         self.progress = bool(progress)
+        self.partitions = check_int("partitions", partitions, 1, 1024)
 
     @classmethod
     def from_config(cls, config: TopicConfig, progress: bool = False) -> "LDA":
         """An unfitted model with the settings of ``config``."""
-        return cls(config.n_topics, config.alpha, config.beta, config.n_iter, config.seed, progress)
+        return cls(config.n_topics, config.alpha, config.beta, config.n_iter, config.seed, progress, config.partitions)
 
     def __repr__(self) -> str:
-        return f"LDA(n_topics={self.n_topics}, alpha={self.alpha}, beta={self.beta}, n_iter={self.n_iter}, seed={self.seed})"
+        parts = "" if self.partitions == 1 else f", partitions={self.partitions}"
+        return (f"LDA(n_topics={self.n_topics}, alpha={self.alpha}, beta={self.beta}, n_iter={self.n_iter}, "
+                f"seed={self.seed}{parts})")
 
     @property
     def alpha_(self) -> float:
         return 50.0 / self.n_topics if self.alpha is None else float(self.alpha)
 
-    def fit(self, counts) -> "LDA":
-        """Fit topics to ``counts`` ((D, W) CSR or dense non-negative integers); returns self."""
+    def fit(self, counts, threads: int | None = None) -> "LDA":
+        """Fit topics to ``counts`` ((D, W) CSR or dense non-negative integers); returns self.
+        ``threads`` run the partitions (default: one per partition, at most the CPUs); the model
+        does not depend on it."""
         rng = np.random.default_rng(self.seed)
-        chain = GibbsChain(counts, self.n_topics, self.alpha_, self.beta, rng)
+        chain = GibbsChain(counts, self.n_topics, self.alpha_, self.beta, rng, self.partitions, threads)
         loglik = np.empty(self.n_iter, np.float64)
         bar = None
         if self.progress:
@@ -170,8 +224,8 @@ class LDA:
                     bar.set_postfix(loglik=f"{loglik[it]:.4g}")
         if bar is not None:
             bar.close()
-        log.info("LDA T=%d fit: %d tokens, %d sweeps, final log P(w|z) = %.6g",
-                 self.n_topics, chain.n_tokens, self.n_iter, loglik[-1])
+        log.info("LDA T=%d fit: %d tokens, %d sweeps on %d partitions (%d threads), final log P(w|z) = %.6g",
+                 self.n_topics, chain.n_tokens, self.n_iter, self.partitions, chain.threads, loglik[-1])
         self._set_counts(chain.word_topic_counts().T.copy(), chain.doc_topic_counts())
         self.loglik_ = loglik
         self.n_tokens_ = chain.n_tokens
@@ -230,25 +284,30 @@ class LDA:
             "loglik": self.loglik_,
             "params": np.array([self.n_topics, self.alpha_, self.beta, self.n_iter, self.seed], np.float64),
         }
-        return arrays, {"n_topics": int(self.n_topics), "n_iter": int(self.n_iter), "seed": int(self.seed)}
+        meta = {"n_topics": int(self.n_topics), "n_iter": int(self.n_iter), "seed": int(self.seed)}
+        if self.partitions > 1:
+            meta["partitions"] = int(self.partitions)
+        return arrays, meta
 
     @classmethod
     def from_arrays(cls, arrays, meta=None) -> "LDA":
-        """Inverse of :meth:`to_arrays` (``meta`` is informational)."""
+        """Inverse of :meth:`to_arrays` (``meta`` holds the partitions of a partitioned fit)."""
         T, a, b, n_iter, seed = arrays["params"]
-        model = cls(int(T), float(a), float(b), int(n_iter), int(seed))
+        model = cls(int(T), float(a), float(b), int(n_iter), int(seed), partitions=int((meta or {}).get("partitions", 1)))
         model._set_counts(np.asarray(arrays["topic_word_counts"]), np.asarray(arrays["doc_topic_counts"]))
         model.loglik_ = np.asarray(arrays["loglik"])
         model.n_tokens_ = int(model.topic_counts_.sum())
         return model
 
 
-def fit_cached(counts, config: TopicConfig, cache=None, *, key_parts: Sequence = (), progress: bool = False) -> LDA:
+def fit_cached(counts, config: TopicConfig, cache=None, *, key_parts: Sequence = (), progress: bool = False,
+               threads: int | None = None) -> LDA:
     """Fit (or load from ``cache``) an LDA with ``config`` on ``counts``.
 
     The package's one cached-build signature: ``fit_cached(data, config, cache=None, *,
-    key_parts=(), progress=False)``. The key covers the configuration, the count matrix's content
-    hash and ``key_parts``."""
+    key_parts=(), progress=False)``, plus ``threads`` for a partitioned sampler (which does not
+    change the model). The key covers the configuration, the count matrix's content hash and
+    ``key_parts``."""
     if not isinstance(config, TopicConfig):
         raise ValueError(f"config must be a TopicConfig; got {type(config).__name__}")
     m = as_counts(counts)
@@ -258,11 +317,37 @@ def fit_cached(counts, config: TopicConfig, cache=None, *, key_parts: Sequence =
     key = config_key("lda-v2", config, h.hexdigest(), *key_parts)
 
     def build():
-        arrays, meta = LDA.from_config(config, progress=progress).fit(m).to_arrays()
+        arrays, meta = LDA.from_config(config, progress=progress).fit(m, threads=threads).to_arrays()
         return arrays, {**meta, "config": repr(config)}
 
     arrays, meta = as_cache(cache).get_or_build("lda", key, build)
     return LDA.from_arrays(arrays, meta)
+
+
+def split_tokens(counts, rng: np.random.Generator) -> tuple:
+    """Each document's tokens in two halves drawn with ``rng`` (every token a fair coin): ``(A, B)``
+    CSR count matrices with ``A + B = counts`` (document completion: fold in on A, score B)."""
+    m = as_counts(counts)
+    rows = np.repeat(np.repeat(np.arange(m.shape[0]), np.diff(m.indptr)), m.data)
+    words = np.repeat(m.indices, m.data)
+    first = rng.random(words.size) < 0.5
+
+    def part(keep):
+        return as_counts(sp.csr_matrix((np.ones(int(keep.sum()), np.int64), (rows[keep], words[keep])), shape=m.shape))
+
+    return part(first), part(~first)
+
+
+def completion_log_perplexity(lda: LDA, observed, scored, n_iter: int = 50, seed: int = 0) -> float:
+    """Held-out log perplexity by document completion: the topic proportions of each document are
+    folded in on ``observed`` (Eq. 5, ``n_iter`` sweeps) and its ``scored`` tokens are scored,
+    ``-sum log sum_t theta_dt phi_tw / tokens`` (lower is better; ``split_tokens`` makes the halves)."""
+    theta = lda.transform(observed, n_iter=n_iter, seed=seed)
+    coo = as_counts(scored, n_words=lda.n_words_).tocoo()
+    if coo.data.sum() == 0:
+        raise ValueError("scored has no tokens; give held-out documents with words")
+    p = np.einsum("it,ti->i", theta[coo.row], lda.topic_word_[:, coo.col])
+    return float(-(coo.data * np.log(p)).sum() / coo.data.sum())
 
 
 def select_n_topics(

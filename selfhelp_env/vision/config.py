@@ -10,11 +10,12 @@ from selfhelp_env import _config
 DETECTORS = ("sift", "orb")
 PREPROCESS = ("none", "clahe", "equalize")
 
-#: Preset sizes (NOTES.md): vocabulary 11,000 / 2,000 / 200 words.
+#: Preset sizes (NOTES.md): vocabulary 11,000 / 2,000 / 200 words; ``city`` has the paper's.
 PRESETS: dict[str, dict[str, Any]] = {
     "paper": dict(vocab_size=11_000, max_keypoints=500, kmeans_iter=12, kmeans_points_per_word=24),
     "small": dict(vocab_size=2_000, max_keypoints=500, kmeans_iter=15, kmeans_points_per_word=64),
     "tiny": dict(vocab_size=200, max_keypoints=200, kmeans_iter=15, kmeans_points_per_word=64),
+    "city": dict(vocab_size=11_000, max_keypoints=500, kmeans_iter=12, kmeans_points_per_word=24),
 }
 
 
@@ -85,7 +86,7 @@ class VisionConfig:
 
     @classmethod
     def from_preset(cls, preset: str, **overrides: Any) -> "VisionConfig":
-        """The preset's sizes (``"paper"``, ``"small"``, ``"tiny"``) with ``overrides`` applied."""
+        """The preset's sizes (``"paper"``, ``"small"``, ``"tiny"``, ``"city"``) with ``overrides`` applied."""
         return _config.from_preset(cls, PRESETS, preset, overrides)
 
     @property

@@ -22,6 +22,10 @@ PRESETS: dict[str, dict[str, Any]] = {
     "tiny": dict(width=160, height=120, n_urban=120, n_college=30, n_citycentre=80, n_sections=4,
                  route_spacing=10.0, gt_window=2, gt_tolerance_radius=14.0, texture_share=0.25, shard_size=60,
                  revisit_lateral=0.3, revisit_yaw_deg=3.0),
+    # a city-scale repository (20,000 images, 80 shards) and journeys of the paper's route length in
+    # 20 sections (SamplingSet-v2's episodes); the paper's image size, spacing and ground truth
+    "city": dict(width=320, height=240, n_urban=20_000, n_college=564, n_citycentre=2474, n_sections=20,
+                 route_spacing=1.5, gt_window=10, gt_tolerance_radius=6.0, shard_size=250),
 }
 
 #: The earlier worlds' sizes (``layout="towns"``, world-v4, and ``layout="legacy"``): every scenario
@@ -168,9 +172,13 @@ class WorldConfig:
 
     @classmethod
     def from_preset(cls, preset: str, **overrides: Any) -> "WorldConfig":
-        """The preset ``paper``, ``small`` or ``tiny`` with single fields overridden; with
-        ``layout="towns"`` or ``"legacy"`` the earlier worlds' sizes (:data:`EARLIER_PRESETS`)."""
+        """The preset ``paper``, ``small``, ``tiny`` or ``city`` with single fields overridden; with
+        ``layout="towns"`` or ``"legacy"`` the earlier worlds' sizes (:data:`EARLIER_PRESETS`, which
+        have no ``city``)."""
         table = PRESETS if overrides.get("layout", "journeys") == "journeys" else EARLIER_PRESETS
+        if preset not in table and preset in _config.PRESET_NAMES:
+            raise ValueError(f"preset={preset!r} has no layout={overrides['layout']!r} world (its repository is the "
+                             f"shared one of layout='journeys'); allowed with that layout: {', '.join(table)}")
         return _config.from_preset(cls, table, preset, overrides)
 
     def part(self, role: str) -> dict[str, Any]:
