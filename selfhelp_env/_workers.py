@@ -16,7 +16,8 @@ context must never cross a ``fork``.
 - ``ray=True`` (or a cluster ``address``) submits the tasks to Ray instead: a local instance with
   ``workers`` CPUs by default, or the cluster at ``address`` (``ray start --head`` there, workers
   joined with ``ray start --address``); each task asks for one CPU, and Ray sets its worker's
-  thread counts. An instance this call starts is shut down at the end.
+  thread counts. An instance this call starts is shut down at the end; several calls share one
+  inside :func:`ray_instance`.
 """
 
 from __future__ import annotations
@@ -36,7 +37,7 @@ log = logging.getLogger(__name__)
 #: Thread-count variables a spawned worker inherits (set only when the caller has not set them).
 THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")
 
-__all__ = ["THREAD_VARS", "TasksFailed", "run_tasks"]
+__all__ = ["THREAD_VARS", "TasksFailed", "ray_instance", "run_tasks"]
 
 
 class TasksFailed(RuntimeError):
@@ -174,7 +175,14 @@ def _stop(ex: ProcessPoolExecutor) -> None:
     ex.shutdown(wait=False, cancel_futures=True)
 
 
-def _run_ray(fn, tasks, workers, address, results, failures, bar) -> None:
+@contextlib.contextmanager
+def ray_instance(workers: int = 1, address: str | None = None, enabled: bool = True):
+    """Ray connected for the block (when ``enabled``): the cluster at ``address``, else a local
+    instance with ``workers`` CPUs; an instance this call starts is shut down at the end, so the
+    :func:`run_tasks` calls inside share it instead of starting one each."""
+    if not enabled:
+        yield
+        return
     import ray
 
     started = not ray.is_initialized()
@@ -184,6 +192,16 @@ def _run_ray(fn, tasks, workers, address, results, failures, bar) -> None:
         else:
             ray.init(num_cpus=max(1, workers), include_dashboard=False, log_to_driver=False)
     try:
+        yield
+    finally:
+        if started:
+            ray.shutdown()
+
+
+def _run_ray(fn, tasks, workers, address, results, failures, bar) -> None:
+    import ray
+
+    with ray_instance(workers, address):
         remote = ray.remote(num_cpus=1, max_retries=0)(fn)
         refs = {remote.remote(*args): i for i, args in enumerate(tasks)}
         pending = list(refs)
@@ -198,6 +216,3 @@ def _run_ray(fn, tasks, workers, address, results, failures, bar) -> None:
                 log.error("task %d of %s failed: %s: %s", i, fn.__name__, type(cause).__name__, cause)
             if bar is not None:
                 bar.update(1)
-    finally:
-        if started:
-            ray.shutdown()

@@ -1,41 +1,82 @@
-"""``selfhelp build``: build a pool of scenarios into the cache, several at once in spawned processes.
+"""``selfhelp build``: build a pool of scenarios into the cache, several at once in spawned processes
+or as Ray tasks.
 
     selfhelp build --preset small --seeds train --workers 2 [--cache-dir D]
+    selfhelp build --preset city --repository-only --ray            # shards as Ray tasks, local Ray
+    selfhelp build --preset city --ray HEAD:6379 --cache-dir SHARED  # a cluster (`ray start --head` there)
 
 ``--seeds`` takes a split name (``train`` = 0-15, ``heldout`` = 1000-1015), a range ``A-B`` or a
-comma list. Scenarios already in the cache are skipped; :meth:`Scenario.pool` then loads them
-memory-mapped.
+comma list. In the journeys world the shared repository is built first, shard by shard
+(:func:`~selfhelp_env.scenario.repository.build_repository`); a killed build resumes from its
+finished shards. ``--ray`` runs the shard and journey tasks on Ray: a local instance with
+``--workers`` CPUs, or the cluster at ``ADDRESS`` (every node must reach ``--cache-dir``, e.g. a
+shared file system); the results are the same bits either way. Scenarios already in the cache are
+skipped; :meth:`Scenario.pool` then loads them memory-mapped.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import os
+import resource
 import sys
 import time
 
 from selfhelp_env import _config
 from selfhelp_env.cache import Cache
 from selfhelp_env.scenario.bundle import Scenario
+from selfhelp_env.scenario.config import ScenarioConfig
 from selfhelp_env.scenario.pool import build_scenarios
+from selfhelp_env.scenario.repository import build_repository
 from selfhelp_env.scenario.seeds import resolve_seeds
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--preset", default="small", help="paper | small | tiny (default: small)")
+    parser.add_argument("--preset", default="small", help=f"{' | '.join(_config.PRESET_NAMES)} (default: small)")
     parser.add_argument("--seeds", default="train", help="split name (train, heldout), A-B or a comma list (default: train)")
-    parser.add_argument("--workers", type=int, default=2, help="scenarios built at once, each in its own process (default: 2)")
+    parser.add_argument("--workers", type=int, default=2, help="tasks at once, each in its own process (with --ray and "
+                        "no address: the local instance's CPUs); the LDA's threads (default: 2)")
+    parser.add_argument("--ray", nargs="?", const="", default=None, metavar="ADDRESS",
+                        help="run the tasks on Ray: a local instance, or the cluster at ADDRESS "
+                             "(`ray start --head` there, workers joined with `ray start --address`)")
+    parser.add_argument("--repository-only", action="store_true",
+                        help="build the shared repository of the journeys world, no journeys")
     parser.add_argument("--cache-dir", default=None, help="artefact cache (default: $SELFHELP_CACHE or the user cache)")
+
+
+def _peak_rss_mb() -> float:
+    """The largest resident set of this process and of its waited-for children, in MiB."""
+    return max(resource.getrusage(w).ru_maxrss for w in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN)) / 1024.0
 
 
 def run(args: argparse.Namespace) -> int:
     _config.check_preset(args.preset, "--preset")
     seeds = resolve_seeds(args.seeds, "--seeds")
     _config.check_int("--workers", args.workers, 1, max(1, os.cpu_count() or 1) * 4)
+    if args.ray is not None and importlib.util.find_spec("ray") is None:
+        raise ValueError("--ray: Ray is not installed; install the [dist] extra (pip install -e '.[dist]')")
+    config = ScenarioConfig.from_preset(args.preset, seed=seeds[0])
+    if args.repository_only and not config.world.shared_repository:
+        raise ValueError(f"--repository-only: preset {args.preset!r} has no shared repository")
     cache = Cache(_config.check_cache_dir("--cache-dir", args.cache_dir))
+    ray = {"ray": args.ray is not None, "address": args.ray or None}
+    if config.world.shared_repository:
+        timings: dict = {}
+        repository = build_repository(config, cache, args.workers, progress=True, timings=timings, **ray)
+        if timings:
+            phases = ", ".join(f"{k[:-2]} {timings[k]:.1f} s" for k in ("shards_s", "vocabulary_s", "bags_s", "lda_s", "tree_s"))
+            rss = max(_peak_rss_mb(), timings["peak_rss_mb"])
+            print(f"repository of {repository.n_images:,} images in {len(repository.shard_sizes)} shards built in "
+                  f"{timings['total_s']:.1f} s ({phases}; {len(timings['features_run'])} shards rendered in this run); "
+                  f"peak RSS {rss:,.0f} MiB in one process")
+        else:
+            print(f"repository of {repository.n_images:,} images already in {cache.root}")
+        if args.repository_only:
+            return 0
     t = time.perf_counter()
     try:
-        built = build_scenarios(args.preset, seeds, workers=args.workers, cache=cache, progress=True)
+        built = build_scenarios(args.preset, seeds, workers=args.workers, cache=cache, progress=True, **ray)
     except RuntimeError as exc:  # some seeds failed (the others are stored): say which, exit 1
         print(f"selfhelp build: {exc}", file=sys.stderr)
         return 1

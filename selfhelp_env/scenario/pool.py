@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from selfhelp_env import _config
-from selfhelp_env._workers import TasksFailed, run_tasks
+from selfhelp_env._workers import TasksFailed, ray_instance, run_tasks
 from selfhelp_env.cache import Cache, as_cache
 from selfhelp_env.evolution import EvolutionArrays
 from selfhelp_env.scenario.bundle import Scenario
@@ -90,17 +90,18 @@ def build_scenarios(preset: str, seeds: Any, workers: int = 2, cache: Cache | st
     todo = [s for s in seeds if not cache.contains(POOL_KIND, pool_key(configs[s]))]
     if not todo:
         return {}
-    if configs[todo[0]].world.shared_repository:
-        build_repository(configs[todo[0]], cache, workers, ray=ray, address=address, progress=progress)
-    try:
-        seconds = run_tasks(_build_seed, [(preset, s, dict(overrides), str(cache.root)) for s in todo], workers,
-                            ray=ray, address=address, desc=f"build {preset} scenarios" if progress else None)
-    except TasksFailed as exc:
-        failed = sorted(todo[i] for i in exc.failures)
-        built = sorted(todo[i] for i in range(len(todo)) if i not in exc.failures)
-        first = exc.failures[min(exc.failures)]
-        raise RuntimeError(f"building {preset} scenarios failed for seeds {failed} (built {built}); "
-                           f"first error: {type(first).__name__}: {first}") from first
+    with ray_instance(workers, address, enabled=bool(ray or address)):  # one instance for both steps
+        if configs[todo[0]].world.shared_repository:
+            build_repository(configs[todo[0]], cache, workers, ray=ray, address=address, progress=progress)
+        try:
+            seconds = run_tasks(_build_seed, [(preset, s, dict(overrides), str(cache.root)) for s in todo], workers,
+                                ray=ray, address=address, desc=f"build {preset} scenarios" if progress else None)
+        except TasksFailed as exc:
+            failed = sorted(todo[i] for i in exc.failures)
+            built = sorted(todo[i] for i in range(len(todo)) if i not in exc.failures)
+            first = exc.failures[min(exc.failures)]
+            raise RuntimeError(f"building {preset} scenarios failed for seeds {failed} (built {built}); "
+                               f"first error: {type(first).__name__}: {first}") from first
     log.info("built %d %s scenarios with %d workers", len(todo), preset, workers)
     return dict(zip(todo, seconds))
 

@@ -12,19 +12,26 @@ The build (:func:`build_repository`):
    give), ``vision-vocabulary`` entry.
 3. **Bags** (tasks, in parallel): each shard's features quantised against the vocabulary
    (``vision-bags`` entry per shard).
-4. **Models**: LDA on the stacked counts (``lda``), the retrieval model (recomputed from the LDA
-   at load), the Chow-Liu tree on the binary bags (``chowliu``).
+4. **Models**: LDA on the stacked counts (``lda``; a partitioned sampler, ``TopicConfig.partitions``,
+   runs on ``workers`` threads), the retrieval model (recomputed from the LDA when first used:
+   its dense ``(W, D)`` float64 matrix, 1.8 GB at ``city``, is the largest array of a repository
+   in memory), the Chow-Liu tree on the binary bags (``chowliu``).
 5. **The manifest** (kind ``repository``): every image's labels and poses; written last, so it
    marks a finished build.
 
-Every step is a cache entry written atomically, so a killed build resumes from its finished
-entries, and the result does not depend on how many workers ran it or on whether they were
-spawned processes or Ray tasks (:func:`selfhelp_env._workers.run_tasks`).
+Every step is a cache entry written atomically, so a killed build (``kill -9`` at any moment)
+resumes from its finished entries: shards whose entries are stored are not submitted again. The
+result does not depend on how many workers ran it or on whether they were spawned processes or Ray
+tasks (:func:`selfhelp_env._workers.run_tasks`): the same cache entry digests
+(:meth:`~selfhelp_env.cache.Cache.digests`). Only the vocabulary, LDA and tree phases are serial;
+the features of one shard at a time and the stacked bags are what the building process holds.
 """
 
 from __future__ import annotations
 
+import functools
 import logging
+import resource
 import time
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -33,7 +40,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from selfhelp_env import _config
-from selfhelp_env._workers import run_tasks
+from selfhelp_env._workers import ray_instance, run_tasks
 from selfhelp_env.cache import Cache, as_cache
 from selfhelp_env.scenario.config import ScenarioConfig
 
@@ -54,7 +61,7 @@ REPOSITORY_KIND = "repository"
 LABELS = ("kinds", "styles", "themes", "positions", "headings")
 
 __all__ = ["LABELS", "REPOSITORY_KIND", "REPOSITORY_VERSION", "Repository", "ShardImages", "build_repository",
-           "load_repository", "repository_key", "shard_source"]
+           "load_repository", "repository_key", "shard_plan", "shard_source"]
 
 
 def _check(config: ScenarioConfig) -> ScenarioConfig:
@@ -118,7 +125,8 @@ class ShardImages:
 class Repository:
     """The built repository (see the module docstring): ``labels`` holds the ``(D,)`` arrays of
     :data:`LABELS`; ``bags`` the stacked bags of words; ``lda``, ``retrieval`` and ``tree`` the
-    models learnt on it. ``images`` reads pixels from the shard entries on demand."""
+    models learnt on it (``retrieval`` is made when first used). ``images`` reads pixels from the
+    shard entries on demand."""
 
     key: str
     config: ScenarioConfig
@@ -127,9 +135,14 @@ class Repository:
     vocabulary: "Vocabulary"
     bags: "BagOfWords"
     lda: LDA
-    retrieval: RetrievalModel
     tree: ChowLiuTree
     cache: Cache
+
+    @functools.cached_property
+    def retrieval(self) -> RetrievalModel:
+        """The language-model retrieval of the repository images (Eq. 6), from the LDA."""
+        topics = self.config.topics
+        return RetrievalModel.from_lda(self.lda, self.bags.counts, lam=topics.lam, mu=topics.mu)
 
     @property
     def n_images(self) -> int:
@@ -154,8 +167,14 @@ class Repository:
 
 
 # ---------------------------------------------------------------------------------- the tasks
+def _peak_rss_mb() -> float:
+    """This process's peak resident set so far, in MiB (Linux reports KiB)."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
 def _shard_features(world: WorldConfig, vision: "VisionConfig", shard: int, root: str) -> dict[str, float]:
-    """Task: render shard ``shard`` and extract its features (both cached); its timings."""
+    """Task: render shard ``shard`` and extract its features (both cached); its timings and the
+    peak RSS of the process that ran it."""
     from selfhelp_env.vision import build_features  # OpenCV and faiss: loaded in the task
 
     cache = Cache(root)
@@ -163,11 +182,13 @@ def _shard_features(world: WorldConfig, vision: "VisionConfig", shard: int, root
     images = render_shard(world, shard, cache, mmap=True)
     t1 = time.perf_counter()
     build_features(images, vision, cache, source_key=shard_source(world, shard))
-    return {"shard": shard, "images": len(images), "render_s": t1 - t0, "features_s": time.perf_counter() - t1}
+    return {"shard": shard, "images": len(images), "render_s": t1 - t0, "features_s": time.perf_counter() - t1,
+            "peak_rss_mb": _peak_rss_mb()}
 
 
-def _shard_bags(world: WorldConfig, vision: "VisionConfig", shard: int, root: str, vocabulary_key: str) -> float:
-    """Task: the bags of words of shard ``shard`` against the cached vocabulary (cached)."""
+def _shard_bags(world: WorldConfig, vision: "VisionConfig", shard: int, root: str, vocabulary_key: str) -> dict[str, float]:
+    """Task: the bags of words of shard ``shard`` against the cached vocabulary (cached); its
+    seconds and the peak RSS of the process that ran it."""
     from selfhelp_env.vision import Vocabulary, build_bags  # OpenCV and faiss: loaded in the task
 
     cache = Cache(root)
@@ -175,17 +196,24 @@ def _shard_bags(world: WorldConfig, vision: "VisionConfig", shard: int, root: st
     vocabulary = Vocabulary.from_arrays(*cache.load("vision-vocabulary", vocabulary_key))
     build_bags(render_shard(world, shard, cache, mmap=True), vocabulary, vision, cache,
                source_key=shard_source(world, shard))
-    return time.perf_counter() - t0
+    return {"shard": shard, "bags_s": time.perf_counter() - t0, "peak_rss_mb": _peak_rss_mb()}
+
+
+def _vocabulary_key(config: ScenarioConfig, n_shards: int) -> str:
+    from selfhelp_env.vision.build import vocabulary_key
+
+    sources = [shard_source(config.world, s) for s in range(n_shards)]
+    return vocabulary_key(config.vision, _config.config_key("repository-images", sources))
 
 
 def _vocabulary(config: ScenarioConfig, cache: Cache, n_shards: int, progress: bool) -> tuple[str, "Vocabulary"]:
     """The repository's vocabulary (cached): k-means on the seeded sample of every shard's
     descriptors, taken in shard order."""
     from selfhelp_env.vision import Vocabulary, build_features  # OpenCV and faiss: loaded on use
-    from selfhelp_env.vision.build import vocabulary_from_descriptors, vocabulary_key, vocabulary_sample
+    from selfhelp_env.vision.build import vocabulary_from_descriptors, vocabulary_sample
 
     world, vision = config.world, config.vision
-    key = vocabulary_key(vision, _config.config_key("repository-images", [shard_source(world, s) for s in range(n_shards)]))
+    key = _vocabulary_key(config, n_shards)
 
     def features(s: int):
         return build_features(render_shard(world, s, cache, mmap=True), vision, cache, source_key=shard_source(world, s))
@@ -218,12 +246,35 @@ def _stacked_bags(bags: list["BagOfWords"]) -> "BagOfWords":
 
 
 # ---------------------------------------------------------------------------------- build and load
+def shard_plan(config: ScenarioConfig, cache: Cache | str | None = None) -> dict[str, list[int]]:
+    """The shards a build of ``config``'s repository still has to run, per task phase:
+    ``{"features": [...], "bags": [...]}`` (``bags`` is every shard until the vocabulary is
+    stored); a finished shard (its render and features, or its bags, stored) is left out."""
+    from selfhelp_env.vision import Vocabulary  # OpenCV and faiss: loaded on use
+    from selfhelp_env.vision.build import bags_key, features_key
+
+    world, vision = _check(config).world, config.vision
+    cache = as_cache(cache)
+    shards = range(len(shard_sizes(world)))
+    features = [s for s in shards if not (cache.contains("world", shard_key(world, s))
+                                          and cache.contains("vision-features", features_key(vision, shard_source(world, s))))]
+    hit = cache.load("vision-vocabulary", _vocabulary_key(config, len(shards)))
+    if hit is None:
+        return {"features": features, "bags": list(shards)}
+    vocabulary = Vocabulary.from_arrays(*hit)
+    bags = [s for s in shards if not cache.contains("vision-bags", bags_key(vision, vocabulary, shard_source(world, s)))]
+    return {"features": features, "bags": bags}
+
+
 def build_repository(config: ScenarioConfig, cache: Cache | str | None = None, workers: int = 1, *,
                      ray: bool = False, address: str | None = None, progress: bool = False,
                      timings: dict[str, Any] | None = None) -> Repository:
     """Build (or load) the shared repository of ``config`` (see the module docstring): shard tasks
-    ``workers`` at a time in spawned processes, or as Ray tasks with ``ray``/``address``.
-    ``timings`` receives the seconds of each phase."""
+    ``workers`` at a time in spawned processes, or as Ray tasks with ``ray``/``address``; the
+    shards already stored (:func:`shard_plan`) are not run again. ``timings`` receives the seconds
+    of each phase, the shards each task phase ran (``features_run``, ``bags_run``), the tasks'
+    reports (``shards``, ``bag_tasks``) and ``peak_rss_mb``, the largest peak RSS of this process
+    and of the processes that ran tasks (Ray workers included)."""
     from selfhelp_env.vision import build_bags  # OpenCV and faiss: loaded on use
     from selfhelp_env.vision.build import bags_key
 
@@ -241,18 +292,21 @@ def build_repository(config: ScenarioConfig, cache: Cache | str | None = None, w
         return loaded
     t0 = time.perf_counter()
     root = str(cache.root)
-    shards = run_tasks(_shard_features, [(world, vision, s, root) for s in range(len(sizes))], workers, ray=ray,
-                       address=address, desc="repository shards" if progress else None)
-    t1 = time.perf_counter()
-    vocabulary_key, vocabulary = _vocabulary(config, cache, len(sizes), progress)
-    t2 = time.perf_counter()
-    run_tasks(_shard_bags, [(world, vision, s, root, vocabulary_key) for s in range(len(sizes))], workers, ray=ray,
-              address=address, desc="repository bags" if progress else None)
+    todo = shard_plan(config, cache)["features"]
+    with ray_instance(workers, address, enabled=bool(ray or address)):
+        shards = run_tasks(_shard_features, [(world, vision, s, root) for s in todo], workers, ray=ray,
+                           address=address, desc="repository shards" if progress else None)
+        t1 = time.perf_counter()
+        vocabulary_key, vocabulary = _vocabulary(config, cache, len(sizes), progress)
+        t2 = time.perf_counter()
+        bag_todo = shard_plan(config, cache)["bags"]
+        bag_tasks = run_tasks(_shard_bags, [(world, vision, s, root, vocabulary_key) for s in bag_todo], workers,
+                              ray=ray, address=address, desc="repository bags" if progress else None)
     t3 = time.perf_counter()
     images = [render_shard(world, s, cache, mmap=True) for s in range(len(sizes))]
     bags = _stacked_bags([build_bags(im, vocabulary, vision, cache, source_key=shard_source(world, s))
                           for s, im in enumerate(images)])
-    fit_cached(bags.counts, config.topics, cache, key_parts=("repository",), progress=progress)
+    fit_cached(bags.counts, config.topics, cache, key_parts=("repository",), progress=progress, threads=workers)
     t4 = time.perf_counter()
     ChowLiuTree.fit_cached(bags.counts, None, cache, key_parts=("repository",))
     t5 = time.perf_counter()
@@ -261,8 +315,10 @@ def build_repository(config: ScenarioConfig, cache: Cache | str | None = None, w
             "bags": [bags_key(vision, vocabulary, shard_source(world, s)) for s in range(len(sizes))]}
     cache.save(REPOSITORY_KIND, key, {name: np.asarray(a) for name, a in labels.items()}, meta)
     timings.update(shards_s=t1 - t0, vocabulary_s=t2 - t1, bags_s=t3 - t2, lda_s=t4 - t3, tree_s=t5 - t4,
-                   total_s=time.perf_counter() - t0, shards=shards)
-    log.info("repository %s: %d images in %d shards, built in %.1f s", key, sum(sizes), len(sizes), timings["total_s"])
+                   total_s=time.perf_counter() - t0, shards=shards, bag_tasks=bag_tasks, features_run=todo,
+                   bags_run=bag_todo, peak_rss_mb=max([_peak_rss_mb(), *(r["peak_rss_mb"] for r in shards + bag_tasks)]))
+    log.info("repository %s: %d images in %d shards (%d rendered here, %d bagged), built in %.1f s", key, sum(sizes),
+             len(sizes), len(todo), len(bag_todo), timings["total_s"])
     return load_repository(config, cache)
 
 
@@ -286,8 +342,6 @@ def load_repository(config: ScenarioConfig, cache: Cache | str | None = None) ->
     bags = _stacked_bags([BagOfWords.from_arrays(*b) for b in bag_hits])
     lda = fit_cached(bags.counts, config.topics, cache, key_parts=("repository",))
     tree = ChowLiuTree.fit_cached(bags.counts, None, cache, key_parts=("repository",))
-    retrieval = RetrievalModel.from_lda(lda, bags.counts, lam=config.topics.lam, mu=config.topics.mu)
     return Repository(key=key, config=config, shard_sizes=tuple(int(n) for n in meta["shard_sizes"]),
                       labels={name: np.asarray(labels[name]) for name in LABELS},
-                      vocabulary=Vocabulary.from_arrays(*vocab_hit), bags=bags, lda=lda, retrieval=retrieval,
-                      tree=tree, cache=cache)
+                      vocabulary=Vocabulary.from_arrays(*vocab_hit), bags=bags, lda=lda, tree=tree, cache=cache)
