@@ -28,7 +28,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-STAGES = ("world", "vision", "topics", "fabmap", "env", "scenario", "suite")
+STAGES = ("world", "vision", "topics", "lda_partitions", "fabmap", "env", "scenario", "repository", "suite")
 
 
 def main(argv: list[str] | None = None) -> int:

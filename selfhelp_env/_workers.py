@@ -15,8 +15,8 @@ context must never cross a ``fork``.
   without waiting for their tasks.
 - ``ray=True`` (or a cluster ``address``) submits the tasks to Ray instead: a local instance with
   ``workers`` CPUs by default, or the cluster at ``address`` (``ray start --head`` there, workers
-  joined with ``ray start --address``); each task asks for one CPU, and Ray sets its worker's
-  thread counts. An instance this call starts is shut down at the end; several calls share one
+  joined with ``ray start --address``); each task asks for one CPU and runs with one BLAS, OpenMP,
+  OpenCV and faiss thread (Ray sets the first two, the task the others). An instance this call starts is shut down at the end; several calls share one
   inside :func:`ray_instance`.
 """
 
@@ -63,7 +63,18 @@ def _worker_init(threads: int, parent: int) -> None:
     parent alone handles Ctrl-C."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     threading.Thread(target=_watch_parent, args=(parent,), daemon=True, name="parent-watch").start()
-    try:  # OpenCV and faiss keep their own pools; they are loaded here if installed
+    _library_threads(threads)
+
+
+def _ray_task(fn: Callable[..., Any], *args: Any) -> Any:
+    """A Ray task: ``fn(*args)`` with one OpenCV and faiss thread (the task's one CPU)."""
+    _library_threads(1)
+    return fn(*args)
+
+
+def _library_threads(threads: int) -> None:
+    """OpenCV's and faiss' thread counts (they keep their own pools; loaded here if installed)."""
+    try:
         import cv2
 
         cv2.setNumThreads(threads)
@@ -202,8 +213,8 @@ def _run_ray(fn, tasks, workers, address, results, failures, bar) -> None:
     import ray
 
     with ray_instance(workers, address):
-        remote = ray.remote(num_cpus=1, max_retries=0)(fn)
-        refs = {remote.remote(*args): i for i, args in enumerate(tasks)}
+        remote = ray.remote(num_cpus=1, max_retries=0)(_ray_task)
+        refs = {remote.remote(fn, *args): i for i, args in enumerate(tasks)}
         pending = list(refs)
         while pending:
             done, pending = ray.wait(pending, num_returns=1)

@@ -237,19 +237,18 @@ def _journey_seeds(spec: str, confirm: bool) -> list[int]:
     return seeds
 
 
-def _floor(config, seed: int, images: np.ndarray, cache) -> dict[str, float]:
-    """Seconds to draw journey ``seed``'s poses with a bare renderer and with the package's culling
-    loop, and to run OpenCV SIFT on its images with the pipeline's threads."""
+def scene_floor(config, layout, spec, images: np.ndarray) -> dict[str, float]:
+    """Seconds to draw a scene's poses (``layout``, ``spec``: a journey's or a repository shard's)
+    with a bare renderer and with the package's culling loop, and to run OpenCV SIFT on its
+    ``images`` with the pipeline's threads."""
     import os
     from concurrent.futures import ThreadPoolExecutor
 
     import cv2
     import mujoco
 
-    from selfhelp_env.world.imageset import make_world_scene
     from selfhelp_env.world.render import CityRenderer, compile_model
 
-    layout, spec = make_world_scene("citycentre", config.world, seed, cache=cache)
     model = compile_model(spec)
     w = config.world
     with CityRenderer(spec, w, model) as r:
@@ -316,6 +315,7 @@ def run_journeys(args: argparse.Namespace) -> dict:
     from selfhelp_env.scenario import ScenarioConfig
     from selfhelp_env.scenario.journey import build_journey
     from selfhelp_env.scenario.repository import build_repository
+    from selfhelp_env.world.imageset import make_world_scene
 
     seeds = _journey_seeds(str(args.seeds), args.confirm)
     if not 1 <= args.workers <= 64:
@@ -339,7 +339,7 @@ def run_journeys(args: argparse.Namespace) -> dict:
             cfg = ScenarioConfig.from_preset(args.preset, seed=seed, **overrides)
             steps: dict = {}
             entry, route, _ = build_journey(cfg, repository, cache, timings=steps)
-            floor = _floor(cfg, seed, route.images, cache)
+            floor = scene_floor(cfg, *make_world_scene("citycentre", cfg.world, seed, cache=cache), route.images)
             n = len(route)
             per_image = steps["total_s"] / n
             floor_bare = (floor["bare_render_s"] + floor["sift_s"]) / n

@@ -1,0 +1,136 @@
+"""Repository benchmark: a cold sharded build of a preset's shared repository with 2 workers and
+with 1 worker, in one run, each in a fresh cache and a fresh interpreter; are the contents
+identical, and how much faster are two workers?
+
+    python scripts/bench.py repository --preset small --ray --out F.json      # local Ray, 2 vs 1 CPUs
+    python scripts/bench.py repository --preset small --out F.json            # spawned processes
+    python scripts/bench.py repository --preset city --n-urban 2000 --out F.json   # a scaled-down city
+    python scripts/bench.py repository --preset city --ray --runs 2 --floor --out F.json   # the city build
+
+``--runs`` names the worker counts built (default ``2,1``). The 2-worker build runs first (a numba compilation left for the first build slows it, not the
+1-worker reference). Keys: ``speedup_2_vs_1`` (wall seconds of the 1-worker build over the
+2-worker build's), ``identical`` (every cache entry's data checksum matches,
+:meth:`~selfhelp_env.cache.Cache.digests`), ``peak_rss_mb`` (the largest peak RSS of any process
+of either build: driver, spawned or Ray workers), ``runs`` (per worker count: ``wall_s`` and the
+phase seconds ``startup_s`` (Ray's start), ``shards_s``, ``vocabulary_s``, ``bags_s``, ``lda_s``, ``tree_s``, ``total_s``, its
+``peak_rss_mb``), ``amdahl`` (from the 1-worker run: ``parallel_s`` = shards + bags, the tasks;
+``serial_s`` = the rest of the wall time: vocabulary k-means, LDA, tree, stacking, start-up;
+``bound_2`` = the speedup two workers could give at best, wall / (serial + parallel / 2)),
+``images``, ``shards``, ``entries``, ``criterion`` (speedup >= 1.7 with identical contents);
+``speedup_2_vs_1``, ``amdahl`` and ``criterion`` are ``null`` unless both 1 and 2 are in ``--runs``.
+With ``--floor``: ``floor`` (shard 0 drawn by a bare ``mujoco.Renderer`` plus OpenCV SIFT on its
+images, the world-v3 floor of ``benches.scenario.scene_floor``, in this run; ``per_image_s``) and
+``floor_ratio`` per run (its wall seconds per image over the floor's). Each run's ``per_image_s``
+is its wall seconds per image.
+"""
+
+from __future__ import annotations
+
+import argparse
+import multiprocessing
+import shutil
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+#: the issue's criterion: two workers at least this much faster, with identical contents
+TARGET_SPEEDUP = 1.7
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--preset", default="small")
+    p.add_argument("--ray", action="store_true", help="shards as Ray tasks on a local instance (default: spawned processes)")
+    p.add_argument("--n-urban", type=int, default=None, help="override the repository's images (a scaled-down run)")
+    p.add_argument("--shard-size", type=int, default=None, help="override the images per shard")
+    p.add_argument("--runs", default="2,1", help="worker counts to build with, in order (default 2,1; e.g. 2 for "
+                   "one city build)")
+    p.add_argument("--floor", action="store_true", help="also time the per-image floor on shard 0 (a bare renderer "
+                   "and SIFT, benches.scenario.scene_floor)")
+    p.add_argument("--keep", action="store_true", help="keep the caches (under --cache-dir or a temporary folder)")
+
+
+def _build(preset: str, overrides: dict, root: str, workers: int, ray: bool, queue) -> None:
+    """One cold build in this (fresh) process; its timings go to ``queue``."""
+    import time
+
+    from selfhelp_env.scenario import ScenarioConfig
+    from selfhelp_env.scenario.repository import build_repository
+
+    cfg = ScenarioConfig.from_preset(preset, **overrides)
+    timings: dict = {}
+    t = time.perf_counter()
+    repo = build_repository(cfg, root, workers, ray=ray, timings=timings)
+    wall = time.perf_counter() - t
+    keys = ("startup_s", "shards_s", "vocabulary_s", "bags_s", "lda_s", "tree_s", "total_s", "peak_rss_mb")
+    queue.put({"wall_s": round(wall, 2), **{k: round(float(timings[k]), 2) for k in keys},
+               "images": repo.n_images, "shards": len(repo.shard_sizes)})
+
+
+def _run_fresh(args, overrides: dict, root: Path, workers: int) -> dict:
+    ctx = multiprocessing.get_context("spawn")
+    queue = ctx.Queue()
+    proc = ctx.Process(target=_build, args=(args.preset, overrides, str(root), workers, args.ray, queue))
+    proc.start()
+    proc.join()
+    if proc.exitcode != 0:
+        raise SystemExit(f"the {workers}-worker build failed (exit code {proc.exitcode})")
+    return queue.get(timeout=10)
+
+
+def _floor(args, overrides: dict, root: Path) -> dict:
+    """Per-image floor seconds on shard 0 of the cache at ``root`` (benches.scenario.scene_floor)."""
+    from benches.scenario import scene_floor
+
+    from selfhelp_env.scenario import ScenarioConfig
+    from selfhelp_env.world import render_shard
+    from selfhelp_env.world.imageset import make_shard_scene
+
+    world = ScenarioConfig.from_preset(args.preset, **overrides).world
+    images = render_shard(world, 0, root, mmap=True).images
+    floor = scene_floor(ScenarioConfig.from_preset(args.preset, **overrides), *make_shard_scene(world, 0, cache=None),
+                        np.asarray(images))
+    return {"per_image_s": round((floor["bare_render_s"] + floor["sift_s"]) / len(images), 5),
+            **{k: round(float(v), 3) for k, v in floor.items()}}
+
+
+def run(args: argparse.Namespace) -> dict:
+    from selfhelp_env.cache import Cache
+
+    overrides = {k: v for k, v in (("n_urban", args.n_urban), ("shard_size", args.shard_size)) if v is not None}
+    counts = [int(w) for w in args.runs.split(",")]
+    if not counts or len(set(counts)) != len(counts) or min(counts) < 1:
+        raise SystemExit(f"--runs={args.runs!r}: distinct worker counts >= 1, e.g. 2,1")
+    base = Path(tempfile.mkdtemp(prefix="bench-repository-", dir=args.cache_dir))
+    try:
+        runs = {w: _run_fresh(args, overrides, base / f"workers{w}", w) for w in counts}
+        digests = {w: Cache(base / f"workers{w}").digests() for w in counts}
+        floor = _floor(args, overrides, base / f"workers{counts[-1]}") if args.floor else None
+    finally:
+        if not args.keep:
+            shutil.rmtree(base, ignore_errors=True)
+    any_run = runs[counts[0]]
+    for r in runs.values():
+        r["per_image_s"] = round(r["wall_s"] / r["images"], 5)
+    out = {
+        "preset": args.preset, "overrides": overrides, "executor": "ray" if args.ray else "spawn",
+        "images": any_run["images"], "shards": any_run["shards"], "entries": len(digests[counts[0]]),
+        "runs": {str(w): r for w, r in sorted(runs.items())},
+        "peak_rss_mb": max(r["peak_rss_mb"] for r in runs.values()),
+        "identical": bool(digests[counts[0]]) and all(d == digests[counts[0]] for d in digests.values()),
+        "speedup_2_vs_1": None, "amdahl": None, "criterion": None, "floor": floor,
+        "kept": str(base) if args.keep else None,
+    }
+    if floor is not None:
+        out["floor_ratio"] = {str(w): round(r["per_image_s"] / floor["per_image_s"], 3) for w, r in runs.items()}
+    if 1 in runs and 2 in runs:
+        one = runs[1]
+        speedup = one["wall_s"] / runs[2]["wall_s"]
+        parallel = one["shards_s"] + one["bags_s"]
+        serial = one["wall_s"] - parallel
+        out.update(speedup_2_vs_1=round(speedup, 3),
+                   amdahl={"parallel_s": round(parallel, 2), "serial_s": round(serial, 2),
+                           "bound_2": round(one["wall_s"] / (serial + parallel / 2), 3)},
+                   criterion={f"speedup_2_vs_1>={TARGET_SPEEDUP} and identical":
+                              bool(speedup >= TARGET_SPEEDUP and out["identical"])})
+    return out
