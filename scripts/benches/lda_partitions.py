@@ -35,6 +35,8 @@ log = logging.getLogger("bench.lda_partitions")
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--preset", default=None, help="use the bags of this preset's repository in --cache-dir "
                    "(default: a planted corpus)")
+    p.add_argument("--n-urban", type=int, default=None, help="with --preset: the repository's images override "
+                   "(a scaled-down repository built with it)")
     p.add_argument("--partitions", type=int, default=2)
     p.add_argument("--seeds", type=int, default=3, help="chains per sampler")
     p.add_argument("--sweeps", type=int, default=300)
@@ -53,7 +55,8 @@ def _corpus(args) -> sp.csr_matrix:
     from selfhelp_env.scenario import ScenarioConfig
     from selfhelp_env.scenario.repository import load_repository
 
-    repo = load_repository(ScenarioConfig.from_preset(args.preset), args.cache_dir)
+    overrides = {} if args.n_urban is None else {"n_urban": args.n_urban}
+    repo = load_repository(ScenarioConfig.from_preset(args.preset, **overrides), args.cache_dir)
     if repo is None:
         raise SystemExit(f"--preset {args.preset}: no built repository in --cache-dir {args.cache_dir}; "
                          f"run selfhelp build --preset {args.preset} --cache-dir ... first")

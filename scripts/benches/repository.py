@@ -43,6 +43,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--ray", action="store_true", help="shards as Ray tasks on a local instance (default: spawned processes)")
     p.add_argument("--n-urban", type=int, default=None, help="override the repository's images (a scaled-down run)")
     p.add_argument("--shard-size", type=int, default=None, help="override the images per shard")
+    p.add_argument("--lda-partitions", type=int, default=None, help="override TopicConfig.partitions (the preset's "
+                   "contents change: a measurement of the partitioned sampler's share, not of the preset)")
     p.add_argument("--runs", default="2,1", help="worker counts to build with, in order (default 2,1; e.g. 2 for "
                    "one city build)")
     p.add_argument("--floor", action="store_true", help="also time the per-image floor on shard 0 (a bare renderer "
@@ -97,7 +99,8 @@ def _floor(args, overrides: dict, root: Path) -> dict:
 def run(args: argparse.Namespace) -> dict:
     from selfhelp_env.cache import Cache
 
-    overrides = {k: v for k, v in (("n_urban", args.n_urban), ("shard_size", args.shard_size)) if v is not None}
+    overrides = {k: v for k, v in (("n_urban", args.n_urban), ("shard_size", args.shard_size),
+                                   ("partitions", args.lda_partitions)) if v is not None}
     counts = [int(w) for w in args.runs.split(",")]
     if not counts or len(set(counts)) != len(counts) or min(counts) < 1:
         raise SystemExit(f"--runs={args.runs!r}: distinct worker counts >= 1, e.g. 2,1")

@@ -19,11 +19,11 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import os
-import resource
 import sys
 import time
 
 from selfhelp_env import _config
+from selfhelp_env._workers import ray_instance
 from selfhelp_env.cache import Cache
 from selfhelp_env.scenario.bundle import Scenario
 from selfhelp_env.scenario.config import ScenarioConfig
@@ -45,9 +45,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--cache-dir", default=None, help="artefact cache (default: $SELFHELP_CACHE or the user cache)")
 
 
-def _peak_rss_mb() -> float:
-    """The largest resident set of this process and of its waited-for children, in MiB."""
-    return max(resource.getrusage(w).ru_maxrss for w in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN)) / 1024.0
+def _build_repository(config: ScenarioConfig, cache: Cache, workers: int, ray: dict) -> None:
+    """Build (or find) the shared repository and say what it cost."""
+    timings: dict = {}
+    repository = build_repository(config, cache, workers, progress=True, timings=timings, **ray)
+    if not timings:
+        print(f"repository of {repository.n_images:,} images already in {cache.root}")
+        return
+    phases = ", ".join(f"{k[:-2]} {timings[k]:.1f} s" for k in ("shards_s", "vocabulary_s", "bags_s", "lda_s", "tree_s"))
+    print(f"repository of {repository.n_images:,} images in {len(repository.shard_sizes)} shards built in "
+          f"{timings['total_s']:.1f} s ({phases}; {len(timings['features_run'])} shards rendered in this run); "
+          f"peak RSS {timings['peak_rss_mb']:,.0f} MiB in one process")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -61,26 +69,18 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--repository-only: preset {args.preset!r} has no shared repository")
     cache = Cache(_config.check_cache_dir("--cache-dir", args.cache_dir))
     ray = {"ray": args.ray is not None, "address": args.ray or None}
-    if config.world.shared_repository:
-        timings: dict = {}
-        repository = build_repository(config, cache, args.workers, progress=True, timings=timings, **ray)
-        if timings:
-            phases = ", ".join(f"{k[:-2]} {timings[k]:.1f} s" for k in ("shards_s", "vocabulary_s", "bags_s", "lda_s", "tree_s"))
-            rss = max(_peak_rss_mb(), timings["peak_rss_mb"])
-            print(f"repository of {repository.n_images:,} images in {len(repository.shard_sizes)} shards built in "
-                  f"{timings['total_s']:.1f} s ({phases}; {len(timings['features_run'])} shards rendered in this run); "
-                  f"peak RSS {rss:,.0f} MiB in one process")
-        else:
-            print(f"repository of {repository.n_images:,} images already in {cache.root}")
-        if args.repository_only:
-            return 0
-    t = time.perf_counter()
-    try:
-        built = build_scenarios(args.preset, seeds, workers=args.workers, cache=cache, progress=True, **ray)
-    except RuntimeError as exc:  # some seeds failed (the others are stored): say which, exit 1
-        print(f"selfhelp build: {exc}", file=sys.stderr)
-        return 1
-    wall = time.perf_counter() - t
+    with ray_instance(args.workers, ray["address"], enabled=ray["ray"]):  # one Ray instance for both steps
+        if config.world.shared_repository:
+            _build_repository(config, cache, args.workers, ray)
+            if args.repository_only:
+                return 0
+        t = time.perf_counter()
+        try:
+            built = build_scenarios(args.preset, seeds, workers=args.workers, cache=cache, progress=True, **ray)
+        except RuntimeError as exc:  # some seeds failed (the others are stored): say which, exit 1
+            print(f"selfhelp build: {exc}", file=sys.stderr)
+            return 1
+        wall = time.perf_counter() - t
     t = time.perf_counter()
     pool = Scenario.pool(args.preset, seeds, cache=cache)
     load = time.perf_counter() - t

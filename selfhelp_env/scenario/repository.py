@@ -272,9 +272,9 @@ def build_repository(config: ScenarioConfig, cache: Cache | str | None = None, w
     """Build (or load) the shared repository of ``config`` (see the module docstring): shard tasks
     ``workers`` at a time in spawned processes, or as Ray tasks with ``ray``/``address``; the
     shards already stored (:func:`shard_plan`) are not run again. ``timings`` receives the seconds
-    of each phase (``startup_s``: Ray's start), the shards each task phase ran (``features_run``, ``bags_run``), the tasks'
-    reports (``shards``, ``bag_tasks``) and ``peak_rss_mb``, the largest peak RSS of this process
-    and of the processes that ran tasks (Ray workers included)."""
+    of each phase (``startup_s``: Ray's start), the shards each task phase ran (``features_run``,
+    ``bags_run``), the tasks' reports (``shards``, ``bag_tasks``) and ``peak_rss_mb``, the largest
+    peak RSS of this process and of the processes that ran tasks (Ray workers included)."""
     from selfhelp_env.vision import build_bags  # OpenCV and faiss: loaded on use
     from selfhelp_env.vision.build import bags_key
 
@@ -315,9 +315,10 @@ def build_repository(config: ScenarioConfig, cache: Cache | str | None = None, w
     meta = {"shard_sizes": list(sizes), "vocabulary": vocabulary_key, "version": REPOSITORY_VERSION,
             "bags": [bags_key(vision, vocabulary, shard_source(world, s)) for s in range(len(sizes))]}
     cache.save(REPOSITORY_KIND, key, {name: np.asarray(a) for name, a in labels.items()}, meta)
-    timings.update(startup_s=t_started - t0, shards_s=t1 - t_started, vocabulary_s=t2 - t1, bags_s=t3 - t2, lda_s=t4 - t3, tree_s=t5 - t4,
-                   total_s=time.perf_counter() - t0, shards=shards, bag_tasks=bag_tasks, features_run=todo,
-                   bags_run=bag_todo, peak_rss_mb=max([_peak_rss_mb(), *(r["peak_rss_mb"] for r in shards + bag_tasks)]))
+    timings.update(startup_s=t_started - t0, shards_s=t1 - t_started, vocabulary_s=t2 - t1, bags_s=t3 - t2,
+                   lda_s=t4 - t3, tree_s=t5 - t4, total_s=time.perf_counter() - t0, shards=shards, bag_tasks=bag_tasks,
+                   features_run=todo, bags_run=bag_todo,
+                   peak_rss_mb=max([_peak_rss_mb(), *(r["peak_rss_mb"] for r in shards + bag_tasks)]))
     log.info("repository %s: %d images in %d shards (%d rendered here, %d bagged), built in %.1f s", key, sum(sizes),
              len(sizes), len(todo), len(bag_todo), timings["total_s"])
     return load_repository(config, cache)

@@ -9,7 +9,8 @@ seed gives a bit-identical chain.
 With ``partitions=P > 1`` a sweep is approximate distributed LDA (AD-LDA; Newman, Asuncion, Smyth
 & Welling, JMLR 2009): the documents are cut into P contiguous blocks of about equal token counts;
 each block is swept by the same kernel on its own copy of the word-topic counts of the previous
-sweep, with its own random stream, and the counts are then rebuilt from every block's assignments.
+sweep, with its own random stream, and the copies are then merged (each count becomes the sum of
+the blocks' counts less P - 1 times the previous one: the counts of every block's assignments).
 The blocks are independent within a sweep, so ``threads`` threads run them (the kernel releases
 the GIL); the chain depends on P and the seed, never on the number of threads. ``P = 1`` is the
 exact collapsed sampler.
