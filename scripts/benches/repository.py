@@ -20,8 +20,9 @@ phase seconds ``startup_s`` (Ray's start), ``shards_s``, ``vocabulary_s``, ``bag
 ``speedup_2_vs_1``, ``amdahl`` and ``criterion`` are ``null`` unless both 1 and 2 are in ``--runs``.
 With ``--floor``: ``floor`` (shard 0 drawn by a bare ``mujoco.Renderer`` plus OpenCV SIFT on its
 images, the world-v3 floor of ``benches.scenario.scene_floor``, in this run; ``per_image_s``) and
-``floor_ratio`` per run (its wall seconds per image over the floor's). Each run's ``per_image_s``
-is its wall seconds per image.
+``floor_ratio`` per run (its wall seconds per image over the floor's; ``floor_ratio_culled``: over
+the floor drawn by the package's culling render loop, ``per_image_culled_s``). Each run's
+``per_image_s`` is its wall seconds per image.
 """
 
 from __future__ import annotations
@@ -93,6 +94,7 @@ def _floor(args, overrides: dict, root: Path) -> dict:
     floor = scene_floor(ScenarioConfig.from_preset(args.preset, **overrides), *make_shard_scene(world, 0, cache=None),
                         np.asarray(images))
     return {"per_image_s": round((floor["bare_render_s"] + floor["sift_s"]) / len(images), 5),
+            "per_image_culled_s": round((floor["culled_render_s"] + floor["sift_s"]) / len(images), 5),
             **{k: round(float(v), 3) for k, v in floor.items()}}
 
 
@@ -125,7 +127,8 @@ def run(args: argparse.Namespace) -> dict:
         "kept": str(base) if args.keep else None,
     }
     if floor is not None:
-        out["floor_ratio"] = {str(w): round(r["per_image_s"] / floor["per_image_s"], 3) for w, r in runs.items()}
+        for key, floor_key in (("floor_ratio", "per_image_s"), ("floor_ratio_culled", "per_image_culled_s")):
+            out[key] = {str(w): round(r["per_image_s"] / floor[floor_key], 3) for w, r in runs.items()}
     if 1 in runs and 2 in runs:
         one = runs[1]
         speedup = one["wall_s"] / runs[2]["wall_s"]
