@@ -58,7 +58,7 @@ ROWS = (
     ("detector p(z=1 given e=1) / p(z=1 given e=0)",
      lambda c: f"{_fmt(c['fabmap'].p_z_given_e)} / {_fmt(c['fabmap'].p_z_given_not_e)}"),
     ("FAB-MAP exclude window (frames)", lambda c: _fmt(c["fabmap"].exclude_window)),
-    ("SamplingSet-v2 on-board budget B (images; provisional where not measured)", lambda c: _fmt(c["budget"])),
+    ("SamplingSet-v2 on-board budget B (images, measured by its rule)", lambda c: _fmt(c["budget"])),
 )
 
 

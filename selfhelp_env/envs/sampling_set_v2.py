@@ -61,7 +61,7 @@ def budget_rule(oracle_sizes: Sequence[int], n_repository: int) -> int:
 #: Default on-board budget ``B`` per source and preset: :func:`budget_rule` measured on the training
 #: journeys by ``python -m selfhelp_env.agents.budget_v2`` (how each was measured: ``BUDGET_MEASUREMENT``).
 BUDGETS: dict[str, dict[str, int]] = {
-    "scenario": {"tiny": 10, "small": 191, "paper": 270, "city": 1000},
+    "scenario": {"tiny": 10, "small": 191, "paper": 270, "city": 1905},
     "synthetic": {"tiny": 24, "small": 197, "paper": 277, "city": 1035},
 }
 BUDGET_MEASUREMENT = {
@@ -72,8 +72,8 @@ BUDGET_MEASUREMENT = {
                       "results/env/budget_v2_small_layouts.json)",
     "scenario/paper": "results/env/budget_v2_paper_layouts.json: python -m selfhelp_env.agents.budget_v2 --preset paper "
                       "--seeds train --source layouts (median 270 of 2,800)",
-    "scenario/city": "provisional: the rule's lower clip, 5 % of the 20,000-image repository; replace by "
-                     "`python -m selfhelp_env.agents.budget_v2 --preset city` on the city training pool",
+    "scenario/city": "results/env/budget_v2_city_layouts.json: python -m selfhelp_env.agents.budget_v2 --preset city "
+                     "--seeds train --source layouts (median 1,904.5 journey-kind images of 20,000)",
     "synthetic": "python -m selfhelp_env.agents.budget_v2 --source synthetic --preset P (tests check the table); "
                  "city: the rule's lower clip (5 % of its 20,692 images), as a journey's 4 kinds hold at most "
                  "4 x 140 = 560 images",
