@@ -16,8 +16,8 @@ context must never cross a ``fork``.
 - ``ray=True`` (or a cluster ``address``) submits the tasks to Ray instead: a local instance with
   ``workers`` CPUs by default, or the cluster at ``address`` (``ray start --head`` there, workers
   joined with ``ray start --address``); each task asks for one CPU and runs with one BLAS, OpenMP,
-  OpenCV and faiss thread (Ray sets the first two, the task the others). An instance this call starts is shut down at the end; several calls share one
-  inside :func:`ray_instance`.
+  OpenCV and faiss thread (Ray sets the first two, the task the others). An instance this call
+  starts is shut down at the end; several calls share one inside :func:`ray_instance`.
 """
 
 from __future__ import annotations

@@ -14,7 +14,8 @@ An entry is a set of named numpy arrays plus a small JSON ``meta`` dict, stored 
 Either way a ``<key>.json`` manifest, written *last* and atomically, records the SHA-256 of every
 data file and the entry's ``meta``, and a SHA-256 of itself (``checksum``); it is the commit
 marker. Data files are byte-reproducible (the archive members carry a fixed date), so equal arrays
-give equal data checksums, and :meth:`Cache.digests` compares two caches' contents. A manifest written before manifests had a ``checksum`` still loads (its data files are
+give equal data checksums, and :meth:`Cache.digests` compares two caches' contents. A manifest
+written before manifests had a ``checksum`` still loads (its data files are
 verified, its ``meta`` is not). Files and folders are created with the permissions the umask
 allows (``0o666`` / ``0o777`` less the umask), so a cache shared by a group can be read by it.
 What the cache guarantees:

@@ -63,7 +63,9 @@ def test_shard_plan_covers_every_image_and_skips_stored_shards(tmp_path):
         assert sum(sizes) == n and max(sizes) <= size and max(sizes) - min(sizes) <= 1
         assert len(sizes) == -(-n // size) and list(sizes) == sorted(sizes, reverse=True)
     city = ScenarioConfig.from_preset("city")
-    assert shard_sizes(city.world) == (250,) * 80
+    assert shard_sizes(city.world) == (250,) * 80 and city.world.n_citycentre >= 2474
+    with pytest.raises(ValueError, match="layout='towns'"):  # the earlier worlds have no city
+        WorldConfig.from_preset("city", layout="towns")
     assert len({shard_source(city.world, s) for s in range(80)}) == 80  # one name per shard
     cfg = ScenarioConfig.from_preset("tiny", n_urban=250)
     from selfhelp_env.vision.build import features_key

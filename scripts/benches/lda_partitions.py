@@ -27,7 +27,7 @@ import statistics
 import time
 
 import numpy as np
-import scipy.sparse as sp  # noqa: F401  (the corpus type)
+import scipy.sparse as sp
 
 log = logging.getLogger("bench.lda_partitions")
 
@@ -97,7 +97,8 @@ def run(args: argparse.Namespace) -> dict:
             log.info("seed %d, %d partitions: held-out log perplexity %.5f (%.1f s)", seed, parts,
                      lp[str(parts)][-1], fit_s[str(parts)][-1])
     diff = np.array(lp[str(P)]) - np.array(lp["1"])
-    sweep_s = {"one_core": _sweep_seconds(train, args, 1, 1), f"partitions_{P}_threads_1": _sweep_seconds(train, args, P, 1),
+    sweep_s = {"one_core": _sweep_seconds(train, args, 1, 1),
+               f"partitions_{P}_threads_1": _sweep_seconds(train, args, P, 1),
                f"partitions_{P}_threads_{P}": _sweep_seconds(train, args, P, P)}
     return {
         "corpus": "planted" if args.preset is None else f"repository:{args.preset}", "documents": int(m.shape[0]),

@@ -7,22 +7,25 @@ identical, and how much faster are two workers?
     python scripts/bench.py repository --preset city --n-urban 2000 --out F.json   # a scaled-down city
     python scripts/bench.py repository --preset city --ray --runs 2 --floor --out F.json   # the city build
 
-``--runs`` names the worker counts built (default ``2,1``). The 2-worker build runs first (a numba compilation left for the first build slows it, not the
-1-worker reference). Keys: ``speedup_2_vs_1`` (wall seconds of the 1-worker build over the
-2-worker build's), ``identical`` (every cache entry's data checksum matches,
-:meth:`~selfhelp_env.cache.Cache.digests`), ``peak_rss_mb`` (the largest peak RSS of any process
-of either build: driver, spawned or Ray workers), ``runs`` (per worker count: ``wall_s`` and the
-phase seconds ``startup_s`` (Ray's start), ``shards_s``, ``vocabulary_s``, ``bags_s``, ``lda_s``, ``tree_s``, ``total_s``, its
-``peak_rss_mb``), ``amdahl`` (from the 1-worker run: ``parallel_s`` = shards + bags, the tasks;
-``serial_s`` = the rest of the wall time: vocabulary k-means, LDA, tree, stacking, start-up;
-``bound_2`` = the speedup two workers could give at best, wall / (serial + parallel / 2)),
-``images``, ``shards``, ``entries``, ``criterion`` (speedup >= 1.7 with identical contents);
-``speedup_2_vs_1``, ``amdahl`` and ``criterion`` are ``null`` unless both 1 and 2 are in ``--runs``.
-With ``--floor``: ``floor`` (shard 0 drawn by a bare ``mujoco.Renderer`` plus OpenCV SIFT on its
-images, the world-v3 floor of ``benches.scenario.scene_floor``, in this run; ``per_image_s``) and
-``floor_ratio`` per run (its wall seconds per image over the floor's; ``floor_ratio_culled``: over
-the floor drawn by the package's culling render loop, ``per_image_culled_s``). Each run's
-``per_image_s`` is its wall seconds per image.
+``--runs`` names the worker counts built (default ``2,1``). The 2-worker build runs first (a
+numba compilation left for the first build slows it, not the 1-worker reference). Keys:
+
+- ``speedup_2_vs_1``: wall seconds of the 1-worker build over the 2-worker build's;
+- ``identical``: every cache entry's data checksum matches (:meth:`~selfhelp_env.cache.Cache.digests`);
+- ``peak_rss_mb``: the largest peak RSS of any process of any build (driver, spawned or Ray workers);
+- ``runs``: per worker count, ``wall_s``, ``per_image_s`` (wall seconds per image), the phase seconds
+  ``startup_s`` (Ray's start), ``shards_s``, ``vocabulary_s``, ``bags_s``, ``lda_s``, ``tree_s``,
+  ``total_s``, and its ``peak_rss_mb``;
+- ``amdahl`` (from the 1-worker run): ``parallel_s`` = shards + bags (the tasks), ``serial_s`` = the
+  rest of the wall time (vocabulary k-means, LDA, tree, stacking, start-up), ``bound_2`` = the best
+  speedup two workers could give, wall / (serial + parallel / 2);
+- ``criterion``: speedup >= 1.7 with identical contents; ``speedup_2_vs_1``, ``amdahl`` and
+  ``criterion`` are ``null`` unless both 1 and 2 are in ``--runs``;
+- ``images``, ``shards``, ``entries``;
+- with ``--floor``: ``floor`` (shard 0 drawn by a bare ``mujoco.Renderer`` plus OpenCV SIFT on its
+  images in this run, the world-v3 floor of ``benches.scenario.scene_floor``: ``per_image_s``, and
+  ``per_image_culled_s`` with the package's culling render loop) and ``floor_ratio`` /
+  ``floor_ratio_culled`` per run (its ``per_image_s`` over the floor's).
 """
 
 from __future__ import annotations
@@ -41,7 +44,8 @@ TARGET_SPEEDUP = 1.7
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--preset", default="small")
-    p.add_argument("--ray", action="store_true", help="shards as Ray tasks on a local instance (default: spawned processes)")
+    p.add_argument("--ray", action="store_true",
+                   help="shards as Ray tasks on a local instance (default: spawned processes)")
     p.add_argument("--n-urban", type=int, default=None, help="override the repository's images (a scaled-down run)")
     p.add_argument("--shard-size", type=int, default=None, help="override the images per shard")
     p.add_argument("--lda-partitions", type=int, default=None, help="override TopicConfig.partitions (the preset's "
