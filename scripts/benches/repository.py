@@ -22,6 +22,9 @@ numba compilation left for the first build slows it, not the 1-worker reference)
 - ``criterion``: speedup >= 1.7 with identical contents; ``speedup_2_vs_1``, ``amdahl`` and
   ``criterion`` are ``null`` unless both 1 and 2 are in ``--runs``;
 - ``images``, ``shards``, ``entries``;
+- with ``--journey-memory`` (no build): ``journey_arrays``, the seconds and the peak RSS of one
+  journey's matrices (the retrieval model, ``scenario.arrays.topic_arrays`` and ``fabmap_arrays``) at
+  the preset's sizes on synthetic counts, in a fresh process;
 - with ``--floor``: ``floor`` (shard 0 drawn by a bare ``mujoco.Renderer`` plus OpenCV SIFT on its
   images in this run, the world-v3 floor of ``benches.scenario.scene_floor``: ``per_image_s``, and
   ``per_image_culled_s`` with the package's culling render loop) and ``floor_ratio`` /
@@ -54,6 +57,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    "one city build)")
     p.add_argument("--floor", action="store_true", help="also time the per-image floor on shard 0 (a bare renderer "
                    "and SIFT, benches.scenario.scene_floor)")
+    p.add_argument("--journey-memory", action="store_true",
+                   help="only time a journey's arrays at the preset's sizes on synthetic counts, no build")
     p.add_argument("--keep", action="store_true", help="keep the caches (under --cache-dir or a temporary folder)")
 
 
@@ -102,8 +107,57 @@ def _floor(args, overrides: dict, root: Path) -> dict:
             **{k: round(float(v), 3) for k, v in floor.items()}}
 
 
+def _journey_arrays(preset: str, overrides: dict, queue) -> None:
+    """A journey's matrices at the preset's sizes (repository D, route N, vocabulary W, topics T,
+    the tokens per image of the city fraction) on synthetic counts, in this (fresh) process:
+    seconds and peak RSS to ``queue``."""
+    import resource
+    import time
+
+    import scipy.sparse as sp
+
+    from selfhelp_env.fabmap import ChowLiuTree, FabMap
+    from selfhelp_env.scenario import ScenarioConfig
+    from selfhelp_env.scenario.arrays import fabmap_arrays, topic_arrays
+    from selfhelp_env.topics import LDA, RetrievalModel
+
+    cfg = ScenarioConfig.from_preset(preset, **overrides)
+    d, n, w, t = cfg.world.n_urban, cfg.world.n_citycentre, cfg.vision.vocab_size, cfg.topics.n_topics
+    rng = np.random.default_rng(0)
+
+    def counts(rows: int) -> sp.csr_matrix:  # about 385 tokens an image, Zipf-like word frequencies
+        words = np.minimum(rng.zipf(1.3, size=rows * 385) - 1, w - 1)
+        return sp.csr_matrix((np.ones(words.size, np.int64), (np.repeat(np.arange(rows), 385), words)), shape=(rows, w))
+
+    repo, route = counts(d), counts(n)
+    lda = LDA(t, n_iter=1, seed=0)
+    lda._set_counts(rng.integers(0, 50, (t, w)), rng.integers(0, 20, (d, t)))
+    marginal = np.clip(np.asarray((repo > 0).mean(axis=0)).ravel(), 0.01, 0.99)
+    tree = ChowLiuTree(np.concatenate([[0], rng.integers(0, np.arange(1, w))]), marginal, marginal, marginal)
+    t0 = time.perf_counter()
+    retrieval = RetrievalModel.from_lda(lda, repo, lam=cfg.topics.lam, mu=cfg.topics.mu)
+    t1 = time.perf_counter()
+    topic_arrays(lda, retrieval, route, repo, cfg.topics)
+    t2 = time.perf_counter()
+    fabmap_arrays(FabMap(tree, cfg.fabmap), route, repo)
+    t3 = time.perf_counter()
+    queue.put({"repository": d, "route": n, "words": w, "topics": t, "retrieval_s": round(t1 - t0, 2),
+               "topic_arrays_s": round(t2 - t1, 2), "fabmap_arrays_s": round(t3 - t2, 2),
+               "peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0, 1)})
+
+
 def run(args: argparse.Namespace) -> dict:
     from selfhelp_env.cache import Cache
+
+    if args.journey_memory:
+        overrides = {} if args.n_urban is None else {"n_urban": args.n_urban}
+        ctx = multiprocessing.get_context("spawn")
+        queue = ctx.Queue()
+        proc = ctx.Process(target=_journey_arrays, args=(args.preset, overrides, queue))
+        proc.start()
+        result = queue.get()
+        proc.join()
+        return {"preset": args.preset, "overrides": overrides, "journey_arrays": result}
 
     overrides = {k: v for k, v in (("n_urban", args.n_urban), ("shard_size", args.shard_size),
                                    ("partitions", args.lda_partitions)) if v is not None}
