@@ -136,7 +136,7 @@ def _run_spawned(fn, tasks, workers, results, failures, bar) -> None:
         ex = ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("spawn"), initializer=_worker_init,
                                  initargs=(threads, os.getpid()))
         try:
-            with _sigint_ignored():  # the workers start on the first submits; they inherit it
+            with _sigint_held():  # the workers start on the first submits; they inherit it
                 futures = {ex.submit(fn, *args): i for i, args in enumerate(tasks)}
             for fut in as_completed(futures):
                 i = futures[fut]
@@ -160,18 +160,19 @@ def _run_spawned(fn, tasks, workers, results, failures, bar) -> None:
 
 
 @contextlib.contextmanager
-def _sigint_ignored():
-    """``SIGINT`` ignored in this process meanwhile (from the main thread, where handlers are set):
-    processes started meanwhile ignore it from birth, as Python keeps an ignored ``SIGINT``
-    ignored, so a Ctrl-C while a worker starts does not interrupt its start-up."""
+def _sigint_held():
+    """``SIGINT`` blocked in this thread meanwhile: processes started meanwhile inherit the mask,
+    so a Ctrl-C while a worker starts does not interrupt its start-up (the worker then ignores
+    it), and a Ctrl-C that arrives meanwhile stays pending and interrupts this process when the
+    block ends instead of being lost."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, previous)
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
 
 
 def _stop(ex: ProcessPoolExecutor) -> None:
