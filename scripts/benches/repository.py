@@ -11,7 +11,8 @@ identical, and how much faster are two workers?
 numba compilation left for the first build slows it, not the 1-worker reference). Keys:
 
 - ``speedup_2_vs_1``: wall seconds of the 1-worker build over the 2-worker build's;
-- ``identical``: every cache entry's data checksum matches (:meth:`~selfhelp_env.cache.Cache.digests`);
+- ``identical``: every cache entry's data checksum matches across the builds
+  (:meth:`~selfhelp_env.cache.Cache.digests`; ``null`` with one build);
 - ``peak_rss_mb``: the largest peak RSS of any process of any build (driver, spawned or Ray workers);
 - ``runs``: per worker count, ``wall_s``, ``per_image_s`` (wall seconds per image), the phase seconds
   ``startup_s`` (Ray's start), ``shards_s``, ``vocabulary_s``, ``bags_s``, ``lda_s``, ``tree_s``,
@@ -180,7 +181,9 @@ def run(args: argparse.Namespace) -> dict:
         "images": any_run["images"], "shards": any_run["shards"], "entries": len(digests[counts[0]]),
         "runs": {str(w): r for w, r in sorted(runs.items())},
         "peak_rss_mb": max(r["peak_rss_mb"] for r in runs.values()),
-        "identical": bool(digests[counts[0]]) and all(d == digests[counts[0]] for d in digests.values()),
+        # null with one build: there is nothing to compare it with
+        "identical": (bool(digests[counts[0]]) and all(d == digests[counts[0]] for d in digests.values()))
+                     if len(digests) > 1 else None,
         "speedup_2_vs_1": None, "amdahl": None, "criterion": None, "floor": floor,
         "kept": str(base) if args.keep else None,
     }

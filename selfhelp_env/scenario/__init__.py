@@ -31,8 +31,9 @@ Pools: :meth:`Scenario.pool` gives a :class:`ScenarioPool` of many seeds, each a
 :class:`PoolEntry` (Algorithm 1's arrays, topic proportions, styles) memory-mapped from a cache
 entry of kind ``scenario-pool``; :func:`build_scenarios` builds missing entries in spawned
 processes (``selfhelp build --preset small --seeds train --workers 2``). Seeds are named by
-:data:`SPLITS` (``train`` 0-15 for tuning and training, ``heldout`` 1000-1015 for final
-comparisons only) and parsed by :func:`resolve_seeds`.
+:data:`SPLITS` (``train`` 0-15 for tuning and training, ``heldout`` 1000-1015 and ``unseen``
+2000-2015, journeys into district kinds no training journey visits, for final comparisons only)
+and parsed by :func:`resolve_seeds`.
 
 Usage::
 
