@@ -48,7 +48,9 @@ def _run(extra: list[str], root: Path = ROOT) -> tuple[float, dict]:
     tail = proc.stdout.strip().splitlines()[-1] if proc.stdout.strip() else ""
     counts = {k: int(n) for n, k in re.findall(r"(\d+) (passed|skipped|failed|errors?)", tail)}
     if proc.returncode != 0:
-        raise SystemExit(f"pytest {' '.join(extra)} failed (exit {proc.returncode}): {tail}")
+        failed = [ln for ln in proc.stdout.splitlines() if ln.startswith(("FAILED", "ERROR"))]
+        raise SystemExit(f"pytest {' '.join(extra) or '(README command)'} in {root} failed (exit {proc.returncode}): "
+                         f"{tail}\n" + "\n".join(failed))
     return wall, counts
 
 
