@@ -706,9 +706,14 @@ def _build_with_workers(tmp_path):
     root = str(Path(__file__).resolve().parents[1])  # this checkout's package, whatever the working directory
     env = {**os.environ, "SELFHELP_CACHE": str(tmp_path / "cache"), "MUJOCO_GL": "egl",
            "PYTHONPATH": os.pathsep.join([root, *filter(None, [os.environ.get("PYTHONPATH")])])}
+    import signal
+
+    # SIGINT at its default in the build, as in a terminal, even when the suite itself runs as a
+    # background job (whose shell starts it with SIGINT ignored, which Python keeps ignored)
     proc = subprocess.Popen([sys.executable, "-m", "selfhelp_env.cli", "build", "--preset", "tiny", "--seeds", "0",
                              "--workers", "2", "--cache-dir", str(tmp_path / "cache")], env=env, cwd=tmp_path,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline:
         kids = _children(proc.pid)
