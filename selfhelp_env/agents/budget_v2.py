@@ -24,7 +24,7 @@ from selfhelp_env._io import write_json_atomic
 from selfhelp_env.agents._cli import script_main
 from selfhelp_env.envs._journeys import load_journeys
 from selfhelp_env.envs.sampling_set_v2 import BUDGET_SHARE, budget_rule
-from selfhelp_env.scenario import SPLITS, resolve_seeds
+from selfhelp_env.scenario import training_seeds
 
 
 def layout_oracle_sizes(preset: str, seeds: tuple[int, ...]) -> tuple[dict[int, int], int]:
@@ -44,10 +44,7 @@ def layout_oracle_sizes(preset: str, seeds: tuple[int, ...]) -> tuple[dict[int, 
 def measure_budget(preset: str, seeds: Any = "train", source: str = "scenario", cache_dir: Any = None) -> dict[str, Any]:
     """The rule's inputs and its ``B`` on the journeys ``seeds`` (training seeds only); ``source``
     ``"layouts"`` reads them from the world's layouts without a built pool."""
-    seeds = resolve_seeds(seeds)
-    leaked = sorted(set(seeds) - set(SPLITS["train"]))
-    if leaked:
-        raise ValueError(f"seeds hold seeds {leaked} outside the training split; B is measured on training journeys only")
+    seeds = training_seeds(seeds, "seeds", "seeds hold seeds", "B is measured on training journeys only")
     if source == "layouts":
         sizes, d = layout_oracle_sizes(preset, seeds)
     else:

@@ -297,14 +297,9 @@ def run_episode(env: gym.Env, policy: Any, reset_seed: int, scenario_seed: int |
 
 
 def _check_training(seeds: Any) -> tuple[int, ...]:
-    from selfhelp_env.scenario import SPLITS, resolve_seeds
+    from selfhelp_env.scenario import training_seeds
 
-    seeds = resolve_seeds(seeds, "train_seeds")
-    leaked = sorted(set(seeds) - set(SPLITS["train"]))
-    if leaked:
-        raise ValueError(f"train_seeds hold seeds {leaked} outside the training split {SPLITS['train'][0]}-"
-                         f"{SPLITS['train'][-1]}; references are tuned on training journeys only")
-    return seeds
+    return training_seeds(seeds, "train_seeds", "train_seeds hold seeds", "references are tuned on training journeys only")
 
 
 def _tuning_envs(env_kwargs: Mapping[str, Any], seeds: tuple[int, ...], episodes: int) -> list[Any]:

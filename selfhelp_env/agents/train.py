@@ -46,7 +46,7 @@ import selfhelp_env
 from selfhelp_env import _config
 from selfhelp_env._io import write_json_atomic
 from selfhelp_env.agents._cli import POOL_ENVS, add_env_arguments, env_from_args, parse_kv, script_main
-from selfhelp_env.scenario import resolve_seeds
+from selfhelp_env.scenario import resolve_seeds, training_seeds
 
 log = logging.getLogger(__name__)
 
@@ -312,14 +312,8 @@ RESOLVED_V2 = ("budget", "warm_start", "sample_cost", "reward_name", "n_steps", 
 
 def check_training_pool(seeds: Any) -> tuple[int, ...]:
     """Refuse journeys outside the training split (v2 agents train on training journeys only)."""
-    from selfhelp_env.scenario import SPLITS
-
-    seeds = resolve_seeds(seeds, "scenario_seeds")
-    leaked = sorted(set(seeds) - set(SPLITS["train"]))
-    if leaked:
-        raise ValueError(f"the training pool holds journeys {leaked} outside the training split "
-                         f"{SPLITS['train'][0]}-{SPLITS['train'][-1]}; agents train on training journeys only")
-    return seeds
+    return training_seeds(seeds, "scenario_seeds", "the training pool holds journeys",
+                          "agents train on training journeys only")
 
 
 def resolved_setting(env) -> dict[str, Any]:

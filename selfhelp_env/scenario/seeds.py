@@ -9,7 +9,7 @@ import numpy as np
 
 from selfhelp_env import _config
 
-__all__ = ["MAX_SEEDS", "SPLITS", "resolve_seeds", "seed_text"]
+__all__ = ["MAX_SEEDS", "SPLITS", "resolve_seeds", "seed_text", "training_seeds"]
 
 #: The most seeds one spec may give (a pool of 10,000 ``small`` scenarios already takes days to
 #: build); a longer spec is refused before any list of seeds is made.
@@ -73,6 +73,16 @@ def resolve_seeds(spec: Any, arg: str = "seeds") -> tuple[int, ...]:
         raise ValueError(f"{arg}={shown} repeats a seed; each scenario seed may appear once")
     return out
 
+
+def training_seeds(spec: Any, arg: str, holder: str, purpose: str) -> tuple[int, ...]:
+    """:func:`resolve_seeds`, refusing any seed outside the ``train`` split; the error reads
+    "``holder`` [seeds] outside the training split 0-15; ``purpose``"."""
+    seeds = resolve_seeds(spec, arg)
+    leaked = sorted(set(seeds) - set(SPLITS["train"]))
+    if leaked:
+        raise ValueError(f"{holder} {leaked} outside the training split {SPLITS['train'][0]}-{SPLITS['train'][-1]}; "
+                         f"{purpose}")
+    return seeds
 
 def _check_count(spec: Any, arg: str, count: int) -> None:
     """Refuse a spec that gives more than :data:`MAX_SEEDS` seeds (``count``: at least that many)."""
