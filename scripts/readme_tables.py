@@ -20,11 +20,11 @@ BEGIN, END = "<!-- presets:begin -->", "<!-- presets:end -->"
 def _configs(preset: str) -> dict:
     from selfhelp_env.scenario import ScenarioConfig
 
-    from selfhelp_env.envs.sampling_set_v2 import BUDGETS
+    from selfhelp_env.envs.journey_env import BUDGETS
 
     c = ScenarioConfig.from_preset(preset)
     return {"world": c.world, "vision": c.vision, "topics": c.topics, "fabmap": c.fabmap, "evolution": c.evolution,
-            "budget": BUDGETS["scenario"][preset]}
+            "budget": BUDGETS["recurring"]["scenario"][preset]}
 
 
 def _fmt(x) -> str:

@@ -113,7 +113,7 @@ def _tune_journeys(a, seeds: list[int], overrides: dict, command: str) -> int:
 
     from benches.scenario import paired, score_journey
 
-    from selfhelp_env.envs.sampling_set_v2 import budget_rule
+    from selfhelp_env.envs.journey_env import budget_rule
     from selfhelp_env.cache import Cache
     from selfhelp_env.scenario import Scenario, ScenarioConfig, build_scenarios
 

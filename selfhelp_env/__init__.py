@@ -3,7 +3,7 @@ the images that perplex it most (LDA topic perplexity) and retrieving similar im
 repository into its FAB-MAP sampling set.
 
 Importing the package registers the Gymnasium environments (``SelfHelp/SamplingSet-v0``, ``-v1``
-and ``-v2``, string entry points only, so no environment module is imported) and sets
+``-v2`` and ``-v3``, string entry points only, so no environment module is imported) and sets
 ``MUJOCO_GL=egl`` (off-screen CPU rendering) unless the user chose a backend already
 (:mod:`selfhelp_env._gl`).
 """
@@ -28,12 +28,15 @@ PRESETS = ("paper", "small", "tiny", "city")
 _ENTRY_POINTS = {
     "SelfHelp/SamplingSet-v0": "selfhelp_env.envs.sampling_set_v0:SamplingSetEnv",
     "SelfHelp/SamplingSet-v1": "selfhelp_env.envs.sampling_set_v1:SamplingSetV1Env",
-    "SelfHelp/SamplingSet-v2": "selfhelp_env.envs.sampling_set_v2:SamplingSetV2Env",
+    "SelfHelp/SamplingSet-v2": "selfhelp_env.envs.journey_env:JourneyEnv",
+    "SelfHelp/SamplingSet-v3": "selfhelp_env.envs.journey_env:JourneyEnv",
 }
-#: registered episode lengths (v2: ``sampling_set_v2.MAX_EPISODE_STEPS``, kept here as a literal so
-#: registering imports nothing; a test checks they agree)
-_MAX_EPISODE_STEPS = {"SelfHelp/SamplingSet-v2": 19}
+#: registered episode lengths and keyword arguments (``journey_env.MAX_EPISODE_STEPS`` and
+#: ``VERSION_KWARGS``, kept here as literals so registering imports nothing; a test checks they agree)
+_MAX_EPISODE_STEPS = {"SelfHelp/SamplingSet-v2": 19, "SelfHelp/SamplingSet-v3": 250}
+_KWARGS = {"SelfHelp/SamplingSet-v2": {"journeys": "recurring", "interval": None, "removal_memory": 1}}
 
 for _id, _entry in _ENTRY_POINTS.items():
     if _id not in gymnasium.registry:
-        gymnasium.register(id=_id, entry_point=_entry, max_episode_steps=_MAX_EPISODE_STEPS.get(_id))
+        gymnasium.register(id=_id, entry_point=_entry, max_episode_steps=_MAX_EPISODE_STEPS.get(_id),
+                           kwargs=dict(_KWARGS.get(_id, {})))

@@ -768,10 +768,17 @@ class SamplingSetEvolution:
         lp = np.ascontiguousarray(self.arrays._by_repository[0][cand][:, recent].T)
         return retrieval_distribution(lp, self._temperature(recent)).mean(axis=0)
 
-    def removal_order(self, candidates: Sequence[int] | np.ndarray | None = None) -> np.ndarray:
+    def removal_order(self, candidates: Sequence[int] | np.ndarray | None = None,
+                      need: np.ndarray | None = None) -> np.ndarray:
         """Positions into ``candidates`` (default: the sampling set, in the order added) in the
-        order the configured removal rule drops them in this cycle (first dropped first)."""
+        order the configured removal rule drops them in this cycle (first dropped first).
+        ``need``: the candidates' :meth:`need`, when the caller has it already (used by the
+        ``"least_needed"`` rule instead of computing it again)."""
         cand = self.sampling_set if candidates is None else self._check_repo_indices("candidates", candidates)
+        if need is not None and self.config.removal == "least_needed":
+            if np.shape(need) != cand.shape:
+                raise ValueError(f"need has shape {np.shape(need)}; expected {cand.shape} (one per candidate)")
+            return _lowest_first(np.asarray(need)).astype(np.int64)
         return _REMOVAL[self.config.removal](self, cand).astype(np.int64)
 
 

@@ -17,20 +17,31 @@ import pytest
 
 import selfhelp_env  # noqa: F401  (registers the envs)
 from selfhelp_env.world import WorldConfig
-from selfhelp_env.envs.sampling_set_v2 import (
-    BUDGETS,
-    MAX_EPISODE_STEPS,
+from selfhelp_env.envs.journey_env import (
+    BUDGETS as JOURNEY_BUDGETS,
+    MAX_EPISODE_STEPS as JOURNEY_STEPS,
     TAU_FACTORS,
-    SamplingSetV2Env,
+    VERSION_KWARGS,
+    JourneyEnv,
     budget_rule,
 )
 
 TORCH_WORKER = pytest.mark.xdist_group("torch")
 ENV_ID = "SelfHelp/SamplingSet-v2"
 SYN = dict(preset="tiny", source="synthetic", scenario_seeds="0-3")
+BUDGETS = JOURNEY_BUDGETS["recurring"]
+MAX_EPISODE_STEPS = JOURNEY_STEPS[ENV_ID]
 
 
-def make(**kw) -> SamplingSetV2Env:
+def SamplingSetV2Env(**kw) -> JourneyEnv:
+    """The env class with SamplingSet-v2's registered keyword arguments."""
+    return JourneyEnv(**{**VERSION_KWARGS[ENV_ID], **kw})
+
+
+SamplingSetV2Env.check_arguments = lambda **kw: JourneyEnv.check_arguments(**{**VERSION_KWARGS[ENV_ID], **kw})
+
+
+def make(**kw) -> JourneyEnv:
     return gym.make(ENV_ID, **{**SYN, **kw}).unwrapped
 
 
@@ -59,7 +70,8 @@ def real_kw(tiny_scenario, tiny_cache):
 
 def test_registration_has_the_episode_length():
     spec = gym.spec(ENV_ID)
-    assert spec.entry_point == "selfhelp_env.envs.sampling_set_v2:SamplingSetV2Env"
+    assert spec.entry_point == "selfhelp_env.envs.journey_env:JourneyEnv"
+    assert spec.kwargs == VERSION_KWARGS[ENV_ID]
     assert spec.max_episode_steps == MAX_EPISODE_STEPS == 19
     env = gym.make(ENV_ID, **SYN)
     assert env.unwrapped.n_steps == 19  # synthetic journeys have 20 sections
@@ -187,7 +199,7 @@ def test_a_section_without_loop_closures_scores_zero(monkeypatch):
     sec = a.route_sections
     arrays = dataclasses.replace(a, tolerant_pairs=a.tolerant_pairs[sec[a.tolerant_pairs[:, 0]] != 1],
                                  gt_pairs=a.gt_pairs[sec[a.gt_pairs[:, 0]] != 1])
-    monkeypatch.setitem(_journeys._ENTRIES, ("synthetic", "tiny", 5, None), dataclasses.replace(entry, arrays=arrays))
+    monkeypatch.setitem(_journeys._ENTRIES, ("synthetic", "tiny", 5, None, "recurring"), dataclasses.replace(entry, arrays=arrays))
     env = gym.make(ENV_ID, preset="tiny", source="synthetic", scenario_seeds=[5]).unwrapped
     steps = episode(env, seed=0, policy="paper")
     empty = [(r, i) for _, r, i in steps[1:] if i["section_positives"] == 0]
@@ -293,7 +305,7 @@ def test_length_scaled_is_the_literal_eq6():
     assert info["n_added"] <= 10 < other["n_added"]  # tau N_q: about one distinct image per query
     with pytest.raises(TypeError):
         make(per_word=True)
-    with pytest.raises(ValueError, match=r"unknown SamplingSet-v2 argument\(s\) \['per_word'\]"):
+    with pytest.raises(ValueError, match=r"unknown SamplingSet argument\(s\) \['per_word'\]"):
         SamplingSetV2Env.check_arguments(per_word=True)
 
 
@@ -332,7 +344,13 @@ def test_lookahead_is_exact_and_changes_nothing():
         ({"action_mode": "pick"}, "action_mode='pick'"),
         ({"removal": "newest"}, "removal='newest'"),
         ({"source": "folder"}, "source='folder'"),
-        ({"render_mode": "rgb_array"}, "render_mode='rgb_array' is not supported"),
+        ({"render_mode": "human"}, "render_mode='human'"),
+        ({"max_samples": 10**9}, "max_samples=1000000000"),
+        ({"n_candidates": 10**9}, "n_candidates=1000000000"),
+        ({"n_drop_slots": 10**9}, "n_drop_slots=1000000000"),
+        ({"tau_factors": [1.0, 1e308]}, "tau_factors entry=1e\\+308"),
+        ({"tau_factors": [1.0] + [float(2 + i) for i in range(20)]}, "tau_factors has 21 levels"),
+        ({"temperature": 1e9}, "temperature=1000000000"),
         ({"scenario_seeds": "train-ish"}, "scenario_seeds=.train-ish."),
         ({"build": "yes"}, "build='yes'"),
         ({"n_drop_slots": 0}, "n_drop_slots=0"),
@@ -410,7 +428,7 @@ def test_observation_is_what_the_robot_has_seen(monkeypatch):
     theta[later] = theta[later][::-1]
     other = dataclasses.replace(e, seed=4242, route_theta=theta, arrays=dataclasses.replace(
         a, route_repo_log_perplexity=lp, tolerant_pairs=a.tolerant_pairs[a.tolerant_pairs[:, 0] < first_later]))
-    monkeypatch.setitem(_journeys._ENTRIES, ("synthetic", "tiny", 4242, None), other)
+    monkeypatch.setitem(_journeys._ENTRIES, ("synthetic", "tiny", 4242, None, "recurring"), other)
     obs = []
     for seed in (0, 4242):
         env = make(scenario_seeds=[seed])

@@ -323,9 +323,9 @@ def run_journeys(args: argparse.Namespace) -> dict:
     overrides = {} if args.layout is None else {"layout": args.layout}
     size = args.size
     if size is None:
-        from selfhelp_env.envs.sampling_set_v2 import BUDGETS
+        from selfhelp_env.envs.journey_env import BUDGETS
 
-        size = int(BUDGETS["scenario"][args.preset])
+        size = int(BUDGETS["recurring"]["scenario"][args.preset])
     rows = []
     with tempfile.TemporaryDirectory(prefix="bench-journeys-") as tmp:
         cache = Cache(args.cache_dir if args.warm else tmp)

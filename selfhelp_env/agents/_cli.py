@@ -17,7 +17,7 @@ from selfhelp_env.agents.policies import ConstantChoice, load_constant
 from selfhelp_env.envs import EARLIER_WORLD, get_backend
 from selfhelp_env.envs.sampling_set_v0 import REWARDS as V0_REWARDS
 from selfhelp_env.envs.sampling_set_v1 import REWARDS, SamplingSetV1Env
-from selfhelp_env.envs.sampling_set_v2 import SamplingSetV2Env
+from selfhelp_env.envs.journey_env import VERSION_KWARGS, JourneyEnv
 from selfhelp_env.scenario import resolve_seeds
 
 ENV_IDS = {"v0": "SelfHelp/SamplingSet-v0", "v1": "SelfHelp/SamplingSet-v1", "v2": "SelfHelp/SamplingSet-v2"}
@@ -107,12 +107,12 @@ def _v2_kwargs(args: argparse.Namespace) -> dict[str, Any]:
 def check_env_args(args: argparse.Namespace) -> dict[str, Any]:
     """Validate the environment options and ``--cache-dir`` before any work (v1's argument rules,
     which v0 shares; v2's own). Returns the env's resolved sizes (see ``SamplingSetV1Env.check_arguments``
-    and ``SamplingSetV2Env.check_arguments``)."""
+    and ``JourneyEnv.check_arguments``)."""
     kw = env_kwargs_from_args(args)
     if args.source == "scenario":
         _config.check_cache_dir("--cache-dir", args.cache_dir)
     if env_id_from_args(args) == ENV_IDS["v2"]:
-        return SamplingSetV2Env.check_arguments(**{**kw, "scenario_seeds": [0]})
+        return JourneyEnv.check_arguments(**{**VERSION_KWARGS[ENV_IDS["v2"]], **kw, "scenario_seeds": [0]})
     if not env_id_from_args(args).endswith("-v1"):
         _config.check_choice("--reward", kw["reward"], V0_REWARDS)
     return SamplingSetV1Env.check_arguments(**{**kw, "scenario_seeds": [0]})

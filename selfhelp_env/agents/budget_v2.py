@@ -1,5 +1,5 @@
-"""Measure the on-board budget ``B`` of ``SamplingSet-v2`` (``sampling_set_v2.BUDGETS``) by its rule,
-:func:`~selfhelp_env.envs.sampling_set_v2.budget_rule`, on the TRAINING journeys.
+"""Measure the on-board budget ``B`` of ``SamplingSet-v2`` (``journey_env.BUDGETS["recurring"]``) by its rule,
+:func:`~selfhelp_env.envs.journey_env.budget_rule`, on the TRAINING journeys.
 
     python -m selfhelp_env.agents.budget_v2 --preset small --seeds train --out results/env/budget_v2_small.json
 
@@ -23,7 +23,7 @@ from selfhelp_env import _config
 from selfhelp_env._io import write_json_atomic
 from selfhelp_env.agents._cli import script_main
 from selfhelp_env.envs._journeys import load_journeys
-from selfhelp_env.envs.sampling_set_v2 import BUDGET_SHARE, budget_rule
+from selfhelp_env.envs.journey_env import BUDGET_SHARE, budget_rule
 from selfhelp_env.scenario import training_seeds
 
 

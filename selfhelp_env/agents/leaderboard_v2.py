@@ -105,9 +105,9 @@ def check_args(args: argparse.Namespace) -> dict[str, Any]:
                           "cache_dir": args.cache_dir}
     if args.n_steps is not None:
         kw["n_steps"] = _config.check_int("--n-steps", args.n_steps, 1)
-    from selfhelp_env.envs.sampling_set_v2 import SamplingSetV2Env
+    from selfhelp_env.envs.journey_env import VERSION_KWARGS, JourneyEnv
 
-    SamplingSetV2Env.check_arguments(**{**kw, "scenario_seeds": [0]})
+    JourneyEnv.check_arguments(**{**VERSION_KWARGS[ENV_ID_V2], **kw, "scenario_seeds": [0]})
     c["env_kwargs"] = kw
     try:
         c["train_pool"] = list(check_training_pool(args.train_pool))

@@ -90,9 +90,10 @@ class JourneyRecord:
 
 
 def is_v2(env: gym.Env) -> bool:
-    """Whether ``env`` (or the env it wraps) is a ``SamplingSet-v2`` env."""
-    spec = getattr(env.unwrapped, "spec", None)
-    return getattr(spec, "id", None) == ENV_ID_V2 or type(env.unwrapped).__name__ == "SamplingSetV2Env"
+    """Whether ``env`` (or the env it wraps) is a journey env (``SamplingSet-v2`` or ``-v3``)."""
+    from selfhelp_env.envs.journey_env import JourneyEnv
+
+    return isinstance(env.unwrapped, JourneyEnv)
 
 
 def _act(policy: Any, obs: Any, state: Any, start: np.ndarray, deterministic: bool, u: Any) -> tuple[Any, Any]:

@@ -320,7 +320,7 @@ def resolved_setting(env) -> dict[str, Any]:
     """The env's values of :data:`RESOLVED` (:data:`RESOLVED_V2` on v2; those it has), as plain
     Python numbers, strings and lists."""
     u = env.unwrapped
-    names = RESOLVED_V2 if type(u).__name__ == "SamplingSetV2Env" else RESOLVED
+    names = RESOLVED_V2 if type(u).__name__ == "JourneyEnv" else RESOLVED
     out = {k: (getattr(u, k).item() if hasattr(getattr(u, k), "item") else getattr(u, k))
            for k in names if hasattr(u, k)}
     out = {k: list(v) if isinstance(v, tuple) else v for k, v in out.items()}

@@ -1,6 +1,7 @@
 """Gymnasium environments of selfhelp-env: ``SelfHelp/SamplingSet-v0`` (:mod:`.sampling_set_v0`,
 one scenario), ``-v1`` (:mod:`.sampling_set_v1`, a pool of scenarios and an on-board budget) and
-``-v2`` (:mod:`.sampling_set_v2`, journeys scored online with a compact budget).
+``-v2`` and ``-v3`` (:mod:`.journey_env`, journeys scored online with a compact budget; one class,
+the versions its registered keyword arguments).
 
 The package root registers them with string entry points (Gymnasium's convention), so
 ``import selfhelp_env`` imports no environment. The names here are what the layers above use:

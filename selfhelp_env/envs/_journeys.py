@@ -65,7 +65,7 @@ def _cache_root(cache_dir: str | os.PathLike | None) -> str:
     return str(as_cache(cache_dir).root)
 
 
-def build_command(preset: str, seeds: tuple[int, ...], cache_root: str) -> str:
+def build_command(preset: str, seeds: tuple[int, ...], cache_root: str, journeys: str = "recurring") -> str:
     """The ``selfhelp build`` command line that builds the pool entries of ``seeds``."""
     from selfhelp_env.scenario import SPLITS
 
@@ -76,50 +76,72 @@ def build_command(preset: str, seeds: tuple[int, ...], cache_root: str) -> str:
         spec = f"{seeds[0]}-{seeds[-1]}"
     else:
         spec = ",".join(map(str, seeds))
-    return f"selfhelp build --preset {preset} --seeds {spec} --cache-dir {shlex.quote(cache_root)}"
+    flag = "" if journeys == "recurring" else f" --journeys {journeys}"
+    return f"selfhelp build --preset {preset} --seeds {spec}{flag} --cache-dir {shlex.quote(cache_root)}"
 
 
-def missing_seeds(preset: str, seeds: tuple[int, ...], cache_dir: str | os.PathLike | None = None) -> list[int]:
+def missing_seeds(preset: str, seeds: tuple[int, ...], cache_dir: str | os.PathLike | None = None,
+                  journeys: str = "recurring") -> list[int]:
     """The seeds of ``seeds`` whose pool entries are not in the cache (nothing is loaded or built)."""
     from selfhelp_env.cache import as_cache
-    from selfhelp_env.scenario import POOL_KIND, ScenarioConfig, pool_key
+    from selfhelp_env.scenario import POOL_KIND, ScenarioConfig, journey_overrides, pool_key
 
     cache = as_cache(cache_dir)
-    return [s for s in seeds if not cache.contains(POOL_KIND, pool_key(ScenarioConfig.from_preset(preset, seed=s)))]
+    overrides = journey_overrides(preset, journeys)
+    return [s for s in seeds
+            if not cache.contains(POOL_KIND, pool_key(ScenarioConfig.from_preset(preset, seed=s, **overrides)))]
 
 
 def load_journeys(source: str, preset: str, seeds: Any, cache_dir: str | os.PathLike | None = None,
-                  build: bool = False) -> dict[int, Any]:
-    """``{seed: PoolEntry}`` of the journeys ``seeds`` (a split name, ``"A-B"``, a sequence), in order.
+                  build: bool = False, journeys: str = "recurring") -> dict[int, Any]:
+    """``{seed: PoolEntry}`` of the journeys ``seeds`` (a split name, ``"A-B"``, a sequence), in order;
+    ``journeys`` is how they move between districts (``"recurring"`` or ``"markov"``,
+    :data:`~selfhelp_env.scenario.JOURNEY_SCHEDULES`).
 
     ``source="scenario"``: the pool entries must be in the cache; if some are not, raises
     :class:`MissingPoolError` naming the ``selfhelp build`` command, unless ``build=True`` (they are
     then built here, two at a time in spawned processes, with a progress bar). Entries are loaded
     once per process and shared."""
-    from selfhelp_env.scenario import resolve_seeds
+    from selfhelp_env.scenario import JOURNEY_SCHEDULES, journey_overrides, resolve_seeds
 
     _config.check_choice("source", source, JOURNEY_SOURCES)
     _config.check_preset(preset)
+    _config.check_choice("journeys", journeys, JOURNEY_SCHEDULES)
     seeds = resolve_seeds(seeds, "scenario_seeds")
     if source == "synthetic":
-        return {s: synthetic_journey(preset, s) for s in seeds}
+        return {s: synthetic_journey(preset, s, journeys) for s in seeds}
     root = _cache_root(cache_dir)
     with _LOCK:
-        out = {s: _ENTRIES.get(("scenario", preset, s, root)) for s in seeds}
+        out = {s: _ENTRIES.get(("scenario", preset, s, root, journeys)) for s in seeds}
     todo = tuple(s for s, e in out.items() if e is None)
     if todo:
-        absent = missing_seeds(preset, todo, root)
+        absent = missing_seeds(preset, todo, root, journeys)
         if absent and not build:
             raise MissingPoolError(
-                f"the {preset} pool entries of scenario seeds {absent} are not in the cache {root}; build them with "
-                f"`{build_command(preset, tuple(absent), root)}`, or pass build=True to build them here")
+                f"the {preset} pool entries of scenario seeds {absent} ({journeys} journeys) are not in the cache "
+                f"{root}; build them with `{build_command(preset, tuple(absent), root, journeys)}`, or pass "
+                "build=True to build them here")
         from selfhelp_env.scenario import Scenario
 
-        pool = Scenario.pool(preset, list(todo), cache=root, workers=min(2, len(absent)) or 1, progress=bool(absent))
+        pool = Scenario.pool(preset, list(todo), cache=root, workers=min(2, len(absent)) or 1, progress=bool(absent),
+                             **journey_overrides(preset, journeys))
         with _LOCK:
             for s in todo:
-                out[s] = _ENTRIES.setdefault(("scenario", preset, s, root), pool.get(s))
+                out[s] = _ENTRIES.setdefault(("scenario", preset, s, root, journeys), pool.get(s))
     return out
+
+
+def route_images(preset: str, seed: int, cache_dir: str | os.PathLike | None = None,
+                 journeys: str = "recurring") -> np.ndarray | None:
+    """The rendered images ``(N, H, W, 3)`` of journey ``seed`` from the cache, memory-mapped (for
+    frames only), or ``None`` when they are not cached; nothing is rendered."""
+    from selfhelp_env.cache import as_cache
+    from selfhelp_env.scenario import ScenarioConfig, journey_overrides
+    from selfhelp_env.world.imageset import world_key
+
+    world = ScenarioConfig.from_preset(preset, seed=seed, **journey_overrides(preset, journeys)).world
+    hit = as_cache(cache_dir).load("world", world_key("citycentre", world, int(seed)), mmap=True)
+    return None if hit is None else hit[0]["images"]
 
 
 # ----------------------------------------------------------------------------------------------
@@ -174,16 +196,18 @@ def _schedule(rng: np.random.Generator, kinds: np.ndarray, n_sections: int) -> n
     return np.asarray(out, dtype=np.int64)
 
 
-def synthetic_journey(preset: str, seed: int) -> Any:
+def synthetic_journey(preset: str, seed: int, journeys: str = "recurring") -> Any:
     """The synthetic journey ``seed`` of ``preset`` as a :class:`~selfhelp_env.scenario.PoolEntry`
-    (see the module docstring; the same seed gives the same arrays)."""
+    (see the module docstring; the same seed gives the same arrays). ``journeys="markov"``: the
+    journey visits 2..``MARKOV_KINDS_MAX[preset]`` kinds in sections of 0.5-1.5 times the
+    preset's section size (the arrays of ``"recurring"`` are unchanged by this option)."""
     from selfhelp_env.evolution import EvolutionArrays
     from selfhelp_env.scenario import PoolEntry
     from selfhelp_env.envs._backend import synthetic_sizes
 
     _config.check_preset(preset)
     seed = _config.check_int("scenario_seed", seed, 0)
-    key = ("synthetic", preset, seed, None)
+    key = ("synthetic", preset, seed, None, journeys)
     with _LOCK:
         hit = _ENTRIES.get(key)
     if hit is not None:
@@ -194,17 +218,24 @@ def synthetic_journey(preset: str, seed: int) -> Any:
     n_unseen = max(1, w["n_kinds"] // 4)
     allowed = np.arange(w["n_kinds"] - n_unseen, w["n_kinds"]) if seed >= UNSEEN_SEEDS_FROM else \
         np.arange(w["n_kinds"] - n_unseen)
-    journey = rng.choice(allowed, size=min(w["journey_kinds"], allowed.size), replace=False)
+    L = w["section_size"]
+    if journeys == "markov":
+        from selfhelp_env.scenario import MARKOV_KINDS_MAX
+
+        m = int(rng.integers(2, min(MARKOV_KINDS_MAX[preset], allowed.size) + 1))
+        lengths = rng.integers(max(2, L // 2), max(2, L // 2) + L + 1, w["n_sections"])
+    else:
+        m, lengths = w["journey_kinds"], np.full(w["n_sections"], L)
+    journey = rng.choice(allowed, size=min(m, allowed.size), replace=False)
     sched = _schedule(rng, journey, w["n_sections"])
 
     # places: a section's last quarter revisits its first places; a kind's later sections revisit
     # half of their places from its earlier sections
-    L = w["section_size"]
-    r = max(1, L // 4)
     place_kind: list[int] = []
     seen: dict[int, list[int]] = {}
     route_place = []
-    for k in sched:
+    for k, L in zip(sched, lengths):
+        r = max(1, L // 4)
         fwd = []
         for _ in range(L - r):
             old = seen.get(int(k), [])
@@ -219,7 +250,7 @@ def synthetic_journey(preset: str, seed: int) -> Any:
     place = np.asarray(route_place, dtype=np.int64)
     pk = np.asarray(place_kind, dtype=np.int64)
     n = place.size
-    sections = np.repeat(np.arange(sched.size), L)
+    sections = np.repeat(np.arange(sched.size), lengths)
     place_theta = np.stack([rng.dirichlet(30.0 * repo["kind_mix"][k] + 1e-3) for k in pk])
     route_theta = np.stack([rng.dirichlet(200.0 * place_theta[p] + 1e-3) for p in place])
 

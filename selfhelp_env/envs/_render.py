@@ -126,3 +126,68 @@ def draw_frame(record: RenderRecord) -> np.ndarray:
     fig.suptitle(record.title, fontsize=9)
     fig.canvas.draw()
     return np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
+
+
+@dataclass(frozen=True)
+class JourneyFrame:
+    """What one frame of a journey env shows (built by the env, drawn by :func:`draw_journey_frame`)."""
+
+    title: str
+    images: Any  # (n, H, W, 3) uint8 of the images just driven, or None
+    novelty: np.ndarray  # (n,) their novelty under the set, in [0, 1]
+    set_kinds: tuple[str, ...]  # district kinds in the set
+    set_counts: tuple[int, ...]  # images of each
+    current_kind: str  # the kind being driven (privileged: for the viewer)
+    rewards: tuple[float, ...]  # the step rewards so far
+
+
+def draw_journey_frame(record: JourneyFrame) -> np.ndarray:
+    """The frame of ``record`` as an ``(H, W, 3)`` uint8 array: top, the images just driven (their
+    novelty as bars when there are no images); bottom left, the set's images per district kind
+    (the kind being driven in red); bottom right, the step rewards so far and their sum."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=FIG_SIZE, dpi=DPI)
+    FigureCanvasAgg(fig)
+    gs = fig.add_gridspec(2, N_THUMBS, height_ratios=[1.0, 2.0], hspace=0.45, wspace=0.1)
+    n = int(np.asarray(record.novelty).size)
+    shown = np.linspace(0, n - 1, min(n, N_THUMBS)).round().astype(int) if n else np.zeros(0, int)
+    for i in range(N_THUMBS):
+        ax = fig.add_subplot(gs[0, i])
+        ax.set_xticks([])
+        ax.set_yticks([])
+        if i >= shown.size:
+            ax.set_axis_off()
+            continue
+        k = int(shown[i])
+        if record.images is not None:
+            ax.imshow(np.asarray(record.images[k]))
+        else:
+            ax.bar([0], [float(record.novelty[k])], color="tab:blue")
+            ax.set_ylim(0, 1)
+            if i == 0:
+                ax.set_ylabel("novelty", fontsize=7)
+        ax.set_title(f"novelty {float(record.novelty[k]):.2f}", fontsize=6)
+    left = gs[1, : N_THUMBS // 2]
+    ax = fig.add_subplot(left)
+    order = np.argsort(-np.asarray(record.set_counts, dtype=np.int64), kind="stable")[:10]
+    names = [record.set_kinds[i] for i in order]
+    counts = [record.set_counts[i] for i in order]
+    colors = ["tab:red" if k == record.current_kind else "tab:blue" for k in names]
+    ax.barh(range(len(names)), counts, color=colors)
+    ax.set_yticks(range(len(names)), [str(k)[:14] for k in names], fontsize=6)
+    ax.invert_yaxis()
+    ax.set_xlabel("images in the set", fontsize=7)
+    ax.set_title("set by district kind (red: the one driven)", fontsize=7)
+    ax = fig.add_subplot(gs[1, N_THUMBS // 2:])
+    r = np.asarray(record.rewards, dtype=np.float64)
+    if r.size:
+        ax.bar(np.arange(1, r.size + 1), r, color=np.where(r >= 0, "tab:green", "tab:red"))
+    ax.set_xlabel("step", fontsize=7)
+    ax.set_ylabel("reward (AP points)", fontsize=7)
+    ax.set_title(f"return so far {r.sum():.1f}", fontsize=7)
+    ax.grid(alpha=0.3)
+    fig.suptitle(record.title, fontsize=8)
+    fig.canvas.draw()
+    return np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()

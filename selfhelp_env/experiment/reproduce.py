@@ -34,7 +34,7 @@ from selfhelp_env import _config
 from selfhelp_env._io import write_bytes_atomic, write_json_atomic, write_text_atomic
 from selfhelp_env._progress import progress_bar
 from selfhelp_env.cache import Cache, as_cache
-from selfhelp_env.envs.sampling_set_v2 import BUDGETS as V2_BUDGETS
+from selfhelp_env.envs.journey_env import BUDGETS as JOURNEY_BUDGETS
 from selfhelp_env.evolution import EvolutionArrays, EvolutionConfig, SamplingSetEvolution
 from selfhelp_env.experiment import analysis, runs
 from selfhelp_env.experiment.figdata import make_figures
@@ -408,11 +408,11 @@ def secondary_summary(seed_runs: Sequence[SeedRun], variants: Sequence[Variant])
 
 def resolve_budget(preset: str, budget: Any, arg: str = "budget") -> int | None:
     """The budget of the second version of Algorithm 1: an integer >= 1, ``"v2"`` (SamplingSet-v2's
-    budget of ``preset``, ``sampling_set_v2.BUDGETS``) or ``None``/``"none"`` (no budgeted run)."""
+    budget of ``preset``, ``journey_env.BUDGETS["recurring"]``) or ``None``/``"none"`` (no budgeted run)."""
     if budget is None or (isinstance(budget, str) and budget.strip().lower() == "none"):
         return None
     if isinstance(budget, str) and budget.strip().lower() == "v2":
-        return int(V2_BUDGETS["scenario"][preset])
+        return int(JOURNEY_BUDGETS["recurring"]["scenario"][preset])
     if isinstance(budget, str):
         text = budget.strip()
         if not (text.isascii() and text.isdigit()):

@@ -53,10 +53,19 @@ Modules: :mod:`~selfhelp_env.scenario.seeds` (splits and seed specs),
 from __future__ import annotations
 
 from selfhelp_env.scenario.bundle import Scenario
-from selfhelp_env.scenario.config import FOLDER_OVERRIDES, SCENARIO_VERSION, WORLD_ROLES, ScenarioConfig, world_sources
+from selfhelp_env.scenario.config import (
+    FOLDER_OVERRIDES,
+    JOURNEY_SCHEDULES,
+    MARKOV_KINDS_MAX,
+    SCENARIO_VERSION,
+    WORLD_ROLES,
+    ScenarioConfig,
+    journey_overrides,
+    world_sources,
+)
 from selfhelp_env.scenario.entry import PoolEntry
 from selfhelp_env.scenario.pool import POOL_KIND, ScenarioPool, build_scenarios, pool_key
 from selfhelp_env.scenario.seeds import SPLITS, resolve_seeds, training_seeds
 
-__all__ = ["FOLDER_OVERRIDES", "POOL_KIND", "SCENARIO_VERSION", "SPLITS", "WORLD_ROLES", "PoolEntry", "Scenario", "ScenarioConfig",
-           "ScenarioPool", "build_scenarios", "pool_key", "resolve_seeds", "training_seeds", "world_sources"]
+__all__ = ["FOLDER_OVERRIDES", "JOURNEY_SCHEDULES", "MARKOV_KINDS_MAX", "POOL_KIND", "SCENARIO_VERSION", "SPLITS", "WORLD_ROLES", "PoolEntry", "Scenario", "ScenarioConfig",
+           "ScenarioPool", "build_scenarios", "journey_overrides", "pool_key", "resolve_seeds", "training_seeds", "world_sources"]

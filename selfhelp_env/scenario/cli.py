@@ -26,7 +26,7 @@ from selfhelp_env import _config
 from selfhelp_env._workers import ray_instance
 from selfhelp_env.cache import Cache
 from selfhelp_env.scenario.bundle import Scenario
-from selfhelp_env.scenario.config import ScenarioConfig
+from selfhelp_env.scenario.config import ScenarioConfig, journey_overrides
 from selfhelp_env.scenario.pool import build_scenarios
 from selfhelp_env.scenario.repository import build_repository
 from selfhelp_env.scenario.seeds import resolve_seeds
@@ -40,6 +40,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--ray", nargs="?", const="", default=None, metavar="ADDRESS",
                         help="run the tasks on Ray: a local instance, or the cluster at ADDRESS "
                              "(`ray start --head` there, workers joined with `ray start --address`)")
+    parser.add_argument("--journeys", default="recurring", choices=("recurring", "markov"),
+                        help="how journeys move between districts: recurring (SamplingSet-v2's pools) or markov "
+                             "(SamplingSet-v3's: 2-6 kinds, sections of varying length, a Markov chain) "
+                             "(default: recurring)")
     parser.add_argument("--repository-only", action="store_true",
                         help="build the shared repository of the journeys world, no journeys")
     parser.add_argument("--cache-dir", default=None, help="artefact cache (default: $SELFHELP_CACHE or the user cache)")
@@ -76,13 +80,14 @@ def run(args: argparse.Namespace) -> int:
                 return 0
         t = time.perf_counter()
         try:
-            built = build_scenarios(args.preset, seeds, workers=args.workers, cache=cache, progress=True, **ray)
+            built = build_scenarios(args.preset, seeds, workers=args.workers, cache=cache, progress=True, **ray,
+                                    **journey_overrides(args.preset, args.journeys))
         except RuntimeError as exc:  # some seeds failed (the others are stored): say which, exit 1
             print(f"selfhelp build: {exc}", file=sys.stderr)
             return 1
         wall = time.perf_counter() - t
     t = time.perf_counter()
-    pool = Scenario.pool(args.preset, seeds, cache=cache)
+    pool = Scenario.pool(args.preset, seeds, cache=cache, **journey_overrides(args.preset, args.journeys))
     load = time.perf_counter() - t
     print(f"{args.preset}: {len(pool)} scenarios in {cache.root}: built {len(built)}, "
           f"{len(seeds) - len(built)} already cached")

@@ -26,7 +26,23 @@ FOLDER_OVERRIDES: dict[str, Any] = {"world__layout": "towns"}
 #: The scenario's image sets (roles) and the simulated world that provides each.
 WORLD_ROLES: dict[str, str] = {"repository": "urban", "route": "citycentre", "college": "college"}
 
-__all__ = ["FOLDER_OVERRIDES", "SCENARIO_VERSION", "WORLD_ROLES", "ScenarioConfig", "world_sources"]
+#: How journeys move between their districts (``WorldConfig.journey_schedule``): ``"recurring"``
+#: (SamplingSet-v2's pools) or ``"markov"`` (SamplingSet-v3's), and the most district kinds a
+#: ``"markov"`` journey visits per preset
+JOURNEY_SCHEDULES = ("recurring", "markov")
+MARKOV_KINDS_MAX: dict[str, int] = {"tiny": 3, "small": 6, "paper": 6, "city": 6}
+
+__all__ = ["FOLDER_OVERRIDES", "JOURNEY_SCHEDULES", "MARKOV_KINDS_MAX", "SCENARIO_VERSION", "WORLD_ROLES",
+           "ScenarioConfig", "journey_overrides", "world_sources"]
+
+
+def journey_overrides(preset: str, journeys: str = "recurring") -> dict[str, Any]:
+    """The :meth:`ScenarioConfig.from_preset` overrides of the journeys ``journeys`` (one of
+    :data:`JOURNEY_SCHEDULES`) of ``preset``: none for ``"recurring"``."""
+    _config.check_preset(preset)
+    if _config.check_choice("journeys", journeys, JOURNEY_SCHEDULES) == "recurring":
+        return {}
+    return {"world__journey_schedule": "markov", "world__journey_kinds_max": MARKOV_KINDS_MAX[preset]}
 
 _PARTS = ("world", "vision", "topics", "fabmap", "evolution")
 

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import dataclasses
+from dataclasses import dataclass, field
 from typing import Any
 
 from selfhelp_env import _config
@@ -11,6 +12,8 @@ WORLD_NAMES = ("urban", "college", "citycentre")
 LAYOUTS = ("journeys", "towns", "legacy")
 STRICT_HEADING_DEG = 45.0  # view directions of a strict ground-truth pair differ by less than this
 THEMES = ("brick", "modern", "medieval", "plaster", "shops", "park", "plaza")
+#: How a journey of world v3 moves between its districts (:func:`selfhelp_env.world.journeys.journey_plan`)
+JOURNEY_SCHEDULES = ("recurring", "markov")
 
 #: World v3 (``layout="journeys"``, the default): one shared repository per ``repository_seed``,
 #: journeys of ``n_sections`` drives through ``journey_kinds`` district kinds.
@@ -49,6 +52,9 @@ _ROLE_FIELDS = {
     "route": ("n_citycentre", "n_sections", "route_spacing", "gt_radius", "gt_window", "gt_tolerance_radius",
               "gt_tolerance_deg", "revisit_lateral", "revisit_yaw_deg", "journey_kinds"),
 }
+#: route fields that enter the route's cache key only when they differ from their default, so the
+#: journeys rendered before they existed keep their keys
+_ROUTE_FIELDS_IF_SET = ("journey_schedule", "journey_kinds_max")
 
 
 @dataclass(frozen=True)
@@ -69,7 +75,11 @@ class WorldConfig:
     repository per ``repository_seed``, shared by every journey, rendered in shards of at most
     ``shard_size`` images, mixing the district kinds of the table ``style_table`` (``""``:
     ``assets/districts.json``) with ``repository_weights`` (empty: the table's); a journey (the
-    scenario seed) drives ``n_sections`` sections through ``journey_kinds`` kinds. Without
+    scenario seed) drives ``n_sections`` sections through ``journey_kinds`` kinds
+    (``journey_schedule="recurring"``, SamplingSet-v2's journeys), or, with
+    ``journey_schedule="markov"`` (SamplingSet-v3's), through 2..``journey_kinds_max`` kinds in
+    sections of 0.5-1.5 times ``n_citycentre / n_sections`` images, their order a seeded Markov
+    chain (:func:`~selfhelp_env.world.journeys.journey_plan`). Without
     ``junction_views`` neither the repository nor a journey takes images inside junctions, whose
     views down the cross street look alike in every district (``layout="towns"`` ignores it).
 
@@ -115,6 +125,8 @@ class WorldConfig:
     shard_size: int = 250
     journey_kinds: int = 4
     junction_views: bool = False
+    journey_schedule: str = field(default="recurring", metadata={_config.KEY_OMITS_DEFAULT: True})
+    journey_kinds_max: int = field(default=0, metadata={_config.KEY_OMITS_DEFAULT: True})
 
     PRESETS = PRESETS  # type: ignore[misc]  (class attribute, not a field)
 
@@ -150,6 +162,11 @@ class WorldConfig:
             gt_tolerance_deg=c.check_float("gt_tolerance_deg", self.gt_tolerance_deg, STRICT_HEADING_DEG, 180.0),
         )
         checked["layout"] = c.check_choice("layout", self.layout, LAYOUTS)
+        checked["journey_schedule"] = c.check_choice("journey_schedule", self.journey_schedule, JOURNEY_SCHEDULES)
+        checked["journey_kinds_max"] = c.check_int("journey_kinds_max", self.journey_kinds_max, 0, 1000)
+        if checked["journey_schedule"] == "markov" and checked["journey_kinds_max"] < 2:
+            raise ValueError(f"journey_kinds_max={self.journey_kinds_max!r} must be at least 2 with "
+                             "journey_schedule='markov' (its journeys visit 2..journey_kinds_max kinds)")
         if not isinstance(self.junction_views, bool):
             raise ValueError(f"junction_views={self.junction_views!r} must be True or False")
         if not isinstance(self.style_table, str):
@@ -185,7 +202,11 @@ class WorldConfig:
         """The fields that decide the images of ``role`` in the journeys world (``"repository"``,
         ``"college"`` or ``"route"``): what their cache keys hold, so that a journey's settings do
         not rebuild the shared repository and the repository's size does not re-render journeys."""
-        return {name: getattr(self, name) for name in _CAMERA_FIELDS + _ROLE_FIELDS[role]}
+        out = {name: getattr(self, name) for name in _CAMERA_FIELDS + _ROLE_FIELDS[role]}
+        if role == "route":
+            defaults = {f.name: f.default for f in dataclasses.fields(self)}
+            out.update({n: getattr(self, n) for n in _ROUTE_FIELDS_IF_SET if getattr(self, n) != defaults[n]})
+        return out
 
     @property
     def shared_repository(self) -> bool:

@@ -46,7 +46,7 @@ UNSEEN_SEEDS = range(2000, 3000)
 #: A journey district is a strip this many blocks wide (and as many tall) in the journey's town.
 DISTRICT_BLOCKS = 3
 
-__all__ = ["DISTRICT_BLOCKS", "UNSEEN_SEEDS", "JourneyPlan", "college_layout", "journey_kind_pool", "journey_layout",
+__all__ = ["DISTRICT_BLOCKS", "MARKOV_LENGTHS", "MARKOV_P_NEW", "UNSEEN_SEEDS", "JourneyPlan", "college_layout", "journey_kind_pool", "journey_layout",
            "journey_plan", "shard_layout", "shard_sizes", "texture_seed"]
 
 
@@ -184,35 +184,91 @@ def journey_kind_pool(table: StyleTable, seed: int) -> tuple[str, ...]:
 
 @dataclass(frozen=True)
 class JourneyPlan:
-    """A journey's district kinds (``kinds[d]`` is district ``d``'s) and the district each section
-    drives in (``schedule``, one entry per section)."""
+    """A journey's district kinds (``kinds[d]`` is district ``d``'s), the district each section
+    drives in (``schedule``, one entry per section) and each section's images (``lengths``)."""
 
     seed: int
     kinds: tuple[str, ...]
     schedule: tuple[int, ...]
+    lengths: tuple[int, ...]
+
+
+#: ``journey_schedule="markov"``: the chance that the next section drives a district not visited
+#: yet (while one is left); otherwise it returns to a visited one other than the current
+MARKOV_P_NEW = 0.35
+#: ``journey_schedule="markov"``: section lengths are drawn uniformly from these multiples of the
+#: mean section ``n_citycentre / n_sections``
+MARKOV_LENGTHS = (0.5, 1.5)
 
 
 def journey_plan(config: WorldConfig, table: StyleTable, seed: int) -> JourneyPlan:
-    """Draw journey ``seed``'s kinds (``journey_kinds`` distinct kinds of its pool) and its schedule:
-    section 0 in district 0, each next section in another district than the one before, drawn
-    uniformly, until every district comes up at least twice (once when the sections are too few)."""
+    """Draw journey ``seed``'s kinds and schedule.
+
+    ``journey_schedule="recurring"``: ``journey_kinds`` distinct kinds of its pool; section 0 in
+    district 0, each next section in another district than the one before, drawn uniformly,
+    until every district comes up at least twice (once when the sections are too few);
+    ``n_sections`` sections of equal length (the remainder to the last ones).
+
+    ``journey_schedule="markov"``: the number of kinds is drawn uniformly from
+    ``2..journey_kinds_max`` (at most the pool's); section lengths uniformly from
+    :data:`MARKOV_LENGTHS` times ``n_citycentre / n_sections`` until the route's images are used
+    (a last remainder shorter than the shortest length joins the section before); the district
+    sequence is a Markov chain: district 0 first, then with probability :data:`MARKOV_P_NEW` the
+    next unvisited district (while one is left), else a visited one other than the current,
+    uniformly (the current one again while it is the only one visited). Plans that do not visit every district are redrawn. So neither the number of kinds
+    nor when a new one arrives is a function of the section index, and section boundaries fall
+    at unforeseeable images."""
     pool = journey_kind_pool(table, seed)
-    m, sections = config.journey_kinds, config.n_sections
-    if m > len(pool):
-        raise ValueError(f"journey_kinds={m} exceeds the {len(pool)} district kinds journey seed {seed} may visit "
-                         f"({'unseen' if int(seed) in UNSEEN_SEEDS else 'familiar'} kinds of {table.path}); "
-                         f"allowed: 1..{len(pool)}")
     rng = np.random.default_rng([int(seed), 41])
+    if config.journey_schedule == "markov":
+        return _markov_plan(config, pool, int(seed), rng)
+    m, sections = config.journey_kinds, config.n_sections
+    _check_kinds(m, pool, table, seed)
     kinds = tuple(pool[int(i)] for i in rng.choice(len(pool), size=m, replace=False))
     need = 2 if sections >= 2 * m else (1 if sections >= m else 0)
+    per = np.full(sections, config.n_citycentre // sections, np.int64)
+    per[sections - (config.n_citycentre - per.sum()):] += 1
     for _ in range(1000):
         schedule = [0]
         for _ in range(sections - 1):
             others = [d for d in range(m) if d != schedule[-1]] or [0]
             schedule.append(int(others[int(rng.integers(len(others)))]))
         if min(np.bincount(schedule, minlength=m)) >= need:
-            return JourneyPlan(int(seed), kinds, tuple(schedule))
+            return JourneyPlan(int(seed), kinds, tuple(schedule), tuple(int(n) for n in per))
     raise RuntimeError(f"no schedule of {sections} sections visits each of {m} districts {need} times")
+
+
+def _check_kinds(m: int, pool: tuple[str, ...], table: StyleTable, seed: int) -> None:
+    if m > len(pool):
+        raise ValueError(f"journey_kinds={m} exceeds the {len(pool)} district kinds journey seed {seed} may visit "
+                         f"({'unseen' if int(seed) in UNSEEN_SEEDS else 'familiar'} kinds of {table.path}); "
+                         f"allowed: 1..{len(pool)}")
+
+
+def _markov_plan(config: WorldConfig, pool: tuple[str, ...], seed: int, rng: np.random.Generator) -> JourneyPlan:
+    n = config.n_citycentre
+    mean = n / config.n_sections
+    lo, hi = (max(2, int(round(f * mean))) for f in MARKOV_LENGTHS)
+    m = int(rng.integers(2, min(config.journey_kinds_max, len(pool)) + 1))
+    kinds = tuple(pool[int(i)] for i in rng.choice(len(pool), size=m, replace=False))
+    for _ in range(1000):
+        lengths: list[int] = []
+        while sum(lengths) < n:
+            lengths.append(min(int(rng.integers(lo, hi + 1)), n - sum(lengths)))
+        if len(lengths) > 1 and lengths[-1] < lo:
+            last = lengths.pop()
+            lengths[-1] += last
+        schedule, visited = [0], 1
+        for _ in range(len(lengths) - 1):
+            others = [d for d in range(visited) if d != schedule[-1]] or [schedule[-1]]
+            if visited < m and rng.random() < MARKOV_P_NEW:
+                schedule.append(visited)
+                visited += 1
+            else:
+                schedule.append(int(others[int(rng.integers(len(others)))]))
+        if visited == m:
+            return JourneyPlan(seed, kinds, tuple(schedule), tuple(lengths))
+    raise RuntimeError(f"no Markov schedule of {n} images visits all {m} districts of journey seed {seed}")
 
 
 def _corners(block: tuple[int, int]) -> list[tuple[int, int]]:
@@ -266,15 +322,13 @@ def _section_drive(d: int, n_edges: int, history: list[tuple], looped: set, rng:
 def journey_layout(config: WorldConfig, table: StyleTable, seed: int) -> TownLayout:
     """The layout of journey ``seed`` (see the module docstring): ``n_citycentre`` images, one every
     ``route_spacing`` metres along each section's drive (none in junctions unless
-    ``junction_views``), ``n_citycentre / n_sections`` (rounded down, the remainder to the last
-    sections) per section."""
+    ``junction_views``), ``plan.lengths[t]`` in section ``t`` (:func:`journey_plan`)."""
     plan = journey_plan(config, table, seed)
-    m, sections, spacing = len(plan.kinds), config.n_sections, config.route_spacing
+    m, spacing = len(plan.kinds), config.route_spacing
     pitch = config.block + config.street_width
     nodes = DISTRICT_BLOCKS * m + 1
     rng = np.random.default_rng([int(seed), 42])
-    per = np.full(sections, config.n_citycentre // sections, np.int64)
-    per[sections - (config.n_citycentre - per.sum()):] += 1
+    per = np.asarray(plan.lengths, np.int64)
     history: dict[int, list[tuple]] = {d: [] for d in range(m)}
     looped: set = set()
     visits = np.zeros(m, np.int64)

@@ -1,5 +1,6 @@
-"""``SelfHelp/SamplingSet-v2``: a robot on a journey keeps a compact on-board FAB-MAP sampling set,
-scored online section by section."""
+"""``SelfHelp/SamplingSet-v2`` and ``-v3``: a robot on a journey keeps a compact on-board FAB-MAP
+sampling set, scored online as it drives. One class, :class:`JourneyEnv`; the versions are its
+registered keyword arguments (:data:`VERSION_KWARGS`)."""
 
 from __future__ import annotations
 
@@ -24,21 +25,42 @@ from selfhelp_env.fabmap.evaluate import has_true_match, precision_recall
 
 log = logging.getLogger(__name__)
 
-ENV_ID = "SelfHelp/SamplingSet-v2"
+ENV_ID_V2 = "SelfHelp/SamplingSet-v2"
+ENV_ID_V3 = "SelfHelp/SamplingSet-v3"
+#: the current version
+ENV_ID = ENV_ID_V3
+#: each registered version's keyword arguments (the class defaults are the current version's)
+VERSION_KWARGS: dict[str, dict[str, Any]] = {
+    ENV_ID_V2: {"journeys": "recurring", "interval": None, "removal_memory": 1},
+    ENV_ID_V3: {},
+}
+#: the registered ``max_episode_steps``: v2's journeys have at least 20 sections (section 0 is
+#: driven at reset, so at most 19 more); v3's at most this many decisions (``n_steps`` may be
+#: lower, never higher)
+MAX_EPISODE_STEPS: dict[str, int] = {ENV_ID_V2: 19, ENV_ID_V3: 250}
 ACTION_MODES = ("counts", "select")
+JOURNEYS = ("recurring", "markov")
 REWARDS = _metrics.FRACTION_KEYS
 DEFAULT_REWARD = "tolerant_average_precision"
+RENDER_MODES = ("rgb_array",)
 #: rewards are in AP points: 100 x the metric (a fraction)
 POINTS = 100.0
-#: the registered ``max_episode_steps``: journeys have at least 20 sections; section 0 is driven at
-#: reset, so an episode drives at most 19 more (``n_steps`` may be lower, never higher)
-MAX_EPISODE_STEPS = 19
 #: retrieval exponents an action may choose, as multiples of the base tau
 TAU_FACTORS = (0.25, 0.5, 1.0, 2.0, 4.0)
 #: the largest cost per image added, in AP points: one image may cost the whole range of the metric
 MAX_SAMPLE_COST = 100.0
-#: the budget's bounds, as shares of the repository
+#: the budget's bounds, as shares of the repository (SamplingSet-v2's rule)
 BUDGET_SHARE = (0.05, 0.10)
+#: SamplingSet-v3's budget holds this many district kinds' worth of repository images
+KINDS_PER_BUDGET = 1.5
+#: upper bounds of the constructor's sizes, checked at ``make`` (the action space and the
+#: observation hold vectors of these lengths)
+LIMITS: dict[str, int] = {"budget": 1_000_000, "n_candidates": 1_000, "n_drop_slots": 100_000,
+                          "max_samples": 10_000, "interval": 10_000, "removal_memory": 1_000_000,
+                          "tau_levels": 16}
+#: the largest retrieval exponent: tau times the largest factor (larger ones underflow every
+#: retrieval weight but the best's)
+MAX_TAU = 1_000.0
 
 
 def budget_rule(oracle_sizes: Sequence[int], n_repository: int) -> int:
@@ -58,25 +80,38 @@ def budget_rule(oracle_sizes: Sequence[int], n_repository: int) -> int:
     return int(min(max(math.floor(float(np.median(sizes)) + 0.5), lo), max(lo, hi)))
 
 
-#: Default on-board budget ``B`` per source and preset: :func:`budget_rule` measured on the training
-#: journeys by ``python -m selfhelp_env.agents.budget_v2`` (how each was measured: ``BUDGET_MEASUREMENT``).
-BUDGETS: dict[str, dict[str, int]] = {
-    "scenario": {"tiny": 10, "small": 191, "paper": 270, "city": 1905},
-    "synthetic": {"tiny": 24, "small": 197, "paper": 277, "city": 1035},
+def kinds_budget_rule(kind_sizes: Sequence[int]) -> int:
+    """SamplingSet-v3's on-board budget ``B`` (criterion fixed before it was measured).
+
+    ``kind_sizes`` holds the repository's images of each district kind a training journey may
+    visit (the familiar kinds). ``B`` is :data:`KINDS_PER_BUDGET` (1.5) times the median over the
+    kinds the repository holds (kinds with no image are left out: the ``tiny`` repository lacks
+    most), rounded to the nearest integer (halves up), at least 1: room for one district kind and
+    half of another, so the set must follow the district the robot is in."""
+    sizes = np.asarray(kind_sizes, dtype=np.float64)
+    if sizes.ndim != 1 or sizes.size == 0 or not np.all(np.isfinite(sizes)) or sizes.min() < 0 or sizes.max() <= 0:
+        raise ValueError(f"kind_sizes={kind_sizes!r} must be a non-empty sequence of image counts, not all 0")
+    return max(1, int(math.floor(KINDS_PER_BUDGET * float(np.median(sizes[sizes > 0])) + 0.5)))
+
+
+#: Default on-board budget ``B`` per journeys, source and preset: SamplingSet-v2's (``recurring``)
+#: by :func:`budget_rule` on the training journeys, SamplingSet-v3's (``markov``) by
+#: :func:`kinds_budget_rule` on the repository (``python -m selfhelp_env.agents.budget_v2``; the
+#: measurements and their commands are in ``results/env/budget_v2_*.json`` / ``budget_v3_*.json``).
+BUDGETS: dict[str, dict[str, dict[str, int]]] = {
+    "recurring": {"scenario": {"tiny": 10, "small": 191, "paper": 270, "city": 1905},
+                  "synthetic": {"tiny": 24, "small": 197, "paper": 277, "city": 1035}},
+    "markov": {"scenario": {"tiny": 11, "small": 72, "paper": 105, "city": 714},
+               "synthetic": {"tiny": 18, "small": 78, "paper": 108, "city": 165}},
 }
-BUDGET_MEASUREMENT = {
-    "scenario/tiny": "results/env/budget_v2_tiny_layouts.json: python -m selfhelp_env.agents.budget_v2 --preset tiny "
-                     "--seeds train --source layouts (median 10 journey-kind images of 120)",
-    "scenario/small": "results/env/budget_v2_small.json: python -m selfhelp_env.agents.budget_v2 --preset small "
-                      "--seeds train --cache-dir /work/cache-small-v3 (median 191 of 2,000; the layouts give the same, "
-                      "results/env/budget_v2_small_layouts.json)",
-    "scenario/paper": "results/env/budget_v2_paper_layouts.json: python -m selfhelp_env.agents.budget_v2 --preset paper "
-                      "--seeds train --source layouts (median 270 of 2,800)",
-    "scenario/city": "results/env/budget_v2_city_layouts.json: python -m selfhelp_env.agents.budget_v2 --preset city "
-                     "--seeds train --source layouts (median 1,904.5 journey-kind images of 20,000)",
-    "synthetic": "python -m selfhelp_env.agents.budget_v2 --source synthetic --preset P (tests check the table); "
-                 "city: the rule's lower clip (5 % of its 20,692 images), as a journey's 4 kinds hold at most "
-                 "4 x 140 = 560 images",
+#: SamplingSet-v3's default sample cost per image, in AP points (``markov`` journeys): refreshing a
+#: whole set of ``B`` costs what a set tracking the district being driven gains over a random set
+#: of ``B`` in one step, on the training journeys (``python -m selfhelp_env.agents.budget_v2
+#: --journeys markov``; ``results/env/sample_cost_v3_*.json``). SamplingSet-v2's is ``1 / B``.
+#: ``None``: not measured yet (the env then asks for ``sample_cost``).
+SAMPLE_COSTS: dict[str, dict[str, float | None]] = {
+    "scenario": {"tiny": None, "small": 0.017996, "paper": None, "city": None},
+    "synthetic": {"tiny": 0.050727, "small": 0.006312, "paper": 0.001506, "city": None},
 }
 
 
@@ -93,14 +128,15 @@ class _Journey:
 
     entry: Any
     evolution: SamplingSetEvolution
-    sections: list[np.ndarray]
+    units: list[np.ndarray]  # the route images of each step (a section, or ``interval`` images)
     pairs: np.ndarray  # the reward metric's ground truth
     has_true: np.ndarray  # (N,) queries with a true earlier match outside the exclusion window
-    lp_lo: float  # lowest log-perplexity of section 0's images under the repository images
+    lp_lo: float  # lowest log-perplexity of unit 0's images under the repository images
     lp_mid: float  # its median
+    unit_kinds: np.ndarray  # (n_units,) the district kind most of each unit's images are of (privileged)
 
 
-class SamplingSetV2Env(gym.Env):
+class JourneyEnv(gym.Env):
     r"""
     ## Description
     The robot of *Self Help* keeps a FAB-MAP *sampling set*, the images whose location models form
@@ -251,7 +287,7 @@ class SamplingSetV2Env(gym.Env):
     * v0: one scenario per env, no default budget, whole-route metrics observed.
     """
 
-    metadata = {"render_modes": []}
+    metadata = {"render_modes": list(RENDER_MODES), "render_fps": 4}
 
     def __init__(
         self,
@@ -260,13 +296,15 @@ class SamplingSetV2Env(gym.Env):
         source: str = "scenario",
         build: bool = False,
         cache_dir: str | os.PathLike | None = None,
+        journeys: str = "markov",
+        interval: int | None = 10,
         n_steps: int | None = None,
         budget: int | None = None,
         warm_start: int | None = None,
         sample_cost: float | None = None,
         reward: str = DEFAULT_REWARD,
         removal: str = "least_needed",
-        removal_memory: int = 1,
+        removal_memory: int | None = None,
         temperature: float | None = None,
         length_scaled: bool = False,
         tau_factors: Sequence[float] = TAU_FACTORS,
@@ -291,6 +329,7 @@ class SamplingSetV2Env(gym.Env):
         nvec = [N + 1, S + 1, K + 1, L] if self.action_mode == "counts" else [2] * N + [2] * K + [S + 1, L]
         self.action_space = spaces.MultiDiscrete(np.array(nvec, dtype=np.int64))
         self._started = False
+        self._frame_images: Any = None
 
     @classmethod
     def check_arguments(cls, **kwargs: Any) -> dict[str, Any]:
@@ -300,18 +339,18 @@ class SamplingSetV2Env(gym.Env):
         allowed = set(inspect.signature(cls.__init__).parameters) - {"self"}
         unknown = sorted(set(kwargs) - allowed)
         if unknown:
-            raise ValueError(f"unknown SamplingSet-v2 argument(s) {unknown}; allowed: {', '.join(sorted(allowed))}")
+            raise ValueError(f"unknown SamplingSet argument(s) {unknown}; allowed: {', '.join(sorted(allowed))}")
         defaults = {k: p.default for k, p in inspect.signature(cls.__init__).parameters.items()
                     if p.default is not inspect.Parameter.empty}
         obj = cls.__new__(cls)
         obj._configure(**{**defaults, **kwargs})
-        names = ("preset", "source", "scenario_seeds", "budget", "warm_start", "sample_cost", "temperature",
-                 "k_novel", "n_samples", "n_candidates", "n_drop_slots", "max_samples")
+        names = ("preset", "source", "scenario_seeds", "journeys", "interval", "budget", "warm_start", "sample_cost",
+                 "temperature", "k_novel", "n_samples", "n_candidates", "n_drop_slots", "max_samples")
         return {k: getattr(obj, k) for k in names}
 
-    def _configure(self, preset, scenario_seeds, source, build, cache_dir, n_steps, budget, warm_start, sample_cost,
-                   reward, removal, removal_memory, temperature, length_scaled, tau_factors, action_mode,
-                   n_candidates, n_drop_slots, max_samples, render_mode) -> None:
+    def _configure(self, preset, scenario_seeds, source, build, cache_dir, journeys, interval, n_steps, budget,
+                   warm_start, sample_cost, reward, removal, removal_memory, temperature, length_scaled, tau_factors,
+                   action_mode, n_candidates, n_drop_slots, max_samples, render_mode) -> None:
         """Validate and store the arguments (no journey is loaded)."""
         from selfhelp_env.scenario import resolve_seeds
 
@@ -320,23 +359,38 @@ class SamplingSetV2Env(gym.Env):
         self.scenario_seeds = resolve_seeds(scenario_seeds, "scenario_seeds")
         self.build = _flag("build", build)
         self.cache_dir = None if cache_dir is None else os.fspath(cache_dir)
-        self._n_steps_arg = None if n_steps is None else _config.check_int("n_steps", n_steps, 1, MAX_EPISODE_STEPS)
+        self.journeys = _config.check_choice("journeys", journeys, JOURNEYS)
+        self.interval = None if interval is None else _config.check_int("interval", interval, 1, LIMITS["interval"])
+        self._max_steps = MAX_EPISODE_STEPS[ENV_ID_V2 if self.interval is None else ENV_ID_V3]
+        self._n_steps_arg = None if n_steps is None else _config.check_int("n_steps", n_steps, 1, self._max_steps)
         self.reward_name = _config.check_choice("reward", reward, REWARDS)
         self.action_mode = _config.check_choice("action_mode", action_mode, ACTION_MODES)
         if render_mode is not None:
-            raise ValueError(f"render_mode={render_mode!r} is not supported; SamplingSet-v2 has no renderer (None)")
-        self.render_mode = None
-        self.budget = BUDGETS[self.source][self.preset] if budget is None else _config.check_int("budget", budget, 1)
+            _config.check_choice("render_mode", render_mode, RENDER_MODES)
+        self.render_mode = render_mode
+        self.budget = BUDGETS[self.journeys][self.source][self.preset] if budget is None else \
+            _config.check_int("budget", budget, 1, LIMITS["budget"])
         self.warm_start = max(1, self.budget // 2) if warm_start is None else \
             _config.check_int("warm_start", warm_start, 1, self.budget)
-        self.sample_cost = 1.0 / self.budget if sample_cost is None else \
+        default_cost = 1.0 / self.budget if self.journeys == "recurring" else SAMPLE_COSTS[self.source][self.preset]
+        if sample_cost is None and default_cost is None:
+            raise ValueError(f"sample_cost=None: no default is measured for {self.source} {self.preset} markov "
+                             "journeys; pass sample_cost (AP points per image, 0..100) or measure it with "
+                             f"`python -m selfhelp_env.agents.budget_v3 --what cost --preset {self.preset} "
+                             f"--source {self.source}`")
+        self.sample_cost = float(default_cost) if sample_cost is None else \
             _config.check_float("sample_cost", sample_cost, 0.0, MAX_SAMPLE_COST)
         self.length_scaled = _flag("length_scaled", length_scaled)
         base = EvolutionConfig.from_preset(self.preset).temperature
         self.temperature = (1.0 if self.length_scaled else base) if temperature is None else \
-            _config.check_float("temperature", temperature, 0.0, lo_open=True)
+            _config.check_float("temperature", temperature, 0.0, MAX_TAU, lo_open=True)
+        if isinstance(tau_factors, (str, bytes)) or not hasattr(tau_factors, "__len__"):
+            raise ValueError(f"tau_factors={tau_factors!r} must be a sequence of positive numbers holding 1")
+        if not 1 <= len(tau_factors) <= LIMITS["tau_levels"]:
+            raise ValueError(f"tau_factors has {len(tau_factors)} levels; allowed: 1..{LIMITS['tau_levels']}")
         try:
-            factors = tuple(_config.check_float("tau_factors entry", f, 0.0, lo_open=True) for f in tau_factors)
+            factors = tuple(_config.check_float("tau_factors entry", f, 0.0, MAX_TAU / self.temperature, lo_open=True)
+                            for f in tau_factors)
         except TypeError:
             raise ValueError(f"tau_factors={tau_factors!r} must be a sequence of positive numbers holding 1") from None
         if 1.0 not in factors or list(factors) != sorted(set(factors)):
@@ -344,15 +398,26 @@ class SamplingSetV2Env(gym.Env):
                              f"default {TAU_FACTORS}")
         self.tau_factors = factors
         self.base_tau_level = factors.index(1.0)
-        overrides = {"temperature": self.temperature, "length_scaled": self.length_scaled, "budget": self.budget,
-                     "removal": removal, "removal_memory": removal_memory}
+        self._removal_memory_arg = None if removal_memory is None else \
+            _config.check_int("removal_memory", removal_memory, 1, LIMITS["removal_memory"])
+        self._overrides = {"temperature": self.temperature, "length_scaled": self.length_scaled,
+                           "budget": self.budget, "removal": removal, "removal_memory": self._removal_memory_arg or 1}
+        default_candidates = None if self.interval is None else min(self.interval, LIMITS["n_candidates"])
+        if n_candidates is not None:
+            _config.check_int("n_candidates", n_candidates, 1, LIMITS["n_candidates"])
+        if max_samples is not None:
+            _config.check_int("max_samples", max_samples, 0, LIMITS["max_samples"])
         (self.evolution_config, self.k_novel, self.n_samples, self.n_candidates, _,
-         self.max_samples) = cycle_sizes(self.preset, overrides, n_candidates, None, max_samples)
-        self.n_drop_slots = max(1, self.k_novel) if n_drop_slots is None else \
-            _config.check_int("n_drop_slots", n_drop_slots, 1)
+         self.max_samples) = cycle_sizes(self.preset, self._overrides,
+                                         default_candidates if n_candidates is None else n_candidates, None,
+                                         max_samples)
+        default_slots = max(1, self.k_novel) if self.interval is None else self.budget
+        self.n_drop_slots = min(default_slots, LIMITS["n_drop_slots"]) if n_drop_slots is None else \
+            _config.check_int("n_drop_slots", n_drop_slots, 1, LIMITS["n_drop_slots"])
 
     def _attach(self) -> None:
-        entries = load_journeys(self.source, self.preset, self.scenario_seeds, self.cache_dir, build=self.build)
+        entries = load_journeys(self.source, self.preset, self.scenario_seeds, self.cache_dir, build=self.build,
+                                journeys=self.journeys)
         shapes = {(e.arrays.n_repository, e.route_theta.shape[1]) for e in entries.values()}
         if len(shapes) != 1:
             raise ValueError(f"the journeys of scenario_seeds={self.scenario_seeds} differ in repository size or "
@@ -361,27 +426,37 @@ class SamplingSetV2Env(gym.Env):
         if self.warm_start > self.n_repository or self.budget > self.n_repository:
             raise ValueError(f"budget={self.budget} / warm_start={self.warm_start} exceed the repository's "
                              f"{self.n_repository} images")
-        shortest = min(e.arrays.n_sections for e in entries.values())
+        units = {s: _route_units(e.arrays, self.interval) for s, e in entries.items()}
+        shortest = min(u.max() + 1 for u in units.values())
+        what = "sections" if self.interval is None else f"decision intervals of {self.interval} images"
         if shortest < 2:
-            raise ValueError(f"a journey of scenario_seeds={self.scenario_seeds} has {shortest} section; "
-                             "SamplingSet-v2 needs at least 2")
-        most = min(MAX_EPISODE_STEPS, shortest - 1)
+            raise ValueError(f"a journey of scenario_seeds={self.scenario_seeds} has {shortest} {what}; "
+                             "the env needs at least 2")
+        most = min(self._max_steps, int(shortest) - 1)
         if self._n_steps_arg is not None and self._n_steps_arg > most:
             raise ValueError(f"n_steps={self._n_steps_arg} exceeds what the shortest journey allows "
-                             f"({shortest} sections); allowed: 1..{most}")
+                             f"({shortest} {what}); allowed: 1..{most}")
+        if self._n_steps_arg is None and int(shortest) - 1 > self._max_steps:
+            raise ValueError(f"interval={self.interval} gives {int(shortest) - 1} steps, more than the registered "
+                             f"{self._max_steps}; choose a longer interval or n_steps <= {self._max_steps}")
         self.n_steps = most if self._n_steps_arg is None else self._n_steps_arg
         tolerant = self.reward_name.startswith("tolerant_")
         self._stat = self.reward_name.removeprefix("tolerant_")
         self._pool: dict[int, _Journey] = {}
         for s, e in entries.items():
-            a = e.arrays
-            config = dataclasses.replace(self.evolution_config, n_cycles=a.n_sections)
+            u = units[s]
+            a = e.arrays if self.interval is None else dataclasses.replace(e.arrays, route_sections=u)
+            n_units = int(u.max()) + 1
+            memory = n_units if self._removal_memory_arg is None else self._removal_memory_arg
+            config = dataclasses.replace(self.evolution_config, n_cycles=n_units, removal_memory=memory)
             pairs = a.tolerant_pairs if tolerant else a.gt_pairs
-            sections = [np.flatnonzero(a.route_sections == i) for i in range(a.n_sections)]
-            lp = a.route_repo_log_perplexity[sections[0]]  # known at reset: no look at the route ahead
-            self._pool[s] = _Journey(e, SamplingSetEvolution(a, config), sections, pairs,
+            idx = [np.flatnonzero(u == i) for i in range(n_units)]
+            lp = a.route_repo_log_perplexity[idx[0]]  # known at reset: no look at the route ahead
+            kinds = e.route_kinds if e.route_kinds is not None else e.route_styles
+            unit_kinds = np.array([_majority(kinds[i]) for i in idx])
+            self._pool[s] = _Journey(e, SamplingSetEvolution(a, config), idx, pairs,
                                      has_true_match(a.n_route, pairs, a.exclude_window),
-                                     float(lp.min()), float(np.median(lp)))
+                                     float(lp.min()), float(np.median(lp)), unit_kinds)
 
     def __getstate__(self) -> dict[str, Any]:
         state = {k: v for k, v in self.__dict__.items() if k not in ("_pool", "_j", "_evo")}
@@ -433,6 +508,7 @@ class SamplingSetV2Env(gym.Env):
         self._score = np.zeros(n)
         self._driven = np.zeros(n, dtype=bool)
         self._last = _StepRecord.empty()
+        self._rewards: list[float] = []
         self._drive(0)
         self._refresh()
         return self._obs(), self._info(0.0, 0.0)
@@ -455,12 +531,44 @@ class SamplingSetV2Env(gym.Env):
         cost = self.sample_cost * added.size
         gain = POINTS * self._section_value
         self._last = _StepRecord(queries, added, drops, removed, n_samples, tau, ignored)
+        self._rewards = self._rewards + [float(gain - cost)]
         self._refresh()
         return self._obs(), float(gain - cost), self._t >= self.n_steps, False, self._info(gain, cost)
 
     def render(self):
-        gym.logger.warn("SamplingSet-v2 has no renderer; render() returns None")
-        return None
+        """``render_mode="rgb_array"``: the frame of the current state (:func:`_render.draw_journey_frame`):
+        the images just driven (thumbnails when the journey's images are in the cache, else their
+        novelty as bars), the set's make-up by district kind and the step rewards so far."""
+        if self.render_mode is None:
+            gym.logger.warn("render_mode is None; make the env with render_mode='rgb_array' to render frames")
+            return None
+        if not self._started:
+            raise RuntimeError("render() needs a state: call reset() first")
+        from selfhelp_env.envs import _render
+
+        j, evo = self._j, self._evo
+        unit = j.units[self._t]
+        kinds = j.entry.repo_kinds if j.entry.repo_kinds is not None else j.entry.repo_styles
+        names, counts = np.unique(np.asarray(kinds)[evo.sampling_set], return_counts=True)
+        record = _render.JourneyFrame(
+            title=(f"journey {self._seed}  step {self._t}/{self.n_steps}  |SS|={evo.sampling_set.size}/{self.budget}  "
+                   f"driving {j.unit_kinds[self._t]}"),
+            images=self._unit_images(unit), novelty=self._novelty(evo.log_perplexity_to_sampling_set(unit)),
+            set_kinds=tuple(str(n) for n in names), set_counts=tuple(int(c) for c in counts),
+            current_kind=str(j.unit_kinds[self._t]), rewards=tuple(self._rewards))
+        return _render.draw_journey_frame(record)
+
+    def _unit_images(self, unit: np.ndarray) -> Any:
+        """The route images of ``unit`` from the cache (``None`` for synthetic journeys or when
+        they are not cached)."""
+        if self.source != "scenario":
+            return None
+        if self._frame_images is None or self._frame_images[0] != self._seed:
+            from selfhelp_env.envs._journeys import route_images
+
+            self._frame_images = (self._seed, route_images(self.preset, self._seed, self.cache_dir, self.journeys))
+        images = self._frame_images[1]
+        return None if images is None else images[unit]
 
     # -- helpers for agents ----------------------------------------------------------------
 
@@ -525,6 +633,31 @@ class SamplingSetV2Env(gym.Env):
             self.__dict__.update(saved)
             self.np_random.bit_generator.state = rng_state
 
+    def unit_metric(self, unit: int, sampling_set: Any) -> float:
+        """PRIVILEGED (references and measurements only): the reward metric (a fraction) that
+        step ``unit``'s images would score if driven with ``sampling_set`` (repository indices)
+        against the map of every earlier image; the env is left as it was. A query's score depends
+        on the set it is matched with, not on how earlier images were scored."""
+        if not self._started:
+            raise RuntimeError("unit_metric() needs a journey: call reset() first")
+        j = self._j
+        t = _config.check_int("unit", unit, 0, len(j.units) - 1)
+        evo = j.evolution.clone()
+        evo.set_state(np.unique(index_list("sampling_set", sampling_set, self.n_repository)), min(t, evo.n_sections - 1))
+        best, odds = evo.scores()
+        mask = np.zeros(j.entry.arrays.n_route, dtype=bool)
+        mask[j.units[t]] = True
+        curve = precision_recall(odds, np.where(mask, best, -1), j.pairs, j.has_true & mask)
+        return float(getattr(curve, self._stat))
+
+    @property
+    def unit_kinds(self) -> np.ndarray:
+        """PRIVILEGED: the district kind most of each step's images are of (index 0: the images
+        driven at reset), for the current journey."""
+        if not self._started:
+            raise RuntimeError("unit_kinds needs a journey: call reset() first")
+        return self._j.unit_kinds.copy()
+
     @property
     def steps_left(self) -> int:
         """Steps until the episode ends."""
@@ -559,7 +692,7 @@ class SamplingSetV2Env(gym.Env):
 
     def _drive(self, t: int) -> None:
         """Drive section ``t`` with the current set: score its queries against the map so far."""
-        sec = self._j.sections[t]
+        sec = self._j.units[t]
         self._best_match, odds = self._evo.scores()
         self._score[sec] = odds[sec]
         self._driven[sec] = True
@@ -576,10 +709,13 @@ class SamplingSetV2Env(gym.Env):
         self._cand, _ = evo.candidates(self.n_candidates)
         self._cand_lp = evo.log_perplexity_to_sampling_set(self._cand)
         ss = evo.sampling_set
-        order = evo.removal_order()
+        need = evo.need()
+        order = evo.removal_order(need=need)
+        journey = np.flatnonzero(self._driven)
+        journey_need = need if np.array_equal(evo.recent_route(), journey) else evo.need(route=journey)
         self._slots = ss[order][: self.n_drop_slots]
-        self._need = evo.need()[order][: self.n_drop_slots]
-        self._journey_need = evo.need(route=np.flatnonzero(self._driven))[order][: self.n_drop_slots]
+        self._need = need[order][: self.n_drop_slots]
+        self._journey_need = journey_need[order][: self.n_drop_slots]
 
     def _decode(self, action: Any) -> tuple[np.ndarray, np.ndarray, int, int, int]:
         a = check_action(action, self.action_space, self.action_mode)
@@ -622,7 +758,7 @@ class SamplingSetV2Env(gym.Env):
         return {
             "candidate_novelty": nov, "candidate_mask": cmask,
             "drop_need": need, "drop_journey_need": jneed, "drop_mask": dmask,
-            "section_topics": topics(e.route_theta[j.sections[self._t]]),
+            "section_topics": topics(e.route_theta[j.units[self._t]]),
             "journey_topics": topics(e.route_theta[self._driven]),
             "sampling_set_topics": topics(e.repo_theta[evo.sampling_set]),
             "sampling_set_size": scalar(evo.sampling_set.size / self.budget),
@@ -643,6 +779,7 @@ class SamplingSetV2Env(gym.Env):
             "sampling_set_size": int(self._evo.sampling_set.size),
             "budget": int(self.budget),
             "scenario_seed": int(self._seed),
+            "district_kind": str(self._j.unit_kinds[self._t]),
             "queries": ints(last.queries),
             "n_queries": int(last.queries.size),
             "n_samples": int(last.n_samples),
@@ -673,3 +810,16 @@ class _StepRecord:
     def empty(cls) -> "_StepRecord":
         z = np.zeros(0, dtype=np.int64)
         return cls(z, z, z, z, 0, 0.0, 0)
+
+
+def _route_units(arrays: Any, interval: int | None) -> np.ndarray:
+    """The step of each route image: its section (``interval=None``), or its position along the
+    journey divided by ``interval`` (decision points that ignore section boundaries)."""
+    if interval is None:
+        return np.asarray(arrays.route_sections, dtype=np.int64)
+    return np.arange(arrays.n_route, dtype=np.int64) // int(interval)
+
+
+def _majority(values: np.ndarray) -> str:
+    names, counts = np.unique(np.asarray(values).astype(str), return_counts=True)
+    return str(names[int(np.argmax(counts))])
