@@ -28,6 +28,7 @@ import numpy as np
 from selfhelp_env import _config
 from selfhelp_env._io import write_json_atomic
 from selfhelp_env.agents._cli import script_main
+from selfhelp_env.agents.references import tracking_set
 from selfhelp_env.scenario import training_seeds
 
 ENV_ID = "SelfHelp/SamplingSet-v3"
@@ -63,16 +64,6 @@ def measure_budget(preset: str, source: str = "layouts") -> dict[str, Any]:
     return {"preset": preset, "source": source, "kind_sizes": sizes, "median": float(np.median(held)) if held else 0.0,
             "kinds_per_budget": KINDS_PER_BUDGET, "budget": kinds_budget_rule(list(sizes.values())),
             "criterion": " ".join(inspect.cleandoc(kinds_budget_rule.__doc__).split("\n\n")[1].split())}
-
-
-def tracking_set(repo_kinds: np.ndarray, kind: str, budget: int, rng: np.random.Generator) -> np.ndarray:
-    """``budget`` repository images of ``kind`` drawn uniformly (all of them, topped up uniformly
-    from the others, when it has fewer)."""
-    own = np.flatnonzero(repo_kinds == kind)
-    if own.size >= budget:
-        return np.sort(rng.choice(own, size=budget, replace=False))
-    rest = np.setdiff1d(np.arange(repo_kinds.size), own)
-    return np.sort(np.concatenate([own, rng.choice(rest, size=budget - own.size, replace=False)]))
 
 
 def measure_cost(preset: str, seeds: Any = "train", source: str = "scenario", cache_dir: Any = None,

@@ -55,9 +55,18 @@ from selfhelp_env.scenario import SPLITS, resolve_seeds
 log = logging.getLogger(__name__)
 
 ENV_ID = ENV_ID_V2
+ENV_ID_V3 = "SelfHelp/SamplingSet-v3"
 #: the references in compare.json, in table order (``reference``: the best privileged per episode)
 REFERENCE_NAMES = ("paper", "random", "best_constant", "best_schedule", "heuristic", "reference")
 PRIVILEGED = references.PRIVILEGED
+#: per env version: its references in table order, its privileged ones, its observation-only
+#: closed-loop rule and the agents a learnt one is tested against
+VERSIONS: dict[str, dict[str, Any]] = {
+    ENV_ID_V2: {"names": REFERENCE_NAMES, "privileged": PRIVILEGED, "closed_loop": "heuristic",
+                "versus": ("best_schedule", "paper"), "reference_version": "v2"},
+    ENV_ID_V3: {"names": references.REFERENCES_V3, "privileged": references.PRIVILEGED_V3, "closed_loop": "rebuild",
+                "versus": ("best_schedule", "rebuild"), "reference_version": "v3"},
+}
 DEFAULT_SPLITS = ("heldout", "unseen")
 #: the design the criteria are measured on: journeys per split and episodes per journey, at least
 MIN_JOURNEYS, MIN_EPISODES = 10, 5
@@ -76,6 +85,8 @@ CRITERIA = {
                                      "(mean of the paired per-episode differences) and its 95 % interval excludes 0 "
                                      "(ci_low > 0)",
     "heuristic_beats_best_schedule": "the 95 % interval of P(heuristic > best schedule) lies above 0.5",
+    "closed_loop_beats_best_constant": "the 95 % interval of P(rebuild > best constant) lies above 0.5",
+    "closed_loop_beats_best_schedule": "the 95 % interval of P(rebuild > best schedule) lies above 0.5",
     "sample_size": f"at least {MIN_JOURNEYS} journeys with at least {MIN_EPISODES} episodes each",
 }
 #: the test of "X beats Y", reported for each learnt agent against the best schedule and the paper policy
@@ -102,31 +113,43 @@ class Run:
 
 
 def reference_runs(constant: Sequence[int] | None, schedule: Sequence[Sequence[int]] | None, n_random: int,
-                   action_mode: str = "counts") -> list[Run]:
-    """The runs of every reference (the privileged ones hold the tuned constant and schedule as plans)."""
+                   action_mode: str = "counts", env_id: str = ENV_ID, threshold: float | None = None) -> list[Run]:
+    """The runs of every reference (the privileged ones hold the tuned constant and schedule as plans;
+    v3's ``rebuild`` its tuned ``threshold``). Runs of another env than v2 name it in ``params``."""
     n_random = _config.check_int("random_runs", n_random, 1)
+    v = VERSIONS[_config.check_choice("env_id", env_id, tuple(VERSIONS))]
     tuned = {"constant": None if constant is None else [int(x) for x in constant],
              "schedule": None if schedule is None else [[int(x) for x in a] for a in schedule]}
-    runs = [Run("paper", "paper", "reference", action_mode, {"name": "paper"})]
-    runs += [Run("random", f"random/s{i}", "reference", action_mode, {"name": "random", "seed": i}) for i in range(n_random)]
+    env = {} if env_id == ENV_ID_V2 else {"env_id": env_id}
+    runs = [Run("paper", "paper", "reference", action_mode, {"name": "paper", **env})]
+    runs += [Run("random", f"random/s{i}", "reference", action_mode, {"name": "random", "seed": i, **env})
+             for i in range(n_random)]
     if constant is not None:
-        runs.append(Run("best_constant", "best_constant", "reference", action_mode, {"name": "best_constant", **tuned}))
+        runs.append(Run("best_constant", "best_constant", "reference", action_mode,
+                        {"name": "best_constant", **tuned, **env}))
     if schedule is not None:
-        runs.append(Run("best_schedule", "best_schedule", "reference", action_mode, {"name": "best_schedule", **tuned}))
-    runs.append(Run("heuristic", "heuristic", "reference", action_mode, {"name": "heuristic"}))
-    runs += [Run(n, n, "reference", action_mode, {"name": n, **tuned}) for n in PRIVILEGED]
+        runs.append(Run("best_schedule", "best_schedule", "reference", action_mode,
+                        {"name": "best_schedule", **tuned, **env}))
+    rule = v["closed_loop"]
+    if rule == "heuristic":
+        runs.append(Run("heuristic", "heuristic", "reference", action_mode, {"name": "heuristic"}))
+    elif threshold is not None:
+        runs.append(Run(rule, rule, "reference", action_mode, {"name": rule, "threshold": float(threshold), **env}))
+    runs += [Run(n, n, "reference", action_mode, {"name": n, **tuned, **env}) for n in v["privileged"]]
     return runs
 
 
-def model_runs(models_dir: str | Path, env_kwargs: Mapping[str, Any], journeys: Sequence[int]) -> list[Run]:
+def model_runs(models_dir: str | Path, env_kwargs: Mapping[str, Any], journeys: Sequence[int],
+               env_id: str = ENV_ID) -> list[Run]:
     """One run per model in ``models_dir`` (checked by :func:`~selfhelp_env.agents.evaluation.trained_models`:
-    trained on v2, on training journeys only, none of ``journeys``, in the compared setting)."""
+    trained on ``env_id``, on training journeys only, none of ``journeys``, in the compared setting)."""
     out = []
-    for p, m in trained_models(Path(models_dir), env_kwargs, list(journeys), env_id=ENV_ID):
+    env = {} if env_id == ENV_ID_V2 else {"env_id": env_id}
+    for p, m in trained_models(Path(models_dir), env_kwargs, list(journeys), env_id=env_id):
         st = p.stat()
         out.append(Run(m["algo"], p.stem, "model", MODES[m["algo"]],
                        {"path": str(p.resolve()), "algo": m["algo"], "seed": int(m["seed"]), "size": st.st_size,
-                        "mtime_ns": st.st_mtime_ns, "timesteps": int(m["timesteps"])}))
+                        "mtime_ns": st.st_mtime_ns, "timesteps": int(m["timesteps"]), **env}))
     return out
 
 
@@ -145,7 +168,9 @@ def make_policy(run: Run, env: gym.Env, journey: int) -> Any:
         return MaskedModel(model) if p["algo"] == "maskable_ppo" else model
     if p["name"] == "random":
         return references.RandomPolicy(env, seed=[int(p["seed"]), int(journey)])
-    return references.reference_factories(p.get("constant"), p.get("schedule"))[p["name"]](env)
+    version = VERSIONS[p.get("env_id", ENV_ID_V2)]["reference_version"]
+    return references.reference_factories(p.get("constant"), p.get("schedule"), threshold=p.get("threshold"),
+                                          version=version)[p["name"]](env)
 
 
 def play(run: dict[str, Any], env_kwargs: Mapping[str, Any], journey: int, reset_seeds: Sequence[int]
@@ -153,7 +178,8 @@ def play(run: dict[str, Any], env_kwargs: Mapping[str, Any], journey: int, reset
     """Every episode (reset seeds ``reset_seeds``) of ``run`` on ``journey``, as record dicts
     (:class:`~selfhelp_env.agents.rollout.JourneyRecord` fields, with the novelty the agent saw)."""
     r = Run(**run)
-    env = gym.make(ENV_ID, **{**env_kwargs, "scenario_seeds": [int(journey)], "action_mode": r.action_mode})
+    env = gym.make(r.params.get("env_id", ENV_ID_V2),
+                   **{**env_kwargs, "scenario_seeds": [int(journey)], "action_mode": r.action_mode})
     try:
         policy = Observed(make_policy(r, env, int(journey)))
         out = []
@@ -239,7 +265,7 @@ def evaluate(runs: Sequence[Run], env_kwargs: Mapping[str, Any], journeys: Seque
 
 
 def _returns(records: Mapping[str, Mapping[int, Sequence[JourneyRecord]]], runs: Sequence[Run],
-             journeys: Sequence[int], n_episodes: int) -> dict[str, np.ndarray]:
+             journeys: Sequence[int], n_episodes: int, privileged: Sequence[str] = PRIVILEGED) -> dict[str, np.ndarray]:
     """``{agent: (runs, journeys, episodes)}`` returns in AP points; ``reference``: the per-episode
     best of the privileged runs."""
     by_agent: dict[str, list[np.ndarray]] = {}
@@ -249,7 +275,7 @@ def _returns(records: Mapping[str, Mapping[int, Sequence[JourneyRecord]]], runs:
             raise ValueError(f"run {r.label} has {m.shape} episodes; expected {(len(journeys), n_episodes)}")
         by_agent.setdefault(r.agent, []).append(m)
     out = {a: np.stack(v) for a, v in by_agent.items()}
-    held = [out[n][0] for n in PRIVILEGED if n in out]
+    held = [out[n][0] for n in privileged if n in out]
     if held:
         out["reference"] = np.max(np.stack(held), axis=0)[None]
     return out
@@ -262,23 +288,25 @@ def verdict_beats(p: float, lo: float, hi: float) -> str:
 
 def split_statistics(records: Mapping[str, Mapping[int, Sequence[JourneyRecord]]], runs: Sequence[Run],
                      journeys: Sequence[int], reset_seeds: Sequence[int], n_steps: int, reps: int = 2000,
-                     seed: int = 0) -> dict[str, Any]:
+                     seed: int = 0, env_id: str = ENV_ID) -> dict[str, Any]:
     """Every statistic of one split (see the module docstring): ``agents``, ``privileged``,
     ``reference_minus_best_schedule_points``, ``criteria``, ``normalisation``, ``raw_returns``
     (``{agent: (runs, journeys, episodes)}`` AP points) and ``scores`` (``{agent: (runs, kept
     journeys)}`` normalised)."""
     journeys = [int(j) for j in journeys]
     n_steps = _config.check_int("n_steps", n_steps, 1)
-    ret = _returns(records, runs, journeys, len(reset_seeds))
+    v = VERSIONS[env_id]
+    PRIV = v["privileged"]
+    ret = _returns(records, runs, journeys, len(reset_seeds), PRIV)
     for need in ("random", "reference"):
         if need not in ret:
             raise ValueError(f"the runs hold no {need!r} agent; it defines the normalisation (0 = random, 1 = reference)")
     means = {a: v.mean(axis=2) for a, v in ret.items()}
     scores, norm = normalise(means, "random", "reference")
     learnt = sorted({r.agent for r in runs if r.kind == "model"})
-    names = [n for n in REFERENCE_NAMES if n in scores] + learnt
+    names = [n for n in v["names"] if n in scores] + learnt
     summary = rliable_summary({n: scores[n] for n in names}, reps=reps, seed=seed, versus=names)
-    raw = mean_interval({n: means[n] / n_steps for n in names + [p for p in PRIVILEGED if p in means]}, reps, seed + 2)
+    raw = mean_interval({n: means[n] / n_steps for n in names + [p for p in PRIV if p in means]}, reps, seed + 2)
     by_agent: dict[str, list[JourneyRecord]] = {}
     for r in runs:
         by_agent.setdefault(r.agent, []).extend(rec for j in journeys for rec in records[r.label][j])
@@ -290,7 +318,7 @@ def split_statistics(records: Mapping[str, Mapping[int, Sequence[JourneyRecord]]
         if n != "reference":
             d["journey_metric_points"] = float(100.0 * np.mean([rec.journey_metric for rec in by_agent[n]]))
             d["behaviour"] = behaviour(by_agent[n])
-    priv = [p for p in PRIVILEGED if p in scores]
+    priv = [p for p in PRIV if p in scores]
     privileged: dict[str, Any] = {}
     if priv:
         psum = rliable_summary({p: scores[p] for p in priv}, reps=reps, seed=seed, versus=[])
@@ -311,11 +339,11 @@ def split_statistics(records: Mapping[str, Mapping[int, Sequence[JourneyRecord]]
         "raw_returns": {a: v.tolist() for a, v in ret.items()},
         "scores": {n: scores[n].tolist() for n in names},
     }
-    out["criteria"] = split_criteria(out, learnt)
+    out["criteria"] = split_criteria(out, learnt, env_id)
     return out
 
 
-def split_criteria(stats: Mapping[str, Any], learnt: Sequence[str]) -> dict[str, Any]:
+def split_criteria(stats: Mapping[str, Any], learnt: Sequence[str], env_id: str = ENV_ID) -> dict[str, Any]:
     """The criteria of one split's statistics: :data:`CRITERIA` (``holds``) and, for each learnt
     agent, ``<agent>_vs_best_schedule`` and ``<agent>_vs_paper`` (``verdict`` by :data:`BEATS_RULE`)."""
     ag = stats["agents"]
@@ -343,8 +371,13 @@ def split_criteria(stats: Mapping[str, Any], learnt: Sequence[str]) -> dict[str,
     if h is not None:
         out["heuristic_beats_best_schedule"] = {**h, "rule": CRITERIA["heuristic_beats_best_schedule"],
                                                 "holds": h["verdict"] == "beats"}
+    for y in ("best_constant", "best_schedule"):
+        c = beats("rebuild", y)
+        if c is not None:
+            out[f"closed_loop_beats_{y}"] = {**c, "rule": CRITERIA[f"closed_loop_beats_{y}"],
+                                             "holds": c["verdict"] == "beats"}
     for a in learnt:
-        for y in ("best_schedule", "paper"):
+        for y in VERSIONS[env_id]["versus"]:
             v = beats(a, y)
             if v is not None:
                 out[f"{a}_vs_{y}"] = v
@@ -391,7 +424,10 @@ def check_tuned(tuned: references.Tuned, kind: str, resolved: Mapping[str, Any],
         raise ValueError(f"the best {kind} was tuned off the training split: {exc}") from None
     if set(tuned.train_seeds) & set(journeys):
         raise ValueError(f"the best {kind} was tuned on compared journeys {sorted(set(tuned.train_seeds) & set(journeys))}")
-    for k in ("budget", "sample_cost", "n_steps", "action_mode"):
+    # v3's schedules stretch to a journey's length (``SchedulePolicy``): its steps need not agree
+    keys = ("budget", "sample_cost", "n_steps", "action_mode") if resolved.get("interval") is None else \
+        ("budget", "sample_cost", "action_mode")
+    for k in keys:
         if k in tuned.env_kwargs and tuned.env_kwargs[k] != resolved[k]:
             raise ValueError(f"the best {kind} was tuned at {k}={tuned.env_kwargs[k]!r}; the compared env has "
                              f"{k}={resolved[k]!r}")
@@ -422,7 +458,8 @@ def resolve_splits(splits: Sequence[str]) -> dict[str, list[int]]:
 def run_comparison(env_kwargs: Mapping[str, Any], splits: Mapping[str, Sequence[int]], constant: references.Tuned,
                    schedule: references.Tuned, models_dir: str | Path | None = None, episodes: int = MIN_EPISODES,
                    random_runs: int = 5, reps: int = 2000, seed: int = 0, work_dir: str | Path | None = None,
-                   workers: int = 1, progress: bool = False) -> dict[str, Any]:
+                   workers: int = 1, progress: bool = False, env_id: str = ENV_ID,
+                   rebuild: references.Tuned | None = None) -> dict[str, Any]:
     """The whole comparison (``compare.json``'s content): every run on every split, the statistics
     of each split (``by_split``), the first split's as v1's top-level ``agents`` and
     ``reference_minus_best_schedule_points``, and the criteria over the splits."""
@@ -433,28 +470,34 @@ def run_comparison(env_kwargs: Mapping[str, Any], splits: Mapping[str, Sequence[
     if leaked:
         raise ValueError(f"the compared journeys hold training journeys {leaked}; compare on held-out journeys only")
     kw = dict(env_kwargs)
-    probe = gym.make(ENV_ID, **{**kw, "scenario_seeds": every})  # a missing pool fails here, naming its build command
+    v = VERSIONS[_config.check_choice("env_id", env_id, tuple(VERSIONS))]
+    probe = gym.make(env_id, **{**kw, "scenario_seeds": every})  # a missing pool fails here, naming its build command
     resolved = resolved_setting(probe)
     resolved["action_mode"] = probe.unwrapped.action_mode
     probe.close()
     check_tuned(constant, "constant", resolved, every)
     check_tuned(schedule, "schedule", resolved, every)
-    play_kw = {**kw, "n_steps": resolved["n_steps"]}  # one journey's env resolves the same length
-    runs = reference_runs(constant.actions[0], schedule.actions, random_runs, resolved["action_mode"])
+    if rebuild is not None:
+        check_tuned(rebuild, "rebuild", resolved, every)
+    # one journey's env resolves the same length (v3: each journey's own length)
+    play_kw = {**kw, "n_steps": resolved["n_steps"]} if resolved.get("interval") is None else dict(kw)
+    runs = reference_runs(constant.actions[0], schedule.actions, random_runs, resolved["action_mode"], env_id,
+                          None if rebuild is None else float(rebuild.actions[0][0]))
     models_meta: list[dict[str, Any]] = []
     if models_dir is not None:
-        mruns = model_runs(models_dir, kw, every)
+        mruns = model_runs(models_dir, kw, every, env_id)
         runs += mruns
         models_meta = [{"label": r.label, **{k: r.params[k] for k in ("algo", "seed", "timesteps")}} for r in mruns]
     reset_seeds = list(range(episodes))
     log.info("%d runs x %d journeys x %d episodes", len(runs), len(every), episodes)
     recs = evaluate(runs, play_kw, list(dict.fromkeys(every)), reset_seeds, work_dir, workers, progress)
-    by_split = {name: split_statistics(recs, runs, journeys, reset_seeds, resolved["n_steps"], reps, seed + 10 * i)
+    by_split = {name: split_statistics(recs, runs, journeys, reset_seeds, resolved["n_steps"], reps, seed + 10 * i,
+                                       env_id)
                 for i, (name, journeys) in enumerate(splits.items())}
     first = next(iter(by_split))
     at_defaults = set(kw) <= {"preset", "source", "cache_dir", "action_mode"} and kw.get("action_mode", "counts") == "counts"
     return {
-        "env_id": ENV_ID, "env_kwargs": kw, "env_resolved": resolved, "at_defaults": bool(at_defaults),
+        "env_id": env_id, "env_kwargs": kw, "env_resolved": resolved, "at_defaults": bool(at_defaults),
         "splits": {k: list(v) for k, v in splits.items()}, "primary_split": first, "reset_seeds": reset_seeds,
         "train_pool": sorted(set(constant.train_seeds) | set(schedule.train_seeds)),
         "references": {
@@ -462,7 +505,11 @@ def run_comparison(env_kwargs: Mapping[str, Any], splits: Mapping[str, Sequence[
                               "mean_training_return": constant.mean_return, "criterion": constant.criterion},
             "best_schedule": {"actions": schedule.actions, "train_seeds": list(schedule.train_seeds),
                               "mean_training_return": schedule.mean_return, "criterion": schedule.criterion},
-            "reference": f"the best per episode of the privileged {', '.join(PRIVILEGED)}",
+            "reference": f"the best per episode of the privileged {', '.join(v['privileged'])}",
+            **({} if rebuild is None else {"rebuild": {"threshold": float(rebuild.actions[0][0]),
+                                                       "train_seeds": list(rebuild.train_seeds),
+                                                       "mean_training_return": rebuild.mean_return,
+                                                       "criterion": rebuild.criterion}}),
             "random_runs": int(random_runs),
         },
         "normalisation": {"zero": "random", "one": "reference", "per": "journey (mean return over its episodes)"},

@@ -51,14 +51,20 @@ from selfhelp_env.agents.rollout import JourneyRecord, run_journey
 
 log = logging.getLogger(__name__)
 
-__all__ = ["PaperPolicy", "RandomPolicy", "ConstantPolicy", "SchedulePolicy", "HeuristicPolicy", "GridOracle",
-           "RecedingGreedy", "GreedyLookahead", "action_grid", "run_episode", "tune_constant", "tune_schedule",
-           "Tuned", "reference_factories", "evaluate_references", "normalised_scores"]
+__all__ = ["PaperPolicy", "RandomPolicy", "ConstantPolicy", "SchedulePolicy", "HeuristicPolicy", "RebuildPolicy",
+           "GridOracle", "RecedingGreedy", "GreedyLookahead", "TrackingPolicy", "action_grid", "action_grid_v3",
+           "default_grid", "run_episode", "tune_constant", "tune_schedule", "tune_phases", "tune_rebuild",
+           "tracking_set", "Tuned", "reference_factories", "evaluate_references", "normalised_scores"]
 
 ENV_ID = "SelfHelp/SamplingSet-v2"
 #: the references :func:`evaluate_references` reports (``reference`` = best privileged per episode)
 REFERENCES = ("paper", "random", "best_constant", "best_schedule", "heuristic", "reference")
 PRIVILEGED = ("grid_oracle", "greedy", "receding")
+#: SamplingSet-v3's: the closed-loop ``rebuild`` rule instead of v2's heuristic; the privileged
+#: ones a set tracking the true district kind and a one-step receding lookahead (v2's grid oracle
+#: and greedy lookahead cost two orders of magnitude more on v3's 79-step episodes)
+REFERENCES_V3 = ("paper", "random", "best_constant", "best_schedule", "rebuild", "reference")
+PRIVILEGED_V3 = ("tracking", "receding")
 
 
 def _u(env: gym.Env) -> Any:
@@ -96,6 +102,27 @@ def _work(u: Any, a: Sequence[int]) -> int:
     return int(q) * int(n)
 
 
+def action_grid_v3(env: gym.Env) -> list[tuple[int, ...]]:
+    """SamplingSet-v3's constant grid (decisions every few images, a budget of one to two kinds):
+    fetch nothing; or query half or all of the ``N`` candidates with n in {1, 2, 5, 20} samples
+    each, dropping first 0, ``B / 4`` or all of the slots (clipped to ``K``); base tau; plus the
+    paper's action. Cheapest first."""
+    u = _u(env)
+    b = u.base_tau_level
+    out = {tuple(u.paper_action(0, 0, 0, b).tolist()), tuple(u.paper_action().tolist())}
+    for k in sorted({max(1, u.n_candidates // 2), u.n_candidates}):
+        for n in (1, 2, 5, 20):
+            for d in sorted({0, u.budget // 4, u.n_drop_slots}):
+                out.add(tuple(u.paper_action(k, min(n, u.max_samples), min(d, u.n_drop_slots), b).tolist()))
+    return sorted(out, key=lambda a: (_work(u, a), a))
+
+
+def default_grid(env: gym.Env) -> list[tuple[int, ...]]:
+    """The constant grid of the env's version: :func:`action_grid_v3` when it decides every
+    ``interval`` images, else :func:`action_grid`."""
+    return action_grid(env) if getattr(_u(env), "interval", None) is None else action_grid_v3(env)
+
+
 # ----------------------------------------------------------------------------------------------
 # observation-only policies
 
@@ -124,14 +151,19 @@ class SchedulePolicy:
     def __init__(self, env: gym.Env, actions: Sequence[Sequence[int]]) -> None:
         u = _u(env)
         self.actions = [np.asarray(a, dtype=np.int64) for a in actions]
-        if len(self.actions) != u.n_steps or not all(env.action_space.contains(a) for a in self.actions):
+        if not self.actions or not all(env.action_space.contains(a) for a in self.actions):
+            raise ValueError(f"actions must be elements of {env.action_space} (one per step); got {len(self.actions)}")
+        if len(self.actions) != u.n_steps and getattr(u, "interval", None) is None:
             raise ValueError(f"actions must be {u.n_steps} elements of {env.action_space}; got {len(self.actions)}")
         self.n_steps = u.n_steps
 
     def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
                 deterministic: bool = True) -> tuple[np.ndarray, Any]:
+        """Step ``t`` of an ``n``-step episode plays ``actions[t * len(actions) // n]`` (the same
+        step when the lengths agree; journeys of other lengths play the schedule stretched)."""
         t = int(round(float(np.asarray(observation["progress"]).ravel()[0]) * self.n_steps))
-        return self.actions[min(t, self.n_steps - 1)].copy(), state
+        t = min(t, self.n_steps - 1)
+        return self.actions[t * len(self.actions) // self.n_steps].copy(), state
 
 
 class HeuristicPolicy:
@@ -172,6 +204,39 @@ class HeuristicPolicy:
         a[:q] = 1
         a[self.N: self.N + self.K] = drop
         a[-2:] = self.n, self.level
+        return a, state
+
+
+class RebuildPolicy:
+    """SamplingSet-v3's closed-loop rule on the observation only, with one threshold (tuned on
+    TRAINING journeys by :func:`tune_rebuild`): when the mean novelty of the last interval's real
+    candidates (``candidate_novelty``) is at least ``threshold``, rebuild the set from them (query
+    every real candidate with ``ceil(B / N_real)`` samples each, the draws that fill one budget,
+    and drop every real slot first; base tau); otherwise fetch nothing. Novel images mean the set
+    no longer explains the place the robot is in."""
+
+    name = "rebuild"
+
+    def __init__(self, env: gym.Env, threshold: float) -> None:
+        u = _u(env)
+        self.threshold = _config.check_float("threshold", threshold, 0.0, 1.0)
+        self.mode, self.N, self.K, self.budget = u.action_mode, u.n_candidates, u.n_drop_slots, u.budget
+        self.level, self.max_samples = u.base_tau_level, u.max_samples
+
+    def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
+                deterministic: bool = True) -> tuple[np.ndarray, Any]:
+        o = {k: np.asarray(v, dtype=np.float64).ravel() for k, v in observation.items()}
+        real = o["candidate_mask"] > 0
+        n_real, k_real = int(real.sum()), int((o["drop_mask"] > 0).sum())
+        fire = n_real > 0 and float(o["candidate_novelty"][real].mean()) >= self.threshold
+        q, d = (n_real, k_real) if fire else (0, 0)
+        n = min(self.max_samples, -(-self.budget // max(1, n_real))) if fire else 0
+        if self.mode == "counts":
+            return np.array([q, n, d, self.level], dtype=np.int64), state
+        a = np.zeros(self.N + self.K + 2, dtype=np.int64)
+        a[:q] = 1
+        a[self.N: self.N + d] = 1
+        a[-2:] = n, self.level
         return a, state
 
 
@@ -279,6 +344,46 @@ class GreedyLookahead:
         return a, state
 
 
+def tracking_set(repo_kinds: np.ndarray, kind: str, budget: int, rng: np.random.Generator) -> np.ndarray:
+    """``budget`` repository images of district kind ``kind`` drawn uniformly (all of them, topped
+    up uniformly from the others, when it has fewer): a set made for the place being driven."""
+    kinds = np.asarray(repo_kinds).astype(str)
+    own = np.flatnonzero(kinds == str(kind))
+    if own.size >= budget:
+        return np.sort(rng.choice(own, size=budget, replace=False))
+    rest = np.setdiff1d(np.arange(kinds.size), own)
+    return np.sort(np.concatenate([own, rng.choice(rest, size=budget - own.size, replace=False)]))
+
+
+class TrackingPolicy:
+    """PRIVILEGED (SamplingSet-v3): the set tracks the true district kind. Before each step whose
+    images are mostly of another kind than the set was made for, the env's set is replaced
+    (``set_sampling_set``) by :func:`tracking_set` of that kind (its new images charged as
+    transferred); the action fetches nothing. Draws come from ``default_rng([seed, journey])``."""
+
+    name = "tracking"
+
+    def __init__(self, env: gym.Env, seed: int = 0) -> None:
+        self.env = _u(env)
+        self.seed = int(seed)
+        self._kind: str | None = None
+        self._rng: np.random.Generator | None = None
+
+    def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
+                deterministic: bool = True) -> tuple[np.ndarray, Any]:
+        u = self.env
+        t = u.step_index
+        if t == 0 or self._rng is None:
+            self._rng, self._kind = np.random.default_rng([self.seed, int(u.scenario_seed)]), None
+        kind = str(u.unit_kinds[t + 1])
+        if kind != self._kind:
+            e = u.entry
+            kinds = e.repo_kinds if e.repo_kinds is not None else e.repo_styles
+            u.set_sampling_set(tracking_set(kinds, kind, u.budget, self._rng))
+            self._kind = kind
+        return u.paper_action(0, 0, 0), state
+
+
 # ----------------------------------------------------------------------------------------------
 # rollouts, tuning on training journeys, evaluation
 
@@ -302,13 +407,14 @@ def _check_training(seeds: Any) -> tuple[int, ...]:
     return training_seeds(seeds, "train_seeds", "train_seeds hold seeds", "references are tuned on training journeys only")
 
 
-def _tuning_envs(env_kwargs: Mapping[str, Any], seeds: tuple[int, ...], episodes: int) -> list[Any]:
+def _tuning_envs(env_kwargs: Mapping[str, Any], seeds: tuple[int, ...], episodes: int,
+                 env_id: str = ENV_ID) -> list[Any]:
     """One reset env per (training journey, tuning episode), each at its first step."""
     _config.check_int("episodes", episodes, 1)
     envs = []
     for s in seeds:
         for e in range(episodes):
-            u = gym.make(ENV_ID, **{**env_kwargs, "scenario_seeds": [int(s)]}).unwrapped
+            u = gym.make(env_id, **{**env_kwargs, "scenario_seeds": [int(s)]}).unwrapped
             u.reset(seed=TUNING_RESET_SEED + e)
             envs.append(u)
     return envs
@@ -327,6 +433,7 @@ class Tuned:
     mean_return: float
     criterion: str
     grid_return: dict[str, float] = field(default_factory=dict)
+    command: str = ""  # the command that tuned it, when a command did
 
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
@@ -351,14 +458,14 @@ def _best(values: Mapping[tuple[int, ...], float], u: Any) -> tuple[int, ...]:
 
 
 def tune_constant(env_kwargs: Mapping[str, Any], train_seeds: Any = "train", episodes: int = 2,
-                  grid: Sequence[Sequence[int]] | None = None, progress: bool = False) -> Tuned:
+                  grid: Sequence[Sequence[int]] | None = None, progress: bool = False, env_id: str = ENV_ID) -> Tuned:
     """The constant action of highest mean return over training journeys x tuning episodes (reset
     seeds ``TUNING_RESET_SEED + e``; the same episodes for every grid action, so the comparison is
     paired). Non-training seeds are refused."""
     seeds = _check_training(train_seeds)
-    envs = _tuning_envs(env_kwargs, seeds, episodes)
+    envs = _tuning_envs(env_kwargs, seeds, episodes, env_id)
     u = envs[0]
-    acts = [tuple(int(x) for x in a) for a in (action_grid(u) if grid is None else grid)]
+    acts = [tuple(int(x) for x in a) for a in (default_grid(u) if grid is None else grid)]
     bar = _bar(progress, len(acts) * len(envs), "best constant")
     mean = {}
     for a in acts:
@@ -374,23 +481,23 @@ def tune_constant(env_kwargs: Mapping[str, Any], train_seeds: Any = "train", epi
 
 def tune_schedule(env_kwargs: Mapping[str, Any], train_seeds: Any = "train", episodes: int = 2,
                   grid: Sequence[Sequence[int]] | None = None, start: Sequence[int] | None = None,
-                  passes: int = 2, progress: bool = False) -> Tuned:
+                  passes: int = 2, progress: bool = False, env_id: str = ENV_ID) -> Tuned:
     """The open-loop schedule (one action per step index) of highest mean training return, by
     coordinate ascent: from ``start`` (default: the best constant of ``grid``) every step in turn
     takes the grid action that maximises the mean return with the other steps fixed, for
     ``passes`` passes (or until a pass changes nothing). Paired episodes as :func:`tune_constant`."""
     seeds = _check_training(train_seeds)
     passes = _config.check_int("passes", passes, 1)
-    u0 = _tuning_envs(env_kwargs, seeds[:1], 1)[0]
-    acts = [tuple(int(x) for x in a) for a in (action_grid(u0) if grid is None else grid)]
+    u0 = _tuning_envs(env_kwargs, seeds[:1], 1, env_id)[0]
+    acts = [tuple(int(x) for x in a) for a in (default_grid(u0) if grid is None else grid)]
     if start is None:
-        start = tune_constant(env_kwargs, seeds, episodes, acts).actions[0]
+        start = tune_constant(env_kwargs, seeds, episodes, acts, env_id=env_id).actions[0]
     sched = [tuple(int(x) for x in start)] * u0.n_steps
     mean = float("nan")
     bar = _bar(progress, passes * u0.n_steps, "best schedule")
     for _ in range(passes):
         changed = False
-        envs = _tuning_envs(env_kwargs, seeds, episodes)
+        envs = _tuning_envs(env_kwargs, seeds, episodes, env_id)
         done = np.zeros(len(envs))  # the return of the steps already played
         for t in range(u0.n_steps):
             tail = [np.asarray(a) for a in sched[t + 1:]]
@@ -415,6 +522,85 @@ def tune_schedule(env_kwargs: Mapping[str, Any], train_seeds: Any = "train", epi
                  "journeys x tuning episodes, from the best constant; a step changes only if it gains")
 
 
+def tune_phases(env_kwargs: Mapping[str, Any], phases: int, grid: Sequence[Sequence[int]],
+                train_seeds: Any = "train", episodes: int = 1, start: Sequence[int] | None = None,
+                passes: int = 1, progress: bool = False, env_id: str = ENV_ID) -> Tuned:
+    """The open-loop schedule of highest mean training return among those constant on each of
+    ``phases`` equal runs of steps (step ``t`` in phase ``t * phases // n_steps``), by coordinate
+    ascent over the phases from ``start`` (default: the grid's best constant): each phase in turn
+    takes the grid action that maximises the mean return with the others fixed, for ``passes``
+    passes (or until a pass changes nothing). Paired episodes as :func:`tune_constant`; the
+    returned actions are per step (a :class:`SchedulePolicy`'s)."""
+    seeds = _check_training(train_seeds)
+    phases = _config.check_int("phases", phases, 1)
+    passes = _config.check_int("passes", passes, 1)
+    envs = _tuning_envs(env_kwargs, seeds, episodes, env_id)
+    u = envs[0]
+    acts = [tuple(int(x) for x in a) for a in grid]
+    n = u.n_steps
+
+    def value(plan: Sequence[tuple[int, ...]]) -> float:
+        return float(np.mean([e.lookahead([np.asarray(plan[t * phases // e.n_steps]) for t in range(e.n_steps)])
+                              for e in envs]))
+
+    if start is None:
+        start = _best({a: value([a] * phases) for a in acts}, u)
+    plan = [tuple(int(x) for x in start)] * phases
+    mean = value(plan)
+    bar = _bar(progress, passes * phases, f"schedule of {phases} phases")
+    for _ in range(passes):
+        changed = False
+        for p in range(phases):
+            vals = {a: value(plan[:p] + [a] + plan[p + 1:]) for a in acts if a != plan[p]}
+            vals[plan[p]] = mean
+            best = _best(vals, u) if max(vals.values()) > mean else plan[p]
+            changed |= best != plan[p]
+            plan[p], mean = best, vals[best]
+            bar.update(1)
+        if not changed:
+            break
+    bar.close()
+    return Tuned("schedule", [list(plan[t * phases // n]) for t in range(n)], _resolved(u, env_kwargs), seeds,
+                 int(episodes), mean,
+                 f"coordinate ascent ({passes} passes at most) over {phases} equal phases of steps, each one grid "
+                 "action, of the mean return over training journeys x tuning episodes, from the best constant; "
+                 "a phase changes only if it gains",
+                 {"phases": float(phases)})
+
+
+#: the thresholds :func:`tune_rebuild` tries (mean candidate novelty, in [0, 1])
+REBUILD_THRESHOLDS = tuple(round(0.05 * i, 2) for i in range(1, 20))
+
+
+def tune_rebuild(env_kwargs: Mapping[str, Any], train_seeds: Any = "train", episodes: int = 1,
+                 thresholds: Sequence[float] = REBUILD_THRESHOLDS, progress: bool = False,
+                 env_id: str = ENV_ID) -> Tuned:
+    """The :class:`RebuildPolicy` threshold of highest mean return over training journeys x tuning
+    episodes (paired as :func:`tune_constant`); ties: the higher threshold (fewer rebuilds). The
+    threshold is stored as the one entry of ``actions``."""
+    seeds = _check_training(train_seeds)
+    _config.check_int("episodes", episodes, 1)
+    env = gym.make(env_id, **{**env_kwargs, "scenario_seeds": list(seeds)})
+    mean: dict[float, float] = {}
+    bar = _bar(progress, len(thresholds) * len(seeds) * episodes, "rebuild threshold")
+    try:
+        for th in thresholds:
+            policy = RebuildPolicy(env, float(th))
+            r = []
+            for s in seeds:
+                for e in range(episodes):
+                    r.append(run_episode(env, policy, TUNING_RESET_SEED + e, s, agent="rebuild").episode_return)
+                    bar.update(1)
+            mean[float(th)] = float(np.mean(r))
+    finally:
+        env.close()
+        bar.close()
+    best = max(mean, key=lambda t: (mean[t], t))
+    return Tuned("rebuild", [[best]], _resolved(env.unwrapped, env_kwargs), seeds, int(episodes), mean[best],
+                 "highest mean return over training journeys x tuning episodes of the rebuild rule's one threshold; "
+                 "ties: the higher threshold", {str(t): v for t, v in mean.items()})
+
+
 def _resolved(u: Any, env_kwargs: Mapping[str, Any]) -> dict[str, Any]:
     return {**env_kwargs, "budget": u.budget, "sample_cost": u.sample_cost, "n_steps": u.n_steps,
             "action_mode": u.action_mode}
@@ -437,20 +623,29 @@ def _bar(progress: bool, total: int, desc: str) -> Any:
 
 
 def reference_factories(constant: Sequence[int] | None = None, schedule: Sequence[Sequence[int]] | None = None,
-                        n_random: int = 1) -> dict[str, Callable[[gym.Env], Any]]:
+                        n_random: int = 1, threshold: float | None = None, version: str = "v2"
+                        ) -> dict[str, Callable[[gym.Env], Any]]:
     """``make_policy(env)`` of every reference (observation-only ones by :data:`REFERENCES` name,
-    privileged ones by :data:`PRIVILEGED` name). ``constant``/``schedule``: the tuned actions
-    (without them ``best_constant``/``best_schedule`` are left out)."""
-    out: dict[str, Callable[[gym.Env], Any]] = {
-        "paper": PaperPolicy,
-        "heuristic": HeuristicPolicy,
-    }
+    privileged ones by :data:`PRIVILEGED` name; ``version="v3"``: :data:`REFERENCES_V3` and
+    :data:`PRIVILEGED_V3`). ``constant``/``schedule``/``threshold``: the tuned actions and the
+    rebuild rule's threshold (without them ``best_constant``/``best_schedule``/``rebuild`` are
+    left out)."""
+    _config.check_choice("version", version, ("v2", "v3"))
+    out: dict[str, Callable[[gym.Env], Any]] = {"paper": PaperPolicy}
+    if version == "v2":
+        out["heuristic"] = HeuristicPolicy
     for i in range(n_random):
         out["random" if n_random == 1 else f"random/s{i}"] = lambda env, i=i: RandomPolicy(env, seed=i)
     if constant is not None:
         out["best_constant"] = lambda env: ConstantPolicy(env, constant)
     if schedule is not None:
         out["best_schedule"] = lambda env: SchedulePolicy(env, schedule)
+    if version == "v3":
+        if threshold is not None:
+            out["rebuild"] = lambda env: RebuildPolicy(env, threshold)
+        out["tracking"] = TrackingPolicy
+        out["receding"] = lambda env: RecedingGreedy(env, horizon=1, grid=_receding_grid_v3(env, constant))
+        return out
     out["grid_oracle"] = lambda env: GridOracle(env, constants=[constant] if constant is not None else (),
                                                 schedules=[schedule] if schedule is not None else ())
     out["greedy"] = GreedyLookahead
@@ -458,10 +653,24 @@ def reference_factories(constant: Sequence[int] | None = None, schedule: Sequenc
     return out
 
 
+def _receding_grid_v3(env: gym.Env, constant: Sequence[int] | None) -> list[tuple[int, ...]]:
+    """v3's receding grid: fetch nothing, or query every candidate with 2 or 20 samples, dropping
+    none or every slot, and the tuned constant (a one-step lookahead each, every step)."""
+    u = _u(env)
+    b = u.base_tau_level
+    out = {tuple(u.paper_action(0, 0, 0, b).tolist())}
+    for n in (2, 20):
+        for d in (0, u.n_drop_slots):
+            out.add(tuple(u.paper_action(u.n_candidates, min(n, u.max_samples), d, b).tolist()))
+    if constant is not None:
+        out.add(tuple(int(x) for x in constant))
+    return sorted(out, key=lambda a: (_work(u, a), a))
+
+
 def evaluate_references(env_kwargs: Mapping[str, Any], journeys: Any, episodes: int = 5,
                         constant: Sequence[int] | None = None, schedule: Sequence[Sequence[int]] | None = None,
-                        names: Sequence[str] | None = None, progress: bool = False
-                        ) -> tuple[dict[str, np.ndarray], list[EpisodeResult]]:
+                        names: Sequence[str] | None = None, progress: bool = False, env_id: str = ENV_ID,
+                        threshold: float | None = None) -> tuple[dict[str, np.ndarray], list[EpisodeResult]]:
     """Every reference on every (journey, reset seed ``0..episodes-1``): returns
     ``({name: (journeys, episodes) returns in AP points}, records)``, with ``reference`` the
     per-episode maximum of the privileged ones. The same (journey, reset seed) gives every policy
@@ -471,12 +680,13 @@ def evaluate_references(env_kwargs: Mapping[str, Any], journeys: Any, episodes: 
 
     journeys = resolve_seeds(journeys, "journeys")
     episodes = _config.check_int("episodes", episodes, 1)
-    factories = reference_factories(constant, schedule)
+    version = "v3" if env_id.endswith("-v3") else "v2"
+    factories = reference_factories(constant, schedule, threshold=threshold, version=version)
     names = list(factories) if names is None else list(names)
     unknown = sorted(set(names) - set(factories))
     if unknown:
         raise ValueError(f"names {unknown} are not references here; allowed: {', '.join(factories)}")
-    env = gym.make(ENV_ID, **{**env_kwargs, "scenario_seeds": list(journeys)})
+    env = gym.make(env_id, **{**env_kwargs, "scenario_seeds": list(journeys)})
     bar = _bar(progress, len(names) * len(journeys) * episodes, "references")
     returns: dict[str, np.ndarray] = {}
     records: list[EpisodeResult] = []
@@ -494,7 +704,7 @@ def evaluate_references(env_kwargs: Mapping[str, Any], journeys: Any, episodes: 
     finally:
         env.close()
         bar.close()
-    held = [returns[n] for n in PRIVILEGED if n in returns]
+    held = [returns[n] for n in (PRIVILEGED_V3 if version == "v3" else PRIVILEGED) if n in returns]
     if held:
         returns["reference"] = np.max(np.stack(held), axis=0)
     return returns, records

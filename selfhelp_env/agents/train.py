@@ -307,7 +307,8 @@ def train(
 RESOLVED = ("budget", "sample_cost", "reward_name", "n_cycles", "max_queries", "max_samples")
 #: the same for SamplingSet-v2
 RESOLVED_V2 = ("budget", "warm_start", "sample_cost", "reward_name", "n_steps", "k_novel", "n_samples", "n_candidates",
-               "n_drop_slots", "max_samples", "temperature", "length_scaled", "tau_factors", "n_repository", "n_topics")
+               "n_drop_slots", "max_samples", "temperature", "length_scaled", "tau_factors", "n_repository", "n_topics",
+               "journeys", "interval")
 
 
 def check_training_pool(seeds: Any) -> tuple[int, ...]:

@@ -110,7 +110,7 @@ BUDGETS: dict[str, dict[str, dict[str, int]]] = {
 #: --journeys markov``; ``results/env/sample_cost_v3_*.json``). SamplingSet-v2's is ``1 / B``.
 #: ``None``: not measured yet (the env then asks for ``sample_cost``).
 SAMPLE_COSTS: dict[str, dict[str, float | None]] = {
-    "scenario": {"tiny": None, "small": 0.017996, "paper": None, "city": None},
+    "scenario": {"tiny": 0.083871, "small": 0.017996, "paper": None, "city": None},
     "synthetic": {"tiny": 0.050727, "small": 0.006312, "paper": 0.001506, "city": None},
 }
 
@@ -141,25 +141,40 @@ class JourneyEnv(gym.Env):
     ## Description
     The robot of *Self Help* keeps a FAB-MAP *sampling set*, the images whose location models form
     the new-place term (Eq. 13), and improves it by querying the route images that perplex it most
-    (Eq. 9, 10) in an off-board repository (Eq. 6, 7; Algorithm 1). This version poses the online
-    problem of a robot on a journey:
+    (Eq. 9, 10) in an off-board repository (Eq. 6, 7; Algorithm 1). Both versions pose the online
+    problem of a robot on a journey; they differ in their registered keyword arguments
+    (:data:`VERSION_KWARGS`):
 
     - **a journey per episode**: each `reset` draws a journey (a scenario seed) from the pool
       `scenario_seeds` (a split name such as `"train"`, `"heldout"` or `"unseen"`, a range `"0-3"` or
-      a sequence). A journey is a route through sections of district kinds that recur
-      (A B A C B ...), with loop closures within and across sections; every journey of a pool
-      draws on one shared repository. The observation carries no journey identity;
-      `info["scenario_seed"]` says which one it was (for analysis, not for the agent).
+      a sequence); every journey of a pool draws on one shared repository. The observation carries
+      no journey identity; `info["scenario_seed"]` and `info["district_kind"]` say which journey and
+      district it was (for analysis, not for the agent).
+      - **v3** (`journeys="markov"`): journeys through 2-6 district kinds (small), sections of
+        20-60 images, the districts in the order of a seeded Markov chain (a new kind with
+        probability 0.35, else a return), so neither the count nor the arrival of new kinds is a
+        function of the step index (`selfhelp build --journeys markov` builds them).
+      - **v2** (`journeys="recurring"`): four kinds, 20 equal sections, A B A C B ...
+    - **decisions**: v3 acts every `interval` (10) images, whatever the section boundaries;
+      v2 once per section (`interval=None`).
     - **online scoring**: every step the robot first changes its set, using what it has observed
-      so far, then drives the next section with the set it holds then. Each query of that section
-      is matched against the map so far (every earlier route image outside the exclusion window),
-      with the new-place term of that set; the section's loop closures are scored once, never
+      so far, then drives the next `interval` images (v2: section) with the set it holds then. Each
+      of their queries is matched against the map so far (every earlier route image outside the
+      exclusion window), with the new-place term of that set; they are scored once, never
       re-scored with a later set.
-    - **a compact on-board budget** `B` (default `BUDGETS[source][preset]`, by :func:`budget_rule`:
-      the median number of repository images of a training journey's own kinds, clipped to 5-10 %
-      of the repository). Removal is part of the action.
+    - **a compact on-board budget** `B` (default `BUDGETS[journeys][source][preset]`): v3's holds
+      one and a half district kinds' worth of repository images (:func:`kinds_budget_rule`: small
+      72 of 2,000), so the set must follow the district the robot is in; v2's
+      (:func:`budget_rule`) holds a journey's four kinds. Removal is part of the action.
+    - **removal by need over the journey so far** (v3: `removal_memory=None`; v2 looks back one
+      section): the fixed rule ranks the set by its share of the retrieval mass of every image
+      driven so far; the agent's drops come first.
+    - **a cost per image transferred** from the repository, kept or not: v3's default
+      (`SAMPLE_COSTS`, by its rule) makes refreshing a whole set of `B` cost what a set tracking
+      the district being driven gains over a random set in one step (small: 0.018 points per
+      image); v2's is `1 / B`.
     - **control over composition**: which candidates to query, how many samples to draw from each
-      query's retrieval multinomial, and its exponent tau.
+      query's retrieval multinomial (1, 2, 5, ... up to `S`), what to drop first, and tau.
 
     ## Action Space
     `action_mode="counts"` (default): `MultiDiscrete([N + 1, S + 1, K + 1, L])` with `N = n_candidates`,
@@ -190,7 +205,8 @@ class JourneyEnv(gym.Env):
     action space raises `ValueError`.
 
     ## Observation Space
-    A `Dict` of `float32` `Box` arrays in [0, 1] (`T` = topics of the pool's LDA model):
+    A `Dict` of `float32` `Box` arrays in [0, 1] (`T` = topics of the pool's LDA model). A *step's
+    images* are the `interval` images it drove (v2: its section); "section" in the keys means them:
 
     | Key                   | Shape  | Meaning |
     |-----------------------|--------|---------|
@@ -211,14 +227,13 @@ class JourneyEnv(gym.Env):
     are those of the pool's LDA model (one shared repository: one model).
 
     ## Rewards
-    `reward_t = 100 * M(section t | SS_t) - sample_cost * |added_t|` in AP points: `M` the metric
-    `reward` (default the tolerant average precision) of the section's queries, each hypothesis its
+    `reward_t = 100 * M(images of step t | SS_t) - sample_cost * |added_t|` in AP points: `M` the metric
+    `reward` (default the tolerant average precision) of the step's queries, each hypothesis its
     best earlier location ranked by its log posterior odds (Eq. 11-13) with the set `SS_t` held
     while driving it; recall over the section's queries with a true earlier match. A section with
-    no such query scores 0 for every policy (`info["section_positives"] == 0`; journeys of world
-    v3 have none). `sample_cost` (default `1 / B` points: retrieving one budget's worth of images
-    costs one AP point) is paid per unique new image entering the set, even if the rule trims it
-    again. `info` holds `journey_<reward>` (the metric over every query driven so far: at the end,
+    no such query scores 0 for every policy (`info["section_positives"] == 0`). `sample_cost` is
+    paid per unique new image entering the set, even if the rule trims it again (v2's default
+    `1 / B`: one budget's worth costs one AP point; v3's by its rule, above). `info` holds `journey_<reward>` (the metric over every query driven so far: at the end,
     the whole journey, section 0 included), `section_<reward>`, `reward_metric` and `reward_cost`
     (points), the queries, the images added, dropped (by the agent) and removed (by the rule), the
     tau used and the journey's seed.
@@ -243,24 +258,26 @@ class JourneyEnv(gym.Env):
     | `source`         | `"scenario"`                 | `"scenario"` (cached pool entries) or `"synthetic"` (no rendering) |
     | `build`          | `False`                      | build missing pool entries here (progress bar) instead of raising |
     | `cache_dir`      | `None`                       | the artefact cache (`$SELFHELP_CACHE`, ...) |
-    | `n_steps`        | `None`                       | steps per episode (1..19; default the most the pool allows, at most 19) |
-    | `budget`         | `None`                       | `B` (default `BUDGETS[source][preset]`) |
-    | `warm_start`     | `None`                       | images in the initial set (default `B // 2`) |
-    | `sample_cost`    | `None`                       | AP points per image added (default `1 / B`) |
+    | `journeys`       | `"markov"` (v2: `"recurring"`) | how the pool's journeys move between districts |
+    | `interval`       | `10` (v2: `None`)            | images per decision, 1..10,000 (`None`: one section per step) |
+    | `n_steps`        | `None`                       | steps per episode (default the most the pool allows; at most 250, v2 19) |
+    | `budget`         | `None`                       | `B`, 1..1,000,000 and at most the repository (default `BUDGETS[journeys][source][preset]`) |
+    | `warm_start`     | `None`                       | images in the initial set, 1..`B` (default `B // 2`) |
+    | `sample_cost`    | `None`                       | AP points per image transferred, 0..100 (default: v3 `SAMPLE_COSTS[source][preset]`, v2 `1 / B`) |
     | `reward`         | `"tolerant_average_precision"` | any fraction key of `LoopClosureMetrics.summary()` |
     | `removal`        | `"least_needed"`             | the fixed rule: `"least_needed"`, `"most_perplexing"`, `"oldest"` |
-    | `removal_memory` | `1`                          | sections the removal rule and `drop_need` look back on |
-    | `temperature`    | `None`                       | base tau (default 10, the presets'; 1 with `length_scaled`) |
+    | `removal_memory` | `None` (v2: `1`)             | steps the removal rule and `drop_need` look back on, 1..1,000,000 (`None`: the journey so far) |
+    | `temperature`    | `None`                       | base tau, in (0, 1000] (default 10, the presets'; 1 with `length_scaled`) |
     | `length_scaled`  | `False`                      | multiply tau by the query's length `N_q` (`True` with tau 1: the literal Eq. 6) |
-    | `tau_factors`    | `(0.25, 0.5, 1, 2, 4)`       | the exponents an action chooses from, times the base tau (must hold 1) |
+    | `tau_factors`    | `(0.25, 0.5, 1, 2, 4)`       | 1-16 increasing exponents holding 1, times the base tau, each product at most 1000 |
     | `action_mode`    | `"counts"`                   | `"counts"` or `"select"` |
-    | `n_candidates`   | `None`                       | `N` (default `2 k`, k = the preset's 25 most novel) |
-    | `n_drop_slots`   | `None`                       | `K` (default `k`) |
-    | `max_samples`    | `None`                       | `S` (default `2 n`, n = the preset's 50 samples) |
-    | `render_mode`    | `None`                       | no renderer (anything else is refused) |
+    | `n_candidates`   | `None`                       | `N`, 1..1,000 (default v3 `interval`, v2 `2 k`, k = the preset's 25 most novel) |
+    | `n_drop_slots`   | `None`                       | `K`, 1..100,000 (default v3 `B`, v2 `k`) |
+    | `max_samples`    | `None`                       | `S`, 0..10,000 (default `2 n`, n = the preset's 50 samples) |
+    | `render_mode`    | `None`                       | `"rgb_array"`: the images just driven, the set by district kind and the step rewards as a frame |
 
-    Quick mode: `gym.make("SelfHelp/SamplingSet-v2", preset="tiny", source="synthetic")` runs a
-    whole episode in well under a second, with no cache.
+    Quick mode: `gym.make("SelfHelp/SamplingSet-v3", preset="tiny", source="synthetic")` runs a
+    whole episode in about a second, with no cache.
 
     A missing pool is never built silently: `gym.make` raises `MissingPoolError` (a
     `FileNotFoundError`) naming the `selfhelp build --preset P --seeds S --cache-dir D` command, at
@@ -279,6 +296,10 @@ class JourneyEnv(gym.Env):
     of the observation).
 
     ## Version History
+    * v3: journeys whose districts cannot be foreseen (a Markov chain, 2-6 kinds, sections of
+      varying length), a decision every `interval` images, a budget of one and a half kinds by a
+      rule, removal by need over the journey so far, a sample cost by a rule, `rgb_array` frames,
+      upper bounds on every size argument. One class with v2 (`JourneyEnv`).
     * v2: journeys, online per-section scoring (reward in AP points), a compact budget by a
       criterion, warm start, drops in both modes, the retrieval exponent as an action,
       `length_scaled` (no `per_word`), a missing pool is an error, `max_episode_steps` registered.
@@ -509,6 +530,7 @@ class JourneyEnv(gym.Env):
         self._driven = np.zeros(n, dtype=bool)
         self._last = _StepRecord.empty()
         self._rewards: list[float] = []
+        self._pending = 0
         self._drive(0)
         self._refresh()
         return self._obs(), self._info(0.0, 0.0)
@@ -528,7 +550,8 @@ class JourneyEnv(gym.Env):
         evo.advance()
         self._t += 1
         self._drive(self._t)
-        cost = self.sample_cost * added.size
+        cost = self.sample_cost * (added.size + self._pending)
+        self._pending = 0
         gain = POINTS * self._section_value
         self._last = _StepRecord(queries, added, drops, removed, n_samples, tau, ignored)
         self._rewards = self._rewards + [float(gain - cost)]
@@ -632,6 +655,20 @@ class JourneyEnv(gym.Env):
             self.__dict__.clear()
             self.__dict__.update(saved)
             self.np_random.bit_generator.state = rng_state
+
+    def set_sampling_set(self, sampling_set: Any) -> None:
+        """PRIVILEGED (references only): replace the set by ``sampling_set`` (repository indices, at
+        most ``B``) before the next step; the images that were not in the set are charged as
+        transferred (``sample_cost`` each) in the next step's reward, whatever that step's action
+        adds on top."""
+        if not self._started or self._t >= self.n_steps:
+            raise RuntimeError("set_sampling_set() needs a running episode (call reset(); the episode must not be over)")
+        new = np.unique(index_list("sampling_set", sampling_set, self.n_repository))
+        if new.size > self.budget:
+            raise ValueError(f"sampling_set has {new.size} images; the budget allows {self.budget}")
+        self._pending += int(np.setdiff1d(new, self._evo.sampling_set).size)
+        self._evo.set_state(new, self._evo.cycle)
+        self._refresh()
 
     def unit_metric(self, unit: int, sampling_set: Any) -> float:
         """PRIVILEGED (references and measurements only): the reward metric (a fraction) that
