@@ -1,10 +1,13 @@
-"""Generate README's preset table from the configuration classes (the one source of the sizes).
+"""Generate README's tables: the presets from the configuration classes (the one source of the
+sizes) and the SamplingSet-v3 leaderboard from its comparison file.
 
-    python scripts/readme_tables.py          # rewrite the table between the README markers
-    python scripts/readme_tables.py --check  # exit 1 if README's table differs from the code
+    python scripts/readme_tables.py          # rewrite the tables between the README markers
+    python scripts/readme_tables.py --check  # exit 1 if a README table differs from its source
 
-The table sits between ``<!-- presets:begin -->`` and ``<!-- presets:end -->`` in README.md;
-tests/test_readme.py runs the check, so a preset change that is not regenerated fails the suite.
+The preset table sits between ``<!-- presets:begin -->`` and ``<!-- presets:end -->``, the
+leaderboard between ``<!-- leaderboard-v3:begin -->`` and ``<!-- leaderboard-v3:end -->``
+(from :data:`LEADERBOARD_V3`); tests/test_readme.py runs the check, so a change that is not
+regenerated fails the suite.
 """
 
 from __future__ import annotations
@@ -15,6 +18,9 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 BEGIN, END = "<!-- presets:begin -->", "<!-- presets:end -->"
+LB_BEGIN, LB_END = "<!-- leaderboard-v3:begin -->", "<!-- leaderboard-v3:end -->"
+#: the comparison README's SamplingSet-v3 leaderboard is generated from
+LEADERBOARD_V3 = ROOT / "results" / "agents" / "compare_v3_small" / "compare.json"
 
 
 def _configs(preset: str) -> dict:
@@ -73,24 +79,68 @@ def table() -> str:
     return "\n".join(lines)
 
 
-def splice(text: str, new_table: str) -> str:
-    if BEGIN not in text or END not in text:
-        raise ValueError(f"README.md has no {BEGIN} ... {END} markers")
-    head, rest = text.split(BEGIN, 1)
-    _, tail = rest.split(END, 1)
-    return f"{head}{BEGIN}\n{new_table}\n{END}{tail}"
+def _iv(d: dict, key: str, fmt: str = ".3f") -> str:
+    lo, hi = d.get(f"{key}_ci_low"), d.get(f"{key}_ci_high")
+    if d.get(key) is None:
+        return "—"
+    return f"{d[key]:{fmt}}" + ("" if lo is None else f" [{lo:{fmt}}, {hi:{fmt}}]")
+
+
+def leaderboard(result: dict) -> str:
+    """The leaderboard of a comparison file: per split, every agent's IQM of the normalised score
+    (0 = random, 1 = reference), raw return in AP points per step and per episode, and its
+    probabilities of improvement over the best schedule and the rebuild rule, with 95 % intervals;
+    then the criteria with their verdicts per split."""
+    lines = [f"Journeys: {', '.join(f'{k} {v[0]}-{v[-1]} ({len(v)})' for k, v in result['splits'].items())}; "
+             f"{len(result['reset_seeds'])} episodes per journey; the command: `{result.get('command', '')}`.", ""]
+    for split, stats in result["by_split"].items():
+        lines += [f"**{split}**", "",
+                  "| agent | IQM (0 = random, 1 = reference) | AP points per step | return per episode | "
+                  "P(X > best schedule) | P(X > rebuild) |", "| --- | --- | --- | --- | --- | --- |"]
+        for name, d in stats["agents"].items():
+            lines.append(f"| {name} | {_iv(d, 'iqm')} | {_iv(d, 'raw_return_per_step', '.2f')} | "
+                         f"{d['raw_return_mean']:.1f} | {_iv(d, 'prob_improvement_vs_best_schedule', '.2f')} | "
+                         f"{_iv(d, 'prob_improvement_vs_rebuild', '.2f')} |")
+        lines.append("")
+    splits = list(result["by_split"])
+    lines += ["| criterion | rule | " + " | ".join(splits) + " | holds |", "| --- | --- | " + " | ".join("---" for _ in splits) + " | --- |"]
+    for key, c in result["criteria"].items():
+        per = " | ".join(str(c["by_split"].get(s_, "—")) for s_ in splits)
+        lines.append(f"| {key} | {c['rule']} | {per} | {c.get('holds', '—')} |")
+    return "\n".join(lines)
+
+
+def leaderboard_table() -> str:
+    import json
+
+    if not LEADERBOARD_V3.is_file():
+        return f"Not run yet: `{LEADERBOARD_V3.relative_to(ROOT)}` does not exist."
+    return leaderboard(json.loads(LEADERBOARD_V3.read_text()))
+
+
+def splice(text: str, new_table: str, begin: str = BEGIN, end: str = END) -> str:
+    if begin not in text or end not in text:
+        raise ValueError(f"README.md has no {begin} ... {end} markers")
+    head, rest = text.split(begin, 1)
+    _, tail = rest.split(end, 1)
+    return f"{head}{begin}\n{new_table}\n{end}{tail}"
+
+
+def render(text: str) -> str:
+    """README's text with every generated table regenerated."""
+    return splice(splice(text, table()), leaderboard_table(), LB_BEGIN, LB_END)
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--check", action="store_true", help="exit 1 if README.md's table differs from the code")
+    ap.add_argument("--check", action="store_true", help="exit 1 if a README.md table differs from its source")
     args = ap.parse_args(argv)
     readme = ROOT / "README.md"
     text = readme.read_text()
-    new = splice(text, table())
+    new = render(text)
     if args.check:
         if new != text:
-            print("README.md's preset table differs from the code; run python scripts/readme_tables.py", file=sys.stderr)
+            print("a README.md table differs from its source; run python scripts/readme_tables.py", file=sys.stderr)
             return 1
         return 0
     readme.write_text(new)

@@ -21,6 +21,24 @@ def test_readme_preset_table_matches_the_code():
     assert mod.splice(text, mod.table()) == text, "run: python scripts/readme_tables.py"
 
 
+def test_readme_v3_leaderboard_matches_its_comparison_file():
+    mod = _tables()
+    text = (ROOT / "README.md").read_text()
+    assert mod.render(text) == text, "run: python scripts/readme_tables.py"
+
+
+def test_leaderboard_follows_its_file():
+    import json
+
+    mod = _tables()
+    tiny = {"splits": {"heldout": [1000, 1001]}, "reset_seeds": [0], "command": "c",
+            "by_split": {"heldout": {"agents": {"rebuild": {"iqm": 0.25, "iqm_ci_low": 0.1, "iqm_ci_high": 0.4,
+                                                            "raw_return_per_step": 1.0, "raw_return_mean": 79.0}}}},
+            "criteria": {"x": {"rule": "r", "by_split": {"heldout": False}, "holds": False}}}
+    out = mod.leaderboard(json.loads(json.dumps(tiny)))
+    assert "| rebuild | 0.250 [0.100, 0.400] | 1.00 | 79.0 | — | — |" in out and "| x | r | False | False |" in out
+
+
 def test_table_follows_a_config_change(monkeypatch):
     mod = _tables()
     from selfhelp_env.topics import config as tc

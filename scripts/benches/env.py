@@ -1,6 +1,15 @@
-"""Benchmark of ``SelfHelp/SamplingSet-v0``, ``-v1`` and ``-v2``: scenario load, reset and step times.
+"""Benchmark of ``SelfHelp/SamplingSet-v0`` to ``-v3``: scenario load, reset and step times.
 
     python scripts/bench.py env --preset small --out env.json
+    python scripts/bench.py env --preset small --only-v3 --cache-dir C --out results/bench/env_small_v3.json
+
+v3 keys (nested under ``v3``; ``--v3-seeds`` journeys, built with ``selfhelp build --journeys
+markov``; skipped with ``--no-v3``; ``--only-v3`` measures v3 alone): ``step_s`` (median step of
+the paper policy, counts mode, the defaults), ``step_s_p90``, ``nothing_step_s`` (fetching
+nothing: driving and scoring alone), ``select_step_s``, ``random_step_s``, ``reset_s``,
+``reset_switch_s``, ``render_s`` (one ``rgb_array`` frame), ``lookahead_s`` (the one-step lookahead
+of the paper action), targets ``step_target_s`` 0.005 and ``reset_switch_target_s`` 0.05 with
+``*_meets_target``.
 
 v1 keys (nested under ``v1``, and flat as ``v1_step_s`` / ``reset_switch_s``): ``pool_load_s``
 (loading the ``--v1-seeds`` pool and building the env), ``step_s`` (median step of the paper policy,
@@ -53,6 +62,10 @@ def add_arguments(parser) -> None:
     parser.add_argument("--v1-seeds", default="0-3", help="scenario pool of the v1 measurement (built if missing)")
     parser.add_argument("--v2-seeds", default="0-3", help="journeys of the v2 measurement (must be built)")
     parser.add_argument("--no-v2", action="store_true", help="skip the SamplingSet-v2 measurement")
+    parser.add_argument("--v3-seeds", default="0-3", help="markov journeys of the v3 measurement (must be built; "
+                        "default 0-3)")
+    parser.add_argument("--no-v3", action="store_true", help="skip the SamplingSet-v3 measurement")
+    parser.add_argument("--only-v3", action="store_true", help="measure SamplingSet-v3 alone (no v0, v1, v2)")
 
 
 def _median_times(fn, n: int) -> list[float]:
@@ -93,6 +106,9 @@ def run(args) -> dict:
     import gymnasium as gym
 
     import selfhelp_env  # noqa: F401
+
+    if args.only_v3:
+        return {"v3": _bench_v3(args), "peak_rss_mb": peak_rss_mb()}
     from selfhelp_env.envs import get_backend
     from selfhelp_env.evolution import SamplingSetEvolution
 
@@ -182,6 +198,8 @@ def run(args) -> dict:
         out["v2"] = _bench_v2(args)
         out["v2_step_s"] = out["v2"]["step_s"]
         out["v2_reset_switch_s"] = out["v2"]["reset_switch_s"]
+    if not args.no_v3:
+        out["v3"] = _bench_v3(args)
     out["peak_rss_mb"] = peak_rss_mb()
     return out
 
@@ -270,6 +288,46 @@ def _bench_v2(args) -> dict:
         "lookahead_s": statistics.median(look), "oracle_decision_s": decision,
         "oracle_plans": len(oracle.constants) + len(oracle.schedules),
         "step_target_s": 0.005, "reset_switch_target_s": 0.05,
+    }
+    out["step_meets_target"] = out["step_s"] <= 0.005
+    out["reset_switch_meets_target"] = out["reset_switch_s"] <= 0.05
+    return out
+
+
+def _bench_v3(args) -> dict:
+    import gymnasium as gym
+
+    from selfhelp_env.agents.policies import RandomPolicy
+    from selfhelp_env.scenario import resolve_seeds
+
+    seeds = list(resolve_seeds(args.v3_seeds))
+    kw = dict(preset=args.preset, source=args.source, scenario_seeds=seeds, cache_dir=args.cache_dir)
+    t = time.perf_counter()
+    env = gym.make("SelfHelp/SamplingSet-v3", render_mode="rgb_array", **kw)
+    pool_load_s = time.perf_counter() - t
+    u = env.unwrapped
+    paper, nothing = u.paper_action(), u.paper_action(0, 0, 0)
+    step = _step_times(env, lambda o: paper, args.steps)
+    idle = _step_times(env, lambda o: nothing, args.steps)
+    senv = gym.make("SelfHelp/SamplingSet-v3", action_mode="select", **kw)
+    sel_a = senv.unwrapped.paper_action(n_drop=max(1, senv.unwrapped.n_drop_slots // 4))
+    sel = _step_times(senv, lambda o: sel_a, args.steps)
+    rnd_policy = RandomPolicy(env, seed=0)
+    rnd = _step_times(env, lambda o: rnd_policy.predict(o)[0], min(args.steps, 50))
+    same = _median_times(lambda: env.reset(seed=0, options={"scenario_seed": seeds[0]}), 11)
+    switch = _switch_times(env, seeds)
+    env.reset(seed=5)
+    look = _median_times(lambda: u.lookahead(paper), 11)
+    frame = _median_times(env.render, 5)
+    out = {
+        "seeds": seeds, "budget": u.budget, "warm_start": u.warm_start, "sample_cost": u.sample_cost,
+        "interval": u.interval, "n_steps": u.n_steps, "n_repository": u.n_repository,
+        "n_route": int(u.entry.arrays.n_route), "paper_action": paper.tolist(), "pool_load_s": round(pool_load_s, 4),
+        "step_s": statistics.median(step), "step_s_p90": float(np.percentile(step, 90)),
+        "nothing_step_s": statistics.median(idle), "select_step_s": statistics.median(sel),
+        "random_step_s": statistics.median(rnd), "reset_s": statistics.median(same),
+        "reset_switch_s": statistics.median(switch), "lookahead_s": statistics.median(look),
+        "render_s": statistics.median(frame), "step_target_s": 0.005, "reset_switch_target_s": 0.05,
     }
     out["step_meets_target"] = out["step_s"] <= 0.005
     out["reset_switch_meets_target"] = out["reset_switch_s"] <= 0.05

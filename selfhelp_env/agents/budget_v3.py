@@ -5,6 +5,7 @@ district being driven gains over a random set of ``B`` in one step, on the TRAIN
 
     python -m selfhelp_env.agents.budget_v3 --preset small --what budget --out results/env/budget_v3_small.json
     python -m selfhelp_env.agents.budget_v3 --preset small --what cost --cache-dir D --out results/env/sample_cost_v3_small.json
+    python -m selfhelp_env.agents.budget_v3 --preset small --what plans --out results/env/journeys_v3_small_train_plans.json
 
 ``budget``: the repository images of every familiar district kind (the kinds training and held-out
 journeys visit), from the world's layouts (nothing is rendered) or the synthetic repository.
@@ -56,6 +57,27 @@ def familiar_kind_sizes(preset: str, source: str = "layouts") -> dict[str, int]:
     return {k: int(np.sum(kinds == k)) for k in table.familiar}
 
 
+def journey_plans(preset: str, seeds: Any = "train") -> dict[str, Any]:
+    """The markov journeys' plans from the layouts (nothing rendered): per journey its number of
+    district kinds, section lengths and the section at which each kind arrives first."""
+    from selfhelp_env.scenario import ScenarioConfig, journey_overrides, resolve_seeds
+    from selfhelp_env.world.imageset import style_table
+    from selfhelp_env.world.journeys import journey_plan
+
+    seeds = resolve_seeds(seeds, "--seeds")
+    world = ScenarioConfig.from_preset(preset, **journey_overrides(preset, "markov")).world
+    table = style_table(world)
+    per = {}
+    for s in seeds:
+        p = journey_plan(world, table, s)
+        per[int(s)] = {"kinds": len(p.kinds), "sections": len(p.lengths), "lengths": list(p.lengths),
+                       "first_section": [p.schedule.index(d) for d in range(len(p.kinds))]}
+    second = sorted({v["first_section"][1] for v in per.values()})
+    return {"preset": preset, "seeds": list(seeds), "journeys": per,
+            "kinds_range": [min(v["kinds"] for v in per.values()), max(v["kinds"] for v in per.values())],
+            "second_kind_first_sections": second}
+
+
 def measure_budget(preset: str, source: str = "layouts") -> dict[str, Any]:
     from selfhelp_env.envs.journey_env import KINDS_PER_BUDGET, kinds_budget_rule
 
@@ -103,7 +125,8 @@ def measure_cost(preset: str, seeds: Any = "train", source: str = "scenario", ca
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--preset", default="small", choices=_config.PRESET_NAMES, help="preset (default: small)")
-    parser.add_argument("--what", default="budget", choices=("budget", "cost"), help="which default (default: budget)")
+    parser.add_argument("--what", default="budget", choices=("budget", "cost", "plans"),
+                        help="which default, or the markov journeys' plans (default: budget)")
     parser.add_argument("--seeds", default="train", help="training journeys for the cost (default: train; other "
                         "seeds are refused)")
     parser.add_argument("--source", default=None, choices=("scenario", "synthetic", "layouts"),
@@ -115,7 +138,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     out = None if args.out is None else _config.check_output_file("--out", args.out, (".json",))
-    if args.what == "budget":
+    if args.what == "plans":
+        source = "layouts"
+        res = journey_plans(args.preset, args.seeds)
+        line = (f"{res['kinds_range'][0]}-{res['kinds_range'][1]} kinds per journey; the second kind first at sections "
+                f"{res['second_kind_first_sections']}")
+    elif args.what == "budget":
         source = _config.check_choice("--source", args.source or "layouts", ("layouts", "synthetic"))
         res = measure_budget(args.preset, source)
         line = f"B = {res['budget']} (median familiar-kind images {res['median']:.1f})"
