@@ -11,17 +11,107 @@ cache left by an earlier run.
 - ``tiny_towns_scenario``: the same for world-v4 (``world__layout="towns"``), the world of
   SamplingSet-v0 and -v1 (without the college set, which they never read).
 - ``cache_dir``: an empty cache of one test alone (for tests of caching itself).
+- ``ray_tmpdir``: Ray's temporary folder for one test (``$RAY_TMPDIR``, short, below ``/tmp``):
+  everything Ray writes, ``ray/ray_current_cluster`` included, goes there, so a test never needs
+  a ``/tmp/ray`` left by an earlier run; at the end every process that still carries it in its
+  environment (the nodes the test started, also when it failed) is killed and the folder removed.
+
+The run leaves no process behind: every process the suite starts inherits ``$SELFHELP_TEST_RUN``
+(one value per run), and at the end of the run (:func:`pytest_sessionfinish`) any such process still
+alive after a grace period is listed, killed and fails the run.
 """
 
 from __future__ import annotations
 
 import os
+import shutil
+import signal
+import tempfile
+import time
+import uuid
+from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
 
 import numpy as np
 import pytest
+
+#: the variable every process of this test run inherits (set once, in the first process: the
+#: pytest-xdist workers inherit the controller's value)
+RUN_MARK = "SELFHELP_TEST_RUN"
+os.environ.setdefault(RUN_MARK, uuid.uuid4().hex)
+
+#: seconds a process started by the suite may take to end after the run before it counts as left
+LEAK_GRACE_S = 20.0
+
+
+def processes_with(variable: str, value: str, exclude: set[int] = frozenset()) -> dict[int, str]:
+    """Live processes (pid -> command line) whose environment has ``variable=value``, other than
+    ``exclude``; zombies and processes that end meanwhile are skipped (read from ``/proc``)."""
+    want = f"{variable}={value}".encode()
+    found = {}
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit() or int(entry) in exclude:
+            continue
+        try:
+            with open(f"/proc/{entry}/stat", "rb") as f:
+                if f.read().rsplit(b")", 1)[1].split()[0] == b"Z":
+                    continue
+            with open(f"/proc/{entry}/environ", "rb") as f:
+                if want not in f.read().split(b"\0"):
+                    continue
+            with open(f"/proc/{entry}/cmdline", "rb") as f:
+                found[int(entry)] = f.read().replace(b"\0", b" ").decode(errors="replace").strip()
+        except (OSError, IndexError):  # ended meanwhile, or not ours to read
+            continue
+    return found
+
+
+def _ancestors() -> set[int]:
+    """This process and its ancestors (a run started by a test run is not its leak)."""
+    pids, pid = set(), os.getpid()
+    while pid > 1 and pid not in pids:
+        pids.add(pid)
+        try:
+            with open(f"/proc/{pid}/stat", "rb") as f:
+                pid = int(f.read().rsplit(b")", 1)[1].split()[1])
+        except (OSError, IndexError, ValueError):
+            break
+    return pids
+
+
+def left_processes(variable: str, value: str, grace: float) -> dict[int, str]:
+    """:func:`processes_with` (other than this process and its ancestors), after waiting up to
+    ``grace`` seconds for them to end; those still alive are killed (``SIGKILL``) and returned."""
+    deadline = time.monotonic() + grace
+    while True:
+        alive = processes_with(variable, value, exclude=_ancestors())
+        if not alive or time.monotonic() >= deadline:
+            break
+        time.sleep(0.25)
+    for pid in alive:
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except OSError:
+            pass
+    return alive
+
+
+@pytest.hookimpl(trylast=True)  # after pytest-xdist has stopped its workers
+def pytest_sessionfinish(session, exitstatus):
+    """Fail the run if a process it started (a Ray daemon, a spawned worker, a command) is alive
+    :data:`LEAK_GRACE_S` seconds after the last test; the run's first process checks (under
+    pytest-xdist, the controller, once its workers are gone)."""
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        return
+    left = left_processes(RUN_MARK, os.environ[RUN_MARK], LEAK_GRACE_S)
+    if left:
+        lines = "\n".join(f"  pid {pid}: {cmd[:300]}" for pid, cmd in sorted(left.items()))
+        session.config.get_terminal_writer().line(
+            f"\nFAILED: {len(left)} process(es) started by this test run were still alive "
+            f"{LEAK_GRACE_S:.0f} s after it (now killed):\n{lines}", red=True, bold=True)
+        session.exitstatus = pytest.ExitCode.TESTS_FAILED
 
 
 @pytest.fixture(scope="session")
@@ -109,6 +199,21 @@ def _isolated_cache(tiny_cache, monkeypatch):
 def cache_dir(tmp_path):
     """A cache directory of this test alone."""
     return tmp_path / "cache"
+
+
+@pytest.fixture
+def ray_tmpdir(monkeypatch):
+    """Ray's temporary folder for this test alone (a ``Path``; see the module docstring)."""
+    root = tempfile.mkdtemp(prefix="ray", dir="/tmp")  # Ray's socket paths must stay short
+    os.mkdir(os.path.join(root, "ray"))
+    monkeypatch.setenv("RAY_TMPDIR", root)
+    monkeypatch.delenv("RAY_ADDRESS", raising=False)
+    try:
+        yield Path(root)
+    finally:
+        for pid in left_processes("RAY_TMPDIR", root, grace=5.0):
+            print(f"ray_tmpdir: killed pid {pid}, still alive after the test")
+        shutil.rmtree(root, ignore_errors=True)
 
 
 @pytest.fixture

@@ -388,3 +388,26 @@ def test_mmap_versions_damaged_copy_and_legacy_folder(tmp_path):
     (tmp_path / "pool" / "old.json").write_text(json.dumps({"files": {"a": cache_mod._sha256(legacy / "a.npy")}, "meta": {}}))
     np.testing.assert_array_equal(cache.load("pool", "old", mmap=True)[0]["a"], np.arange(3))
     assert cache.remove("pool", "old") and not legacy.exists()
+
+
+def test_the_end_of_run_check_finds_kills_and_names_a_left_process(tmp_path):
+    """conftest's leak check: a detached process that carries the run's variable is found, named and
+    killed; one without it is left alone."""
+    import uuid
+
+    from conftest import RUN_MARK, left_processes, processes_with
+
+    mark = uuid.uuid4().hex
+    marked = subprocess.Popen(["sleep", "120"], env={**os.environ, RUN_MARK: mark}, start_new_session=True)
+    other = subprocess.Popen(["sleep", "120"], env={k: v for k, v in os.environ.items() if k != RUN_MARK},
+                             start_new_session=True)
+    try:
+        assert processes_with(RUN_MARK, mark) == {marked.pid: "sleep 120"}
+        assert left_processes(RUN_MARK, mark, grace=0.5) == {marked.pid: "sleep 120"}
+        assert marked.wait(timeout=10) == -9  # killed
+        assert other.poll() is None and processes_with(RUN_MARK, mark) == {}
+        assert os.environ[RUN_MARK]  # this run's processes carry it
+    finally:
+        for p in (marked, other):
+            p.kill()
+            p.wait()

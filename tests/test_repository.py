@@ -6,11 +6,9 @@ from __future__ import annotations
 
 import importlib.util
 import os
-import shutil
 import signal
 import subprocess
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -103,23 +101,23 @@ def test_a_build_killed_with_kill_9_resumes_to_the_same_entries(tmp_path, tiny_r
     _same_as_reference(cache, tiny_repository)
 
 
-# Ray's start-up (a head and a worker node) and two shard tasks in fresh Ray workers
+# Ray's start-up (a head and a worker node) and two shard tasks in fresh Ray workers; Ray writes
+# only below ray_tmpdir (its ray_current_cluster file too), and the fixture ends whatever is left
 @pytest.mark.skipif(importlib.util.find_spec("ray") is None, reason="ray (the [dist] extra) is not installed")
-def test_build_on_a_local_ray_cluster_equals_the_in_process_build(tmp_path, tiny_repository):
+def test_build_on_a_local_ray_cluster_equals_the_in_process_build(tmp_path, tiny_repository, ray_tmpdir):
     from ray.cluster_utils import Cluster
 
     cache = tmp_path / "cache"
-    ray_dir = tempfile.mkdtemp(prefix="ray", dir="/tmp")  # Ray's socket paths must stay short
-    cluster = Cluster(initialize_head=True, shutdown_at_exit=False, enable_token_auth=False,
-                      head_node_args={"num_cpus": 1, "include_dashboard": False, "temp_dir": ray_dir})
-    try:
+    cluster = Cluster(shutdown_at_exit=False, enable_token_auth=False)
+    try:  # the head is started inside the try: a failing start still shuts down what it started
+        cluster.add_node(num_cpus=1, include_dashboard=False, temp_dir=str(ray_tmpdir / "ray"))
         cluster.add_node(num_cpus=1)
         cluster.wait_for_nodes()
+        assert (ray_tmpdir / "ray" / "ray_current_cluster").read_text().strip() == cluster.address
         proc = subprocess.run(_build_command(cache, "--ray", cluster.address, "--workers", "2"), env=_env(cache),
                               cwd=tmp_path, capture_output=True, text=True, timeout=600)
     finally:
         cluster.shutdown()
-        shutil.rmtree(ray_dir, ignore_errors=True)
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert "repository of 120 images in 2 shards" in proc.stdout, proc.stdout
     _same_as_reference(cache, tiny_repository)

@@ -27,7 +27,7 @@ def _tasks(models):
 # Ray's start-up and two SB3 trainings in Ray workers took 115 s of a 237 s clean-clone suite under load
 # (about 25 s idle): kept out of CI as the issue allows; run it with `pytest -m slow tests/test_sweep.py`.
 @pytest.mark.slow
-def test_two_task_sweep_on_local_ray_then_restart_skips_finished(tmp_path, monkeypatch):
+def test_two_task_sweep_on_local_ray_then_restart_skips_finished(tmp_path, monkeypatch, ray_tmpdir):
     out = tmp_path / "sweep"
     tasks = _tasks(out / "models")
     assert len({t.task_id for t in tasks}) == 2
