@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import json
 
@@ -411,3 +412,50 @@ def test_the_end_of_run_check_finds_kills_and_names_a_left_process(tmp_path):
         for p in (marked, other):
             p.kill()
             p.wait()
+
+
+# the benchmark stages run on every preset's default world (the journeys world, its repository in shards)
+
+def _bench(stage: str):
+    import importlib
+    import sys
+    from pathlib import Path
+
+    scripts = str(Path(__file__).resolve().parents[1] / "scripts")
+    if scripts not in sys.path:
+        sys.path.insert(0, scripts)
+    return importlib.import_module(f"benches.{stage}")
+
+
+@pytest.mark.parametrize("preset", _config.PRESET_NAMES)
+def test_world_bench_renders_the_default_world_repository_shard_by_shard(preset):
+    from selfhelp_env.world import WorldConfig, shard_sizes
+
+    world = _bench("world")
+    config = WorldConfig.from_preset(preset)
+    n = len(shard_sizes(config))
+    labels = [label for label, _, _ in world.scenes(config, ["urban", "college", "citycentre"], 0, None)]
+    assert labels == [f"urban/shard-{k}" for k in range(n)] + ["college", "citycentre"]
+    assert [label for label, _, _ in world.scenes(config, ["urban"], 0, 1)] == ["urban/shard-0"]
+    with pytest.raises(ValueError, match=rf"--shards={n + 1}.*1\.\.{n}"):
+        world.scenes(config, ["urban"], 0, n + 1)
+    towns = [label for label, _, _ in world.scenes(WorldConfig.from_preset("tiny", layout="towns"), ["urban"], 0, None)]
+    assert towns == ["urban"]
+    parser = argparse.ArgumentParser()
+    world.add_arguments(parser)
+    assert "journeys (default)" in parser.format_help().replace("\n", " ")
+
+
+@pytest.mark.tiny_scenario
+def test_vision_bench_runs_on_the_default_world_from_its_shards(request, tiny_cache):
+    scn = request.getfixturevalue("tiny_scenario")  # its shards and journey 0 are in tiny_cache
+    vision = _bench("vision")
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--cache-dir")
+    vision.add_arguments(parser)
+    args = parser.parse_args(["--preset", "tiny", "--cache-dir", str(tiny_cache), "--no-120k", "--no-reference",
+                              "--revisit-seeds", "1"])
+    out = vision.run(args)
+    assert out["layout"] == "journeys" and out["source"] == "world"
+    assert out["n_urban"] == 120 and out["n_citycentre"] == len(scn.route.images)
+    assert 0.0 <= out["revisit_top1"] <= 1.0 and out["descriptors"] > 0

@@ -3,6 +3,9 @@
     python scripts/bench.py vision --preset small --out vision.json
 
 Keys (timings are single runs on ``--threads`` faiss/OpenCV threads, default 1 = the one-core target):
+- The world is the preset's (``--layout`` another): in the journeys world (the default) the urban
+  repository is the concatenation of its shards (from the cache, or rendered into it) and the
+  route is journey ``--seed``.
 - ``descriptors``: SIFT descriptors of the urban repository (the vocabulary's training set);
   ``vocab_size``; ``kmeans_s`` (k-means on the preset's sub-sample); ``vocabulary_build_s``
   (feature extraction of the repository + k-means, from pixels); ``extract_images_per_s``.
@@ -47,7 +50,8 @@ log = logging.getLogger("bench.vision")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--preset", default="small", help="paper | small | tiny")
+    parser.add_argument("--preset", default="small", help="paper | small | tiny | city (default small)")
+    parser.add_argument("--layout", default=None, help="world layout: journeys (default) | towns | legacy")
     parser.add_argument("--seed", type=int, default=0, help="world seed")
     parser.add_argument("--threads", type=int, default=1, help="faiss and OpenCV threads (default 1)")
     parser.add_argument("--workers", type=int, default=None, help="feature-extraction threads (default: --threads)")
@@ -193,14 +197,19 @@ def run(args: argparse.Namespace) -> dict:
         urban_px, city_px, gt_pairs, window = synthetic_images(n, h, w, 1), synthetic_images(n, h, w, 2), None, 0
         out["source"] = "synthetic"
     else:
-        from selfhelp_env.world import WorldConfig, render_world
+        from selfhelp_env.world import WorldConfig, render_shard, render_world, shard_sizes
 
-        wcfg = WorldConfig.from_preset(args.preset)
+        wcfg = WorldConfig.from_preset(args.preset, **({"layout": args.layout} if args.layout else {}))
         t = time.perf_counter()
-        urban = render_world("urban", wcfg, args.seed, cache=cache, progress=True)
+        if wcfg.shared_repository:  # the journeys world: the repository is its shards, in order
+            urban_px = np.concatenate([render_shard(wcfg, k, cache=cache, progress=True).images
+                                       for k in range(len(shard_sizes(wcfg)))])
+        else:
+            urban_px = render_world("urban", wcfg, args.seed, cache=cache, progress=True).images
         city = render_world("citycentre", wcfg, args.seed, cache=cache, progress=True)
         out["world_load_s"] = round(time.perf_counter() - t, 2)
-        urban_px, city_px = urban.images, city.images
+        out["layout"] = wcfg.layout
+        city_px = city.images
         gt_pairs, window = city.gt_pairs, int(getattr(wcfg, "gt_window", 0))
         out["source"] = "world"
     out["n_urban"], out["n_citycentre"] = int(len(urban_px)), int(len(city_px))
@@ -221,7 +230,8 @@ def run(args: argparse.Namespace) -> dict:
                    extract_images_per_s=round(len(urban_px) / t_extract, 1),
                    urban_words_per_image=_stats(feats.counts))
         log.info("vocabulary: %d words in %.1f s (+ %.1f s features)", vocab.size, kmeans_s, t_extract)
-        if not args.synthetic:  # leave the artefacts in the cache for later builds (same keys as build_*)
+        if not args.synthetic and not wcfg.shared_repository:  # leave the artefacts in the cache for later builds
+            # (same keys as build_*; the journeys world's repository artefacts are per shard: not stored)
             from selfhelp_env.vision.build import features_key, vocabulary_key, world_source_key
 
             src = world_source_key("urban", wcfg, args.seed)
@@ -248,7 +258,7 @@ def run(args: argparse.Namespace) -> dict:
                    bag_images_per_s=round(len(city_px) / (t_city_extract + tq), 1),
                    words_per_image=_stats(wpi), distinct_words_per_image=_stats(np.diff(bags.counts.indptr)),
                    empty_images=int((wpi == 0).sum()))
-        if not args.synthetic:
+        if not args.synthetic and not wcfg.shared_repository:
             from selfhelp_env.vision.build import bags_key
 
             src = world_source_key("citycentre", wcfg, args.seed)

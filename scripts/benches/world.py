@@ -12,6 +12,10 @@ with every geom visible (``raw_fps``) and by the pipeline, alternating in blocks
 same machine load (``render_fps_same_poses``); ``render_fps_over_raw`` is their ratio. The
 machine is shared: compare ratios, not absolute frame rates.
 
+In the journeys world (``layout="journeys"``, every preset's default) the repository (``urban``)
+is rendered in shards: each of its first ``--shards`` shards (default all) is one scene, reported
+as ``urban/shard-K`` in ``worlds``; the raw comparison and the SIFT count use the first shard.
+
 Top-level keys: ``images``, ``render_fps`` (all images of all worlds / their render time),
 ``raw_fps``, ``render_fps_same_poses``, ``render_fps_over_raw``, ``compile_s``, ``textures_s``,
 ``total_s`` (layout to last image, all worlds, no cache), ``peak_rss_mb``,
@@ -33,7 +37,7 @@ log = logging.getLogger("bench.world")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--preset", default="small", help="paper | small | tiny")
+    parser.add_argument("--preset", default="small", help="paper | small | tiny | city (default small)")
     parser.add_argument("--seed", type=int, default=0, help="world seed")
     parser.add_argument("--worlds", default="urban,college,citycentre", help="comma-separated world names")
     parser.add_argument("--raw-poses", type=int, default=120, help="poses per world for the raw comparison (0: skip)")
@@ -41,7 +45,28 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--sift-sample", type=int, default=48, help="images per world for the SIFT keypoint count (0: skip)")
     parser.add_argument("--width", type=int, default=None, help="override the image width")
     parser.add_argument("--height", type=int, default=None, help="override the image height")
-    parser.add_argument("--layout", default=None, help="world layout: towns (default) | legacy")
+    parser.add_argument("--layout", default=None, help="world layout: journeys (default) | towns | legacy")
+    parser.add_argument("--shards", type=int, default=None,
+                        help="journeys layout: render the repository's first N shards (default: all)")
+
+
+def scenes(config, names: list[str], seed: int, shards: int | None) -> list[tuple[str, str, object]]:
+    """``(label, world name, make)`` per scene to render; ``make(parts)`` returns ``(layout, spec)``.
+    A journeys world's repository gives one scene per shard (its first ``shards``)."""
+    from selfhelp_env.world import shard_sizes
+    from selfhelp_env.world.imageset import make_shard_scene, make_world_scene
+
+    out = []
+    for name in names:
+        if name == "urban" and config.shared_repository:
+            n = len(shard_sizes(config))
+            if shards is not None and not 1 <= shards <= n:
+                raise ValueError(f"--shards={shards} is out of range; allowed: 1..{n} (the repository's shards)")
+            for k in range(n if shards is None else shards):
+                out.append((f"urban/shard-{k}", name, lambda parts, k=k: make_shard_scene(config, k, parts)))
+        else:
+            out.append((name, name, lambda parts, name=name: make_world_scene(name, config, seed, parts)))
+    return out
 
 
 def _bare_render(renderer, data, model, cam_id, opt, pos, heading, place) -> None:
@@ -55,7 +80,7 @@ def run(args: argparse.Namespace) -> dict:
     import mujoco
 
     from selfhelp_env.world import WorldConfig, check_world, textures
-    from selfhelp_env.world.imageset import image_labels, make_world_scene, style_table
+    from selfhelp_env.world.imageset import image_labels, style_table
     from selfhelp_env.world.render import CityRenderer, compile_model
 
     overrides = {k: getattr(args, k) for k in ("width", "height", "layout") if getattr(args, k) is not None}
@@ -66,13 +91,15 @@ def run(args: argparse.Namespace) -> dict:
     raw_frames, raw_time, same_frames, same_time = 0, 0.0, 0, 0.0
     keypoints: list[int] = []
     t_all = time.perf_counter()
-    for name in names:
-        seed = args.seed
+    measured: set[str] = set()  # worlds whose first scene had the raw comparison and SIFT count
+    for label, name, make in scenes(config, names, args.seed, args.shards):
+        first = name not in measured
+        measured.add(name)
         textures._kind_pool.cache_clear()
         style_table(config)  # the style table and its modules (loaded once per process)
         parts: dict = {}
         t0 = time.perf_counter()
-        layout, spec = make_world_scene(name, config, seed, parts)  # layout, textures and scene
+        layout, spec = make(parts)  # layout, textures and scene
         model = compile_model(spec)
         t2 = time.perf_counter()
         t1 = t0 + parts["layout_s"] + parts["textures_s"]  # textures_s: layout + textures; compile_s: scene + MJCF
@@ -96,7 +123,7 @@ def run(args: argparse.Namespace) -> dict:
         tot_render += t4 - t3
         tot_compile += t2 - t1
         tot_tex += t1 - t0
-        if args.raw_poses > 0:
+        if args.raw_poses > 0 and first:
             # the same compiled city, a bare renderer, nothing culled, same poses, alternating blocks
             bare = mujoco.Renderer(model, config.height, config.width, max_geom=model.ngeom + 64)
             opt = mujoco.MjvOption()
@@ -124,7 +151,7 @@ def run(args: argparse.Namespace) -> dict:
             w.update(raw_fps=round(statistics.median(fr), 2), render_fps_same_poses=round(statistics.median(fc), 2),
                      render_fps_over_raw=round(statistics.median(np.array(fc) / np.array(fr)), 3), raw_poses=int(len(idx)))
         r.close()
-        if args.sift_sample > 0:
+        if args.sift_sample > 0 and first:
             import cv2
 
             sift = cv2.SIFT_create()
@@ -145,8 +172,8 @@ def run(args: argparse.Namespace) -> dict:
             w["gt_pairs"] = int(len(layout.gt_pairs))
             w["revisit_images"] = int(len(np.unique(layout.gt_pairs[:, 0]))) if len(layout.gt_pairs) else 0
             w["sections"] = int(config.n_sections)
-        result["worlds"][name] = w
-        log.info("%s: %s", name, w)
+        result["worlds"][label] = w
+        log.info("%s: %s", label, w)
         del images
     total = time.perf_counter() - t_all
     result.update(
