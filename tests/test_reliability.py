@@ -172,7 +172,11 @@ def test_check_cache_dir_default_follows_the_environment(tmp_path, monkeypatch):
     ("1" * 5000, "not a seed spec"),
     ("\u00b2", "not a seed spec"),
     ("3-1", "ends before it starts"),
-], ids=["range-text", "range", "commas", "digits", "superscript", "backwards"])
+    ("4294967296-4294967297", "seed 4294967297 above the largest scenario seed 4294967295"),
+    ("4294967295-4294967299", "seed 4294967299 above the largest"),
+    ([0, 2**32], "seed 4294967296 above the largest scenario seed 4294967295"),
+], ids=["range-text", "range", "commas", "digits", "superscript", "backwards", "above-32-bits", "across-32-bits",
+        "list-above-32-bits"])
 def test_resolve_seeds_refuses_at_once_naming_the_argument(spec, why):
     import time
 
@@ -184,6 +188,7 @@ def test_resolve_seeds_refuses_at_once_naming_the_argument(spec, why):
         resolve_seeds(spec, "--pool")
     assert time.perf_counter() - t < 0.5 and len(str(exc.value)) < 400
     assert len(resolve_seeds(f"5-{5 + MAX_SEEDS - 1}")) == MAX_SEEDS  # the limit itself is allowed
+    assert resolve_seeds("4294967294-4294967295") == (2**32 - 2, 2**32 - 1)  # the largest seed too
 
 
 # ----------------------------------------------------------------------------------------------
@@ -262,6 +267,8 @@ CASES: dict[str, tuple[list[str], list[tuple[list[str], str]]]] = {
         (["--repository", "{B}/nowhere", "--route", "{D}"], "--repository"),
         (["--repository", "{D}", "--route", "{F}"], "--route|--repository"),  # an empty folder, a file
         (["--route", "{D}"], "--repository"),  # a route folder needs a repository folder
+        (["--repository", "{D}", "--route", "{D}/"], "--route=.*same folder as --repository"),  # a trailing slash
+        (["--repository", "{D}", "--route", "{L}"], "--route=.*same folder as --repository"),  # a symlink to it
         *_OUT_DIR,
         *_LOCATIONS,
     ]),
@@ -290,6 +297,7 @@ CASES: dict[str, tuple[list[str], list[tuple[list[str], str]]]] = {
     ]),
     "build": (["--preset", "tiny", "--seeds", "0"], [
         (["--seeds", "x-y"], "--seeds="),
+        (["--seeds", "4294967296-4294967297"], "--seeds=.*4294967295"),  # a seed the workers cannot use
         (["--seeds", "5-2"], "--seeds="),
         (["--seeds", "0-3000000"], "--seeds=.*at most 10,000 seeds"),
         (["--workers", "0"], "workers"),
@@ -361,7 +369,9 @@ def cli_results(tmp_path_factory):
         (base / "afile").write_text("not a directory")
         (base / "adir").mkdir()
         (base / "partial.json").write_text('{"k": 5, "n": 2}')
-        fill = {"{B}": str(base), "{F}": str(base / "afile"), "{D}": str(base / "adir"), "{J}": str(base / "partial.json")}
+        (base / "alink").symlink_to(base / "adir")
+        fill = {"{B}": str(base), "{F}": str(base / "afile"), "{D}": str(base / "adir"), "{J}": str(base / "partial.json"),
+                "{L}": str(base / "alink")}
 
         def expand(args):
             out = []
@@ -622,7 +632,7 @@ _TINY_RUN = ["reproduce", "--preset", "tiny", "--seeds", "1", "--no-secondary", 
 
 
 @pytest.mark.tiny_scenario
-@pytest.mark.parametrize("full_from", ["results", "figures"])
+@pytest.mark.parametrize("full_from", ["results", "figures", "fig8"])
 def test_a_full_output_disk_names_the_file_and_leaves_no_mixed_folder(full_from, request, tiny_cache, tmp_path,
                                                                       filling_disk, capsys, caplog):
     request.getfixturevalue("tiny_scenario")  # the scenario is in tiny_cache: the run only loads it
@@ -630,8 +640,10 @@ def test_a_full_output_disk_names_the_file_and_leaves_no_mixed_folder(full_from,
     earlier = _earlier_run(out)
     if full_from == "results":  # nothing fits
         filling_disk(out, lambda name: True)
-    else:  # results.json and report.md fit, the figures do not
+    elif full_from == "figures":  # results.json and report.md fit, the figures do not
         filling_disk(out, lambda name: ".png" in name)
+    else:  # one figure does not fit (a file-size limit: the biggest), the others do
+        filling_disk(out, lambda name: "fig8" in name)
     with caplog.at_level("WARNING"):
         rc = cli.main([*_TINY_RUN, "--out", str(out), "--cache-dir", str(tiny_cache)])
     err = capsys.readouterr().err.strip().splitlines()
@@ -642,11 +654,20 @@ def test_a_full_output_disk_names_the_file_and_leaves_no_mixed_folder(full_from,
     if full_from == "results":
         assert "No space left" in err[0] and str(out / "results.json") in err[0] and "nothing of this run" in err[0]
         assert files == earlier  # the earlier run is untouched
-    else:
-        first = json.loads(files["results.json"])["figures"][0]
-        assert str(out / first) in err[0] and "results.json, report.md written before it" in err[0]
-        assert sorted(files) == ["report.md", "results.json"]  # the earlier figures are gone, no partial PNG
-        assert json.loads(files["results.json"])["command"].startswith("selfhelp reproduce")
+    else:  # results.json and report.md list only the figures written, and say which were not
+        res, report = json.loads(files["results.json"]), files["report.md"].decode()
+        missing = res["figures_not_written"]
+        assert res["command"].startswith("selfhelp reproduce") and set(missing.values()) == {"No space left on device"}
+        assert sorted(files) == sorted(["report.md", "results.json", *res["figures"]])  # no partial PNG, no earlier one
+        if full_from == "figures":
+            assert res["figures"] == [] and len(missing) >= 5 and "![" not in report
+        else:
+            assert list(missing) == ["fig8_pr_curves.png"] and len(res["figures"]) >= 4
+            assert all(f"![{n}]({n})" in report for n in res["figures"]) and "![fig8" not in report
+        assert all(f"- `{n}`: No space left" in report for n in missing)
+        first = next(iter(missing))
+        assert str(out / first) in err[0] and f"{len(missing)} figures not written" in err[0], err
+        assert "list them as not written" in err[0], err
 
 
 def test_reproduce_refuses_a_nearly_full_disk_before_any_work(tmp_path, capsys, monkeypatch):
@@ -1074,3 +1095,17 @@ def test_the_wheel_installs_and_runs_reproduce_outside_the_checkout(request, tin
     assert run.returncode == 0, run.stderr[-3000:]
     results = json.loads((elsewhere / "out" / "results.json").read_text())
     assert results["seeds"] == [0] and results["per_seed"][0]["n_gt_pairs"] > 0
+
+
+def test_a_topics_set_sharing_a_folder_is_said_in_results_and_report(tmp_path):
+    from selfhelp_env.experiment import reproduce
+
+    (tmp_path / "repo").mkdir()
+    (tmp_path / "route").mkdir()
+    (tmp_path / "link").symlink_to(tmp_path / "repo")
+    folders = reproduce.check_folders({"repository": str(tmp_path / "repo"), "route": str(tmp_path / "route"),
+                                       "topics_set": str(tmp_path / "link")})
+    assert reproduce.shared_folders(folders) == [["repository", "topics_set"]]
+    assert reproduce.shared_folders({"repository": str(tmp_path / "repo"), "route": str(tmp_path / "route")}) == []
+    with pytest.raises(ValueError, match="^--route=.*same folder as --repository="):
+        reproduce.check_folders({"repository": str(tmp_path / "repo"), "route": str(tmp_path / "link") + "/"})

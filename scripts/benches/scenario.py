@@ -71,7 +71,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--size", type=int, default=None, help="images in the oracle and random sets (default: the "
                         "journeys world: SamplingSet-v2's budget B; the earlier worlds: 100)")
     parser.add_argument("--repeats", type=int, default=20, help="draws of the oracle and random sets per seed")
-    parser.add_argument("--layout", default=None, help="world layout override (towns | legacy)")
+    parser.add_argument("--layout", default=None, help="world layout: journeys (default) | towns | legacy")
     parser.add_argument("--warm", action="store_true", help="use --cache-dir (or the default cache) instead of a "
                         "fresh cache; cold_build_s is then not a cold time")
     parser.add_argument("--workers", type=int, default=2, help="build processes (1: one seed after another, each in "

@@ -83,6 +83,10 @@ def render_report(res: dict[str, Any]) -> str:
              f"n = {ev['n_samples']} samples per cycle; vocabulary {res['config']['vision'].get('vocab_size')} words; "
              f"{res['config']['topics']['n_topics']} topics; retrieval tau = {ev['temperature']:g}"
              + (" x N_q" if ev["length_scaled"] else " (per word)") + ".")
+    for roles in res.get("shared_folders") or []:
+        flags = " and ".join("`--" + r.replace("_", "-") + "`" for r in roles)
+        L.append("")
+        L.append(f"**Note: {flags} are the same folder**: the same images serve both roles.")
     L.append("")
     L.append("## Claims")
     L.append("")
@@ -168,12 +172,18 @@ def render_report(res: dict[str, Any]) -> str:
     L.append(f"Added repeats: {t['added_repeats']:.1f} s. " + (f"Figures: {t['figures']:.1f} s. " if "figures" in t else "")
              + f"Total: {t['total']:.1f} s.")
     L.append("")
-    if res.get("figures"):
+    if res.get("figures") or res.get("figures_not_written"):
         L.append("## Figures")
         L.append("")
-        for f in res["figures"]:
+        for f in res.get("figures") or []:
             L.append(f"![{f}]({f})")
         L.append("")
+        if res.get("figures_not_written"):
+            L.append("Not written (made, but the file could not be written):")
+            L.append("")
+            for f, why in res["figures_not_written"].items():
+                L.append(f"- `{f}`: {why}")
+            L.append("")
     return "\n".join(L)
 
 

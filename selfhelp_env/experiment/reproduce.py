@@ -463,7 +463,23 @@ def check_folders(folders: Mapping[str, Any] | None) -> dict[str, str] | None:
             if not p.is_dir():
                 raise ValueError(f"--{role.replace('_', '-')}={str(path)!r} is not an existing folder")
             out[role] = str(p)
+    repo, route = (os.path.realpath(out[r]) for r in ("repository", "route"))
+    if repo == route:  # a symlink, a trailing slash or "./" give the same folder
+        raise ValueError(f"--route={str(folders['route'])!r} is the same folder as --repository="
+                         f"{str(folders['repository'])!r} ({repo!r}); allowed: two different folders (with one, every "
+                         f"route image is also a repository image and finds itself)")
     return out
+
+
+def shared_folders(folders: Mapping[str, str] | None) -> list[list[str]]:
+    """The groups of image-folder roles (of :func:`check_folders`' result) that are one folder
+    (after symlinks): only ``topics_set`` may share the repository's or the route's folder."""
+    if not folders:
+        return []
+    groups: dict[str, list[str]] = {}
+    for role, path in folders.items():
+        groups.setdefault(os.path.realpath(path), []).append(role)
+    return [roles for roles in groups.values() if len(roles) > 1]
 
 
 def run_experiment(
@@ -526,6 +542,7 @@ def run_experiment(
         "preset": preset,
         "seeds": seeds,
         "source": folders or "simulated worlds",
+        "shared_folders": shared_folders(folders),
         "headline_metric": seed_runs[0].keys[0],
         "metrics": [k for k in seed_runs[0].keys if k != runs.ROUTE_FIT],
         "evidence": analysis.EVIDENCE,
@@ -561,8 +578,11 @@ def write_outputs(out: Path, results: dict[str, Any], pngs: Mapping[str, bytes])
 
     When ``results.json`` is in place, the ``report.md`` and figures an earlier run left in
     ``out`` (those its ``results.json`` lists, and those of this run's names) are removed, so no
-    file of another run stands beside this run's ``results.json``. A failed write (a full disk)
-    leaves no partial file and raises an ``OSError`` naming the file and what was written before it."""
+    file of another run stands beside this run's ``results.json``. A failed write (a full disk, a
+    file-size limit) leaves no partial file. A figure that cannot be written does not stop the
+    others; then ``results.json`` and ``report.md`` are written again, listing in ``figures`` only
+    the figures written and in ``figures_not_written`` the others (name -> reason), and an
+    ``OSError`` names the first file not written and what was written."""
     earlier = _earlier_figures(out)
     written: list[str] = []
     try:
@@ -572,13 +592,32 @@ def write_outputs(out: Path, results: dict[str, Any], pngs: Mapping[str, bytes])
             (out / name).unlink(missing_ok=True)
         write_text_atomic(out / "report.md", render_report(results))
         written.append("report.md")
-        for name, data in pngs.items():
-            write_bytes_atomic(out / name, data)
-            written.append(name)
     except OSError as exc:
         done = f"{', '.join(written)} written before it" if written else "nothing of this run written"
         raise OSError(exc.errno, f"{exc.strerror} ({done}; {len(pngs) + 2 - len(written)} files not written)",
                       exc.filename) from exc
+    failed: dict[str, OSError] = {}
+    for name, data in pngs.items():
+        try:
+            write_bytes_atomic(out / name, data)
+            written.append(name)
+        except OSError as exc:
+            failed[name] = exc
+    if not failed:
+        return
+    results["figures"] = [n for n in pngs if n not in failed]
+    results["figures_not_written"] = {n: exc.strerror or str(exc) for n, exc in failed.items()}
+    first = next(iter(failed.values()))
+    try:  # the listing must not name figures that are not there
+        write_json_atomic(out / "results.json", results, indent=1, default=_json_default, end="")
+        write_text_atomic(out / "report.md", render_report(results))
+        said = "results.json and report.md list them as not written"
+    except OSError as exc:
+        for name in ("results.json", "report.md"):  # an out-of-date listing is worse than none
+            (out / name).unlink(missing_ok=True)
+        said = f"results.json and report.md could not say so ({exc.strerror or exc}) and were removed"
+    raise OSError(first.errno, f"{first.strerror or first} ({', '.join(written)} written; {len(failed)} figures "
+                  f"not written: {', '.join(failed)}; {said})", first.filename) from first
 
 
 def _earlier_figures(out: Path) -> set[str]:

@@ -61,7 +61,7 @@ class ScenarioConfig:
     evolution: EvolutionConfig
 
     def __post_init__(self) -> None:
-        _config.set_checked(self, preset=_config.check_preset(self.preset), seed=_config.check_int("seed", self.seed, 0))
+        _config.set_checked(self, preset=_config.check_preset(self.preset), seed=_config.check_int("seed", self.seed, 0, 2**32 - 1))
         classes = _part_classes()
         for name in _PARTS:
             if not isinstance(getattr(self, name), classes[name]):

@@ -9,11 +9,15 @@ import numpy as np
 
 from selfhelp_env import _config
 
-__all__ = ["MAX_SEEDS", "SPLITS", "resolve_seeds", "seed_text", "training_seeds"]
+__all__ = ["MAX_SEEDS", "SEED_MAX", "SPLITS", "resolve_seeds", "seed_text", "training_seeds"]
 
 #: The most seeds one spec may give (a pool of 10,000 ``small`` scenarios already takes days to
 #: build); a longer spec is refused before any list of seeds is made.
 MAX_SEEDS = 10_000
+
+#: The largest scenario seed: a seed is a world seed of :func:`~selfhelp_env.world.render_world`
+#: (numpy's legacy seeding bounds it to 32 bits), refused here before any work.
+SEED_MAX = 2**32 - 1
 
 _DIGITS = re.compile(r"[0-9]+")
 
@@ -32,11 +36,11 @@ WORLD_ROLES: dict[str, str] = {"repository": "urban", "route": "citycentre", "co
 def resolve_seeds(spec: Any, arg: str = "seeds") -> tuple[int, ...]:
     """Scenario seeds from a split name (``"train"``, ``"heldout"``, ``"unseen"``), a range ``"A-B"``
     (both ends included), a comma list ``"0,3,5"`` (of numbers or ranges), an int or a sequence of
-    ints; order kept, no duplicates allowed, at most :data:`MAX_SEEDS` seeds (refused before any
-    list is made). Errors name ``arg`` (e.g. ``"--seeds"``)."""
+    ints in ``[0, SEED_MAX]``; order kept, no duplicates allowed, at most :data:`MAX_SEEDS` seeds
+    (refused before any list is made). Errors name ``arg`` (e.g. ``"--seeds"``)."""
     shown = _shown(spec)
     allowed = (f"allowed: a split name ({', '.join(SPLITS)}), 'A-B' with A <= B, a comma list '0,3,5', "
-               f"an int or a sequence of ints; at most {MAX_SEEDS:,} seeds")
+               f"an int or a sequence of ints in [0, {SEED_MAX}]; at most {MAX_SEEDS:,} seeds")
     if isinstance(spec, str):
         text = spec.strip()
         if text in SPLITS:
@@ -57,6 +61,9 @@ def resolve_seeds(spec: Any, arg: str = "seeds") -> tuple[int, ...]:
                 raise ValueError(f"{arg}={shown} has a range {piece.strip()!r} that ends before it starts; {allowed}")
             count += len(r)
             _check_count(spec, arg, count)
+            if r[-1] > SEED_MAX:
+                raise ValueError(f"{arg}={shown} has seed {r[-1]} above the largest scenario seed {SEED_MAX} (2**32 - 1); "
+                                 f"{allowed}")
             ranges.append(r)
         seeds: Sequence[Any] = [s for r in ranges for s in r]
     elif isinstance(spec, (int, np.integer)) and not isinstance(spec, bool):
@@ -69,6 +76,9 @@ def resolve_seeds(spec: Any, arg: str = "seeds") -> tuple[int, ...]:
     out = tuple(_config.check_int(f"{arg} entry", s, 0) for s in seeds)
     if not out:
         raise ValueError(f"{arg}={shown} gives no seeds; {allowed}")
+    if max(out) > SEED_MAX:
+        raise ValueError(f"{arg}={shown} has seed {max(out)} above the largest scenario seed {SEED_MAX} (2**32 - 1); "
+                         f"{allowed}")
     if len(set(out)) != len(out):
         raise ValueError(f"{arg}={shown} repeats a seed; each scenario seed may appear once")
     return out
