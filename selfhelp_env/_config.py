@@ -140,6 +140,40 @@ def _probe_writable(directory: Path) -> str | None:
     return None
 
 
+#: Bytes the package may add to an output or cache folder's path: the longest relative name it
+#: writes below it (a cache entry ``vision-vocabulary/<key>.npz``, a figure, a sweep's task record)
+#: with its temporary's decoration (``.<name>.<pid>.<token>.tmp``)
+DIR_RESERVE = 128
+#: Bytes a file's temporary adds to its name (``.<name>.<pid>.<token>.tmp``)
+TEMP_RESERVE = 32
+
+
+def _shown_path(path: Any) -> str:
+    text = repr(str(path))
+    return text if len(text) <= 80 else f"{text[:60]}...' ({len(str(path)):,} characters)"
+
+
+def _check_lengths(arg: str, path: Any, p: Path, reserve: int) -> None:
+    """Refuse ``p`` if one of its names is longer than the file system allows (``PC_NAME_MAX``) or
+    if its absolute path plus ``reserve`` bytes (what will be written below it) reaches
+    ``PC_PATH_MAX``, both read for its nearest existing folder."""
+    base = _nearest_existing(p)
+    try:
+        name_max, path_max = os.pathconf(base, "PC_NAME_MAX"), os.pathconf(base, "PC_PATH_MAX")
+    except (OSError, ValueError):
+        name_max, path_max = 255, 4096
+    longest = max((os.fsencode(part) for part in p.parts), key=len, default=b"")
+    if len(longest) > name_max:
+        raise ValueError(f"{arg}={_shown_path(path)} has a name of {len(longest):,} bytes "
+                         f"({os.fsdecode(longest[:30])!r}...); allowed: names of at most {name_max} bytes "
+                         f"(PC_NAME_MAX of {str(base)!r})")
+    full = len(os.fsencode(os.path.abspath(p)))
+    if full + reserve >= path_max:
+        raise ValueError(f"{arg}={_shown_path(path)} is {full:,} bytes long as an absolute path; allowed: at most "
+                         f"{path_max - 1 - reserve:,} bytes (PC_PATH_MAX {path_max} of {str(base)!r}, less {reserve} "
+                         f"for the names written below it)")
+
+
 def _as_path(arg: str, path: Any, what: str) -> Path:
     if path is None or (isinstance(path, (str, os.PathLike)) and not os.fspath(path)):
         raise ValueError(f"{arg}={path!r} is empty; give a {what} to write")
@@ -148,14 +182,17 @@ def _as_path(arg: str, path: Any, what: str) -> Path:
     return Path(path).expanduser()
 
 
-def check_output_dir(arg: str, path: Any) -> Path:
+def check_output_dir(arg: str, path: Any, reserve: int = DIR_RESERVE) -> Path:
     """A directory the command may create and write into, checked before any work.
 
-    Refuses ``None`` or ``""``, a path that is an existing file (or lies under one), and a place
+    Refuses ``None`` or ``""``, a path that is an existing file (or lies under one), a path too
+    long for its file system (a name over ``PC_NAME_MAX``, or an absolute path that with
+    ``reserve`` more bytes, the names written below it, reaches ``PC_PATH_MAX``) and a place
     where no file can be created (read-only, permission denied, ``/proc``...). Writability is
     probed by creating and deleting a temporary file in ``path`` or its nearest existing
     ancestor, so nothing is left behind and no folder is created. Returns the path (expanded)."""
     p = _as_path(arg, path, "directory")
+    _check_lengths(arg, path, p, reserve)
     if p.exists() and not p.is_dir():
         raise ValueError(f"{arg}={str(path)!r} is an existing file, not a directory")
     base = _nearest_existing(p)
@@ -183,8 +220,9 @@ def check_output_file(arg: str, path: Any, suffixes: Iterable[str] | None = None
         raise ValueError(f"{arg}={str(path)!r} is an existing directory, not a file")
     if p.exists() and not os.access(p, os.W_OK):
         raise ValueError(f"{arg}={str(path)!r} exists and is not writable")
+    _check_lengths(arg, path, p, TEMP_RESERVE)
     try:
-        check_output_dir("folder", p.parent)
+        check_output_dir("folder", p.parent, reserve=len(os.fsencode(p.name)) + TEMP_RESERVE)
     except ValueError as exc:
         raise ValueError(f"{arg}={str(path)!r}: {exc}") from None
     return p

@@ -212,14 +212,20 @@ def test_argument_errors_are_one_line(capsys):
 
 # Bad arguments per command: (extra argv, a regex the one-line message must match, ignoring case). {F} is an
 # existing file (not JSON), {J} a JSON file of two keys, {D} an existing directory, {B} the base directory.
+# {LONG} is a folder path of about 4,019 characters (names of 200) that can be created, too long for the
+# files written below it; {NAME} a folder name longer than a file system allows.
 _LOCATIONS = [
     (["--cache-dir", "/proc/selfhelp"], "--cache-dir"),
     (["--cache-dir", "{F}"], "--cache-dir"),
+    (["--cache-dir", "{LONG}"], "--cache-dir=.*bytes long as an absolute path.*PC_PATH_MAX"),
+    (["--cache-dir", "{NAME}"], "--cache-dir=.*name of 300 bytes.*PC_NAME_MAX"),
 ]
 _OUT_DIR = [
     (["--out", ""], "--out"),
     (["--out", "{F}"], "--out"),
     (["--out", "/proc/selfhelp"], "--out"),
+    (["--out", "{LONG}"], "--out=.*bytes long as an absolute path.*PC_PATH_MAX"),
+    (["--out", "{NAME}"], "--out=.*name of 300 bytes.*PC_NAME_MAX"),
 ]
 _ENV = [
     (["--n-cycles", "0"], "n.cycles"),
@@ -370,8 +376,11 @@ def cli_results(tmp_path_factory):
         (base / "adir").mkdir()
         (base / "partial.json").write_text('{"k": 5, "n": 2}')
         (base / "alink").symlink_to(base / "adir")
+        long = str(base / "/".join(["d" * 199] * ((4019 - len(str(base))) // 200)))
+        long += "/" + "e" * (4018 - len(long))
+        assert len(long) == 4019 and max(map(len, Path(long).parts)) < 255
         fill = {"{B}": str(base), "{F}": str(base / "afile"), "{D}": str(base / "adir"), "{J}": str(base / "partial.json"),
-                "{L}": str(base / "alink")}
+                "{L}": str(base / "alink"), "{LONG}": long, "{NAME}": str(base / ("n" * 300))}
 
         def expand(args):
             out = []
