@@ -822,7 +822,13 @@ def _constant_file(path: Path, **changes) -> Path:
     ({"train_seeds": [1000]}, r"tuned on held-out scenarios \[1000\]"),
     ({"n": 10_000}, "n=10000 exceeds"),
     ({"grid_return": {"1,1": "x"}}, "grid_return"),
-], ids=["valid", "k-string", "missing", "unknown", "held-out", "n-too-large", "grid"])
+    ({"env_id": "SelfHelp/SamplingSet-v2"}, "tuned for SelfHelp/SamplingSet-v2; allowed: a constant tuned for "
+                                            "SelfHelp/SamplingSet-v1"),
+    ({"env_kwargs": {"preset": "small"}}, r"tuned with preset='small' \(here 'tiny'\)"),
+    ({"env_kwargs": {"preset": "tiny", "budget": 7}}, r"tuned with budget=7 \(here 50\)"),
+    ({"env_kwargs": {"preset": "tiny", "action_mode": "select", "cache_dir": "/elsewhere"}}, "action_mode='select'"),
+], ids=["valid", "k-string", "missing", "unknown", "held-out", "n-too-large", "grid", "other-env", "other-preset",
+        "other-budget", "other-mode"])
 def test_constant_file_is_checked_whole(tmp_path, changes, why):
     from selfhelp_env.agents._cli import check_constant_file
 

@@ -130,10 +130,17 @@ def env_from_args(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
     return env_id, {**env_kwargs_from_args(args), "scenario_seeds": list(seeds)}
 
 
-def check_constant_file(arg: str, path: Any, heldout: Any, env_kwargs: dict[str, Any]) -> ConstantChoice:
+#: the options that make a tuned constant another env's: each one the file records must equal the
+#: env's (``budget`` and ``n_cycles`` as the env resolves them)
+CONSTANT_ENV_OPTIONS = ("preset", "source", "action_mode", "reward", "sample_cost", "budget", "n_cycles")
+
+
+def check_constant_file(arg: str, path: Any, heldout: Any, env_kwargs: dict[str, Any],
+                        env_id: str = ENV_IDS["v1"]) -> ConstantChoice:
     """The best constant saved in file ``path`` (``--constant``), checked whole before any output
-    exists: a readable ``policies.save_constant`` JSON, tuned on none of the ``heldout`` seeds,
-    whose ``(k, n)`` fits the action space of the env of ``env_kwargs``. Errors name ``arg``."""
+    exists: a readable ``policies.save_constant`` JSON, tuned on none of the ``heldout`` seeds, for
+    env ``env_id`` with the same :data:`CONSTANT_ENV_OPTIONS` as ``env_kwargs`` (those the file
+    records), whose ``(k, n)`` fits the action space of that env. Errors name ``arg``."""
     p = Path(os.fspath(path)).expanduser()
     if not p.is_file():
         raise ValueError(f"{arg}={str(path)!r} is not a file; allowed: a best-constant JSON written by "
@@ -146,7 +153,16 @@ def check_constant_file(arg: str, path: Any, heldout: Any, env_kwargs: dict[str,
     if leaked:
         raise ValueError(f"{arg}={str(path)!r} was tuned on held-out scenarios {leaked}; allowed: a constant tuned "
                          f"on training seeds only")
+    if choice.env_id != env_id:
+        raise ValueError(f"{arg}={str(path)!r} was tuned for {choice.env_id}; allowed: a constant tuned for {env_id} "
+                         f"(python -m selfhelp_env.agents.best_constant)")
     sizes = SamplingSetV1Env.check_arguments(**{**env_kwargs, "scenario_seeds": [0]})
+    here = {**env_kwargs, "budget": sizes["budget"], "n_cycles": sizes["n_cycles"]}
+    differ = [f"{name}={choice.env_kwargs[name]!r} (here {here[name]!r})" for name in CONSTANT_ENV_OPTIONS
+              if name in choice.env_kwargs and name in here and choice.env_kwargs[name] != here[name]]
+    if differ:
+        raise ValueError(f"{arg}={str(path)!r} was tuned with {', '.join(differ)}; allowed: a constant tuned for "
+                         f"these environment options")
     for name, value, most in (("k", choice.k, sizes["max_queries"]), ("n", choice.n, sizes["max_samples"])):
         if value > most:
             raise ValueError(f"{arg}={str(path)!r}: {name}={value} exceeds the env's {most}; allowed: a constant "

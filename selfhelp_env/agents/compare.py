@@ -127,7 +127,7 @@ def run(args: argparse.Namespace) -> int:
             raise ValueError(f"--models={args.models!r} is not a directory")
     out = _config.check_output_dir("--out", args.out)
     const_file = None if args.constant is None else Path(args.constant)
-    constant = None if const_file is None else check_constant_file("--constant", const_file, heldout, kw)
+    constant = None if const_file is None else check_constant_file("--constant", const_file, heldout, kw, env_id)
 
     meta: dict[str, Any] = {}
     groups: dict[str, dict[str, Any]] = {}
