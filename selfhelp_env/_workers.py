@@ -17,7 +17,11 @@ context must never cross a ``fork``.
   ``workers`` CPUs by default, or the cluster at ``address`` (``ray start --head`` there, workers
   joined with ``ray start --address``); each task asks for one CPU and runs with one BLAS, OpenMP,
   OpenCV and faiss thread (Ray sets the first two, the task the others). An instance this call
-  starts is shut down at the end; several calls share one inside :func:`ray_instance`.
+  starts is shut down at the end; several calls share one inside :func:`ray_instance`. Without an
+  ``address``, ``$RAY_ADDRESS`` (Ray's own convention) names the cluster if set. A local instance
+  has no dashboard, and a reaper process ends its daemons and agents when this process dies (even
+  by ``kill -9``: Ray's agents would otherwise linger for minutes retrying the dead GCS).
+  :func:`check_ray_address` refuses an address where nothing answers, before any work.
 """
 
 from __future__ import annotations
@@ -27,6 +31,9 @@ import logging
 import multiprocessing
 import os
 import signal
+import socket
+import subprocess
+import sys
 import threading
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -37,7 +44,10 @@ log = logging.getLogger(__name__)
 #: Thread-count variables a spawned worker inherits (set only when the caller has not set them).
 THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")
 
-__all__ = ["THREAD_VARS", "TasksFailed", "ray_instance", "run_tasks"]
+__all__ = ["THREAD_VARS", "TasksFailed", "check_ray_address", "ray_instance", "run_tasks"]
+
+#: seconds :func:`check_ray_address` waits for a TCP connection to a cluster address
+CONNECT_TIMEOUT_S = 5.0
 
 
 class TasksFailed(RuntimeError):
@@ -187,27 +197,124 @@ def _stop(ex: ProcessPoolExecutor) -> None:
     ex.shutdown(wait=False, cancel_futures=True)
 
 
+def check_ray_address(arg: str, address: str, timeout: float = CONNECT_TIMEOUT_S) -> str:
+    """``address`` (``HOST:PORT`` or ``ray://HOST:PORT``) if something accepts a TCP connection
+    there within ``timeout`` seconds, else ``ValueError`` naming ``arg`` and the address (Ray
+    itself would retry for minutes). ``"auto"`` and ``"local"`` (Ray's words for the cluster this
+    machine runs, or a new one) are not probed."""
+    text = str(address).strip()
+    if text in ("auto", "local"):
+        return text
+    host, sep, port = text.removeprefix("ray://").rpartition(":")
+    host = host.strip("[]")
+    if not sep or not host or not port.isdigit() or not 1 <= int(port) <= 65535:
+        raise ValueError(f"{arg}={address!r} is not a cluster address; allowed: HOST:PORT (or ray://HOST:PORT) of a "
+                         f"running Ray head node, e.g. 10.0.0.5:6379")
+    try:
+        with socket.create_connection((host, int(port)), timeout=timeout):
+            pass
+    except OSError as exc:
+        why = "no answer within {:g} s".format(timeout) if isinstance(exc, socket.timeout) else (exc.strerror or str(exc))
+        raise ValueError(f"{arg}={address!r}: nothing answers at {host}:{port} ({why}); allowed: the address of a "
+                         f"running Ray head node (`ray start --head` there prints it)") from None
+    return text
+
+
+#: the reaper of a local Ray instance: every 0.5 s it notes the live descendants of the process
+#: ``argv[1]`` (with their start times); when that process is gone it kills the last ones noted
+_REAPER = r"""
+import os, signal, sys, time
+parent = int(sys.argv[1])
+
+def stat(pid):
+    with open(f"/proc/{pid}/stat", "rb") as f:
+        fields = f.read().rsplit(b")", 1)[1].split()
+    return int(fields[1]), fields[19]  # parent pid, start time
+
+def descendants():
+    kids = {}
+    for entry in os.listdir("/proc"):
+        if entry.isdigit() and int(entry) != os.getpid():
+            try:
+                kids[int(entry)] = stat(int(entry))
+            except (OSError, IndexError, ValueError):
+                pass
+    out, todo = {}, [parent]
+    while todo:
+        p = todo.pop()
+        for pid, (ppid, start) in kids.items():
+            if ppid == p and pid not in out:
+                out[pid] = start
+                todo.append(pid)
+    return out
+
+known = {}
+while True:
+    try:
+        os.kill(parent, 0)
+        alive = os.getppid() == parent
+    except OSError:
+        alive = False
+    if not alive:
+        break
+    known.update(descendants())
+    time.sleep(0.5)
+for pid, start in known.items():
+    try:
+        if stat(pid)[1] == start:
+            os.kill(pid, signal.SIGKILL)
+    except (OSError, IndexError, ValueError):
+        pass
+"""
+
+
+def _start_reaper() -> subprocess.Popen | None:
+    """The reaper (:data:`_REAPER`) of this process's descendants, as a child of this process in
+    a session of its own (a Ctrl-C to this process group does not end it first); ``None`` where
+    ``/proc`` is missing."""
+    if not os.path.isdir("/proc"):
+        return None
+    return subprocess.Popen([sys.executable, "-c", _REAPER, str(os.getpid())], stdin=subprocess.DEVNULL,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+
+
 @contextlib.contextmanager
 def ray_instance(workers: int = 1, address: str | None = None, enabled: bool = True):
-    """Ray connected for the block (when ``enabled``): the cluster at ``address``, else a local
-    instance with ``workers`` CPUs; an instance this call starts is shut down at the end, so the
-    :func:`run_tasks` calls inside share it instead of starting one each."""
+    """Ray connected for the block (when ``enabled``): the cluster at ``address`` (default
+    ``$RAY_ADDRESS`` if set), else a local instance with ``workers`` CPUs, no dashboard and a
+    reaper that ends it if this process dies; an instance this call starts is shut down at the
+    end, so the :func:`run_tasks` calls inside share it instead of starting one each."""
     if not enabled:
         yield
         return
     import ray
 
+    address = address or os.environ.get("RAY_ADDRESS") or None
     started = not ray.is_initialized()
+    reaper = None
     if started:
         if address:
+            log.info("connecting to the Ray cluster at %s", address)
             ray.init(address=address, log_to_driver=False)
         else:
-            ray.init(num_cpus=max(1, workers), include_dashboard=False, log_to_driver=False)
+            reaper = _start_reaper()
+            try:
+                ray.init(num_cpus=max(1, workers), include_dashboard=False, log_to_driver=False)
+            except BaseException:
+                _stop_reaper(reaper)
+                raise
     try:
         yield
     finally:
         if started:
             ray.shutdown()
+            _stop_reaper(reaper)
+
+
+def _stop_reaper(reaper: subprocess.Popen | None) -> None:
+    if reaper is not None:
+        reaper.kill()
+        reaper.wait()
 
 
 def _run_ray(fn, tasks, workers, address, results, failures, bar) -> None:

@@ -13,6 +13,7 @@ downloaded, and the wheel installed outside the checkout."""
 from __future__ import annotations
 
 import dataclasses
+import importlib.util
 import json
 import os
 import re
@@ -1124,3 +1125,99 @@ def test_a_topics_set_sharing_a_folder_is_said_in_results_and_report(tmp_path):
     assert reproduce.shared_folders({"repository": str(tmp_path / "repo"), "route": str(tmp_path / "route")}) == []
     with pytest.raises(ValueError, match="^--route=.*same folder as --repository="):
         reproduce.check_folders({"repository": str(tmp_path / "repo"), "route": str(tmp_path / "link") + "/"})
+
+
+# ----------------------------------------------------------------------------------------------
+# Ray: an address where nothing answers is refused at once, naming it; $RAY_ADDRESS is Ray's
+# convention; a killed parent leaves no Ray daemon or agent behind
+
+_RAY = importlib.util.find_spec("ray") is not None
+
+
+def _selfhelp(args, env_extra=None, cwd=None, timeout=60):
+    import time
+
+    root = str(Path(__file__).resolve().parents[1])
+    env = {**os.environ, "MUJOCO_GL": "egl", **(env_extra or {}),
+           "PYTHONPATH": os.pathsep.join([root, *filter(None, [os.environ.get("PYTHONPATH")])])}
+    t = time.perf_counter()
+    proc = subprocess.run([sys.executable, "-m", "selfhelp_env.cli", *args], env=env, cwd=cwd, capture_output=True,
+                          text=True, timeout=timeout)
+    return proc, time.perf_counter() - t
+
+
+@pytest.mark.skipif(not _RAY, reason="ray (the [dist] extra) is not installed")
+@pytest.mark.parametrize("how", ["--ray ADDRESS", "RAY_ADDRESS"])
+def test_a_ray_address_where_nothing_answers_fails_at_once_naming_it(how, tmp_path, ray_tmpdir):
+    import socket
+
+    with socket.socket() as s:  # a port nothing listens on
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    address = f"127.0.0.1:{port}"
+    args = ["build", "--preset", "tiny", "--seeds", "0", "--cache-dir", str(tmp_path / "cache"), "--ray"]
+    if how == "RAY_ADDRESS":
+        proc, took = _selfhelp(args, {"RAY_ADDRESS": address}, cwd=tmp_path)
+    else:
+        proc, took = _selfhelp([*args, address], cwd=tmp_path)
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(lines) == 1, proc.stderr[-2000:]
+    assert f"{address!r}: nothing answers at {address}" in lines[0] and "Connection refused" in lines[0], lines
+    assert ("RAY_ADDRESS" in lines[0]) == (how == "RAY_ADDRESS") and "num_cpus" not in lines[0]
+    assert took < 30 and sorted(p.name for p in tmp_path.iterdir()) == [], took
+
+
+def test_check_ray_address_accepts_a_listener_and_refuses_what_is_not_an_address():
+    import socket
+
+    from selfhelp_env._workers import check_ray_address
+
+    with socket.create_server(("127.0.0.1", 0)) as server:
+        address = f"127.0.0.1:{server.getsockname()[1]}"
+        assert check_ray_address("--ray", address) == address
+        assert check_ray_address("--ray", f"ray://{address}") == f"ray://{address}"
+    assert check_ray_address("--ray", "auto") == "auto"
+    for bad in ("nohost", "host:", ":6379", "host:0", "host:70000", "host:x"):
+        with pytest.raises(ValueError, match=f"^--ray={bad!r} is not a cluster address"):
+            check_ray_address("--ray", bad)
+
+
+def _descendants(pid: int) -> dict[int, str]:
+    out, todo = {}, [pid]
+    while todo:
+        kids = _children(todo.pop())
+        out.update(kids)
+        todo.extend(kids)
+    return out
+
+
+@pytest.mark.skipif(not _RAY, reason="ray (the [dist] extra) is not installed")
+def test_kill_9_of_a_local_ray_builds_parent_ends_every_ray_process(tmp_path, ray_tmpdir):
+    import signal
+    import time
+
+    root = str(Path(__file__).resolve().parents[1])
+    env = {**os.environ, "MUJOCO_GL": "egl",
+           "PYTHONPATH": os.pathsep.join([root, *filter(None, [os.environ.get("PYTHONPATH")])])}
+    proc = subprocess.Popen([sys.executable, "-m", "selfhelp_env.cli", "build", "--preset", "tiny", "--seeds", "0",
+                             "--ray", "--workers", "1", "--cache-dir", str(tmp_path / "cache")], env=env, cwd=tmp_path,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:  # wait for Ray's node and both agents
+        deadline, kids = time.monotonic() + 120, {}
+        while time.monotonic() < deadline and proc.poll() is None:
+            kids = _descendants(proc.pid)
+            text = " ".join(kids.values())
+            if all(name in text for name in ("raylet", "gcs_server", "DashboardAgent", "RuntimeEnvAgent")):
+                break
+            time.sleep(0.2)
+        else:
+            pytest.fail(f"Ray's processes did not all appear: rc {proc.poll()}, {sorted(kids.values())}")
+        time.sleep(1.0)  # the reaper notes them
+        kids = _descendants(proc.pid)
+    finally:
+        os.kill(proc.pid, signal.SIGKILL)  # the parent alone, as the OOM killer does
+        proc.wait(timeout=10)
+    left = _gone_within(kids, 10.0)
+    for p in left:
+        os.kill(p, signal.SIGKILL)
+    assert not left, {p: kids[p] for p in left}

@@ -9,7 +9,8 @@ or as Ray tasks.
 comma list. In the journeys world the shared repository is built first, shard by shard
 (:func:`~selfhelp_env.scenario.repository.build_repository`); a killed build resumes from its
 finished shards. ``--ray`` runs the shard and journey tasks on Ray: a local instance with
-``--workers`` CPUs, or the cluster at ``ADDRESS`` (every node must reach ``--cache-dir``, e.g. a
+``--workers`` CPUs (or the cluster ``$RAY_ADDRESS`` names, if set), or the cluster at ``ADDRESS``
+(refused at once if nothing answers there) (every node must reach ``--cache-dir``, e.g. a
 shared file system); the results are the same bits either way. Scenarios already in the cache are
 skipped; :meth:`Scenario.pool` then loads them memory-mapped.
 """
@@ -23,7 +24,7 @@ import sys
 import time
 
 from selfhelp_env import _config
-from selfhelp_env._workers import ray_instance
+from selfhelp_env._workers import check_ray_address, ray_instance
 from selfhelp_env.cache import Cache
 from selfhelp_env.scenario.bundle import Scenario
 from selfhelp_env.scenario.config import ScenarioConfig
@@ -64,11 +65,18 @@ def run(args: argparse.Namespace) -> int:
     _config.check_int("--workers", args.workers, 1, max(1, os.cpu_count() or 1) * 4)
     if args.ray is not None and importlib.util.find_spec("ray") is None:
         raise ValueError("--ray: Ray is not installed; install the [dist] extra (pip install -e '.[dist]')")
+    address = None
+    if args.ray:
+        address = check_ray_address("--ray", args.ray)
+    elif args.ray is not None and os.environ.get("RAY_ADDRESS"):  # Ray's convention: --ray alone joins it
+        address = check_ray_address("--ray given no address and RAY_ADDRESS", os.environ["RAY_ADDRESS"])
     config = ScenarioConfig.from_preset(args.preset, seed=seeds[0])
     if args.repository_only and not config.world.shared_repository:
         raise ValueError(f"--repository-only: preset {args.preset!r} has no shared repository")
     cache = Cache(_config.check_cache_dir("--cache-dir", args.cache_dir))
-    ray = {"ray": args.ray is not None, "address": args.ray or None}
+    ray = {"ray": args.ray is not None, "address": address}
+    if address and not args.ray:
+        print(f"--ray: using the Ray cluster at RAY_ADDRESS={address} (unset RAY_ADDRESS for a local instance)")
     with ray_instance(args.workers, ray["address"], enabled=ray["ray"]):  # one Ray instance for both steps
         if config.world.shared_repository:
             _build_repository(config, cache, args.workers, ray)
