@@ -111,6 +111,8 @@ def run_tasks(fn: Callable[..., Any], tasks: Sequence[tuple], workers: int = 1, 
     """``[fn(*args) for args in tasks]``, ``workers`` at a time (see the module docstring); ``desc``
     shows a progress bar with that label. Raises :class:`TasksFailed` if any task raised."""
     tasks = [tuple(t) for t in tasks]
+    if not tasks:  # (no Ray instance or worker started for nothing)
+        return []
     results: list[Any] = [None] * len(tasks)
     failures: dict[int, BaseException] = {}
     bar = _progress_bar(len(tasks), desc)

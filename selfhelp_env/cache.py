@@ -30,9 +30,14 @@ What the cache guarantees:
   entry is detected, not used); a reader that finds the entry replaced while it read it reads it
   again. A process verifies an unchanged ``.npy`` file (same inode, size
   and mtime) once.
-- **Read-only or blocked caches.** If the cache cannot be written (read-only file system, no
-  permission, a full disk), it warns once and works in memory: results are rebuilt, returned and
-  not stored, and a corrupt entry it cannot remove stays on disk (and is rebuilt again next time).
+- **Read-only, full or blocked caches.** If the cache cannot be written (read-only file system,
+  no permission, a full disk or quota, a file-size limit; a short write, whose ``OSError`` carries
+  no errno, counts as full), it warns once and works in memory: each entry built from then on is
+  kept in this ``Cache`` object's memory and found there by later loads (so a step that stores an
+  entry and a later one that loads it still meet, and results are identical), not stored on disk;
+  a corrupt entry it cannot remove stays on disk (and is rebuilt again next time). Other
+  processes do not see the entries held in memory: code that hands work to spawned workers
+  through the cache runs that work in-process once ``Cache.writable`` is false.
   A directory where an entry file should be is not deleted (the cache deletes only what it
   wrote): that entry is rebuilt in memory, with a warning. ``Cache.writable`` tells which case
   applies. (The CLI refuses an unwritable ``--cache-dir`` up front, ``_config.check_cache_dir``.)
@@ -179,7 +184,9 @@ def _rm(path: Path, own_dir: bool = False) -> None:
 
 
 #: errors that make the whole cache unwritable (rather than one entry blocked)
-_CACHE_WIDE = {errno.EROFS, errno.EACCES, errno.EPERM, errno.ENOSPC, errno.EDQUOT}
+_CACHE_WIDE = {errno.EROFS, errno.EACCES, errno.EPERM, errno.ENOSPC, errno.EDQUOT, errno.EFBIG, None}
+#: the failures that mean no space (``None``: a short write, numpy's "N requested and M written")
+_FULL = {errno.ENOSPC, errno.EDQUOT, errno.EFBIG, None}
 
 # kind directories this process has swept for stale temporaries
 _SWEPT: set[str] = set()
@@ -218,14 +225,20 @@ class Cache:
         self.root = Path(root).expanduser() if root is not None else default_cache_dir()
         self.enabled = bool(enabled)
         self._write_error: str | None = None  # set after the first failed store: work in memory
+        self._memory: dict[tuple[str, str], tuple[ArrayDict, dict[str, Any]]] = {}  # entries held meanwhile
 
     def __repr__(self) -> str:
         return f"Cache({str(self.root)!r}, enabled={self.enabled})"
 
     @property
     def writable(self) -> bool:
-        """False once a store or removal has failed (read-only or blocked cache)."""
+        """False once a store or removal has failed (read-only, full or blocked cache)."""
         return self._write_error is None
+
+    @property
+    def write_error(self) -> str | None:
+        """The failure that turned stores off (``None`` while the cache is writable)."""
+        return self._write_error
 
     def _paths(self, kind: str, key: str) -> tuple[Path, Path]:
         """``(<key>.npz, <key>.json)`` of an entry; its ``.npy`` folders are :meth:`_dirs`."""
@@ -270,14 +283,15 @@ class Cache:
             log.warning("cache %s: %s failed (%s); working in memory for this entry", self.root, what, text)
         elif self._write_error is None:
             self._write_error = text
-            state = "full" if exc.errno in (errno.ENOSPC, errno.EDQUOT) else "read-only"
-            log.warning("cache %s is %s (%s while %s); working in memory: results are rebuilt and not stored",
+            state = "full" if exc.errno in _FULL else "read-only"
+            log.warning("cache %s is %s (%s while %s); working in memory: what is built from now on is held in "
+                        "memory, not stored",
                         self.root, state, text, what)
         else:
             log.debug("cache %s: %s failed (%s)", self.root, what, text)
 
     def contains(self, kind: str, key: str) -> bool:
-        return self.enabled and self._paths(kind, key)[1].is_file()
+        return self.enabled and ((kind, key) in self._memory or self._paths(kind, key)[1].is_file())
 
     def load(self, kind: str, key: str, *, mmap: bool = False) -> tuple[ArrayDict, dict[str, Any]] | None:
         """The arrays and meta of a verified entry, or ``None`` (absent, partial or corrupt).
@@ -286,6 +300,9 @@ class Cache:
         read-only; an ``.npz`` entry is loaded into memory either way."""
         if not self.enabled:
             return None
+        held = self._memory.get((kind, key))
+        if held is not None:
+            return dict(held[0]), dict(held[1])
         self._sweep(kind)
         npz_path, manifest_path = self._paths(kind, key)
         for attempt in range(2):
@@ -366,13 +383,15 @@ class Cache:
             if bad:
                 raise ValueError(f"array names {bad!r} cannot be file names; use non-empty names without '/'")
         if self._write_error is not None:
-            log.debug("cache %s not writable; %s/%s not stored", self.root, kind, key)
+            log.debug("cache %s not writable; %s/%s held in memory", self.root, kind, key)
+            self._hold(kind, key, arrays, meta)
             return False
         self._sweep(kind)
         prefix = f".{key}.{_HOST}-{os.getpid()}."
         umask = _umask()
         tmp: Path | None = None
         keep: Path | None = None
+        placed: Path | None = None  # data renamed into place before its manifest
         try:
             npz_path.parent.mkdir(parents=True, exist_ok=True)
             if mmap:
@@ -409,7 +428,7 @@ class Cache:
                     _write_npz(f, {k: np.asarray(v) for k, v in arrays.items()})
                 digest = _sha256(tmp)
                 os.replace(tmp, npz_path)
-                tmp = None
+                tmp, placed = None, npz_path
                 record = {"sha256": digest}
             record["meta"] = dict(meta or {})
             record = json.loads(_manifest_text(record))  # as a reader will see it (tuples as lists, ...)
@@ -429,7 +448,14 @@ class Cache:
                 if old != keep:
                     shutil.rmtree(old, ignore_errors=True)
         except OSError as exc:
+            if placed is not None and not os.path.lexists(manifest_path):  # no manifest will name it
+                try:
+                    placed.unlink()
+                except OSError:
+                    pass
             self._blocked(f"storing {kind}/{key}", exc)
+            if self._write_error is not None:
+                self._hold(kind, key, arrays, meta)
             return False
         finally:
             if tmp is not None and os.path.lexists(tmp):
@@ -439,6 +465,11 @@ class Cache:
                     pass
         log.debug("cache store %s/%s", kind, key)
         return True
+
+    def _hold(self, kind: str, key: str, arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any] | None) -> None:
+        """Keep an entry that could not be stored in memory, as a reader would load it."""
+        record = json.loads(_manifest_text({"meta": dict(meta or {})}))["meta"]
+        self._memory[(kind, key)] = ({k: np.asarray(v) for k, v in arrays.items()}, record)
 
     def digests(self) -> dict[str, str]:
         """``{"kind/key": data checksum}`` of every committed entry (its manifest verified): the
@@ -461,6 +492,7 @@ class Cache:
 
     def remove(self, kind: str, key: str) -> bool:
         """Remove an entry (both layouts); ``False`` (warned once) if it cannot be removed."""
+        self._memory.pop((kind, key), None)
         try:
             npz_path, manifest_path = self._paths(kind, key)
             for p in (manifest_path, npz_path):

@@ -1221,3 +1221,65 @@ def test_kill_9_of_a_local_ray_builds_parent_ends_every_ray_process(tmp_path, ra
     for p in left:
         os.kill(p, signal.SIGKILL)
     assert not left, {p: kids[p] for p in left}
+
+
+# ----------------------------------------------------------------------------------------------
+# a full cache: warned once per process, the work goes on in memory, the results are the same
+
+_FULL_CACHE_CHILD = textwrap.dedent(
+    r"""
+    import hashlib, json, logging, resource, sys
+    import numpy as np
+    logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
+    limit = int(sys.argv[2])
+    resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))  # every later write past it is a short write
+    from selfhelp_env.cache import Cache
+    from selfhelp_env.scenario import ScenarioConfig
+    from selfhelp_env.scenario.repository import build_repository
+
+    cache = Cache(sys.argv[1])
+    repo = build_repository(ScenarioConfig.from_preset("tiny"), cache, workers=2)
+    parts = {"vocabulary": repo.vocabulary.to_arrays()[0], "bags": repo.bags.to_arrays()[0],
+             "lda": repo.lda.to_arrays()[0], "tree": repo.tree.to_arrays()[0], "labels": repo.labels}
+    print("DIGESTS" + json.dumps({k: {n: hashlib.sha256(np.ascontiguousarray(a).tobytes()).hexdigest()
+                                      for n, a in sorted(v.items())} for k, v in parts.items()}))
+    print("WRITABLE", cache.writable)
+    """
+)
+
+
+def _repository_digests(repo) -> dict:
+    import hashlib
+
+    parts = {"vocabulary": repo.vocabulary.to_arrays()[0], "bags": repo.bags.to_arrays()[0],
+             "lda": repo.lda.to_arrays()[0], "tree": repo.tree.to_arrays()[0], "labels": repo.labels}
+    return {k: {n: hashlib.sha256(np.ascontiguousarray(a).tobytes()).hexdigest() for n, a in sorted(v.items())}
+            for k, v in parts.items()}
+
+
+@pytest.mark.tiny_scenario
+def test_a_full_cache_warns_once_and_builds_the_same_repository_in_memory(request, tiny_cache, tmp_path):
+    import shutil
+
+    from selfhelp_env.scenario import ScenarioConfig
+    from selfhelp_env.scenario.repository import load_repository
+
+    request.getfixturevalue("tiny_scenario")  # the tiny repository is in tiny_cache
+    reference = load_repository(ScenarioConfig.from_preset("tiny"), tiny_cache)
+    assert reference is not None
+    cache = tmp_path / "cache"
+    for kind in ("world", "textures", "vision-features"):  # the renders and features fit; then the disk is full
+        shutil.copytree(tiny_cache / kind, cache / kind, ignore=shutil.ignore_patterns(".*"))
+    before = sorted(str(p.relative_to(cache)) for p in cache.rglob("*") if not p.is_dir())
+    root = str(Path(__file__).resolve().parents[1])
+    env = {**os.environ, "MUJOCO_GL": "egl", "PYTHONPATH": os.pathsep.join([root, *filter(None, [os.environ.get("PYTHONPATH")])])}
+    proc = subprocess.run([sys.executable, "-c", _FULL_CACHE_CHILD, str(cache), "512"], capture_output=True, text=True,
+                          env=env, cwd=tmp_path, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    line = next(x for x in proc.stdout.splitlines() if x.startswith("DIGESTS"))
+    assert json.loads(line[len("DIGESTS"):]) == _repository_digests(reference)  # the same results
+    assert "WRITABLE False" in proc.stdout
+    warnings = [x for x in proc.stderr.splitlines() if x.startswith("WARNING")]
+    assert len([x for x in warnings if " is full " in x]) == 1 and len(warnings) == 1, warnings  # warned once
+    assert "Traceback" not in proc.stderr
+    assert sorted(str(p.relative_to(cache)) for p in cache.rglob("*") if not p.is_dir()) == before  # nothing half written

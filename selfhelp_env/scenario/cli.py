@@ -80,6 +80,11 @@ def run(args: argparse.Namespace) -> int:
     with ray_instance(args.workers, ray["address"], enabled=ray["ray"]):  # one Ray instance for both steps
         if config.world.shared_repository:
             _build_repository(config, cache, args.workers, ray)
+            if not cache.writable:  # a build is for the cache: one that cannot store it is a failure
+                print(f"selfhelp build: error: the cache {cache.root} cannot be written ({cache.write_error}); the "
+                      f"repository was built in memory only and nothing of it is stored; free space there or give "
+                      f"--cache-dir another folder", file=sys.stderr)
+                return 1
             if args.repository_only:
                 return 0
         t = time.perf_counter()

@@ -193,7 +193,10 @@ def _shard_bags(world: WorldConfig, vision: "VisionConfig", shard: int, root: st
 
     cache = Cache(root)
     t0 = time.perf_counter()
-    vocabulary = Vocabulary.from_arrays(*cache.load("vision-vocabulary", vocabulary_key))
+    hit = cache.load("vision-vocabulary", vocabulary_key)
+    if hit is None:  # (the parent runs the bags itself when its cache cannot store the vocabulary)
+        raise RuntimeError(f"the repository vocabulary {vocabulary_key} is not in the cache {root}")
+    vocabulary = Vocabulary.from_arrays(*hit)
     build_bags(render_shard(world, shard, cache, mmap=True), vocabulary, vision, cache,
                source_key=shard_source(world, shard))
     return {"shard": shard, "bags_s": time.perf_counter() - t0, "peak_rss_mb": _peak_rss_mb()}
@@ -293,14 +296,17 @@ def build_repository(config: ScenarioConfig, cache: Cache | str | None = None, w
     t0 = time.perf_counter()
     root = str(cache.root)
     todo = shard_plan(config, cache)["features"]
-    with ray_instance(workers, address, enabled=bool(ray or address)):
+    # the tasks hand their results over through the cache; one that cannot store (read-only, full)
+    # holds entries in this process's memory only: the work then runs here, in the steps below
+    todo = todo if cache.writable else []
+    with ray_instance(workers, address, enabled=bool(ray or address) and cache.writable):
         t_started = time.perf_counter()
         shards = run_tasks(_shard_features, [(world, vision, s, root) for s in todo], workers, ray=ray,
                            address=address, desc="repository shards" if progress else None)
         t1 = time.perf_counter()
         vocabulary_key, vocabulary = _vocabulary(config, cache, len(sizes), progress)
         t2 = time.perf_counter()
-        bag_todo = shard_plan(config, cache)["bags"]
+        bag_todo = shard_plan(config, cache)["bags"] if cache.writable else []
         bag_tasks = run_tasks(_shard_bags, [(world, vision, s, root, vocabulary_key) for s in bag_todo], workers,
                               ray=ray, address=address, desc="repository bags" if progress else None)
     t3 = time.perf_counter()
