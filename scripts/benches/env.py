@@ -93,11 +93,12 @@ def run(args) -> dict:
     import gymnasium as gym
 
     import selfhelp_env  # noqa: F401
-    from selfhelp_env.envs import get_backend
+    from selfhelp_env.envs import EARLIER_WORLD, get_backend
     from selfhelp_env.evolution import SamplingSetEvolution
 
-    t = time.perf_counter()
-    backend = get_backend(args.source, args.preset, args.scenario_seed, args.cache_dir, progress=True)
+    t = time.perf_counter()  # SamplingSet-v0's world (world-v4), not the journeys world
+    backend = get_backend(args.source, args.preset, args.scenario_seed, args.cache_dir, progress=True,
+                          world=EARLIER_WORLD)
     load_s = time.perf_counter() - t
     kw = dict(preset=args.preset, source=args.source, scenario_seed=args.scenario_seed,
               action_mode=args.action_mode, cache_dir=args.cache_dir)
