@@ -10,8 +10,8 @@ comma list. In the journeys world the shared repository is built first, shard by
 (:func:`~selfhelp_env.scenario.repository.build_repository`); a killed build resumes from its
 finished shards. ``--ray`` runs the shard and journey tasks on Ray: a local instance with
 ``--workers`` CPUs (or the cluster ``$RAY_ADDRESS`` names, if set), or the cluster at ``ADDRESS``
-(refused at once if nothing answers there) (every node must reach ``--cache-dir``, e.g. a
-shared file system); the results are the same bits either way. Scenarios already in the cache are
+(every node must reach ``--cache-dir``, e.g. a shared file system; an address where nothing
+answers is refused at once); the results are the same bits either way. Scenarios already in the cache are
 skipped; :meth:`Scenario.pool` then loads them memory-mapped.
 """
 
