@@ -498,9 +498,11 @@ def test_reproduce_end_to_end_on_an_oxford_collection(collection, repository_fol
 
 
 def test_reproduce_refuses_a_route_without_ground_truth(repository_folder, tiny_cache, tmp_path, capsys):
-    out = tmp_path / "out"
-    rc = _reproduce(["--repository", repository_folder, "--route", repository_folder, "--out", out,
-                     "--cache-dir", tiny_cache])
+    import shutil
+
+    out, route = tmp_path / "out", tmp_path / "route"
+    shutil.copytree(repository_folder, route)  # a route folder of images without ground truth (not the same folder)
+    rc = _reproduce(["--repository", repository_folder, "--route", route, "--out", out, "--cache-dir", tiny_cache])
     err = capsys.readouterr().err
-    assert rc == 2 and "no ground truth" in err and str(repository_folder) in err and len(err.strip().splitlines()) == 1
+    assert rc == 2 and "no ground truth" in err and str(route) in err and len(err.strip().splitlines()) == 1
     assert not out.exists()   # nothing half-written
