@@ -13,6 +13,7 @@ downloaded, and the wheel installed outside the checkout."""
 from __future__ import annotations
 
 import dataclasses
+import importlib.util
 import json
 import os
 import re
@@ -172,7 +173,11 @@ def test_check_cache_dir_default_follows_the_environment(tmp_path, monkeypatch):
     ("1" * 5000, "not a seed spec"),
     ("\u00b2", "not a seed spec"),
     ("3-1", "ends before it starts"),
-], ids=["range-text", "range", "commas", "digits", "superscript", "backwards"])
+    ("4294967296-4294967297", "seed 4294967297 above the largest scenario seed 4294967295"),
+    ("4294967295-4294967299", "seed 4294967299 above the largest"),
+    ([0, 2**32], "seed 4294967296 above the largest scenario seed 4294967295"),
+], ids=["range-text", "range", "commas", "digits", "superscript", "backwards", "above-32-bits", "across-32-bits",
+        "list-above-32-bits"])
 def test_resolve_seeds_refuses_at_once_naming_the_argument(spec, why):
     import time
 
@@ -184,6 +189,7 @@ def test_resolve_seeds_refuses_at_once_naming_the_argument(spec, why):
         resolve_seeds(spec, "--pool")
     assert time.perf_counter() - t < 0.5 and len(str(exc.value)) < 400
     assert len(resolve_seeds(f"5-{5 + MAX_SEEDS - 1}")) == MAX_SEEDS  # the limit itself is allowed
+    assert resolve_seeds("4294967294-4294967295") == (2**32 - 2, 2**32 - 1)  # the largest seed too
 
 
 # ----------------------------------------------------------------------------------------------
@@ -207,14 +213,20 @@ def test_argument_errors_are_one_line(capsys):
 
 # Bad arguments per command: (extra argv, a regex the one-line message must match, ignoring case). {F} is an
 # existing file (not JSON), {J} a JSON file of two keys, {D} an existing directory, {B} the base directory.
+# {LONG} is a folder path of about 4,019 characters (names of 200) that can be created, too long for the
+# files written below it; {NAME} a folder name longer than a file system allows.
 _LOCATIONS = [
     (["--cache-dir", "/proc/selfhelp"], "--cache-dir"),
     (["--cache-dir", "{F}"], "--cache-dir"),
+    (["--cache-dir", "{LONG}"], "--cache-dir=.*bytes long as an absolute path.*PC_PATH_MAX"),
+    (["--cache-dir", "{NAME}"], "--cache-dir=.*name of 300 bytes.*PC_NAME_MAX"),
 ]
 _OUT_DIR = [
     (["--out", ""], "--out"),
     (["--out", "{F}"], "--out"),
     (["--out", "/proc/selfhelp"], "--out"),
+    (["--out", "{LONG}"], "--out=.*bytes long as an absolute path.*PC_PATH_MAX"),
+    (["--out", "{NAME}"], "--out=.*name of 300 bytes.*PC_NAME_MAX"),
 ]
 _ENV = [
     (["--n-cycles", "0"], "n.cycles"),
@@ -262,6 +274,8 @@ CASES: dict[str, tuple[list[str], list[tuple[list[str], str]]]] = {
         (["--repository", "{B}/nowhere", "--route", "{D}"], "--repository"),
         (["--repository", "{D}", "--route", "{F}"], "--route|--repository"),  # an empty folder, a file
         (["--route", "{D}"], "--repository"),  # a route folder needs a repository folder
+        (["--repository", "{D}", "--route", "{D}/"], "--route=.*same folder as --repository"),  # a trailing slash
+        (["--repository", "{D}", "--route", "{L}"], "--route=.*same folder as --repository"),  # a symlink to it
         *_OUT_DIR,
         *_LOCATIONS,
     ]),
@@ -290,6 +304,7 @@ CASES: dict[str, tuple[list[str], list[tuple[list[str], str]]]] = {
     ]),
     "build": (["--preset", "tiny", "--seeds", "0"], [
         (["--seeds", "x-y"], "--seeds="),
+        (["--seeds", "4294967296-4294967297"], "--seeds=.*4294967295"),  # a seed the workers cannot use
         (["--seeds", "5-2"], "--seeds="),
         (["--seeds", "0-3000000"], "--seeds=.*at most 10,000 seeds"),
         (["--workers", "0"], "workers"),
@@ -361,7 +376,12 @@ def cli_results(tmp_path_factory):
         (base / "afile").write_text("not a directory")
         (base / "adir").mkdir()
         (base / "partial.json").write_text('{"k": 5, "n": 2}')
-        fill = {"{B}": str(base), "{F}": str(base / "afile"), "{D}": str(base / "adir"), "{J}": str(base / "partial.json")}
+        (base / "alink").symlink_to(base / "adir")
+        long = str(base / "/".join(["d" * 199] * ((4019 - len(str(base))) // 200)))
+        long += "/" + "e" * (4018 - len(long))
+        assert len(long) == 4019 and max(map(len, Path(long).parts)) < 255
+        fill = {"{B}": str(base), "{F}": str(base / "afile"), "{D}": str(base / "adir"), "{J}": str(base / "partial.json"),
+                "{L}": str(base / "alink"), "{LONG}": long, "{NAME}": str(base / ("n" * 300))}
 
         def expand(args):
             out = []
@@ -622,7 +642,7 @@ _TINY_RUN = ["reproduce", "--preset", "tiny", "--seeds", "1", "--no-secondary", 
 
 
 @pytest.mark.tiny_scenario
-@pytest.mark.parametrize("full_from", ["results", "figures"])
+@pytest.mark.parametrize("full_from", ["results", "figures", "fig8"])
 def test_a_full_output_disk_names_the_file_and_leaves_no_mixed_folder(full_from, request, tiny_cache, tmp_path,
                                                                       filling_disk, capsys, caplog):
     request.getfixturevalue("tiny_scenario")  # the scenario is in tiny_cache: the run only loads it
@@ -630,8 +650,10 @@ def test_a_full_output_disk_names_the_file_and_leaves_no_mixed_folder(full_from,
     earlier = _earlier_run(out)
     if full_from == "results":  # nothing fits
         filling_disk(out, lambda name: True)
-    else:  # results.json and report.md fit, the figures do not
+    elif full_from == "figures":  # results.json and report.md fit, the figures do not
         filling_disk(out, lambda name: ".png" in name)
+    else:  # one figure does not fit (a file-size limit: the biggest), the others do
+        filling_disk(out, lambda name: "fig8" in name)
     with caplog.at_level("WARNING"):
         rc = cli.main([*_TINY_RUN, "--out", str(out), "--cache-dir", str(tiny_cache)])
     err = capsys.readouterr().err.strip().splitlines()
@@ -642,11 +664,20 @@ def test_a_full_output_disk_names_the_file_and_leaves_no_mixed_folder(full_from,
     if full_from == "results":
         assert "No space left" in err[0] and str(out / "results.json") in err[0] and "nothing of this run" in err[0]
         assert files == earlier  # the earlier run is untouched
-    else:
-        first = json.loads(files["results.json"])["figures"][0]
-        assert str(out / first) in err[0] and "results.json, report.md written before it" in err[0]
-        assert sorted(files) == ["report.md", "results.json"]  # the earlier figures are gone, no partial PNG
-        assert json.loads(files["results.json"])["command"].startswith("selfhelp reproduce")
+    else:  # results.json and report.md list only the figures written, and say which were not
+        res, report = json.loads(files["results.json"]), files["report.md"].decode()
+        missing = res["figures_not_written"]
+        assert res["command"].startswith("selfhelp reproduce") and set(missing.values()) == {"No space left on device"}
+        assert sorted(files) == sorted(["report.md", "results.json", *res["figures"]])  # no partial PNG, no earlier one
+        if full_from == "figures":
+            assert res["figures"] == [] and len(missing) >= 5 and "![" not in report
+        else:
+            assert list(missing) == ["fig8_pr_curves.png"] and len(res["figures"]) >= 4
+            assert all(f"![{n}]({n})" in report for n in res["figures"]) and "![fig8" not in report
+        assert all(f"- `{n}`: No space left" in report for n in missing)
+        first = next(iter(missing))
+        assert str(out / first) in err[0] and f"{len(missing)} figures not written" in err[0], err
+        assert "list them as not written" in err[0], err
 
 
 def test_reproduce_refuses_a_nearly_full_disk_before_any_work(tmp_path, capsys, monkeypatch):
@@ -792,7 +823,13 @@ def _constant_file(path: Path, **changes) -> Path:
     ({"train_seeds": [1000]}, r"tuned on held-out scenarios \[1000\]"),
     ({"n": 10_000}, "n=10000 exceeds"),
     ({"grid_return": {"1,1": "x"}}, "grid_return"),
-], ids=["valid", "k-string", "missing", "unknown", "held-out", "n-too-large", "grid"])
+    ({"env_id": "SelfHelp/SamplingSet-v2"}, "tuned for SelfHelp/SamplingSet-v2; allowed: a constant tuned for "
+                                            "SelfHelp/SamplingSet-v1"),
+    ({"env_kwargs": {"preset": "small"}}, r"tuned with preset='small' \(here 'tiny'\)"),
+    ({"env_kwargs": {"preset": "tiny", "budget": 7}}, r"tuned with budget=7 \(here 50\)"),
+    ({"env_kwargs": {"preset": "tiny", "action_mode": "select", "cache_dir": "/elsewhere"}}, "action_mode='select'"),
+], ids=["valid", "k-string", "missing", "unknown", "held-out", "n-too-large", "grid", "other-env", "other-preset",
+        "other-budget", "other-mode"])
 def test_constant_file_is_checked_whole(tmp_path, changes, why):
     from selfhelp_env.agents._cli import check_constant_file
 
@@ -1074,3 +1111,175 @@ def test_the_wheel_installs_and_runs_reproduce_outside_the_checkout(request, tin
     assert run.returncode == 0, run.stderr[-3000:]
     results = json.loads((elsewhere / "out" / "results.json").read_text())
     assert results["seeds"] == [0] and results["per_seed"][0]["n_gt_pairs"] > 0
+
+
+def test_a_topics_set_sharing_a_folder_is_said_in_results_and_report(tmp_path):
+    from selfhelp_env.experiment import reproduce
+
+    (tmp_path / "repo").mkdir()
+    (tmp_path / "route").mkdir()
+    (tmp_path / "link").symlink_to(tmp_path / "repo")
+    folders = reproduce.check_folders({"repository": str(tmp_path / "repo"), "route": str(tmp_path / "route"),
+                                       "topics_set": str(tmp_path / "link")})
+    assert reproduce.shared_folders(folders) == [["repository", "topics_set"]]
+    assert reproduce.shared_folders({"repository": str(tmp_path / "repo"), "route": str(tmp_path / "route")}) == []
+    with pytest.raises(ValueError, match="^--route=.*same folder as --repository="):
+        reproduce.check_folders({"repository": str(tmp_path / "repo"), "route": str(tmp_path / "link") + "/"})
+
+
+# ----------------------------------------------------------------------------------------------
+# Ray: an address where nothing answers is refused at once, naming it; $RAY_ADDRESS is Ray's
+# convention; a killed parent leaves no Ray daemon or agent behind
+
+_RAY = importlib.util.find_spec("ray") is not None
+
+
+def _selfhelp(args, env_extra=None, cwd=None, timeout=60):
+    import time
+
+    root = str(Path(__file__).resolve().parents[1])
+    env = {**os.environ, "MUJOCO_GL": "egl", **(env_extra or {}),
+           "PYTHONPATH": os.pathsep.join([root, *filter(None, [os.environ.get("PYTHONPATH")])])}
+    t = time.perf_counter()
+    proc = subprocess.run([sys.executable, "-m", "selfhelp_env.cli", *args], env=env, cwd=cwd, capture_output=True,
+                          text=True, timeout=timeout)
+    return proc, time.perf_counter() - t
+
+
+@pytest.mark.skipif(not _RAY, reason="ray (the [dist] extra) is not installed")
+@pytest.mark.parametrize("how", ["--ray ADDRESS", "RAY_ADDRESS"])
+def test_a_ray_address_where_nothing_answers_fails_at_once_naming_it(how, tmp_path, ray_tmpdir):
+    import socket
+
+    with socket.socket() as s:  # a port nothing listens on
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    address = f"127.0.0.1:{port}"
+    args = ["build", "--preset", "tiny", "--seeds", "0", "--cache-dir", str(tmp_path / "cache"), "--ray"]
+    if how == "RAY_ADDRESS":
+        proc, took = _selfhelp(args, {"RAY_ADDRESS": address}, cwd=tmp_path)
+    else:
+        proc, took = _selfhelp([*args, address], cwd=tmp_path)
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(lines) == 1, proc.stderr[-2000:]
+    assert f"{address!r}: nothing answers at {address}" in lines[0] and "Connection refused" in lines[0], lines
+    assert ("RAY_ADDRESS" in lines[0]) == (how == "RAY_ADDRESS") and "num_cpus" not in lines[0]
+    assert took < 30 and sorted(p.name for p in tmp_path.iterdir()) == [], took
+
+
+def test_check_ray_address_accepts_a_listener_and_refuses_what_is_not_an_address():
+    import socket
+
+    from selfhelp_env._workers import check_ray_address
+
+    with socket.create_server(("127.0.0.1", 0)) as server:
+        address = f"127.0.0.1:{server.getsockname()[1]}"
+        assert check_ray_address("--ray", address) == address
+        assert check_ray_address("--ray", f"ray://{address}") == f"ray://{address}"
+    assert check_ray_address("--ray", "auto") == "auto"
+    for bad in ("nohost", "host:", ":6379", "host:0", "host:70000", "host:x"):
+        with pytest.raises(ValueError, match=f"^--ray={bad!r} is not a cluster address"):
+            check_ray_address("--ray", bad)
+
+
+def _descendants(pid: int) -> dict[int, str]:
+    out, todo = {}, [pid]
+    while todo:
+        kids = _children(todo.pop())
+        out.update(kids)
+        todo.extend(kids)
+    return out
+
+
+@pytest.mark.skipif(not _RAY, reason="ray (the [dist] extra) is not installed")
+def test_kill_9_of_a_local_ray_builds_parent_ends_every_ray_process(tmp_path, ray_tmpdir):
+    import signal
+    import time
+
+    root = str(Path(__file__).resolve().parents[1])
+    env = {**os.environ, "MUJOCO_GL": "egl",
+           "PYTHONPATH": os.pathsep.join([root, *filter(None, [os.environ.get("PYTHONPATH")])])}
+    proc = subprocess.Popen([sys.executable, "-m", "selfhelp_env.cli", "build", "--preset", "tiny", "--seeds", "0",
+                             "--ray", "--workers", "1", "--cache-dir", str(tmp_path / "cache")], env=env, cwd=tmp_path,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:  # wait for Ray's node and both agents
+        deadline, kids = time.monotonic() + 120, {}
+        while time.monotonic() < deadline and proc.poll() is None:
+            kids = _descendants(proc.pid)
+            text = " ".join(kids.values())
+            if all(name in text for name in ("raylet", "gcs_server", "DashboardAgent", "RuntimeEnvAgent")):
+                break
+            time.sleep(0.2)
+        else:
+            pytest.fail(f"Ray's processes did not all appear: rc {proc.poll()}, {sorted(kids.values())}")
+        time.sleep(1.0)  # the reaper notes them
+        kids = _descendants(proc.pid)
+    finally:
+        os.kill(proc.pid, signal.SIGKILL)  # the parent alone, as the OOM killer does
+        proc.wait(timeout=10)
+    left = _gone_within(kids, 10.0)
+    for p in left:
+        os.kill(p, signal.SIGKILL)
+    assert not left, {p: kids[p] for p in left}
+
+
+# ----------------------------------------------------------------------------------------------
+# a full cache: warned once per process, the work goes on in memory, the results are the same
+
+_FULL_CACHE_CHILD = textwrap.dedent(
+    r"""
+    import hashlib, json, logging, resource, sys
+    import numpy as np
+    logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
+    limit = int(sys.argv[2])
+    resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))  # every later write past it is a short write
+    from selfhelp_env.cache import Cache
+    from selfhelp_env.scenario import ScenarioConfig
+    from selfhelp_env.scenario.repository import build_repository
+
+    cache = Cache(sys.argv[1])
+    repo = build_repository(ScenarioConfig.from_preset("tiny"), cache, workers=2)
+    parts = {"vocabulary": repo.vocabulary.to_arrays()[0], "bags": repo.bags.to_arrays()[0],
+             "lda": repo.lda.to_arrays()[0], "tree": repo.tree.to_arrays()[0], "labels": repo.labels}
+    print("DIGESTS" + json.dumps({k: {n: hashlib.sha256(np.ascontiguousarray(a).tobytes()).hexdigest()
+                                      for n, a in sorted(v.items())} for k, v in parts.items()}))
+    print("WRITABLE", cache.writable)
+    """
+)
+
+
+def _repository_digests(repo) -> dict:
+    import hashlib
+
+    parts = {"vocabulary": repo.vocabulary.to_arrays()[0], "bags": repo.bags.to_arrays()[0],
+             "lda": repo.lda.to_arrays()[0], "tree": repo.tree.to_arrays()[0], "labels": repo.labels}
+    return {k: {n: hashlib.sha256(np.ascontiguousarray(a).tobytes()).hexdigest() for n, a in sorted(v.items())}
+            for k, v in parts.items()}
+
+
+@pytest.mark.tiny_scenario
+def test_a_full_cache_warns_once_and_builds_the_same_repository_in_memory(request, tiny_cache, tmp_path):
+    import shutil
+
+    from selfhelp_env.scenario import ScenarioConfig
+    from selfhelp_env.scenario.repository import load_repository
+
+    request.getfixturevalue("tiny_scenario")  # the tiny repository is in tiny_cache
+    reference = load_repository(ScenarioConfig.from_preset("tiny"), tiny_cache)
+    assert reference is not None
+    cache = tmp_path / "cache"
+    for kind in ("world", "textures", "vision-features"):  # the renders and features fit; then the disk is full
+        shutil.copytree(tiny_cache / kind, cache / kind, ignore=shutil.ignore_patterns(".*"))
+    before = sorted(str(p.relative_to(cache)) for p in cache.rglob("*") if not p.is_dir())
+    root = str(Path(__file__).resolve().parents[1])
+    env = {**os.environ, "MUJOCO_GL": "egl", "PYTHONPATH": os.pathsep.join([root, *filter(None, [os.environ.get("PYTHONPATH")])])}
+    proc = subprocess.run([sys.executable, "-c", _FULL_CACHE_CHILD, str(cache), "512"], capture_output=True, text=True,
+                          env=env, cwd=tmp_path, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    line = next(x for x in proc.stdout.splitlines() if x.startswith("DIGESTS"))
+    assert json.loads(line[len("DIGESTS"):]) == _repository_digests(reference)  # the same results
+    assert "WRITABLE False" in proc.stdout
+    warnings = [x for x in proc.stderr.splitlines() if x.startswith("WARNING")]
+    assert len([x for x in warnings if " is full " in x]) == 1 and len(warnings) == 1, warnings  # warned once
+    assert "Traceback" not in proc.stderr
+    assert sorted(str(p.relative_to(cache)) for p in cache.rglob("*") if not p.is_dir()) == before  # nothing half written
