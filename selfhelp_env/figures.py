@@ -31,6 +31,7 @@ __all__ = [
     "fig7_novelty",
     "fig8_pr_curves",
     "fig_cycle_metrics",
+    "fig_cycle_bands",
     "fig_secondary_sweeps",
     "extract_patch",
     "png_bytes",
@@ -274,12 +275,88 @@ def fig_cycle_metrics(
     return _finish(fig, path)
 
 
+#: the suffix of a band's label: the band belongs to the line labelled with the text before it
+BAND_SUFFIX = ": paired 95 % interval"
+
+
+def _nan(values) -> np.ndarray:
+    """``None`` (no interval) as NaN, so no band is drawn there."""
+    return np.array([np.nan if v is None else v for v in values], dtype=float)
+
+
+def _control_with_band(ax, x, mean, low, high, label: str, color: str, style: str = "s--"):
+    """A control's line and, around it, its band (``low``..``high``; the band's label is the line's
+    plus :data:`BAND_SUFFIX`); returns the legend handle ``(line, band)`` and its text."""
+    from matplotlib.patches import Patch
+
+    (line,) = ax.plot(x, mean, style, lw=1.1, ms=3, color=color, label=label)
+    lo, hi = _nan(low), _nan(high)
+    if np.isfinite(lo).any():
+        ax.fill_between(x, lo, hi, color=color, alpha=0.18, lw=0, label=label + BAND_SUFFIX)
+        return (line, Patch(color=color, alpha=0.18)), label + " (band: paired 95 % interval)"
+    return line, label
+
+
+def fig_cycle_bands(data: Mapping, path=None, title: str | None = None):
+    """The headline metric against the improvement cycle, one panel per version of Algorithm 1
+    (as published, under the budget): Algorithm 1 (solid) and each control (dashed) with its paired
+    95 % interval drawn as a band around the control's line (Algorithm 1's mean minus the interval
+    of the per-seed difference, Algorithm 1 minus control, at that cycle): Algorithm 1 is ahead of a
+    control at a cycle where its line clears that control's band. The oracle set, measured at the
+    final size only, is a marker with the same interval at the last cycle. ``data`` is
+    :func:`selfhelp_env.experiment.figdata.cycle_bands`'s."""
+    from matplotlib.legend_handler import HandlerTuple
+
+    versions = data["versions"]
+    x = np.asarray(data["cycles"])
+    metric = data["metric"].replace("_", " ")
+    fig, axes = plt.subplots(1, len(versions), figsize=(6.2 * len(versions), 4.6), squeeze=False, sharey=True)
+    colors = {"random set, same size": "C1", "random queries": "C2", "whole repository": "C7"}
+    for ax, (name, v) in zip(axes[0], versions.items()):
+        handles, labels = [], []
+        (alg,) = ax.plot(x, v["algorithm_1"], "o-", lw=1.6, ms=3.5, color="C0", label="Algorithm 1 (most novel queries)")
+        handles.append(alg)
+        labels.append(alg.get_label())
+        for i, (lab, c) in enumerate(v["controls"].items()):
+            h, t = _control_with_band(ax, x, c["mean"], c["band_low"], c["band_high"], lab,
+                                      colors.get(lab, f"C{3 + i}"), "--" if lab.startswith("whole") else "s--")
+            handles.append(h)
+            labels.append(t)
+        o = v.get("oracle_final")
+        if o is not None:
+            lo, hi = _nan([o["band_low"]])[0], _nan([o["band_high"]])[0]
+            err = None if not np.isfinite(lo) else [[o["mean"] - lo], [hi - o["mean"]]]
+            eb = ax.errorbar([x[-1] + 0.25], [o["mean"]], yerr=err, fmt="D", color="C3", ms=5, capsize=3,
+                             label="oracle set, same size (final cycle)")
+            handles.append(eb)
+            labels.append("oracle set, same size (final cycle" + (", bar: paired 95 % interval)" if err else ")"))
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+        ax.set_xlabel("improvement cycle (0 = one random image)")
+        ax.set_title(name, fontsize=10)
+        ax.grid(alpha=0.3)
+        if ax is axes[0][0]:
+            legend = (handles, labels)
+    axes[0][0].set_ylabel(metric)
+    n = int(data["n_seeds"])
+    note = ("bands: paired 95 % interval of Algorithm 1 minus the control, drawn around the control "
+            "(Algorithm 1 is ahead where its line clears the band)" if n >= 3 else
+            f"no intervals with {n} seed(s) (at least 3)")
+    fig.suptitle(title or f"{metric} per cycle, mean over {n} seed(s); the claims use the final cycle only\n{note}",
+                 fontsize=9)
+    fig.tight_layout(rect=(0, 0.09, 1, 1))
+    fig.legend(*legend, fontsize=7, loc="lower center", ncol=3, frameon=False,
+               handler_map={tuple: HandlerTuple(ndivide=None, pad=0)})
+    return _finish(fig, path)
+
+
 def fig_secondary_sweeps(rows: Sequence[Mapping], metric: str, path=None, title: str | None = None):
     """Secondary results: for each sweep group (``row["group"]``: tau, lam, mu) the final ``metric``
-    of Algorithm 1 (solid) and of random sets of the same size (dashed, with the 95 % interval of
-    the difference drawn as a band from the control: Algorithm 1 is ahead where the band clears
-    the dashed line), against the variant."""
+    of Algorithm 1 (solid) and of random sets of the same size (dashed), against the variant; the
+    random set's line carries a band, the paired 95 % interval of the difference taken from
+    Algorithm 1 (Algorithm 1's value minus the interval's ends): Algorithm 1 is ahead where its line
+    clears the band."""
     groups = list(dict.fromkeys(r["group"] for r in rows))
+    banded = any(r["random_set"][metric]["ci_low"] is not None for r in rows)
     fig, axes = plt.subplots(1, len(groups), figsize=(4.6 * len(groups), 4.0), squeeze=False)
     for ax, g in zip(axes[0], groups):
         rs = [r for r in rows if r["group"] == g]
@@ -287,18 +364,17 @@ def fig_secondary_sweeps(rows: Sequence[Mapping], metric: str, path=None, title:
         ev = np.array([r["final"][metric] for r in rs], dtype=float)
         diff = [r["random_set"][metric] for r in rs]
         ctrl = ev - np.array([d["diff_mean"] for d in diff])
-        ax.plot(x, ev, "o-", lw=1.4, label="Algorithm 1")
-        ax.plot(x, ctrl, "s--", lw=1.0, label="random set, same size")
-        lo = np.array([np.nan if d["ci_low"] is None else d["ci_low"] for d in diff], dtype=float)
-        hi = np.array([np.nan if d["ci_high"] is None else d["ci_high"] for d in diff], dtype=float)
-        ax.fill_between(x, ctrl + lo, ctrl + hi, color="C0", alpha=0.15,
-                        label="random set + 95 % interval of the difference")
+        ax.plot(x, ev, "o-", lw=1.4, color="C0", label="Algorithm 1")
+        lo, hi = _nan([d["ci_low"] for d in diff]), _nan([d["ci_high"] for d in diff])
+        _control_with_band(ax, x, ctrl, ev - hi, ev - lo, "random set, same size", "C1")
         ax.set_xticks(x)
         ax.set_xticklabels([r["label"] for r in rs], rotation=35, ha="right", fontsize=7)
         ax.set_title(g, fontsize=9)
         ax.set_ylabel(metric.replace("_", " ") + " (final cycle)")
         ax.grid(alpha=0.3)
     axes[0][0].legend(fontsize=7)
-    fig.suptitle(title or "Secondary results: retrieval exponent and Wei & Croft smoothing", fontsize=10)
+    note = ("band: paired 95 % interval; Algorithm 1 is ahead where its line clears it" if banded else
+            "no intervals with fewer than 3 seeds")
+    fig.suptitle(title or f"Secondary results: retrieval exponent and Wei & Croft smoothing ({note})", fontsize=10)
     fig.tight_layout()
     return _finish(fig, path)

@@ -177,8 +177,12 @@ def test_reproduce_writes_results_report_and_figures(tiny_scenario, tiny_cache, 
     sweeps = set(fd["fig34_sweeps"].values())
     assert len(fd["fig34_sweeps"]) >= 5 and sweeps == {figure_sweeps("tiny", tiny_scenario.config.topics)}
     for name in ("fig3_gibbs_convergence.png", "fig4_model_selection.png", "fig5_topic_patches.png",
-                 "fig6_retrieval.png", "fig7_novelty.png", "fig8_pr_curves.png", "secondary_sweeps.png"):
+                 "fig6_retrieval.png", "fig7_novelty.png", "fig8_pr_curves.png", "secondary_sweeps.png",
+                 f"{runs.HEADLINE_METRIC}_per_cycle.png"):
         assert (out / name).stat().st_size > 1000, name
+    # one per-cycle figure, of the headline metric (strict max precision is 1.0 in every cycle on world v3)
+    assert [n for n in data["figures"] if n.endswith("_per_cycle.png")] == [f"{runs.HEADLINE_METRIC}_per_cycle.png"]
+    assert fd["per_cycle_bands"]["metric"] == runs.HEADLINE_METRIC and fd["per_cycle_bands"]["n_seeds"] == 1
     assert not list(out.glob(".*tmp"))
     from selfhelp_env.experiment.report import readme_table
 
@@ -240,3 +244,103 @@ def test_fig5_picks_the_topics_most_specific_to_a_style():
     got = specific_topics(theta, styles)
     assert [(s, t) for s, t, _ in got] == [("a", 2), ("b", 0)] and got[0][2] > got[1][2] > 0
     assert specific_topics(theta, np.array(["x"] * 10)) == []
+
+
+# ----------------------------------------------------------------------------------------------
+# the per-cycle and secondary figures: their data, and bands that surround the line they name
+
+
+def _bands_surround_their_lines(ax) -> int:
+    """Every band of ``ax`` (a fill labelled ``<line label>: paired 95 % interval``) has the colour
+    of the line of that label and contains the line at every x where it is drawn; returns how many
+    bands there are."""
+    from matplotlib.collections import PolyCollection
+    from matplotlib.colors import to_rgb
+
+    from selfhelp_env.figures import BAND_SUFFIX
+
+    lines = {ln.get_label(): ln for ln in ax.get_lines()}
+    bands = [c for c in ax.collections if isinstance(c, PolyCollection) and c.get_label().endswith(BAND_SUFFIX)]
+    for band in bands:
+        name = band.get_label()[: -len(BAND_SUFFIX)]
+        assert name in lines, f"band {band.get_label()!r} names no line of {sorted(lines)}"
+        line = lines[name]
+        assert np.allclose(to_rgb(band.get_facecolor()[0]), to_rgb(line.get_color())), name
+        verts = np.concatenate([p.vertices for p in band.get_paths()])
+        covered = 0
+        for x, y in zip(np.asarray(line.get_xdata(), float), np.asarray(line.get_ydata(), float)):
+            at = verts[np.isclose(verts[:, 0], x), 1]
+            if at.size:
+                covered += 1
+                assert at.min() - 1e-12 <= y <= at.max() + 1e-12, (name, x, y, at.min(), at.max())
+        assert covered, name
+    return len(bands)
+
+
+def test_per_cycle_figure_shows_the_headline_of_both_versions_with_paired_bands(seed_runs):
+    from selfhelp_env import figures
+    from selfhelp_env.experiment.figdata import cycle_bands
+
+    head = runs.HEADLINE_METRIC
+    data = cycle_bands(seed_runs, head)
+    assert data["metric"] == head and data["n_seeds"] == len(seed_runs)
+    pc = reproduce.per_cycle(seed_runs)
+    pub, bud = data["versions"]["as published"], data["versions"]["under the budget (B = 6)"]
+    assert np.allclose(pub["algorithm_1"], pc["evolved"][head]) and np.allclose(bud["algorithm_1"], pc["budgeted"][head])
+    assert np.allclose(pub["controls"]["random set, same size"]["mean"], pc["random_set"][head])
+    assert np.allclose(pub["controls"]["random queries"]["mean"], pc["random_queries"][head])
+    assert max(bud["sampling_set_size"]) <= 6 < max(pub["sampling_set_size"])
+    k = seed_runs[0].keys.index(head)
+    # the interval is the paired one over seeds of Algorithm 1 minus the control, at each cycle
+    d = [s.budgeted.evolved.vector(s.keys, 2)[k] - s.budgeted.random_queries[:, 2, k].mean() for s in seed_runs]
+    lo, hi, _ = analysis.bootstrap_interval(d)
+    rq = bud["controls"]["random queries"]
+    assert (rq["ci_low"][2], rq["ci_high"][2]) == (pytest.approx(lo, abs=1e-12), pytest.approx(hi, abs=1e-12))
+    assert rq["band_low"][2] == pytest.approx(bud["algorithm_1"][2] - hi)
+    for v in (pub, bud):
+        assert set(v["controls"]) == {"random set, same size", "random queries", "whole repository"}
+        for c in v["controls"].values():
+            assert all(lo_ <= m + 1e-12 and m <= hi_ + 1e-12
+                       for lo_, m, hi_ in zip(c["band_low"], c["mean"], c["band_high"]) if lo_ is not None)
+        assert v["oracle_final"] is not None and v["oracle_final"]["ci_low"] is not None
+    json.dumps(data, allow_nan=False)  # plain, finite numbers (None where there is no interval)
+    fig = figures.fig_cycle_bands(data)
+    try:
+        axes = fig.get_axes()
+        assert len(axes) == 2 and [a.get_title() for a in axes] == ["as published", "under the budget (B = 6)"]
+        assert axes[0].get_ylabel() == head.replace("_", " ")
+        assert sum(_bands_surround_their_lines(a) for a in axes) == 6  # three controls in each panel
+    finally:
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)
+
+
+def test_secondary_sweeps_band_surrounds_the_line_its_legend_names():
+    from selfhelp_env import figures
+
+    def row(group, label, ev, diff, lo, hi):
+        return {"group": group, "label": label, "final": {"m": ev},
+                "random_set": {"m": {"diff_mean": diff, "ci_low": lo, "ci_high": hi}}}
+
+    # Algorithm 1 clearly ahead: the interval of the difference lies above 0
+    rows = [row("tau", f"tau = {t}", 0.5 + 0.01 * t, 0.05, 0.03, 0.08) for t in range(4)]
+    rows += [row("lam", "lam = 0", 0.4, 0.0, -0.01, 0.01), row("lam", "lam = 1", 0.45, 0.02, None, None)]
+    fig = figures.fig_secondary_sweeps(rows, "m")
+    try:
+        axes = fig.get_axes()
+        assert [_bands_surround_their_lines(a) for a in axes] == [1, 1]
+        tau = axes[0]
+        band = [c for c in tau.collections if c.get_label().endswith(figures.BAND_SUFFIX)][0]
+        verts = np.concatenate([p.vertices for p in band.get_paths()])
+        ev = np.array([r["final"]["m"] for r in rows[:4]])
+        # the band is Algorithm 1 minus the interval's ends: it lies below Algorithm 1's line (ahead)
+        for i, e in enumerate(ev):
+            at = verts[np.isclose(verts[:, 0], i), 1]
+            assert at.min() == pytest.approx(e - 0.08) and at.max() == pytest.approx(e - 0.03)
+        legend = [t.get_text() for t in axes[0].get_legend().get_texts()]
+        assert "random set, same size" + figures.BAND_SUFFIX in legend
+    finally:
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)

@@ -36,7 +36,10 @@ the files), :mod:`.figdata` (figure data), :mod:`.report` (``report.md``), :mod:
   ``random_queries``, ``whole_repository``, ``sampling_set_size``), descriptive only;
 - ``secondary``: one row per tau / lam / mu variant (``group``, ``label``, ``final``, ``cycle1``,
   ``sizes``, ``random_set[metric]`` with the claim keys above);
-- ``per_seed``, ``config``, ``figure_data``, ``figures``, ``timings``, ``machine``.
+- ``per_seed``, ``config``, ``figure_data`` (``per_cycle_bands``: the per-cycle figure's data,
+  the controls' paired intervals per cycle; ``seconds``: each figure step's), ``figures``,
+  ``timings`` (``build[seed]`` with the scenario's phases, ``runs[seed]``, ``added_repeats``,
+  ``figures``, ``total``), ``machine``.
 """
 
 from selfhelp_env.experiment.cli import add_arguments, run

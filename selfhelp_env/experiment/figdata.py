@@ -5,13 +5,15 @@ from __future__ import annotations
 
 import dataclasses
 import logging
-from typing import Any
+import time
+from typing import Any, Sequence
 
 import numpy as np
 
 from selfhelp_env import world
 from selfhelp_env._progress import progress_bar
 from selfhelp_env.cache import Cache
+from selfhelp_env.experiment import analysis, runs
 from selfhelp_env.topics import RetrievalModel, fit_cached
 
 log = logging.getLogger(__name__)
@@ -63,11 +65,13 @@ def _style_names(*sets: np.ndarray) -> list[str]:
     return [t for t in dict.fromkeys(known + sorted(seen)) if t in seen]
 
 
-def make_figures(scn, first, results: dict[str, Any], cache: Cache, progress: bool) -> tuple[dict[str, Any], dict[str, bytes]]:
-    """Compute the data of Fig. 3-8 (first seed ``first``, a ``SeedRun``) and draw them in memory;
-    returns (numbers, ``{file name: PNG bytes}``), written by the caller. A figure that fails is
-    recorded under ``errors`` (one log line; ``-vv`` shows the traceback); the run's numbers are
-    never lost to a figure."""
+def make_figures(scn, first, results: dict[str, Any], cache: Cache, progress: bool,
+                 seed_runs: Sequence[Any] | None = None) -> tuple[dict[str, Any], dict[str, bytes]]:
+    """Compute the data of Fig. 3-8 (first seed ``first``, a ``SeedRun``) and of the per-cycle
+    figure (every seed of ``seed_runs``, default ``[first]``: :func:`cycle_bands`) and draw them in
+    memory; returns (numbers, ``{file name: PNG bytes}``), written by the caller; ``seconds`` holds
+    each step's wall seconds. A figure that fails is recorded under ``errors`` (one log line;
+    ``-vv`` shows the traceback); the run's numbers are never lost to a figure."""
     from selfhelp_env import figures  # matplotlib
 
     info: dict[str, Any] = {}
@@ -87,7 +91,9 @@ def make_figures(scn, first, results: dict[str, Any], cache: Cache, progress: bo
             failed(name, exc)
 
     steps = ["fig3-4", "fig5", "fig6", "fig7", "fig8"]
+    seconds = info["seconds"] = {}
     for step in progress_bar(steps, progress, desc="figures", unit="fig"):
+        t0 = time.perf_counter()
         try:
             if step == "fig5" and not has_styles:
                 info.setdefault("skipped", {})[step] = "the images carry fewer than two town styles (an image folder)"
@@ -125,24 +131,86 @@ def make_figures(scn, first, results: dict[str, Any], cache: Cache, progress: bo
                 save("fig8_pr_curves.png", figures.fig8_pr_curves, curves, [("whole repository", *first.whole_curve)],
                      title=f"Fig. 8: PR after each cycle ({'tolerant' if head.startswith('tolerant') else 'strict'} "
                            f"ground truth; retrieval tau = {_t_label(ev.config)}; seed {first.seed})")
-                pc = results["per_cycle"]
-                cyc = np.array(pc["cycles"])
-                for key, ylabel in ((head, head.replace("_", " ")), ("max_precision", "max precision (strict)")):
-                    if key not in pc["evolved"]:
-                        continue
-                    series = {
-                        "Algorithm 1 (most novel queries)": (pc["evolved"][key], pc["evolved_sd"][key]),
-                        "random set, same size": (pc["random_set"][key], None),
-                        "random queries": (pc["random_queries"][key], None),
-                        "whole repository": (np.full(cyc.size, pc["whole_repository"][key]), None),
-                    }
-                    save(f"{key}_per_cycle.png", figures.fig_cycle_metrics, cyc, series, ylabel,
-                         title=f"{ylabel} per cycle (mean ± sd over {len(results['seeds'])} seed(s))")
+                bands = cycle_bands(seed_runs or [first], head)
+                info["per_cycle_bands"] = bands
+                save(f"{head}_per_cycle.png", figures.fig_cycle_bands, bands)
                 if results.get("secondary"):
                     save("secondary_sweeps.png", figures.fig_secondary_sweeps, results["secondary"], head)
         except Exception as exc:
             failed(step, exc)
+        seconds[step] = time.perf_counter() - t0
     return info, files
+
+
+#: the random stream of the per-cycle random sets of Algorithm 1 under the budget (the published
+#: run's are the tables', stream 5; see :mod:`selfhelp_env.experiment.reproduce`)
+BUDGET_CYCLE_STREAM = 11
+
+
+def _band(ev: np.ndarray, ctrl: np.ndarray) -> dict[str, Any]:
+    """One control at one cycle: the means over seeds of the control and of ``ev - ctrl`` (Algorithm
+    1 minus control), the paired 95 % interval of that difference, and the band it gives around the
+    control's mean (Algorithm 1's mean minus the interval's ends); ``None`` without an interval."""
+    d = ev - ctrl
+    lo, hi, _ = analysis.bootstrap_interval(d)
+    mean_ev = float(ev.mean())
+    return {"mean": float(ctrl.mean()), "diff_mean": float(d.mean()), "ci_low": lo, "ci_high": hi,
+            "band_low": None if hi is None else mean_ev - hi, "band_high": None if lo is None else mean_ev - lo}
+
+
+def _version(ev: np.ndarray, controls: dict[str, np.ndarray], oracle: np.ndarray | None, sizes: np.ndarray) -> dict[str, Any]:
+    """``ev``: (seeds, cycles) of Algorithm 1; ``controls[label]``: (seeds, cycles); ``oracle``: (seeds,)
+    at the final size or ``None``; ``sizes``: (seeds, cycles)."""
+    out: dict[str, Any] = {"algorithm_1": ev.mean(0).tolist(), "sampling_set_size": sizes.mean(0).tolist(), "controls": {}}
+    for label, c in controls.items():
+        per = [_band(ev[:, j], c[:, j]) for j in range(ev.shape[1])]
+        out["controls"][label] = {k: [p[k] for p in per] for k in per[0]}
+    out["oracle_final"] = None if oracle is None else _band(ev[:, -1], oracle)
+    return out
+
+
+def cycle_bands(seed_runs: Sequence[Any], metric: str) -> dict[str, Any]:
+    """The data of the per-cycle figure (:func:`selfhelp_env.figures.fig_cycle_bands`): ``metric``
+    (the headline) per improvement cycle for Algorithm 1 as published and, when every seed ran it,
+    under the budget, with each control per cycle (random sets of each cycle's size, random queries,
+    the whole repository) as its mean over seeds and the paired 95 % interval over seeds of
+    Algorithm 1 minus it at that cycle (``ci_low``/``ci_high``, ``None`` with fewer than 3 seeds),
+    and the band that interval gives around the control (``band_low``/``band_high``); the oracle
+    set at the final size only (``oracle_final``). The budgeted run's per-cycle random sets are
+    drawn here (stream :data:`BUDGET_CYCLE_STREAM`, as many repeats as the published run's, one draw
+    per distinct size); the claims (final cycle) are the results' ``claims``."""
+    s0 = seed_runs[0]
+    k = s0.keys.index(metric)
+
+    def series(run) -> np.ndarray:
+        return np.array([run.vector(s0.keys, c)[k] for c in range(len(run.metrics))])
+
+    def oracle(values) -> np.ndarray | None:
+        return None if any(v is None for v in values) else np.array([v[:, k].mean() for v in values])
+
+    whole = np.array([[s.whole[metric]] for s in seed_runs])
+    ev = np.array([series(s.evolved) for s in seed_runs])
+    versions = {"as published": _version(
+        ev, {"random set, same size": np.array([s.random_set_cycles[:, :, k].mean(0) for s in seed_runs]),
+             "random queries": np.array([s.random_queries[:, :, k].mean(0) for s in seed_runs]),
+             "whole repository": np.repeat(whole, ev.shape[1], axis=1)},
+        oracle([s.oracle_set for s in seed_runs]), np.array([s.evolved.sizes for s in seed_runs]))}
+    if all(getattr(s, "budgeted", None) is not None for s in seed_runs):
+        bev = np.array([series(s.budgeted.evolved) for s in seed_runs])
+        brs = []
+        for s in seed_runs:
+            sizes = np.asarray(s.budgeted.evolved.sizes)
+            distinct = np.unique(sizes)
+            vals = runs.random_set_values(s.ev, distinct.tolist(), s.keys, s.seed, range(s.random_set_cycles.shape[0]),
+                                          stream=BUDGET_CYCLE_STREAM)[:, :, k].mean(0)
+            brs.append(vals[np.searchsorted(distinct, sizes)])
+        versions[f"under the budget (B = {s0.budgeted.budget})"] = _version(
+            bev, {"random set, same size": np.array(brs),
+                  "random queries": np.array([s.budgeted.random_queries[:, :, k].mean(0) for s in seed_runs]),
+                  "whole repository": np.repeat(whole, bev.shape[1], axis=1)},
+            oracle([s.budgeted.oracle_set for s in seed_runs]), np.array([s.budgeted.evolved.sizes for s in seed_runs]))
+    return {"metric": metric, "n_seeds": len(seed_runs), "cycles": list(range(ev.shape[1])),
+            "seeds": [int(s.seed) for s in seed_runs], "versions": versions}
 
 
 def topic_count_curves(scn, topics, sweeps, cache, progress) -> tuple[dict[int, np.ndarray], dict[int, float]]:

@@ -13,7 +13,7 @@ stream 0 the initial sampling set (shared by Algorithm 1 and its controls, so th
 1 Algorithm 1's retrieval draws, 2 the random equal-size sets of the claims (one sub-stream per
 repeat), 3 the random-queries runs (one per repeat), 5 the per-cycle random sets of the tables, 6
 the oracle sets; under the budget: 7 Algorithm 1's draws, 8 its random sets, 9 its random queries,
-10 its oracle sets.
+10 its oracle sets; 11 its per-cycle random sets (the per-cycle figure, ``figdata.cycle_bands``).
 """
 
 from __future__ import annotations
@@ -547,7 +547,7 @@ def run_experiment(
     pngs: dict[str, bytes] = {}
     if figures:
         t = time.perf_counter()
-        results["figure_data"], pngs = make_figures(first_scn, seed_runs[0], results, cache, progress)
+        results["figure_data"], pngs = make_figures(first_scn, seed_runs[0], results, cache, progress, seed_runs)
         timings["figures"] = time.perf_counter() - t
     results["figures"] = list(pngs)
     timings["total"] = time.perf_counter() - t_all
