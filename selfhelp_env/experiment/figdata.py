@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import logging
+import os
 import time
 from typing import Any, Sequence
 
@@ -217,17 +218,29 @@ def topic_count_curves(scn, topics, sweeps, cache, progress) -> tuple[dict[int, 
     """LDA on the repository for each T, every chain with the same ``sweeps``: log-likelihood per
     sweep (Fig. 3) and at convergence (mean of the last 10 % of sweeps, Fig. 4). A chain whose
     config equals the scenario's own (same T, sweeps and priors) has its cache key, so it is loaded;
-    any other T, or the scenario's T with other sweeps, is fitted."""
-    curves, final = {}, {}
+    any other T, or the scenario's T with other sweeps, is fitted. The chains are independent (each
+    from its config's seed), so they run in threads (the Gibbs kernel releases the GIL), one per
+    CPU this process may use, the largest T first; the results do not depend on the threads."""
+    from concurrent.futures import ThreadPoolExecutor
+
     main = scn.config.topics
-    for t in progress_bar(list(topics), progress, desc="LDA for Fig. 3/4", unit="T", leave=False):
-        cfg = dataclasses.replace(main, n_topics=int(t), n_iter=int(sweeps), alpha=None)
-        lda = fit_cached(scn.repo_bags.counts, cfg, cache, key_parts=("repository",), progress=progress)
+    ts = [int(t) for t in topics]
+    threads = max(1, min(len(ts), len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1))
+
+    def chain(t: int) -> np.ndarray:
+        cfg = dataclasses.replace(main, n_topics=t, n_iter=int(sweeps), alpha=None)
+        lda = fit_cached(scn.repo_bags.counts, cfg, cache, key_parts=("repository",), progress=progress and threads == 1)
         ll = np.asarray(lda.loglik_, dtype=float)
         if ll.size != int(sweeps):
             raise ValueError(f"T={t}: {ll.size} Gibbs sweeps recorded, expected {sweeps}")
-        curves[int(t)] = ll
-        final[int(t)] = float(ll[-max(1, ll.size // 10):].mean())
+        return ll
+
+    with ThreadPoolExecutor(threads) as pool:
+        futures = {t: pool.submit(chain, t) for t in sorted(ts, reverse=True)}
+        done = {t: f.result() for t, f in progress_bar(list(futures.items()), progress, desc="LDA for Fig. 3/4",
+                                                        unit="T", leave=False)}
+    curves = {t: done[t] for t in ts}
+    final = {t: float(ll[-max(1, ll.size // 10):].mean()) for t, ll in curves.items()}
     return curves, final
 
 

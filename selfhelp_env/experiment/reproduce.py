@@ -57,6 +57,9 @@ MU_GRID = (10.0, 100.0, 400.0, 1000.0, 3000.0)
 #: free space the output folder's file system must have before a run starts (results.json, the
 #: report and the figures take a few MiB at most)
 MIN_FREE_BYTES = 16 * 2**20
+#: at most this many spawned processes build a shared repository that is not cached yet (each
+#: takes about 1.3 GB on ``small``; the contents do not depend on the count)
+MAX_REPOSITORY_WORKERS = 2
 #: bytes held per repeat, seed and metric (final values; per-cycle values of random queries)
 _BYTES_PER_VALUE = 8
 
@@ -86,6 +89,13 @@ def secondary_variants(evolution: EvolutionConfig, topics: Any) -> list[Variant]
     out += [Variant("mu", f"mu = {v:g}" + (" (preset)" if v == topics.mu else "")
                     + (" (Wei & Croft)" if v == 1000 else ""), mu=v) for v in MU_GRID]
     return out
+
+
+def repository_workers() -> int:
+    """The processes that build a shared repository not yet in the cache: one per CPU this process
+    may use, at most :data:`MAX_REPOSITORY_WORKERS`."""
+    cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    return max(1, min(MAX_REPOSITORY_WORKERS, cpus))
 
 
 def estimate_memory(n_seeds: int, max_repeats: int, n_cycles: int, n_metrics: int = len(runs.CLAIM_METRICS) + 1) -> int:
@@ -422,13 +432,14 @@ def resolve_budget(preset: str, budget: Any, arg: str = "budget") -> int | None:
 
 
 def build_scenario(preset: str, seed: int, overrides: Mapping[str, Any] | None, cache: Cache,
-                   progress: bool, image_sets: Mapping[str, Any] | None = None, college: bool = True):
+                   progress: bool, image_sets: Mapping[str, Any] | None = None, college: bool = True,
+                   workers: int = 1):
     """The scenario of one seed: the simulated worlds (``college=False``: without the college
-    world, which only Fig. 7 uses), or given image sets (``repository``, ``route``, ``college``;
-    from :func:`load_folders`)."""
+    world, which only Fig. 7 uses; ``workers``: processes for a shared repository not yet built),
+    or given image sets (``repository``, ``route``, ``college``; from :func:`load_folders`)."""
     cfg = ScenarioConfig.from_preset(preset, seed=seed, **(overrides or {}))
     if image_sets is None:
-        return Scenario.build(cfg, cache=cache, progress=progress, college=college)
+        return Scenario.build(cfg, cache=cache, progress=progress, college=college, workers=workers)
     return Scenario.from_images(cfg, image_sets["repository"], image_sets["route"], image_sets["college"],
                                 cache=cache, progress=progress)
 
@@ -510,7 +521,8 @@ def run_experiment(
     first_scn = None
     for s in progress_bar(seeds, progress and len(seeds) > 1, desc="scenario seeds", unit="seed"):
         t = time.perf_counter()
-        scn = build_scenario(preset, s, overrides, cache, progress, image_sets, college=figures and first_scn is None)
+        scn = build_scenario(preset, s, overrides, cache, progress, image_sets, college=figures and first_scn is None,
+                             workers=repository_workers())
         timings["build"][str(s)] = {"seconds": time.perf_counter() - t, **{k: float(v) for k, v in scn.timings.items()}}
         seed_runs.append(run_seed(scn, s, random_repeats, variants, progress, budget=budget))
         timings["runs"][str(s)] = seed_runs[-1].seconds

@@ -37,7 +37,10 @@ class Scenario:
     docstring). ``college`` and ``college_bags`` are ``None`` when no college set was given;
     ``sources`` holds the cache names of the image sets by role; ``timings`` the wall seconds of
     each stage (``world``, ``vision``, ``topics``, ``fabmap``, ``total``) and the CPU seconds of
-    this process, all threads (``world_cpu``, ...), for this build (cache hits are cheap)."""
+    this process, all threads (``world_cpu``, ...), for this build (cache hits are cheap); a
+    journey of the shared repository (world v3) has ``repository`` (with ``repository_shards``,
+    ``repository_lda``, ... when it was built here), ``journey``, ``college``, ``total`` and
+    ``total_cpu``."""
 
     config: ScenarioConfig
     repository: ImageSet
@@ -115,15 +118,18 @@ class Scenario:
 
     @classmethod
     def build(cls, config: ScenarioConfig, cache: Cache | str | None = None, progress: bool = False,
-              college: bool = True) -> "Scenario":
+              college: bool = True, workers: int = 1) -> "Scenario":
         """Render the worlds (each cached) and :meth:`from_images` them. ``college=False`` skips
-        the college set (only the paper's Fig. 7 uses it; pools do not)."""
+        the college set (only the paper's Fig. 7 uses it; pools do not). ``workers``: the spawned
+        processes that build a shared repository's shards when it is not in the cache yet
+        (:func:`build_repository`; its contents do not depend on them)."""
         if not isinstance(config, ScenarioConfig):
             raise ValueError(f"config={config!r} must be a ScenarioConfig")
         _config.check_choice("college", college, (True, False))
+        workers = _config.check_int("workers", workers, 1, 1024)
         cache = as_cache(cache)
         if config.world.shared_repository:
-            return cls._journey(config, cache, progress, college)
+            return cls._journey(config, cache, progress, college, workers)
         t, c = time.perf_counter(), time.process_time()
         names = [n for r, n in WORLD_ROLES.items() if college or r != "college"]
         worlds = {n: render_world(n, config.world, config.seed, cache=cache, progress=progress) for n in names}
@@ -136,19 +142,22 @@ class Scenario:
         return scn
 
     @classmethod
-    def _journey(cls, config: ScenarioConfig, cache: Cache, progress: bool, college: bool) -> "Scenario":
+    def _journey(cls, config: ScenarioConfig, cache: Cache, progress: bool, college: bool, workers: int = 1) -> "Scenario":
         """A journey of the shared repository (world v3): the repository built or loaded once, the
         journey's pool entry (its arrays), its route and bags from the cache."""
         from selfhelp_env import vision  # OpenCV and faiss: loaded when a scenario is built
         from selfhelp_env.scenario.pool import load_entry  # the pool module builds on this one
 
         t, c = time.perf_counter(), time.process_time()
-        repository = build_repository(config, cache, progress=progress)
+        built: dict[str, Any] = {}
+        repository = build_repository(config, cache, workers, progress=progress, timings=built)
+        t_repo = time.perf_counter()
         entry = load_entry(config, cache, progress=progress)
         world = config.world
         sources = world_sources(config)
         route = render_world("citycentre", world, config.seed, cache=cache, progress=progress)
         route_bags = vision.build_bags(route, repository.vocabulary, config.vision, cache, source_key=sources["route"])
+        t_journey = time.perf_counter()
         college_set = college_bags = None
         if college:
             college_set = render_world("college", world, world.repository_seed, cache=cache, progress=progress)
@@ -156,6 +165,12 @@ class Scenario:
                                          source_key=sources["college"])
         arrays = entry.arrays
         wall, cpu = time.perf_counter() - t, time.process_time() - c
+        # the phases of this build: the shared repository (built or loaded; the seconds of its build
+        # phases when it was built here), the journey's entry, route and bags, the college set
+        timings = {"repository": t_repo - t, "journey": t_journey - t_repo, "college": t + wall - t_journey,
+                   **{f"repository_{k[:-2]}": float(v) for k, v in built.items()
+                      if k.endswith("_s") and k != "total_s"},
+                   "total": wall, "total_cpu": cpu}
         return cls(config=config, repository=repository.image_set(), college=college_set, route=route,
                    vocabulary=repository.vocabulary, repo_bags=repository.bags, college_bags=college_bags,
                    route_bags=route_bags, lda=repository.lda, repo_theta=repository.theta,
@@ -164,7 +179,7 @@ class Scenario:
                    route_repo_log_perplexity=arrays.route_repo_log_perplexity,
                    repo_route_log_perplexity=arrays.repo_route_log_perplexity,
                    route_repo_loglik=arrays.route_repo_loglik, route_loc_loglik=arrays.route_loc_loglik,
-                   sources=sources, timings={"total": wall, "total_cpu": cpu}, cache=cache)
+                   sources=sources, timings=timings, cache=cache)
 
     @classmethod
     def from_images(
