@@ -7,6 +7,7 @@
     python scripts/bench.py env    --preset small --out env.json
     python scripts/bench.py scenario --preset small --seeds 5 --out scenario.json
     python scripts/bench.py suite  --out suite.json
+    python scripts/bench.py main   --out results/bench/main_small.json    # README's main job, cold
 
 Each stage lives in ``scripts/benches/<stage>.py`` with ``add_arguments(parser)`` and
 ``run(args) -> dict``. Timings on this shared machine are noisy: stages report medians and
@@ -28,7 +29,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-STAGES = ("world", "vision", "topics", "lda_partitions", "fabmap", "env", "scenario", "repository", "suite")
+STAGES = ("world", "vision", "topics", "lda_partitions", "fabmap", "env", "scenario", "repository", "suite", "main")
 
 
 def main(argv: list[str] | None = None) -> int:

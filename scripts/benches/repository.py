@@ -92,20 +92,10 @@ def _run_fresh(args, overrides: dict, root: Path, workers: int) -> dict:
 
 
 def _floor(args, overrides: dict, root: Path) -> dict:
-    """Per-image floor seconds on shard 0 of the cache at ``root`` (benches.scenario.scene_floor)."""
-    from benches.scenario import scene_floor
+    """Per-image floor seconds on shard 0 of the cache at ``root`` (:func:`benches._common.shard_floor`)."""
+    from benches._common import shard_floor
 
-    from selfhelp_env.scenario import ScenarioConfig
-    from selfhelp_env.world import render_shard
-    from selfhelp_env.world.imageset import make_shard_scene
-
-    world = ScenarioConfig.from_preset(args.preset, **overrides).world
-    images = render_shard(world, 0, root, mmap=True).images
-    floor = scene_floor(ScenarioConfig.from_preset(args.preset, **overrides), *make_shard_scene(world, 0, cache=None),
-                        np.asarray(images))
-    return {"per_image_s": round((floor["bare_render_s"] + floor["sift_s"]) / len(images), 5),
-            "per_image_culled_s": round((floor["culled_render_s"] + floor["sift_s"]) / len(images), 5),
-            **{k: round(float(v), 3) for k, v in floor.items()}}
+    return shard_floor(args.preset, overrides, root)
 
 
 def _journey_arrays(preset: str, overrides: dict, queue) -> None:
