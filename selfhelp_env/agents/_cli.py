@@ -20,9 +20,34 @@ from selfhelp_env.envs.sampling_set_v1 import REWARDS, SamplingSetV1Env
 from selfhelp_env.envs.journey_env import VERSION_KWARGS, JourneyEnv
 from selfhelp_env.scenario import resolve_seeds
 
-ENV_IDS = {"v0": "SelfHelp/SamplingSet-v0", "v1": "SelfHelp/SamplingSet-v1", "v2": "SelfHelp/SamplingSet-v2"}
+ENV_IDS = {"v0": "SelfHelp/SamplingSet-v0", "v1": "SelfHelp/SamplingSet-v1", "v2": "SelfHelp/SamplingSet-v2",
+           "v3": "SelfHelp/SamplingSet-v3"}
 #: the ``--env`` choices of the commands that train and compare over a pool (v0 is refused there)
 POOL_ENVS = ("v0", "v1", "v2")
+#: the ``--env`` choices of the training command
+TRAIN_ENVS = ("v1", "v2", "v3")
+#: the journey envs (one class, :class:`~selfhelp_env.envs.journey_env.JourneyEnv`)
+JOURNEY_ENVS = (ENV_IDS["v2"], ENV_IDS["v3"])
+#: what each environment option defaults to, per version (the help texts name them)
+_DEFAULTS = {
+    "reward": {"v0": "max_precision", "v1": "tolerant_average_precision", "v2": "tolerant_average_precision",
+               "v3": "tolerant_average_precision"},
+    "sample_cost": {"v0": "0", "v1": "0.02 / budget", "v2": "1 / budget AP points",
+                    "v3": "journey_env.SAMPLE_COSTS[source][preset] AP points (measured; none for scenario tiny)"},
+    "budget": {"v0": "none", "v1": "the preset's budget", "v2": "journey_env.BUDGETS['recurring'][source][preset]",
+               "v3": "journey_env.BUDGETS['markov'][source][preset]"},
+    "n_cycles": {"v0": "the preset's cycles", "v1": "the preset's cycles",
+                 "v2": "n_steps: the most the pool's journeys allow, at most 19",
+                 "v3": "n_steps: the most the pool's journeys allow, at most 250"},
+}
+
+
+def _per_env(name: str, envs: tuple[str, ...]) -> str:
+    """``"v1, v2 X; v3 Y"``: the default of option ``name`` for each version of ``envs``."""
+    groups: dict[str, list[str]] = {}
+    for v in envs:
+        groups.setdefault(_DEFAULTS[name][v], []).append(v)
+    return "; ".join(f"{', '.join(vs)} {text}" for text, vs in groups.items())
 
 
 def _budget(text: str) -> int | str | None:
@@ -37,24 +62,27 @@ def _budget(text: str) -> int | str | None:
 
 
 def add_env_arguments(parser: argparse.ArgumentParser, preset: str = "small", pool: str | None = None,
-                      envs: tuple[str, ...] = ("v0", "v1")) -> None:
+                      envs: tuple[str, ...] = ("v0", "v1"), default_env: str = "v1",
+                      action_mode_help: str = "the env's action mode (default counts)") -> None:
     """The environment options of the agent commands (``None`` = the env's own default); with
-    ``pool``, also ``--pool``, the scenario seeds the v1 env draws from (default ``pool``);
-    ``envs``: the ``--env`` choices."""
+    ``pool``, also ``--pool``, the scenario seeds the env draws from (default ``pool``);
+    ``envs``: the ``--env`` choices, ``default_env`` the default. The help texts name each
+    default of the versions in ``envs``."""
     g = parser.add_argument_group("environment")
-    g.add_argument("--env", default="v1", choices=envs, help="SamplingSet version (default v1)")
-    g.add_argument("--preset", default=preset, choices=_config.PRESET_NAMES)
-    g.add_argument("--action-mode", default="counts", choices=("counts", "select"))
+    g.add_argument("--env", default=default_env, choices=envs, help=f"SamplingSet version (default {default_env})")
+    g.add_argument("--preset", default=preset, choices=_config.PRESET_NAMES, help=f"sizes (default {preset})")
+    g.add_argument("--action-mode", default="counts", choices=("counts", "select"), help=action_mode_help)
     g.add_argument("--reward", default=None, choices=REWARDS,
-                   help="metric whose gain is rewarded (default: v1 tolerant_average_precision, v0 max_precision)")
+                   help=f"metric whose gain is rewarded (default: {_per_env('reward', envs)})")
     g.add_argument("--sample-cost", type=float, default=None,
-                   help="reward cost per image added (default: v1 0.02 / budget, v0 0)")
+                   help=f"reward cost per image added (default: {_per_env('sample_cost', envs)})")
     g.add_argument("--budget", type=_budget, default="preset",
-                   help="maximum sampling-set size: an integer, 'none' or 'preset' (default: v1's preset budget; v0 none)")
+                   help="maximum sampling-set size: an integer, 'none' or 'preset' (default preset: "
+                        f"{_per_env('budget', envs)})")
     g.add_argument("--n-cycles", type=int, default=None,
-                   help="cycles per episode (default: the preset's; v2: its n_steps, sections driven per episode)")
+                   help=f"steps per episode (default: {_per_env('n_cycles', envs)})")
     g.add_argument("--source", default="scenario", choices=("scenario", "synthetic"),
-                   help="'scenario' (simulated worlds, cached) or 'synthetic' arrays (smoke runs)")
+                   help="'scenario' (simulated worlds, cached) or 'synthetic' arrays (smoke runs) (default scenario)")
     g.add_argument("--cache-dir", default=None, help="artefact cache (default: $SELFHELP_CACHE or the user cache)")
     if pool is not None:
         parser.add_argument("--pool", default=pool,
@@ -67,8 +95,8 @@ def env_id_from_args(args: argparse.Namespace) -> str:
 
 def env_kwargs_from_args(args: argparse.Namespace) -> dict[str, Any]:
     """Keyword arguments of the env (those left at ``None`` take the env's default)."""
-    if env_id_from_args(args) == ENV_IDS["v2"]:
-        return _v2_kwargs(args)
+    if env_id_from_args(args) in JOURNEY_ENVS:
+        return _journey_kwargs(args)
     v1 = env_id_from_args(args).endswith("-v1")
     kw: dict[str, Any] = dict(preset=args.preset, action_mode=args.action_mode, source=args.source,
                               cache_dir=args.cache_dir)
@@ -89,13 +117,14 @@ def env_kwargs_from_args(args: argparse.Namespace) -> dict[str, Any]:
     return kw
 
 
-def _v2_kwargs(args: argparse.Namespace) -> dict[str, Any]:
-    """SamplingSet-v2's keyword arguments: only the options given (every other one at the env's
-    default); ``--n-cycles`` is its ``n_steps``; it always has a budget (``--budget none`` is refused)."""
+def _journey_kwargs(args: argparse.Namespace) -> dict[str, Any]:
+    """SamplingSet-v2's and -v3's keyword arguments: only the options given (every other one at the
+    env's default); ``--n-cycles`` is its ``n_steps``; it always has a budget (``--budget none`` is refused)."""
     kw: dict[str, Any] = dict(preset=args.preset, action_mode=args.action_mode, source=args.source,
                               cache_dir=args.cache_dir)
     if args.budget is None:
-        raise ValueError("--budget=none: SamplingSet-v2 always has an on-board budget; give an integer or 'preset'")
+        raise ValueError(f"--budget=none: SamplingSet-{args.env} always has an on-board budget; give an integer "
+                         "or 'preset'")
     if args.budget != "preset":
         kw["budget"] = args.budget
     for name, value in (("reward", args.reward), ("sample_cost", args.sample_cost), ("n_steps", args.n_cycles)):
@@ -106,13 +135,14 @@ def _v2_kwargs(args: argparse.Namespace) -> dict[str, Any]:
 
 def check_env_args(args: argparse.Namespace) -> dict[str, Any]:
     """Validate the environment options and ``--cache-dir`` before any work (v1's argument rules,
-    which v0 shares; v2's own). Returns the env's resolved sizes (see ``SamplingSetV1Env.check_arguments``
+    which v0 shares; v2's and v3's own). Returns the env's resolved sizes (see ``SamplingSetV1Env.check_arguments``
     and ``JourneyEnv.check_arguments``)."""
     kw = env_kwargs_from_args(args)
     if args.source == "scenario":
         _config.check_cache_dir("--cache-dir", args.cache_dir)
-    if env_id_from_args(args) == ENV_IDS["v2"]:
-        return JourneyEnv.check_arguments(**{**VERSION_KWARGS[ENV_IDS["v2"]], **kw, "scenario_seeds": [0]})
+    env_id = env_id_from_args(args)
+    if env_id in JOURNEY_ENVS:
+        return JourneyEnv.check_arguments(**{**VERSION_KWARGS[env_id], **kw, "scenario_seeds": [0]})
     if not env_id_from_args(args).endswith("-v1"):
         _config.check_choice("--reward", kw["reward"], V0_REWARDS)
     return SamplingSetV1Env.check_arguments(**{**kw, "scenario_seeds": [0]})
@@ -120,11 +150,11 @@ def check_env_args(args: argparse.Namespace) -> dict[str, Any]:
 
 def env_from_args(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
     """``(env_id, env kwargs)`` of options built with ``add_env_arguments(..., pool=...)``,
-    validated before any work (v1 or v2: the agents train and are compared over a pool)."""
+    validated before any work (v1, v2 or v3: the agents train and are compared over a pool)."""
     env_id = env_id_from_args(args)
-    if env_id not in (ENV_IDS["v1"], ENV_IDS["v2"]):
+    if env_id not in (ENV_IDS["v1"], *JOURNEY_ENVS):
         raise ValueError(f"--env={args.env!r} is not allowed here; training and comparison use a pool env "
-                         "(--env v1 or v2)")
+                         "(--env v1, v2 or v3)")
     seeds = resolve_seeds(args.pool, "--pool")
     check_env_args(args)
     return env_id, {**env_kwargs_from_args(args), "scenario_seeds": list(seeds)}
