@@ -192,8 +192,6 @@ def make_vec_env(env_kwargs: dict[str, Any], n_envs: int = 1, vec: str = "dummy"
 CHECKPOINT_EVERY_S = 600.0
 #: the checkpoint archive's layout (``run.json`` holds it)
 CHECKPOINT_FORMAT = 1
-#: env arguments a continued run may change (they locate artefacts, not what the env does)
-_FREE_RUN_ENV_ARGS = ("cache_dir",)
 
 
 def checkpoint_path(out: str | Path, algo: str, seed: int) -> Path:
@@ -366,10 +364,10 @@ def _restore_envs(venv: Any, state: dict[str, Any]) -> Any:
 def run_setting(algo: str, env_id: str, env_kwargs: dict[str, Any], seed: int, hyperparams: dict[str, Any] | None,
                 n_envs: int, vec: str, norm_reward: bool, eval_freq: int, eval_episodes: int) -> dict[str, Any]:
     """What a continued run must share with its checkpoint (as JSON values): the algorithm, the env
-    and its arguments (the action mode set by the algorithm; the cache may move), the seed, the
-    hyper-parameters (:data:`HYPERPARAMS` with ``hyperparams`` over them), the vector env and the
-    evaluation."""
-    kw = {k: v for k, v in {**env_kwargs, "action_mode": MODES[algo]}.items() if k not in _FREE_RUN_ENV_ARGS}
+    and its arguments (the action mode set by the algorithm; the cache too: the pickled envs load
+    their journeys from it), the seed, the hyper-parameters (:data:`HYPERPARAMS` with
+    ``hyperparams`` over them), the vector env and the evaluation."""
+    kw = {**env_kwargs, "action_mode": MODES[algo]}
     setting = {"algo": algo, "env_id": env_id, "env_kwargs": kw, "seed": int(seed),
                "hyperparams": {**HYPERPARAMS[algo], **(hyperparams or {})}, "n_envs": int(n_envs),
                "vec": vec if n_envs > 1 else "dummy", "norm_reward": bool(norm_reward), "eval_freq": int(eval_freq),
