@@ -173,7 +173,7 @@ def test_compare_command_end_to_end(tmp_path):
 
     models = tmp_path / "models"
     env = ["--preset", "tiny", "--source", "synthetic"]
-    assert train.main([*env, "--pool", "0,1", "--algo", "ppo", "--seeds", "0-1", "--timesteps", "32",
+    assert train.main([*env, "--env", "v1", "--pool", "0,1", "--algo", "ppo", "--seeds", "0-1", "--timesteps", "32",
                        "--hp", "n_steps=32", "batch_size=32", "--out", str(models)]) == 0
     assert sorted(p.name for p in models.glob("*.zip")) == ["ppo_counts_s0.zip", "ppo_counts_s1.zip"]
     out = tmp_path / "cmp"
@@ -213,6 +213,14 @@ def test_compare_command_end_to_end(tmp_path):
     meta["env_resolved"]["sample_cost"] += 1.0
     meta_file.write_text(json.dumps(meta))
     with pytest.raises(ValueError, match="a default changed"):
+        p = __import__("argparse").ArgumentParser()
+        compare.add_arguments(p)
+        compare.run(p.parse_args(args))
+    # and so is a model trained on another env (the train command's default is the current env)
+    meta["env_resolved"]["sample_cost"] -= 1.0
+    meta["env_id"] = "SelfHelp/SamplingSet-v3"
+    meta_file.write_text(json.dumps(meta))
+    with pytest.raises(ValueError, match="trained on 'SelfHelp/SamplingSet-v3', not the compared 'SelfHelp/SamplingSet-v1'"):
         p = __import__("argparse").ArgumentParser()
         compare.add_arguments(p)
         compare.run(p.parse_args(args))

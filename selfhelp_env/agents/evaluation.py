@@ -125,7 +125,7 @@ def trained_models(models_dir: Path, env_kwargs: Mapping[str, Any], heldout: Seq
     """``[(model file, its metadata)]`` of every model in ``models_dir``, each checked against the
     compared setting: refused when trained on a compared (held-out) seed, in another env setting
     (budget, reward, cost...: everything but the pool, the action mode and the cache) or where a
-    default resolved otherwise; on v2 also when trained on another env or outside the training
+    default resolved otherwise, or on another env; on v2 also when trained outside the training
     journeys."""
     v2 = env_id == ENV_ID_V2
     free = _FREE_ENV_ARGS_V2 if v2 else _FREE_ENV_ARGS
@@ -142,8 +142,8 @@ def trained_models(models_dir: Path, env_kwargs: Mapping[str, Any], heldout: Seq
     out = []
     for p in zips:
         m = json.loads(p.with_suffix(".json").read_text())
-        if v2 and m.get("env_id") != env_id:
-            raise ValueError(f"{p} was trained on {m.get('env_id')!r}, not {env_id!r}")
+        if m.get("env_id", ENV_ID) != env_id:  # metadata without an env id predates v2: v1's
+            raise ValueError(f"{p} was trained on {m.get('env_id', ENV_ID)!r}, not the compared {env_id!r}")
         if setting(m["env_kwargs"]) != setting(env_kwargs):
             raise ValueError(f"{p} was trained with env arguments {setting(m['env_kwargs'])}, not the compared "
                              f"{setting(env_kwargs)}")
