@@ -1,13 +1,15 @@
-"""Generate README's tables: the presets from the configuration classes (the one source of the
-sizes) and the SamplingSet-v3 leaderboard from its comparison file.
+"""Generate the tables of README and the docs pages: the presets (README) from the configuration
+classes (the one source of the sizes) and the SamplingSet-v3 leaderboard (docs/AGENTS.md) from its
+comparison file.
 
-    python scripts/readme_tables.py          # rewrite the tables between the README markers
-    python scripts/readme_tables.py --check  # exit 1 if a README table differs from its source
+    python scripts/readme_tables.py          # rewrite the tables between the markers of every page
+    python scripts/readme_tables.py --check  # exit 1 if a page's table differs from its source
 
-The preset table sits between ``<!-- presets:begin -->`` and ``<!-- presets:end -->``, the
-leaderboard between ``<!-- leaderboard-v3:begin -->`` and ``<!-- leaderboard-v3:end -->``
-(from :data:`LEADERBOARD_V3`); tests/test_readme.py runs the check, so a change that is not
-regenerated fails the suite.
+The preset table sits in README.md between ``<!-- presets:begin -->`` and ``<!-- presets:end -->``,
+the leaderboard in docs/AGENTS.md between ``<!-- leaderboard-v3:begin -->`` and
+``<!-- leaderboard-v3:end -->`` (from :data:`LEADERBOARD_V3`); :data:`TABLES` lists every generated
+table with its page. tests/test_readme.py runs the check, so a change that is not regenerated
+fails the suite.
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 BEGIN, END = "<!-- presets:begin -->", "<!-- presets:end -->"
 LB_BEGIN, LB_END = "<!-- leaderboard-v3:begin -->", "<!-- leaderboard-v3:end -->"
-#: the comparison README's SamplingSet-v3 leaderboard is generated from
+#: the comparison that docs/AGENTS.md's SamplingSet-v3 leaderboard is generated from
 LEADERBOARD_V3 = ROOT / "results" / "agents" / "compare_v3_small" / "compare.json"
 
 
@@ -120,30 +122,52 @@ def leaderboard_table() -> str:
 
 def splice(text: str, new_table: str, begin: str = BEGIN, end: str = END) -> str:
     if begin not in text or end not in text:
-        raise ValueError(f"README.md has no {begin} ... {end} markers")
+        raise ValueError(f"the page has no {begin} ... {end} markers")
     head, rest = text.split(begin, 1)
     _, tail = rest.split(end, 1)
     return f"{head}{begin}\n{new_table}\n{end}{tail}"
 
 
-def render(text: str) -> str:
-    """README's text with every generated table regenerated."""
-    return splice(splice(text, table()), leaderboard_table(), LB_BEGIN, LB_END)
+#: every generated table: (page relative to the root, begin marker, end marker, its generator)
+TABLES = (
+    ("README.md", BEGIN, END, table),
+    ("docs/AGENTS.md", LB_BEGIN, LB_END, leaderboard_table),
+)
+
+
+def pages() -> tuple[str, ...]:
+    """The pages that hold generated tables, relative to the repository root."""
+    return tuple(dict.fromkeys(page for page, *_ in TABLES))
+
+
+def render(text: str, page: str = "README.md") -> str:
+    """``page``'s text with every generated table of that page regenerated (its markers must be
+    there)."""
+    if page not in pages():
+        raise ValueError(f"page={page!r} holds no generated table; pages: {', '.join(pages())}")
+    for name, begin, end, fn in TABLES:
+        if name == page:
+            text = splice(text, fn(), begin, end)
+    return text
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--check", action="store_true", help="exit 1 if a README.md table differs from its source")
+    ap.add_argument("--check", action="store_true", help="exit 1 if a page's table differs from its source")
     args = ap.parse_args(argv)
-    readme = ROOT / "README.md"
-    text = readme.read_text()
-    new = render(text)
-    if args.check:
+    differ = []
+    for page in pages():
+        path = ROOT / page
+        text = path.read_text()
+        new = render(text, page)
         if new != text:
-            print("a README.md table differs from its source; run python scripts/readme_tables.py", file=sys.stderr)
-            return 1
-        return 0
-    readme.write_text(new)
+            differ.append(page)
+            if not args.check:
+                path.write_text(new)
+    if args.check and differ:
+        print(f"a table of {', '.join(differ)} differs from its source; run python scripts/readme_tables.py",
+              file=sys.stderr)
+        return 1
     return 0
 
 
