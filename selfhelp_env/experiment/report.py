@@ -228,13 +228,13 @@ def _figure_sections(fd: dict[str, Any]) -> list[str]:
     return L
 
 
-#: the metrics of README's results table (the headline first)
+#: the metrics of the results table of docs/RESULTS.md (the headline first)
 README_METRICS = ("tolerant_average_precision", "tolerant_max_precision", "tolerant_recall_at_99",
                   "average_precision", "max_precision")
 
 
 def readme_table(results: dict[str, dict[str, Any]]) -> str:
-    """README's results table from ``{column title: results.json dict}`` (e.g. ``{"small, 10
+    """The results table of docs/RESULTS.md from ``{column title: results.json dict}`` (e.g. ``{"small, 10
     held-out seeds": ..., "paper, 3 held-out seeds": ...}``): per claim and metric, evolved minus
     control in points with its 95 % interval and verdict; the commands below the table."""
     cols = list(results)

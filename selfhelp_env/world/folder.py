@@ -2,7 +2,7 @@
 datasets (Cummins & Newman, FAB-MAP, IJRR 2008), read into the fields of an
 :class:`~selfhelp_env.world.ImageSet` (``ImageSet.from_folder`` makes the ImageSet).
 
-Two folder layouts are read (see README, "Run it on your own images"):
+Two folder layouts are read (see docs/REAL_IMAGES.md):
 
 * **Oxford layout** (City Centre, New College)::
 
