@@ -241,8 +241,8 @@ def folder_backend(
     progress: bool = False,
     world: dict[str, Any] | None = None,
 ) -> EnvBackend:
-    """A backend from the robot's own images (``source="folder"``; docs/REAL_IMAGES.md): ``repository`` and ``route`` (with its ground truth) are image folders or ready
-    ``ImageSet`` objects, read by :func:`selfhelp_env.world.load_collections` at the
+    """A backend from the robot's own images (``source="folder"``; docs/REAL_IMAGES.md):
+    ``repository`` and ``route`` (with its ground truth) are image folders or ready ``ImageSet`` objects, read by :func:`selfhelp_env.world.load_collections` at the
     preset's image size and route sections; everything after reading is
     :meth:`Scenario.from_images` (cached on disk by the images' content). Folders given by path
     are loaded once per process. Image folders keep the earlier world's sizes
