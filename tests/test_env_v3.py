@@ -203,3 +203,28 @@ def test_references_tune_and_compare_end_to_end(tmp_path):
         assert set(res["criteria"][key]["by_split"]) == {"heldout", "unseen"}
     assert res["references"]["rebuild"]["threshold"] in references.REBUILD_THRESHOLDS
     assert set(res["by_split"]["heldout"]["privileged"]) == set(references.PRIVILEGED_V3)
+
+
+def test_leaderboard_sample_cost_reaches_the_tuned_references_and_is_checked(tmp_path):
+    """``--sample-cost 0`` tunes the references without a transfer cost (their files say so); a
+    negative cost is refused by the env, naming the argument."""
+    import json
+
+    from selfhelp_env.agents import leaderboard_v3
+
+    base = ["--preset", "tiny", "--source", "synthetic", "--train-pool", "0"]
+    assert leaderboard_v3.main(["tune", "--what", "rebuild", *base, "--sample-cost", "0",
+                                "--work", str(tmp_path / "free")]) == 0
+    tuned = json.loads((tmp_path / "free" / "rebuild.json").read_text())
+    assert tuned["env_kwargs"]["sample_cost"] == 0
+    with pytest.raises(ValueError, match="sample_cost"):
+        leaderboard_v3.run(_parse(leaderboard_v3, ["tune", "--what", "rebuild", *base, "--sample-cost", "-1",
+                                                   "--work", str(tmp_path / "bad")]))
+
+
+def _parse(module, argv):
+    import argparse
+
+    parser = argparse.ArgumentParser()
+    module.add_arguments(parser)
+    return parser.parse_args(argv)

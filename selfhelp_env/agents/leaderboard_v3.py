@@ -6,6 +6,9 @@ held-out splits (the leaderboard's learnt agents join through ``--models``).
     python -m selfhelp_env.agents.leaderboard_v3 tune --what schedule --phases 4 8 16 --work WORK
     python -m selfhelp_env.agents.leaderboard_v3 compare --work WORK --out results/agents/compare_v3_small [--models DIR]
 
+``--sample-cost 0`` (in every stage, with its own ``--work``) gives the references and criteria
+without a transfer cost.
+
 ``tune`` writes ``<work>/best_constant.json`` (:func:`~selfhelp_env.agents.references.tune_constant`
 over :func:`~selfhelp_env.agents.references.action_grid_v3`), ``<work>/rebuild.json``
 (:func:`~selfhelp_env.agents.references.tune_rebuild`) and ``<work>/schedule_<P>.json`` for each
@@ -48,6 +51,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--source", default="scenario", choices=("scenario", "synthetic"),
                         help="journeys (default: scenario)")
     parser.add_argument("--cache-dir", default=None, help="the cache holding the pools (default: $SELFHELP_CACHE, ...)")
+    parser.add_argument("--sample-cost", type=float, default=None,
+                        help="AP points per image transferred (default: the env's, "
+                             "journey_env.SAMPLE_COSTS[source][preset]; 0 for the criteria without a cost)")
     parser.add_argument("--train-pool", default="train", help="training journeys (default: the train split)")
     parser.add_argument("--tuning-episodes", type=int, default=1, help="episodes per training journey (default: 1)")
     parser.add_argument("--splits", nargs="+", default=list(compare_v2.DEFAULT_SPLITS), metavar="SPLIT[=SEEDS]",
@@ -65,6 +71,8 @@ def _env_kwargs(args: argparse.Namespace) -> dict[str, Any]:
     kw: dict[str, Any] = {"preset": args.preset, "source": args.source}
     if args.source == "scenario":
         kw["cache_dir"] = _config.check_cache_dir("--cache-dir", args.cache_dir)
+    if args.sample_cost is not None:
+        kw["sample_cost"] = args.sample_cost  # the env checks its range
     return kw
 
 
