@@ -70,7 +70,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def _env_kwargs(args: argparse.Namespace) -> dict[str, Any]:
     kw: dict[str, Any] = {"preset": args.preset, "source": args.source}
     if args.source == "scenario":
-        kw["cache_dir"] = _config.check_cache_dir("--cache-dir", args.cache_dir)
+        kw["cache_dir"] = str(_config.check_cache_dir("--cache-dir", args.cache_dir))
     if args.sample_cost is not None:
         kw["sample_cost"] = args.sample_cost  # the env checks its range
     return kw
