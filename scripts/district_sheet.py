@@ -12,6 +12,8 @@ from pathlib import Path
 
 import selfhelp_env  # noqa: F401  (sets MUJOCO_GL before mujoco is imported)
 
+# isort: split
+
 import cv2
 import numpy as np
 

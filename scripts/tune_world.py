@@ -54,9 +54,8 @@ def main(argv=None) -> int:
     p.add_argument("--cache-dir", default=None)
     p.add_argument("--out", default=None)
     a = p.parse_args(argv)
-    from benches.scenario import _seeds, paired, score_sets
-
     import selfhelp_env  # noqa: F401
+    from benches.scenario import _seeds, paired, score_sets
     from selfhelp_env.cache import Cache
     from selfhelp_env.scenario import Scenario, ScenarioConfig, build_scenarios
 
@@ -112,9 +111,8 @@ def _tune_journeys(a, seeds: list[int], overrides: dict, command: str) -> int:
     import subprocess
 
     from benches.scenario import paired, score_journey
-
-    from selfhelp_env.envs.journey_env import budget_rule
     from selfhelp_env.cache import Cache
+    from selfhelp_env.envs.journey_env import budget_rule
     from selfhelp_env.scenario import Scenario, ScenarioConfig, build_scenarios
 
     cache = Cache(a.cache_dir or f"/tmp/tune-{a.name}")

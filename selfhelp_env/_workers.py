@@ -36,8 +36,9 @@ import subprocess
 import sys
 import threading
 import time
+from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from typing import Any, Callable, Sequence
+from typing import Any
 
 log = logging.getLogger(__name__)
 
@@ -216,7 +217,7 @@ def check_ray_address(arg: str, address: str, timeout: float = CONNECT_TIMEOUT_S
         with socket.create_connection((host, int(port)), timeout=timeout):
             pass
     except OSError as exc:
-        why = "no answer within {:g} s".format(timeout) if isinstance(exc, socket.timeout) else (exc.strerror or str(exc))
+        why = f"no answer within {timeout:g} s" if isinstance(exc, socket.timeout) else (exc.strerror or str(exc))
         raise ValueError(f"{arg}={address!r}: nothing answers at {host}:{port} ({why}); allowed: the address of a "
                          f"running Ray head node (`ray start --head` there prints it)") from None
     return text

@@ -64,8 +64,9 @@ import socket
 import tempfile
 import time
 import zipfile
+from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import Any, Callable, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -526,6 +527,6 @@ class Cache:
         return arrays, dict(meta)
 
 
-def as_cache(cache: "Cache | str | os.PathLike | None") -> Cache:
+def as_cache(cache: Cache | str | os.PathLike | None) -> Cache:
     """Accept a :class:`Cache`, a directory path or ``None`` (the default directory)."""
     return cache if isinstance(cache, Cache) else Cache(cache)

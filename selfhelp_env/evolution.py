@@ -77,9 +77,10 @@ from __future__ import annotations
 import copy
 import logging
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Any, ClassVar, Sequence
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -184,7 +185,7 @@ class EvolutionConfig:
         )
 
     @classmethod
-    def from_preset(cls, preset: str, **overrides: Any) -> "EvolutionConfig":
+    def from_preset(cls, preset: str, **overrides: Any) -> EvolutionConfig:
         return _config.from_preset(cls, cls.PRESETS, preset, overrides)
 
 
@@ -329,7 +330,7 @@ class EvolutionArrays:
         return out
 
     @classmethod
-    def from_dict(cls, d: dict[str, np.ndarray]) -> "EvolutionArrays":
+    def from_dict(cls, d: dict[str, np.ndarray]) -> EvolutionArrays:
         """Inverse of :meth:`to_dict` (an old bundle's ``smoothing`` entry is ignored: scoring
         ranks by log posterior odds, which smoothing does not change)."""
         return cls(
@@ -352,7 +353,7 @@ class EvolutionArrays:
         n_sections: int = 3,
         n_themes: int = 4,
         seed: int = 0,
-    ) -> "EvolutionArrays":
+    ) -> EvolutionArrays:
         """A small random but structured bundle for tests and examples (no rendering needed).
 
         Repository and route images get a theme; images of the same theme explain each other
@@ -505,7 +506,7 @@ class SamplingSetEvolution:
             raise ValueError(f"all {self.config.n_cycles} cycles are done; call reset() to start over")
         self._cycle += 1
 
-    def clone(self) -> "SamplingSetEvolution":
+    def clone(self) -> SamplingSetEvolution:
         """An independent copy of the state (sampling set, cycle, running reductions) that shares
         the read-only arrays: a lookahead plays on the copy."""
         new = copy.copy(self)

@@ -30,18 +30,33 @@ import os
 import socket
 import sys
 import time
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any
 
 from tqdm import tqdm
 
 from selfhelp_env import _config
 from selfhelp_env._io import write_json_atomic
-from selfhelp_env.agents._cli import (POOL_ENVS, add_env_arguments, env_from_args, env_id_from_args, parse_kv,
-                                      parse_timesteps)
-from selfhelp_env.agents.train import (ALGOS, ALGOS_V2, ALL_ALGOS, ENV_ID, ENV_ID_V2, check_hyperparams,
-                                       check_training_pool, train)
+from selfhelp_env.agents._cli import (
+    POOL_ENVS,
+    add_env_arguments,
+    env_from_args,
+    env_id_from_args,
+    parse_kv,
+    parse_timesteps,
+)
+from selfhelp_env.agents.train import (
+    ALGOS,
+    ALGOS_V2,
+    ALL_ALGOS,
+    ENV_ID,
+    ENV_ID_V2,
+    check_hyperparams,
+    check_training_pool,
+    train,
+)
 from selfhelp_env.cache import as_cache
 from selfhelp_env.experiment import reproduce
 from selfhelp_env.scenario import ScenarioConfig, build_scenarios, resolve_seeds

@@ -260,7 +260,7 @@ def test_sb3_subproc_vec_env_spawn(scenario_source):
     source = scenario_source
 
     def fn():
-        import selfhelp_env  # noqa: F401
+        import selfhelp_env  # noqa: F401, F811  (registers the env in the spawned worker, which unpickles only fn)
 
         return gym.make(ENV_ID, preset="tiny", source=source)
 

@@ -16,15 +16,15 @@ import numpy as np
 import pytest
 
 import selfhelp_env  # noqa: F401  (registers the envs)
-from selfhelp_env.world import WorldConfig
+from selfhelp_env.envs.journey_env import BUDGETS as JOURNEY_BUDGETS
+from selfhelp_env.envs.journey_env import MAX_EPISODE_STEPS as JOURNEY_STEPS
 from selfhelp_env.envs.journey_env import (
-    BUDGETS as JOURNEY_BUDGETS,
-    MAX_EPISODE_STEPS as JOURNEY_STEPS,
     TAU_FACTORS,
     VERSION_KWARGS,
     JourneyEnv,
     budget_rule,
 )
+from selfhelp_env.world import WorldConfig
 
 TORCH_WORKER = pytest.mark.xdist_group("torch")
 ENV_ID = "SelfHelp/SamplingSet-v2"

@@ -10,9 +10,7 @@ import numpy as np
 import pytest
 
 from selfhelp_env.evolution import SamplingSetEvolution
-from selfhelp_env.experiment import analysis
-from selfhelp_env.experiment import reproduce
-from selfhelp_env.experiment import runs
+from selfhelp_env.experiment import analysis, reproduce, runs
 from selfhelp_env.experiment.figdata import figure_sweeps
 from selfhelp_env.world import WorldConfig
 

@@ -805,7 +805,7 @@ def test_ctrl_c_prints_one_line_and_exits_130(tmp_path):
 
 
 def _constant_file(path: Path, **changes) -> Path:
-    from selfhelp_env.agents.policies import ConstantChoice, save_constant
+    from selfhelp_env.agents.policies import ConstantChoice
 
     d = ConstantChoice(5, 2, "SelfHelp/SamplingSet-v1", {"preset": "tiny"}, (0, 1), 2).to_dict()
     d.update(changes)
@@ -924,7 +924,7 @@ def test_a_route_with_few_loop_closures_is_scored_with_a_warning(tmp_path, caplo
     sets = load_collections(WorldConfig.from_preset("tiny", layout="towns"), _image_folder(tmp_path / "repo"),
                             _image_folder(tmp_path / "route", poses=poses))
     assert sets["route"].gt_pairs.tolist() == [[9, 2]]
-    assert f"only 1 ground-truth loop closures" in caplog.text and f"fewer than {FEW_LOOP_CLOSURES}" in caplog.text
+    assert "only 1 ground-truth loop closures" in caplog.text and f"fewer than {FEW_LOOP_CLOSURES}" in caplog.text
 
 
 @pytest.mark.tiny_scenario

@@ -4,14 +4,21 @@ Algorithm 1 on the real arrays."""
 
 from __future__ import annotations
 
-
 import numpy as np
 import pytest
 
-from selfhelp_env.evolution import EvolutionConfig, SamplingSetEvolution
 from selfhelp_env.cache import Cache
-from selfhelp_env.scenario import (POOL_KIND, SPLITS, PoolEntry, Scenario, ScenarioConfig, build_scenarios, pool_key,
-                                   resolve_seeds)
+from selfhelp_env.evolution import EvolutionConfig, SamplingSetEvolution
+from selfhelp_env.scenario import (
+    POOL_KIND,
+    SPLITS,
+    PoolEntry,
+    Scenario,
+    ScenarioConfig,
+    build_scenarios,
+    pool_key,
+    resolve_seeds,
+)
 
 
 class _Forbidden(Exception):

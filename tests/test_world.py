@@ -14,11 +14,19 @@ import numpy as np
 import pytest
 
 from selfhelp_env.cache import Cache
-from selfhelp_env.world import THEMES, WORLD_NAMES, ImageSet, WorldConfig, build_world, render_shard, render_world
-from selfhelp_env.world import towns
+from selfhelp_env.world import (
+    THEMES,
+    WORLD_NAMES,
+    ImageSet,
+    WorldConfig,
+    build_world,
+    render_shard,
+    render_world,
+    towns,
+)
+from selfhelp_env.world.grid import ground_truth
 from selfhelp_env.world.groundtruth import pose_pairs
 from selfhelp_env.world.styles import load_table
-from selfhelp_env.world.grid import ground_truth
 
 
 @pytest.fixture(scope="module")

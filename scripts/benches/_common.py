@@ -5,8 +5,8 @@ from __future__ import annotations
 import resource
 import statistics
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 
 def peak_rss_mb() -> float:
@@ -32,8 +32,8 @@ def shard_floor(preset: str, overrides: dict, root: str | Path) -> dict:
     package's culling render loop plus SIFT (``per_image_culled_s``), by
     :func:`benches.scenario.scene_floor`, with its raw seconds."""
     import numpy as np
-    from benches.scenario import scene_floor
 
+    from benches.scenario import scene_floor
     from selfhelp_env.scenario import ScenarioConfig
     from selfhelp_env.world import render_shard
     from selfhelp_env.world.imageset import make_shard_scene

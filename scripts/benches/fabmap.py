@@ -85,7 +85,7 @@ def _tree_job(n_images: int, n_words: int, wpi: int, seed: int, out) -> None:
 
 
 def run(args: argparse.Namespace) -> dict:
-    from selfhelp_env.fabmap import ChowLiuTree, FabMap, FabmapConfig, OPENFABMAP_SETTINGS, SampledNewPlace
+    from selfhelp_env.fabmap import OPENFABMAP_SETTINGS, ChowLiuTree, FabMap, FabmapConfig, SampledNewPlace
 
     res: dict = {}
     rng = np.random.default_rng(args.seed)

@@ -48,8 +48,9 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 #: the issue's target for the cold main job on two idle cores
 TARGET_S = 150.0

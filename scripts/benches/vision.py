@@ -180,8 +180,15 @@ def run(args: argparse.Namespace) -> dict:
                 **cold_build(args), "reference_sgemm_gflops_end": round(_sgemm_gflops(), 1)}
 
     from selfhelp_env.cache import Cache
-    from selfhelp_env.vision import (VisionConfig, extract_features, faiss_threads, quantise_features,
-                                     synthetic_images, train_vocabulary, vocabulary_from_features)
+    from selfhelp_env.vision import (
+        VisionConfig,
+        extract_features,
+        faiss_threads,
+        quantise_features,
+        synthetic_images,
+        train_vocabulary,
+        vocabulary_from_features,
+    )
     from selfhelp_env.vision.features import Features
 
     cache = Cache(args.cache_dir)

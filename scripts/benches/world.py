@@ -77,6 +77,7 @@ def _bare_render(renderer, data, model, cam_id, opt, pos, heading, place) -> Non
 
 def run(args: argparse.Namespace) -> dict:
     import selfhelp_env  # noqa: F401  (sets MUJOCO_GL=egl before mujoco is imported)
+    # isort: split
     import mujoco
 
     from selfhelp_env.world import WorldConfig, check_world, textures

@@ -36,8 +36,9 @@ import shlex
 import shutil
 import sys
 import time
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -48,8 +49,16 @@ from selfhelp_env._workers import run_tasks
 from selfhelp_env.agents import compare_v2, curves, references
 from selfhelp_env.agents._cli import parse_timesteps, script_main
 from selfhelp_env.agents.policies import TUNING_RESET_SEED
-from selfhelp_env.agents.train import (ALGOS_V2, ALL_ALGOS, ENV_ID_V2, HYPERPARAMS, check_training_pool, model_stem,
-                                       resolved_setting, train)
+from selfhelp_env.agents.train import (
+    ALGOS_V2,
+    ALL_ALGOS,
+    ENV_ID_V2,
+    HYPERPARAMS,
+    check_training_pool,
+    model_stem,
+    resolved_setting,
+    train,
+)
 from selfhelp_env.envs._journeys import MissingPoolError
 from selfhelp_env.scenario import resolve_seeds
 

@@ -22,8 +22,14 @@ from tqdm import tqdm
 
 from selfhelp_env import _config
 from selfhelp_env._io import save_figure, write_json_atomic
-from selfhelp_env.agents._cli import (add_env_arguments, check_env_args, env_id_from_args, env_kwargs_from_args,
-                                      prebuild, script_main)
+from selfhelp_env.agents._cli import (
+    add_env_arguments,
+    check_env_args,
+    env_id_from_args,
+    env_kwargs_from_args,
+    prebuild,
+    script_main,
+)
 from selfhelp_env.agents.policies import PaperPolicy
 from selfhelp_env.agents.rollout import make_env
 from selfhelp_env.envs import pr_curve

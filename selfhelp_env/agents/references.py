@@ -37,9 +37,10 @@ from __future__ import annotations
 
 import json
 import logging
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -446,7 +447,7 @@ class Tuned:
         return write_json_atomic(path, self.to_dict(), sort_keys=True, default=str)
 
     @classmethod
-    def load(cls, path: str | Path) -> "Tuned":
+    def load(cls, path: str | Path) -> Tuned:
         d = json.loads(Path(path).read_text())
         d["train_seeds"] = tuple(d["train_seeds"])
         return cls(**d)

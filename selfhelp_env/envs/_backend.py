@@ -35,8 +35,7 @@ from selfhelp_env.cache import as_cache
 from selfhelp_env.evolution import EvolutionArrays, retrieval_distribution
 from selfhelp_env.scenario import FOLDER_OVERRIDES, Scenario, ScenarioConfig, resolve_seeds
 from selfhelp_env.topics import TopicConfig
-from selfhelp_env.world import WorldConfig
-from selfhelp_env.world import load_collections
+from selfhelp_env.world import WorldConfig, load_collections
 
 log = logging.getLogger(__name__)
 

@@ -10,7 +10,6 @@ from gymnasium import spaces
 from selfhelp_env import _config
 from selfhelp_env.evolution import EvolutionConfig
 
-
 #: The largest cost per image added (v0, v1: rewards are gains of a metric in [0, 1]): at 1, one
 #: image costs the whole range of the metric, so any larger cost only scales the penalty towards
 #: an infinite reward.

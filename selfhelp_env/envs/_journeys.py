@@ -201,9 +201,9 @@ def synthetic_journey(preset: str, seed: int, journeys: str = "recurring") -> An
     (see the module docstring; the same seed gives the same arrays). ``journeys="markov"``: the
     journey visits 2..``MARKOV_KINDS_MAX[preset]`` kinds in sections of 0.5-1.5 times the
     preset's section size (the arrays of ``"recurring"`` are unchanged by this option)."""
+    from selfhelp_env.envs._backend import synthetic_sizes
     from selfhelp_env.evolution import EvolutionArrays
     from selfhelp_env.scenario import PoolEntry
-    from selfhelp_env.envs._backend import synthetic_sizes
 
     _config.check_preset(preset)
     seed = _config.check_int("scenario_seed", seed, 0)

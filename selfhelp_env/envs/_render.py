@@ -58,7 +58,7 @@ class RenderRecord:
         metric: float,
         bar_label: str = "novelty",
         curve_label: str = "strict ground truth",
-    ) -> "RenderRecord":
+    ) -> RenderRecord:
         """Choose the thumbnails: the queried images first, then the section by ``bar_values``
         (highest first), at most :data:`N_THUMBS`."""
         section = np.asarray(section, dtype=np.int64)

@@ -9,8 +9,9 @@ import inspect
 import logging
 import math
 import os
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -844,7 +845,7 @@ class _StepRecord:
     ignored: int
 
     @classmethod
-    def empty(cls) -> "_StepRecord":
+    def empty(cls) -> _StepRecord:
         z = np.zeros(0, dtype=np.int64)
         return cls(z, z, z, z, 0, 0.0, 0)
 

@@ -573,7 +573,7 @@ class _StepRecord:
     ignored: int
 
     @classmethod
-    def empty(cls) -> "_StepRecord":
+    def empty(cls) -> _StepRecord:
         z = np.zeros(0, dtype=np.int64)
         return cls(z, z, z, z, z, 0, 0)
 

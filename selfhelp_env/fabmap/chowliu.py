@@ -88,7 +88,7 @@ class ChowLiuTree:
 
     # ------------------------------------------------------------------ construction
     @classmethod
-    def fit(cls, binary: Any) -> "ChowLiuTree":
+    def fit(cls, binary: Any) -> ChowLiuTree:
         """Learn the tree from training images, ``binary`` (N, V) word occurrences (dense or
         scipy.sparse; entries > 0 count as present). Needs N >= 1 and V >= 1."""
         t0 = time.perf_counter()
@@ -132,7 +132,7 @@ class ChowLiuTree:
         return cls(parent, pm, ppres, pabs, total_mi=total, n_train=n)
 
     @classmethod
-    def from_openfabmap(cls, tree: np.ndarray, total_mi: float = 0.0) -> "ChowLiuTree":
+    def from_openfabmap(cls, tree: np.ndarray, total_mi: float = 0.0) -> ChowLiuTree:
         """From openFABMAP's (4, V) float64 tree matrix: rows parent, P(z), P(z | parent present),
         P(z | parent absent)."""
         t = np.asarray(tree, dtype=np.float64)
@@ -180,7 +180,7 @@ class ChowLiuTree:
         return arrays, {"n_words": int(self.n_words), "n_train": int(self.n_train)}
 
     @classmethod
-    def from_arrays(cls, arrays: dict[str, np.ndarray], meta: dict | None = None) -> "ChowLiuTree":
+    def from_arrays(cls, arrays: dict[str, np.ndarray], meta: dict | None = None) -> ChowLiuTree:
         """Inverse of :meth:`to_arrays` (``meta`` is informational)."""
         t = cls.from_openfabmap(arrays["tree"], float(arrays["total_mi"]))
         object.__setattr__(t, "n_train", int(arrays["n_train"]))
@@ -188,7 +188,7 @@ class ChowLiuTree:
 
     @classmethod
     def fit_cached(cls, binary: Any, config: None = None, cache: Any = None, *, key_parts: tuple = (),
-                   progress: bool = False) -> "ChowLiuTree":
+                   progress: bool = False) -> ChowLiuTree:
         """:meth:`fit` through :class:`selfhelp_env.cache.Cache` (kind ``chowliu``), with the
         package's one cached-build signature ``fit_cached(data, config, cache=None, *,
         key_parts=(), progress=False)``. The tree has no settings, so ``config`` must be None;

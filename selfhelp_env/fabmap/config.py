@@ -110,7 +110,7 @@ class FabmapConfig:
             motion_bias=_config.check_prob("motion_bias", self.motion_bias),
         )
 
-    def check_evolution_settings(self) -> "FabmapConfig":
+    def check_evolution_settings(self) -> FabmapConfig:
         """Raise ``ValueError`` naming any setting the sampling-set evolution (Algorithm 1 and its
         loop-closure scoring, :mod:`selfhelp_env.evolution`) cannot honour; returns ``self``.
 
@@ -138,7 +138,7 @@ class FabmapConfig:
         return self
 
     @classmethod
-    def from_preset(cls, preset: str, **overrides: Any) -> "FabmapConfig":
+    def from_preset(cls, preset: str, **overrides: Any) -> FabmapConfig:
         """The preset's settings (``"paper"``, ``"small"``, ``"tiny"``) with ``overrides`` applied."""
         return _config.from_preset(cls, PRESETS, preset, overrides)
 

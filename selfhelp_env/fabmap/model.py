@@ -38,7 +38,7 @@ class LocationIndex:
 
     __slots__ = ("fabmap", "n_locations", "post_ptr", "post_idx", "defaults")
 
-    def __init__(self, fabmap: "FabMap", locations: Any, name: str = "locations") -> None:
+    def __init__(self, fabmap: FabMap, locations: Any, name: str = "locations") -> None:
         loc = as_binary_csr(locations, name, fabmap.n_words)
         post = csc_of(loc)
         self.fabmap = fabmap
@@ -235,7 +235,7 @@ class FabMap:
                                        self._parent, self._ch_ptr, self._ch_idx, self._d2, self._d3, self._d4,
                                        self.n_words, self.config.smoothing)
 
-    def sequence(self, observations: Any, samples: Any = None) -> "SequentialPosterior":
+    def sequence(self, observations: Any, samples: Any = None) -> SequentialPosterior:
         """openFABMAP's "All" mode over a sequence: each image is scored against the earlier
         images (minus ``config.exclude_window``) and the new place, then added as a location.
         ``samples`` gives the sampled new-place term; None gives the mean-field term (and

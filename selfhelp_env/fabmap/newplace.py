@@ -44,7 +44,7 @@ class SampledNewPlace:
         """Number of samples added so far (a sample added twice counts twice)."""
         return self._n
 
-    def add(self, samples: Any) -> "SampledNewPlace":
+    def add(self, samples: Any) -> SampledNewPlace:
         """Add samples (S, V) binary (or a :class:`LocationIndex` of them) to the sampling set;
         costs only their Q x S likelihoods."""
         s = self.fabmap._index(samples, "samples")
@@ -55,7 +55,7 @@ class SampledNewPlace:
         self._n += len(s)
         return self
 
-    def add_logliks(self, ll: np.ndarray) -> "SampledNewPlace":
+    def add_logliks(self, ll: np.ndarray) -> SampledNewPlace:
         """Add samples given their precomputed log-likelihood columns ``ll`` (Q, S) =
         log p(Z_q | L_s) (absolute, as :meth:`FabMap.loglik_matrix` returns by default)."""
         a = np.asarray(ll, dtype=np.float64)
@@ -89,7 +89,7 @@ class SampledNewPlace:
                              "undefined), or use the mean-field term FabMap.meanfield_loglik")
         return self._acc - np.log(self._n)
 
-    def copy(self) -> "SampledNewPlace":
+    def copy(self) -> SampledNewPlace:
         """An independent copy (shares the immutable queries and model)."""
         new = object.__new__(SampledNewPlace)
         new.fabmap, new._queries, new._base = self.fabmap, self._queries, self._base

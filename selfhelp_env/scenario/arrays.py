@@ -35,7 +35,7 @@ def topic_arrays(lda: LDA, retrieval: RetrievalModel, route_counts: Any, repo_co
     }
 
 
-def fabmap_arrays(fabmap: "FabMap", route_binary: Any, repo_binary: Any) -> dict[str, np.ndarray]:
+def fabmap_arrays(fabmap: FabMap, route_binary: Any, repo_binary: Any) -> dict[str, np.ndarray]:
     """``route_repo_loglik`` and ``route_loc_loglik``."""
     return {
         "route_repo_loglik": fabmap.loglik_matrix(route_binary, repo_binary),

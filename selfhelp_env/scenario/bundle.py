@@ -5,8 +5,9 @@ from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Mapping
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -105,7 +106,7 @@ class Scenario:
 
     @classmethod
     def pool(cls, preset: str, seeds: Any, cache: Cache | str | None = None, workers: int = 1,
-             progress: bool = False, **overrides: Any) -> "ScenarioPool":
+             progress: bool = False, **overrides: Any) -> ScenarioPool:
         """The scenarios of ``preset`` for ``seeds`` (see :func:`resolve_seeds`: ``"train"``,
         ``"0-15"``, ...), with ``overrides`` as in :meth:`ScenarioConfig.from_preset`, loaded
         memory-mapped from the cache; missing ones are built first by :func:`build_scenarios`
@@ -118,7 +119,7 @@ class Scenario:
 
     @classmethod
     def build(cls, config: ScenarioConfig, cache: Cache | str | None = None, progress: bool = False,
-              college: bool = True, workers: int = 1) -> "Scenario":
+              college: bool = True, workers: int = 1) -> Scenario:
         """Render the worlds (each cached) and :meth:`from_images` them. ``college=False`` skips
         the college set (only the paper's Fig. 7 uses it; pools do not). ``workers``: the spawned
         processes that build a shared repository's shards when it is not in the cache yet
@@ -142,7 +143,7 @@ class Scenario:
         return scn
 
     @classmethod
-    def _journey(cls, config: ScenarioConfig, cache: Cache, progress: bool, college: bool, workers: int = 1) -> "Scenario":
+    def _journey(cls, config: ScenarioConfig, cache: Cache, progress: bool, college: bool, workers: int = 1) -> Scenario:
         """A journey of the shared repository (world v3): the repository built or loaded once, the
         journey's pool entry (its arrays), its route and bags from the cache."""
         from selfhelp_env import vision  # OpenCV and faiss: loaded when a scenario is built
@@ -191,7 +192,7 @@ class Scenario:
         cache: Cache | str | None = None,
         progress: bool = False,
         source_keys: Mapping[str, str] | None = None,
-    ) -> "Scenario":
+    ) -> Scenario:
         """Everything after rendering: vocabulary, bags, topics, fold-in, perplexities, Chow-Liu
         tree and FAB-MAP matrices (each step cached) for given image sets.
 

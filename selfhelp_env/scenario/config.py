@@ -90,7 +90,7 @@ class ScenarioConfig:
             )
 
     @classmethod
-    def from_preset(cls, preset: str, seed: int = 0, **overrides: Any) -> "ScenarioConfig":
+    def from_preset(cls, preset: str, seed: int = 0, **overrides: Any) -> ScenarioConfig:
         """Every stage's preset with ``overrides`` applied.
 
         An override is either a whole part (``world=WorldConfig(...)``), a field name that exactly

@@ -22,7 +22,6 @@ from selfhelp_env.scenario.arrays import fabmap_arrays, topic_arrays
 from selfhelp_env.scenario.config import ScenarioConfig
 from selfhelp_env.scenario.entry import PoolEntry
 from selfhelp_env.scenario.repository import Repository, repository_key
-
 from selfhelp_env.world import ImageSet, render_world
 from selfhelp_env.world.groundtruth import GroundTruthRule, check_loop_closures
 
@@ -41,7 +40,7 @@ def route_source(config: ScenarioConfig) -> str:
 
 def build_journey(config: ScenarioConfig, repository: Repository, cache: Cache | str | None = None,
                   progress: bool = False, timings: dict[str, float] | None = None
-                  ) -> tuple[PoolEntry, ImageSet, "BagOfWords"]:
+                  ) -> tuple[PoolEntry, ImageSet, BagOfWords]:
     """Render (or load) journey ``config.seed`` and compute its arrays against ``repository``:
     ``(entry, route, route_bags)``. ``timings`` receives the seconds of each step."""
     from selfhelp_env.vision import build_bags  # OpenCV and faiss: loaded when a journey is built
@@ -70,7 +69,7 @@ def build_journey(config: ScenarioConfig, repository: Repository, cache: Cache |
     return journey_entry(config, repository, route, route_bags, {**topic_part, **fab_part}), route, route_bags
 
 
-def journey_entry(config: ScenarioConfig, repository: Repository, route: ImageSet, route_bags: "BagOfWords",
+def journey_entry(config: ScenarioConfig, repository: Repository, route: ImageSet, route_bags: BagOfWords,
                   arrays: dict[str, Any]) -> PoolEntry:
     """The pool entry of a journey from its route, bags and the arrays of
     :mod:`selfhelp_env.scenario.arrays`."""

@@ -42,9 +42,8 @@ import scipy.sparse as sp
 from selfhelp_env import _config
 from selfhelp_env._workers import ray_instance, run_tasks
 from selfhelp_env.cache import Cache, as_cache
-from selfhelp_env.scenario.config import ScenarioConfig
-
 from selfhelp_env.fabmap import ChowLiuTree
+from selfhelp_env.scenario.config import ScenarioConfig
 from selfhelp_env.topics import LDA, RetrievalModel, fit_cached
 from selfhelp_env.world import ImageSet, WorldConfig, render_shard, shard_key, shard_sizes
 
@@ -132,8 +131,8 @@ class Repository:
     config: ScenarioConfig
     shard_sizes: tuple[int, ...]
     labels: dict[str, np.ndarray]
-    vocabulary: "Vocabulary"
-    bags: "BagOfWords"
+    vocabulary: Vocabulary
+    bags: BagOfWords
     lda: LDA
     tree: ChowLiuTree
     cache: Cache
@@ -172,7 +171,7 @@ def _peak_rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-def _shard_features(world: WorldConfig, vision: "VisionConfig", shard: int, root: str) -> dict[str, float]:
+def _shard_features(world: WorldConfig, vision: VisionConfig, shard: int, root: str) -> dict[str, float]:
     """Task: render shard ``shard`` and extract its features (both cached); its timings and the
     peak RSS of the process that ran it."""
     from selfhelp_env.vision import build_features  # OpenCV and faiss: loaded in the task
@@ -186,7 +185,7 @@ def _shard_features(world: WorldConfig, vision: "VisionConfig", shard: int, root
             "peak_rss_mb": _peak_rss_mb()}
 
 
-def _shard_bags(world: WorldConfig, vision: "VisionConfig", shard: int, root: str, vocabulary_key: str) -> dict[str, float]:
+def _shard_bags(world: WorldConfig, vision: VisionConfig, shard: int, root: str, vocabulary_key: str) -> dict[str, float]:
     """Task: the bags of words of shard ``shard`` against the cached vocabulary (cached); its
     seconds and the peak RSS of the process that ran it."""
     from selfhelp_env.vision import Vocabulary, build_bags  # OpenCV and faiss: loaded in the task
@@ -209,7 +208,7 @@ def _vocabulary_key(config: ScenarioConfig, n_shards: int) -> str:
     return vocabulary_key(config.vision, _config.config_key("repository-images", sources))
 
 
-def _vocabulary(config: ScenarioConfig, cache: Cache, n_shards: int, progress: bool) -> tuple[str, "Vocabulary"]:
+def _vocabulary(config: ScenarioConfig, cache: Cache, n_shards: int, progress: bool) -> tuple[str, Vocabulary]:
     """The repository's vocabulary (cached): k-means on the seeded sample of every shard's
     descriptors, taken in shard order."""
     from selfhelp_env.vision import Vocabulary, build_features  # OpenCV and faiss: loaded on use
@@ -238,7 +237,7 @@ def _vocabulary(config: ScenarioConfig, cache: Cache, n_shards: int, progress: b
     return key, Vocabulary.from_arrays(*cache.get_or_build("vision-vocabulary", key, build))
 
 
-def _stacked_bags(bags: list["BagOfWords"]) -> "BagOfWords":
+def _stacked_bags(bags: list[BagOfWords]) -> BagOfWords:
     from selfhelp_env.vision import BagOfWords
 
     offsets = np.concatenate([[0], np.cumsum([len(b.words) for b in bags])]).astype(np.int64)

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Optional
+from typing import Any
 
 from .._config import KEY_OMITS_DEFAULT, check_float, check_int, from_preset, set_checked
 
@@ -45,7 +45,7 @@ class TopicConfig:
 
     n_topics: int = 50
     n_iter: int = 300
-    alpha: Optional[float] = None
+    alpha: float | None = None
     beta: float = 0.1
     fold_in_iter: int = 50
     lam: float = 0.7
@@ -73,6 +73,6 @@ class TopicConfig:
         return 50.0 / self.n_topics if self.alpha is None else float(self.alpha)
 
     @classmethod
-    def from_preset(cls, preset: str, **overrides: Any) -> "TopicConfig":
+    def from_preset(cls, preset: str, **overrides: Any) -> TopicConfig:
         """The preset's settings (NOTES.md) with ``overrides`` applied."""
         return from_preset(cls, PRESETS, preset, overrides)

@@ -22,8 +22,8 @@ import hashlib
 import logging
 import math
 import os
+from collections.abc import Iterable, Sequence
 from concurrent.futures import ThreadPoolExecutor
-from typing import Iterable, Optional, Sequence
 
 import numpy as np
 import scipy.sparse as sp
@@ -175,7 +175,7 @@ class LDA:
     def __init__(
         self,
         n_topics: int,
-        alpha: Optional[float] = None,
+        alpha: float | None = None,
         beta: float = 0.1,
         n_iter: int = 600,
         seed: int = 0,
@@ -193,7 +193,7 @@ class LDA:
         self.partitions = check_int("partitions", partitions, 1, 1024)
 
     @classmethod
-    def from_config(cls, config: TopicConfig, progress: bool = False) -> "LDA":
+    def from_config(cls, config: TopicConfig, progress: bool = False) -> LDA:
         """An unfitted model with the settings of ``config``."""
         return cls(config.n_topics, config.alpha, config.beta, config.n_iter, config.seed, progress, config.partitions)
 
@@ -206,7 +206,7 @@ class LDA:
     def alpha_(self) -> float:
         return 50.0 / self.n_topics if self.alpha is None else float(self.alpha)
 
-    def fit(self, counts, threads: int | None = None) -> "LDA":
+    def fit(self, counts, threads: int | None = None) -> LDA:
         """Fit topics to ``counts`` ((D, W) CSR or dense non-negative integers); returns self.
         ``threads`` run the partitions (default: one per partition, at most the CPUs); the model
         does not depend on it."""
@@ -246,7 +246,7 @@ class LDA:
         if not hasattr(self, "topic_word_"):
             raise ValueError("this LDA is not fitted yet; call fit(counts) first")
 
-    def transform(self, counts, n_iter: int = 100, seed: int = 0, burn_in: Optional[int] = None) -> np.ndarray:
+    def transform(self, counts, n_iter: int = 100, seed: int = 0, burn_in: int | None = None) -> np.ndarray:
         """Topic proportions theta (D', T) of (new) documents by fold-in with the topics fixed (Eq. 5).
 
         Each document runs ``n_iter`` sweeps of Eq. 5; theta is Eq. 4 applied to the document-topic
@@ -291,7 +291,7 @@ class LDA:
         return arrays, meta
 
     @classmethod
-    def from_arrays(cls, arrays, meta=None) -> "LDA":
+    def from_arrays(cls, arrays, meta=None) -> LDA:
         """Inverse of :meth:`to_arrays` (``meta`` holds the partitions of a partitioned fit)."""
         T, a, b, n_iter, seed = arrays["params"]
         model = cls(int(T), float(a), float(b), int(n_iter), int(seed), partitions=int((meta or {}).get("partitions", 1)))
@@ -354,7 +354,7 @@ def completion_log_perplexity(lda: LDA, observed, scored, n_iter: int = 50, seed
 def select_n_topics(
     counts,
     candidates: Iterable[int],
-    alpha: Optional[float] = None,
+    alpha: float | None = None,
     beta: float = 0.1,
     n_iter: int = 600,
     seed: int = 0,

@@ -4,7 +4,7 @@
 
 from __future__ import annotations
 
-from typing import Optional, Sequence
+from collections.abc import Sequence
 
 import numpy as np
 from numba import njit
@@ -34,7 +34,7 @@ def _index(doc_index, n: int) -> np.ndarray:
     return idx
 
 
-def redundancy_from_log_perplexity(log_perplexity: np.ndarray, doc_index: Optional[Sequence[int]] = None) -> np.ndarray:
+def redundancy_from_log_perplexity(log_perplexity: np.ndarray, doc_index: Sequence[int] | None = None) -> np.ndarray:
     """R(d_i | D) = max_j -Perplexity(d_i | d_j) (Eq. 8, 9) for each row of a (Q, D) matrix of log
     perplexities, over the columns ``doc_index`` (default all). Returns (Q,) values <= 0 (finite)."""
     lp = np.asarray(log_perplexity, dtype=np.float64)

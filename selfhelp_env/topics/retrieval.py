@@ -13,7 +13,7 @@ log-likelihood of queries against every document (Eq. 6) is then one sparse-dens
 from __future__ import annotations
 
 import logging
-from typing import Optional, Sequence
+from collections.abc import Sequence
 
 import numpy as np
 import scipy.sparse as sp
@@ -78,7 +78,7 @@ class RetrievalModel:
         log.debug("RetrievalModel: %d documents x %d words, lam=%g mu=%g", self.n_docs, self.n_words, self.lam, self.mu)
 
     @classmethod
-    def from_lda(cls, lda, doc_counts, lam: float = 0.7, mu: float = 400.0, theta_docs=None) -> "RetrievalModel":
+    def from_lda(cls, lda, doc_counts, lam: float = 0.7, mu: float = 400.0, theta_docs=None) -> RetrievalModel:
         """From a fitted :class:`~selfhelp_env.topics.LDA` (theta defaults to its ``doc_topic_``)."""
         theta = lda.doc_topic_ if theta_docs is None else theta_docs
         return cls(lda.topic_word_, theta, doc_counts, lam=lam, mu=mu)
@@ -94,7 +94,7 @@ class RetrievalModel:
             q = np.asarray(q)[None, :]
         return as_counts(q, "query_counts", n_words=self.n_words)
 
-    def log_likelihood(self, query_counts, doc_index: Optional[Sequence[int]] = None) -> np.ndarray:
+    def log_likelihood(self, query_counts, doc_index: Sequence[int] | None = None) -> np.ndarray:
         """(Q, D) log P(d_q | d_j) (Eq. 6) of every query against every document (or the columns
         ``doc_index``). An empty query has log-likelihood 0 (the empty product)."""
         q = self._queries(query_counts).astype(np.float64)
@@ -104,7 +104,7 @@ class RetrievalModel:
             out[lo:lo + self.chunk] = q[lo:lo + self.chunk] @ mat
         return out
 
-    def log_perplexity(self, query_counts, doc_index: Optional[Sequence[int]] = None) -> np.ndarray:
+    def log_perplexity(self, query_counts, doc_index: Sequence[int] | None = None) -> np.ndarray:
         """(Q, D) log Perplexity(d_q | d_j) = -log P(d_q | d_j) / N_q (Eq. 7 in log space).
 
         An empty query (N_q = 0) predicts nothing better than chance: its log perplexity is
@@ -119,7 +119,7 @@ class RetrievalModel:
             ll[empty] = np.log(self.n_words)
         return ll
 
-    def redundancy(self, query_counts, doc_index: Optional[Sequence[int]] = None) -> np.ndarray:
+    def redundancy(self, query_counts, doc_index: Sequence[int] | None = None) -> np.ndarray:
         """(Q,) R(d_q | D) = max over the documents ``doc_index`` (default all) of -Perplexity (Eq. 8, 9)."""
         return redundancy_from_log_perplexity(self.log_perplexity(query_counts, doc_index))
 

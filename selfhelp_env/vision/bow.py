@@ -68,7 +68,7 @@ class BagOfWords:
     # construction ---------------------------------------------------------------------------
     @classmethod
     def from_words(cls, words: np.ndarray, offsets: np.ndarray, vocab_size: int,
-                   keypoints: np.ndarray | None = None) -> "BagOfWords":
+                   keypoints: np.ndarray | None = None) -> BagOfWords:
         """Counts from concatenated per-keypoint word ids and image ``offsets`` (``(N+1,)``)."""
         words = np.asarray(words, np.int64)
         offsets = np.asarray(offsets, np.int64)
@@ -109,7 +109,7 @@ class BagOfWords:
         out[rows, c.indices] = 1
         return out
 
-    def subset(self, rows: np.ndarray) -> "BagOfWords":
+    def subset(self, rows: np.ndarray) -> BagOfWords:
         """The bags of images ``rows`` (in that order); occurrences are kept."""
         rows = np.asarray(rows, np.int64)
         counts = self.counts[rows]
@@ -162,7 +162,7 @@ class BagOfWords:
         return arrays, {}
 
     @classmethod
-    def from_arrays(cls, arrays: dict[str, np.ndarray], meta: dict[str, Any] | None = None) -> "BagOfWords":
+    def from_arrays(cls, arrays: dict[str, np.ndarray], meta: dict[str, Any] | None = None) -> BagOfWords:
         shape = tuple(int(v) for v in arrays["shape"])
         counts = sp.csr_matrix((arrays["data"], arrays["indices"], arrays["indptr"]), shape=shape)
         if "words" in arrays:
@@ -174,7 +174,7 @@ class BagOfWords:
         np.savez(path, **self.to_arrays()[0])
 
     @classmethod
-    def load(cls, path: str | os.PathLike) -> "BagOfWords":
+    def load(cls, path: str | os.PathLike) -> BagOfWords:
         with np.load(path, allow_pickle=False) as z:
             return cls.from_arrays({k: z[k] for k in z.files})
 

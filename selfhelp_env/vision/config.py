@@ -85,7 +85,7 @@ class VisionConfig:
         )
 
     @classmethod
-    def from_preset(cls, preset: str, **overrides: Any) -> "VisionConfig":
+    def from_preset(cls, preset: str, **overrides: Any) -> VisionConfig:
         """The preset's sizes (``"paper"``, ``"small"``, ``"tiny"``, ``"city"``) with ``overrides`` applied."""
         return _config.from_preset(cls, PRESETS, preset, overrides)
 

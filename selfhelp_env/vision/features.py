@@ -13,9 +13,10 @@ from __future__ import annotations
 import logging
 import os
 import threading
+from collections.abc import Iterable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
-from typing import Any, Iterable
+from typing import Any
 
 import cv2
 import numpy as np
@@ -90,7 +91,7 @@ class Features:
         a, b = int(self.offsets[i]), int(self.offsets[i + 1])
         return self.raw[a:b], self.keypoints[a:b]
 
-    def head(self, m: int) -> "Features":
+    def head(self, m: int) -> Features:
         """The features of the first ``m`` images."""
         m = min(max(int(m), 0), self.n_images)
         end = int(self.offsets[m])
@@ -102,7 +103,7 @@ class Features:
                 {"detector": self.detector, "n_images": self.n_images})
 
     @classmethod
-    def from_arrays(cls, arrays: dict[str, np.ndarray], meta: dict[str, Any]) -> "Features":
+    def from_arrays(cls, arrays: dict[str, np.ndarray], meta: dict[str, Any]) -> Features:
         return cls(meta["detector"], arrays["raw"], arrays["keypoints"], arrays["offsets"])
 
 

@@ -21,8 +21,9 @@ import json
 import logging
 import os
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass, field
-from typing import Any, Iterator
+from typing import Any
 
 import faiss
 import numpy as np
@@ -152,7 +153,7 @@ class Vocabulary:
         return {"centroids": self.centroids}, meta
 
     @classmethod
-    def from_arrays(cls, arrays: dict[str, np.ndarray], meta: dict[str, Any]) -> "Vocabulary":
+    def from_arrays(cls, arrays: dict[str, np.ndarray], meta: dict[str, Any]) -> Vocabulary:
         meta = dict(meta)
         detector = meta.pop("detector", "sift")
         rootsift = bool(meta.pop("rootsift", False))
@@ -164,7 +165,7 @@ class Vocabulary:
         np.savez(path, meta=np.array(json.dumps(meta, sort_keys=True)), **arrays)
 
     @classmethod
-    def load(cls, path: str | os.PathLike) -> "Vocabulary":
+    def load(cls, path: str | os.PathLike) -> Vocabulary:
         with np.load(path, allow_pickle=False) as z:
             return cls.from_arrays({"centroids": z["centroids"]}, json.loads(str(z["meta"])))
 

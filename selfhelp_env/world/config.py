@@ -188,7 +188,7 @@ class WorldConfig:
             object.__setattr__(self, name, value)
 
     @classmethod
-    def from_preset(cls, preset: str, **overrides: Any) -> "WorldConfig":
+    def from_preset(cls, preset: str, **overrides: Any) -> WorldConfig:
         """The preset ``paper``, ``small``, ``tiny`` or ``city`` with single fields overridden; with
         ``layout="towns"`` or ``"legacy"`` the earlier worlds' sizes (:data:`EARLIER_PRESETS`, which
         have no ``city``)."""

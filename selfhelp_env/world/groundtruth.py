@@ -115,7 +115,7 @@ class GroundTruthRule:
             tolerance_deg=_config.check_float("gt_tolerance_deg", tolerance_deg, heading, 180.0))
 
     @classmethod
-    def from_world_config(cls, config: Any, **overrides: Any) -> "GroundTruthRule":
+    def from_world_config(cls, config: Any, **overrides: Any) -> GroundTruthRule:
         """The rule of ``config`` (a ``WorldConfig``: ``gt_radius``, 45 degrees, ``gt_window``,
         ``gt_tolerance_radius``, ``gt_tolerance_deg``); ``overrides`` that are not ``None``
         replace single fields (``radius=...``, ``window=...``)."""

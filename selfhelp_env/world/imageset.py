@@ -172,7 +172,7 @@ class ImageSet:
         return {k: getattr(self, k) for k in ARRAY_FIELDS}
 
     @classmethod
-    def from_arrays(cls, name: str, arrays: dict[str, np.ndarray]) -> "ImageSet":
+    def from_arrays(cls, name: str, arrays: dict[str, np.ndarray]) -> ImageSet:
         gt = np.asarray(arrays["gt_pairs"], np.int64).reshape(-1, 2)
         themes = np.asarray(arrays["themes"]).astype(str)
         return cls(
@@ -191,7 +191,7 @@ class ImageSet:
         )
 
     @classmethod
-    def from_folder(cls, path, poses=None, ground_truth=None, **options: Any) -> "ImageSet":
+    def from_folder(cls, path, poses=None, ground_truth=None, **options: Any) -> ImageSet:
         """The images of a folder on disk (a robot's own images with ``poses.csv``, or an Oxford
         City Centre / New College collection with its ground-truth mask and GPS file): the fields
         :func:`selfhelp_env.world.folder.load_folder` reads (see it for the layouts and ``options``)."""

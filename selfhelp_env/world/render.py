@@ -145,7 +145,7 @@ class CityRenderer:
             self.renderer.close()
             self.renderer = None
 
-    def __enter__(self) -> "CityRenderer":
+    def __enter__(self) -> CityRenderer:
         return self
 
     def __exit__(self, *exc) -> None:
