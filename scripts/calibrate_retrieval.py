@@ -103,7 +103,7 @@ def main(argv=None) -> int:
         cfg = ScenarioConfig.from_preset(args.preset, seed=s)
         world_keys[str(s)] = _config.config_key("world", cfg.world)
     print(f"loaded {len(seeds)} scenarios in {time.perf_counter() - t0:.1f} s: "
-          + ", ".join(f"seed {s}: {lp.shape[0]} route x {lp.shape[1]} repository" for s, lp in zip(seeds, lps)))
+          + ", ".join(f"seed {s}: {lp.shape[0]} route x {lp.shape[1]} repository" for s, lp in zip(seeds, lps, strict=True)))
 
     grid = np.geomspace(1.0, 1000.0, 31)
     per_tau = []
@@ -125,7 +125,7 @@ def main(argv=None) -> int:
     readings = {
         "inverse_perplexity (tau=1)": describe(np.concatenate([expected_unique_draws(lp, 1.0, n) for lp in lps])),
         "literal_eq6 (tau=N_q)": describe(np.concatenate(
-            [expected_unique_draws(lp, np.maximum(ln, 1.0), n) for lp, ln in zip(lps, lengths)])),
+            [expected_unique_draws(lp, np.maximum(ln, 1.0), n) for lp, ln in zip(lps, lengths, strict=True)])),
     }
     result = {
         "command": "python scripts/calibrate_retrieval.py " + " ".join(argv if argv is not None else sys.argv[1:]),
@@ -170,7 +170,7 @@ def _fill(arrays, overrides, preset, seeds) -> list[float]:
     from selfhelp_env.evolution import EvolutionConfig, SamplingSetEvolution
 
     sizes = []
-    for a, s in zip(arrays, seeds):
+    for a, s in zip(arrays, seeds, strict=True):
         evo = SamplingSetEvolution(a, EvolutionConfig.from_preset(preset, **overrides))
         rng = np.random.default_rng([s, 1])
         evo.reset(rng)

@@ -101,7 +101,7 @@ def evaluate(x: np.ndarray, kinds: np.ndarray, towns: np.ndarray, family: dict[s
         for k in names:
             got = kinds[nn[(kinds == k) & ~hit]]
             u, c = np.unique(got, return_counts=True)
-            confused[k] = {str(a): int(b) for a, b in sorted(zip(u, c), key=lambda t: -t[1])[:3]}
+            confused[k] = {str(a): int(b) for a, b in sorted(zip(u, c, strict=True), key=lambda t: -t[1])[:3]}
         conf: dict[str, float] = {}
         for i in np.flatnonzero(fam_hit & ~hit):
             a, b = sorted((kinds[i], kinds[nn[i]]))

@@ -65,7 +65,7 @@ def main(argv=None) -> int:
         try:
             overrides[key] = json.loads(value)
         except json.JSONDecodeError:
-            raise SystemExit(f"--set {kv!r}: the value must be JSON (e.g. n_urban=900)")
+            raise SystemExit(f"--set {kv!r}: the value must be JSON (e.g. n_urban=900)") from None
     if a.table:
         overrides["style_table"] = str(Path(a.table).resolve())
     lo, _, hi = a.seeds.partition("-")

@@ -212,7 +212,7 @@ def _as_pairs(name: str, pairs: Any, n: int) -> np.ndarray:
 
 def _as_float_matrix(name: str, a: Any, shape: tuple[int | None, int | None], allow_neg_inf: bool) -> np.ndarray:
     a = np.ascontiguousarray(a, dtype=np.float64)
-    if a.ndim != 2 or any(s is not None and s != d for s, d in zip(shape, a.shape)):
+    if a.ndim != 2 or any(s is not None and s != d for s, d in zip(shape, a.shape, strict=True)):
         want = " x ".join("?" if s is None else str(s) for s in shape)
         raise ValueError(f"{name} has shape {a.shape}; expected a 2-d array of shape {want}")
     bad = np.isnan(a) | (a == np.inf)

@@ -312,7 +312,7 @@ def fig_cycle_bands(data: Mapping, path=None, title: str | None = None):
     metric = data["metric"].replace("_", " ")
     fig, axes = plt.subplots(1, len(versions), figsize=(6.2 * len(versions), 4.6), squeeze=False, sharey=True)
     colors = {"random set, same size": "C1", "random queries": "C2", "whole repository": "C7"}
-    for ax, (name, v) in zip(axes[0], versions.items()):
+    for ax, (name, v) in zip(axes[0], versions.items(), strict=True):
         handles, labels = [], []
         (alg,) = ax.plot(x, v["algorithm_1"], "o-", lw=1.6, ms=3.5, color="C0", label="Algorithm 1 (most novel queries)")
         handles.append(alg)
@@ -358,7 +358,7 @@ def fig_secondary_sweeps(rows: Sequence[Mapping], metric: str, path=None, title:
     groups = list(dict.fromkeys(r["group"] for r in rows))
     banded = any(r["random_set"][metric]["ci_low"] is not None for r in rows)
     fig, axes = plt.subplots(1, len(groups), figsize=(4.6 * len(groups), 4.0), squeeze=False)
-    for ax, g in zip(axes[0], groups):
+    for ax, g in zip(axes[0], groups, strict=True):
         rs = [r for r in rows if r["group"] == g]
         x = np.arange(len(rs))
         ev = np.array([r["final"][metric] for r in rs], dtype=float)

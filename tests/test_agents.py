@@ -12,7 +12,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-import selfhelp_env  # noqa: F401
+import selfhelp_env
 from selfhelp_env.agents import PaperPolicy, RandomPolicy
 from selfhelp_env.agents.rollout import run_episode
 
@@ -99,7 +99,7 @@ def test_maskable_ppo_selects_within_masks_and_bad_arguments_are_refused():
     for _ in range(3):
         mask = env.unwrapped.action_masks()
         a, _ = m.predict(obs, action_masks=mask, deterministic=False)
-        flat = np.concatenate([np.eye(n, dtype=bool)[v] for n, v in zip(env.action_space.nvec, a)])
+        flat = np.concatenate([np.eye(n, dtype=bool)[v] for n, v in zip(env.action_space.nvec, a, strict=True)])
         assert not (flat & ~mask).any()  # only allowed choices
         obs, *_ = env.step(a)
     with pytest.raises(ValueError, match="algo"):

@@ -54,7 +54,7 @@ def test_journey_rollouts_pass_masks_states_and_episode_starts(mode):
     assert isinstance(rec, JourneyRecord) and rec.scenario_seed == 1 and len(rec.rewards) == 3
     assert [s for s, _, _ in spy.seen] == [None, 0, 1]  # the recurrent state comes back
     assert [b for _, b, _ in spy.seen] == [True, False, False]  # episode_start at the first step only
-    assert len(masks) == 3 and all(np.array_equal(m, g) for (_, _, m), g in zip(spy.seen, masks))  # the env's masks
+    assert len(masks) == 3 and all(np.array_equal(m, g) for (_, _, m), g in zip(spy.seen, masks, strict=True))  # the env's masks
     assert np.isclose(rec.episode_return, sum(rec.rewards))
     assert np.allclose(rec.rewards, np.subtract(rec.reward_metric, rec.reward_cost))
     assert np.allclose(rec.reward_cost, u.sample_cost * np.asarray(rec.n_added))

@@ -96,7 +96,7 @@ def test_same_seed_same_trajectory(source):
     a = rollout(make(source, action_mode="select"), actions_rng=3, seed=11, policy="random")
     b = rollout(make(source, action_mode="select"), actions_rng=3, seed=11, policy="random")
     assert a[1] == b[1]
-    for oa, ob in zip(a[0], b[0]):
+    for oa, ob in zip(a[0], b[0], strict=True):
         for k in oa:
             assert np.array_equal(oa[k], ob[k]), k
     assert [i["added"] for i in a[2]] == [i["added"] for i in b[2]]

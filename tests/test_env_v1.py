@@ -235,7 +235,7 @@ def test_same_seed_same_episode():
     b = episode(make(action_mode="select", scenario_seeds="0-3"), seed=11, rng=3)
     assert [r for _, r, _ in a] == [r for _, r, _ in b]
     assert [i["scenario_seed"] for _, _, i in a] == [i["scenario_seed"] for _, _, i in b]
-    for (oa, _, _), (ob, _, _) in zip(a, b):
+    for (oa, _, _), (ob, _, _) in zip(a, b, strict=True):
         assert all(np.array_equal(oa[k], ob[k]) for k in oa)
     c = episode(make(action_mode="select", scenario_seeds="0-3"), seed=12, rng=3)
     assert [i["added"] for _, _, i in c] != [i["added"] for _, _, i in a]
@@ -349,7 +349,7 @@ def test_budget_measurement_follows_its_criterion():
     assert len(res["runs"]) == 4 and res["budget"] % 5 == 0 and res["budget"] >= res["median_s90"]
     for r in res["runs"]:
         target = r["ap_initial"] + 0.9 * (r["ap_repository"] - r["ap_initial"])
-        first = next((s for s, a in zip(r["sizes"], r["ap"]) if a >= target), r["final_size"])
+        first = next((s for s, a in zip(r["sizes"], r["ap"], strict=True) if a >= target), r["final_size"])
         assert r["s90"] == (first if r["ap_repository"] > r["ap_initial"] else r["sizes"][0])
     with pytest.raises(ValueError, match="held-out seeds \\[1001\\]"):
         measure_budget("tiny", seeds=[1001], source="synthetic")

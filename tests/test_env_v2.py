@@ -207,7 +207,7 @@ def test_a_section_without_loop_closures_scores_zero(monkeypatch):
     for r, i in empty:
         assert i["section_tolerant_average_precision"] == 0.0 and i["reward_metric"] == 0.0
         assert r == pytest.approx(-env.sample_cost * i["n_added"])
-    for o, r, i in steps:
+    for o, r, _ in steps:
         assert np.isfinite(r) and all(np.all(np.isfinite(v)) for v in o.values())
         assert env.observation_space.contains(o)
 
@@ -398,7 +398,7 @@ def test_same_seed_same_episode_and_pickle():
     b = episode(make(action_mode="select"), seed=11, rng=3)
     assert [r for _, r, _ in a] == [r for _, r, _ in b]
     assert [i["added"] for _, _, i in a] == [i["added"] for _, _, i in b]
-    for (oa, _, _), (ob, _, _) in zip(a, b):
+    for (oa, _, _), (ob, _, _) in zip(a, b, strict=True):
         assert all(np.array_equal(oa[k], ob[k]) for k in oa)
     c = episode(make(action_mode="select"), seed=12, rng=3)
     assert [i["added"] for _, _, i in c] != [i["added"] for _, _, i in a]

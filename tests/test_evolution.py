@@ -106,7 +106,7 @@ def test_same_seed_same_sampling_sets_and_metrics(arrays):
             r = evo.step(rng=rng)
             out.append((evo.sampling_set.copy(), r.metrics))
         runs.append(out)
-    for (s1, m1), (s2, m2) in zip(*runs):
+    for (s1, m1), (s2, m2) in zip(*runs, strict=True):
         assert np.array_equal(s1, s2)
         if m1 is not None:
             assert m1.max_precision == m2.max_precision

@@ -58,7 +58,7 @@ def test_run_variant_is_algorithm_1(tiny_scenario):
     evo.reset(g, initial=[3])
     manual = [evo.step(rng=g).metrics.summary() for _ in range(cfg.n_cycles)]
     assert len(run.metrics) == cfg.n_cycles + 1 and run.sampling_sets[0].tolist() == [3]
-    for got, want in zip(run.metrics[1:], manual):
+    for got, want in zip(run.metrics[1:], manual, strict=True):
         assert {k: got[k] for k in want} == want
     assert np.array_equal(run.sampling_sets[-1], evo.sampling_set)
     assert json.loads(json.dumps(run.to_dict()))["sampling_set"] == evo.sampling_set.tolist()
@@ -126,7 +126,7 @@ def test_claims_and_adaptive_repeats(seed_runs):
     assert pool.size > 0
     assert all(s.budgeted.evolved.sizes.max() <= 6 < s.evolved.sizes[-1] for s in seed_runs)
     assert all(s.oracle_set.shape[1] == len(s.keys) for s in seed_runs)
-    for name, per_metric in claims.items():
+    for per_metric in claims.values():
         assert runs.HEADLINE_METRIC in per_metric and "tolerant_recall_at_99" in per_metric and "recall_at_100" in per_metric
         for c in per_metric.values():
             assert set(c) >= {"diff_mean", "ci_low", "ci_high", "per_seed", "mc_error", "verdict"}
@@ -266,7 +266,7 @@ def _bands_surround_their_lines(ax) -> int:
         assert np.allclose(to_rgb(band.get_facecolor()[0]), to_rgb(line.get_color())), name
         verts = np.concatenate([p.vertices for p in band.get_paths()])
         covered = 0
-        for x, y in zip(np.asarray(line.get_xdata(), float), np.asarray(line.get_ydata(), float)):
+        for x, y in zip(np.asarray(line.get_xdata(), float), np.asarray(line.get_ydata(), float), strict=True):
             at = verts[np.isclose(verts[:, 0], x), 1]
             if at.size:
                 covered += 1
@@ -299,7 +299,7 @@ def test_per_cycle_figure_shows_the_headline_of_both_versions_with_paired_bands(
         assert set(v["controls"]) == {"random set, same size", "random queries", "whole repository"}
         for c in v["controls"].values():
             assert all(lo_ <= m + 1e-12 and m <= hi_ + 1e-12
-                       for lo_, m, hi_ in zip(c["band_low"], c["mean"], c["band_high"]) if lo_ is not None)
+                       for lo_, m, hi_ in zip(c["band_low"], c["mean"], c["band_high"], strict=True) if lo_ is not None)
         assert v["oracle_final"] is not None and v["oracle_final"]["ci_low"] is not None
     json.dumps(data, allow_nan=False)  # plain, finite numbers (None where there is no interval)
     fig = figures.fig_cycle_bands(data)

@@ -299,7 +299,7 @@ def test_empty_inputs(small_model):
         fm.new_place_loglik(q, np.zeros((0, 40)))
     snp = SampledNewPlace(fm, q)
     with pytest.raises(ValueError, match="sampling set is empty"):
-        snp.loglik
+        _ = snp.loglik
     with pytest.raises(ValueError, match="words"):
         fm.loglik_matrix(q, np.zeros((2, 39)))
     # localize against an empty map: everything is the new place
@@ -605,7 +605,6 @@ def test_hand_computed_six_hypotheses():
 
 def test_recall_at_99_differs_from_recall_at_100():
     """200 hypotheses, one false among the first 150: recall at 99 % precision reaches past it."""
-    n = 202
     score = np.r_[0.0, 0.0, np.arange(200, 0, -1).astype(float)]
     match = np.r_[-1, -1, np.zeros(200, int)]
     truth = [(i, 0) for i in range(2, 202) if i != 60]
@@ -628,11 +627,11 @@ def test_pr_curve_matches_brute_force():
     has[gt[:, 0]] = True
     c = precision_recall(score, best_match, gt, has)
     pairs = {tuple(p) for p in gt.tolist()}
-    for t, p, r in zip(c.thresholds, c.precision, c.recall):
+    for t, p, r in zip(c.thresholds, c.precision, c.recall, strict=True):
         acc = [i for i in range(n) if best_match[i] >= 0 and score[i] >= t]
         tp = sum((i, int(best_match[i])) in pairs for i in acc)
         assert p == pytest.approx(tp / len(acc)) and r == pytest.approx(tp / has.sum())
-    assert c.max_precision == pytest.approx(max(p for p, r in zip(c.precision, c.recall) if r > 0))
+    assert c.max_precision == pytest.approx(max(p for p, r in zip(c.precision, c.recall, strict=True) if r > 0))
 
 
 def test_evolution_settings_the_pipeline_cannot_honour_are_refused():

@@ -127,7 +127,7 @@ def test_cli_lists_every_subcommand(capsys):
 def test_env_is_registered():
     import gymnasium
 
-    import selfhelp_env  # noqa: F401
+    import selfhelp_env
 
     assert "SelfHelp/SamplingSet-v0" in gymnasium.registry
     assert json.dumps(selfhelp_env.PRESETS)
@@ -339,7 +339,7 @@ def _hammer(root, n):
     from selfhelp_env.cache import Cache
 
     c = Cache(root)
-    for i in range(n):
+    for _ in range(n):
         c.save("pool", "k", {"a": np.arange(50_000, dtype=np.int64), "b": np.full(7, 3.5)}, {"n": 1}, mmap=True)
         c.save("npz", "k", {"a": np.arange(50_000, dtype=np.int64)}, {"n": 1})
 

@@ -386,7 +386,7 @@ def cli_results(tmp_path_factory):
         def expand(args):
             out = []
             for a in args:
-                for k, v in fill.items():
+                for k, v in fill.items():  # noqa: B023  (expand is called in this iteration only)
                     a = a.replace(k, v)
                 out.append(a)
             return out
@@ -413,7 +413,7 @@ def cli_results(tmp_path_factory):
     line = next((x for x in proc.stdout.splitlines() if x.startswith("RESULTS")), None)
     assert line is not None, f"the child died: {proc.stderr[-2000:]}"
     got = json.loads(line[len("RESULTS"):])
-    return {command: list(zip(argvs, expected[command], got[command])) for command, (_, argvs) in jobs.items()}
+    return {command: list(zip(argvs, expected[command], got[command], strict=True)) for command, (_, argvs) in jobs.items()}
 
 
 def _case_ids():

@@ -89,7 +89,7 @@ def _exact_posterior(doc_of, word_of, T, W, alpha, beta):
     for z in states:
         nwt = np.zeros((T, W))
         ndt = np.zeros((D, T))
-        for d, w, t in zip(doc_of, word_of, z):
+        for d, w, t in zip(doc_of, word_of, z, strict=True):
             nwt[t, w] += 1
             ndt[d, t] += 1
         lp = log_p_w_given_z(nwt, beta)

@@ -104,8 +104,8 @@ def test_a_continued_run_is_the_uninterrupted_run(algo, tmp_path):
     cont, m_cont = _train(algo, 128, tmp_path / "split", eval_freq=32, eval_episodes=2)
     assert [(s["start_step"], s["end_step"], s["env_state"]) for s in m_cont["sessions"]] == \
         [(0, 64, "new"), (64, 128, "restored")]
-    assert all(np.array_equal(a, b) for a, b in zip(_params(whole), _params(cont)))
-    assert not all(np.array_equal(a, b) for a, b in zip(_params(half), _params(cont)))  # it did learn on
+    assert all(np.array_equal(a, b) for a, b in zip(_params(whole), _params(cont), strict=True))
+    assert not all(np.array_equal(a, b) for a, b in zip(_params(half), _params(cont), strict=True))  # it did learn on
     assert m_cont["train_returns"] == m_whole["train_returns"]
     assert m_cont["eval"]["timesteps"] == m_whole["eval"]["timesteps"] == [32, 64, 96, 128]
     assert m_cont["eval"]["mean_return"] == m_whole["eval"]["mean_return"]

@@ -372,7 +372,7 @@ def test_repository_style_mixture_follows_the_weights():
     lay = towns.make_layout("urban", cfg, 0, table)
     w = np.array([table.repository_weights[s] for s in table.names])
     share = np.array([(lay.image_styles == s).mean() for s in table.names])
-    assert np.all(np.abs(share - w / w.sum()) < 0.03), dict(zip(table.names, share.round(3)))
+    assert np.all(np.abs(share - w / w.sum()) < 0.03), dict(zip(table.names, share.round(3), strict=True))
     route = set(towns.route_styles(cfg, table))
     assert np.isin(lay.image_styles, list(route)).mean() < 0.5  # the route's styles are a minority
     other = WorldConfig.from_preset("small", layout="towns", repository_weights={"docks": 3.0, "business": 1.0})
@@ -504,12 +504,12 @@ def test_texture_share_keeps_the_first_instances_and_is_checked():
     few = texture_pool("urban", 5, (full["ribbon"],), share=0.25)["ribbon"]
     many = texture_pool("urban", 5, (full["ribbon"],))["ribbon"]
     assert len(few) == 2 and len(many) == 6
-    assert all(np.array_equal(a, b) for a, b in zip(few, many))  # the same first instances
+    assert all(np.array_equal(a, b) for a, b in zip(few, many, strict=False))  # the same first instances
     assert not np.array_equal(many[0], many[1])
     legacy_few = legacy_pool(3, ("car_side",), share=0.25)["car_side"]
     legacy_all = legacy_pool(3, ("car_side",))["car_side"]
     assert 1 <= len(legacy_few) < len(legacy_all)
-    assert all(np.array_equal(a, b) for a, b in zip(legacy_few, legacy_all))
+    assert all(np.array_equal(a, b) for a, b in zip(legacy_few, legacy_all, strict=False))
     assert WorldConfig.from_preset("tiny").texture_share == 0.25 and WorldConfig().texture_share == 1.0
     assert WorldConfig.from_preset("tiny", layout="towns").texture_share == 0.25
     for bad in (0, 0.0, 1.5, -1.0, "0.5"):

@@ -99,7 +99,7 @@ def run(args: argparse.Namespace) -> dict:
     fm.localize(queries[:5], train[:5], samples=train)  # compile
     for n in (100, 500, 1000, 2000):
         m = synthetic_bags(rng, n, v, 44)
-        t = median_time(lambda: fm.localize(queries, m, samples=train), repeats=args.repeats)
+        t = median_time(lambda: fm.localize(queries, m, samples=train), repeats=args.repeats)  # noqa: B023  (timed at once, in this iteration)
         ms = 1000 * t / queries.shape[0]
         res[f"ms_per_query_{n}"] = round(ms, 5)
         res[f"openfabmap_ms_per_query_{n}"] = OPENFABMAP_MS[n]
@@ -107,17 +107,17 @@ def run(args: argparse.Namespace) -> dict:
         # same-run reference: FAB-MAP 1.0's O(Q L V) loop (openFABMAP FabMap1) on a few queries
         few = queries[:10]
         fm.loglik_matrix_dense(few[:1], m[:1])
-        td = median_time(lambda: fm.loglik_matrix_dense(few, m), repeats=3, warmup=0)
+        td = median_time(lambda: fm.loglik_matrix_dense(few, m), repeats=3, warmup=0)  # noqa: B023  (timed at once, in this iteration)
         res[f"fabmap1_dense_ms_per_query_{n}"] = round(1000 * td / few.shape[0], 4)
         res[f"speedup_vs_fabmap1_dense_{n}"] = round(td / few.shape[0] / (t / queries.shape[0]), 1)
         if n == 1000:
             one = queries[:1]
-            t1 = median_time(lambda: fm.localize(one, m, samples=train), repeats=20)
+            t1 = median_time(lambda: fm.localize(one, m, samples=train), repeats=20)  # noqa: B023  (timed at once, in this iteration)
             res["ms_single_call_one_query_1000"] = round(1000 * t1, 4)
             mi, si = fm.index(m), fm.index(train)  # map and sampling set indexed once, as openFABMAP does
-            t2 = median_time(lambda: fm.localize(one, mi, samples=si), repeats=20)
+            t2 = median_time(lambda: fm.localize(one, mi, samples=si), repeats=20)  # noqa: B023  (timed at once, in this iteration)
             res["ms_single_call_one_query_1000_indexed"] = round(1000 * t2, 4)
-            t3 = median_time(lambda: fm.localize(queries, mi, samples=si), repeats=args.repeats)
+            t3 = median_time(lambda: fm.localize(queries, mi, samples=si), repeats=args.repeats)  # noqa: B023  (timed at once, in this iteration)
             res["ms_per_query_1000_indexed"] = round(1000 * t3 / queries.shape[0], 5)
 
     # sampling-set update and route x repository matrix at the paper's shape

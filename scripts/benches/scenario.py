@@ -208,7 +208,7 @@ def run_scenarios(args: argparse.Namespace) -> dict:
             row = {"seed": seed, "build_s": round(builds.get(seed, float("nan")), 2), "oracle": round(float(np.mean(oracle)), 3),
                    "random": round(float(np.mean(random)), 3), "whole": round(whole, 3), "set_size": k,
                    "oracle_pool": int(len(pool)), "route_styles": route_styles,
-                   "repository_styles": {str(a): int(b) for a, b in zip(u, c)},
+                   "repository_styles": {str(a): int(b) for a, b in zip(u, c, strict=True)},
                    "route_gt_pairs": int(len(scn.route.gt_pairs)), "route_tolerant_pairs": int(len(scn.route.tolerant_pairs))}
             per_seed.append(row)
             log.info("seed %d: %s", seed, row)

@@ -71,7 +71,7 @@ def run(args: argparse.Namespace) -> dict:
                 subprocess.run([*git, "worktree", "add", "--detach", "-q", str(ref_root), rev], check=True,
                                capture_output=True, text=True)
             except subprocess.CalledProcessError as exc:
-                raise SystemExit(f"--reference={args.reference}: {exc.stderr.strip() or exc}")
+                raise SystemExit(f"--reference={args.reference}: {exc.stderr.strip() or exc}") from None
             stack.callback(subprocess.run, [*git, "worktree", "remove", "--force", str(ref_root)], capture_output=True)
             _run([], ref_root)  # untimed: fills the reference's numba cache
         par, ser, ref, counts, ref_counts = [], [], [], {}, {}

@@ -167,8 +167,8 @@ def run(args: argparse.Namespace) -> dict:
         w["image_mean_min"] = round(float(stats[:, 0].min()), 1)
         w["image_std_min"] = round(float(stats[:, 1].min()), 1)
         themes, styles = image_labels(layout)
-        w["themes"] = {str(t): int(c) for t, c in zip(*np.unique(themes, return_counts=True))}
-        w["styles"] = {str(t): int(c) for t, c in zip(*np.unique(styles, return_counts=True))}
+        w["themes"] = {str(t): int(c) for t, c in zip(*np.unique(themes, return_counts=True), strict=True)}
+        w["styles"] = {str(t): int(c) for t, c in zip(*np.unique(styles, return_counts=True), strict=True)}
         if name == "citycentre":
             w["gt_pairs"] = int(len(layout.gt_pairs))
             w["revisit_images"] = int(len(np.unique(layout.gt_pairs[:, 0]))) if len(layout.gt_pairs) else 0

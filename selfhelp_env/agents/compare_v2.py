@@ -256,7 +256,7 @@ def evaluate(runs: Sequence[Run], env_kwargs: Mapping[str, Any], journeys: Seque
                  len(runs) * len(journeys))
     if todo:
         results = run_tasks(play_and_keep, todo, workers, desc="episodes" if progress else None)
-        for (label, j), recs in zip(where, results):
+        for (label, j), recs in zip(where, results, strict=True):
             out[label][j] = [JourneyRecord(**d) for d in recs]
     return out
 
@@ -544,7 +544,7 @@ def markdown(result: Mapping[str, Any], header: str) -> str:
                   "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
         for n, d in s["agents"].items():
             b = d.get("behaviour", {})
-            num = lambda k: f"{b[k]:.1f}" if k in b else "—"  # noqa: E731
+            num = lambda k: f"{b[k]:.1f}" if k in b else "—"  # noqa: E731, B023  (used in this iteration only)
             lines.append(f"| {n} | {d['runs']} x {d['tasks']} | {iv(d, 'iqm')} | {iv(d, 'raw_return_per_step', '.2f')} "
                          f"| {iv(d, 'prob_improvement_vs_paper', '.2f')} | {iv(d, 'prob_improvement_vs_best_schedule', '.2f')} "
                          f"| {num('queries_per_cycle')} | {num('added_per_cycle')} | {num('dropped_per_cycle')} |")

@@ -88,7 +88,7 @@ def plot(summary: dict[str, Any], path: Path) -> None:
 
     models = summary["models"]
     fig, axes = plt.subplots(1, len(models), figsize=(4.2 * len(models), 3.4), squeeze=False)
-    for ax, (name, m) in zip(axes[0], models.items()):
+    for ax, (name, m) in zip(axes[0], models.items(), strict=True):
         ax.plot(m["timesteps"], m["mean_return"], "o", ms=3, alpha=0.5, label="evaluation")
         ax.plot(m["timesteps"], m["smoothed"], "-", label=f"trailing mean ({WINDOW})")
         if m["plateau_step"] is not None:

@@ -103,7 +103,7 @@ def tune(args: argparse.Namespace, work: Path) -> None:
             t = references.Tuned.load(path)
             rows.append({"phases": p, "mean_training_return": t.mean_return, "file": str(path)})
             print(f"{p} phases: mean training return {t.mean_return:.2f}")
-        for a, b in zip(rows, rows[1:]):
+        for a, b in zip(rows, rows[1:], strict=False):
             b["relative_change"] = (b["mean_training_return"] - a["mean_training_return"]) / abs(a["mean_training_return"])
         last = rows[-1].get("relative_change")
         write_json_atomic(work / "schedule_refinement.json", {

@@ -26,7 +26,7 @@ def plot_all(scores: Mapping[str, np.ndarray], summary: Mapping[str, Mapping[str
     from rliable import plot_utils
 
     names = list(scores)
-    colors = dict(zip(names, [plt.get_cmap("tab10")(i % 10) for i in range(len(names))]))
+    colors = dict(zip(names, [plt.get_cmap("tab10")(i % 10) for i in range(len(names))], strict=True))
     point = {n: np.array([summary[n][k] for k in AGGREGATES]) for n in names}
     ci = {n: np.array([[summary[n][f"{k}_ci_low"] for k in AGGREGATES],
                        [summary[n][f"{k}_ci_high"] for k in AGGREGATES]]) for n in names}

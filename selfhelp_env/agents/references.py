@@ -504,7 +504,7 @@ def tune_schedule(env_kwargs: Mapping[str, Any], train_seeds: Any = "train", epi
             tail = [np.asarray(a) for a in sched[t + 1:]]
 
             def value(a: tuple[int, ...]) -> float:
-                return float(np.mean(done + [e.lookahead([np.asarray(a)] + tail) for e in envs]))
+                return float(np.mean(done + [e.lookahead([np.asarray(a)] + tail) for e in envs]))  # noqa: B023  (called in this step only)
 
             vals = {a: value(a) for a in acts}
             if sched[t] not in vals:

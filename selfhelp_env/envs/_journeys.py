@@ -234,7 +234,7 @@ def synthetic_journey(preset: str, seed: int, journeys: str = "recurring") -> An
     place_kind: list[int] = []
     seen: dict[int, list[int]] = {}
     route_place = []
-    for k, L in zip(sched, lengths):
+    for k, L in zip(sched, lengths, strict=True):
         r = max(1, L // 4)
         fwd = []
         for _ in range(L - r):

@@ -62,7 +62,7 @@ class RenderRecord:
         """Choose the thumbnails: the queried images first, then the section by ``bar_values``
         (highest first), at most :data:`N_THUMBS`."""
         section = np.asarray(section, dtype=np.int64)
-        bars = dict(zip(section.tolist(), np.asarray(bar_values, dtype=np.float64).tolist()))
+        bars = dict(zip(section.tolist(), np.asarray(bar_values, dtype=np.float64).tolist(), strict=True))
         queried = [int(q) for q in queries]
         rest = [int(section[i]) for i in np.argsort(-np.asarray(bar_values, dtype=np.float64), kind="stable")]
         shown = list(dict.fromkeys(queried + rest))[:N_THUMBS]

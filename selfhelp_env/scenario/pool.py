@@ -103,7 +103,7 @@ def build_scenarios(preset: str, seeds: Any, workers: int = 2, cache: Cache | st
             raise RuntimeError(f"building {preset} scenarios failed for seeds {failed} (built {built}); "
                                f"first error: {type(first).__name__}: {first}") from first
     log.info("built %d %s scenarios with %d workers", len(todo), preset, workers)
-    return dict(zip(todo, seconds))
+    return dict(zip(todo, seconds, strict=True))
 
 
 class ScenarioPool:

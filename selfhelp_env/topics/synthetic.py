@@ -51,7 +51,7 @@ def planted_corpus(
     theta = rng.dirichlet(np.full(n_topics, doc_alpha), size=n_docs)
     lengths = np.maximum(rng.poisson(mean_length, size=n_docs), 1)
     # topic counts per document, then one word per token drawn topic by topic
-    doc_topic = np.stack([rng.multinomial(n, p) for n, p in zip(lengths, theta)])  # (D, T)
+    doc_topic = np.stack([rng.multinomial(n, p) for n, p in zip(lengths, theta, strict=True)])  # (D, T)
     docs_of = np.repeat(np.tile(np.arange(n_docs), n_topics), doc_topic.T.ravel())  # topic-major
     topic_sizes = doc_topic.sum(axis=0)
     words = np.concatenate([rng.choice(n_words, size=int(n), p=phi[k]) for k, n in enumerate(topic_sizes)])

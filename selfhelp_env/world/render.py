@@ -63,7 +63,7 @@ def compile_model(spec: SceneSpec) -> mujoco.MjModel:
     model.geom_rgba[sl] = spec.geom_rgba
     model.geom_rbound[sl] = np.where(np.isfinite(spec.radii), spec.radii, 0.0)
     model.geom_dataid[sl] = -1
-    for k, (name, img, cube) in enumerate(spec.textures):
+    for name, img, cube in spec.textures:
         tid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TEXTURE, name)
         w, h, c = int(model.tex_width[tid]), int(model.tex_height[tid]), int(model.tex_nchannel[tid])
         adr = int(model.tex_adr[tid])

@@ -155,7 +155,7 @@ def stone_wall(rng: np.random.Generator, h: int, w: int, kind: str | None = None
     else:
         n = int(h * w / 500)
         xs, ys = rng.integers(0, w, n), rng.integers(0, h, n)
-        for x, y in zip(xs, ys):
+        for x, y in zip(xs, ys, strict=True):
             ax, ay = int(rng.integers(8, 22)), int(rng.integers(6, 14))
             c = tuple(float(v) for v in base * (0.7 + 0.4 * rng.random()))
             cv2.ellipse(img, (int(x), int(y)), (ax, ay), float(rng.uniform(-20, 20)), 0, 360, c, -1, cv2.LINE_AA)
@@ -539,7 +539,7 @@ def road_sign(rng: np.random.Generator) -> np.ndarray:
     elif kind == "direction":
         img[:] = (20, 70, 40) if rng.random() < 0.5 else (20, 60, 170)
         _rect(img, 6, 6, s - 7, s - 7, (250, 250, 250), 5)
-        for k, y in enumerate((20, 100, 180)):
+        for y in (20, 100, 180):
             word = _STREET_WORDS[int(rng.integers(len(_STREET_WORDS)))].split()[0]
             _fit_text(img, word, 20, y, 200, y + 60, (250, 250, 250), 3)
             tip = 236
@@ -604,7 +604,7 @@ def foliage(rng: np.random.Generator, s: int = 256) -> np.ndarray:
         cols = np.minimum(base * (shade + 0.5 * rng.random((n, 1))), 255)
         ang = rng.uniform(0, 180, n)
         ax = rng.integers(4, 10, n)
-        for x, y, c, a, r in zip(xs, ys, cols, ang, ax):
+        for x, y, c, a, r in zip(xs, ys, cols, ang, ax, strict=True):
             cv2.ellipse(img, (int(x), int(y)), (int(r), int(r) // 2 + 1), float(a), 0, 360, (float(c[0]), float(c[1]), float(c[2])), -1)
     img = _shade(img, _noise(rng, s, s, 48), 0.3)
     # dark gaps between leaf clusters
@@ -627,7 +627,7 @@ def flowers(rng: np.random.Generator, s: int = 256) -> np.ndarray:
         xs, ys = rng.integers(0, s, n), rng.integers(0, s, n)
         palette = [(220, 40, 50), (240, 200, 40), (240, 240, 240), (150, 60, 170), (240, 120, 30)]
         pal = palette[int(rng.integers(len(palette)))], palette[int(rng.integers(len(palette)))]
-        for x, y, k in zip(xs, ys, rng.random(n)):
+        for x, y, k in zip(xs, ys, rng.random(n), strict=True):
             c = col if col is not None else pal[int(k * 2) % 2]
             cv2.circle(img, (int(x), int(y)), r, tuple(float(v) * (0.8 + 0.4 * k) for v in c), -1)
     return _clip(_grain(rng, img, 5))
@@ -650,7 +650,7 @@ def grass(rng: np.random.Generator, s: int = 256) -> np.ndarray:
     xs, ys = rng.integers(0, s, n), rng.integers(0, s, n)
     dx = rng.integers(-2, 3, n)
     f = 0.5 + 0.9 * rng.random(n)
-    for x, y, d, k in zip(xs, ys, dx, f):
+    for x, y, d, k in zip(xs, ys, dx, f, strict=True):
         cv2.line(img, (int(x), int(y)), (int(x + d), int(y - 5)), tuple(float(c) for c in base * k), 1)
     return _clip(_grain(rng, img, 6))
 
@@ -662,7 +662,7 @@ def asphalt(rng: np.random.Generator, s: int = 256) -> np.ndarray:
     img = _grain(rng, img, 10)
     n = s * s // 30
     xs, ys = rng.integers(0, s, n), rng.integers(0, s, n)
-    for x, y, k in zip(xs, ys, rng.random(n)):
+    for x, y, k in zip(xs, ys, rng.random(n), strict=True):
         cv2.circle(img, (int(x), int(y)), 1 + int(k > 0.8), (g * (0.55 + 0.9 * k),) * 3, -1)
     img = cv2.GaussianBlur(img, (3, 3), 0.6)
     return _clip(img)
@@ -677,7 +677,7 @@ def paving(rng: np.random.Generator, kind: str | None = None, s: int = 256) -> n
         img[:] = base
         n = s * s // 12
         xs, ys = rng.integers(0, s, n), rng.integers(0, s, n)
-        for x, y in zip(xs, ys):
+        for x, y in zip(xs, ys, strict=True):
             cv2.circle(img, (int(x), int(y)), int(rng.integers(1, 3)), tuple(float(c) for c in base * (0.6 + 0.6 * rng.random())), -1)
         return _clip(_grain(rng, img, 6))
     base = _jitter(rng, rng.choice([(170, 165, 158), (150, 140, 130), (190, 180, 160)]), 0.05)
@@ -978,7 +978,7 @@ def road(rng: np.random.Generator, kind: str = "tarmac", s: int = 256) -> np.nda
     img = _grain(rng, img, 8)
     n = s * s // 40
     xs, ys = rng.integers(0, s, n), rng.integers(0, s, n)
-    for x, y, k in zip(xs, ys, rng.random(n)):
+    for x, y, k in zip(xs, ys, rng.random(n), strict=True):
         cv2.circle(img, (int(x), int(y)), 1, tuple(float(c) * (0.6 + 0.8 * k) for c in tone), -1)
     if kind == "patched":
         for _ in range(int(rng.integers(2, 5))):
@@ -1084,7 +1084,7 @@ def _wall_brick(rng, h, w, p):
             on = np.abs((starts // max(1, bl // 2) + 2 * period) % period - period // 2) == abs(r % period - period // 2)
             cols[on] = diaper[None, :] * (0.9 + 0.2 * rng.random((int(on.sum()), 1)))
         cols[rng.random(n) < burnt] *= 0.62
-        for x, u, c in zip(starts.tolist(), widths.tolist(), cols):
+        for x, u, c in zip(starts.tolist(), widths.tolist(), cols, strict=True):
             if x >= w:
                 break
             img[y0:y0 + bh, max(0, x):max(0, x + u - joint)] = c
@@ -1130,7 +1130,7 @@ def _wall_rubble(rng, h, w, p):
     ang = rng.uniform(-15, 15, n)
     shade = 0.65 + 0.45 * rng.random(n)
     edge = _t(mortar * 0.7)
-    for x, y, a_, b_, t_, k in zip(xs.tolist(), ys.tolist(), ax.tolist(), ay.tolist(), ang.tolist(), shade.tolist()):
+    for x, y, a_, b_, t_, k in zip(xs.tolist(), ys.tolist(), ax.tolist(), ay.tolist(), ang.tolist(), shade.tolist(), strict=True):
         cv2.ellipse(img, (x, y), (int(a_), int(b_)), t_, 0, 360, _t(base * k), -1, cv2.LINE_AA)
         cv2.ellipse(img, (x, y), (int(a_), int(b_)), t_, 0, 360, edge, 1, cv2.LINE_AA)
     return _shade(img, _noise(rng, h, w, 80), 0.14)
@@ -1148,7 +1148,7 @@ def _wall_flint(rng, h, w, p):
     squash = rng.uniform(0.6, 1.0, n)
     ang = rng.uniform(0, 180, n)
     shade = 0.6 + 0.9 * rng.random(n)
-    for x, y, r, q, a_, k in zip(xs.tolist(), ys.tolist(), rs.tolist(), squash.tolist(), ang.tolist(), shade.tolist()):
+    for x, y, r, q, a_, k in zip(xs.tolist(), ys.tolist(), rs.tolist(), squash.tolist(), ang.tolist(), shade.tolist(), strict=True):
         cv2.ellipse(img, (x, y), (r, int(r * q)), a_, 0, 360, _t(flint * k), -1, cv2.LINE_AA)
     lace = p.get("lacing")  # brick lacing courses every N px
     if lace:
@@ -1958,7 +1958,7 @@ def surface(rng: np.random.Generator, kind: str = "slabs", colour=None, unit: in
             img[(np.arange(s) // u) % 2 == 1] *= 1.18
         elif kind == "meadow":
             n = s * s // 120
-            for x, y, k in zip(rng.integers(0, s, n), rng.integers(0, s, n), rng.random(n)):
+            for x, y, k in zip(rng.integers(0, s, n), rng.integers(0, s, n), rng.random(n), strict=True):
                 c = (230, 220, 60) if k < 0.4 else (235, 235, 235) if k < 0.7 else (150, 80, 170)
                 cv2.circle(img, (int(x), int(y)), 1, c, -1)
         else:

@@ -259,7 +259,7 @@ class _Stamper:
         ``nan``: from the size)."""
         parts = []
         if self.boxes:
-            t, size, pos, yaw, mat, rgba, mask, rad = zip(*self.boxes)
+            t, size, pos, yaw, mat, rgba, mask, rad = zip(*self.boxes, strict=True)
             parts.append((np.array(t, np.int32), np.array(size, np.float64), np.array(pos, np.float64),
                           np.stack([rot_z(y) for y in yaw]), list(mat), np.array(rgba, np.float64), np.array(mask, np.int64),
                           np.array([np.nan if r is None else r for r in rad], np.float64)))
