@@ -222,7 +222,7 @@ class Cache:
     ``enabled=False`` gives a cache that never stores or finds anything (everything is rebuilt).
     """
 
-    def __init__(self, root: str | os.PathLike | None = None, enabled: bool = True) -> None:
+    def __init__(self, root: str | os.PathLike[str] | None = None, enabled: bool = True) -> None:
         self.root = Path(root).expanduser() if root is not None else default_cache_dir()
         self.enabled = bool(enabled)
         self._write_error: str | None = None  # set after the first failed store: work in memory
@@ -527,6 +527,6 @@ class Cache:
         return arrays, dict(meta)
 
 
-def as_cache(cache: Cache | str | os.PathLike | None) -> Cache:
+def as_cache(cache: Cache | str | os.PathLike[str] | None) -> Cache:
     """Accept a :class:`Cache`, a directory path or ``None`` (the default directory)."""
     return cache if isinstance(cache, Cache) else Cache(cache)

@@ -86,7 +86,7 @@ import numpy as np
 
 from selfhelp_env import _config
 from selfhelp_env.fabmap.evaluate import LoopClosureMetrics, evaluate_loop_closures, has_true_match
-from selfhelp_env.fabmap.posterior import best_log_odds, logsumexp_rows, reduce_map
+from selfhelp_env.fabmap.posterior import MapReduction, best_log_odds, logsumexp_rows, reduce_map
 from selfhelp_env.topics.novelty import (
     draw_retrievals,
     most_novel,
@@ -224,7 +224,8 @@ def _as_float_matrix(name: str, a: Any, shape: tuple[int | None, int | None], al
             + (" or -inf" if allow_neg_inf else "")
         )
     a.setflags(write=False)
-    return a
+    result: np.ndarray = a
+    return result
 
 
 @dataclass(frozen=True, eq=False)
@@ -291,7 +292,7 @@ class EvolutionArrays:
                 np.ascontiguousarray(self.route_repo_loglik.T))
 
     @cached_property
-    def _map_reduction(self):
+    def _map_reduction(self) -> MapReduction:
         """:func:`selfhelp_env.fabmap.reduce_map` of ``route_loc_loglik`` (independent of the
         sampling set; computed once per bundle, shared by every evolution on it)."""
         return reduce_map(self.route_loc_loglik, self.exclude_window)
@@ -314,7 +315,8 @@ class EvolutionArrays:
 
     def to_dict(self) -> dict[str, np.ndarray]:
         """Arrays for ``Cache.save`` (scalars as 0-d arrays; the optional matrix only if present)."""
-        out = {
+        assert self.tolerant_pairs is not None  # __post_init__ defaults it to gt_pairs
+        out: dict[str, np.ndarray] = {
             "route_repo_log_perplexity": self.route_repo_log_perplexity,
             "route_repo_loglik": self.route_repo_loglik,
             "route_loc_loglik": self.route_loc_loglik,
@@ -470,7 +472,8 @@ class SamplingSetEvolution:
 
     # -- state -----------------------------------------------------------------------------
 
-    def reset(self, rng: np.random.Generator | int | None = None, initial: Sequence[int] | None = None) -> np.ndarray:
+    def reset(self, rng: np.random.Generator | int | None = None,
+              initial: Sequence[int] | np.ndarray | None = None) -> np.ndarray:
         """Start over: SS = one random repository image (or ``initial``), cycle 0. Returns the SS."""
         rng = np.random.default_rng(rng)
         if initial is None:
@@ -578,7 +581,8 @@ class SamplingSetEvolution:
 
     def new_place_loglik(self) -> np.ndarray:
         """``log mean_{s in SS} p(Z_q | L_s)`` for every route image (Eq. 13's sampled term)."""
-        return self._np_lse - np.log(len(self._ss))
+        result: np.ndarray = self._np_lse - np.log(len(self._ss))
+        return result
 
     # -- retrieval and augmentation --------------------------------------------------------
 
@@ -591,7 +595,10 @@ class SamplingSetEvolution:
         tau = self.config.temperature if tau is None else tau
         if not self.config.length_scaled:
             return tau
-        return tau * np.maximum(self.arrays.route_lengths[q], 1).astype(np.float64)
+        lengths = self.arrays.route_lengths
+        assert lengths is not None  # __init__ refuses length_scaled without route_lengths
+        result: np.ndarray = tau * np.maximum(lengths[q], 1).astype(np.float64)
+        return result
 
     def _check_temperature(self, tau: float | None = None) -> None:
         """Refuse a temperature (default: the config's) whose products overflow (tau * N_q,
@@ -600,6 +607,7 @@ class SamplingSetEvolution:
         given = tau
         big = float(np.finfo(np.float64).max)
         if self.config.length_scaled:
+            assert self.arrays.route_lengths is not None  # __init__ refuses length_scaled without route_lengths
             n_max = float(max(1, int(self.arrays.route_lengths.max())))
             if tau > big / n_max:
                 raise ValueError(f"temperature={tau!r} times the longest route image's N_q={int(n_max)} overflows "
@@ -659,7 +667,8 @@ class SamplingSetEvolution:
             self.last_removed = cand[~keep]
         elif new.size:
             self._add(new)
-        return new
+        result: np.ndarray = new
+        return result
 
     # -- evaluation ------------------------------------------------------------------------
 
@@ -767,7 +776,8 @@ class SamplingSetEvolution:
         # gather whole repository rows of the (D, N) copy, then the route columns: the same values
         # as route_repo_log_perplexity[np.ix_(recent, cand)], in C order, without a scattered gather
         lp = np.ascontiguousarray(self.arrays._by_repository[0][cand][:, recent].T)
-        return retrieval_distribution(lp, self._temperature(recent)).mean(axis=0)
+        result: np.ndarray = retrieval_distribution(lp, self._temperature(recent)).mean(axis=0)
+        return result
 
     def removal_order(self, candidates: Sequence[int] | np.ndarray | None = None,
                       need: np.ndarray | None = None) -> np.ndarray:

@@ -48,7 +48,7 @@ def png_bytes(fig, dpi: int = 110) -> bytes:
     return buf.getvalue()
 
 
-def _finish(fig, path: str | os.PathLike | None, dpi: int = 110):
+def _finish(fig, path: str | os.PathLike[str] | None, dpi: int = 110):
     if path is not None:
         try:
             save_figure(fig, path, dpi=dpi, bbox_inches="tight")

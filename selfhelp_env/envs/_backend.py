@@ -32,9 +32,10 @@ import numpy as np
 
 from selfhelp_env import _config
 from selfhelp_env.cache import as_cache
-from selfhelp_env.evolution import EvolutionArrays, retrieval_distribution
+from selfhelp_env.evolution import EvolutionArrays
 from selfhelp_env.scenario import FOLDER_OVERRIDES, Scenario, ScenarioConfig, resolve_seeds
 from selfhelp_env.topics import TopicConfig
+from selfhelp_env.topics.novelty import retrieval_distribution
 from selfhelp_env.world import WorldConfig, load_collections
 
 log = logging.getLogger(__name__)
@@ -47,7 +48,7 @@ POOL_SOURCES = ("scenario", "synthetic", "folder")
 EARLIER_WORLD: dict[str, Any] = {"layout": "towns"}
 
 
-def _world_items(world: dict[str, Any] | None) -> tuple:
+def _world_items(world: dict[str, Any] | None) -> tuple[tuple[str, Any], ...]:
     return tuple(sorted((world or {}).items()))
 
 
@@ -109,7 +110,7 @@ _LOCK = threading.Lock()
 _BACKENDS: dict[tuple[Any, ...], EnvBackend] = {}
 
 
-def _cache_root(cache_dir: str | os.PathLike | None) -> str:
+def _cache_root(cache_dir: str | os.PathLike[str] | None) -> str:
     return str(as_cache(cache_dir).root)
 
 
@@ -117,7 +118,7 @@ def get_backend(
     source: str,
     preset: str,
     scenario_seed: int,
-    cache_dir: str | os.PathLike | None = None,
+    cache_dir: str | os.PathLike[str] | None = None,
     progress: bool = False,
     world: dict[str, Any] | None = None,
 ) -> EnvBackend:
@@ -159,7 +160,7 @@ def synthetic_backend(preset: str, scenario_seed: int, world: dict[str, Any] | N
 
 
 def scenario_backend(
-    preset: str, scenario_seed: int, cache_dir: str | os.PathLike | None = None, progress: bool = False,
+    preset: str, scenario_seed: int, cache_dir: str | os.PathLike[str] | None = None, progress: bool = False,
     world: dict[str, Any] | None = None,
 ) -> EnvBackend:
     """Load (or build, on a cold cache) the full simulated scenario and take what the env needs."""
@@ -191,7 +192,7 @@ def get_pool(
     source: str,
     preset: str,
     seeds: Any,
-    cache_dir: str | os.PathLike | None = None,
+    cache_dir: str | os.PathLike[str] | None = None,
     progress: bool = False,
     folders: dict[str, Any] | None = None,
     world: dict[str, Any] | None = None,
@@ -220,15 +221,17 @@ def get_pool(
     if missing:
         pool = Scenario.pool(preset, missing, cache=cache_dir, progress=progress,  # builds what is missing
                              **_world_overrides(world))
+        built: dict[int, EnvBackend] = {}
         for s in missing:
             e = pool.get(s)
-            out[s] = EnvBackend(e.arrays, np.asarray(e.route_theta, dtype=np.float64),
-                                np.asarray(e.repo_theta, dtype=np.float64), int(e.vocab_size), None,
-                                f"pool/{preset}/seed{s}")
+            built[s] = EnvBackend(e.arrays, np.asarray(e.route_theta, dtype=np.float64),
+                                  np.asarray(e.repo_theta, dtype=np.float64), int(e.vocab_size), None,
+                                  f"pool/{preset}/seed{s}")
+        out.update(built)
         with _LOCK:
             for s in missing:
-                _BACKENDS[("pool", preset, s, root, _world_items(world))] = out[s]
-    return out
+                _BACKENDS[("pool", preset, s, root, _world_items(world))] = built[s]
+    return {s: b for s, b in out.items() if b is not None}  # every seed has its backend now
 
 
 def folder_backend(
@@ -236,7 +239,7 @@ def folder_backend(
     repository: Any = None,
     route: Any = None,
     college: Any = None,
-    cache_dir: str | os.PathLike | None = None,
+    cache_dir: str | os.PathLike[str] | None = None,
     progress: bool = False,
     world: dict[str, Any] | None = None,
 ) -> EnvBackend:

@@ -59,7 +59,7 @@ _ENTRIES: dict[tuple[Any, ...], Any] = {}
 _REPOSITORIES: dict[str, dict[str, np.ndarray]] = {}
 
 
-def _cache_root(cache_dir: str | os.PathLike | None) -> str:
+def _cache_root(cache_dir: str | os.PathLike[str] | None) -> str:
     from selfhelp_env.cache import as_cache
 
     return str(as_cache(cache_dir).root)
@@ -80,7 +80,7 @@ def build_command(preset: str, seeds: tuple[int, ...], cache_root: str, journeys
     return f"selfhelp build --preset {preset} --seeds {spec}{flag} --cache-dir {shlex.quote(cache_root)}"
 
 
-def missing_seeds(preset: str, seeds: tuple[int, ...], cache_dir: str | os.PathLike | None = None,
+def missing_seeds(preset: str, seeds: tuple[int, ...], cache_dir: str | os.PathLike[str] | None = None,
                   journeys: str = "recurring") -> list[int]:
     """The seeds of ``seeds`` whose pool entries are not in the cache (nothing is loaded or built)."""
     from selfhelp_env.cache import as_cache
@@ -92,7 +92,7 @@ def missing_seeds(preset: str, seeds: tuple[int, ...], cache_dir: str | os.PathL
             if not cache.contains(POOL_KIND, pool_key(ScenarioConfig.from_preset(preset, seed=s, **overrides)))]
 
 
-def load_journeys(source: str, preset: str, seeds: Any, cache_dir: str | os.PathLike | None = None,
+def load_journeys(source: str, preset: str, seeds: Any, cache_dir: str | os.PathLike[str] | None = None,
                   build: bool = False, journeys: str = "recurring") -> dict[int, Any]:
     """``{seed: PoolEntry}`` of the journeys ``seeds`` (a split name, ``"A-B"``, a sequence), in order;
     ``journeys`` is how they move between districts (``"recurring"`` or ``"markov"``,
@@ -131,7 +131,7 @@ def load_journeys(source: str, preset: str, seeds: Any, cache_dir: str | os.Path
     return out
 
 
-def route_images(preset: str, seed: int, cache_dir: str | os.PathLike | None = None,
+def route_images(preset: str, seed: int, cache_dir: str | os.PathLike[str] | None = None,
                  journeys: str = "recurring") -> np.ndarray | None:
     """The rendered images ``(N, H, W, 3)`` of journey ``seed`` from the cache, memory-mapped (for
     frames only), or ``None`` when they are not cached; nothing is rendered."""

@@ -90,7 +90,7 @@ def draw_frame(record: RenderRecord) -> np.ndarray:
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=FIG_SIZE, dpi=DPI)
-    FigureCanvasAgg(fig)
+    canvas = FigureCanvasAgg(fig)
     gs = fig.add_gridspec(2, N_THUMBS, height_ratios=[1.0, 2.2], hspace=0.35, wspace=0.08)
     for i in range(N_THUMBS):
         ax = fig.add_subplot(gs[0, i])
@@ -124,8 +124,8 @@ def draw_frame(record: RenderRecord) -> np.ndarray:
     if record.initial[0].size or record.current[0].size:
         ax.legend(loc="lower left", fontsize=8)
     fig.suptitle(record.title, fontsize=9)
-    fig.canvas.draw()
-    return np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
+    canvas.draw()
+    return np.asarray(canvas.buffer_rgba())[..., :3].copy()
 
 
 @dataclass(frozen=True)
@@ -149,7 +149,7 @@ def draw_journey_frame(record: JourneyFrame) -> np.ndarray:
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=FIG_SIZE, dpi=DPI)
-    FigureCanvasAgg(fig)
+    canvas = FigureCanvasAgg(fig)
     gs = fig.add_gridspec(2, N_THUMBS, height_ratios=[1.0, 2.0], hspace=0.45, wspace=0.1)
     n = int(np.asarray(record.novelty).size)
     shown = np.linspace(0, n - 1, min(n, N_THUMBS)).round().astype(int) if n else np.zeros(0, int)
@@ -189,5 +189,5 @@ def draw_journey_frame(record: JourneyFrame) -> np.ndarray:
     ax.set_title(f"return so far {r.sum():.1f}", fontsize=7)
     ax.grid(alpha=0.3)
     fig.suptitle(record.title, fontsize=8)
-    fig.canvas.draw()
-    return np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
+    canvas.draw()
+    return np.asarray(canvas.buffer_rgba())[..., :3].copy()

@@ -9,7 +9,7 @@ import inspect
 import logging
 import math
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -22,7 +22,7 @@ from selfhelp_env.envs import _metrics
 from selfhelp_env.envs._common import check_action, cycle_sizes, index_list
 from selfhelp_env.envs._journeys import JOURNEY_SOURCES, load_journeys
 from selfhelp_env.evolution import EvolutionConfig, SamplingSetEvolution
-from selfhelp_env.fabmap.evaluate import has_true_match, precision_recall
+from selfhelp_env.fabmap.evaluate import PRCurve, has_true_match, precision_recall
 
 log = logging.getLogger(__name__)
 
@@ -310,6 +310,7 @@ class JourneyEnv(gym.Env):
     """
 
     metadata = {"render_modes": list(RENDER_MODES), "render_fps": 4}
+    action_space: spaces.MultiDiscrete
 
     def __init__(
         self,
@@ -317,7 +318,7 @@ class JourneyEnv(gym.Env):
         scenario_seeds: Any = "train",
         source: str = "scenario",
         build: bool = False,
-        cache_dir: str | os.PathLike | None = None,
+        cache_dir: str | os.PathLike[str] | None = None,
         journeys: str = "markov",
         interval: int | None = 10,
         n_steps: int | None = None,
@@ -340,7 +341,7 @@ class JourneyEnv(gym.Env):
         self._configure(**{k: v for k, v in locals().items() if k not in ("self", "__class__")})
         self._attach()
         T, N, K = self.n_topics, self.n_candidates, self.n_drop_slots
-        box = lambda n: spaces.Box(0.0, 1.0, (n,), np.float32)  # noqa: E731
+        box: Callable[[int], spaces.Box] = lambda n: spaces.Box(0.0, 1.0, (n,), np.float32)  # noqa: E731
         self.observation_space = spaces.Dict({
             "candidate_novelty": box(N), "candidate_mask": box(N),
             "drop_need": box(K), "drop_journey_need": box(K), "drop_mask": box(K),
@@ -370,9 +371,12 @@ class JourneyEnv(gym.Env):
                  "temperature", "k_novel", "n_samples", "n_candidates", "n_drop_slots", "max_samples")
         return {k: getattr(obj, k) for k in names}
 
-    def _configure(self, preset, scenario_seeds, source, build, cache_dir, journeys, interval, n_steps, budget,
-                   warm_start, sample_cost, reward, removal, removal_memory, temperature, length_scaled, tau_factors,
-                   action_mode, n_candidates, n_drop_slots, max_samples, render_mode) -> None:
+    def _configure(self, preset: str, scenario_seeds: Any, source: str, build: bool,
+                   cache_dir: str | os.PathLike[str] | None, journeys: str, interval: int | None, n_steps: int | None,
+                   budget: int | None, warm_start: int | None, sample_cost: float | None, reward: str, removal: str,
+                   removal_memory: int | None, temperature: float | None, length_scaled: bool,
+                   tau_factors: Sequence[float], action_mode: str, n_candidates: int | None, n_drop_slots: int | None,
+                   max_samples: int | None, render_mode: str | None) -> None:
         """Validate and store the arguments (no journey is loaded)."""
         from selfhelp_env.scenario import resolve_seeds
 
@@ -400,7 +404,7 @@ class JourneyEnv(gym.Env):
                              "journeys; pass sample_cost (AP points per image, 0..100) or measure it with "
                              f"`python -m selfhelp_env.agents.budget_v3 --what cost --preset {self.preset} "
                              f"--source {self.source}`")
-        self.sample_cost = float(default_cost) if sample_cost is None else \
+        self.sample_cost = float(default_cost) if sample_cost is None and default_cost is not None else \
             _config.check_float("sample_cost", sample_cost, 0.0, MAX_SAMPLE_COST)
         self.length_scaled = _flag("length_scaled", length_scaled)
         base = EvolutionConfig.from_preset(self.preset).temperature
@@ -497,7 +501,7 @@ class JourneyEnv(gym.Env):
 
     # -- Gymnasium API ---------------------------------------------------------------------
 
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         super().reset(seed=seed)
         if options is None:
             options = {}
@@ -536,7 +540,7 @@ class JourneyEnv(gym.Env):
         self._refresh()
         return self._obs(), self._info(0.0, 0.0)
 
-    def step(self, action):
+    def step(self, action: Any) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
         if not self._started:
             raise RuntimeError("call reset() before step()")
         if self._t >= self.n_steps:
@@ -559,7 +563,7 @@ class JourneyEnv(gym.Env):
         self._refresh()
         return self._obs(), float(gain - cost), self._t >= self.n_steps, False, self._info(gain, cost)
 
-    def render(self):
+    def render(self) -> np.ndarray | None:
         """``render_mode="rgb_array"``: the frame of the current state (:func:`_render.draw_journey_frame`):
         the images just driven (thumbnails when the journey's images are in the cache, else their
         novelty as bars), the set's make-up by district kind and the step rewards so far."""
@@ -722,7 +726,7 @@ class JourneyEnv(gym.Env):
 
     # -- internals -------------------------------------------------------------------------
 
-    def _curve(self, queries: np.ndarray):
+    def _curve(self, queries: np.ndarray) -> PRCurve:
         """The reward metric's PR curve over ``queries`` (a boolean mask) as they were driven."""
         j = self._j
         bm = np.where(queries, self._best_match, -1)
@@ -775,7 +779,8 @@ class JourneyEnv(gym.Env):
 
     def _novelty(self, lp: np.ndarray) -> np.ndarray:
         j = self._j
-        return np.clip((lp - j.lp_lo) / (2.0 * max(j.lp_mid - j.lp_lo, 1e-9)), 0.0, 1.0)
+        result: np.ndarray = np.clip((lp - j.lp_lo) / (2.0 * max(j.lp_mid - j.lp_lo, 1e-9)), 0.0, 1.0)
+        return result
 
     def _obs(self) -> dict[str, np.ndarray]:
         j, evo = self._j, self._evo
@@ -791,8 +796,8 @@ class JourneyEnv(gym.Env):
         nov, cmask = padded(self._novelty(self._cand_lp), N)
         need, dmask = padded(self._need, K)
         jneed, _ = padded(self._journey_need, K)
-        topics = lambda th: np.clip(th.mean(axis=0), 0.0, 1.0).astype(f)  # noqa: E731
-        scalar = lambda v: np.array([np.clip(v, 0.0, 1.0)], dtype=f)  # noqa: E731
+        topics: Callable[[np.ndarray], np.ndarray] = lambda th: np.clip(th.mean(axis=0), 0.0, 1.0).astype(f)  # noqa: E731
+        scalar: Callable[[float], np.ndarray] = lambda v: np.array([np.clip(v, 0.0, 1.0)], dtype=f)  # noqa: E731
         return {
             "candidate_novelty": nov, "candidate_mask": cmask,
             "drop_need": need, "drop_journey_need": jneed, "drop_mask": dmask,
@@ -807,7 +812,7 @@ class JourneyEnv(gym.Env):
 
     def _info(self, gain: float, cost: float) -> dict[str, Any]:
         last = self._last
-        ints = lambda a: tuple(np.asarray(a).tolist())  # noqa: E731  (vector envs batch ndarray infos by shape)
+        ints: Callable[[Any], tuple[Any, ...]] = lambda a: tuple(np.asarray(a).tolist())  # noqa: E731  (vector envs batch ndarray infos by shape)
         return {
             f"journey_{self.reward_name}": self._journey_value,
             f"section_{self.reward_name}": self._section_value,

@@ -150,6 +150,7 @@ class SamplingSetEnv(gym.Env):
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 2}
+    action_space: spaces.MultiDiscrete
 
     def __init__(
         self,
@@ -167,7 +168,7 @@ class SamplingSetEnv(gym.Env):
         max_queries: int | None = None,
         max_samples: int | None = None,
         render_mode: str | None = None,
-        cache_dir: str | os.PathLike | None = None,
+        cache_dir: str | os.PathLike[str] | None = None,
         source: str = "scenario",
     ) -> None:
         super().__init__()
@@ -260,7 +261,7 @@ class SamplingSetEnv(gym.Env):
 
     # -- Gymnasium API ---------------------------------------------------------------------
 
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         super().reset(seed=seed)
         initial = check_options(options, ("initial_sampling_set",)).get("initial_sampling_set")
         if initial is None:
@@ -276,7 +277,7 @@ class SamplingSetEnv(gym.Env):
         info = self._info(np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0, np.int64), 0, 0.0, 0.0, 0)
         return self._obs(), info
 
-    def step(self, action):
+    def step(self, action: Any) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
         if not self._started:
             raise RuntimeError("call reset() before step()")
         if self._evo.done:
@@ -296,13 +297,13 @@ class SamplingSetEnv(gym.Env):
         info = self._info(queries, res.added, res.removed, n_samples, gain, cost, ignored)
         return self._obs(), float(reward), terminated, False, info
 
-    def render(self):
+    def render(self) -> np.ndarray | None:
         if self.render_mode is None:
             gym.logger.warn("render() called with render_mode=None; pass render_mode='rgb_array'")
             return None
         return draw_frame(self.render_record())
 
-    def render_record(self):
+    def render_record(self) -> RenderRecord:
         """The frozen record :func:`selfhelp_env.envs._render.draw_frame` draws (bars: the
         section's log-perplexity under the sampling set, 0 = lowest of the scenario, 0.5 = median)."""
         sec = self._last_section
@@ -420,7 +421,7 @@ class SamplingSetEnv(gym.Env):
             "metrics": np.clip(metrics, 0.0, 1.0).astype(np.float32),
         }
 
-    def _info(self, queries, added, removed, n_samples: int, gain: float, cost: float, ignored: int) -> dict[str, Any]:
+    def _info(self, queries: np.ndarray, added: np.ndarray, removed: np.ndarray, n_samples: int, gain: float, cost: float, ignored: int) -> dict[str, Any]:
         m = self._metrics
         return {
             "max_precision": float(m.max_precision),

@@ -166,6 +166,7 @@ class SamplingSetV1Env(gym.Env):
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 2}
+    action_space: spaces.MultiDiscrete
 
     def __init__(
         self,
@@ -184,7 +185,7 @@ class SamplingSetV1Env(gym.Env):
         max_queries: int | None = None,
         max_samples: int | None = None,
         render_mode: str | None = None,
-        cache_dir: str | os.PathLike | None = None,
+        cache_dir: str | os.PathLike[str] | None = None,
         source: str = "scenario",
         repository: Any = None,
         route: Any = None,
@@ -239,9 +240,12 @@ class SamplingSetV1Env(gym.Env):
         names = ("n_cycles", "max_queries", "max_samples", "k_novel", "n_samples", "budget", "scenario_seeds")
         return {k: getattr(obj, k) for k in names}
 
-    def _configure(self, preset, scenario_seeds, n_cycles, reward, sample_cost, budget, removal, temperature,
-                   per_word, action_mode, n_candidates, n_drop_slots, max_queries, max_samples, render_mode,
-                   cache_dir, source, repository, route, college) -> None:
+    def _configure(self, preset: str, scenario_seeds: Any, n_cycles: int | None, reward: str,
+                   sample_cost: float | None, budget: int | None | str, removal: str, temperature: float | None,
+                   per_word: bool, action_mode: str, n_candidates: int | None, n_drop_slots: int | None,
+                   max_queries: int | None, max_samples: int | None, render_mode: str | None,
+                   cache_dir: str | os.PathLike[str] | None, source: str, repository: Any, route: Any,
+                   college: Any) -> None:
         """Validate and store the arguments (no scenario is loaded)."""
         self.preset = _config.check_choice("preset", _config.check_preset(preset), BUDGETS)  # world-v4: no city
         self.reward_name = _config.check_choice("reward", reward, REWARDS)
@@ -312,12 +316,13 @@ class SamplingSetV1Env(gym.Env):
         self.__dict__.update(state)
         self._attach()
         if evo_state is not None:
+            assert self._seed is not None  # a started env has its scenario
             self._sc = self._pool[self._seed]
             self._sc.evolution.set_state(*evo_state)
 
     # -- Gymnasium API ---------------------------------------------------------------------
 
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         super().reset(seed=seed)
         options = check_options(options, ("scenario_seed", "initial_sampling_set"))
         pinned = options.get("scenario_seed")
@@ -343,7 +348,7 @@ class SamplingSetV1Env(gym.Env):
         self._refresh()
         return self._obs(), self._info(0.0, 0.0)
 
-    def step(self, action):
+    def step(self, action: Any) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
         if not self._started:
             raise RuntimeError("call reset() before step()")
         evo = self._sc.evolution
@@ -368,7 +373,7 @@ class SamplingSetV1Env(gym.Env):
         self._refresh()
         return self._obs(), float(gain - cost), bool(evo.done), False, self._info(gain, cost)
 
-    def render(self):
+    def render(self) -> np.ndarray | None:
         if self.render_mode is None:
             gym.logger.warn("render() called with render_mode=None; pass render_mode='rgb_array'")
             return None
@@ -453,7 +458,7 @@ class SamplingSetV1Env(gym.Env):
         """The current episode's scenario seed (not part of the observation)."""
         return self._seed
 
-    def render_record(self):
+    def render_record(self) -> RenderRecord:
         """The frozen record :func:`selfhelp_env.envs._render.draw_frame` draws."""
         b, evo = self._sc.backend, self._sc.evolution
         last = self._last
@@ -474,7 +479,8 @@ class SamplingSetV1Env(gym.Env):
 
     def _novelty(self, lp: np.ndarray) -> np.ndarray:
         sc = self._sc
-        return np.clip((lp - sc.lp_lo) / (2.0 * max(sc.lp_mid - sc.lp_lo, 1e-9)), 0.0, 1.0)
+        result: np.ndarray = np.clip((lp - sc.lp_lo) / (2.0 * max(sc.lp_mid - sc.lp_lo, 1e-9)), 0.0, 1.0)
+        return result
 
     def _n_observed(self) -> int:
         """Route sections the robot has observed: those done plus the current one."""
@@ -538,6 +544,7 @@ class SamplingSetV1Env(gym.Env):
 
     def _info(self, gain: float, cost: float) -> dict[str, Any]:
         evo, last = self._sc.evolution, self._last
+        assert self._seed is not None  # reset() chose the scenario
         info: dict[str, Any] = dict(_metrics.summary(self._metrics))
         info.update({
             "sampling_set_size": int(evo.sampling_set.size),

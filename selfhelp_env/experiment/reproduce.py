@@ -498,7 +498,7 @@ def run_experiment(
     preset: str = "small",
     seeds: Any = (0,),
     out: str | os.PathLike = "results/small",
-    cache: Cache | str | None = None,
+    cache: Cache | str | os.PathLike[str] | None = None,
     progress: bool = True,
     random_repeats: int = RANDOM_REPEATS,
     max_random_repeats: int = MAX_RANDOM_REPEATS,

@@ -15,7 +15,8 @@ def as_binary_csr(x: Any, name: str, n_words: int | None = None) -> sp.csr_matri
     are errors. ``n_words`` checks the number of columns.
     """
     if sp.issparse(x):
-        m = sp.csr_matrix(x, copy=True)
+        # scipy-stubs: csr_matrix takes any sparse matrix or array, but issparse narrows x to the abstract SparseABC
+        m: sp.csr_matrix = sp.csr_matrix(x, copy=True)  # type: ignore[call-overload]
         if m.ndim != 2:
             raise ValueError(f"{name} must be a 2-D (images, words) matrix; got shape {m.shape}")
         data = m.data

@@ -14,7 +14,8 @@ from numba import njit
 
 # --------------------------------------------------------------------------- Chow-Liu tree
 @njit(cache=True)
-def _mi_cells(n11, ca, cb, n, logn, lpa1, lpa0, lpb1, lpb0):
+def _mi_cells(n11: int, ca: int, cb: int, n: int, logn: np.ndarray, lpa1: float, lpa0: float, lpb1: float,
+              lpb0: float) -> float:
     """openFABMAP mutual information of one word pair: unsmoothed joints n_xy / N, smoothed
     marginals (log ``lp``), summed over the four cells (cells with a zero joint skipped)."""
     n10 = ca - n11
@@ -34,7 +35,8 @@ def _mi_cells(n11, ca, cb, n, logn, lpa1, lpa0, lpb1, lpb0):
 
 
 @njit(cache=True)
-def chowliu_prim(row_ptr, row_idx, col_ptr, col_idx, counts, n_rows):
+def chowliu_prim(row_ptr: np.ndarray, row_idx: np.ndarray, col_ptr: np.ndarray, col_idx: np.ndarray, counts: np.ndarray,
+                 n_rows: int) -> tuple[np.ndarray, np.ndarray]:
     """Maximum spanning tree of the complete mutual-information graph by Prim's algorithm.
 
     MI rows are computed when a vertex joins the tree from its co-occurrence counts (images that
@@ -94,7 +96,8 @@ def chowliu_prim(row_ptr, row_idx, col_ptr, col_idx, counts, n_rows):
 
 
 @njit(cache=True)
-def pair_counts(row_ptr, row_idx, col_ptr, col_idx, a, b):
+def pair_counts(row_ptr: np.ndarray, row_idx: np.ndarray, col_ptr: np.ndarray, col_idx: np.ndarray, a: np.ndarray,
+                b: np.ndarray) -> np.ndarray:
     """Number of rows where both word a[k] and word b[k] are present, for each k."""
     out = np.zeros(a.shape[0], dtype=np.int64)
     mark = np.zeros(row_ptr.shape[0] - 1, dtype=np.bool_)
@@ -112,7 +115,7 @@ def pair_counts(row_ptr, row_idx, col_ptr, col_idx, a, b):
 
 
 @njit(cache=True)
-def mutual_information_pairs(counts, n11, a, b, n):
+def mutual_information_pairs(counts: np.ndarray, n11: np.ndarray, a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
     """openFABMAP mutual information of word pairs (a[k], b[k]) with joint counts n11[k]."""
     logn = np.empty(n + 1)
     logn[0] = 0.0
@@ -129,7 +132,8 @@ def mutual_information_pairs(counts, n11, a, b, n):
 
 # --------------------------------------------------------------------------- likelihoods
 @njit(cache=True)
-def query_table_sums(q_ptr, q_idx, parent, ch_ptr, ch_idx, tab, v):
+def query_table_sums(q_ptr: np.ndarray, q_idx: np.ndarray, parent: np.ndarray, ch_ptr: np.ndarray, ch_idx: np.ndarray,
+                     tab: np.ndarray, v: int) -> np.ndarray:
     """sum_q tab[q, z_q, z_parent(q)] for every query, visiting only the words present and the
     children of present words: ``sum_q tab[q,0,0]`` plus corrections. ``tab``: (V, 2, 2)."""
     nq = q_ptr.shape[0] - 1
@@ -157,7 +161,7 @@ def query_table_sums(q_ptr, q_idx, parent, ch_ptr, ch_idx, tab, v):
 
 
 @njit(cache=True)
-def location_defaults(l_ptr, l_idx, d1):
+def location_defaults(l_ptr: np.ndarray, l_idx: np.ndarray, d1: np.ndarray) -> np.ndarray:
     """openFABMAP FAB-MAP 2.0 ``defaults``: sum of d1 over the words of each location."""
     nl = l_ptr.shape[0] - 1
     out = np.zeros(nl)
@@ -170,7 +174,9 @@ def location_defaults(l_ptr, l_idx, d1):
 
 
 @njit(cache=True)
-def _index_row(i, q_ptr, q_idx, z, post_ptr, post_idx, defaults, parent, ch_ptr, ch_idx, d2, d3, d4, row):
+def _index_row(i: int, q_ptr: np.ndarray, q_idx: np.ndarray, z: np.ndarray, post_ptr: np.ndarray, post_idx: np.ndarray,
+               defaults: np.ndarray, parent: np.ndarray, ch_ptr: np.ndarray, ch_idx: np.ndarray, d2: np.ndarray,
+               d3: np.ndarray, d4: np.ndarray, row: np.ndarray) -> None:
     """One query's relative log-likelihoods into ``row`` (``z`` must mark query i's words)."""
     for j in range(defaults.shape[0]):
         row[j] = defaults[j]
@@ -188,7 +194,9 @@ def _index_row(i, q_ptr, q_idx, z, post_ptr, post_idx, defaults, parent, ch_ptr,
 
 
 @njit(cache=True)
-def index_loglik(q_ptr, q_idx, post_ptr, post_idx, defaults, base, parent, ch_ptr, ch_idx, d2, d3, d4, v):
+def index_loglik(q_ptr: np.ndarray, q_idx: np.ndarray, post_ptr: np.ndarray, post_idx: np.ndarray, defaults: np.ndarray,
+                 base: np.ndarray, parent: np.ndarray, ch_ptr: np.ndarray, ch_idx: np.ndarray, d2: np.ndarray,
+                 d3: np.ndarray, d4: np.ndarray, v: int) -> np.ndarray:
     """Inverted-index likelihoods (openFABMAP ``FabMap2::getIndexLikelihoods``):
     ``out[i, l] = base[i] + defaults[l] + sum over words q present in query i and location l of
     (d4[q] if the query has q's parent else d3[q]) + sum over children c of present words, absent
@@ -213,8 +221,11 @@ def index_loglik(q_ptr, q_idx, post_ptr, post_idx, defaults, base, parent, ch_pt
 
 
 @njit(cache=True)
-def index_localize(q_ptr, q_idx, post_ptr, post_idx, defaults, s_ptr, s_idx, s_defaults, use_samples,
-                   new_rel, parent, ch_ptr, ch_idx, d2, d3, d4, v, smoothing):
+def index_localize(q_ptr: np.ndarray, q_idx: np.ndarray, post_ptr: np.ndarray, post_idx: np.ndarray,
+                   defaults: np.ndarray, s_ptr: np.ndarray, s_idx: np.ndarray, s_defaults: np.ndarray,
+                   use_samples: bool, new_rel: np.ndarray, parent: np.ndarray, ch_ptr: np.ndarray,
+                   ch_idx: np.ndarray, d2: np.ndarray, d3: np.ndarray, d4: np.ndarray, v: int,
+                   smoothing: float) -> np.ndarray:
     """Fused FAB-MAP 2.0 localisation: per query, the relative log-likelihoods of the map, the
     sampled new place (log mean over the sampling-set index) or ``new_rel[i]`` (mean field,
     relative), and the smoothed posterior, without storing a (Q, L) likelihood matrix.
@@ -250,7 +261,7 @@ def index_localize(q_ptr, q_idx, post_ptr, post_idx, defaults, s_ptr, s_idx, s_d
 
 
 @njit(cache=True)
-def logmeanexp_rows(x):
+def logmeanexp_rows(x: np.ndarray) -> np.ndarray:
     """log mean_j exp(x[i, j]) per row (max-shifted); -inf for rows of -inf; requires >= 1 column."""
     nq, ns = x.shape
     out = np.empty(nq)
@@ -271,7 +282,7 @@ def logmeanexp_rows(x):
 
 # --------------------------------------------------------------------------- posterior
 @njit(cache=True)
-def _normalise(vals, m1, smoothing, out):
+def _normalise(vals: np.ndarray, m1: int, smoothing: float, out: np.ndarray) -> None:
     """out[:m1] = s * softmax(vals[:m1]) + (1 - s) / m1."""
     mx = -np.inf
     for k in range(m1):
@@ -290,7 +301,8 @@ def _normalise(vals, m1, smoothing, out):
 
 
 @njit(cache=True)
-def sequential_posterior_kernel(loc_ll, new_ll, window, smoothing, motion, p_new, bias):
+def sequential_posterior_kernel(loc_ll: np.ndarray, new_ll: np.ndarray, window: int, smoothing: float, motion: bool,
+                                p_new: float, bias: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Sequential ("All" mode) posterior. Query i is scored against locations j < i - window and
     the new place. Returns ``(prob (N, N), new_prob (N,), n_candidates (N,))`` where
     ``prob[i, j]`` is the smoothed posterior of location j (0 for non-candidates).
@@ -346,7 +358,7 @@ def sequential_posterior_kernel(loc_ll, new_ll, window, smoothing, motion, p_new
 
 
 @njit(cache=True)
-def localize_kernel(loc_ll, new_ll, smoothing):
+def localize_kernel(loc_ll: np.ndarray, new_ll: np.ndarray, smoothing: float) -> np.ndarray:
     """Posterior of each query over a fixed map and the new place (uniform prior, smoothing):
     returns (Q, L + 1) with column 0 the new place."""
     nq, nl = loc_ll.shape
@@ -361,7 +373,7 @@ def localize_kernel(loc_ll, new_ll, smoothing):
 
 
 @njit(cache=True)
-def dense_loglik_reference(zq, zl, parent, log_t):
+def dense_loglik_reference(zq: np.ndarray, zl: np.ndarray, parent: np.ndarray, log_t: np.ndarray) -> np.ndarray:
     """FAB-MAP 1.0 as openFABMAP's ``FabMap1::getLikelihoods`` loops: for every query, location
     and word, ``log_t[q, z_q, z_parent(q), L_q]``. O(Q L V): a same-run timing reference and a
     cross-check of the inverted index, not for production use."""

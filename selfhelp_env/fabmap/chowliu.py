@@ -174,20 +174,20 @@ class ChowLiuTree:
         return float(edge_mutual_information(binary, self.edges()).sum())
 
     # ------------------------------------------------------------------ persistence
-    def to_arrays(self) -> tuple[dict[str, np.ndarray], dict]:
+    def to_arrays(self) -> tuple[dict[str, Any], dict[str, Any]]:
         """``(arrays, meta)`` (the package's one cached-build protocol)."""
         arrays = {"tree": self.to_openfabmap(), "total_mi": np.float64(self.total_mi), "n_train": np.int64(self.n_train)}
         return arrays, {"n_words": int(self.n_words), "n_train": int(self.n_train)}
 
     @classmethod
-    def from_arrays(cls, arrays: dict[str, np.ndarray], meta: dict | None = None) -> ChowLiuTree:
+    def from_arrays(cls, arrays: dict[str, np.ndarray], meta: dict[str, Any] | None = None) -> ChowLiuTree:
         """Inverse of :meth:`to_arrays` (``meta`` is informational)."""
         t = cls.from_openfabmap(arrays["tree"], float(arrays["total_mi"]))
         object.__setattr__(t, "n_train", int(arrays["n_train"]))
         return t
 
     @classmethod
-    def fit_cached(cls, binary: Any, config: None = None, cache: Any = None, *, key_parts: tuple = (),
+    def fit_cached(cls, binary: Any, config: None = None, cache: Any = None, *, key_parts: tuple[Any, ...] = (),
                    progress: bool = False) -> ChowLiuTree:
         """:meth:`fit` through :class:`selfhelp_env.cache.Cache` (kind ``chowliu``), with the
         package's one cached-build signature ``fit_cached(data, config, cache=None, *,
@@ -277,4 +277,5 @@ def _reaches_root(parent: np.ndarray, root: int) -> np.ndarray:
     anc = parent.copy()
     for _ in range(int(np.ceil(np.log2(max(parent.size, 2)))) + 1):
         anc = anc[anc]
-    return anc == root
+    result: np.ndarray = anc == root
+    return result

@@ -22,6 +22,7 @@ import logging
 from typing import Any
 
 import numpy as np
+import scipy.sparse as sp
 
 from selfhelp_env.fabmap import _kernels
 from selfhelp_env.fabmap._binary import as_binary_csr, csc_of
@@ -97,23 +98,24 @@ class FabMap:
         m = t.p_marginal
         pzge, pzgne = c.p_z_given_e, c.p_z_given_not_e
 
-        def pzq(z):
+        def pzq(z: bool) -> np.ndarray:
             return m if z else 1 - m
 
-        def pzqgzpq(z, zp):
+        def pzqgzpq(z: bool, zp: int) -> np.ndarray:
             base = t.p_given_parent_present if zp else t.p_given_parent_absent
             return base if z else 1 - base
 
-        def pzqgeq(z, e):
+        def pzqgeq(z: bool, e: bool) -> float:
             if e:
                 return pzge if z else 1 - pzge
             return pzgne if z else 1 - pzgne
 
-        def peqglzq(lz, e):
+        def peqglzq(lz: bool, e: bool) -> np.ndarray:
             alpha = pzqgeq(lz, True) * pzq(True)
             beta = pzqgeq(lz, False) * pzq(False)
             r = alpha / (alpha + beta)
-            return r if e else 1 - r
+            result: np.ndarray = r if e else 1 - r
+            return result
 
         out = np.empty((t.n_words, 2, 2, 3))
         for zq in (0, 1):
@@ -138,7 +140,7 @@ class FabMap:
     def n_words(self) -> int:
         return self.tree.n_words
 
-    def _csr(self, x: Any, name: str):
+    def _csr(self, x: Any, name: str) -> sp.csr_matrix:
         return as_binary_csr(x, name, self.n_words)
 
     def index(self, locations: Any) -> LocationIndex:
@@ -160,7 +162,8 @@ class FabMap:
         c = self.config
         a1, b1 = c.p_z_given_e * m, c.p_z_given_not_e * (1 - m)
         a0, b0 = (1 - c.p_z_given_e) * m, (1 - c.p_z_given_not_e) * (1 - m)
-        return np.where(x, a1 / (a1 + b1), a0 / (a0 + b0))
+        result: np.ndarray = np.where(x, a1 / (a1 + b1), a0 / (a0 + b0))
+        return result
 
     # ------------------------------------------------------------------ likelihoods
     def base_loglik(self, queries: Any) -> np.ndarray:

@@ -71,7 +71,7 @@ class SampledNewPlace:
         self._n += a.shape[1]
         return self
 
-    def _accumulate(self, ll: np.ndarray, offset) -> None:
+    def _accumulate(self, ll: np.ndarray, offset: float | np.ndarray) -> None:
         m = ll.max(axis=1)
         finite = np.isfinite(m)
         lse = np.full(ll.shape[0], -np.inf)
@@ -87,7 +87,8 @@ class SampledNewPlace:
         if self._n == 0:
             raise ValueError("the sampling set is empty: add samples first (the mean over no samples is "
                              "undefined), or use the mean-field term FabMap.meanfield_loglik")
-        return self._acc - np.log(self._n)
+        result: np.ndarray = self._acc - np.log(self._n)
+        return result
 
     def copy(self) -> SampledNewPlace:
         """An independent copy (shares the immutable queries and model)."""

@@ -175,7 +175,8 @@ def logsumexp_rows(a: np.ndarray, axis: int = -1) -> np.ndarray:
     m_safe = np.where(np.isfinite(m), m, 0.0)
     with np.errstate(divide="ignore"):
         out = np.log(np.sum(np.exp(a - m_safe), axis=axis, keepdims=True)) + m_safe
-    return np.squeeze(out, axis=axis)
+    result: np.ndarray = np.squeeze(out, axis=axis)
+    return result
 
 
 def reduce_map(loc_loglik: np.ndarray, exclude_window: int) -> MapReduction:
@@ -229,4 +230,5 @@ def best_log_odds(reduction: MapReduction, new_place_loglik: np.ndarray) -> np.n
 
 def _finite_odds(odds: np.ndarray, n_allowed: np.ndarray) -> np.ndarray:
     odds = np.where(np.isnan(odds), -np.log(np.maximum(n_allowed, 1)), odds)
-    return np.clip(odds, -LOG_ODDS_LIMIT, LOG_ODDS_LIMIT)
+    result: np.ndarray = np.clip(odds, -LOG_ODDS_LIMIT, LOG_ODDS_LIMIT)
+    return result

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import logging
+import os
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -105,7 +106,7 @@ class Scenario:
         )
 
     @classmethod
-    def pool(cls, preset: str, seeds: Any, cache: Cache | str | None = None, workers: int = 1,
+    def pool(cls, preset: str, seeds: Any, cache: Cache | str | os.PathLike[str] | None = None, workers: int = 1,
              progress: bool = False, **overrides: Any) -> ScenarioPool:
         """The scenarios of ``preset`` for ``seeds`` (see :func:`resolve_seeds`: ``"train"``,
         ``"0-15"``, ...), with ``overrides`` as in :meth:`ScenarioConfig.from_preset`, loaded
@@ -118,7 +119,7 @@ class Scenario:
     # -- building --------------------------------------------------------------------------
 
     @classmethod
-    def build(cls, config: ScenarioConfig, cache: Cache | str | None = None, progress: bool = False,
+    def build(cls, config: ScenarioConfig, cache: Cache | str | os.PathLike[str] | None = None, progress: bool = False,
               college: bool = True, workers: int = 1) -> Scenario:
         """Render the worlds (each cached) and :meth:`from_images` them. ``college=False`` skips
         the college set (only the paper's Fig. 7 uses it; pools do not). ``workers``: the spawned
@@ -189,7 +190,7 @@ class Scenario:
         repository: ImageSet,
         route: ImageSet,
         college: ImageSet | None = None,
-        cache: Cache | str | None = None,
+        cache: Cache | str | os.PathLike[str] | None = None,
         progress: bool = False,
         source_keys: Mapping[str, str] | None = None,
     ) -> Scenario:

@@ -10,6 +10,7 @@ the journey's :class:`~selfhelp_env.scenario.entry.PoolEntry` and what a
 
 from __future__ import annotations
 
+import os
 import time
 from typing import TYPE_CHECKING, Any
 
@@ -38,7 +39,7 @@ def route_source(config: ScenarioConfig) -> str:
     return world_source_key("citycentre", config.world, config.seed)
 
 
-def build_journey(config: ScenarioConfig, repository: Repository, cache: Cache | str | None = None,
+def build_journey(config: ScenarioConfig, repository: Repository, cache: Cache | str | os.PathLike[str] | None = None,
                   progress: bool = False, timings: dict[str, float] | None = None
                   ) -> tuple[PoolEntry, ImageSet, BagOfWords]:
     """Render (or load) journey ``config.seed`` and compute its arrays against ``repository``:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import logging
+import os
 import time
 from typing import Any
 
@@ -69,7 +70,7 @@ def _build_seed(preset: str, seed: int, overrides: dict[str, Any], root: str) ->
     return time.perf_counter() - t
 
 
-def build_scenarios(preset: str, seeds: Any, workers: int = 2, cache: Cache | str | None = None,
+def build_scenarios(preset: str, seeds: Any, workers: int = 2, cache: Cache | str | os.PathLike[str] | None = None,
                     progress: bool = True, *, ray: bool = False, address: str | None = None,
                     **overrides: Any) -> dict[int, float]:
     """Build the pool entries of ``seeds`` missing from the cache, ``workers`` at a time in
@@ -110,7 +111,7 @@ class ScenarioPool:
     """Scenarios of one preset for several seeds, memory-mapped from the cache (see
     :meth:`Scenario.pool`). ``len(pool)``, ``pool.seeds``, ``seed in pool``, ``pool.get(seed)``."""
 
-    def __init__(self, preset: str, seeds: Any, cache: Cache | str | None = None, workers: int = 1,
+    def __init__(self, preset: str, seeds: Any, cache: Cache | str | os.PathLike[str] | None = None, workers: int = 1,
                  progress: bool = False, **overrides: Any) -> None:
         self.preset = _config.check_preset(preset)
         self.seeds = resolve_seeds(seeds)

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import functools
 import logging
+import os
 import resource
 import time
 from dataclasses import dataclass
@@ -248,7 +249,7 @@ def _stacked_bags(bags: list[BagOfWords]) -> BagOfWords:
 
 
 # ---------------------------------------------------------------------------------- build and load
-def shard_plan(config: ScenarioConfig, cache: Cache | str | None = None) -> dict[str, list[int]]:
+def shard_plan(config: ScenarioConfig, cache: Cache | str | os.PathLike[str] | None = None) -> dict[str, list[int]]:
     """The shards a build of ``config``'s repository still has to run, per task phase:
     ``{"features": [...], "bags": [...]}`` (``bags`` is every shard until the vocabulary is
     stored); a finished shard (its render and features, or its bags, stored) is left out."""
@@ -268,7 +269,7 @@ def shard_plan(config: ScenarioConfig, cache: Cache | str | None = None) -> dict
     return {"features": features, "bags": bags}
 
 
-def build_repository(config: ScenarioConfig, cache: Cache | str | None = None, workers: int = 1, *,
+def build_repository(config: ScenarioConfig, cache: Cache | str | os.PathLike[str] | None = None, workers: int = 1, *,
                      ray: bool = False, address: str | None = None, progress: bool = False,
                      timings: dict[str, Any] | None = None) -> Repository:
     """Build (or load) the shared repository of ``config`` (see the module docstring): shard tasks
@@ -329,7 +330,7 @@ def build_repository(config: ScenarioConfig, cache: Cache | str | None = None, w
     return load_repository(config, cache)
 
 
-def load_repository(config: ScenarioConfig, cache: Cache | str | None = None) -> Repository | None:
+def load_repository(config: ScenarioConfig, cache: Cache | str | os.PathLike[str] | None = None) -> Repository | None:
     """The repository of ``config`` from the cache, or ``None`` if its build has not finished."""
     from selfhelp_env.vision import BagOfWords, Vocabulary  # OpenCV and faiss: loaded on use
 

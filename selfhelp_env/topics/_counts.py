@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import scipy.sparse as sp
 
 
-def as_counts(counts, name: str = "counts", n_words: int | None = None) -> sp.csr_matrix:
+def as_counts(counts: Any, name: str = "counts", n_words: int | None = None) -> sp.csr_matrix:
     """A canonical (D, W) CSR int64 matrix of non-negative integer counts, or a ``ValueError``."""
     if sp.issparse(counts):
-        m = sp.csr_matrix(counts)
+        # scipy-stubs: csr_matrix takes any sparse matrix or array, but issparse narrows to the abstract SparseABC
+        m: sp.csr_matrix = sp.csr_matrix(counts)  # type: ignore[call-overload]
     else:
         arr = np.asarray(counts)
         if arr.ndim == 1:

@@ -23,6 +23,8 @@ the word); no allocation happens inside the token loop.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from llvmlite import ir
@@ -36,11 +38,11 @@ _U = np.uint64
 
 
 @intrinsic
-def prefetch(typingctx, arr, idx):
+def prefetch(typingctx: Any, arr: Any, idx: Any) -> tuple[Any, Callable[..., Any]]:
     """``llvm.prefetch`` of ``arr[idx]`` (read, keep in all cache levels); a hint, never a fault."""
     sig = types.void(arr, idx)
 
-    def codegen(context, builder, signature, args):
+    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
         aryty = signature.args[0]
         ary = context.make_array(aryty)(context, builder, args[0])
         ptr = cgutils.get_item_pointer(context, builder, aryty, ary, [args[1]])
@@ -68,7 +70,7 @@ _U31 = np.uint64(31)
 
 
 @njit(cache=True, inline="always")
-def _next1(x):
+def _next1(x: np.uint64) -> tuple[float, np.uint64]:
     """One splitmix64 step (Steele, Lea & Flood 2014; one register of state): (uniform, new x)."""
     x = x + _SM_G
     z = x
@@ -79,7 +81,7 @@ def _next1(x):
 
 
 @njit(cache=True)
-def uniform_draws(state, n):
+def uniform_draws(state: np.ndarray, n: int) -> np.ndarray:
     """``n`` uniforms from the kernel generator (for tests of the generator itself)."""
     x = state[0]
     out = np.empty(n, np.float64)
@@ -116,7 +118,8 @@ def block_offsets(word_counts: np.ndarray, n_topics: int, itemsize: int) -> np.n
 
 
 @njit(cache=True)
-def init_lists(words, z, wptr, wl, n_topics, tb):
+def init_lists(words: np.ndarray, z: np.ndarray, wptr: np.ndarray, wl: np.ndarray, n_topics: int,
+               tb: int) -> np.ndarray:
     """Fill the packed lists ``wl`` (zeroed, laid out by ``wptr``) from assignments; returns nt."""
     one = wl.dtype.type(1) << tb
     mask = (1 << tb) - 1
@@ -140,14 +143,14 @@ def init_lists(words, z, wptr, wl, n_topics, tb):
 
 
 @njit(cache=True, nogil=True)
-def sort_word_lists(wl, wptr):
+def sort_word_lists(wl: np.ndarray, wptr: np.ndarray) -> None:
     """Sort each word's packed list by decreasing count (insertion sort; lists are short and
     nearly sorted after the first sweep)."""
     sort_word_range(wl, wptr, 0, wptr.shape[0] - 1)
 
 
 @njit(cache=True, nogil=True)
-def sort_word_range(wl, wptr, lo, hi):
+def sort_word_range(wl: np.ndarray, wptr: np.ndarray, lo: int, hi: int) -> None:
     """:func:`sort_word_lists` for the words ``lo <= w < hi``."""
     for w in range(lo, hi):
         h = wptr[w]
@@ -162,7 +165,7 @@ def sort_word_range(wl, wptr, lo, hi):
 
 
 @njit(cache=True, nogil=True)
-def merge_lists(wl, local, wptr, tb, lo, hi):
+def merge_lists(wl: np.ndarray, local: np.ndarray, wptr: np.ndarray, tb: int, lo: int, hi: int) -> None:
     """The merge of a partitioned sweep (AD-LDA) for the words ``lo <= w < hi``: each word's
     counts become ``sum_p local_p - (P - 1) wl``, the counts of all partitions' assignments,
     written in place of ``wl`` and sorted. ``local`` (P, len(wl)) holds each partition's lists
@@ -208,7 +211,7 @@ def merge_lists(wl, local, wptr, tb, lo, hi):
 
 
 @njit(cache=True)
-def dense_word_topic(wl, wptr, n_topics, tb):
+def dense_word_topic(wl: np.ndarray, wptr: np.ndarray, n_topics: int, tb: int) -> np.ndarray:
     """(W, T) int64 word-topic counts from the packed lists."""
     W = wptr.shape[0] - 1
     mask = (1 << tb) - 1
@@ -221,7 +224,7 @@ def dense_word_topic(wl, wptr, n_topics, tb):
 
 
 @njit(cache=True)
-def doc_topic_counts(doc_ptr, z, n_topics):
+def doc_topic_counts(doc_ptr: np.ndarray, z: np.ndarray, n_topics: int) -> np.ndarray:
     """(D, T) int64 document-topic counts from assignments."""
     D = doc_ptr.shape[0] - 1
     out = np.zeros((D, n_topics), np.int64)
@@ -236,7 +239,8 @@ def doc_topic_counts(doc_ptr, z, n_topics):
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def gibbs_sweeps(doc_ptr, toff, z, wl, wptr, nt, tb, alpha, beta, n_words, state, n_sweeps):
+def gibbs_sweeps(doc_ptr: np.ndarray, toff: np.ndarray, z: np.ndarray, wl: np.ndarray, wptr: np.ndarray, nt: np.ndarray,
+                 tb: int, alpha: float, beta: float, n_words: int, state: np.ndarray, n_sweeps: int) -> None:
     """``n_sweeps`` full collapsed Gibbs sweeps (Eq. 2), documents in order, tokens in order.
 
     Per token, with counts excluding the token and c_t = (alpha + n_dt) / (W beta + n_t):
@@ -291,7 +295,8 @@ def gibbs_sweeps(doc_ptr, toff, z, wl, wptr, nt, tb, alpha, beta, n_words, state
             for i in range(lo, hi):
                 if i + upf < N:
                     pf = _U(toff[i + upf])
-                    prefetch(wl, pf)
+                    # an @intrinsic is called without its typingctx (numba passes it); its stub does not know
+                    prefetch(wl, pf)  # type: ignore[call-arg]
                     if two_lines:
                         prefetch(wl, pf + _U(16))
                 h = _U(toff[i])
@@ -310,6 +315,7 @@ def gibbs_sweeps(doc_ptr, toff, z, wl, wptr, nt, tb, alpha, beta, n_words, state
                 # ---- q bucket over the word's topics, own count excluded on the fly
                 q = 0.0
                 K4 = (K + _U(3)) & ~_U(3)  # entries past K are zero: pad to a multiple of 4
+                j: int | np.uint64  # a range index here, an unsigned position below
                 for j in range(u0, K4, _U(4)):
                     e0 = wl[off + j]
                     e1 = wl[off + j + u1]
@@ -391,7 +397,8 @@ def gibbs_sweeps(doc_ptr, toff, z, wl, wptr, nt, tb, alpha, beta, n_words, state
 
 
 @njit(cache=True)
-def token_conditional(doc_ptr, toff, z, wl, nt, tb, alpha, beta, n_words, i):
+def token_conditional(doc_ptr: np.ndarray, toff: np.ndarray, z: np.ndarray, wl: np.ndarray, nt: np.ndarray, tb: int,
+                      alpha: float, beta: float, n_words: int, i: int) -> np.ndarray:
     """The normalised conditional of token ``i`` as the sampler decomposes it (n_wt c_t + beta c_t,
     c_t = (alpha + n_dt)/(W beta + n_t)), token i excluded. State is not modified. For tests
     against Eq. 2."""
@@ -414,7 +421,8 @@ def token_conditional(doc_ptr, toff, z, wl, nt, tb, alpha, beta, n_words, i):
     for k in range(h + 1, h + 1 + wl[h]):
         t = wl[k] & mask
         p[t] += ((wl[k] >> tb) - (t == old)) * c[t]  # q bucket
-    return p / p.sum()
+    result: np.ndarray = p / p.sum()
+    return result
 
 
 # ----------------------------------------------------------------------------------------------
@@ -422,7 +430,8 @@ def token_conditional(doc_ptr, toff, z, wl, nt, tb, alpha, beta, n_words, i):
 
 
 @njit(cache=True)
-def log_p_w_given_z(wl, wptr, nt, tb, beta, n_words, lg_table):
+def log_p_w_given_z(wl: np.ndarray, wptr: np.ndarray, nt: np.ndarray, tb: int, beta: float, n_words: int,
+                    lg_table: np.ndarray) -> float:
     """log P(w | z) = T [lgamma(W b) - W lgamma(b)] + sum_t [sum_w lgamma(n_wt + b) - lgamma(n_t + W b)].
 
     ``lg_table[n] = lgamma(n + beta)`` for n up to the largest word-topic count."""
@@ -442,7 +451,8 @@ def log_p_w_given_z(wl, wptr, nt, tb, beta, n_words, lg_table):
     for t in range(T):
         total -= math.lgamma(nt[t] + wbeta)
     total += T * (math.lgamma(wbeta) - W * lgb)
-    return total
+    result: float = total
+    return result
 
 
 # ----------------------------------------------------------------------------------------------
@@ -450,7 +460,8 @@ def log_p_w_given_z(wl, wptr, nt, tb, beta, n_words, lg_table):
 
 
 @njit(cache=True)
-def fold_in(doc_ptr, words, phi_wt, alpha, n_iter, n_burn, state):
+def fold_in(doc_ptr: np.ndarray, words: np.ndarray, phi_wt: np.ndarray, alpha: float, n_iter: int, n_burn: int,
+            state: np.ndarray) -> np.ndarray:
     """Mean topic counts (D, T) of new documents by Gibbs sampling with the topics fixed (Eq. 5).
 
     ``phi_wt`` is (W, T) float64 (phi transposed: one row per word). Each document runs its own

@@ -24,8 +24,10 @@ import math
 import os
 from collections.abc import Iterable, Sequence
 from concurrent.futures import ThreadPoolExecutor
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 import scipy.sparse as sp
 from tqdm.auto import tqdm
 
@@ -44,7 +46,7 @@ def _topic_bits(n_topics: int) -> int:
     return max(1, int(math.ceil(math.log2(max(n_topics, 2)))))
 
 
-def _aligned_zeros(n: int, dtype) -> np.ndarray:
+def _aligned_zeros(n: int, dtype: npt.DTypeLike) -> np.ndarray:
     """Zeroed 1-D array whose first element sits on a 64-byte boundary."""
     itemsize = np.dtype(dtype).itemsize
     raw = np.zeros(n + 64 // itemsize, dtype)
@@ -61,7 +63,7 @@ class GibbsChain:
     at most the CPUs).
     """
 
-    def __init__(self, counts, n_topics: int, alpha: float, beta: float, rng: np.random.Generator,
+    def __init__(self, counts: Any, n_topics: int, alpha: float, beta: float, rng: np.random.Generator,
                  partitions: int = 1, threads: int | None = None) -> None:
         m = as_counts(counts)
         self.n_docs, self.n_words = m.shape
@@ -206,7 +208,7 @@ class LDA:
     def alpha_(self) -> float:
         return 50.0 / self.n_topics if self.alpha is None else float(self.alpha)
 
-    def fit(self, counts, threads: int | None = None) -> LDA:
+    def fit(self, counts: Any, threads: int | None = None) -> LDA:
         """Fit topics to ``counts`` ((D, W) CSR or dense non-negative integers); returns self.
         ``threads`` run the partitions (default: one per partition, at most the CPUs); the model
         does not depend on it."""
@@ -246,7 +248,7 @@ class LDA:
         if not hasattr(self, "topic_word_"):
             raise ValueError("this LDA is not fitted yet; call fit(counts) first")
 
-    def transform(self, counts, n_iter: int = 100, seed: int = 0, burn_in: int | None = None) -> np.ndarray:
+    def transform(self, counts: Any, n_iter: int = 100, seed: int = 0, burn_in: int | None = None) -> np.ndarray:
         """Topic proportions theta (D', T) of (new) documents by fold-in with the topics fixed (Eq. 5).
 
         Each document runs ``n_iter`` sweeps of Eq. 5; theta is Eq. 4 applied to the document-topic
@@ -263,11 +265,13 @@ class LDA:
         phi_wt = np.ascontiguousarray(self.topic_word_.T)
         nd = _kernels.fold_in(doc_ptr, words, phi_wt, self.alpha_, n_iter, burn, state)
         T, a = self.n_topics, self.alpha_
-        return (nd + a) / (nd.sum(axis=1, keepdims=True) + T * a)
+        result: np.ndarray = (nd + a) / (nd.sum(axis=1, keepdims=True) + T * a)
+        return result
 
-    def fit_transform(self, counts) -> np.ndarray:
+    def fit_transform(self, counts: Any) -> np.ndarray:
         """``fit(counts).doc_topic_``."""
-        return self.fit(counts).doc_topic_
+        result: np.ndarray = self.fit(counts).doc_topic_
+        return result
 
     def top_words(self, n: int = 5) -> np.ndarray:
         """(T, n) word ids of each topic's ``n`` most probable words, most probable first (Fig. 5)."""
@@ -276,7 +280,7 @@ class LDA:
         return np.argsort(-self.topic_word_, axis=1, kind="stable")[:, :n]
 
     # ---- persistence (for selfhelp_env.cache)
-    def to_arrays(self) -> tuple[dict[str, np.ndarray], dict]:
+    def to_arrays(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         """``(arrays, meta)``: the fitted state (the package's one cached-build protocol)."""
         self._check_fitted()
         arrays = {
@@ -291,7 +295,7 @@ class LDA:
         return arrays, meta
 
     @classmethod
-    def from_arrays(cls, arrays, meta=None) -> LDA:
+    def from_arrays(cls, arrays: dict[str, np.ndarray], meta: dict[str, Any] | None = None) -> LDA:
         """Inverse of :meth:`to_arrays` (``meta`` holds the partitions of a partitioned fit)."""
         T, a, b, n_iter, seed = arrays["params"]
         model = cls(int(T), float(a), float(b), int(n_iter), int(seed), partitions=int((meta or {}).get("partitions", 1)))
@@ -301,7 +305,7 @@ class LDA:
         return model
 
 
-def fit_cached(counts, config: TopicConfig, cache=None, *, key_parts: Sequence = (), progress: bool = False,
+def fit_cached(counts: Any, config: TopicConfig, cache: Any = None, *, key_parts: Sequence[Any] = (), progress: bool = False,
                threads: int | None = None) -> LDA:
     """Fit (or load from ``cache``) an LDA with ``config`` on ``counts``.
 
@@ -317,7 +321,7 @@ def fit_cached(counts, config: TopicConfig, cache=None, *, key_parts: Sequence =
         h.update(np.ascontiguousarray(arr).tobytes())
     key = config_key("lda-v2", config, h.hexdigest(), *key_parts)
 
-    def build():
+    def build() -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         arrays, meta = LDA.from_config(config, progress=progress).fit(m, threads=threads).to_arrays()
         return arrays, {**meta, "config": repr(config)}
 
@@ -325,7 +329,7 @@ def fit_cached(counts, config: TopicConfig, cache=None, *, key_parts: Sequence =
     return LDA.from_arrays(arrays, meta)
 
 
-def split_tokens(counts, rng: np.random.Generator) -> tuple:
+def split_tokens(counts: Any, rng: np.random.Generator) -> tuple[sp.csr_matrix, sp.csr_matrix]:
     """Each document's tokens in two halves drawn with ``rng`` (every token a fair coin): ``(A, B)``
     CSR count matrices with ``A + B = counts`` (document completion: fold in on A, score B)."""
     m = as_counts(counts)
@@ -333,13 +337,13 @@ def split_tokens(counts, rng: np.random.Generator) -> tuple:
     words = np.repeat(m.indices, m.data)
     first = rng.random(words.size) < 0.5
 
-    def part(keep):
+    def part(keep: np.ndarray) -> sp.csr_matrix:
         return as_counts(sp.csr_matrix((np.ones(int(keep.sum()), np.int64), (rows[keep], words[keep])), shape=m.shape))
 
     return part(first), part(~first)
 
 
-def completion_log_perplexity(lda: LDA, observed, scored, n_iter: int = 50, seed: int = 0) -> float:
+def completion_log_perplexity(lda: LDA, observed: Any, scored: Any, n_iter: int = 50, seed: int = 0) -> float:
     """Held-out log perplexity by document completion: the topic proportions of each document are
     folded in on ``observed`` (Eq. 5, ``n_iter`` sweeps) and its ``scored`` tokens are scored,
     ``-sum log sum_t theta_dt phi_tw / tokens`` (lower is better; ``split_tokens`` makes the halves)."""
@@ -352,7 +356,7 @@ def completion_log_perplexity(lda: LDA, observed, scored, n_iter: int = 50, seed
 
 
 def select_n_topics(
-    counts,
+    counts: Any,
     candidates: Iterable[int],
     alpha: float | None = None,
     beta: float = 0.1,

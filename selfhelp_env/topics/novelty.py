@@ -5,6 +5,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -20,7 +21,7 @@ __all__ = [
 _MAX_LOG = 700.0  # exp(700) is finite in float64
 
 
-def _index(doc_index, n: int) -> np.ndarray:
+def _index(doc_index: Any, n: int) -> np.ndarray:
     idx = np.asarray(doc_index)
     if idx.dtype == bool:
         if idx.shape != (n,):
@@ -64,7 +65,7 @@ def most_novel(redundancy: np.ndarray, k: int = 1) -> np.ndarray:
     return np.argsort(r, kind="stable")[:k]
 
 
-def _temperatures(temperature, n_rows: int) -> np.ndarray:
+def _temperatures(temperature: float | np.ndarray, n_rows: int) -> np.ndarray:
     a = np.asarray(temperature)
     if a.ndim == 0:
         return np.full(n_rows, check_float("temperature", temperature, 0.0, lo_open=True))
@@ -78,7 +79,7 @@ def _temperatures(temperature, n_rows: int) -> np.ndarray:
     return t
 
 
-def _shifted_log_weights(log_perplexity: np.ndarray, temperature) -> tuple[np.ndarray, bool]:
+def _shifted_log_weights(log_perplexity: np.ndarray, temperature: float | np.ndarray) -> tuple[np.ndarray, bool]:
     """``-temperature * log_perplexity`` minus its row maximum (validated), and whether the input was 1-D."""
     lp = np.asarray(log_perplexity, dtype=np.float64)
     one = lp.ndim == 1
@@ -99,7 +100,7 @@ def _shifted_log_weights(log_perplexity: np.ndarray, temperature) -> tuple[np.nd
     return z, one
 
 
-def retrieval_log_weights(log_perplexity: np.ndarray, temperature=1.0) -> np.ndarray:
+def retrieval_log_weights(log_perplexity: np.ndarray, temperature: float | np.ndarray = 1.0) -> np.ndarray:
     """Log of the retrieval multinomial of Algorithm 1 (the one implementation), row-wise:
     ``log p_j = -temperature * log Perplexity(d_q | d_j) - logsumexp``, a log-softmax with max
     subtraction, i.e. ``p_j ∝ P(d_q | d_j)^(temperature / N_q)``.
@@ -114,7 +115,7 @@ def retrieval_log_weights(log_perplexity: np.ndarray, temperature=1.0) -> np.nda
     return z[0] if one else z
 
 
-def retrieval_distribution_from_log_perplexity(log_perplexity: np.ndarray, temperature=1.0) -> np.ndarray:
+def retrieval_distribution_from_log_perplexity(log_perplexity: np.ndarray, temperature: float | np.ndarray = 1.0) -> np.ndarray:
     """The retrieval multinomial of Algorithm 1 over documents, ``p_j ∝ P(d_q|d_j)^(temperature/N_q)
     = exp(-temperature * log Perplexity(d_q|d_j))``, row-wise for (D,) or (Q, D) input (the
     probabilities of :func:`retrieval_log_weights`). temperature = 1 gives 1 / perplexity weights;
@@ -122,14 +123,16 @@ def retrieval_distribution_from_log_perplexity(log_perplexity: np.ndarray, tempe
     z, one = _shifted_log_weights(log_perplexity, temperature)
     p = np.exp(z, out=z)
     p /= p.sum(axis=1, keepdims=True)
-    return p[0] if one else p
+    result: np.ndarray = p[0] if one else p
+    return result
 
 
 #: Short name used by the evolution loop.
 retrieval_distribution = retrieval_distribution_from_log_perplexity
 
 
-def draw_retrievals(log_perplexity: np.ndarray, temperature, n_samples: int, rng) -> np.ndarray:
+def draw_retrievals(log_perplexity: np.ndarray, temperature: float | np.ndarray, n_samples: int,
+                    rng: np.random.Generator | int | None) -> np.ndarray:
     """(Q, n_samples) document indices drawn from each row's retrieval multinomial (inverse CDF,
     one uniform per draw, rows in order). Every index is in ``[0, D)``, always."""
     n_samples = check_int("n_samples", n_samples, 0)
@@ -140,10 +143,11 @@ def draw_retrievals(log_perplexity: np.ndarray, temperature, n_samples: int, rng
         return np.zeros((q, n_samples), dtype=np.int64)
     cdf = np.cumsum(retrieval_distribution_from_log_perplexity(lp, temperature), axis=1)
     u = rng.random((q, n_samples))
-    return _inverse_cdf_rows(cdf, u)
+    result: np.ndarray = _inverse_cdf_rows(cdf, u)
+    return result
 
 
-def expected_unique_draws(log_perplexity: np.ndarray, temperature, n_samples: int) -> np.ndarray:
+def expected_unique_draws(log_perplexity: np.ndarray, temperature: float | np.ndarray, n_samples: int) -> np.ndarray:
     """(Q,) expected number of distinct documents among ``n_samples`` draws from each row's
     retrieval multinomial: ``sum_j 1 - (1 - p_j)^n`` (exact, no sampling; ``(1 - p)^n`` as
     ``exp(n log1p(-p))``). Between 1 (a delta) and ``min(n, D)`` (uniform, large D)."""
@@ -151,11 +155,12 @@ def expected_unique_draws(log_perplexity: np.ndarray, temperature, n_samples: in
     p = np.atleast_2d(retrieval_distribution_from_log_perplexity(log_perplexity, temperature))
     with np.errstate(divide="ignore"):
         miss = np.exp(n_samples * np.log1p(-np.minimum(p, 1.0)))
-    return (1.0 - miss).sum(axis=1)
+    result: np.ndarray = (1.0 - miss).sum(axis=1)
+    return result
 
 
 @njit(cache=True)
-def _inverse_cdf_rows(cdf, u):
+def _inverse_cdf_rows(cdf: np.ndarray, u: np.ndarray) -> np.ndarray:
     """Row-wise inverse CDF: for each ``u[r, s]`` in [0, 1) the first index k with
     ``cdf[r, k] > u[r, s] * cdf[r, -1]`` (binary search), clamped to ``[0, D - 1]``; a category of
     probability 0 is never drawn."""
@@ -182,4 +187,5 @@ def unique_draw_counts(draws: np.ndarray) -> np.ndarray:
     d = np.sort(np.atleast_2d(np.asarray(draws, dtype=np.int64)), axis=1)
     if d.shape[1] == 0:
         return np.zeros(d.shape[0], dtype=np.int64)
-    return 1 + np.count_nonzero(d[:, 1:] != d[:, :-1], axis=1)
+    result: np.ndarray = 1 + np.count_nonzero(d[:, 1:] != d[:, :-1], axis=1)
+    return result

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import scipy.sparse as sp
@@ -21,6 +22,9 @@ import scipy.sparse as sp
 from .._config import check_float, check_int
 from ._counts import as_counts
 from .novelty import _index, redundancy_from_log_perplexity, retrieval_distribution_from_log_perplexity
+
+if TYPE_CHECKING:
+    from .lda import LDA
 
 log = logging.getLogger(__name__)
 
@@ -41,7 +45,7 @@ class RetrievalModel:
         chunk: queries per sparse-dense product (bounds the temporary memory).
     """
 
-    def __init__(self, phi, theta_docs, doc_counts, lam: float = 0.7, mu: float = 400.0, chunk: int = 2048) -> None:
+    def __init__(self, phi: np.ndarray, theta_docs: np.ndarray, doc_counts: Any, lam: float = 0.7, mu: float = 400.0, chunk: int = 2048) -> None:
         phi = np.asarray(phi, dtype=np.float64)
         theta = np.asarray(theta_docs, dtype=np.float64)
         if phi.ndim != 2 or theta.ndim != 2 or theta.shape[1] != phi.shape[0]:
@@ -78,7 +82,8 @@ class RetrievalModel:
         log.debug("RetrievalModel: %d documents x %d words, lam=%g mu=%g", self.n_docs, self.n_words, self.lam, self.mu)
 
     @classmethod
-    def from_lda(cls, lda, doc_counts, lam: float = 0.7, mu: float = 400.0, theta_docs=None) -> RetrievalModel:
+    def from_lda(cls, lda: LDA, doc_counts: Any, lam: float = 0.7, mu: float = 400.0,
+                 theta_docs: np.ndarray | None = None) -> RetrievalModel:
         """From a fitted :class:`~selfhelp_env.topics.LDA` (theta defaults to its ``doc_topic_``)."""
         theta = lda.doc_topic_ if theta_docs is None else theta_docs
         return cls(lda.topic_word_, theta, doc_counts, lam=lam, mu=mu)
@@ -86,15 +91,16 @@ class RetrievalModel:
     @property
     def log_pwd_(self) -> np.ndarray:
         """(D, W) log p(w | d) (a transposed view)."""
-        return self.log_pwd_T_.T
+        result: np.ndarray = self.log_pwd_T_.T
+        return result
 
-    def _queries(self, query_counts) -> sp.csr_matrix:
+    def _queries(self, query_counts: Any) -> sp.csr_matrix:
         q = query_counts
         if not sp.issparse(q) and np.asarray(q).ndim == 1:
             q = np.asarray(q)[None, :]
         return as_counts(q, "query_counts", n_words=self.n_words)
 
-    def log_likelihood(self, query_counts, doc_index: Sequence[int] | None = None) -> np.ndarray:
+    def log_likelihood(self, query_counts: Any, doc_index: Sequence[int] | None = None) -> np.ndarray:
         """(Q, D) log P(d_q | d_j) (Eq. 6) of every query against every document (or the columns
         ``doc_index``). An empty query has log-likelihood 0 (the empty product)."""
         q = self._queries(query_counts).astype(np.float64)
@@ -104,7 +110,7 @@ class RetrievalModel:
             out[lo:lo + self.chunk] = q[lo:lo + self.chunk] @ mat
         return out
 
-    def log_perplexity(self, query_counts, doc_index: Sequence[int] | None = None) -> np.ndarray:
+    def log_perplexity(self, query_counts: Any, doc_index: Sequence[int] | None = None) -> np.ndarray:
         """(Q, D) log Perplexity(d_q | d_j) = -log P(d_q | d_j) / N_q (Eq. 7 in log space).
 
         An empty query (N_q = 0) predicts nothing better than chance: its log perplexity is
@@ -119,11 +125,11 @@ class RetrievalModel:
             ll[empty] = np.log(self.n_words)
         return ll
 
-    def redundancy(self, query_counts, doc_index: Sequence[int] | None = None) -> np.ndarray:
+    def redundancy(self, query_counts: Any, doc_index: Sequence[int] | None = None) -> np.ndarray:
         """(Q,) R(d_q | D) = max over the documents ``doc_index`` (default all) of -Perplexity (Eq. 8, 9)."""
         return redundancy_from_log_perplexity(self.log_perplexity(query_counts, doc_index))
 
-    def retrieval_distribution(self, query_row, temperature: float = 1.0) -> np.ndarray:
+    def retrieval_distribution(self, query_row: Any, temperature: float = 1.0) -> np.ndarray:
         """(D,) multinomial over the documents for one query (Algorithm 1):
         p_j ∝ P(d_q | d_j)^(temperature / N_q); temperature = 1 gives 1 / perplexity weights."""
         q = self._queries(query_row)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import hashlib
 import logging
+import os
 from typing import Any
 
 import numpy as np
@@ -158,7 +159,7 @@ def bags_key(config: VisionConfig, vocabulary: Vocabulary, source: str) -> str:
     return _config.config_key("bags", VERSION, config.feature_part(), vocabulary_fingerprint(vocabulary), source)
 
 
-def build_features(images: Any, config: VisionConfig, cache: Cache | str | None = None, *,
+def build_features(images: Any, config: VisionConfig, cache: Cache | str | os.PathLike[str] | None = None, *,
                    source_key: str | None = None, progress: bool = False) -> Features:
     """Features of ``images`` (array or ``ImageSet``), cached under kind ``vision-features``."""
     cache = as_cache(cache)
@@ -172,7 +173,7 @@ def build_features(images: Any, config: VisionConfig, cache: Cache | str | None 
     return Features.from_arrays(arrays, meta)
 
 
-def build_vocabulary(images: Any, config: VisionConfig, cache: Cache | str | None = None, *,
+def build_vocabulary(images: Any, config: VisionConfig, cache: Cache | str | os.PathLike[str] | None = None, *,
                      source_key: str | None = None, progress: bool = False,
                      threads: int | None = None) -> Vocabulary:
     """Vocabulary learnt on ``images`` (e.g. the urban repository), cached under ``vision-vocabulary``.
@@ -191,7 +192,7 @@ def build_vocabulary(images: Any, config: VisionConfig, cache: Cache | str | Non
     return Vocabulary.from_arrays(arrays, meta)
 
 
-def build_bags(images: Any, vocabulary: Vocabulary, config: VisionConfig, cache: Cache | str | None = None, *,
+def build_bags(images: Any, vocabulary: Vocabulary, config: VisionConfig, cache: Cache | str | os.PathLike[str] | None = None, *,
                source_key: str | None = None, progress: bool = False) -> BagOfWords:
     """Bags of words (with occurrences) of ``images`` against ``vocabulary``, cached under
     ``vision-bags``; features are cached too."""
@@ -207,7 +208,7 @@ def build_bags(images: Any, vocabulary: Vocabulary, config: VisionConfig, cache:
 
 
 def build_world_words(name: str, world_config: Any, vision_config: VisionConfig, seed: int = 0,
-                      vocab_world: str = "urban", cache: Cache | str | None = None,
+                      vocab_world: str = "urban", cache: Cache | str | os.PathLike[str] | None = None,
                       progress: bool = False) -> tuple[Vocabulary, BagOfWords, Any]:
     """Render (or load) world ``name``, learn (or load) the vocabulary on world ``vocab_world``
     (same world config and seed) and return ``(vocabulary, bags, image_set)`` for ``name``."""

@@ -164,7 +164,7 @@ def _existing(arg: str, value: Any) -> Path:
     return path
 
 
-def find_files(path: str | os.PathLike, images: str | os.PathLike | None = None, ground_truth: Any = None,
+def find_files(path: str | os.PathLike, images: str | os.PathLike[str] | None = None, ground_truth: Any = None,
                coordinates: Any = None, poses: Any = None, arg: str = "path") -> FolderFiles:
     """Locate the images, ground-truth mask, coordinates and poses of collection folder ``path``
     (see the module docstring); explicit arguments override what is found. ``arg`` names ``path``

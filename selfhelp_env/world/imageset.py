@@ -199,7 +199,7 @@ class ImageSet:
 
 
 def load_collections(config: Any, repository: str | os.PathLike, route: str | os.PathLike,
-                     college: str | os.PathLike | None = None, *, workers: int | None = None, progress: bool = False,
+                     college: str | os.PathLike[str] | None = None, *, workers: int | None = None, progress: bool = False,
                      route_options: dict[str, Any] | None = None, names: dict[str, str] | None = None,
                      **options: Any) -> dict[str, Any]:
     """The image sets of :meth:`selfhelp_env.scenario.Scenario.from_images` from folders, keyed
@@ -331,7 +331,7 @@ def _check_config(config: Any) -> WorldConfig:
     return config
 
 
-def render_world(name: str, config: WorldConfig, seed: int, cache: Cache | str | None = None, progress: bool = False) -> ImageSet:
+def render_world(name: str, config: WorldConfig, seed: int, cache: Cache | str | os.PathLike[str] | None = None, progress: bool = False) -> ImageSet:
     """The images of world ``name`` (``urban``, ``college`` or ``citycentre``) for ``config`` and
     ``seed``, from the cache if present (``cache``: a :class:`Cache`, a directory or ``None`` for
     the default cache directory; ``Cache(enabled=False)`` always renders). The journeys world's
@@ -350,7 +350,7 @@ def render_world(name: str, config: WorldConfig, seed: int, cache: Cache | str |
     return ImageSet.from_arrays(name, arrays)
 
 
-def render_shard(config: WorldConfig, shard: int, cache: Cache | str | None = None, progress: bool = False,
+def render_shard(config: WorldConfig, shard: int, cache: Cache | str | os.PathLike[str] | None = None, progress: bool = False,
                  mmap: bool = False) -> ImageSet:
     """The images of repository shard ``shard`` of a journeys world, from the cache if present
     (``mmap``: stored as ``.npy`` files and loaded memory-mapped)."""
