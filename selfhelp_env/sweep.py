@@ -200,7 +200,7 @@ def run_sweep(
     log.info("sweep: %d tasks, %d finished before, %d to run", len(tasks), len(tasks) - len(todo), len(todo))
     if todo:
         status.update(_run_on_ray(todo, out, address, num_cpus, cpus_per_task, progress))
-    summary = {
+    summary: dict[str, Any] = {
         "out": str(out), "n_tasks": len(tasks),
         "n_done": sum(s["status"] == "done" for s in status.values()),
         "n_skipped": sum(s["status"] == "skipped" for s in status.values()),

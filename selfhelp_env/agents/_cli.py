@@ -260,11 +260,11 @@ def parse_timesteps(items: list[str], algos: list[str], arg: str = "--timesteps"
         return {a: _config.check_int(arg, n, 1) for a in algos}
     out: dict[str, int] = {}
     for it in items:
-        a, sep, n = it.partition("=")
+        a, sep, steps = it.partition("=")
         if not sep or a not in algos:
             raise ValueError(f"{arg} {it!r}: give ALGO=N for each --algo ({', '.join(algos)})")
         try:
-            out[a] = _config.check_int(f"{arg} {a}", int(n), 1)
+            out[a] = _config.check_int(f"{arg} {a}", int(steps), 1)
         except ValueError as exc:
             raise ValueError(f"{arg} {it!r}: {exc}") from None
     missing = [a for a in algos if a not in out]

@@ -60,7 +60,7 @@ def measure_budget(preset: str, seeds: Any = "train", episodes: int = 2, source:
     _config.check_int("episodes", episodes, 1)
     env = gym.make("SelfHelp/SamplingSet-v1", preset=preset, scenario_seeds=list(seeds), budget=None,
                    sample_cost=0.0, source=source, cache_dir=cache_dir)
-    u = env.unwrapped
+    u: Any = env.unwrapped  # a SelfHelp env (each version has its own attributes)
     policy = PaperPolicy(env)
     key = "tolerant_average_precision"
     runs = []

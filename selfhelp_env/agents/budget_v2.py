@@ -57,7 +57,7 @@ def measure_budget(preset: str, seeds: Any = "train", source: str = "scenario", 
     return {"preset": preset, "source": source, "seeds": list(seeds), "n_repository": d,
             "oracle_sizes": sizes, "median": float(np.median(list(sizes.values()))),
             "share_bounds": list(BUDGET_SHARE), "budget": budget_rule(list(sizes.values()), d),
-            "criterion": " ".join(inspect.cleandoc(budget_rule.__doc__).split("\n\n")[1].split())}
+            "criterion": " ".join(inspect.cleandoc(budget_rule.__doc__ or "").split("\n\n")[1].split())}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

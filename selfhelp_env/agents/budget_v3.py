@@ -67,7 +67,7 @@ def journey_plans(preset: str, seeds: Any = "train") -> dict[str, Any]:
     seeds = resolve_seeds(seeds, "--seeds")
     world = ScenarioConfig.from_preset(preset, **journey_overrides(preset, "markov")).world
     table = style_table(world)
-    per = {}
+    per: dict[int, dict[str, Any]] = {}
     for s in seeds:
         p = journey_plan(world, table, s)
         per[int(s)] = {"kinds": len(p.kinds), "sections": len(p.lengths), "lengths": list(p.lengths),
@@ -85,7 +85,7 @@ def measure_budget(preset: str, source: str = "layouts") -> dict[str, Any]:
     held = [v for v in sizes.values() if v > 0]
     return {"preset": preset, "source": source, "kind_sizes": sizes, "median": float(np.median(held)) if held else 0.0,
             "kinds_per_budget": KINDS_PER_BUDGET, "budget": kinds_budget_rule(list(sizes.values())),
-            "criterion": " ".join(inspect.cleandoc(kinds_budget_rule.__doc__).split("\n\n")[1].split())}
+            "criterion": " ".join(inspect.cleandoc(kinds_budget_rule.__doc__ or "").split("\n\n")[1].split())}
 
 
 def measure_cost(preset: str, seeds: Any = "train", source: str = "scenario", cache_dir: Any = None,
@@ -101,7 +101,7 @@ def measure_cost(preset: str, seeds: Any = "train", source: str = "scenario", ca
                           "sample_cost": 0.0}
     if budget is not None:
         kw["budget"] = budget
-    env = gym.make(ENV_ID, **kw).unwrapped
+    env: Any = gym.make(ENV_ID, **kw).unwrapped  # a SelfHelp env (each version has its own attributes)
     B = int(env.budget)
     per_journey: dict[int, dict[str, float]] = {}
     gains: list[float] = []

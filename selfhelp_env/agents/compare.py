@@ -215,7 +215,7 @@ def check_v2_args(args: argparse.Namespace) -> dict[str, Any]:
         train_pool = list(check_training_pool(args.train_pool))
     except ValueError as exc:
         raise ValueError(f"--train-pool: {exc}") from None
-    c = {"splits": splits, "train_pool": train_pool,
+    c: dict[str, Any] = {"splits": splits, "train_pool": train_pool,
          "episodes": _config.check_int("--episodes", compare_v2.MIN_EPISODES if args.episodes is None else args.episodes, 1),
          "random_runs": _config.check_int("--random-runs", args.random_runs, 1),
          "reps": _config.check_int("--reps", args.reps, 100), "seed": _config.check_int("--seed", args.seed, 0),
@@ -248,11 +248,13 @@ def run_v2(args: argparse.Namespace) -> int:
     out, kw = c["out"], c["env_kwargs"]
     out.mkdir(parents=True, exist_ok=True)
     if c["constant"] is None:
-        c["constant"] = references.tune_constant(kw, c["train_pool"], progress=True)
-        c["constant"].save(out / "best_constant.json")
+        constant = references.tune_constant(kw, c["train_pool"], progress=True)
+        constant.save(out / "best_constant.json")
+        c["constant"] = constant
     if c["schedule"] is None:
-        c["schedule"] = references.tune_schedule(kw, c["train_pool"], start=c["constant"].actions[0], progress=True)
-        c["schedule"].save(out / "best_schedule.json")
+        schedule = references.tune_schedule(kw, c["train_pool"], start=c["constant"].actions[0], progress=True)
+        schedule.save(out / "best_schedule.json")
+        c["schedule"] = schedule
     result = compare_v2.run_comparison(kw, c["splits"], c["constant"], c["schedule"], args.models, c["episodes"],
                                        c["random_runs"], c["reps"], c["seed"], c["work"], c["workers"], progress=True)
     result["arguments"] = {k: v for k, v in sorted(vars(args).items()) if not callable(v)}

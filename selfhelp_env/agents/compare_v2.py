@@ -474,7 +474,8 @@ def run_comparison(env_kwargs: Mapping[str, Any], splits: Mapping[str, Sequence[
     v = VERSIONS[_config.check_choice("env_id", env_id, tuple(VERSIONS))]
     probe = gym.make(env_id, **{**kw, "scenario_seeds": every})  # a missing pool fails here, naming its build command
     resolved = resolved_setting(probe)
-    resolved["action_mode"] = probe.unwrapped.action_mode
+    u: Any = probe.unwrapped  # a SelfHelp env (each version has its own attributes)
+    resolved["action_mode"] = u.action_mode
     probe.close()
     check_tuned(constant, "constant", resolved, every)
     check_tuned(schedule, "schedule", resolved, every)

@@ -4,6 +4,7 @@ trained models (refused when trained on a held-out scenario or in another env se
 
 from __future__ import annotations
 
+import functools
 import json
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -87,7 +88,8 @@ def evaluate_runs(runs: Mapping[str, Callable[[Any], Any]], env_kwargs: Mapping[
                 for e in reset_seeds:
                     policy.novelty = []
                     rec = run_episode(env, policy, int(e), agent=label, options={"scenario_seed": int(s)})
-                    rec.section_novelty = list(policy.novelty)
+                    # an EpisodeRecord (v1) takes it as an extra attribute
+                    rec.section_novelty = list(policy.novelty)  # type: ignore[union-attr]
                     rets.append(rec.episode_return)
                     records.append(rec)
                     if progress is not None:
@@ -102,7 +104,7 @@ def reference_runs(name: str, n_random: int, constant: Any = None) -> dict[str, 
     """``make_policy`` per run of a reference agent (:mod:`~selfhelp_env.agents.policies`,
     :mod:`~selfhelp_env.agents.oracle`); ``constant`` is the tuned ``ConstantChoice``."""
     if name == "random":
-        return {f"random/s{i}": (lambda env, i=i: policies.RandomPolicy(env, seed=i)) for i in range(n_random)}
+        return {f"random/s{i}": functools.partial(policies.RandomPolicy, seed=i) for i in range(n_random)}
     if name == "paper":
         return {"paper": lambda env: policies.PaperPolicy(env)}
     if name == "oracle":

@@ -168,7 +168,7 @@ def preflight(c: Mapping[str, Any]) -> dict[str, Any]:
     resolved = resolved_setting(probe)
     probe.close()
     env = gym.make(ENV_ID_V2, **{**kw, "scenario_seeds": c["train_pool"][:1]})
-    u = env.unwrapped
+    u: Any = env.unwrapped  # a SelfHelp env (each version has its own attributes)
     rng = np.random.default_rng(0)
     env.reset(seed=TUNING_RESET_SEED)
     env.step(u.paper_action())  # compiles what the first step compiles

@@ -94,7 +94,7 @@ def tune(args: argparse.Namespace, work: Path) -> None:
         ranked = sorted(const.grid_return, key=lambda a: -const.grid_return[a])
         grid = [tuple(int(x) for x in a.split(",")) for a in ranked[:SCHEDULE_GRID]]
         phases = [_config.check_int("--phases", p, 1, 1000) for p in args.phases]
-        rows = []
+        rows: list[dict[str, Any]] = []
         for p in phases:
             path = work / f"schedule_{p}.json"
             if not path.is_file():

@@ -53,7 +53,7 @@ class OraclePolicy:
 
     def __init__(self, env: gym.Env, k_grid: Sequence[int] | None = None, n_grid: Sequence[int] | None = None,
                  drop_grid: Sequence[int] | None = None, horizon: int | str = "episode") -> None:
-        u = env.unwrapped
+        u: Any = env.unwrapped  # a SelfHelp env (each version has its own attributes)
         if horizon != "episode":
             _config.check_int("horizon", horizon, 1)
         self.horizon = horizon

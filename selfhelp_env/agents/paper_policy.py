@@ -65,11 +65,12 @@ def run(args: argparse.Namespace) -> int:
     kw = env_kwargs_from_args(args)
     prebuild(kw, [args.scenario_seed])
     env = make_env(env_id, **kw, **({"scenario_seeds": [args.scenario_seed]} if v1 else {"scenario_seed": args.scenario_seed}))
-    u = env.unwrapped
+    u: Any = env.unwrapped  # a SelfHelp env (each version has its own attributes)
     tolerant = u.reward_name.startswith("tolerant_")
     policy = PaperPolicy(env, args.k, args.n)
-    cols = ("tolerant_average_precision", "average_precision", "max_precision", "recall_at_100")
-    episodes, curves = [], []
+    cols: tuple[str, ...] = ("tolerant_average_precision", "average_precision", "max_precision", "recall_at_100")
+    episodes: list[dict[str, Any]] = []
+    curves: list[Any] = []
     bar = tqdm(total=args.episodes * u.n_cycles, desc="paper policy", unit="cycle")
     for ep in range(args.episodes):
         obs, info = env.reset(seed=ep)
@@ -80,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
         ret, done = 0.0, False
         while not done:
             obs, r, term, trunc, info = env.step(policy.predict(obs)[0])
-            ret += r
+            ret += float(r)
             done = term or trunc
             rows.append(dict(cycle=info["cycle"], n_queries=info["n_queries"], n_added=info["n_added"],
                              n_removed=len(info["removed"]), reward=r, **_scalars(info, cols)))

@@ -51,7 +51,8 @@ class PaperPolicy:
     name = "paper"
 
     def __init__(self, env: gym.Env, k: int | None = None, n: int | None = None) -> None:
-        self.action = env.unwrapped.paper_action(k, n)
+        u: Any = env.unwrapped  # a SelfHelp env (each version has its own attributes)
+        self.action = u.paper_action(k, n)
 
     def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
                 deterministic: bool = True) -> tuple[np.ndarray, Any]:
@@ -77,9 +78,10 @@ class RandomPolicy:
 
     name = "random"
 
-    def __init__(self, env: gym.Env, seed: int | None = 0) -> None:
-        self.env = env.unwrapped
-        self.nvec = np.asarray(env.action_space.nvec)
+    def __init__(self, env: gym.Env, seed: int | Sequence[int] | None = 0) -> None:
+        self.env: Any = env.unwrapped  # a SelfHelp env (each version has its own attributes)
+        space: Any = env.action_space  # MultiDiscrete
+        self.nvec = np.asarray(space.nvec)
         self.rng = np.random.default_rng(seed)
 
     def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
@@ -140,7 +142,7 @@ def tune_constant(
     v1 = env_id.endswith("-v1")
     envs = [make_env(env_id, **{**env_kwargs, "scenario_seeds": list(seeds)})] if v1 else [
         make_env(env_id, **{**env_kwargs, "scenario_seed": int(s)}) for s in seeds]
-    u = envs[0].unwrapped
+    u: Any = envs[0].unwrapped  # a SelfHelp env (each version has its own attributes)
     grid = [(k, n) for k in k_grid for n in n_grid if k <= u.max_queries and n <= u.max_samples]
     bar = None
     if progress:

@@ -35,6 +35,7 @@ The *reference* of an episode is the best of the three privileged returns on it
 
 from __future__ import annotations
 
+import functools
 import json
 import logging
 from collections.abc import Callable, Mapping, Sequence
@@ -97,8 +98,8 @@ def action_grid(env: gym.Env, k_values: Sequence[int] | None = None, n_values: S
 
 def _work(u: Any, a: Sequence[int]) -> int:
     """Draws an action asks for (queries x samples): the tie-break toward cheaper actions."""
-    a = np.asarray(a)
-    q = a[0] if u.action_mode == "counts" else a[: u.n_candidates].sum()
+    arr = np.asarray(a)
+    q = arr[0] if u.action_mode == "counts" else arr[: u.n_candidates].sum()
     n = a[1] if u.action_mode == "counts" else a[-2]
     return int(q) * int(n)
 
@@ -427,7 +428,7 @@ class Tuned:
     how it was chosen."""
 
     kind: str
-    actions: list[list[int]]
+    actions: list[list[Any]]  # int actions; a rebuild rule's: [[threshold]]
     env_kwargs: dict[str, Any]
     train_seeds: tuple[int, ...]
     episodes_per_seed: int
@@ -636,7 +637,7 @@ def reference_factories(constant: Sequence[int] | None = None, schedule: Sequenc
     if version == "v2":
         out["heuristic"] = HeuristicPolicy
     for i in range(n_random):
-        out["random" if n_random == 1 else f"random/s{i}"] = lambda env, i=i: RandomPolicy(env, seed=i)
+        out["random" if n_random == 1 else f"random/s{i}"] = functools.partial(RandomPolicy, seed=i)
     if constant is not None:
         out["best_constant"] = lambda env: ConstantPolicy(env, constant)
     if schedule is not None:

@@ -109,7 +109,7 @@ def run_journey(env: gym.Env, policy: Any, reset_seed: int, agent: str = "agent"
                 options: dict[str, Any] | None = None) -> JourneyRecord:
     """One full ``SamplingSet-v2`` episode of ``policy`` from ``reset(seed=reset_seed, options=options)``."""
     obs, info = env.reset(seed=int(reset_seed), options=options)
-    u = env.unwrapped
+    u: Any = env.unwrapped  # a SelfHelp env (each version has its own attributes)
     key = f"journey_{u.reward_name}"
     rec = JourneyRecord(agent, int(info["scenario_seed"]), int(reset_seed), 0.0, float(info[key]),
                         metric=[float(info[key])], sampling_set_size=[int(info["sampling_set_size"])])
@@ -148,7 +148,7 @@ def run_episode(
     if is_v2(env):
         return run_journey(env, policy, reset_seed, agent, deterministic, options)
     obs, info = env.reset(seed=int(reset_seed), options=options)
-    u = env.unwrapped
+    u: Any = env.unwrapped  # a SelfHelp env (each version has its own attributes)
     seed = info.get("scenario_seed", getattr(u, "scenario_seed", -1))
     rec = EpisodeRecord(
         agent=agent, scenario_seed=int(seed), reset_seed=int(reset_seed), episode_return=0.0,
@@ -205,7 +205,7 @@ def evaluate(
     reset_seeds: list[int],
     progress: Any = None,
     env_id: str = ENV_ID,
-) -> list[EpisodeRecord]:
+) -> list[EpisodeRecord | JourneyRecord]:
     """Every (scenario seed, reset seed) episode of one agent; ``progress`` is a tqdm bar or None.
 
     v1 and v2: one env over the pool ``scenario_seeds``, each episode pinned to its scenario; the same

@@ -107,8 +107,8 @@ def mean_interval(values: Mapping[str, np.ndarray], reps: int = 2000, seed: int 
                 "ci_high": float(np.ravel(ci[n])[1])} for n in values}
 
 
-def rliable_summary(scores: Mapping[str, np.ndarray], paper: str = "paper", constant: str | None = "constant",
-                    reps: int = 2000, seed: int = 0, versus: Sequence[str] | None = None) -> dict[str, dict[str, float]]:
+def rliable_summary(scores: Mapping[str, np.ndarray], paper: str | None = "paper", constant: str | None = "constant",
+                    reps: int = 2000, seed: int = 0, versus: Sequence[str] | None = None) -> dict[str, dict[str, Any]]:
     """IQM / mean / median / optimality gap with 95 % intervals, and the probabilities of
     improvement over ``paper`` and ``constant``, per agent (see the module docstring).
 
@@ -121,7 +121,7 @@ def rliable_summary(scores: Mapping[str, np.ndarray], paper: str = "paper", cons
     with seeded(seed) as rs:
         point, ci = rly.get_interval_estimates(dict(scores), _aggregate, reps=reps, task_bootstrap=True,
                                                random_state=rs)
-    out: dict[str, dict[str, float]] = {}
+    out: dict[str, dict[str, Any]] = {}
     for n in scores:
         d: dict[str, float] = {"runs": int(np.shape(scores[n])[0]), "tasks": int(np.shape(scores[n])[1])}
         for i, key in enumerate(AGGREGATES):

@@ -68,7 +68,7 @@ import tempfile
 import time
 import zipfile
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import numpy as np
@@ -79,6 +79,9 @@ from selfhelp_env import _config
 from selfhelp_env._io import write_bytes_atomic, write_json_atomic
 from selfhelp_env.agents._cli import TRAIN_ENVS, add_env_arguments, env_from_args, parse_kv, script_main
 from selfhelp_env.scenario import resolve_seeds, training_seeds
+
+if TYPE_CHECKING:
+    from stable_baselines3.common.base_class import BaseAlgorithm
 
 log = logging.getLogger(__name__)
 
@@ -118,17 +121,23 @@ def model_stem(algo: str, seed: int) -> str:
     return f"{algo}_{MODES[algo]}_s{int(seed)}"
 
 
-def _algo_class(algo: str):
+def _algo_class(algo: str) -> type[BaseAlgorithm]:
     _config.check_choice("algo", algo, ALL_ALGOS)
     if algo == "ppo":
-        from stable_baselines3 import PPO as cls
-    elif algo == "a2c":
-        from stable_baselines3 import A2C as cls
-    elif algo == "recurrent_ppo":
-        from sb3_contrib import RecurrentPPO as cls
-    else:
-        from sb3_contrib import MaskablePPO as cls
-    return cls
+        from stable_baselines3 import PPO
+
+        return PPO
+    if algo == "a2c":
+        from stable_baselines3 import A2C
+
+        return A2C
+    if algo == "recurrent_ppo":
+        from sb3_contrib import RecurrentPPO
+
+        return RecurrentPPO
+    from sb3_contrib import MaskablePPO
+
+    return MaskablePPO
 
 
 def check_hyperparams(algo: str, hyperparams: dict[str, Any]) -> dict[str, Any]:
@@ -175,12 +184,12 @@ def make_vec_env(env_kwargs: dict[str, Any], n_envs: int = 1, vec: str = "dummy"
     never sees rewards, so evaluation runs on the raw rewards (``training=False`` wraps the same
     way without normalising, as SB3's ``EvalCallback`` requires).
     """
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecNormalize
 
     n_envs = _config.check_int("n_envs", n_envs, 1)
     _config.check_choice("vec", vec, ("dummy", "subproc"))
     fns = [_make_env_fn(env_id, env_kwargs) for _ in range(n_envs)]
-    venv = SubprocVecEnv(fns, start_method="spawn") if (vec == "subproc" and n_envs > 1) else DummyVecEnv(fns)
+    venv: VecEnv = SubprocVecEnv(fns, start_method="spawn") if (vec == "subproc" and n_envs > 1) else DummyVecEnv(fns)
     venv.seed(int(seed))
     if norm_reward:
         venv = VecNormalize(venv, norm_obs=False, norm_reward=training, training=training,
@@ -211,7 +220,9 @@ def _callbacks(algo: str, eval_env, eval_freq: int, eval_episodes: int, log_path
     from stable_baselines3.common.callbacks import BaseCallback, CallbackList, EvalCallback
 
     if algo == "maskable_ppo":
-        from sb3_contrib.common.maskable.callbacks import MaskableEvalCallback as base
+        from sb3_contrib.common.maskable.callbacks import MaskableEvalCallback
+
+        base: type[EvalCallback] = MaskableEvalCallback
     else:
         base = EvalCallback
 
@@ -499,6 +510,7 @@ def train(
     ckpt_path = None if out is None else checkpoint_path(out, algo, seed)
     ckpt = None
     if out is not None:
+        assert ckpt_path is not None
         resumable, done = check_resume(out, algo, seed, timesteps, setting)
         if done is not None:
             log.info("%s: already trained (%d steps in %s)", stem, done["timesteps"], out)
@@ -511,6 +523,7 @@ def train(
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
         tb_dir = out / "tb" if tensorboard else None
+        assert ckpt_path is not None
         _remove_stale_temporaries(ckpt_path)
     resolved = resolved_setting(_make_env_fn(env_id, env_kwargs)())
     venv = make_vec_env(env_kwargs, n_envs, vec=vec, seed=seed, norm_reward=norm_reward, env_id=env_id)
@@ -529,10 +542,11 @@ def train(
         else:
             venv = _restore_envs(venv, state)
             exact = state["envs"] is not None
+            assert ckpt is not None  # state comes from it
             model = cls.load(io.BytesIO(ckpt["model"]), env=venv, device="cpu", force_reset=not exact,
                              tensorboard_log=tb)
             if exact and state.get("lstm_states") is not None:
-                model._last_lstm_states = state["lstm_states"]  # RecurrentPPO leaves them out of its save
+                model._last_lstm_states = state["lstm_states"]  # type: ignore[attr-defined]  # RecurrentPPO's; its save leaves them out
             if not exact:  # new episodes, seeded by the checkpoint's step count
                 venv.seed(seed + int(model.num_timesteps))
             _set_rng_state(model, state["rng"])
@@ -546,6 +560,7 @@ def train(
                     "env_state": "new" if state is None else ("restored" if state["envs"] is not None else "reseeded")}
 
         def save() -> None:
+            assert ckpt_path is not None  # save is the callback only when there is an output folder
             _write_checkpoint(ckpt_path, {"format": CHECKPOINT_FORMAT, **setting, "num_timesteps": int(model.num_timesteps),
                                           "timesteps_requested": timesteps}, model, {
                 "rng": _rng_state(model), "envs": _env_state(model.get_env()),
@@ -569,7 +584,7 @@ def train(
             eval_env.close()
         tmp.cleanup()
     ev = kept.get("eval")
-    curve = {"timesteps": [], "mean_return": []}
+    curve: dict[str, list[Any]] = {"timesteps": [], "mean_return": []}
     if ev is not None and len(ev.evaluations_timesteps):
         curve = {"timesteps": [int(t) for t in ev.evaluations_timesteps],
                  "mean_return": [float(np.mean(r)) for r in ev.evaluations_results]}
@@ -581,7 +596,7 @@ def train(
         "hyperparams": hp, "norm_reward": bool(norm_reward), "wall_s": round(wall, 2),
         "steps_per_s": round(steps / wall, 2) if wall > 0 else None,
         "sessions": sessions,
-        "checkpoint": None if out is None else {"file": ckpt_path.name, "every_s": every_s},
+        "checkpoint": None if out is None or ckpt_path is None else {"file": ckpt_path.name, "every_s": every_s},
         "package_version": selfhelp_env.__version__, "git_commit": git_commit(),
         "command": command or (f"selfhelp_env.agents.train.train({algo!r}, env_kwargs, {timesteps}, {seed}, "
                                f"env_id={env_id!r}, out={None if out is None else str(out)!r})"),
@@ -726,8 +741,9 @@ def run(args: argparse.Namespace, argv: list[str] | None = None) -> int:
                 raise ValueError(f"--out{str(exc).removeprefix('out')}") from None
     for algo in args.algo:
         for seed in seeds:
-            if done[algo, seed] is not None:
-                print(f"{model_stem(algo, seed)}: already trained ({done[algo, seed]['timesteps']} steps in {out})")
+            finished = done[algo, seed]
+            if finished is not None:
+                print(f"{model_stem(algo, seed)}: already trained ({finished['timesteps']} steps in {out})")
                 continue
             _, meta = train(algo, kw, args.timesteps, seed, env_id=env_id, n_envs=args.n_envs, vec=args.vec,
                             out=out, eval_freq=args.eval_freq, eval_episodes=args.eval_episodes, hyperparams=hp,

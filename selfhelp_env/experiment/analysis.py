@@ -121,7 +121,7 @@ def mc_error(control_repeats: Sequence[np.ndarray] | None) -> float:
     return float(np.sqrt(np.sum(var)) / len(control_repeats))
 
 
-def claim(evolved: Sequence[float], control: Sequence[float], control_repeats: Sequence[np.ndarray] | None = None,
+def claim(evolved: Sequence[float] | np.ndarray, control: Sequence[float] | np.ndarray, control_repeats: Sequence[np.ndarray] | None = None,
           seed: int = 0) -> dict[str, Any]:
     """The paired comparison of one metric (see the module docstring for the keys).
 
@@ -149,8 +149,10 @@ def claim(evolved: Sequence[float], control: Sequence[float], control_repeats: S
 def effect(verdict_: str, ci_low: float | None, ci_high: float | None, min_effect: float = MIN_EFFECT) -> str:
     """Whether a verdict's interval lies beyond the smallest effect that matters, in its direction."""
     if verdict_ == "holds":
+        assert ci_low is not None  # a verdict other than "not shown" has its interval
         return "reached" if ci_low >= min_effect else "not reached"
     if verdict_ == "reversed":
+        assert ci_high is not None
         return "reached" if ci_high <= -min_effect else "not reached"
     return "not shown"
 

@@ -109,7 +109,7 @@ def make_figures(scn, first, results: dict[str, Any], cache: Cache, progress: bo
                 info["fig34_sweeps"] = {str(t): int(curves[t].size) for t in curves}
                 fig3 = {t: curves[t] for t in settings["fig3_topics"] if t in curves}
                 info["fig4_loglik_vs_T"] = {str(t): v for t, v in final.items()}
-                info["fig4_best_T"] = int(max(final, key=final.get))
+                info["fig4_best_T"] = int(max(final, key=lambda t: final[t]))
                 save("fig3_gibbs_convergence.png", figures.fig3_gibbs_convergence, fig3)
                 save("fig4_model_selection.png", figures.fig4_model_selection, final, chosen=scn.config.topics.n_topics,
                      title=f"Fig. 4: selecting the number of topics ({sweeps} Gibbs sweeps each)")
@@ -127,10 +127,10 @@ def make_figures(scn, first, results: dict[str, Any], cache: Cache, progress: bo
                 save("fig7_novelty.png", figures.fig7_novelty, **data)
             elif step == "fig8":
                 ev = first.evolved
-                curves = [(f"cycle {i}" + (" (1 image)" if i == 0 else f", |SS|={ev.sizes[i]}"), r, p)
-                          for i, (r, p) in enumerate(ev.curves)]
+                pr_curves = [(f"cycle {i}" + (" (1 image)" if i == 0 else f", |SS|={ev.sizes[i]}"), r, p)
+                             for i, (r, p) in enumerate(ev.curves)]
                 head = results["headline_metric"]
-                save("fig8_pr_curves.png", figures.fig8_pr_curves, curves, [("whole repository", *first.whole_curve)],
+                save("fig8_pr_curves.png", figures.fig8_pr_curves, pr_curves, [("whole repository", *first.whole_curve)],
                      title=f"Fig. 8: PR after each cycle ({'tolerant' if head.startswith('tolerant') else 'strict'} "
                            f"ground truth; retrieval tau = {_t_label(ev.config)}; seed {first.seed})")
                 bands = cycle_bands(seed_runs or [first], head)
@@ -270,9 +270,10 @@ def topic_patches(scn, n_words: int = 5, n_inst: int = 4):
     theta = np.asarray(scn.repo_theta)
     themes = _themes(scn.repository)
     phi = np.asarray(scn.lda.topic_word_)
-    picked = specific_topics(theta, themes)
+    picked = specific_topics(theta, themes) if themes is not None else []
     if not picked:
         raise ValueError("Fig. 5 needs repository images of at least two styles")
+    assert themes is not None  # topics were picked by style
     bags = scn.repo_bags
     patches, labels, meta = [], [], {}
     for name, t, lift in picked:
@@ -304,6 +305,7 @@ def retrieval_examples(scn, n_queries: int = 3, n_ret: int = 5):
     styled = route_themes is not None and repo_themes is not None
     rng = np.random.default_rng(scn.config.seed)
     if styled:
+        assert route_themes is not None and repo_themes is not None
         picked = []
         for th in rng.permutation(np.unique(route_themes)):
             picked.append(int(rng.choice(np.nonzero(route_themes == th)[0])))
@@ -314,17 +316,19 @@ def retrieval_examples(scn, n_queries: int = 3, n_ret: int = 5):
     rows, meta = [], []
     for q in picked:
         order = np.argsort(lp[q], kind="stable")[:n_ret]
-        caps = [(f"{repo_themes[j]}  " if styled else f"#{j}  ") + f"ppl {np.exp(lp[q, j]):.0f}" for j in order]
+        caps = [(f"{repo_themes[j]}  " if styled and repo_themes is not None else f"#{j}  ") + f"ppl {np.exp(lp[q, j]):.0f}" for j in order]
         rows.append((scn.route.images[q], [scn.repository.images[j] for j in order], caps,
-                     f"query {q}" + (f": {route_themes[q]}" if styled else "")))
+                     f"query {q}" + (f": {route_themes[q]}" if styled and route_themes is not None else "")))
         ex = {"query": q, "retrieved": order.tolist()}
         if styled:
+            assert route_themes is not None and repo_themes is not None
             ex.update({"query_theme": route_themes[q], "retrieved_themes": repo_themes[order].tolist(),
                        "same_theme_fraction": float(np.mean(repo_themes[order] == route_themes[q])),
                        "chance_same_theme": float(np.mean(repo_themes == route_themes[q]))})
         meta.append(ex)
-    out = {"examples": meta}
+    out: dict[str, Any] = {"examples": meta}
     if styled:  # over all route images: how often the top-5 shares the query's style, vs chance
+        assert route_themes is not None and repo_themes is not None
         top = np.argsort(lp, axis=1, kind="stable")[:, :n_ret]
         out["top5_same_theme_all_route"] = float((repo_themes[top] == route_themes[:, None]).mean())
         out["chance"] = float(np.mean([np.mean(repo_themes == t) for t in route_themes]))
@@ -345,8 +349,8 @@ def novelty_examples(scn, n_topics: int, n_iter: int, cache, progress, n_show: i
     order = np.argsort(red, kind="stable")  # most novel first
     most, least = order[:n_show], order[::-1][:n_show]
     dec = max(1, red.size // 10)
-    all_t = _style_names(themes) if styled else []
-    table = {t: (float(np.mean(themes == t)), float(np.mean(themes[order[:dec]] == t)), float(np.mean(themes[order[-dec:]] == t)))
+    all_t = _style_names(themes) if themes is not None else []
+    table = {} if themes is None else {t: (float(np.mean(themes == t)), float(np.mean(themes[order[:dec]] == t)), float(np.mean(themes[order[-dec:]] == t)))
              for t in all_t}
 
     def cap(i):
@@ -379,8 +383,10 @@ def novelty_examples(scn, n_topics: int, n_iter: int, cache, progress, n_show: i
     }
     meta = {
         **meta_extra,
-        "most_novel": [{"index": int(i), "R": float(red[i]), **({"theme": themes[i]} if styled else {})} for i in most],
-        "least_novel": [{"index": int(i), "R": float(red[i]), **({"theme": themes[i]} if styled else {})} for i in least],
+        "most_novel": [{"index": int(i), "R": float(red[i]), **({"theme": themes[i]} if themes is not None else {})}
+                       for i in most],
+        "least_novel": [{"index": int(i), "R": float(red[i]), **({"theme": themes[i]} if themes is not None else {})}
+                        for i in least],
         "theme_share_all_most10_least10": table,
         "mean_redundancy_by_theme": mean_r,
         "college_themes": {} if col_themes is None else {t: int((col_themes == t).sum()) for t in np.unique(col_themes)},

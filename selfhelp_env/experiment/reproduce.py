@@ -292,7 +292,7 @@ def _version_claims(out: dict, prefix: str, keys: Sequence[str], runs_: Sequence
         out[f"{prefix}random_queries"][key] = analysis.claim(ev, [r.mean() for r in rq], rq)
         out[f"{prefix}whole_repository"][key] = analysis.claim(ev, [w[key] for w in whole])
         if all(o is not None for o in oracle):
-            os_ = [o[:, k] for o in oracle]
+            os_ = [o[:, k] for o in oracle if o is not None]
             out[f"{prefix}oracle_set"][key] = analysis.claim(ev, [o.mean() for o in os_], os_)
 
 
@@ -307,7 +307,7 @@ def controls(seed_runs: Sequence[SeedRun]) -> dict[str, dict[str, dict[str, Any]
     _version_claims(out, "", keys, [s.evolved for s in seed_runs], [s.random_set for s in seed_runs],
                     [s.random_queries for s in seed_runs], whole, [s.oracle_set for s in seed_runs])
     if all(s.budgeted for s in seed_runs):
-        b = [s.budgeted for s in seed_runs]
+        b = [s.budgeted for s in seed_runs if s.budgeted is not None]
         _version_claims(out, "budget_", keys, [x.evolved for x in b], [x.random_set for x in b],
                         [x.random_queries for x in b], whole, [x.oracle_set for x in b])
     return {c: v for c, v in out.items() if v}
@@ -326,12 +326,15 @@ def _more(s: SeedRun, name: str, add: range) -> None:
         s.oracle_set = np.concatenate([s.oracle_set, oracle_values(
             s.ev, s.oracle_pool, int(s.evolved.sizes[-1]), s.keys, s.seed, add, stream=6)])
     elif name == "budget_random_set":
+        assert b is not None  # budget_ controls exist when the seed ran under the budget
         b.random_set = np.concatenate([b.random_set, runs.random_set_values(
             s.ev, [b.evolved.sizes[-1]], s.keys, s.seed, add, stream=8)[:, 0, :]])
     elif name == "budget_random_queries":
+        assert b is not None
         b.random_queries = np.concatenate([b.random_queries, runs.random_query_values(
             s.arrays, b.evolved.config, s.keys, s.seed, add, s.initial, stream=9)])
     else:  # budget_oracle_set
+        assert b is not None
         b.oracle_set = np.concatenate([b.oracle_set, oracle_values(
             s.ev, s.oracle_pool, int(b.evolved.sizes[-1]), s.keys, s.seed, add, stream=10)])
 
@@ -385,10 +388,11 @@ def per_cycle(seed_runs: Sequence[SeedRun]) -> dict[str, Any]:
 
 def _budgeted_per_cycle(seed_runs: Sequence[SeedRun], keys: Sequence[str]) -> dict[str, Any]:
     """Means over seeds, per cycle, of Algorithm 1 under the budget and its sampling-set sizes."""
-    if not all(s.budgeted for s in seed_runs):
+    budgeted = [s.budgeted for s in seed_runs if s.budgeted is not None]
+    if len(budgeted) < len(seed_runs):
         return {}
-    b = np.array([[s.budgeted.evolved.vector(keys, c) for c in range(len(s.budgeted.evolved.metrics))] for s in seed_runs])
-    return {"budgeted_sampling_set_size": np.mean([s.budgeted.evolved.sizes for s in seed_runs], axis=0).tolist(),
+    b = np.array([[r.evolved.vector(keys, c) for c in range(len(r.evolved.metrics))] for r in budgeted])
+    return {"budgeted_sampling_set_size": np.mean([r.evolved.sizes for r in budgeted], axis=0).tolist(),
             "budgeted": {k: b[:, :, i].mean(0).tolist() for i, k in enumerate(keys)}}
 
 

@@ -121,7 +121,7 @@ def run_variant(
     config: EvolutionConfig,
     query_rule: str = "most_novel",
     rng: np.random.Generator | int | Sequence[int] | None = None,
-    initial: Sequence[int] | None = None,
+    initial: Sequence[int] | np.ndarray | None = None,
     curves: bool = False,
 ) -> VariantRun:
     """Algorithm 1 over every cycle of ``config`` with the queries chosen by ``query_rule``.
@@ -161,7 +161,7 @@ def evaluator(source: Any) -> SamplingSetEvolution:
 
 def random_set_values(
     ev: SamplingSetEvolution,
-    sizes: Sequence[int],
+    sizes: Sequence[int] | np.ndarray,
     keys: Sequence[str],
     seed: int,
     repeats: Sequence[int],
@@ -188,7 +188,7 @@ def random_query_values(
     keys: Sequence[str],
     seed: int,
     repeats: Sequence[int],
-    initial: Sequence[int],
+    initial: Sequence[int] | np.ndarray,
     stream: int = 3,
 ) -> np.ndarray:
     """The random-queries control: ``(len(repeats), n_cycles + 1, len(keys))``, repeat ``r`` a whole

@@ -166,6 +166,7 @@ class Scenario:
             college_bags = vision.build_bags(college_set, repository.vocabulary, config.vision, cache,
                                          source_key=sources["college"])
         arrays = entry.arrays
+        assert arrays.repo_route_log_perplexity is not None  # a journey's entry has it (build_journey)
         wall, cpu = time.perf_counter() - t, time.process_time() - c
         # the phases of this build: the shared repository (built or loaded; the seconds of its build
         # phases when it was built here), the journey's entry, route and bags, the college set
@@ -211,8 +212,9 @@ class Scenario:
             raise ValueError(f"config={config!r} must be a ScenarioConfig")
         sets = {"repository": repository, "route": route, "college": college}
         for role in ("repository", "route"):
-            if sets[role] is None or not len(sets[role]):
-                raise ValueError(f"{role}={sets[role]!r} must be a non-empty image set")
+            given = sets[role]
+            if given is None or not len(given):
+                raise ValueError(f"{role}={given!r} must be a non-empty image set")
         check_loop_closures(route.gt_pairs, f"route {route.name!r}", f"route.gt_pairs (its mask, or "
                             f"{GroundTruthRule.from_world_config(config.world).describe()})", config.fabmap.exclude_window)
         source_keys = dict(source_keys or {})

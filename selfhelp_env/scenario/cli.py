@@ -22,6 +22,7 @@ import importlib.util
 import os
 import sys
 import time
+from typing import Any
 
 from selfhelp_env import _config
 from selfhelp_env._workers import check_ray_address, ray_instance
@@ -78,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
     if args.repository_only and not config.world.shared_repository:
         raise ValueError(f"--repository-only: preset {args.preset!r} has no shared repository")
     cache = Cache(_config.check_cache_dir("--cache-dir", args.cache_dir))
-    ray = {"ray": args.ray is not None, "address": address}
+    ray: dict[str, Any] = {"ray": args.ray is not None, "address": address}
     if address and not args.ray:
         print(f"--ray: using the Ray cluster at RAY_ADDRESS={address} (unset RAY_ADDRESS for a local instance)")
     with ray_instance(args.workers, ray["address"], enabled=ray["ray"]):  # one Ray instance for both steps

@@ -47,7 +47,7 @@ def journey_overrides(preset: str, journeys: str = "recurring") -> dict[str, Any
 _PARTS = ("world", "vision", "topics", "fabmap", "evolution")
 
 
-def _part_classes() -> dict[str, type]:
+def _part_classes() -> dict[str, Any]:  # the config classes, each with from_preset
     from selfhelp_env.vision import VisionConfig  # OpenCV and faiss: loaded when a config is made
 
     return {

@@ -49,6 +49,7 @@ class PoolEntry:
             object.__setattr__(self, "route_kinds", self.route_styles)
         if self.repo_kinds is None:
             object.__setattr__(self, "repo_kinds", self.repo_styles)
+        assert self.route_kinds is not None and self.repo_kinds is not None
         n, d = self.arrays.route_repo_log_perplexity.shape
         if self.route_theta.ndim != 2 or self.route_theta.shape[0] != n or self.repo_theta.shape != (d, self.route_theta.shape[1]):
             raise ValueError(f"route_theta {self.route_theta.shape} and repo_theta {self.repo_theta.shape} do not fit "
@@ -63,6 +64,7 @@ class PoolEntry:
     @property
     def journey_kinds(self) -> tuple[str, ...]:
         """The district kinds the route visits, in the order it first reaches them."""
+        assert self.route_kinds is not None  # __post_init__ defaults it to the styles
         return tuple(dict.fromkeys(str(k) for k in self.route_kinds))
 
     def oracle_indices(self) -> np.ndarray:
@@ -72,7 +74,7 @@ class PoolEntry:
 
     def to_arrays(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         """``(arrays, meta)`` for the cache; :meth:`from_arrays` inverts it."""
-        arrays = {"route_theta": self.route_theta, "repo_theta": self.repo_theta,
+        arrays: dict[str, Any] = {"route_theta": self.route_theta, "repo_theta": self.repo_theta,
                   "route_styles": self.route_styles, "repo_styles": self.repo_styles,
                   "route_kinds": self.route_kinds, "repo_kinds": self.repo_kinds}
         meta: dict[str, Any] = {"seed": int(self.seed), "vocab_size": int(self.vocab_size), "evolution": {},
@@ -87,7 +89,7 @@ class PoolEntry:
 
     @classmethod
     def from_arrays(cls, arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any]) -> PoolEntry:
-        evo = {name.split(".", 1)[1]: a for name, a in arrays.items() if name.startswith("evolution.")}
+        evo: dict[str, Any] = {name.split(".", 1)[1]: a for name, a in arrays.items() if name.startswith("evolution.")}
         return cls(
             seed=int(meta["seed"]),
             arrays=EvolutionArrays(**evo, **meta["evolution"]),

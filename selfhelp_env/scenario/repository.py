@@ -160,7 +160,8 @@ class Repository:
     def image_set(self) -> ImageSet:
         """The repository as an :class:`~selfhelp_env.world.ImageSet` (pixels read on demand)."""
         d = self.n_images
-        return ImageSet(name="urban", images=self.images, positions=self.labels["positions"],
+        # ShardImages reads pixels on demand: it indexes like the (N, H, W, 3) array ImageSet holds
+        return ImageSet(name="urban", images=self.images, positions=self.labels["positions"],  # type: ignore[arg-type]
                         headings=self.labels["headings"], ids=np.arange(d, dtype=np.int64),
                         passes=np.zeros(d, np.int64), sections=np.zeros(d, np.int64), themes=self.labels["themes"],
                         gt_pairs=np.zeros((0, 2), np.int64), styles=self.labels["styles"], kinds=self.labels["kinds"])
@@ -241,8 +242,9 @@ def _vocabulary(config: ScenarioConfig, cache: Cache, n_shards: int, progress: b
 def _stacked_bags(bags: list[BagOfWords]) -> BagOfWords:
     from selfhelp_env.vision import BagOfWords
 
-    offsets = np.concatenate([[0], np.cumsum([len(b.words) for b in bags])]).astype(np.int64)
-    starts = np.concatenate([b.offsets[:-1] + offsets[k] for k, b in enumerate(bags)] + [offsets[-1:]])
+    # repository bags keep their keypoint occurrences (words, offsets)
+    offsets = np.concatenate([[0], np.cumsum([len(b.words) for b in bags])]).astype(np.int64)  # type: ignore[arg-type]
+    starts = np.concatenate([b.offsets[:-1] + offsets[k] for k, b in enumerate(bags)] + [offsets[-1:]])  # type: ignore[index]
     return BagOfWords(counts=sp.vstack([b.counts for b in bags], format="csr"), vocab_size=bags[0].vocab_size,
                       words=np.concatenate([b.words for b in bags]), keypoints=np.concatenate([b.keypoints for b in bags]),
                       offsets=starts)
@@ -327,7 +329,9 @@ def build_repository(config: ScenarioConfig, cache: Cache | str | os.PathLike[st
                    peak_rss_mb=max([_peak_rss_mb(), *(r["peak_rss_mb"] for r in shards + bag_tasks)]))
     log.info("repository %s: %d images in %d shards (%d rendered here, %d bagged), built in %.1f s", key, sum(sizes),
              len(sizes), len(todo), len(bag_todo), timings["total_s"])
-    return load_repository(config, cache)
+    repository = load_repository(config, cache)
+    assert repository is not None  # every part was just stored
+    return repository
 
 
 def load_repository(config: ScenarioConfig, cache: Cache | str | os.PathLike[str] | None = None) -> Repository | None:
@@ -347,7 +351,7 @@ def load_repository(config: ScenarioConfig, cache: Cache | str | os.PathLike[str
         log.warning("repository %s: a part of its build is missing from the cache; it is rebuilt", key)
         cache.remove(REPOSITORY_KIND, key)
         return None
-    bags = _stacked_bags([BagOfWords.from_arrays(*b) for b in bag_hits])
+    bags = _stacked_bags([BagOfWords.from_arrays(*b) for b in bag_hits if b is not None])
     lda = fit_cached(bags.counts, config.topics, cache, key_parts=("repository",))
     tree = ChowLiuTree.fit_cached(bags.counts, None, cache, key_parts=("repository",))
     return Repository(key=key, config=config, shard_sizes=tuple(int(n) for n in meta["shard_sizes"]),

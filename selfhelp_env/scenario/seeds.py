@@ -66,7 +66,7 @@ def resolve_seeds(spec: Any, arg: str = "seeds") -> tuple[int, ...]:
                 raise ValueError(f"{arg}={shown} has seed {r[-1]} above the largest scenario seed {SEED_MAX} (2**32 - 1); "
                                  f"{allowed}")
             ranges.append(r)
-        seeds: Sequence[Any] = [s for r in ranges for s in r]
+        seeds: Sequence[Any] | np.ndarray = [s for r in ranges for s in r]
     elif isinstance(spec, (int, np.integer)) and not isinstance(spec, bool):
         seeds = [int(spec)]
     elif isinstance(spec, (Sequence, np.ndarray)):

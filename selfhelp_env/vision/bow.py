@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import logging
 import os
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -115,6 +116,7 @@ class BagOfWords:
         counts = self.counts[rows]
         if not self.has_occurrences:
             return BagOfWords(counts, self.vocab_size)
+        assert self.offsets is not None and self.words is not None and self.keypoints is not None
         starts, ends = self.offsets[rows], self.offsets[rows + 1]
         lengths = ends - starts
         off = np.zeros(len(rows) + 1, np.int64)
@@ -139,6 +141,7 @@ class BagOfWords:
         """
         if not self.has_occurrences:
             raise ValueError("these bags hold no keypoint occurrences; build them with keep_occurrences=True")
+        assert self.offsets is not None and self.words is not None and self.keypoints is not None
         _config.check_int("word", word, 0, self.vocab_size - 1)
         hits = np.flatnonzero(self.words == word)
         if max_patches is not None and len(hits) > max_patches:
@@ -155,7 +158,7 @@ class BagOfWords:
         """``(arrays, meta)`` (the package's one persistence protocol; everything is in the
         arrays, ``meta`` is empty); :meth:`from_arrays` inverts it."""
         c = self.counts
-        arrays = {"data": c.data, "indices": c.indices, "indptr": c.indptr,
+        arrays: dict[str, Any] = {"data": c.data, "indices": c.indices, "indptr": c.indptr,
                   "shape": np.array(c.shape, np.int64), "vocab_size": np.array(self.vocab_size, np.int64)}
         if self.has_occurrences:
             arrays.update(words=self.words, keypoints=self.keypoints, offsets=self.offsets)
@@ -163,7 +166,7 @@ class BagOfWords:
 
     @classmethod
     def from_arrays(cls, arrays: dict[str, np.ndarray], meta: dict[str, Any] | None = None) -> BagOfWords:
-        shape = tuple(int(v) for v in arrays["shape"])
+        shape = (int(arrays["shape"][0]), int(arrays["shape"][1]))
         counts = sp.csr_matrix((arrays["data"], arrays["indices"], arrays["indptr"]), shape=shape)
         if "words" in arrays:
             return cls(counts, int(arrays["vocab_size"]), arrays["words"], arrays["keypoints"], arrays["offsets"])
@@ -171,7 +174,8 @@ class BagOfWords:
 
     def save(self, path: str | os.PathLike) -> None:
         """Write to an ``.npz`` file; :meth:`load` gives back identical arrays."""
-        np.savez(path, **self.to_arrays()[0])
+        entries: dict[str, Any] = self.to_arrays()[0]
+        np.savez(path, **entries)
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> BagOfWords:
@@ -187,7 +191,7 @@ class BagOfWords:
     __hash__ = None  # type: ignore[assignment]
 
 
-def inverse_document_frequency(counts: sp.spmatrix) -> np.ndarray:
+def inverse_document_frequency(counts: Any) -> np.ndarray:
     """``(V,)`` float64 ``log(N / df)`` of a count matrix; 0 for words in no image."""
     c = sp.csr_matrix(counts)
     n = c.shape[0]
@@ -201,7 +205,7 @@ def inverse_document_frequency(counts: sp.spmatrix) -> np.ndarray:
 TF_WEIGHTS = ("raw", "log", "sqrt", "binary")
 
 
-def tfidf(counts: sp.spmatrix, idf: np.ndarray | None = None, tf: str = "raw") -> sp.csr_matrix:
+def tfidf(counts: Any, idf: np.ndarray | None = None, tf: str = "raw") -> sp.csr_matrix:
     """L2-normalised tf-idf rows of ``counts`` (float64 CSR); all-zero rows stay zero.
 
     ``tf`` weights a word's count n in an image: ``"raw"`` n, ``"log"`` 1 + log n,
@@ -216,8 +220,9 @@ def tfidf(counts: sp.spmatrix, idf: np.ndarray | None = None, tf: str = "raw") -
     idf = np.asarray(idf, np.float64)
     if idf.shape != (c.shape[1],):
         raise ValueError(f"idf must have shape ({c.shape[1]},), got {idf.shape}")
-    weight = {"raw": lambda n: n, "log": lambda n: 1.0 + np.log(n), "sqrt": np.sqrt,
-              "binary": np.ones_like}[tf]
+    weights: dict[str, Callable[[np.ndarray], np.ndarray]] = {
+        "raw": lambda n: n, "log": lambda n: 1.0 + np.log(n), "sqrt": np.sqrt, "binary": np.ones_like}
+    weight = weights[tf]
     rows = np.repeat(np.arange(c.shape[0]), np.diff(c.indptr))
     data = weight(c.data) * idf[c.indices]
     norms = np.sqrt(np.bincount(rows, weights=data * data, minlength=c.shape[0]))

@@ -14,6 +14,7 @@ from __future__ import annotations
 import hashlib
 import logging
 import os
+from collections.abc import Iterable
 from typing import Any
 
 import numpy as np
@@ -93,7 +94,7 @@ def quantise_features(features: Features, vocabulary: Vocabulary, keep_occurrenc
         raise ValueError(f"features are {features.detector!r} but the vocabulary is for {vocabulary.detector!r}")
     n = features.n_descriptors
     words = np.empty(n, np.int64)
-    starts = range(0, n, QUANTISE_CHUNK)
+    starts: Iterable[int] = range(0, n, QUANTISE_CHUNK)
     if progress:
         starts = tqdm(starts, desc="quantise", unit="chunk")
     for a in starts:
@@ -121,7 +122,7 @@ def images_key(images: Any) -> str:
     """SHA-256 (hex, 16 chars) of an image array's shape, dtype and pixels."""
     px = np.ascontiguousarray(_pixels(images))
     h = hashlib.sha256(f"{px.shape}|{px.dtype}".encode())
-    h.update(memoryview(px).cast("B"))
+    h.update(px.data.cast("B"))
     return h.hexdigest()[:16]
 
 
@@ -143,7 +144,7 @@ def images_source(images: Any, source_key: str | None = None) -> str:
 def vocabulary_fingerprint(vocabulary: Vocabulary) -> str:
     """SHA-256 (16 hex) of the vocabulary's centroids and descriptor conversion."""
     h = hashlib.sha256(f"{vocabulary.centroids.shape}|{vocabulary.detector}|{vocabulary.rootsift}".encode())
-    h.update(memoryview(vocabulary.centroids).cast("B"))
+    h.update(vocabulary.centroids.data.cast("B"))
     return h.hexdigest()[:16]
 
 

@@ -127,8 +127,8 @@ def to_float(raw: np.ndarray, detector: str, rootsift: bool = False) -> np.ndarr
 def make_detector(config: VisionConfig):
     """The OpenCV feature detector-descriptor of ``config``."""
     if config.detector == "sift":
-        return cv2.SIFT_create(nfeatures=config.max_keypoints, contrastThreshold=config.sift_contrast_threshold)
-    return cv2.ORB_create(nfeatures=config.max_keypoints)
+        return cv2.SIFT.create(nfeatures=config.max_keypoints, contrastThreshold=config.sift_contrast_threshold)
+    return cv2.ORB.create(nfeatures=config.max_keypoints)
 
 
 def _gray(image: np.ndarray) -> np.ndarray:

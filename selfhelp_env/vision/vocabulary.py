@@ -162,7 +162,8 @@ class Vocabulary:
     def save(self, path: str | os.PathLike) -> None:
         """Write to an ``.npz`` file (exact round trip with :meth:`load`)."""
         arrays, meta = self.to_arrays()
-        np.savez(path, meta=np.array(json.dumps(meta, sort_keys=True)), **arrays)
+        entries: dict[str, Any] = {"meta": np.array(json.dumps(meta, sort_keys=True)), **arrays}
+        np.savez(path, **entries)
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> Vocabulary:
@@ -241,9 +242,10 @@ def train_vocabulary(
         cp.verbose = False
         clus = faiss.Clustering(d, size, cp)
         if use_hnsw:
-            index = faiss.IndexHNSWFlat(d, HNSW_M)
-            index.hnsw.efSearch = HNSW_EF_SEARCH
-            index.hnsw.efConstruction = HNSW_EF_CONSTRUCTION
+            hnsw = faiss.IndexHNSWFlat(d, HNSW_M)
+            hnsw.hnsw.efSearch = HNSW_EF_SEARCH
+            hnsw.hnsw.efConstruction = HNSW_EF_CONSTRUCTION
+            index: faiss.Index = hnsw
             threads = 1
         else:
             index = faiss.IndexFlatL2(d)
@@ -252,7 +254,8 @@ def train_vocabulary(
             clus.train(x, index)
         centroids = faiss.vector_to_array(clus.centroids).reshape(size, d)
         stats = clus.iteration_stats
-        objective = float(stats.at(stats.size() - 1).obj) / len(x) if stats.size() else float("nan")
+        # a SWIG vector (faiss' stubs call it a list)
+        objective = float(stats.at(stats.size() - 1).obj) / len(x) if stats.size() else float("nan")  # type: ignore[attr-defined]
     seconds = time.perf_counter() - t0
     log.info("k-means: %d words from %d of %d descriptors (%s, %d iterations) in %.1f s",
              size, len(x), n, "hnsw" if use_hnsw else "flat", n_iter, seconds)

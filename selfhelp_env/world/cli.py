@@ -88,6 +88,7 @@ def run(args: argparse.Namespace) -> int:
         images = render_shard(config, args.shard, cache=cache, progress=True)
     else:
         images = render_world(args.world, config, args.seed, cache=cache, progress=True)
+    assert images.kinds is not None  # ImageSet.__post_init__ sets it
     if args.per_style:
         idx, labels = style_rows(images.kinds, cols)
         tiles = np.where((idx >= 0)[:, None, None, None], images.images[np.maximum(idx, 0)], 245).astype(np.uint8)

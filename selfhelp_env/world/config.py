@@ -128,11 +128,11 @@ class WorldConfig:
     journey_schedule: str = field(default="recurring", metadata={_config.KEY_OMITS_DEFAULT: True})
     journey_kinds_max: int = field(default=0, metadata={_config.KEY_OMITS_DEFAULT: True})
 
-    PRESETS = PRESETS  # type: ignore[misc]  (class attribute, not a field)
+    PRESETS = PRESETS  # class attribute, not a field
 
     def __post_init__(self) -> None:
         c = _config
-        checked = dict(
+        checked: dict[str, Any] = dict(
             width=c.check_int("width", self.width, 32, 2048),
             height=c.check_int("height", self.height, 24, 2048),
             n_urban=c.check_int("n_urban", self.n_urban, 1, 100_000),

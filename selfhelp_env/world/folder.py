@@ -67,6 +67,7 @@ import math
 import os
 import re
 import warnings
+from collections.abc import Iterable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -202,6 +203,7 @@ def find_files(path: str | os.PathLike, images: str | os.PathLike[str] | None = 
     coords = (_existing("coordinates", coordinates) if coordinates is not None
               else _tagged(root, COORDINATE_TAGS, "Coordinates/GPS", "coordinates",
                            lambda p: _read_table(p, "coordinates")))
+    pose_file: Path | None
     if poses is not None:
         pose_file = _existing("poses", poses)
     else:
@@ -226,7 +228,7 @@ def _mat_array(path: Path, what: str) -> np.ndarray:
         if k.startswith("__"):
             continue
         if scipy.sparse.issparse(v):
-            v = v.toarray()
+            v = v.toarray()  # type: ignore[attr-defined]  # scipy-stubs' issparse narrows to SparseABC
         if isinstance(v, np.ndarray) and v.ndim == 2 and v.size > 1 and (v.dtype.kind in "biuf"):
             arrays[k] = v
     if len(arrays) != 1:
@@ -432,7 +434,7 @@ def decode_images(files: tuple[Path, ...] | list[Path], size: tuple[int, int], a
     workers = workers or min(4, os.cpu_count() or 1)
     errors: list[tuple[Path, str]] = []
     with ThreadPoolExecutor(max_workers=workers) as pool:
-        results = pool.map(lambda p: _decode(p, size, aspect), files)
+        results: Iterable[Any] = pool.map(lambda p: _decode(p, size, aspect), files)
         if progress:
             results = tqdm(results, total=len(files), desc="decode images", unit="img")
         for k, r in enumerate(results):
@@ -476,7 +478,7 @@ def _map_mask(mask: np.ndarray, n_files: int, keep: np.ndarray, cameras: str, so
         raise ValueError(f"{source}: the ground-truth mask is {n} x {n} but there are {n_files} image files "
                          f"({len(keep)} with cameras={cameras!r}); allowed: {n_files} x {n_files} or {len(keep)} x {len(keep)}")
     if cameras == "pair":
-        return _binary(mask, source).reshape(n // 2, 2, n // 2, 2).any(axis=(1, 3))
+        return np.asarray(_binary(mask, source).reshape(n // 2, 2, n // 2, 2).any(axis=(1, 3)))
     return mask[np.ix_(keep, keep)]
 
 

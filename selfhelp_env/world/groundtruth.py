@@ -136,6 +136,7 @@ class GroundTruthRule:
 
     def pairs(self, positions: np.ndarray, headings: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(strict, tolerant)`` pairs of the cameras at ``positions`` looking along ``headings``."""
+        assert self.tolerance_radius is not None and self.tolerance_deg is not None  # set by __post_init__
         strict = pose_pairs(positions, headings, self.radius, max_heading_deg=self.heading_deg, window=self.window)
         tolerant = pose_pairs(positions, headings, self.tolerance_radius, max_heading_deg=self.tolerance_deg,
                               window=self.window)

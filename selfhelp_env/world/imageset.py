@@ -6,6 +6,7 @@ from __future__ import annotations
 import logging
 import os
 import time
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -164,6 +165,7 @@ class ImageSet:
         return int(self.images.shape[0])
 
     def __repr__(self) -> str:
+        assert self.styles is not None and self.tolerant_pairs is not None  # set by __post_init__
         return (f"ImageSet(name={self.name!r}, n={len(self)}, size={self.images.shape[2]}x{self.images.shape[1]}, "
                 f"sections={int(self.sections.max()) + 1 if len(self) else 0}, styles={len(set(self.styles.tolist()))}, "
                 f"gt_pairs={len(self.gt_pairs)}, tolerant_pairs={len(self.tolerant_pairs)})")
@@ -215,7 +217,7 @@ def load_collections(config: Any, repository: str | os.PathLike, route: str | os
     names = {role: role for role in given} | dict(names or {})
     per_role = {"route": {"n_sections": config.n_sections, "require_ground_truth": True, **options,
                           **(route_options or {})}}
-    plans = {}
+    plans: dict[str, Any] = {}
     for role, value in given.items():
         if value is None or isinstance(value, ImageSet):
             plans[role] = value
@@ -273,7 +275,7 @@ def _render(name: str, layout, spec, config: WorldConfig, table, progress: bool,
     t2 = time.perf_counter()
     n = len(layout.positions)
     images = np.empty((n, config.height, config.width, 3), np.uint8)
-    iterator = range(n)
+    iterator: Iterable[int] = range(n)
     if progress:
         iterator = tqdm(iterator, desc=f"render {name}", unit="img")
     with CityRenderer(spec, config, model) as r:

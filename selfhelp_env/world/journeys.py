@@ -344,11 +344,11 @@ def journey_layout(config: WorldConfig, table: StyleTable, seed: int) -> TownLay
         history[d].extend(drive)
         section_light = 0 if visits[d] == 0 else int(rng.choice([1, 2]))  # a revisit day: evening or overcast
         visits[d] += 1
-        p_edge = []
+        drive_passes: list[int] = []
         for e in drive:
-            p_edge.append(edge_pass.get(e, 0))
-            edge_pass[e] = p_edge[-1] + 1
-        p_edge = np.asarray(p_edge)
+            drive_passes.append(edge_pass.get(e, 0))
+            edge_pass[e] = drive_passes[-1] + 1
+        p_edge = np.asarray(drive_passes)
         sign_lat = rng.choice([-1.0, 1.0], len(drive))
         sign_yaw = rng.choice([-1.0, 1.0], len(drive))
         s = spacing / 2 + spacing * np.arange(int(len(drive) * pitch / spacing))

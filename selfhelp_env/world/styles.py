@@ -107,7 +107,7 @@ def load_module(path: str | Path) -> Module:
         if mid < 0:
             raise ValueError(f"module {path}: geom {g} has no material (a material names a texture kind)")
         materials.append(mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_MATERIAL, mid))
-        repeats.append(tuple(float(v) for v in model.mat_texrepeat[mid]))
+        repeats.append((float(model.mat_texrepeat[mid][0]), float(model.mat_texrepeat[mid][1])))
     rgba = np.array(model.geom_rgba, np.float64)
     default = np.all(np.isclose(rgba, [0.5, 0.5, 0.5, 1.0]), axis=1)  # MuJoCo's default geom colour: no tint
     rgba[default] = 1.0

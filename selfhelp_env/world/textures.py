@@ -20,6 +20,7 @@ import json
 import math
 import zlib
 from collections.abc import Callable
+from typing import Any
 
 import cv2
 import numpy as np
@@ -105,7 +106,7 @@ def brick_wall(rng: np.random.Generator, h: int, w: int, colour: str | None = No
     mortar = 0.55 * _jitter(rng, (185, 180, 168), 0.08) + 0.45 * base * 1.1
     bl, bh = brick_px
     joint = 2
-    img = np.empty((h, w, 3), np.float32)
+    img: np.ndarray = np.empty((h, w, 3), np.float32)
     img[:] = mortar
     rows = h // (bh + joint) + 1
     for r in range(rows):
@@ -319,7 +320,7 @@ def modern_facade(rng: np.random.Generator, style: str | None = None) -> np.ndar
     img = np.empty((s, s, 3), np.float32)
     img[:] = steel
     # reflection of a skyline: blocky silhouettes, bright sky above, blurred
-    refl = np.full((s, s), 1.25, np.float32)
+    refl: np.ndarray = np.full((s, s), 1.25, np.float32)
     x = 0
     while x < s:
         bw = int(rng.integers(30, 110))
@@ -423,6 +424,7 @@ def _modern_lobby(rng: np.random.Generator) -> np.ndarray:
     img = np.empty((h, w, 3), np.float32)
     img[:] = _jitter(rng, (205, 205, 195), 0.05)  # lit interior
     _rect(img, 0, 0, w, 24, steel)
+    x: float
     for x in range(0, w, 20):  # ceiling lights
         _rect(img, x + 4, 30, x + 14, 34, (250, 250, 240))
     _rect(img, 0, h - 70, w, h - 60, (150, 140, 130))  # desk line
@@ -657,7 +659,7 @@ def grass(rng: np.random.Generator, s: int = 256) -> np.ndarray:
 
 def asphalt(rng: np.random.Generator, s: int = 256) -> np.ndarray:
     g = 78 + 20 * rng.random()
-    img = np.full((s, s, 3), g, np.float32)
+    img: np.ndarray = np.full((s, s, 3), g, np.float32)
     img = _shade(img, _noise(rng, s, s, 64), 0.12)
     img = _grain(rng, img, 10)
     n = s * s // 30
@@ -1942,7 +1944,8 @@ def facade_ground(rng: np.random.Generator, **p) -> np.ndarray:
 
 
 # ---- ground surfaces (pavements, paths, lawns, yards)
-def surface(rng: np.random.Generator, kind: str = "slabs", colour=None, unit: int | list | None = None, s: int = 256) -> np.ndarray:
+def surface(rng: np.random.Generator, kind: str = "slabs", colour=None, unit: Any = None,  # px, or (w, h) px
+            s: int = 256) -> np.ndarray:
     """A ground surface: ``slabs`` (``unit`` px), ``herringbone`` or ``basket`` brick paviors,
     ``block`` paviors, ``setts`` (granite rows), ``stripes`` (a mown lawn), ``meadow`` (rough
     grass with flowers), ``pitch`` (playing field with a white line), ``deck`` (timber boards),

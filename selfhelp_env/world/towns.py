@@ -188,9 +188,9 @@ def route_layout(config: WorldConfig, seed: int, table: StyleTable) -> TownLayou
     seen = np.argwhere(first >= 0)
     block_style = np.empty_like(first)
     for pos in np.ndindex(first.shape):
-        sec = first[pos]
+        sec = int(first[pos])
         if sec < 0:
-            sec = first[tuple(seen[np.argmin(np.abs(seen - np.asarray(pos)).max(1))])] if len(seen) else 0
+            sec = int(first[tuple(seen[np.argmin(np.abs(seen - np.asarray(pos)).max(1))])]) if len(seen) else 0
         block_style[pos] = names.index(sec_styles[int(sec)])
     codes, kinds = block_types(table, block_style, names, np.random.default_rng([seed, 14]))
     return finish_layout(base, config, table, codes, kinds)
@@ -320,7 +320,8 @@ def _radii(types: np.ndarray, size: np.ndarray) -> np.ndarray:
 def _tint(rng: np.random.Generator, amount: float) -> tuple[float, float, float]:
     base = 1.0 - amount * rng.random()
     t = base - 0.5 * amount * rng.random(3)
-    return tuple(float(v) for v in np.clip(t, 0.55, 1.0))
+    r, g, b = (float(v) for v in np.clip(t, 0.55, 1.0))
+    return r, g, b
 
 
 def _uses_along(stamper: _Stamper, table: StyleTable, uses, f, lo: float, hi: float, out: float, slots, tint_amount: float,

@@ -129,7 +129,7 @@ def _bfs_to_old(cur: tuple, targets: set, grid: int, rng: np.random.Generator, m
     """Shortest list of directed edges continuing from edge ``cur`` (no U-turns) whose last edge is
     in ``targets``; ``None`` if none within ``max_len`` edges."""
     start = cur
-    prev = {start: None}
+    prev: dict[tuple, tuple | None] = {start: None}
     q = deque([(start, 0)])
     while q:
         e, depth = q.popleft()
@@ -137,7 +137,9 @@ def _bfs_to_old(cur: tuple, targets: set, grid: int, rng: np.random.Generator, m
             path = []
             while e != start:
                 path.append(e)
-                e = prev[e]
+                back = prev[e]
+                assert back is not None  # only start has no predecessor
+                e = back
             return path[::-1]
         if depth >= max_len:
             continue

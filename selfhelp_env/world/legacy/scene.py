@@ -81,7 +81,8 @@ class _Builder:
     def tint(self, amount: float = 0.15) -> tuple[float, float, float]:
         base = 1.0 - amount * self.rng.random()
         t = base - 0.5 * amount * self.rng.random(3)
-        return tuple(float(np.clip(v, 0.55, 1.0)) for v in t)
+        r, g, b = (float(np.clip(v, 0.55, 1.0)) for v in t)
+        return r, g, b
 
 
 # --------------------------------------------------------------------------- modules
