@@ -26,6 +26,7 @@ import argparse
 import json
 import sys
 import time
+from typing import Any
 
 import numpy as np
 
@@ -53,12 +54,13 @@ def false_positives(m, route, strict: np.ndarray, tolerant: np.ndarray, exclude_
     order = valid[np.argsort(-score[valid], kind="stable")]
     s_set = {(int(i), int(j)) for i, j in strict}
     t_set = {(int(i), int(j)) for i, j in tolerant}
-    true_of = {}
+    true_of: dict[int, list[int]] = {}
     for i, j in strict:
         if i - j > exclude_window:
             true_of.setdefault(int(i), []).append(int(j))
     pos, head = np.asarray(route.positions, float)[:, :2], np.asarray(route.headings, float)
-    rows, n_fp = [], 0
+    rows: list[dict[str, Any]] = []
+    n_fp = 0
     for rank, i in enumerate(order):
         j = int(bm[i])
         if (int(i), j) in s_set:
@@ -86,7 +88,7 @@ def false_positives(m, route, strict: np.ndarray, tolerant: np.ndarray, exclude_
                      "query_pass": int(route.passes[i]), "match_pass": int(route.passes[j]),
                      "tolerant_true": (int(i), j) in t_set, "query_has_strict_match": bool(trues),
                      "frames_to_true_match": frames_to_true, "distance_to_true_match_m": dist_to_true, "kind": kind})
-    kinds = {}
+    kinds: dict[str, int] = {}
     for r in rows:
         kinds[r["kind"]] = kinds.get(r["kind"], 0) + 1
     return {
@@ -123,6 +125,7 @@ def main(argv=None) -> int:
     cfg = ScenarioConfig.from_preset(args.preset, seed=seed)
     scn = Scenario.build(cfg, cache=cache, progress=True, college=False)
     arrays = scn.evolution_arrays()
+    assert arrays.tolerant_pairs is not None  # EvolutionArrays.__post_init__ sets it
     evo = scn.evolution()
     rng = np.random.default_rng([seed, 1])
     evo.reset(rng)

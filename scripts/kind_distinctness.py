@@ -38,7 +38,7 @@ from selfhelp_env.world.styles import load_table
 
 
 def rootsift(images: np.ndarray, nfeatures: int) -> list[np.ndarray]:
-    sift = cv2.SIFT_create(nfeatures=nfeatures)
+    sift = cv2.SIFT.create(nfeatures=nfeatures)
     out = []
     for img in images:
         _, d = sift.detectAndCompute(cv2.cvtColor(img, cv2.COLOR_RGB2GRAY), None)
@@ -54,7 +54,7 @@ def kmeans(x: np.ndarray, k: int, seed: int) -> np.ndarray:
 
         km = faiss.Kmeans(x.shape[1], k, niter=20, seed=seed, verbose=False)
         km.train(np.ascontiguousarray(x, np.float32))
-        return km.centroids
+        return np.asarray(km.centroids)
     except ImportError:
         crit = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 20, 1e-3)
         cv2.setRNGSeed(seed)
@@ -146,15 +146,17 @@ def main(argv=None) -> None:
     names = [k for k in args.kinds.split(",") if k] or list(table.styles)
     seeds = [int(s) for s in args.seeds.split(",")]
     cache = Cache(args.cache) if args.cache else Cache(enabled=False)
-    images, kinds, towns = [], [], []
+    parts: list[np.ndarray] = []
+    kind_of: list[str] = []
+    town_of: list[int] = []
     for k in names:
         for t, seed in enumerate(seeds):
             imgs = kind_images(args.table, k, seed, args.per_town, cache, args.preset)
-            images.append(imgs)
-            kinds += [k] * len(imgs)
-            towns += [t] * len(imgs)
-    images = np.concatenate(images)
-    kinds, towns = np.array(kinds), np.array(towns)
+            parts.append(imgs)
+            kind_of += [k] * len(imgs)
+            town_of += [t] * len(imgs)
+    images = np.concatenate(parts)
+    kinds, towns = np.array(kind_of), np.array(town_of)
     t1 = time.perf_counter()
     desc = rootsift(images, args.nfeatures)
     allx = np.concatenate(desc)

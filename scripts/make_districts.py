@@ -791,7 +791,7 @@ def main(argv=None) -> None:
     args = ap.parse_args(argv)
     table = build()
     Path(args.out).write_text(json.dumps(table, indent=1) + "\n")
-    fam = {}
+    fam: dict[str, list[str]] = {}
     for n, k in KINDS.items():
         fam.setdefault(k["family"], []).append(n)
     print(f"{args.out}: {len(KINDS)} kinds, {len(table['textures'])} texture kinds; " +

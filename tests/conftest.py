@@ -29,6 +29,7 @@ import signal
 import tempfile
 import time
 import uuid
+from collections.abc import Set as AbstractSet
 from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -46,7 +47,7 @@ os.environ.setdefault(RUN_MARK, uuid.uuid4().hex)
 LEAK_GRACE_S = 20.0
 
 
-def processes_with(variable: str, value: str, exclude: set[int] = frozenset()) -> dict[int, str]:
+def processes_with(variable: str, value: str, exclude: AbstractSet[int] = frozenset()) -> dict[int, str]:
     """Live processes (pid -> command line) whose environment has ``variable=value``, other than
     ``exclude``; zombies and processes that end meanwhile are skipped (read from ``/proc``)."""
     want = f"{variable}={value}".encode()

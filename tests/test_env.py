@@ -37,7 +37,9 @@ def source(request):
 
 
 def make(source="synthetic", **kw) -> SamplingSetEnv:
-    return gym.make(ENV_ID, preset="tiny", source=source, **kw).unwrapped
+    env = gym.make(ENV_ID, preset="tiny", source=source, **kw).unwrapped
+    assert isinstance(env, SamplingSetEnv)
+    return env
 
 
 def rollout(env, actions_rng=None, seed=0, policy="paper"):

@@ -24,7 +24,9 @@ SYN = dict(preset="tiny", source="synthetic")
 
 
 def make(**kw) -> SamplingSetV1Env:
-    return gym.make(ENV_ID, **{**SYN, **kw}).unwrapped
+    env = gym.make(ENV_ID, **{**SYN, **kw}).unwrapped
+    assert isinstance(env, SamplingSetV1Env)
+    return env
 
 
 def episode(env, seed=0, policy="random", rng=0, options=None):

@@ -38,11 +38,14 @@ def SamplingSetV2Env(**kw) -> JourneyEnv:
     return JourneyEnv(**{**VERSION_KWARGS[ENV_ID], **kw})
 
 
-SamplingSetV2Env.check_arguments = lambda **kw: JourneyEnv.check_arguments(**{**VERSION_KWARGS[ENV_ID], **kw})
+# the function stands in for the class in tests that take one, so it carries check_arguments too
+SamplingSetV2Env.check_arguments = lambda **kw: JourneyEnv.check_arguments(**{**VERSION_KWARGS[ENV_ID], **kw})  # type: ignore[attr-defined]
 
 
 def make(**kw) -> JourneyEnv:
-    return gym.make(ENV_ID, **{**SYN, **kw}).unwrapped
+    env = gym.make(ENV_ID, **{**SYN, **kw}).unwrapped
+    assert isinstance(env, JourneyEnv)
+    return env
 
 
 def episode(env, seed=0, rng=0, options=None, policy="random"):

@@ -31,7 +31,9 @@ SYN = dict(preset="tiny", source="synthetic", scenario_seeds="0-3")
 
 
 def make(**kw) -> JourneyEnv:
-    return gym.make(ENV_ID_V3, **{**SYN, **kw}).unwrapped
+    env = gym.make(ENV_ID_V3, **{**SYN, **kw}).unwrapped
+    assert isinstance(env, JourneyEnv)
+    return env
 
 
 def test_registration():

@@ -258,12 +258,12 @@ def _bands_surround_their_lines(ax) -> int:
     from selfhelp_env.figures import BAND_SUFFIX
 
     lines = {ln.get_label(): ln for ln in ax.get_lines()}
-    bands = [c for c in ax.collections if isinstance(c, PolyCollection) and c.get_label().endswith(BAND_SUFFIX)]
+    bands = [c for c in ax.collections if isinstance(c, PolyCollection) and str(c.get_label()).endswith(BAND_SUFFIX)]
     for band in bands:
-        name = band.get_label()[: -len(BAND_SUFFIX)]
+        name = str(band.get_label())[: -len(BAND_SUFFIX)]
         assert name in lines, f"band {band.get_label()!r} names no line of {sorted(lines)}"
         line = lines[name]
-        assert np.allclose(to_rgb(band.get_facecolor()[0]), to_rgb(line.get_color())), name
+        assert np.allclose(to_rgb(np.asarray(band.get_facecolor())[0]), to_rgb(line.get_color())), name
         verts = np.concatenate([p.vertices for p in band.get_paths()])
         covered = 0
         for x, y in zip(np.asarray(line.get_xdata(), float), np.asarray(line.get_ydata(), float), strict=True):

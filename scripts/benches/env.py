@@ -46,6 +46,7 @@ from __future__ import annotations
 
 import statistics
 import time
+from typing import Any
 
 import numpy as np
 
@@ -121,7 +122,7 @@ def run(args) -> dict:
     t = time.perf_counter()
     env = gym.make("SelfHelp/SamplingSet-v0", **kw)
     make_s = time.perf_counter() - t
-    u = env.unwrapped
+    u: Any = env.unwrapped  # a SelfHelp env (each version has its own attributes)
     resets = _median_times(lambda: env.reset(seed=0), 11)
 
     # paper-policy steps, restarting episodes as needed
@@ -163,9 +164,10 @@ def run(args) -> dict:
 
     renv = gym.make("SelfHelp/SamplingSet-v0", render_mode="rgb_array", **kw)
     renv.reset(seed=0)
-    renv.step(renv.unwrapped.paper_action())
+    ru: Any = renv.unwrapped
+    renv.step(ru.paper_action())
     renders = _median_times(renv.render, 5)
-    frame_shape = list(renv.render().shape)
+    frame_shape = list(np.asarray(renv.render()).shape)
 
     out = {
         "preset": args.preset, "source": args.source, "action_mode": args.action_mode,
@@ -216,14 +218,15 @@ def _bench_v1(args) -> dict:
     t = time.perf_counter()
     env = gym.make("SelfHelp/SamplingSet-v1", **kw)
     pool_load_s = time.perf_counter() - t
-    u = env.unwrapped
+    u: Any = env.unwrapped  # a SelfHelp env (each version has its own attributes)
     a = u.paper_action()
 
     step = _step_times(env, lambda o: a, args.steps)
     same = _median_times(lambda: env.reset(seed=0, options={"scenario_seed": seeds[0]}), 11)
     switch = _switch_times(env, seeds)
     senv = gym.make("SelfHelp/SamplingSet-v1", action_mode="select", **kw)
-    sel_a = senv.unwrapped.paper_action(n_drop=max(1, senv.unwrapped.n_drop_slots // 4))
+    su: Any = senv.unwrapped
+    sel_a = su.paper_action(n_drop=max(1, su.n_drop_slots // 4))
     sel = _step_times(senv, lambda o: sel_a, args.steps)
     oracle = OraclePolicy(env)
     obs, _ = env.reset(seed=5)
@@ -261,12 +264,13 @@ def _bench_v2(args) -> dict:
     t = time.perf_counter()
     env = gym.make("SelfHelp/SamplingSet-v2", **kw)
     pool_load_s = time.perf_counter() - t
-    u = env.unwrapped
+    u: Any = env.unwrapped  # a SelfHelp env (each version has its own attributes)
 
     paper = u.paper_action()
     step = _step_times(env, lambda o: paper, args.steps)
     senv = gym.make("SelfHelp/SamplingSet-v2", action_mode="select", **kw)
-    sel_a = senv.unwrapped.paper_action(n_drop=max(1, senv.unwrapped.n_drop_slots // 4))
+    su: Any = senv.unwrapped
+    sel_a = su.paper_action(n_drop=max(1, su.n_drop_slots // 4))
     sel = _step_times(senv, lambda o: sel_a, args.steps)
     rnd_policy = RandomPolicy(env, seed=0)
     rnd = _step_times(env, lambda o: rnd_policy.predict(o)[0], min(args.steps, 50))
@@ -306,12 +310,13 @@ def _bench_v3(args) -> dict:
     t = time.perf_counter()
     env = gym.make("SelfHelp/SamplingSet-v3", render_mode="rgb_array", **kw)
     pool_load_s = time.perf_counter() - t
-    u = env.unwrapped
+    u: Any = env.unwrapped  # a SelfHelp env (each version has its own attributes)
     paper, nothing = u.paper_action(), u.paper_action(0, 0, 0)
     step = _step_times(env, lambda o: paper, args.steps)
     idle = _step_times(env, lambda o: nothing, args.steps)
     senv = gym.make("SelfHelp/SamplingSet-v3", action_mode="select", **kw)
-    sel_a = senv.unwrapped.paper_action(n_drop=max(1, senv.unwrapped.n_drop_slots // 4))
+    su: Any = senv.unwrapped
+    sel_a = su.paper_action(n_drop=max(1, su.n_drop_slots // 4))
     sel = _step_times(senv, lambda o: sel_a, args.steps)
     rnd_policy = RandomPolicy(env, seed=0)
     rnd = _step_times(env, lambda o: rnd_policy.predict(o)[0], min(args.steps, 50))

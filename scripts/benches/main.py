@@ -159,7 +159,7 @@ def summarise(job: dict[str, Any], floor: dict[str, Any] | None, n_images: dict[
     """The JSON of the stage from one job (:func:`run_job`) and its floor (see the module docstring)."""
     total = float(job["wall_s"])
     phases, repo = phases_of(job["timings"], total)
-    big = max((p for p in PHASES if p != "other"), key=phases.get)
+    big = max((p for p in PHASES if p != "other"), key=lambda p: phases[p])
     over = total - TARGET_S
     out: dict[str, Any] = {
         "command": command,

@@ -59,6 +59,7 @@ import logging
 import statistics
 import tempfile
 import time
+from typing import Any
 
 import numpy as np
 
@@ -155,7 +156,7 @@ def score_sets(scn, seed: int, size: int, repeats: int) -> dict:
             "route_styles": route_styles, "metric": metric, "ap": ap, "rng": rng}
 
 
-def paired(diffs: list[float], seed: int = 0) -> dict[str, float]:
+def paired(diffs: list[float], seed: int = 0) -> dict[str, Any]:
     """Mean and 95 % bootstrap interval (BCa; the experiment's
     :func:`~selfhelp_env.experiment.analysis.bootstrap_interval`) of paired per-seed differences;
     with too few seeds for an interval, ``ci_low`` and ``ci_high`` are ``None``."""
@@ -205,6 +206,7 @@ def run_scenarios(args: argparse.Namespace) -> dict:
             oracle, random, whole, k, pool, metric = sc["oracle"], sc["random"], sc["whole"], sc["k"], sc["pool"], sc["metric"]
             route_styles, repo_styles = sc["route_styles"], np.asarray(scn.repository.styles)
             u, c = np.unique(repo_styles, return_counts=True)
+            assert scn.route.tolerant_pairs is not None  # ImageSet.__post_init__ sets it
             row = {"seed": seed, "build_s": round(builds.get(seed, float("nan")), 2), "oracle": round(float(np.mean(oracle)), 3),
                    "random": round(float(np.mean(random)), 3), "whole": round(whole, 3), "set_size": k,
                    "oracle_pool": int(len(pool)), "route_styles": route_styles,
@@ -341,6 +343,7 @@ def run_journeys(args: argparse.Namespace) -> dict:
             entry, route, _ = build_journey(cfg, repository, cache, timings=steps)
             floor = scene_floor(cfg, *make_world_scene("citycentre", cfg.world, seed, cache=cache), route.images)
             n = len(route)
+            assert route.tolerant_pairs is not None  # ImageSet.__post_init__ sets it
             per_image = steps["total_s"] / n
             floor_bare = (floor["bare_render_s"] + floor["sift_s"]) / n
             floor_culled = (floor["culled_render_s"] + floor["sift_s"]) / n

@@ -74,6 +74,8 @@ def run(args: argparse.Namespace) -> dict:
                 raise SystemExit(f"--reference={args.reference}: {exc.stderr.strip() or exc}") from None
             stack.callback(subprocess.run, [*git, "worktree", "remove", "--force", str(ref_root)], capture_output=True)
             _run([], ref_root)  # untimed: fills the reference's numba cache
+        counts: dict[str, int]
+        ref_counts: dict[str, int]
         par, ser, ref, counts, ref_counts = [], [], [], {}, {}
         for _ in range(args.repeats):
             wall, counts = _run([])

@@ -28,6 +28,8 @@ import argparse
 import logging
 import statistics
 import time
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -50,7 +52,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="journeys layout: render the repository's first N shards (default: all)")
 
 
-def scenes(config, names: list[str], seed: int, shards: int | None) -> list[tuple[str, str, object]]:
+def scenes(config, names: list[str], seed: int, shards: int | None) -> list[tuple[str, str, Callable[..., Any]]]:
     """``(label, world name, make)`` per scene to render; ``make(parts)`` returns ``(layout, spec)``.
     A journeys world's repository gives one scene per shard (its first ``shards``)."""
     from selfhelp_env.world import shard_sizes
@@ -155,7 +157,7 @@ def run(args: argparse.Namespace) -> dict:
         if args.sift_sample > 0 and first:
             import cv2
 
-            sift = cv2.SIFT_create()
+            sift = cv2.SIFT.create()
             sample = np.unique(np.linspace(0, n - 1, min(args.sift_sample, n)).round().astype(np.int64))
             kp = [len(sift.detect(cv2.cvtColor(images[i], cv2.COLOR_RGB2GRAY), None)) for i in sample]
             keypoints.extend(kp)

@@ -83,7 +83,7 @@ BUDGET_CLAIMS = {
 }
 
 
-def bootstrap_interval(diffs: Sequence[float], seed: int = 0) -> tuple[float | None, float | None, str | None]:
+def bootstrap_interval(diffs: Sequence[float] | np.ndarray, seed: int = 0) -> tuple[float | None, float | None, str | None]:
     """95 % bootstrap interval of the mean of paired differences ``(low, high, method)``; ``(None,
     None, None)`` with fewer than :data:`MIN_SEEDS_FOR_INTERVAL` values."""
     d = np.asarray(diffs, dtype=float)

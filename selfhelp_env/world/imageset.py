@@ -20,6 +20,7 @@ from selfhelp_env.world.config import THEMES, WORLD_NAMES, WorldConfig, check_wo
 from selfhelp_env.world.groundtruth import pose_pairs
 from selfhelp_env.world.legacy import layout as legacy_layout
 from selfhelp_env.world.legacy import scene as legacy_scene
+from selfhelp_env.world.mjcf import SceneSpec
 from selfhelp_env.world.styles import load_table
 
 log = logging.getLogger(__name__)
@@ -64,7 +65,7 @@ def style_table(config: WorldConfig):
 
 
 def make_world_scene(name: str, config: WorldConfig, seed: int, timings: dict[str, float] | None = None,
-                     cache: Cache | None = None):
+                     cache: Cache | None = None) -> tuple[Any, SceneSpec]:
     """Layout, texture pool and scene spec of world ``name``: ``(layout, spec)``; ``timings``
     receives ``layout_s``, ``textures_s`` and ``scene_s``; textures are stored in ``cache`` if
     given. In the journeys world ``urban`` is sharded (:func:`make_shard_scene`) and ``college``
@@ -100,7 +101,7 @@ def make_world_scene(name: str, config: WorldConfig, seed: int, timings: dict[st
 
 
 def make_shard_scene(config: WorldConfig, shard: int, timings: dict[str, float] | None = None,
-                     cache: Cache | None = None):
+                     cache: Cache | None = None) -> tuple[Any, SceneSpec]:
     """Layout, texture pool and scene spec of repository shard ``shard`` of a journeys world."""
     t0 = time.perf_counter()
     table = style_table(config)
