@@ -1,4 +1,4 @@
-"""What are the most confident false positives of loop-closure detection? (issue 10, item 2)
+"""What are the most confident false positives of loop-closure detection?
 
 For one scenario (default ``small`` seed 0) and two sampling sets, the whole repository and the
 set Algorithm 1 evolves with the preset's settings, take the hypotheses ranked by their log
@@ -17,7 +17,7 @@ nearest true match. Each is put in one class:
   and not next to one (e.g. a query without a strict match);
 - ``elsewhere``: cameras farther apart than ``gt_tolerance_radius`` (perceptual aliasing).
 
-    python scripts/analyse_false_positives.py --cache-dir /tmp/cache-h1 --out results/analysis/false_positives.json
+    python scripts/analyse_false_positives.py --cache-dir /tmp/cache --out results/analysis/false_positives.json
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Calibrate the retrieval exponent tau before any precision is looked at (issue 10, item 4).
+"""Calibrate the retrieval exponent tau before any precision is looked at.
 
 Algorithm 1 retrieves, for a novel route image q, ``n`` draws from the multinomial over the whole
 repository with weights ``P(d_q | d_j)^(tau / N_q) = exp(-tau * log Perplexity(d_q | d_j))``
@@ -29,7 +29,7 @@ NOT used for the choice, the mean sampling-set size after each cycle of Algorith
 (no FAB-MAP) at the chosen tau and at the two readings. A PNG (not committed) shows the IQR
 against tau and the histogram.
 
-    python scripts/calibrate_retrieval.py --cache-dir /tmp/cache-h1            # small, seeds 0-4
+    python scripts/calibrate_retrieval.py --cache-dir /tmp/cache               # small, seeds 0-4
     python scripts/calibrate_retrieval.py --cache-dir /work/cache-small --out results/calibration/retrieval.json
 """
 

@@ -42,7 +42,7 @@ def test_config_validation_names_the_field():
         EvolutionConfig.from_preset("tiny", nonsense=1)
     cfg = EvolutionConfig.from_preset("paper")
     assert (cfg.k_novel, cfg.n_samples, cfg.n_cycles) == (25, 50, 10)
-    # numbers convert exactly or are refused (issue 15.3)
+    # numbers convert exactly or are refused
     for field, bad in (("temperature", "2"), ("k_novel", 2.0), ("n_samples", "50"), ("length_scaled", "yes")):
         with pytest.raises(ValueError, match=field):
             EvolutionConfig.from_preset("tiny", **{field: bad})
@@ -215,7 +215,7 @@ def test_scores_match_a_direct_computation(arrays):
 
 
 def test_huge_temperature_is_refused_or_stays_finite(arrays):
-    """Issue 15.1: tau * N_q or tau * log perplexity overflowing to inf is refused, naming the
+    """tau * N_q or tau * log perplexity overflowing to inf is refused, naming the
     field; a huge but representable tau gives a valid delta, never NaN or a negative index."""
     with pytest.raises(ValueError, match="temperature=1e\\+308"):
         EvolutionConfig(temperature=1e308)  # refused by the config itself, before any work

@@ -131,7 +131,7 @@ def test_openfabmap_conformance(conformance, run):
     ours = np.where(loc < 0, new[q], ll[q, np.maximum(loc, 0)])
     np.testing.assert_allclose(ours, d[f"{run}__loglik"], rtol=1e-9, atol=1e-9)
     np.testing.assert_allclose(prob, d[f"{run}__prob"], rtol=0, atol=1e-9)
-    # the whole-pipeline helper gives the same posterior
+    # FabMap.sequence (the whole pipeline) gives the same posterior
     seq = fm.sequence(x, d["train_bow"] if relative else None)
     np.testing.assert_allclose(seq.rows()[2], d[f"{run}__prob"], rtol=0, atol=1e-9)
 
@@ -466,7 +466,7 @@ def test_localize_equals_likelihoods_then_normalise(small_model, sampled):
                                p, rtol=1e-10, atol=1e-14)
 
 
-# ------------------------------------------------------------------ scoring (issue 10.1)
+# ------------------------------------------------------------------ scoring
 def _brute_log_odds(ll: np.ndarray, new: np.ndarray, w: int) -> tuple[np.ndarray, np.ndarray]:
     """Best location and its log posterior odds against every other hypothesis, one query at a
     time in extended precision-free log space (np.logaddexp.reduce over an explicit list)."""
@@ -509,7 +509,7 @@ def test_reduce_map_and_log_odds_equal_a_brute_force():
 
 
 def test_saturated_posteriors_are_ranked_by_their_odds():
-    """Issue 10: posteriors of 1.0 in float64 are still ordered by their log odds. Query 2's
+    """Posteriors of 1.0 in float64 are still ordered by their log odds. Query 2's
     hypothesis is wrong but less confident (odds e^800) than query 3's right one (e^900)."""
     n = 4
     ll = np.full((n, n), -2000.0)

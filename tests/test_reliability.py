@@ -1,4 +1,4 @@
-"""Reliability (issue 15): arguments and locations are checked before any work, bad values are
+"""Reliability: arguments and locations are checked before any work, bad values are
 refused with a message that names them, numeric config fields hold real numbers.
 
 Every CLI command is driven with bad arguments in a child interpreter (one per command, so
@@ -28,7 +28,7 @@ import pytest
 from selfhelp_env import _config, cli
 
 # ----------------------------------------------------------------------------------------------
-# _config: exact conversion or refusal (issue 15 item 3)
+# _config: exact conversion or refusal
 
 
 @pytest.mark.parametrize("value", ["0.7", b"0.7", True, np.bool_(False), None, [0.5], object()])
@@ -108,7 +108,7 @@ def test_config_numeric_fields_store_plain_numbers(cls):
 
 
 # ----------------------------------------------------------------------------------------------
-# locations (contract C6)
+# locations
 
 
 def _tree(root: Path) -> list[str]:
@@ -193,7 +193,7 @@ def test_resolve_seeds_refuses_at_once_naming_the_argument(spec, why):
 
 
 # ----------------------------------------------------------------------------------------------
-# the CLI: every command checks everything before any work (issue 15 items 2, 7)
+# the CLI: every command checks everything before any work
 
 
 def test_help_description_is_whole_sentences(capsys):

@@ -25,7 +25,7 @@ def _tasks(models):
 
 
 # Ray's start-up and two SB3 trainings in Ray workers took 115 s of a 237 s clean-clone suite under load
-# (about 25 s idle): kept out of CI as the issue allows; run it with `pytest -m slow tests/test_sweep.py`.
+# (about 25 s idle): kept out of CI; run it with `pytest -m slow tests/test_sweep.py`.
 @pytest.mark.slow
 def test_two_task_sweep_on_local_ray_then_restart_skips_finished(tmp_path, monkeypatch, ray_tmpdir):
     out = tmp_path / "sweep"
@@ -136,7 +136,7 @@ def test_build_and_experiment_tasks_run_their_stage(tmp_path, tiny_scenario, tin
     exp = sweep.experiment_tasks("tiny", [0], ["main"], random_repeats=2, cache_dir=str(tiny_cache))
     assert len(exp) == 1 and exp[0].params["variant"] == "main"
     res = sweep.execute(exp[0].to_dict(), str(tmp_path))["result"]
-    assert res["seed"] == 0 and json.dumps(res)  # H2's SeedRun.to_dict(), JSON-able
+    assert res["seed"] == 0 and json.dumps(res)  # SeedRun.to_dict(), JSON-able
     with pytest.raises(ValueError, match="--variants"):
         sweep.experiment_tasks("tiny", [0], ["no such variant"])
     assert len(sweep.experiment_tasks("tiny", [0, 1])) == 2 * (1 + len(sweep._variants("tiny")))

@@ -252,7 +252,7 @@ def test_config_presets_and_validation():
     with pytest.raises(ValueError, match="n_topicz"):
         TopicConfig.from_preset("tiny", n_topicz=3)
     assert LDA.from_config(tiny).alpha_ == 50 / 8
-    # defaults are the small preset (issue 13.2); numbers convert exactly or are refused (15.3)
+    # defaults are the small preset; numbers convert exactly or are refused
     assert TopicConfig() == TopicConfig.from_preset("small")
     for field, bad in (("n_topics", 8.0), ("lam", "0.7"), ("mu", "400"), ("alpha", "1"), ("seed", True)):
         with pytest.raises(ValueError, match=field):

@@ -5,7 +5,7 @@ process), the sampling-set update of the evolution loop (add 50 images to a 1,00
 sampling set for a 2,474-image route) and the route x repository likelihood matrix.
 
 All data are synthetic binary bags (seeded). openFABMAP's FAB-MAP 2.0 times were measured on one
-core of this machine (issue 5) and are reported beside ours as ``openfabmap_ms_per_query_*``.
+core of this machine and are reported beside ours as ``openfabmap_ms_per_query_*``.
 """
 
 from __future__ import annotations

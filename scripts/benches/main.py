@@ -52,7 +52,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-#: the issue's target for the cold main job on two idle cores
+#: the target for the cold main job on two idle cores (seconds)
 TARGET_S = 150.0
 #: other processes' mean cores below which the machine counts as idle during the job
 IDLE_OTHER_CORES = 0.2

@@ -42,7 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
-#: the issue's criterion: two workers at least this much faster, with identical contents
+#: the criterion: two workers at least this much faster, with identical contents
 TARGET_SPEEDUP = 1.7
 
 

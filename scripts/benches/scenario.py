@@ -20,7 +20,7 @@ scored by tolerant AP (points): the *oracle* (repository images of the journey's
 kinds only), a uniformly *random* set, and the *whole* repository; ``oracle_minus_random`` and
 ``oracle_minus_whole`` are paired over journeys (mean, 95 % BCa interval). ``route_style_share``
 is the share of the repository that a journey's kinds make up (mean and max over journeys).
-Criterion (fixed before any result, issue text): the oracle leads the random set by at least 5
+Criterion (fixed before any result): the oracle leads the random set by at least 5
 points with the interval excluding 0, on at least 10 held-out journeys.
 
 **The earlier worlds** (``--layout towns`` or ``legacy``) keep the keys below (every scenario seed
@@ -118,7 +118,7 @@ def _cold_builds(args, seeds: list[int], overrides: dict, caches: dict) -> tuple
 
 
 def metric_of(metrics) -> tuple[float, str]:
-    """The headline metric in points: tolerant AP (contract C1), or strict AP before it lands."""
+    """The headline metric in points: tolerant AP, or strict AP for metrics without a tolerant one."""
     if hasattr(metrics, "summary"):
         summary = metrics.summary()
         if "tolerant_average_precision" in summary:
