@@ -339,7 +339,7 @@ def test_lookahead_is_exact_and_changes_nothing():
         ({"warm_start": 30}, "warm_start=30"),
         ({"n_steps": 0}, "n_steps=0"),
         ({"sample_cost": float("nan")}, "sample_cost=nan"),
-        ({"sample_cost": 1e308}, "sample_cost=1e\+308"),
+        ({"sample_cost": 1e308}, r"sample_cost=1e\+308"),
         ({"temperature": "2"}, "temperature='2'"),
         ({"tau_factors": (0.5, 2.0)}, "must be increasing and hold 1"),
         ({"tau_factors": 3}, "tau_factors=3"),
