@@ -1,4 +1,4 @@
-"""Calibrate the retrieval exponent tau before any precision is looked at (issue 10, item 4).
+"""Calibrate the retrieval exponent tau before any precision is looked at.
 
 Algorithm 1 retrieves, for a novel route image q, ``n`` draws from the multinomial over the whole
 repository with weights ``P(d_q | d_j)^(tau / N_q) = exp(-tau * log Perplexity(d_q | d_j))``
@@ -29,7 +29,7 @@ NOT used for the choice, the mean sampling-set size after each cycle of Algorith
 (no FAB-MAP) at the chosen tau and at the two readings. A PNG (not committed) shows the IQR
 against tau and the histogram.
 
-    python scripts/calibrate_retrieval.py --cache-dir /tmp/cache-h1            # small, seeds 0-4
+    python scripts/calibrate_retrieval.py --cache-dir /tmp/cache               # small, seeds 0-4
     python scripts/calibrate_retrieval.py --cache-dir /work/cache-small --out results/calibration/retrieval.json
 """
 
@@ -103,7 +103,7 @@ def main(argv=None) -> int:
         cfg = ScenarioConfig.from_preset(args.preset, seed=s)
         world_keys[str(s)] = _config.config_key("world", cfg.world)
     print(f"loaded {len(seeds)} scenarios in {time.perf_counter() - t0:.1f} s: "
-          + ", ".join(f"seed {s}: {lp.shape[0]} route x {lp.shape[1]} repository" for s, lp in zip(seeds, lps)))
+          + ", ".join(f"seed {s}: {lp.shape[0]} route x {lp.shape[1]} repository" for s, lp in zip(seeds, lps, strict=True)))
 
     grid = np.geomspace(1.0, 1000.0, 31)
     per_tau = []
@@ -125,7 +125,7 @@ def main(argv=None) -> int:
     readings = {
         "inverse_perplexity (tau=1)": describe(np.concatenate([expected_unique_draws(lp, 1.0, n) for lp in lps])),
         "literal_eq6 (tau=N_q)": describe(np.concatenate(
-            [expected_unique_draws(lp, np.maximum(ln, 1.0), n) for lp, ln in zip(lps, lengths)])),
+            [expected_unique_draws(lp, np.maximum(ln, 1.0), n) for lp, ln in zip(lps, lengths, strict=True)])),
     }
     result = {
         "command": "python scripts/calibrate_retrieval.py " + " ".join(argv if argv is not None else sys.argv[1:]),
@@ -170,7 +170,7 @@ def _fill(arrays, overrides, preset, seeds) -> list[float]:
     from selfhelp_env.evolution import EvolutionConfig, SamplingSetEvolution
 
     sizes = []
-    for a, s in zip(arrays, seeds):
+    for a, s in zip(arrays, seeds, strict=True):
         evo = SamplingSetEvolution(a, EvolutionConfig.from_preset(preset, **overrides))
         rng = np.random.default_rng([s, 1])
         evo.reset(rng)

@@ -37,7 +37,9 @@ def source(request):
 
 
 def make(source="synthetic", **kw) -> SamplingSetEnv:
-    return gym.make(ENV_ID, preset="tiny", source=source, **kw).unwrapped
+    env = gym.make(ENV_ID, preset="tiny", source=source, **kw).unwrapped
+    assert isinstance(env, SamplingSetEnv)
+    return env
 
 
 def rollout(env, actions_rng=None, seed=0, policy="paper"):
@@ -96,7 +98,7 @@ def test_same_seed_same_trajectory(source):
     a = rollout(make(source, action_mode="select"), actions_rng=3, seed=11, policy="random")
     b = rollout(make(source, action_mode="select"), actions_rng=3, seed=11, policy="random")
     assert a[1] == b[1]
-    for oa, ob in zip(a[0], b[0]):
+    for oa, ob in zip(a[0], b[0], strict=True):
         for k in oa:
             assert np.array_equal(oa[k], ob[k]), k
     assert [i["added"] for i in a[2]] == [i["added"] for i in b[2]]
@@ -260,7 +262,7 @@ def test_sb3_subproc_vec_env_spawn(scenario_source):
     source = scenario_source
 
     def fn():
-        import selfhelp_env  # noqa: F401
+        import selfhelp_env  # noqa: F401, F811  (registers the env in the spawned worker, which unpickles only fn)
 
         return gym.make(ENV_ID, preset="tiny", source=source)
 

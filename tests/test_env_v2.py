@@ -16,15 +16,15 @@ import numpy as np
 import pytest
 
 import selfhelp_env  # noqa: F401  (registers the envs)
-from selfhelp_env.world import WorldConfig
+from selfhelp_env.envs.journey_env import BUDGETS as JOURNEY_BUDGETS
+from selfhelp_env.envs.journey_env import MAX_EPISODE_STEPS as JOURNEY_STEPS
 from selfhelp_env.envs.journey_env import (
-    BUDGETS as JOURNEY_BUDGETS,
-    MAX_EPISODE_STEPS as JOURNEY_STEPS,
     TAU_FACTORS,
     VERSION_KWARGS,
     JourneyEnv,
     budget_rule,
 )
+from selfhelp_env.world import WorldConfig
 
 TORCH_WORKER = pytest.mark.xdist_group("torch")
 ENV_ID = "SelfHelp/SamplingSet-v2"
@@ -38,11 +38,14 @@ def SamplingSetV2Env(**kw) -> JourneyEnv:
     return JourneyEnv(**{**VERSION_KWARGS[ENV_ID], **kw})
 
 
-SamplingSetV2Env.check_arguments = lambda **kw: JourneyEnv.check_arguments(**{**VERSION_KWARGS[ENV_ID], **kw})
+# the function stands in for the class in tests that take one, so it carries check_arguments too
+SamplingSetV2Env.check_arguments = lambda **kw: JourneyEnv.check_arguments(**{**VERSION_KWARGS[ENV_ID], **kw})  # type: ignore[attr-defined]
 
 
 def make(**kw) -> JourneyEnv:
-    return gym.make(ENV_ID, **{**SYN, **kw}).unwrapped
+    env = gym.make(ENV_ID, **{**SYN, **kw}).unwrapped
+    assert isinstance(env, JourneyEnv)
+    return env
 
 
 def episode(env, seed=0, rng=0, options=None, policy="random"):
@@ -207,7 +210,7 @@ def test_a_section_without_loop_closures_scores_zero(monkeypatch):
     for r, i in empty:
         assert i["section_tolerant_average_precision"] == 0.0 and i["reward_metric"] == 0.0
         assert r == pytest.approx(-env.sample_cost * i["n_added"])
-    for o, r, i in steps:
+    for o, r, _ in steps:
         assert np.isfinite(r) and all(np.all(np.isfinite(v)) for v in o.values())
         assert env.observation_space.contains(o)
 
@@ -336,7 +339,7 @@ def test_lookahead_is_exact_and_changes_nothing():
         ({"warm_start": 30}, "warm_start=30"),
         ({"n_steps": 0}, "n_steps=0"),
         ({"sample_cost": float("nan")}, "sample_cost=nan"),
-        ({"sample_cost": 1e308}, "sample_cost=1e\+308"),
+        ({"sample_cost": 1e308}, r"sample_cost=1e\+308"),
         ({"temperature": "2"}, "temperature='2'"),
         ({"tau_factors": (0.5, 2.0)}, "must be increasing and hold 1"),
         ({"tau_factors": 3}, "tau_factors=3"),
@@ -398,7 +401,7 @@ def test_same_seed_same_episode_and_pickle():
     b = episode(make(action_mode="select"), seed=11, rng=3)
     assert [r for _, r, _ in a] == [r for _, r, _ in b]
     assert [i["added"] for _, _, i in a] == [i["added"] for _, _, i in b]
-    for (oa, _, _), (ob, _, _) in zip(a, b):
+    for (oa, _, _), (ob, _, _) in zip(a, b, strict=True):
         assert all(np.array_equal(oa[k], ob[k]) for k in oa)
     c = episode(make(action_mode="select"), seed=12, rng=3)
     assert [i["added"] for _, _, i in c] != [i["added"] for _, _, i in a]

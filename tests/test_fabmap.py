@@ -131,7 +131,7 @@ def test_openfabmap_conformance(conformance, run):
     ours = np.where(loc < 0, new[q], ll[q, np.maximum(loc, 0)])
     np.testing.assert_allclose(ours, d[f"{run}__loglik"], rtol=1e-9, atol=1e-9)
     np.testing.assert_allclose(prob, d[f"{run}__prob"], rtol=0, atol=1e-9)
-    # the whole-pipeline helper gives the same posterior
+    # FabMap.sequence (the whole pipeline) gives the same posterior
     seq = fm.sequence(x, d["train_bow"] if relative else None)
     np.testing.assert_allclose(seq.rows()[2], d[f"{run}__prob"], rtol=0, atol=1e-9)
 
@@ -299,7 +299,7 @@ def test_empty_inputs(small_model):
         fm.new_place_loglik(q, np.zeros((0, 40)))
     snp = SampledNewPlace(fm, q)
     with pytest.raises(ValueError, match="sampling set is empty"):
-        snp.loglik
+        _ = snp.loglik
     with pytest.raises(ValueError, match="words"):
         fm.loglik_matrix(q, np.zeros((2, 39)))
     # localize against an empty map: everything is the new place
@@ -466,7 +466,7 @@ def test_localize_equals_likelihoods_then_normalise(small_model, sampled):
                                p, rtol=1e-10, atol=1e-14)
 
 
-# ------------------------------------------------------------------ scoring (issue 10.1)
+# ------------------------------------------------------------------ scoring
 def _brute_log_odds(ll: np.ndarray, new: np.ndarray, w: int) -> tuple[np.ndarray, np.ndarray]:
     """Best location and its log posterior odds against every other hypothesis, one query at a
     time in extended precision-free log space (np.logaddexp.reduce over an explicit list)."""
@@ -509,7 +509,7 @@ def test_reduce_map_and_log_odds_equal_a_brute_force():
 
 
 def test_saturated_posteriors_are_ranked_by_their_odds():
-    """Issue 10: posteriors of 1.0 in float64 are still ordered by their log odds. Query 2's
+    """Posteriors of 1.0 in float64 are still ordered by their log odds. Query 2's
     hypothesis is wrong but less confident (odds e^800) than query 3's right one (e^900)."""
     n = 4
     ll = np.full((n, n), -2000.0)
@@ -605,7 +605,6 @@ def test_hand_computed_six_hypotheses():
 
 def test_recall_at_99_differs_from_recall_at_100():
     """200 hypotheses, one false among the first 150: recall at 99 % precision reaches past it."""
-    n = 202
     score = np.r_[0.0, 0.0, np.arange(200, 0, -1).astype(float)]
     match = np.r_[-1, -1, np.zeros(200, int)]
     truth = [(i, 0) for i in range(2, 202) if i != 60]
@@ -628,11 +627,11 @@ def test_pr_curve_matches_brute_force():
     has[gt[:, 0]] = True
     c = precision_recall(score, best_match, gt, has)
     pairs = {tuple(p) for p in gt.tolist()}
-    for t, p, r in zip(c.thresholds, c.precision, c.recall):
+    for t, p, r in zip(c.thresholds, c.precision, c.recall, strict=True):
         acc = [i for i in range(n) if best_match[i] >= 0 and score[i] >= t]
         tp = sum((i, int(best_match[i])) in pairs for i in acc)
         assert p == pytest.approx(tp / len(acc)) and r == pytest.approx(tp / has.sum())
-    assert c.max_precision == pytest.approx(max(p for p, r in zip(c.precision, c.recall) if r > 0))
+    assert c.max_precision == pytest.approx(max(p for p, r in zip(c.precision, c.recall, strict=True) if r > 0))
 
 
 def test_evolution_settings_the_pipeline_cannot_honour_are_refused():

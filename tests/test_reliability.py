@@ -1,4 +1,4 @@
-"""Reliability (issue 15): arguments and locations are checked before any work, bad values are
+"""Reliability: arguments and locations are checked before any work, bad values are
 refused with a message that names them, numeric config fields hold real numbers.
 
 Every CLI command is driven with bad arguments in a child interpreter (one per command, so
@@ -28,7 +28,7 @@ import pytest
 from selfhelp_env import _config, cli
 
 # ----------------------------------------------------------------------------------------------
-# _config: exact conversion or refusal (issue 15 item 3)
+# _config: exact conversion or refusal
 
 
 @pytest.mark.parametrize("value", ["0.7", b"0.7", True, np.bool_(False), None, [0.5], object()])
@@ -108,7 +108,7 @@ def test_config_numeric_fields_store_plain_numbers(cls):
 
 
 # ----------------------------------------------------------------------------------------------
-# locations (contract C6)
+# locations
 
 
 def _tree(root: Path) -> list[str]:
@@ -193,7 +193,7 @@ def test_resolve_seeds_refuses_at_once_naming_the_argument(spec, why):
 
 
 # ----------------------------------------------------------------------------------------------
-# the CLI: every command checks everything before any work (issue 15 items 2, 7)
+# the CLI: every command checks everything before any work
 
 
 def test_help_description_is_whole_sentences(capsys):
@@ -386,7 +386,7 @@ def cli_results(tmp_path_factory):
         def expand(args):
             out = []
             for a in args:
-                for k, v in fill.items():
+                for k, v in fill.items():  # noqa: B023  (expand is called in this iteration only)
                     a = a.replace(k, v)
                 out.append(a)
             return out
@@ -413,7 +413,7 @@ def cli_results(tmp_path_factory):
     line = next((x for x in proc.stdout.splitlines() if x.startswith("RESULTS")), None)
     assert line is not None, f"the child died: {proc.stderr[-2000:]}"
     got = json.loads(line[len("RESULTS"):])
-    return {command: list(zip(argvs, expected[command], got[command])) for command, (_, argvs) in jobs.items()}
+    return {command: list(zip(argvs, expected[command], got[command], strict=True)) for command, (_, argvs) in jobs.items()}
 
 
 def _case_ids():
@@ -805,7 +805,7 @@ def test_ctrl_c_prints_one_line_and_exits_130(tmp_path):
 
 
 def _constant_file(path: Path, **changes) -> Path:
-    from selfhelp_env.agents.policies import ConstantChoice, save_constant
+    from selfhelp_env.agents.policies import ConstantChoice
 
     d = ConstantChoice(5, 2, "SelfHelp/SamplingSet-v1", {"preset": "tiny"}, (0, 1), 2).to_dict()
     d.update(changes)
@@ -924,7 +924,7 @@ def test_a_route_with_few_loop_closures_is_scored_with_a_warning(tmp_path, caplo
     sets = load_collections(WorldConfig.from_preset("tiny", layout="towns"), _image_folder(tmp_path / "repo"),
                             _image_folder(tmp_path / "route", poses=poses))
     assert sets["route"].gt_pairs.tolist() == [[9, 2]]
-    assert f"only 1 ground-truth loop closures" in caplog.text and f"fewer than {FEW_LOOP_CLOSURES}" in caplog.text
+    assert "only 1 ground-truth loop closures" in caplog.text and f"fewer than {FEW_LOOP_CLOSURES}" in caplog.text
 
 
 @pytest.mark.tiny_scenario

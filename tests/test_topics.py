@@ -89,7 +89,7 @@ def _exact_posterior(doc_of, word_of, T, W, alpha, beta):
     for z in states:
         nwt = np.zeros((T, W))
         ndt = np.zeros((D, T))
-        for d, w, t in zip(doc_of, word_of, z):
+        for d, w, t in zip(doc_of, word_of, z, strict=True):
             nwt[t, w] += 1
             ndt[d, t] += 1
         lp = log_p_w_given_z(nwt, beta)
@@ -252,7 +252,7 @@ def test_config_presets_and_validation():
     with pytest.raises(ValueError, match="n_topicz"):
         TopicConfig.from_preset("tiny", n_topicz=3)
     assert LDA.from_config(tiny).alpha_ == 50 / 8
-    # defaults are the small preset (issue 13.2); numbers convert exactly or are refused (15.3)
+    # defaults are the small preset; numbers convert exactly or are refused
     assert TopicConfig() == TopicConfig.from_preset("small")
     for field, bad in (("n_topics", 8.0), ("lam", "0.7"), ("mu", "400"), ("alpha", "1"), ("seed", True)):
         with pytest.raises(ValueError, match=field):

@@ -48,10 +48,11 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
-#: the issue's target for the cold main job on two idle cores
+#: the target for the cold main job on two idle cores (seconds)
 TARGET_S = 150.0
 #: other processes' mean cores below which the machine counts as idle during the job
 IDLE_OTHER_CORES = 0.2
@@ -158,7 +159,7 @@ def summarise(job: dict[str, Any], floor: dict[str, Any] | None, n_images: dict[
     """The JSON of the stage from one job (:func:`run_job`) and its floor (see the module docstring)."""
     total = float(job["wall_s"])
     phases, repo = phases_of(job["timings"], total)
-    big = max((p for p in PHASES if p != "other"), key=phases.get)
+    big = max((p for p in PHASES if p != "other"), key=lambda p: phases[p])
     over = total - TARGET_S
     out: dict[str, Any] = {
         "command": command,

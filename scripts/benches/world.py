@@ -28,6 +28,8 @@ import argparse
 import logging
 import statistics
 import time
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -50,7 +52,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="journeys layout: render the repository's first N shards (default: all)")
 
 
-def scenes(config, names: list[str], seed: int, shards: int | None) -> list[tuple[str, str, object]]:
+def scenes(config, names: list[str], seed: int, shards: int | None) -> list[tuple[str, str, Callable[..., Any]]]:
     """``(label, world name, make)`` per scene to render; ``make(parts)`` returns ``(layout, spec)``.
     A journeys world's repository gives one scene per shard (its first ``shards``)."""
     from selfhelp_env.world import shard_sizes
@@ -77,6 +79,7 @@ def _bare_render(renderer, data, model, cam_id, opt, pos, heading, place) -> Non
 
 def run(args: argparse.Namespace) -> dict:
     import selfhelp_env  # noqa: F401  (sets MUJOCO_GL=egl before mujoco is imported)
+    # isort: split
     import mujoco
 
     from selfhelp_env.world import WorldConfig, check_world, textures
@@ -154,7 +157,7 @@ def run(args: argparse.Namespace) -> dict:
         if args.sift_sample > 0 and first:
             import cv2
 
-            sift = cv2.SIFT_create()
+            sift = cv2.SIFT.create()
             sample = np.unique(np.linspace(0, n - 1, min(args.sift_sample, n)).round().astype(np.int64))
             kp = [len(sift.detect(cv2.cvtColor(images[i], cv2.COLOR_RGB2GRAY), None)) for i in sample]
             keypoints.extend(kp)
@@ -166,8 +169,8 @@ def run(args: argparse.Namespace) -> dict:
         w["image_mean_min"] = round(float(stats[:, 0].min()), 1)
         w["image_std_min"] = round(float(stats[:, 1].min()), 1)
         themes, styles = image_labels(layout)
-        w["themes"] = {str(t): int(c) for t, c in zip(*np.unique(themes, return_counts=True))}
-        w["styles"] = {str(t): int(c) for t, c in zip(*np.unique(styles, return_counts=True))}
+        w["themes"] = {str(t): int(c) for t, c in zip(*np.unique(themes, return_counts=True), strict=True)}
+        w["styles"] = {str(t): int(c) for t, c in zip(*np.unique(styles, return_counts=True), strict=True)}
         if name == "citycentre":
             w["gt_pairs"] = int(len(layout.gt_pairs))
             w["revisit_images"] = int(len(np.unique(layout.gt_pairs[:, 0]))) if len(layout.gt_pairs) else 0

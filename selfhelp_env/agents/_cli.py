@@ -9,15 +9,16 @@ import argparse
 import logging
 import os
 import sys
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 from selfhelp_env import _config
 from selfhelp_env.agents.policies import ConstantChoice, load_constant
 from selfhelp_env.envs import EARLIER_WORLD, get_backend
+from selfhelp_env.envs.journey_env import VERSION_KWARGS, JourneyEnv
 from selfhelp_env.envs.sampling_set_v0 import REWARDS as V0_REWARDS
 from selfhelp_env.envs.sampling_set_v1 import REWARDS, SamplingSetV1Env
-from selfhelp_env.envs.journey_env import VERSION_KWARGS, JourneyEnv
 from selfhelp_env.scenario import resolve_seeds
 
 ENV_IDS = {"v0": "SelfHelp/SamplingSet-v0", "v1": "SelfHelp/SamplingSet-v1", "v2": "SelfHelp/SamplingSet-v2",
@@ -259,11 +260,11 @@ def parse_timesteps(items: list[str], algos: list[str], arg: str = "--timesteps"
         return {a: _config.check_int(arg, n, 1) for a in algos}
     out: dict[str, int] = {}
     for it in items:
-        a, sep, n = it.partition("=")
+        a, sep, steps = it.partition("=")
         if not sep or a not in algos:
             raise ValueError(f"{arg} {it!r}: give ALGO=N for each --algo ({', '.join(algos)})")
         try:
-            out[a] = _config.check_int(f"{arg} {a}", int(n), 1)
+            out[a] = _config.check_int(f"{arg} {a}", int(steps), 1)
         except ValueError as exc:
             raise ValueError(f"{arg} {it!r}: {exc}") from None
     missing = [a for a in algos if a not in out]

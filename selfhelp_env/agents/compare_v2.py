@@ -35,9 +35,10 @@ from __future__ import annotations
 import hashlib
 import json
 import logging
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -255,7 +256,7 @@ def evaluate(runs: Sequence[Run], env_kwargs: Mapping[str, Any], journeys: Seque
                  len(runs) * len(journeys))
     if todo:
         results = run_tasks(play_and_keep, todo, workers, desc="episodes" if progress else None)
-        for (label, j), recs in zip(where, results):
+        for (label, j), recs in zip(where, results, strict=True):
             out[label][j] = [JourneyRecord(**d) for d in recs]
     return out
 
@@ -473,7 +474,8 @@ def run_comparison(env_kwargs: Mapping[str, Any], splits: Mapping[str, Sequence[
     v = VERSIONS[_config.check_choice("env_id", env_id, tuple(VERSIONS))]
     probe = gym.make(env_id, **{**kw, "scenario_seeds": every})  # a missing pool fails here, naming its build command
     resolved = resolved_setting(probe)
-    resolved["action_mode"] = probe.unwrapped.action_mode
+    u: Any = probe.unwrapped  # a SelfHelp env (each version has its own attributes)
+    resolved["action_mode"] = u.action_mode
     probe.close()
     check_tuned(constant, "constant", resolved, every)
     check_tuned(schedule, "schedule", resolved, every)
@@ -543,7 +545,7 @@ def markdown(result: Mapping[str, Any], header: str) -> str:
                   "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
         for n, d in s["agents"].items():
             b = d.get("behaviour", {})
-            num = lambda k: f"{b[k]:.1f}" if k in b else "—"  # noqa: E731
+            num = lambda k: f"{b[k]:.1f}" if k in b else "—"  # noqa: E731, B023  (used in this iteration only)
             lines.append(f"| {n} | {d['runs']} x {d['tasks']} | {iv(d, 'iqm')} | {iv(d, 'raw_return_per_step', '.2f')} "
                          f"| {iv(d, 'prob_improvement_vs_paper', '.2f')} | {iv(d, 'prob_improvement_vs_best_schedule', '.2f')} "
                          f"| {num('queries_per_cycle')} | {num('added_per_cycle')} | {num('dropped_per_cycle')} |")

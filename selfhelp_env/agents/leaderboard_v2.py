@@ -36,8 +36,9 @@ import shlex
 import shutil
 import sys
 import time
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -48,8 +49,16 @@ from selfhelp_env._workers import run_tasks
 from selfhelp_env.agents import compare_v2, curves, references
 from selfhelp_env.agents._cli import parse_timesteps, script_main
 from selfhelp_env.agents.policies import TUNING_RESET_SEED
-from selfhelp_env.agents.train import (ALGOS_V2, ALL_ALGOS, ENV_ID_V2, HYPERPARAMS, check_training_pool, model_stem,
-                                       resolved_setting, train)
+from selfhelp_env.agents.train import (
+    ALGOS_V2,
+    ALL_ALGOS,
+    ENV_ID_V2,
+    HYPERPARAMS,
+    check_training_pool,
+    model_stem,
+    resolved_setting,
+    train,
+)
 from selfhelp_env.envs._journeys import MissingPoolError
 from selfhelp_env.scenario import resolve_seeds
 
@@ -159,7 +168,7 @@ def preflight(c: Mapping[str, Any]) -> dict[str, Any]:
     resolved = resolved_setting(probe)
     probe.close()
     env = gym.make(ENV_ID_V2, **{**kw, "scenario_seeds": c["train_pool"][:1]})
-    u = env.unwrapped
+    u: Any = env.unwrapped  # a SelfHelp env (each version has its own attributes)
     rng = np.random.default_rng(0)
     env.reset(seed=TUNING_RESET_SEED)
     env.step(u.paper_action())  # compiles what the first step compiles

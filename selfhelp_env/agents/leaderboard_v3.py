@@ -102,7 +102,7 @@ def tune(args: argparse.Namespace, work: Path) -> None:
         ranked = sorted(const.grid_return, key=lambda a: -const.grid_return[a])
         grid = [tuple(int(x) for x in a.split(",")) for a in ranked[:SCHEDULE_GRID]]
         phases = [_config.check_int("--phases", p, 1, 1000) for p in args.phases]
-        rows = []
+        rows: list[dict[str, Any]] = []
         for p in phases:
             path = work / f"schedule_{p}.json"
             if not path.is_file():
@@ -111,7 +111,7 @@ def tune(args: argparse.Namespace, work: Path) -> None:
             t = references.Tuned.load(path)
             rows.append({"phases": p, "mean_training_return": t.mean_return, "file": str(path)})
             print(f"{p} phases: mean training return {t.mean_return:.2f}")
-        for a, b in zip(rows, rows[1:]):
+        for a, b in zip(rows, rows[1:], strict=False):
             b["relative_change"] = (b["mean_training_return"] - a["mean_training_return"]) / abs(a["mean_training_return"])
         last = rows[-1].get("relative_change")
         write_json_atomic(work / "schedule_refinement.json", {

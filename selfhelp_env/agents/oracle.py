@@ -19,7 +19,8 @@ competitor.
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -52,7 +53,7 @@ class OraclePolicy:
 
     def __init__(self, env: gym.Env, k_grid: Sequence[int] | None = None, n_grid: Sequence[int] | None = None,
                  drop_grid: Sequence[int] | None = None, horizon: int | str = "episode") -> None:
-        u = env.unwrapped
+        u: Any = env.unwrapped  # a SelfHelp env (each version has its own attributes)
         if horizon != "episode":
             _config.check_int("horizon", horizon, 1)
         self.horizon = horizon

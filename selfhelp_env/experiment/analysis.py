@@ -47,7 +47,8 @@ from __future__ import annotations
 
 import logging
 import warnings
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from scipy.stats import bootstrap
@@ -82,7 +83,7 @@ BUDGET_CLAIMS = {
 }
 
 
-def bootstrap_interval(diffs: Sequence[float], seed: int = 0) -> tuple[float | None, float | None, str | None]:
+def bootstrap_interval(diffs: Sequence[float] | np.ndarray, seed: int = 0) -> tuple[float | None, float | None, str | None]:
     """95 % bootstrap interval of the mean of paired differences ``(low, high, method)``; ``(None,
     None, None)`` with fewer than :data:`MIN_SEEDS_FOR_INTERVAL` values."""
     d = np.asarray(diffs, dtype=float)
@@ -120,7 +121,7 @@ def mc_error(control_repeats: Sequence[np.ndarray] | None) -> float:
     return float(np.sqrt(np.sum(var)) / len(control_repeats))
 
 
-def claim(evolved: Sequence[float], control: Sequence[float], control_repeats: Sequence[np.ndarray] | None = None,
+def claim(evolved: Sequence[float] | np.ndarray, control: Sequence[float] | np.ndarray, control_repeats: Sequence[np.ndarray] | None = None,
           seed: int = 0) -> dict[str, Any]:
     """The paired comparison of one metric (see the module docstring for the keys).
 
@@ -148,8 +149,10 @@ def claim(evolved: Sequence[float], control: Sequence[float], control_repeats: S
 def effect(verdict_: str, ci_low: float | None, ci_high: float | None, min_effect: float = MIN_EFFECT) -> str:
     """Whether a verdict's interval lies beyond the smallest effect that matters, in its direction."""
     if verdict_ == "holds":
+        assert ci_low is not None  # a verdict other than "not shown" has its interval
         return "reached" if ci_low >= min_effect else "not reached"
     if verdict_ == "reversed":
+        assert ci_high is not None
         return "reached" if ci_high <= -min_effect else "not reached"
     return "not shown"
 

@@ -4,9 +4,11 @@
 from __future__ import annotations
 
 import logging
+import os
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Mapping
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -104,8 +106,8 @@ class Scenario:
         )
 
     @classmethod
-    def pool(cls, preset: str, seeds: Any, cache: Cache | str | None = None, workers: int = 1,
-             progress: bool = False, **overrides: Any) -> "ScenarioPool":
+    def pool(cls, preset: str, seeds: Any, cache: Cache | str | os.PathLike[str] | None = None, workers: int = 1,
+             progress: bool = False, **overrides: Any) -> ScenarioPool:
         """The scenarios of ``preset`` for ``seeds`` (see :func:`resolve_seeds`: ``"train"``,
         ``"0-15"``, ...), with ``overrides`` as in :meth:`ScenarioConfig.from_preset`, loaded
         memory-mapped from the cache; missing ones are built first by :func:`build_scenarios`
@@ -117,8 +119,8 @@ class Scenario:
     # -- building --------------------------------------------------------------------------
 
     @classmethod
-    def build(cls, config: ScenarioConfig, cache: Cache | str | None = None, progress: bool = False,
-              college: bool = True, workers: int = 1) -> "Scenario":
+    def build(cls, config: ScenarioConfig, cache: Cache | str | os.PathLike[str] | None = None, progress: bool = False,
+              college: bool = True, workers: int = 1) -> Scenario:
         """Render the worlds (each cached) and :meth:`from_images` them. ``college=False`` skips
         the college set (only the paper's Fig. 7 uses it; pools do not). ``workers``: the spawned
         processes that build a shared repository's shards when it is not in the cache yet
@@ -142,7 +144,7 @@ class Scenario:
         return scn
 
     @classmethod
-    def _journey(cls, config: ScenarioConfig, cache: Cache, progress: bool, college: bool, workers: int = 1) -> "Scenario":
+    def _journey(cls, config: ScenarioConfig, cache: Cache, progress: bool, college: bool, workers: int = 1) -> Scenario:
         """A journey of the shared repository (world v3): the repository built or loaded once, the
         journey's pool entry (its arrays), its route and bags from the cache."""
         from selfhelp_env import vision  # OpenCV and faiss: loaded when a scenario is built
@@ -164,6 +166,7 @@ class Scenario:
             college_bags = vision.build_bags(college_set, repository.vocabulary, config.vision, cache,
                                          source_key=sources["college"])
         arrays = entry.arrays
+        assert arrays.repo_route_log_perplexity is not None  # a journey's entry has it (build_journey)
         wall, cpu = time.perf_counter() - t, time.process_time() - c
         # the phases of this build: the shared repository (built or loaded; the seconds of its build
         # phases when it was built here), the journey's entry, route and bags, the college set
@@ -188,10 +191,10 @@ class Scenario:
         repository: ImageSet,
         route: ImageSet,
         college: ImageSet | None = None,
-        cache: Cache | str | None = None,
+        cache: Cache | str | os.PathLike[str] | None = None,
         progress: bool = False,
         source_keys: Mapping[str, str] | None = None,
-    ) -> "Scenario":
+    ) -> Scenario:
         """Everything after rendering: vocabulary, bags, topics, fold-in, perplexities, Chow-Liu
         tree and FAB-MAP matrices (each step cached) for given image sets.
 
@@ -209,8 +212,9 @@ class Scenario:
             raise ValueError(f"config={config!r} must be a ScenarioConfig")
         sets = {"repository": repository, "route": route, "college": college}
         for role in ("repository", "route"):
-            if sets[role] is None or not len(sets[role]):
-                raise ValueError(f"{role}={sets[role]!r} must be a non-empty image set")
+            given = sets[role]
+            if given is None or not len(given):
+                raise ValueError(f"{role}={given!r} must be a non-empty image set")
         check_loop_closures(route.gt_pairs, f"route {route.name!r}", f"route.gt_pairs (its mask, or "
                             f"{GroundTruthRule.from_world_config(config.world).describe()})", config.fabmap.exclude_window)
         source_keys = dict(source_keys or {})

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import functools
 import logging
+import os
 import resource
 import time
 from dataclasses import dataclass
@@ -42,9 +43,8 @@ import scipy.sparse as sp
 from selfhelp_env import _config
 from selfhelp_env._workers import ray_instance, run_tasks
 from selfhelp_env.cache import Cache, as_cache
-from selfhelp_env.scenario.config import ScenarioConfig
-
 from selfhelp_env.fabmap import ChowLiuTree
+from selfhelp_env.scenario.config import ScenarioConfig
 from selfhelp_env.topics import LDA, RetrievalModel, fit_cached
 from selfhelp_env.world import ImageSet, WorldConfig, render_shard, shard_key, shard_sizes
 
@@ -132,8 +132,8 @@ class Repository:
     config: ScenarioConfig
     shard_sizes: tuple[int, ...]
     labels: dict[str, np.ndarray]
-    vocabulary: "Vocabulary"
-    bags: "BagOfWords"
+    vocabulary: Vocabulary
+    bags: BagOfWords
     lda: LDA
     tree: ChowLiuTree
     cache: Cache
@@ -160,7 +160,8 @@ class Repository:
     def image_set(self) -> ImageSet:
         """The repository as an :class:`~selfhelp_env.world.ImageSet` (pixels read on demand)."""
         d = self.n_images
-        return ImageSet(name="urban", images=self.images, positions=self.labels["positions"],
+        # ShardImages reads pixels on demand: it indexes like the (N, H, W, 3) array ImageSet holds
+        return ImageSet(name="urban", images=self.images, positions=self.labels["positions"],  # type: ignore[arg-type]
                         headings=self.labels["headings"], ids=np.arange(d, dtype=np.int64),
                         passes=np.zeros(d, np.int64), sections=np.zeros(d, np.int64), themes=self.labels["themes"],
                         gt_pairs=np.zeros((0, 2), np.int64), styles=self.labels["styles"], kinds=self.labels["kinds"])
@@ -172,7 +173,7 @@ def _peak_rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-def _shard_features(world: WorldConfig, vision: "VisionConfig", shard: int, root: str) -> dict[str, float]:
+def _shard_features(world: WorldConfig, vision: VisionConfig, shard: int, root: str) -> dict[str, float]:
     """Task: render shard ``shard`` and extract its features (both cached); its timings and the
     peak RSS of the process that ran it."""
     from selfhelp_env.vision import build_features  # OpenCV and faiss: loaded in the task
@@ -186,7 +187,7 @@ def _shard_features(world: WorldConfig, vision: "VisionConfig", shard: int, root
             "peak_rss_mb": _peak_rss_mb()}
 
 
-def _shard_bags(world: WorldConfig, vision: "VisionConfig", shard: int, root: str, vocabulary_key: str) -> dict[str, float]:
+def _shard_bags(world: WorldConfig, vision: VisionConfig, shard: int, root: str, vocabulary_key: str) -> dict[str, float]:
     """Task: the bags of words of shard ``shard`` against the cached vocabulary (cached); its
     seconds and the peak RSS of the process that ran it."""
     from selfhelp_env.vision import Vocabulary, build_bags  # OpenCV and faiss: loaded in the task
@@ -209,7 +210,7 @@ def _vocabulary_key(config: ScenarioConfig, n_shards: int) -> str:
     return vocabulary_key(config.vision, _config.config_key("repository-images", sources))
 
 
-def _vocabulary(config: ScenarioConfig, cache: Cache, n_shards: int, progress: bool) -> tuple[str, "Vocabulary"]:
+def _vocabulary(config: ScenarioConfig, cache: Cache, n_shards: int, progress: bool) -> tuple[str, Vocabulary]:
     """The repository's vocabulary (cached): k-means on the seeded sample of every shard's
     descriptors, taken in shard order."""
     from selfhelp_env.vision import Vocabulary, build_features  # OpenCV and faiss: loaded on use
@@ -238,18 +239,19 @@ def _vocabulary(config: ScenarioConfig, cache: Cache, n_shards: int, progress: b
     return key, Vocabulary.from_arrays(*cache.get_or_build("vision-vocabulary", key, build))
 
 
-def _stacked_bags(bags: list["BagOfWords"]) -> "BagOfWords":
+def _stacked_bags(bags: list[BagOfWords]) -> BagOfWords:
     from selfhelp_env.vision import BagOfWords
 
-    offsets = np.concatenate([[0], np.cumsum([len(b.words) for b in bags])]).astype(np.int64)
-    starts = np.concatenate([b.offsets[:-1] + offsets[k] for k, b in enumerate(bags)] + [offsets[-1:]])
+    # repository bags keep their keypoint occurrences (words, offsets)
+    offsets = np.concatenate([[0], np.cumsum([len(b.words) for b in bags])]).astype(np.int64)  # type: ignore[arg-type]
+    starts = np.concatenate([b.offsets[:-1] + offsets[k] for k, b in enumerate(bags)] + [offsets[-1:]])  # type: ignore[index]
     return BagOfWords(counts=sp.vstack([b.counts for b in bags], format="csr"), vocab_size=bags[0].vocab_size,
                       words=np.concatenate([b.words for b in bags]), keypoints=np.concatenate([b.keypoints for b in bags]),
                       offsets=starts)
 
 
 # ---------------------------------------------------------------------------------- build and load
-def shard_plan(config: ScenarioConfig, cache: Cache | str | None = None) -> dict[str, list[int]]:
+def shard_plan(config: ScenarioConfig, cache: Cache | str | os.PathLike[str] | None = None) -> dict[str, list[int]]:
     """The shards a build of ``config``'s repository still has to run, per task phase:
     ``{"features": [...], "bags": [...]}`` (``bags`` is every shard until the vocabulary is
     stored); a finished shard (its render and features, or its bags, stored) is left out."""
@@ -269,7 +271,7 @@ def shard_plan(config: ScenarioConfig, cache: Cache | str | None = None) -> dict
     return {"features": features, "bags": bags}
 
 
-def build_repository(config: ScenarioConfig, cache: Cache | str | None = None, workers: int = 1, *,
+def build_repository(config: ScenarioConfig, cache: Cache | str | os.PathLike[str] | None = None, workers: int = 1, *,
                      ray: bool = False, address: str | None = None, progress: bool = False,
                      timings: dict[str, Any] | None = None) -> Repository:
     """Build (or load) the shared repository of ``config`` (see the module docstring): shard tasks
@@ -327,10 +329,12 @@ def build_repository(config: ScenarioConfig, cache: Cache | str | None = None, w
                    peak_rss_mb=max([_peak_rss_mb(), *(r["peak_rss_mb"] for r in shards + bag_tasks)]))
     log.info("repository %s: %d images in %d shards (%d rendered here, %d bagged), built in %.1f s", key, sum(sizes),
              len(sizes), len(todo), len(bag_todo), timings["total_s"])
-    return load_repository(config, cache)
+    repository = load_repository(config, cache)
+    assert repository is not None  # every part was just stored
+    return repository
 
 
-def load_repository(config: ScenarioConfig, cache: Cache | str | None = None) -> Repository | None:
+def load_repository(config: ScenarioConfig, cache: Cache | str | os.PathLike[str] | None = None) -> Repository | None:
     """The repository of ``config`` from the cache, or ``None`` if its build has not finished."""
     from selfhelp_env.vision import BagOfWords, Vocabulary  # OpenCV and faiss: loaded on use
 
@@ -347,7 +351,7 @@ def load_repository(config: ScenarioConfig, cache: Cache | str | None = None) ->
         log.warning("repository %s: a part of its build is missing from the cache; it is rebuilt", key)
         cache.remove(REPOSITORY_KIND, key)
         return None
-    bags = _stacked_bags([BagOfWords.from_arrays(*b) for b in bag_hits])
+    bags = _stacked_bags([BagOfWords.from_arrays(*b) for b in bag_hits if b is not None])
     lda = fit_cached(bags.counts, config.topics, cache, key_parts=("repository",))
     tree = ChowLiuTree.fit_cached(bags.counts, None, cache, key_parts=("repository",))
     return Repository(key=key, config=config, shard_sizes=tuple(int(n) for n in meta["shard_sizes"]),

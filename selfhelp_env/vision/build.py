@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import hashlib
 import logging
+import os
+from collections.abc import Iterable
 from typing import Any
 
 import numpy as np
@@ -92,7 +94,7 @@ def quantise_features(features: Features, vocabulary: Vocabulary, keep_occurrenc
         raise ValueError(f"features are {features.detector!r} but the vocabulary is for {vocabulary.detector!r}")
     n = features.n_descriptors
     words = np.empty(n, np.int64)
-    starts = range(0, n, QUANTISE_CHUNK)
+    starts: Iterable[int] = range(0, n, QUANTISE_CHUNK)
     if progress:
         starts = tqdm(starts, desc="quantise", unit="chunk")
     for a in starts:
@@ -120,7 +122,7 @@ def images_key(images: Any) -> str:
     """SHA-256 (hex, 16 chars) of an image array's shape, dtype and pixels."""
     px = np.ascontiguousarray(_pixels(images))
     h = hashlib.sha256(f"{px.shape}|{px.dtype}".encode())
-    h.update(memoryview(px).cast("B"))
+    h.update(px.data.cast("B"))
     return h.hexdigest()[:16]
 
 
@@ -142,7 +144,7 @@ def images_source(images: Any, source_key: str | None = None) -> str:
 def vocabulary_fingerprint(vocabulary: Vocabulary) -> str:
     """SHA-256 (16 hex) of the vocabulary's centroids and descriptor conversion."""
     h = hashlib.sha256(f"{vocabulary.centroids.shape}|{vocabulary.detector}|{vocabulary.rootsift}".encode())
-    h.update(memoryview(vocabulary.centroids).cast("B"))
+    h.update(vocabulary.centroids.data.cast("B"))
     return h.hexdigest()[:16]
 
 
@@ -158,7 +160,7 @@ def bags_key(config: VisionConfig, vocabulary: Vocabulary, source: str) -> str:
     return _config.config_key("bags", VERSION, config.feature_part(), vocabulary_fingerprint(vocabulary), source)
 
 
-def build_features(images: Any, config: VisionConfig, cache: Cache | str | None = None, *,
+def build_features(images: Any, config: VisionConfig, cache: Cache | str | os.PathLike[str] | None = None, *,
                    source_key: str | None = None, progress: bool = False) -> Features:
     """Features of ``images`` (array or ``ImageSet``), cached under kind ``vision-features``."""
     cache = as_cache(cache)
@@ -172,7 +174,7 @@ def build_features(images: Any, config: VisionConfig, cache: Cache | str | None 
     return Features.from_arrays(arrays, meta)
 
 
-def build_vocabulary(images: Any, config: VisionConfig, cache: Cache | str | None = None, *,
+def build_vocabulary(images: Any, config: VisionConfig, cache: Cache | str | os.PathLike[str] | None = None, *,
                      source_key: str | None = None, progress: bool = False,
                      threads: int | None = None) -> Vocabulary:
     """Vocabulary learnt on ``images`` (e.g. the urban repository), cached under ``vision-vocabulary``.
@@ -191,7 +193,7 @@ def build_vocabulary(images: Any, config: VisionConfig, cache: Cache | str | Non
     return Vocabulary.from_arrays(arrays, meta)
 
 
-def build_bags(images: Any, vocabulary: Vocabulary, config: VisionConfig, cache: Cache | str | None = None, *,
+def build_bags(images: Any, vocabulary: Vocabulary, config: VisionConfig, cache: Cache | str | os.PathLike[str] | None = None, *,
                source_key: str | None = None, progress: bool = False) -> BagOfWords:
     """Bags of words (with occurrences) of ``images`` against ``vocabulary``, cached under
     ``vision-bags``; features are cached too."""
@@ -207,7 +209,7 @@ def build_bags(images: Any, vocabulary: Vocabulary, config: VisionConfig, cache:
 
 
 def build_world_words(name: str, world_config: Any, vision_config: VisionConfig, seed: int = 0,
-                      vocab_world: str = "urban", cache: Cache | str | None = None,
+                      vocab_world: str = "urban", cache: Cache | str | os.PathLike[str] | None = None,
                       progress: bool = False) -> tuple[Vocabulary, BagOfWords, Any]:
     """Render (or load) world ``name``, learn (or load) the vocabulary on world ``vocab_world``
     (same world config and seed) and return ``(vocabulary, bags, image_set)`` for ``name``."""

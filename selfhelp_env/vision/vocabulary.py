@@ -21,8 +21,9 @@ import json
 import logging
 import os
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass, field
-from typing import Any, Iterator
+from typing import Any
 
 import faiss
 import numpy as np
@@ -152,7 +153,7 @@ class Vocabulary:
         return {"centroids": self.centroids}, meta
 
     @classmethod
-    def from_arrays(cls, arrays: dict[str, np.ndarray], meta: dict[str, Any]) -> "Vocabulary":
+    def from_arrays(cls, arrays: dict[str, np.ndarray], meta: dict[str, Any]) -> Vocabulary:
         meta = dict(meta)
         detector = meta.pop("detector", "sift")
         rootsift = bool(meta.pop("rootsift", False))
@@ -161,10 +162,11 @@ class Vocabulary:
     def save(self, path: str | os.PathLike) -> None:
         """Write to an ``.npz`` file (exact round trip with :meth:`load`)."""
         arrays, meta = self.to_arrays()
-        np.savez(path, meta=np.array(json.dumps(meta, sort_keys=True)), **arrays)
+        entries: dict[str, Any] = {"meta": np.array(json.dumps(meta, sort_keys=True)), **arrays}
+        np.savez(path, **entries)
 
     @classmethod
-    def load(cls, path: str | os.PathLike) -> "Vocabulary":
+    def load(cls, path: str | os.PathLike) -> Vocabulary:
         with np.load(path, allow_pickle=False) as z:
             return cls.from_arrays({"centroids": z["centroids"]}, json.loads(str(z["meta"])))
 
@@ -240,9 +242,10 @@ def train_vocabulary(
         cp.verbose = False
         clus = faiss.Clustering(d, size, cp)
         if use_hnsw:
-            index = faiss.IndexHNSWFlat(d, HNSW_M)
-            index.hnsw.efSearch = HNSW_EF_SEARCH
-            index.hnsw.efConstruction = HNSW_EF_CONSTRUCTION
+            hnsw = faiss.IndexHNSWFlat(d, HNSW_M)
+            hnsw.hnsw.efSearch = HNSW_EF_SEARCH
+            hnsw.hnsw.efConstruction = HNSW_EF_CONSTRUCTION
+            index: faiss.Index = hnsw
             threads = 1
         else:
             index = faiss.IndexFlatL2(d)
@@ -251,7 +254,8 @@ def train_vocabulary(
             clus.train(x, index)
         centroids = faiss.vector_to_array(clus.centroids).reshape(size, d)
         stats = clus.iteration_stats
-        objective = float(stats.at(stats.size() - 1).obj) / len(x) if stats.size() else float("nan")
+        # a SWIG vector (faiss' stubs call it a list)
+        objective = float(stats.at(stats.size() - 1).obj) / len(x) if stats.size() else float("nan")  # type: ignore[attr-defined]
     seconds = time.perf_counter() - t0
     log.info("k-means: %d words from %d of %d descriptors (%s, %d iterations) in %.1f s",
              size, len(x), n, "hnsw" if use_hnsw else "flat", n_iter, seconds)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import logging
 import os
 import time
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -19,6 +20,7 @@ from selfhelp_env.world.config import THEMES, WORLD_NAMES, WorldConfig, check_wo
 from selfhelp_env.world.groundtruth import pose_pairs
 from selfhelp_env.world.legacy import layout as legacy_layout
 from selfhelp_env.world.legacy import scene as legacy_scene
+from selfhelp_env.world.mjcf import SceneSpec
 from selfhelp_env.world.styles import load_table
 
 log = logging.getLogger(__name__)
@@ -63,7 +65,7 @@ def style_table(config: WorldConfig):
 
 
 def make_world_scene(name: str, config: WorldConfig, seed: int, timings: dict[str, float] | None = None,
-                     cache: Cache | None = None):
+                     cache: Cache | None = None) -> tuple[Any, SceneSpec]:
     """Layout, texture pool and scene spec of world ``name``: ``(layout, spec)``; ``timings``
     receives ``layout_s``, ``textures_s`` and ``scene_s``; textures are stored in ``cache`` if
     given. In the journeys world ``urban`` is sharded (:func:`make_shard_scene`) and ``college``
@@ -99,7 +101,7 @@ def make_world_scene(name: str, config: WorldConfig, seed: int, timings: dict[st
 
 
 def make_shard_scene(config: WorldConfig, shard: int, timings: dict[str, float] | None = None,
-                     cache: Cache | None = None):
+                     cache: Cache | None = None) -> tuple[Any, SceneSpec]:
     """Layout, texture pool and scene spec of repository shard ``shard`` of a journeys world."""
     t0 = time.perf_counter()
     table = style_table(config)
@@ -164,6 +166,7 @@ class ImageSet:
         return int(self.images.shape[0])
 
     def __repr__(self) -> str:
+        assert self.styles is not None and self.tolerant_pairs is not None  # set by __post_init__
         return (f"ImageSet(name={self.name!r}, n={len(self)}, size={self.images.shape[2]}x{self.images.shape[1]}, "
                 f"sections={int(self.sections.max()) + 1 if len(self) else 0}, styles={len(set(self.styles.tolist()))}, "
                 f"gt_pairs={len(self.gt_pairs)}, tolerant_pairs={len(self.tolerant_pairs)})")
@@ -172,7 +175,7 @@ class ImageSet:
         return {k: getattr(self, k) for k in ARRAY_FIELDS}
 
     @classmethod
-    def from_arrays(cls, name: str, arrays: dict[str, np.ndarray]) -> "ImageSet":
+    def from_arrays(cls, name: str, arrays: dict[str, np.ndarray]) -> ImageSet:
         gt = np.asarray(arrays["gt_pairs"], np.int64).reshape(-1, 2)
         themes = np.asarray(arrays["themes"]).astype(str)
         return cls(
@@ -191,7 +194,7 @@ class ImageSet:
         )
 
     @classmethod
-    def from_folder(cls, path, poses=None, ground_truth=None, **options: Any) -> "ImageSet":
+    def from_folder(cls, path, poses=None, ground_truth=None, **options: Any) -> ImageSet:
         """The images of a folder on disk (a robot's own images with ``poses.csv``, or an Oxford
         City Centre / New College collection with its ground-truth mask and GPS file): the fields
         :func:`selfhelp_env.world.folder.load_folder` reads (see it for the layouts and ``options``)."""
@@ -199,7 +202,7 @@ class ImageSet:
 
 
 def load_collections(config: Any, repository: str | os.PathLike, route: str | os.PathLike,
-                     college: str | os.PathLike | None = None, *, workers: int | None = None, progress: bool = False,
+                     college: str | os.PathLike[str] | None = None, *, workers: int | None = None, progress: bool = False,
                      route_options: dict[str, Any] | None = None, names: dict[str, str] | None = None,
                      **options: Any) -> dict[str, Any]:
     """The image sets of :meth:`selfhelp_env.scenario.Scenario.from_images` from folders, keyed
@@ -215,7 +218,7 @@ def load_collections(config: Any, repository: str | os.PathLike, route: str | os
     names = {role: role for role in given} | dict(names or {})
     per_role = {"route": {"n_sections": config.n_sections, "require_ground_truth": True, **options,
                           **(route_options or {})}}
-    plans = {}
+    plans: dict[str, Any] = {}
     for role, value in given.items():
         if value is None or isinstance(value, ImageSet):
             plans[role] = value
@@ -273,7 +276,7 @@ def _render(name: str, layout, spec, config: WorldConfig, table, progress: bool,
     t2 = time.perf_counter()
     n = len(layout.positions)
     images = np.empty((n, config.height, config.width, 3), np.uint8)
-    iterator = range(n)
+    iterator: Iterable[int] = range(n)
     if progress:
         iterator = tqdm(iterator, desc=f"render {name}", unit="img")
     with CityRenderer(spec, config, model) as r:
@@ -331,7 +334,7 @@ def _check_config(config: Any) -> WorldConfig:
     return config
 
 
-def render_world(name: str, config: WorldConfig, seed: int, cache: Cache | str | None = None, progress: bool = False) -> ImageSet:
+def render_world(name: str, config: WorldConfig, seed: int, cache: Cache | str | os.PathLike[str] | None = None, progress: bool = False) -> ImageSet:
     """The images of world ``name`` (``urban``, ``college`` or ``citycentre``) for ``config`` and
     ``seed``, from the cache if present (``cache``: a :class:`Cache`, a directory or ``None`` for
     the default cache directory; ``Cache(enabled=False)`` always renders). The journeys world's
@@ -350,7 +353,7 @@ def render_world(name: str, config: WorldConfig, seed: int, cache: Cache | str |
     return ImageSet.from_arrays(name, arrays)
 
 
-def render_shard(config: WorldConfig, shard: int, cache: Cache | str | None = None, progress: bool = False,
+def render_shard(config: WorldConfig, shard: int, cache: Cache | str | os.PathLike[str] | None = None, progress: bool = False,
                  mmap: bool = False) -> ImageSet:
     """The images of repository shard ``shard`` of a journeys world, from the cache if present
     (``mmap``: stored as ``.npy`` files and loaded memory-mapped)."""
