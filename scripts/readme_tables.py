@@ -26,9 +26,8 @@ LEADERBOARD_V3 = ROOT / "results" / "agents" / "compare_v3_small" / "compare.jso
 
 
 def _configs(preset: str) -> dict:
-    from selfhelp_env.scenario import ScenarioConfig
-
     from selfhelp_env.envs.journey_env import BUDGETS
+    from selfhelp_env.scenario import ScenarioConfig
 
     c = ScenarioConfig.from_preset(preset)
     return {"world": c.world, "vision": c.vision, "topics": c.topics, "fabmap": c.fabmap, "evolution": c.evolution,
