@@ -136,6 +136,28 @@ def test_probability_of_improvement_is_rliables():
     assert probability_of_improvement(x, x) == 0.5
 
 
+def test_probability_of_improvement_interval_resamples_the_tasks():
+    """Between two agents of one run each, the interval comes from the tasks: it has width when
+    the per-task outcomes differ, holds the point estimate, is reproducible under a seed, and
+    narrows with more tasks; one agent ahead on every task gives [1, 1]."""
+    from selfhelp_env.agents.scores import probability_of_improvement, probability_of_improvement_interval
+
+    x = np.array([[1.0, 0.0, 1.0, 1.0, 0.0, 1.0, 1.0, 1.0]])
+    y = np.full((1, 8), 0.5)
+    lo, hi = probability_of_improvement_interval(x, y, 2000, np.random.default_rng(3))
+    assert lo < probability_of_improvement(x, y) == 0.75 < hi and hi - lo > 0.3
+    assert (lo, hi) == probability_of_improvement_interval(x, y, 2000, np.random.default_rng(3))
+    lo4, hi4 = probability_of_improvement_interval(np.tile(x, 4), np.tile(y, 4), 2000, np.random.default_rng(3))
+    assert hi4 - lo4 < hi - lo  # four times the tasks (runs resampled within each)
+    assert probability_of_improvement_interval(y + 1, y, 500, np.random.default_rng(0)) == (1.0, 1.0)
+    rng = np.random.default_rng(1)  # runs within a task are resampled too: one task, spread runs
+    a, b = rng.normal(size=(5, 1)), rng.normal(size=(5, 1))
+    lo1, hi1 = probability_of_improvement_interval(a, b, 2000, np.random.default_rng(0))
+    assert lo1 < probability_of_improvement(a, b) < hi1
+    with pytest.raises(ValueError, match="same tasks"):
+        probability_of_improvement_interval(x, np.zeros((1, 7)))
+
+
 @TORCH_WORKER
 def test_normalise_and_rliable_summary():
     from selfhelp_env.agents.scores import normalise, rliable_summary

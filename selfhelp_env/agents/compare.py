@@ -17,9 +17,9 @@ rliable's ``get_interval_estimates`` (:mod:`selfhelp_env.agents.scores`):
   the stratified bootstrap resampling runs within tasks *and* the tasks (``task_bootstrap=True``):
   the question is how an agent does on new scenarios, and the reference agents have one run;
 - the probability of improvement ``P(X > Y)`` of each agent over the paper policy and over the
-  best constant (rliable's independent stratified bootstrap of the runs of both agents; the
-  statistic is rliable's definition, vectorised:
-  :func:`~selfhelp_env.agents.scores.probability_of_improvement`).
+  best constant (a bootstrap over the tasks, paired, and each agent's runs within them:
+  :func:`~selfhelp_env.agents.scores.probability_of_improvement_interval`; the statistic is
+  rliable's definition, vectorised: :func:`~selfhelp_env.agents.scores.probability_of_improvement`).
 
 Writes ``compare.json`` (per agent ``iqm``, ``iqm_ci_low``, ``iqm_ci_high``, ``mean``...,
 ``optimality_gap``..., ``prob_improvement_vs_paper`` with ``..._ci_low``/``..._ci_high``,
@@ -167,7 +167,7 @@ def run(args: argparse.Namespace) -> int:
         "normalisation": {"zero": "random", "one": "oracle", **norm_info},
         "bootstrap": {"library": "rliable", "reps": args.reps, "seed": args.seed, "confidence": 0.95,
                       "aggregates": "StratifiedBootstrap over runs within tasks and over tasks (task_bootstrap=True)",
-                      "prob_improvement": "StratifiedIndependentBootstrap over the runs of both agents"},
+                      "prob_improvement": "bootstrap over the tasks (paired) and the runs of each agent within them"},
         "agents": summary, "raw_scores": {n: v.tolist() for n, v in raw.items()}, "meta": meta,
     }
     write_json_atomic(out / "compare.json", result)

@@ -18,7 +18,7 @@ is its mean return over the episodes, normalised per journey: 0 = the random run
 - per agent the IQM, mean, median and optimality gap of the normalised score with 95 %
   intervals of rliable's stratified bootstrap (runs within tasks and tasks), the probability of
   improvement ``P(X > Y)`` over every other agent (``prob_improvement_vs_<Y>`` with
-  ``_ci_low``/``_ci_high``), the raw return in AP points (per episode and per step, with the same
+  ``_ci_low``/``_ci_high`` from a bootstrap over the journeys, paired, and the runs within them), the raw return in AP points (per episode and per step, with the same
   bootstrap's interval) and what the agent does per step (:func:`~selfhelp_env.agents.evaluation.behaviour`);
 - ``reference_minus_best_schedule_points``: the paired per-episode difference of the reference's
   and the best schedule's returns, in AP points per step, ``{mean, ci_low, ci_high}`` by the
@@ -517,7 +517,7 @@ def run_comparison(env_kwargs: Mapping[str, Any], splits: Mapping[str, Sequence[
         "normalisation": {"zero": "random", "one": "reference", "per": "journey (mean return over its episodes)"},
         "bootstrap": {"library": "rliable", "reps": int(reps), "seed": int(seed), "confidence": 0.95,
                       "aggregates": "StratifiedBootstrap over runs within tasks and over tasks (task_bootstrap=True)",
-                      "prob_improvement": "StratifiedIndependentBootstrap over the runs of both agents",
+                      "prob_improvement": "bootstrap over the tasks (paired) and the runs of each agent within them",
                       "reference_minus_best_schedule_points": "StratifiedBootstrap over episodes within journeys and "
                                                               "over journeys (paired: the same episodes)"},
         "agents": by_split[first]["agents"],

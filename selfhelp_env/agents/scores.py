@@ -7,9 +7,12 @@ functions, ``(runs, tasks)`` score matrices in, numbers out.
 - :func:`rliable_summary`: the IQM, mean and median of the normalised score and the optimality gap
   (``gamma = 1``), with 95 % intervals from rliable's stratified bootstrap over runs within tasks
   *and* the tasks (``task_bootstrap=True``), and the probability of improvement ``P(X > Y)`` over
-  the paper policy and the best constant (rliable's independent stratified bootstrap of the runs
-  of both agents).
+  the paper policy and the best constant (:func:`probability_of_improvement_interval`).
 - :func:`probability_of_improvement`: rliable's statistic, vectorised.
+- :func:`probability_of_improvement_interval`: its 95 % interval from a bootstrap over the tasks
+  (paired: one draw of tasks for both agents) and, within each drawn task, over each agent's
+  runs. rliable's ``StratifiedIndependentBootstrap`` resamples the runs only (it has no
+  ``task_bootstrap``), so between two agents of one run each its interval has no width.
 - :func:`mean_interval`: the mean of a ``(runs, tasks)`` matrix (raw returns, paired differences)
   with the same stratified bootstrap's 95 % interval.
 """
@@ -83,6 +86,37 @@ def probability_of_improvement(scores_x: np.ndarray, scores_y: np.ndarray) -> fl
     return float(((x > y).mean(axis=(0, 1)) + 0.5 * (x == y).mean(axis=(0, 1))).mean())
 
 
+#: bootstrap replications drawn at once by :func:`probability_of_improvement_interval` (memory)
+_POI_CHUNK_CELLS = 4_000_000
+
+
+def probability_of_improvement_interval(scores_x: np.ndarray, scores_y: np.ndarray, reps: int = 2000,
+                                        rng: np.random.Generator | None = None) -> tuple[float, float]:
+    """The 95 % percentile interval of :func:`probability_of_improvement` (``(runs, tasks)``
+    matrices on the same tasks): each replication draws the tasks with replacement (the same draw
+    for both agents: they are paired by task) and, within each drawn task, each agent's runs with
+    replacement, as the aggregates' stratified bootstrap with ``task_bootstrap=True`` does."""
+    x, y = np.asarray(scores_x, dtype=float), np.asarray(scores_y, dtype=float)
+    if x.ndim != 2 or y.ndim != 2 or x.shape[1] != y.shape[1] or x.size == 0 or y.size == 0:
+        raise ValueError(f"scores_x and scores_y must be (runs, tasks) matrices on the same tasks, got shapes "
+                         f"{x.shape} and {y.shape}")
+    reps = _config.check_int("reps", reps, 1)
+    rng = np.random.default_rng(0) if rng is None else rng
+    (rx, n_tasks), ry = x.shape, y.shape[0]
+    chunk = max(1, _POI_CHUNK_CELLS // (rx * ry * n_tasks))
+    stats = []
+    for start in range(0, reps, chunk):
+        b = min(chunk, reps - start)
+        tasks = rng.integers(0, n_tasks, size=(b, 1, n_tasks))
+        xs = x[rng.integers(0, rx, size=(b, rx, n_tasks)), tasks]  # (b, runs_x, tasks)
+        ys = y[rng.integers(0, ry, size=(b, ry, n_tasks)), tasks]
+        gt = (xs[:, :, None, :] > ys[:, None, :, :]).mean(axis=(1, 2))
+        eq = (xs[:, :, None, :] == ys[:, None, :, :]).mean(axis=(1, 2))
+        stats.append((gt + 0.5 * eq).mean(axis=1))
+    lo, hi = np.percentile(np.concatenate(stats), [2.5, 97.5])
+    return float(lo), float(hi)
+
+
 def _check_matrices(scores: Mapping[str, np.ndarray]) -> None:
     for n, v in scores.items():
         v = np.asarray(v)
@@ -132,10 +166,9 @@ def rliable_summary(scores: Mapping[str, np.ndarray], paper: str | None = "paper
     for ref, key in refs:
         if ref is None or ref not in scores:
             continue
-        pairs = {n: (np.asarray(scores[n]), np.asarray(scores[ref])) for n in scores if n != ref}
-        with seeded(seed + 1) as rs:
-            pp, pci = rly.get_interval_estimates(pairs, probability_of_improvement, reps=reps, random_state=rs)
-        for n in pairs:
-            out[n][key] = float(pp[n])
-            out[n][f"{key}_ci_low"], out[n][f"{key}_ci_high"] = (float(np.ravel(pci[n])[0]), float(np.ravel(pci[n])[1]))
+        for i, n in enumerate(n for n in scores if n != ref):
+            x, y = np.asarray(scores[n]), np.asarray(scores[ref])
+            rng = np.random.default_rng([seed + 1, i])
+            out[n][key] = probability_of_improvement(x, y)
+            out[n][f"{key}_ci_low"], out[n][f"{key}_ci_high"] = probability_of_improvement_interval(x, y, reps, rng)
     return out
