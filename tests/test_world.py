@@ -22,6 +22,7 @@ from selfhelp_env.world import (
     build_world,
     render_shard,
     render_world,
+    styled_blocks,
     towns,
 )
 from selfhelp_env.world.grid import ground_truth
@@ -487,9 +488,30 @@ def test_fork_after_a_user_gl_context_raises(import_first):
 def test_coarse_texture_repeats_keep_big_cities_under_the_material_limit():
     # the paper preset's repository needs more than MuJoCo's 1,000 materials on the fine repeat
     # grid; build_scene retries on coarser geometric grids (same draws)
-    assert np.allclose([towns._q_coarse(r, 1) for r in (0.5, 1.0, 1.3, 3.0, 11.0)], [0.5, 1.0, 2 ** 0.5, 2 ** 1.5, 2 ** 3.5])
-    assert [towns._q_coarse(r, 2) for r in (0.7, 3.0, 11.0)] == [0.5, 4.0, 8.0]
-    assert len({towns._q_coarse(r, 3) for r in np.linspace(0.5, 30, 200)}) <= 4
+    assert np.allclose([styled_blocks._q_coarse(r, 1) for r in (0.5, 1.0, 1.3, 3.0, 11.0)], [0.5, 1.0, 2 ** 0.5, 2 ** 1.5, 2 ** 3.5])
+    assert [styled_blocks._q_coarse(r, 2) for r in (0.7, 3.0, 11.0)] == [0.5, 4.0, 8.0]
+    assert len({styled_blocks._q_coarse(r, 3) for r in np.linspace(0.5, 30, 200)}) <= 4
+
+
+def test_the_split_modules_keep_every_import_path():
+    """world/ is split by world (towns.py, journeys.py and the shared styled_blocks.py) and the
+    textures by generation (world/textures/): the old names are the same objects, and the earlier
+    worlds' cache-key version keeps its string."""
+    from selfhelp_env import world
+    from selfhelp_env.world import imageset, journeys, textures
+    from selfhelp_env.world.textures import GENERATORS, districts, drawing, pool, themes
+    from selfhelp_env.world.textures import towns as town_textures
+
+    for name in ("TownLayout", "block_types", "finish_layout", "layout_styles", "build_scene", "ALL_PASSES", "CUBE_KINDS"):
+        assert getattr(towns, name) is getattr(styled_blocks, name)
+    assert journeys.TownLayout is styled_blocks.TownLayout
+    assert GENERATORS is pool.GENERATORS and textures.make_pool is pool.make_pool and textures._kind_pool is pool._kind_pool
+    assert textures.facade is districts.facade and textures.brick_facade is themes.brick_facade
+    assert textures.metal is town_textures.metal and textures.FACADE == drawing.FACADE == 512
+    defined = {id(v) for m in (themes, town_textures, districts) for v in vars(m).values() if callable(v)}
+    assert all(id(fn) in defined for fn in GENERATORS.values())
+    assert world.WORLD_VERSION == world.EARLIER_WORLDS_VERSION == imageset.WORLD_VERSION == "world-v4"
+    assert textures.TEXTURES_VERSION == "textures-1"
 
 
 def test_texture_share_keeps_the_first_instances_and_is_checked():

@@ -15,7 +15,7 @@ from tqdm.auto import tqdm
 
 from selfhelp_env import _config
 from selfhelp_env.cache import Cache, as_cache
-from selfhelp_env.world import folder, journeys, towns
+from selfhelp_env.world import folder, journeys, styled_blocks, towns
 from selfhelp_env.world.config import THEMES, WORLD_NAMES, WorldConfig, check_world
 from selfhelp_env.world.groundtruth import pose_pairs
 from selfhelp_env.world.legacy import layout as legacy_layout
@@ -25,7 +25,12 @@ from selfhelp_env.world.styles import load_table
 
 log = logging.getLogger(__name__)
 
-WORLD_VERSION = "world-v4"  # bump whenever rendered pixels, poses or ground truth change
+#: Version of the images of the earlier worlds, which render their repository, route and college
+#: set per scenario seed: the towns world (``layout="towns"``, world v2 in the docs) and the legacy
+#: world (:func:`world_key`). A cache-key value: bump it whenever their rendered pixels, poses or
+#: ground truth change. ``WORLD_VERSION`` is its first name, kept.
+EARLIER_WORLDS_VERSION = "world-v4"
+WORLD_VERSION = EARLIER_WORLDS_VERSION
 _WORLD_INDEX = {name: i for i, name in enumerate(WORLD_NAMES)}
 
 
@@ -84,17 +89,17 @@ def make_world_scene(name: str, config: WorldConfig, seed: int, timings: dict[st
                              "or selfhelp_env.scenario.build_repository")
         layout = journeys.journey_layout(config, table, seed) if name == "citycentre" else journeys.college_layout(config, table)
         t1 = time.perf_counter()
-        pool = texture_pool(name, journeys.texture_seed(config), table.recipes(towns.layout_styles(layout)),
+        pool = texture_pool(name, journeys.texture_seed(config), table.recipes(styled_blocks.layout_styles(layout)),
                             config.texture_share, cache)
         t2 = time.perf_counter()
         scene = scene_seed(name, seed) if name == "citycentre" else scene_seed(name, config.repository_seed)
-        spec = towns.build_scene(layout, config, pool, scene, table)
+        spec = styled_blocks.build_scene(layout, config, pool, scene, table)
     else:
         layout = towns.make_layout(name, config, seed, table)
         t1 = time.perf_counter()
-        pool = texture_pool(name, seed, table.recipes(towns.layout_styles(layout)), config.texture_share, cache)
+        pool = texture_pool(name, seed, table.recipes(styled_blocks.layout_styles(layout)), config.texture_share, cache)
         t2 = time.perf_counter()
-        spec = towns.build_scene(layout, config, pool, scene_seed(name, seed), table)
+        spec = styled_blocks.build_scene(layout, config, pool, scene_seed(name, seed), table)
     if timings is not None:
         timings.update(layout_s=t1 - t0, textures_s=t2 - t1, scene_s=time.perf_counter() - t2)
     return layout, spec
@@ -107,11 +112,11 @@ def make_shard_scene(config: WorldConfig, shard: int, timings: dict[str, float] 
     table = style_table(config)
     layout = journeys.shard_layout(config, table, shard)
     t1 = time.perf_counter()
-    pool = texture_pool("urban", journeys.texture_seed(config), table.recipes(towns.layout_styles(layout)),
+    pool = texture_pool("urban", journeys.texture_seed(config), table.recipes(styled_blocks.layout_styles(layout)),
                         config.texture_share, cache)
     t2 = time.perf_counter()
-    spec = towns.build_scene(layout, config, pool, int(np.random.default_rng([config.repository_seed, 57, shard]).integers(2**31)),
-                             table)
+    spec = styled_blocks.build_scene(layout, config, pool,
+                                     int(np.random.default_rng([config.repository_seed, 57, shard]).integers(2**31)), table)
     if timings is not None:
         timings.update(layout_s=t1 - t0, textures_s=t2 - t1, scene_s=time.perf_counter() - t2)
     return layout, spec
@@ -255,7 +260,7 @@ def world_key(name: str, config: WorldConfig, seed: int) -> str:
             raise ValueError("the journeys world's repository is sharded: its shards have shard_key(config, shard)")
         return _config.config_key(f"journeys-{role}", JOURNEYS_VERSION, config.part(role), int(seed) if role == "route" else 0,
                                   table.digest)
-    return _config.config_key(config, name, int(seed), WORLD_VERSION, table.digest if table is not None else "legacy")
+    return _config.config_key(config, name, int(seed), EARLIER_WORLDS_VERSION, table.digest if table is not None else "legacy")
 
 
 def shard_key(config: WorldConfig, shard: int) -> str:

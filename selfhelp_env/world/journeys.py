@@ -36,8 +36,8 @@ import numpy as np
 
 from selfhelp_env.world import grid
 from selfhelp_env.world.config import WorldConfig
+from selfhelp_env.world.styled_blocks import TownLayout, block_types, finish_layout
 from selfhelp_env.world.styles import StyleTable
-from selfhelp_env.world.towns import TownLayout, block_types, finish_layout
 
 #: Journey seeds that visit the table's unseen district kinds (the ``unseen`` split); every other
 #: seed visits the familiar kinds.
