@@ -46,8 +46,11 @@ def main(argv: list[str] | None = None) -> int:
     args.stage = stage
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
     t0 = time.perf_counter()
+    load_before = os.getloadavg()[0]
     result = module.run(args)
     result.setdefault("machine", {"cpus": os.cpu_count(), "python": platform.python_version(), "platform": platform.platform()})
+    # the 1-minute load average (runnable processes, this bench's included) at the start and the end
+    result.setdefault("load_average_1min", {"start": round(load_before, 2), "end": round(os.getloadavg()[0], 2)})
     result.setdefault("bench_wall_s", round(time.perf_counter() - t0, 3))
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
