@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import contextlib
 import warnings
+import zlib
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -166,9 +167,10 @@ def rliable_summary(scores: Mapping[str, np.ndarray], paper: str | None = "paper
     for ref, key in refs:
         if ref is None or ref not in scores:
             continue
-        for i, n in enumerate(n for n in scores if n != ref):
+        for n in (n for n in scores if n != ref):
             x, y = np.asarray(scores[n]), np.asarray(scores[ref])
-            rng = np.random.default_rng([seed + 1, i])
+            # one stream per pair of names: adding an agent leaves the other pairs' intervals as they were
+            rng = np.random.default_rng([seed + 1, zlib.crc32(n.encode()), zlib.crc32(ref.encode())])
             out[n][key] = probability_of_improvement(x, y)
             out[n][f"{key}_ci_low"], out[n][f"{key}_ci_high"] = probability_of_improvement_interval(x, y, reps, rng)
     return out
