@@ -13,12 +13,12 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
 from selfhelp_env import _config
 from selfhelp_env.envs import _metrics
+from selfhelp_env.envs._base import INITIAL_SAMPLING_SET, SCENARIO_SEED, SelfHelpEnv, StepRecord
 from selfhelp_env.envs._common import check_action, cycle_sizes, index_list
 from selfhelp_env.envs._journeys import JOURNEY_SOURCES, load_journeys
 from selfhelp_env.evolution import EvolutionConfig, SamplingSetEvolution
@@ -137,7 +137,7 @@ class _Journey:
     unit_kinds: np.ndarray  # (n_units,) the district kind most of each unit's images are of (privileged)
 
 
-class JourneyEnv(gym.Env):
+class JourneyEnv(SelfHelpEnv):
     r"""
     ## Description
     The robot of *Self Help* keeps a FAB-MAP *sampling set*, the images whose location models form
@@ -310,7 +310,10 @@ class JourneyEnv(gym.Env):
     """
 
     metadata = {"render_modes": list(RENDER_MODES), "render_fps": 4}
-    action_space: spaces.MultiDiscrete
+    reset_options = (SCENARIO_SEED, INITIAL_SAMPLING_SET)
+    unpickled = ("_pool", "_j", "_evo")
+    step_unit = "steps"
+    render_hint = "render_mode is None; make the env with render_mode='rgb_array' to render frames"
 
     def __init__(
         self,
@@ -484,67 +487,34 @@ class JourneyEnv(gym.Env):
                                      has_true_match(a.n_route, pairs, a.exclude_window),
                                      float(lp.min()), float(np.median(lp)), unit_kinds)
 
-    def __getstate__(self) -> dict[str, Any]:
-        state = {k: v for k, v in self.__dict__.items() if k not in ("_pool", "_j", "_evo")}
-        if self._started:
-            state["_evo_state"] = self._evo.get_state()
-        return state
+    def _restore(self, evolution_state: tuple[np.ndarray, int]) -> None:
+        self._j = self._pool[self._seed]
+        self._evo = self._j.evolution.clone()
+        self._evo.set_state(*evolution_state)
 
-    def __setstate__(self, state: dict[str, Any]) -> None:
-        evo_state = state.pop("_evo_state", None)
-        self.__dict__.update(state)
-        self._attach()
-        if evo_state is not None:
-            self._j = self._pool[self._seed]
-            self._evo = self._j.evolution.clone()
-            self._evo.set_state(*evo_state)
+    # -- the episode (SelfHelpEnv's reset and step) ------------------------------------------
 
-    # -- Gymnasium API ---------------------------------------------------------------------
-
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-        super().reset(seed=seed)
-        if options is None:
-            options = {}
-        if not isinstance(options, dict):
-            raise ValueError(f"options={options!r} must be a dict (or None) with the keys 'scenario_seed', "
-                             "'initial_sampling_set'")
-        unknown = sorted(set(options) - {"scenario_seed", "initial_sampling_set"})
-        if unknown:
-            raise ValueError(f"options {unknown} are not understood; allowed: 'scenario_seed', 'initial_sampling_set'")
-        pinned = options.get("scenario_seed")
-        if pinned is None:
-            s = self.scenario_seeds[int(self.np_random.integers(len(self.scenario_seeds)))]
-        else:
-            s = _config.check_int("scenario_seed", pinned, 0)
-            if s not in self._pool:
-                raise ValueError(f"scenario_seed={s} is not in the pool; allowed: {list(self.scenario_seeds)}")
+    def _start(self, options: dict[str, Any]) -> None:
+        s = self._pick_scenario(options)
         j = self._pool[s]
-        initial = options.get("initial_sampling_set")
+        initial = options.get(INITIAL_SAMPLING_SET)
         if initial is None:
             initial = self.np_random.choice(self.n_repository, size=self.warm_start, replace=False)
         else:
-            initial = np.unique(index_list("initial_sampling_set", initial, self.n_repository))
-            if initial.size > self.budget:
-                raise ValueError(f"initial_sampling_set has {initial.size} images; the budget allows {self.budget}")
-        self._seed, self._j, self._started = s, j, True
+            initial = np.unique(self._initial_set(initial, self.n_repository, self.budget))
+        self._seed, self._j = s, j
         self._evo = j.evolution  # each journey's own object, reset here; lookahead plays on clones
         self._evo.reset(initial=initial)
         n = j.entry.arrays.n_route
         self._t = 0
         self._score = np.zeros(n)
         self._driven = np.zeros(n, dtype=bool)
-        self._last = _StepRecord.empty()
+        self._last = StepRecord.empty()
         self._rewards: list[float] = []
         self._pending = 0
         self._drive(0)
-        self._refresh()
-        return self._obs(), self._info(0.0, 0.0)
 
-    def step(self, action: Any) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
-        if not self._started:
-            raise RuntimeError("call reset() before step()")
-        if self._t >= self.n_steps:
-            raise RuntimeError(f"the episode is over (all {self.n_steps} steps done); call reset()")
+    def _play(self, action: Any) -> tuple[float, float]:
         queries, drops, n_samples, level, ignored = self._decode(action)
         evo = self._evo
         if drops.size:
@@ -558,18 +528,28 @@ class JourneyEnv(gym.Env):
         cost = self.sample_cost * (added.size + self._pending)
         self._pending = 0
         gain = POINTS * self._section_value
-        self._last = _StepRecord(queries, added, drops, removed, n_samples, tau, ignored)
+        self._last = StepRecord(np.zeros(0, np.int64), queries, added, drops, removed, n_samples, ignored, tau)
         self._rewards = self._rewards + [float(gain - cost)]
-        self._refresh()
-        return self._obs(), float(gain - cost), self._t >= self.n_steps, False, self._info(gain, cost)
+        return gain, cost
+
+    def _done(self) -> bool:
+        return self._t >= self.n_steps
+
+    def _length(self) -> int:
+        return self.n_steps
+
+    def _fork(self) -> Callable[[], None]:
+        self._evo = self._evo.clone()
+        self._score, self._driven = self._score.copy(), self._driven.copy()
+        return lambda: None
 
     def render(self) -> np.ndarray | None:
         """``render_mode="rgb_array"``: the frame of the current state (:func:`_render.draw_journey_frame`):
         the images just driven (thumbnails when the journey's images are in the cache, else their
         novelty as bars), the set's make-up by district kind and the step rewards so far."""
-        if self.render_mode is None:
-            gym.logger.warn("render_mode is None; make the env with render_mode='rgb_array' to render frames")
-            return None
+        return super().render()
+
+    def _frame(self) -> np.ndarray:
         if not self._started:
             raise RuntimeError("render() needs a state: call reset() first")
         from selfhelp_env.envs import _render
@@ -608,66 +588,41 @@ class JourneyEnv(gym.Env):
         n_real, k_real = int(self._cand.size), int(self._slots.size)
         rest = np.ones(self.max_samples + 1 + len(self.tau_factors), dtype=bool)
         if self.action_mode == "counts":
-            q = np.arange(self.n_candidates + 1) <= n_real
-            d = np.arange(self.n_drop_slots + 1) <= min(k_real, self._evo.sampling_set.size - 1)
+            q = self._count_mask(self.n_candidates, n_real)
+            d = self._count_mask(self.n_drop_slots, min(k_real, self._evo.sampling_set.size - 1))
             return np.concatenate([q, rest[: self.max_samples + 1], d, rest[self.max_samples + 1:]])
-        c = np.ones((self.n_candidates, 2), dtype=bool)
-        c[n_real:, 1] = False
-        d = np.ones((self.n_drop_slots, 2), dtype=bool)
-        d[k_real:, 1] = False
-        return np.concatenate([c.ravel(), d.ravel(), rest])
+        return np.concatenate([self._select_mask(self.n_candidates, n_real),
+                               self._select_mask(self.n_drop_slots, k_real), rest])
 
     def paper_action(self, k: int | None = None, n: int | None = None, n_drop: int = 0,
                      tau_level: int | None = None) -> np.ndarray:
         """The action "query the ``k`` most novel candidates, ``n`` samples each, drop the first
         ``n_drop`` slots, tau level ``tau_level``"; the defaults are Algorithm 1's (the preset's k
         and n, no drops, the base tau), each clipped to this action space."""
-        k = self.k_novel if k is None else _config.check_int("k", k, 0)
-        n = min(self.n_samples if n is None else _config.check_int("n", n, 0), self.max_samples)
+        k, n = self._paper_k_n(k, n)
         n_drop = _config.check_int("n_drop", n_drop, 0)
         level = self.base_tau_level if tau_level is None else \
             _config.check_int("tau_level", tau_level, 0, len(self.tau_factors) - 1)
         k, n_drop = min(k, self.n_candidates), min(n_drop, self.n_drop_slots)
         if self.action_mode == "counts":
             return np.array([k, n, n_drop, level], dtype=np.int64)
-        sel = np.zeros(self.n_candidates + self.n_drop_slots + 2, dtype=np.int64)
-        sel[:k] = 1
-        sel[self.n_candidates: self.n_candidates + n_drop] = 1
-        sel[-2:] = n, level
-        return sel
+        N, K = self.n_candidates, self.n_drop_slots
+        return self._selection(N + K + 2, [(0, k), (N, n_drop)], [n, level])
 
     def lookahead(self, actions: Any) -> float:
         """PRIVILEGED (references only): the summed reward that playing ``actions`` (one action, or
         a sequence played one per step; fewer if the episode ends first) would earn from now, with
         the same random draws the real steps will make; the env is left exactly as it was (the
         steps run on a copy of the state; the journey arrays are shared, not copied)."""
-        if not self._started or self._t >= self.n_steps:
-            raise RuntimeError("lookahead() needs a running episode (call reset(); the episode must not be over)")
-        plan = [actions] if np.ndim(actions) == 1 else list(actions)
-        saved = dict(self.__dict__)
-        saved["_score"], saved["_driven"] = self._score.copy(), self._driven.copy()
-        rng_state = self.np_random.bit_generator.state
-        self._evo = self._evo.clone()
-        try:
-            total = 0.0
-            for a in plan:
-                _, r, done, _, _ = self.step(a)
-                total += r
-                if done:
-                    break
-            return total
-        finally:
-            self.__dict__.clear()
-            self.__dict__.update(saved)
-            self.np_random.bit_generator.state = rng_state
+        self._check_running("lookahead()")
+        return self._lookahead([actions] if np.ndim(actions) == 1 else list(actions))
 
     def set_sampling_set(self, sampling_set: Any) -> None:
         """PRIVILEGED (references only): replace the set by ``sampling_set`` (repository indices, at
         most ``B``) before the next step; the images that were not in the set are charged as
         transferred (``sample_cost`` each) in the next step's reward, whatever that step's action
         adds on top."""
-        if not self._started or self._t >= self.n_steps:
-            raise RuntimeError("set_sampling_set() needs a running episode (call reset(); the episode must not be over)")
+        self._check_running("set_sampling_set()")
         new = np.unique(index_list("sampling_set", sampling_set, self.n_repository))
         if new.size > self.budget:
             raise ValueError(f"sampling_set has {new.size} images; the budget allows {self.budget}")
@@ -761,21 +716,16 @@ class JourneyEnv(gym.Env):
 
     def _decode(self, action: Any) -> tuple[np.ndarray, np.ndarray, int, int, int]:
         a = check_action(action, self.action_space, self.action_mode)
-        n_real, k_real = int(self._cand.size), int(self._slots.size)
         n_samples, level = int(a[-2]) if self.action_mode == "select" else int(a[1]), int(a[-1])
         if self.action_mode == "counts":
-            q, d = int(a[0]), int(a[2])
-            queries, drops = self._cand[: min(q, n_real)], self._slots[: min(d, k_real)]
-            ignored = max(0, q - n_real) + max(0, d - k_real)
+            (queries, ignored_q), (drops, ignored_d) = self._first(self._cand, int(a[0])), self._first(self._slots, int(a[2]))
         else:
             N, K = self.n_candidates, self.n_drop_slots
-            sel, drop = a[:N].astype(bool), a[N: N + K].astype(bool)
-            ignored = int(sel[n_real:].sum() + drop[k_real:].sum())
-            queries, drops = self._cand[np.flatnonzero(sel[:n_real])], self._slots[np.flatnonzero(drop[:k_real])]
-        if drops.size >= self._evo.sampling_set.size:  # the set may not become empty
-            drops = drops[:-1]
-            ignored += 1
-        return queries.copy(), drops.astype(np.int64), n_samples, level, ignored
+            (queries, ignored_q) = self._selected(self._cand, a[:N].astype(bool))
+            (drops, ignored_d) = self._selected(self._slots, a[N: N + K].astype(bool))
+        # the set may not become empty
+        drops, ignored = self._keep_one(drops, ignored_q + ignored_d, int(self._evo.sampling_set.size))
+        return queries, drops, n_samples, level, ignored
 
     def _novelty(self, lp: np.ndarray) -> np.ndarray:
         j = self._j
@@ -811,9 +761,7 @@ class JourneyEnv(gym.Env):
         }
 
     def _info(self, gain: float, cost: float) -> dict[str, Any]:
-        last = self._last
-        ints: Callable[[Any], tuple[Any, ...]] = lambda a: tuple(np.asarray(a).tolist())  # noqa: E731  (vector envs batch ndarray infos by shape)
-        return {
+        info: dict[str, Any] = {
             f"journey_{self.reward_name}": self._journey_value,
             f"section_{self.reward_name}": self._section_value,
             "section": int(self._t),
@@ -823,36 +771,9 @@ class JourneyEnv(gym.Env):
             "budget": int(self.budget),
             "scenario_seed": int(self._seed),
             "district_kind": str(self._j.unit_kinds[self._t]),
-            "queries": ints(last.queries),
-            "n_queries": int(last.queries.size),
-            "n_samples": int(last.n_samples),
-            "temperature": float(last.temperature),
-            "added": ints(last.added),
-            "n_added": int(last.added.size),
-            "dropped": ints(last.dropped),
-            "removed": ints(last.removed),
-            "ignored": int(last.ignored),
-            "reward_metric": float(gain),
-            "reward_cost": float(cost),
         }
-
-
-@dataclass(frozen=True)
-class _StepRecord:
-    """What the last step did (for info)."""
-
-    queries: np.ndarray
-    added: np.ndarray
-    dropped: np.ndarray
-    removed: np.ndarray
-    n_samples: int
-    temperature: float
-    ignored: int
-
-    @classmethod
-    def empty(cls) -> _StepRecord:
-        z = np.zeros(0, dtype=np.int64)
-        return cls(z, z, z, z, 0, 0.0, 0)
+        info.update(self._step_info(self._last, gain, cost, temperature=True))
+        return info
 
 
 def _route_units(arrays: Any, interval: int | None) -> np.ndarray:

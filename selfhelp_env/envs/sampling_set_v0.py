@@ -7,13 +7,13 @@ import logging
 import os
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
 from selfhelp_env import _config
 from selfhelp_env.envs._backend import EARLIER_WORLD, SOURCES, EnvBackend, get_backend
-from selfhelp_env.envs._common import check_action, check_options, check_sample_cost, cycle_sizes, index_list
+from selfhelp_env.envs._base import INITIAL_SAMPLING_SET, SelfHelpEnv, StepRecord
+from selfhelp_env.envs._common import check_action, check_sample_cost, cycle_sizes
 from selfhelp_env.envs._metrics import pr_curve
 from selfhelp_env.envs._render import RenderRecord, draw_frame
 from selfhelp_env.evolution import SamplingSetEvolution
@@ -25,7 +25,7 @@ ACTION_MODES = ("counts", "select")
 METRIC_NAMES = REWARDS  # order of obs["metrics"]
 
 
-class SamplingSetEnv(gym.Env):
+class SamplingSetEnv(SelfHelpEnv):
     r"""
     ## Description
     The robot of *Self Help: Seeking Out Perplexing Images for Ever Improving Navigation* improves
@@ -150,7 +150,8 @@ class SamplingSetEnv(gym.Env):
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 2}
-    action_space: spaces.MultiDiscrete
+    reset_options = (INITIAL_SAMPLING_SET,)
+    unpickled = ("_backend", "_evo")
 
     def __init__(
         self,
@@ -220,8 +221,7 @@ class SamplingSetEnv(gym.Env):
         self._cand_r = np.zeros(0)
         self._metrics: Any = None
         self._initial_metrics: Any = None
-        self._last_queries = np.zeros(0, dtype=np.int64)
-        self._last_section = np.zeros(0, dtype=np.int64)
+        self._last = StepRecord.empty()
         self._started = False
 
     # -- scenario attachment (not pickled) --------------------------------------------------
@@ -241,47 +241,24 @@ class SamplingSetEnv(gym.Env):
         self._red_mid = float(np.median(lp))
         self._red_scale = max(self._red_mid - self._red_lo, 1e-9)
 
-    def __getstate__(self) -> dict[str, Any]:
-        state = self.__dict__.copy()
-        for k in ("_backend", "_evo"):
-            state.pop(k, None)
-        evo = self.__dict__.get("_evo")
-        if evo is not None and self._started:
-            state["_evo_state"] = evo.get_state()
-        return state
+    def _restore(self, evolution_state: tuple[np.ndarray, int]) -> None:
+        ss, cycle = evolution_state
+        self._evo.reset(initial=ss)
+        self._evo.set_state(ss, int(cycle))
 
-    def __setstate__(self, state: dict[str, Any]) -> None:
-        evo_state = state.pop("_evo_state", None)
-        self.__dict__.update(state)
-        self._attach()
-        if evo_state is not None:
-            ss, cycle = evo_state
-            self._evo.reset(initial=ss)
-            self._evo.set_state(ss, int(cycle))
+    # -- the episode (SelfHelpEnv's reset and step) ------------------------------------------
 
-    # -- Gymnasium API ---------------------------------------------------------------------
-
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-        super().reset(seed=seed)
-        initial = check_options(options, ("initial_sampling_set",)).get("initial_sampling_set")
+    def _start(self, options: dict[str, Any]) -> None:
+        initial = options.get(INITIAL_SAMPLING_SET)
         if initial is None:
             self._evo.reset(self.np_random)
         else:
-            self._evo.reset(initial=index_list("initial_sampling_set", initial, self._backend.n_repository))
-        self._started = True
+            self._evo.reset(initial=self._initial_set(initial, self._backend.n_repository, None))
         self._metrics = self._evo.evaluate()
         self._initial_metrics = self._metrics
-        self._last_queries = np.zeros(0, dtype=np.int64)
-        self._refresh_candidates()
-        self._last_section = self._section_now()
-        info = self._info(np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0, np.int64), 0, 0.0, 0.0, 0)
-        return self._obs(), info
+        self._last = StepRecord.empty(self._section_now())
 
-    def step(self, action: Any) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
-        if not self._started:
-            raise RuntimeError("call reset() before step()")
-        if self._evo.done:
-            raise RuntimeError(f"the episode is over (all {self.n_cycles} cycles done); call reset()")
+    def _play(self, action: Any) -> tuple[float, float]:
         queries, n_samples, ignored = self._decode(action)
         before = self._metrics
         section = self._section_now()
@@ -289,60 +266,48 @@ class SamplingSetEnv(gym.Env):
         self._metrics = res.metrics
         gain = float(self._metric_value(res.metrics) - self._metric_value(before))
         cost = float(self.sample_cost * res.added.size)
-        reward = gain - cost
-        self._last_queries = queries
-        self._last_section = section
-        self._refresh_candidates()
-        terminated = bool(self._evo.done)
-        info = self._info(queries, res.added, res.removed, n_samples, gain, cost, ignored)
-        return self._obs(), float(reward), terminated, False, info
+        self._last = StepRecord(section, queries, res.added, np.zeros(0, np.int64), res.removed, n_samples, ignored)
+        return gain, cost
 
-    def render(self) -> np.ndarray | None:
-        if self.render_mode is None:
-            gym.logger.warn("render() called with render_mode=None; pass render_mode='rgb_array'")
-            return None
+    def _done(self) -> bool:
+        return bool(self._evo.done)
+
+    def _length(self) -> int:
+        return self.n_cycles
+
+    def _frame(self) -> np.ndarray:
         return draw_frame(self.render_record())
 
     def render_record(self) -> RenderRecord:
         """The frozen record :func:`selfhelp_env.envs._render.draw_frame` draws (bars: the
         section's log-perplexity under the sampling set, 0 = lowest of the scenario, 0.5 = median)."""
-        sec = self._last_section
+        sec = self._last.section
         lp = self._evo.log_perplexity_to_sampling_set(sec) if sec.size else np.zeros(0)
         return RenderRecord.build(
             label=self._backend.label, cycle=self._evo.cycle, n_cycles=self.n_cycles,
             sampling_set_size=int(self._evo.sampling_set.size), budget=self.budget, section=sec,
-            bar_values=np.clip((lp - self._red_lo) / (2.0 * self._red_scale), 0.0, 1.0), queries=self._last_queries,
+            bar_values=np.clip((lp - self._red_lo) / (2.0 * self._red_scale), 0.0, 1.0), queries=self._last.queries,
             route_images=self._backend.route_images, initial=pr_curve(self._initial_metrics, tolerant=False),
             current=pr_curve(self._metrics, tolerant=False), metric_name=self.reward_name,
             metric=self._metric_value(self._metrics), bar_label="novelty",
         )
-
-    def close(self) -> None:
-        pass
 
     # -- helpers for agents ----------------------------------------------------------------
 
     def action_masks(self) -> np.ndarray:
         """Flat boolean mask over every sub-action value (sb3-contrib ``MaskablePPO`` layout)."""
         n_real = int(self._cand.size)
-        if self.action_mode == "counts":
-            q = np.arange(self.max_queries + 1) <= n_real
-            return np.concatenate([q, np.ones(self.max_samples + 1, dtype=bool)])
-        m = np.ones((self.n_candidates, 2), dtype=bool)
-        m[n_real:, 1] = False
-        return np.concatenate([m.ravel(), np.ones(self.max_samples + 1, dtype=bool)])
+        heads = (self._count_mask(self.max_queries, n_real) if self.action_mode == "counts"
+                 else self._select_mask(self.n_candidates, n_real))
+        return np.concatenate([heads, np.ones(self.max_samples + 1, dtype=bool)])
 
     def paper_action(self, k: int | None = None, n: int | None = None) -> np.ndarray:
         """The action of Algorithm 1's fixed policy: the ``k`` most novel, ``n`` samples each
         (default: the preset's k and n, clipped to this action space)."""
-        k = self.k_novel if k is None else _config.check_int("k", k, 0)
-        n = self.n_samples if n is None else _config.check_int("n", n, 0)
-        n = min(n, self.max_samples)
+        k, n = self._paper_k_n(k, n)
         if self.action_mode == "counts":
             return np.array([min(k, self.max_queries), n], dtype=np.int64)
-        sel = np.zeros(self.n_candidates, dtype=np.int64)
-        sel[: min(k, self.n_candidates)] = 1
-        return np.concatenate([sel, [n]]).astype(np.int64)
+        return self._selection(self.n_candidates + 1, [(0, min(k, self.n_candidates))], [n])
 
     @property
     def metrics(self) -> Any:
@@ -372,7 +337,7 @@ class SamplingSetEnv(gym.Env):
             return np.zeros(0, dtype=np.int64)
         return self._evo.section_indices()
 
-    def _refresh_candidates(self) -> None:
+    def _refresh(self) -> None:
         if self._evo.done:
             self._cand = np.zeros(0, dtype=np.int64)
             self._cand_r = np.zeros(0)
@@ -382,17 +347,11 @@ class SamplingSetEnv(gym.Env):
 
     def _decode(self, action: Any) -> tuple[np.ndarray, int, int]:
         a = check_action(action, self.action_space, self.action_mode)
-        n_real = int(self._cand.size)
-        n_samples = int(a[-1])
         if self.action_mode == "counts":
-            want_q = int(a[0])
-            queries = self._cand[: min(want_q, n_real)]
-            ignored = max(0, want_q - n_real)
+            queries, ignored = self._first(self._cand, int(a[0]))
         else:
-            sel = a[:-1].astype(bool)
-            ignored = int(sel[n_real:].sum())
-            queries = self._cand[np.nonzero(sel[:n_real])[0]]
-        return queries.astype(np.int64), n_samples, ignored
+            queries, ignored = self._selected(self._cand, a[:-1].astype(bool))
+        return queries, int(a[-1]), ignored
 
     def _obs(self) -> dict[str, np.ndarray]:
         b = self._backend
@@ -421,22 +380,14 @@ class SamplingSetEnv(gym.Env):
             "metrics": np.clip(metrics, 0.0, 1.0).astype(np.float32),
         }
 
-    def _info(self, queries: np.ndarray, added: np.ndarray, removed: np.ndarray, n_samples: int, gain: float, cost: float, ignored: int) -> dict[str, Any]:
+    def _info(self, gain: float, cost: float) -> dict[str, Any]:
         m = self._metrics
-        return {
+        info: dict[str, Any] = {
             "max_precision": float(m.max_precision),
             "average_precision": float(m.average_precision),
             "recall_at_100": float(m.recall_at_100),
             "sampling_set_size": int(self._evo.sampling_set.size),
             "cycle": int(self._evo.cycle),
-            # variable-length index lists as tuples of ints: vector envs batch ndarray infos by shape
-            "queries": tuple(int(q) for q in queries),
-            "n_queries": int(len(queries)),
-            "n_samples": int(n_samples),
-            "added": tuple(int(j) for j in added),
-            "n_added": int(len(added)),
-            "removed": tuple(int(j) for j in removed),
-            "ignored": int(ignored),
-            "reward_metric": float(gain),
-            "reward_cost": float(cost),
         }
+        info.update(self._step_info(self._last, gain, cost, dropped=False))
+        return info

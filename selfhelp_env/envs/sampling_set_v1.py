@@ -7,17 +7,18 @@ import copy
 import inspect
 import logging
 import os
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
 from selfhelp_env import _config
 from selfhelp_env.envs import _metrics
 from selfhelp_env.envs._backend import EARLIER_WORLD, POOL_SOURCES, EnvBackend, get_pool
-from selfhelp_env.envs._common import check_action, check_options, check_sample_cost, cycle_sizes, index_list
+from selfhelp_env.envs._base import INITIAL_SAMPLING_SET, SCENARIO_SEED, SelfHelpEnv, StepRecord
+from selfhelp_env.envs._common import check_action, check_sample_cost, cycle_sizes
 from selfhelp_env.envs._render import RenderRecord, draw_frame
 from selfhelp_env.evolution import SamplingSetEvolution
 from selfhelp_env.scenario import resolve_seeds
@@ -57,7 +58,7 @@ class _Scenario:
     lp_mid: float  # its median
 
 
-class SamplingSetV1Env(gym.Env):
+class SamplingSetV1Env(SelfHelpEnv):
     r"""
     ## Description
     The robot of *Self Help* (Algorithm 1) improves its FAB-MAP loop-closure detection by adding
@@ -166,7 +167,8 @@ class SamplingSetV1Env(gym.Env):
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 2}
-    action_space: spaces.MultiDiscrete
+    reset_options = (SCENARIO_SEED, INITIAL_SAMPLING_SET)
+    unpickled = ("_pool", "_sc")
 
     def __init__(
         self,
@@ -303,57 +305,28 @@ class SamplingSetV1Env(gym.Env):
                              f"topics {sorted(topics)}; a pool must share one preset")
         self.n_topics = topics.pop()
 
-    def __getstate__(self) -> dict[str, Any]:
-        state = self.__dict__.copy()
-        for k in ("_pool", "_sc"):
-            state.pop(k, None)
-        if self._started:
-            state["_evo_state"] = self._sc.evolution.get_state()
-        return state
+    def _restore(self, evolution_state: tuple[np.ndarray, int]) -> None:
+        assert self._seed is not None  # a started env has its scenario
+        self._sc = self._pool[self._seed]
+        self._sc.evolution.set_state(*evolution_state)
 
-    def __setstate__(self, state: dict[str, Any]) -> None:
-        evo_state = state.pop("_evo_state", None)
-        self.__dict__.update(state)
-        self._attach()
-        if evo_state is not None:
-            assert self._seed is not None  # a started env has its scenario
-            self._sc = self._pool[self._seed]
-            self._sc.evolution.set_state(*evo_state)
+    # -- the episode (SelfHelpEnv's reset and step) ------------------------------------------
 
-    # -- Gymnasium API ---------------------------------------------------------------------
-
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-        super().reset(seed=seed)
-        options = check_options(options, ("scenario_seed", "initial_sampling_set"))
-        pinned = options.get("scenario_seed")
-        if pinned is None:
-            s = self.scenario_seeds[int(self.np_random.integers(len(self.scenario_seeds)))]
-        else:
-            s = _config.check_int("scenario_seed", pinned, 0)
-            if s not in self._pool:
-                raise ValueError(f"scenario_seed={s} is not in the pool; allowed: {list(self.scenario_seeds)}")
+    def _start(self, options: dict[str, Any]) -> None:
+        s = self._pick_scenario(options)
         sc = self._pool[s]
-        initial = options.get("initial_sampling_set")
+        initial = options.get(INITIAL_SAMPLING_SET)
         if initial is None:
             sc.evolution.reset(self.np_random)
         else:
-            idx = index_list("initial_sampling_set", initial, sc.backend.n_repository)
-            if self.budget is not None and np.unique(idx).size > self.budget:
-                raise ValueError(f"initial_sampling_set has {np.unique(idx).size} images; the budget allows {self.budget}")
-            sc.evolution.reset(initial=idx)
-        self._seed, self._sc, self._started = s, sc, True
+            sc.evolution.reset(initial=self._initial_set(initial, sc.backend.n_repository, self.budget))
+        self._seed, self._sc = s, sc
         self._metrics = sc.evolution.evaluate()
         self._initial_metrics = self._metrics
-        self._last = _StepRecord.empty()
-        self._refresh()
-        return self._obs(), self._info(0.0, 0.0)
+        self._last = StepRecord.empty()
 
-    def step(self, action: Any) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
-        if not self._started:
-            raise RuntimeError("call reset() before step()")
+    def _play(self, action: Any) -> tuple[float, float]:
         evo = self._sc.evolution
-        if evo.done:
-            raise RuntimeError(f"the episode is over (all {self.n_cycles} cycles done); call reset()")
         queries, drops, n_samples, ignored = self._decode(action)
         before = self._value(self._metrics)
         section = evo.section_indices()
@@ -369,71 +342,58 @@ class SamplingSetV1Env(gym.Env):
         gain = self._value(metrics) - before
         added = res.added[~np.isin(res.added, back)]
         cost = self.sample_cost * added.size
-        self._last = _StepRecord(section, queries, added, drops, res.removed, n_samples, ignored)
-        self._refresh()
-        return self._obs(), float(gain - cost), bool(evo.done), False, self._info(gain, cost)
+        self._last = StepRecord(section, queries, added, drops, res.removed, n_samples, ignored)
+        return gain, cost
 
-    def render(self) -> np.ndarray | None:
-        if self.render_mode is None:
-            gym.logger.warn("render() called with render_mode=None; pass render_mode='rgb_array'")
-            return None
+    def _done(self) -> bool:
+        return bool(self._sc.evolution.done)
+
+    def _length(self) -> int:
+        return self.n_cycles
+
+    def _frame(self) -> np.ndarray:
         return draw_frame(self.render_record())
+
+    def _fork(self) -> Callable[[], None]:
+        sc = self._sc
+        original = sc.evolution
+        sc.evolution = copy.deepcopy(original, {id(original.arrays): original.arrays})
+
+        def undo() -> None:
+            sc.evolution = original
+
+        return undo
 
     # -- helpers for agents ----------------------------------------------------------------
 
     def action_masks(self) -> np.ndarray:
         """Flat boolean mask over every sub-action value (sb3-contrib ``MaskablePPO`` layout)."""
         n_real, k_real = int(self._cand.size), int(self._slots.size)
+        samples = np.ones(self.max_samples + 1, dtype=bool)
         if self.action_mode == "counts":
-            q = np.arange(self.max_queries + 1) <= n_real
-            return np.concatenate([q, np.ones(self.max_samples + 1, dtype=bool)])
-        c = np.ones((self.n_candidates, 2), dtype=bool)
-        c[n_real:, 1] = False
-        d = np.ones((self.n_drop_slots, 2), dtype=bool)
-        d[k_real:, 1] = False
-        return np.concatenate([c.ravel(), d.ravel(), np.ones(self.max_samples + 1, dtype=bool)])
+            return np.concatenate([self._count_mask(self.max_queries, n_real), samples])
+        return np.concatenate([self._select_mask(self.n_candidates, n_real),
+                               self._select_mask(self.n_drop_slots, k_real), samples])
 
     def paper_action(self, k: int | None = None, n: int | None = None, n_drop: int = 0) -> np.ndarray:
         """Algorithm 1's action: the ``k`` most novel candidates, ``n`` samples each (default: the
         preset's k and n, clipped to this action space); in ``select`` mode optionally also drop
         the first ``n_drop`` slots."""
-        k = self.k_novel if k is None else _config.check_int("k", k, 0)
-        n = min(self.n_samples if n is None else _config.check_int("n", n, 0), self.max_samples)
+        k, n = self._paper_k_n(k, n)
         n_drop = _config.check_int("n_drop", n_drop, 0)
         if self.action_mode == "counts":
             return np.array([min(k, self.max_queries), n], dtype=np.int64)
-        sel = np.zeros(self.n_candidates + self.n_drop_slots + 1, dtype=np.int64)
-        sel[: min(k, self.n_candidates)] = 1
-        sel[self.n_candidates: self.n_candidates + min(n_drop, self.n_drop_slots)] = 1
-        sel[-1] = n
-        return sel
+        N, K = self.n_candidates, self.n_drop_slots
+        return self._selection(N + K + 1, [(0, min(k, N)), (N, min(n_drop, K))], [n])
 
     def lookahead(self, action: Any, repeat: int = 1) -> float:
         """PRIVILEGED (the oracle's): the summed reward that playing ``action`` for the next
         ``repeat`` steps (fewer if the episode ends first) would earn now, with the same random
         draws the real steps will make, leaving the env exactly as it was (the steps run on a copy
         of the evolution state; the scenario arrays are shared, not copied)."""
-        if not self._started or self._sc.evolution.done:
-            raise RuntimeError("lookahead() needs a running episode (call reset(); the episode must not be over)")
+        self._check_running("lookahead()")
         repeat = _config.check_int("repeat", repeat, 1)
-        sc = self._sc
-        original = sc.evolution
-        saved = dict(self.__dict__)
-        rng_state = self.np_random.bit_generator.state
-        sc.evolution = copy.deepcopy(original, {id(original.arrays): original.arrays})
-        try:
-            total = 0.0
-            for _ in range(repeat):
-                _, r, done, _, _ = self.step(action)
-                total += float(r)
-                if done:
-                    break
-            return total
-        finally:
-            sc.evolution = original
-            self.__dict__.clear()
-            self.__dict__.update(saved)
-            self.np_random.bit_generator.state = rng_state
+        return self._lookahead([action] * repeat)
 
     @property
     def metrics(self) -> Any:
@@ -502,20 +462,16 @@ class SamplingSetV1Env(gym.Env):
 
     def _decode(self, action: Any) -> tuple[np.ndarray, np.ndarray, int, int]:
         a = check_action(action, self.action_space, self.action_mode)
-        n_real, n_samples = int(self._cand.size), int(a[-1])
+        n_samples = int(a[-1])
         if self.action_mode == "counts":
-            want = int(a[0])
-            return self._cand[: min(want, n_real)].copy(), np.zeros(0, np.int64), n_samples, max(0, want - n_real)
+            queries, ignored = self._first(self._cand, int(a[0]))
+            return queries, np.zeros(0, np.int64), n_samples, ignored
         N, K = self.n_candidates, self.n_drop_slots
-        sel, drop = a[:N].astype(bool), a[N: N + K].astype(bool)
-        k_real = int(self._slots.size)
-        ignored = int(sel[n_real:].sum() + drop[k_real:].sum())
-        drops = self._slots[np.nonzero(drop[:k_real])[0]]
-        ss_size = int(self._sc.evolution.sampling_set.size)
-        if drops.size >= ss_size:  # keep the most needed named image: the set may not become empty
-            drops = drops[:-1]
-            ignored += 1
-        return self._cand[np.nonzero(sel[:n_real])[0]], drops.astype(np.int64), n_samples, ignored
+        queries, ignored_q = self._selected(self._cand, a[:N].astype(bool))
+        drops, ignored_d = self._selected(self._slots, a[N: N + K].astype(bool))
+        # keep the most needed named image: the set may not become empty
+        drops, ignored = self._keep_one(drops, ignored_q + ignored_d, int(self._sc.evolution.sampling_set.size))
+        return queries, drops, n_samples, ignored
 
     def _obs(self) -> dict[str, np.ndarray]:
         sc, evo = self._sc, self._sc.evolution
@@ -551,38 +507,10 @@ class SamplingSetV1Env(gym.Env):
             "budget": -1 if self.budget is None else int(self.budget),
             "cycle": int(evo.cycle),
             "scenario_seed": int(self._seed),
-            # variable-length index lists as tuples of ints: vector envs batch ndarray infos by shape
-            "queries": tuple(int(q) for q in last.queries),
-            "n_queries": int(last.queries.size),
-            "n_samples": int(last.n_samples),
-            "added": tuple(int(j) for j in last.added),
-            "n_added": int(last.added.size),
-            "dropped": tuple(int(j) for j in last.dropped),
-            "removed": tuple(int(j) for j in last.removed),
-            "ignored": int(last.ignored),
-            "reward_metric": float(gain),
-            "reward_cost": float(cost),
         })
+        info.update(self._step_info(last, gain, cost))
         info[f"observed_{self.reward_name}"] = float(self._observed)
         return info
-
-
-@dataclass(frozen=True)
-class _StepRecord:
-    """What the last step did (for info and rendering)."""
-
-    section: np.ndarray
-    queries: np.ndarray
-    added: np.ndarray
-    dropped: np.ndarray
-    removed: np.ndarray
-    n_samples: int
-    ignored: int
-
-    @classmethod
-    def empty(cls) -> _StepRecord:
-        z = np.zeros(0, dtype=np.int64)
-        return cls(z, z, z, z, z, 0, 0)
 
 
 def _defaults(fn: Any) -> dict[str, Any]:
