@@ -162,3 +162,30 @@ def test_lookahead_leaves_the_env_as_it_was(version):
         env.step(a)
     with pytest.raises(RuntimeError, match=r"lookahead\(\) needs a running episode"):
         env.lookahead(a)
+
+
+def test_one_pool_loader_keeps_both_caches_keys():
+    from selfhelp_env.envs import _backend, _journeys
+    from selfhelp_env.envs._loading import ProcessCache
+
+    cache: ProcessCache[tuple, str] = ProcessCache()
+    calls = []
+
+    def make_missing(names):
+        calls.append(tuple(names))
+        return {s: f"made{s}" for s in names}
+
+    cache.items[("k", 2)] = "cached2"
+    assert cache.load({s: ("k", s) for s in (3, 2, 1)}, make_missing) == {3: "made3", 2: "cached2", 1: "made1"}
+    assert calls == [(3, 1)]
+    assert cache.load({1: ("k", 1)}, make_missing) == {1: "made1"} and len(calls) == 1
+    assert cache.keep(("k", 1), "other") == "made1"
+    assert cache.get_or_make(("k", 9), lambda: "nine", exclusive=True) == "nine" == cache.get(("k", 9))
+    # both loaders' process caches, by their own keys
+    make("v1")
+    assert ("synthetic", "tiny", 1, None, ()) not in _backend._BACKENDS  # v1 runs on world-v4
+    assert any(k[:3] == ("synthetic", "tiny", 1) and k[4] == tuple(sorted(_backend.EARLIER_WORLD.items()))
+               for k in _backend._BACKENDS)
+    make("v2")
+    assert ("synthetic", "tiny", 1, None, "recurring") in _journeys._ENTRIES
+    assert _journeys._ENTRIES is _journeys._CACHE.items and _backend._BACKENDS is _backend._CACHE.items

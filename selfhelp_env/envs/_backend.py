@@ -24,14 +24,14 @@ from __future__ import annotations
 
 import logging
 import os
-import threading
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from selfhelp_env import _config
-from selfhelp_env.cache import as_cache
+from selfhelp_env.envs._loading import ProcessCache, cache_root
 from selfhelp_env.evolution import EvolutionArrays
 from selfhelp_env.scenario import FOLDER_OVERRIDES, Scenario, ScenarioConfig, resolve_seeds
 from selfhelp_env.topics import TopicConfig
@@ -106,12 +106,10 @@ class EnvBackend:
         return int(np.bincount(self.arrays.route_sections).max())
 
 
-_LOCK = threading.Lock()
-_BACKENDS: dict[tuple[Any, ...], EnvBackend] = {}
-
-
-def _cache_root(cache_dir: str | os.PathLike[str] | None) -> str:
-    return str(as_cache(cache_dir).root)
+#: every backend of this process, keyed by ``(source, preset, seed, cache root, world)``, pool entries by
+#: ``("pool", preset, seed, cache root, world)``, folder scenarios by ``("folder", preset, folders..., root, world)``
+_CACHE: ProcessCache[tuple[Any, ...], EnvBackend] = ProcessCache()
+_BACKENDS = _CACHE.items
 
 
 def get_backend(
@@ -127,23 +125,20 @@ def get_backend(
     _config.check_choice("source", source, SOURCES)
     _config.check_preset(preset)
     _config.check_int("scenario_seed", scenario_seed, 0)
-    key = (source, preset, int(scenario_seed), _cache_root(cache_dir) if source == "scenario" else None,
+    key = (source, preset, int(scenario_seed), cache_root(cache_dir) if source == "scenario" else None,
            _world_items(world))
-    with _LOCK:
-        hit = _BACKENDS.get(key)
-        if hit is None:
-            if source == "synthetic":
-                hit = synthetic_backend(preset, scenario_seed, world)
-            else:
-                hit = scenario_backend(preset, scenario_seed, cache_dir, progress=progress, world=world)
-            _BACKENDS[key] = hit
-    return hit
+
+    def make() -> EnvBackend:
+        if source == "synthetic":
+            return synthetic_backend(preset, scenario_seed, world)
+        return scenario_backend(preset, scenario_seed, cache_dir, progress=progress, world=world)
+
+    return _CACHE.get_or_make(key, make, exclusive=True)
 
 
 def clear_backends() -> None:
     """Forget every in-memory backend of this process (the disk cache is untouched)."""
-    with _LOCK:
-        _BACKENDS.clear()
+    _CACHE.clear()
 
 
 def synthetic_backend(preset: str, scenario_seed: int, world: dict[str, Any] | None = None) -> EnvBackend:
@@ -214,12 +209,10 @@ def get_pool(
     seeds = resolve_seeds(seeds)
     if source == "synthetic":
         return {s: get_backend(source, preset, s, world=world) for s in seeds}
-    root = _cache_root(cache_dir)
-    with _LOCK:
-        out = {s: _BACKENDS.get(("pool", preset, s, root, _world_items(world))) for s in seeds}
-    missing = [s for s, b in out.items() if b is None]
-    if missing:
-        pool = Scenario.pool(preset, missing, cache=cache_dir, progress=progress,  # builds what is missing
+    root = cache_root(cache_dir)
+
+    def make_missing(missing: Sequence[int]) -> dict[int, EnvBackend]:
+        pool = Scenario.pool(preset, list(missing), cache=cache_dir, progress=progress,  # builds what is missing
                              **_world_overrides(world))
         built: dict[int, EnvBackend] = {}
         for s in missing:
@@ -227,11 +220,9 @@ def get_pool(
             built[s] = EnvBackend(e.arrays, np.asarray(e.route_theta, dtype=np.float64),
                                   np.asarray(e.repo_theta, dtype=np.float64), int(e.vocab_size), None,
                                   f"pool/{preset}/seed{s}")
-        out.update(built)
-        with _LOCK:
-            for s in missing:
-                _BACKENDS[("pool", preset, s, root, _world_items(world))] = built[s]
-    return {s: b for s, b in out.items() if b is not None}  # every seed has its backend now
+        return built
+
+    return _CACHE.load({s: ("pool", preset, s, root, _world_items(world)) for s in seeds}, make_missing)
 
 
 def folder_backend(
@@ -256,9 +247,8 @@ def folder_backend(
     key = None
     if all(v is None or isinstance(v, (str, os.PathLike)) for v in given):
         key = ("folder", preset, *(None if v is None else os.path.abspath(os.fspath(v)) for v in given),
-               _cache_root(cache_dir), _world_items(world))
-        with _LOCK:
-            hit = _BACKENDS.get(key)
+               cache_root(cache_dir), _world_items(world))
+        hit = _CACHE.get(key)
         if hit is not None:
             return hit
     config = ScenarioConfig.from_preset(preset, seed=0, **{**FOLDER_OVERRIDES, **_world_overrides(world)})
@@ -267,10 +257,7 @@ def folder_backend(
                               progress=progress)
     name = os.path.basename(os.fspath(route)) if isinstance(route, (str, os.PathLike)) else "route"
     hit = _from_scenario(sc, f"folder/{preset}/{name}")
-    if key is not None:
-        with _LOCK:
-            _BACKENDS[key] = hit
-    return hit
+    return hit if key is None else _CACHE.keep(key, hit)
 
 
 def _from_scenario(sc: Any, label: str) -> EnvBackend:

@@ -20,12 +20,13 @@ from __future__ import annotations
 import logging
 import os
 import shlex
-import threading
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
 from selfhelp_env import _config
+from selfhelp_env.envs._loading import ProcessCache, cache_root
 
 log = logging.getLogger(__name__)
 
@@ -54,15 +55,12 @@ class MissingPoolError(FileNotFoundError):
     """Pool entries are not in the cache; the message names the command that builds them."""
 
 
-_LOCK = threading.Lock()
-_ENTRIES: dict[tuple[Any, ...], Any] = {}
-_REPOSITORIES: dict[str, dict[str, np.ndarray]] = {}
-
-
-def _cache_root(cache_dir: str | os.PathLike[str] | None) -> str:
-    from selfhelp_env.cache import as_cache
-
-    return str(as_cache(cache_dir).root)
+#: journeys of this process, keyed by ``(source, preset, seed, cache root or None, journeys)``
+_CACHE: ProcessCache[tuple[Any, ...], Any] = ProcessCache()
+_ENTRIES = _CACHE.items
+#: the synthetic world's repository per preset
+_REPOSITORY_CACHE: ProcessCache[str, dict[str, np.ndarray]] = ProcessCache()
+_REPOSITORIES = _REPOSITORY_CACHE.items
 
 
 def build_command(preset: str, seeds: tuple[int, ...], cache_root: str, journeys: str = "recurring") -> str:
@@ -110,12 +108,10 @@ def load_journeys(source: str, preset: str, seeds: Any, cache_dir: str | os.Path
     seeds = resolve_seeds(seeds, "scenario_seeds")
     if source == "synthetic":
         return {s: synthetic_journey(preset, s, journeys) for s in seeds}
-    root = _cache_root(cache_dir)
-    with _LOCK:
-        out = {s: _ENTRIES.get(("scenario", preset, s, root, journeys)) for s in seeds}
-    todo = tuple(s for s, e in out.items() if e is None)
-    if todo:
-        absent = missing_seeds(preset, todo, root, journeys)
+    root = cache_root(cache_dir)
+
+    def make_missing(todo: Sequence[int]) -> Any:
+        absent = missing_seeds(preset, tuple(todo), root, journeys)
         if absent and not build:
             raise MissingPoolError(
                 f"the {preset} pool entries of scenario seeds {absent} ({journeys} journeys) are not in the cache "
@@ -125,10 +121,9 @@ def load_journeys(source: str, preset: str, seeds: Any, cache_dir: str | os.Path
 
         pool = Scenario.pool(preset, list(todo), cache=root, workers=min(2, len(absent)) or 1, progress=bool(absent),
                              **journey_overrides(preset, journeys))
-        with _LOCK:
-            for s in todo:
-                out[s] = _ENTRIES.setdefault(("scenario", preset, s, root, journeys), pool.get(s))
-    return out
+        return {s: pool.get(s) for s in todo}
+
+    return _CACHE.load({s: ("scenario", preset, s, root, journeys) for s in seeds}, make_missing)
 
 
 def route_images(preset: str, seed: int, cache_dir: str | os.PathLike[str] | None = None,
@@ -158,8 +153,7 @@ def _tv_distance(a: np.ndarray, b: np.ndarray, rows: int = 64) -> np.ndarray:
 
 def _synthetic_repository(preset: str) -> dict[str, np.ndarray]:
     """The synthetic world's one repository of ``preset`` (kinds, families, topic mixes)."""
-    with _LOCK:
-        hit = _REPOSITORIES.get(preset)
+    hit = _REPOSITORY_CACHE.get(preset)
     if hit is not None:
         return hit
     from selfhelp_env.envs._backend import synthetic_sizes
@@ -176,8 +170,7 @@ def _synthetic_repository(preset: str) -> dict[str, np.ndarray]:
     theta = np.stack([rng.dirichlet(30.0 * kind_mix[k] + 1e-3) for k in kinds])
     repo = {"kind_mix": kind_mix, "kind_family": kind_family, "kinds": kinds, "theta": theta,
             "aliasing": rng.uniform(0.6, 1.4, w["n_kinds"])}
-    with _LOCK:
-        return _REPOSITORIES.setdefault(preset, repo)
+    return _REPOSITORY_CACHE.keep(preset, repo)
 
 
 def _schedule(rng: np.random.Generator, kinds: np.ndarray, n_sections: int) -> np.ndarray:
@@ -208,8 +201,7 @@ def synthetic_journey(preset: str, seed: int, journeys: str = "recurring") -> An
     _config.check_preset(preset)
     seed = _config.check_int("scenario_seed", seed, 0)
     key = ("synthetic", preset, seed, None, journeys)
-    with _LOCK:
-        hit = _ENTRIES.get(key)
+    hit = _CACHE.get(key)
     if hit is not None:
         return hit
     w = SYNTHETIC_WORLDS[preset]
@@ -280,5 +272,4 @@ def synthetic_journey(preset: str, seed: int, journeys: str = "recurring") -> An
         route_kinds=np.asarray([f"kind{k}" for k in pk[place]]),
         repo_kinds=np.asarray([f"kind{k}" for k in repo["kinds"]]),
         repository=f"synthetic/{preset}")
-    with _LOCK:
-        return _ENTRIES.setdefault(key, entry)
+    return _CACHE.keep(key, entry)
