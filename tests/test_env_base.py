@@ -189,3 +189,23 @@ def test_one_pool_loader_keeps_both_caches_keys():
     make("v2")
     assert ("synthetic", "tiny", 1, None, "recurring") in _journeys._ENTRIES
     assert _journeys._ENTRIES is _journeys._CACHE.items and _backend._BACKENDS is _backend._CACHE.items
+
+
+def test_journey_config_is_frozen_and_resolved():
+    import dataclasses
+
+    from selfhelp_env.envs.journey_env import JourneyConfig
+
+    env = make("v2")
+    c = env.config
+    assert isinstance(c, JourneyConfig) and c.journeys == "recurring" and c.interval is None
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        c.budget = 3
+    resolved = JourneyEnv.check_arguments(preset="tiny", source="synthetic", scenario_seeds="0-2",
+                                          **VERSION_KWARGS["SelfHelp/SamplingSet-v2"])
+    for k, v in resolved.items():
+        assert getattr(c, k) == v == getattr(env, k), k
+    assert (env.reward_name, env._max_steps, env._n_steps_arg) == (c.reward, c.max_steps, c.n_steps)
+    assert pickle.loads(pickle.dumps(env)).config == c
+    with pytest.raises(ValueError, match="tau_factors"):
+        JourneyEnv.check_arguments(preset="tiny", source="synthetic", tau_factors=(2.0, 0.5))

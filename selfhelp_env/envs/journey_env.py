@@ -123,6 +123,115 @@ def _flag(name: str, value: Any) -> bool:
     return bool(value)
 
 
+@dataclass(frozen=True)
+class JourneyConfig:
+    """:class:`JourneyEnv`'s arguments, validated and resolved (the defaults filled in; no journey
+    loaded): :meth:`from_arguments` raises ``ValueError`` naming a bad argument. What depends on
+    the pool (``n_steps``' default, the repository bounds) is checked when the env attaches it."""
+
+    preset: str
+    scenario_seeds: tuple[int, ...]
+    source: str
+    build: bool
+    cache_dir: str | None
+    journeys: str
+    interval: int | None
+    max_steps: int  # the registered bound of the version (v2's without an interval, else v3's)
+    n_steps: int | None  # as given (``None``: the most the pool allows)
+    reward: str
+    action_mode: str
+    render_mode: str | None
+    budget: int
+    warm_start: int
+    sample_cost: float
+    length_scaled: bool
+    temperature: float
+    tau_factors: tuple[float, ...]
+    base_tau_level: int
+    removal: str
+    removal_memory: int | None  # as given (``None``: the journey so far)
+    evolution_config: EvolutionConfig
+    k_novel: int
+    n_samples: int
+    n_candidates: int
+    n_drop_slots: int
+    max_samples: int
+
+    @classmethod
+    def from_arguments(cls, *, preset: str, scenario_seeds: Any, source: str, build: bool,
+                       cache_dir: str | os.PathLike[str] | None, journeys: str, interval: int | None,
+                       n_steps: int | None, budget: int | None, warm_start: int | None, sample_cost: float | None,
+                       reward: str, removal: str, removal_memory: int | None, temperature: float | None,
+                       length_scaled: bool, tau_factors: Sequence[float], action_mode: str, n_candidates: int | None,
+                       n_drop_slots: int | None, max_samples: int | None, render_mode: str | None) -> JourneyConfig:
+        """Validate and resolve :class:`JourneyEnv`'s constructor arguments (all of them, by name)."""
+        from selfhelp_env.scenario import resolve_seeds
+
+        preset = _config.check_preset(preset)
+        source = _config.check_choice("source", source, JOURNEY_SOURCES)
+        seeds = resolve_seeds(scenario_seeds, "scenario_seeds")
+        build = _flag("build", build)
+        cache_dir = None if cache_dir is None else os.fspath(cache_dir)
+        journeys = _config.check_choice("journeys", journeys, JOURNEYS)
+        interval = None if interval is None else _config.check_int("interval", interval, 1, LIMITS["interval"])
+        max_steps = MAX_EPISODE_STEPS[ENV_ID_V2 if interval is None else ENV_ID_V3]
+        n_steps = None if n_steps is None else _config.check_int("n_steps", n_steps, 1, max_steps)
+        reward = _config.check_choice("reward", reward, REWARDS)
+        action_mode = _config.check_choice("action_mode", action_mode, ACTION_MODES)
+        if render_mode is not None:
+            _config.check_choice("render_mode", render_mode, RENDER_MODES)
+        budget = BUDGETS[journeys][source][preset] if budget is None else \
+            _config.check_int("budget", budget, 1, LIMITS["budget"])
+        warm_start = max(1, budget // 2) if warm_start is None else \
+            _config.check_int("warm_start", warm_start, 1, budget)
+        default_cost = 1.0 / budget if journeys == "recurring" else SAMPLE_COSTS[source][preset]
+        if sample_cost is None and default_cost is None:
+            raise ValueError(f"sample_cost=None: no default is measured for {source} {preset} markov "
+                             "journeys; pass sample_cost (AP points per image, 0..100) or measure it with "
+                             f"`python -m selfhelp_env.agents.budget_v3 --what cost --preset {preset} "
+                             f"--source {source}`")
+        cost = float(default_cost) if sample_cost is None and default_cost is not None else \
+            _config.check_float("sample_cost", sample_cost, 0.0, MAX_SAMPLE_COST)
+        length_scaled = _flag("length_scaled", length_scaled)
+        base = EvolutionConfig.from_preset(preset).temperature
+        tau = (1.0 if length_scaled else base) if temperature is None else \
+            _config.check_float("temperature", temperature, 0.0, MAX_TAU, lo_open=True)
+        if isinstance(tau_factors, (str, bytes)) or not hasattr(tau_factors, "__len__"):
+            raise ValueError(f"tau_factors={tau_factors!r} must be a sequence of positive numbers holding 1")
+        if not 1 <= len(tau_factors) <= LIMITS["tau_levels"]:
+            raise ValueError(f"tau_factors has {len(tau_factors)} levels; allowed: 1..{LIMITS['tau_levels']}")
+        try:
+            factors = tuple(_config.check_float("tau_factors entry", f, 0.0, MAX_TAU / tau, lo_open=True)
+                            for f in tau_factors)
+        except TypeError:
+            raise ValueError(f"tau_factors={tau_factors!r} must be a sequence of positive numbers holding 1") from None
+        if 1.0 not in factors or list(factors) != sorted(set(factors)):
+            raise ValueError(f"tau_factors={tau_factors!r} must be increasing and hold 1 (the base tau); "
+                             f"default {TAU_FACTORS}")
+        memory = None if removal_memory is None else \
+            _config.check_int("removal_memory", removal_memory, 1, LIMITS["removal_memory"])
+        overrides = {"temperature": tau, "length_scaled": length_scaled, "budget": budget, "removal": removal,
+                     "removal_memory": memory or 1}
+        default_candidates = None if interval is None else min(interval, LIMITS["n_candidates"])
+        if n_candidates is not None:
+            _config.check_int("n_candidates", n_candidates, 1, LIMITS["n_candidates"])
+        if max_samples is not None:
+            _config.check_int("max_samples", max_samples, 0, LIMITS["max_samples"])
+        (evolution_config, k_novel, n_samples, n_cand, _,
+         max_s) = cycle_sizes(preset, overrides, default_candidates if n_candidates is None else n_candidates, None,
+                              max_samples)
+        default_slots = max(1, k_novel) if interval is None else budget
+        slots = min(default_slots, LIMITS["n_drop_slots"]) if n_drop_slots is None else \
+            _config.check_int("n_drop_slots", n_drop_slots, 1, LIMITS["n_drop_slots"])
+        return cls(preset=preset, scenario_seeds=seeds, source=source, build=build, cache_dir=cache_dir,
+                   journeys=journeys, interval=interval, max_steps=max_steps, n_steps=n_steps, reward=reward,
+                   action_mode=action_mode, render_mode=render_mode, budget=budget, warm_start=warm_start,
+                   sample_cost=cost, length_scaled=length_scaled, temperature=tau, tau_factors=factors,
+                   base_tau_level=factors.index(1.0), removal=removal, removal_memory=memory,
+                   evolution_config=evolution_config, k_novel=k_novel, n_samples=n_samples, n_candidates=n_cand,
+                   n_drop_slots=slots, max_samples=max_s)
+
+
 @dataclass(eq=False)
 class _Journey:
     """What the env keeps per journey (built once at construction, reused by every reset)."""
@@ -341,7 +450,8 @@ class JourneyEnv(SelfHelpEnv):
         render_mode: str | None = None,
     ) -> None:
         super().__init__()
-        self._configure(**{k: v for k, v in locals().items() if k not in ("self", "__class__")})
+        self._configure(JourneyConfig.from_arguments(
+            **{k: v for k, v in locals().items() if k not in ("self", "__class__")}))
         self._attach()
         T, N, K = self.n_topics, self.n_candidates, self.n_drop_slots
         box: Callable[[int], spaces.Box] = lambda n: spaces.Box(0.0, 1.0, (n,), np.float32)  # noqa: E731
@@ -368,81 +478,26 @@ class JourneyEnv(SelfHelpEnv):
             raise ValueError(f"unknown SamplingSet argument(s) {unknown}; allowed: {', '.join(sorted(allowed))}")
         defaults = {k: p.default for k, p in inspect.signature(cls.__init__).parameters.items()
                     if p.default is not inspect.Parameter.empty}
-        obj = cls.__new__(cls)
-        obj._configure(**{**defaults, **kwargs})
+        config = JourneyConfig.from_arguments(**{**defaults, **kwargs})
         names = ("preset", "source", "scenario_seeds", "journeys", "interval", "budget", "warm_start", "sample_cost",
                  "temperature", "k_novel", "n_samples", "n_candidates", "n_drop_slots", "max_samples")
-        return {k: getattr(obj, k) for k in names}
+        return {k: getattr(config, k) for k in names}
 
-    def _configure(self, preset: str, scenario_seeds: Any, source: str, build: bool,
-                   cache_dir: str | os.PathLike[str] | None, journeys: str, interval: int | None, n_steps: int | None,
-                   budget: int | None, warm_start: int | None, sample_cost: float | None, reward: str, removal: str,
-                   removal_memory: int | None, temperature: float | None, length_scaled: bool,
-                   tau_factors: Sequence[float], action_mode: str, n_candidates: int | None, n_drop_slots: int | None,
-                   max_samples: int | None, render_mode: str | None) -> None:
-        """Validate and store the arguments (no journey is loaded)."""
-        from selfhelp_env.scenario import resolve_seeds
-
-        self.preset = _config.check_preset(preset)
-        self.source = _config.check_choice("source", source, JOURNEY_SOURCES)
-        self.scenario_seeds = resolve_seeds(scenario_seeds, "scenario_seeds")
-        self.build = _flag("build", build)
-        self.cache_dir = None if cache_dir is None else os.fspath(cache_dir)
-        self.journeys = _config.check_choice("journeys", journeys, JOURNEYS)
-        self.interval = None if interval is None else _config.check_int("interval", interval, 1, LIMITS["interval"])
-        self._max_steps = MAX_EPISODE_STEPS[ENV_ID_V2 if self.interval is None else ENV_ID_V3]
-        self._n_steps_arg = None if n_steps is None else _config.check_int("n_steps", n_steps, 1, self._max_steps)
-        self.reward_name = _config.check_choice("reward", reward, REWARDS)
-        self.action_mode = _config.check_choice("action_mode", action_mode, ACTION_MODES)
-        if render_mode is not None:
-            _config.check_choice("render_mode", render_mode, RENDER_MODES)
-        self.render_mode = render_mode
-        self.budget = BUDGETS[self.journeys][self.source][self.preset] if budget is None else \
-            _config.check_int("budget", budget, 1, LIMITS["budget"])
-        self.warm_start = max(1, self.budget // 2) if warm_start is None else \
-            _config.check_int("warm_start", warm_start, 1, self.budget)
-        default_cost = 1.0 / self.budget if self.journeys == "recurring" else SAMPLE_COSTS[self.source][self.preset]
-        if sample_cost is None and default_cost is None:
-            raise ValueError(f"sample_cost=None: no default is measured for {self.source} {self.preset} markov "
-                             "journeys; pass sample_cost (AP points per image, 0..100) or measure it with "
-                             f"`python -m selfhelp_env.agents.budget_v3 --what cost --preset {self.preset} "
-                             f"--source {self.source}`")
-        self.sample_cost = float(default_cost) if sample_cost is None and default_cost is not None else \
-            _config.check_float("sample_cost", sample_cost, 0.0, MAX_SAMPLE_COST)
-        self.length_scaled = _flag("length_scaled", length_scaled)
-        base = EvolutionConfig.from_preset(self.preset).temperature
-        self.temperature = (1.0 if self.length_scaled else base) if temperature is None else \
-            _config.check_float("temperature", temperature, 0.0, MAX_TAU, lo_open=True)
-        if isinstance(tau_factors, (str, bytes)) or not hasattr(tau_factors, "__len__"):
-            raise ValueError(f"tau_factors={tau_factors!r} must be a sequence of positive numbers holding 1")
-        if not 1 <= len(tau_factors) <= LIMITS["tau_levels"]:
-            raise ValueError(f"tau_factors has {len(tau_factors)} levels; allowed: 1..{LIMITS['tau_levels']}")
-        try:
-            factors = tuple(_config.check_float("tau_factors entry", f, 0.0, MAX_TAU / self.temperature, lo_open=True)
-                            for f in tau_factors)
-        except TypeError:
-            raise ValueError(f"tau_factors={tau_factors!r} must be a sequence of positive numbers holding 1") from None
-        if 1.0 not in factors or list(factors) != sorted(set(factors)):
-            raise ValueError(f"tau_factors={tau_factors!r} must be increasing and hold 1 (the base tau); "
-                             f"default {TAU_FACTORS}")
-        self.tau_factors = factors
-        self.base_tau_level = factors.index(1.0)
-        self._removal_memory_arg = None if removal_memory is None else \
-            _config.check_int("removal_memory", removal_memory, 1, LIMITS["removal_memory"])
-        self._overrides = {"temperature": self.temperature, "length_scaled": self.length_scaled,
-                           "budget": self.budget, "removal": removal, "removal_memory": self._removal_memory_arg or 1}
-        default_candidates = None if self.interval is None else min(self.interval, LIMITS["n_candidates"])
-        if n_candidates is not None:
-            _config.check_int("n_candidates", n_candidates, 1, LIMITS["n_candidates"])
-        if max_samples is not None:
-            _config.check_int("max_samples", max_samples, 0, LIMITS["max_samples"])
-        (self.evolution_config, self.k_novel, self.n_samples, self.n_candidates, _,
-         self.max_samples) = cycle_sizes(self.preset, self._overrides,
-                                         default_candidates if n_candidates is None else n_candidates, None,
-                                         max_samples)
-        default_slots = max(1, self.k_novel) if self.interval is None else self.budget
-        self.n_drop_slots = min(default_slots, LIMITS["n_drop_slots"]) if n_drop_slots is None else \
-            _config.check_int("n_drop_slots", n_drop_slots, 1, LIMITS["n_drop_slots"])
+    def _configure(self, config: JourneyConfig) -> None:
+        """Keep ``config`` (``self.config``) and its settings as the env's attributes."""
+        self.config = config
+        self.preset, self.source, self.scenario_seeds = config.preset, config.source, config.scenario_seeds
+        self.build, self.cache_dir, self.journeys, self.interval = (config.build, config.cache_dir, config.journeys,
+                                                                    config.interval)
+        self._max_steps, self._n_steps_arg = config.max_steps, config.n_steps
+        self.reward_name, self.action_mode, self.render_mode = config.reward, config.action_mode, config.render_mode
+        self.budget, self.warm_start, self.sample_cost = config.budget, config.warm_start, config.sample_cost
+        self.length_scaled, self.temperature = config.length_scaled, config.temperature
+        self.tau_factors, self.base_tau_level = config.tau_factors, config.base_tau_level
+        self._removal_memory_arg = config.removal_memory
+        self.evolution_config, self.k_novel, self.n_samples = config.evolution_config, config.k_novel, config.n_samples
+        self.n_candidates, self.n_drop_slots, self.max_samples = (config.n_candidates, config.n_drop_slots,
+                                                                  config.max_samples)
 
     def _attach(self) -> None:
         entries = load_journeys(self.source, self.preset, self.scenario_seeds, self.cache_dir, build=self.build,
