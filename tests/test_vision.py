@@ -290,7 +290,7 @@ def test_world_source_key_follows_the_world_version(monkeypatch):
     from selfhelp_env.vision import world_source_key
     from selfhelp_env.world import WorldConfig, imageset
 
-    for wc, version in ((WorldConfig.from_preset("tiny", layout="towns"), "WORLD_VERSION"),
+    for wc, version in ((WorldConfig.from_preset("tiny", layout="towns"), "EARLIER_WORLDS_VERSION"),
                         (WorldConfig.from_preset("tiny"), "JOURNEYS_VERSION")):
         before = world_source_key("citycentre", wc, 0)
         assert before == world_source_key("citycentre", wc, 0)
