@@ -209,3 +209,29 @@ def test_journey_config_is_frozen_and_resolved():
     assert pickle.loads(pickle.dumps(env)).config == c
     with pytest.raises(ValueError, match="tau_factors"):
         JourneyEnv.check_arguments(preset="tiny", source="synthetic", tau_factors=(2.0, 0.5))
+
+
+@pytest.mark.parametrize("module", ["selfhelp_env.envs.journey_env", "selfhelp_env.envs.sampling_set_v1"])
+def test_step_records_pickled_under_their_old_names_load(module, monkeypatch):
+    """Checkpoints written before the env base pickled step records as ``<module>._StepRecord``
+    (the journey env's without ``section``): they load, with what the old record lacked filled in."""
+    import importlib
+
+    from selfhelp_env.envs._base import PickledStepRecord
+
+    mod = importlib.import_module(module)
+
+    class _StepRecord:  # the old record's layout, under the old name while it is pickled
+        pass
+
+    _StepRecord.__module__, _StepRecord.__qualname__ = module, "_StepRecord"
+    old = _StepRecord()
+    z = np.arange(3, dtype=np.int64)
+    old.__dict__.update(queries=z, added=z + 1, dropped=z[:0], removed=z[:1], n_samples=5, temperature=2.0, ignored=0)
+    with monkeypatch.context() as m:
+        m.setattr(mod, "_StepRecord", _StepRecord)
+        data = pickle.dumps(old)
+    rec = pickle.loads(data)
+    assert isinstance(rec, PickledStepRecord)
+    assert rec.section.size == 0 and rec.n_samples == 5 and rec.temperature == 2.0
+    np.testing.assert_array_equal(rec.added, z + 1)

@@ -54,6 +54,17 @@ class StepRecord:
         return cls(z if section is None else section, z, z, z, z, 0, 0)
 
 
+class PickledStepRecord(StepRecord):
+    """A :class:`StepRecord` unpickled from a checkpoint whose envs pickled their step records as
+    ``_StepRecord`` of their own modules (``envs.journey_env``, ``envs.sampling_set_v1``; the
+    journey env's had no ``section``): those names resolve to this class, which fills in what the
+    old record lacks, so such training runs continue."""
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        state = {"section": np.zeros(0, dtype=np.int64), "temperature": 0.0, **state}
+        object.__setattr__(self, "__dict__", state)
+
+
 def _ints(a: Any) -> tuple[Any, ...]:
     """An index array as a tuple of ints (vector envs batch ndarray infos by shape)."""
     return tuple(np.asarray(a).tolist())

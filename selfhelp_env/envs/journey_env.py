@@ -18,7 +18,7 @@ from gymnasium import spaces
 
 from selfhelp_env import _config
 from selfhelp_env.envs import _metrics
-from selfhelp_env.envs._base import INITIAL_SAMPLING_SET, SCENARIO_SEED, SelfHelpEnv, StepRecord
+from selfhelp_env.envs._base import INITIAL_SAMPLING_SET, SCENARIO_SEED, PickledStepRecord, SelfHelpEnv, StepRecord
 from selfhelp_env.envs._common import check_action, cycle_sizes, index_list
 from selfhelp_env.envs._journeys import JOURNEY_SOURCES, load_journeys
 from selfhelp_env.evolution import EvolutionConfig, SamplingSetEvolution
@@ -842,3 +842,7 @@ def _route_units(arrays: Any, interval: int | None) -> np.ndarray:
 def _majority(values: np.ndarray) -> str:
     names, counts = np.unique(np.asarray(values).astype(str), return_counts=True)
     return str(names[int(np.argmax(counts))])
+
+
+#: the name checkpoints written before the env base pickled this module's step records under
+_StepRecord = PickledStepRecord

@@ -17,7 +17,7 @@ from gymnasium import spaces
 from selfhelp_env import _config
 from selfhelp_env.envs import _metrics
 from selfhelp_env.envs._backend import EARLIER_WORLD, POOL_SOURCES, EnvBackend, get_pool
-from selfhelp_env.envs._base import INITIAL_SAMPLING_SET, SCENARIO_SEED, SelfHelpEnv, StepRecord
+from selfhelp_env.envs._base import INITIAL_SAMPLING_SET, SCENARIO_SEED, PickledStepRecord, SelfHelpEnv, StepRecord
 from selfhelp_env.envs._common import check_action, check_sample_cost, cycle_sizes
 from selfhelp_env.envs._render import RenderRecord, draw_frame
 from selfhelp_env.evolution import SamplingSetEvolution
@@ -515,3 +515,7 @@ class SamplingSetV1Env(SelfHelpEnv):
 
 def _defaults(fn: Any) -> dict[str, Any]:
     return {k: p.default for k, p in inspect.signature(fn).parameters.items() if p.default is not inspect.Parameter.empty}
+
+
+#: the name checkpoints written before the env base pickled this module's step records under
+_StepRecord = PickledStepRecord
