@@ -24,17 +24,23 @@ logging.getLogger(__name__).addHandler(logging.NullHandler())
 
 PRESETS = ("paper", "small", "tiny", "city")
 
+#: the registered environment ids by version: the one table every module takes its ids from
+ENV_IDS = {"v0": "SelfHelp/SamplingSet-v0", "v1": "SelfHelp/SamplingSet-v1", "v2": "SelfHelp/SamplingSet-v2",
+           "v3": "SelfHelp/SamplingSet-v3"}
+#: the version commands default to
+CURRENT_ENV = "v3"
+
 # the environments and their entry points (strings: registering imports no environment)
 _ENTRY_POINTS = {
-    "SelfHelp/SamplingSet-v0": "selfhelp_env.envs.sampling_set_v0:SamplingSetEnv",
-    "SelfHelp/SamplingSet-v1": "selfhelp_env.envs.sampling_set_v1:SamplingSetV1Env",
-    "SelfHelp/SamplingSet-v2": "selfhelp_env.envs.journey_env:JourneyEnv",
-    "SelfHelp/SamplingSet-v3": "selfhelp_env.envs.journey_env:JourneyEnv",
+    ENV_IDS["v0"]: "selfhelp_env.envs.sampling_set_v0:SamplingSetEnv",
+    ENV_IDS["v1"]: "selfhelp_env.envs.sampling_set_v1:SamplingSetV1Env",
+    ENV_IDS["v2"]: "selfhelp_env.envs.journey_env:JourneyEnv",
+    ENV_IDS["v3"]: "selfhelp_env.envs.journey_env:JourneyEnv",
 }
 #: registered episode lengths and keyword arguments (``journey_env.MAX_EPISODE_STEPS`` and
 #: ``VERSION_KWARGS``, kept here as literals so registering imports nothing; a test checks they agree)
-_MAX_EPISODE_STEPS = {"SelfHelp/SamplingSet-v2": 19, "SelfHelp/SamplingSet-v3": 250}
-_KWARGS = {"SelfHelp/SamplingSet-v2": {"journeys": "recurring", "interval": None, "removal_memory": 1}}
+_MAX_EPISODE_STEPS = {ENV_IDS["v2"]: 19, ENV_IDS["v3"]: 250}
+_KWARGS = {ENV_IDS["v2"]: {"journeys": "recurring", "interval": None, "removal_memory": 1}}
 
 for _id, _entry in _ENTRY_POINTS.items():
     if _id not in gymnasium.registry:

@@ -13,7 +13,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from selfhelp_env import _config
+from selfhelp_env import ENV_IDS, _config
 from selfhelp_env.agents.policies import ConstantChoice, load_constant
 from selfhelp_env.envs import EARLIER_WORLD, get_backend
 from selfhelp_env.envs.journey_env import VERSION_KWARGS, JourneyEnv
@@ -21,8 +21,6 @@ from selfhelp_env.envs.sampling_set_v0 import REWARDS as V0_REWARDS
 from selfhelp_env.envs.sampling_set_v1 import REWARDS, SamplingSetV1Env
 from selfhelp_env.scenario import resolve_seeds
 
-ENV_IDS = {"v0": "SelfHelp/SamplingSet-v0", "v1": "SelfHelp/SamplingSet-v1", "v2": "SelfHelp/SamplingSet-v2",
-           "v3": "SelfHelp/SamplingSet-v3"}
 #: the ``--env`` choices of the commands that train and compare over a pool (v0 is refused there)
 POOL_ENVS = ("v0", "v1", "v2")
 #: the ``--env`` choices of the training command

@@ -26,13 +26,13 @@ from typing import Any
 
 import numpy as np
 
-from selfhelp_env import _config
+from selfhelp_env import ENV_IDS, _config
 from selfhelp_env._io import write_json_atomic
 from selfhelp_env.agents._cli import script_main
 from selfhelp_env.agents.references import tracking_set
 from selfhelp_env.scenario import training_seeds
 
-ENV_ID = "SelfHelp/SamplingSet-v3"
+ENV_ID = ENV_IDS["v3"]
 
 
 def familiar_kind_sizes(preset: str, source: str = "layouts") -> dict[str, int]:

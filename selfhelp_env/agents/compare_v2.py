@@ -43,7 +43,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from selfhelp_env import _config
+from selfhelp_env import ENV_IDS, _config
 from selfhelp_env._io import write_json_atomic, write_text_atomic
 from selfhelp_env._workers import run_tasks
 from selfhelp_env.agents import references
@@ -56,7 +56,7 @@ from selfhelp_env.scenario import SPLITS, resolve_seeds
 log = logging.getLogger(__name__)
 
 ENV_ID = ENV_ID_V2
-ENV_ID_V3 = "SelfHelp/SamplingSet-v3"
+ENV_ID_V3 = ENV_IDS["v3"]
 #: the references in compare.json, in table order (``reference``: the best privileged per episode)
 REFERENCE_NAMES = ("paper", "random", "best_constant", "best_schedule", "heuristic", "reference")
 PRIVILEGED = references.PRIVILEGED

@@ -29,12 +29,12 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from selfhelp_env import _config
+from selfhelp_env import ENV_IDS, _config
 from selfhelp_env._io import write_json_atomic
 from selfhelp_env.agents import compare_v2, references
 from selfhelp_env.agents._cli import script_main
 
-ENV_ID = "SelfHelp/SamplingSet-v3"
+ENV_ID = ENV_IDS["v3"]
 #: constants the phase schedules choose from (the best constant and the next best of the grid)
 SCHEDULE_GRID = 6
 #: one more refinement of the phases changes the best schedule's training return by less than this

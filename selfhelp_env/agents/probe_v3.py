@@ -30,12 +30,12 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from selfhelp_env import _config
+from selfhelp_env import ENV_IDS, _config
 from selfhelp_env._io import write_json_atomic
 from selfhelp_env.agents._cli import script_main
 from selfhelp_env.scenario import SPLITS, resolve_seeds, training_seeds
 
-ENV_ID = "SelfHelp/SamplingSet-v3"
+ENV_ID = ENV_IDS["v3"]
 LABELS = ("new_kind", "boundary")
 #: the observation's AUC interval on a held-out split lies above this
 USABLE_AUC = 0.6

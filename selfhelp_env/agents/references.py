@@ -46,7 +46,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from selfhelp_env import _config
+from selfhelp_env import ENV_IDS, _config
 from selfhelp_env._io import write_json_atomic
 from selfhelp_env.agents.policies import TUNING_RESET_SEED, PaperPolicy, RandomPolicy
 from selfhelp_env.agents.rollout import JourneyRecord, run_journey
@@ -58,7 +58,7 @@ __all__ = ["PaperPolicy", "RandomPolicy", "ConstantPolicy", "SchedulePolicy", "H
            "default_grid", "run_episode", "tune_constant", "tune_schedule", "tune_phases", "tune_rebuild",
            "tracking_set", "Tuned", "reference_factories", "evaluate_references", "normalised_scores"]
 
-ENV_ID = "SelfHelp/SamplingSet-v2"
+ENV_ID = ENV_IDS["v2"]
 #: the references :func:`evaluate_references` reports (``reference`` = best privileged per episode)
 REFERENCES = ("paper", "random", "best_constant", "best_schedule", "heuristic", "reference")
 PRIVILEGED = ("grid_oracle", "greedy", "receding")

@@ -19,11 +19,11 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-import selfhelp_env  # noqa: F401  (registers the environments)
+from selfhelp_env import ENV_IDS  # importing the package registers the environments
 
-ENV_ID = "SelfHelp/SamplingSet-v0"
-ENV_ID_V1 = "SelfHelp/SamplingSet-v1"
-ENV_ID_V2 = "SelfHelp/SamplingSet-v2"
+ENV_ID = ENV_IDS["v0"]
+ENV_ID_V1 = ENV_IDS["v1"]
+ENV_ID_V2 = ENV_IDS["v2"]
 
 
 @dataclass

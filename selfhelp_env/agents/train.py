@@ -75,7 +75,7 @@ import numpy as np
 from tqdm import tqdm
 
 import selfhelp_env
-from selfhelp_env import _config
+from selfhelp_env import CURRENT_ENV, ENV_IDS, _config
 from selfhelp_env._io import write_bytes_atomic, write_json_atomic
 from selfhelp_env.agents._cli import TRAIN_ENVS, add_env_arguments, env_from_args, parse_kv, script_main
 from selfhelp_env.scenario import resolve_seeds, training_seeds
@@ -86,9 +86,9 @@ if TYPE_CHECKING:
 log = logging.getLogger(__name__)
 
 #: the default env of :func:`train` (the command's is :data:`ENV_ID_V3`)
-ENV_ID = "SelfHelp/SamplingSet-v1"
-ENV_ID_V2 = "SelfHelp/SamplingSet-v2"
-ENV_ID_V3 = "SelfHelp/SamplingSet-v3"
+ENV_ID = ENV_IDS["v1"]
+ENV_ID_V2 = ENV_IDS["v2"]
+ENV_ID_V3 = ENV_IDS["v3"]
 #: v1's algorithms (the default of its commands)
 ALGOS = ("ppo", "a2c", "maskable_ppo")
 #: v2's algorithms (the default of its commands)
@@ -684,7 +684,7 @@ def plateau_step(timesteps: Any, returns: Any, window: int = 5, frac: float = 0.
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    add_env_arguments(parser, pool="train", envs=TRAIN_ENVS, default_env="v3",
+    add_env_arguments(parser, pool="train", envs=TRAIN_ENVS, default_env=CURRENT_ENV,
                       action_mode_help="ignored: each --algo trains in its own mode (ppo, a2c, recurrent_ppo: counts; "
                                        "maskable_ppo: select)")
     parser.add_argument("--algo", nargs="+", default=["ppo"], choices=ALL_ALGOS,

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-from selfhelp_env import _config
+from selfhelp_env import ENV_IDS, _config
 from selfhelp_env.envs import _metrics
 from selfhelp_env.envs._base import INITIAL_SAMPLING_SET, SCENARIO_SEED, PickledStepRecord, SelfHelpEnv, StepRecord
 from selfhelp_env.envs._common import check_action, cycle_sizes, index_list
@@ -26,8 +26,8 @@ from selfhelp_env.fabmap.evaluate import PRCurve, has_true_match, precision_reca
 
 log = logging.getLogger(__name__)
 
-ENV_ID_V2 = "SelfHelp/SamplingSet-v2"
-ENV_ID_V3 = "SelfHelp/SamplingSet-v3"
+ENV_ID_V2 = ENV_IDS["v2"]
+ENV_ID_V3 = ENV_IDS["v3"]
 #: the current version
 ENV_ID = ENV_ID_V3
 #: each registered version's keyword arguments (the class defaults are the current version's)
