@@ -46,5 +46,7 @@ def test_probe_measures_synthetic_journeys_and_refuses_held_out_training():
         lo, hi = d["auc_difference_ci"]
         assert lo <= d["auc_difference"] + 1e-9 and d["auc_difference"] <= hi + 1e-9
     assert set(res["criteria"]) == set(probe_v3.CRITERIA) and res["train_seeds"] == [0, 1, 2]
+    with pytest.raises(ValueError, match="at least 2 journeys"):
+        probe_v3.measure({"preset": "tiny", "source": "synthetic"}, {"heldout": [1000]}, train="0-2")
     with pytest.raises(ValueError, match="outside the training split"):
         probe_v3.measure({"preset": "tiny", "source": "synthetic"}, {"heldout": [1000]}, train="1000")

@@ -33,7 +33,8 @@ import numpy as np
 from selfhelp_env import ENV_IDS, _config
 from selfhelp_env._io import write_json_atomic
 from selfhelp_env.agents._cli import script_main
-from selfhelp_env.scenario import SPLITS, resolve_seeds, training_seeds
+from selfhelp_env.agents.compare_v2 import resolve_splits
+from selfhelp_env.scenario import training_seeds
 
 ENV_ID = ENV_IDS["v3"]
 LABELS = ("new_kind", "boundary")
@@ -138,6 +139,9 @@ def measure(env_kwargs: Mapping[str, Any], splits: Mapping[str, Sequence[int]], 
             seed: int = 0, reps: int = 2000) -> dict[str, Any]:
     """The probes fitted on the training journeys and scored on each split, with the criteria."""
     train_seeds = training_seeds(train, "train", "train holds seeds", "the probes are fitted on training journeys only")
+    for name, seeds in splits.items():
+        if len(seeds) < 2:
+            raise ValueError(f"splits[{name!r}]={list(seeds)}: the interval over journeys needs at least 2 journeys")
     fit_eps = rollouts(env_kwargs, train_seeds, seed)
     out: dict[str, Any] = {"env_id": ENV_ID, "env_kwargs": dict(env_kwargs), "train_seeds": list(train_seeds),
                            "policy": "random", "seed": seed, "probe": "StandardScaler + LogisticRegression(C=1)",
@@ -173,12 +177,7 @@ def run(args: argparse.Namespace) -> int:
     kw: dict[str, Any] = {"preset": args.preset, "source": args.source}
     if args.source == "scenario":
         kw["cache_dir"] = str(_config.check_cache_dir("--cache-dir", args.cache_dir))
-    splits = {}
-    for item in args.splits:
-        name, sep, spec = str(item).partition("=")
-        if name not in SPLITS or name == "train":
-            raise ValueError(f"--splits {item!r}: choose held-out split names, optionally NAME=SEEDS")
-        splits[name] = list(resolve_seeds(spec if sep else name, "--splits"))
+    splits = resolve_splits(args.splits)
     result = measure(kw, splits, args.train_pool, _config.check_int("--seed", args.seed, 0))
     write_json_atomic(out, result)
     for name, s in result["by_split"].items():
