@@ -73,7 +73,8 @@ def test_smoke_training_on_v3_saves_a_model_that_plays_and_its_speed(algo, tmp_p
     model, meta = _train(algo, 256, tmp_path)
     assert meta["env_id"] == ENV_ID and meta["action_mode"] == MODES[algo] and meta["timesteps"] == 256
     assert meta["env_resolved"]["journeys"] == "markov" and meta["env_resolved"]["interval"] == 10
-    assert meta["wall_s"] > 0 and np.isclose(meta["steps_per_s"], 256 / meta["wall_s"], rtol=0.01)
+    # wall_s is stored to 0.01 s: the steps/s it was computed from gives it back to within that
+    assert meta["wall_s"] > 0 and abs(256 / meta["steps_per_s"] - meta["wall_s"]) <= 0.006
     assert [(s["start_step"], s["end_step"], s["resumed"]) for s in meta["sessions"]] == [(0, 256, False)]
     assert meta["train_returns"] and np.all(np.isfinite(meta["train_returns"]))
     assert meta["command"].startswith("selfhelp_env.agents.train.train(")
