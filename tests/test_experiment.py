@@ -166,6 +166,9 @@ def test_reproduce_writes_results_report_and_figures(tiny_scenario, tiny_cache, 
             c = data["claims"][name][key]
             assert c["ci_low"] is None and c["verdict"] == "not shown"  # one seed: nothing is shown
     assert data["per_cycle"]["cycles"] == list(range(WorldConfig.from_preset("tiny").n_sections + 1))
+    peak = data["timings"]["peak_rss_mb"]["0"]  # the peak memory after the journey, per process kind
+    assert set(peak) == {"self", "children"} and 50 < peak["self"] < 64_000 and peak["children"] >= 0
+    assert f"| {peak['self']:,.0f} / {peak['children']:,.0f} |" in (out / "report.md").read_text()
     assert {r["group"] for r in data["secondary"]} == {"temperature", "lam", "mu"}
     report = (out / "report.md").read_text()
     claims_section = report.split("## Per cycle")[0]

@@ -164,10 +164,13 @@ def render_report(res: dict[str, Any]) -> str:
     t = res["timings"]
     L.append("## Timings (s)")
     L.append("")
-    L.append("| seed | scenario build | runs and controls |")
-    L.append("| ---: | ---: | ---: |")
+    L.append("| seed | scenario build | runs and controls | peak RSS so far, MiB (this process / children) |")
+    L.append("| ---: | ---: | ---: | ---: |")
     for s in res["per_seed"]:
-        L.append(f"| {s['seed']} | {t['build'][str(s['seed'])]['seconds']:.1f} | {t['runs'][str(s['seed'])]:.1f} |")
+        key = str(s["seed"])
+        peak = t.get("peak_rss_mb", {}).get(key)
+        rss = f"{peak['self']:,.0f} / {peak['children']:,.0f}" if peak else "not recorded"
+        L.append(f"| {s['seed']} | {t['build'][key]['seconds']:.1f} | {t['runs'][key]:.1f} | {rss} |")
     L.append("")
     L.append(f"Added repeats: {t['added_repeats']:.1f} s. " + (f"Figures: {t['figures']:.1f} s. " if "figures" in t else "")
              + f"Total: {t['total']:.1f} s.")

@@ -23,6 +23,7 @@ import json
 import logging
 import os
 import platform
+import resource
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -498,6 +499,14 @@ def shared_folders(folders: Mapping[str, str] | None) -> list[list[str]]:
     return [roles for roles in groups.values() if len(roles) > 1]
 
 
+def peak_rss_mb() -> dict[str, float]:
+    """The peak resident set so far, in MiB, of this process (``self``) and of the largest of its
+    finished child processes (``children``, e.g. the repository's spawned workers): after a
+    journey's build and run, an upper bound of what that journey needed in each."""
+    return {"self": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
+            "children": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0}
+
+
 def run_experiment(
     preset: str = "small",
     seeds: Any = (0,),
@@ -532,7 +541,7 @@ def run_experiment(
                                                        cfg0.evolution.n_cycles)
     variants = secondary_variants(cfg0.evolution, cfg0.topics) if secondary else []
     t_all = time.perf_counter()
-    timings: dict[str, Any] = {"build": {}, "runs": {}}
+    timings: dict[str, Any] = {"build": {}, "runs": {}, "peak_rss_mb": {}}
     image_sets = None
     if folders:
         t = time.perf_counter()
@@ -547,6 +556,7 @@ def run_experiment(
         timings["build"][str(s)] = {"seconds": time.perf_counter() - t, **{k: float(v) for k, v in scn.timings.items()}}
         seed_runs.append(run_seed(scn, s, random_repeats, variants, progress, budget=budget))
         timings["runs"][str(s)] = seed_runs[-1].seconds
+        timings["peak_rss_mb"][str(s)] = peak_rss_mb()
         if first_scn is None:
             first_scn = scn
         else:
