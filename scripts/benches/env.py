@@ -252,23 +252,24 @@ def _bench_v1(args) -> dict:
     return out
 
 
-def _bench_v2(args) -> dict:
+def _journey_env_times(env_id: str, seeds_spec: Any, args, **make_kw: Any) -> tuple[Any, dict]:
+    """What SamplingSet-v2 and -v3 (one class) are both measured on: the pool load, the paper
+    action's step (counts and select mode), random actions, resets (same journey and switching)
+    and the one-step lookahead. Returns the env (reset) and the measurements."""
     import gymnasium as gym
 
     from selfhelp_env.agents.policies import RandomPolicy
-    from selfhelp_env.agents.references import GridOracle
     from selfhelp_env.scenario import resolve_seeds
 
-    seeds = list(resolve_seeds(args.v2_seeds))
+    seeds = list(resolve_seeds(seeds_spec))
     kw = dict(preset=args.preset, source=args.source, scenario_seeds=seeds, cache_dir=args.cache_dir)
     t = time.perf_counter()
-    env = gym.make("SelfHelp/SamplingSet-v2", **kw)
+    env = gym.make(env_id, **kw, **make_kw)
     pool_load_s = time.perf_counter() - t
     u: Any = env.unwrapped  # a SelfHelp env (each version has its own attributes)
-
     paper = u.paper_action()
     step = _step_times(env, lambda o: paper, args.steps)
-    senv = gym.make("SelfHelp/SamplingSet-v2", action_mode="select", **kw)
+    senv = gym.make(env_id, action_mode="select", **kw)
     su: Any = senv.unwrapped
     sel_a = su.paper_action(n_drop=max(1, su.n_drop_slots // 4))
     sel = _step_times(senv, lambda o: sel_a, args.steps)
@@ -278,11 +279,6 @@ def _bench_v2(args) -> dict:
     switch = _switch_times(env, seeds)
     env.reset(seed=5)
     look = _median_times(lambda: u.lookahead(paper), 11)
-    oracle = GridOracle(env)
-    obs, _ = env.reset(seed=5)
-    t = time.perf_counter()
-    oracle.predict(obs)
-    decision = time.perf_counter() - t
     out = {
         "seeds": seeds, "budget": u.budget, "warm_start": u.warm_start, "sample_cost": u.sample_cost,
         "n_steps": u.n_steps, "n_repository": u.n_repository, "n_route": int(u.entry.arrays.n_route),
@@ -290,51 +286,31 @@ def _bench_v2(args) -> dict:
         "step_s": statistics.median(step), "step_s_p90": float(np.percentile(step, 90)),
         "select_step_s": statistics.median(sel), "random_step_s": statistics.median(rnd),
         "reset_s": statistics.median(same), "reset_switch_s": statistics.median(switch),
-        "lookahead_s": statistics.median(look), "oracle_decision_s": decision,
-        "oracle_plans": len(oracle.constants) + len(oracle.schedules),
-        "step_target_s": 0.005, "reset_switch_target_s": 0.05,
+        "lookahead_s": statistics.median(look), "step_target_s": 0.005, "reset_switch_target_s": 0.05,
     }
     out["step_meets_target"] = out["step_s"] <= 0.005
     out["reset_switch_meets_target"] = out["reset_switch_s"] <= 0.05
+    return env, out
+
+
+def _bench_v2(args) -> dict:
+    from selfhelp_env.agents.references import GridOracle
+
+    env, out = _journey_env_times("SelfHelp/SamplingSet-v2", args.v2_seeds, args)
+    oracle = GridOracle(env)
+    obs, _ = env.reset(seed=5)
+    t = time.perf_counter()
+    oracle.predict(obs)
+    out["oracle_decision_s"] = time.perf_counter() - t
+    out["oracle_plans"] = len(oracle.constants) + len(oracle.schedules)
     return out
 
 
 def _bench_v3(args) -> dict:
-    import gymnasium as gym
-
-    from selfhelp_env.agents.policies import RandomPolicy
-    from selfhelp_env.scenario import resolve_seeds
-
-    seeds = list(resolve_seeds(args.v3_seeds))
-    kw = dict(preset=args.preset, source=args.source, scenario_seeds=seeds, cache_dir=args.cache_dir)
-    t = time.perf_counter()
-    env = gym.make("SelfHelp/SamplingSet-v3", render_mode="rgb_array", **kw)
-    pool_load_s = time.perf_counter() - t
-    u: Any = env.unwrapped  # a SelfHelp env (each version has its own attributes)
-    paper, nothing = u.paper_action(), u.paper_action(0, 0, 0)
-    step = _step_times(env, lambda o: paper, args.steps)
-    idle = _step_times(env, lambda o: nothing, args.steps)
-    senv = gym.make("SelfHelp/SamplingSet-v3", action_mode="select", **kw)
-    su: Any = senv.unwrapped
-    sel_a = su.paper_action(n_drop=max(1, su.n_drop_slots // 4))
-    sel = _step_times(senv, lambda o: sel_a, args.steps)
-    rnd_policy = RandomPolicy(env, seed=0)
-    rnd = _step_times(env, lambda o: rnd_policy.predict(o)[0], min(args.steps, 50))
-    same = _median_times(lambda: env.reset(seed=0, options={"scenario_seed": seeds[0]}), 11)
-    switch = _switch_times(env, seeds)
-    env.reset(seed=5)
-    look = _median_times(lambda: u.lookahead(paper), 11)
-    frame = _median_times(env.render, 5)
-    out = {
-        "seeds": seeds, "budget": u.budget, "warm_start": u.warm_start, "sample_cost": u.sample_cost,
-        "interval": u.interval, "n_steps": u.n_steps, "n_repository": u.n_repository,
-        "n_route": int(u.entry.arrays.n_route), "paper_action": paper.tolist(), "pool_load_s": round(pool_load_s, 4),
-        "step_s": statistics.median(step), "step_s_p90": float(np.percentile(step, 90)),
-        "nothing_step_s": statistics.median(idle), "select_step_s": statistics.median(sel),
-        "random_step_s": statistics.median(rnd), "reset_s": statistics.median(same),
-        "reset_switch_s": statistics.median(switch), "lookahead_s": statistics.median(look),
-        "render_s": statistics.median(frame), "step_target_s": 0.005, "reset_switch_target_s": 0.05,
-    }
-    out["step_meets_target"] = out["step_s"] <= 0.005
-    out["reset_switch_meets_target"] = out["reset_switch_s"] <= 0.05
+    env, out = _journey_env_times("SelfHelp/SamplingSet-v3", args.v3_seeds, args, render_mode="rgb_array")
+    u: Any = env.unwrapped
+    nothing = u.paper_action(0, 0, 0)
+    out["nothing_step_s"] = statistics.median(_step_times(env, lambda o: nothing, args.steps))
+    out["interval"] = u.interval
+    out["render_s"] = statistics.median(_median_times(env.render, 5))
     return out
