@@ -30,6 +30,7 @@ import contextlib
 import logging
 import multiprocessing
 import os
+import resource
 import signal
 import socket
 import subprocess
@@ -60,6 +61,13 @@ class TasksFailed(RuntimeError):
         first = failures[min(failures)]
         super().__init__(f"{len(failures)} of {len(results)} tasks failed (tasks {sorted(failures)}); "
                          f"first error: {type(first).__name__}: {first}")
+
+
+def peak_rss_mb(children: bool = False) -> float:
+    """The peak resident set so far, in MiB (Linux reports KiB): of this process, or with
+    ``children`` of the largest of its finished child processes (e.g. spawned workers)."""
+    who = resource.RUSAGE_CHILDREN if children else resource.RUSAGE_SELF
+    return resource.getrusage(who).ru_maxrss / 1024.0
 
 
 def _watch_parent(parent: int) -> None:

@@ -23,7 +23,6 @@ import json
 import logging
 import os
 import platform
-import resource
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -35,6 +34,7 @@ import numpy as np
 from selfhelp_env import _config
 from selfhelp_env._io import write_bytes_atomic, write_json_atomic, write_text_atomic
 from selfhelp_env._progress import progress_bar
+from selfhelp_env._workers import peak_rss_mb
 from selfhelp_env.cache import Cache, as_cache
 from selfhelp_env.envs.journey_env import BUDGETS as JOURNEY_BUDGETS
 from selfhelp_env.evolution import EvolutionArrays, EvolutionConfig, SamplingSetEvolution
@@ -499,14 +499,6 @@ def shared_folders(folders: Mapping[str, str] | None) -> list[list[str]]:
     return [roles for roles in groups.values() if len(roles) > 1]
 
 
-def peak_rss_mb() -> dict[str, float]:
-    """The peak resident set so far, in MiB, of this process (``self``) and of the largest of its
-    finished child processes (``children``, e.g. the repository's spawned workers): after a
-    journey's build and run, an upper bound of what that journey needed in each."""
-    return {"self": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
-            "children": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0}
-
-
 def run_experiment(
     preset: str = "small",
     seeds: Any = (0,),
@@ -556,7 +548,8 @@ def run_experiment(
         timings["build"][str(s)] = {"seconds": time.perf_counter() - t, **{k: float(v) for k, v in scn.timings.items()}}
         seed_runs.append(run_seed(scn, s, random_repeats, variants, progress, budget=budget))
         timings["runs"][str(s)] = seed_runs[-1].seconds
-        timings["peak_rss_mb"][str(s)] = peak_rss_mb()
+        # the peak so far after the journey's build and run: an upper bound of what it needed
+        timings["peak_rss_mb"][str(s)] = {"self": peak_rss_mb(), "children": peak_rss_mb(children=True)}
         if first_scn is None:
             first_scn = scn
         else:

@@ -32,7 +32,6 @@ from __future__ import annotations
 import functools
 import logging
 import os
-import resource
 import time
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -41,7 +40,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from selfhelp_env import _config
-from selfhelp_env._workers import ray_instance, run_tasks
+from selfhelp_env._workers import peak_rss_mb, ray_instance, run_tasks
 from selfhelp_env.cache import Cache, as_cache
 from selfhelp_env.fabmap import ChowLiuTree
 from selfhelp_env.scenario.config import ScenarioConfig
@@ -168,10 +167,6 @@ class Repository:
 
 
 # ---------------------------------------------------------------------------------- the tasks
-def _peak_rss_mb() -> float:
-    """This process's peak resident set so far, in MiB (Linux reports KiB)."""
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-
 
 def _shard_features(world: WorldConfig, vision: VisionConfig, shard: int, root: str) -> dict[str, float]:
     """Task: render shard ``shard`` and extract its features (both cached); its timings and the
@@ -184,7 +179,7 @@ def _shard_features(world: WorldConfig, vision: VisionConfig, shard: int, root: 
     t1 = time.perf_counter()
     build_features(images, vision, cache, source_key=shard_source(world, shard))
     return {"shard": shard, "images": len(images), "render_s": t1 - t0, "features_s": time.perf_counter() - t1,
-            "peak_rss_mb": _peak_rss_mb()}
+            "peak_rss_mb": peak_rss_mb()}
 
 
 def _shard_bags(world: WorldConfig, vision: VisionConfig, shard: int, root: str, vocabulary_key: str) -> dict[str, float]:
@@ -200,7 +195,7 @@ def _shard_bags(world: WorldConfig, vision: VisionConfig, shard: int, root: str,
     vocabulary = Vocabulary.from_arrays(*hit)
     build_bags(render_shard(world, shard, cache, mmap=True), vocabulary, vision, cache,
                source_key=shard_source(world, shard))
-    return {"shard": shard, "bags_s": time.perf_counter() - t0, "peak_rss_mb": _peak_rss_mb()}
+    return {"shard": shard, "bags_s": time.perf_counter() - t0, "peak_rss_mb": peak_rss_mb()}
 
 
 def _vocabulary_key(config: ScenarioConfig, n_shards: int) -> str:
@@ -326,7 +321,7 @@ def build_repository(config: ScenarioConfig, cache: Cache | str | os.PathLike[st
     timings.update(startup_s=t_started - t0, shards_s=t1 - t_started, vocabulary_s=t2 - t1, bags_s=t3 - t2,
                    lda_s=t4 - t3, tree_s=t5 - t4, total_s=time.perf_counter() - t0, shards=shards, bag_tasks=bag_tasks,
                    features_run=todo, bags_run=bag_todo,
-                   peak_rss_mb=max([_peak_rss_mb(), *(r["peak_rss_mb"] for r in shards + bag_tasks)]))
+                   peak_rss_mb=max([peak_rss_mb(), *(r["peak_rss_mb"] for r in shards + bag_tasks)]))
     log.info("repository %s: %d images in %d shards (%d rendered here, %d bagged), built in %.1f s", key, sum(sizes),
              len(sizes), len(todo), len(bag_todo), timings["total_s"])
     repository = load_repository(config, cache)
