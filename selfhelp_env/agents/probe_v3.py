@@ -23,6 +23,7 @@ on the split, and carries information *beyond the step index* when the differenc
 from __future__ import annotations
 
 import argparse
+import sys
 import warnings
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -179,6 +180,7 @@ def run(args: argparse.Namespace) -> int:
         kw["cache_dir"] = str(_config.check_cache_dir("--cache-dir", args.cache_dir))
     splits = resolve_splits(args.splits)
     result = measure(kw, splits, args.train_pool, _config.check_int("--seed", args.seed, 0))
+    result["command"] = "python -m selfhelp_env.agents.probe_v3 " + " ".join(sys.argv[1:])
     write_json_atomic(out, result)
     for name, s in result["by_split"].items():
         nk = s["new_kind"]
