@@ -159,7 +159,9 @@ def summarise(job: dict[str, Any], floor: dict[str, Any] | None, n_images: dict[
     """The JSON of the stage from one job (:func:`run_job`) and its floor (see the module docstring)."""
     total = float(job["wall_s"])
     phases, repo = phases_of(job["timings"], total)
-    big = max((p for p in PHASES if p != "other"), key=lambda p: phases[p])
+    reported = {p: round(phases[p], 2) for p in PHASES}
+    # the bound is the largest phase as the file reports it (to 0.01 s; ties: the first in PHASES)
+    big = max((p for p in PHASES if p != "other"), key=lambda p: reported[p])
     over = total - TARGET_S
     out: dict[str, Any] = {
         "command": command,
@@ -168,7 +170,7 @@ def summarise(job: dict[str, Any], floor: dict[str, Any] | None, n_images: dict[
         "total_s": round(total, 2),
         "cpu_s": round(float(job["cpu_s"]), 1),
         "peak_rss_mb": round(float(job["peak_rss_mb"]), 1),
-        "phases": {p: round(phases[p], 2) for p in PHASES},
+        "phases": reported,
         "repository_phases": {k: round(v, 2) for k, v in repo.items()},
         "figure_steps": {k: round(float(v), 2) for k, v in job["figure_data"].get("seconds", {}).items()},
         "render_images": dict(n_images),
