@@ -231,62 +231,92 @@ def check_ray_address(arg: str, address: str, timeout: float = CONNECT_TIMEOUT_S
     return text
 
 
-#: the reaper of a local Ray instance: every 0.5 s it notes the live descendants of the process
-#: ``argv[1]`` (with their start times); when that process is gone it kills the last ones noted
+#: the environment variable that marks the processes a local Ray instance starts (they inherit it)
+REAPER_MARK_VARIABLE = "SELFHELP_RAY_OWNER"
+
+#: the reaper of a local Ray instance: while the process ``argv[1]`` lives it waits; when that
+#: process is gone it kills, until none is left, every process whose environment holds the entry
+#: ``argv[2]`` (``REAPER_MARK_VARIABLE=mark``) or which holds a file of the Ray session that
+#: process started (Ray names the session's folder after its driver's pid; an agent that renames
+#: itself overwrites its environment but keeps its logs open), and every child of those. So all
+#: of Ray's daemons, agents and workers are found, however late they started and whoever their
+#: parent is now (the raylet ends with its driver and leaves its agents to init).
 _REAPER = r"""
-import os, signal, sys, time
-parent = int(sys.argv[1])
+import os, re, signal, sys, time
+parent, mark = int(sys.argv[1]), sys.argv[2].encode()
+session = re.compile(rf"/session_[0-9_-]+_{parent}(/|$)")
 
-def stat(pid):
-    with open(f"/proc/{pid}/stat", "rb") as f:
-        fields = f.read().rsplit(b")", 1)[1].split()
-    return int(fields[1]), fields[19]  # parent pid, start time
+def owned(pid):
+    with open(f"/proc/{pid}/environ", "rb") as f:
+        if mark in f.read().split(b"\0"):
+            return True
+    folder = f"/proc/{pid}/fd"
+    links = [os.path.join(folder, fd) for fd in os.listdir(folder)] + [f"/proc/{pid}/cwd"]
+    for link in links:
+        try:
+            if session.search(os.readlink(link)):
+                return True
+        except OSError:
+            pass
+    return False
 
-def descendants():
-    kids = {}
+def owned_and_below():
+    parents, found = {}, set()
     for entry in os.listdir("/proc"):
-        if entry.isdigit() and int(entry) != os.getpid():
-            try:
-                kids[int(entry)] = stat(int(entry))
-            except (OSError, IndexError, ValueError):
-                pass
-    out, todo = {}, [parent]
+        if not entry.isdigit() or int(entry) == os.getpid():
+            continue
+        pid = int(entry)
+        try:
+            with open(f"/proc/{pid}/stat", "rb") as f:
+                fields = f.read().rsplit(b")", 1)[1].split()
+            if fields[0] == b"Z":
+                continue
+            parents[pid] = int(fields[1])
+            if owned(pid):
+                found.add(pid)
+        except (OSError, IndexError, ValueError):
+            pass
+    todo = list(found)
     while todo:
         p = todo.pop()
-        for pid, (ppid, start) in kids.items():
-            if ppid == p and pid not in out:
-                out[pid] = start
-                todo.append(pid)
-    return out
+        below = [pid for pid, ppid in parents.items() if ppid == p and pid not in found]
+        found.update(below)
+        todo.extend(below)
+    return found
 
-known = {}
 while True:
     try:
         os.kill(parent, 0)
-        alive = os.getppid() == parent
+        if os.getppid() != parent:
+            break
     except OSError:
-        alive = False
-    if not alive:
         break
-    known.update(descendants())
-    time.sleep(0.5)
-for pid, start in known.items():
-    try:
-        if stat(pid)[1] == start:
+    time.sleep(0.2)
+for _ in range(50):
+    found = owned_and_below()
+    if not found:
+        break
+    for pid in found:
+        try:
             os.kill(pid, signal.SIGKILL)
-    except (OSError, IndexError, ValueError):
-        pass
+        except OSError:
+            pass
+    time.sleep(0.1)
 """
 
 
-def _start_reaper() -> subprocess.Popen | None:
-    """The reaper (:data:`_REAPER`) of this process's descendants, as a child of this process in
-    a session of its own (a Ctrl-C to this process group does not end it first); ``None`` where
-    ``/proc`` is missing."""
+def _start_reaper() -> tuple[subprocess.Popen, str] | None:
+    """The reaper (:data:`_REAPER`) of the processes this process starts while
+    :data:`REAPER_MARK_VARIABLE` holds the returned mark, as a child of this process in a session
+    of its own (a Ctrl-C to this process group does not end it first); ``None`` where ``/proc`` is
+    missing."""
     if not os.path.isdir("/proc"):
         return None
-    return subprocess.Popen([sys.executable, "-c", _REAPER, str(os.getpid())], stdin=subprocess.DEVNULL,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    mark = f"{os.getpid()}-{os.urandom(8).hex()}"
+    reaper = subprocess.Popen([sys.executable, "-c", _REAPER, str(os.getpid()),
+                               f"{REAPER_MARK_VARIABLE}={mark}"], stdin=subprocess.DEVNULL,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    return reaper, mark
 
 
 @contextlib.contextmanager
@@ -309,6 +339,8 @@ def ray_instance(workers: int = 1, address: str | None = None, enabled: bool = T
             ray.init(address=address, log_to_driver=False)
         else:
             reaper = _start_reaper()
+            if reaper is not None:
+                os.environ[REAPER_MARK_VARIABLE] = reaper[1]
             try:
                 ray.init(num_cpus=max(1, workers), include_dashboard=False, log_to_driver=False)
             except BaseException:
@@ -322,10 +354,12 @@ def ray_instance(workers: int = 1, address: str | None = None, enabled: bool = T
             _stop_reaper(reaper)
 
 
-def _stop_reaper(reaper: subprocess.Popen | None) -> None:
+def _stop_reaper(reaper: tuple[subprocess.Popen, str] | None) -> None:
     if reaper is not None:
-        reaper.kill()
-        reaper.wait()
+        if os.environ.get(REAPER_MARK_VARIABLE) == reaper[1]:
+            del os.environ[REAPER_MARK_VARIABLE]
+        reaper[0].kill()
+        reaper[0].wait()
 
 
 def _run_ray(fn, tasks, workers, address, results, failures, bar) -> None:

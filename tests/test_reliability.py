@@ -700,8 +700,8 @@ def test_reproduce_refuses_a_nearly_full_disk_before_any_work(tmp_path, capsys, 
 # its parent
 
 
-def _children(pid: int) -> dict[int, str]:
-    """``{pid: command line}`` of the live child processes of ``pid`` (from ``/proc``)."""
+def _live_processes() -> dict[int, tuple[int, str]]:
+    """``{pid: (parent pid, command line)}`` of the live processes (from ``/proc``)."""
     out = {}
     for d in Path("/proc").iterdir():
         if not d.name.isdigit():
@@ -712,9 +712,14 @@ def _children(pid: int) -> dict[int, str]:
         except OSError:
             continue
         fields = stat[stat.rindex(")") + 2:].split()
-        if int(fields[1]) == pid and fields[0] != "Z":
-            out[int(d.name)] = cmd
+        if fields[0] != "Z":
+            out[int(d.name)] = (int(fields[1]), cmd)
     return out
+
+
+def _children(pid: int) -> dict[int, str]:
+    """``{pid: command line}`` of the live child processes of ``pid``."""
+    return {p: cmd for p, (ppid, cmd) in _live_processes().items() if ppid == pid}
 
 
 def _alive(pids) -> list[int]:
@@ -1191,8 +1196,27 @@ def _descendants(pid: int) -> dict[int, str]:
     return out
 
 
+def _ray_session_processes(driver: int) -> dict[int, str]:
+    """``{pid: command line}`` of the live processes of the Ray session that ``driver`` started:
+    those naming its folder (Ray names it after its driver's pid) in their command line or an open
+    file (an agent renames itself but keeps its logs open)."""
+    import re
+
+    pattern = re.compile(rf"session_[0-9_-]+_{driver}\b")
+
+    def in_session(pid: int, cmd: str) -> bool:
+        try:
+            files = [os.readlink(f) for f in Path(f"/proc/{pid}/fd").iterdir()]
+        except OSError:
+            files = []
+        return any(pattern.search(text) for text in [cmd, *files])
+
+    return {p: c for p, (_, c) in _live_processes().items() if in_session(p, c)}
+
+
 @pytest.mark.skipif(not _RAY, reason="ray (the [dist] extra) is not installed")
-def test_kill_9_of_a_local_ray_builds_parent_ends_every_ray_process(tmp_path, ray_tmpdir):
+@pytest.mark.parametrize("when", ["agents up", "raylet just started"])
+def test_kill_9_of_a_local_ray_builds_parent_ends_every_ray_process(when, tmp_path, ray_tmpdir):
     import signal
     import time
 
@@ -1202,25 +1226,26 @@ def test_kill_9_of_a_local_ray_builds_parent_ends_every_ray_process(tmp_path, ra
     proc = subprocess.Popen([sys.executable, "-m", "selfhelp_env.cli", "build", "--preset", "tiny", "--seeds", "0",
                              "--ray", "--workers", "1", "--cache-dir", str(tmp_path / "cache")], env=env, cwd=tmp_path,
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True)
-    try:  # wait for Ray's node and both agents
+    wanted = ("raylet",) if when == "raylet just started" else ("raylet", "gcs_server", "DashboardAgent",
+                                                                "RuntimeEnvAgent")
+    try:  # kill at once when they appear: processes started a moment before the kill are ended too
         deadline, kids = time.monotonic() + 120, {}
         while time.monotonic() < deadline and proc.poll() is None:
             kids = _descendants(proc.pid)
             text = " ".join(kids.values())
-            if all(name in text for name in ("raylet", "gcs_server", "DashboardAgent", "RuntimeEnvAgent")):
+            if all(name in text for name in wanted):
                 break
-            time.sleep(0.2)
+            time.sleep(0.02)
         else:
             pytest.fail(f"Ray's processes did not all appear: rc {proc.poll()}, {sorted(kids.values())}")
-        time.sleep(1.0)  # the reaper notes them
-        kids = _descendants(proc.pid)
     finally:
         os.kill(proc.pid, signal.SIGKILL)  # the parent alone, as the OOM killer does
         proc.wait(timeout=10)
     left = _gone_within(kids, 10.0)
-    for p in left:
+    late = _ray_session_processes(proc.pid)  # also those started after the last look
+    for p in {*left, *late}:
         os.kill(p, signal.SIGKILL)
-    assert not left, {p: kids[p] for p in left}
+    assert not left and not late, ({p: kids[p] for p in left}, late)
 
 
 # ----------------------------------------------------------------------------------------------
