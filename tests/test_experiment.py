@@ -155,7 +155,8 @@ def test_claims_and_adaptive_repeats(seed_runs):
 def test_reproduce_writes_results_report_and_figures(tiny_scenario, tiny_cache, tmp_path):
     out = tmp_path / "out"
     res = reproduce.run_experiment("tiny", seeds=(0,), out=out, cache=tiny_cache, progress=False, random_repeats=2,
-                            max_random_repeats=4, command="selfhelp reproduce --preset tiny --seeds 0-0")
+                            max_random_repeats=4, command="selfhelp reproduce --preset tiny --seeds 0-0",
+                            repository_sizes=(60, 120))
     data = json.loads((out / "results.json").read_text())
     assert data["command"] == "selfhelp reproduce --preset tiny --seeds 0-0"
     assert data["headline_metric"] == runs.HEADLINE_METRIC
@@ -170,6 +171,11 @@ def test_reproduce_writes_results_report_and_figures(tiny_scenario, tiny_cache, 
     assert set(peak) == {"self", "children"} and 50 < peak["self"] < 64_000 and peak["children"] >= 0
     assert f"| {peak['self']:,.0f} / {peak['children']:,.0f} |" in (out / "report.md").read_text()
     assert {r["group"] for r in data["secondary"]} == {"temperature", "lam", "mu"}
+    sweep = data["repository_size_sweep"]  # at the whole repository: the budgeted run's own oracle claim
+    assert [r["n_repository"] for r in sweep["sizes"]] == [60, 120] and sweep["sizes"][1]["budget"] == data["budget"]
+    assert sweep["sizes"][1]["oracle_minus_budgeted"]["per_seed"] == pytest.approx(
+        [-d for d in data["claims"]["budget_oracle_set"][runs.HEADLINE_METRIC]["per_seed"]], abs=1e-15)
+    assert "## Repository-size sweep" in (out / "report.md").read_text() and "size_sweep" in data["timings"]
     report = (out / "report.md").read_text()
     claims_section = report.split("## Per cycle")[0]
     assert "| not shown |" in claims_section and "| holds |" not in claims_section
@@ -206,6 +212,8 @@ def test_reproduce_writes_results_report_and_figures(tiny_scenario, tiny_cache, 
     (["--max-random-repeats", "1000000000000"], "GiB"),
     (["--cache-dir", "/proc/selfhelp-cache"], "--cache-dir"),
     (["--route", "/nonexistent-route"], "--repository"),
+    (["--repository-sizes", "2000"], "--repository-sizes"),
+    (["--repository-sizes", "100,30000"], "--repository-sizes holds 30,000"),
     (["--repository", "/nonexistent-repo", "--route", "/nonexistent-route"], "not an existing folder"),
 ])
 def test_bad_arguments_fail_before_any_work(extra, message, tmp_path, capsys, monkeypatch):

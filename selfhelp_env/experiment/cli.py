@@ -11,9 +11,9 @@ from pathlib import Path
 
 from selfhelp_env import _config
 from selfhelp_env.evolution import MAX_TEMPERATURE, EvolutionConfig
-from selfhelp_env.experiment import reproduce
+from selfhelp_env.experiment import reproduce, size_sweep
 from selfhelp_env.experiment.report import summary_lines
-from selfhelp_env.scenario import resolve_seeds
+from selfhelp_env.scenario import ScenarioConfig, resolve_seeds
 from selfhelp_env.scenario.seeds import MAX_SEEDS
 
 
@@ -43,6 +43,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--budget", default="v2",
                         help="on-board budget of the second version of Algorithm 1: an integer, 'v2' (SamplingSet-v2's "
                              "budget of the preset, the default) or 'none' (only the published, unbounded version)")
+    parser.add_argument("--repository-sizes", default=None, metavar="N,N,...",
+                        help="also run the repository-size sweep: Algorithm 1 under each size's budget (by its rule) "
+                             "against an oracle set, on seeded nested subsets of the repository of these sizes, e.g. "
+                             "2000,5000,20000 (default: no sweep)")
     parser.add_argument("--no-secondary", action="store_true", help="skip the tau / lam / mu sweeps")
     parser.add_argument("--no-figures", action="store_true", help="skip the figures (tables only)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
@@ -66,6 +70,9 @@ def command_line(args: argparse.Namespace, seeds, out: Path) -> str:
         parts += ["--cache-dir", str(args.cache_dir)]
     if str(args.budget) != "v2":
         parts += ["--budget", str(args.budget)]
+    if args.repository_sizes:
+        parts += ["--repository-sizes", ",".join(map(str, size_sweep.check_sizes("--repository-sizes",
+                                                                                  args.repository_sizes)))]
     if args.temperature is not None:
         parts += ["--temperature", repr(args.temperature)]
     for flag in ("repository", "route", "topics_set"):
@@ -96,6 +103,8 @@ def run(args: argparse.Namespace) -> int:
     reproduce.check_repeats(args.random_repeats, args.max_random_repeats, len(seeds), EvolutionConfig.from_preset(args.preset).n_cycles,
                      names=("--random-repeats", "--max-random-repeats"))
     budget = reproduce.resolve_budget(args.preset, args.budget, "--budget")
+    sizes = size_sweep.check_sweep("--repository-sizes", args.repository_sizes,
+                                   ScenarioConfig.from_preset(args.preset, seed=seeds[0]).world, folders)
     overrides = {
         **({} if args.temperature is None else {"evolution__temperature": args.temperature}),
         **({"evolution__length_scaled": False} if args.per_word else {}),
@@ -115,6 +124,7 @@ def run(args: argparse.Namespace) -> int:
         folders=folders,
         command=command_line(args, seeds, out),
         budget=budget,
+        repository_sizes=sizes or None,
     )
     print(f"selfhelp reproduce: preset {args.preset}, seeds {_seeds_text(res['seeds'])}, {time.perf_counter() - t:.1f} s")
     for line in summary_lines(res):

@@ -152,6 +152,7 @@ def render_report(res: dict[str, Any]) -> str:
                      f"{_pct(r['cycle1'][head])} -> {_pct(r['final'][head])} | {mp} | {analysis._pts(c['diff_mean'], 100)}{ci} | "
                      f"{c['verdict']} |")
         L.append("")
+    L += _size_sweep_section(res.get("repository_size_sweep"))
     if len(seeds) > 1:
         L.append(f"## Per seed: {_label(head)} per cycle (%)")
         L.append("")
@@ -188,6 +189,26 @@ def render_report(res: dict[str, Any]) -> str:
                 L.append(f"- `{f}`: {why}")
             L.append("")
     return "\n".join(L)
+
+
+def _size_sweep_section(sweep: dict[str, Any] | None) -> list[str]:
+    """The repository-size sweep's table (:mod:`.size_sweep`), in points."""
+    if not sweep:
+        return []
+    L = ["## Repository-size sweep", "",
+         f"Algorithm 1 under each repository's budget (by its rule) on seeded nested subsets of the repository, "
+         f"{_label(sweep['metric'])} after the final cycle, paired over the seeds (points).", "",
+         "| repository images | budget | oracle set minus Algorithm 1 | Algorithm 1 minus a random set |",
+         "| ---: | ---: | --- | --- |"]
+    for r in sweep["sizes"]:
+        gap = r.get("oracle_minus_budgeted")
+        L.append(f"| {r['n_repository']:,} | {r['budget']:,} | {analysis.fmt_claim(gap) if gap else 'no oracle pool'} | "
+                 f"{analysis.fmt_claim(r['budgeted_minus_random_set'])} |")
+    L.append("")
+    if sweep.get("trend"):
+        L.append(f"Trend ({sweep['trend']['meaning']}): {analysis.fmt_claim(sweep['trend'])}.")
+        L.append("")
+    return L
 
 
 def _figure_sections(fd: dict[str, Any]) -> list[str]:

@@ -38,7 +38,7 @@ from selfhelp_env._workers import peak_rss_mb
 from selfhelp_env.cache import Cache, as_cache
 from selfhelp_env.envs.journey_env import BUDGETS as JOURNEY_BUDGETS
 from selfhelp_env.evolution import EvolutionArrays, EvolutionConfig, SamplingSetEvolution
-from selfhelp_env.experiment import analysis, runs
+from selfhelp_env.experiment import analysis, runs, size_sweep
 from selfhelp_env.experiment.figdata import make_figures
 from selfhelp_env.experiment.report import render_report
 from selfhelp_env.scenario import FOLDER_OVERRIDES, Scenario, ScenarioConfig, resolve_seeds
@@ -143,33 +143,6 @@ class BudgetedRun:
     oracle_set: np.ndarray | None
 
 
-def oracle_pool(scn: Any) -> np.ndarray:
-    """Repository images of the route's own district kinds (ascending; empty when the scenario has
-    no kinds in common, e.g. image folders)."""
-    route = getattr(scn, "route", None)
-    repo = getattr(scn, "repository", None)
-    if route is None or repo is None:
-        return np.zeros(0, np.int64)
-    return np.flatnonzero(np.isin(np.asarray(repo.kinds).astype(str), np.asarray(route.kinds).astype(str))).astype(np.int64)
-
-
-def oracle_values(ev: SamplingSetEvolution, pool: np.ndarray, size: int, keys: Sequence[str], seed: int,
-                  repeats: Sequence[int], stream: int = 6) -> np.ndarray | None:
-    """The oracle-set control: ``(len(repeats), len(keys))`` metrics of ``size`` images drawn from
-    ``pool`` (repeat ``r`` from ``default_rng([seed, stream, r])``; the whole pool, once, when it
-    holds at most ``size`` images); ``None`` for an empty pool."""
-    if pool.size == 0:
-        return None
-    k = int(min(size, pool.size))
-    reps = repeats if k < pool.size else range(1)
-    out = np.empty((len(reps), len(keys)), dtype=float)
-    for i, r in enumerate(reps):
-        idx = np.sort(np.random.default_rng([int(seed), int(stream), int(r)]).choice(pool, size=k, replace=False))
-        rec = runs._record(ev.arrays, ev.evaluate_sampling_set(idx), idx)
-        out[i] = [rec[key] for key in keys]
-    return out
-
-
 @dataclass(eq=False)
 class SeedRun:
     """Everything measured on one scenario seed (typed; ``keys`` index the last axis)."""
@@ -225,8 +198,8 @@ def run_seed(scn: Any, seed: int, random_repeats: int, variants: Sequence[Varian
     whole_m = runs.whole_repository(ev)
     whole = {**{k: float(v) for k, v in whole_m.summary().items()},
              runs.ROUTE_FIT: runs.route_fit(arrays, np.arange(arrays.n_repository))}
-    pool = oracle_pool(scn)
-    oracle = oracle_values(ev, pool, int(evolved.sizes[-1]), keys, seed, reps, stream=6)
+    pool = runs.oracle_pool(scn)
+    oracle = runs.oracle_values(ev, pool, int(evolved.sizes[-1]), keys, seed, reps, stream=6)
     budgeted = None
     if budget is not None:
         bcfg = dataclasses.replace(cfg, budget=int(budget))
@@ -235,7 +208,7 @@ def run_seed(scn: Any, seed: int, random_repeats: int, variants: Sequence[Varian
             int(budget), brun,
             runs.random_set_values(ev, [brun.sizes[-1]], keys, seed, reps, stream=8)[:, 0, :],
             runs.random_query_values(arrays, bcfg, keys, seed, reps, initial, stream=9),
-            oracle_values(ev, pool, int(brun.sizes[-1]), keys, seed, reps, stream=10))
+            runs.oracle_values(ev, pool, int(brun.sizes[-1]), keys, seed, reps, stream=10))
     secondary = []
     for v in progress_bar(variants, progress, desc=f"seed {seed}: secondary", unit="variant", leave=False):
         arr = runs.variant_arrays(scn, arrays, v.lam, v.mu)
@@ -324,7 +297,7 @@ def _more(s: SeedRun, name: str, add: range) -> None:
         s.random_queries = np.concatenate([s.random_queries, runs.random_query_values(
             s.arrays, s.evolved.config, s.keys, s.seed, add, s.initial, stream=3)])
     elif name == "oracle_set":
-        s.oracle_set = np.concatenate([s.oracle_set, oracle_values(
+        s.oracle_set = np.concatenate([s.oracle_set, runs.oracle_values(
             s.ev, s.oracle_pool, int(s.evolved.sizes[-1]), s.keys, s.seed, add, stream=6)])
     elif name == "budget_random_set":
         assert b is not None  # budget_ controls exist when the seed ran under the budget
@@ -336,7 +309,7 @@ def _more(s: SeedRun, name: str, add: range) -> None:
             s.arrays, b.evolved.config, s.keys, s.seed, add, s.initial, stream=9)])
     else:  # budget_oracle_set
         assert b is not None
-        b.oracle_set = np.concatenate([b.oracle_set, oracle_values(
+        b.oracle_set = np.concatenate([b.oracle_set, runs.oracle_values(
             s.ev, s.oracle_pool, int(b.evolved.sizes[-1]), s.keys, s.seed, add, stream=10)])
 
 
@@ -513,12 +486,15 @@ def run_experiment(
     folders: Mapping[str, Any] | None = None,
     command: str | None = None,
     budget: Any = "v2",
+    repository_sizes: Any = None,
 ) -> dict[str, Any]:
     """Run the experiment over ``seeds`` (anything :func:`selfhelp_env.scenario.resolve_seeds`
     takes) and write ``results.json`` (atomically), ``report.md`` and the figures into ``out``.
     ``budget`` is the on-board budget of the second version of Algorithm 1 (:func:`resolve_budget`:
-    an integer, ``"v2"`` for SamplingSet-v2's budget of the preset, or ``None``). Every argument and
-    location is checked before any work; ``out`` is created only at the end."""
+    an integer, ``"v2"`` for SamplingSet-v2's budget of the preset, or ``None``).
+    ``repository_sizes`` (at least two sizes, e.g. ``(2000, 5000, 20000)``) adds the repository-size
+    sweep (:mod:`.size_sweep`) on every seed: ``results["repository_size_sweep"]``. Every argument
+    and location is checked before any work; ``out`` is created only at the end."""
     _config.check_preset(preset)
     budget = resolve_budget(preset, budget)
     seeds = list(resolve_seeds(seeds))
@@ -532,8 +508,11 @@ def run_experiment(
     random_repeats, max_random_repeats = check_repeats(random_repeats, max_random_repeats, len(seeds),
                                                        cfg0.evolution.n_cycles)
     variants = secondary_variants(cfg0.evolution, cfg0.topics) if secondary else []
+    sizes = size_sweep.check_sweep("repository_sizes", repository_sizes, cfg0.world, folders)
+    sweep_kinds = size_sweep.training_kinds(cfg0.world) if sizes else None
     t_all = time.perf_counter()
-    timings: dict[str, Any] = {"build": {}, "runs": {}, "peak_rss_mb": {}}
+    timings: dict[str, Any] = {"build": {}, "runs": {}, "peak_rss_mb": {}, **({"size_sweep": {}} if sizes else {})}
+    sweep_points: list[list[size_sweep.SizePoint]] = []
     image_sets = None
     if folders:
         t = time.perf_counter()
@@ -548,6 +527,12 @@ def run_experiment(
         timings["build"][str(s)] = {"seconds": time.perf_counter() - t, **{k: float(v) for k, v in scn.timings.items()}}
         seed_runs.append(run_seed(scn, s, random_repeats, variants, progress, budget=budget))
         timings["runs"][str(s)] = seed_runs[-1].seconds
+        if sizes:
+            t = time.perf_counter()
+            assert sweep_kinds is not None  # set with the sizes
+            sweep_points.append(size_sweep.sweep_scenario(scn, s, seed_runs[-1].keys, sizes, sweep_kinds,
+                                                          random_repeats))
+            timings["size_sweep"][str(s)] = time.perf_counter() - t
         # the peak so far after the journey's build and run: an upper bound of what it needed
         timings["peak_rss_mb"][str(s)] = {"self": peak_rss_mb(), "children": peak_rss_mb(children=True)}
         if first_scn is None:
@@ -576,6 +561,7 @@ def run_experiment(
         "per_cycle": per_cycle(seed_runs),
         "secondary": secondary_summary(seed_runs, variants),
         "secondary_repeats": SECONDARY_REPEATS,
+        **({"repository_size_sweep": size_sweep.summarise(sweep_points, seed_runs[0].keys)} if sizes else {}),
         "per_seed": [s.info for s in seed_runs],
         "config": _config_summary(first_scn),
         "timings": timings,

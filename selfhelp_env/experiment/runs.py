@@ -11,6 +11,8 @@ simulated worlds and image folders:
 - :func:`random_set_values` evaluates the random equal-size set control: uniformly random
   repository subsets of given sizes, one independent stream per repeat.
 - :func:`whole_repository` evaluates every repository image as the sampling set.
+- :func:`oracle_values` evaluates the oracle-set control: sets drawn from the repository images
+  of the route's own district kinds (:func:`oracle_pool`).
 - :func:`variant_arrays` recomputes the retrieval log-perplexity for other Wei & Croft ``lam`` /
   ``mu`` (the scenario's topic model, repository topic proportions and counts).
 
@@ -198,6 +200,33 @@ def random_query_values(
     for i, r in enumerate(repeats):  # one run at a time: memory is the output array
         run = run_variant(arrays, config, "random", np.random.default_rng([int(seed), int(stream), int(r)]), initial)
         out[i] = [run.vector(keys, c) for c in range(len(run.metrics))]
+    return out
+
+
+def oracle_pool(scn: Any) -> np.ndarray:
+    """Repository images of the route's own district kinds (ascending; empty when the scenario has
+    no kinds in common, e.g. image folders)."""
+    route = getattr(scn, "route", None)
+    repo = getattr(scn, "repository", None)
+    if route is None or repo is None:
+        return np.zeros(0, np.int64)
+    return np.flatnonzero(np.isin(np.asarray(repo.kinds).astype(str), np.asarray(route.kinds).astype(str))).astype(np.int64)
+
+
+def oracle_values(ev: SamplingSetEvolution, pool: np.ndarray, size: int, keys: Sequence[str], seed: int,
+                  repeats: Sequence[int], stream: int = 6) -> np.ndarray | None:
+    """The oracle-set control: ``(len(repeats), len(keys))`` metrics of ``size`` images drawn from
+    ``pool`` (repeat ``r`` from ``default_rng([seed, stream, r])``; the whole pool, once, when it
+    holds at most ``size`` images); ``None`` for an empty pool."""
+    if pool.size == 0:
+        return None
+    k = int(min(size, pool.size))
+    reps = repeats if k < pool.size else range(1)
+    out = np.empty((len(reps), len(keys)), dtype=float)
+    for i, r in enumerate(reps):
+        idx = np.sort(np.random.default_rng([int(seed), int(stream), int(r)]).choice(pool, size=k, replace=False))
+        rec = _record(ev.arrays, ev.evaluate_sampling_set(idx), idx)
+        out[i] = [rec[key] for key in keys]
     return out
 
 
