@@ -136,6 +136,45 @@ def test_hnsw_training_deterministic_and_close_to_flat(features):
     assert objective(h1) < 1.1 * objective(flat)
 
 
+def _faiss_kmeans(x, k, seed, n_iter, index):
+    """faiss' own Lloyd loop on one thread (the reference :func:`vocabulary.lloyd` must equal)."""
+    import faiss
+
+    from selfhelp_env.vision.vocabulary import faiss_threads
+
+    cp = faiss.ClusteringParameters()
+    cp.niter, cp.seed, cp.max_points_per_centroid, cp.min_points_per_centroid, cp.verbose = n_iter, seed, 1 << 30, 1, False
+    clus = faiss.Clustering(x.shape[1], k, cp)
+    with faiss_threads(1):
+        clus.train(x, index)
+    stats = clus.iteration_stats
+    return (faiss.vector_to_array(clus.centroids).reshape(k, -1), stats.at(stats.size() - 1).obj,
+            sum(stats.at(i).nsplit for i in range(stats.size())))
+
+
+@pytest.mark.parametrize("duplicates", [False, True])
+def test_lloyd_is_faiss_kmeans_bit_for_bit_on_any_thread_count(features, duplicates):
+    import faiss
+
+    from selfhelp_env.vision.vocabulary import HNSW_EF_CONSTRUCTION, HNSW_EF_SEARCH, HNSW_M, lloyd
+
+    def hnsw(d):
+        index = faiss.IndexHNSWFlat(d, HNSW_M)
+        index.hnsw.efSearch, index.hnsw.efConstruction = HNSW_EF_SEARCH, HNSW_EF_CONSTRUCTION
+        return index
+
+    x = np.ascontiguousarray(features.descriptors(rootsift=True)[:6000])
+    if duplicates:  # each descriptor five times: many clusters go empty and are split
+        x = np.ascontiguousarray(np.repeat(x[:1200], 5, axis=0)[np.random.default_rng(0).permutation(6000)])
+    want, obj, splits = _faiss_kmeans(x, 300, 11, 6, hnsw(x.shape[1]))
+    assert splits > (20 if duplicates else 0)  # the split rule is exercised in both cases
+    for threads in (1, 2):
+        got, got_obj = lloyd(x, 300, 11, 6, hnsw(x.shape[1]), threads)
+        assert np.array_equal(got, want) and got_obj == obj, threads
+    assert np.array_equal(train_vocabulary(x, 300, seed=3, n_iter=6, assign="hnsw", threads=2).centroids,
+                          train_vocabulary(x, 300, seed=3, n_iter=6, assign="hnsw", threads=1).centroids)
+
+
 def test_blank_image_gives_empty_bag(images, cfg):
     vocab = vocabulary_from_features(extract_features(images, cfg), cfg)
     batch = images[:3].copy()

@@ -10,8 +10,10 @@ training is always exact (BLAS blocks + numpy argmax, or ``faiss.IndexFlatL2``).
 
 Determinism: the sub-sample comes from ``numpy.random.default_rng(seed)``, the initial centroids
 from faiss' seeded sampler. faiss builds HNSW graphs with several threads in an order that may
-vary, so HNSW training runs on one faiss thread: the same seed gives the same centroids, bit for
-bit.
+vary, so HNSW training runs faiss' Lloyd loop step for step in :func:`lloyd`, which builds each
+iteration's graph on one thread and searches it (the bulk of the work) on several: the same seed
+gives the same centroids on any thread count, bit for bit, and the same as ``faiss.Clustering`` on
+one thread.
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ from typing import Any
 
 import faiss
 import numpy as np
+from numba import njit
 
 from selfhelp_env import _config
 from selfhelp_env.vision.features import to_float
@@ -171,6 +174,102 @@ class Vocabulary:
             return cls.from_arrays({"centroids": z["centroids"]}, json.loads(str(z["meta"])))
 
 
+#: faiss' perturbation of a split centroid (``split_clusters``: a bit above float16's epsilon)
+_SPLIT_EPS = 1 / 1024.0
+
+
+def lloyd(x: np.ndarray, k: int, seed: int, n_iter: int, index: faiss.Index,
+          threads: int | None = None) -> tuple[np.ndarray, float]:
+    """faiss' Lloyd k-means (``faiss.Clustering.train`` with one redo, random initialisation, no
+    sub-sampling and its early stop on an unchanged objective), step for step and bit for bit, but
+    with the index *built* on one thread and *searched* on ``threads`` (``None``: faiss' default).
+
+    A graph index such as HNSW is built in an order that depends on the thread count, so faiss'
+    own loop is reproducible only on one thread; a search of a built index is the same on any
+    number, and it is what dominates. The centroid update is faiss' too: each centroid the float32
+    sum of its points in their order (:func:`_centroid_sums`), times ``1 / count``; an empty cluster splits
+    a larger one drawn by faiss' ``RandomGenerator(1234)``. Returns ``(centroids, objective)``,
+    the objective the float32 sum of the last assignment's squared distances.
+    """
+    n, d = x.shape
+    perm = np.empty(n, dtype=np.int32)
+    faiss.rand_perm(faiss.swig_ptr(perm), n, int(seed) + 1)  # type: ignore[attr-defined]  # not in faiss' stubs
+    centroids = np.ascontiguousarray(x[perm[:k]])
+
+    def rebuild(c: np.ndarray) -> None:
+        with faiss_threads(1):
+            index.reset()
+            index.add(c)
+
+    rebuild(centroids)
+    obj = prev = np.float32(0.0)
+    for it in range(n_iter):
+        with faiss_threads(threads):
+            dis, assign = index.search(x, 1)
+        obj = np.cumsum(dis[:, 0], dtype=np.float32)[-1]  # faiss sums in order, in float32
+        hassign = np.bincount(assign[:, 0], minlength=k).astype(np.float32)
+        centroids = _centroid_sums(x, assign[:, 0], k)
+        filled = hassign > 0
+        centroids[filled] *= (np.float32(1.0) / hassign[filled])[:, None]
+        _split_empty(centroids, hassign, n)
+        rebuild(centroids)
+        if it > 0:
+            change = np.inf if prev == 0 else abs(float(prev) - float(obj)) / abs(float(prev))
+            if change <= 0.0:
+                break
+        prev = obj
+    return centroids, float(obj)
+
+
+@njit(cache=True)
+def _centroid_sums(x: np.ndarray, assign: np.ndarray, k: int) -> np.ndarray:  # pragma: no cover (compiled)
+    """``(k, d)`` float32: row ``c`` the sum of the rows of ``x`` assigned to ``c``, added in row
+    order (faiss' ``compute_centroids``; no reassociation, so the sums are faiss', bit for bit)."""
+    out = np.zeros((k, x.shape[1]), np.float32)
+    for i in range(x.shape[0]):
+        c = assign[i]
+        for j in range(x.shape[1]):
+            out[c, j] += x[i, j]
+    return out
+
+
+def _split_empty(centroids: np.ndarray, hassign: np.ndarray, n: int) -> None:
+    """faiss' ``split_clusters``, in place: each empty cluster (in turn) takes a perturbed copy of
+    a larger one, trying clusters ``0, 1, ...`` (cyclically, at most ``10 k`` tries) with chance
+    ``(count_j - 1) / (n - k)`` each, else the largest. The draws are faiss' ``RandomGenerator(1234)``
+    (``std::mt19937``: numpy's legacy ``RandomState(1234)`` gives the same 32-bit stream), taken
+    in blocks; the tries of one empty cluster are tested at once."""
+    k = len(hassign)
+    empty = np.flatnonzero(hassign == 0)  # a split fills only the empty cluster it serves
+    if empty.size == 0:
+        return
+    stream = np.random.RandomState(1234)  # noqa: NPY002 (faiss' generator, replayed)
+    drawn = np.zeros(0, np.float32)
+    up, down = np.ones(centroids.shape[1]), np.ones(centroids.shape[1])
+    up[0::2], up[1::2] = 1 + _SPLIT_EPS, 1 - _SPLIT_EPS
+    down[0::2], down[1::2] = 1 - _SPLIT_EPS, 1 + _SPLIT_EPS
+    scale = float(np.float32(n - k))
+    for ci in empty:
+        p = ((hassign.astype(np.float64) - 1.0) / scale).astype(np.float32)
+        cj, tried = -1, 0
+        while tried < 10 * k and cj < 0:
+            block = min(k, 10 * k - tried)  # tries tried .. tried + block - 1 look at clusters (try % k)
+            if drawn.size < block:
+                raw = stream.randint(0, 2**32, size=max(block, 1 << 16), dtype=np.uint64)
+                drawn = np.concatenate([drawn, raw.astype(np.float32) / np.float32(4294967295.0)])
+            hits = np.flatnonzero(drawn[:block] < p[(tried + np.arange(block)) % k])
+            used = block if hits.size == 0 else int(hits[0]) + 1
+            if hits.size:
+                cj = (tried + int(hits[0])) % k
+            drawn, tried = drawn[used:], tried + used
+        if cj < 0:
+            cj = int(np.argmax(hassign))
+        centroids[ci] = (centroids[cj].astype(np.float64) * up).astype(np.float32)
+        centroids[cj] = (centroids[cj].astype(np.float64) * down).astype(np.float32)
+        hassign[ci] = hassign[cj] / np.float32(2)
+        hassign[cj] -= hassign[ci]
+
+
 def train_vocabulary(
     descriptors: np.ndarray,
     size: int,
@@ -201,8 +300,9 @@ def train_vocabulary(
         ``"flat"`` (exact), ``"hnsw"`` (approximate, fast for many words) or ``"auto"``
         (HNSW from :data:`HNSW_FROM` words on).
     threads:
-        faiss threads for the exact (flat) path (``None``: faiss' default). HNSW training always
-        uses one thread so that it is deterministic.
+        faiss threads (``None``: faiss' default): of the whole exact (flat) path, and of the HNSW
+        path's assignment searches (its graphs are built on one thread, so the result does not
+        depend on the count).
     detector, rootsift:
         Recorded in the vocabulary (how descriptors are converted before quantisation).
     """
@@ -240,22 +340,21 @@ def train_vocabulary(
         cp.max_points_per_centroid = 1 << 30  # we sub-sample ourselves
         cp.min_points_per_centroid = 1
         cp.verbose = False
-        clus = faiss.Clustering(d, size, cp)
+        t0 = time.perf_counter()
         if use_hnsw:
             hnsw = faiss.IndexHNSWFlat(d, HNSW_M)
             hnsw.hnsw.efSearch = HNSW_EF_SEARCH
             hnsw.hnsw.efConstruction = HNSW_EF_CONSTRUCTION
-            index: faiss.Index = hnsw
-            threads = 1
+            centroids, obj = lloyd(x, size, cp.seed, n_iter, hnsw, threads)
+            objective = obj / len(x)
         else:
-            index = faiss.IndexFlatL2(d)
-        t0 = time.perf_counter()
-        with faiss_threads(threads):
-            clus.train(x, index)
-        centroids = faiss.vector_to_array(clus.centroids).reshape(size, d)
-        stats = clus.iteration_stats
-        # a SWIG vector (faiss' stubs call it a list)
-        objective = float(stats.at(stats.size() - 1).obj) / len(x) if stats.size() else float("nan")  # type: ignore[attr-defined]
+            clus = faiss.Clustering(d, size, cp)
+            with faiss_threads(threads):
+                clus.train(x, faiss.IndexFlatL2(d))
+            centroids = faiss.vector_to_array(clus.centroids).reshape(size, d)
+            stats = clus.iteration_stats
+            # a SWIG vector (faiss' stubs call it a list)
+            objective = float(stats.at(stats.size() - 1).obj) / len(x) if stats.size() else float("nan")  # type: ignore[attr-defined]
     seconds = time.perf_counter() - t0
     log.info("k-means: %d words from %d of %d descriptors (%s, %d iterations) in %.1f s",
              size, len(x), n, "hnsw" if use_hnsw else "flat", n_iter, seconds)
