@@ -90,7 +90,10 @@ def repository_subsets(n_repository: int, sizes: Sequence[int], arg: str = "repo
 
 
 def subset_arrays(arrays: EvolutionArrays, subset: np.ndarray) -> EvolutionArrays:
-    """``arrays`` with the repository cut to ``subset`` (its image ``j`` is ``subset[j]``)."""
+    """``arrays`` with the repository cut to ``subset`` (its image ``j`` is ``subset[j]``; the
+    bundle itself when the subset is the whole repository)."""
+    if subset.size == arrays.n_repository:  # ascending and distinct: every image, in order
+        return arrays
     repo_route = arrays.repo_route_log_perplexity
     return dataclasses.replace(
         arrays,
