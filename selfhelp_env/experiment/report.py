@@ -191,24 +191,26 @@ def render_report(res: dict[str, Any]) -> str:
     return "\n".join(L)
 
 
-def _size_sweep_section(sweep: dict[str, Any] | None) -> list[str]:
-    """The repository-size sweep's table (:mod:`.size_sweep`), in points."""
-    if not sweep:
-        return []
-    L = ["## Repository-size sweep", "",
-         f"Algorithm 1 under each repository's budget (by its rule) on seeded nested subsets of the repository, "
-         f"{_label(sweep['metric'])} after the final cycle, paired over the seeds (points).", "",
-         "| repository images | budget | oracle set minus Algorithm 1 | Algorithm 1 minus a random set |",
-         "| ---: | ---: | --- | --- |"]
+def size_sweep_table(sweep: dict[str, Any]) -> list[str]:
+    """The repository-size sweep (:mod:`.size_sweep`) as a Markdown table in points, and its trend."""
+    L = ["| repository images | budget | oracle set minus Algorithm 1 under the budget | Algorithm 1 under the "
+         "budget minus a random set |", "| ---: | ---: | --- | --- |"]
     for r in sweep["sizes"]:
         gap = r.get("oracle_minus_budgeted")
         L.append(f"| {r['n_repository']:,} | {r['budget']:,} | {analysis.fmt_claim(gap) if gap else 'no oracle pool'} | "
                  f"{analysis.fmt_claim(r['budgeted_minus_random_set'])} |")
-    L.append("")
     if sweep.get("trend"):
-        L.append(f"Trend ({sweep['trend']['meaning']}): {analysis.fmt_claim(sweep['trend'])}.")
-        L.append("")
+        L += ["", f"Trend ({sweep['trend']['meaning']}): {analysis.fmt_claim(sweep['trend'])}."]
     return L
+
+
+def _size_sweep_section(sweep: dict[str, Any] | None) -> list[str]:
+    if not sweep:
+        return []
+    return ["## Repository-size sweep", "",
+            f"Algorithm 1 under each repository's budget (by its rule) on seeded nested subsets of the repository, "
+            f"{_label(sweep['metric'])} after the final cycle, paired over the seeds (points).", "",
+            *size_sweep_table(sweep), ""]
 
 
 def _figure_sections(fd: dict[str, Any]) -> list[str]:
