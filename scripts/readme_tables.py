@@ -7,7 +7,8 @@ comparison file.
 
 The preset table sits in README.md between ``<!-- presets:begin -->`` and ``<!-- presets:end -->``,
 the leaderboard in docs/AGENTS.md between ``<!-- leaderboard-v3:begin -->`` and
-``<!-- leaderboard-v3:end -->`` (from :data:`LEADERBOARD_V3`); :data:`TABLES` lists every generated
+``<!-- leaderboard-v3:end -->`` (from :data:`LEADERBOARD_V3`), the city's repository-size sweep in
+docs/RESULTS.md (from :data:`SIZE_SWEEP_CITY`); :data:`TABLES` lists every generated
 table with its page. tests/test_readme.py runs the check, so a change that is not regenerated
 fails the suite.
 """
@@ -23,6 +24,9 @@ BEGIN, END = "<!-- presets:begin -->", "<!-- presets:end -->"
 LB_BEGIN, LB_END = "<!-- leaderboard-v3:begin -->", "<!-- leaderboard-v3:end -->"
 #: the comparison that docs/AGENTS.md's SamplingSet-v3 leaderboard is generated from
 LEADERBOARD_V3 = ROOT / "results" / "agents" / "compare_v3_small" / "compare.json"
+SWEEP_BEGIN, SWEEP_END = "<!-- size-sweep-city:begin -->", "<!-- size-sweep-city:end -->"
+#: the experiment that docs/RESULTS.md's repository-size sweep is generated from
+SIZE_SWEEP_CITY = ROOT / "results" / "city_v3" / "results.json"
 
 
 def _configs(preset: str) -> dict:
@@ -119,6 +123,19 @@ def leaderboard_table() -> str:
     return leaderboard(json.loads(LEADERBOARD_V3.read_text()))
 
 
+def size_sweep_city_table() -> str:
+    import json
+
+    from selfhelp_env.experiment.report import size_sweep_table
+
+    if not SIZE_SWEEP_CITY.is_file():
+        return f"Not run yet: `{SIZE_SWEEP_CITY.relative_to(ROOT)}` does not exist."
+    result = json.loads(SIZE_SWEEP_CITY.read_text())
+    if "repository_size_sweep" not in result:
+        return f"Not run yet: `{SIZE_SWEEP_CITY.relative_to(ROOT)}` has no repository-size sweep."
+    return "\n".join([f"`{result['command']}`:", "", *size_sweep_table(result["repository_size_sweep"])])
+
+
 def splice(text: str, new_table: str, begin: str = BEGIN, end: str = END) -> str:
     if begin not in text or end not in text:
         raise ValueError(f"the page has no {begin} ... {end} markers")
@@ -131,6 +148,7 @@ def splice(text: str, new_table: str, begin: str = BEGIN, end: str = END) -> str
 TABLES = (
     ("README.md", BEGIN, END, table),
     ("docs/AGENTS.md", LB_BEGIN, LB_END, leaderboard_table),
+    ("docs/RESULTS.md", SWEEP_BEGIN, SWEEP_END, size_sweep_city_table),
 )
 
 
