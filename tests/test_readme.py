@@ -72,7 +72,7 @@ def test_agents_page_v3_leaderboard_matches_its_comparison_file():
 
 def test_every_page_with_generated_tables_is_current():
     mod = _tables()
-    assert set(mod.pages()) == {"README.md", "docs/AGENTS.md"}
+    assert set(mod.pages()) == {"README.md", "docs/AGENTS.md", "docs/RESULTS.md"}
     for page in mod.pages():
         assert mod.render(_text(page), page) == _text(page), f"{page}: run python scripts/readme_tables.py"
     assert mod.main(["--check"]) == 0
@@ -88,6 +88,18 @@ def test_the_check_fails_when_the_page_and_the_comparison_file_disagree(tmp_path
     assert new != text and "| rebuild | 0.250 [0.100, 0.400] |" in new
     assert mod.main(["--check"]) == 1 and "docs/AGENTS.md" in capsys.readouterr().err
     assert _text("docs/AGENTS.md") == text  # --check writes nothing
+
+
+def test_the_check_fails_when_the_size_sweep_and_its_results_file_disagree(tmp_path, monkeypatch, capsys):
+    mod = _tables()
+    result = json.loads(mod.SIZE_SWEEP_CITY.read_text())
+    result["repository_size_sweep"]["sizes"][0]["budget"] = 999_999
+    other = tmp_path / "results.json"
+    other.write_text(json.dumps(result))
+    monkeypatch.setattr(mod, "SIZE_SWEEP_CITY", other)
+    text = _text("docs/RESULTS.md")
+    assert "| 999,999 |" in mod.render(text, "docs/RESULTS.md") and "| 999,999 |" not in text
+    assert mod.main(["--check"]) == 1 and "docs/RESULTS.md" in capsys.readouterr().err
 
 
 def test_the_check_fails_when_the_preset_table_is_edited(monkeypatch):
