@@ -199,7 +199,7 @@ def test_compare_command_end_to_end(tmp_path):
                        "--hp", "n_steps=32", "batch_size=32", "--out", str(models)]) == 0
     assert sorted(p.name for p in models.glob("*.zip")) == ["ppo_counts_s0.zip", "ppo_counts_s1.zip"]
     out = tmp_path / "cmp"
-    args = [*env, "--pool", "1000,1001", "--train-pool", "0,1", "--models", str(models), "--episodes", "1",
+    args = [*env, "--env", "v1", "--pool", "1000,1001", "--train-pool", "0,1", "--models", str(models), "--episodes", "1",
             "--random-runs", "2", "--reps", "200", "--out", str(out)]
     assert cli.main(["compare", *args]) == 0
     data = json.loads((out / "compare.json").read_text())
@@ -224,7 +224,7 @@ def test_compare_command_end_to_end(tmp_path):
     # a model trained on a held-out scenario, or in another setting, is refused before evaluation
     for bad, word in ((["--pool", "0,1", "--train-pool", "2,3"], "trained on held-out"),
                       (["--pool", "1000,1001", "--budget", "7"], "resolved budget=")):
-        a = [*env, *bad, "--models", str(models), "--out", str(tmp_path / "bad")]
+        a = [*env, "--env", "v1", *bad, "--models", str(models), "--out", str(tmp_path / "bad")]
         with pytest.raises(ValueError, match=word):
             p = __import__("argparse").ArgumentParser()
             compare.add_arguments(p)

@@ -105,7 +105,7 @@ def test_split_statistics_against_an_independent_computation():
     """The per-split numbers from hand-made episode returns: the reference is the best privileged
     return per episode, scores are normalised per journey (random 0, reference 1), the paired
     difference is per step, and the criteria follow their rules."""
-    from selfhelp_env.agents import compare_v2 as C
+    from selfhelp_env.agents.compare import journeys as C
     from selfhelp_env.agents.rollout import JourneyRecord
 
     rng = np.random.default_rng(3)
@@ -156,14 +156,15 @@ def test_split_statistics_against_an_independent_computation():
 
 
 def test_splits_and_bad_compare_arguments_are_refused_before_work(tmp_path):
-    from selfhelp_env.agents import compare, compare_v2
+    from selfhelp_env.agents import compare
+    from selfhelp_env.agents.compare import journeys
     from selfhelp_env.agents.references import Tuned
 
-    assert compare_v2.resolve_splits(["heldout=1000-1002", "unseen"])["unseen"] == list(range(2000, 2016))
+    assert journeys.resolve_splits(["heldout=1000-1002", "unseen"])["unseen"] == list(range(2000, 2016))
     for bad, word in ((["train"], "held-out split"), (["heldout=2000"], "not in the heldout split"),
                       (["heldout", "heldout=1000"], "twice")):
         with pytest.raises(ValueError, match=word):
-            compare_v2.resolve_splits(bad)
+            journeys.resolve_splits(bad)
     other = tmp_path / "c.json"
     Tuned("constant", [[1, 2, 0, 2]], {}, (0,), 1, 0.0, "x").save(other)
     base = ["--env", "v2", "--preset", "tiny", "--source", "synthetic", "--out", str(tmp_path / "out")]
@@ -261,8 +262,8 @@ def test_the_real_tiny_journey(request, tiny_cache, tmp_path, capsys):
     reference play on real arrays through the comparison's machinery; the leaderboard refuses
     held-out journeys that are not built, naming the build command, at once and creating nothing."""
     request.getfixturevalue("tiny_scenario")
-    from selfhelp_env.agents import compare_v2 as C
     from selfhelp_env.agents import leaderboard_v2, references
+    from selfhelp_env.agents.compare import journeys as C
     from selfhelp_env.agents.train import MODES, train
     from selfhelp_env.scenario import Scenario
 

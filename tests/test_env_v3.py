@@ -205,6 +205,22 @@ def test_references_tune_and_compare_end_to_end(tmp_path):
         assert set(res["criteria"][key]["by_split"]) == {"heldout", "unseen"}
     assert res["references"]["rebuild"]["threshold"] in references.REBUILD_THRESHOLDS
     assert set(res["by_split"]["heldout"]["privileged"]) == set(references.PRIVILEGED_V3)
+    # selfhelp compare defaults to v3 and reads the same tuned references: the same numbers
+    from selfhelp_env import CURRENT_ENV, cli
+    from selfhelp_env.agents import compare
+
+    assert CURRENT_ENV == "v3" and _parse(compare, []).env == CURRENT_ENV
+    argv = ["--preset", "tiny", "--source", "synthetic", "--train-pool", "0-1", "--splits", "heldout=1000",
+            "unseen=2000", "--episodes", "1", "--random-runs", "1", "--out", str(tmp_path / "cmp")]
+    with pytest.raises(ValueError, match="--references: --env v3 needs"):
+        compare.run(_parse(compare, argv))
+    with pytest.raises(ValueError, match="--constant is v2's"):
+        compare.run(_parse(compare, [*argv, "--references", str(work), "--constant", str(work / "best_constant.json")]))
+    assert not (tmp_path / "cmp").exists()
+    assert cli.main(["compare", *argv, "--references", str(work)]) == 0
+    again = json.loads((tmp_path / "cmp" / "compare.json").read_text())
+    assert again["env_id"] == ENV_ID_V3 and again["agents"] == res["agents"] and again["criteria"] == res["criteria"]
+    assert again["references"] == res["references"] and "schedule_refinement" in again["references"]
 
 
 def test_leaderboard_sample_cost_reaches_the_tuned_references_and_is_checked(tmp_path):

@@ -288,7 +288,7 @@ CASES: dict[str, tuple[list[str], list[tuple[list[str], str]]]] = {
         *_OUT_DIR,
         *_LOCATIONS,
     ]),
-    "compare": (["--preset", "tiny", "--out", "{B}/out", "--pool", "1000"], [
+    "compare": (["--env", "v1", "--preset", "tiny", "--out", "{B}/out", "--pool", "1000"], [
         (["--pool", "x-y"], "pool"),
         (["--pool", "0-2000000"], "--pool.*at most 10,000 seeds"),
         (["--pool", "0-3", "--train-pool", "0-3"], "pool"),  # held-out seeds must be unseen

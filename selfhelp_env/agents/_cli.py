@@ -23,6 +23,8 @@ from selfhelp_env.scenario import resolve_seeds
 
 #: the ``--env`` choices of the commands that train and compare over a pool (v0 is refused there)
 POOL_ENVS = ("v0", "v1", "v2")
+#: the ``--env`` choices of ``selfhelp compare``
+COMPARE_ENVS = ("v1", "v2", "v3")
 #: the ``--env`` choices of the training command
 TRAIN_ENVS = ("v1", "v2", "v3")
 #: the journey envs (one class, :class:`~selfhelp_env.envs.journey_env.JourneyEnv`)

@@ -19,7 +19,7 @@ killed run restarts where it stopped):
    :func:`selfhelp_env.agents.curves.step_counts` (``<work>/pilot_curves.json``).
 4. **train**: every algorithm x ``--seeds`` at its step count, with learning curves and TensorBoard
    logs (``<work>/models/``, ``<work>/models/tb/``, ``<work>/learning_curves.json``).
-5. **compare**: :func:`selfhelp_env.agents.compare_v2.run_comparison` on ``--splits`` (finished
+5. **compare**: :func:`selfhelp_env.agents.compare.journeys.run_comparison` on ``--splits`` (finished
    episodes kept in ``<work>/episodes/``), writing ``<out>/compare.json`` (with a ``leaderboard``
    key: the command, the step counts, the stage times), ``compare.md``, the plots, and copies of the
    tuned references and of both learning-curve summaries.
@@ -46,8 +46,9 @@ import numpy as np
 from selfhelp_env import _config
 from selfhelp_env._io import write_json_atomic
 from selfhelp_env._workers import run_tasks
-from selfhelp_env.agents import compare_v2, curves, references
+from selfhelp_env.agents import curves, references
 from selfhelp_env.agents._cli import parse_timesteps, script_main
+from selfhelp_env.agents.compare import journeys as comparison
 from selfhelp_env.agents.policies import TUNING_RESET_SEED
 from selfhelp_env.agents.train import (
     ALGOS_V2,
@@ -82,7 +83,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--work", required=True, help="folder of the stages' results (a restart reads them back)")
     parser.add_argument("--out", required=True, help="folder for compare.json, compare.md, the plots and summaries")
     parser.add_argument("--train-pool", default="train", help="training journeys (default: the train split)")
-    parser.add_argument("--splits", nargs="+", default=list(compare_v2.DEFAULT_SPLITS), metavar="SPLIT[=SEEDS]",
+    parser.add_argument("--splits", nargs="+", default=list(comparison.DEFAULT_SPLITS), metavar="SPLIT[=SEEDS]",
                         help="held-out splits compared, each reported on its own (default: heldout unseen)")
     parser.add_argument("--algo", nargs="+", default=list(ALGOS_V2), choices=ALL_ALGOS)
     parser.add_argument("--seeds", default="0-4", help="training seeds of the compared models (default 0-4)")
@@ -97,7 +98,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"step counts are rounded up to a multiple of this (default {curves.STEP_MULTIPLE})")
     parser.add_argument("--tuning-episodes", type=int, default=2, help="episodes per training journey in tuning")
     parser.add_argument("--schedule-passes", type=int, default=2, help="coordinate-ascent passes of the schedule")
-    parser.add_argument("--episodes", type=int, default=compare_v2.MIN_EPISODES, help="episodes per compared journey")
+    parser.add_argument("--episodes", type=int, default=comparison.MIN_EPISODES, help="episodes per compared journey")
     parser.add_argument("--random-runs", type=int, default=5, help="policy seeds of the random agent")
     parser.add_argument("--reps", type=int, default=2000, help="bootstrap replications")
     parser.add_argument("--seed", type=int, default=0, help="seed of the bootstrap")
@@ -122,7 +123,7 @@ def check_args(args: argparse.Namespace) -> dict[str, Any]:
         c["train_pool"] = list(check_training_pool(args.train_pool))
     except ValueError as exc:
         raise ValueError(f"--train-pool: {exc}") from None
-    c["splits"] = compare_v2.resolve_splits(args.splits)
+    c["splits"] = comparison.resolve_splits(args.splits)
     for flag, spec in (("--seeds", args.seeds), ("--pilot-seeds", args.pilot_seeds)):
         try:
             c[flag[2:].replace("-", "_")] = list(resolve_seeds(spec, flag))
@@ -396,7 +397,7 @@ def run(args: argparse.Namespace) -> int:
     times["train"] = time.perf_counter() - t
 
     t = time.perf_counter()
-    result = compare_v2.run_comparison(c["env_kwargs"], c["splits"], constant, schedule, work / "models",
+    result = comparison.run_comparison(c["env_kwargs"], c["splits"], constant, schedule, work / "models",
                                        c["episodes"], c["random_runs"], c["reps"], c["seed"], work / "episodes",
                                        c["workers"], progress=True)
     times["compare"] = time.perf_counter() - t
@@ -411,7 +412,7 @@ def run(args: argparse.Namespace) -> int:
         "seconds": {k: round(v, 1) for k, v in times.items()}, "wall_s": round(time.perf_counter() - t0, 1),
         "probe": {"step_ms": round(1e3 * p["step_s"], 3), "lookahead_ms_per_step": round(1e3 * p["look_s"], 3)},
     }
-    md, paths = compare_v2.write_outputs(result, out)
+    md, paths = comparison.write_outputs(result, out)
     print(md)
     print("wrote " + ", ".join(str(x) for x in paths) + f" in {_hms(time.perf_counter() - t0)}")
     return 0

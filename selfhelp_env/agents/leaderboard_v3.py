@@ -17,22 +17,23 @@ grid's next best :data:`SCHEDULE_GRID` - 1 constants); a finished file is not tu
 schedule is the finest phase count's, and ``<work>/schedule_refinement.json`` records each
 count's training return and the relative change of the last refinement (the grid is fine enough
 when it is under :data:`REFINEMENT_TOLERANCE`). ``compare`` runs
-:func:`~selfhelp_env.agents.compare_v2.run_comparison` for v3 (episodes kept in ``<work>/episodes``).
+:func:`~selfhelp_env.agents.compare.journeys.compare_v3` on the tuned references (episodes kept in
+``<work>/episodes``), as ``selfhelp compare --references WORK`` does.
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import sys
 from pathlib import Path
 from typing import Any
 
 from selfhelp_env import ENV_IDS, _config
 from selfhelp_env._io import write_json_atomic
-from selfhelp_env.agents import compare_v2, references
+from selfhelp_env.agents import references
 from selfhelp_env.agents._cli import script_main
+from selfhelp_env.agents.compare import journeys
 
 ENV_ID = ENV_IDS["v3"]
 #: constants the phase schedules choose from (the best constant and the next best of the grid)
@@ -56,10 +57,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "journey_env.SAMPLE_COSTS[source][preset]; 0 for the criteria without a cost)")
     parser.add_argument("--train-pool", default="train", help="training journeys (default: the train split)")
     parser.add_argument("--tuning-episodes", type=int, default=1, help="episodes per training journey (default: 1)")
-    parser.add_argument("--splits", nargs="+", default=list(compare_v2.DEFAULT_SPLITS), metavar="SPLIT[=SEEDS]",
+    parser.add_argument("--splits", nargs="+", default=list(journeys.DEFAULT_SPLITS), metavar="SPLIT[=SEEDS]",
                         help="compare: held-out splits (default: heldout unseen)")
-    parser.add_argument("--episodes", type=int, default=compare_v2.MIN_EPISODES,
-                        help=f"compare: episodes per journey (default: {compare_v2.MIN_EPISODES})")
+    parser.add_argument("--episodes", type=int, default=journeys.MIN_EPISODES,
+                        help=f"compare: episodes per journey (default: {journeys.MIN_EPISODES})")
     parser.add_argument("--random-runs", type=int, default=5, help="compare: policy seeds of random (default: 5)")
     parser.add_argument("--models", default=None, help="compare: a folder of trained models (default: none)")
     parser.add_argument("--workers", type=int, default=2, help="compare: spawned processes (default: 2)")
@@ -125,17 +126,11 @@ def compare(args: argparse.Namespace, work: Path) -> None:
     if out is None:
         raise ValueError("--out: compare needs an output folder")
     kw = _env_kwargs(args)
-    refinement = json.loads((work / "schedule_refinement.json").read_text())
-    constant = references.Tuned.load(work / "best_constant.json")
-    schedule = references.Tuned.load(refinement["best_schedule"])
-    rebuild = references.Tuned.load(work / "rebuild.json")
-    result = compare_v2.run_comparison(kw, compare_v2.resolve_splits(args.splits), constant, schedule,
-                                       models_dir=args.models, episodes=args.episodes, random_runs=args.random_runs,
-                                       work_dir=work / "episodes", workers=args.workers, progress=True,
-                                       env_id=ENV_ID, rebuild=rebuild)
-    result["references"]["schedule_refinement"] = refinement
+    result = journeys.compare_v3(kw, journeys.resolve_splits(args.splits), journeys.load_references_v3(work),
+                                 models_dir=args.models, episodes=args.episodes, random_runs=args.random_runs,
+                                 work_dir=work / "episodes", workers=args.workers, progress=True)
     result["command"] = _command()
-    md, files = compare_v2.write_outputs(result, out)
+    md, files = journeys.write_outputs(result, out)
     print(md)
     print("wrote " + ", ".join(map(str, files)))
 

@@ -34,7 +34,7 @@ import numpy as np
 from selfhelp_env import ENV_IDS, _config
 from selfhelp_env._io import write_json_atomic
 from selfhelp_env.agents._cli import script_main
-from selfhelp_env.agents.compare_v2 import resolve_splits
+from selfhelp_env.agents.compare.journeys import resolve_splits
 from selfhelp_env.scenario import training_seeds
 
 ENV_ID = ENV_IDS["v3"]

@@ -9,7 +9,7 @@ The command trains on ``SelfHelp/SamplingSet-v3`` unless ``--env`` says otherwis
 the algorithm, its hyper-parameters, the environment id and arguments (its training pool of
 scenario seeds), the training seed, timesteps, wall time and steps per second, the package version
 and git commit, the command, the learning curve and the training episode returns.
-:mod:`selfhelp_env.agents.compare` and ``compare_v2`` read them back. TensorBoard logs go to
+:mod:`selfhelp_env.agents.compare` reads them back. TensorBoard logs go to
 ``<out>/tb`` through SB3's own ``tensorboard_log`` (``tensorboard --logdir <out>/tb``).
 
 **Checkpoints and resuming.** While it learns, a run writes ``<out>/<stem>.ckpt`` at the first

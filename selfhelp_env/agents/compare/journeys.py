@@ -1,5 +1,7 @@
-"""The comparison on ``SelfHelp/SamplingSet-v2``: the reference policies and the trained models on
-held-out journeys, split by split, scored with rliable (``selfhelp compare --env v2``).
+"""The comparison on the journey envs ``SelfHelp/SamplingSet-v2`` and ``-v3``: the reference
+policies and the trained models on held-out journeys, split by split, scored with rliable
+(``selfhelp compare --env v2|v3``; v3's tuned references are read from the folder
+``leaderboard_v3 tune`` writes: :func:`load_references_v3`, :func:`compare_v3`).
 
 Agents and runs:
 
@@ -55,7 +57,6 @@ from selfhelp_env.scenario import SPLITS, resolve_seeds
 
 log = logging.getLogger(__name__)
 
-ENV_ID = ENV_ID_V2
 ENV_ID_V3 = ENV_IDS["v3"]
 #: the references in compare.json, in table order (``reference``: the best privileged per episode)
 REFERENCE_NAMES = ("paper", "random", "best_constant", "best_schedule", "heuristic", "reference")
@@ -114,7 +115,7 @@ class Run:
 
 
 def reference_runs(constant: Sequence[int] | None, schedule: Sequence[Sequence[int]] | None, n_random: int,
-                   action_mode: str = "counts", env_id: str = ENV_ID, threshold: float | None = None) -> list[Run]:
+                   action_mode: str = "counts", env_id: str = ENV_ID_V2, threshold: float | None = None) -> list[Run]:
     """The runs of every reference (the privileged ones hold the tuned constant and schedule as plans;
     v3's ``rebuild`` its tuned ``threshold``). Runs of another env than v2 name it in ``params``."""
     n_random = _config.check_int("random_runs", n_random, 1)
@@ -141,7 +142,7 @@ def reference_runs(constant: Sequence[int] | None, schedule: Sequence[Sequence[i
 
 
 def model_runs(models_dir: str | Path, env_kwargs: Mapping[str, Any], journeys: Sequence[int],
-               env_id: str = ENV_ID) -> list[Run]:
+               env_id: str = ENV_ID_V2) -> list[Run]:
     """One run per model in ``models_dir`` (checked by :func:`~selfhelp_env.agents.evaluation.trained_models`:
     trained on ``env_id``, on training journeys only, none of ``journeys``, in the compared setting)."""
     out = []
@@ -289,7 +290,7 @@ def verdict_beats(p: float, lo: float, hi: float) -> str:
 
 def split_statistics(records: Mapping[str, Mapping[int, Sequence[JourneyRecord]]], runs: Sequence[Run],
                      journeys: Sequence[int], reset_seeds: Sequence[int], n_steps: int, reps: int = 2000,
-                     seed: int = 0, env_id: str = ENV_ID) -> dict[str, Any]:
+                     seed: int = 0, env_id: str = ENV_ID_V2) -> dict[str, Any]:
     """Every statistic of one split (see the module docstring): ``agents``, ``privileged``,
     ``reference_minus_best_schedule_points``, ``criteria``, ``normalisation``, ``raw_returns``
     (``{agent: (runs, journeys, episodes)}`` AP points) and ``scores`` (``{agent: (runs, kept
@@ -344,7 +345,7 @@ def split_statistics(records: Mapping[str, Mapping[int, Sequence[JourneyRecord]]
     return out
 
 
-def split_criteria(stats: Mapping[str, Any], learnt: Sequence[str], env_id: str = ENV_ID) -> dict[str, Any]:
+def split_criteria(stats: Mapping[str, Any], learnt: Sequence[str], env_id: str = ENV_ID_V2) -> dict[str, Any]:
     """The criteria of one split's statistics: :data:`CRITERIA` (``holds``) and, for each learnt
     agent, ``<agent>_vs_best_schedule`` and ``<agent>_vs_paper`` (``verdict`` by :data:`BEATS_RULE`)."""
     ag = stats["agents"]
@@ -459,7 +460,7 @@ def resolve_splits(splits: Sequence[str]) -> dict[str, list[int]]:
 def run_comparison(env_kwargs: Mapping[str, Any], splits: Mapping[str, Sequence[int]], constant: references.Tuned,
                    schedule: references.Tuned, models_dir: str | Path | None = None, episodes: int = MIN_EPISODES,
                    random_runs: int = 5, reps: int = 2000, seed: int = 0, work_dir: str | Path | None = None,
-                   workers: int = 1, progress: bool = False, env_id: str = ENV_ID,
+                   workers: int = 1, progress: bool = False, env_id: str = ENV_ID_V2,
                    rebuild: references.Tuned | None = None) -> dict[str, Any]:
     """The whole comparison (``compare.json``'s content): every run on every split, the statistics
     of each split (``by_split``), the first split's as v1's top-level ``agents`` and
@@ -527,6 +528,36 @@ def run_comparison(env_kwargs: Mapping[str, Any], splits: Mapping[str, Sequence[
         "models": models_meta,
         "workers": int(workers),
     }
+
+
+#: the files of v3's tuned references in the folder ``leaderboard_v3 tune`` writes (the best
+#: schedule is the one ``schedule_refinement.json`` names)
+REFERENCE_FILES_V3 = ("best_constant.json", "schedule_refinement.json", "rebuild.json")
+
+
+def load_references_v3(folder: str | Path) -> dict[str, Any]:
+    """v3's tuned references in ``folder``: ``{"constant", "schedule", "rebuild"}`` (:class:`references.Tuned`)
+    and ``"refinement"`` (the phase counts' record, naming the best schedule's file)."""
+    folder = Path(folder)
+    missing = [n for n in REFERENCE_FILES_V3 if not (folder / n).is_file()]
+    if missing:
+        raise ValueError(f"{folder} holds no {', '.join(missing)}; tune v3's references first "
+                         f"(python -m selfhelp_env.agents.leaderboard_v3 tune --work {folder})")
+    refinement = json.loads((folder / "schedule_refinement.json").read_text())
+    return {"constant": references.Tuned.load(folder / "best_constant.json"),
+            "schedule": references.Tuned.load(refinement["best_schedule"]),
+            "rebuild": references.Tuned.load(folder / "rebuild.json"), "refinement": refinement}
+
+
+def compare_v3(env_kwargs: Mapping[str, Any], splits: Mapping[str, Sequence[int]], tuned: Mapping[str, Any],
+               **options: Any) -> dict[str, Any]:
+    """:func:`run_comparison` on ``SamplingSet-v3`` with the references of :func:`load_references_v3`
+    (``tuned``); ``options`` are :func:`run_comparison`'s. ``references.schedule_refinement`` records
+    how the best schedule was chosen."""
+    result = run_comparison(env_kwargs, splits, tuned["constant"], tuned["schedule"], env_id=ENV_ID_V3,
+                            rebuild=tuned["rebuild"], **options)
+    result["references"]["schedule_refinement"] = tuned["refinement"]
+    return result
 
 
 def markdown(result: Mapping[str, Any], header: str) -> str:
