@@ -345,7 +345,7 @@ def test_random_policy_respects_drop_masks():
 
 
 def test_budget_measurement_follows_its_criterion():
-    from selfhelp_env.agents.budget import measure_budget
+    from selfhelp_env.agents.budget import measure_budget_v1 as measure_budget
 
     res = measure_budget("tiny", seeds="0-1", episodes=2, source="synthetic")
     assert len(res["runs"]) == 4 and res["budget"] % 5 == 0 and res["budget"] >= res["median_s90"]

@@ -225,7 +225,7 @@ def test_budget_rule():
 
 
 def test_synthetic_budget_table_is_the_rule_on_training_journeys():
-    from selfhelp_env.agents.budget_v2 import measure_budget
+    from selfhelp_env.agents.budget import measure_budget_v2 as measure_budget
 
     res = measure_budget("tiny", "train", source="synthetic")
     assert res["budget"] == BUDGETS["synthetic"]["tiny"] == make().budget
@@ -236,7 +236,8 @@ def test_synthetic_budget_table_is_the_rule_on_training_journeys():
 
 
 def test_journeys_budget_table_is_the_rule_and_the_layouts_give_the_pool_numbers(real_kw):
-    from selfhelp_env.agents.budget_v2 import layout_oracle_sizes, measure_budget
+    from selfhelp_env.agents.budget import layout_oracle_sizes
+    from selfhelp_env.agents.budget import measure_budget_v2 as measure_budget
     from selfhelp_env.scenario import Scenario
 
     entry = Scenario.pool("tiny", [0], cache=real_kw["cache_dir"]).get(0)

@@ -162,12 +162,34 @@ def test_kinds_budget_rule_and_defaults():
     assert kinds_budget_rule([0, 0, 8, 7]) == 11  # kinds the repository lacks are left out
     with pytest.raises(ValueError, match="not all 0"):
         kinds_budget_rule([0, 0])
-    from selfhelp_env.agents.budget_v3 import measure_budget
+    from selfhelp_env.agents.budget import measure_budget_v3 as measure_budget
 
     res = measure_budget("tiny", "synthetic")
     assert res["budget"] == make().budget == kinds_budget_rule(list(res["kind_sizes"].values()))
     with pytest.raises(ValueError, match="sample_cost=None: no default is measured"):
         make(preset="city", scenario_seeds=[0])
+
+
+def test_recorded_budget_commands_forward_to_the_one_measurement(tmp_path):
+    """``python -m selfhelp_env.agents.budget_v3 ...`` (the command results/env/ files record) runs the
+    merged measurement with ``--env v3``: the same numbers, and the file names the command to rerun."""
+    import json
+    import subprocess
+    import sys
+
+    from selfhelp_env.agents.budget import measure_budget_v3
+
+    out = tmp_path / "b.json"
+    argv = ["--preset", "tiny", "--what", "budget", "--source", "synthetic", "--out", str(out)]
+    subprocess.run([sys.executable, "-m", "selfhelp_env.agents.budget_v3", *argv], check=True, capture_output=True)
+    res = json.loads(out.read_text())
+    assert {k: v for k, v in res.items() if k != "command"} == measure_budget_v3("tiny", "synthetic")
+    assert res["command"].startswith("python -m selfhelp_env.agents.budget --env v3 --what budget --preset tiny")
+    again = tmp_path / "again.json"
+    rerun = res["command"].replace(str(out), str(again)).split()
+    assert rerun[:3] == ["python", "-m", "selfhelp_env.agents.budget"]
+    subprocess.run([sys.executable, *rerun[1:]], check=True, capture_output=True)
+    assert json.loads(again.read_text())["budget"] == res["budget"]
 
 
 @pytest.mark.parametrize("kw,match", [

@@ -211,8 +211,7 @@ def prebuild(env_kwargs: dict[str, Any], scenario_seeds: list[int]) -> None:
 
 
 def add_measurement_arguments(parser: argparse.ArgumentParser, episodes_help: str) -> None:
-    """The options of the commands that measure on training scenarios (``agents.budget``,
-    ``agents.best_constant``)."""
+    """The options of the command that tunes on training scenarios (``agents.best_constant``)."""
     parser.add_argument("--preset", default="small", choices=_config.PRESET_NAMES)
     parser.add_argument("--seeds", default="train", help="training scenario seeds (held-out seeds are refused)")
     parser.add_argument("--episodes", type=int, default=2, help=episodes_help)

@@ -97,8 +97,9 @@ def kinds_budget_rule(kind_sizes: Sequence[int]) -> int:
 
 #: Default on-board budget ``B`` per journeys, source and preset: SamplingSet-v2's (``recurring``)
 #: by :func:`budget_rule` on the training journeys, SamplingSet-v3's (``markov``) by
-#: :func:`kinds_budget_rule` on the repository (``python -m selfhelp_env.agents.budget_v2``; the
-#: measurements and their commands are in ``results/env/budget_v2_*.json`` / ``budget_v3_*.json``).
+#: :func:`kinds_budget_rule` on the repository (``python -m selfhelp_env.agents.budget --env v2`` /
+#: ``--env v3``; the measurements and their commands are in ``results/env/budget_v2_*.json`` /
+#: ``budget_v3_*.json``).
 BUDGETS: dict[str, dict[str, dict[str, int]]] = {
     "recurring": {"scenario": {"tiny": 10, "small": 191, "paper": 270, "city": 1905},
                   "synthetic": {"tiny": 24, "small": 197, "paper": 277, "city": 1035}},
@@ -107,8 +108,8 @@ BUDGETS: dict[str, dict[str, dict[str, int]]] = {
 }
 #: SamplingSet-v3's default sample cost per image, in AP points (``markov`` journeys): refreshing a
 #: whole set of ``B`` costs what a set tracking the district being driven gains over a random set
-#: of ``B`` in one step, on the training journeys (``python -m selfhelp_env.agents.budget_v2
-#: --journeys markov``; ``results/env/sample_cost_v3_*.json``). SamplingSet-v2's is ``1 / B``.
+#: of ``B`` in one step, on the training journeys (``python -m selfhelp_env.agents.budget
+#: --env v3 --what cost``; ``results/env/sample_cost_v3_*.json``). SamplingSet-v2's is ``1 / B``.
 #: ``None``: not measured yet (the env then asks for ``sample_cost``).
 SAMPLE_COSTS: dict[str, dict[str, float | None]] = {
     "scenario": {"tiny": 0.083871, "small": 0.017996, "paper": None, "city": None},
@@ -188,7 +189,7 @@ class JourneyConfig:
         if sample_cost is None and default_cost is None:
             raise ValueError(f"sample_cost=None: no default is measured for {source} {preset} markov "
                              "journeys; pass sample_cost (AP points per image, 0..100) or measure it with "
-                             f"`python -m selfhelp_env.agents.budget_v3 --what cost --preset {preset} "
+                             f"`python -m selfhelp_env.agents.budget --env v3 --what cost --preset {preset} "
                              f"--source {source}`")
         cost = float(default_cost) if sample_cost is None and default_cost is not None else \
             _config.check_float("sample_cost", sample_cost, 0.0, MAX_SAMPLE_COST)
