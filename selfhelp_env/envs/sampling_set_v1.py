@@ -31,19 +31,12 @@ REWARDS = _metrics.FRACTION_KEYS
 DEFAULT_REWARD = "tolerant_average_precision"
 
 #: Default sampling-set budget per preset (images the robot may hold on board) and default reward
-#: cost per image added, measured on the TRAINING pool by :mod:`selfhelp_env.agents.budget` (criterion
-#: in its docstring). ``BUDGET_MEASUREMENT`` names each measurement's file and the command that wrote
-#: it; the module it names is today's ``selfhelp_env.agents.budget``, with the same arguments.
+#: cost per image added, measured on the TRAINING pool by ``python -m selfhelp_env.agents.budget
+#: --env v1`` (criterion in its docstring; ``results/env/budget_<preset>.json`` holds each
+#: measurement and its command). ``paper`` is not measured: small's budget scaled by the repository
+#: size (340 / 400 x 2800), its cost by the inverse.
 BUDGETS: dict[str, int] = {"tiny": 50, "small": 340, "paper": 2380}
 SAMPLE_COSTS: dict[str, float] = {"tiny": 3.8e-4, "small": 9.5e-5, "paper": 1.4e-5}
-BUDGET_MEASUREMENT = {
-    "small": "results/env/budget_small.json: python -m selfhelp_env.envs.budget --preset small --seeds 0-7 --episodes 2 "
-             "--cache-dir /work/cache-small (world-v4; median S90 337 of 400 images -> 340; the unbounded paper "
-             "policy ends at a median 388; cost 0.5 x median gain per image = 9.5e-5)",
-    "tiny": "results/env/budget_tiny.json: python -m selfhelp_env.envs.budget --preset tiny --seeds 0-7 --episodes 2 "
-            "(world-v4; median S90 46 of 60 images -> 50; cost 0.5 x median gain per image = 3.8e-4)",
-    "paper": "not measured: small's budget scaled by the repository size (340 / 400 x 2800), its cost by the inverse",
-}
 _PRESET = "preset"
 
 
@@ -72,7 +65,7 @@ class SamplingSetV1Env(SelfHelpEnv):
       `reset(options={"scenario_seed": s})` pins one.
     - **an on-board memory budget** (`budget`, default `BUDGETS[preset]`) and a cost per image added
       (`sample_cost`, default `SAMPLE_COSTS[preset]`), both measured on the training pool
-      (`selfhelp_env.agents.budget`): more is not always better.
+      (`python -m selfhelp_env.agents.budget --env v1`): more is not always better.
     - **removal is part of the policy**: in `select` mode the agent names which sampling-set images
       to drop, among the `n_drop_slots` the removal rule would drop first (shown in the
       observation). Whatever still exceeds the budget is removed by the fixed rule `removal`
