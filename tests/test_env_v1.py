@@ -201,6 +201,28 @@ def test_bad_arguments_raise(kw, match):
         SamplingSetV1Env(**{**SYN, **kw})
 
 
+def test_the_arguments_are_one_frozen_config():
+    """The env keeps its resolved arguments as a frozen SamplingSetV1Config, the one
+    ``from_arguments`` gives without loading a scenario; its attributes are the config's."""
+    import dataclasses
+    import inspect
+
+    from selfhelp_env.envs.sampling_set_v1 import SamplingSetV1Config
+
+    env = make(budget=7, n_drop_slots=3, scenario_seeds="0-1")
+    defaults = {k: p.default for k, p in inspect.signature(SamplingSetV1Env.__init__).parameters.items()
+                if p.default is not inspect.Parameter.empty}
+    config = SamplingSetV1Config.from_arguments(**{**defaults, **SYN, "budget": 7, "n_drop_slots": 3,
+                                                   "scenario_seeds": "0-1"})
+    assert env.config == config and config.scenario_seeds == (0, 1) and config.budget == 7
+    assert (env.budget, env.n_drop_slots, env.n_cycles, env.max_queries) == (7, 3, config.n_cycles, config.max_queries)
+    assert config.evolution_config.budget == 7 and config.sample_cost is None
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        config.budget = 8
+    with pytest.raises(ValueError, match="budget=0"):
+        SamplingSetV1Config.from_arguments(**{**defaults, **SYN, "budget": 0})
+
+
 @pytest.mark.parametrize(
     "options,match",
     [

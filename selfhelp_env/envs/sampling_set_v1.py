@@ -8,7 +8,7 @@ import inspect
 import logging
 import os
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -20,7 +20,7 @@ from selfhelp_env.envs._backend import EARLIER_WORLD, POOL_SOURCES, EnvBackend, 
 from selfhelp_env.envs._base import INITIAL_SAMPLING_SET, SCENARIO_SEED, PickledStepRecord, SelfHelpEnv, StepRecord
 from selfhelp_env.envs._common import check_action, check_sample_cost, cycle_sizes
 from selfhelp_env.envs._render import RenderRecord, draw_frame
-from selfhelp_env.evolution import SamplingSetEvolution
+from selfhelp_env.evolution import EvolutionConfig, SamplingSetEvolution
 from selfhelp_env.scenario import resolve_seeds
 from selfhelp_env.world import WorldConfig
 
@@ -38,6 +38,75 @@ DEFAULT_REWARD = "tolerant_average_precision"
 BUDGETS: dict[str, int] = {"tiny": 50, "small": 340, "paper": 2380}
 SAMPLE_COSTS: dict[str, float] = {"tiny": 3.8e-4, "small": 9.5e-5, "paper": 1.4e-5}
 _PRESET = "preset"
+RENDER_MODES = ("rgb_array",)
+
+
+@dataclass(frozen=True)
+class SamplingSetV1Config:
+    """:class:`SamplingSetV1Env`'s arguments, validated and resolved (the defaults filled in; no
+    scenario loaded): :meth:`from_arguments` raises ``ValueError`` naming a bad argument. What
+    depends on the pool (its route sections, its topics) is checked when the env attaches it."""
+
+    preset: str
+    scenario_seeds: tuple[int, ...]
+    reward: str
+    action_mode: str
+    source: str
+    render_mode: str | None
+    cache_dir: str | None
+    budget: int | None  # ``None``: unbounded
+    sample_cost: float | None  # as given (``None``: the preset's ``SAMPLE_COSTS``)
+    evolution_config: EvolutionConfig
+    k_novel: int
+    n_samples: int
+    n_candidates: int
+    max_queries: int
+    max_samples: int
+    n_cycles: int
+    n_drop_slots: int
+    folders: dict[str, Any] = field(default_factory=dict)  # source="folder": the image folders by role
+
+    @classmethod
+    def from_arguments(cls, *, preset: str, scenario_seeds: Any, n_cycles: int | None, reward: str,
+                       sample_cost: float | None, budget: int | None | str, removal: str, temperature: float | None,
+                       per_word: bool, action_mode: str, n_candidates: int | None, n_drop_slots: int | None,
+                       max_queries: int | None, max_samples: int | None, render_mode: str | None,
+                       cache_dir: str | os.PathLike[str] | None, source: str, repository: Any, route: Any,
+                       college: Any) -> SamplingSetV1Config:
+        """Validate and resolve :class:`SamplingSetV1Env`'s constructor arguments (all of them, by name)."""
+        preset = _config.check_choice("preset", _config.check_preset(preset), BUDGETS)  # world-v4: no city
+        reward = _config.check_choice("reward", reward, REWARDS)
+        action_mode = _config.check_choice("action_mode", action_mode, ACTION_MODES)
+        source = _config.check_choice("source", source, POOL_SOURCES)
+        if render_mode is not None:
+            _config.check_choice("render_mode", render_mode, RENDER_MODES)
+        resolved_budget = BUDGETS[preset] if budget == _PRESET else (
+            None if budget is None else _config.check_int("budget", budget, 1))
+        cost = None if sample_cost is None else check_sample_cost(sample_cost)
+        overrides: dict[str, Any] = {"budget": resolved_budget, "removal": removal}
+        if n_cycles is not None:
+            overrides["n_cycles"] = _config.check_int("n_cycles", n_cycles, 1)
+        if temperature is not None:
+            overrides["temperature"] = _config.check_float("temperature", temperature, 0.0, lo_open=True)
+        if _config.check_choice("per_word", per_word, (True, False)):
+            overrides["length_scaled"] = False
+        evolution_config, k_novel, n_samples, n_cand, max_q, max_s = cycle_sizes(
+            preset, overrides, n_candidates, max_queries, max_samples)
+        drop_slots = max(1, k_novel) if n_drop_slots is None else _config.check_int("n_drop_slots", n_drop_slots, 1)
+        folders = {k: v for k, v in (("repository", repository), ("route", route), ("college", college))
+                   if v is not None}
+        if source == "folder":
+            if repository is None or route is None:
+                raise ValueError("source='folder' needs repository=<folder> and route=<folder> (college=<folder> optional)")
+            seeds: tuple[int, ...] = (0,)
+        else:
+            if folders:
+                raise ValueError(f"repository/route/college folders are only read with source='folder', "
+                                 f"not source={source!r}")
+            seeds = resolve_seeds(scenario_seeds, arg="scenario_seeds")
+        return cls(preset, seeds, reward, action_mode, source, render_mode,
+                   None if cache_dir is None else os.fspath(cache_dir), resolved_budget, cost, evolution_config,
+                   k_novel, n_samples, n_cand, max_q, max_s, evolution_config.n_cycles, drop_slots, folders)
 
 
 @dataclass
@@ -159,7 +228,7 @@ class SamplingSetV1Env(SelfHelpEnv):
     * v0: one scenario per env, no default budget, whole-route metrics observed.
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 2}
+    metadata = {"render_modes": list(RENDER_MODES), "render_fps": 2}
     reset_options = (SCENARIO_SEED, INITIAL_SAMPLING_SET)
     unpickled = ("_pool", "_sc")
 
@@ -187,10 +256,8 @@ class SamplingSetV1Env(SelfHelpEnv):
         college: Any = None,
     ) -> None:
         super().__init__()
-        args = dict(locals())
-        for k in ("self", "__class__"):
-            args.pop(k, None)
-        self._configure(**args)
+        self._configure(SamplingSetV1Config.from_arguments(
+            **{k: v for k, v in locals().items() if k not in ("self", "__class__")}))
         self._attach()
         #: reward cost per image added (default: the preset's measured SAMPLE_COSTS)
         self.sample_cost = SAMPLE_COSTS[self.preset] if self._sample_cost_arg is None else self._sample_cost_arg
@@ -225,58 +292,27 @@ class SamplingSetV1Env(SelfHelpEnv):
         unknown = sorted(set(kwargs) - allowed)
         if unknown:
             raise ValueError(f"unknown SamplingSet-v1 argument(s) {unknown}; allowed: {', '.join(sorted(allowed))}")
-        obj = cls.__new__(cls)
-        obj._configure(**{**_defaults(cls.__init__), **kwargs})
-        if obj.source != "folder":
-            n_sec = WorldConfig.from_preset(obj.preset, **EARLIER_WORLD).n_sections
-            if obj.n_cycles > n_sec:
-                raise ValueError(f"n_cycles={obj.n_cycles} exceeds the {obj.preset} route's {n_sec} sections; "
+        config = SamplingSetV1Config.from_arguments(**{**_defaults(cls.__init__), **kwargs})
+        if config.source != "folder":
+            n_sec = WorldConfig.from_preset(config.preset, **EARLIER_WORLD).n_sections
+            if config.n_cycles > n_sec:
+                raise ValueError(f"n_cycles={config.n_cycles} exceeds the {config.preset} route's {n_sec} sections; "
                                  f"allowed: 1..{n_sec}")
         names = ("n_cycles", "max_queries", "max_samples", "k_novel", "n_samples", "budget", "scenario_seeds")
-        return {k: getattr(obj, k) for k in names}
+        return {k: getattr(config, k) for k in names}
 
-    def _configure(self, preset: str, scenario_seeds: Any, n_cycles: int | None, reward: str,
-                   sample_cost: float | None, budget: int | None | str, removal: str, temperature: float | None,
-                   per_word: bool, action_mode: str, n_candidates: int | None, n_drop_slots: int | None,
-                   max_queries: int | None, max_samples: int | None, render_mode: str | None,
-                   cache_dir: str | os.PathLike[str] | None, source: str, repository: Any, route: Any,
-                   college: Any) -> None:
-        """Validate and store the arguments (no scenario is loaded)."""
-        self.preset = _config.check_choice("preset", _config.check_preset(preset), BUDGETS)  # world-v4: no city
-        self.reward_name = _config.check_choice("reward", reward, REWARDS)
-        self.action_mode = _config.check_choice("action_mode", action_mode, ACTION_MODES)
-        self.source = _config.check_choice("source", source, POOL_SOURCES)
-        if render_mode is not None:
-            _config.check_choice("render_mode", render_mode, self.metadata["render_modes"])
-        self.render_mode = render_mode
-        self.cache_dir = None if cache_dir is None else os.fspath(cache_dir)
-        self.budget = BUDGETS[self.preset] if budget == _PRESET else (
-            None if budget is None else _config.check_int("budget", budget, 1))
-        self._sample_cost_arg = None if sample_cost is None else check_sample_cost(sample_cost)
-
-        overrides: dict[str, Any] = {"budget": self.budget, "removal": removal}
-        if n_cycles is not None:
-            overrides["n_cycles"] = _config.check_int("n_cycles", n_cycles, 1)
-        if temperature is not None:
-            overrides["temperature"] = _config.check_float("temperature", temperature, 0.0, lo_open=True)
-        if _config.check_choice("per_word", per_word, (True, False)):
-            overrides["length_scaled"] = False
-        (self.evolution_config, self.k_novel, self.n_samples, self.n_candidates, self.max_queries,
-         self.max_samples) = cycle_sizes(self.preset, overrides, n_candidates, max_queries, max_samples)
-        self.n_cycles = self.evolution_config.n_cycles
-        self.n_drop_slots = (max(1, self.k_novel) if n_drop_slots is None
-                             else _config.check_int("n_drop_slots", n_drop_slots, 1))
-        self._folders = {k: v for k, v in (("repository", repository), ("route", route), ("college", college))
-                         if v is not None}
-        if self.source == "folder":
-            if repository is None or route is None:
-                raise ValueError("source='folder' needs repository=<folder> and route=<folder> (college=<folder> optional)")
-            self.scenario_seeds: tuple[int, ...] = (0,)
-        else:
-            if self._folders:
-                raise ValueError(f"repository/route/college folders are only read with source='folder', "
-                                 f"not source={self.source!r}")
-            self.scenario_seeds = resolve_seeds(scenario_seeds, arg="scenario_seeds")
+    def _configure(self, config: SamplingSetV1Config) -> None:
+        """Keep ``config`` (``self.config``) and its settings as the env's attributes."""
+        self.config = config
+        self.preset, self.reward_name, self.action_mode = config.preset, config.reward, config.action_mode
+        self.source, self.render_mode, self.cache_dir = config.source, config.render_mode, config.cache_dir
+        self.budget, self._sample_cost_arg = config.budget, config.sample_cost
+        self.evolution_config, self.k_novel, self.n_samples = config.evolution_config, config.k_novel, config.n_samples
+        self.n_candidates, self.max_queries, self.max_samples = (config.n_candidates, config.max_queries,
+                                                                 config.max_samples)
+        self.n_cycles, self.n_drop_slots = config.n_cycles, config.n_drop_slots
+        self._folders = dict(config.folders)
+        self.scenario_seeds: tuple[int, ...] = config.scenario_seeds
 
     # -- pool attachment (not pickled) -----------------------------------------------------
 
