@@ -51,7 +51,7 @@ from selfhelp_env.agents.train import (
     ALGOS,
     ALGOS_V2,
     ALL_ALGOS,
-    ENV_ID,
+    ENV_ID_V1,
     ENV_ID_V2,
     check_hyperparams,
     check_training_pool,
@@ -304,7 +304,7 @@ def train_tasks(algos: Sequence[str], seeds: Any, env_kwargs: Mapping[str, Any],
     eval_freq = _config.check_int("eval_freq", eval_freq, 0)
     eval_episodes = _config.check_int("eval_episodes", eval_episodes, 1)
     ctx = {"cache_dir": cache_dir, "models_dir": str(models_dir)}
-    return [Task("train", {"algo": a, "seed": s, "env_id": env_id or ENV_ID, "env_kwargs": dict(env_kwargs),
+    return [Task("train", {"algo": a, "seed": s, "env_id": env_id or ENV_ID_V1, "env_kwargs": dict(env_kwargs),
                            "timesteps": steps[a],
                            "eval_freq": eval_freq, "eval_episodes": eval_episodes,
                            "hyperparams": dict(hyperparams or {})}, ctx)

@@ -276,3 +276,73 @@ def test_agents_scripts_are_thin_and_not_installed():
     names = [n.value for n in ast.walk(ast.parse((ROOT / "setup.py").read_text()))
              if isinstance(n, ast.Constant) and isinstance(n.value, str) and n.value.startswith("selfhelp_env.")]
     assert finds == [["selfhelp_env*"]] and names and all(n.startswith("selfhelp_env.assets") for n in names)
+
+
+# ----------------------------------------------------------------------------------------------
+# every agents command's options say what they do and what they default to
+
+
+def _agents_commands() -> list[str]:
+    """The command modules of ``selfhelp_env.agents`` (those with ``add_arguments`` and ``run``)."""
+    import ast
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    out = []
+    for p in sorted((root / "selfhelp_env" / "agents").rglob("*.py")):
+        functions = {n.name for n in ast.parse(p.read_text()).body if isinstance(n, ast.FunctionDef)}
+        if {"add_arguments", "run"} <= functions:
+            name = ".".join(p.relative_to(root).with_suffix("").parts)
+            out.append(name.removesuffix(".__init__"))
+    return out
+
+
+def _help_problems(parser) -> list[str]:
+    """Options of ``parser`` without a help text, or whose help does not state their default (an
+    option with a default other than ``None`` names it; a ``None`` default says what it means)."""
+    import argparse
+
+    bad = []
+    for a in parser._actions:
+        if isinstance(a, argparse._HelpAction):
+            continue
+        name = a.option_strings[0] if a.option_strings else a.dest
+        text = a.help or ""
+        if not text.strip():
+            bad.append(f"{name}: no help")
+            continue
+        if a.required or not a.option_strings or isinstance(a, (argparse._StoreTrueAction, argparse._StoreFalseAction)):
+            continue
+        if "default" not in text.lower():
+            bad.append(f"{name}: the help names no default ({a.default!r})")
+            continue
+        for v in a.default if isinstance(a.default, (list, tuple)) else [a.default]:
+            forms = {str(v)} | ({f"{v:g}"} if isinstance(v, float) else set())
+            if v is not None and not any(f in text for f in forms):
+                bad.append(f"{name}: the help does not state the default {v!r}")
+    return bad
+
+
+@TORCH_WORKER
+def test_every_agents_option_has_help_naming_its_default():
+    import argparse
+    import importlib
+
+    modules = _agents_commands()
+    assert {"selfhelp_env.agents.compare", "selfhelp_env.agents.budget", "selfhelp_env.agents.train",
+            "selfhelp_env.agents.leaderboard_v3", "selfhelp_env.agents.best_constant"} <= set(modules)
+    found = {}
+    for m in modules:
+        parser = argparse.ArgumentParser()
+        importlib.import_module(m).add_arguments(parser)
+        assert len(parser._actions) > 2, m
+        found[m] = _help_problems(parser)
+    assert {m: p for m, p in found.items() if p} == {}
+    # the check fails on an option without help, without a default, or with a wrong one
+    planted = argparse.ArgumentParser()
+    planted.add_argument("--a", default=3)
+    planted.add_argument("--b", default=None, help="what b is")
+    planted.add_argument("--c", default=5, help="what c is (default 4)")
+    planted.add_argument("--d", default="x", help="what d is (default x)")
+    assert _help_problems(planted) == ["--a: no help", "--b: the help names no default (None)",
+                                       "--c: the help does not state the default 5"]

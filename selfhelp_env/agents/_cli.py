@@ -212,11 +212,13 @@ def prebuild(env_kwargs: dict[str, Any], scenario_seeds: list[int]) -> None:
 
 def add_measurement_arguments(parser: argparse.ArgumentParser, episodes_help: str) -> None:
     """The options of the command that tunes on training scenarios (``agents.best_constant``)."""
-    parser.add_argument("--preset", default="small", choices=_config.PRESET_NAMES)
-    parser.add_argument("--seeds", default="train", help="training scenario seeds (held-out seeds are refused)")
-    parser.add_argument("--episodes", type=int, default=2, help=episodes_help)
-    parser.add_argument("--source", default="scenario", choices=("scenario", "synthetic"))
-    parser.add_argument("--cache-dir", default=None)
+    parser.add_argument("--preset", default="small", choices=_config.PRESET_NAMES, help="sizes (default small)")
+    parser.add_argument("--seeds", default="train",
+                        help="training scenario seeds (default train; held-out seeds are refused)")
+    parser.add_argument("--episodes", type=int, default=2, help=f"{episodes_help} (default 2)")
+    parser.add_argument("--source", default="scenario", choices=("scenario", "synthetic"),
+                        help="'scenario' (simulated worlds, cached) or 'synthetic' arrays (default scenario)")
+    parser.add_argument("--cache-dir", default=None, help="artefact cache (default: $SELFHELP_CACHE or the user cache)")
     parser.add_argument("--out", required=True, help="JSON file to write")
 
 

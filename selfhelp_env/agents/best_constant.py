@@ -17,7 +17,8 @@ from selfhelp_env.agents.policies import save_constant, tune_constant
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_measurement_arguments(parser, "tuning episodes per scenario and grid point")
-    parser.add_argument("--action-mode", default="counts", choices=("counts", "select"))
+    parser.add_argument("--action-mode", default="counts", choices=("counts", "select"),
+                        help="the env's action mode the constant is tuned in (default counts)")
 
 
 def run(args: argparse.Namespace) -> int:

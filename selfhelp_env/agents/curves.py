@@ -106,7 +106,7 @@ def plot(summary: dict[str, Any], path: Path) -> None:
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("models", help="folder of models trained with --eval-freq")
     parser.add_argument("--out", required=True, help="JSON summary to write (the plot goes beside it as .png)")
-    parser.add_argument("--note", default=None, help="provenance note stored in the JSON (world, cache, commit...)")
+    parser.add_argument("--note", default=None, help="note stored in the JSON (world, cache, commit...) (default: none)")
 
 
 def run(args: argparse.Namespace) -> int:

@@ -16,7 +16,7 @@ from scipy.stats import spearmanr
 
 from selfhelp_env.agents import oracle, policies
 from selfhelp_env.agents.rollout import MaskedModel, make_env, run_episode
-from selfhelp_env.agents.train import ENV_ID, ENV_ID_V2, check_training_pool, load_model, resolved_setting
+from selfhelp_env.agents.train import ENV_ID_V1, ENV_ID_V2, check_training_pool, load_model, resolved_setting
 
 REFERENCES = ("random", "paper", "constant", "oracle")
 
@@ -123,7 +123,7 @@ _FREE_ENV_ARGS_V2 = ("scenario_seeds", "action_mode", "cache_dir", "build", "bud
                      "reward", "n_steps", "temperature", "n_candidates", "n_drop_slots", "max_samples")
 
 
-def trained_models(models_dir: Path, env_kwargs: Mapping[str, Any], heldout: Sequence[int], env_id: str = ENV_ID
+def trained_models(models_dir: Path, env_kwargs: Mapping[str, Any], heldout: Sequence[int], env_id: str = ENV_ID_V1
                    ) -> list[tuple[Path, dict[str, Any]]]:
     """``[(model file, its metadata)]`` of every model in ``models_dir``, each checked against the
     compared setting: refused when trained on a compared (held-out) seed, in another env setting
@@ -145,8 +145,8 @@ def trained_models(models_dir: Path, env_kwargs: Mapping[str, Any], heldout: Seq
     out = []
     for p in zips:
         m = json.loads(p.with_suffix(".json").read_text())
-        if m.get("env_id", ENV_ID) != env_id:  # metadata without an env id predates v2: v1's
-            raise ValueError(f"{p} was trained on {m.get('env_id', ENV_ID)!r}, not the compared {env_id!r}")
+        if m.get("env_id", ENV_ID_V1) != env_id:  # metadata without an env id predates v2: v1's
+            raise ValueError(f"{p} was trained on {m.get('env_id', ENV_ID_V1)!r}, not the compared {env_id!r}")
         if setting(m["env_kwargs"]) != setting(env_kwargs):
             raise ValueError(f"{p} was trained with env arguments {setting(m['env_kwargs'])}, not the compared "
                              f"{setting(env_kwargs)}")

@@ -75,8 +75,9 @@ STAGES = ("tune", "pilot", "train", "compare")
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     g = parser.add_argument_group("environment (the leaderboard is at the env's defaults)")
-    g.add_argument("--preset", default="small", choices=_config.PRESET_NAMES)
-    g.add_argument("--source", default="scenario", choices=("scenario", "synthetic"))
+    g.add_argument("--preset", default="small", choices=_config.PRESET_NAMES, help="sizes (default small)")
+    g.add_argument("--source", default="scenario", choices=("scenario", "synthetic"),
+                   help="the built journeys or synthetic arrays (default scenario)")
     g.add_argument("--cache-dir", default=None, help="the cache holding the pools (default: $SELFHELP_CACHE, ...)")
     g.add_argument("--n-steps", type=int, default=None,
                    help="steps per episode (default: the env's); for smoke runs only: the result is then not at the defaults")
@@ -85,7 +86,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--train-pool", default="train", help="training journeys (default: the train split)")
     parser.add_argument("--splits", nargs="+", default=list(comparison.DEFAULT_SPLITS), metavar="SPLIT[=SEEDS]",
                         help="held-out splits compared, each reported on its own (default: heldout unseen)")
-    parser.add_argument("--algo", nargs="+", default=list(ALGOS_V2), choices=ALL_ALGOS)
+    parser.add_argument("--algo", nargs="+", default=list(ALGOS_V2), choices=ALL_ALGOS,
+                        help=f"algorithms trained and compared (default {' '.join(ALGOS_V2)})")
     parser.add_argument("--seeds", default="0-4", help="training seeds of the compared models (default 0-4)")
     parser.add_argument("--pilot-seeds", default="0", help="training seeds of the pilot runs (default 0)")
     parser.add_argument("--pilot-timesteps", nargs="+", default=None, metavar="N|ALGO=N",
@@ -96,13 +98,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--eval-episodes", type=int, default=8, help="training episodes per evaluation (default 8)")
     parser.add_argument("--step-multiple", type=int, default=curves.STEP_MULTIPLE,
                         help=f"step counts are rounded up to a multiple of this (default {curves.STEP_MULTIPLE})")
-    parser.add_argument("--tuning-episodes", type=int, default=2, help="episodes per training journey in tuning")
-    parser.add_argument("--schedule-passes", type=int, default=2, help="coordinate-ascent passes of the schedule")
-    parser.add_argument("--episodes", type=int, default=comparison.MIN_EPISODES, help="episodes per compared journey")
-    parser.add_argument("--random-runs", type=int, default=5, help="policy seeds of the random agent")
-    parser.add_argument("--reps", type=int, default=2000, help="bootstrap replications")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the bootstrap")
-    parser.add_argument("--workers", type=int, default=2, help="spawned processes for training and episodes")
+    parser.add_argument("--tuning-episodes", type=int, default=2, help="episodes per training journey in tuning (default 2)")
+    parser.add_argument("--schedule-passes", type=int, default=2, help="coordinate-ascent passes of the schedule (default 2)")
+    parser.add_argument("--episodes", type=int, default=comparison.MIN_EPISODES, help=f"episodes per compared journey (default {comparison.MIN_EPISODES})")
+    parser.add_argument("--random-runs", type=int, default=5, help="policy seeds of the random agent (default 5)")
+    parser.add_argument("--reps", type=int, default=2000, help="bootstrap replications (default 2000)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the bootstrap (default 0)")
+    parser.add_argument("--workers", type=int, default=2, help="spawned processes for training and episodes (default 2)")
     parser.add_argument("--estimate", action="store_true", help="print the plan and its estimated time, then stop")
 
 

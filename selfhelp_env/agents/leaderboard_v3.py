@@ -35,7 +35,7 @@ from selfhelp_env.agents import references
 from selfhelp_env.agents._cli import script_main
 from selfhelp_env.agents.compare import journeys
 
-ENV_ID = ENV_IDS["v3"]
+ENV_ID_V3 = ENV_IDS["v3"]
 #: constants the phase schedules choose from (the best constant and the next best of the grid)
 SCHEDULE_GRID = 6
 #: one more refinement of the phases changes the best schedule's training return by less than this
@@ -65,7 +65,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--models", default=None, help="compare: a folder of trained models (default: none)")
     parser.add_argument("--workers", type=int, default=2, help="compare: spawned processes (default: 2)")
     parser.add_argument("--work", required=True, help="folder of the tuned references and finished episodes")
-    parser.add_argument("--out", default=None, help="compare: folder for compare.json, compare.md and the plots")
+    parser.add_argument("--out", default=None, help="compare: folder for compare.json, compare.md and the plots (default: none; compare needs it)")
 
 
 def _env_kwargs(args: argparse.Namespace) -> dict[str, Any]:
@@ -91,12 +91,12 @@ def tune(args: argparse.Namespace, work: Path) -> None:
     if args.what == "constant":
         path = work / "best_constant.json"
         if not path.is_file():
-            _save(references.tune_constant(kw, args.train_pool, eps, progress=True, env_id=ENV_ID), path)
+            _save(references.tune_constant(kw, args.train_pool, eps, progress=True, env_id=ENV_ID_V3), path)
         print(f"best constant: {references.Tuned.load(path).actions[0]} ({path})")
     elif args.what == "rebuild":
         path = work / "rebuild.json"
         if not path.is_file():
-            _save(references.tune_rebuild(kw, args.train_pool, eps, progress=True, env_id=ENV_ID), path)
+            _save(references.tune_rebuild(kw, args.train_pool, eps, progress=True, env_id=ENV_ID_V3), path)
         print(f"rebuild threshold: {references.Tuned.load(path).actions[0][0]} ({path})")
     else:
         const = references.Tuned.load(work / "best_constant.json")  # tune --what constant first
@@ -108,7 +108,7 @@ def tune(args: argparse.Namespace, work: Path) -> None:
             path = work / f"schedule_{p}.json"
             if not path.is_file():
                 _save(references.tune_phases(kw, p, grid, args.train_pool, eps, start=grid[0], progress=True,
-                                             env_id=ENV_ID), path)
+                                             env_id=ENV_ID_V3), path)
             t = references.Tuned.load(path)
             rows.append({"phases": p, "mean_training_return": t.mean_return, "file": str(path)})
             print(f"{p} phases: mean training return {t.mean_return:.2f}")

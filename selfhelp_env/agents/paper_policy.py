@@ -37,11 +37,11 @@ from selfhelp_env.envs import pr_curve
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_env_arguments(parser)
-    parser.add_argument("--scenario-seed", type=int, default=0)
-    parser.add_argument("--episodes", type=int, default=1, help="episodes (reset seeds 0..E-1)")
+    parser.add_argument("--scenario-seed", type=int, default=0, help="the scenario played (default 0)")
+    parser.add_argument("--episodes", type=int, default=1, help="episodes (reset seeds 0..E-1) (default 1)")
     parser.add_argument("--k", type=int, default=None, help="most novel images per cycle (default: the preset's)")
     parser.add_argument("--n", type=int, default=None, help="samples per image (default: the preset's)")
-    parser.add_argument("--out", default=None, help="directory for baseline.json and baseline_pr.png")
+    parser.add_argument("--out", default=None, help="directory for baseline.json and baseline_pr.png (default: none, print only)")
 
 
 def check_args(args: argparse.Namespace) -> dict[str, Any]:

@@ -37,7 +37,7 @@ from selfhelp_env.agents._cli import script_main
 from selfhelp_env.agents.compare.journeys import resolve_splits
 from selfhelp_env.scenario import training_seeds
 
-ENV_ID = ENV_IDS["v3"]
+ENV_ID_V3 = ENV_IDS["v3"]
 LABELS = ("new_kind", "boundary")
 #: the observation's AUC interval on a held-out split lies above this
 USABLE_AUC = 0.6
@@ -54,7 +54,7 @@ CRITERIA = {
 def rollouts(env_kwargs: Mapping[str, Any], journeys: Sequence[int], seed: int = 0) -> list[dict[str, np.ndarray]]:
     """One random-policy episode per journey: ``[{"x": (steps, features), "progress": (steps, 1),
     "new_kind": (steps,), "boundary": (steps,)}]`` over steps ``t >= 1``."""
-    env = gym.make(ENV_ID, **{**env_kwargs, "scenario_seeds": list(journeys)})
+    env = gym.make(ENV_ID_V3, **{**env_kwargs, "scenario_seeds": list(journeys)})
     out = []
     for j in journeys:
         rng = np.random.default_rng([seed, int(j)])
@@ -144,7 +144,7 @@ def measure(env_kwargs: Mapping[str, Any], splits: Mapping[str, Sequence[int]], 
         if len(seeds) < 2:
             raise ValueError(f"splits[{name!r}]={list(seeds)}: the interval over journeys needs at least 2 journeys")
     fit_eps = rollouts(env_kwargs, train_seeds, seed)
-    out: dict[str, Any] = {"env_id": ENV_ID, "env_kwargs": dict(env_kwargs), "train_seeds": list(train_seeds),
+    out: dict[str, Any] = {"env_id": ENV_ID_V3, "env_kwargs": dict(env_kwargs), "train_seeds": list(train_seeds),
                            "policy": "random", "seed": seed, "probe": "StandardScaler + LogisticRegression(C=1)",
                            "criteria_rules": CRITERIA, "by_split": {}}
     models = {label: {f: _fit(fit_eps, f, label) for f in ("x", "progress")} for label in LABELS}

@@ -58,7 +58,7 @@ __all__ = ["PaperPolicy", "RandomPolicy", "ConstantPolicy", "SchedulePolicy", "H
            "default_grid", "run_episode", "tune_constant", "tune_schedule", "tune_phases", "tune_rebuild",
            "tracking_set", "Tuned", "reference_factories", "evaluate_references", "normalised_scores"]
 
-ENV_ID = ENV_IDS["v2"]
+ENV_ID_V2 = ENV_IDS["v2"]
 #: the references :func:`evaluate_references` reports (``reference`` = best privileged per episode)
 REFERENCES = ("paper", "random", "best_constant", "best_schedule", "heuristic", "reference")
 PRIVILEGED = ("grid_oracle", "greedy", "receding")
@@ -410,7 +410,7 @@ def _check_training(seeds: Any) -> tuple[int, ...]:
 
 
 def _tuning_envs(env_kwargs: Mapping[str, Any], seeds: tuple[int, ...], episodes: int,
-                 env_id: str = ENV_ID) -> list[Any]:
+                 env_id: str = ENV_ID_V2) -> list[Any]:
     """One reset env per (training journey, tuning episode), each at its first step."""
     _config.check_int("episodes", episodes, 1)
     envs = []
@@ -460,7 +460,7 @@ def _best(values: Mapping[tuple[int, ...], float], u: Any) -> tuple[int, ...]:
 
 
 def tune_constant(env_kwargs: Mapping[str, Any], train_seeds: Any = "train", episodes: int = 2,
-                  grid: Sequence[Sequence[int]] | None = None, progress: bool = False, env_id: str = ENV_ID) -> Tuned:
+                  grid: Sequence[Sequence[int]] | None = None, progress: bool = False, env_id: str = ENV_ID_V2) -> Tuned:
     """The constant action of highest mean return over training journeys x tuning episodes (reset
     seeds ``TUNING_RESET_SEED + e``; the same episodes for every grid action, so the comparison is
     paired). Non-training seeds are refused."""
@@ -483,7 +483,7 @@ def tune_constant(env_kwargs: Mapping[str, Any], train_seeds: Any = "train", epi
 
 def tune_schedule(env_kwargs: Mapping[str, Any], train_seeds: Any = "train", episodes: int = 2,
                   grid: Sequence[Sequence[int]] | None = None, start: Sequence[int] | None = None,
-                  passes: int = 2, progress: bool = False, env_id: str = ENV_ID) -> Tuned:
+                  passes: int = 2, progress: bool = False, env_id: str = ENV_ID_V2) -> Tuned:
     """The open-loop schedule (one action per step index) of highest mean training return, by
     coordinate ascent: from ``start`` (default: the best constant of ``grid``) every step in turn
     takes the grid action that maximises the mean return with the other steps fixed, for
@@ -526,7 +526,7 @@ def tune_schedule(env_kwargs: Mapping[str, Any], train_seeds: Any = "train", epi
 
 def tune_phases(env_kwargs: Mapping[str, Any], phases: int, grid: Sequence[Sequence[int]],
                 train_seeds: Any = "train", episodes: int = 1, start: Sequence[int] | None = None,
-                passes: int = 1, progress: bool = False, env_id: str = ENV_ID) -> Tuned:
+                passes: int = 1, progress: bool = False, env_id: str = ENV_ID_V2) -> Tuned:
     """The open-loop schedule of highest mean training return among those constant on each of
     ``phases`` equal runs of steps (step ``t`` in phase ``t * phases // n_steps``), by coordinate
     ascent over the phases from ``start`` (default: the grid's best constant): each phase in turn
@@ -576,7 +576,7 @@ REBUILD_THRESHOLDS = tuple(round(0.05 * i, 2) for i in range(1, 20))
 
 def tune_rebuild(env_kwargs: Mapping[str, Any], train_seeds: Any = "train", episodes: int = 1,
                  thresholds: Sequence[float] = REBUILD_THRESHOLDS, progress: bool = False,
-                 env_id: str = ENV_ID) -> Tuned:
+                 env_id: str = ENV_ID_V2) -> Tuned:
     """The :class:`RebuildPolicy` threshold of highest mean return over training journeys x tuning
     episodes (paired as :func:`tune_constant`); ties: the higher threshold (fewer rebuilds). The
     threshold is stored as the one entry of ``actions``."""
@@ -671,7 +671,7 @@ def _receding_grid_v3(env: gym.Env, constant: Sequence[int] | None) -> list[tupl
 
 def evaluate_references(env_kwargs: Mapping[str, Any], journeys: Any, episodes: int = 5,
                         constant: Sequence[int] | None = None, schedule: Sequence[Sequence[int]] | None = None,
-                        names: Sequence[str] | None = None, progress: bool = False, env_id: str = ENV_ID,
+                        names: Sequence[str] | None = None, progress: bool = False, env_id: str = ENV_ID_V2,
                         threshold: float | None = None) -> tuple[dict[str, np.ndarray], list[EpisodeResult]]:
     """Every reference on every (journey, reset seed ``0..episodes-1``): returns
     ``({name: (journeys, episodes) returns in AP points}, records)``, with ``reference`` the

@@ -21,7 +21,7 @@ import numpy as np
 
 from selfhelp_env import ENV_IDS  # importing the package registers the environments
 
-ENV_ID = ENV_IDS["v0"]
+ENV_ID_V0 = ENV_IDS["v0"]
 ENV_ID_V1 = ENV_IDS["v1"]
 ENV_ID_V2 = ENV_IDS["v2"]
 
@@ -189,11 +189,11 @@ class MaskedModel:
                                   deterministic=deterministic, action_masks=action_masks)
 
 
-def make_env(env_id: str = ENV_ID, **env_kwargs: Any) -> gym.Env:
+def make_env(env_id: str = ENV_ID_V0, **env_kwargs: Any) -> gym.Env:
     """``gym.make(env_id, **env_kwargs)``; a first positional argument that is not an env id is
     refused (``make_env(**kwargs)`` keeps meaning v0)."""
-    if env_id not in (ENV_ID, ENV_ID_V1, ENV_ID_V2):
-        raise ValueError(f"env_id={env_id!r} is not allowed; choose one of {ENV_ID!r}, {ENV_ID_V1!r}, {ENV_ID_V2!r}")
+    if env_id not in (ENV_ID_V0, ENV_ID_V1, ENV_ID_V2):
+        raise ValueError(f"env_id={env_id!r} is not allowed; choose one of {ENV_ID_V0!r}, {ENV_ID_V1!r}, {ENV_ID_V2!r}")
     return gym.make(env_id, **env_kwargs)
 
 
@@ -204,7 +204,7 @@ def evaluate(
     scenario_seeds: list[int],
     reset_seeds: list[int],
     progress: Any = None,
-    env_id: str = ENV_ID,
+    env_id: str = ENV_ID_V0,
 ) -> list[EpisodeRecord | JourneyRecord]:
     """Every (scenario seed, reset seed) episode of one agent; ``progress`` is a tqdm bar or None.
 

@@ -86,7 +86,7 @@ if TYPE_CHECKING:
 log = logging.getLogger(__name__)
 
 #: the default env of :func:`train` (the command's is :data:`ENV_ID_V3`)
-ENV_ID = ENV_IDS["v1"]
+ENV_ID_V1 = ENV_IDS["v1"]
 ENV_ID_V2 = ENV_IDS["v2"]
 ENV_ID_V3 = ENV_IDS["v3"]
 #: v1's algorithms (the default of its commands)
@@ -176,7 +176,7 @@ def _make_env_fn(env_id: str, env_kwargs: dict[str, Any]):
 
 
 def make_vec_env(env_kwargs: dict[str, Any], n_envs: int = 1, vec: str = "dummy", seed: int = 0,
-                 norm_reward: bool = False, env_id: str = ENV_ID, training: bool = True):
+                 norm_reward: bool = False, env_id: str = ENV_ID_V1, training: bool = True):
     """``n_envs`` copies of the env (``vec``: ``"dummy"`` in-process or ``"subproc"`` with spawn).
 
     ``norm_reward`` wraps them in ``VecNormalize(norm_obs=False, norm_reward=True)``: per-cycle
@@ -465,7 +465,7 @@ def train(
     timesteps: int,
     seed: int = 0,
     *,
-    env_id: str = ENV_ID,
+    env_id: str = ENV_ID_V1,
     n_envs: int = 1,
     vec: str = "dummy",
     out: str | Path | None = None,
@@ -686,7 +686,7 @@ def plateau_step(timesteps: Any, returns: Any, window: int = 5, frac: float = 0.
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_env_arguments(parser, pool="train", envs=TRAIN_ENVS, default_env=CURRENT_ENV,
                       action_mode_help="ignored: each --algo trains in its own mode (ppo, a2c, recurrent_ppo: counts; "
-                                       "maskable_ppo: select)")
+                                       "maskable_ppo: select) (default counts)")
     parser.add_argument("--algo", nargs="+", default=["ppo"], choices=ALL_ALGOS,
                         help="algorithms to train, one run per algorithm and seed (default ppo)")
     parser.add_argument("--seeds", default="0", help="training seeds: 'A-B', '0,3,5' or an int (default 0)")

@@ -28,8 +28,6 @@ log = logging.getLogger(__name__)
 
 ENV_ID_V2 = ENV_IDS["v2"]
 ENV_ID_V3 = ENV_IDS["v3"]
-#: the current version
-ENV_ID = ENV_ID_V3
 #: each registered version's keyword arguments (the class defaults are the current version's)
 VERSION_KWARGS: dict[str, dict[str, Any]] = {
     ENV_ID_V2: {"journeys": "recurring", "interval": None, "removal_memory": 1},
