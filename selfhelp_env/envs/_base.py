@@ -70,6 +70,25 @@ def _ints(a: Any) -> tuple[Any, ...]:
     return tuple(np.asarray(a).tolist())
 
 
+class RouteMetrics:
+    """The whole-route metrics v0 and v1 keep of their sampling set: :attr:`metrics` now and
+    :attr:`initial_metrics` at reset (``fabmap.LoopClosureMetrics``; privileged; ``None`` before the
+    first reset). The env sets ``_metrics`` and ``_initial_metrics``."""
+
+    _metrics: Any = None
+    _initial_metrics: Any = None
+
+    @property
+    def metrics(self) -> Any:
+        """Whole-route metrics of the current sampling set."""
+        return self._metrics
+
+    @property
+    def initial_metrics(self) -> Any:
+        """Whole-route metrics of the sampling set at reset."""
+        return self._initial_metrics
+
+
 class SelfHelpEnv(gym.Env):
     """The shared Gymnasium loop of the SamplingSet environments (module docstring).
 

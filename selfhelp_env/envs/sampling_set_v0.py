@@ -12,7 +12,7 @@ from gymnasium import spaces
 
 from selfhelp_env import _config
 from selfhelp_env.envs._backend import EARLIER_WORLD, SOURCES, EnvBackend, get_backend
-from selfhelp_env.envs._base import INITIAL_SAMPLING_SET, SelfHelpEnv, StepRecord
+from selfhelp_env.envs._base import INITIAL_SAMPLING_SET, RouteMetrics, SelfHelpEnv, StepRecord
 from selfhelp_env.envs._common import check_action, check_sample_cost, cycle_sizes
 from selfhelp_env.envs._metrics import pr_curve
 from selfhelp_env.envs._render import RenderRecord, draw_frame
@@ -25,7 +25,7 @@ ACTION_MODES = ("counts", "select")
 METRIC_NAMES = REWARDS  # order of obs["metrics"]
 
 
-class SamplingSetEnv(SelfHelpEnv):
+class SamplingSetEnv(RouteMetrics, SelfHelpEnv):
     r"""
     ## Description
     The robot of *Self Help: Seeking Out Perplexing Images for Ever Improving Navigation* improves
@@ -219,8 +219,8 @@ class SamplingSetEnv(SelfHelpEnv):
 
         self._cand = np.zeros(0, dtype=np.int64)  # current candidates (route indices), most novel first
         self._cand_r = np.zeros(0)
-        self._metrics: Any = None
-        self._initial_metrics: Any = None
+        self._metrics = None
+        self._initial_metrics = None
         self._last = StepRecord.empty()
         self._started = False
 
@@ -308,15 +308,6 @@ class SamplingSetEnv(SelfHelpEnv):
         if self.action_mode == "counts":
             return np.array([min(k, self.max_queries), n], dtype=np.int64)
         return self._selection(self.n_candidates + 1, [(0, min(k, self.n_candidates))], [n])
-
-    @property
-    def metrics(self) -> Any:
-        """Metrics of the current sampling set (``None`` before the first reset)."""
-        return self._metrics
-
-    @property
-    def initial_metrics(self) -> Any:
-        return self._initial_metrics
 
     @property
     def evolution(self) -> SamplingSetEvolution:

@@ -17,7 +17,14 @@ from gymnasium import spaces
 from selfhelp_env import _config
 from selfhelp_env.envs import _metrics
 from selfhelp_env.envs._backend import EARLIER_WORLD, POOL_SOURCES, EnvBackend, get_pool
-from selfhelp_env.envs._base import INITIAL_SAMPLING_SET, SCENARIO_SEED, PickledStepRecord, SelfHelpEnv, StepRecord
+from selfhelp_env.envs._base import (
+    INITIAL_SAMPLING_SET,
+    SCENARIO_SEED,
+    PickledStepRecord,
+    RouteMetrics,
+    SelfHelpEnv,
+    StepRecord,
+)
 from selfhelp_env.envs._common import check_action, check_sample_cost, cycle_sizes
 from selfhelp_env.envs._render import RenderRecord, draw_frame
 from selfhelp_env.evolution import EvolutionConfig, SamplingSetEvolution
@@ -120,7 +127,7 @@ class _Scenario:
     lp_mid: float  # its median
 
 
-class SamplingSetV1Env(SelfHelpEnv):
+class SamplingSetV1Env(RouteMetrics, SelfHelpEnv):
     r"""
     ## Description
     The robot of *Self Help* (Algorithm 1) improves its FAB-MAP loop-closure detection by adding
@@ -423,15 +430,6 @@ class SamplingSetV1Env(SelfHelpEnv):
         self._check_running("lookahead()")
         repeat = _config.check_int("repeat", repeat, 1)
         return self._lookahead([action] * repeat)
-
-    @property
-    def metrics(self) -> Any:
-        """Whole-route metrics of the current sampling set (``fabmap.LoopClosureMetrics``; privileged)."""
-        return self._metrics
-
-    @property
-    def initial_metrics(self) -> Any:
-        return self._initial_metrics
 
     @property
     def evolution(self) -> SamplingSetEvolution:
