@@ -165,6 +165,27 @@ def test_bad_arguments_raise(kw, match):
         SamplingSetEnv(preset="tiny", source=kw.pop("source", "synthetic"), **kw)
 
 
+def test_the_arguments_are_one_frozen_config():
+    """The env keeps its resolved arguments as a frozen SamplingSetV0Config (no scenario loaded to
+    make one); its attributes are the config's."""
+    import dataclasses
+    import inspect
+
+    from selfhelp_env.envs.sampling_set_v0 import SamplingSetV0Config
+
+    env = make(budget=12, max_samples=7)
+    defaults = {k: p.default for k, p in inspect.signature(SamplingSetEnv.__init__).parameters.items()
+                if p.default is not inspect.Parameter.empty}
+    config = SamplingSetV0Config.from_arguments(**{**defaults, "preset": "tiny", "source": "synthetic", "budget": 12,
+                                                   "max_samples": 7})
+    assert env.config == config and config.evolution_config.budget == env.budget == 12
+    assert (env.max_samples, env.n_cycles, env.k_novel) == (7, config.evolution_config.n_cycles, config.k_novel)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        config.reward = "average_precision"
+    with pytest.raises(ValueError, match="scenario_seed=-1"):
+        SamplingSetV0Config.from_arguments(**{**defaults, "preset": "tiny", "scenario_seed": -1})
+
+
 def test_budget_caps_the_sampling_set(source):
     env = make(source, budget=12, action_mode="counts")
     _, rewards, infos = rollout(env, policy="paper")

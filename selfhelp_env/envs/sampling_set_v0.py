@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import logging
 import os
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -16,13 +17,63 @@ from selfhelp_env.envs._base import INITIAL_SAMPLING_SET, RouteMetrics, SelfHelp
 from selfhelp_env.envs._common import check_action, check_sample_cost, cycle_sizes
 from selfhelp_env.envs._metrics import pr_curve
 from selfhelp_env.envs._render import RenderRecord, draw_frame
-from selfhelp_env.evolution import SamplingSetEvolution
+from selfhelp_env.evolution import EvolutionConfig, SamplingSetEvolution
 
 log = logging.getLogger(__name__)
 
 REWARDS = ("max_precision", "average_precision", "recall_at_100")
 ACTION_MODES = ("counts", "select")
 METRIC_NAMES = REWARDS  # order of obs["metrics"]
+
+RENDER_MODES = ("rgb_array",)
+
+
+@dataclass(frozen=True)
+class SamplingSetV0Config:
+    """:class:`SamplingSetEnv`'s arguments, validated and resolved (no scenario loaded):
+    :meth:`from_arguments` raises ``ValueError`` naming a bad argument; ``n_cycles`` is checked
+    against the route's sections when the env loads its scenario."""
+
+    preset: str
+    scenario_seed: int
+    reward: str
+    sample_cost: float
+    action_mode: str
+    source: str
+    render_mode: str | None
+    cache_dir: str | None
+    evolution_config: EvolutionConfig
+    k_novel: int
+    n_samples: int
+    n_candidates: int
+    max_queries: int
+    max_samples: int
+
+    @classmethod
+    def from_arguments(cls, *, preset: str, scenario_seed: int, n_cycles: int | None, reward: str, sample_cost: float,
+                       budget: int | None, removal: str, temperature: float | None, per_word: bool, action_mode: str,
+                       n_candidates: int | None, max_queries: int | None, max_samples: int | None,
+                       render_mode: str | None, cache_dir: str | os.PathLike[str] | None,
+                       source: str) -> SamplingSetV0Config:
+        """Validate and resolve :class:`SamplingSetEnv`'s constructor arguments (all of them, by name)."""
+        preset = _config.check_preset(preset)
+        seed = _config.check_int("scenario_seed", scenario_seed, 0)
+        reward = _config.check_choice("reward", reward, REWARDS)
+        cost = check_sample_cost(sample_cost)
+        action_mode = _config.check_choice("action_mode", action_mode, ACTION_MODES)
+        source = _config.check_choice("source", source, SOURCES)
+        if render_mode is not None:
+            _config.check_choice("render_mode", render_mode, RENDER_MODES)
+        overrides: dict[str, Any] = {"budget": budget, "removal": removal}
+        if n_cycles is not None:
+            overrides["n_cycles"] = n_cycles
+        if temperature is not None:
+            overrides["temperature"] = _config.check_float("temperature", temperature, 0.0, lo_open=True)
+        if per_word:
+            overrides["length_scaled"] = False
+        sizes = cycle_sizes(preset, overrides, n_candidates, max_queries, max_samples)
+        return cls(preset, seed, reward, cost, action_mode, source, render_mode,
+                   None if cache_dir is None else os.fspath(cache_dir), *sizes)
 
 
 class SamplingSetEnv(RouteMetrics, SelfHelpEnv):
@@ -149,7 +200,7 @@ class SamplingSetEnv(RouteMetrics, SelfHelpEnv):
       (`render_record()`). `SamplingSet-v1` is the version with scenario pools, a budget and drops.
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 2}
+    metadata = {"render_modes": list(RENDER_MODES), "render_fps": 2}
     reset_options = (INITIAL_SAMPLING_SET,)
     unpickled = ("_backend", "_evo")
 
@@ -173,28 +224,16 @@ class SamplingSetEnv(RouteMetrics, SelfHelpEnv):
         source: str = "scenario",
     ) -> None:
         super().__init__()
-        self.preset = _config.check_preset(preset)
-        self.scenario_seed = _config.check_int("scenario_seed", scenario_seed, 0)
-        self.reward_name = _config.check_choice("reward", reward, REWARDS)
-        self.sample_cost = check_sample_cost(sample_cost)
-        self.action_mode = _config.check_choice("action_mode", action_mode, ACTION_MODES)
-        self.source = _config.check_choice("source", source, SOURCES)
-        if render_mode is not None:
-            _config.check_choice("render_mode", render_mode, self.metadata["render_modes"])
-        self.render_mode = render_mode
-        self.cache_dir = None if cache_dir is None else os.fspath(cache_dir)
-
-        overrides: dict[str, Any] = {"budget": budget, "removal": removal}
-        if n_cycles is not None:
-            overrides["n_cycles"] = n_cycles
-        if temperature is not None:
-            overrides["temperature"] = _config.check_float("temperature", temperature, 0.0, lo_open=True)
-        if per_word:
-            overrides["length_scaled"] = False
-        (self.evolution_config, self.k_novel, self.n_samples, self.n_candidates, self.max_queries,
-         self.max_samples) = cycle_sizes(self.preset, overrides, n_candidates, max_queries, max_samples)
-        self.n_cycles = self.evolution_config.n_cycles
-        self.budget = self.evolution_config.budget
+        config = SamplingSetV0Config.from_arguments(
+            **{k: v for k, v in locals().items() if k not in ("self", "__class__")})
+        self.config = config
+        self.preset, self.scenario_seed, self.reward_name = config.preset, config.scenario_seed, config.reward
+        self.sample_cost, self.action_mode, self.source = config.sample_cost, config.action_mode, config.source
+        self.render_mode, self.cache_dir = config.render_mode, config.cache_dir
+        self.evolution_config, self.k_novel, self.n_samples = config.evolution_config, config.k_novel, config.n_samples
+        self.n_candidates, self.max_queries, self.max_samples = (config.n_candidates, config.max_queries,
+                                                                 config.max_samples)
+        self.n_cycles, self.budget = config.evolution_config.n_cycles, config.evolution_config.budget
 
         self._attach()  # loads (or builds) the scenario once per process; validates n_cycles
         T = self._backend.n_topics
