@@ -19,7 +19,7 @@ killed run restarts where it stopped):
    :func:`selfhelp_env.agents.curves.step_counts` (``<work>/pilot_curves.json``).
 4. **train**: every algorithm x ``--seeds`` at its step count, with learning curves and TensorBoard
    logs (``<work>/models/``, ``<work>/models/tb/``, ``<work>/learning_curves.json``).
-5. **compare**: :func:`selfhelp_env.agents.compare_v2.run_comparison` on ``--splits`` (finished
+5. **compare**: :func:`selfhelp_env.agents.compare.journeys.run_comparison` on ``--splits`` (finished
    episodes kept in ``<work>/episodes/``), writing ``<out>/compare.json`` (with a ``leaderboard``
    key: the command, the step counts, the stage times), ``compare.md``, the plots, and copies of the
    tuned references and of both learning-curve summaries.
@@ -46,8 +46,9 @@ import numpy as np
 from selfhelp_env import _config
 from selfhelp_env._io import write_json_atomic
 from selfhelp_env._workers import run_tasks
-from selfhelp_env.agents import compare_v2, curves, references
+from selfhelp_env.agents import curves, references
 from selfhelp_env.agents._cli import parse_timesteps, script_main
+from selfhelp_env.agents.compare import journeys as comparison
 from selfhelp_env.agents.policies import TUNING_RESET_SEED
 from selfhelp_env.agents.train import (
     ALGOS_V2,
@@ -74,17 +75,19 @@ STAGES = ("tune", "pilot", "train", "compare")
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     g = parser.add_argument_group("environment (the leaderboard is at the env's defaults)")
-    g.add_argument("--preset", default="small", choices=_config.PRESET_NAMES)
-    g.add_argument("--source", default="scenario", choices=("scenario", "synthetic"))
+    g.add_argument("--preset", default="small", choices=_config.PRESET_NAMES, help="sizes (default small)")
+    g.add_argument("--source", default="scenario", choices=("scenario", "synthetic"),
+                   help="the built journeys or synthetic arrays (default scenario)")
     g.add_argument("--cache-dir", default=None, help="the cache holding the pools (default: $SELFHELP_CACHE, ...)")
     g.add_argument("--n-steps", type=int, default=None,
                    help="steps per episode (default: the env's); for smoke runs only: the result is then not at the defaults")
     parser.add_argument("--work", required=True, help="folder of the stages' results (a restart reads them back)")
     parser.add_argument("--out", required=True, help="folder for compare.json, compare.md, the plots and summaries")
     parser.add_argument("--train-pool", default="train", help="training journeys (default: the train split)")
-    parser.add_argument("--splits", nargs="+", default=list(compare_v2.DEFAULT_SPLITS), metavar="SPLIT[=SEEDS]",
+    parser.add_argument("--splits", nargs="+", default=list(comparison.DEFAULT_SPLITS), metavar="SPLIT[=SEEDS]",
                         help="held-out splits compared, each reported on its own (default: heldout unseen)")
-    parser.add_argument("--algo", nargs="+", default=list(ALGOS_V2), choices=ALL_ALGOS)
+    parser.add_argument("--algo", nargs="+", default=list(ALGOS_V2), choices=ALL_ALGOS,
+                        help=f"algorithms trained and compared (default {' '.join(ALGOS_V2)})")
     parser.add_argument("--seeds", default="0-4", help="training seeds of the compared models (default 0-4)")
     parser.add_argument("--pilot-seeds", default="0", help="training seeds of the pilot runs (default 0)")
     parser.add_argument("--pilot-timesteps", nargs="+", default=None, metavar="N|ALGO=N",
@@ -95,13 +98,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--eval-episodes", type=int, default=8, help="training episodes per evaluation (default 8)")
     parser.add_argument("--step-multiple", type=int, default=curves.STEP_MULTIPLE,
                         help=f"step counts are rounded up to a multiple of this (default {curves.STEP_MULTIPLE})")
-    parser.add_argument("--tuning-episodes", type=int, default=2, help="episodes per training journey in tuning")
-    parser.add_argument("--schedule-passes", type=int, default=2, help="coordinate-ascent passes of the schedule")
-    parser.add_argument("--episodes", type=int, default=compare_v2.MIN_EPISODES, help="episodes per compared journey")
-    parser.add_argument("--random-runs", type=int, default=5, help="policy seeds of the random agent")
-    parser.add_argument("--reps", type=int, default=2000, help="bootstrap replications")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the bootstrap")
-    parser.add_argument("--workers", type=int, default=2, help="spawned processes for training and episodes")
+    parser.add_argument("--tuning-episodes", type=int, default=2, help="episodes per training journey in tuning (default 2)")
+    parser.add_argument("--schedule-passes", type=int, default=2, help="coordinate-ascent passes of the schedule (default 2)")
+    parser.add_argument("--episodes", type=int, default=comparison.MIN_EPISODES, help=f"episodes per compared journey (default {comparison.MIN_EPISODES})")
+    parser.add_argument("--random-runs", type=int, default=5, help="policy seeds of the random agent (default 5)")
+    parser.add_argument("--reps", type=int, default=2000, help="bootstrap replications (default 2000)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the bootstrap (default 0)")
+    parser.add_argument("--workers", type=int, default=2, help="spawned processes for training and episodes (default 2)")
     parser.add_argument("--estimate", action="store_true", help="print the plan and its estimated time, then stop")
 
 
@@ -122,7 +125,7 @@ def check_args(args: argparse.Namespace) -> dict[str, Any]:
         c["train_pool"] = list(check_training_pool(args.train_pool))
     except ValueError as exc:
         raise ValueError(f"--train-pool: {exc}") from None
-    c["splits"] = compare_v2.resolve_splits(args.splits)
+    c["splits"] = comparison.resolve_splits(args.splits)
     for flag, spec in (("--seeds", args.seeds), ("--pilot-seeds", args.pilot_seeds)):
         try:
             c[flag[2:].replace("-", "_")] = list(resolve_seeds(spec, flag))
@@ -396,7 +399,7 @@ def run(args: argparse.Namespace) -> int:
     times["train"] = time.perf_counter() - t
 
     t = time.perf_counter()
-    result = compare_v2.run_comparison(c["env_kwargs"], c["splits"], constant, schedule, work / "models",
+    result = comparison.run_comparison(c["env_kwargs"], c["splits"], constant, schedule, work / "models",
                                        c["episodes"], c["random_runs"], c["reps"], c["seed"], work / "episodes",
                                        c["workers"], progress=True)
     times["compare"] = time.perf_counter() - t
@@ -411,7 +414,7 @@ def run(args: argparse.Namespace) -> int:
         "seconds": {k: round(v, 1) for k, v in times.items()}, "wall_s": round(time.perf_counter() - t0, 1),
         "probe": {"step_ms": round(1e3 * p["step_s"], 3), "lookahead_ms_per_step": round(1e3 * p["look_s"], 3)},
     }
-    md, paths = compare_v2.write_outputs(result, out)
+    md, paths = comparison.write_outputs(result, out)
     print(md)
     print("wrote " + ", ".join(str(x) for x in paths) + f" in {_hms(time.perf_counter() - t0)}")
     return 0
