@@ -2,6 +2,7 @@
 
     python scripts/bench.py world  --preset small --out world.json
     python scripts/bench.py vision --preset small --out vision.json
+    python scripts/bench.py kmeans --preset small --cache-dir D --out kmeans.json   # the vocabulary on 1 and 2 threads
     python scripts/bench.py topics --out topics.json
     python scripts/bench.py fabmap --out fabmap.json
     python scripts/bench.py env    --preset small --out env.json
@@ -29,7 +30,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-STAGES = ("world", "vision", "topics", "lda_partitions", "fabmap", "env", "scenario", "repository", "suite", "main")
+STAGES = ("world", "vision", "kmeans", "topics", "lda_partitions", "fabmap", "env", "scenario", "repository", "suite", "main")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -198,37 +198,50 @@ def _shard_bags(world: WorldConfig, vision: VisionConfig, shard: int, root: str,
     return {"shard": shard, "bags_s": time.perf_counter() - t0, "peak_rss_mb": peak_rss_mb()}
 
 
-def _vocabulary_key(config: ScenarioConfig, n_shards: int) -> str:
+def repository_vocabulary_key(config: ScenarioConfig, n_shards: int) -> str:
     from selfhelp_env.vision.build import vocabulary_key
 
     sources = [shard_source(config.world, s) for s in range(n_shards)]
     return vocabulary_key(config.vision, _config.config_key("repository-images", sources))
 
 
-def _vocabulary(config: ScenarioConfig, cache: Cache, n_shards: int, progress: bool) -> tuple[str, Vocabulary]:
-    """The repository's vocabulary (cached): k-means on the seeded sample of every shard's
-    descriptors, taken in shard order."""
-    from selfhelp_env.vision import Vocabulary, build_features  # OpenCV and faiss: loaded on use
-    from selfhelp_env.vision.build import vocabulary_from_descriptors, vocabulary_sample
+def vocabulary_descriptors(config: ScenarioConfig, cache: Cache, n_shards: int) -> tuple[np.ndarray, int]:
+    """``(sample, n_descriptors)``: the seeded sample of every shard's descriptors the vocabulary
+    is trained on, taken in shard order (the shards' features from the cache, or extracted into
+    it), and the number of descriptors it is drawn from."""
+    from selfhelp_env.vision import build_features  # OpenCV and faiss: loaded on use
+    from selfhelp_env.vision.build import vocabulary_sample
 
     world, vision = config.world, config.vision
-    key = _vocabulary_key(config, n_shards)
 
     def features(s: int):
         return build_features(render_shard(world, s, cache, mmap=True), vision, cache, source_key=shard_source(world, s))
 
+    counts = np.array([features(s).n_descriptors for s in range(n_shards)], np.int64)
+    offsets = np.concatenate([[0], np.cumsum(counts)])
+    rows = vocabulary_sample(int(offsets[-1]), vision)
+    parts = []
+    for s in range(n_shards):
+        local = None if rows is None else rows[(rows >= offsets[s]) & (rows < offsets[s + 1])] - offsets[s]
+        parts.append(features(s).descriptors(vision.rootsift and vision.detector == "sift", local))
+    return np.concatenate(parts), int(offsets[-1])
+
+
+def _vocabulary(config: ScenarioConfig, cache: Cache, n_shards: int, progress: bool) -> tuple[str, Vocabulary]:
+    """The repository's vocabulary (cached): k-means on the seeded sample of every shard's
+    descriptors, taken in shard order."""
+    from selfhelp_env.vision import Vocabulary  # OpenCV and faiss: loaded on use
+    from selfhelp_env.vision.build import vocabulary_from_descriptors
+
+    vision = config.vision
+    key = repository_vocabulary_key(config, n_shards)
+
     def build():
-        counts = np.array([features(s).n_descriptors for s in range(n_shards)], np.int64)
-        offsets = np.concatenate([[0], np.cumsum(counts)])
-        rows = vocabulary_sample(int(offsets[-1]), vision)
-        parts = []
-        for s in range(n_shards):
-            local = None if rows is None else rows[(rows >= offsets[s]) & (rows < offsets[s + 1])] - offsets[s]
-            parts.append(features(s).descriptors(vision.rootsift and vision.detector == "sift", local))
+        sample, n_descriptors = vocabulary_descriptors(config, cache, n_shards)
         t = time.perf_counter()
-        vocab = vocabulary_from_descriptors(np.concatenate(parts), vision, int(offsets[-1]))
+        vocab = vocabulary_from_descriptors(sample, vision, n_descriptors)
         log.info("repository vocabulary: %d words from %d of %d descriptors in %.1f s", vision.vocab_size,
-                 sum(len(p) for p in parts), int(offsets[-1]), time.perf_counter() - t)
+                 len(sample), n_descriptors, time.perf_counter() - t)
         return vocab.to_arrays()
 
     return key, Vocabulary.from_arrays(*cache.get_or_build("vision-vocabulary", key, build))
@@ -258,7 +271,7 @@ def shard_plan(config: ScenarioConfig, cache: Cache | str | os.PathLike[str] | N
     shards = range(len(shard_sizes(world)))
     features = [s for s in shards if not (cache.contains("world", shard_key(world, s))
                                           and cache.contains("vision-features", features_key(vision, shard_source(world, s))))]
-    hit = cache.load("vision-vocabulary", _vocabulary_key(config, len(shards)))
+    hit = cache.load("vision-vocabulary", repository_vocabulary_key(config, len(shards)))
     if hit is None:
         return {"features": features, "bags": list(shards)}
     vocabulary = Vocabulary.from_arrays(*hit)
