@@ -76,7 +76,7 @@ def describe(u: np.ndarray) -> dict[str, float]:
 def main(argv=None) -> int:
     args = parse_args(argv)
     from selfhelp_env import _config
-    from selfhelp_env.scenario import Scenario, ScenarioConfig, resolve_seeds
+    from selfhelp_env.scenario import ScenarioConfig, ScenarioPool, resolve_seeds
     from selfhelp_env.topics.novelty import draw_retrievals, expected_unique_draws, unique_draw_counts
 
     try:
@@ -93,7 +93,7 @@ def main(argv=None) -> int:
         return 2
 
     t0 = time.perf_counter()
-    pool = Scenario.pool(args.preset, seeds, cache=cache, workers=workers, progress=True)
+    pool = ScenarioPool(args.preset, seeds, cache=cache, workers=workers, progress=True)
     lps, lengths, world_keys, arrays = [], [], {}, []
     for s in seeds:
         a = pool.get(s).arrays

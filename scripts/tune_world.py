@@ -113,13 +113,13 @@ def _tune_journeys(a, seeds: list[int], overrides: dict, command: str) -> int:
     from benches.scenario import paired, score_journey
     from selfhelp_env.cache import Cache
     from selfhelp_env.envs.journey_env import budget_rule
-    from selfhelp_env.scenario import Scenario, ScenarioConfig, build_scenarios
+    from selfhelp_env.scenario import ScenarioConfig, ScenarioPool, build_scenarios
 
     cache = Cache(a.cache_dir or f"/tmp/tune-{a.name}")
     t = time.perf_counter()
     build_scenarios("small", seeds, workers=2, cache=cache, progress=False, **overrides)
     build_s = time.perf_counter() - t
-    pool = Scenario.pool("small", seeds, cache=cache, **overrides)
+    pool = ScenarioPool("small", seeds, cache=cache, **overrides)
     entries = [pool.get(s) for s in seeds]
     d = entries[0].arrays.n_repository
     size = a.size or budget_rule([len(e.oracle_indices()) for e in entries], d)

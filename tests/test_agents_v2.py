@@ -265,9 +265,9 @@ def test_the_real_tiny_journey(request, tiny_cache, tmp_path, capsys):
     from selfhelp_env.agents import leaderboard_v2, references
     from selfhelp_env.agents.compare import journeys as C
     from selfhelp_env.agents.train import MODES, train
-    from selfhelp_env.scenario import Scenario
+    from selfhelp_env.scenario import ScenarioPool
 
-    Scenario.pool("tiny", [0], cache=tiny_cache)  # the pool entry of the cached scenario (no rendering)
+    ScenarioPool("tiny", [0], cache=tiny_cache)  # the pool entry of the cached scenario (no rendering)
     kw = dict(preset="tiny", source="scenario", cache_dir=str(tiny_cache))
     env = gym.make(ENV_ID, **kw, scenario_seeds=[0])
     n = env.unwrapped.n_steps

@@ -65,9 +65,9 @@ def episode(env, seed=0, rng=0, options=None, policy="random"):
 def real_kw(tiny_scenario, tiny_cache):
     """The real tiny scenario (conftest's, seed 0) as a pool of one journey (its pool entry is made
     from the cached scenario, without rendering)."""
-    from selfhelp_env.scenario import Scenario
+    from selfhelp_env.scenario import ScenarioPool
 
-    Scenario.pool("tiny", [0], cache=tiny_cache)
+    ScenarioPool("tiny", [0], cache=tiny_cache)
     return dict(preset="tiny", source="scenario", scenario_seeds=[0], cache_dir=tiny_cache)
 
 
@@ -238,9 +238,9 @@ def test_synthetic_budget_table_is_the_rule_on_training_journeys():
 def test_journeys_budget_table_is_the_rule_and_the_layouts_give_the_pool_numbers(real_kw):
     from selfhelp_env.agents.budget import layout_oracle_sizes
     from selfhelp_env.agents.budget import measure_budget_v2 as measure_budget
-    from selfhelp_env.scenario import Scenario
+    from selfhelp_env.scenario import ScenarioPool
 
-    entry = Scenario.pool("tiny", [0], cache=real_kw["cache_dir"]).get(0)
+    entry = ScenarioPool("tiny", [0], cache=real_kw["cache_dir"]).get(0)
     sizes, d = layout_oracle_sizes("tiny", (0,))
     assert sizes == {0: len(entry.oracle_indices())} and d == entry.arrays.n_repository
     res = measure_budget("tiny", "train", source="layouts")

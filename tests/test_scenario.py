@@ -15,6 +15,7 @@ from selfhelp_env.scenario import (
     PoolEntry,
     Scenario,
     ScenarioConfig,
+    ScenarioPool,
     build_scenarios,
     pool_key,
     resolve_seeds,
@@ -118,7 +119,7 @@ def test_pool_built_in_a_spawned_process_loads_memory_mapped(built):
     assert build_scenarios("tiny", "0", workers=2, cache=root, progress=False) == {}  # cached now
     # the evolution settings are not part of a pool entry: another k_novel shares it
     assert build_scenarios("tiny", [0], workers=2, cache=root, progress=False, k_novel=3) == {}
-    pool = Scenario.pool("tiny", "0", cache=root)
+    pool = ScenarioPool("tiny", "0", cache=root)
     assert pool.seeds == (0,) and len(pool) == 1 and 0 in pool and 1 not in pool and list(pool) == [0]
     entry = pool.get(0)
     _same_entry(entry, scn.pool_entry())  # the worker's result equals this process's, bit for bit

@@ -33,7 +33,7 @@ Keys (timings are single runs on ``--threads`` faiss/OpenCV threads, default 1 =
   ``build_scenarios(workers=--pool-workers)`` (spawned processes, no college set):
   ``pool_build_s_per_scenario`` (wall / N), ``pool_build_cpu_s_per_scenario`` (the workers' CPU
   seconds / N), ``pool_build_worker_s`` (median in a worker), then
-  ``pool_load_s`` (``Scenario.pool`` of them, warm) and ``pool_switch_ms`` (median time to set up
+  ``pool_load_s`` (``ScenarioPool`` of them, warm) and ``pool_switch_ms`` (median time to set up
   Algorithm 1 on another seed's memory-mapped arrays and evaluate its initial sampling set, what
   an env reset does).
 """
@@ -133,7 +133,7 @@ def cold_build(args: argparse.Namespace) -> dict:
     import statistics
     import tempfile
 
-    from selfhelp_env.scenario import Scenario, ScenarioConfig, build_scenarios
+    from selfhelp_env.scenario import Scenario, ScenarioConfig, ScenarioPool, build_scenarios
 
     out: dict = {}
     with tempfile.TemporaryDirectory(prefix="bench-cold-") as root:
@@ -159,7 +159,7 @@ def cold_build(args: argparse.Namespace) -> dict:
                        pool_build_cpu_s_per_scenario=round(cpu / len(seeds), 2),
                        pool_build_worker_s=round(statistics.median(per.values()), 2))
             t = time.perf_counter()
-            pool = Scenario.pool(args.preset, seeds, cache=root)
+            pool = ScenarioPool(args.preset, seeds, cache=root)
             out["pool_load_s"] = round(time.perf_counter() - t, 3)
             cfg = ScenarioConfig.from_preset(args.preset).evolution
             times = []

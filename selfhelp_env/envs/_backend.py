@@ -10,7 +10,7 @@ images (rendering only) and the vocabulary size (to normalise perplexities). Two
   topic mixes. No rendering, no LDA: for tests, smoke runs and benchmarks of the env machinery.
 
 ``SamplingSet-v1`` takes a pool (:func:`get_pool`): ``"scenario"`` pools are
-:meth:`~selfhelp_env.scenario.Scenario.pool` entries (memory-mapped, no images), ``"folder"`` is
+:class:`~selfhelp_env.scenario.ScenarioPool` entries (memory-mapped, no images), ``"folder"`` is
 one scenario from the robot's own image folders (:func:`folder_backend`).
 
 Backends are keyed by ``(source, preset, scenario_seed, cache root, world)`` in a process-level
@@ -33,7 +33,7 @@ import numpy as np
 from selfhelp_env import _config
 from selfhelp_env.envs._loading import ProcessCache, cache_root
 from selfhelp_env.evolution import EvolutionArrays
-from selfhelp_env.scenario import FOLDER_OVERRIDES, Scenario, ScenarioConfig, resolve_seeds
+from selfhelp_env.scenario import FOLDER_OVERRIDES, Scenario, ScenarioConfig, ScenarioPool, resolve_seeds
 from selfhelp_env.topics import TopicConfig
 from selfhelp_env.topics.novelty import retrieval_distribution
 from selfhelp_env.world import WorldConfig, load_collections
@@ -197,7 +197,7 @@ def get_pool(
     ``seeds`` is anything :func:`selfhelp_env.scenario.resolve_seeds` takes (``"train"``,
     ``"heldout"``, ``"0-3"``, a sequence). ``source="folder"`` is a pool of one scenario (seed 0)
     made from image folders (``folders``: ``repository``, ``route``, optional ``college``).
-    ``source="scenario"`` loads :meth:`selfhelp_env.scenario.Scenario.pool` entries (memory-mapped
+    ``source="scenario"`` loads :class:`selfhelp_env.scenario.ScenarioPool` entries (memory-mapped
     from the cache; missing ones are built first); they hold no images (frames draw bars). Every
     backend is loaded once per process and shared.
     """
@@ -212,7 +212,7 @@ def get_pool(
     root = cache_root(cache_dir)
 
     def make_missing(missing: Sequence[int]) -> dict[int, EnvBackend]:
-        pool = Scenario.pool(preset, list(missing), cache=cache_dir, progress=progress,  # builds what is missing
+        pool = ScenarioPool(preset, list(missing), cache=cache_dir, progress=progress,  # builds what is missing
                              **_world_overrides(world))
         built: dict[int, EnvBackend] = {}
         for s in missing:

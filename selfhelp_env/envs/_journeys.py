@@ -117,9 +117,9 @@ def load_journeys(source: str, preset: str, seeds: Any, cache_dir: str | os.Path
                 f"the {preset} pool entries of scenario seeds {absent} ({journeys} journeys) are not in the cache "
                 f"{root}; build them with `{build_command(preset, tuple(absent), root, journeys)}`, or pass "
                 "build=True to build them here")
-        from selfhelp_env.scenario import Scenario
+        from selfhelp_env.scenario import ScenarioPool
 
-        pool = Scenario.pool(preset, list(todo), cache=root, workers=min(2, len(absent)) or 1, progress=bool(absent),
+        pool = ScenarioPool(preset, list(todo), cache=root, workers=min(2, len(absent)) or 1, progress=bool(absent),
                              **journey_overrides(preset, journeys))
         return {s: pool.get(s) for s in todo}
 

@@ -27,7 +27,7 @@ configs), so a second :meth:`Scenario.build` only loads arrays (about a second o
 :meth:`Scenario.build` renders the worlds and calls :meth:`Scenario.from_images`, which does
 everything after rendering for any image sets (rendered worlds or folders of real images).
 
-Pools: :meth:`Scenario.pool` gives a :class:`ScenarioPool` of many seeds, each a
+Pools: :class:`ScenarioPool` gives a pool of many seeds, each a
 :class:`PoolEntry` (Algorithm 1's arrays, topic proportions, styles) memory-mapped from a cache
 entry of kind ``scenario-pool``; :func:`build_scenarios` builds missing entries in spawned
 processes (``selfhelp build --preset small --seeds train --workers 2``). Seeds are named by
@@ -40,7 +40,7 @@ Usage::
     cfg = ScenarioConfig.from_preset("small", seed=0)              # or overrides: vocab_size=500
     scn = Scenario.build(cfg, cache=None, progress=True)
     evo = scn.evolution(rng=0)                                      # Algorithm 1 on this scenario
-    pool = Scenario.pool("small", "train", workers=2)              # 16 scenarios, built if missing
+    pool = ScenarioPool("small", "train", workers=2)              # 16 scenarios, built if missing
     entry = pool.get(3)                                             # PoolEntry; entry.arrays -> Algorithm 1
 
 Modules: :mod:`~selfhelp_env.scenario.seeds` (splits and seed specs),
@@ -64,7 +64,8 @@ from selfhelp_env.scenario.config import (
     world_sources,
 )
 from selfhelp_env.scenario.entry import PoolEntry
-from selfhelp_env.scenario.pool import POOL_KIND, ScenarioPool, build_scenarios, pool_key
+from selfhelp_env.scenario.entry_cache import POOL_KIND, pool_key
+from selfhelp_env.scenario.pool import ScenarioPool, build_scenarios
 from selfhelp_env.scenario.seeds import SPLITS, resolve_seeds, training_seeds
 
 __all__ = ["FOLDER_OVERRIDES", "JOURNEY_SCHEDULES", "MARKOV_KINDS_MAX", "POOL_KIND", "SCENARIO_VERSION", "SPLITS", "WORLD_ROLES", "PoolEntry", "Scenario", "ScenarioConfig",

@@ -19,13 +19,13 @@ from selfhelp_env.fabmap import ChowLiuTree, FabMap
 from selfhelp_env.scenario.arrays import fabmap_arrays, topic_arrays
 from selfhelp_env.scenario.config import SCENARIO_VERSION, WORLD_ROLES, ScenarioConfig, world_sources
 from selfhelp_env.scenario.entry import PoolEntry, image_styles
+from selfhelp_env.scenario.entry_cache import load_journey_entry
 from selfhelp_env.scenario.repository import build_repository, repository_key
 from selfhelp_env.topics import LDA, RetrievalModel, fit_cached
 from selfhelp_env.world import ImageSet, render_world
 from selfhelp_env.world.groundtruth import GroundTruthRule, check_loop_closures
 
 if TYPE_CHECKING:
-    from selfhelp_env.scenario.pool import ScenarioPool
     from selfhelp_env.vision import BagOfWords, Vocabulary
 
 log = logging.getLogger(__name__)
@@ -91,7 +91,7 @@ class Scenario:
         return SamplingSetEvolution(self._arrays, config or self.config.evolution, rng=rng)
 
     def pool_entry(self) -> PoolEntry:
-        """What a :class:`ScenarioPool` keeps of this scenario (see :class:`PoolEntry`)."""
+        """What a :class:`~selfhelp_env.scenario.pool.ScenarioPool` keeps of this scenario (see :class:`PoolEntry`)."""
         return PoolEntry(
             seed=self.config.seed,
             arrays=self.evolution_arrays(),
@@ -104,17 +104,6 @@ class Scenario:
             repo_kinds=np.asarray(self.repository.kinds).astype(str),
             repository=repository_key(self.config) if self.config.world.shared_repository else "",
         )
-
-    @classmethod
-    def pool(cls, preset: str, seeds: Any, cache: Cache | str | os.PathLike[str] | None = None, workers: int = 1,
-             progress: bool = False, **overrides: Any) -> ScenarioPool:
-        """The scenarios of ``preset`` for ``seeds`` (see :func:`resolve_seeds`: ``"train"``,
-        ``"0-15"``, ...), with ``overrides`` as in :meth:`ScenarioConfig.from_preset`, loaded
-        memory-mapped from the cache; missing ones are built first by :func:`build_scenarios`
-        with ``workers`` spawned processes."""
-        from selfhelp_env.scenario.pool import ScenarioPool  # the pool builds scenarios of this module
-
-        return ScenarioPool(preset, seeds, cache=cache, workers=workers, progress=progress, **overrides)
 
     # -- building --------------------------------------------------------------------------
 
@@ -148,13 +137,12 @@ class Scenario:
         """A journey of the shared repository (world v3): the repository built or loaded once, the
         journey's pool entry (its arrays), its route and bags from the cache."""
         from selfhelp_env import vision  # OpenCV and faiss: loaded when a scenario is built
-        from selfhelp_env.scenario.pool import load_entry  # the pool module builds on this one
 
         t, c = time.perf_counter(), time.process_time()
         built: dict[str, Any] = {}
         repository = build_repository(config, cache, workers, progress=progress, timings=built)
         t_repo = time.perf_counter()
-        entry = load_entry(config, cache, progress=progress)
+        entry = load_journey_entry(config, cache, progress=progress)
         world = config.world
         sources = world_sources(config)
         route = render_world("citycentre", world, config.seed, cache=cache, progress=progress)

@@ -12,7 +12,7 @@ finished shards. ``--ray`` runs the shard and journey tasks on Ray: a local inst
 ``--workers`` CPUs (or the cluster ``$RAY_ADDRESS`` names, if set), or the cluster at ``ADDRESS``
 (every node must reach ``--cache-dir``, e.g. a shared file system; an address where nothing
 answers is refused at once); the results are the same bits either way. Scenarios already in the cache are
-skipped; :meth:`Scenario.pool` then loads them memory-mapped.
+skipped; :class:`ScenarioPool` then loads them memory-mapped.
 """
 
 from __future__ import annotations
@@ -27,9 +27,8 @@ from typing import Any
 from selfhelp_env import _config
 from selfhelp_env._workers import check_ray_address, ray_instance
 from selfhelp_env.cache import Cache
-from selfhelp_env.scenario.bundle import Scenario
 from selfhelp_env.scenario.config import ScenarioConfig, journey_overrides
-from selfhelp_env.scenario.pool import build_scenarios
+from selfhelp_env.scenario.pool import ScenarioPool, build_scenarios
 from selfhelp_env.scenario.repository import build_repository
 from selfhelp_env.scenario.seeds import resolve_seeds
 
@@ -101,7 +100,7 @@ def run(args: argparse.Namespace) -> int:
             return 1
         wall = time.perf_counter() - t
     t = time.perf_counter()
-    pool = Scenario.pool(args.preset, seeds, cache=cache, **journey_overrides(args.preset, args.journeys))
+    pool = ScenarioPool(args.preset, seeds, cache=cache, **journey_overrides(args.preset, args.journeys))
     load = time.perf_counter() - t
     print(f"{args.preset}: {len(pool)} scenarios in {cache.root}: built {len(built)}, "
           f"{len(seeds) - len(built)} already cached")

@@ -3,7 +3,6 @@ in spawned processes (``selfhelp build``)."""
 
 from __future__ import annotations
 
-import dataclasses
 import logging
 import os
 import time
@@ -14,53 +13,25 @@ import numpy as np
 from selfhelp_env import _config
 from selfhelp_env._workers import TasksFailed, ray_instance, run_tasks
 from selfhelp_env.cache import Cache, as_cache
-from selfhelp_env.evolution import EvolutionArrays
 from selfhelp_env.scenario.bundle import Scenario
-from selfhelp_env.scenario.config import SCENARIO_VERSION, ScenarioConfig, world_sources
+from selfhelp_env.scenario.config import ScenarioConfig
 from selfhelp_env.scenario.entry import PoolEntry
-from selfhelp_env.scenario.journey import build_journey, route_source
-from selfhelp_env.scenario.repository import build_repository, load_repository, repository_key
+from selfhelp_env.scenario.entry_cache import POOL_KIND, cached_entry, load_journey_entry, pool_key
+from selfhelp_env.scenario.repository import build_repository
 from selfhelp_env.scenario.seeds import resolve_seeds, seed_text
 
 log = logging.getLogger(__name__)
 
-#: The cache kind of pool entries.
-POOL_KIND = "scenario-pool"
-
-__all__ = ["POOL_KIND", "ScenarioPool", "build_scenarios", "load_entry", "pool_key"]
-
-
-def pool_key(config: ScenarioConfig) -> str:
-    """The cache key of a scenario's pool entry: the configs its arrays depend on (world, vision,
-    topics, FAB-MAP; not the evolution settings, which only the loop reads), its worlds' own keys
-    (world version) and the layout of :class:`EvolutionArrays` (a new field rebuilds old entries).
-    A journey's key holds the shared repository's key and its route's part of the world config,
-    so the repository's settings and the journey's are each in it once."""
-    from selfhelp_env.vision.build import VERSION as VISION_VERSION  # OpenCV and faiss: loaded on use
-
-    layout = [f.name for f in dataclasses.fields(EvolutionArrays)]
-    if config.world.shared_repository:
-        parts = {"route": config.world.part("route"), **{p: getattr(config, p) for p in ("vision", "topics", "fabmap")}}
-        return _config.config_key(POOL_KIND, SCENARIO_VERSION, VISION_VERSION, repository_key(config),
-                                  route_source(config), layout, parts)
-    parts = {p: getattr(config, p) for p in ("world", "vision", "topics", "fabmap")}
-    return _config.config_key(POOL_KIND, SCENARIO_VERSION, VISION_VERSION, world_sources(config), layout, parts)
+__all__ = ["ScenarioPool", "build_scenarios", "load_entry"]
 
 
 def load_entry(config: ScenarioConfig, cache: Cache, progress: bool = False) -> PoolEntry:
     """Load or build one pool entry (stored memory-mappable). A journey needs its repository in
     the cache already (:func:`build_scenarios` builds it first)."""
-    def build():
-        if config.world.shared_repository:
-            repository = load_repository(config, cache)
-            if repository is None:
-                raise RuntimeError(f"the repository of journey {config.seed} is not in {cache.root}; "
-                                   f"build_scenarios (selfhelp build) builds it first")
-            return build_journey(config, repository, cache, progress=progress)[0].to_arrays()
-        return Scenario.build(config, cache=cache, progress=progress, college=False).pool_entry().to_arrays()
-
-    arrays, meta = cache.get_or_build(POOL_KIND, pool_key(config), build, mmap=True)
-    return PoolEntry.from_arrays(arrays, meta)
+    if config.world.shared_repository:
+        return load_journey_entry(config, cache, progress)
+    return cached_entry(config, cache, lambda: Scenario.build(config, cache=cache, progress=progress,
+                                                               college=False).pool_entry().to_arrays())
 
 
 def _build_seed(preset: str, seed: int, overrides: dict[str, Any], root: str) -> float:
@@ -109,7 +80,7 @@ def build_scenarios(preset: str, seeds: Any, workers: int = 2, cache: Cache | st
 
 class ScenarioPool:
     """Scenarios of one preset for several seeds, memory-mapped from the cache (see
-    :meth:`Scenario.pool`). ``len(pool)``, ``pool.seeds``, ``seed in pool``, ``pool.get(seed)``."""
+    :class:`ScenarioPool`). ``len(pool)``, ``pool.seeds``, ``seed in pool``, ``pool.get(seed)``."""
 
     def __init__(self, preset: str, seeds: Any, cache: Cache | str | os.PathLike[str] | None = None, workers: int = 1,
                  progress: bool = False, **overrides: Any) -> None:
