@@ -268,3 +268,31 @@ def _parse(module, argv):
     parser = argparse.ArgumentParser()
     module.add_arguments(parser)
     return parser.parse_args(argv)
+
+
+def test_observe_shifts_adds_the_distances_between_topic_mixes():
+    from selfhelp_env.envs.journey_env import SHIFT_KEYS
+
+    plain = gym.make("SelfHelp/SamplingSet-v3", preset="tiny", source="synthetic")
+    env = gym.make("SelfHelp/SamplingSet-v3", preset="tiny", source="synthetic", observe_shifts=True)
+    assert not set(SHIFT_KEYS) & set(plain.observation_space.spaces)
+    assert set(env.observation_space.spaces) == set(plain.observation_space.spaces) | set(SHIFT_KEYS)
+
+    def tv(a, b):
+        return 0.5 * float(np.abs(a.astype(np.float64) - b.astype(np.float64)).sum())
+
+    obs, _ = env.reset(seed=0)
+    assert obs["section_shift"][0] == 0.0 and env.observation_space.contains(obs)
+    shifts, done = [], False
+    while not done:
+        before = obs["section_topics"]
+        obs, _, term, trunc, _ = env.step(env.action_space.sample())
+        done = term or trunc
+        assert env.observation_space.contains(obs)
+        assert obs["section_shift"][0] == pytest.approx(tv(obs["section_topics"], before), abs=1e-6)
+        assert obs["section_set_gap"][0] == pytest.approx(tv(obs["section_topics"], obs["sampling_set_topics"]), abs=1e-6)
+        assert obs["section_journey_gap"][0] == pytest.approx(tv(obs["section_topics"], obs["journey_topics"]), abs=1e-6)
+        shifts.append(float(obs["section_shift"][0]))
+    assert max(shifts) > 0.05  # the district changes somewhere on the journey
+    with pytest.raises(ValueError, match="observe_shifts"):
+        gym.make("SelfHelp/SamplingSet-v3", preset="tiny", source="synthetic", observe_shifts=1)

@@ -170,6 +170,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--splits", nargs="+", default=["heldout", "unseen"], metavar="SPLIT[=SEEDS]",
                         help="held-out splits to score on (default: heldout unseen)")
     parser.add_argument("--seed", type=int, default=0, help="the random policy's seed (default: 0)")
+    parser.add_argument("--observe-shifts", action="store_true",
+                        help="make the env with observe_shifts=True: the observation adds the distances between "
+                             "topic mixes (default: off, the env's default observation)")
     parser.add_argument("--out", required=True, help="JSON file to write")
 
 
@@ -178,6 +181,8 @@ def run(args: argparse.Namespace) -> int:
     kw: dict[str, Any] = {"preset": args.preset, "source": args.source}
     if args.source == "scenario":
         kw["cache_dir"] = str(_config.check_cache_dir("--cache-dir", args.cache_dir))
+    if args.observe_shifts:
+        kw["observe_shifts"] = True
     splits = resolve_splits(args.splits)
     result = measure(kw, splits, args.train_pool, _config.check_int("--seed", args.seed, 0))
     result["command"] = "python -m selfhelp_env.agents.probe_v3 " + " ".join(sys.argv[1:])

@@ -115,6 +115,10 @@ SAMPLE_COSTS: dict[str, dict[str, float | None]] = {
 }
 
 
+#: the observation keys ``observe_shifts=True`` adds: distances between topic mixes
+SHIFT_KEYS = ("section_shift", "section_journey_gap", "section_set_gap")
+
+
 def _flag(name: str, value: Any) -> bool:
     """A boolean argument given as a boolean (``1`` or ``"yes"`` are refused)."""
     if not isinstance(value, (bool, np.bool_)):
@@ -155,6 +159,7 @@ class JourneyConfig:
     n_candidates: int
     n_drop_slots: int
     max_samples: int
+    observe_shifts: bool = False
 
     @classmethod
     def from_arguments(cls, *, preset: str, scenario_seeds: Any, source: str, build: bool,
@@ -162,7 +167,8 @@ class JourneyConfig:
                        n_steps: int | None, budget: int | None, warm_start: int | None, sample_cost: float | None,
                        reward: str, removal: str, removal_memory: int | None, temperature: float | None,
                        length_scaled: bool, tau_factors: Sequence[float], action_mode: str, n_candidates: int | None,
-                       n_drop_slots: int | None, max_samples: int | None, render_mode: str | None) -> JourneyConfig:
+                       n_drop_slots: int | None, max_samples: int | None, render_mode: str | None,
+                       observe_shifts: bool = False) -> JourneyConfig:
         """Validate and resolve :class:`JourneyEnv`'s constructor arguments (all of them, by name)."""
         from selfhelp_env.scenario import resolve_seeds
 
@@ -228,7 +234,7 @@ class JourneyConfig:
                    sample_cost=cost, length_scaled=length_scaled, temperature=tau, tau_factors=factors,
                    base_tau_level=factors.index(1.0), removal=removal, removal_memory=memory,
                    evolution_config=evolution_config, k_novel=k_novel, n_samples=n_samples, n_candidates=n_cand,
-                   n_drop_slots=slots, max_samples=max_s)
+                   n_drop_slots=slots, max_samples=max_s, observe_shifts=_flag("observe_shifts", observe_shifts))
 
 
 @dataclass(eq=False)
@@ -331,6 +337,9 @@ class JourneyEnv(SelfHelpEnv):
     | `progress`            | `(1,)` | steps done / `n_steps` |
     | `section_metric`      | `(1,)` | the reward metric on the last driven section (as a fraction) |
     | `journey_metric`      | `(1,)` | the reward metric on every query driven so far |
+    | `section_shift`       | `(1,)` | with `observe_shifts`: the total variation distance between `section_topics` and the section's before (0 at reset) |
+    | `section_journey_gap` | `(1,)` | with `observe_shifts`: the same between `section_topics` and `journey_topics` |
+    | `section_set_gap`     | `(1,)` | with `observe_shifts`: the same between `section_topics` and `sampling_set_topics` |
 
     Only what the robot has seen: the route images it has driven and its own set. Topic indices
     are those of the pool's LDA model (one shared repository: one model).
@@ -384,6 +393,7 @@ class JourneyEnv(SelfHelpEnv):
     | `n_drop_slots`   | `None`                       | `K`, 1..100,000 (default v3 `B`, v2 `k`) |
     | `max_samples`    | `None`                       | `S`, 0..10,000 (default `2 n`, n = the preset's 50 samples) |
     | `render_mode`    | `None`                       | `"rgb_array"`: the images just driven, the set by district kind and the step rewards as a frame |
+    | `observe_shifts` | `False`                      | add the three distances between topic mixes to the observation (a change of district shows in them) |
 
     Quick mode: `gym.make("SelfHelp/SamplingSet-v3", preset="tiny", source="synthetic")` runs a
     whole episode in about a second, with no cache.
@@ -422,6 +432,7 @@ class JourneyEnv(SelfHelpEnv):
     unpickled = ("_pool", "_j", "_evo")
     step_unit = "steps"
     render_hint = "render_mode is None; make the env with render_mode='rgb_array' to render frames"
+    observe_shifts = False  # an env pickled before the option existed observes no shifts
 
     def __init__(
         self,
@@ -447,6 +458,7 @@ class JourneyEnv(SelfHelpEnv):
         n_drop_slots: int | None = None,
         max_samples: int | None = None,
         render_mode: str | None = None,
+        observe_shifts: bool = False,
     ) -> None:
         super().__init__()
         self._configure(JourneyConfig.from_arguments(
@@ -459,6 +471,7 @@ class JourneyEnv(SelfHelpEnv):
             "drop_need": box(K), "drop_journey_need": box(K), "drop_mask": box(K),
             "section_topics": box(T), "journey_topics": box(T), "sampling_set_topics": box(T),
             "sampling_set_size": box(1), "progress": box(1), "section_metric": box(1), "journey_metric": box(1),
+            **({key: box(1) for key in SHIFT_KEYS} if self.observe_shifts else {}),
         })
         L, S = len(self.tau_factors), self.max_samples
         nvec = [N + 1, S + 1, K + 1, L] if self.action_mode == "counts" else [2] * N + [2] * K + [S + 1, L]
@@ -497,6 +510,7 @@ class JourneyEnv(SelfHelpEnv):
         self.evolution_config, self.k_novel, self.n_samples = config.evolution_config, config.k_novel, config.n_samples
         self.n_candidates, self.n_drop_slots, self.max_samples = (config.n_candidates, config.n_drop_slots,
                                                                   config.max_samples)
+        self.observe_shifts = config.observe_shifts
 
     def _attach(self) -> None:
         entries = load_journeys(self.source, self.preset, self.scenario_seeds, self.cache_dir, build=self.build,
@@ -802,7 +816,7 @@ class JourneyEnv(SelfHelpEnv):
         jneed, _ = padded(self._journey_need, K)
         topics: Callable[[np.ndarray], np.ndarray] = lambda th: np.clip(th.mean(axis=0), 0.0, 1.0).astype(f)  # noqa: E731
         scalar: Callable[[float], np.ndarray] = lambda v: np.array([np.clip(v, 0.0, 1.0)], dtype=f)  # noqa: E731
-        return {
+        obs = {
             "candidate_novelty": nov, "candidate_mask": cmask,
             "drop_need": need, "drop_journey_need": jneed, "drop_mask": dmask,
             "section_topics": topics(e.route_theta[j.units[self._t]]),
@@ -813,6 +827,16 @@ class JourneyEnv(SelfHelpEnv):
             "section_metric": scalar(self._section_value),
             "journey_metric": scalar(self._journey_value),
         }
+        if self.observe_shifts:
+            section = obs["section_topics"].astype(np.float64)
+            before = topics(e.route_theta[j.units[self._t - 1]]) if self._t > 0 else obs["section_topics"]
+
+            def distance(other: np.ndarray) -> np.ndarray:  # total variation between topic mixes
+                return scalar(0.5 * float(np.abs(section - other.astype(np.float64)).sum()))
+
+            obs.update(section_shift=distance(before), section_journey_gap=distance(obs["journey_topics"]),
+                       section_set_gap=distance(obs["sampling_set_topics"]))
+        return obs
 
     def _info(self, gain: float, cost: float) -> dict[str, Any]:
         info: dict[str, Any] = {
