@@ -4,6 +4,7 @@ backend: the agent machinery does not depend on the simulated worlds)."""
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -346,3 +347,45 @@ def test_every_agents_option_has_help_naming_its_default():
     planted.add_argument("--d", default="x", help="what d is (default x)")
     assert _help_problems(planted) == ["--a: no help", "--b: the help names no default (None)",
                                        "--c: the help does not state the default 5"]
+
+
+# ----------------------------------------------------------------------------------------------
+# compare --constant FILE: the file is checked whole, naming the flag and the file
+
+
+def _constant_file(path: Path, **changes) -> Path:
+    from selfhelp_env.agents.policies import ConstantChoice
+
+    d = ConstantChoice(5, 2, "SelfHelp/SamplingSet-v1", {"preset": "tiny"}, (0, 1), 2).to_dict()
+    d.update(changes)
+    for k in [k for k, v in changes.items() if v is None]:
+        del d[k]
+    path.write_text(json.dumps(d))
+    return path
+
+
+@pytest.mark.parametrize("changes, why", [
+    ({}, None),
+    ({"k": "5"}, "k='5'"),
+    ({"train_seeds": None}, "missing keys train_seeds"),
+    ({"seeds": [0]}, "unknown keys seeds"),
+    ({"train_seeds": [1000]}, r"tuned on held-out scenarios \[1000\]"),
+    ({"n": 10_000}, "n=10000 exceeds"),
+    ({"grid_return": {"1,1": "x"}}, "grid_return"),
+    ({"env_id": "SelfHelp/SamplingSet-v2"}, "tuned for SelfHelp/SamplingSet-v2; allowed: a constant tuned for "
+                                            "SelfHelp/SamplingSet-v1"),
+    ({"env_kwargs": {"preset": "small"}}, r"tuned with preset='small' \(here 'tiny'\)"),
+    ({"env_kwargs": {"preset": "tiny", "budget": 7}}, r"tuned with budget=7 \(here 50\)"),
+    ({"env_kwargs": {"preset": "tiny", "action_mode": "select", "cache_dir": "/elsewhere"}}, "action_mode='select'"),
+], ids=["valid", "k-string", "missing", "unknown", "held-out", "n-too-large", "grid", "other-env", "other-preset",
+        "other-budget", "other-mode"])
+def test_constant_file_is_checked_whole(tmp_path, changes, why):
+    from selfhelp_env.agents._cli import check_constant_file
+
+    path = _constant_file(tmp_path / "c.json", **changes)
+    kw = {"preset": "tiny", "source": "synthetic", "action_mode": "counts", "cache_dir": None}
+    if why is None:
+        assert check_constant_file("--constant", path, [1000, 1001], kw).train_seeds == (0, 1)
+        return
+    with pytest.raises(ValueError, match=f"^--constant='{re.escape(str(path))}'.*{why}"):
+        check_constant_file("--constant", path, [1000, 1001], kw)

@@ -1,14 +1,17 @@
 """``selfhelp reproduce`` on the tiny scenario: the runs and controls, the statistics, the files
-it writes, and its argument checks (which must fail before any work and create nothing)."""
+it writes (also on a full disk), and its argument checks (which must fail before any work and create nothing)."""
 
 from __future__ import annotations
 
 import json
 import math
+import os
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+from selfhelp_env import cli
 from selfhelp_env.evolution import SamplingSetEvolution
 from selfhelp_env.experiment import analysis, reproduce, runs
 from selfhelp_env.experiment.figdata import figure_sweeps
@@ -353,3 +356,132 @@ def test_secondary_sweeps_band_surrounds_the_line_its_legend_names():
         import matplotlib.pyplot as plt
 
         plt.close(fig)
+
+
+# ----------------------------------------------------------------------------------------------
+# a full output disk: results first and atomically, figures after; one line naming the file; no
+# partial file; no results.json beside another run's files; folders shared between roles
+
+
+@pytest.fixture
+def filling_disk(monkeypatch):
+    """``fill(folder, fails)``: files opened for writing under ``folder`` whose name ``fails(name)``
+    accepts hit ENOSPC half-way through their first write (the bytes before it land, as on a
+    real disk); every other file is written normally."""
+    import builtins
+    import errno
+
+    real_open = builtins.open
+
+    class Filling:
+        def __init__(self, f):
+            self._f = f
+
+        def write(self, data):
+            self._f.write(data[: len(data) // 2])
+            self._f.flush()
+            raise OSError(errno.ENOSPC, "No space left on device")
+
+        def __getattr__(self, name):
+            return getattr(self._f, name)
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            self._f.close()
+
+    def fill(folder, fails):
+        def fake_open(file, mode="r", *args, **kwargs):
+            f = real_open(file, mode, *args, **kwargs)
+            path = Path(os.fspath(file)) if isinstance(file, (str, os.PathLike)) else None
+            if path is not None and any(c in mode for c in "wxa") and str(path).startswith(str(folder)) \
+                    and fails(path.name):
+                return Filling(f)
+            return f
+
+        monkeypatch.setattr(builtins, "open", fake_open)
+
+    return fill
+
+
+def _earlier_run(out: Path) -> dict[str, bytes]:
+    """An earlier run's files in ``out``: its results.json lists its figures."""
+    out.mkdir(parents=True)
+    files = {"results.json": json.dumps({"command": "earlier", "figures": ["fig_old.png", "fig8_pr_curves.png"]}).encode(),
+             "report.md": b"# earlier\n", "fig_old.png": b"old png", "fig8_pr_curves.png": b"old png 8"}
+    for name, data in files.items():
+        (out / name).write_bytes(data)
+    return files
+
+
+_TINY_RUN = ["reproduce", "--preset", "tiny", "--seeds", "1", "--no-secondary", "--no-progress",
+             "--random-repeats", "2", "--max-random-repeats", "2"]
+
+
+@pytest.mark.tiny_scenario
+@pytest.mark.parametrize("full_from", ["results", "figures", "fig8"])
+def test_a_full_output_disk_names_the_file_and_leaves_no_mixed_folder(full_from, request, tiny_cache, tmp_path,
+                                                                      filling_disk, capsys, caplog):
+    request.getfixturevalue("tiny_scenario")  # the scenario is in tiny_cache: the run only loads it
+    out = tmp_path / "out"
+    earlier = _earlier_run(out)
+    if full_from == "results":  # nothing fits
+        filling_disk(out, lambda name: True)
+    elif full_from == "figures":  # results.json and report.md fit, the figures do not
+        filling_disk(out, lambda name: ".png" in name)
+    else:  # one figure does not fit (a file-size limit: the biggest), the others do
+        filling_disk(out, lambda name: "fig8" in name)
+    with caplog.at_level("WARNING"):
+        rc = cli.main([*_TINY_RUN, "--out", str(out), "--cache-dir", str(tiny_cache)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 1 and len(err) == 1, err
+    assert not [r for r in caplog.records if r.levelname in ("ERROR", "CRITICAL")], caplog.text
+    files = {p.name: p.read_bytes() for p in out.iterdir()}
+    assert not [n for n in files if n.startswith(".")], files.keys()  # no temporary left
+    if full_from == "results":
+        assert "No space left" in err[0] and str(out / "results.json") in err[0] and "nothing of this run" in err[0]
+        assert files == earlier  # the earlier run is untouched
+    else:  # results.json and report.md list only the figures written, and say which were not
+        res, report = json.loads(files["results.json"]), files["report.md"].decode()
+        missing = res["figures_not_written"]
+        assert res["command"].startswith("selfhelp reproduce") and set(missing.values()) == {"No space left on device"}
+        assert sorted(files) == sorted(["report.md", "results.json", *res["figures"]])  # no partial PNG, no earlier one
+        if full_from == "figures":
+            assert res["figures"] == [] and len(missing) >= 5 and "![" not in report
+        else:
+            assert list(missing) == ["fig8_pr_curves.png"] and len(res["figures"]) >= 4
+            assert all(f"![{n}]({n})" in report for n in res["figures"]) and "![fig8" not in report
+        assert all(f"- `{n}`: No space left" in report for n in missing)
+        first = next(iter(missing))
+        assert str(out / first) in err[0] and f"{len(missing)} figures not written" in err[0], err
+        assert "list them as not written" in err[0], err
+
+
+def test_reproduce_refuses_a_nearly_full_disk_before_any_work(tmp_path, capsys, monkeypatch):
+    """The writability probe creates an empty file, which a full disk allows; the free space is checked too."""
+    import shutil
+
+    from selfhelp_env.scenario import Scenario
+
+    monkeypatch.setattr(Scenario, "build", lambda *a, **k: pytest.fail("work started before the checks"))
+    monkeypatch.setattr(shutil, "disk_usage", lambda p: shutil._ntuple_diskusage(100 * 2**30, 100 * 2**30, 2**20))
+    out = tmp_path / "out"
+    assert cli.main([*_TINY_RUN, "--out", str(out), "--cache-dir", str(tmp_path / "c")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--out=" in err[0] and "1.0 MiB free" in err[0] and "16 MiB" in err[0], err
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+def test_a_topics_set_sharing_a_folder_is_said_in_results_and_report(tmp_path):
+    from selfhelp_env.experiment import reproduce
+
+    (tmp_path / "repo").mkdir()
+    (tmp_path / "route").mkdir()
+    (tmp_path / "link").symlink_to(tmp_path / "repo")
+    folders = reproduce.check_folders({"repository": str(tmp_path / "repo"), "route": str(tmp_path / "route"),
+                                       "topics_set": str(tmp_path / "link")})
+    assert reproduce.shared_folders(folders) == [["repository", "topics_set"]]
+    assert reproduce.shared_folders({"repository": str(tmp_path / "repo"), "route": str(tmp_path / "route")}) == []
+    with pytest.raises(ValueError, match="^--route=.*same folder as --repository="):
+        reproduce.check_folders({"repository": str(tmp_path / "repo"), "route": str(tmp_path / "link") + "/"})

@@ -12,8 +12,10 @@ in the Oxford ``.mat`` files, and symmetric as text.
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,6 +23,7 @@ import pytest
 cv2 = pytest.importorskip("cv2")
 scipy_io = pytest.importorskip("scipy.io")
 
+from selfhelp_env import cli  # noqa: E402
 from selfhelp_env.vision import synthetic_images  # noqa: E402
 from selfhelp_env.world import ImageSet, WorldConfig, load_collections  # noqa: E402
 from selfhelp_env.world import folder as fd  # noqa: E402
@@ -506,3 +509,166 @@ def test_reproduce_refuses_a_route_without_ground_truth(repository_folder, tiny_
     err = capsys.readouterr().err
     assert rc == 2 and "no ground truth" in err and str(route) in err and len(err.strip().splitlines()) == 1
     assert not out.exists()   # nothing half-written
+
+
+# ----------------------------------------------------------------------------------------------
+# no meaningless success: a route without a ground-truth loop closure is refused, one with few
+# is warned about; image folders as the Oxford pages and spreadsheets give them; messages a CLI
+# user can act on
+
+
+def _image_folder(path: Path, n: int = 12, mask=None, poses=None) -> Path:
+    """A folder of ``n`` synthetic JPEG images, with an optional GroundTruth mask or poses.csv rows
+    ``(x, y, yaw)``."""
+    import cv2
+
+    from selfhelp_env.vision import synthetic_images
+
+    path.mkdir(parents=True)
+    for k, im in enumerate(synthetic_images(n, 48, 64, seed=1)):
+        cv2.imwrite(str(path / f"{k:03d}.jpg"), im[:, :, ::-1])
+    if mask is not None:
+        np.savetxt(path / "CityGroundTruth.txt", mask, fmt="%g")
+    if poses is not None:
+        (path / "poses.csv").write_text("file,x,y,yaw\n" + "".join(
+            f"{k:03d}.jpg,{x},{y},{yaw}\n" for k, (x, y, yaw) in enumerate(poses)))
+    return path
+
+
+def _straight_drive(n: int = 12, spacing: float = 20.0):
+    return [(k * spacing, 0.0, 0.0) for k in range(n)]
+
+
+@pytest.mark.parametrize("route, names", [
+    ("mask", r"CityGroundTruth\.txt: no ground-truth loop closure: the mask's entries equal to 1"),
+    ("poses", r"poses\.csv: no ground-truth loop closure: pairs of cameras closer than gt_radius=3 m"),
+])
+def test_reproduce_refuses_a_route_without_loop_closures(route, names, tmp_path, capsys):
+    repo = _image_folder(tmp_path / "repo")
+    kw = {"mask": np.zeros((12, 12))} if route == "mask" else {"poses": _straight_drive()}  # 20 m apart: none within 3 m
+    bad = _image_folder(tmp_path / "route", **kw)
+    out = tmp_path / "out"
+    rc = cli.main(["reproduce", "--preset", "tiny", "--repository", str(repo), "--route", str(bad), "--out", str(out),
+                   "--no-figures", "--no-secondary", "--no-progress", "--cache-dir", str(tmp_path / "cache")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1, err
+    assert re.search(f"route: .*{names}.*every precision and recall would be 0 %", err[0]), err[0]
+    assert not out.exists()
+
+
+def test_a_route_with_few_loop_closures_is_scored_with_a_warning(tmp_path, caplog):
+    from selfhelp_env.world import WorldConfig, load_collections
+    from selfhelp_env.world.groundtruth import FEW_LOOP_CLOSURES
+
+    poses = _straight_drive()
+    poses[9] = (poses[2][0] + 1.0, 0.0, 0.0)  # image 9 revisits image 2: 1 m away, same heading
+    sets = load_collections(WorldConfig.from_preset("tiny", layout="towns"), _image_folder(tmp_path / "repo"),
+                            _image_folder(tmp_path / "route", poses=poses))
+    assert sets["route"].gt_pairs.tolist() == [[9, 2]]
+    assert "only 1 ground-truth loop closures" in caplog.text and f"fewer than {FEW_LOOP_CLOSURES}" in caplog.text
+
+
+def test_a_mask_beside_poses_says_which_gives_the_ground_truth(tmp_path, caplog):
+    from selfhelp_env.world import ImageSet
+
+    mask = np.zeros((12, 12))
+    mask[8, 2] = 1
+    d = _image_folder(tmp_path / "route", mask=mask, poses=_straight_drive())
+    s = ImageSet.from_folder(d, size=(64, 48), require_ground_truth=True)
+    assert s.gt_pairs.tolist() == [[8, 2]] and s.positions[3, 0] == 60.0  # the mask's pairs, the poses' positions
+    assert re.search(r"both the mask .*CityGroundTruth\.txt and poses\.csv: the ground truth comes from the mask",
+                     caplog.text), caplog.text
+
+
+def test_a_table_in_both_formats_is_read_once_when_they_agree(tmp_path):
+    import scipy.io
+
+    from selfhelp_env.world import ImageSet
+
+    mask = np.zeros((12, 12))
+    mask[8, 2] = mask[10, 3] = 1
+    xy = np.column_stack([np.arange(12) * 1.5, np.arange(12) * -0.25])
+    d = _image_folder(tmp_path / "CityCentre", mask=mask)
+    scipy.io.savemat(d / "CityGroundTruth.mat", {"truth": mask})
+    np.savetxt(d / "ImageCollectionCoordinates.txt", xy, fmt="%.6f")
+    scipy.io.savemat(d / "ImageCollectionCoordinates.mat", {"gps": xy.T})  # 2 x N, as a .mat may hold it
+    s = ImageSet.from_folder(d, size=(64, 48))
+    assert s.gt_pairs.tolist() == [[8, 2], [10, 3]] and np.allclose(s.positions[:, :2], xy)
+    np.savetxt(d / "CityGroundTruth.txt", np.eye(12), fmt="%g")  # now they disagree
+    with pytest.raises(ValueError, match=r"GroundTruth files CityGroundTruth\.mat \(12, 12\) and CityGroundTruth\.txt "
+                                         r"\(12, 12\) disagree"):
+        ImageSet.from_folder(d, size=(64, 48))
+
+
+def test_a_poses_csv_with_a_byte_order_mark_is_read(tmp_path):
+    from selfhelp_env.world import ImageSet
+
+    poses = _straight_drive()
+    poses[9] = (poses[2][0] + 1.0, 0.0, 0.0)
+    d = _image_folder(tmp_path / "route", poses=poses)
+    (d / "poses.csv").write_text("\ufeff" + (d / "poses.csv").read_text(), encoding="utf-8")
+    assert ImageSet.from_folder(d, size=(64, 48)).gt_pairs.tolist() == [[9, 2]]
+
+
+def test_a_broken_symlink_image_is_reported_before_decoding(tmp_path, monkeypatch):
+    from selfhelp_env.world import ImageSet
+    from selfhelp_env.world import folder as fd
+
+    d = _image_folder(tmp_path / "repo")
+    (d / "012.jpg").symlink_to(tmp_path / "gone.jpg")
+    monkeypatch.setattr(fd, "decode_images", lambda *a, **k: pytest.fail("decoding started before the check"))
+    with pytest.raises(ValueError, match=r"012\.jpg: a broken symbolic link \(to '.*gone\.jpg'\)"):
+        ImageSet.from_folder(d, size=(64, 48))
+
+
+def test_the_same_folder_as_repository_and_route_is_warned_about(tmp_path, caplog):
+    from selfhelp_env.world import WorldConfig, load_collections
+
+    mask = np.zeros((12, 12))
+    mask[8, 2] = 1
+    d = _image_folder(tmp_path / "both", mask=mask)
+    load_collections(WorldConfig.from_preset("tiny", layout="towns"), d, tmp_path / "both" / ".." / "both")
+    assert re.search(r"repository and route are the same folder .*both: its images play both roles", caplog.text)
+
+
+@pytest.mark.parametrize("case, expected", [
+    ("empty topics set", r"^--topics-set: .*no images found"),
+    ("one-image repository", r"^--repository: .*repo: 1 image; allowed: at least 2 images$"),
+    ("route without ground truth", r"^--route: .*no ground truth.*allowed: one of them in the folder \(from Python: "),
+    ("two image sub-folders", r"^--repository: .*several sub-folders with images .*allowed: images at the top or in "
+                              r"one sub-folder \(from Python: "),
+])
+def test_folder_errors_name_the_flag_and_suggest_what_the_cli_can_do(case, expected, tmp_path, capsys):
+    mask = np.zeros((12, 12))
+    mask[8, 2] = 1
+    repo, route, topics = tmp_path / "repo", tmp_path / "route", tmp_path / "topics"
+    _image_folder(repo, n=1 if case == "one-image repository" else 12)
+    _image_folder(route, mask=None if case == "route without ground truth" else mask)
+    topics.mkdir()
+    if case != "empty topics set":
+        _image_folder(topics / "a")
+    if case == "two image sub-folders":
+        for k in ("a", "b"):
+            (repo / k).mkdir()
+            for p in sorted(repo.glob("*.jpg")):
+                (repo / k / p.name).write_bytes(p.read_bytes())
+        for p in repo.glob("*.jpg"):
+            p.unlink()
+    rc = cli.main(["reproduce", "--preset", "tiny", "--repository", str(repo), "--route", str(route), "--topics-set",
+                   str(topics), "--out", str(tmp_path / "out"), "--no-progress", "--cache-dir", str(tmp_path / "c")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1, err
+    message = err[0].removeprefix("selfhelp reproduce: error: ")
+    assert re.search(expected, message), message
+    assert "college" not in message
+    # a Python keyword is only ever suggested as such
+    assert not re.search(r"\b(ground_truth|images|poses|coordinates|coordinate_columns|n_sections)=",
+                         message.split("from Python")[0]), message
+
+
+@pytest.mark.parametrize("path", [123, 1.5, ["a"]])
+def test_prepare_folder_names_a_path_that_is_not_one(path):
+    from selfhelp_env.world.folder import prepare_folder
+
+    with pytest.raises(ValueError, match=r"^path=.* must be a folder path \(str or os\.PathLike\)"):
+        prepare_folder(path)

@@ -1,6 +1,6 @@
 """The tiny scenario end to end: build (once per session, conftest's ``tiny_scenario``), cache
 hits, ``from_images``, seed splits, pools built in spawned processes and loaded memory-mapped, and
-Algorithm 1 on the real arrays."""
+Algorithm 1 on the real arrays; a route without a ground-truth loop closure is refused."""
 
 from __future__ import annotations
 
@@ -221,3 +221,31 @@ def test_evolution_on_the_tiny_scenario(built):
     budget = SamplingSetEvolution(scn.evolution_arrays(), EvolutionConfig.from_preset("tiny", budget=4), rng=1)
     for r in budget.run(rng=2):
         assert r.sampling_set_size <= 4
+
+
+# ----------------------------------------------------------------------------------------------
+# a route without a ground-truth loop closure is refused wherever a scenario is built
+
+
+@pytest.mark.tiny_scenario
+@pytest.mark.parametrize("pairs, why", [([], "no ground-truth loop closure more than exclude_window=3"),
+                                        ([[5, 4], [9, 7]], r"no ground-truth .* \(2 pairs, all within the window\)")],
+                         ids=["none", "within-the-window"])
+def test_scenarios_refuse_a_route_without_loop_closures(request, pairs, why, monkeypatch):
+    """Scenario.from_images (any image sets) and build_journey (the journeys world) check the route."""
+    import dataclasses
+
+    from selfhelp_env import vision
+    from selfhelp_env.scenario import Scenario, journey
+    from selfhelp_env.scenario.repository import repository_key
+
+    scn = request.getfixturevalue("tiny_scenario")
+    route = dataclasses.replace(scn.route, gt_pairs=np.asarray(pairs, np.int64).reshape(-1, 2))
+    monkeypatch.setattr(vision, "build_vocabulary", lambda *a, **k: pytest.fail("work started before the check"))
+    with pytest.raises(ValueError, match=f"^route 'citycentre': {why}"):
+        Scenario.from_images(scn.config, scn.repository, route)
+    monkeypatch.setattr(journey, "render_world", lambda *a, **k: route)
+    monkeypatch.setattr(vision, "build_bags", lambda *a, **k: pytest.fail("work started before the check"))
+    repository = type("Repository", (), {"key": repository_key(scn.config)})()
+    with pytest.raises(ValueError, match=f"^journey 0: {why}.*gt_radius=3 m"):
+        journey.build_journey(scn.config, repository)
