@@ -14,6 +14,8 @@ fresh clone compiles on its first run, as CI does). Keys: ``suite_s`` and ``suit
 worktree of REV, with this checkout's virtual environment and REV's package on ``PYTHONPATH``)
 after one untimed run that fills its numba cache: ``reference_suite_s``, ``reference_runs_s``,
 ``reference_tests``, ``reference_rev`` and ``suite_over_reference`` (below 1: faster than REV).
+``--reference-deselect NODEID ...`` leaves tests out of the reference's runs (pytest
+``--deselect``; recorded as ``reference_deselected``).
 """
 
 from __future__ import annotations
@@ -35,6 +37,9 @@ ROOT = Path(__file__).resolve().parents[2]
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--repeats", type=int, default=1, help="runs of each configuration (1-10)")
     parser.add_argument("--reference", default=None, metavar="REV", help="also time the suite of this git commit")
+    parser.add_argument("--reference-deselect", nargs="+", default=[], metavar="NODEID",
+                        help="tests of the reference left out of its runs (pytest --deselect; e.g. a test that "
+                             "fails there and was fixed since); recorded in the file (default: none)")
 
 
 def _run(extra: list[str], root: Path = ROOT) -> tuple[float, dict]:
@@ -73,7 +78,8 @@ def run(args: argparse.Namespace) -> dict:
             except subprocess.CalledProcessError as exc:
                 raise SystemExit(f"--reference={args.reference}: {exc.stderr.strip() or exc}") from None
             stack.callback(subprocess.run, [*git, "worktree", "remove", "--force", str(ref_root)], capture_output=True)
-            _run([], ref_root)  # untimed: fills the reference's numba cache
+            deselect = [arg for node in args.reference_deselect for arg in ("--deselect", node)]
+            _run(deselect, ref_root)  # untimed: fills the reference's numba cache
         counts: dict[str, int]
         ref_counts: dict[str, int]
         par, ser, ref, counts, ref_counts = [], [], [], {}, {}
@@ -84,7 +90,7 @@ def run(args: argparse.Namespace) -> dict:
             ser.append(wall)
             line = f"suite {par[-1]:.1f} s (xdist), {ser[-1]:.1f} s (one process)"
             if ref_root is not None:
-                wall, ref_counts = _run([], ref_root)
+                wall, ref_counts = _run(deselect, ref_root)
                 ref.append(wall)
                 line += f", reference {rev}: {ref[-1]:.1f} s"
             print(line, flush=True)
@@ -95,5 +101,6 @@ def run(args: argparse.Namespace) -> dict:
     if ref:
         m = statistics.median(ref)
         out.update(reference_rev=rev, reference_suite_s=round(m, 2), reference_runs_s=[round(x, 2) for x in ref],
-                   reference_tests=ref_counts, suite_over_reference=round(s / m, 3))
+                   reference_tests=ref_counts, suite_over_reference=round(s / m, 3),
+                   reference_deselected=list(args.reference_deselect))
     return out
