@@ -29,6 +29,7 @@ import signal
 import tempfile
 import time
 import uuid
+from collections.abc import Collection
 from collections.abc import Set as AbstractSet
 from pathlib import Path
 
@@ -82,12 +83,21 @@ def _ancestors() -> set[int]:
     return pids
 
 
-def left_processes(variable: str, value: str, grace: float) -> dict[int, str]:
-    """:func:`processes_with` (other than this process and its ancestors), after waiting up to
-    ``grace`` seconds for them to end; those still alive are killed (``SIGKILL``) and returned."""
+def _own_resource_tracker() -> set[int]:
+    """The pid of this process's multiprocessing resource tracker, if it runs: a helper that ends
+    with this process (in a one-process run, the checking process started it), not a leak."""
+    import multiprocessing.resource_tracker as tracker
+
+    pid = getattr(tracker._resource_tracker, "_pid", None)  # the module's one tracker (no public accessor)
+    return set() if pid is None else {int(pid)}
+
+
+def left_processes(variable: str, value: str, grace: float, keep: Collection[int] = ()) -> dict[int, str]:
+    """:func:`processes_with` (other than this process, its ancestors and ``keep``), after waiting up
+    to ``grace`` seconds for them to end; those still alive are killed (``SIGKILL``) and returned."""
     deadline = time.monotonic() + grace
     while True:
-        alive = processes_with(variable, value, exclude=_ancestors())
+        alive = processes_with(variable, value, exclude=_ancestors() | set(keep))
         if not alive or time.monotonic() >= deadline:
             break
         time.sleep(0.25)
@@ -106,7 +116,7 @@ def pytest_sessionfinish(session, exitstatus):
     pytest-xdist, the controller, once its workers are gone)."""
     if os.environ.get("PYTEST_XDIST_WORKER"):
         return
-    left = left_processes(RUN_MARK, os.environ[RUN_MARK], LEAK_GRACE_S)
+    left = left_processes(RUN_MARK, os.environ[RUN_MARK], LEAK_GRACE_S, keep=_own_resource_tracker())
     if left:
         lines = "\n".join(f"  pid {pid}: {cmd[:300]}" for pid, cmd in sorted(left.items()))
         session.config.get_terminal_writer().line(
