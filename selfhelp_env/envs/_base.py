@@ -71,12 +71,23 @@ def _ints(a: Any) -> tuple[Any, ...]:
 
 
 class RouteMetrics:
-    """The whole-route metrics v0 and v1 keep of their sampling set: :attr:`metrics` now and
-    :attr:`initial_metrics` at reset (``fabmap.LoopClosureMetrics``; privileged; ``None`` before the
-    first reset). The env sets ``_metrics`` and ``_initial_metrics``."""
+    """What v0 and v1 share on top of the base: the whole-route metrics they keep of their sampling
+    set, :attr:`metrics` now and :attr:`initial_metrics` at reset (``fabmap.LoopClosureMetrics``;
+    privileged; ``None`` before the first reset; the env sets ``_metrics`` and
+    ``_initial_metrics``), and the settings their configs have in common (:meth:`_keep_settings`)."""
 
     _metrics: Any = None
     _initial_metrics: Any = None
+
+    def _keep_settings(self, config: Any) -> None:
+        """Keep ``config`` (``self.config``) and the settings v0's and v1's configs share as the
+        env's attributes."""
+        self.config = config
+        self.preset, self.reward_name, self.action_mode = config.preset, config.reward, config.action_mode
+        self.source, self.render_mode, self.cache_dir = config.source, config.render_mode, config.cache_dir
+        self.evolution_config, self.k_novel, self.n_samples = config.evolution_config, config.k_novel, config.n_samples
+        self.n_candidates, self.max_queries, self.max_samples = (config.n_candidates, config.max_queries,
+                                                                 config.max_samples)
 
     @property
     def metrics(self) -> Any:

@@ -226,13 +226,8 @@ class SamplingSetEnv(RouteMetrics, SelfHelpEnv):
         super().__init__()
         config = SamplingSetV0Config.from_arguments(
             **{k: v for k, v in locals().items() if k not in ("self", "__class__")})
-        self.config = config
-        self.preset, self.scenario_seed, self.reward_name = config.preset, config.scenario_seed, config.reward
-        self.sample_cost, self.action_mode, self.source = config.sample_cost, config.action_mode, config.source
-        self.render_mode, self.cache_dir = config.render_mode, config.cache_dir
-        self.evolution_config, self.k_novel, self.n_samples = config.evolution_config, config.k_novel, config.n_samples
-        self.n_candidates, self.max_queries, self.max_samples = (config.n_candidates, config.max_queries,
-                                                                 config.max_samples)
+        self._keep_settings(config)
+        self.scenario_seed, self.sample_cost = config.scenario_seed, config.sample_cost
         self.n_cycles, self.budget = config.evolution_config.n_cycles, config.evolution_config.budget
 
         self._attach()  # loads (or builds) the scenario once per process; validates n_cycles

@@ -310,13 +310,8 @@ class SamplingSetV1Env(RouteMetrics, SelfHelpEnv):
 
     def _configure(self, config: SamplingSetV1Config) -> None:
         """Keep ``config`` (``self.config``) and its settings as the env's attributes."""
-        self.config = config
-        self.preset, self.reward_name, self.action_mode = config.preset, config.reward, config.action_mode
-        self.source, self.render_mode, self.cache_dir = config.source, config.render_mode, config.cache_dir
+        self._keep_settings(config)
         self.budget, self._sample_cost_arg = config.budget, config.sample_cost
-        self.evolution_config, self.k_novel, self.n_samples = config.evolution_config, config.k_novel, config.n_samples
-        self.n_candidates, self.max_queries, self.max_samples = (config.n_candidates, config.max_queries,
-                                                                 config.max_samples)
         self.n_cycles, self.n_drop_slots = config.n_cycles, config.n_drop_slots
         self._folders = dict(config.folders)
         self.scenario_seeds: tuple[int, ...] = config.scenario_seeds
