@@ -70,9 +70,9 @@ def _ints(a: Any) -> tuple[Any, ...]:
     return tuple(np.asarray(a).tolist())
 
 
-class RouteMetrics:
-    """What v0 and v1 share on top of the base: the whole-route metrics they keep of their sampling
-    set, :attr:`metrics` now and :attr:`initial_metrics` at reset (``fabmap.LoopClosureMetrics``;
+class RouteCycleEnv:
+    """What v0 and v1, the envs of improvement cycles over one whole route, share on top of the
+    base: the whole-route metrics they keep of their sampling set, :attr:`metrics` now and :attr:`initial_metrics` at reset (``fabmap.LoopClosureMetrics``;
     privileged; ``None`` before the first reset; the env sets ``_metrics`` and
     ``_initial_metrics``), and the settings their configs have in common (:meth:`_keep_settings`)."""
 

@@ -13,7 +13,7 @@ from gymnasium import spaces
 
 from selfhelp_env import _config
 from selfhelp_env.envs._backend import EARLIER_WORLD, SOURCES, EnvBackend, get_backend
-from selfhelp_env.envs._base import INITIAL_SAMPLING_SET, RouteMetrics, SelfHelpEnv, StepRecord
+from selfhelp_env.envs._base import INITIAL_SAMPLING_SET, RouteCycleEnv, SelfHelpEnv, StepRecord
 from selfhelp_env.envs._common import check_action, check_sample_cost, cycle_sizes
 from selfhelp_env.envs._metrics import pr_curve
 from selfhelp_env.envs._render import RenderRecord, draw_frame
@@ -76,7 +76,7 @@ class SamplingSetV0Config:
                    None if cache_dir is None else os.fspath(cache_dir), *sizes)
 
 
-class SamplingSetEnv(RouteMetrics, SelfHelpEnv):
+class SamplingSetEnv(RouteCycleEnv, SelfHelpEnv):
     r"""
     ## Description
     The robot of *Self Help: Seeking Out Perplexing Images for Ever Improving Navigation* improves

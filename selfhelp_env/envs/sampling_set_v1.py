@@ -21,7 +21,7 @@ from selfhelp_env.envs._base import (
     INITIAL_SAMPLING_SET,
     SCENARIO_SEED,
     PickledStepRecord,
-    RouteMetrics,
+    RouteCycleEnv,
     SelfHelpEnv,
     StepRecord,
 )
@@ -127,7 +127,7 @@ class _Scenario:
     lp_mid: float  # its median
 
 
-class SamplingSetV1Env(RouteMetrics, SelfHelpEnv):
+class SamplingSetV1Env(RouteCycleEnv, SelfHelpEnv):
     r"""
     ## Description
     The robot of *Self Help* (Algorithm 1) improves its FAB-MAP loop-closure detection by adding
