@@ -32,8 +32,8 @@ CURRENT_ENV = "v3"
 
 # the environments and their entry points (strings: registering imports no environment)
 _ENTRY_POINTS = {
-    ENV_IDS["v0"]: "selfhelp_env.envs.sampling_set_v0:SamplingSetEnv",
-    ENV_IDS["v1"]: "selfhelp_env.envs.sampling_set_v1:SamplingSetV1Env",
+    ENV_IDS["v0"]: "selfhelp_env.envs.legacy.sampling_set_v0:SamplingSetEnv",
+    ENV_IDS["v1"]: "selfhelp_env.envs.legacy.sampling_set_v1:SamplingSetV1Env",
     ENV_IDS["v2"]: "selfhelp_env.envs.journey_env:JourneyEnv",
     ENV_IDS["v3"]: "selfhelp_env.envs.journey_env:JourneyEnv",
 }

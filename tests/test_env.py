@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 import selfhelp_env  # noqa: F401  (registers the env)
-from selfhelp_env.envs import EARLIER_WORLD, get_backend
-from selfhelp_env.envs.sampling_set_v0 import SamplingSetEnv
+from selfhelp_env.envs.legacy import EARLIER_WORLD, get_backend
+from selfhelp_env.envs.legacy.sampling_set_v0 import SamplingSetEnv
 from selfhelp_env.evolution import EvolutionConfig, SamplingSetEvolution
 
 # tests that import torch (stable-baselines3) or rliable run on one xdist worker: the imports cost
@@ -171,7 +171,7 @@ def test_the_arguments_are_one_frozen_config():
     import dataclasses
     import inspect
 
-    from selfhelp_env.envs.sampling_set_v0 import SamplingSetV0Config
+    from selfhelp_env.envs.legacy.sampling_set_v0 import SamplingSetV0Config
 
     env = make(budget=12, max_samples=7)
     defaults = {k: p.default for k, p in inspect.signature(SamplingSetEnv.__init__).parameters.items()

@@ -15,8 +15,8 @@ import pytest
 import selfhelp_env  # noqa: F401  (registers the envs)
 from selfhelp_env.envs._base import SelfHelpEnv, StepRecord
 from selfhelp_env.envs.journey_env import VERSION_KWARGS, JourneyEnv
-from selfhelp_env.envs.sampling_set_v0 import SamplingSetEnv
-from selfhelp_env.envs.sampling_set_v1 import SamplingSetV1Env
+from selfhelp_env.envs.legacy.sampling_set_v0 import SamplingSetEnv
+from selfhelp_env.envs.legacy.sampling_set_v1 import SamplingSetV1Env
 
 VERSIONS = ("v0", "v1", "v2", "v3")
 POOLED = ("v1", "v2", "v3")
@@ -165,8 +165,9 @@ def test_lookahead_leaves_the_env_as_it_was(version):
 
 
 def test_one_pool_loader_keeps_both_caches_keys():
-    from selfhelp_env.envs import _backend, _journeys
+    from selfhelp_env.envs import _journeys
     from selfhelp_env.envs._loading import ProcessCache
+    from selfhelp_env.envs.legacy import _backend
 
     cache: ProcessCache[tuple, str] = ProcessCache()
     calls = []
@@ -214,12 +215,13 @@ def test_journey_config_is_frozen_and_resolved():
 @pytest.mark.parametrize("module", ["selfhelp_env.envs.journey_env", "selfhelp_env.envs.sampling_set_v1"])
 def test_step_records_pickled_under_their_old_names_load(module, monkeypatch):
     """Checkpoints written before the env base pickled step records as ``<module>._StepRecord``
-    (the journey env's without ``section``): they load, with what the old record lacked filled in."""
-    import importlib
+    (the journey env's without ``section``), v1's in the module's path before it moved to
+    ``envs/legacy``: the checkpoint loader reads them, with what the old record lacked filled in."""
+    import sys
+    import types
 
+    from selfhelp_env.agents.train import MOVED_MODULES, unpickle_checkpoint
     from selfhelp_env.envs._base import PickledStepRecord
-
-    mod = importlib.import_module(module)
 
     class _StepRecord:  # the old record's layout, under the old name while it is pickled
         pass
@@ -229,9 +231,12 @@ def test_step_records_pickled_under_their_old_names_load(module, monkeypatch):
     z = np.arange(3, dtype=np.int64)
     old.__dict__.update(queries=z, added=z + 1, dropped=z[:0], removed=z[:1], n_samples=5, temperature=2.0, ignored=0)
     with monkeypatch.context() as m:
-        m.setattr(mod, "_StepRecord", _StepRecord)
+        m.setitem(sys.modules, module, types.SimpleNamespace(_StepRecord=_StepRecord))
         data = pickle.dumps(old)
-    rec = pickle.loads(data)
+    if module in MOVED_MODULES:
+        with pytest.raises(ModuleNotFoundError):
+            pickle.loads(data)
+    rec = unpickle_checkpoint(data)
     assert isinstance(rec, PickledStepRecord)
     assert rec.section.size == 0 and rec.n_samples == 5 and rec.temperature == 2.0
     np.testing.assert_array_equal(rec.added, z + 1)

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import selfhelp_env  # noqa: F401  (registers the envs)
-from selfhelp_env.envs.sampling_set_v1 import BUDGETS, SamplingSetV1Env
+from selfhelp_env.envs.legacy.sampling_set_v1 import BUDGETS, SamplingSetV1Env
 
 # tests that import torch (stable-baselines3) or rliable run on one xdist worker: the imports cost
 # seconds in each process
@@ -58,7 +58,7 @@ def test_checkers_on_the_real_tiny_scenario(real_kw, mode):
     check_env(env.unwrapped, skip_render_check=False)
     sb3_check_env(gym.make(ENV_ID, action_mode=mode, **real_kw).unwrapped, warn=True)
     assert env.unwrapped.backend.label == "pool/tiny/seed0"
-    assert gym.spec(ENV_ID).entry_point == "selfhelp_env.envs.sampling_set_v1:SamplingSetV1Env"
+    assert gym.spec(ENV_ID).entry_point == "selfhelp_env.envs.legacy.sampling_set_v1:SamplingSetV1Env"
 
 
 @TORCH_WORKER
@@ -207,7 +207,7 @@ def test_the_arguments_are_one_frozen_config():
     import dataclasses
     import inspect
 
-    from selfhelp_env.envs.sampling_set_v1 import SamplingSetV1Config
+    from selfhelp_env.envs.legacy.sampling_set_v1 import SamplingSetV1Config
 
     env = make(budget=7, n_drop_slots=3, scenario_seeds="0-1")
     defaults = {k: p.default for k, p in inspect.signature(SamplingSetV1Env.__init__).parameters.items()

@@ -459,3 +459,35 @@ def test_vision_bench_runs_on_the_default_world_from_its_shards(request, tiny_ca
     assert out["layout"] == "journeys" and out["source"] == "world"
     assert out["n_urban"] == 120 and out["n_citycentre"] == len(scn.route.images)
     assert 0.0 <= out["revisit_top1"] <= 1.0 and out["descriptors"] > 0
+
+
+def test_suite_bench_pairs_tests_by_their_name_within_the_file():
+    split_by_shared = _bench("suite").split_by_shared
+    suite = ["tests/test_cli.py::test_a", "tests/test_io.py::test_b[x]", "tests/test_io.py::test_new",
+             "tests/test_x.py::test_twice", "tests/test_y.py::test_twice", "tests/test_io.py::test_slow[1]"]
+    reference = ["tests/test_reliability.py::test_a", "tests/test_reliability.py::test_b[x]",
+                 "tests/test_reliability.py::test_b[y]", "tests/test_z.py::test_twice", "tests/test_io.py::test_slow[1]"]
+    shared, own, ref = split_by_shared(suite, reference, ["tests/test_io.py::test_slow"])
+    assert shared == 2  # test_a moved file, test_b[x] kept its parameter; a name twice on one side never pairs
+    assert own == ["tests/test_io.py::test_new", "tests/test_x.py::test_twice", "tests/test_y.py::test_twice",
+                   "tests/test_io.py::test_slow[1]"]
+    assert ref == ["tests/test_reliability.py::test_b[y]", "tests/test_z.py::test_twice",
+                   "tests/test_io.py::test_slow[1]"]
+
+
+def test_diff_results_finds_every_differing_leaf_and_ignores_named_keys(tmp_path):
+    import importlib.util
+    from pathlib import Path
+
+    spec = importlib.util.spec_from_file_location("diff_results", Path(__file__).resolve().parents[1] / "scripts" /
+                                                  "diff_results.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    a = {"x": [1.0, {"y": 2}], "t": 3.0, "only": 1, "z": 1}
+    b = {"x": [1.0, {"y": 2.0000000000000004}], "t": 9.0, "new": 2, "z": True}
+    found = mod.differences(a, b, frozenset({"t"}))
+    assert found == {"differ": ["x/1/y", "z"], "only_first": ["only"], "only_second": ["new"], "ignored": ["t"]}
+    (tmp_path / "a.json").write_text('{"v": [1, 2], "t": 1}')
+    (tmp_path / "b.json").write_text('{"v": [1, 2], "t": 2}')
+    assert mod.main([str(tmp_path / "a.json"), str(tmp_path / "b.json"), "--ignore", "t"]) == 0
+    assert mod.main([str(tmp_path / "a.json"), str(tmp_path / "b.json")]) == 1

@@ -110,7 +110,7 @@ def run(args) -> dict:
 
     if args.only_v3:
         return {"v3": _bench_v3(args), "peak_rss_mb": peak_rss_mb()}
-    from selfhelp_env.envs import EARLIER_WORLD, get_backend
+    from selfhelp_env.envs.legacy import EARLIER_WORLD, get_backend
     from selfhelp_env.evolution import SamplingSetEvolution
 
     t = time.perf_counter()  # SamplingSet-v0's world (world-v4), not the journeys world

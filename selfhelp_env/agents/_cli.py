@@ -15,10 +15,10 @@ from typing import Any
 
 from selfhelp_env import ENV_IDS, _config
 from selfhelp_env.agents.policies import ConstantChoice, load_constant
-from selfhelp_env.envs import EARLIER_WORLD, get_backend
 from selfhelp_env.envs.journey_env import VERSION_KWARGS, JourneyEnv
-from selfhelp_env.envs.sampling_set_v0 import REWARDS as V0_REWARDS
-from selfhelp_env.envs.sampling_set_v1 import REWARDS, SamplingSetV1Env
+from selfhelp_env.envs.legacy import EARLIER_WORLD, get_backend
+from selfhelp_env.envs.legacy.sampling_set_v0 import REWARDS as V0_REWARDS
+from selfhelp_env.envs.legacy.sampling_set_v1 import REWARDS, SamplingSetV1Env
 from selfhelp_env.scenario import resolve_seeds
 
 #: the ``--env`` choices of the commands that train and compare over a pool (v0 is refused there)
@@ -33,7 +33,7 @@ JOURNEY_ENVS = (ENV_IDS["v2"], ENV_IDS["v3"])
 _DEFAULTS = {
     "reward": {"v0": "max_precision", "v1": "tolerant_average_precision", "v2": "tolerant_average_precision",
                "v3": "tolerant_average_precision"},
-    "sample_cost": {"v0": "0", "v1": "0.02 / budget", "v2": "1 / budget AP points",
+    "sample_cost": {"v0": "0", "v1": "sampling_set_v1.SAMPLE_COSTS[preset] (measured)", "v2": "1 / budget AP points",
                     "v3": "journey_env.SAMPLE_COSTS[source][preset] AP points (measured; none for scenario tiny)"},
     "budget": {"v0": "none", "v1": "the preset's budget", "v2": "journey_env.BUDGETS['recurring'][source][preset]",
                "v3": "journey_env.BUDGETS['markov'][source][preset]"},

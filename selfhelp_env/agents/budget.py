@@ -28,7 +28,7 @@ median, rounded, clipped to 5-10 % of the repository
 (:func:`~selfhelp_env.envs.journey_env.budget_rule`). The pool must be built (``selfhelp build``),
 or ``--source layouts`` reads the world's layouts.
 
-**SamplingSet-v1** (``sampling_set_v1.BUDGETS`` and ``SAMPLE_COSTS``): the budget is an on-board
+**SamplingSet-v1** (``envs.legacy.sampling_set_v1.BUDGETS`` and ``SAMPLE_COSTS``): the budget is an on-board
 memory that holds enough images for the paper's policy to get most of what the whole repository can
 give. For every training scenario and reset seed, run the paper policy WITHOUT a budget and record
 the sampling-set size and the whole-route tolerant average precision after each cycle; ``AP_0`` is

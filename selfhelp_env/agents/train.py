@@ -201,6 +201,24 @@ def make_vec_env(env_kwargs: dict[str, Any], n_envs: int = 1, vec: str = "dummy"
 CHECKPOINT_EVERY_S = 600.0
 #: the checkpoint archive's layout (``run.json`` holds it)
 CHECKPOINT_FORMAT = 1
+#: modules a checkpoint may name by the path they had when it was written
+MOVED_MODULES = {
+    "selfhelp_env.envs.sampling_set_v0": "selfhelp_env.envs.legacy.sampling_set_v0",
+    "selfhelp_env.envs.sampling_set_v1": "selfhelp_env.envs.legacy.sampling_set_v1",
+    "selfhelp_env.envs._backend": "selfhelp_env.envs.legacy._backend",
+}
+
+
+class _CheckpointUnpickler(pickle.Unpickler):
+    """``pickle.Unpickler`` that finds a class of a moved module (:data:`MOVED_MODULES`) where it is now."""
+
+    def find_class(self, module: str, name: str) -> Any:
+        return super().find_class(MOVED_MODULES.get(module, module), name)
+
+
+def unpickle_checkpoint(data: bytes) -> Any:
+    """``pickle.loads`` of a checkpoint's pickled part, with moved modules found where they are now."""
+    return _CheckpointUnpickler(io.BytesIO(data)).load()
 
 
 def checkpoint_path(out: str | Path, algo: str, seed: int) -> Path:
@@ -359,14 +377,14 @@ def _restore_envs(venv: Any, state: dict[str, Any]) -> Any:
     ``state["envs"] is not None``."""
     inner = _unnormalised(venv)
     if state["envs"] is not None:
-        envs = pickle.loads(state["envs"])
+        envs = unpickle_checkpoint(state["envs"])
         for old in inner.envs:
             old.close()
         inner.envs[:] = envs
     if state["vec_normalize"] is None:
         return venv
     data, returns = state["vec_normalize"]
-    restored = pickle.loads(data)  # as VecNormalize.load does
+    restored = unpickle_checkpoint(data)  # as VecNormalize.load does
     restored.set_venv(inner)
     restored.returns = returns.copy()
     return restored
@@ -428,7 +446,7 @@ def read_checkpoint(path: str | Path, state: bool = True) -> dict[str, Any]:
                 raise ValueError(f"format {run.get('format')!r}")
             if not state:
                 return {"run": run}
-            return {"run": run, "model": z.read("model.zip"), "state": pickle.loads(z.read("state.pkl"))}
+            return {"run": run, "model": z.read("model.zip"), "state": unpickle_checkpoint(z.read("state.pkl"))}
     except (OSError, zipfile.BadZipFile, KeyError, ValueError, pickle.UnpicklingError, EOFError) as exc:
         raise ValueError(f"out={str(path.parent)!r}: {path.name} is not a training checkpoint of this package "
                          f"({exc}); allowed: a file written by selfhelp_env.agents.train (format "

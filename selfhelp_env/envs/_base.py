@@ -56,7 +56,7 @@ class StepRecord:
 
 class PickledStepRecord(StepRecord):
     """A :class:`StepRecord` unpickled from a checkpoint whose envs pickled their step records as
-    ``_StepRecord`` of their own modules (``envs.journey_env``, ``envs.sampling_set_v1``; the
+    ``_StepRecord`` of their own modules (``envs.journey_env``, ``envs.legacy.sampling_set_v1``; the
     journey env's had no ``section``): those names resolve to this class, which fills in what the
     old record lacks, so such training runs continue."""
 
@@ -68,36 +68,6 @@ class PickledStepRecord(StepRecord):
 def _ints(a: Any) -> tuple[Any, ...]:
     """An index array as a tuple of ints (vector envs batch ndarray infos by shape)."""
     return tuple(np.asarray(a).tolist())
-
-
-class RouteCycleEnv:
-    """What v0 and v1, the envs of improvement cycles over one whole route, share on top of the
-    base: the whole-route metrics they keep of their sampling set, :attr:`metrics` now and :attr:`initial_metrics` at reset (``fabmap.LoopClosureMetrics``;
-    privileged; ``None`` before the first reset; the env sets ``_metrics`` and
-    ``_initial_metrics``), and the settings their configs have in common (:meth:`_keep_settings`)."""
-
-    _metrics: Any = None
-    _initial_metrics: Any = None
-
-    def _keep_settings(self, config: Any) -> None:
-        """Keep ``config`` (``self.config``) and the settings v0's and v1's configs share as the
-        env's attributes."""
-        self.config = config
-        self.preset, self.reward_name, self.action_mode = config.preset, config.reward, config.action_mode
-        self.source, self.render_mode, self.cache_dir = config.source, config.render_mode, config.cache_dir
-        self.evolution_config, self.k_novel, self.n_samples = config.evolution_config, config.k_novel, config.n_samples
-        self.n_candidates, self.max_queries, self.max_samples = (config.n_candidates, config.max_queries,
-                                                                 config.max_samples)
-
-    @property
-    def metrics(self) -> Any:
-        """Whole-route metrics of the current sampling set."""
-        return self._metrics
-
-    @property
-    def initial_metrics(self) -> Any:
-        """Whole-route metrics of the sampling set at reset."""
-        return self._initial_metrics
 
 
 class SelfHelpEnv(gym.Env):

@@ -10,16 +10,6 @@ from gymnasium import spaces
 from selfhelp_env import _config
 from selfhelp_env.evolution import EvolutionConfig
 
-#: The largest cost per image added (v0, v1: rewards are gains of a metric in [0, 1]): at 1, one
-#: image costs the whole range of the metric, so any larger cost only scales the penalty towards
-#: an infinite reward.
-MAX_SAMPLE_COST = 1.0
-
-
-def check_sample_cost(value: Any) -> float:
-    """``sample_cost`` as a float in ``[0, MAX_SAMPLE_COST]``, or ``ValueError`` naming it."""
-    return _config.check_float("sample_cost", value, 0.0, MAX_SAMPLE_COST)
-
 
 def check_options(options: Any, allowed: tuple[str, ...]) -> dict[str, Any]:
     """``reset``'s ``options`` as a dict holding only ``allowed`` keys (``None``: none), or
@@ -77,3 +67,17 @@ def cycle_sizes(preset: str, overrides: dict[str, Any], n_candidates: Any, max_q
     max_q = n_cand if max_queries is None else _config.check_int("max_queries", max_queries, 0, n_cand)
     max_s = max(1, 2 * base.n_samples) if max_samples is None else _config.check_int("max_samples", max_samples, 0)
     return config, base.k_novel, base.n_samples, n_cand, max_q, max_s
+
+
+def synthetic_sizes(preset: str, world: dict[str, Any] | None = None) -> tuple[int, int, int, int, int]:
+    """``(route images, repository images, sections, topics, vocabulary)`` of ``preset`` (with the
+    ``WorldConfig`` overrides ``world``) for ``source="synthetic"``, read from the stage configs'
+    presets (the one source of sizes)."""
+    from selfhelp_env.topics import TopicConfig
+    from selfhelp_env.vision import VisionConfig  # the vision package imports OpenCV and faiss
+    from selfhelp_env.world import WorldConfig
+
+    preset = _config.check_preset(preset)
+    w = WorldConfig.from_preset(preset, **(world or {}))
+    v, t = VisionConfig.from_preset(preset), TopicConfig.from_preset(preset)
+    return w.n_citycentre, w.n_urban, w.n_sections, t.n_topics, v.vocab_size

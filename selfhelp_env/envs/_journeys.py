@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from selfhelp_env import _config
+from selfhelp_env.envs._common import synthetic_sizes
 from selfhelp_env.envs._loading import ProcessCache, cache_root
 
 log = logging.getLogger(__name__)
@@ -156,8 +157,6 @@ def _synthetic_repository(preset: str) -> dict[str, np.ndarray]:
     hit = _REPOSITORY_CACHE.get(preset)
     if hit is not None:
         return hit
-    from selfhelp_env.envs._backend import synthetic_sizes
-
     w = SYNTHETIC_WORLDS[preset]
     n_topics = synthetic_sizes(preset)[3]
     rng = np.random.default_rng([0, 20, len(preset)])
@@ -194,7 +193,6 @@ def synthetic_journey(preset: str, seed: int, journeys: str = "recurring") -> An
     (see the module docstring; the same seed gives the same arrays). ``journeys="markov"``: the
     journey visits 2..``MARKOV_KINDS_MAX[preset]`` kinds in sections of 0.5-1.5 times the
     preset's section size (the arrays of ``"recurring"`` are unchanged by this option)."""
-    from selfhelp_env.envs._backend import synthetic_sizes
     from selfhelp_env.evolution import EvolutionArrays
     from selfhelp_env.scenario import PoolEntry
 

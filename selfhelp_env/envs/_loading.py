@@ -1,6 +1,6 @@
 """The one pool loader of the environments: process-wide caches of loaded scenario arrays.
 
-v0's and v1's backends (:mod:`._backend`: ``get_backend``, ``get_pool``, ``folder_backend``) and
+v0's and v1's backends (:mod:`.legacy._backend`: ``get_backend``, ``get_pool``, ``folder_backend``) and
 v2's and v3's journeys (:mod:`._journeys`: ``load_journeys``, ``synthetic_journey``) keep what
 they load in a :class:`ProcessCache` each: a dict keyed by what identifies the arrays (each
 module's own keys) behind a lock, so every env of a process shares one copy and spawned

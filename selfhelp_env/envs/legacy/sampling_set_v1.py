@@ -16,24 +16,22 @@ from gymnasium import spaces
 
 from selfhelp_env import _config
 from selfhelp_env.envs import _metrics
-from selfhelp_env.envs._backend import EARLIER_WORLD, POOL_SOURCES, EnvBackend, get_pool
-from selfhelp_env.envs._base import (
-    INITIAL_SAMPLING_SET,
-    SCENARIO_SEED,
-    PickledStepRecord,
-    RouteCycleEnv,
-    SelfHelpEnv,
-    StepRecord,
-)
-from selfhelp_env.envs._common import check_action, check_sample_cost, cycle_sizes
+from selfhelp_env.envs._base import INITIAL_SAMPLING_SET, SCENARIO_SEED, PickledStepRecord, SelfHelpEnv, StepRecord
+from selfhelp_env.envs._common import check_action
 from selfhelp_env.envs._render import RenderRecord, draw_frame
-from selfhelp_env.evolution import EvolutionConfig, SamplingSetEvolution
+from selfhelp_env.envs.legacy._backend import EARLIER_WORLD, POOL_SOURCES, EnvBackend, get_pool
+from selfhelp_env.envs.legacy._route_cycle import (
+    RENDER_MODES,
+    RouteCycleConfig,
+    RouteCycleEnv,
+    check_sample_cost,
+)
+from selfhelp_env.evolution import SamplingSetEvolution
 from selfhelp_env.scenario import resolve_seeds
 from selfhelp_env.world import WorldConfig
 
 log = logging.getLogger(__name__)
 
-ACTION_MODES = ("counts", "select")
 REWARDS = _metrics.FRACTION_KEYS
 DEFAULT_REWARD = "tolerant_average_precision"
 
@@ -45,75 +43,48 @@ DEFAULT_REWARD = "tolerant_average_precision"
 BUDGETS: dict[str, int] = {"tiny": 50, "small": 340, "paper": 2380}
 SAMPLE_COSTS: dict[str, float] = {"tiny": 3.8e-4, "small": 9.5e-5, "paper": 1.4e-5}
 _PRESET = "preset"
-RENDER_MODES = ("rgb_array",)
 
 
 @dataclass(frozen=True)
-class SamplingSetV1Config:
+class SamplingSetV1Config(RouteCycleConfig):
     """:class:`SamplingSetV1Env`'s arguments, validated and resolved (the defaults filled in; no
     scenario loaded): :meth:`from_arguments` raises ``ValueError`` naming a bad argument. What
     depends on the pool (its route sections, its topics) is checked when the env attaches it."""
 
-    preset: str
     scenario_seeds: tuple[int, ...]
-    reward: str
-    action_mode: str
-    source: str
-    render_mode: str | None
-    cache_dir: str | None
     budget: int | None  # ``None``: unbounded
     sample_cost: float | None  # as given (``None``: the preset's ``SAMPLE_COSTS``)
-    evolution_config: EvolutionConfig
-    k_novel: int
-    n_samples: int
-    n_candidates: int
-    max_queries: int
-    max_samples: int
     n_cycles: int
     n_drop_slots: int
     folders: dict[str, Any] = field(default_factory=dict)  # source="folder": the image folders by role
 
     @classmethod
-    def from_arguments(cls, *, preset: str, scenario_seeds: Any, n_cycles: int | None, reward: str,
-                       sample_cost: float | None, budget: int | None | str, removal: str, temperature: float | None,
-                       per_word: bool, action_mode: str, n_candidates: int | None, n_drop_slots: int | None,
-                       max_queries: int | None, max_samples: int | None, render_mode: str | None,
-                       cache_dir: str | os.PathLike[str] | None, source: str, repository: Any, route: Any,
-                       college: Any) -> SamplingSetV1Config:
-        """Validate and resolve :class:`SamplingSetV1Env`'s constructor arguments (all of them, by name)."""
+    def from_arguments(cls, *, preset: str, scenario_seeds: Any, sample_cost: float | None, budget: int | None | str,
+                       n_drop_slots: int | None, source: str, repository: Any, route: Any, college: Any,
+                       **shared: Any) -> SamplingSetV1Config:
+        """Validate and resolve :class:`SamplingSetV1Env`'s constructor arguments (all of them, by
+        name; ``shared``: those :meth:`RouteCycleConfig.check` takes)."""
         preset = _config.check_choice("preset", _config.check_preset(preset), BUDGETS)  # world-v4: no city
-        reward = _config.check_choice("reward", reward, REWARDS)
-        action_mode = _config.check_choice("action_mode", action_mode, ACTION_MODES)
-        source = _config.check_choice("source", source, POOL_SOURCES)
-        if render_mode is not None:
-            _config.check_choice("render_mode", render_mode, RENDER_MODES)
         resolved_budget = BUDGETS[preset] if budget == _PRESET else (
             None if budget is None else _config.check_int("budget", budget, 1))
         cost = None if sample_cost is None else check_sample_cost(sample_cost)
-        overrides: dict[str, Any] = {"budget": resolved_budget, "removal": removal}
-        if n_cycles is not None:
-            overrides["n_cycles"] = _config.check_int("n_cycles", n_cycles, 1)
-        if temperature is not None:
-            overrides["temperature"] = _config.check_float("temperature", temperature, 0.0, lo_open=True)
-        if _config.check_choice("per_word", per_word, (True, False)):
-            overrides["length_scaled"] = False
-        evolution_config, k_novel, n_samples, n_cand, max_q, max_s = cycle_sizes(
-            preset, overrides, n_candidates, max_queries, max_samples)
+        checked = cls.check(preset=preset, rewards=REWARDS, source=source, sources=POOL_SOURCES,
+                            budget=resolved_budget, **shared)
+        k_novel = checked["k_novel"]
         drop_slots = max(1, k_novel) if n_drop_slots is None else _config.check_int("n_drop_slots", n_drop_slots, 1)
         folders = {k: v for k, v in (("repository", repository), ("route", route), ("college", college))
                    if v is not None}
-        if source == "folder":
+        if checked["source"] == "folder":
             if repository is None or route is None:
                 raise ValueError("source='folder' needs repository=<folder> and route=<folder> (college=<folder> optional)")
             seeds: tuple[int, ...] = (0,)
         else:
             if folders:
                 raise ValueError(f"repository/route/college folders are only read with source='folder', "
-                                 f"not source={source!r}")
+                                 f"not source={checked['source']!r}")
             seeds = resolve_seeds(scenario_seeds, arg="scenario_seeds")
-        return cls(preset, seeds, reward, action_mode, source, render_mode,
-                   None if cache_dir is None else os.fspath(cache_dir), resolved_budget, cost, evolution_config,
-                   k_novel, n_samples, n_cand, max_q, max_s, evolution_config.n_cycles, drop_slots, folders)
+        return cls(**checked, scenario_seeds=seeds, budget=resolved_budget, sample_cost=cost,
+                   n_cycles=checked["evolution_config"].n_cycles, n_drop_slots=drop_slots, folders=folders)
 
 
 @dataclass

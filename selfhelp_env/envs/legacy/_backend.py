@@ -31,12 +31,12 @@ from typing import Any
 import numpy as np
 
 from selfhelp_env import _config
+from selfhelp_env.envs._common import synthetic_sizes
 from selfhelp_env.envs._loading import ProcessCache, cache_root
 from selfhelp_env.evolution import EvolutionArrays
 from selfhelp_env.scenario import FOLDER_OVERRIDES, Scenario, ScenarioConfig, ScenarioPool, resolve_seeds
-from selfhelp_env.topics import TopicConfig
 from selfhelp_env.topics.novelty import retrieval_distribution
-from selfhelp_env.world import WorldConfig, load_collections
+from selfhelp_env.world import load_collections
 
 log = logging.getLogger(__name__)
 
@@ -55,18 +55,6 @@ def _world_items(world: dict[str, Any] | None) -> tuple[tuple[str, Any], ...]:
 def _world_overrides(world: dict[str, Any] | None) -> dict[str, Any]:
     """``ScenarioConfig.from_preset`` overrides of the ``WorldConfig`` overrides ``world``."""
     return {f"world__{k}": v for k, v in (world or {}).items()}
-
-
-def synthetic_sizes(preset: str, world: dict[str, Any] | None = None) -> tuple[int, int, int, int, int]:
-    """``(route images, repository images, sections, topics, vocabulary)`` of ``preset`` (with the
-    ``WorldConfig`` overrides ``world``) for ``source="synthetic"``, read from the stage configs'
-    presets (the one source of sizes)."""
-    from selfhelp_env.vision import VisionConfig  # the vision package imports OpenCV and faiss
-
-    preset = _config.check_preset(preset)
-    w = WorldConfig.from_preset(preset, **(world or {}))
-    v, t = VisionConfig.from_preset(preset), TopicConfig.from_preset(preset)
-    return w.n_citycentre, w.n_urban, w.n_sections, t.n_topics, v.vocab_size
 
 
 @dataclass(frozen=True, eq=False)

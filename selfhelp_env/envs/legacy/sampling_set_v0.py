@@ -12,68 +12,44 @@ import numpy as np
 from gymnasium import spaces
 
 from selfhelp_env import _config
-from selfhelp_env.envs._backend import EARLIER_WORLD, SOURCES, EnvBackend, get_backend
-from selfhelp_env.envs._base import INITIAL_SAMPLING_SET, RouteCycleEnv, SelfHelpEnv, StepRecord
-from selfhelp_env.envs._common import check_action, check_sample_cost, cycle_sizes
+from selfhelp_env.envs._base import INITIAL_SAMPLING_SET, SelfHelpEnv, StepRecord
+from selfhelp_env.envs._common import check_action
 from selfhelp_env.envs._metrics import pr_curve
 from selfhelp_env.envs._render import RenderRecord, draw_frame
-from selfhelp_env.evolution import EvolutionConfig, SamplingSetEvolution
+from selfhelp_env.envs.legacy._backend import EARLIER_WORLD, SOURCES, EnvBackend, get_backend
+from selfhelp_env.envs.legacy._route_cycle import (
+    RENDER_MODES,
+    RouteCycleConfig,
+    RouteCycleEnv,
+    check_sample_cost,
+)
+from selfhelp_env.evolution import SamplingSetEvolution
 
 log = logging.getLogger(__name__)
 
 REWARDS = ("max_precision", "average_precision", "recall_at_100")
-ACTION_MODES = ("counts", "select")
 METRIC_NAMES = REWARDS  # order of obs["metrics"]
-
-RENDER_MODES = ("rgb_array",)
 
 
 @dataclass(frozen=True)
-class SamplingSetV0Config:
+class SamplingSetV0Config(RouteCycleConfig):
     """:class:`SamplingSetEnv`'s arguments, validated and resolved (no scenario loaded):
     :meth:`from_arguments` raises ``ValueError`` naming a bad argument; ``n_cycles`` is checked
     against the route's sections when the env loads its scenario."""
 
-    preset: str
     scenario_seed: int
-    reward: str
     sample_cost: float
-    action_mode: str
-    source: str
-    render_mode: str | None
-    cache_dir: str | None
-    evolution_config: EvolutionConfig
-    k_novel: int
-    n_samples: int
-    n_candidates: int
-    max_queries: int
-    max_samples: int
 
     @classmethod
-    def from_arguments(cls, *, preset: str, scenario_seed: int, n_cycles: int | None, reward: str, sample_cost: float,
-                       budget: int | None, removal: str, temperature: float | None, per_word: bool, action_mode: str,
-                       n_candidates: int | None, max_queries: int | None, max_samples: int | None,
-                       render_mode: str | None, cache_dir: str | os.PathLike[str] | None,
-                       source: str) -> SamplingSetV0Config:
-        """Validate and resolve :class:`SamplingSetEnv`'s constructor arguments (all of them, by name)."""
+    def from_arguments(cls, *, preset: str, scenario_seed: int, sample_cost: float, source: str,
+                       **shared: Any) -> SamplingSetV0Config:
+        """Validate and resolve :class:`SamplingSetEnv`'s constructor arguments (all of them, by
+        name; ``shared``: those :meth:`RouteCycleConfig.check` takes)."""
         preset = _config.check_preset(preset)
         seed = _config.check_int("scenario_seed", scenario_seed, 0)
-        reward = _config.check_choice("reward", reward, REWARDS)
         cost = check_sample_cost(sample_cost)
-        action_mode = _config.check_choice("action_mode", action_mode, ACTION_MODES)
-        source = _config.check_choice("source", source, SOURCES)
-        if render_mode is not None:
-            _config.check_choice("render_mode", render_mode, RENDER_MODES)
-        overrides: dict[str, Any] = {"budget": budget, "removal": removal}
-        if n_cycles is not None:
-            overrides["n_cycles"] = n_cycles
-        if temperature is not None:
-            overrides["temperature"] = _config.check_float("temperature", temperature, 0.0, lo_open=True)
-        if per_word:
-            overrides["length_scaled"] = False
-        sizes = cycle_sizes(preset, overrides, n_candidates, max_queries, max_samples)
-        return cls(preset, seed, reward, cost, action_mode, source, render_mode,
-                   None if cache_dir is None else os.fspath(cache_dir), *sizes)
+        return cls(**cls.check(preset=preset, rewards=REWARDS, source=source, sources=SOURCES, **shared),
+                   scenario_seed=seed, sample_cost=cost)
 
 
 class SamplingSetEnv(RouteCycleEnv, SelfHelpEnv):
