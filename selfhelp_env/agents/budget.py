@@ -161,10 +161,12 @@ def layout_oracle_sizes(preset: str, seeds: tuple[int, ...]) -> tuple[dict[int, 
     """``({seed: repository images of the journey's own kinds}, repository size)`` of the journeys
     world from its layouts alone (the shards' camera poses and kinds, the journeys' plans): the
     numbers the built pool entries give, without rendering anything."""
+    from selfhelp_env.envs.journey_env import oracle_sizes
     from selfhelp_env.world.journeys import journey_plan
 
     kinds, world, table = layout_kinds(preset)
-    return ({s: int(np.isin(kinds, journey_plan(world, table, s).kinds).sum()) for s in seeds}, int(kinds.size))
+    sizes = oracle_sizes(kinds, [journey_plan(world, table, s).kinds for s in seeds])
+    return dict(zip(seeds, sizes, strict=True)), int(kinds.size)
 
 
 def _rule_criterion(rule: Any) -> str:

@@ -79,6 +79,13 @@ def budget_rule(oracle_sizes: Sequence[int], n_repository: int) -> int:
     return int(min(max(math.floor(float(np.median(sizes)) + 0.5), lo), max(lo, hi)))
 
 
+def oracle_sizes(repository_kinds: Any, journeys_kinds: Sequence[Sequence[str]]) -> list[int]:
+    """:func:`budget_rule`'s ``oracle_sizes``: for each journey (its district kinds), the number of
+    images of those kinds in a repository whose images have the kinds ``repository_kinds``."""
+    kinds = np.asarray(repository_kinds).astype(str)
+    return [int(np.isin(kinds, [str(k) for k in journey]).sum()) for journey in journeys_kinds]
+
+
 def kinds_budget_rule(kind_sizes: Sequence[int]) -> int:
     """SamplingSet-v3's on-board budget ``B`` (criterion fixed before it was measured).
 

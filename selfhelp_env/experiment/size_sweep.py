@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from selfhelp_env import _config
-from selfhelp_env.envs.journey_env import budget_rule
+from selfhelp_env.envs.journey_env import budget_rule, oracle_sizes
 from selfhelp_env.evolution import EvolutionArrays, EvolutionConfig
 from selfhelp_env.experiment import analysis, runs
 from selfhelp_env.scenario import SPLITS
@@ -122,8 +122,7 @@ def training_kinds(world: Any) -> list[tuple[str, ...]]:
 def subset_budget(repository_kinds: np.ndarray, train_kinds: Sequence[Sequence[str]], subset: np.ndarray) -> int:
     """The budget of the repository cut to ``subset``, by its rule: the training journeys' oracle
     sizes are the subset's images of their kinds."""
-    kinds = np.asarray(repository_kinds).astype(str)[subset]
-    return budget_rule([int(np.isin(kinds, list(k)).sum()) for k in train_kinds], int(subset.size))
+    return budget_rule(oracle_sizes(np.asarray(repository_kinds)[subset], train_kinds), int(subset.size))
 
 
 @dataclasses.dataclass(frozen=True)
