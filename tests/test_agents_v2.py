@@ -300,3 +300,20 @@ def test_the_real_tiny_journey(request, tiny_cache, tmp_path, capsys):
     assert code == 2 and time.perf_counter() - t < 1.0
     assert "selfhelp build --preset tiny --seeds 1000" in err and len(err.strip().splitlines()) == 1
     assert not work.exists()
+
+
+@pytest.mark.parametrize("version", ["v2", "v3"])
+def test_a_model_trained_outside_the_training_journeys_is_refused(version, tmp_path):
+    from selfhelp_env import ENV_IDS
+    from selfhelp_env.agents.evaluation import trained_models
+
+    kw = {"preset": "tiny", "source": "synthetic", "action_mode": "counts", "cache_dir": None}
+    (tmp_path / "ppo_counts_s0.zip").write_bytes(b"")
+    meta = {"algo": "ppo", "env_id": ENV_IDS[version], "env_kwargs": {**kw, "scenario_seeds": [2005]},
+            "pool": [2005], "seed": 0}
+    (tmp_path / "ppo_counts_s0.json").write_text(json.dumps(meta))
+    with pytest.raises(ValueError, match="training journeys only"):
+        trained_models(tmp_path, kw, [1001], env_id=ENV_IDS[version])
+    meta["env_kwargs"]["scenario_seeds"] = meta["pool"] = [3]
+    (tmp_path / "ppo_counts_s0.json").write_text(json.dumps(meta))
+    assert [p.name for p, _ in trained_models(tmp_path, kw, [1001], env_id=ENV_IDS[version])] == ["ppo_counts_s0.zip"]

@@ -16,7 +16,7 @@ from scipy.stats import spearmanr
 
 from selfhelp_env.agents import oracle, policies
 from selfhelp_env.agents.rollout import MaskedModel, make_env, run_episode
-from selfhelp_env.agents.train import ENV_ID_V1, ENV_ID_V2, check_training_pool, load_model, resolved_setting
+from selfhelp_env.agents.train import ENV_ID_V1, ENV_ID_V2, ENV_ID_V3, check_training_pool, load_model, resolved_setting
 
 REFERENCES = ("random", "paper", "constant", "oracle")
 
@@ -128,10 +128,9 @@ def trained_models(models_dir: Path, env_kwargs: Mapping[str, Any], heldout: Seq
     """``[(model file, its metadata)]`` of every model in ``models_dir``, each checked against the
     compared setting: refused when trained on a compared (held-out) seed, in another env setting
     (budget, reward, cost...: everything but the pool, the action mode and the cache) or where a
-    default resolved otherwise, or on another env; on v2 also when trained outside the training
-    journeys."""
-    v2 = env_id == ENV_ID_V2
-    free = _FREE_ENV_ARGS_V2 if v2 else _FREE_ENV_ARGS
+    default resolved otherwise, or on another env; on v2 and v3 also when trained outside the
+    training journeys."""
+    free = _FREE_ENV_ARGS_V2 if env_id == ENV_ID_V2 else _FREE_ENV_ARGS
 
     def setting(kw):
         return {k: v for k, v in kw.items() if k not in free}
@@ -158,7 +157,7 @@ def trained_models(models_dir: Path, env_kwargs: Mapping[str, Any], heldout: Seq
         overlap = sorted(set(heldout) & set(m["pool"]))
         if overlap:
             raise ValueError(f"{p} was trained on held-out scenario seeds {overlap}")
-        if v2:
+        if env_id in (ENV_ID_V2, ENV_ID_V3):
             check_training_pool(m["pool"])
         out.append((p, m))
     return out
