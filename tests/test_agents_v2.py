@@ -317,3 +317,26 @@ def test_a_model_trained_outside_the_training_journeys_is_refused(version, tmp_p
     meta["env_kwargs"]["scenario_seeds"] = meta["pool"] = [3]
     (tmp_path / "ppo_counts_s0.json").write_text(json.dumps(meta))
     assert [p.name for p, _ in trained_models(tmp_path, kw, [1001], env_id=ENV_IDS[version])] == ["ppo_counts_s0.zip"]
+
+
+@TORCH_WORKER
+def test_a_model_trained_observing_shifts_is_its_own_agent_played_with_its_observation(tmp_path, capsys):
+    """``train --observe-shifts`` records the option; the comparison accepts the model in the
+    compared setting without it, names it ``ppo+shifts`` and plays it with the shifts observed."""
+    from selfhelp_env.agents import train
+    from selfhelp_env.agents.compare import journeys
+
+    v3 = "SelfHelp/SamplingSet-v3"
+    argv = ["--env", "v3", "--preset", "tiny", "--source", "synthetic", "--n-cycles", "3", "--pool", "0-1",
+            "--timesteps", "64", "--hp", "n_steps=32", "batch_size=32", "--out", str(tmp_path), "--observe-shifts"]
+    assert train.main(argv) == 0
+    meta = json.loads((tmp_path / "ppo_counts_s0.json").read_text())
+    assert meta["env_kwargs"]["observe_shifts"] is True
+    kw = {"preset": "tiny", "source": "synthetic", "action_mode": "counts", "cache_dir": None, "n_steps": 3}
+    (run,) = journeys.model_runs(tmp_path, kw, [1000], env_id=v3)
+    assert (run.agent, run.params["observation"]) == ("ppo+shifts", {"observe_shifts": True})
+    (record,) = journeys.play(run.to_dict(), kw, 1000, [0])
+    assert record["agent"] == "ppo_counts_s0" and len(record["rewards"]) == 3
+    capsys.readouterr()
+    assert train.main([*argv[:-1], "--env", "v1", "--observe-shifts"]) == 2
+    assert "--observe-shifts: SamplingSet-v1 has no such observation" in capsys.readouterr().err

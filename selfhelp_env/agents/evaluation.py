@@ -114,20 +114,26 @@ def reference_runs(name: str, n_random: int, constant: Any = None) -> dict[str, 
     raise ValueError(f"reference agent {name!r} is not known; allowed: {', '.join(REFERENCES)}")
 
 
+#: env options that change only what a model observes: a model is compared with its own (the
+#: comparison plays it with them), so they may differ from the compared setting
+OBSERVATION_ARGS = ("observe_shifts",)
 #: env arguments not compared as given: the pool, the action mode and the cache may differ between
 #: training and comparison; budget, cost, reward and cycles are compared as the env resolves them
 #: (a default given explicitly is the same setting)
-_FREE_ENV_ARGS = ("scenario_seeds", "action_mode", "cache_dir", "budget", "sample_cost", "reward", "n_cycles")
+_FREE_ENV_ARGS = ("scenario_seeds", "action_mode", "cache_dir", "budget", "sample_cost", "reward", "n_cycles",
+                  *OBSERVATION_ARGS)
 #: the same for SamplingSet-v2 (its resolved settings: ``train.RESOLVED_V2``)
 _FREE_ENV_ARGS_V2 = ("scenario_seeds", "action_mode", "cache_dir", "build", "budget", "warm_start", "sample_cost",
-                     "reward", "n_steps", "temperature", "n_candidates", "n_drop_slots", "max_samples")
+                     "reward", "n_steps", "temperature", "n_candidates", "n_drop_slots", "max_samples",
+                     *OBSERVATION_ARGS)
 
 
 def trained_models(models_dir: Path, env_kwargs: Mapping[str, Any], heldout: Sequence[int], env_id: str = ENV_ID_V1
                    ) -> list[tuple[Path, dict[str, Any]]]:
     """``[(model file, its metadata)]`` of every model in ``models_dir``, each checked against the
     compared setting: refused when trained on a compared (held-out) seed, in another env setting
-    (budget, reward, cost...: everything but the pool, the action mode and the cache) or where a
+    (budget, reward, cost...: everything but the pool, the action mode, the cache and what the
+    model observes, :data:`OBSERVATION_ARGS`) or where a
     default resolved otherwise, or on another env; on v2 and v3 also when trained outside the
     training journeys."""
     free = _FREE_ENV_ARGS_V2 if env_id == ENV_ID_V2 else _FREE_ENV_ARGS

@@ -724,10 +724,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--hp", nargs="*", default=[], metavar="KEY=VALUE",
                         help="hyper-parameter overrides, e.g. --hp ent_coef=0 learning_rate=1e-3 (default none: "
                              "HYPERPARAMS)")
+    parser.add_argument("--observe-shifts", action="store_true",
+                        help="v2, v3: the agents observe the env's topic-mix shifts (observe_shifts=True; "
+                             "default: not)")
 
 
 def run(args: argparse.Namespace, argv: list[str] | None = None) -> int:
     env_id, kw = env_from_args(args)
+    if args.observe_shifts:
+        if env_id not in (ENV_ID_V2, ENV_ID_V3):
+            raise ValueError(f"--observe-shifts: SamplingSet-{args.env} has no such observation; allowed with "
+                             "--env v2 or v3")
+        kw["observe_shifts"] = True
     try:
         seeds = resolve_seeds(args.seeds)
     except ValueError as exc:

@@ -49,7 +49,7 @@ from selfhelp_env import ENV_IDS, _config
 from selfhelp_env._io import write_json_atomic, write_text_atomic
 from selfhelp_env._workers import run_tasks
 from selfhelp_env.agents import references
-from selfhelp_env.agents.evaluation import Observed, behaviour, trained_models
+from selfhelp_env.agents.evaluation import OBSERVATION_ARGS, Observed, behaviour, trained_models
 from selfhelp_env.agents.rollout import JourneyRecord, MaskedModel, run_journey
 from selfhelp_env.agents.scores import mean_interval, normalise, rliable_summary
 from selfhelp_env.agents.train import ENV_ID_V2, MODES, check_training_pool, load_model, resolved_setting
@@ -144,14 +144,20 @@ def reference_runs(constant: Sequence[int] | None, schedule: Sequence[Sequence[i
 def model_runs(models_dir: str | Path, env_kwargs: Mapping[str, Any], journeys: Sequence[int],
                env_id: str = ENV_ID_V2) -> list[Run]:
     """One run per model in ``models_dir`` (checked by :func:`~selfhelp_env.agents.evaluation.trained_models`:
-    trained on ``env_id``, on training journeys only, none of ``journeys``, in the compared setting)."""
+    trained on ``env_id``, on training journeys only, none of ``journeys``, in the compared setting).
+    A model that observed more (:data:`~selfhelp_env.agents.evaluation.OBSERVATION_ARGS`) is played
+    with its own observation (``params["observation"]``) and is an agent of its own:
+    ``ppo+shifts``."""
     out = []
     env = {} if env_id == ENV_ID_V2 else {"env_id": env_id}
     for p, m in trained_models(Path(models_dir), env_kwargs, list(journeys), env_id=env_id):
         st = p.stat()
-        out.append(Run(m["algo"], p.stem, "model", MODES[m["algo"]],
+        observed = {k: m["env_kwargs"][k] for k in OBSERVATION_ARGS if m["env_kwargs"].get(k)}
+        agent = "+".join([m["algo"], *(k.removeprefix("observe_") for k in observed)])
+        out.append(Run(agent, p.stem, "model", MODES[m["algo"]],
                        {"path": str(p.resolve()), "algo": m["algo"], "seed": int(m["seed"]), "size": st.st_size,
-                        "mtime_ns": st.st_mtime_ns, "timesteps": int(m["timesteps"]), **env}))
+                        "mtime_ns": st.st_mtime_ns, "timesteps": int(m["timesteps"]), **env,
+                        **({"observation": observed} if observed else {})}))
     return out
 
 
@@ -180,8 +186,8 @@ def play(run: dict[str, Any], env_kwargs: Mapping[str, Any], journey: int, reset
     """Every episode (reset seeds ``reset_seeds``) of ``run`` on ``journey``, as record dicts
     (:class:`~selfhelp_env.agents.rollout.JourneyRecord` fields, with the novelty the agent saw)."""
     r = Run(**run)
-    env = gym.make(r.params.get("env_id", ENV_ID_V2),
-                   **{**env_kwargs, "scenario_seeds": [int(journey)], "action_mode": r.action_mode})
+    env = gym.make(r.params.get("env_id", ENV_ID_V2), **{**env_kwargs, **r.params.get("observation", {}),
+                                                         "scenario_seeds": [int(journey)], "action_mode": r.action_mode})
     try:
         policy = Observed(make_policy(r, env, int(journey)))
         out = []
