@@ -133,9 +133,8 @@ def trained_models(models_dir: Path, env_kwargs: Mapping[str, Any], heldout: Seq
     """``[(model file, its metadata)]`` of every model in ``models_dir``, each checked against the
     compared setting: refused when trained on a compared (held-out) seed, in another env setting
     (budget, reward, cost...: everything but the pool, the action mode, the cache and what the
-    model observes, :data:`OBSERVATION_ARGS`) or where a
-    default resolved otherwise, or on another env; on v2 and v3 also when trained outside the
-    training journeys."""
+    model observes, :data:`OBSERVATION_ARGS`) or where a default resolved otherwise, or on another
+    env; on v2 and v3 also when trained outside the training journeys."""
     free = _FREE_ENV_ARGS_V2 if env_id == ENV_ID_V2 else _FREE_ENV_ARGS
 
     def setting(kw):

@@ -726,7 +726,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "HYPERPARAMS)")
     parser.add_argument("--observe-shifts", action="store_true",
                         help="v2, v3: the agents observe the env's topic-mix shifts (observe_shifts=True; "
-                             "default: not)")
+                             "default: off)")
 
 
 def run(args: argparse.Namespace, argv: list[str] | None = None) -> int:
