@@ -416,7 +416,8 @@ def test_the_end_of_run_check_finds_kills_and_names_a_left_process(tmp_path):
 
 # the benchmark stages run on every preset's default world (the journeys world, its repository in shards)
 
-def _bench(stage: str):
+def _script_module(name: str):
+    """The module ``name`` of the repository's ``scripts/`` folder (e.g. ``benches.suite``)."""
     import importlib
     import sys
     from pathlib import Path
@@ -424,7 +425,11 @@ def _bench(stage: str):
     scripts = str(Path(__file__).resolve().parents[1] / "scripts")
     if scripts not in sys.path:
         sys.path.insert(0, scripts)
-    return importlib.import_module(f"benches.{stage}")
+    return importlib.import_module(name)
+
+
+def _bench(stage: str):
+    return _script_module(f"benches.{stage}")
 
 
 @pytest.mark.parametrize("preset", _config.PRESET_NAMES)
@@ -476,13 +481,7 @@ def test_suite_bench_pairs_tests_by_their_name_within_the_file():
 
 
 def test_diff_results_finds_every_differing_leaf_and_ignores_named_keys(tmp_path):
-    import importlib.util
-    from pathlib import Path
-
-    spec = importlib.util.spec_from_file_location("diff_results", Path(__file__).resolve().parents[1] / "scripts" /
-                                                  "diff_results.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    mod = _script_module("diff_results")
     a = {"x": [1.0, {"y": 2}], "t": 3.0, "only": 1, "z": 1}
     b = {"x": [1.0, {"y": 2.0000000000000004}], "t": 9.0, "new": 2, "z": True}
     found = mod.differences(a, b, frozenset({"t"}))

@@ -53,17 +53,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "test's name within its file (default: every test of each)")
 
 
-def _env(root: Path) -> dict[str, str]:
+def _pytest(extra: list[str], root: Path) -> subprocess.CompletedProcess[str]:
+    """``python -m pytest -q`` with ``extra`` in the suite at ``root`` (its package on ``PYTHONPATH``
+    when it is not this checkout), its output captured."""
     env = dict(os.environ, MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"))
     if root != ROOT:
         env["PYTHONPATH"] = str(root)
-    return env
+    return subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", *extra], cwd=root,
+                          env=env, capture_output=True, text=True)
 
 
 def _collect(root: Path) -> list[str]:
     """The test ids of the suite at ``root``."""
-    proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-n", "0",
-                           "--collect-only"], cwd=root, env=_env(root), capture_output=True, text=True)
+    proc = _pytest(["-n", "0", "--collect-only"], root)
     if proc.returncode != 0:
         raise SystemExit(f"pytest --collect-only in {root} failed (exit {proc.returncode}): {proc.stdout[-2000:]}")
     return [ln for ln in proc.stdout.splitlines() if "::" in ln and not ln.startswith(" ")]
@@ -79,16 +81,17 @@ def split_by_shared(suite: list[str], reference: list[str], left_out: list[str])
     a test's without its parameters leaving out all of them, as ``--deselect`` does)."""
     def once(ids: list[str]) -> set[str]:
         return {k for k, n in collections.Counter(_key(i) for i in ids).items() if n == 1}
+    left_keys = [_key(n) for n in left_out]
+
     def left(key: str) -> bool:  # pytest's --deselect takes a node id's prefix: a test with all its parameters
-        return any(key == k or key.startswith(k + "[") for k in map(_key, left_out))
+        return any(key == k or key.startswith(k + "[") for k in left_keys)
     shared = {k for k in once(suite) & once(reference) if not left(k)}
     return (len(shared), [n for n in suite if _key(n) not in shared], [n for n in reference if _key(n) not in shared])
 
 
 def _run(extra: list[str], root: Path = ROOT) -> tuple[float, dict]:
     t = time.perf_counter()
-    proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", *extra], cwd=root,
-                          env=_env(root), capture_output=True, text=True)
+    proc = _pytest(extra, root)
     wall = time.perf_counter() - t
     tail = proc.stdout.strip().splitlines()[-1] if proc.stdout.strip() else ""
     counts = {k: int(n) for n, k in re.findall(r"(\d+) (passed|skipped|failed|errors?)", tail)}

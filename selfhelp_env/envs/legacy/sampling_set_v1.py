@@ -70,8 +70,7 @@ class SamplingSetV1Config(RouteCycleConfig):
         cost = None if sample_cost is None else check_sample_cost(sample_cost)
         checked = cls.check(preset=preset, rewards=REWARDS, source=source, sources=POOL_SOURCES,
                             budget=resolved_budget, **shared)
-        k_novel = checked["k_novel"]
-        drop_slots = max(1, k_novel) if n_drop_slots is None else _config.check_int("n_drop_slots", n_drop_slots, 1)
+        drop_slots = max(1, checked["k_novel"]) if n_drop_slots is None else _config.check_int("n_drop_slots", n_drop_slots, 1)
         folders = {k: v for k, v in (("repository", repository), ("route", route), ("college", college))
                    if v is not None}
         if checked["source"] == "folder":
